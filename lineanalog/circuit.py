@@ -1,0 +1,374 @@
+"""Discretisation: vessels become lumped cells, and the network becomes an integer-indexed circuit.
+
+Each vessel of length l is cut into n cells of equal length h.  Cell values are integrals over the cell, so the total
+inertance and compliance are exact and the zero-frequency limits of Table I hold for any n:
+
+    L_k = ∫ rho / A0 ds,   C_k = ∫ ds / E,   R_k = ∫ 8 pi mu / A0² ds  (Poiseuille).
+
+Every cell contributes a series impedance Z_k(ω) and a shunt admittance Y_k(ω) (losses included).  The cell shape
+decides where they go:
+
+=======  ==========================================================================================  =======
+shape    layout                                                                                      order
+=======  ==========================================================================================  =======
+T        Z/2 – Y – Z/2: a node at the cell centre carries Y_k; the halves are the half-cell integrals  2
+pi       Y/2 – Z – Y/2: nodes at the cell ends; the shunt halves are the half-cell compliance integrals  2
+gamma    Z then Y (the hardware analogues' L section): Y_k at the distal end of the cell                 1
+exact    the exact two-port of the cell's mean uniform line, as its pi equivalent:                       2
+         series Z sinh(γ)/γ, shunts (Y/2) tanh(γ/2)/(γ/2) at both ends, γ² = Z_k Y_k                   (exact if
+                                                                                                     uniform)
+=======  ==========================================================================================  =======
+
+Pressure is known at circuit nodes and flow on series branches.  For pi, gamma and exact cells the flow at a cell
+boundary is the branch flow plus the boundary's share of the shunt current, so flows are sampled at the cell
+boundaries; for T cells they are the branch flows, which sit at the boundaries already.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .network import CELL_SHAPES, Network
+
+__all__ = ["Circuit", "VesselLayout", "build_circuit", "CutoffWarning", "sinhc", "tanhc"]
+
+
+class CutoffWarning(UserWarning):
+    """Frequencies near or above a lumped ladder's cut-off c / (pi h): the ladder no longer represents the line."""
+
+
+def sinhc(x):
+    """sinh(x)/x with the removable singularity at 0 filled exactly (series below |x| = 1e-3)."""
+    x = np.asarray(x, dtype=complex)
+    small = np.abs(x) < 1e-3
+    safe = np.where(small, 1.0, x)
+    x2 = x * x
+    # Taylor series 1 + x²/6 + x⁴/120: the next term is below 1e-17 for |x| < 1e-3.
+    return np.where(small, 1.0 + x2 / 6.0 + x2 * x2 / 120.0, np.sinh(safe) / safe)
+
+
+def tanhc(x):
+    """tanh(x)/x with the removable singularity at 0 filled exactly (series below |x| = 1e-3)."""
+    x = np.asarray(x, dtype=complex)
+    small = np.abs(x) < 1e-3
+    safe = np.where(small, 1.0, x)
+    x2 = x * x
+    # Taylor series 1 - x²/3 + 2x⁴/15: the next term is below 1e-17 for |x| < 1e-3.
+    return np.where(small, 1.0 - x2 / 3.0 + 2.0 * x2 * x2 / 15.0, np.tanh(safe) / safe)
+
+
+@dataclass
+class VesselLayout:
+    """Where one vessel's unknowns live in the circuit.
+
+    Attributes
+    ----------
+    cells : slice
+        Its cells in the circuit's cell arrays.
+    shape : str
+        Cell shape.
+    boundaries : numpy.ndarray
+        Cell boundary positions s_0 = 0 … s_n = l.
+    pressure_nodes, pressure_positions : numpy.ndarray
+        Circuit nodes along the vessel (proximal end first) and their s.
+    flow_samples : slice
+        Its flow samples in the circuit's sample arrays; positions in ``flow_positions``.
+    """
+
+    index: int
+    cells: slice
+    shape: str
+    boundaries: np.ndarray
+    pressure_nodes: np.ndarray
+    pressure_positions: np.ndarray
+    flow_samples: slice
+    flow_positions: np.ndarray
+
+
+@dataclass
+class Circuit:
+    """The lumped circuit of a network, as integer-indexed arrays.
+
+    Node 0..n_network_nodes-1 are the network's named nodes, in ``network.nodes`` order; the rest are internal.
+    Branches run ``branch_from`` → ``branch_to`` (positive flow in that direction).
+    """
+
+    network: Network
+    node_names: list
+    node_index: dict
+    node_vessel: np.ndarray
+    node_position: np.ndarray
+    branch_from: np.ndarray
+    branch_to: np.ndarray
+    branch_vessel: np.ndarray
+    cell_vessel: np.ndarray
+    cell_shape: np.ndarray  # index into CELL_SHAPES
+    cell_length: np.ndarray
+    cell_inertance: np.ndarray
+    cell_compliance: np.ndarray
+    cell_resistance: np.ndarray
+    series_map: sp.csr_matrix  # branches × cells: branch impedance = map @ cell impedance
+    shunt_map: sp.csr_matrix  # nodes × cells: node admittance = map @ cell admittance
+    sample_branch: np.ndarray
+    sample_node: np.ndarray
+    sample_cell: np.ndarray
+    sample_weight: np.ndarray  # signed share of the cell shunt current added to the branch flow
+    layouts: list
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.node_names)
+
+    @property
+    def n_branches(self) -> int:
+        return len(self.branch_from)
+
+    @property
+    def n_cells(self) -> int:
+        return len(self.cell_vessel)
+
+    def layout(self, vessel_name: str) -> VesselLayout:
+        return self.layouts[self.network.vessel_names.index(vessel_name)]
+
+    # --- frequency-dependent element values ------------------------------------------------------------------
+    def cell_impedances(self, omega) -> tuple[np.ndarray, np.ndarray]:
+        """Series impedance Z_k(ω) and shunt admittance Y_k(ω) of every cell, shapes (nf, n_cells).
+
+        Losses come from :mod:`lineanalog.losses`; the exact cell's hyperbolic transformation is applied here.
+        """
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))[:, None]
+        jw = 1j * omega
+        series = jw * self.cell_inertance + self.cell_resistance
+        shunt = jw * self.cell_compliance + np.zeros_like(self.cell_resistance)
+        for index, vessel in enumerate(self.network.vessels):
+            if vessel.is_lossless:
+                continue
+            cells = self.layouts[index].cells
+            series[:, cells], shunt[:, cells] = _lossy_cells(self, vessel, cells, omega[:, 0])
+        exact = self.cell_shape == CELL_SHAPES.index("exact")
+        if np.any(exact):
+            gamma_squared = series[:, exact] * shunt[:, exact]
+            gamma = np.sqrt(gamma_squared)  # sinhc, tanhc are even, so the branch of the root does not matter
+            series[:, exact] = series[:, exact] * sinhc(gamma)
+            shunt[:, exact] = shunt[:, exact] * tanhc(gamma / 2.0)
+        return series, shunt
+
+    def element_values(self, omega) -> tuple[np.ndarray, np.ndarray]:
+        """Branch impedances (nf, n_branches) and node shunt admittances (nf, n_nodes) from the cells."""
+        series, shunt = self.cell_impedances(omega)
+        return (self.series_map @ series.T).T, (self.shunt_map @ shunt.T).T
+
+    def end_characteristic_admittance(self, vessel_index: int, end: str, omega) -> np.ndarray:
+        """Characteristic admittance sqrt(y'/z') of a vessel at one end, shape of ``omega``.
+
+        Lossless: A0/(rho c), frequency independent.  Lossy: from the loss models at the end's area; at ω = 0 the
+        limit sqrt(G'/R') is taken explicitly (0 without wall leakage).
+        """
+        vessel = self.network.vessels[vessel_index]
+        s = 0.0 if end == "proximal" else vessel.length
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        lossless = float(vessel.characteristic_admittance(s))
+        if vessel.is_lossless:
+            return np.full(omega.shape, lossless, dtype=complex)
+        z, y = _per_length(vessel, np.array([s]), omega)
+        z, y = z[:, 0], y[:, 0]
+        result = np.empty(omega.shape, dtype=complex)
+        dc = omega == 0
+        result[~dc] = np.sqrt(y[~dc] / z[~dc])
+        if np.any(dc):
+            z0, y0 = z[dc][0], y[dc][0]
+            if z0 == 0 and y0 == 0:
+                result[dc] = lossless
+            elif z0 == 0:
+                result[dc] = np.inf
+            else:
+                result[dc] = np.sqrt(y0 / z0)
+        return result
+
+    def cutoff_frequency(self) -> np.ndarray:
+        """Per-cell cut-off 1/(pi sqrt(L_k C_k)) (Hz) of the lumped ladder; inf for exact cells."""
+        f_c = 1.0 / (np.pi * np.sqrt(self.cell_inertance * self.cell_compliance))
+        return np.where(self.cell_shape == CELL_SHAPES.index("exact"), np.inf, f_c)
+
+    def check_cutoff(self, f_max: float, fraction: float = 0.5) -> None:
+        """Warn with :class:`CutoffWarning` when ``f_max`` exceeds ``fraction`` of any cell's cut-off.
+
+        Half the cut-off is about six cells per wavelength: beyond it the ladder's phase error exceeds a few percent.
+        """
+        if f_max <= 0:
+            return
+        f_c = self.cutoff_frequency()
+        worst = int(np.argmin(f_c))
+        if f_max > fraction * f_c[worst]:
+            vessel = self.network.vessels[self.cell_vessel[worst]]
+            warnings.warn(f"{f_max:g} Hz is {f_max / f_c[worst]:.2f} of the cut-off {f_c[worst]:.4g} Hz of the "
+                          f"cells of vessel '{vessel.name}'; refine the discretisation (cells_per_wavelength) or "
+                          "use exact cells", CutoffWarning, stacklevel=3)
+
+
+def _per_length(vessel, s, omega):
+    """Loss-model series impedance and shunt admittance per length at positions s, shapes (nf, len(s))."""
+    from . import losses
+
+    area = vessel.area(s)
+    z = losses.series_impedance_per_length(vessel.viscous, area[None, :], omega[:, None], vessel.density,
+                                           vessel.viscosity)
+    y = losses.shunt_admittance_per_length(vessel.wall, (1.0 / vessel.stiffness(s))[None, :], omega[:, None],
+                                           **vessel.wall_parameters)
+    return np.asarray(z, dtype=complex), np.asarray(y, dtype=complex)
+
+
+def _lossy_cells(circuit: Circuit, vessel, cells: slice, omega):
+    """Cell Z_k, Y_k for a lossy vessel.
+
+    The loss models are evaluated at each cell's effective area A_k = rho h / L_k (the harmonic mean, so that the
+    inviscid part is exactly jω L_k) and per-length compliance C_k / h, then multiplied by h.  Poiseuille uses the
+    exact cell integral R_k.
+    """
+    h = circuit.cell_length[cells]
+    area = vessel.density * h / circuit.cell_inertance[cells]
+    compliance_per_length = circuit.cell_compliance[cells] / h
+    from . import losses
+
+    jw = 1j * omega[:, None]
+    if vessel.viscous == "none":
+        series = jw * circuit.cell_inertance[cells]
+    elif vessel.viscous == "poiseuille":
+        series = circuit.cell_resistance[cells] + jw * circuit.cell_inertance[cells]
+    else:
+        series = h * losses.series_impedance_per_length(vessel.viscous, area[None, :], omega[:, None],
+                                                        vessel.density, vessel.viscosity)
+    if vessel.wall == "elastic":
+        shunt = jw * circuit.cell_compliance[cells]
+    else:
+        shunt = h * losses.shunt_admittance_per_length(vessel.wall, compliance_per_length[None, :], omega[:, None],
+                                                       **vessel.wall_parameters)
+    return series, shunt
+
+
+def build_circuit(network: Network, f_max: float | None = None, *, shape: str | None = None,
+                  warn_cutoff: bool = True) -> Circuit:
+    """Discretise every vessel of ``network`` and assemble the circuit arrays.
+
+    Parameters
+    ----------
+    network : Network
+    f_max : float, optional
+        Highest frequency (Hz) the cells must resolve; default the network's highest analysis frequency.
+    shape : str, optional
+        Overrides the cell shape of every vessel.
+    warn_cutoff : bool
+        Warn when ``f_max`` approaches the ladder cut-off.
+    """
+    if f_max is None:
+        f_max = float(np.max(network.frequencies)) if network.frequencies.size else 0.0
+    node_names = list(network.nodes)
+    node_index = {name: i for i, name in enumerate(node_names)}
+    node_vessel = [-1] * len(node_names)
+    node_position = [np.nan] * len(node_names)
+    branch_from, branch_to, branch_vessel = [], [], []
+    cells_v, cells_shape, cells_h, cells_l, cells_c, cells_r = [], [], [], [], [], []
+    series_rows, series_cols, series_w = [], [], []
+    shunt_rows, shunt_cols, shunt_w = [], [], []
+    s_branch, s_node, s_cell, s_weight = [], [], [], []
+    layouts = []
+
+    def new_node(label, vessel_index, s):
+        node_names.append(label)
+        node_index[label] = len(node_names) - 1
+        node_vessel.append(vessel_index)
+        node_position.append(s)
+        return len(node_names) - 1
+
+    def new_branch(a, b, vessel_index):
+        branch_from.append(a)
+        branch_to.append(b)
+        branch_vessel.append(vessel_index)
+        return len(branch_from) - 1
+
+    for vi, vessel in enumerate(network.vessels):
+        rule = network.discretisation.for_vessel(vessel)
+        vessel_shape = shape or rule.shape
+        if vessel_shape not in CELL_SHAPES:
+            raise ValueError(f"unknown cell shape {vessel_shape!r}; expected one of {', '.join(CELL_SHAPES)}")
+        n = network.discretisation.cells_for(vessel, f_max)
+        edges = np.linspace(0.0, vessel.length, n + 1)
+        mids = 0.5 * (edges[:-1] + edges[1:])
+        first = len(cells_v)
+        inertance = vessel.inertance(edges[:-1], edges[1:])
+        compliance = vessel.compliance(edges[:-1], edges[1:])
+        resistance = (vessel.poiseuille_resistance(edges[:-1], edges[1:]) if vessel.viscous != "none"
+                      else np.zeros(n))
+        cells_v += [vi] * n
+        cells_shape += [CELL_SHAPES.index(vessel_shape)] * n
+        cells_h += list(np.diff(edges))
+        cells_l += list(inertance)
+        cells_c += list(compliance)
+        cells_r += list(resistance)
+        cell_ids = np.arange(first, first + n)
+        proximal, distal = node_index[vessel.proximal], node_index[vessel.distal]
+        sample_first = len(s_branch)
+
+        if vessel_shape == "T":
+            left_l = vessel.inertance(edges[:-1], mids) / inertance  # half-cell integrals, as fractions
+            centre = [new_node(f"{vessel.name}@{s:.6g}", vi, s) for s in mids]
+            chain = [proximal] + centre + [distal]
+            for k in range(n + 1):
+                b = new_branch(chain[k], chain[k + 1], vi)
+                if k > 0:
+                    series_rows.append(b), series_cols.append(cell_ids[k - 1]), series_w.append(1 - left_l[k - 1])
+                if k < n:
+                    series_rows.append(b), series_cols.append(cell_ids[k]), series_w.append(left_l[k])
+                s_branch.append(b), s_node.append(-1), s_cell.append(0), s_weight.append(0.0)
+            for k in range(n):
+                shunt_rows.append(centre[k]), shunt_cols.append(cell_ids[k]), shunt_w.append(1.0)
+            pressure_nodes = np.array(chain)
+            pressure_positions = np.concatenate(([0.0], mids, [vessel.length]))
+            flow_positions = edges.copy()
+        else:
+            inner = [new_node(f"{vessel.name}@{s:.6g}", vi, s) for s in edges[1:-1]]
+            chain = [proximal] + inner + [distal]
+            if vessel_shape == "pi":
+                left_share = vessel.compliance(edges[:-1], mids) / compliance
+            elif vessel_shape == "gamma":
+                left_share = np.zeros(n)
+            else:  # exact: the pi equivalent splits the transformed shunt equally
+                left_share = np.full(n, 0.5)
+            for k in range(n):
+                b = new_branch(chain[k], chain[k + 1], vi)
+                series_rows.append(b), series_cols.append(cell_ids[k]), series_w.append(1.0)
+                if left_share[k] != 0:
+                    shunt_rows.append(chain[k]), shunt_cols.append(cell_ids[k]), shunt_w.append(left_share[k])
+                shunt_rows.append(chain[k + 1]), shunt_cols.append(cell_ids[k]), shunt_w.append(1 - left_share[k])
+                # flow entering cell k at its proximal boundary: branch flow plus the left shunt's current
+                s_branch.append(b), s_node.append(chain[k]), s_cell.append(cell_ids[k])
+                s_weight.append(left_share[k])
+            # flow leaving the last cell at the distal end: branch flow minus the right shunt's current
+            s_branch.append(b), s_node.append(chain[n]), s_cell.append(cell_ids[n - 1])
+            s_weight.append(-(1 - left_share[n - 1]))
+            pressure_nodes = np.array(chain)
+            pressure_positions = edges.copy()
+            flow_positions = edges.copy()
+        layouts.append(VesselLayout(index=vi, cells=slice(first, first + n), shape=vessel_shape, boundaries=edges,
+                                    pressure_nodes=pressure_nodes, pressure_positions=pressure_positions,
+                                    flow_samples=slice(sample_first, len(s_branch)), flow_positions=flow_positions))
+
+    n_nodes, n_branches, n_cells = len(node_names), len(branch_from), len(cells_v)
+    circuit = Circuit(
+        network=network, node_names=node_names, node_index=node_index, node_vessel=np.array(node_vessel),
+        node_position=np.array(node_position), branch_from=np.array(branch_from, dtype=np.int64),
+        branch_to=np.array(branch_to, dtype=np.int64), branch_vessel=np.array(branch_vessel),
+        cell_vessel=np.array(cells_v), cell_shape=np.array(cells_shape), cell_length=np.array(cells_h),
+        cell_inertance=np.array(cells_l), cell_compliance=np.array(cells_c), cell_resistance=np.array(cells_r),
+        series_map=sp.csr_matrix((series_w, (series_rows, series_cols)), shape=(n_branches, n_cells)),
+        shunt_map=sp.csr_matrix((shunt_w, (shunt_rows, shunt_cols)), shape=(n_nodes, n_cells)),
+        sample_branch=np.array(s_branch, dtype=np.int64), sample_node=np.array(s_node, dtype=np.int64),
+        sample_cell=np.array(s_cell, dtype=np.int64), sample_weight=np.array(s_weight), layouts=layouts,
+    )
+    if warn_cutoff:
+        circuit.check_cutoff(f_max)
+    return circuit

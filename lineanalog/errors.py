@@ -1,0 +1,70 @@
+"""Exceptions raised by lineanalog.
+
+Every error a user can cause carries enough context to find the mistake: the file, the vessel or node, the field,
+and what was expected.  The command-line interface prints ``str(error)`` and exits with status 1, never a traceback.
+"""
+
+from __future__ import annotations
+
+__all__ = ["LineanalogError", "NetlistError", "UnitError", "TopologyError", "SolveError", "InputFileError"]
+
+
+class LineanalogError(ValueError):
+    """Base class of every error lineanalog raises for bad input or an unsolvable problem."""
+
+
+class UnitError(LineanalogError):
+    """A quantity whose unit is missing, unknown, or of the wrong dimension."""
+
+
+class NetlistError(LineanalogError):
+    """A netlist that does not follow the schema.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong and what was expected.
+    source : str, optional
+        The file name (or ``"<string>"``) the netlist came from.
+    where : str, optional
+        The table or item, e.g. ``"vessel 'aorta'"`` or ``"node 'root'"``.
+    field : str, optional
+        The key within it, e.g. ``"length"``.
+    """
+
+    def __init__(self, message: str, *, source: str | None = None, where: str | None = None,
+                 field: str | None = None):
+        self.message = message
+        self.source = source
+        self.where = where
+        self.field = field
+        super().__init__(self._compose())
+
+    def _compose(self) -> str:
+        location = []
+        if self.where:
+            location.append(self.where)
+        if self.field:
+            location.append(f"field '{self.field}'")
+        prefix = f"{self.source}: " if self.source else ""
+        if location:
+            prefix += ", ".join(location) + ": "
+        return prefix + self.message
+
+    def located(self, *, source: str | None = None, where: str | None = None,
+                field: str | None = None) -> "NetlistError":
+        """Return a copy with missing location parts filled in (the innermost context wins)."""
+        return type(self)(self.message, source=self.source or source, where=self.where or where,
+                          field=self.field or field)
+
+
+class TopologyError(NetlistError):
+    """A network whose graph is unusable: disconnected, unterminated, unknown nodes, duplicate names."""
+
+
+class SolveError(LineanalogError):
+    """A network that cannot be solved at some frequency (no return path for steady flow, a resonance, ...)."""
+
+
+class InputFileError(LineanalogError):
+    """A data file (inflow waveform, impedance table, segment list) with bad content."""

@@ -1,0 +1,1 @@
+"""Everything that touches the disk: netlists, result files, imports and exports."""

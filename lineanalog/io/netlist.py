@@ -1,0 +1,563 @@
+"""Reading and writing netlists (TOML), validated against :mod:`lineanalog.schema`.
+
+Every problem is reported as a :class:`~lineanalog.errors.NetlistError` naming the file, the table (vessel,
+termination, node) and the key, and saying what was expected.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from .. import profiles as pr
+from .. import schema, units
+from ..boundary import Closed, ImpedanceTable, Matched, Open, Resistance, Source, Windkessel
+from ..errors import NetlistError, UnitError
+from ..network import Discretisation, Network
+from ..vessel import Vessel
+
+__all__ = ["read_netlist", "parse_netlist", "parse_document", "write_netlist", "dump_netlist"]
+
+_TOP_LEVEL = tuple(schema.SECTIONS)
+_ARRAYS = ("vessel", "termination")
+
+
+def read_netlist(path) -> Network:
+    """Read a netlist file.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    Network
+
+    Examples
+    --------
+    >>> import lineanalog
+    >>> net = lineanalog.read_netlist(lineanalog.examples.path("bifurcation"))
+    >>> sorted(net.terminal_nodes)
+    ['left-end', 'right-end']
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise NetlistError("file not found", source=str(path)) from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise NetlistError(f"cannot read the file ({error})", source=str(path)) from None
+    return parse_netlist(text, source=str(path))
+
+
+def parse_netlist(text: str, source: str = "<string>") -> Network:
+    """Parse netlist text (TOML) into a :class:`~lineanalog.network.Network`.
+
+    Examples
+    --------
+    >>> import lineanalog
+    >>> net = lineanalog.parse_netlist('''
+    ... [netlist]
+    ... units = "CGS"
+    ... [blood]
+    ... density = 1.05
+    ... [analysis]
+    ... frequencies = [1, 2]
+    ... [[vessel]]
+    ... name = "tube"
+    ... proximal = "in"
+    ... distal = "out"
+    ... length = "20 cm"
+    ... area = 1
+    ... wave_speed = "5 m/s"
+    ... [[termination]]
+    ... node = "out"
+    ... kind = "matched"
+    ... [source]
+    ... node = "in"
+    ... kind = "flow"
+    ... ''')
+    >>> round(float(net.vessels[0].characteristic_impedance(0.0)) / 1e5, 6)   # dyn*s/cm^5, i.e. 1e5 Pa*s/m^3
+    5.25
+    """
+    try:
+        document = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise NetlistError(f"not valid TOML: {error}", source=source) from None
+    return parse_document(document, source=source)
+
+
+def write_netlist(document: dict, path) -> None:
+    """Write a netlist document (a dict in the schema's shape) as TOML, atomically."""
+    from .files import atomic_write_text
+
+    atomic_write_text(Path(path), dump_netlist(document))
+
+
+def dump_netlist(document: dict) -> str:
+    """TOML text of a netlist document; the result parses back to the same network."""
+    import tomli_w
+
+    return tomli_w.dumps(document)
+
+
+# --- the parser ---------------------------------------------------------------------------------------------
+class _Reader:
+    """Holds the file name and unit system while the document is read."""
+
+    def __init__(self, document: dict, source: str):
+        self.document = document
+        self.source = source
+        meta = document.get("netlist", {})
+        if not isinstance(meta, dict):
+            raise self.error("must be a table", "[netlist]")
+        self.system = meta.get("units", "SI")
+        if self.system not in units.SYSTEMS:
+            raise self.error(f"unknown unit system {self.system!r}; expected one of {', '.join(units.SYSTEMS)}",
+                             "[netlist]", "units")
+
+    def error(self, message, where=None, field=None) -> NetlistError:
+        return NetlistError(message, source=self.source, where=where, field=field)
+
+    # --- keys and values -------------------------------------------------------------------------------------
+    def check_keys(self, table: dict, allowed, where: str, required=()):
+        for key in table:
+            if key not in allowed:
+                hint = difflib.get_close_matches(key, list(allowed), n=1)
+                suggestion = f" (did you mean '{hint[0]}'?)" if hint else ""
+                raise self.error(f"unknown key{suggestion}; expected one of: {', '.join(allowed)}", where, key)
+        for key in required:
+            if key not in table:
+                raise self.error("missing required key", where, key)
+
+    def check_fields(self, table: dict, section: str, where: str, extra=()):
+        fields = schema.SECTIONS[section]
+        self.check_keys(table, [f.name for f in fields] + list(extra), where,
+                        [f.name for f in fields if f.required])
+
+    def quantity(self, value, dimension: str, where: str, field: str, *, positive=False, nonnegative=False,
+                 system=None) -> float:
+        if isinstance(value, (dict, list)):
+            raise self.error(f"expected a {dimension.replace('_', ' ')} quantity (a number or a string like "
+                             f"'{_example_unit(dimension)}'), got a {type(value).__name__}", where, field)
+        try:
+            number = units.to_si(value, dimension, system or self.system)
+        except UnitError as error:
+            raise self.error(str(error), where, field) from None
+        if positive and not number > 0:
+            raise self.error(f"must be positive, got {value!r}", where, field)
+        if nonnegative and not number >= 0:
+            raise self.error(f"must not be negative, got {value!r}", where, field)
+        return number
+
+    def string(self, table, key, where, *, required=True, default=None) -> str:
+        if key not in table:
+            if required:
+                raise self.error("missing required key", where, key)
+            return default
+        value = table[key]
+        if not isinstance(value, str) or not value.strip():
+            raise self.error(f"expected a non-empty string, got {value!r}", where, key)
+        return value
+
+    def choice(self, table, key, choices, where, default=None):
+        value = table.get(key, default)
+        if value not in choices:
+            raise self.error(f"{value!r} is not one of: {', '.join(map(str, choices))}", where, key)
+        return value
+
+    # --- profiles -------------------------------------------------------------------------------------------
+    def profile(self, spec, dimension: str, length: float, where: str, field: str) -> pr.Profile:
+        """A profile from a quantity or an inline table; checked positive along the whole vessel."""
+        if not isinstance(spec, dict):
+            profile = pr.Constant(self.quantity(spec, dimension, where, field, positive=True), length)
+        else:
+            kind = spec.get("kind")
+            if kind not in schema.PROFILE_FIELDS:
+                raise self.error(f"profile kind {kind!r} is not one of: {', '.join(schema.PROFILE_FIELDS)}", where,
+                                 f"{field}.kind")
+            keys = schema.PROFILE_FIELDS[kind]
+            optional = {"coordinate", "scale", "interpolation"}
+            self.check_keys(spec, ("kind",) + keys, where, [k for k in keys if k not in optional])
+            sub = f"{field}"
+
+            def q(key, dim=dimension, **kw):
+                return self.quantity(spec[key], dim, where, f"{sub}.{key}", **kw)
+
+            coordinate = self.choice(spec, "coordinate", pr.COORDINATES, where, default="s")
+            if kind == "constant":
+                profile = pr.Constant(q("value", positive=True), length)
+            elif kind == "linear":
+                profile = pr.Linear(q("proximal"), q("distal"), length)
+            elif kind == "exponential":
+                profile = pr.Exponential(q("proximal", positive=True), q("distal", positive=True), length)
+            elif kind == "polynomial":
+                coefficients = spec["coefficients"]
+                if (not isinstance(coefficients, list) or not coefficients
+                        or not all(_is_number(c) for c in coefficients)):
+                    raise self.error("expected a non-empty list of numbers (a_0, a_1, ...)", where,
+                                     f"{sub}.coefficients")
+                scale = q("scale", "length", positive=True) if "scale" in spec else length
+                profile = pr.Polynomial(q("ref", positive=True), tuple(float(c) for c in coefficients), coordinate,
+                                        scale, length)
+            else:
+                profile = self.table_profile(spec, dimension, length, coordinate, where, sub)
+        self.check_positive(profile, length, where, field)
+        return profile
+
+    def table_profile(self, spec, dimension, length, coordinate, where, sub):
+        positions, values = spec["positions"], spec["values"]
+        if not isinstance(positions, list) or not isinstance(values, list) or len(positions) != len(values):
+            raise self.error("positions and values must be lists of the same length", where, sub)
+        if len(positions) < 2:
+            raise self.error("a table needs at least two points", where, f"{sub}.positions")
+        s = np.array([self.quantity(p, "length", where, f"{sub}.positions") for p in positions])
+        if coordinate == "x":
+            s = s + length
+        if np.any(np.diff(s) <= 0):
+            raise self.error("positions must increase strictly", where, f"{sub}.positions")
+        tolerance = 1e-9 * length  # positions typed in cm and converted may miss the ends by rounding only
+        if s[0] > tolerance or s[-1] < length - tolerance:
+            raise self.error(f"the table covers s = {s[0]:g}..{s[-1]:g} m but the vessel runs 0..{length:g} m; "
+                             "tables are not extrapolated", where, f"{sub}.positions")
+        v = [self.quantity(x, dimension, where, f"{sub}.values", positive=True) for x in values]
+        interpolation = self.choice(spec, "interpolation", pr.INTERPOLATIONS, where, default="linear")
+        return pr.Table(tuple(s), tuple(v), interpolation, length)
+
+    def check_positive(self, profile, length, where, field):
+        s = np.linspace(0.0, length, 401)
+        values = profile(s)
+        bad = ~(values > 0) | ~np.isfinite(values)
+        if np.any(bad):
+            first = s[bad][0]
+            raise self.error(f"the profile is not positive everywhere: {values[bad][0]:g} (SI) at s = {first:g} m",
+                             where, field)
+
+    # --- sections ---------------------------------------------------------------------------------------------
+    def section(self, name) -> dict:
+        table = self.document.get(name, {})
+        if not isinstance(table, dict):
+            raise self.error("must be a table", f"[{name}]")
+        self.check_fields(table, name, f"[{name}]")
+        return table
+
+    def losses(self, table: dict, where: str, base: dict | None = None) -> dict:
+        allowed = [f.name for f in schema.SECTIONS["losses"]]
+        self.check_keys(table, allowed, where)
+        merged = dict(base or {"viscous": "none", "wall": "elastic", "params": {}})
+        if "viscous" in table:
+            merged["viscous"] = self.choice(table, "viscous", schema.VISCOUS_MODELS, where)
+        if "wall" in table:
+            merged["wall"] = self.choice(table, "wall", schema.WALL_MODELS, where)
+            merged["params"] = {}
+        params = dict(merged["params"])
+        dims = {f.name: f.dimension for f in schema.SECTIONS["losses"] if f.dimension}
+        for key, dim in dims.items():
+            if key in table:
+                params[key] = self.quantity(table[key], dim, where, key, nonnegative=True)
+        needed = {"voigt": ("relaxation_time",), "constant-phase": ("phase_angle",),
+                  "conductance": ("conductance_per_length",),
+                  "standard-linear-solid": ("relaxation_time", "retardation_time")}.get(merged["wall"], ())
+        merged["params"] = {k: v for k, v in params.items() if k in needed}
+        for key in needed:
+            if key not in params:
+                raise self.error(f"wall model '{merged['wall']}' needs {key}", where, key)
+        return merged
+
+
+def parse_document(document: dict, source: str = "<document>") -> Network:
+    """Build a Network from a parsed netlist document (the dict TOML gives)."""
+    reader = _Reader(document, source)
+    reader.check_keys(document, _TOP_LEVEL, "top level")
+    meta = reader.section("netlist")
+    blood = document.get("blood")
+    if blood is None:
+        raise reader.error("missing [blood] table (density is required)", "[blood]")
+    blood = reader.section("blood")
+    density = reader.quantity(blood["density"], "density", "[blood]", "density", positive=True)
+    viscosity = reader.quantity(blood.get("viscosity", 0.0), "viscosity", "[blood]", "viscosity", nonnegative=True)
+    network_losses = reader.losses(document.get("losses", {}), "[losses]")
+    frequencies = _frequencies(reader)
+    discretisation = _discretisation(reader, reader.section("discretisation"), "[discretisation]")
+
+    raw_vessels = document.get("vessel")
+    if not isinstance(raw_vessels, list) or not raw_vessels or not all(isinstance(v, dict) for v in raw_vessels):
+        raise reader.error("a netlist needs at least one [[vessel]] table", "[[vessel]]")
+    vessels = [_vessel(reader, spec, i, density, viscosity, network_losses) for i, spec in enumerate(raw_vessels)]
+    seen = {}
+    for vessel in vessels:
+        if vessel.name in seen:
+            raise reader.error(f"duplicate vessel name (vessels #{seen[vessel.name] + 1} and "
+                               f"#{vessels.index(vessel) + 1})", f"vessel '{vessel.name}'", "name")
+        seen[vessel.name] = vessels.index(vessel)
+    terminations = _terminations(reader, document.get("termination", []))
+    source_table = document.get("source")
+    if source_table is None:
+        raise reader.error("no [source] table; a netlist needs one source (flow or pressure) at a node", "[source]")
+    if not isinstance(source_table, dict):
+        raise reader.error("must be a single table, not an array", "[source]")
+    source = _source(reader, source_table)
+    return Network(vessels=vessels, terminations=terminations, source=source, frequencies=frequencies,
+                   discretisation=discretisation, density=density, viscosity=viscosity,
+                   title=meta.get("title", ""), description=meta.get("description", ""),
+                   references=list(meta.get("references", [])), origin=source,
+                   losses=network_losses["viscous"])
+
+
+def _frequencies(reader: _Reader) -> np.ndarray:
+    table = reader.section("analysis")
+    where = "[analysis]"
+    unit = reader.choice(table, "frequency_unit", ("Hz", "rad/s"), where, default="Hz")
+    bare = 1.0 if unit == "Hz" else 1.0 / (2.0 * math.pi)
+
+    def freq(value, field):
+        if isinstance(value, str):
+            return reader.quantity(value, "frequency", where, field, nonnegative=True)
+        if not _is_number(value):
+            raise reader.error(f"expected a frequency (a number or a string like '2 Hz'), got {value!r}", where,
+                               field)
+        if value < 0 or not math.isfinite(value):
+            raise reader.error(f"frequencies must be finite and non-negative, got {value!r}", where, field)
+        return float(value) * bare
+
+    if ("frequencies" in table) == ("frequency_range" in table):
+        raise reader.error("give exactly one of 'frequencies' (a list) or 'frequency_range' (start, stop, count)",
+                           where)
+    if "frequencies" in table:
+        values = table["frequencies"]
+        if not isinstance(values, list):
+            raise reader.error("expected a list of frequencies", where, "frequencies")
+        if not values:
+            raise reader.error("the frequency list is empty", where, "frequencies")
+        return np.array([freq(v, "frequencies") for v in values])
+    spec = table["frequency_range"]
+    if not isinstance(spec, dict):
+        raise reader.error("expected an inline table { start, stop, count } or { start, stop, step }", where,
+                           "frequency_range")
+    reader.check_keys(spec, ("start", "stop", "count", "step"), where, ("start", "stop"))
+    start, stop = freq(spec["start"], "frequency_range.start"), freq(spec["stop"], "frequency_range.stop")
+    if stop < start:
+        raise reader.error(f"stop ({stop:g} Hz) is below start ({start:g} Hz)", where, "frequency_range")
+    if ("count" in spec) == ("step" in spec):
+        raise reader.error("give exactly one of count or step", where, "frequency_range")
+    if "count" in spec:
+        count = spec["count"]
+        if not isinstance(count, int) or isinstance(count, bool) or count < 1:
+            raise reader.error(f"count must be a positive integer, got {count!r}", where, "frequency_range.count")
+        return np.linspace(start, stop, count)
+    step = freq(spec["step"], "frequency_range.step")
+    if step <= 0:
+        raise reader.error("step must be positive", where, "frequency_range.step")
+    count = int(math.floor((stop - start) / step * (1 + 1e-12))) + 1  # include stop when it is a whole step away
+    return start + step * np.arange(count)
+
+
+def _discretisation(reader: _Reader, table: dict, where: str, base: Discretisation | None = None):
+    allowed = [f.name for f in schema.SECTIONS["discretisation"]]
+    reader.check_keys(table, allowed, where)
+    values = {}
+    if "shape" in table:
+        values["shape"] = reader.choice(table, "shape", schema.CELL_SHAPES, where)
+    rules = [k for k in ("cells_per_wavelength", "cells", "cell_length") if k in table]
+    if len(rules) > 1:
+        raise reader.error(f"give one cell rule, not {' and '.join(rules)}", where, rules[1])
+    if "cells" in table:
+        cells = table["cells"]
+        if not isinstance(cells, int) or isinstance(cells, bool) or cells < 1:
+            raise reader.error(f"cells must be a positive integer, got {cells!r}", where, "cells")
+        values["cells"] = cells
+    if "cell_length" in table:
+        values["cell_length"] = reader.quantity(table["cell_length"], "length", where, "cell_length", positive=True)
+    if "cells_per_wavelength" in table:
+        cpw = table["cells_per_wavelength"]
+        if not _is_number(cpw) or not cpw > 0:
+            raise reader.error(f"must be a positive number, got {cpw!r}", where, "cells_per_wavelength")
+        values["cells_per_wavelength"] = float(cpw)
+    if "min_cells" in table:
+        m = table["min_cells"]
+        if not isinstance(m, int) or isinstance(m, bool) or m < 1:
+            raise reader.error(f"must be a positive integer, got {m!r}", where, "min_cells")
+        values["min_cells"] = m
+    if base is not None:  # a per-vessel override: returned as a dict of what it changes
+        return values
+    if rules and rules[0] != "cells_per_wavelength":
+        values.setdefault("cells_per_wavelength", None)
+    return Discretisation(**values)
+
+
+def _vessel(reader: _Reader, spec: dict, index: int, density, viscosity, network_losses) -> Vessel:
+    name = spec.get("name")
+    where = f"vessel '{name}'" if isinstance(name, str) and name else f"vessel #{index + 1}"
+    reader.check_fields(spec, "vessel", where)
+    name = reader.string(spec, "name", where)
+    proximal = reader.string(spec, "proximal", where)
+    distal = reader.string(spec, "distal", where)
+    length = reader.quantity(spec["length"], "length", where, "length", positive=True)
+    if ("area" in spec) == ("radius" in spec):
+        raise reader.error("give exactly one of 'area' or 'radius'", where, "area")
+    if "area" in spec:
+        area = reader.profile(spec["area"], "area", length, where, "area")
+    else:
+        area = pr.Power(reader.profile(spec["radius"], "length", length, where, "radius"), 2.0, math.pi)
+    given = [k for k in ("stiffness", "wave_speed", "young_modulus") if k in spec]
+    wall_keys = [k for k in ("thickness", "wall_law") if k in spec]
+    if len(given) != 1:
+        raise reader.error("give exactly one way to set stiffness: 'stiffness' (E = dp/dA), 'wave_speed', or "
+                           "'young_modulus' with 'thickness' and 'wall_law'" +
+                           (f" (got {', '.join(given)})" if given else ""), where, given[1] if given else "stiffness")
+    if given[0] != "young_modulus" and wall_keys:
+        raise reader.error(f"'{wall_keys[0]}' only goes with 'young_modulus'", where, wall_keys[0])
+    if given[0] == "stiffness":
+        stiffness = reader.profile(spec["stiffness"], "stiffness", length, where, "stiffness")
+        given_as = "stiffness"
+    elif given[0] == "wave_speed":
+        speed = reader.profile(spec["wave_speed"], "wave_speed", length, where, "wave_speed")
+        stiffness = pr.Product(((speed, 2.0), (area, -1.0)), density, length)  # E = rho c^2 / A0
+        given_as = "wave_speed"
+    else:
+        for key in ("thickness", "wall_law"):
+            if key not in spec:
+                raise reader.error("'young_modulus' needs 'thickness' and 'wall_law'", where, key)
+        law = reader.choice(spec, "wall_law", schema.WALL_LAWS, where)
+        modulus = reader.profile(spec["young_modulus"], "young_modulus", length, where, "young_modulus")
+        thickness = reader.profile(spec["thickness"], "length", length, where, "thickness")
+        # E = rho c^2 / A0 with c^2 = k E_w h / (rho r), r = sqrt(A0/pi): E = k sqrt(pi) E_w h A0^(-3/2)
+        k = 0.5 if law == "moens-korteweg" else 2.0 / 3.0
+        stiffness = pr.Product(((modulus, 1.0), (thickness, 1.0), (area, -1.5)), k * math.sqrt(math.pi), length)
+        given_as = f"wall:{law}"
+    loss = reader.losses(spec.get("losses", {}), where + " losses", network_losses) if "losses" in spec \
+        else network_losses
+    if loss["viscous"] != "none" and viscosity <= 0:
+        raise reader.error(f"viscous model '{loss['viscous']}' needs a positive [blood] viscosity", where,
+                           "losses.viscous")
+    override = {}
+    if "discretisation" in spec:
+        if not isinstance(spec["discretisation"], dict):
+            raise reader.error("expected an inline table", where, "discretisation")
+        override = _discretisation(reader, spec["discretisation"], where + " discretisation",
+                                   base=Discretisation())
+    return Vessel(name=name, proximal=proximal, distal=distal, length=length, area=area, stiffness=stiffness,
+                  density=density, viscosity=viscosity, viscous=loss["viscous"], wall=loss["wall"],
+                  wall_parameters=dict(loss["params"]), discretisation=override, stiffness_given_as=given_as)
+
+
+_TERMINATION_KEYS = {"matched": (), "open": (), "closed": (), "resistance": ("resistance",),
+                     "windkessel": ("r1", "r2", "compliance"), "impedance": ("table",)}
+
+
+def _terminations(reader: _Reader, raw) -> dict:
+    if not isinstance(raw, list) or not all(isinstance(t, dict) for t in raw):
+        raise reader.error("expected an array of tables [[termination]]", "[[termination]]")
+    result = {}
+    for i, spec in enumerate(raw):
+        node = spec.get("node")
+        where = f"termination at node '{node}'" if isinstance(node, str) else f"termination #{i + 1}"
+        reader.check_fields(spec, "termination", where)
+        node = reader.string(spec, "node", where)
+        kind = reader.choice(spec, "kind", schema.TERMINATION_KINDS, where)
+        needed = _TERMINATION_KEYS[kind]
+        for key in spec:
+            if key not in ("node", "kind") + needed:
+                raise reader.error(f"'{key}' does not belong to kind = '{kind}'"
+                                   + (f" (it takes {', '.join(needed)})" if needed else " (it takes no parameters)"),
+                                   where, key)
+        for key in needed:
+            if key not in spec:
+                raise reader.error(f"kind = '{kind}' needs '{key}'", where, key)
+        if node in result:
+            raise reader.error("the node is terminated twice", where, "node")
+        if kind == "matched":
+            termination = Matched()
+        elif kind == "open":
+            termination = Open()
+        elif kind == "closed":
+            termination = Closed()
+        elif kind == "resistance":
+            termination = Resistance(reader.quantity(spec["resistance"], "resistance", where, "resistance",
+                                                     positive=True))
+        elif kind == "windkessel":
+            r1 = reader.quantity(spec["r1"], "resistance", where, "r1", nonnegative=True)
+            r2 = reader.quantity(spec["r2"], "resistance", where, "r2", nonnegative=True)
+            c = reader.quantity(spec["compliance"], "compliance", where, "compliance", nonnegative=True)
+            if r1 + r2 <= 0:
+                raise reader.error("r1 + r2 must be positive (use kind = 'open' for P = 0)", where, "r1")
+            termination = Windkessel(r1, r2, c)
+        else:
+            termination = _impedance_table(reader, spec["table"], where)
+        result[node] = termination
+    return result
+
+
+def _frequency_value(reader, value, where, field):
+    analysis = reader.document.get("analysis", {})
+    bare = 1.0 if analysis.get("frequency_unit", "Hz") == "Hz" else 1.0 / (2.0 * math.pi)
+    if isinstance(value, str):
+        return reader.quantity(value, "frequency", where, field, nonnegative=True)
+    if not _is_number(value) or value < 0:
+        raise reader.error(f"expected a non-negative frequency, got {value!r}", where, field)
+    return float(value) * bare
+
+
+def _impedance_table(reader, rows, where):
+    if not isinstance(rows, list) or len(rows) < 2:
+        raise reader.error("expected at least two rows [f, Re Z, Im Z]", where, "table")
+    f, z = [], []
+    for row in rows:
+        if not isinstance(row, list) or len(row) != 3:
+            raise reader.error(f"each row must be [f, Re Z, Im Z], got {row!r}", where, "table")
+        f.append(_frequency_value(reader, row[0], where, "table"))
+        z.append(reader.quantity(row[1], "resistance", where, "table")
+                 + 1j * reader.quantity(row[2], "resistance", where, "table"))
+    if np.any(np.diff(f) <= 0):
+        raise reader.error("table frequencies must increase strictly", where, "table")
+    if any(value == 0 for value in z):
+        raise reader.error("an impedance of zero is a short to ground; use kind = 'open'", where, "table")
+    return ImpedanceTable(tuple(f), tuple(z))
+
+
+def _source(reader, spec) -> Source:
+    where = "[source]"
+    reader.check_fields(spec, "source", where)
+    node = reader.string(spec, "node", where)
+    kind = reader.choice(spec, "kind", ("flow", "pressure"), where)
+    dimension = "flow" if kind == "flow" else "pressure"
+    impedance = None
+    if "impedance" in spec:
+        if kind != "pressure":
+            raise reader.error("a source impedance goes with kind = 'pressure' (a flow source is ideal)", where,
+                               "impedance")
+        impedance = "matched" if spec["impedance"] == "matched" else reader.quantity(
+            spec["impedance"], "resistance", where, "impedance", positive=True)
+    if "table" in spec:
+        if "amplitude" in spec or "phase" in spec:
+            raise reader.error("give either amplitude/phase or table, not both", where, "table")
+        rows = spec["table"]
+        if not isinstance(rows, list) or not rows:
+            raise reader.error("expected rows [f, amplitude, phase]", where, "table")
+        table = []
+        for row in rows:
+            if not isinstance(row, list) or len(row) != 3:
+                raise reader.error(f"each row must be [f, amplitude, phase], got {row!r}", where, "table")
+            f = _frequency_value(reader, row[0], where, "table")
+            amplitude = reader.quantity(row[1], dimension, where, "table")
+            phase = reader.quantity(row[2], "angle", where, "table")
+            table.append((f, amplitude * complex(math.cos(phase), math.sin(phase))))
+        if np.any(np.diff([r[0] for r in table]) <= 0):
+            raise reader.error("table frequencies must increase strictly", where, "table")
+        return Source(node=node, kind=kind, amplitude_table=tuple(table), impedance=impedance)
+    amplitude = reader.quantity(spec.get("amplitude", 1.0), dimension, where, "amplitude")
+    phase = reader.quantity(spec.get("phase", 0.0), "angle", where, "phase")
+    return Source(node=node, kind=kind, amplitude=amplitude * complex(math.cos(phase), math.sin(phase)),
+                  impedance=impedance)
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _example_unit(dimension: str) -> str:
+    return f"1 {units.unit_label(dimension, 'CGS')}"

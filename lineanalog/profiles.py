@@ -1,0 +1,244 @@
+"""Longitudinal profiles: a property of a vessel as a function of the distance s from its proximal end.
+
+A profile maps ``s`` in metres (``0 <= s <= length``) to a value in SI.  Five kinds cover the literature:
+
+==============  ==================================================================================
+kind            value at s
+==============  ==================================================================================
+constant        v
+linear          v_p + (v_d - v_p) s / l
+exponential     v_p (v_d / v_p)^(s / l)   (geometric interpolation; Evans' tube, ref. 2 of the paper)
+polynomial      v_ref * sum_k a_k u^k, with u = (s - s_origin) / scale (see below)
+table           interpolated from (position, value) points, linearly or with a monotone cubic (PCHIP)
+==============  ==================================================================================
+
+A polynomial (and a table) can be written in the paper's coordinate ``x = s - l``, which runs from ``-l`` at the
+proximal end to 0 at the distal end (the reference end, subscript r).  The dog aorta of the paper's Fig. 6,
+``A0/Ar = 1 - 2.52 (x/36) + 0.648 (x/36)^2 - 1.87 (x/36)^3``, is then ``Polynomial(ref=Ar, coefficients=(1, -2.52,
+0.648, -1.87), coordinate="x", scale=0.36, length=0.36)``: the numbers go in verbatim.
+
+Profiles are immutable and vectorised.  Cell integrals (``integrate_inverse``) are what the discretisation needs:
+cell inertance ``∫ rho / A0 ds`` and cell compliance ``∫ ds / E``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = [
+    "Profile", "Constant", "Linear", "Exponential", "Polynomial", "Table", "Product", "Power", "COORDINATES",
+    "INTERPOLATIONS", "gauss_legendre_integral",
+]
+
+COORDINATES = ("s", "x")
+"""``s``: distance from the proximal end; ``x = s - length``: the paper's coordinate, 0 at the distal end."""
+
+INTERPOLATIONS = ("linear", "pchip")
+
+# Gauss-Legendre nodes on [-1, 1].  Ten points integrate a degree-19 polynomial exactly; the reciprocal of a smooth
+# profile over one cell is integrated to rounding for any cell a wave can resolve.
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(10)
+
+
+def gauss_legendre_integral(function, lower, upper):
+    """Integrate ``function`` over each interval ``[lower[i], upper[i]]`` with 10-point Gauss-Legendre.
+
+    Parameters
+    ----------
+    function : callable
+        Vectorised function of position.
+    lower, upper : array_like
+        Interval ends, same shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        One integral per interval.
+    """
+    lower = np.asarray(lower, dtype=float)
+    upper = np.asarray(upper, dtype=float)
+    half = 0.5 * (upper - lower)
+    mid = 0.5 * (upper + lower)
+    points = mid[..., None] + half[..., None] * _GL_NODES
+    return half * np.sum(function(points) * _GL_WEIGHTS, axis=-1)
+
+
+class Profile:
+    """Base class: a vectorised SI-valued function of the distance ``s`` from the proximal end."""
+
+    length: float
+
+    def __call__(self, s):
+        return self.evaluate(np.asarray(s, dtype=float))
+
+    def evaluate(self, s: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def breakpoints(self) -> np.ndarray:
+        """Positions in (0, length) where the profile or a derivative may be discontinuous (tables only)."""
+        return np.empty(0)
+
+    def integrate_inverse(self, s_from, s_to) -> np.ndarray:
+        """``∫ ds / v(s)`` from ``s_from`` to ``s_to`` (elementwise), exact to rounding for smooth profiles.
+
+        Intervals are split at :meth:`breakpoints` so that quadrature never straddles a kink of a table.
+        """
+        return self.integrate(lambda s: 1.0 / self.evaluate(s), s_from, s_to)
+
+    def integrate(self, function, s_from, s_to) -> np.ndarray:
+        """``∫ function(s) ds`` over each interval, split at the profile's breakpoints."""
+        s_from = np.atleast_1d(np.asarray(s_from, dtype=float))
+        s_to = np.atleast_1d(np.asarray(s_to, dtype=float))
+        kinks = self.breakpoints()
+        if kinks.size == 0:
+            return gauss_legendre_integral(function, s_from, s_to)
+        total = np.zeros(np.broadcast(s_from, s_to).shape)
+        for i, (a, b) in enumerate(np.broadcast(s_from, s_to)):
+            inner = kinks[(kinks > a) & (kinks < b)]
+            edges = np.concatenate(([a], inner, [b]))
+            total.flat[i] = gauss_legendre_integral(function, edges[:-1], edges[1:]).sum()
+        return total
+
+    def is_constant(self) -> bool:
+        return False
+
+
+@dataclass(frozen=True)
+class Constant(Profile):
+    """A value that does not change along the vessel."""
+
+    value: float
+    length: float
+
+    def evaluate(self, s):
+        return np.full(np.shape(s), float(self.value))
+
+    def integrate_inverse(self, s_from, s_to):
+        return np.atleast_1d(np.asarray(s_to, dtype=float) - np.asarray(s_from, dtype=float)) / self.value
+
+    def is_constant(self) -> bool:
+        return True
+
+
+@dataclass(frozen=True)
+class Linear(Profile):
+    """Linear from ``proximal`` at s = 0 to ``distal`` at s = length."""
+
+    proximal: float
+    distal: float
+    length: float
+
+    def evaluate(self, s):
+        return self.proximal + (self.distal - self.proximal) * (s / self.length)
+
+
+@dataclass(frozen=True)
+class Exponential(Profile):
+    """Geometric interpolation ``proximal * (distal / proximal) ** (s / length)``; both ends positive."""
+
+    proximal: float
+    distal: float
+    length: float
+
+    @property
+    def rate(self) -> float:
+        """Logarithmic rate ``d ln v / ds`` in 1/m."""
+        return np.log(self.distal / self.proximal) / self.length
+
+    def evaluate(self, s):
+        return self.proximal * np.exp(self.rate * s)
+
+
+@dataclass(frozen=True)
+class Polynomial(Profile):
+    """``ref * sum_k coefficients[k] * u**k`` with ``u = (s - origin) / scale``.
+
+    Parameters
+    ----------
+    ref : float
+        The reference value (SI) the dimensionless polynomial multiplies.
+    coefficients : tuple of float
+        ``a_0, a_1, ...`` in increasing powers.
+    coordinate : {"s", "x"}
+        ``"s"``: u measured from the proximal end; ``"x"``: u = (s - length) / scale, the paper's x (negative
+        inside the vessel, 0 at the distal end).
+    scale : float
+        Length (m) that normalises the coordinate; the paper's Fig. 6 uses 36 cm.
+    length : float
+        Vessel length (m).
+    """
+
+    ref: float
+    coefficients: tuple
+    coordinate: str
+    scale: float
+    length: float
+
+    def normalised(self, s):
+        origin = 0.0 if self.coordinate == "s" else self.length
+        return (s - origin) / self.scale
+
+    def evaluate(self, s):
+        return self.ref * np.polynomial.polynomial.polyval(self.normalised(s), self.coefficients)
+
+
+@dataclass(frozen=True)
+class Table(Profile):
+    """Interpolated from points.  ``positions`` are s (from the proximal end) after conversion.
+
+    ``linear`` is piecewise linear (breakpoints at the inner points); ``pchip`` is scipy's monotone piecewise cubic
+    Hermite interpolant, which never overshoots the data.  The table must cover [0, length].
+    """
+
+    positions: tuple
+    values: tuple
+    interpolation: str
+    length: float
+    _interpolant: object = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        if self.interpolation == "pchip":
+            from scipy.interpolate import PchipInterpolator
+
+            object.__setattr__(self, "_interpolant", PchipInterpolator(self.positions, self.values))
+
+    def evaluate(self, s):
+        if self.interpolation == "pchip":
+            return self._interpolant(s)
+        return np.interp(s, self.positions, self.values)
+
+    def breakpoints(self):
+        inner = np.asarray(self.positions[1:-1], dtype=float)
+        return inner
+
+
+@dataclass(frozen=True)
+class Product(Profile):
+    """Pointwise product of profiles raised to powers: ``factor * prod_i p_i(s) ** e_i``.
+
+    Used to derive one property from others, e.g. E = rho c^2 / A0 from a wave-speed profile.
+    """
+
+    factors: tuple  # of (Profile, exponent)
+    factor: float
+    length: float
+
+    def evaluate(self, s):
+        result = np.full(np.shape(s), float(self.factor))
+        for profile, exponent in self.factors:
+            result = result * profile.evaluate(s) ** exponent
+        return result
+
+    def breakpoints(self):
+        parts = [p.breakpoints() for p, _ in self.factors]
+        return np.unique(np.concatenate(parts)) if parts else np.empty(0)
+
+    def is_constant(self) -> bool:
+        return all(p.is_constant() for p, _ in self.factors)
+
+
+def Power(profile: Profile, exponent: float, factor: float = 1.0) -> Product:
+    """``factor * profile(s) ** exponent`` as a :class:`Product`."""
+    return Product(factors=((profile, exponent),), factor=factor, length=profile.length)
