@@ -82,6 +82,8 @@ class Network:
         Metadata from the netlist.
     origin : str
         File name the network came from (for messages).
+    unit_system : str
+        The netlist's unit system (``"SI"`` or ``"CGS"``): the default units of reports and files.
     """
 
     vessels: list
@@ -96,6 +98,7 @@ class Network:
     references: list = field(default_factory=list)
     origin: str = "<network>"
     losses: str = "none"
+    unit_system: str = "SI"
     check_on_init: bool = True
 
     def __post_init__(self):
@@ -168,9 +171,18 @@ class Network:
 
     def path_to(self, node) -> list:
         """Vessel names on the path from the source node to ``node`` (the shortest, counted in vessels)."""
+        return [vessel.name for vessel, _ in self.path_segments(node)]
+
+    def path_segments(self, node) -> list:
+        """The path from the source node to ``node`` as (vessel, along) pairs; ``along`` is False where the path
+        runs against the vessel's proximal → distal orientation."""
         undirected = nx.MultiGraph(self.graph)
         nodes = nx.shortest_path(nx.Graph(undirected), self.source.node, node)
-        return [sorted(undirected.get_edge_data(a, b))[0] for a, b in zip(nodes, nodes[1:])]
+        segments = []
+        for a, b in zip(nodes, nodes[1:]):
+            vessel = self.vessel(sorted(undirected.get_edge_data(a, b))[0])
+            segments.append((vessel, vessel.proximal == a))
+        return segments
 
     def total_compliance(self) -> float:
         """Sum of the vessels' ∫ ds/E plus terminal Windkessel compliances, m³/Pa."""

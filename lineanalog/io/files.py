@@ -22,6 +22,9 @@ def atomic_path(path):
     handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
     os.close(handle)
     temporary = Path(temporary)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(temporary, 0o666 & ~umask)  # mkstemp creates 0600; results are ordinary files
     try:
         yield temporary
         os.replace(temporary, path)

@@ -300,12 +300,12 @@ def parse_document(document: dict, source: str = "<document>") -> Network:
         raise reader.error("no [source] table; a netlist needs one source (flow or pressure) at a node", "[source]")
     if not isinstance(source_table, dict):
         raise reader.error("must be a single table, not an array", "[source]")
-    source = _source(reader, source_table)
-    return Network(vessels=vessels, terminations=terminations, source=source, frequencies=frequencies,
+    driver = _source(reader, source_table)
+    return Network(vessels=vessels, terminations=terminations, source=driver, frequencies=frequencies,
                    discretisation=discretisation, density=density, viscosity=viscosity,
                    title=meta.get("title", ""), description=meta.get("description", ""),
                    references=list(meta.get("references", [])), origin=source,
-                   losses=network_losses["viscous"])
+                   losses=network_losses["viscous"], unit_system=reader.system)
 
 
 def _frequencies(reader: _Reader) -> np.ndarray:

@@ -1,0 +1,26 @@
+"""One module per ``lineanalog`` subcommand; each defines ``register(subparsers)``."""
+
+from __future__ import annotations
+
+__all__ = ["add_netlist_argument", "load_network"]
+
+
+def add_netlist_argument(parser) -> None:
+    parser.add_argument("netlist", help="a netlist file (TOML), or the name of a bundled netlist")
+
+
+def load_network(spec: str):
+    """A network from a file path, or from a bundled netlist name when no such file exists."""
+    from pathlib import Path
+
+    from .. import examples
+    from ..errors import NetlistError
+    from ..io.netlist import read_netlist
+
+    path = Path(spec)
+    if path.exists() or spec.endswith(".toml") or "/" in spec:
+        return read_netlist(path)
+    try:
+        return read_netlist(examples.path(spec))
+    except KeyError as error:
+        raise NetlistError(f"no such file, and {error.args[0]}", source=spec) from None

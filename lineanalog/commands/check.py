@@ -1,0 +1,56 @@
+"""``lineanalog check NETLIST``: validate a netlist and describe the network."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import add_netlist_argument, load_network
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("check", help="validate a netlist and print what it describes",
+                                   description="Validate a netlist; print its vessels, nodes, junctions, terminals, "
+                                               "cells, total compliance and steady resistance.  Exit 1 on errors.")
+    add_netlist_argument(parser)
+    parser.set_defaults(handler=run)
+
+
+def run(args) -> int:
+    from .. import units
+    from ..circuit import build_circuit
+    from ..errors import SolveError
+    from ..solver import solve
+
+    network = load_network(args.netlist)
+    f_max = float(np.max(network.frequencies))
+    circuit = build_circuit(network, f_max)
+    summary = network.summary()
+    print(f"{network.origin}: {network.title or '(untitled)'}")
+    print(f"  vessels      {summary['vessels']}   ({summary['total_length_m'] * 100:.4g} cm in all)")
+    print(f"  nodes        {summary['nodes']}   junctions: {_names(summary['junctions'])}")
+    print(f"  terminals    {len(summary['terminals'])}: "
+          + ", ".join(f"{n} ({network.terminations[n].kind})" for n in summary["terminals"]))
+    print(f"  source       {network.source.kind} at '{network.source.node}'")
+    print(f"  loops        {summary['loops']}")
+    shapes = sorted({layout.shape for layout in circuit.layouts})
+    print(f"  cells        {circuit.n_cells} ({', '.join(shapes)}), {circuit.n_nodes} circuit nodes, "
+          f"resolving {f_max:g} Hz")
+    print(f"  frequencies  {network.frequencies.size}, {network.frequencies.min():g}–{f_max:g} Hz")
+    compliance = summary["total_compliance_m3_per_Pa"]
+    print(f"  compliance   {units.format_quantity(compliance, 'compliance', 'ml/mmHg', 4)} "
+          f"({units.format_quantity(compliance, 'compliance', 'cm^5/dyn', 4)})")
+    vessel_resistance = sum(v.steady_resistance() for v in network.vessels)
+    print(f"  resistance   vessels (Poiseuille, summed) "
+          f"{units.format_quantity(vessel_resistance, 'resistance', 'dyn*s/cm^5', 4)}", end="")
+    try:
+        steady = solve(network, f=[0.0], circuit=circuit).input_impedance()[0]
+        print(f"; steady input resistance {units.format_quantity(float(steady.real), 'resistance', 'dyn*s/cm^5', 4)}"
+              f" ({units.format_quantity(float(steady.real), 'resistance', 'mmHg*s/ml', 4)})")
+    except SolveError as error:
+        print(f"; steady input resistance: none ({error})")
+    print("ok")
+    return 0
+
+
+def _names(items) -> str:
+    return ", ".join(items) if items else "none"

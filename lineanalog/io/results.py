@@ -1,0 +1,98 @@
+"""Result files of ``lineanalog run``: tidy CSV with units in the column names, and NPZ of complex arrays.
+
+CSV files use a unit system (CGS or SI) chosen at the boundary; the NPZ is always SI.  Pressure is given at the
+circuit nodes of each vessel (where the solve computes it); flow there is interpolated linearly between the flow
+samples (cell boundaries), to the same second order as the cells.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__, units
+from .files import atomic_path, atomic_write_text
+
+__all__ = ["write_csv_tables", "write_npz", "metadata"]
+
+
+def metadata(solution) -> dict:
+    """What was solved and how: recorded in every result file."""
+    network = solution.network
+    return {
+        "lineanalog_version": __version__,
+        "netlist": network.origin,
+        "title": network.title,
+        "solver": solution.solver,
+        "cell_shapes": sorted({layout.shape for layout in solution.circuit.layouts}),
+        "cells": int(solution.circuit.n_cells),
+        "losses": {v.name: {"viscous": v.viscous, "wall": v.wall, **v.wall_parameters} for v in network.vessels},
+        "source": {"node": network.source.node, "kind": network.source.kind},
+        "units": "SI",
+    }
+
+
+def _label(dimension, system):
+    return units.unit_label(dimension, system).replace("/", "_per_").replace("^", "").replace("*", "_")
+
+
+def _table_text(header, rows) -> str:
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    writer.writerows(rows)
+    return buffer.getvalue()
+
+
+def write_csv_tables(solution, directory, system: str = "CGS") -> list[Path]:
+    """Write ``input_impedance.csv`` and ``along_vessels.csv`` into ``directory``; returns the paths."""
+    directory = Path(directory)
+    f = solution.f
+    to = {d: units.from_si(1.0, d, units.unit_label(d, system)) for d in ("pressure", "flow", "length",
+                                                                          "resistance")}
+    z = solution.input_impedance()
+    rl = _label("resistance", system)
+    header = ["f_Hz", f"Zin_real_{rl}", f"Zin_imag_{rl}", f"Zin_modulus_{rl}", "Zin_phase_deg"]
+    rows = [[f"{fi:.10g}", f"{zi.real * to['resistance']:.10g}", f"{zi.imag * to['resistance']:.10g}",
+             f"{abs(zi) * to['resistance']:.10g}", f"{np.degrees(np.angle(zi)):.10g}"] for fi, zi in zip(f, z)]
+    paths = [directory / "input_impedance.csv"]
+    atomic_write_text(paths[0], _table_text(header, rows))
+
+    pl, ql, ll = _label("pressure", system), _label("flow", system), _label("length", system)
+    header = ["f_Hz", "vessel", f"s_{ll}", "node", f"P_real_{pl}", f"P_imag_{pl}", f"P_modulus_{pl}", "P_phase_deg",
+              f"Q_real_{ql}", f"Q_imag_{ql}"]
+    rows = []
+    circuit = solution.circuit
+    for vessel in solution.network.vessels:
+        s, p = solution.pressure_profile(vessel.name)
+        q = solution.flow(vessel.name, s)
+        nodes = [circuit.node_names[i] if circuit.node_vessel[i] < 0 else "" for i in
+                 circuit.layout(vessel.name).pressure_nodes]
+        for i, fi in enumerate(f):
+            for k, sk in enumerate(s):
+                pk, qk = p[i, k] * to["pressure"], q[i, k] * to["flow"]
+                rows.append([f"{fi:.10g}", vessel.name, f"{sk * to['length']:.10g}", nodes[k], f"{pk.real:.10g}",
+                             f"{pk.imag:.10g}", f"{abs(pk):.10g}", f"{np.degrees(np.angle(pk)):.10g}",
+                             f"{qk.real:.10g}", f"{qk.imag:.10g}"])
+    paths.append(directory / "along_vessels.csv")
+    atomic_write_text(paths[1], _table_text(header, rows))
+    return paths
+
+
+def write_npz(solution, path) -> Path:
+    """Complex arrays (SI) with labels and metadata, frequency-first."""
+    circuit = solution.circuit
+    with atomic_path(path) as temporary:
+        with open(temporary, "wb") as handle:
+            np.savez_compressed(
+                handle, f_Hz=solution.f, pressure_Pa=solution.pressure_nodes, branch_flow_m3_per_s=solution.branch_flow,
+                flow_samples_m3_per_s=solution.flow_samples, input_impedance_Pa_s_per_m3=solution.input_impedance(),
+                node_names=np.array(circuit.node_names), node_vessel=circuit.node_vessel,
+                node_position_m=circuit.node_position, branch_from=circuit.branch_from, branch_to=circuit.branch_to,
+                vessel_names=np.array(solution.network.vessel_names),
+                metadata=np.array(json.dumps(metadata(solution))))
+    return Path(path)
