@@ -206,7 +206,7 @@ def solve_tree(circuit: Circuit, excitation: Excitation, order: _TreeOrder | Non
     n = circuit.n_nodes
     z = np.ascontiguousarray(excitation.series.T, dtype=dtype)  # node-major inside: rows are contiguous
     a = np.ones((n, nf), dtype=dtype)
-    b = np.ascontiguousarray(excitation.shunt.T, dtype=dtype)
+    b = np.array(excitation.shunt.T, dtype=dtype, order="C", copy=True)  # a copy: the excitation stays intact
     root = order.order[0]
     for node, value in excitation.fixed.items():
         if node != root:  # an open end (a leaf): P = 0 is the ratio a = 0

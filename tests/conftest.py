@@ -1,0 +1,50 @@
+"""Shared test helpers: small netlists written inline, and the physics invariants checked after every solve."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import lineanalog
+
+HEAD = """
+[netlist]
+units = "CGS"
+[blood]
+density = 1.05
+viscosity = 0.04
+"""
+
+
+def netlist(body: str, frequencies="[1, 5, 10]", extra="") -> lineanalog.Network:
+    """A network from a netlist body (vessels, terminations, source) in CGS units."""
+    return lineanalog.parse_netlist(HEAD + extra + f"\n[analysis]\nfrequencies = {frequencies}\n" + body,
+                                    source="<test>")
+
+
+def check_invariants(solution, rtol=1e-12) -> None:
+    """Physics that every solve must satisfy, whatever the network.
+
+    - Kirchhoff's current law at every circuit node and the branch law on every branch: rounding level, so 1e-12
+      relative to the largest flow / pressure (a few hundred operations per unknown at most).
+    - Flow conservation at every network node from the vessel end flows (junctions, terminals, source).
+    - Passivity: Re Z_in >= 0 at the source (a passive network absorbs power); a negative value beyond rounding of
+      |Z_in| would mean energy created.
+    """
+    kcl, law = solution.residual()
+    assert kcl < rtol and law < rtol, f"circuit residuals {kcl:.2e}, {law:.2e}"
+    imbalance = solution.flow_imbalance()
+    assert np.max(imbalance) < rtol, f"flow imbalance {np.max(imbalance):.2e} at a network node"
+    z = solution.input_impedance()
+    finite = np.isfinite(z)
+    assert np.all(z[finite].real >= -1e-12 * np.abs(z[finite])), f"Re Z_in < 0: {z[finite].real.min()}"
+
+
+@pytest.fixture
+def invariants():
+    return check_invariants
+
+
+def observed_order(h, errors) -> float:
+    """Least-squares slope of log(error) against log(h)."""
+    return float(np.polyfit(np.log(h), np.log(errors), 1)[0])

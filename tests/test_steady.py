@@ -1,0 +1,208 @@
+"""The zero-frequency solve: inductors are shorts, capacitors open; it must equal the steady resistive solution."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import lineanalog
+from conftest import check_invariants, netlist
+from lineanalog.errors import SolveError
+
+MU = 0.004  # Pa s (0.04 P in the CGS head of conftest)
+
+
+def poiseuille(length_cm, area_cm2):
+    """8 pi mu l / A^2 in SI, by hand."""
+    return 8 * np.pi * MU * length_cm * 1e-2 / (area_cm2 * 1e-4) ** 2
+
+
+SMALL_TREE = """
+[losses]
+viscous = "poiseuille"
+[[vessel]]
+name = "parent"
+proximal = "root"
+distal = "j"
+length = 10
+area = 1
+wave_speed = 500
+[[vessel]]
+name = "left"
+proximal = "j"
+distal = "l"
+length = 6
+area = 0.4
+wave_speed = 600
+[[vessel]]
+name = "right"
+proximal = "j"
+distal = "r"
+length = 8
+area = 0.3
+wave_speed = 650
+[[termination]]
+node = "l"
+kind = "resistance"
+resistance = 8000
+[[termination]]
+node = "r"
+kind = "windkessel"
+r1 = 2000
+r2 = 9000
+compliance = 1e-5
+[source]
+node = "root"
+kind = "flow"
+amplitude = "3 ml/s"
+"""
+
+
+@pytest.mark.parametrize("solver", ["tree", "sparse"])
+@pytest.mark.parametrize("shape", ["T", "pi", "gamma", "exact"])
+def test_steady_tree_by_hand(solver, shape):
+    network = netlist(SMALL_TREE + f'\n[discretisation]\nshape = "{shape}"\ncells = 5\n', frequencies="[0]")
+    solution = lineanalog.solve(network, solver=solver)
+    check_invariants(solution)
+    q = 3e-6
+    left = poiseuille(6, 0.4) + 8000 * 1e5  # dyn s/cm^5 -> Pa s/m^3
+    right = poiseuille(8, 0.3) + (2000 + 9000) * 1e5
+    parallel = left * right / (left + right)
+    p_root = q * (poiseuille(10, 1) + parallel)
+    p_junction = q * parallel
+    # 1e-13: a handful of exact operations on numbers of one sign; rounding only
+    assert solution.node_pressure("root")[0].real == pytest.approx(p_root, rel=1e-13)
+    assert solution.node_pressure("j")[0].real == pytest.approx(p_junction, rel=1e-13)
+    assert solution.flow("left", 0.0)[0].real == pytest.approx(p_junction / left, rel=1e-13)
+    assert solution.flow("right", 0.08)[0].real == pytest.approx(p_junction / right, rel=1e-13)
+    assert np.all(solution.pressure_nodes.imag == 0)
+    # the steady pressure falls linearly along a uniform Poiseuille tube
+    s = np.linspace(0, 0.1, 7)
+    expected = p_root - q * poiseuille(10, 1) * s / 0.1
+    np.testing.assert_allclose(solution.pressure("parent", s)[0].real, expected, rtol=1e-12)
+
+
+def test_inviscid_steady_pressure_is_uniform():
+    """Without viscosity the steady pressure is the same everywhere: Q times the terminal resistances in parallel."""
+    network = netlist(SMALL_TREE.replace('viscous = "poiseuille"', 'viscous = "none"'), frequencies="[0, 2]")
+    solution = lineanalog.solve(network)
+    check_invariants(solution)
+    terminal = 1 / (1 / 8000e5 + 1 / 11000e5)
+    np.testing.assert_allclose(solution.pressure_nodes[0].real, 3e-6 * terminal, rtol=1e-13)
+
+
+def test_open_end_at_zero_frequency_is_a_short():
+    network = netlist("""
+[[vessel]]
+name = "tube"
+proximal = "in"
+distal = "out"
+length = 20
+area = 1
+wave_speed = 500
+[[termination]]
+node = "out"
+kind = "open"
+[source]
+node = "in"
+kind = "flow"
+""", frequencies="[0, 3]")
+    solution = lineanalog.solve(network)
+    assert solution.input_impedance()[0] == 0
+    assert np.all(solution.pressure_nodes[0] == 0)
+    np.testing.assert_allclose(solution.flow_samples[0], 1e-6)  # all the flow reaches the open end
+
+
+def test_closed_tree_has_no_steady_return_path():
+    network = netlist(SMALL_TREE.replace('kind = "resistance"\nresistance = 8000', 'kind = "closed"')
+                      .replace('kind = "windkessel"\nr1 = 2000\nr2 = 9000\ncompliance = 1e-5', 'kind = "closed"'),
+                      frequencies="[0, 1]")
+    with pytest.raises(SolveError, match="no return path"):
+        lineanalog.solve(network)
+    assert lineanalog.solve(network, f=[1.0]).f.size == 1  # above 0 Hz the compliances return the flow
+
+
+def test_two_open_ends_without_resistance_are_indeterminate():
+    network = netlist("""
+[[vessel]]
+name = "a"
+proximal = "in"
+distal = "j"
+length = 10
+area = 1
+wave_speed = 500
+[[vessel]]
+name = "b"
+proximal = "j"
+distal = "x"
+length = 10
+area = 1
+wave_speed = 500
+[[vessel]]
+name = "c"
+proximal = "j"
+distal = "y"
+length = 10
+area = 1
+wave_speed = 500
+[[termination]]
+node = "x"
+kind = "open"
+[[termination]]
+node = "y"
+kind = "open"
+[source]
+node = "in"
+kind = "flow"
+""", frequencies="[0]")
+    for solver in ("tree", "sparse"):
+        with pytest.raises(SolveError, match="indeterminate"):
+            lineanalog.solve(network, solver=solver)
+
+
+def test_lossless_loop_at_zero_frequency_is_refused_and_lossy_loop_solves():
+    loop = """
+[[vessel]]
+name = "a"
+proximal = "in"
+distal = "j"
+length = 10
+area = 1
+wave_speed = 500
+[[vessel]]
+name = "b1"
+proximal = "j"
+distal = "k"
+length = 10
+area = 0.5
+wave_speed = 500
+[[vessel]]
+name = "b2"
+proximal = "j"
+distal = "k"
+length = 12
+area = 0.5
+wave_speed = 500
+[[vessel]]
+name = "c"
+proximal = "k"
+distal = "out"
+length = 5
+area = 1
+wave_speed = 500
+[[termination]]
+node = "out"
+kind = "resistance"
+resistance = 5000
+[source]
+node = "in"
+kind = "flow"
+"""
+    with pytest.raises(SolveError, match="loop"):
+        lineanalog.solve(netlist(loop, frequencies="[0]"))
+    lossy = netlist('[losses]\nviscous = "poiseuille"\n' + loop, frequencies="[0]")
+    solution = lineanalog.solve(lossy)
+    check_invariants(solution)
+    r1, r2 = poiseuille(10, 0.5), poiseuille(12, 0.5)
+    # the steady flow divides inversely to the branch resistances; 1e-12 for rounding in the sparse LU
+    assert solution.flow("b1", 0.0)[0].real / solution.flow("b2", 0.0)[0].real == pytest.approx(r2 / r1, rel=1e-12)
