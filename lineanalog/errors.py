@@ -52,7 +52,7 @@ class NetlistError(LineanalogError):
         return prefix + self.message
 
     def located(self, *, source: str | None = None, where: str | None = None,
-                field: str | None = None) -> "NetlistError":
+                field: str | None = None) -> NetlistError:
         """Return a copy with missing location parts filled in (the innermost context wins)."""
         return type(self)(self.message, source=self.source or source, where=self.where or where,
                           field=self.field or field)

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, replace
 import networkx as nx
 import numpy as np
 
-from .boundary import Source, Termination
+from .boundary import Source
 from .errors import TopologyError
 from .vessel import Vessel
 
@@ -48,7 +48,7 @@ class Discretisation:
         wavelengths = vessel.wavelengths(f_max)
         return max(rule.min_cells, int(np.ceil(rule.cells_per_wavelength * wavelengths - 1e-9)))
 
-    def for_vessel(self, vessel: Vessel) -> "Discretisation":
+    def for_vessel(self, vessel: Vessel) -> Discretisation:
         """The rule with ``vessel.discretisation`` overrides applied (a given rule replaces the others)."""
         override = dict(vessel.discretisation)
         if not override:
@@ -190,7 +190,7 @@ class Network:
         total += sum(getattr(t, "compliance", 0.0) for t in self.terminations.values())
         return total
 
-    def with_frequencies(self, frequencies) -> "Network":
+    def with_frequencies(self, frequencies) -> Network:
         return replace(self, frequencies=np.asarray(frequencies, dtype=float), check_on_init=False)
 
     # --- checks -----------------------------------------------------------------------------------------------
@@ -209,7 +209,7 @@ class Network:
         if self.source.node not in self.graph:
             raise TopologyError(f"unknown node '{self.source.node}'; nodes are: {_listing(self.graph.nodes)}",
                                 source=self.origin, where=where_src, field="node")
-        for node, termination in self.terminations.items():
+        for node in self.terminations:
             if node not in self.graph:
                 raise TopologyError(f"unknown node; nodes are: {_listing(self.graph.nodes)}", source=self.origin,
                                     where=f"termination at node '{node}'", field="node")

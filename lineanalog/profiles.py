@@ -40,10 +40,16 @@ INTERPOLATIONS = ("linear", "pchip")
 # Gauss-Legendre nodes on [-1, 1].  Ten points integrate a degree-19 polynomial exactly; the reciprocal of a smooth
 # profile over one cell is integrated to rounding for any cell a wave can resolve.
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(10)
+_AGREEMENT = 4e-15  # about 20 ulps: two estimates closer than this agree to rounding
 
 
 def gauss_legendre_integral(function, lower, upper):
-    """Integrate ``function`` over each interval ``[lower[i], upper[i]]`` with 10-point Gauss-Legendre.
+    """Integrate ``function`` over each interval ``[lower[i], upper[i]]`` to rounding accuracy.
+
+    Each interval gets 10-point Gauss-Legendre on the whole and on its halves; where the two disagree by more than
+    a few ulps the halves are refined again (at most 12 times), so a single cell spanning a strongly tapered vessel is
+    integrated as accurately as a fine one.  The integrands here (1/A0, 1/E, 1/A0², 1/c) are positive, so the
+    relative test is safe.
 
     Parameters
     ----------
@@ -57,8 +63,27 @@ def gauss_legendre_integral(function, lower, upper):
     numpy.ndarray
         One integral per interval.
     """
-    lower = np.asarray(lower, dtype=float)
-    upper = np.asarray(upper, dtype=float)
+    lower = np.atleast_1d(np.asarray(lower, dtype=float))
+    upper = np.atleast_1d(np.asarray(upper, dtype=float))
+    shape = np.broadcast(lower, upper).shape
+    a, b = np.broadcast_to(lower, shape).ravel(), np.broadcast_to(upper, shape).ravel()
+    owner = np.arange(a.size)
+    total = np.zeros(a.size)
+    for depth in range(13):
+        mid = 0.5 * (a + b)
+        whole = _gauss_legendre(function, a, b)
+        halves = _gauss_legendre(function, a, mid) + _gauss_legendre(function, mid, b)
+        done = np.abs(whole - halves) <= _AGREEMENT * np.abs(halves) if depth < 12 else np.ones(a.size, bool)
+        np.add.at(total, owner[done], halves[done])
+        if np.all(done):
+            break
+        keep = ~done
+        a, b, mid, owner = a[keep], b[keep], mid[keep], owner[keep]
+        a, b, owner = np.concatenate([a, mid]), np.concatenate([mid, b]), np.concatenate([owner, owner])
+    return total.reshape(shape)
+
+
+def _gauss_legendre(function, lower, upper):
     half = 0.5 * (upper - lower)
     mid = 0.5 * (upper + lower)
     points = mid[..., None] + half[..., None] * _GL_NODES

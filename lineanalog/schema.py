@@ -287,7 +287,12 @@ proximal = "heart"
 distal = "iliac"
 length = 36
 area = { kind = "polynomial", ref = 1.0, coordinate = "x", scale = 36, coefficients = [1, -2.52, 0.648, -1.87] }
-stiffness = { kind = "polynomial", ref = 2.38e5, coordinate = "x", scale = 36, coefficients = [1, 2.5356, 2.3063, 0.7347] }
+[vessel.stiffness]                 # a profile may also be written as a sub-table of the vessel
+kind = "polynomial"
+ref = 2.38e5
+coordinate = "x"
+scale = 36
+coefficients = [1, 2.5356, 2.3063, 0.7347]
 [[termination]]
 node = "iliac"
 kind = "matched"

@@ -20,6 +20,7 @@ indeterminate or singular are detected and reported by name before any arithmeti
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,7 +77,7 @@ def assemble(circuit: Circuit, f) -> Excitation:
             continue
         (vessel, end), = network.vessels_at(node)
         vi = network.vessel_names.index(vessel.name)
-        admittance = termination.admittance(omega, lambda w: circuit.end_characteristic_admittance(vi, end, w))
+        admittance = termination.admittance(omega, functools.partial(circuit.end_characteristic_admittance, vi, end))
         if np.any(~np.isfinite(admittance)):
             raise SolveError(f"termination at node '{node}' has an infinite admittance at "
                              f"{f[~np.isfinite(admittance)][0]:g} Hz (a zero impedance); use an open end instead")
@@ -208,7 +209,7 @@ def solve_tree(circuit: Circuit, excitation: Excitation, order: _TreeOrder | Non
     a = np.ones((n, nf), dtype=dtype)
     b = np.array(excitation.shunt.T, dtype=dtype, order="C", copy=True)  # a copy: the excitation stays intact
     root = order.order[0]
-    for node, value in excitation.fixed.items():
+    for node in excitation.fixed:
         if node != root:  # an open end (a leaf): P = 0 is the ratio a = 0
             a[node], b[node] = 0, 1
     a_through = np.empty_like(a)
@@ -356,9 +357,9 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
     --------
     >>> import lineanalog
     >>> net = lineanalog.examples.load("uniform-matched")
-    >>> sol = lineanalog.solve(net, f=[0.0, 5.0])
+    >>> sol = lineanalog.solve(net, f=[0.0, 5.0], shape="exact")
     >>> z0 = net.vessels[0].characteristic_impedance(0.0)
-    >>> bool(abs(sol.input_impedance()[1] / z0 - 1) < 1e-3)
+    >>> bool(abs(sol.input_impedance()[1] / z0 - 1) < 1e-12)  # exact cells on a uniform tube
     True
     """
     from .solution import Solution

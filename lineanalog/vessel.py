@@ -9,7 +9,7 @@ name                       symbol  formula                      SI unit
 ``stiffness``              E       ∂p/∂A at A0 (paper, eq. 11)  Pa/m²
 ``wave_speed``             c       sqrt(A0 E / rho)             m/s
 ``inertance_per_length``   L'      rho / A0                     Pa·s²/m⁴
-``compliance_per_length``  C'      1 / E                        m²/Pa    
+``compliance_per_length``  C'      1 / E                        m²/Pa
 ``characteristic_imp...``  Z0      rho c / A0 = sqrt(L'/C')     Pa·s/m³
 =========================  ======  ===========================  ==============
 

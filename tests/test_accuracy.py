@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 import lineanalog
+from conftest import netlist
 from lineanalog.circuit import build_circuit
 from lineanalog.solver import assemble, solve_sparse, solve_tree
-from conftest import netlist
 
 EXTENDED = np.finfo(np.longdouble).eps < 1e-18  # x86 80-bit long double; elsewhere the reference is no better
 

@@ -14,9 +14,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import lineanalog
+from conftest import check_invariants
 from lineanalog.boundary import Source
 from lineanalog.circuit import CutoffWarning
-from conftest import check_invariants
 
 
 def moved_source(network, node):

@@ -81,8 +81,8 @@ def parse_netlist(text: str, source: str = "<string>") -> Network:
     ... node = "in"
     ... kind = "flow"
     ... ''')
-    >>> round(float(net.vessels[0].characteristic_impedance(0.0)) / 1e5, 6)   # dyn*s/cm^5, i.e. 1e5 Pa*s/m^3
-    5.25
+    >>> round(float(net.vessels[0].characteristic_impedance(0.0)) / 1e5, 6)   # Pa*s/m^3 -> dyn*s/cm^5
+    525.0
     """
     try:
         document = tomllib.loads(text)

@@ -1,0 +1,98 @@
+"""The command line: check and run on bundled netlists, files written only when complete."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import lineanalog
+from lineanalog.cli import main
+
+
+def test_run_writes_results_and_plots(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", "bifurcation", "-o", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "input impedance" in printed and "tree solver" in printed
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["along_vessels.csv", "input_impedance.csv", "input_impedance.png", "pressure_along_paths.png",
+                     "results.npz"]
+    with open(out / "input_impedance.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    assert list(rows[0]) == ["f_Hz", "Zin_real_dyn_s_per_cm5", "Zin_imag_dyn_s_per_cm5", "Zin_modulus_dyn_s_per_cm5",
+                             "Zin_phase_deg"]
+    solution = lineanalog.solve(lineanalog.examples.load("bifurcation"))
+    # CSV numbers carry 10 significant digits; 1e-9 relative covers the rounding of that format
+    np.testing.assert_allclose([float(r["Zin_modulus_dyn_s_per_cm5"]) for r in rows],
+                               np.abs(solution.input_impedance()) / 1e5, rtol=1e-9)
+    data = np.load(out / "results.npz")
+    np.testing.assert_array_equal(data["pressure_Pa"], solution.pressure_nodes)
+    meta = json.loads(str(data["metadata"]))
+    assert meta["solver"] == "tree" and meta["units"] == "SI" and meta["losses"]["parent"]["viscous"] == "none"
+    with open(out / "along_vessels.csv") as handle:
+        header = next(csv.reader(handle))
+    assert "P_modulus_dyn_per_cm2" in header and "s_cm" in header and "Q_real_ml_per_s" in header
+
+
+def test_run_in_si_units(tmp_path):
+    out = tmp_path / "si"
+    assert main(["run", "trifurcation", "-o", str(out), "--units", "SI", "--no-plots"]) == 0
+    header = (out / "input_impedance.csv").read_text().splitlines()[0]
+    assert "Zin_real_Pa_s_per_m3" in header
+
+
+def test_no_partial_output_after_a_solve_error(tmp_path):
+    """A netlist that parses but cannot be solved (0 Hz with only closed ends) leaves the output folder empty."""
+    text = lineanalog.examples.path("uniform-closed").read_text().replace(
+        "frequency_range = { start = 0.25, stop = 20, count = 80 }", "frequencies = [0, 1]")
+    path = tmp_path / "closed.toml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    result = subprocess.run([sys.executable, "-m", "lineanalog", "run", str(path), "-o", str(out)],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 1 and "no return path" in result.stderr and "Traceback" not in result.stderr
+    assert not out.exists() or list(out.iterdir()) == []
+
+
+def test_failure_while_writing_leaves_nothing(tmp_path, monkeypatch):
+    """An error after some files are written (here: plotting) removes the staged files; the folder stays empty."""
+    import lineanalog.plotting.run as plots
+
+    def broken(*args, **kwargs):
+        raise lineanalog.LineanalogError("plotting failed on purpose")
+
+    monkeypatch.setattr(plots, "pressure_along_paths_figure", broken)
+    out = tmp_path / "out"
+    assert main(["run", "bifurcation", "-o", str(out)]) == 1
+    assert list(out.iterdir()) == []
+
+
+def test_check_prints_the_network(capsys):
+    assert main(["check", "bifurcation"]) == 0
+    printed = capsys.readouterr().out
+    for phrase in ("vessels      3", "junctions: bifurcation", "left-end (windkessel)", "compliance",
+                   "steady input resistance"):
+        assert phrase in printed, phrase
+
+
+def test_python_dash_m_and_version():
+    result = subprocess.run([sys.executable, "-m", "lineanalog", "--version"], capture_output=True, text=True)
+    assert result.returncode == 0 and lineanalog.__version__ in result.stdout
+
+
+def test_import_is_light():
+    """`import lineanalog` loads no plotting library and no solver until asked (the public names are lazy)."""
+    code = ("import sys, lineanalog; lineanalog.parse_netlist; "
+            "print(any(m.startswith('matplotlib') for m in sys.modules))")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize("name", lineanalog.examples.names())
+def test_every_bundled_netlist_checks(name, capsys):
+    assert main(["check", name]) == 0

@@ -1,0 +1,74 @@
+"""Profiles and cell integrals: total inertance and compliance are exact for any cell count (Table I's zero-frequency
+limits depend on them)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import lineanalog
+from lineanalog import profiles as pr
+from lineanalog.circuit import build_circuit
+from lineanalog.network import Discretisation
+
+
+def test_exponential_inverse_integral_is_exact():
+    p = pr.Exponential(2.0, 0.5, 3.0)
+    rate = np.log(0.25) / 3.0
+    a, b = np.array([0.0, 1.0]), np.array([1.0, 3.0])
+    exact = (np.exp(-rate * a) - np.exp(-rate * b)) / (2.0 * rate)
+    # 1e-14: 10-point Gauss-Legendre on an entire function over a short interval; rounding only
+    np.testing.assert_allclose(p.integrate_inverse(a, b), exact, rtol=1e-14)
+
+
+def test_linear_table_integral_splits_at_the_kinks():
+    table = pr.Table((0.0, 1.0, 3.0), (1.0, 2.0, 2.0), "linear", 3.0)
+    # ∫ ds / v: ln(2) over [0, 1] (v = 1 + s) plus 2/2 over [1, 3]
+    assert table.integrate_inverse(0.0, 3.0)[0] == pytest.approx(np.log(2.0) + 1.0, rel=1e-14)
+
+
+def test_pchip_table_does_not_overshoot():
+    table = pr.Table((0.0, 1.0, 2.0, 3.0), (1.0, 1.0, 3.0, 3.0), "pchip", 3.0)
+    s = np.linspace(0, 3, 301)
+    assert np.all(table(s) >= 1.0 - 1e-15) and np.all(table(s) <= 3.0 + 1e-15)
+
+
+def test_polynomial_from_either_end():
+    from_proximal = pr.Polynomial(2.0, (1.0, 0.5), "s", 4.0, 4.0)
+    from_distal = pr.Polynomial(3.0, (1.0, 0.5), "x", 4.0, 4.0)  # 3 (1 + 0.5 (s - 4)/4)
+    assert from_proximal(4.0) == pytest.approx(3.0)
+    assert from_distal(0.0) == pytest.approx(1.5) and from_distal(4.0) == pytest.approx(3.0)
+
+
+@pytest.mark.parametrize("shape", ["T", "pi", "gamma", "exact"])
+@pytest.mark.parametrize("cells", [1, 3, 17])
+def test_cell_totals_are_the_vessel_integrals(shape, cells):
+    network = lineanalog.examples.load("dog-aorta-fig6")
+    rule = Discretisation(shape=shape, cells=cells, cells_per_wavelength=None)
+    circuit = build_circuit(dataclasses.replace(network, discretisation=rule, check_on_init=False), 1.0)
+    vessel = network.vessels[0]
+    # 1e-13: the cells partition the vessel, and each cell's integral is exact to rounding
+    assert circuit.cell_inertance.sum() == pytest.approx(float(vessel.inertance()[0]), rel=1e-13)
+    assert circuit.cell_compliance.sum() == pytest.approx(float(vessel.compliance()[0]), rel=1e-13)
+    # the branch and node maps distribute each cell's series and shunt values completely
+    np.testing.assert_allclose(np.asarray(circuit.series_map.sum(axis=0)).ravel()[: circuit.n_cells], 1.0, rtol=1e-14)
+    np.testing.assert_allclose(np.asarray(circuit.shunt_map.sum(axis=0)).ravel(), 1.0, rtol=1e-14)
+
+
+def test_wall_laws():
+    from lineanalog.vessel import stiffness_from_wall
+
+    area, rho, modulus, thickness = 2e-4, 1050.0, 4e5, 1e-3
+    radius = np.sqrt(area / np.pi)
+    mk = stiffness_from_wall("moens-korteweg", modulus, thickness, area)
+    twi = stiffness_from_wall("thin-wall-incompressible", modulus, thickness, area)
+    assert np.sqrt(area * mk / rho) == pytest.approx(np.sqrt(modulus * thickness / (2 * rho * radius)), rel=1e-14)
+    assert np.sqrt(area * twi / rho) == pytest.approx(np.sqrt(2 * modulus * thickness / (3 * rho * radius)),
+                                                      rel=1e-14)
+    # the netlist's wall form must give the same stiffness as the function
+    text = lineanalog.schema.EXAMPLES[5][1]
+    vessel = lineanalog.parse_netlist(text).vessel("walled")
+    expected = stiffness_from_wall("thin-wall-incompressible", 4e5, 1e-3, 0.5e-4)
+    assert float(vessel.stiffness(0.0)) == pytest.approx(expected, rel=1e-14)
