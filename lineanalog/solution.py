@@ -36,6 +36,34 @@ class Solution:
         Flow at the sample positions of every vessel (:attr:`VesselLayout.flow_positions`).
     solver : str
         ``"tree"`` or ``"sparse"``.
+
+    Examples
+    --------
+    A uniform tube (20 cm, 1 cm², c = 5 m/s) with an open end, exact cells, driven by 1 ml/s:
+
+    >>> import numpy as np, lineanalog
+    >>> net = lineanalog.examples.load("uniform-open")
+    >>> sol = lineanalog.solve(net, f=[0.0, 2.0], shape="exact")
+    >>> sol.f, sol.omega.round(4)
+    (array([0., 2.]), array([ 0.    , 12.5664]))
+    >>> z0 = 1050 * 5.0 / 1e-4                          # rho c / A0, Pa s/m^3
+    >>> zin = sol.input_impedance()                     # j Z0 tan(kl) for an open end
+    >>> bool(np.allclose(zin, 1j * z0 * np.tan(sol.omega * 0.2 / 5.0), rtol=1e-12))
+    True
+    >>> p = sol.pressure("tube", 0.2)                   # P = 0 at the open end
+    >>> bool(np.all(p == 0))
+    True
+    >>> q = sol.flow("tube", 0.2)                       # flow at the open end, m^3/s
+    >>> bool(np.allclose(q[1], 1e-6 / np.cos(sol.omega[1] * 0.2 / 5.0)))
+    True
+    >>> t = sol.transfer("tube", 0.1)                   # P(s) / P(source)
+    >>> bool(np.isclose(abs(t[1]), np.sin(sol.omega[1] * 0.1 / 5.0) / np.sin(sol.omega[1] * 0.2 / 5.0)))
+    True
+    >>> forward, backward = sol.forward_backward("tube", 0.2)
+    >>> bool(np.allclose(backward[1] / forward[1], -1))   # an open end reflects with Gamma = -1
+    True
+    >>> sol.reflection_coefficient("out")[1].round(12)
+    np.complex128(-1+0j)
     """
 
     network: Network
@@ -85,8 +113,15 @@ class Solution:
         return self.flow(vessel, s) / v.area(s)
 
     def transfer(self, vessel, s) -> np.ndarray:
-        """Pressure at (vessel, s) relative to the pressure at the source node."""
-        return self.pressure(vessel, s) / _broadcast(self.node_pressure(self.network.source.node), np.ndim(s))
+        """Pressure at (vessel, s) relative to the pressure at the source node.
+
+        Undefined (NaN) at frequencies where the source pressure is exactly zero, e.g. an open lossless tube at 0 Hz.
+        """
+        source = _broadcast(self.node_pressure(self.network.source.node), np.ndim(s))
+        pressure = self.pressure(vessel, s)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = pressure / source
+        return np.where(source == 0, np.nan + 0j, ratio)
 
     def characteristic_impedance(self, vessel, s) -> np.ndarray:
         """Local characteristic impedance Z0(ω, s) (Pa·s/m³): rho c / A0, or sqrt(z'/y') with losses."""
