@@ -43,11 +43,6 @@ class Termination:
     def admittance(self, omega, end_admittance):  # pragma: no cover - abstract
         raise NotImplementedError
 
-    def steady_resistance(self) -> float:
-        """Z(0) (inf for no steady path to ground)."""
-        y = self.admittance(np.zeros(1), lambda omega: np.zeros_like(omega, dtype=complex))[0]
-        return np.inf if y == 0 else float(np.real(1.0 / y))
-
     def describe(self) -> str:
         return self.kind
 
@@ -71,9 +66,6 @@ class Open(Termination):
 
     def admittance(self, omega, end_admittance):
         raise TypeError("an open end fixes the pressure; it has no finite admittance")
-
-    def steady_resistance(self) -> float:
-        return 0.0
 
 
 @dataclass(frozen=True)

@@ -34,7 +34,7 @@ import scipy.sparse as sp
 
 from .network import CELL_SHAPES, Network
 
-__all__ = ["Circuit", "VesselLayout", "build_circuit", "CutoffWarning", "sinhc", "tanhc"]
+__all__ = ["Circuit", "VesselLayout", "build_circuit", "CutoffWarning", "per_length_immittances", "sinhc", "tanhc"]
 
 
 class CutoffWarning(UserWarning):
@@ -174,7 +174,7 @@ class Circuit:
         lossless = float(vessel.characteristic_admittance(s))
         if vessel.is_lossless:
             return np.full(omega.shape, lossless, dtype=complex)
-        z, y = _per_length(vessel, np.array([s]), omega)
+        z, y = per_length_immittances(vessel, np.array([s]), omega)
         z, y = z[:, 0], y[:, 0]
         result = np.empty(omega.shape, dtype=complex)
         dc = omega == 0
@@ -210,7 +210,7 @@ class Circuit:
                           "use exact cells", CutoffWarning, stacklevel=3)
 
 
-def _per_length(vessel, s, omega):
+def per_length_immittances(vessel, s, omega):
     """Loss-model series impedance and shunt admittance per length at positions s, shapes (nf, len(s))."""
     from . import losses
 

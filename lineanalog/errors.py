@@ -51,12 +51,6 @@ class NetlistError(LineanalogError):
             prefix += ", ".join(location) + ": "
         return prefix + self.message
 
-    def located(self, *, source: str | None = None, where: str | None = None,
-                field: str | None = None) -> NetlistError:
-        """Return a copy with missing location parts filled in (the innermost context wins)."""
-        return type(self)(self.message, source=self.source or source, where=self.where or where,
-                          field=self.field or field)
-
 
 class TopologyError(NetlistError):
     """A network whose graph is unusable: disconnected, unterminated, unknown nodes, duplicate names."""

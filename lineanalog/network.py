@@ -97,7 +97,6 @@ class Network:
     description: str = ""
     references: list = field(default_factory=list)
     origin: str = "<network>"
-    losses: str = "none"
     unit_system: str = "SI"
     check_on_init: bool = True
 

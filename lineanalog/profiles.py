@@ -126,9 +126,6 @@ class Profile:
             total.flat[i] = gauss_legendre_integral(function, edges[:-1], edges[1:]).sum()
         return total
 
-    def is_constant(self) -> bool:
-        return False
-
 
 @dataclass(frozen=True)
 class Constant(Profile):
@@ -142,9 +139,6 @@ class Constant(Profile):
 
     def integrate_inverse(self, s_from, s_to):
         return np.atleast_1d(np.asarray(s_to, dtype=float) - np.asarray(s_from, dtype=float)) / self.value
-
-    def is_constant(self) -> bool:
-        return True
 
 
 @dataclass(frozen=True)
@@ -259,9 +253,6 @@ class Product(Profile):
     def breakpoints(self):
         parts = [p.breakpoints() for p, _ in self.factors]
         return np.unique(np.concatenate(parts)) if parts else np.empty(0)
-
-    def is_constant(self) -> bool:
-        return all(p.is_constant() for p, _ in self.factors)
 
 
 def Power(profile: Profile, exponent: float, factor: float = 1.0) -> Product:

@@ -130,9 +130,9 @@ class Solution:
         if v.is_lossless:
             z0 = np.broadcast_to(v.characteristic_impedance(s_arr), (self.f.size, s_arr.size)).astype(complex)
         else:
-            from .circuit import _per_length
+            from .circuit import per_length_immittances
 
-            z, y = _per_length(v, s_arr, self.omega)
+            z, y = per_length_immittances(v, s_arr, self.omega)
             with np.errstate(divide="ignore", invalid="ignore"):
                 z0 = np.sqrt(z / y)
             dc = self.omega == 0

@@ -306,7 +306,6 @@ def solve_sparse(circuit: Circuit, excitation: Excitation, dtype=complex):
     rows = np.concatenate(rows + [b_rows, column[free]])
     cols = np.concatenate(cols + [b_rows, column[free]])
     static = np.concatenate(static)
-    n_static = static.size
     pressure = np.empty((nf, n), dtype=dtype)
     branch_flow = np.empty((nf, nb), dtype=dtype)
     for i in range(nf):
@@ -326,7 +325,6 @@ def solve_sparse(circuit: Circuit, excitation: Excitation, dtype=complex):
         pressure[i, free] = x[:free.size]
         pressure[i, fixed] = known[fixed]
         branch_flow[i] = x[free.size:] / z_ref
-    del n_static
     return pressure, branch_flow
 
 

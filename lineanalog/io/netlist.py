@@ -305,7 +305,7 @@ def parse_document(document: dict, source: str = "<document>") -> Network:
                    discretisation=discretisation, density=density, viscosity=viscosity,
                    title=meta.get("title", ""), description=meta.get("description", ""),
                    references=list(meta.get("references", [])), origin=source,
-                   losses=network_losses["viscous"], unit_system=reader.system)
+                   unit_system=reader.system)
 
 
 def _frequencies(reader: _Reader) -> np.ndarray:
