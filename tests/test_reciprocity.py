@@ -84,3 +84,13 @@ def test_random_trees_tree_equals_sparse(body, f):
     # 1e-9 of the largest: near a resonance of a lossless tree both solves amplify rounding alike (condition
     # numbers up to ~1e6 on these random trees)
     assert np.max(np.abs(tree.pressure_nodes - sparse.pressure_nodes)) <= 1e-9 * scale
+    # reciprocity between the root and another node that is not terminated
+    ports = [n for n in network.nodes if n != network.source.node and n not in network.terminations]
+    if ports:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", CutoffWarning)
+            swapped = lineanalog.solve(moved_source(network, ports[0]), f=f, circuit=None)
+        # per unit injected flow: the netlist's source is 1 ml/s, the moved one 1 m^3/s
+        forward = tree.node_pressure(ports[0]) / network.source.amplitude
+        backward = swapped.node_pressure(network.source.node)
+        assert np.max(np.abs(forward - backward)) <= 1e-9 * np.max(np.abs(forward))  # as above
