@@ -227,7 +227,7 @@ def _lossy_cells(circuit: Circuit, vessel, cells: slice, omega):
 
     The loss models are evaluated at each cell's effective area A_k = rho h / L_k (the harmonic mean, so that the
     inviscid part is exactly jω L_k) and per-length compliance C_k / h, then multiplied by h.  Poiseuille uses the
-    exact cell integral R_k.
+    exact cell integral R_k, and Womersley's viscous part is scaled to it, so the steady resistance is exact.
     """
     h = circuit.cell_length[cells]
     area = vessel.density * h / circuit.cell_inertance[cells]
@@ -240,8 +240,14 @@ def _lossy_cells(circuit: Circuit, vessel, cells: slice, omega):
     elif vessel.viscous == "poiseuille":
         series = circuit.cell_resistance[cells] + jw * circuit.cell_inertance[cells]
     else:
-        series = h * losses.series_impedance_per_length(vessel.viscous, area[None, :], omega[:, None],
+        # The frequency-dependent viscous part of z' at the cell's effective area, rescaled so that at ω = 0 it is the
+        # exact cell integral R_k (on a taper the harmonic-mean area alone underestimates it: 43 % on one cell of a
+        # 4:1 radius taper).  Uniform cells are unchanged.
+        per_length = losses.series_impedance_per_length(vessel.viscous, area[None, :], omega[:, None],
                                                         vessel.density, vessel.viscosity)
+        viscous_part = per_length - jw * vessel.density / area
+        poiseuille = losses.poiseuille_resistance_per_length(area, vessel.viscosity)
+        series = jw * circuit.cell_inertance[cells] + circuit.cell_resistance[cells] * viscous_part / poiseuille
     if vessel.wall == "elastic":
         shunt = jw * circuit.cell_compliance[cells]
     else:

@@ -70,6 +70,8 @@ class Vessel:
         ``shape``).
     stiffness_given_as : str
         How the netlist gave stiffness (``"stiffness"``, ``"wave_speed"`` or ``"wall:<law>"``), kept for reports.
+    description : str
+        Free text from the netlist.
     """
 
     name: str
@@ -85,6 +87,7 @@ class Vessel:
     wall_parameters: dict = field(default_factory=dict)
     discretisation: dict = field(default_factory=dict)
     stiffness_given_as: str = "stiffness"
+    description: str = ""
 
     # --- local quantities -------------------------------------------------------------------------------------
     def wave_speed(self, s):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -48,3 +50,8 @@ def invariants():
 def observed_order(h, errors) -> float:
     """Least-squares slope of log(error) against log(h)."""
     return float(np.polyfit(np.log(h), np.log(errors), 1)[0])
+
+
+# The shared design material sits beside the repository (../shared), on a developer's machine and in CI alike.
+REFERENCE_DATA = Path(__file__).resolve().parents[2] / "shared" / "reference-data"
+PAPER = Path(__file__).resolve().parents[2] / "shared" / "paper"

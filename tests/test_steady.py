@@ -206,3 +206,33 @@ kind = "flow"
     r1, r2 = poiseuille(10, 0.5), poiseuille(12, 0.5)
     # the steady flow divides inversely to the branch resistances; 1e-12 for rounding in the sparse LU
     assert solution.flow("b1", 0.0)[0].real / solution.flow("b2", 0.0)[0].real == pytest.approx(r2 / r1, rel=1e-12)
+
+
+@pytest.mark.parametrize("cells", [1, 2, 8])
+def test_womersley_taper_has_the_exact_steady_resistance(cells):
+    """At 0 Hz Womersley's impedance is Poiseuille's, cell by cell: the steady input resistance of a 4:1 radius taper
+    is the exact integral ∫ 8 pi mu / A0² ds for any cell count (the effective-area shortcut alone is 43 % low on one
+    cell)."""
+    body = f"""
+[discretisation]
+cells = {cells}
+[[vessel]]
+name = "taper"
+proximal = "a"
+distal = "b"
+length = 20
+radius = {{ kind = "linear", proximal = 0.8, distal = 0.2 }}
+wave_speed = 500
+[[termination]]
+node = "b"
+kind = "open"
+[source]
+node = "a"
+kind = "flow"
+"""
+    womersley = lineanalog.solve(netlist('[losses]\nviscous = "womersley"\n' + body, frequencies="[0]"))
+    # ∫ 8 pi mu / (pi r(s)^2)^2 ds for r linear from r0 to r1 over l: 8 mu l (r0^-3 - r1^-3) / (3 pi (r1 - r0))
+    r0, r1, length = 0.008, 0.002, 0.2
+    exact = 8 * MU * length * (r0**-3 - r1**-3) / (3 * np.pi * (r1 - r0))
+    # 1e-13: exact quadrature of a smooth integrand; rounding only
+    assert womersley.input_impedance()[0].real == pytest.approx(exact, rel=1e-13)

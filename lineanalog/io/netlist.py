@@ -7,7 +7,9 @@ termination, node) and the key, and saying what was expected.
 from __future__ import annotations
 
 import difflib
+import json
 import math
+import re
 import tomllib
 from pathlib import Path
 
@@ -91,18 +93,73 @@ def parse_netlist(text: str, source: str = "<string>") -> Network:
     return parse_document(document, source=source)
 
 
-def write_netlist(document: dict, path) -> None:
+def write_netlist(document: dict, path, header: str | None = None) -> None:
     """Write a netlist document (a dict in the schema's shape) as TOML, atomically."""
     from .files import atomic_write_text
 
-    atomic_write_text(Path(path), dump_netlist(document))
+    atomic_write_text(Path(path), dump_netlist(document, header))
 
 
-def dump_netlist(document: dict) -> str:
-    """TOML text of a netlist document; the result parses back to the same network."""
-    import tomli_w
+# --- a readable TOML writer ----------------------------------------------------------------------------------
+_ORDER = ("netlist", "blood", "losses", "analysis", "discretisation")
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
 
-    return tomli_w.dumps(document)
+
+def dump_netlist(document: dict, header: str | None = None) -> str:
+    """TOML text of a netlist document: tables first, then one ``[[vessel]]``/``[[termination]]`` block each.
+
+    Strings, numbers, booleans, lists and inline tables are written so that ``tomllib.loads`` returns the same
+    document (floats by ``repr``, which round-trips exactly).  ``header`` becomes leading ``#`` comment lines.
+
+    >>> import tomllib
+    >>> doc = {"netlist": {"units": "SI"}, "vessel": [{"name": "a", "radius": {"kind": "linear", "proximal": 0.01,
+    ...        "distal": 0.008}}]}
+    >>> tomllib.loads(dump_netlist(doc)) == doc
+    True
+    """
+    lines = []
+    if header:
+        lines += [f"# {line}".rstrip() for line in header.splitlines()]
+        lines.append("")
+    keys = [k for k in _ORDER if k in document] + [k for k in document if k not in _ORDER]
+    tables = [k for k in keys if isinstance(document[k], dict)]
+    arrays = [k for k in keys if isinstance(document[k], list) and all(isinstance(x, dict) for x in document[k])]
+    for key in keys:
+        if key not in tables and key not in arrays:
+            lines.append(f"{_key(key)} = {_value(document[key])}")
+    for key in tables:
+        if lines and lines[-1] != "":
+            lines.append("")
+        lines.append(f"[{_key(key)}]")
+        lines += [f"{_key(k)} = {_value(v)}" for k, v in document[key].items()]
+    for key in arrays:
+        for item in document[key]:
+            lines += ["", f"[[{_key(key)}]]"]
+            lines += [f"{_key(k)} = {_value(v)}" for k, v in item.items()]
+    return "\n".join(lines).strip("\n") + "\n"
+
+
+def _key(key: str) -> str:
+    return key if _BARE_KEY.match(key) else json.dumps(key, ensure_ascii=False)
+
+
+def _value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise ValueError(f"a netlist holds finite numbers only, got {value!r}")
+        return repr(value)
+    if isinstance(value, str):
+        # JSON string escapes are valid TOML basic-string escapes; DEL, which JSON leaves raw, TOML forbids raw.
+        return json.dumps(value, ensure_ascii=False).replace("\x7f", "\\u007f")
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{_key(k)} = {_value(v)}" for k, v in value.items()) + " }"
+    raise TypeError(f"cannot write a {type(value).__name__} in a netlist")
 
 
 # --- the parser ---------------------------------------------------------------------------------------------
@@ -442,7 +499,8 @@ def _vessel(reader: _Reader, spec: dict, index: int, density, viscosity, network
                                    base=Discretisation())
     return Vessel(name=name, proximal=proximal, distal=distal, length=length, area=area, stiffness=stiffness,
                   density=density, viscosity=viscosity, viscous=loss["viscous"], wall=loss["wall"],
-                  wall_parameters=dict(loss["params"]), discretisation=override, stiffness_given_as=given_as)
+                  wall_parameters=dict(loss["params"]), discretisation=override, stiffness_given_as=given_as,
+                  description=str(spec.get("description", "")))
 
 
 _TERMINATION_KEYS = {"matched": (), "open": (), "closed": (), "resistance": ("resistance",),
