@@ -1,0 +1,343 @@
+"""SPICE deck export and import: element values, node names, round trips, refusals, and export → import → solve."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+import lineanalog
+from lineanalog import analogue
+from lineanalog.errors import InputFileError
+from lineanalog.io import spice
+
+CGS_HEAD = """
+[netlist]
+units = "CGS"
+[blood]
+density = 1.05
+viscosity = "4 cP"
+"""
+
+# A network with every termination the exporter writes exactly, a leaky (conductance) wall, Poiseuille losses and
+# a pressure source behind a resistance.
+MIXED = CGS_HEAD + """
+[analysis]
+frequency_range = { start = 0, stop = 20, count = 21 }
+[discretisation]
+shape = "pi"
+cells = 6
+[[vessel]]
+name = "trunk"
+proximal = "root"
+distal = "split"
+length = 12
+radius = { kind = "linear", proximal = 0.8, distal = 0.6 }
+wave_speed = 600
+losses = { viscous = "poiseuille", wall = "conductance", conductance_per_length = 1e-7 }
+[[vessel]]
+name = "a"
+proximal = "split"
+distal = "a-end"
+length = 6
+radius = 0.4
+wave_speed = 700
+discretisation = { shape = "T", cells = 5 }
+[[vessel]]
+name = "b"
+proximal = "split"
+distal = "b-end"
+length = 5
+radius = 0.35
+wave_speed = 750
+discretisation = { shape = "gamma", cells = 4 }
+[[vessel]]
+name = "c"
+proximal = "split"
+distal = "c-end"
+length = 4
+radius = 0.3
+wave_speed = 800
+[[vessel]]
+name = "d"
+proximal = "split"
+distal = "d-end"
+length = 3
+radius = 0.25
+wave_speed = 850
+[[termination]]
+node = "a-end"
+kind = "windkessel"
+r1 = 2000
+r2 = 20000
+compliance = 5e-5
+[[termination]]
+node = "b-end"
+kind = "resistance"
+resistance = 30000
+[[termination]]
+node = "c-end"
+kind = "open"
+[[termination]]
+node = "d-end"
+kind = "closed"
+[source]
+node = "root"
+kind = "pressure"
+amplitude = "10 mmHg"
+phase = "30 deg"
+impedance = 500
+"""
+
+
+def womersley_network(termination="windkessel"):
+    end = ('kind = "windkessel"\nr1 = 1671\nr2 = 15000\ncompliance = 1e-4' if termination == "windkessel"
+           else f'kind = "{termination}"')
+    return lineanalog.parse_netlist(CGS_HEAD + f"""
+[losses]
+viscous = "womersley"
+[analysis]
+frequency_range = {{ start = 0, stop = 20, count = 11 }}
+[discretisation]
+cells = 8
+[[vessel]]
+name = "tube"
+proximal = "in"
+distal = "out"
+length = 15
+radius = 0.6
+wave_speed = 700
+[[termination]]
+node = "out"
+{end}
+[source]
+node = "in"
+kind = "flow"
+amplitude = "1 ml/s"
+""")
+
+
+def pressures_of(deck_solution, solution):
+    return np.stack([deck_solution.pressure(label) for label in solution.circuit.node_names], axis=1)
+
+
+def relative(a, b):
+    """Largest |a − b| relative to the largest |b| at each frequency."""
+    scale = np.max(np.abs(b), axis=1)
+    scale = np.where(scale == 0, 1.0, scale)
+    return float(np.max(np.max(np.abs(a - b), axis=1) / scale))
+
+
+BUNDLED = ["uniform-closed", "uniform-open", "uniform-matched", "bifurcation", "trifurcation", "dog-aorta-fig6"]
+
+
+@pytest.mark.parametrize("name", BUNDLED)
+def test_export_import_solve_reproduces_the_solution(name):
+    network = lineanalog.examples.load(name)
+    solution = lineanalog.solve(network)
+    text = spice.deck_from_network(network).to_text()
+    back = spice.parse_spice(text, source=f"{name}.cir").solve_ac()
+    # Both are direct, backward-stable solves of the same linear system in double precision; the matrices'
+    # condition numbers here are below 1e3, so agreement is a few hundred ulps (observed <= 1e-13).
+    assert relative(pressures_of(back, solution), solution.pressure_nodes) <= 1e-11
+    flows = np.stack([back.current(f"L_b{b}") for b in range(solution.circuit.n_branches)], axis=1)
+    assert relative(flows, solution.branch_flow) <= 1e-11  # the inductor currents are the branch flows
+
+
+def test_mixed_network_round_trip_and_solve():
+    network = lineanalog.parse_netlist(MIXED)
+    solution = lineanalog.solve(network)
+    deck = spice.deck_from_network(network)
+    text = deck.to_text()
+    back = spice.parse_spice(text)
+    assert back.to_text() == text  # text → deck → text is the identity
+    assert [(e.name, e.kind, e.node_p, e.node_n, e.value, e.ac, e.waveform) for e in back.elements] == \
+        [(e.name, e.kind, e.node_p, e.node_n, e.value, e.ac, e.waveform) for e in deck.elements]
+    assert np.array_equal(back.frequencies, deck.frequencies)
+    result = back.solve_ac()
+    assert relative(pressures_of(result, solution), solution.pressure_nodes) <= 1e-11  # as above
+    # The 0 V source of the open end carries the outflow there: the flow sample at the end of vessel c.
+    outflow = solution.end_values("c", "distal")[1]
+    source = [e.name for e in back.elements if e.name.startswith("V_open")][0]
+    assert np.max(np.abs(result.current(source) - outflow)) <= 1e-11 * np.max(np.abs(outflow))
+
+
+def test_element_values_add_up_to_the_vessel_integrals():
+    network = lineanalog.parse_netlist(MIXED)
+    deck = spice.deck_from_network(network)
+    trunk = network.vessel("trunk")
+    vessel_of = {name: info.vessel for name, info in deck.nodes.items()}
+    branch_vessel = deck.circuit.branch_vessel
+    names = network.vessel_names
+    inductance = sum(e.value for e in deck.elements if e.kind == "L" and names[branch_vessel[int(e.name[3:])]]
+                     == "trunk")
+    resistance = sum(e.value for e in deck.elements if e.name.startswith("R_b")
+                     and names[branch_vessel[int(e.name[3:])]] == "trunk")
+    # Cell values are integrals over the cells, so the totals are the vessel's integrals to rounding.
+    assert inductance == pytest.approx(float(trunk.inertance()[0]), rel=1e-13)
+    assert resistance == pytest.approx(float(trunk.poiseuille_resistance()[0]), rel=1e-13)
+    own_c = [e for e in deck.elements if e.kind == "C" and vessel_of.get(e.node_p) == "trunk"]
+    # pi cells put shunt halves on the network nodes too; the trunk's interior nodes carry all but the end halves
+    circuit = deck.circuit
+    total = float(circuit.cell_compliance[circuit.layout("trunk").cells].sum())
+    assert total == pytest.approx(float(trunk.compliance()[0]), rel=1e-13)
+    assert sum(e.value for e in own_c) < total
+    # The leaky wall: G' h per cell, the pi halves of the 5 interior nodes carrying 5 whole cells of the 6.
+    leak = [e for e in deck.elements if e.name.startswith("R_g") and vessel_of.get(e.node_p) == "trunk"]
+    conductance = float(trunk.wall_parameters["conductance_per_length"])
+    assert len(leak) == 5
+    assert sum(1.0 / e.value for e in leak) == pytest.approx(trunk.length * conductance * 5 / 6, rel=1e-12)
+    windkessel = {e.name: e.value for e in deck.elements if "wk" in e.name}
+    termination = network.terminations["a-end"]
+    assert sorted(windkessel.values()) == sorted([termination.r1, termination.r2, termination.compliance])
+
+
+def test_node_names_say_vessel_and_position():
+    network = lineanalog.parse_netlist(MIXED)
+    deck = spice.deck_from_network(network)
+    for name, info in deck.nodes.items():
+        assert re.fullmatch(r"[a-z0-9_]+", name), name  # ngspice-safe and case-folded
+        if info.role == "internal":
+            vessel = re.sub(r"[^a-z0-9_]", "_", info.vessel.lower())
+            match = re.fullmatch(rf"{vessel}_(\d+)p(\d+)", name)
+            assert match, name
+            s = float(f"{match.group(1)}.{match.group(2)}")
+            assert s == pytest.approx(info.s, abs=0.5e-4)  # the name carries s to 0.1 mm (4 decimals of m)
+    assert "a_end" in deck.nodes and deck.nodes["a_end"].label == "a-end"
+    text = deck.to_text()
+    assert "1 V = 1 Pa" in text and "1 A = 1 m^3/s" in text
+    assert ".option" in text and "noopac" in text and ".ac lin 21 0.0 20.0" in text
+    assert re.search(r"^\.tran \S+ \S+ 0\.0 \S+ uic$", text, flags=re.M)
+
+
+def test_sources_in_the_deck():
+    network = lineanalog.parse_netlist(MIXED)
+    deck = spice.deck_from_network(network, transient=spice.TransientSpec(frequency=2.0))
+    v = deck.element("V_source")
+    amplitude = complex(network.source.amplitude)
+    assert v.ac[0] == pytest.approx(abs(amplitude), rel=1e-15)
+    assert v.ac[1] == pytest.approx(30.0, rel=1e-13)  # degrees, as SPICE wants them
+    assert v.waveform[0] == "SIN" and v.waveform[1][2] == 2.0
+    assert deck.element("R_source").value == 500 * 1e5  # dyn s/cm^5 → Pa s/m^3
+    flow = spice.deck_from_network(lineanalog.examples.load("bifurcation"),
+                                   transient=spice.TransientSpec(waveform="step", stop=0.5))
+    current = flow.element("I_source")
+    assert (current.node_p, current.node_n) == ("0", "root")  # SPICE current flows n+ → n−: into the root
+    assert current.waveform[0] == "PULSE" and flow.tran[1] == 0.5
+    # A unit steady flow into a resistive network: the root pressure is the steady input resistance.
+    steady = flow.solve_ac([0.0]).voltage("root")[0]
+    windkessel = flow.circuit.network.terminations["left-end"]
+    assert steady.real == pytest.approx((windkessel.r1 + windkessel.r2) / 2 * 1e-6, rel=1e-12)
+
+
+def test_womersley_is_refused_with_a_clear_message():
+    network = womersley_network()
+    with pytest.raises(spice.SpiceExportError) as caught:
+        spice.deck_from_network(network)
+    message = str(caught.value)
+    assert "vessel 'tube'" in message and "losses.viscous" in message and "womersley" in message
+    assert "--approximate" in message
+    with pytest.raises(spice.SpiceExportError, match="design frequency"):
+        spice.deck_from_network(network, approximate=True)
+
+
+def test_other_refusals():
+    exact = lineanalog.examples.load("trifurcation")
+    with pytest.raises(spice.SpiceExportError, match="discretisation.shape.*exact"):
+        spice.deck_from_network(exact, shape="exact")
+    matched_lossy = lineanalog.parse_netlist(MIXED.replace('kind = "resistance"\nresistance = 30000',
+                                                           'kind = "matched"').replace(
+        'discretisation = { shape = "gamma", cells = 4 }',
+        'discretisation = { shape = "gamma", cells = 4 }\nlosses = { viscous = "poiseuille" }'))
+    with pytest.raises(spice.SpiceExportError, match="termination at node 'b-end'.*matched"):
+        spice.deck_from_network(matched_lossy)
+    table = lineanalog.parse_netlist(MIXED.replace('kind = "resistance"\nresistance = 30000',
+                                                   'kind = "impedance"\ntable = [[0, 1000, 0], [20, 1000, 0]]'))
+    for approximate in (False, True):  # no approximation is offered for an impedance table
+        with pytest.raises(spice.SpiceExportError, match="impedance"):
+            spice.deck_from_network(table, approximate=approximate, design_frequency=5.0)
+
+
+def test_approximated_deck_is_the_hardware_analogue():
+    """With --approximate the deck is the analogue circuit (values fixed at f_d) and solves exactly like it."""
+    network = womersley_network()
+    deck = spice.deck_from_network(network, approximate=True, design_frequency=5.0)
+    assert any(n.startswith("approximation: vessel 'tube'") for n in deck.notes)
+    circuit = analogue.analogue_circuit(network, 5.0)
+    solution = lineanalog.solve(network, deck.frequencies, circuit=circuit)
+    result = spice.parse_spice(deck.to_text()).solve_ac()
+    assert relative(pressures_of(result, solution), solution.pressure_nodes) <= 1e-11  # as the exact exports
+    # A matched end of the lossy line becomes a resistor sqrt(L'/C') of the analogue line at that end.
+    matched = spice.deck_from_network(womersley_network("matched"), approximate=True, design_frequency=5.0)
+    r, l, g, c = matched.circuit.end_design[(0, "distal")]
+    resistor = [e for e in matched.elements if e.node_p == "out" and e.kind == "R"][0]
+    assert resistor.value == pytest.approx(np.sqrt(l / c), rel=1e-14)
+    again = lineanalog.solve(matched.circuit.network, matched.frequencies, circuit=matched.circuit)
+    assert relative(pressures_of(spice.parse_spice(matched.to_text()).solve_ac(), again),
+                    again.pressure_nodes) <= 1e-11
+
+
+def test_non_uniform_frequencies_survive_the_round_trip():
+    network = lineanalog.examples.load("dog-aorta-fig6")
+    deck = spice.deck_from_network(network)
+    text = deck.to_text()
+    assert "not evenly spaced" in text
+    assert np.array_equal(spice.parse_spice(text).frequencies, network.frequencies)
+
+
+def test_write_and_read_a_file(tmp_path):
+    path = tmp_path / "deck.cir"
+    deck = spice.write_spice(lineanalog.examples.load("trifurcation"), path)
+    assert spice.read_spice(path).to_text() == deck.to_text() == path.read_text()
+    assert not list(tmp_path.glob(".*part"))  # written atomically: no temporary left behind
+
+
+def test_reader_errors_name_the_line(tmp_path):
+    good = spice.deck_from_network(lineanalog.examples.load("uniform-matched")).to_text()
+    lines = good.splitlines()
+    with pytest.raises(InputFileError, match=r"deck\.cir, line 3: directive \.subckt"):
+        spice.parse_spice("\n".join(lines[:2] + [".subckt x a b"] + lines[2:]), source="deck.cir")
+    with pytest.raises(InputFileError, match="no .end line"):
+        spice.parse_spice("\n".join(lines[:-1]), source="deck.cir")
+    with pytest.raises(InputFileError, match="outside the subset"):
+        spice.parse_spice("\n".join(lines[:-1] + ["Q1 a b c model", ".end"]), source="deck.cir")
+    with pytest.raises(InputFileError, match="positive value"):
+        spice.parse_spice("t\nR1 a 0 0\n.end\n")
+    with pytest.raises(InputFileError, match="cannot read"):
+        spice.read_spice(tmp_path / "missing.cir")
+
+
+def test_reader_accepts_spice_suffixes_and_continuations():
+    deck = spice.parse_spice("title\nR1 a 0 2.5k\nL1 in a 10meg\n+\nC1 a 0 3u\nI1 0 in DC 0 AC 1m 90 "
+                             "SIN (0 1m 2 0 0 0)\n.ac dec 2 1 100\n.end\n")
+    assert deck.element("R1").value == 2500.0
+    assert deck.element("L1").value == 1e7
+    assert deck.element("C1").value == pytest.approx(3e-6, rel=1e-15)
+    assert deck.element("I1").ac == (1e-3, 90.0)
+    assert deck.element("I1").waveform == ("SIN", (0.0, 1e-3, 2.0, 0.0, 0.0, 0.0))
+    assert np.allclose(deck.frequencies, [1, 10**0.5, 10, 10**1.5, 100], rtol=1e-12)
+    assert spice.spice_number("1e-6") == 1e-6 and spice.spice_number("5mil") == pytest.approx(127e-6)
+    # A voltage divider solved by the reader's MNA: 1 mA into 2.5 kΩ.
+    result = deck.solve_ac([0.0])
+    assert result.voltage("a")[0] == pytest.approx(2.5j, rel=1e-14)  # AC 1m at 90 degrees
+
+
+def test_export_command(tmp_path, capsys):
+    from lineanalog.cli import main
+
+    deck = tmp_path / "deck.cir"
+    assert main(["export", "bifurcation", "--to", "spice", "-o", str(deck), "--waveform", "step"]) == 0
+    printed = capsys.readouterr().out
+    assert "wrote" in printed and "1 V = 1 Pa" in printed
+    assert spice.read_spice(deck).element("I_source").waveform[0] == "PULSE"
+    netlist = tmp_path / "womersley.toml"
+    netlist.write_text(lineanalog.examples.path("bifurcation").read_text().replace(
+        "[blood]\ndensity = 1.05", '[blood]\ndensity = 1.05\nviscosity = "4 cP"\n[losses]\nviscous = "womersley"'))
+    assert main(["export", str(netlist), "-o", str(tmp_path / "w.cir")]) == 1
+    error = capsys.readouterr().err
+    assert "vessels 'parent', 'left', 'right' (3), field 'losses.viscous'" in error and "Traceback" not in error
+    assert not (tmp_path / "w.cir").exists()  # nothing written when refused
+    assert main(["export", str(netlist), "-o", str(tmp_path / "w.cir"), "--approximate",
+                 "--design-frequency", "5"]) == 0
+    assert "approximation: vessels 'parent'" in capsys.readouterr().out
