@@ -19,7 +19,8 @@ _LAZY = {
     "SolveError": "lineanalog.errors",
 }
 
-_SUBMODULES = ("examples", "units", "theory", "losses", "profiles", "schema", "circuit", "solver", "timedomain")
+_SUBMODULES = ("examples", "units", "theory", "along", "validation", "losses", "profiles", "schema", "circuit", "solver",
+               "timedomain", "periodic", "fronts", "reflection", "analogue")
 
 __all__ = sorted(_LAZY) + ["__version__"]
 
