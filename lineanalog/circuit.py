@@ -243,8 +243,11 @@ def _lossy_cells(circuit: Circuit, vessel, cells: slice, omega):
         # The frequency-dependent viscous part of z' at the cell's effective area, rescaled so that at ω = 0 it is the
         # exact cell integral R_k (on a taper the harmonic-mean area alone underestimates it: 43 % on one cell of a
         # 4:1 radius taper).  Uniform cells are unchanged.
-        per_length = losses.series_impedance_per_length(vessel.viscous, area[None, :], omega[:, None],
-                                                        vessel.density, vessel.viscosity)
+        # Bessel functions are the cost of a Womersley solve: evaluate once per distinct area (a uniform vessel
+        # has one)
+        distinct, index = np.unique(area, return_inverse=True)
+        per_length = losses.series_impedance_per_length(vessel.viscous, distinct[None, :], omega[:, None],
+                                                        vessel.density, vessel.viscosity)[:, index]
         viscous_part = per_length - jw * vessel.density / area
         poiseuille = losses.poiseuille_resistance_per_length(area, vessel.viscosity)
         series = jw * circuit.cell_inertance[cells] + circuit.cell_resistance[cells] * viscous_part / poiseuille

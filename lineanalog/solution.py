@@ -243,7 +243,9 @@ class Solution:
         drop = p[:, c.branch_from] - p[:, c.branch_to]
         law = drop - excitation.series * q
         pressure_scale = np.max(np.abs(p)) or 1.0
-        return float(np.max(np.abs(kcl[:, free])) / flow_scale), float(np.max(np.abs(law)) / pressure_scale)
+        kcl_worst = float(np.max(np.abs(kcl[:, free]))) if np.any(free) else 0.0  # every node may be fixed
+        law_worst = float(np.max(np.abs(law))) if law.size else 0.0
+        return kcl_worst / flow_scale, law_worst / pressure_scale
 
     def _interpolate(self, positions, values, vessel, s):
         v, _ = self._vessel_layout(vessel)

@@ -8,20 +8,31 @@ Two methods solve the same equations (Kirchhoff's current law at the nodes, the 
     ``a = 0``, and a closed one, ``b = 0``, are ordinary values and ω = 0 needs no special value), then pressures
     and flows are recovered from the source outwards.  This ordering is backward stable: every step combines
     quantities of one sign pattern, and it stays accurate where the nodal matrix is ill-conditioned (fine cells at
-    low frequency).  Vectorised over frequency.
+    low frequency).  O(cells × frequencies).  Two implementations: a compiled one (:mod:`lineanalog.kernels`,
+    numba; element values formed inside the loop, frequencies in SIMD lanes, both cores) used when numba is
+    installed, and the numpy one (:func:`solve_tree`, vectorised over frequency), which also runs in extended
+    precision (``dtype=np.clongdouble``) as the reference of the accuracy tests.
 ``sparse``
     Any graph, loops included: modified nodal analysis (MNA) with the branch flows as unknowns, so no 1/(jωL) term
-    appears, flows scaled by a reference impedance, one sparse LU (SuperLU) per frequency.
+    appears, flows scaled by a reference impedance, one sparse LU (SuperLU) per frequency on a pattern and column
+    order computed once.
 
 ``auto`` picks ``tree`` for trees and ``sparse`` otherwise.  Frequencies are processed in chunks so memory stays
 bounded.  ω = 0 is solved exactly (the steady-flow limit): inductors are shorts, capacitors open; the cases it makes
 indeterminate or singular are detected and reported by name before any arithmetic (:func:`check_steady`).
+
+``solve(..., outputs="input")`` or ``outputs=[sites]`` returns a :class:`Probes` (input impedance and the chosen
+sites) without making any (frequencies × nodes) array.  Set ``LINEANALOG_NO_NUMBA=1`` (or pass
+``backend="numpy"``) to use the numpy path only.
 """
 
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+import os
+import sys
+import weakref
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -31,11 +42,13 @@ import scipy.sparse.linalg as spla
 from .boundary import Open
 from .circuit import Circuit, build_circuit
 from .errors import SolveError
-from .network import Network
+from .network import CELL_SHAPES, Network
 
-__all__ = ["solve", "SOLVERS", "assemble", "check_steady", "solve_tree", "solve_sparse", "Excitation"]
+__all__ = ["solve", "SOLVERS", "BACKENDS", "assemble", "check_steady", "solve_tree", "solve_sparse", "Excitation",
+           "Probes", "tree_order", "tree_plan", "compiled_available"]
 
 SOLVERS = ("auto", "tree", "sparse")
+BACKENDS = ("auto", "compiled", "numpy")
 
 
 @dataclass
@@ -60,44 +73,80 @@ class Excitation:
     cell_shunt: np.ndarray
 
 
+@dataclass
+class _Boundary:
+    """Terminations and source at one chunk of frequencies, as the solvers need them.
+
+    ``nodes``/``admittance`` (nf, k): shunt admittances of the non-open terminations; ``open_nodes``: P = 0;
+    ``root_mode`` 0 for an injected flow ``injection`` behind the source admittance ``source_admittance``
+    (a flow source has none; a pressure source with an impedance is its Norton equivalent), 1 for an imposed
+    pressure ``pressure``.
+    """
+
+    nodes: list
+    admittance: np.ndarray
+    open_nodes: list
+    root: int
+    root_mode: int
+    injection: np.ndarray
+    source_admittance: np.ndarray
+    pressure: np.ndarray
+
+
+def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray) -> _Boundary:
+    network = circuit.network
+    nodes, columns, open_nodes = [], [], []
+    for node, termination in network.terminations.items():
+        index = circuit.node_index[node]
+        if isinstance(termination, Open):
+            open_nodes.append(index)
+            continue
+        (vessel, end), = network.vessels_at(node)
+        vi = network.vessel_names.index(vessel.name)
+        admittance = termination.admittance(omega, functools.partial(circuit.end_characteristic_admittance, vi, end))
+        admittance = np.broadcast_to(np.asarray(admittance, dtype=complex), omega.shape)
+        if np.any(~np.isfinite(admittance)):
+            raise SolveError(f"termination at node '{node}' has an infinite admittance at "
+                             f"{f[~np.isfinite(admittance)][0]:g} Hz (a zero impedance); use an open end instead")
+        nodes.append(index)
+        columns.append(admittance)
+    admittance = np.stack(columns, axis=1) if columns else np.zeros((omega.size, 0), dtype=complex)
+    source = network.source
+    root = circuit.node_index[source.node]
+    amplitude = np.asarray(source.amplitude_at(f), dtype=complex)
+    zero = np.zeros(omega.shape, dtype=complex)
+    if source.kind == "flow":
+        return _Boundary(nodes, admittance, open_nodes, root, 0, amplitude, zero, zero)
+    if source.impedance is None:
+        return _Boundary(nodes, admittance, open_nodes, root, 1, zero, zero, amplitude)
+    if isinstance(source.impedance, str):  # "matched": the parallel characteristic admittance of the root
+        source_admittance = sum(
+            circuit.end_characteristic_admittance(network.vessel_names.index(v.name), end, omega)
+            for v, end in network.vessels_at(source.node))
+    else:
+        source_admittance = np.full(omega.shape, 1.0 / source.impedance, dtype=complex)
+    # Norton equivalent of P_s behind Z_s
+    return _Boundary(nodes, admittance, open_nodes, root, 0, amplitude * source_admittance, source_admittance, zero)
+
+
 def assemble(circuit: Circuit, f) -> Excitation:
     """Element values, terminations and source at frequencies ``f`` (Hz)."""
-    network = circuit.network
     f = np.atleast_1d(np.asarray(f, dtype=float))
     omega = 2.0 * np.pi * f
     cell_series, cell_shunt = circuit.cell_impedances(omega)
     series = (circuit.series_map @ cell_series.T).T
     shunt = (circuit.shunt_map @ cell_shunt.T).T
     injection = np.zeros_like(shunt)
-    fixed = {}
-    for node, termination in network.terminations.items():
-        index = circuit.node_index[node]
-        if isinstance(termination, Open):
-            fixed[index] = np.zeros(omega.shape, dtype=complex)
-            continue
-        (vessel, end), = network.vessels_at(node)
-        vi = network.vessel_names.index(vessel.name)
-        admittance = termination.admittance(omega, functools.partial(circuit.end_characteristic_admittance, vi, end))
-        if np.any(~np.isfinite(admittance)):
-            raise SolveError(f"termination at node '{node}' has an infinite admittance at "
-                             f"{f[~np.isfinite(admittance)][0]:g} Hz (a zero impedance); use an open end instead")
-        shunt[:, index] += admittance
-    source = network.source
-    root = circuit.node_index[source.node]
-    amplitude = source.amplitude_at(f)
-    if source.kind == "flow":
-        injection[:, root] = amplitude
-    elif source.impedance is None:
-        fixed[root] = amplitude
+    boundary = _boundary(circuit, f, omega)
+    fixed = {index: np.zeros(omega.shape, dtype=complex) for index in boundary.open_nodes}
+    for k, index in enumerate(boundary.nodes):
+        shunt[:, index] += boundary.admittance[:, k]
+    root = boundary.root
+    if boundary.root_mode == 1:
+        fixed[root] = boundary.pressure
     else:
-        if isinstance(source.impedance, str):  # "matched": the parallel characteristic admittance of the root
-            source_admittance = sum(
-                circuit.end_characteristic_admittance(network.vessel_names.index(v.name), end, omega)
-                for v, end in network.vessels_at(source.node))
-        else:
-            source_admittance = np.full(omega.shape, 1.0 / source.impedance, dtype=complex)
-        shunt[:, root] += source_admittance
-        injection[:, root] = amplitude * source_admittance  # Norton equivalent of P_s behind Z_s
+        shunt[:, root] += boundary.source_admittance
+        injection[:, root] = boundary.injection
     return Excitation(omega=omega, series=series, shunt=shunt, injection=injection, fixed=fixed,
                       cell_shunt=cell_shunt)
 
@@ -166,32 +215,42 @@ class _TreeOrder:
     parent: np.ndarray
     parent_branch: np.ndarray
     parent_sign: np.ndarray  # +1 when the parent branch points parent -> child
-    children: list
+
+    @functools.cached_property
+    def children(self) -> list:
+        """Children of every node, in breadth-first order (only the numpy path needs them)."""
+        child_nodes = self.order[1:]
+        by_parent = child_nodes[np.argsort(self.parent[child_nodes], kind="stable")]
+        counts = np.bincount(self.parent[child_nodes], minlength=self.parent.size)
+        return np.split(by_parent, np.cumsum(counts)[:-1])
 
 
 def tree_order(circuit: Circuit) -> _TreeOrder:
     """Breadth-first order of the circuit from the source node; raises if the circuit has a loop."""
     n = circuit.n_nodes
-    if circuit.n_branches != n - 1:
+    nb = circuit.n_branches
+    if nb != n - 1:
         raise SolveError("the tree solver needs a network without loops; use solver='sparse'")
-    rows = np.concatenate([circuit.branch_from, circuit.branch_to])
-    cols = np.concatenate([circuit.branch_to, circuit.branch_from])
-    ids = np.concatenate([np.arange(circuit.n_branches), np.arange(circuit.n_branches)]) + 1
-    adjacency = sp.csr_matrix((ids, (rows, cols)), shape=(n, n))
+    bf, bt = circuit.branch_from, circuit.branch_to
+    adjacency = sp.coo_matrix((np.ones(2 * nb), (np.concatenate([bf, bt]), np.concatenate([bt, bf]))),
+                              shape=(n, n)).tocsr()
     root = circuit.node_index[circuit.network.source.node]
     order, predecessors = csgraph.breadth_first_order(adjacency, root, directed=False)
-    parent = predecessors.copy()
+    if order.size != n:
+        raise SolveError("the tree solver needs a connected network without loops; use solver='sparse'")
+    parent = predecessors.astype(np.int64)
     parent[root] = -1
-    parent_branch = np.full(n, -1)
-    child_nodes = order[1:]
-    parent_branch[child_nodes] = np.asarray(adjacency[parent[child_nodes], child_nodes]).ravel() - 1
-    parent_sign = np.zeros(n, dtype=int)
-    parent_sign[child_nodes] = np.where(circuit.branch_from[parent_branch[child_nodes]] == parent[child_nodes], 1, -1)
-    children = [[] for _ in range(n)]
-    for c in child_nodes:
-        children[parent[c]].append(c)
-    return _TreeOrder(order=order, parent=parent, parent_branch=parent_branch, parent_sign=parent_sign,
-                      children=[np.array(c, dtype=np.int64) for c in children])
+    # n - 1 branches joining n nodes: each branch joins a node to its parent, in one direction or the other
+    forward = parent[bt] == bf
+    parent_branch = np.full(n, -1, dtype=np.int64)
+    parent_sign = np.zeros(n, dtype=np.int64)
+    branches = np.arange(nb)
+    parent_branch[bt[forward]] = branches[forward]
+    parent_sign[bt[forward]] = 1
+    parent_branch[bf[~forward]] = branches[~forward]
+    parent_sign[bf[~forward]] = -1
+    return _TreeOrder(order=order.astype(np.int64), parent=parent, parent_branch=parent_branch,
+                      parent_sign=parent_sign)
 
 
 def solve_tree(circuit: Circuit, excitation: Excitation, order: _TreeOrder | None = None, dtype=complex):
@@ -224,8 +283,11 @@ def solve_tree(circuit: Circuit, excitation: Excitation, order: _TreeOrder | Non
         scale = np.maximum(np.abs(new_a), np.abs(new_b))
         if np.any(scale == 0):
             raise SolveError(_indeterminate_message(circuit, excitation, p, scale == 0))
-        a[p] = new_a / scale
-        b[p] = new_b / scale
+        # rescale by a power of two: exact, so no rounding enters the ratio b/a, which a lossless chain does not
+        # contract (its rounding would otherwise accumulate along the chain)
+        inverse = np.ldexp(np.ones_like(scale), -np.frexp(scale)[1])
+        a[p] = new_a * inverse
+        b[p] = new_b * inverse
 
     pressure = np.empty((n, nf), dtype=dtype)
     flow_in = np.empty((n, nf), dtype=dtype)  # flow arriving at each node through its parent branch
@@ -254,7 +316,9 @@ def solve_tree(circuit: Circuit, excitation: Excitation, order: _TreeOrder | Non
         shorted = through == 0
         with np.errstate(divide="ignore", invalid="ignore"):  # shorted entries are replaced just below
             q = pressure[p] * (b[kids] / through)
-            pressure[kids] = pressure[p] * (a[kids] / through)
+            # P_p + P_p τ with τ = a/a' − 1 = −z b / a': small on fine cells, so the rounding of a ratio that is the
+            # same at every cell of a uniform chain does not pile up (N ε) along it; the sums' rounding varies
+            pressure[kids] = pressure[p] + pressure[p] * (-(z[order.parent_branch[kids]] * b[kids]) / through)
         if np.any(shorted):  # ω = 0 only: a short to P = 0; its flow is what the node's balance leaves over
             q[shorted] = 0
             rest = flow_in[p] + injection[p] - shunt[p] * pressure[p] - q.sum(axis=0)
@@ -284,7 +348,9 @@ def solve_sparse(circuit: Circuit, excitation: Excitation, dtype=complex):
 
     Unknowns are the free node pressures and the scaled branch flows Z_ref Q.  Rows: Kirchhoff's current law at
     each free node (times Z_ref) and P_from − P_to − (z / Z_ref) (Z_ref Q) = 0 for each branch.  No 1/(jωL)
-    appears, so the matrix stays bounded as ω → 0 and at ω = 0 it is exactly the steady problem.
+    appears, so the matrix stays bounded as ω → 0 and at ω = 0 it is exactly the steady problem.  The sparsity
+    pattern and a fill-reducing column order (SuperLU's COLAMD, from the first frequency) are computed once; each
+    frequency then refills the values and factorises with partial pivoting.
     """
     n, nb = circuit.n_nodes, circuit.n_branches
     nf = excitation.omega.size
@@ -306,11 +372,23 @@ def solve_sparse(circuit: Circuit, excitation: Excitation, dtype=complex):
     rows = np.concatenate(rows + [b_rows, column[free]])
     cols = np.concatenate(cols + [b_rows, column[free]])
     static = np.concatenate(static)
+    # the pattern once: slot[i] is where COO entry i lands in the CSC data (the entries are distinct)
+    pattern = sp.csc_matrix((np.arange(1, rows.size + 1, dtype=float), (rows, cols)), shape=(m, m))
+    pattern.sort_indices()
+    slot = np.empty(rows.size, dtype=np.int64)
+    slot[pattern.data.astype(np.int64) - 1] = np.arange(rows.size)
+    data = np.empty(rows.size, dtype=complex)
+    values = np.empty(rows.size, dtype=complex)
+    values[:static.size] = static
+    n_series = static.size + nb
     pressure = np.empty((nf, n), dtype=dtype)
     branch_flow = np.empty((nf, nb), dtype=dtype)
+    permutation = None
     for i in range(nf):
-        values = np.concatenate([static, -excitation.series[i] / z_ref, z_ref * excitation.shunt[i, free]])
-        matrix = sp.csc_matrix((values, (rows, cols)), shape=(m, m))
+        values[static.size:n_series] = -excitation.series[i] / z_ref
+        values[n_series:] = z_ref * excitation.shunt[i, free]
+        data[slot] = values
+        matrix = sp.csc_matrix((data, pattern.indices, pattern.indptr), shape=(m, m))
         rhs = np.zeros(m, dtype=complex)
         rhs[:free.size] = z_ref * excitation.injection[i, free]
         known = np.zeros(n, dtype=complex)
@@ -318,7 +396,13 @@ def solve_sparse(circuit: Circuit, excitation: Excitation, dtype=complex):
             known[node] = value[i]
         rhs[free.size:] = -(known[bf] - known[bt])
         try:
-            x = spla.splu(matrix).solve(rhs)
+            if permutation is None:
+                lu = spla.splu(matrix)
+                permutation = np.argsort(lu.perm_c)  # A Pc = A[:, argsort(perm_c)]
+            else:
+                lu = spla.splu(matrix[:, permutation], permc_spec="NATURAL")
+                lu = _PermutedLU(lu, permutation)
+            x = lu.solve(rhs)
         except RuntimeError as error:  # an exactly singular matrix: a resonance or an unreported degeneracy
             raise SolveError(f"the circuit matrix is singular at {excitation.omega[i] / (2 * np.pi):g} Hz "
                              f"({error}); the network resonates or has no unique solution there") from None
@@ -328,9 +412,397 @@ def solve_sparse(circuit: Circuit, excitation: Excitation, dtype=complex):
     return pressure, branch_flow
 
 
+class _PermutedLU:
+    """The LU of A[:, perm] solving A x = b: x[perm] = (A[:, perm])⁻¹ b."""
+
+    def __init__(self, lu, permutation):
+        self.lu, self.permutation = lu, permutation
+
+    def solve(self, rhs):
+        x = np.empty_like(rhs)
+        x[self.permutation] = self.lu.solve(rhs)
+        return x
+
+
+# --- the compiled tree path -------------------------------------------------------------------------------------
+def compiled_available() -> bool:
+    """True when the compiled kernels can run: numba importable and ``LINEANALOG_NO_NUMBA`` not set."""
+    return _kernels() is not None
+
+
+_KERNELS = None
+
+
+def _kernels():
+    global _KERNELS
+    if os.environ.get("LINEANALOG_NO_NUMBA", "").strip().lower() not in ("", "0", "false", "no"):
+        return None
+    if _KERNELS is None:
+        try:
+            from . import kernels
+        except ImportError:  # numba missing: the numpy path serves
+            _KERNELS = False
+        else:
+            _KERNELS = kernels
+    return _KERNELS or None
+
+
+def _worth_compiling(circuit: Circuit, n_frequencies: int) -> bool:
+    """Whether ``auto`` should use the compiled kernels: always once numba is loaded; otherwise only when the numpy
+    path would take longer than importing numba and loading the cached kernels (about 0.3 s here), so that a small
+    ``lineanalog run`` stays well under a second.  The numpy path costs about 8 µs per node plus 5 ns per node and
+    frequency (measured on the project's 2-core machine)."""
+    if "numba" in sys.modules:
+        return True
+    return circuit.n_nodes * (8e-6 + 5e-9 * n_frequencies) > 0.3
+
+
+def _affine_cells(circuit: Circuit) -> np.ndarray:
+    """Cells whose Z_k = R_k + jω L_k and Y_k = jω C_k exactly (what :meth:`Circuit.cell_impedances` gives for
+    inviscid or Poiseuille series losses on an elastic wall, except for exact cells)."""
+    vessel_affine = np.array([v.viscous in ("none", "poiseuille") and v.wall == "elastic"
+                              for v in circuit.network.vessels], dtype=bool)
+    return vessel_affine[circuit.cell_vessel] & (circuit.cell_shape != CELL_SHAPES.index("exact"))
+
+
+@dataclass
+class TreePlan:
+    """A tree circuit laid out for the compiled elimination, by breadth-first position from the source.
+
+    Per position k (node ``order[k]``, its parent at position ``ppos[k]``, joined by branch ``branch[k]`` of
+    direction ``sign[k]``): the affine parts of its parent branch, z = R + jω L, and of its shunt, y = jω C;
+    ``zcol``/``ycol`` the column of a tabulated correction (non-affine cells, terminations) or −1.
+    """
+
+    order: np.ndarray
+    ppos: np.ndarray
+    branch: np.ndarray
+    sign: np.ndarray
+    position: np.ndarray  # node -> position
+    branch_position: np.ndarray  # branch -> position of its child end
+    R: np.ndarray
+    L: np.ndarray
+    C: np.ndarray
+    zcol: np.ndarray
+    ycol: np.ndarray
+    is_open: np.ndarray
+    nonaffine: np.ndarray  # cells tabulated from Circuit.cell_impedances
+    z_extra: sp.csr_matrix  # (kz, n_nonaffine): corrections of the branches with a non-affine cell
+    y_extra: sp.csr_matrix  # (ky, n_nonaffine): the same for node shunts (terminations have their own columns)
+    ky: int
+    term_columns: np.ndarray  # column of each non-open termination (in _Boundary order)
+    sample_c: np.ndarray
+    sample_col: np.ndarray
+    samples_are_branches: bool  # T cells only: every flow sample is a branch flow, in branch order
+
+
+_PLANS: dict = {}
+
+
+def tree_plan(circuit: Circuit, order: _TreeOrder | None = None) -> TreePlan:
+    """The :class:`TreePlan` of a tree circuit, made once per circuit and kept while the circuit lives."""
+    key = id(circuit)
+    cached = _PLANS.get(key)
+    if cached is not None and cached[0]() is circuit:
+        return cached[1]
+    order = order or tree_order(circuit)
+    plan = _make_plan(circuit, order)
+    _PLANS[key] = (weakref.ref(circuit), plan)
+    weakref.finalize(circuit, _PLANS.pop, key, None)
+    return plan
+
+
+def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
+    n, nb = circuit.n_nodes, circuit.n_branches
+    order = tree.order
+    position = np.empty(n, dtype=np.int64)
+    position[order] = np.arange(n)
+    branch = tree.parent_branch[order].copy()
+    branch[0] = 0  # the source has no parent branch; never read
+    ppos = np.full(n, -1, dtype=np.int64)
+    ppos[1:] = position[tree.parent[order[1:]]]
+    sign = tree.parent_sign[order].astype(float)
+    branch_position = np.empty(nb, dtype=np.int64)
+    branch_position[tree.parent_branch[order[1:]]] = np.arange(1, n)
+
+    affine = _affine_cells(circuit)
+    series_affine = circuit.series_map[:, affine]
+    shunt_affine = circuit.shunt_map[:, affine]
+    R = np.zeros(n)
+    L = np.zeros(n)
+    R[1:] = (series_affine @ circuit.cell_resistance[affine])[branch[1:]]
+    L[1:] = (series_affine @ circuit.cell_inertance[affine])[branch[1:]]
+    C = (shunt_affine @ circuit.cell_compliance[affine])[order]
+
+    nonaffine = np.flatnonzero(~affine)
+    series_rest = circuit.series_map[:, nonaffine].tocsr()
+    shunt_rest = circuit.shunt_map[:, nonaffine].tocsr()
+    z_rows = np.flatnonzero(np.diff(series_rest.indptr))
+    zcol_branch = np.full(nb, -1, dtype=np.int64)
+    zcol_branch[z_rows] = np.arange(z_rows.size)
+    zcol = zcol_branch[branch]
+    zcol[0] = -1
+    network = circuit.network
+    terminals = [circuit.node_index[node] for node, t in network.terminations.items() if not isinstance(t, Open)]
+    open_nodes = [circuit.node_index[node] for node, t in network.terminations.items() if isinstance(t, Open)]
+    y_cell_rows = np.flatnonzero(np.diff(shunt_rest.indptr))
+    y_rows = np.unique(np.concatenate([y_cell_rows, np.asarray(terminals, dtype=np.int64)]))
+    ycol_node = np.full(n, -1, dtype=np.int64)
+    ycol_node[y_rows] = np.arange(y_rows.size)
+    # the cells' part of the y corrections, as a (ky, n_nonaffine) map
+    y_extra = sp.csr_matrix((np.ones(y_cell_rows.size), (ycol_node[y_cell_rows], np.arange(y_cell_rows.size))),
+                            shape=(y_rows.size, y_cell_rows.size)) @ shunt_rest[y_cell_rows]
+    is_open = np.zeros(n, dtype=np.bool_)
+    is_open[position[open_nodes]] = True
+
+    sample_cell = circuit.sample_cell
+    sample_affine = affine[sample_cell] if sample_cell.size else np.zeros(0, dtype=bool)
+    nonaffine_column = np.full(circuit.n_cells, -1, dtype=np.int64)
+    nonaffine_column[nonaffine] = np.arange(nonaffine.size)
+    samples_are_branches = bool(np.all(circuit.sample_node < 0)
+                                and np.array_equal(circuit.sample_branch, np.arange(nb)))
+    return TreePlan(order=order, ppos=ppos, branch=branch, sign=sign, position=position,
+                    branch_position=branch_position, R=R, L=L, C=np.ascontiguousarray(C), zcol=zcol,
+                    ycol=ycol_node[order], is_open=is_open, nonaffine=nonaffine, z_extra=series_rest[z_rows],
+                    y_extra=y_extra.tocsr(), ky=int(y_rows.size),
+                    term_columns=ycol_node[np.asarray(terminals, dtype=np.int64)],
+                    sample_c=np.where(sample_affine, circuit.cell_compliance[sample_cell], 0.0),
+                    sample_col=np.where(sample_affine, -1, nonaffine_column[sample_cell]),
+                    samples_are_branches=samples_are_branches)
+
+
+def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndarray):
+    """Tabulated corrections of one chunk: (xz (nf, kz), xy (nf, ky), cell shunts of the non-affine cells
+    (nf, n_nonaffine), boundary)."""
+    nf = omega.size
+    boundary = _boundary(circuit, f, omega)
+    xy = np.zeros((nf, plan.ky), dtype=complex)
+    if plan.nonaffine.size:
+        cell_series, cell_shunt = circuit.cell_impedances(omega)
+        cell_series = cell_series[:, plan.nonaffine]
+        cell_shunt = np.ascontiguousarray(cell_shunt[:, plan.nonaffine])
+        xz = np.ascontiguousarray((plan.z_extra @ cell_series.T).T)
+        if plan.y_extra.shape[1]:
+            xy += (plan.y_extra @ cell_shunt.T).T
+    else:
+        xz = np.zeros((nf, 0), dtype=complex)
+        cell_shunt = np.zeros((nf, 0), dtype=complex)
+    if plan.term_columns.size:
+        xy[:, plan.term_columns] += boundary.admittance
+    return np.ascontiguousarray(xz), xy, cell_shunt, boundary
+
+
+def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, out_zin, p_sel=None, q_sel=None,
+                   q_sign=None, samples=None):
+    """Fill the outputs for all ``f`` with the compiled elimination, chunk by chunk; frequencies the kernel
+    declines (ω = 0 degeneracies) are solved by :func:`solve_tree`, which treats or names them."""
+    nf = f.size
+    for start in range(0, nf, chunk_size):
+        chunk = slice(start, min(start + chunk_size, nf))
+        fc = f[chunk]
+        omega = 2.0 * np.pi * fc
+        if np.any(omega == 0):
+            excitation = assemble(circuit, fc[omega == 0])
+            for i in range(excitation.omega.size):
+                check_steady(circuit, excitation, i)
+        xz, xy, cell_shunt, boundary = _plan_tables(circuit, plan, fc, omega)
+        root_a = boundary.pressure if boundary.root_mode == 1 else boundary.injection
+        status = kernels.tree_solve(plan, omega, xz, xy, boundary.root_mode, np.ascontiguousarray(root_a),
+                                    np.ascontiguousarray(boundary.source_admittance), out_p[chunk], out_q[chunk],
+                                    out_zin[chunk], full=full, p_sel=p_sel, q_sel=q_sel, q_sign=q_sign)
+        redo = np.flatnonzero(status)
+        if redo.size:
+            excitation = assemble(circuit, fc[redo])
+            p, q = solve_tree(circuit, excitation)
+            rows = start + redo
+            if full:
+                out_p[rows], out_q[rows] = p, q
+            else:
+                nodes = plan.order[p_sel] if p_sel is not None else np.zeros(0, dtype=np.int64)
+                branches = plan.branch[q_sel] if q_sel is not None else np.zeros(0, dtype=np.int64)
+                out_p[rows] = p[:, nodes]
+                out_q[rows] = q[:, branches]  # q_sign turns the kernel's parent → child flows into these
+            out_zin[rows] = _input_impedance(circuit, excitation, p, q)
+        if samples is not None and not plan.samples_are_branches:
+            kernels.flow_samples(omega, out_p[chunk], out_q[chunk], circuit.sample_branch, circuit.sample_node,
+                                 circuit.sample_weight, plan.sample_c, plan.sample_col, cell_shunt, samples[chunk])
+
+
+def _input_impedance(circuit, excitation, p, q):
+    from .solution import Solution
+
+    samples = flow_samples(circuit, excitation, p, q)
+    return Solution(network=circuit.network, circuit=circuit, f=excitation.omega / (2 * np.pi), pressure_nodes=p,
+                    branch_flow=q, flow_samples=samples, solver="tree").input_impedance()
+
+
+# --- only what is asked for ------------------------------------------------------------------------------------
+@dataclass
+class Probes:
+    """What a solve with ``outputs="input"`` or a list of sites returns: no (frequencies × nodes) array is made.
+
+    Attributes
+    ----------
+    network, circuit, f, solver :
+        As in :class:`~lineanalog.solution.Solution`.
+    sites : list
+        The sites asked for: node names (``"name"``), and ``(vessel name, s)`` pairs (s in m from the proximal end).
+    pressures : dict
+        Site → pressure (nf,), Pa.  Node sites and vessel sites.
+    flows : dict
+        ``(vessel, s)`` → flow (nf,), m³/s, positive distally (vessel sites only).
+    """
+
+    network: Network
+    circuit: Circuit
+    f: np.ndarray
+    solver: str
+    sites: list
+    pressures: dict
+    flows: dict
+    _input_impedance: np.ndarray = field(repr=False)
+    source_pressure: np.ndarray = field(repr=False)
+    metadata: dict = field(default_factory=dict)
+
+    @property
+    def omega(self) -> np.ndarray:
+        return 2.0 * np.pi * self.f
+
+    def input_impedance(self) -> np.ndarray:
+        """Input impedance Z_in(ω) at the source node (Pa·s/m³), inf where no flow enters."""
+        return self._input_impedance
+
+    def source_flow(self) -> np.ndarray:
+        """Flow from the source node into the network, (nf,)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            q = self.source_pressure / self._input_impedance
+        return np.where(np.isinf(self._input_impedance), 0, q)
+
+    def node_pressure(self, node: str) -> np.ndarray:
+        """Pressure at a node asked for (the source node is always there)."""
+        if node == self.network.source.node:
+            return self.source_pressure
+        return self._site(self.pressures, node)
+
+    def pressure(self, vessel: str, s: float) -> np.ndarray:
+        return self._site(self.pressures, (vessel, float(s)))
+
+    def flow(self, vessel: str, s: float) -> np.ndarray:
+        return self._site(self.flows, (vessel, float(s)))
+
+    def _site(self, table, key):
+        if key not in table:
+            raise KeyError(f"{key!r} was not among the sites solved for ({', '.join(map(repr, self.sites))}); "
+                           "pass it in outputs=")
+        return table[key]
+
+
+def _parse_sites(circuit: Circuit, outputs) -> tuple[list, list, list]:
+    """(sites, node sites as circuit nodes, vessel sites as (vessel, s, pressure rule, flow rule)).
+
+    A rule is a list of (weight, kind, index, extra): kind "p" (pressure at a circuit node) or "q" (flow sample j,
+    built from the branch flow and the cell shunt share), linear interpolation as in :class:`Solution`.
+    """
+    if isinstance(outputs, str):
+        outputs = []
+    sites, nodes, vessels = [], [], []
+    for site in outputs:
+        if isinstance(site, str):
+            if site not in circuit.node_index:
+                raise ValueError(f"unknown node {site!r} in outputs (a network or circuit node name)")
+            sites.append(site)
+            nodes.append((site, circuit.node_index[site]))
+            continue
+        try:
+            name, s = site
+            s = float(s)
+        except (TypeError, ValueError):
+            raise ValueError(f"a site is a node name or a (vessel, s) pair; got {site!r}") from None
+        if name not in circuit.network.vessel_names:
+            raise ValueError(f"unknown vessel {name!r} in outputs")
+        vessel = circuit.network.vessel(name)
+        if not 0 <= s <= vessel.length * (1 + 1e-12):
+            raise ValueError(f"s must lie in [0, {vessel.length:g}] m along vessel '{name}'")
+        layout = circuit.layout(name)
+        sites.append((name, s))
+        vessels.append(((name, s), _bracket(layout.pressure_positions, s, layout.pressure_nodes),
+                        _bracket(layout.flow_positions, s, np.arange(layout.flow_samples.start,
+                                                                     layout.flow_samples.stop))))
+    return sites, nodes, vessels
+
+
+def _bracket(positions, s, indices):
+    """[(weight, index)] of the linear interpolation at s (np.interp's rule: the last interval is closed)."""
+    i = int(np.clip(np.searchsorted(positions, s, side="right") - 1, 0, positions.size - 2))
+    h = positions[i + 1] - positions[i]
+    w = (s - positions[i]) / h if h > 0 else 0.0
+    w = min(max(w, 0.0), 1.0)
+    return [(1.0 - w, int(indices[i])), (w, int(indices[i + 1]))]
+
+
+def _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network):
+    """Solve for the input impedance and the sites only."""
+    sites, node_sites, vessel_sites = _parse_sites(circuit, outputs)
+    need_nodes = [index for _, index in node_sites]
+    need_samples = []
+    for _, p_rule, q_rule in vessel_sites:
+        need_nodes += [index for _, index in p_rule]
+        need_samples += [j for _, j in q_rule]
+    need_samples = np.unique(np.asarray(need_samples, dtype=np.int64))
+    sample_nodes = circuit.sample_node[need_samples]
+    need_nodes = np.unique(np.concatenate([np.asarray(need_nodes, dtype=np.int64), sample_nodes[sample_nodes >= 0],
+                                           [circuit.node_index[network.source.node]]]))
+    need_branches = np.unique(circuit.sample_branch[need_samples])
+    nf = f.size
+    p_cols = {int(n): k for k, n in enumerate(need_nodes)}
+    q_cols = {int(b): k for k, b in enumerate(need_branches)}
+    out_p = np.empty((nf, need_nodes.size), dtype=complex)
+    out_q = np.empty((nf, need_branches.size), dtype=complex)
+    zin = np.empty(nf, dtype=complex)
+    if kernels is not None and method == "tree":
+        _compiled_tree(kernels, circuit, plan, f, chunk_size, False, out_p, out_q, zin,
+                       p_sel=plan.position[need_nodes], q_sel=plan.branch_position[need_branches],
+                       q_sign=plan.sign[plan.branch_position[need_branches]])
+    shunt_sample = np.zeros((nf, need_samples.size), dtype=complex)
+    affine = _affine_cells(circuit)
+    for start in range(0, nf, chunk_size):
+        chunk = slice(start, min(start + chunk_size, nf))
+        if kernels is None or method != "tree":
+            excitation = assemble(circuit, f[chunk])
+            for i in np.flatnonzero(excitation.omega == 0):
+                check_steady(circuit, excitation, i)
+            p, q = (solve_tree(circuit, excitation) if method == "tree" else solve_sparse(circuit, excitation))
+            out_p[chunk], out_q[chunk] = p[:, need_nodes], q[:, need_branches]
+            zin[chunk] = _input_impedance(circuit, excitation, p, q)
+        if need_samples.size:
+            omega = 2 * np.pi * f[chunk]
+            cells = circuit.sample_cell[need_samples]
+            shunt_sample[chunk] = 1j * omega[:, None] * circuit.cell_compliance[cells]
+            tabulated = ~affine[cells]
+            if np.any(tabulated):  # a lossy wall or exact cell at a site: its shunt from the loss models
+                _, cell_shunt = circuit.cell_impedances(omega)
+                shunt_sample[chunk, tabulated] = cell_shunt[:, cells[tabulated]]
+    sample_flow = {}
+    for k, j in enumerate(need_samples):
+        q = out_q[:, q_cols[int(circuit.sample_branch[j])]].copy()
+        node = circuit.sample_node[j]
+        if node >= 0:
+            q += circuit.sample_weight[j] * shunt_sample[:, k] * out_p[:, p_cols[int(node)]]
+        sample_flow[int(j)] = q
+    pressures = {name: out_p[:, p_cols[index]].copy() for name, index in node_sites}
+    flows = {}
+    for key, p_rule, q_rule in vessel_sites:
+        pressures[key] = sum(w * out_p[:, p_cols[index]] for w, index in p_rule)
+        flows[key] = sum(w * sample_flow[j] for w, j in q_rule)
+    source = out_p[:, p_cols[circuit.node_index[network.source.node]]].copy()
+    return Probes(network=network, circuit=circuit, f=f, solver=method, sites=sites, pressures=pressures,
+                  flows=flows, _input_impedance=zin, source_pressure=source,
+                  metadata={"backend": "compiled" if kernels is not None and method == "tree" else "numpy"})
+
+
 # --- the entry point --------------------------------------------------------------------------------------------
 def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None = None, chunk_size: int = 512,
-          circuit: Circuit | None = None):
+          circuit: Circuit | None = None, outputs="all", backend: str = "auto", out=None):
     """Solve ``network`` at frequencies ``f`` (Hz; default the netlist's own).
 
     Parameters
@@ -339,17 +811,28 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
     f : array_like, optional
         Frequencies in Hz, any order; 0 is allowed and solved exactly.
     solver : {"auto", "tree", "sparse"}
-        ``auto`` uses the tree elimination when the network has no loop.
+        ``auto`` uses the tree elimination when the network has no loop, else the sparse MNA solve.
     shape : str, optional
         Override the cell shape of every vessel (``"T"``, ``"pi"``, ``"gamma"``, ``"exact"``).
     chunk_size : int
-        Frequencies per chunk; bounds the memory of the element arrays.
+        Frequencies per chunk; bounds the memory of the element tables and of the numpy path's work arrays.
     circuit : Circuit, optional
         A circuit already built for this network (its discretisation is then used as is).
+    outputs : "all", "input" or list of sites
+        ``"all"`` (default) returns a :class:`~lineanalog.solution.Solution` with every node and branch.
+        ``"input"`` returns a :class:`Probes` with the input impedance and the source pressure only; a list of
+        sites (node names and ``(vessel, s)`` pairs, s in m) adds the pressure (and, along vessels, the flow)
+        there.  Neither makes a (frequencies × nodes) array.
+    backend : {"auto", "compiled", "numpy"}
+        The tree solver's implementation: ``auto`` uses the compiled kernels when numba is installed (and
+        ``LINEANALOG_NO_NUMBA`` is not set); ``compiled`` insists on them.  The sparse solver is numpy/SciPy.
+    out : Solution, optional
+        A previous Solution of the same circuit and number of frequencies whose arrays are overwritten and reused
+        (a fresh large allocation is slow: every page faults on first touch).  ``out`` then shares them.
 
     Returns
     -------
-    Solution
+    Solution or Probes
 
     Examples
     --------
@@ -359,12 +842,18 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
     >>> z0 = net.vessels[0].characteristic_impedance(0.0)
     >>> bool(abs(sol.input_impedance()[1] / z0 - 1) < 1e-12)  # exact cells on a uniform tube
     True
+    >>> probes = lineanalog.solve(net, f=[5.0], shape="exact", outputs=["out", ("tube", 0.1)])
+    >>> bool(abs(probes.input_impedance()[0] / z0 - 1) < 1e-12)
+    True
     """
     from .solution import Solution
 
     if solver not in SOLVERS:
         raise ValueError(f"unknown solver {solver!r}; expected one of {', '.join(SOLVERS)}")
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}")
     f = network.frequencies if f is None else np.atleast_1d(np.asarray(f, dtype=float))
+    f = np.ascontiguousarray(f, dtype=float)
     if f.size == 0:
         raise SolveError("no frequencies to solve at")
     if np.any(~np.isfinite(f)) or np.any(f < 0):
@@ -374,24 +863,58 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
     method = solver
     if method == "auto":
         method = "tree" if network.is_tree() else "sparse"
+    kernels = None
+    if method == "tree" and (backend == "compiled" or (backend == "auto" and _worth_compiling(circuit, f.size))):
+        kernels = _kernels()
+        if kernels is None and backend == "compiled":
+            raise SolveError("the compiled backend needs numba (pip install numba) and LINEANALOG_NO_NUMBA unset")
     order = tree_order(circuit) if method == "tree" else None
+    plan = tree_plan(circuit, order) if kernels is not None else None
+    if not (isinstance(outputs, str) and outputs == "all"):
+        if isinstance(outputs, str) and outputs != "input":
+            raise ValueError(f"outputs must be 'all', 'input' or a list of sites; got {outputs!r}")
+        return _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network)
+
     nf = f.size
-    pressure = np.empty((nf, circuit.n_nodes), dtype=complex)
-    branch_flow = np.empty((nf, circuit.n_branches), dtype=complex)
-    samples = np.empty((nf, circuit.sample_branch.size), dtype=complex)
-    for start in range(0, nf, chunk_size):
-        chunk = slice(start, min(start + chunk_size, nf))
-        excitation = assemble(circuit, f[chunk])
-        for i in np.flatnonzero(excitation.omega == 0):
-            check_steady(circuit, excitation, i)
-        if method == "tree":
-            p, q = solve_tree(circuit, excitation, order)
-        else:
-            p, q = solve_sparse(circuit, excitation)
-        pressure[chunk], branch_flow[chunk] = p, q
-        samples[chunk] = flow_samples(circuit, excitation, p, q)
+    pressure, branch_flow, samples = _output_arrays(circuit, nf, out, plan)
+    if kernels is not None:
+        _compiled_tree(kernels, circuit, plan, f, chunk_size, True, pressure, branch_flow,
+                       np.empty(nf, dtype=complex), samples=samples)
+    else:
+        for start in range(0, nf, chunk_size):
+            chunk = slice(start, min(start + chunk_size, nf))
+            excitation = assemble(circuit, f[chunk])
+            for i in np.flatnonzero(excitation.omega == 0):
+                check_steady(circuit, excitation, i)
+            if method == "tree":
+                p, q = solve_tree(circuit, excitation, order)
+            else:
+                p, q = solve_sparse(circuit, excitation)
+            pressure[chunk], branch_flow[chunk] = p, q
+            samples[chunk] = flow_samples(circuit, excitation, p, q)
     return Solution(network=network, circuit=circuit, f=f, pressure_nodes=pressure, branch_flow=branch_flow,
-                    flow_samples=samples, solver=method)
+                    flow_samples=samples, solver=method,
+                    metadata={"backend": "compiled" if kernels is not None else "numpy"})
+
+
+def _output_arrays(circuit: Circuit, nf: int, out, plan):
+    """(pressure, branch flow, flow samples) arrays to fill: ``out``'s when their shapes fit, else new ones.
+    With T cells only, the flow samples are the branch flows themselves, so one array serves both."""
+    shapes = ((nf, circuit.n_nodes), (nf, circuit.n_branches), (nf, circuit.sample_branch.size))
+    if out is not None:
+        arrays = (out.pressure_nodes, out.branch_flow, out.flow_samples)
+        if any(a.shape != s or a.dtype != complex or not a.flags.c_contiguous for a, s in zip(arrays, shapes)):
+            raise ValueError("out must be a Solution of the same circuit and number of frequencies")
+        pressure, branch_flow, samples = arrays
+    else:
+        pressure = np.empty(shapes[0], dtype=complex)
+        branch_flow = np.empty(shapes[1], dtype=complex)
+        samples = None
+    if plan is not None and plan.samples_are_branches:
+        return pressure, branch_flow, branch_flow
+    if samples is None or samples is branch_flow:
+        samples = np.empty(shapes[2], dtype=complex)
+    return pressure, branch_flow, samples
 
 
 def flow_samples(circuit: Circuit, excitation: Excitation, pressure, branch_flow):

@@ -1,0 +1,261 @@
+"""Speed of the frequency-domain solve against ngspice and a plain ``spsolve`` loop, and of the transient.
+
+Run from the repository root:  ``python benchmarks/solve_speed.py``  (``--help`` for the options).  Everything runs
+in one process and one run; each number is the median of ``--repeats`` runs.  What is timed:
+
+- ``setup``: :func:`lineanalog.circuit.build_circuit` (netlist → circuit arrays), reported apart;
+- ``solve``: :func:`lineanalog.solve` on the built circuit, everything per frequency included (element values,
+  terminations, the elimination, the Solution's arrays).  ``cold``: fresh output arrays every run (a first touch
+  of every page faults); ``warm``: the arrays of the previous run reused through ``out=``; ``input``: only the
+  input impedance (``outputs="input"``);
+- ``spsolve``: the nodal admittance matrix Y P = I assembled and solved with ``scipy.sparse.linalg.spsolve`` once
+  per frequency (the plain approach);
+- ``ngspice``: ``ngspice -b`` on the exported deck (``.ac`` only, ``.option noopac``), timed as a whole process,
+  start-up and file output included;
+- transient: :func:`lineanalog.timedomain.simulate` against ngspice ``.tran`` with the same step and end time.
+
+Throughputs are node·frequency solutions per second (circuit nodes × frequencies / time).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import functools
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+import lineanalog
+from lineanalog.circuit import CutoffWarning, build_circuit
+from lineanalog.solver import assemble
+
+try:  # load the compiled kernels up front, so that `auto` uses them at every size (solver._worth_compiling)
+    import lineanalog.kernels  # noqa: F401
+except ImportError:  # numba missing: the numpy path is measured
+    pass
+
+LADDER = """
+[netlist]
+units = "SI"
+[blood]
+density = 1050
+[analysis]
+frequencies = [1]
+[discretisation]
+shape = "T"
+cells = {cells}
+[[vessel]]
+name = "tube"
+proximal = "in"
+distal = "out"
+length = 1.0
+area = 1e-4
+wave_speed = 5.0
+[[termination]]
+node = "out"
+kind = "matched"
+[source]
+node = "in"
+kind = "flow"
+amplitude = 1e-6
+"""
+
+
+def ladder(cells: int):
+    """A uniform lossless LC ladder of ``cells`` T cells with a matched end."""
+    return lineanalog.parse_netlist(LADDER.format(cells=cells), source="<ladder>")
+
+
+def bundled_tree(name: str, cells: int):
+    """A bundled tree with about ``cells`` cells in all: one cell length for every vessel."""
+    network = lineanalog.examples.load(name)
+    total = sum(v.length for v in network.vessels)
+    rule = dataclasses.replace(network.discretisation, cells=None, cells_per_wavelength=None,
+                               cell_length=total / cells, min_cells=1)
+    vessels = [dataclasses.replace(v, discretisation={}) for v in network.vessels]
+    return dataclasses.replace(network, vessels=vessels, discretisation=rule, check_on_init=False)
+
+
+def median_time(function, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
+
+
+def spsolve_loop(circuit, f):
+    """Y P = I per frequency with Y = A diag(1/z) Aᵀ + diag(y), the plain nodal form (element values included)."""
+    excitation = assemble(circuit, f)
+    n, nb = circuit.n_nodes, circuit.n_branches
+    incidence = sp.csr_matrix((np.r_[np.ones(nb), -np.ones(nb)],
+                               (np.r_[circuit.branch_from, circuit.branch_to], np.r_[np.arange(nb), np.arange(nb)])),
+                              shape=(n, nb))
+    free = np.setdiff1d(np.arange(n), list(excitation.fixed))
+    pressure = np.zeros((len(f), n), dtype=complex)
+    for i in range(len(f)):
+        matrix = (incidence @ sp.diags(1 / excitation.series[i]) @ incidence.T
+                  + sp.diags(excitation.shunt[i])).tocsc()[free][:, free]
+        pressure[i, free] = spla.spsolve(matrix, excitation.injection[i, free])
+    return pressure
+
+
+def ngspice_deck(network, circuit, f, analysis: str, tran=None) -> str:
+    """The exported deck with only the analysis asked for (``ac`` or ``tran``)."""
+    from lineanalog.io.spice import TransientSpec, deck_from_network
+
+    spec = TransientSpec(waveform="step", stop=tran[1], step=tran[0]) if tran else None
+    text = deck_from_network(network, f=f, circuit=circuit, transient=spec).to_text()
+    drop = ".tran" if analysis == "ac" else ".ac"
+    lines = [line for line in text.splitlines() if not line.lower().startswith(drop)]
+    if analysis == "tran":  # the step response sampled at every step, as lineanalog computes it
+        lines = [line if not line.lower().startswith(".tran") else f".tran {tran[0]:g} {tran[1]:g} 0 {tran[0]:g} uic"
+                 for line in lines]
+    return "\n".join(lines) + "\n"
+
+
+def time_ngspice(deck: str, repeats: int, timeout: float) -> float:
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, "deck.cir")
+        with open(path, "w") as handle:
+            handle.write(deck)
+        raw = os.path.join(folder, "out.raw")
+
+        def run():  # the whole process: start-up, parse, setup, solve, raw file
+            subprocess.run(["ngspice", "-b", "-r", raw, path], check=True, capture_output=True, timeout=timeout)
+
+        return median_time(run, repeats)
+
+
+def frequency_benchmarks(args, report):
+    rows = []
+    for kind in args.networks:
+        for cells in args.cells:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", CutoffWarning)
+                network = ladder(cells) if kind == "ladder" else bundled_tree(kind, cells)
+                start = time.perf_counter()
+                circuit = build_circuit(network, 10.0)
+                setup = time.perf_counter() - start
+            nodes = circuit.n_nodes
+            for nf in args.frequencies:
+                f = np.linspace(0.1, 10.0, nf)
+                repeats = max(1, min(args.repeats, int(args.budget / max(nodes * nf, 1) * 1e7)))
+                lineanalog.solve(network, f=f[: min(nf, 16)], circuit=circuit)  # kernels and plan loaded
+                cold = median_time(functools.partial(lineanalog.solve, network, f=f, circuit=circuit), repeats)
+                first = lineanalog.solve(network, f=f, circuit=circuit)
+                warm = median_time(functools.partial(lineanalog.solve, network, f=f, circuit=circuit, out=first),
+                                   repeats)
+                del first
+                only_input = median_time(functools.partial(lineanalog.solve, network, f=f, circuit=circuit,
+                                                           outputs="input"), repeats)
+                row = dict(network=kind, cells=circuit.n_cells, nodes=nodes, F=nf, setup_s=setup, cold_s=cold,
+                           warm_s=warm, input_s=only_input, spsolve_s=None, ngspice_s=None)
+                if nodes * nf <= args.spsolve_limit:
+                    row["spsolve_s"] = median_time(functools.partial(spsolve_loop, circuit, f), max(1, min(repeats, 3)))
+                if shutil.which("ngspice") and nodes <= args.ngspice_limit:
+                    try:
+                        deck = ngspice_deck(network, circuit, f, "ac")
+                        row["ngspice_s"] = time_ngspice(deck, max(1, min(repeats, args.ngspice_repeats)),
+                                                        args.ngspice_timeout)
+                    except Exception as error:  # noqa: BLE001 - a deck ngspice refuses is reported, not fatal
+                        row["ngspice_error"] = str(error)[:120]
+                rows.append(row)
+                print(format_row(row), flush=True)
+    report["frequency"] = rows
+
+
+def format_row(row) -> str:
+    work = row["nodes"] * row["F"]
+    text = (f"{row['network']:>22s} N={row['cells']:>7d} F={row['F']:>5d}  setup {row['setup_s'] * 1e3:8.1f} ms  "
+            f"cold {row['cold_s'] * 1e3:9.2f} ms {work / row['cold_s']:8.2e}/s  "
+            f"warm {row['warm_s'] * 1e3:9.2f} ms {work / row['warm_s']:8.2e}/s  "
+            f"input {row['input_s'] * 1e3:8.2f} ms {work / row['input_s']:8.2e}/s")
+    if row.get("spsolve_s"):
+        text += f"  spsolve {work / row['spsolve_s']:8.2e}/s (x{row['spsolve_s'] / row['cold_s']:6.1f})"
+    if row.get("ngspice_s"):
+        ratio = row["ngspice_s"] / row["cold_s"]
+        text += f"  ngspice {row['ngspice_s']:7.2f} s {work / row['ngspice_s']:8.2e}/s (x{ratio:7.1f})"
+    return text
+
+
+def transient_benchmarks(args, report):
+    try:
+        from lineanalog import timedomain
+    except ImportError:
+        print("transient: lineanalog.timedomain is not available")
+        return
+    rows = []
+    for cells in args.transient_cells:
+        network = ladder(cells)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", CutoffWarning)
+            circuit = build_circuit(network, 10.0)
+        dt = 1e-4
+        t_end = dt * args.steps
+        waveform = timedomain.Step(1e-6) if _takes_amplitude(timedomain.Step) else timedomain.Step()
+        run = functools.partial(timedomain.simulate, network, waveform, t_end, dt, circuit=circuit)
+        ours = median_time(run, args.transient_repeats)
+        row = dict(cells=cells, steps=args.steps, dt=dt, lineanalog_s=ours, ngspice_s=None)
+        if shutil.which("ngspice"):
+            try:
+                deck = ngspice_deck(network, circuit, [1.0], "tran", tran=(dt, t_end))
+                row["ngspice_s"] = time_ngspice(deck, args.transient_repeats, args.ngspice_timeout)
+            except Exception as error:  # noqa: BLE001
+                row["ngspice_error"] = str(error)[:120]
+        rows.append(row)
+        ratio = f" ngspice {row['ngspice_s']:.2f} s (x{row['ngspice_s'] / ours:.1f})" if row.get("ngspice_s") else ""
+        print(f"transient N={cells:>6d} {args.steps} steps: lineanalog {ours:.3f} s{ratio}", flush=True)
+    report["transient"] = rows
+
+
+def _takes_amplitude(cls) -> bool:
+    import inspect
+
+    return len(inspect.signature(cls).parameters) > 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cells", type=int, nargs="+", default=[100, 1000, 10_000, 100_000])
+    parser.add_argument("--frequencies", type=int, nargs="+", default=[10, 100, 1000])
+    parser.add_argument("--networks", nargs="+", default=["ladder", "bifurcation", "stergiopulos1992-55"],
+                        help="'ladder' and/or bundled tree names")
+    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--budget", type=float, default=3.0, help="fewer repeats beyond this many 1e7 node·freq")
+    parser.add_argument("--spsolve-limit", type=float, default=2e6, help="largest nodes × F for the spsolve loop")
+    parser.add_argument("--ngspice-limit", type=int, default=200_000, help="largest circuit (nodes) for ngspice")
+    parser.add_argument("--ngspice-repeats", type=int, default=3)
+    parser.add_argument("--ngspice-timeout", type=float, default=900.0)
+    parser.add_argument("--transient-cells", type=int, nargs="*", default=[1000, 10_000])
+    parser.add_argument("--steps", type=int, default=5000)
+    parser.add_argument("--transient-repeats", type=int, default=3)
+    parser.add_argument("--json", help="also write the numbers to this file")
+    args = parser.parse_args(argv)
+    report = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0], "numpy": np.__version__,
+                          "OPENBLAS_CORETYPE": os.environ.get("OPENBLAS_CORETYPE"),
+                          "backend": lineanalog.solve(lineanalog.examples.load("bifurcation")).metadata["backend"],
+                          "load_average": os.getloadavg()}}
+    print(json.dumps(report["machine"]))
+    frequency_benchmarks(args, report)
+    if args.transient_cells:
+        transient_benchmarks(args, report)
+    if args.json:
+        with open(args.json, "w") as handle:
+            json.dump(report, handle, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,548 @@
+"""Compiled kernels (numba) for the tree elimination of :mod:`lineanalog.solver`.
+
+Importing this module imports numba; :mod:`lineanalog.solver` imports it only for a compiled solve and falls back
+to its numpy path when numba is missing or disabled (``LINEANALOG_NO_NUMBA=1``).
+
+The kernels carry out the projective elimination of :func:`lineanalog.solver.solve_tree` (Kirchhoff's current law
+at the nodes and the branch law P_from − P_to = z Q, eliminated from the terminations towards the source, then
+substituted back from the source outwards).  Per node n, Q_in = (b_n / a_n) P_n for its subtree:
+
+    through its parent branch z:   a' = a + z b
+    into the parent p:             a_p ← a_p a',  b_p ← b_p a' + a_p b   (the admittances b/a add)
+    back from the source:          P_n = P_p a / a' = P_p (1 + τ),  τ = −z b / a',  Q_n = P_p b / a'
+
+What makes them fast:
+
+- element values are formed inside the loop, z = R + jωL per branch and y = jωC per node, plus tabulated
+  corrections only where a value is not affine in jω (terminations, frequency-dependent losses, exact cells), so
+  no (frequencies × cells) array of element values is made;
+- frequencies go in blocks of :data:`LANES`, each node's state for the block in one row of the scratch, and the
+  lanes are written out one by one (all loads first, then the stores of one row after another) so that LLVM's
+  SLP vectoriser packs them into SIMD instructions; the recurrence along a chain (each node waits for the one
+  below it) then runs on sixteen frequencies at once;
+- the rescaling that keeps a and b finite multiplies by an exact power of two (built from the exponent bits of the
+  largest part), so it adds no rounding and needs no division;
+- each core takes a contiguous share of the blocks, with its own scratch, on a Python thread (the kernels
+  release the GIL).
+
+Nodes are addressed by their *position* in the breadth-first order from the source: position 0 is the source node,
+and every node's parent has a smaller position.  A kernel sets ``status[f] = 1`` where it meets a case it does not
+treat (all of a, b zero or not finite at the source, a short to an open end, no admittance at the source: the ω = 0
+degeneracies); the caller solves those frequencies again with the numpy path, which treats them or names them.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numba as nb
+import numpy as np
+from llvmlite import ir
+from numba.core import config, types
+from numba.extending import intrinsic
+
+__all__ = ["LANES", "tree_solve", "flow_samples", "block_layout"]
+
+LANES = 16  # frequencies per block: enough independent chains to hide the latency of one elimination step
+_W = LANES
+
+
+@intrinsic
+def _bits(typingctx, x):
+    """The IEEE bits of a float64 as an int64 (a bitcast)."""
+    sig = types.int64(types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return sig, codegen
+
+
+@intrinsic
+def _from_bits(typingctx, x):
+    """The float64 whose IEEE bits are the int64 ``x``."""
+    sig = types.float64(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return sig, codegen
+
+
+@nb.njit(inline="always")
+def _inverse_power_of_two(s):
+    """2^-e with 2^e <= s < 2^(e+1): exact, so the rescaling adds no rounding (s = 0 gives 2^1023, leaving 0)."""
+    return _from_bits(0x7FE0000000000000 - (_bits(s) & 0x7FF0000000000000))
+
+
+@nb.njit(inline="always")
+def _eliminate(rk, rp, zb, i):
+    """Lane i: the subtree of row k seen through its branch (z in zb), added into its parent's row p."""
+    zr = zb[i]
+    zi = zb[_W + i]
+    ar = rk[i]
+    ai = rk[_W + i]
+    br = rk[2 * _W + i]
+    bi = rk[3 * _W + i]
+    thr = ar + (zr * br - zi * bi)
+    thi = ai + (zr * bi + zi * br)
+    apr = rp[i]
+    api = rp[_W + i]
+    bpr = rp[2 * _W + i]
+    bpi = rp[3 * _W + i]
+    nar = apr * thr - api * thi
+    nai = apr * thi + api * thr
+    nbr = (bpr * thr - bpi * thi) + (apr * br - api * bi)
+    nbi = (bpr * thi + bpi * thr) + (apr * bi + api * br)
+    inv = _inverse_power_of_two(max(max(abs(nar), abs(nai)), max(abs(nbr), abs(nbi))))
+    return nar * inv, nai * inv, nbr * inv, nbi * inv
+
+
+@nb.njit(inline="always")
+def _eliminate_keep(rk, rp, zb, i):
+    """As :func:`_eliminate`, and also a / a' and b / a' of row k for the back substitution; [4] is |a'|²."""
+    zr = zb[i]
+    zi = zb[_W + i]
+    ar = rk[i]
+    ai = rk[_W + i]
+    br = rk[2 * _W + i]
+    bi = rk[3 * _W + i]
+    zbr = zr * br - zi * bi
+    zbi = zr * bi + zi * br
+    thr = ar + zbr
+    thi = ai + zbi
+    apr = rp[i]
+    api = rp[_W + i]
+    bpr = rp[2 * _W + i]
+    bpi = rp[3 * _W + i]
+    nar = apr * thr - api * thi
+    nai = apr * thi + api * thr
+    nbr = (bpr * thr - bpi * thi) + (apr * br - api * bi)
+    nbi = (bpr * thi + bpi * thr) + (apr * bi + api * br)
+    inv = _inverse_power_of_two(max(max(abs(nar), abs(nai)), max(abs(nbr), abs(nbi))))
+    d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through [4]
+    inv_d = 1.0 / d
+    # kept: τ = a/a' − 1 = −z b / a' (P_k = P_p + P_p τ, see _substitute) and b / a'
+    return (nar * inv, nai * inv, nbr * inv, nbi * inv, d,
+            -(zbr * thr + zbi * thi) * inv_d, -(zbi * thr - zbr * thi) * inv_d,
+            (br * thr + bi * thi) * inv_d, (bi * thr - br * thi) * inv_d)
+
+
+@nb.njit(inline="always")
+def _store_parent(rp, i, v):
+    rp[i] = v[0]
+    rp[_W + i] = v[1]
+    rp[2 * _W + i] = v[2]
+    rp[3 * _W + i] = v[3]
+
+
+@nb.njit(inline="always")
+def _store_ratios(rk, i, v):
+    rk[i] = v[5]
+    rk[_W + i] = v[6]
+    rk[2 * _W + i] = v[7]
+    rk[3 * _W + i] = v[8]
+
+
+@nb.njit(inline="always")
+def _substitute(rk, rp, i):
+    """Lane i: P_k = P_p + P_p τ_k and Q_k = P_p (b/a')_k (row p holds P, row k holds τ and b/a').
+
+    P_k as an increment of P_p rather than the product P_p (a/a'): along a fine uniform chain a/a' is the same
+    number at every cell, so its rounding would repeat coherently and grow like N ε; τ ~ ωh/c is small, so its
+    rounding is negligible and what is left, the rounding of the sum, varies with P and grows like √N ε.
+    """
+    pr = rp[i]
+    pi = rp[_W + i]
+    xr = rk[i]
+    xi = rk[_W + i]
+    yr = rk[2 * _W + i]
+    yi = rk[3 * _W + i]
+    return pr + (pr * xr - pi * xi), pi + (pr * xi + pi * xr), pr * yr - pi * yi, pr * yi + pi * yr
+
+
+@nb.njit(inline="always")
+def _store_child(rk, i, u):
+    rk[i] = u[0]
+    rk[_W + i] = u[1]
+    rk[2 * _W + i] = u[2]
+    rk[3 * _W + i] = u[3]
+
+
+@nb.njit(inline="always")
+def _initialise(row, k, om, fi, C, ycol, xy, is_open):
+    """A node's own state: a = 1, b = its shunt admittance (jω C plus a tabulated part); an open end a = 0, b = 1."""
+    if is_open[k]:
+        for i in range(_W):
+            row[i] = 0.0
+            row[_W + i] = 0.0
+            row[2 * _W + i] = 1.0
+            row[3 * _W + i] = 0.0
+        return
+    c = C[k]
+    for i in range(_W):
+        row[i] = 1.0
+        row[_W + i] = 0.0
+        row[2 * _W + i] = 0.0
+        row[3 * _W + i] = om[i] * c
+    col = ycol[k]
+    if col >= 0:
+        for i in range(_W):
+            y = xy[fi[i], col]
+            row[2 * _W + i] += y.real
+            row[3 * _W + i] += y.imag
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, root_mode, root_a, root_b, full, order, branch,
+           sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched, stamp):
+    """One block of frequencies f0 … f0 + LANES − 1 (the last one repeated past the end): forward sweep, source,
+    back substitution, outputs.  ``touched[k] == stamp`` once row k has been initialised in this block (fused into
+    the sweep, so a chain never makes a separate pass over its scratch)."""
+    n = ppos.size
+    nf = omega.size
+    fb = min(_W, nf - f0)
+    keep = out_p.shape[1] > 0 or out_q.shape[1] > 0
+    fi = np.empty(_W, dtype=np.int64)
+    om = np.empty(_W)
+    for i in range(_W):
+        fi[i] = min(f0 + i, nf - 1)
+        om[i] = omega[fi[i]]
+    zb = np.empty(2 * _W)
+    acc = np.full(_W, np.inf)
+    # --- forward sweep, from the last position to the first
+    for k in range(n - 1, 0, -1):
+        rk = scratch[k]
+        if touched[k] != stamp:  # a leaf: its own admittance only
+            touched[k] = stamp
+            _initialise(rk, k, om, fi, C, ycol, xy, is_open)
+        p = ppos[k]
+        rp = scratch[p]
+        if touched[p] != stamp:  # the first of p's children to be eliminated
+            touched[p] = stamp
+            _initialise(rp, p, om, fi, C, ycol, xy, is_open)
+        r = R[k]
+        lk = L[k]
+        for i in range(_W):
+            zb[i] = r
+            zb[_W + i] = om[i] * lk
+        col = zcol[k]
+        if col >= 0:
+            for i in range(_W):
+                z = xz[fi[i], col]
+                zb[i] += z.real
+                zb[_W + i] += z.imag
+        if keep:
+            v0 = _eliminate_keep(rk, rp, zb, 0)
+            v1 = _eliminate_keep(rk, rp, zb, 1)
+            v2 = _eliminate_keep(rk, rp, zb, 2)
+            v3 = _eliminate_keep(rk, rp, zb, 3)
+            v4 = _eliminate_keep(rk, rp, zb, 4)
+            v5 = _eliminate_keep(rk, rp, zb, 5)
+            v6 = _eliminate_keep(rk, rp, zb, 6)
+            v7 = _eliminate_keep(rk, rp, zb, 7)
+            v8 = _eliminate_keep(rk, rp, zb, 8)
+            v9 = _eliminate_keep(rk, rp, zb, 9)
+            v10 = _eliminate_keep(rk, rp, zb, 10)
+            v11 = _eliminate_keep(rk, rp, zb, 11)
+            v12 = _eliminate_keep(rk, rp, zb, 12)
+            v13 = _eliminate_keep(rk, rp, zb, 13)
+            v14 = _eliminate_keep(rk, rp, zb, 14)
+            v15 = _eliminate_keep(rk, rp, zb, 15)
+            acc[0] = min(acc[0], v0[4])
+            acc[1] = min(acc[1], v1[4])
+            acc[2] = min(acc[2], v2[4])
+            acc[3] = min(acc[3], v3[4])
+            acc[4] = min(acc[4], v4[4])
+            acc[5] = min(acc[5], v5[4])
+            acc[6] = min(acc[6], v6[4])
+            acc[7] = min(acc[7], v7[4])
+            acc[8] = min(acc[8], v8[4])
+            acc[9] = min(acc[9], v9[4])
+            acc[10] = min(acc[10], v10[4])
+            acc[11] = min(acc[11], v11[4])
+            acc[12] = min(acc[12], v12[4])
+            acc[13] = min(acc[13], v13[4])
+            acc[14] = min(acc[14], v14[4])
+            acc[15] = min(acc[15], v15[4])
+            _store_parent(rp, 0, v0)
+            _store_parent(rp, 1, v1)
+            _store_parent(rp, 2, v2)
+            _store_parent(rp, 3, v3)
+            _store_parent(rp, 4, v4)
+            _store_parent(rp, 5, v5)
+            _store_parent(rp, 6, v6)
+            _store_parent(rp, 7, v7)
+            _store_parent(rp, 8, v8)
+            _store_parent(rp, 9, v9)
+            _store_parent(rp, 10, v10)
+            _store_parent(rp, 11, v11)
+            _store_parent(rp, 12, v12)
+            _store_parent(rp, 13, v13)
+            _store_parent(rp, 14, v14)
+            _store_parent(rp, 15, v15)
+            _store_ratios(rk, 0, v0)
+            _store_ratios(rk, 1, v1)
+            _store_ratios(rk, 2, v2)
+            _store_ratios(rk, 3, v3)
+            _store_ratios(rk, 4, v4)
+            _store_ratios(rk, 5, v5)
+            _store_ratios(rk, 6, v6)
+            _store_ratios(rk, 7, v7)
+            _store_ratios(rk, 8, v8)
+            _store_ratios(rk, 9, v9)
+            _store_ratios(rk, 10, v10)
+            _store_ratios(rk, 11, v11)
+            _store_ratios(rk, 12, v12)
+            _store_ratios(rk, 13, v13)
+            _store_ratios(rk, 14, v14)
+            _store_ratios(rk, 15, v15)
+        else:
+            v0 = _eliminate(rk, rp, zb, 0)
+            v1 = _eliminate(rk, rp, zb, 1)
+            v2 = _eliminate(rk, rp, zb, 2)
+            v3 = _eliminate(rk, rp, zb, 3)
+            v4 = _eliminate(rk, rp, zb, 4)
+            v5 = _eliminate(rk, rp, zb, 5)
+            v6 = _eliminate(rk, rp, zb, 6)
+            v7 = _eliminate(rk, rp, zb, 7)
+            v8 = _eliminate(rk, rp, zb, 8)
+            v9 = _eliminate(rk, rp, zb, 9)
+            v10 = _eliminate(rk, rp, zb, 10)
+            v11 = _eliminate(rk, rp, zb, 11)
+            v12 = _eliminate(rk, rp, zb, 12)
+            v13 = _eliminate(rk, rp, zb, 13)
+            v14 = _eliminate(rk, rp, zb, 14)
+            v15 = _eliminate(rk, rp, zb, 15)
+            _store_parent(rp, 0, v0)
+            _store_parent(rp, 1, v1)
+            _store_parent(rp, 2, v2)
+            _store_parent(rp, 3, v3)
+            _store_parent(rp, 4, v4)
+            _store_parent(rp, 5, v5)
+            _store_parent(rp, 6, v6)
+            _store_parent(rp, 7, v7)
+            _store_parent(rp, 8, v8)
+            _store_parent(rp, 9, v9)
+            _store_parent(rp, 10, v10)
+            _store_parent(rp, 11, v11)
+            _store_parent(rp, 12, v12)
+            _store_parent(rp, 13, v13)
+            _store_parent(rp, 14, v14)
+            _store_parent(rp, 15, v15)
+    if n == 1 or touched[0] != stamp:
+        _initialise(scratch[0], 0, om, fi, C, ycol, xy, is_open)
+    # --- the source node: the network's admittance there is b / a
+    root = scratch[0]
+    for i in range(fb):
+        f = f0 + i
+        ar = root[i]
+        ai = root[_W + i]
+        br = root[2 * _W + i]
+        bi = root[3 * _W + i]
+        if not acc[i] > 0.0 or not (ar != 0.0 or ai != 0.0 or br != 0.0 or bi != 0.0):
+            status[f] = 1  # a zero or NaN on the way (ω = 0 degeneracies): the numpy path redoes f
+        if not (np.isfinite(ar) and np.isfinite(ai) and np.isfinite(br) and np.isfinite(bi)):
+            status[f] = 1
+        d = br * br + bi * bi
+        if d == 0.0:
+            out_zin[f] = complex(np.inf, 0.0)
+        else:
+            out_zin[f] = complex((ar * br + ai * bi) / d, (ai * br - ar * bi) / d)
+        if root_mode == 1:  # an imposed pressure root_a[f]
+            if ar == 0.0 and ai == 0.0:
+                status[f] = 1
+            pr = root_a[f].real
+            pi = root_a[f].imag
+        else:  # a flow J = root_a[f] injected behind the source admittance Ys = root_b[f]: P = J a / (b + Ys a)
+            ys = root_b[f]
+            dr = br + (ys.real * ar - ys.imag * ai)
+            di = bi + (ys.real * ai + ys.imag * ar)
+            d = dr * dr + di * di
+            if d == 0.0:
+                status[f] = 1
+                d = 1.0
+            jr = root_a[f].real
+            ji = root_a[f].imag
+            nr = jr * ar - ji * ai
+            ni = jr * ai + ji * ar
+            pr = (nr * dr + ni * di) / d
+            pi = (ni * dr - nr * di) / d
+        root[i] = pr
+        root[_W + i] = pi
+        root[2 * _W + i] = 0.0
+        root[3 * _W + i] = 0.0
+        if full:
+            out_p[f, order[0]] = complex(pr, pi)
+    if not keep:
+        return
+    # --- back substitution from the source outwards: row k becomes (P_k, Q_k)
+    for k in range(1, n):
+        rk = scratch[k]
+        rp = scratch[ppos[k]]
+        u0 = _substitute(rk, rp, 0)
+        u1 = _substitute(rk, rp, 1)
+        u2 = _substitute(rk, rp, 2)
+        u3 = _substitute(rk, rp, 3)
+        u4 = _substitute(rk, rp, 4)
+        u5 = _substitute(rk, rp, 5)
+        u6 = _substitute(rk, rp, 6)
+        u7 = _substitute(rk, rp, 7)
+        u8 = _substitute(rk, rp, 8)
+        u9 = _substitute(rk, rp, 9)
+        u10 = _substitute(rk, rp, 10)
+        u11 = _substitute(rk, rp, 11)
+        u12 = _substitute(rk, rp, 12)
+        u13 = _substitute(rk, rp, 13)
+        u14 = _substitute(rk, rp, 14)
+        u15 = _substitute(rk, rp, 15)
+        _store_child(rk, 0, u0)
+        _store_child(rk, 1, u1)
+        _store_child(rk, 2, u2)
+        _store_child(rk, 3, u3)
+        _store_child(rk, 4, u4)
+        _store_child(rk, 5, u5)
+        _store_child(rk, 6, u6)
+        _store_child(rk, 7, u7)
+        _store_child(rk, 8, u8)
+        _store_child(rk, 9, u9)
+        _store_child(rk, 10, u10)
+        _store_child(rk, 11, u11)
+        _store_child(rk, 12, u12)
+        _store_child(rk, 13, u13)
+        _store_child(rk, 14, u14)
+        _store_child(rk, 15, u15)
+        if full:
+            node = order[k]
+            b = branch[k]
+            sg = sign[k]
+            for i in range(fb):
+                out_p[f0 + i, node] = complex(rk[i], rk[_W + i])
+                out_q[f0 + i, b] = complex(sg * rk[2 * _W + i], sg * rk[3 * _W + i])
+    if not full:  # chosen sites: gather from the scratch
+        for j in range(p_sel.size):
+            rk = scratch[p_sel[j]]
+            for i in range(fb):
+                out_p[f0 + i, j] = complex(rk[i], rk[_W + i])
+        for j in range(q_sel.size):
+            rk = scratch[q_sel[j]]
+            sg = q_sign[j]
+            for i in range(fb):
+                out_q[f0 + i, j] = complex(sg * rk[2 * _W + i], sg * rk[3 * _W + i])
+
+
+@nb.njit(cache=True, nogil=True)
+def _group(g, groups, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, root_mode, root_a, root_b, full, order,
+           branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched):
+    """The blocks of thread group ``g``: a contiguous share of the frequencies."""
+    n_blocks = -(-omega.size // _W)
+    for blk in range((n_blocks * g) // groups, (n_blocks * (g + 1)) // groups):
+        _block(blk * _W, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, root_mode, root_a, root_b, full, order,
+               branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch[g], touched[g], blk + 1)
+
+
+@nb.njit(cache=True, nogil=True)
+def _serial(groups, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, root_mode, root_a, root_b, full, order,
+            branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched):
+    for g in range(groups):
+        _group(g, groups, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, root_mode, root_a, root_b, full, order,
+               branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched)
+
+
+def block_layout(nf: int, threads: int) -> int:
+    """Thread groups for ``nf`` frequencies: no more than there are blocks of :data:`LANES`."""
+    return max(1, min(threads, -(-nf // _W)))
+
+
+def _call(kernel, *args):
+    """Run a kernel with LLVM's SLP vectoriser on (numba leaves it off by default) should it compile now; a
+    kernel loaded from the on-disk cache is unaffected."""
+    previous = config.SLP_VECTORIZE
+    config.SLP_VECTORIZE = 1
+    try:
+        return kernel(*args)
+    finally:
+        config.SLP_VECTORIZE = previous
+
+
+def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out_zin, *, full, p_sel=None,
+               q_sel=None, q_sign=None, threads=2):
+    """Run the elimination for all of ``omega``; returns the status array (1 where the numpy path must redo).
+
+    ``plan`` is a :class:`lineanalog.solver.TreePlan`.  With ``full`` the pressures of all nodes go to
+    ``out_p[f, node]`` and the branch flows to ``out_q[f, branch]``; otherwise the rows at positions ``p_sel`` and
+    ``q_sel`` (flows times ``q_sign``) are gathered into the columns of ``out_p`` and ``out_q``, which may have no
+    columns: only the input impedance ``out_zin`` is then computed, by the forward sweep alone.  Small problems
+    run on one thread (starting the other costs more than it saves).
+    """
+    nf = omega.size
+    n = plan.ppos.size
+    groups = block_layout(nf, threads if nf * n >= 50_000 else 1)
+    scratch = _scratch(groups, n)
+    touched = np.zeros((groups, n), dtype=np.int64)
+    status = np.zeros(nf, dtype=np.int8)
+    empty_i = np.zeros(0, dtype=np.int64)
+    args = (groups, omega, plan.R, plan.L, plan.C, plan.ppos, plan.zcol, xz, plan.ycol, xy, plan.is_open,
+            root_mode, root_a, root_b, full, plan.order, plan.branch, plan.sign,
+            empty_i if p_sel is None else p_sel, empty_i if q_sel is None else q_sel,
+            np.zeros(0) if q_sign is None else q_sign, out_p, out_q, out_zin, status, scratch, touched)
+    if groups == 1:
+        _call(_serial, *args)
+    else:  # the kernels release the GIL: one Python thread per group (numba's own thread pool wakes up slowly)
+        group_args = args[1:]
+        futures = [_pool().submit(_call, _group, g, groups, *group_args) for g in range(groups)]
+        for future in futures:
+            future.result()
+    return status
+
+
+_POOL = None
+
+
+def _pool():
+    global _POOL
+    if _POOL is None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        _POOL = ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 2), thread_name_prefix="lineanalog")
+    return _POOL
+
+
+_scratch_cache: dict = {}
+
+
+def _scratch(groups, n):
+    """Scratch (groups, n, 4 LANES), kept for the next call of the same shape (a fresh large allocation is slow:
+    every page faults on first touch).  Only the last shape is kept, and only up to 512 MiB."""
+    key = (groups, n)
+    array = _scratch_cache.get(key)
+    if array is None:
+        _scratch_cache.clear()
+        array = np.empty((groups, n, 4 * _W))
+        if array.nbytes <= 512 * 2**20:
+            _scratch_cache[key] = array
+    return array
+
+
+@nb.njit(cache=True, nogil=True)
+def _samples(omega, pressure, branch_flow, sample_branch, sample_node, sample_weight, sample_c, sample_col, xs, out):
+    for f in range(omega.size):
+        w = omega[f]
+        for j in range(sample_branch.size):
+            q = branch_flow[f, sample_branch[j]]
+            node = sample_node[j]
+            if node >= 0:
+                col = sample_col[j]
+                y = complex(0.0, w * sample_c[j])
+                if col >= 0:
+                    y += xs[f, col]
+                q += sample_weight[j] * y * pressure[f, node]
+            out[f, j] = q
+
+
+def flow_samples(omega, pressure, branch_flow, sample_branch, sample_node, sample_weight, sample_c, sample_col,
+                 xs, out):
+    """Flow at the sample positions: the branch flow plus the boundary's share of the cell's shunt current
+    (jω C of the cell, plus a tabulated ``xs[:, sample_col]`` where the cell is not affine)."""
+    _samples(omega, pressure, branch_flow, sample_branch, sample_node, sample_weight, sample_c, sample_col, xs, out)
+    return out

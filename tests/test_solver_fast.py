@@ -1,0 +1,368 @@
+"""The fast tree solve (compiled kernels and the numpy path), the light outputs, chunking and the accuracy bound.
+
+- The compiled elimination, the numpy elimination and the general sparse MNA solver are three programs for the same
+  equations: they must agree to rounding on every bundled network and on random trees.
+- Accuracy: every node within 1e-12 of the largest value against the same circuit solved in extended precision
+  (np.clongdouble, 64-bit mantissa on x86), up to 1e5 cells at 0.1 Hz, matched and open ends; loops within 1e-10,
+  the looped reference being the symmetry of two identical parallel vessels, which carry what one vessel of twice
+  the area carries.
+- Chunked and unchunked solves are the same arithmetic per frequency, so they agree bit for bit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tracemalloc
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import lineanalog
+from conftest import check_invariants, netlist
+from lineanalog.boundary import Source
+from lineanalog.circuit import CutoffWarning, build_circuit
+from lineanalog.errors import SolveError
+from lineanalog.solver import assemble, compiled_available, solve_tree
+
+EXTENDED = np.finfo(np.longdouble).eps < 1e-18  # x86 80-bit long double; elsewhere the reference is no better
+needs_numba = pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
+BACKENDS = [pytest.param("compiled", marks=needs_numba), "numpy"]
+
+
+def relative_to_largest(value, reference):
+    return float(np.max(np.abs(value - reference)) / np.max(np.abs(reference)))
+
+
+def test_the_compiled_path_is_the_default_and_the_switch_turns_it_off(monkeypatch):
+    network = lineanalog.examples.load("bifurcation")
+    expected = "compiled" if compiled_available() else "numpy"
+    assert lineanalog.solve(network).metadata["backend"] == expected
+    monkeypatch.setenv("LINEANALOG_NO_NUMBA", "1")
+    assert not compiled_available()
+    assert lineanalog.solve(network).metadata["backend"] == "numpy"
+    with pytest.raises(SolveError, match="numba"):
+        lineanalog.solve(network, backend="compiled")
+
+
+def bundled_f(network):
+    """A handful of the netlist's own frequencies, 0 Hz included where the netlist has it."""
+    return np.sort(network.frequencies)[:: max(1, network.frequencies.size // 6)]
+
+
+def resonant(solution):
+    """Frequencies where a lossless network is (numerically) at a resonance: |P| beyond 1e8 of its median, where
+    the problem itself is singular and no two solvers need agree."""
+    scale = np.max(np.abs(solution.pressure_nodes), axis=1)
+    return scale > 1e8 * np.median(scale)
+
+
+@pytest.mark.parametrize("name", lineanalog.examples.names())
+def test_tree_solvers_equal_the_general_solver_on_every_bundled_network(name):
+    network = lineanalog.examples.load(name)
+    f = bundled_f(network)
+    sparse = lineanalog.solve(network, f=f, solver="sparse")
+    if not network.is_tree():  # a loop: only the general solver applies, and it must satisfy the circuit laws
+        check_invariants(sparse, rtol=1e-11)
+        with pytest.raises(SolveError, match="loops"):
+            lineanalog.solve(network, f=f, solver="tree", circuit=sparse.circuit)
+        return
+    keep = ~resonant(sparse)
+    for backend in ("numpy", "compiled") if compiled_available() else ("numpy",):
+        tree = lineanalog.solve(network, f=f, solver="tree", circuit=sparse.circuit, backend=backend)
+        assert tree.metadata["backend"] == backend
+        # 1e-11 of the largest: stable solves of one circuit; rounding differs in the order of operations only
+        assert relative_to_largest(tree.pressure_nodes[keep], sparse.pressure_nodes[keep]) < 1e-11, backend
+        assert relative_to_largest(tree.branch_flow[keep], sparse.branch_flow[keep]) < 1e-11, backend
+        assert relative_to_largest(tree.flow_samples[keep], sparse.flow_samples[keep]) < 1e-11, backend
+
+
+@needs_numba
+@pytest.mark.parametrize("shape", ["T", "pi", "gamma", "exact"])
+def test_compiled_equals_numpy_for_every_cell_shape_and_loss_model(shape):
+    """Affine cells are formed inside the kernel, others (Womersley, viscoelastic walls, exact cells) come from
+    tables; both routes must give the numpy path's answer."""
+    for name in ("dog-aorta-fig6", "stergiopulos1992-55", "boileau2015-aortic-bifurcation", "uniform-open"):
+        network = lineanalog.examples.load(name)
+        f = bundled_f(network)
+        numpy_path = lineanalog.solve(network, f=f, shape=shape, backend="numpy")
+        compiled = lineanalog.solve(network, f=f, shape=shape, backend="compiled", circuit=numpy_path.circuit)
+        keep = ~resonant(numpy_path)
+        # 1e-12 of the largest: the same elimination; the kernel's exact power-of-two rescaling and its
+        # z = R + jωL per branch round differently in the last place
+        assert relative_to_largest(compiled.pressure_nodes[keep], numpy_path.pressure_nodes[keep]) < 1e-12, name
+        assert relative_to_largest(compiled.flow_samples[keep], numpy_path.flow_samples[keep]) < 1e-12, name
+
+
+@st.composite
+def random_tree(draw):
+    """A random tree of 1-8 vessels: random losses, walls, cell shapes, terminations and source kinds (CGS)."""
+    n = draw(st.integers(1, 8))
+    lines, children = [], {0: []}
+    for i in range(1, n + 1):
+        parent = draw(st.sampled_from(sorted(children)))
+        children[parent].append(i)
+        children[i] = []
+        viscous = draw(st.sampled_from(["none", "poiseuille", "womersley"]))
+        wall = draw(st.sampled_from(['"elastic"', '"voigt", relaxation_time = 0.002']))
+        lines.append(f'[[vessel]]\nname = "v{i}"\nproximal = "n{parent}"\ndistal = "n{i}"\n'
+                     f'length = {draw(st.floats(2, 30))}\narea = {draw(st.floats(0.05, 3))}\n'
+                     f'wave_speed = {draw(st.floats(300, 1200))}\nlosses = {{ viscous = "{viscous}", wall = {wall} }}\n'
+                     f'discretisation = {{ shape = "{draw(st.sampled_from(["T", "pi", "gamma", "exact"]))}", '
+                     f'cells = {draw(st.integers(1, 6))} }}\n')
+    if not children[0]:
+        return None
+    for node, kids in children.items():
+        if node != 0 and not kids:
+            kind = draw(st.sampled_from(["matched", "open", "closed", "resistance", "windkessel"]))
+            extra = {"resistance": "resistance = 3000\n", "windkessel": "r1 = 500\nr2 = 5000\ncompliance = 1e-5\n"}
+            lines.append(f'[[termination]]\nnode = "n{node}"\nkind = "{kind}"\n{extra.get(kind, "")}')
+    source = draw(st.sampled_from(['kind = "flow"', 'kind = "pressure"', 'kind = "pressure"\nimpedance = 800']))
+    lines.append(f'[source]\nnode = "n0"\n{source}\n')
+    return "\n".join(lines)
+
+
+@settings(max_examples=30, deadline=None)
+@given(random_tree(), st.lists(st.floats(0.1, 25), min_size=1, max_size=18))
+def test_random_trees_three_solvers_agree(body, f):
+    if body is None:
+        return
+    network = lineanalog.parse_netlist('[netlist]\nunits = "CGS"\n[blood]\ndensity = 1.05\nviscosity = 0.04\n'
+                                       '[analysis]\nfrequencies = [1]\n' + body)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CutoffWarning)  # coarse random cells: the solvers, not accuracy, are tested
+        numpy_path = lineanalog.solve(network, f=f, solver="tree", backend="numpy")
+    sparse = lineanalog.solve(network, f=f, solver="sparse", circuit=numpy_path.circuit)
+    scale = np.max(np.abs(numpy_path.pressure_nodes))
+    # 1e-9 of the largest: near a resonance of a lossless tree every solver amplifies rounding alike (condition
+    # numbers up to ~1e6 on these random trees)
+    assert np.max(np.abs(numpy_path.pressure_nodes - sparse.pressure_nodes)) <= 1e-9 * scale
+    if compiled_available():
+        compiled = lineanalog.solve(network, f=f, solver="tree", backend="compiled", circuit=numpy_path.circuit)
+        if network.source.kind == "flow":  # (Solution.residual needs a free node; a pressure source and open
+            check_invariants(compiled, rtol=1e-10)  # ends can fix them all)
+        assert np.max(np.abs(compiled.pressure_nodes - numpy_path.pressure_nodes)) <= 1e-9 * scale
+        assert (np.max(np.abs(compiled.flow_samples - numpy_path.flow_samples))
+                <= 1e-9 * np.max(np.abs(numpy_path.flow_samples)))
+
+
+def ladder(end: str, cells: int, extra=""):
+    return netlist(f"""
+[discretisation]
+shape = "T"
+cells = {cells}
+[[vessel]]
+name = "tube"
+proximal = "in"
+distal = "out"
+length = 100
+area = 1
+wave_speed = 500
+{extra}
+[[termination]]
+node = "out"
+kind = "{end}"
+[source]
+node = "in"
+kind = "flow"
+""", frequencies="[0.1]")
+
+
+@pytest.mark.skipif(not EXTENDED, reason="np.longdouble is not extended precision on this platform")
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("end", ["matched", "open"])
+@pytest.mark.parametrize("cells", [100, 100_000])
+def test_accuracy_against_extended_precision(backend, end, cells):
+    """Every node within 1e-12 of the largest value of the extended-precision solve, 0.1 Hz to 10 Hz.  (The
+    nodal 1/(jωL) form misses this by orders of magnitude on the same ladders: test_accuracy.py.)"""
+    network = ladder(end, cells)
+    circuit = build_circuit(network, 10.0)
+    f = [0.1, 1.0, 10.0]
+    p_ref, q_ref = solve_tree(circuit, assemble(circuit, f), dtype=np.clongdouble)
+    solution = lineanalog.solve(network, f=f, circuit=circuit, backend=backend)
+    # measured 4e-15 (compiled) and 7e-14 (numpy) at 1e5 cells, 0.1 Hz, matched end
+    assert relative_to_largest(solution.pressure_nodes, p_ref) < 1e-12
+    assert relative_to_largest(solution.branch_flow, q_ref) < 1e-12
+
+
+LOOP = """
+[discretisation]
+shape = "T"
+cells_per_wavelength = 20
+[[vessel]]
+name = "a"
+proximal = "in"
+distal = "j"
+length = 30
+area = 1
+wave_speed = 500
+discretisation = {{ cells = {n} }}
+{middle}
+[[vessel]]
+name = "c"
+proximal = "k"
+distal = "out"
+length = 30
+area = 1
+wave_speed = 500
+discretisation = {{ cells = {n} }}
+[[termination]]
+node = "out"
+kind = "{end}"
+[source]
+node = "in"
+kind = "flow"
+"""
+PARALLEL = """
+[[vessel]]
+name = "{name}"
+proximal = "j"
+distal = "k"
+length = 40
+area = {area}
+wave_speed = 500
+discretisation = {{ cells = {{n}} }}
+"""
+
+
+@pytest.mark.skipif(not EXTENDED, reason="np.longdouble is not extended precision on this platform")
+@pytest.mark.parametrize("end", ["matched", "open"])
+def test_loops_against_extended_precision(end):
+    """A loop of two identical parallel vessels carries what one vessel of twice the area carries (series
+    impedance halved, shunt admittance doubled, cell by cell), so the looped network's sparse solve is checked
+    against the extended-precision tree solve of the equivalent tree: within 1e-10 of the largest, 0.1 Hz."""
+    n = 6000
+    pair = PARALLEL.format(name="b1", area=0.5) + PARALLEL.format(name="b2", area=0.5)
+    looped = netlist(LOOP.format(middle=pair, end=end, n=n).replace("{n}", str(n)), frequencies="[0.1, 2]")
+    single = netlist(LOOP.format(middle=PARALLEL.format(name="b1", area=1.0), end=end, n=n).replace("{n}", str(n)),
+                     frequencies="[0.1, 2]")
+    assert not looped.is_tree()
+    solution = lineanalog.solve(looped)
+    assert solution.solver == "sparse"
+    reference_circuit = build_circuit(single)
+    p_ref, _ = solve_tree(reference_circuit, assemble(reference_circuit, single.frequencies), dtype=np.clongdouble)
+    for vessel in ("a", "b1", "c"):
+        _, p = solution.pressure_profile(vessel)
+        ref = p_ref[:, reference_circuit.layout(vessel).pressure_nodes]
+        error = float(np.max(np.abs(p - ref)) / np.max(np.abs(p_ref)))
+        assert error < 1e-10, (vessel, error)  # measured 1e-13 (the cell values round differently at area 0.5)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_chunked_and_unchunked_solves_agree_bit_for_bit(backend):
+    network = lineanalog.examples.load("dog-aorta-fig6")
+    f = np.linspace(0.0, 20.0, 53)
+    whole = lineanalog.solve(network, f=f, chunk_size=10_000, backend=backend)
+    for chunk in (1, 7, 16, 17):
+        chunked = lineanalog.solve(network, f=f, chunk_size=chunk, backend=backend, circuit=whole.circuit)
+        if backend == "compiled":
+            # bit for bit: frequencies are independent and the arithmetic of every frequency (one SIMD lane) is
+            # the same whatever block it falls in
+            np.testing.assert_array_equal(whole.pressure_nodes, chunked.pressure_nodes)
+            np.testing.assert_array_equal(whole.flow_samples, chunked.flow_samples)
+        else:
+            # to rounding: numpy's SIMD loops (with fused multiply-adds) and their scalar tails round differently
+            # in the last bit, and where an array's tail falls depends on the chunk length
+            assert relative_to_largest(chunked.pressure_nodes, whole.pressure_nodes) < 1e-14
+            assert relative_to_largest(chunked.flow_samples, whole.flow_samples) < 1e-14
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_sites_and_input_impedance_equal_the_full_solution(backend):
+    network = lineanalog.examples.load("stergiopulos1992-55")
+    f = bundled_f(network)
+    full = lineanalog.solve(network, f=f, backend=backend)
+    vessel = network.vessels[3]
+    sites = [vessel.distal, (vessel.name, 0.37 * vessel.length), (network.vessels[0].name, 0.0)]
+    probes = lineanalog.solve(network, f=f, outputs=sites, backend=backend, circuit=full.circuit)
+    only_input = lineanalog.solve(network, f=f, outputs="input", backend=backend, circuit=full.circuit)
+    # 1e-13 relative: the same solve, values gathered or interpolated in another order
+    for result in (probes, only_input):
+        np.testing.assert_allclose(result.input_impedance(), full.input_impedance(), rtol=1e-13)
+        np.testing.assert_allclose(result.source_flow(), full.source_flow(), rtol=1e-13)
+    np.testing.assert_allclose(probes.node_pressure(vessel.distal), full.node_pressure(vessel.distal), rtol=1e-13)
+    s = 0.37 * vessel.length
+    np.testing.assert_allclose(probes.pressure(vessel.name, s), full.pressure(vessel.name, s), rtol=1e-13)
+    np.testing.assert_allclose(probes.flow(vessel.name, s), full.flow(vessel.name, s), rtol=1e-12)
+    np.testing.assert_allclose(probes.flow(network.vessels[0].name, 0.0), full.source_flow(), rtol=1e-13)
+    with pytest.raises(KeyError, match="not among the sites"):
+        only_input.node_pressure(vessel.distal)
+    with pytest.raises(ValueError, match="unknown vessel"):
+        lineanalog.solve(network, f=f, outputs=[("nowhere", 0.0)])
+
+
+@needs_numba
+def test_input_impedance_mode_makes_no_frequency_by_node_array():
+    network = ladder("matched", 20_000)
+    circuit = build_circuit(network, 10.0)
+    f = np.linspace(0.1, 10.0, 1024)
+    lineanalog.solve(network, f=f[:16], circuit=circuit, outputs="input")  # plan and kernels loaded
+    tracemalloc.start()
+    probes = lineanalog.solve(network, f=f, circuit=circuit, outputs=["out"])
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    full_pressures = f.size * circuit.n_nodes * 16
+    # the kernel's scratch is (nodes × 16 lanes × 2 threads) whatever the number of frequencies: 1/16 here
+    assert peak < 0.1 * full_pressures, (peak, full_pressures)
+    assert probes.node_pressure("out").shape == f.shape
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_reused_output_arrays_give_the_same_solution(backend):
+    network = lineanalog.examples.load("bifurcation")
+    first = lineanalog.solve(network, backend=backend)
+    kept = first.pressure_nodes.copy()
+    again = lineanalog.solve(network, backend=backend, circuit=first.circuit, out=first)
+    assert again.pressure_nodes is first.pressure_nodes
+    np.testing.assert_array_equal(again.pressure_nodes, kept)
+    with pytest.raises(ValueError, match="same circuit"):
+        lineanalog.solve(network, f=[1.0], circuit=first.circuit, out=first)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_steady_degeneracies_are_named_on_both_paths(backend):
+    """ω = 0 goes through the kernel too; the cases it declines are redone and named by the numpy path."""
+    body = """
+[[vessel]]
+name = "a"
+proximal = "in"
+distal = "j"
+length = 10
+area = 1
+wave_speed = 500
+[[vessel]]
+name = "b"
+proximal = "j"
+distal = "x"
+length = 10
+area = 1
+wave_speed = 500
+[[vessel]]
+name = "c"
+proximal = "j"
+distal = "y"
+length = 10
+area = 1
+wave_speed = 500
+[[termination]]
+node = "x"
+kind = "open"
+[[termination]]
+node = "y"
+kind = {kind}
+[source]
+node = "in"
+kind = "flow"
+"""
+    with pytest.raises(SolveError, match="indeterminate"):
+        lineanalog.solve(netlist(body.format(kind='"open"'), frequencies="[0, 1]"), backend=backend)
+    # one open end through an inviscid vessel: a short at 0 Hz, P = 0 on that side and the flow all goes there
+    network = netlist(body.format(kind='"resistance"\nresistance = 4000'), frequencies="[0, 1, 3]")
+    solution = lineanalog.solve(network, backend=backend)
+    check_invariants(solution)
+    assert np.all(solution.pressure_nodes[0] == 0)
+    np.testing.assert_allclose(solution.flow("b", 0.05)[0], 1e-6, rtol=1e-12)  # 1 ml/s default amplitude, SI
+    moved = dataclasses.replace(network, source=Source(node="y", kind="flow"), check_on_init=False)
+    check_invariants(lineanalog.solve(moved, backend=backend))
