@@ -275,29 +275,17 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
     """
     if f_max is None:
         f_max = float(np.max(network.frequencies)) if network.frequencies.size else 0.0
-    node_names = list(network.nodes)
-    node_index = {name: i for i, name in enumerate(node_names)}
-    node_vessel = [-1] * len(node_names)
-    node_position = [np.nan] * len(node_names)
+    network_nodes = list(network.nodes)
+    named = {name: i for i, name in enumerate(network_nodes)}
+    # Everything is built per vessel as numpy arrays and concatenated once: setup stays linear and cheap at 1e5 cells.
+    labels, node_vessel, node_position = [network_nodes], [np.full(len(network_nodes), -1)], \
+        [np.full(len(network_nodes), np.nan)]
     branch_from, branch_to, branch_vessel = [], [], []
-    cells_v, cells_shape, cells_h, cells_l, cells_c, cells_r = [], [], [], [], [], []
-    series_rows, series_cols, series_w = [], [], []
-    shunt_rows, shunt_cols, shunt_w = [], [], []
-    s_branch, s_node, s_cell, s_weight = [], [], [], []
+    cell_parts = {key: [] for key in ("vessel", "shape", "length", "inertance", "compliance", "resistance")}
+    series_parts, shunt_parts, sample_parts = [], [], []  # (rows, cols, weights) and (branch, node, cell, weight)
     layouts = []
-
-    def new_node(label, vessel_index, s):
-        node_names.append(label)
-        node_index[label] = len(node_names) - 1
-        node_vessel.append(vessel_index)
-        node_position.append(s)
-        return len(node_names) - 1
-
-    def new_branch(a, b, vessel_index):
-        branch_from.append(a)
-        branch_to.append(b)
-        branch_vessel.append(vessel_index)
-        return len(branch_from) - 1
+    n_nodes = len(network_nodes)
+    n_branches = n_cells = n_samples = 0
 
     for vi, vessel in enumerate(network.vessels):
         rule = network.discretisation.for_vessel(vessel)
@@ -307,76 +295,83 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
         n = network.discretisation.cells_for(vessel, f_max)
         edges = np.linspace(0.0, vessel.length, n + 1)
         mids = 0.5 * (edges[:-1] + edges[1:])
-        first = len(cells_v)
         inertance = vessel.inertance(edges[:-1], edges[1:])
         compliance = vessel.compliance(edges[:-1], edges[1:])
         resistance = (vessel.poiseuille_resistance(edges[:-1], edges[1:]) if vessel.viscous != "none"
                       else np.zeros(n))
-        cells_v += [vi] * n
-        cells_shape += [CELL_SHAPES.index(vessel_shape)] * n
-        cells_h += list(np.diff(edges))
-        cells_l += list(inertance)
-        cells_c += list(compliance)
-        cells_r += list(resistance)
-        cell_ids = np.arange(first, first + n)
-        proximal, distal = node_index[vessel.proximal], node_index[vessel.distal]
-        sample_first = len(s_branch)
+        for key, values in (("vessel", np.full(n, vi)), ("shape", np.full(n, CELL_SHAPES.index(vessel_shape))),
+                            ("length", np.diff(edges)), ("inertance", inertance), ("compliance", compliance),
+                            ("resistance", resistance)):
+            cell_parts[key].append(values)
+        cells = n_cells + np.arange(n)
+        ends = [named[vessel.proximal]], [named[vessel.distal]]
+        internal_positions = mids if vessel_shape == "T" else edges[1:-1]
+        internal = n_nodes + np.arange(internal_positions.size)
+        labels.append([f"{vessel.name}@{x:.6g}" for x in internal_positions])
+        node_vessel.append(np.full(internal.size, vi))
+        node_position.append(internal_positions)
+        chain = np.concatenate([ends[0], internal, ends[1]]).astype(np.int64)
+        branches = n_branches + np.arange(chain.size - 1)
+        branch_from.append(chain[:-1])
+        branch_to.append(chain[1:])
+        branch_vessel.append(np.full(branches.size, vi))
 
         if vessel_shape == "T":
-            left_l = vessel.inertance(edges[:-1], mids) / inertance  # half-cell integrals, as fractions
-            centre = [new_node(f"{vessel.name}@{s:.6g}", vi, s) for s in mids]
-            chain = [proximal] + centre + [distal]
-            for k in range(n + 1):
-                b = new_branch(chain[k], chain[k + 1], vi)
-                if k > 0:
-                    series_rows.append(b), series_cols.append(cell_ids[k - 1]), series_w.append(1 - left_l[k - 1])
-                if k < n:
-                    series_rows.append(b), series_cols.append(cell_ids[k]), series_w.append(left_l[k])
-                s_branch.append(b), s_node.append(-1), s_cell.append(0), s_weight.append(0.0)
-            for k in range(n):
-                shunt_rows.append(centre[k]), shunt_cols.append(cell_ids[k]), shunt_w.append(1.0)
-            pressure_nodes = np.array(chain)
+            left = vessel.inertance(edges[:-1], mids) / inertance  # half-cell integrals, as fractions
+            # branch k joins centre k-1 to centre k: the right half of cell k-1 and the left half of cell k
+            series_parts.append((np.concatenate([branches[1:], branches[:-1]]), np.concatenate([cells, cells]),
+                                 np.concatenate([1 - left, left])))
+            shunt_parts.append((internal, cells, np.ones(n)))
+            sample_parts.append((branches, np.full(branches.size, -1), np.zeros(branches.size, dtype=np.int64),
+                                 np.zeros(branches.size)))
             pressure_positions = np.concatenate(([0.0], mids, [vessel.length]))
-            flow_positions = edges.copy()
         else:
-            inner = [new_node(f"{vessel.name}@{s:.6g}", vi, s) for s in edges[1:-1]]
-            chain = [proximal] + inner + [distal]
             if vessel_shape == "pi":
-                left_share = vessel.compliance(edges[:-1], mids) / compliance
+                left = vessel.compliance(edges[:-1], mids) / compliance
             elif vessel_shape == "gamma":
-                left_share = np.zeros(n)
+                left = np.zeros(n)
             else:  # exact: the pi equivalent splits the transformed shunt equally
-                left_share = np.full(n, 0.5)
-            for k in range(n):
-                b = new_branch(chain[k], chain[k + 1], vi)
-                series_rows.append(b), series_cols.append(cell_ids[k]), series_w.append(1.0)
-                if left_share[k] != 0:
-                    shunt_rows.append(chain[k]), shunt_cols.append(cell_ids[k]), shunt_w.append(left_share[k])
-                shunt_rows.append(chain[k + 1]), shunt_cols.append(cell_ids[k]), shunt_w.append(1 - left_share[k])
-                # flow entering cell k at its proximal boundary: branch flow plus the left shunt's current
-                s_branch.append(b), s_node.append(chain[k]), s_cell.append(cell_ids[k])
-                s_weight.append(left_share[k])
-            # flow leaving the last cell at the distal end: branch flow minus the right shunt's current
-            s_branch.append(b), s_node.append(chain[n]), s_cell.append(cell_ids[n - 1])
-            s_weight.append(-(1 - left_share[n - 1]))
-            pressure_nodes = np.array(chain)
+                left = np.full(n, 0.5)
+            series_parts.append((branches, cells, np.ones(n)))
+            has_left = left != 0
+            shunt_parts.append((np.concatenate([chain[:-1][has_left], chain[1:]]),
+                                np.concatenate([cells[has_left], cells]), np.concatenate([left[has_left], 1 - left])))
+            # flow entering cell k at its proximal boundary: branch flow plus the left shunt's current; at the
+            # distal end, the flow leaving the last cell: branch flow minus its right shunt's current
+            sample_parts.append((np.concatenate([branches, branches[-1:]]), chain,
+                                 np.concatenate([cells, cells[-1:]]), np.concatenate([left, [-(1 - left[-1])]])))
             pressure_positions = edges.copy()
-            flow_positions = edges.copy()
-        layouts.append(VesselLayout(index=vi, cells=slice(first, first + n), shape=vessel_shape, boundaries=edges,
-                                    pressure_nodes=pressure_nodes, pressure_positions=pressure_positions,
-                                    flow_samples=slice(sample_first, len(s_branch)), flow_positions=flow_positions))
+        samples = sample_parts[-1][0].size
+        layouts.append(VesselLayout(index=vi, cells=slice(n_cells, n_cells + n), shape=vessel_shape,
+                                    boundaries=edges, pressure_nodes=chain, pressure_positions=pressure_positions,
+                                    flow_samples=slice(n_samples, n_samples + samples), flow_positions=edges.copy()))
+        n_nodes += internal.size
+        n_branches += branches.size
+        n_cells += n
+        n_samples += samples
 
-    n_nodes, n_branches, n_cells = len(node_names), len(branch_from), len(cells_v)
+    node_names = [name for part in labels for name in part]
+
+    def joined(parts, column, dtype=None):
+        return np.concatenate([part[column] for part in parts]).astype(dtype) if dtype else \
+            np.concatenate([part[column] for part in parts])
+
     circuit = Circuit(
-        network=network, node_names=node_names, node_index=node_index, node_vessel=np.array(node_vessel),
-        node_position=np.array(node_position), branch_from=np.array(branch_from, dtype=np.int64),
-        branch_to=np.array(branch_to, dtype=np.int64), branch_vessel=np.array(branch_vessel),
-        cell_vessel=np.array(cells_v), cell_shape=np.array(cells_shape), cell_length=np.array(cells_h),
-        cell_inertance=np.array(cells_l), cell_compliance=np.array(cells_c), cell_resistance=np.array(cells_r),
-        series_map=sp.csr_matrix((series_w, (series_rows, series_cols)), shape=(n_branches, n_cells)),
-        shunt_map=sp.csr_matrix((shunt_w, (shunt_rows, shunt_cols)), shape=(n_nodes, n_cells)),
-        sample_branch=np.array(s_branch, dtype=np.int64), sample_node=np.array(s_node, dtype=np.int64),
-        sample_cell=np.array(s_cell, dtype=np.int64), sample_weight=np.array(s_weight), layouts=layouts,
+        network=network, node_names=node_names, node_index=dict(zip(node_names, range(n_nodes))),
+        node_vessel=np.concatenate(node_vessel).astype(np.int64), node_position=np.concatenate(node_position),
+        branch_from=np.concatenate(branch_from).astype(np.int64), branch_to=np.concatenate(branch_to).astype(np.int64),
+        branch_vessel=np.concatenate(branch_vessel).astype(np.int64),
+        cell_vessel=np.concatenate(cell_parts["vessel"]).astype(np.int64),
+        cell_shape=np.concatenate(cell_parts["shape"]).astype(np.int64),
+        cell_length=np.concatenate(cell_parts["length"]), cell_inertance=np.concatenate(cell_parts["inertance"]),
+        cell_compliance=np.concatenate(cell_parts["compliance"]),
+        cell_resistance=np.concatenate(cell_parts["resistance"]),
+        series_map=sp.csr_matrix((joined(series_parts, 2), (joined(series_parts, 0), joined(series_parts, 1))),
+                                 shape=(n_branches, n_cells)),
+        shunt_map=sp.csr_matrix((joined(shunt_parts, 2), (joined(shunt_parts, 0), joined(shunt_parts, 1))),
+                                shape=(n_nodes, n_cells)),
+        sample_branch=joined(sample_parts, 0, np.int64), sample_node=joined(sample_parts, 1, np.int64),
+        sample_cell=joined(sample_parts, 2, np.int64), sample_weight=joined(sample_parts, 3, float), layouts=layouts,
     )
     if warn_cutoff:
         circuit.check_cutoff(f_max)

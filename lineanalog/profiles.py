@@ -250,6 +250,12 @@ class Product(Profile):
             result = result * profile.evaluate(s) ** exponent
         return result
 
+    def integrate_inverse(self, s_from, s_to):
+        if all(isinstance(p, Constant) for p, _ in self.factors):  # e.g. E = rho c^2 / A0 of a uniform vessel
+            value = float(self.evaluate(np.zeros(1))[0])
+            return np.atleast_1d(np.asarray(s_to, dtype=float) - np.asarray(s_from, dtype=float)) / value
+        return super().integrate_inverse(s_from, s_to)
+
     def breakpoints(self):
         parts = [p.breakpoints() for p, _ in self.factors]
         return np.unique(np.concatenate(parts)) if parts else np.empty(0)
