@@ -1,0 +1,190 @@
+"""``lineanalog pulse NETLIST [--inflow FILE] -o DIR``: the periodic pressure pulse at every site for a heart outflow.
+
+Writes ``pressure_summary.csv`` (systolic, diastolic, pulse and mean pressure per site), ``waveforms.csv`` (P and Q
+over one beat at the root and every terminal), ``path_waveforms.csv`` (P along the path to ``--path``) and the
+figures ``pulse_along_path.png``, ``terminal_waveforms.png`` and ``wave_diagram.png``.  Nothing is written unless
+all succeed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import add_netlist_argument, load_network
+
+DEFAULT_HARMONICS = 25
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "pulse", help="periodic pressure and flow waveforms at every site for an inflow over one beat",
+        description="Drive the network's source node with an inflow over one heart beat (a CSV of t, Q; default "
+                    "the bundled typical aortic inflow, lineanalog/data/aortic_inflow.csv) and compute the "
+                    "periodic steady state by Fourier synthesis (harmonics of the inflow times the solved transfer "
+                    "functions; any loss model), or by running the transient to periodicity (--method transient, "
+                    "lossless or Poiseuille vessels only).  The inflow replaces the netlist's source.  Writes "
+                    "pressure_summary.csv, waveforms.csv, path_waveforms.csv, pulse_along_path.png, "
+                    "terminal_waveforms.png and wave_diagram.png.")
+    add_netlist_argument(parser)
+    parser.add_argument("-o", "--output", default="out", help="output folder (default: out)")
+    parser.add_argument("--inflow", default=None, metavar="FILE",
+                        help="inflow over one beat: CSV with a header 't [s],Q [ml/s]' (units in brackets; without "
+                             "a header SI); the rows span one period.  Default: the bundled typical aortic inflow")
+    parser.add_argument("--harmonics", type=int, default=DEFAULT_HARMONICS,
+                        help=f"harmonics of the inflow kept (default {DEFAULT_HARMONICS})")
+    parser.add_argument("--method", choices=("synthesis", "transient"), default="synthesis",
+                        help="Fourier synthesis (default) or the transient run to periodicity")
+    parser.add_argument("--path", default=None, metavar="TERMINAL",
+                        help="terminal whose path from the source is shown along (default the farthest one)")
+    parser.add_argument("--points", type=int, default=9, help="positions along the path in the tables (default 9)")
+    parser.add_argument("--samples", type=int, default=200, help="output times per beat (default 200)")
+    parser.add_argument("--shape", choices=("T", "pi", "gamma", "exact"), default=None,
+                        help="override every vessel's cell shape")
+    parser.add_argument("--units", choices=("CGS", "SI"), default=None,
+                        help="unit system of lengths and flows (default: the netlist's own)")
+    parser.add_argument("--pressure-unit", default="mmHg", help="pressure unit of tables and plots (default mmHg)")
+    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.set_defaults(handler=run)
+
+
+def run(args) -> int:
+    from .. import units
+    from ..errors import LineanalogError
+    from ..io.files import atomic_write_text, staged_directory
+    from ..io.waveforms import bundled_inflow_path, read_inflow
+    from ..periodic import pressure_summary
+    from ..timedomain import Periodic, path_profile, terminal_sites
+    from .step import _csv, _path_nodes
+
+    network = load_network(args.netlist)
+    system = args.units or network.unit_system
+    try:
+        units.to_si(f"1 {args.pressure_unit}", "pressure")
+    except LineanalogError as error:
+        raise type(error)(f"--pressure-unit: {error}") from None
+    if args.harmonics < 1:
+        raise LineanalogError(f"--harmonics must be at least 1, got {args.harmonics}")
+    inflow_file = args.inflow or str(bundled_inflow_path())
+    t_in, q_in = read_inflow(inflow_file)
+    waveform = Periodic.from_samples(t_in - t_in[0], q_in, harmonics=args.harmonics)
+    result = _periodic(network, waveform, args)
+    terminal = args.path or _farthest_terminal(network)
+    if terminal not in network.terminations:
+        raise LineanalogError(f"--path: '{terminal}' is not a terminal; terminals are: "
+                              + ", ".join(network.terminal_nodes))
+
+    names = [network.source.node] + list(network.terminal_nodes)
+    sites = terminal_sites(network)
+    t = result.t
+    site_p = np.column_stack([result.pressure(v, s) for v, s in sites])
+    site_q = np.column_stack([result.flow(v, s) for v, s in sites])
+    distance, path_p, path_q, z0 = path_profile(result, terminal)
+    along = np.linspace(0.0, distance[-1], max(2, args.points))
+    along_p = np.column_stack([np.interp(along, distance, row) for row in path_p]).T
+
+    pu = args.pressure_unit
+    lu, fu = units.unit_label("length", system), units.unit_label("flow", system)
+    kp, kl, kq = (units.from_si(1.0, d, u) for d, u in (("pressure", pu), ("length", lu), ("flow", fu)))
+    tag = {u: u.replace("/", "_per_").replace("^", "").replace("*", "_") for u in (pu, lu, fu)}
+    summary = pressure_summary(t, site_p)
+    path_summary = pressure_summary(t, along_p)
+    mean_q = np.trapezoid(site_q, t, axis=0) / (t[-1] - t[0])
+    header = ["site", "vessel", f"s_{tag[lu]}", f"systolic_{tag[pu]}", f"diastolic_{tag[pu]}", f"pulse_{tag[pu]}",
+              f"mean_{tag[pu]}", f"mean_flow_{tag[fu]}", "time_of_peak_s", "time_of_foot_s"]
+    rows = []
+    for j, (name, (vessel, s)) in enumerate(zip(names, sites)):
+        rows.append([name, vessel, f"{s * kl:.6g}"] + [f"{summary[k][j] * kp:.6g}" for k in
+                                                         ("systolic", "diastolic", "pulse", "mean")]
+                    + [f"{mean_q[j] * kq:.6g}", f"{summary['time_of_peak'][j]:.5f}",
+                       f"{summary['time_of_foot'][j]:.5f}"])
+    for j, d in enumerate(along):
+        rows.append([f"path@{d * kl:.4g}{lu}", terminal, f"{d * kl:.6g}"]
+                    + [f"{path_summary[k][j] * kp:.6g}" for k in ("systolic", "diastolic", "pulse", "mean")]
+                    + ["", f"{path_summary['time_of_peak'][j]:.5f}", f"{path_summary['time_of_foot'][j]:.5f}"])
+
+    with staged_directory(args.output) as staging:
+        atomic_write_text(staging / "pressure_summary.csv", _csv(header, rows))
+        columns = ["t_s"] + [f"P_{n}_{tag[pu]}" for n in names] + [f"Q_{n}_{tag[fu]}" for n in names]
+        atomic_write_text(staging / "waveforms.csv", _csv(columns, [
+            [f"{ti:.6f}"] + [f"{v * kp:.8g}" for v in pr] + [f"{v * kq:.8g}" for v in qr]
+            for ti, pr, qr in zip(t, site_p, site_q)]))
+        columns = ["t_s"] + [f"P_at_{d * kl:.4g}{tag[lu]}_{tag[pu]}" for d in along]
+        atomic_write_text(staging / "path_waveforms.csv", _csv(columns, [
+            [f"{ti:.6f}"] + [f"{v * kp:.8g}" for v in row] for ti, row in zip(t, along_p)]))
+        written = ["pressure_summary.csv", "waveforms.csv", "path_waveforms.csv"]
+        if not args.no_plots:
+            from ..plotting.timedomain import pulse_along_path_figure, terminal_waveforms_figure, wave_diagram_figure
+
+            title = network.title or network.origin
+            pulse_along_path_figure(t, along, along_p, staging / "pulse_along_path.png", length_unit=lu,
+                                    pressure_unit=pu, title=f"Pressure pulse from '{network.source.node}' to "
+                                                            f"'{terminal}' — {title}")
+            terminal_waveforms_figure(t, names, site_p, site_q, staging / "terminal_waveforms.png", pressure_unit=pu,
+                                      flow_unit=fu, title=f"Root and terminals over one beat — {title}")
+            wave_diagram_figure(distance, t, path_p, path_q, z0, staging / "wave_diagram.png", length_unit=lu,
+                                pressure_unit=pu, nodes=_path_nodes(network, terminal),
+                                title=f"One beat along the path to '{terminal}' — {title}")
+            written += ["pulse_along_path.png", "terminal_waveforms.png", "wave_diagram.png"]
+
+    print(f"{network.origin}: {network.title or '(untitled)'}")
+    print(f"  inflow {inflow_file}: period {waveform.period:.4g} s, mean "
+          f"{units.format_quantity(waveform.mean, 'flow', fu, 5)}, {waveform.harmonics.size - 1} harmonics; "
+          + (f"Fourier synthesis over {result.circuit.n_cells} cells" if args.method == "synthesis" else
+             f"transient to periodicity ({result.metadata['periods']} beats, dt = {result.dt:.3e} s, last change "
+             f"{result.metadata['change']:.1e})"))
+    print(f"  pressure over one beat ({pu}):")
+    print(f"    {'site':<26} {'systolic':>9} {'diastolic':>9} {'pulse':>8} {'mean':>8}")
+    for row in rows:
+        print(f"    {row[0][:26]:<26} {float(row[3]):9.2f} {float(row[4]):9.2f} {float(row[5]):8.2f} "
+              f"{float(row[6]):8.2f}")
+    print(f"  wrote {len(written)} files to {args.output}/: " + ", ".join(written))
+    return 0
+
+
+def _periodic(network, waveform, args):
+    """The periodic steady state by the method asked for, with ``pressure``/``flow``/``t`` like a PeriodicSolution."""
+    from ..periodic import flow_driven, periodic_steady_state
+
+    if args.method == "synthesis":
+        return periodic_steady_state(network, waveform, samples=args.samples, shape=args.shape)
+    from ..circuit import build_circuit
+    from ..timedomain import run_to_periodicity
+
+    driven = flow_driven(network)
+    circuit = build_circuit(driven, float(waveform.frequencies[-1]), shape=args.shape)
+    steps = max(args.samples, 1)
+    result = run_to_periodicity(driven, waveform, circuit=circuit, tolerance=1e-6)
+    # resample the last period on the output grid (it holds an integer number of steps)
+    return _Resampled(result, np.linspace(0.0, waveform.period, steps + 1))
+
+
+class _Resampled:
+    """A periodic transient seen on a coarser output grid (linear interpolation in time)."""
+
+    def __init__(self, transient, t):
+        self.transient, self.t = transient, t
+        self.network, self.circuit = transient.network, transient.circuit
+        self.metadata, self.dt = transient.metadata, transient.dt
+
+    def _at(self, values):
+        return np.column_stack([np.interp(self.t, self.transient.t, v) for v in np.atleast_2d(values.T)])
+
+    def pressure(self, vessel, s):
+        return self._at(self.transient.pressure(vessel, s)[:, None])[:, 0]
+
+    def flow(self, vessel, s):
+        return self._at(self.transient.flow(vessel, s)[:, None])[:, 0]
+
+    @property
+    def pressure_nodes(self):
+        return self._at(self.transient.pressure_nodes)
+
+    @property
+    def flow_samples(self):
+        return self._at(self.transient.flow_samples)
+
+
+def _farthest_terminal(network) -> str:
+    """The terminal with the longest path (in length) from the source."""
+    lengths = {node: sum(v.length for v, _ in network.path_segments(node)) for node in network.terminal_nodes}
+    return max(lengths, key=lengths.get)

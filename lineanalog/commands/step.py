@@ -1,0 +1,300 @@
+"""``lineanalog step NETLIST -o DIR``: the step response in time; front arrival and amplitude at sites; x–t diagram.
+
+Writes ``fronts.csv`` (first-front arrival time and amplitude at each site beside the ray theory of eqs. 4–10),
+``step_pressure.csv`` (P(t) at the sites), ``step_pressure.png`` and ``wave_diagram.png`` (distance along a path
+against time, pressure as colour: the paper's Fig. 1 from a simulation).  Nothing is written unless all succeed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from . import add_netlist_argument, load_network
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "step", help="step response in time: front arrival and amplitude at sites, wave diagram",
+        description="Simulate the lumped circuit's response to a step of the source (trapezoidal rule) and read "
+                    "the first front at sites along every vessel: arrival time (first crossing of a third of the "
+                    "front, see lineanalog.fronts) and amplitude just behind it, beside the ray theory (eq. 10 "
+                    "along vessels, 1 + Gamma of eqs. 5-6 at nodes, arrival = integral of ds/c).  Writes "
+                    "fronts.csv, step_pressure.csv, step_pressure.png and wave_diagram.png.")
+    add_netlist_argument(parser)
+    parser.add_argument("-o", "--output", default="out", help="output folder (default: out)")
+    parser.add_argument("--amplitude", default=None,
+                        help="step of the source, a quantity such as '1 ml/s' or '10 mmHg' (a bare number is in "
+                             "the netlist's units); default the netlist's source amplitude")
+    parser.add_argument("--matched-source", action="store_true",
+                        help="drive with a pressure step behind the root's characteristic impedance, so waves "
+                             "returning to the root are absorbed (the step waves of the paper); with a flow "
+                             "source in the netlist the pressure step is 2 Z0 Q, launching the same front")
+    parser.add_argument("--duration", default=None,
+                        help="simulated time (quantity or seconds; default twice the latest first arrival)")
+    parser.add_argument("--dt", default=None, help="time step (default half the shortest cell transit time)")
+    parser.add_argument("--shape", choices=("T", "pi", "gamma"), default=None, help="override every cell shape")
+    parser.add_argument("--cells", type=int, default=None, help="cells per vessel (overrides the netlist's rule)")
+    parser.add_argument("--resolution", type=int, default=40,
+                        help="cells in the vessel of shortest transit time, the others in proportion to theirs, so "
+                             "every cell has about the same transit time (default 40; the netlist's rule still "
+                             "applies where it gives more): a front needs many cells, or it is smeared over a "
+                             "whole vessel")
+    parser.add_argument("--max-cells", type=int, default=20000,
+                        help="cap on the total number of cells under --resolution (default 20000); a larger tree "
+                             "gets a proportionally lower resolution, and the run says so")
+    parser.add_argument("--sites-per-vessel", type=int, default=3,
+                        help="sites along each vessel, ends included (default 3)")
+    parser.add_argument("--path", default=None, metavar="TERMINAL",
+                        help="terminal whose path from the source the wave diagram shows (default the one the "
+                             "front reaches last)")
+    parser.add_argument("--units", choices=("CGS", "SI"), default=None,
+                        help="unit system of the tables and plots (default: the netlist's own)")
+    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.set_defaults(handler=run)
+
+
+def resolution_cells(network, resolution: float, max_cells: int | None = None):
+    """Cells per vessel for a time resolution: the vessel of shortest transit time gets ``resolution`` cells and
+    every other one ceil(resolution × its transit / the shortest), or the netlist's own count where that is more.
+    With ``max_cells``, the resolution is lowered until the total fits.  Returns (counts, resolution used)."""
+    f_max = float(np.max(network.frequencies)) if network.frequencies.size else 0.0
+    transits = np.array([float(v.transit_time()[0]) for v in network.vessels])
+    own = np.array([network.discretisation.cells_for(v, f_max) for v in network.vessels])
+
+    def counts(r):
+        # 1e-9 absorbs the rounding of a transit ratio meant to be an integer
+        return np.maximum(np.ceil(r * transits / transits.min() - 1e-9).astype(int), own)
+
+    used = float(resolution)
+    if max_cells is not None and counts(used).sum() > max_cells:
+        used = max(1.0, used * max_cells / counts(used).sum())
+        while used > 1.0 and counts(used).sum() > max_cells:
+            used *= 0.97
+    return counts(used), used
+
+
+def with_overrides(network, shape=None, cells=None, resolution=None, max_cells=None):
+    """The network with the cell shape, a fixed cell count per vessel, or a time resolution
+    (:func:`resolution_cells`) imposed."""
+    from ..network import Discretisation
+
+    if resolution is not None and cells is None:
+        if resolution < 1:
+            from ..errors import LineanalogError
+
+            raise LineanalogError(f"--resolution must be at least 1, got {resolution}")
+        counts, _ = resolution_cells(network, resolution, max_cells)
+        vessels = [dataclasses.replace(vessel, discretisation={
+            **{k: x for k, x in vessel.discretisation.items() if k == "shape"}, "cells": int(count)})
+            for vessel, count in zip(network.vessels, counts)]
+        network = dataclasses.replace(network, vessels=vessels, check_on_init=False)
+    if shape is None and cells is None:
+        return network
+    rule = network.discretisation
+    if cells is not None:
+        if cells < 1:
+            from ..errors import LineanalogError
+
+            raise LineanalogError(f"--cells must be at least 1, got {cells}")
+        rule = Discretisation(shape=shape or rule.shape, cells_per_wavelength=None, cells=cells,
+                              min_cells=rule.min_cells)
+        vessels = [dataclasses.replace(v, discretisation={k: x for k, x in v.discretisation.items()
+                                                          if k == "shape" and shape is None}) for v in network.vessels]
+    else:
+        rule = dataclasses.replace(rule, shape=shape)
+        vessels = [dataclasses.replace(v, discretisation={k: x for k, x in v.discretisation.items() if k != "shape"})
+                   for v in network.vessels]
+    return dataclasses.replace(network, discretisation=rule, vessels=vessels, check_on_init=False)
+
+
+def sites_along(network, per_vessel: int) -> list:
+    """(label, vessel, s) at ``per_vessel`` equally spaced positions along every vessel; a network node once."""
+    seen, sites = set(), []
+    per_vessel = max(2, int(per_vessel))
+    for vessel in network.vessels:
+        for s in np.linspace(0.0, vessel.length, per_vessel):
+            node = vessel.proximal if s == 0 else vessel.distal if s == vessel.length else None
+            if node is not None:
+                if node in seen:
+                    continue
+                seen.add(node)
+                sites.append((node, vessel.name, float(s)))
+            else:
+                sites.append((f"{vessel.name}@{s / vessel.length:.3g}l", vessel.name, float(s)))
+    return sites
+
+
+def source_step(network, amplitude, matched: bool):
+    """(network with the source used, step value in SI): ``--amplitude`` and ``--matched-source`` applied."""
+    from .. import units
+    from ..boundary import Source
+    from ..errors import LineanalogError
+
+    source = network.source
+    if amplitude is not None:
+        kind = "pressure" if matched else source.kind
+        try:
+            value = units.to_si(amplitude, kind, network.unit_system)
+        except LineanalogError as error:
+            raise type(error)(f"--amplitude: {error}") from None
+    else:
+        if source.amplitude_table is not None or complex(source.amplitude).imag != 0:
+            raise LineanalogError("the netlist's source amplitude is complex or a table over frequency; give the "
+                                  "step with --amplitude (e.g. --amplitude '1 ml/s')")
+        value = float(complex(source.amplitude).real)
+        if matched and source.kind == "flow":  # the pressure step that launches the flow step's front
+            admittance = sum(float(v.characteristic_admittance(0.0 if e == "proximal" else v.length))
+                             for v, e in network.vessels_at(source.node))
+            value = 2.0 * value / admittance
+    if matched:
+        source = Source(node=source.node, kind="pressure", amplitude=value, impedance="matched")
+        network = dataclasses.replace(network, source=source, check_on_init=False)
+    return network, value
+
+
+def _time(text, what):
+    from .. import units
+    from ..errors import LineanalogError
+
+    try:
+        value = units.to_si(text, "time", "SI")
+    except LineanalogError as error:
+        raise type(error)(f"{what}: {error}") from None
+    if not value > 0:
+        raise LineanalogError(f"{what} must be positive, got {text!r}")
+    return value
+
+
+def run(args) -> int:
+    from .. import units
+    from ..errors import LineanalogError
+    from ..fronts import RayTheory, first_fronts
+    from ..io.files import staged_directory
+    from ..timedomain import Step, path_sites, simulate, state_equations
+
+    original = load_network(args.netlist)
+    network = with_overrides(original, args.shape, args.cells, args.resolution, args.max_cells)
+    note = ""
+    if args.cells is None:
+        _, used = resolution_cells(original, args.resolution, args.max_cells)
+        if used < args.resolution:
+            note = (f" (resolution lowered from {args.resolution} to {used:.3g} cells in the shortest vessel to stay "
+                    f"within --max-cells {args.max_cells})")
+    system = args.units or network.unit_system
+    network, value = source_step(network, args.amplitude, args.matched_source)
+    equations = state_equations(network)
+    sites = sites_along(network, args.sites_per_vessel)
+    rays = RayTheory(network)
+    arrivals = [rays.approach(v, s)[0] for _, v, s in sites]
+    duration = _time(args.duration, "--duration") if args.duration else 2.0 * max(arrivals)
+    dt = _time(args.dt, "--dt") if args.dt else None
+    terminal = args.path or _latest_terminal(network, rays)
+    if terminal not in network.terminations:
+        raise LineanalogError(f"--path: '{terminal}' is not a terminal; terminals are: "
+                              + ", ".join(network.terminal_nodes))
+    front_sites = [(v, s) for _, v, s in sites]
+    distance, path, sign, z0 = path_sites(equations.circuit, terminal)
+    # only the sites are kept (every step), so memory grows with sites × steps, not unknowns × steps
+    transient = simulate(equations, Step(value), duration, dt, sites=front_sites + path, everywhere=False)
+    records = first_fronts(transient, front_sites, value)
+    by_site = {(r.vessel, r.s): r for r in records}
+    lu, pu = units.unit_label("length", system), units.unit_label("pressure", system)
+    kl, kp = units.from_si(1.0, "length", lu), units.from_si(1.0, "pressure", pu)
+    label = {"m": "m", "cm": "cm"}[lu]
+    plabel = pu.replace("/", "_per_").replace("^", "")
+    header = ["site", "vessel", f"s_{label}", f"distance_{label}", "arrival_s", "arrival_theory_s",
+              "arrival_relative_error", f"amplitude_{plabel}", f"amplitude_theory_{plabel}",
+              "amplitude_relative_error", "rise_time_s", "window_s"]
+    rows = []
+    for name, vessel, s in sites:
+        r = by_site.get((vessel, s))
+        if r is None:
+            continue
+        rows.append([name, vessel, f"{s * kl:.6g}", f"{r.distance * kl:.6g}", f"{r.arrival:.6e}",
+                     f"{r.theory_arrival:.6e}", f"{_relative(r.arrival, r.theory_arrival):.3e}",
+                     f"{r.amplitude * kp:.6g}", f"{r.theory_amplitude * kp:.6g}",
+                     f"{_relative(r.amplitude, r.theory_amplitude):.3e}", f"{r.rise_time:.3e}", f"{r.window:.3e}"])
+    site_p = transient.site_pressure[:, :len(front_sites)]
+    path_p = transient.site_pressure[:, len(front_sites):]
+    path_q = transient.site_flow[:, len(front_sites):] * sign
+    with staged_directory(args.output) as staging:
+        from ..io.files import atomic_write_text
+
+        atomic_write_text(staging / "fronts.csv", _csv(header, rows))
+        columns = ["t_s"] + [f"P_{name}_{plabel}" for name, _, _ in sites]
+        atomic_write_text(staging / "step_pressure.csv",
+                          _csv(columns, [[f"{t:.6e}"] + [f"{p * kp:.8g}" for p in row]
+                                         for t, row in zip(transient.t, site_p)]))
+        written = ["fronts.csv", "step_pressure.csv"]
+        if not args.no_plots:
+            from ..plotting.timedomain import site_pressure_figure, wave_diagram_figure
+
+            marks = [(by_site[(v, s)].arrival, by_site[(v, s)].amplitude) if (v, s) in by_site else None
+                     for _, v, s in sites]
+            site_pressure_figure(transient.t, [n for n, _, _ in sites], site_p, staging / "step_pressure.png",
+                                 pressure_unit=pu, fronts=marks,
+                                 title=f"Step response — {network.title or network.origin}")
+            wave_diagram_figure(distance, transient.t, path_p, path_q, z0, staging / "wave_diagram.png",
+                                length_unit=lu,
+                                pressure_unit=pu, nodes=_path_nodes(network, terminal),
+                                title=f"Wave diagram, source to '{terminal}' — {network.title or network.origin}")
+            written += ["step_pressure.png", "wave_diagram.png"]
+    what = "pressure" if network.source.kind == "pressure" else "flow"
+    unit = pu if what == "pressure" else units.unit_label("flow", system)
+    print(f"{network.origin}: {network.title or '(untitled)'}")
+    print(f"  {what} step of {units.format_quantity(value, what, unit, 5)} at '{network.source.node}'"
+          + (" behind its characteristic impedance" if args.matched_source else "")
+          + f"; {transient.circuit.n_cells} cells{note}, dt = {transient.dt:.3e} s, {transient.t.size - 1} steps, "
+            f"{transient.t[-1]:.4g} s")
+    print(f"  first fronts (arrival: first crossing of 1/3 of the front; amplitude: level just behind it; "
+          f"theory: eqs. 4-10), pressure in {pu}:")
+    print(f"    {'site':<24} {'arrival (ms)':>12} {'theory':>9} {'amplitude':>11} {'theory':>11}")
+    coarse = 0
+    for row in rows:
+        mark = "*" if float(row[11]) < 4.0 * float(row[10]) else ""
+        coarse += bool(mark)
+        print(f"    {row[0][:24]:<24} {float(row[4]) * 1e3:12.4f} {float(row[5]) * 1e3:9.4f} "
+              f"{float(row[7]):11.5g} {float(row[8]):11.5g} {mark}")
+    if coarse:
+        print("  * the reading window (until a reflected front can arrive) is under four rise times of the front: "
+              "the amplitude includes its overshoot; refine (--resolution)")
+    missing = len(sites) - len(rows)
+    if missing:
+        print(f"  no front read at {missing} site(s) (the signal never crossed the threshold in the run)")
+    print(f"  wrote {len(written)} files to {args.output}/: " + ", ".join(written))
+    return 0
+
+
+def _relative(value, reference):
+    return (value - reference) / reference if reference else float("nan")
+
+
+def _csv(header, rows) -> str:
+    import csv
+    import io
+
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    writer.writerows(rows)
+    return buffer.getvalue()
+
+
+def _latest_terminal(network, rays) -> str:
+    ends = []
+    for node in network.terminal_nodes:
+        vessel, end = network.vessels_at(node)[0]
+        ends.append((rays.approach(vessel.name, 0.0 if end == "proximal" else vessel.length)[0], node))
+    return max(ends)[1]
+
+
+def _path_nodes(network, terminal):
+    """(distance from the source, name) of the nodes between vessels on the path to ``terminal``."""
+    marks, offset = [], 0.0
+    segments = network.path_segments(terminal)
+    for vessel, along in segments[:-1]:
+        offset += vessel.length
+        marks.append((offset, vessel.distal if along else vessel.proximal))
+    return marks
