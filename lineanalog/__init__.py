@@ -19,8 +19,8 @@ _LAZY = {
     "SolveError": "lineanalog.errors",
 }
 
-_SUBMODULES = ("examples", "units", "theory", "along", "validation", "losses", "profiles", "schema", "circuit", "solver",
-               "timedomain", "periodic", "fronts", "reflection", "analogue")
+_SUBMODULES = ("examples", "units", "theory", "along", "validation", "losses", "profiles", "schema", "circuit",
+               "solver", "timedomain", "periodic", "fronts", "reflection", "analogue", "comparison")
 
 __all__ = sorted(_LAZY) + ["__version__"]
 
