@@ -4,7 +4,7 @@ svOneDSolver's own tests assert the steady pressures of a straight tube and of t
 under a constant inflow; at 0 Hz lineanalog's network is exactly that resistor problem, so it must reproduce them to
 the digits the decks quote.  The decks are read here in their keyword format (``NODE``, ``SEGMENT``, ``MATERIAL``,
 ``DATATABLE`` ... ``ENDDATATABLE``, ``SOLVEROPTIONS``) from the team's reference data
-(/work/shared/reference-data/svonedsolver-tests, see its PROVENANCE.md); where that folder is absent, the same
+(../shared/reference-data/svonedsolver-tests, see its PROVENANCE.md); where that folder is absent, the same
 decks' numbers, written below with the line they come from, are used, so the physics test always runs.
 """
 

@@ -1,6 +1,6 @@
 """The bundled literature trees (netlists/literature/): they load, check and solve; the solvers agree; the
 benchmark's characteristic-impedance and mean-pressure identities hold; and the committed numbers are the
-reference data's numbers (transcription checks against /work/shared/reference-data when it is present)."""
+reference data's numbers (transcription checks against ../shared/reference-data when it is present)."""
 
 from __future__ import annotations
 
