@@ -34,7 +34,8 @@ import scipy.sparse as sp
 
 from .network import CELL_SHAPES, Network
 
-__all__ = ["Circuit", "VesselLayout", "build_circuit", "CutoffWarning", "per_length_immittances", "sinhc", "tanhc"]
+__all__ = ["Circuit", "VesselLayout", "build_circuit", "CutoffWarning", "characteristic_admittance",
+           "low_frequency_admittance_coefficient", "per_length_immittances", "sinhc", "tanhc"]
 
 
 class CutoffWarning(UserWarning):
@@ -163,31 +164,10 @@ class Circuit:
         return (self.series_map @ series.T).T, (self.shunt_map @ shunt.T).T
 
     def end_characteristic_admittance(self, vessel_index: int, end: str, omega) -> np.ndarray:
-        """Characteristic admittance sqrt(y'/z') of a vessel at one end, shape of ``omega``.
-
-        Lossless: A0/(rho c), frequency independent.  Lossy: from the loss models at the end's area; at ω = 0 the
-        limit sqrt(G'/R') is taken explicitly (0 without wall leakage).
-        """
+        """Characteristic admittance of a vessel at one end, shape of ``omega`` (:func:`characteristic_admittance`)."""
         vessel = self.network.vessels[vessel_index]
         s = 0.0 if end == "proximal" else vessel.length
-        omega = np.atleast_1d(np.asarray(omega, dtype=float))
-        lossless = float(vessel.characteristic_admittance(s))
-        if vessel.is_lossless:
-            return np.full(omega.shape, lossless, dtype=complex)
-        z, y = per_length_immittances(vessel, np.array([s]), omega)
-        z, y = z[:, 0], y[:, 0]
-        result = np.empty(omega.shape, dtype=complex)
-        dc = omega == 0
-        result[~dc] = np.sqrt(y[~dc] / z[~dc])
-        if np.any(dc):
-            z0, y0 = z[dc][0], y[dc][0]
-            if z0 == 0 and y0 == 0:
-                result[dc] = lossless
-            elif z0 == 0:
-                result[dc] = np.inf
-            else:
-                result[dc] = np.sqrt(y0 / z0)
-        return result
+        return characteristic_admittance(vessel, np.array([s]), omega)[:, 0]
 
     def cutoff_frequency(self) -> np.ndarray:
         """Per-cell cut-off 1/(pi sqrt(L_k C_k)) (Hz) of the lumped ladder; inf for exact cells."""
@@ -208,6 +188,44 @@ class Circuit:
             warnings.warn(f"{f_max:g} Hz is {f_max / f_c[worst]:.2f} of the cut-off {f_c[worst]:.4g} Hz of the "
                           f"cells of vessel '{vessel.name}'; refine the discretisation (cells_per_wavelength) or "
                           "use exact cells", CutoffWarning, stacklevel=3)
+
+
+def characteristic_admittance(vessel, s, omega) -> np.ndarray:
+    """Local characteristic admittance Y0 = sqrt(y'/z') of ``vessel`` at positions ``s``, shape (nf, len(s)).
+
+    Lossless: A0/(rho c) at every frequency.  Lossy, at ω = 0, the limit as ω → 0 is taken explicitly: with z' = y'
+    = 0 the lossless value; with only the wall leaking (z' = 0, y' = G') infinity; with only viscosity (y' = 0) zero;
+    with both sqrt(G'/R').  The constant-phase wall's limit carries a phase e^{−jφ/2} that is not applied at exactly
+    ω = 0 (the model is defined per frequency only).
+    """
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    lossless = np.asarray(vessel.characteristic_admittance(s), dtype=float)
+    if vessel.is_lossless:
+        return np.broadcast_to(lossless, (omega.size, s.size)).astype(complex)
+    z, y = per_length_immittances(vessel, s, omega)
+    result = np.empty((omega.size, s.size), dtype=complex)
+    dc = omega == 0
+    result[~dc] = np.sqrt(y[~dc] / z[~dc])
+    if np.any(dc):
+        z0, y0 = z[dc][0], y[dc][0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            limit = np.where((z0 == 0) & (y0 == 0), lossless + 0j,
+                             np.where(z0 == 0, np.inf + 0j, np.sqrt(y0 / np.where(z0 == 0, 1.0, z0))))
+        result[dc] = limit
+    return result
+
+
+def low_frequency_admittance_coefficient(vessel, s) -> np.ndarray:
+    """k with Y0 ≈ k sqrt(jω) as ω → 0, for a viscous vessel without wall leakage: k = sqrt(C'/R'), C' = 1/E.
+
+    Used where every admittance at a node vanishes at ω = 0 and Γ is the ratio of these coefficients.
+    """
+    from . import losses
+
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    resistance = losses.poiseuille_resistance_per_length(vessel.area(s), vessel.viscosity)
+    return np.sqrt(1.0 / (vessel.stiffness(s) * resistance))
 
 
 def per_length_immittances(vessel, s, omega):

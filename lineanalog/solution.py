@@ -124,20 +124,19 @@ class Solution:
         return np.where(source == 0, np.nan + 0j, ratio)
 
     def characteristic_impedance(self, vessel, s) -> np.ndarray:
-        """Local characteristic impedance Z0(ω, s) (Pa·s/m³): rho c / A0, or sqrt(z'/y') with losses."""
-        v, _ = self._vessel_layout(vessel)
-        s_arr = np.atleast_1d(np.asarray(s, dtype=float))
-        if v.is_lossless:
-            z0 = np.broadcast_to(v.characteristic_impedance(s_arr), (self.f.size, s_arr.size)).astype(complex)
-        else:
-            from .circuit import per_length_immittances
+        """Local characteristic impedance Z0(ω, s) (Pa·s/m³): rho c / A0, or sqrt(z'/y') with losses (0 or inf in the
+        ω = 0 limits of :func:`lineanalog.circuit.characteristic_admittance`)."""
+        y0 = self.characteristic_admittance(vessel, s)
+        with np.errstate(divide="ignore"):
+            return np.where(y0 == 0, np.inf + 0j, 1.0 / y0)
 
-            z, y = per_length_immittances(v, s_arr, self.omega)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                z0 = np.sqrt(z / y)
-            dc = self.omega == 0
-            z0[dc] = np.where(z[dc] == 0, v.characteristic_impedance(s_arr), np.inf)
-        return z0 if np.ndim(s) else z0[:, 0]
+    def characteristic_admittance(self, vessel, s) -> np.ndarray:
+        """Local characteristic admittance Y0(ω, s) = 1 / Z0 (m³/(Pa·s))."""
+        from .circuit import characteristic_admittance
+
+        v, _ = self._vessel_layout(vessel)
+        y0 = characteristic_admittance(v, s, self.omega)
+        return y0 if np.ndim(s) else y0[:, 0]
 
     def forward_backward(self, vessel, s) -> tuple[np.ndarray, np.ndarray]:
         """Forward and backward pressure waves P± = (P ± Z0 Q) / 2 at (vessel, s)."""
@@ -185,10 +184,16 @@ class Solution:
         """Measured reflection coefficient at ``node``: P_reflected / P_incident in the vessel that carries waves from
         the source to the node, at its end there (P± from the solved P and Q, Z0 of that end)."""
         vessel, end = self.incident_vessel(node)
-        s = vessel.length if end == "distal" else 0.0
-        forward, backward = self.forward_backward(vessel.name, s)
-        incident, reflected = (forward, backward) if end == "distal" else (backward, forward)
-        return reflected / incident
+        p, q = self.end_values(vessel.name, end)
+        q = q if end == "distal" else -q  # flow towards the node
+        y0 = self.characteristic_admittance(vessel.name, vessel.length if end == "distal" else 0.0)
+        # Γ = (Y0 P − q) / (Y0 P + q), which is P−/P+ written so that Y0 = 0 (Z0 = ∞: a viscous vessel at 0 Hz)
+        # needs no special case; where Y0 = ∞ (a leaky inviscid wall at 0 Hz) Γ = (P − Z0 q)/(P + Z0 q) with Z0 = 0.
+        infinite = ~np.isfinite(y0)
+        y0 = np.where(infinite, 0.0, y0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            gamma = (y0 * p - q) / (y0 * p + q)
+        return np.where(infinite, 1.0 + 0j, gamma)
 
     def theory_reflection_coefficient(self, node: str) -> np.ndarray:
         """Reflection coefficient at ``node`` from the local characteristic admittances (paper eq. 6 generalised)."""
@@ -250,7 +255,8 @@ class Solution:
     def _interpolate(self, positions, values, vessel, s):
         v, _ = self._vessel_layout(vessel)
         s_arr = np.atleast_1d(np.asarray(s, dtype=float))
-        if np.any(s_arr < 0) or np.any(s_arr > v.length * (1 + 1e-12)):
+        slack = 1e-12 * v.length  # positions computed from the length may miss its ends by rounding only
+        if not np.all(np.isfinite(s_arr)) or np.any(s_arr < -slack) or np.any(s_arr > v.length + slack):
             raise ValueError(f"s must lie in [0, {v.length:g}] m along vessel '{v.name}'")
         out = np.empty((self.f.size, s_arr.size), dtype=complex)
         for i in range(self.f.size):
@@ -274,6 +280,7 @@ def theory_reflection_coefficient(solution: Solution, node: str) -> np.ndarray:
     names = network.vessel_names
     omega = solution.omega
     y_in = circuit.end_characteristic_admittance(names.index(incident.name), incident_end, omega)
+    others = [(v, e) for v, e in network.vessels_at(node) if v.name != incident.name]
     if node in network.terminations:
         termination = network.terminations[node]
         if termination.kind == "open":
@@ -281,7 +288,23 @@ def theory_reflection_coefficient(solution: Solution, node: str) -> np.ndarray:
         y_out = termination.admittance(omega, lambda w: y_in)
     else:
         y_out = np.zeros(omega.shape, dtype=complex)
-        for vessel, end in network.vessels_at(node):
-            if vessel.name != incident.name:
-                y_out = y_out + circuit.end_characteristic_admittance(names.index(vessel.name), end, omega)
-    return (y_in - y_out) / (y_in + y_out)
+        for vessel, end in others:
+            y_out = y_out + circuit.end_characteristic_admittance(names.index(vessel.name), end, omega)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gamma = (y_in - y_out) / (y_in + y_out)
+    # the ω = 0 limits: an infinite admittance on one side dominates; where both sides vanish (viscous vessels
+    # without leakage) each Y0 ≈ k sqrt(jω) with k = sqrt(C'/R'), and Γ is the ratio of the coefficients
+    gamma = np.where(np.isinf(y_in) & np.isfinite(y_out), 1.0 + 0j, gamma)
+    gamma = np.where(np.isinf(y_out) & np.isfinite(y_in), -1.0 + 0j, gamma)
+    both_zero = (omega == 0) & (y_in == 0) & (y_out == 0)
+    if np.any(both_zero):
+        from .circuit import low_frequency_admittance_coefficient
+
+        def coefficient(vessel, end):
+            s = vessel.length if end == "distal" else 0.0
+            return 0.0 if vessel.viscous == "none" else float(low_frequency_admittance_coefficient(vessel, s)[0])
+
+        k_in = coefficient(incident, incident_end)
+        k_out = 0.0 if node in network.terminations else sum(coefficient(v, e) for v, e in others)
+        gamma = np.where(both_zero, (k_in - k_out) / (k_in + k_out), gamma)
+    return gamma
