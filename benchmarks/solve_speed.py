@@ -14,7 +14,8 @@ in one process and one run; each number is the median of ``--repeats`` runs.  Wh
   start-up and file output included;
 - transient: :func:`lineanalog.timedomain.simulate` against ngspice ``.tran`` with the same step and end time.
 
-Throughputs are node·frequency solutions per second (circuit nodes × frequencies / time).
+Throughputs are node·frequency solutions per second (circuit nodes × frequencies / time); the ratios to ngspice
+are given against both the cold and the warm solve.
 """
 
 from __future__ import annotations
@@ -186,7 +187,8 @@ def format_row(row) -> str:
         text += f"  spsolve {work / row['spsolve_s']:8.2e}/s (x{row['spsolve_s'] / row['cold_s']:6.1f})"
     if row.get("ngspice_s"):
         ratio = row["ngspice_s"] / row["cold_s"]
-        text += f"  ngspice {row['ngspice_s']:7.2f} s {work / row['ngspice_s']:8.2e}/s (x{ratio:7.1f})"
+        text += (f"  ngspice {row['ngspice_s']:7.2f} s {work / row['ngspice_s']:8.2e}/s (x{ratio:7.1f} cold, "
+                 f"x{row['ngspice_s'] / row['warm_s']:7.1f} warm)")
     return text
 
 

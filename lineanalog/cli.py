@@ -42,10 +42,11 @@ def main(argv=None) -> int:
     if not getattr(args, "handler", None):
         parser.print_help()
         return 2
+    previous_format = warnings.formatwarning
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("default")
-            warnings.formatwarning = _format_warning
+            warnings.formatwarning = _format_warning  # one line per warning, without the source line
             return int(args.handler(args) or 0)
     except LineanalogError as error:
         print(f"lineanalog {args.command}: error: {error}", file=sys.stderr)
@@ -53,6 +54,8 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    finally:
+        warnings.formatwarning = previous_format
 
 
 def _format_warning(message, category, filename, lineno, line=None):

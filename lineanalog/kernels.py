@@ -16,17 +16,23 @@ What makes them fast:
 - element values are formed inside the loop, z = R + jωL per branch and y = jωC per node, plus tabulated
   corrections only where a value is not affine in jω (terminations, frequency-dependent losses, exact cells), so
   no (frequencies × cells) array of element values is made;
-- frequencies go in blocks of :data:`LANES`, each node's state for the block in one row of the scratch, and the
-  lanes are written out one by one (all loads first, then the stores of one row after another) so that LLVM's
-  SLP vectoriser packs them into SIMD instructions; the recurrence along a chain (each node waits for the one
-  below it) then runs on sixteen frequencies at once;
+- frequencies go in blocks of :data:`LANES`, each node's state for the block in one row of the scratch; the
+  recurrence along a chain (each node waits for the one below it) then runs on sixteen frequencies at once;
+- a *run* of single children (the cells of a vessel: consecutive positions in the depth-first order) is swept by
+  :func:`_chain_run_keep` / :func:`_chain_run_input` with its state in a (4, LANES) array instead of a parent
+  row per node: a fresh parent has a = 1, b = y, so the step is a' = a + z b, b_p = y a' + b, written as a loop
+  over the lanes that LLVM's loop vectoriser turns into SIMD code.  With only the input impedance asked for,
+  nothing per node is stored at all.  These loops index the 2-D arrays directly: a row view inside the loop
+  costs a reference-counting call per step, which had made the loop several times slower;
+- the back substitution (:func:`_back_full`) carries the parent's pressure along a chain and writes a row back
+  only where a junction needs it (``stash``), so the scratch is written once and read once;
 - the rescaling that keeps a and b finite multiplies by an exact power of two (built from the exponent bits of the
   largest part), so it adds no rounding and needs no division;
 - each core takes a contiguous share of the blocks, with its own scratch, on a Python thread (the kernels
   release the GIL).
 
-Nodes are addressed by their *position* in the breadth-first order from the source: position 0 is the source node,
-and every node's parent has a smaller position.  A kernel sets ``status[f] = 1`` where it meets a case it does not
+Nodes are addressed by their *position* in the depth-first (pre-)order from the source: position 0 is the source
+node, and every node's parent has a smaller position.  A kernel sets ``status[f] = 1`` where it meets a case it does not
 treat (all of a, b zero or not finite at the source, a short to an open end, no admittance at the source: the ω = 0
 degeneracies); the caller solves those frequencies again with the numpy path, which treats them or names them.
 """
@@ -122,7 +128,7 @@ def _eliminate_keep(rk, rp, zb, i):
     inv = _inverse_power_of_two(max(max(abs(nar), abs(nai)), max(abs(nbr), abs(nbi))))
     d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through [4]
     inv_d = 1.0 / d
-    # kept: τ = a/a' − 1 = −z b / a' (P_k = P_p + P_p τ, see _substitute) and b / a'
+    # kept: τ = a/a' − 1 = −z b / a' (P_k = P_p + P_p τ, see _back_substitute) and b / a'
     return (nar * inv, nai * inv, nbr * inv, nbi * inv, d,
             -(zbr * thr + zbi * thi) * inv_d, -(zbi * thr - zbr * thi) * inv_d,
             (br * thr + bi * thi) * inv_d, (bi * thr - br * thi) * inv_d)
@@ -145,28 +151,178 @@ def _store_ratios(rk, i, v):
 
 
 @nb.njit(inline="always")
-def _substitute(rk, rp, i):
-    """Lane i: P_k = P_p + P_p τ_k and Q_k = P_p (b/a')_k (row p holds P, row k holds τ and b/a').
+def _chain_lanes(st, scratch, k, zb, keep, acc):
+    """The lanes of one step of a run of a chain: the state (a, b) of position k, in ``sa`` … ``sd`` (real and
+    imaginary parts, one array each), seen through its branch z into its parent, whose only child it is: the
+    parent's own a = 1 and b = y, so :func:`_eliminate` reduces to a' = a + z b, b_p = y a' + b.  With ``keep``,
+    τ and b / a' of position k go to its row ``rk`` as in :func:`_eliminate_keep`.  z and y are arrays over the
+    lanes.  The lanes are independent and the state is in arrays of its own, so LLVM's loop vectoriser turns
+    this loop into SIMD instructions (about three times as fast as the lane-by-lane form of :func:`_block`)."""
+    for i in range(_W):
+        ar = st[0, i]
+        ai = st[1, i]
+        br = st[2, i]
+        bi = st[3, i]
+        zbr = zb[0, i] * br - zb[1, i] * bi
+        zbi = zb[0, i] * bi + zb[1, i] * br
+        thr = ar + zbr
+        thi = ai + zbi
+        nbr = (zb[2, i] * thr - zb[3, i] * thi) + br
+        nbi = (zb[2, i] * thi + zb[3, i] * thr) + bi
+        inv = _inverse_power_of_two(max(max(abs(thr), abs(thi)), max(abs(nbr), abs(nbi))))
+        st[0, i] = thr * inv
+        st[1, i] = thi * inv
+        st[2, i] = nbr * inv
+        st[3, i] = nbi * inv
+        if keep:
+            d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through acc
+            acc[i] = min(acc[i], d)
+            inv_d = 1.0 / d
+            scratch[k, i] = -(zbr * thr + zbi * thi) * inv_d
+            scratch[k, _W + i] = -(zbi * thr - zbr * thi) * inv_d
+            scratch[k, 2 * _W + i] = (br * thr + bi * thi) * inv_d
+            scratch[k, 3 * _W + i] = (bi * thr - br * thi) * inv_d
+
+
+@nb.njit(inline="always")
+def _chain_affine(st, scratch, k, om, r, lk, c, keep, acc):
+    """As :func:`_chain_lanes` for an affine branch and shunt: z = r + jω lk, y = jω c, formed in the loop
+    (reading them from arrays defeats the vectoriser)."""
+    for i in range(_W):
+        zr = r
+        zi = om[i] * lk
+        yi = om[i] * c
+        ar = st[0, i]
+        ai = st[1, i]
+        br = st[2, i]
+        bi = st[3, i]
+        zbr = zr * br - zi * bi
+        zbi = zr * bi + zi * br
+        thr = ar + zbr
+        thi = ai + zbi
+        nbr = (0.0 * thr - yi * thi) + br
+        nbi = (0.0 * thi + yi * thr) + bi
+        inv = _inverse_power_of_two(max(max(abs(thr), abs(thi)), max(abs(nbr), abs(nbi))))
+        st[0, i] = thr * inv
+        st[1, i] = thi * inv
+        st[2, i] = nbr * inv
+        st[3, i] = nbi * inv
+        if keep:
+            d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through acc
+            acc[i] = min(acc[i], d)
+            inv_d = 1.0 / d
+            scratch[k, i] = -(zbr * thr + zbi * thi) * inv_d
+            scratch[k, _W + i] = -(zbi * thr - zbr * thi) * inv_d
+            scratch[k, 2 * _W + i] = (br * thr + bi * thi) * inv_d
+            scratch[k, 3 * _W + i] = (bi * thr - br * thi) * inv_d
+
+
+def _make_chain_run(keep):
+    """The run function for ``keep`` (a constant to numba, so each has straight loops)."""
+
+    @nb.njit(cache=True, nogil=True, error_model="numpy")
+    def run(k, st, scratch, om, fi, R, L, zcol, xz, C, ycol, xy, chain, zb, acc):
+        # no array views in the loop: each would cost reference counting (calls) at every step
+        while k > 0 and chain[k]:
+            zc = zcol[k]
+            yc = ycol[k - 1]
+            if zc < 0 and yc < 0:
+                _chain_affine(st, scratch, k, om, R[k], L[k], C[k - 1], keep, acc)
+            else:
+                for i in range(_W):
+                    zb[0, i] = R[k]
+                    zb[1, i] = om[i] * L[k]
+                    zb[2, i] = 0.0
+                    zb[3, i] = om[i] * C[k - 1]
+                if zc >= 0:
+                    for i in range(_W):
+                        z = xz[fi[i], zc]
+                        zb[0, i] += z.real
+                        zb[1, i] += z.imag
+                if yc >= 0:
+                    for i in range(_W):
+                        y = xy[fi[i], yc]
+                        zb[2, i] += y.real
+                        zb[3, i] += y.imag
+                _chain_lanes(st, scratch, k, zb, keep, acc)
+            k -= 1
+        return k
+
+    return run
+
+
+_chain_run_keep = _make_chain_run(True)
+_chain_run_input = _make_chain_run(False)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _back_substitute(scratch, ppos, full, order, branch, sign, out_p, out_q, f0, fb):
+    """Back substitution from the source outwards: row k (τ, b / a') becomes (P_k, Q_k), P_k = P_p + P_p τ and
+    Q_k = P_p (b / a'); with ``full`` written to ``out_p[:, order[k]]`` and, times
+    ``sign[k]``, ``out_q[:, branch[k]]``.  Indexed, with no row views (their reference counting costs a call
+    each), and a lane loop the loop vectoriser takes.
 
     P_k as an increment of P_p rather than the product P_p (a/a'): along a fine uniform chain a/a' is the same
     number at every cell, so its rounding would repeat coherently and grow like N ε; τ ~ ωh/c is small, so its
     rounding is negligible and what is left, the rounding of the sum, varies with P and grows like √N ε.
     """
-    pr = rp[i]
-    pi = rp[_W + i]
-    xr = rk[i]
-    xi = rk[_W + i]
-    yr = rk[2 * _W + i]
-    yi = rk[3 * _W + i]
-    return pr + (pr * xr - pi * xi), pi + (pr * xi + pi * xr), pr * yr - pi * yi, pr * yi + pi * yr
+    for k in range(1, ppos.size):
+        p = ppos[k]
+        for i in range(_W):
+            pr = scratch[p, i]
+            pi = scratch[p, _W + i]
+            xr = scratch[k, i]
+            xi = scratch[k, _W + i]
+            yr = scratch[k, 2 * _W + i]
+            yi = scratch[k, 3 * _W + i]
+            scratch[k, i] = pr + (pr * xr - pi * xi)
+            scratch[k, _W + i] = pi + (pr * xi + pi * xr)
+            scratch[k, 2 * _W + i] = pr * yr - pi * yi
+            scratch[k, 3 * _W + i] = pr * yi + pi * yr
+        if full:
+            node = order[k]
+            b = branch[k]
+            sg = sign[k]
+            for i in range(fb):
+                out_p[f0 + i, node] = complex(scratch[k, i], scratch[k, _W + i])
+                out_q[f0 + i, b] = complex(sg * scratch[k, 2 * _W + i], sg * scratch[k, 3 * _W + i])
 
 
-@nb.njit(inline="always")
-def _store_child(rk, i, u):
-    rk[i] = u[0]
-    rk[_W + i] = u[1]
-    rk[2 * _W + i] = u[2]
-    rk[3 * _W + i] = u[3]
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _back_full(scratch, ppos, stash, order, branch, sign, out_p, out_q, f0, fb):
+    """:func:`_back_substitute` when every node goes to the outputs: the pressure of the previous position is
+    carried along (in a chain it is the parent's), and a row gets its P back only where ``stash`` says another
+    child further on needs it, so the scratch is read once and written hardly at all."""
+    run = np.empty((2, _W))
+    for i in range(_W):
+        run[0, i] = scratch[0, i]
+        run[1, i] = scratch[0, _W + i]
+    for k in range(1, ppos.size):
+        p = ppos[k]
+        if p != k - 1:
+            for i in range(_W):
+                run[0, i] = scratch[p, i]
+                run[1, i] = scratch[p, _W + i]
+        node = order[k]
+        b = branch[k]
+        sg = sign[k]
+        for i in range(fb):
+            pr = run[0, i]
+            pi = run[1, i]
+            xr = scratch[k, i]
+            xi = scratch[k, _W + i]
+            yr = scratch[k, 2 * _W + i]
+            yi = scratch[k, 3 * _W + i]
+            nr = pr + (pr * xr - pi * xi)
+            ni = pi + (pr * xi + pi * xr)
+            out_p[f0 + i, node] = complex(nr, ni)
+            out_q[f0 + i, b] = complex(sg * (pr * yr - pi * yi), sg * (pr * yi + pi * yr))
+            run[0, i] = nr
+            run[1, i] = ni
+        if stash[k]:
+            for i in range(_W):
+                scratch[k, i] = run[0, i]
+                scratch[k, _W + i] = run[1, i]
 
 
 @nb.njit(inline="always")
@@ -194,15 +350,19 @@ def _initialise(row, k, om, fi, C, ycol, xy, is_open):
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, root_mode, root_a, root_b, full, order, branch,
-           sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched, stamp):
+def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b, full,
+           order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched, stamp):
     """One block of frequencies f0 … f0 + LANES − 1 (the last one repeated past the end): forward sweep, source,
     back substitution, outputs.  ``touched[k] == stamp`` once row k has been initialised in this block (fused into
     the sweep, so a chain never makes a separate pass over its scratch)."""
     n = ppos.size
     nf = omega.size
     fb = min(_W, nf - f0)
-    keep = out_p.shape[1] > 0 or out_q.shape[1] > 0
+    # the back substitution (and what the forward sweep keeps for it) only when a site other than the source is
+    # asked for: the source's own pressure is in row 0 once the source is solved
+    keep = full or q_sel.size > 0
+    for j in range(p_sel.size):
+        keep = keep or p_sel[j] != 0
     fi = np.empty(_W, dtype=np.int64)
     om = np.empty(_W)
     for i in range(_W):
@@ -210,12 +370,30 @@ def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, root_mode, roo
         om[i] = omega[fi[i]]
     zb = np.empty(2 * _W)
     acc = np.full(_W, np.inf)
+    st = np.empty((4, _W))
+    zc4 = np.empty((4, _W))
     # --- forward sweep, from the last position to the first
-    for k in range(n - 1, 0, -1):
+    k = n - 1
+    while k > 0:
         rk = scratch[k]
         if touched[k] != stamp:  # a leaf: its own admittance only
             touched[k] = stamp
             _initialise(rk, k, om, fi, C, ycol, xy, is_open)
+        if chain[k]:  # a run of single children: k, k − 1, ... carried in st, no parent rows
+            for j in range(4):
+                for i in range(_W):
+                    st[j, i] = rk[j * _W + i]
+            if keep:
+                k = _chain_run_keep(k, st, scratch, om, fi, R, L, zcol, xz, C, ycol, xy, chain, zc4, acc)
+            else:
+                k = _chain_run_input(k, st, scratch, om, fi, R, L, zcol, xz, C, ycol, xy, chain, zc4, acc)
+            rk = scratch[k]
+            for j in range(4):
+                for i in range(_W):
+                    rk[j * _W + i] = st[j, i]
+            touched[k] = stamp
+            if k == 0:
+                break
         p = ppos[k]
         rp = scratch[p]
         if touched[p] != stamp:  # the first of p's children to be eliminated
@@ -330,6 +508,7 @@ def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, root_mode, roo
             _store_parent(rp, 13, v13)
             _store_parent(rp, 14, v14)
             _store_parent(rp, 15, v15)
+        k -= 1
     if n == 1 or touched[0] != stamp:
         _initialise(scratch[0], 0, om, fi, C, ycol, xy, is_open)
     # --- the source node: the network's admittance there is b / a
@@ -374,51 +553,16 @@ def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, root_mode, roo
         root[3 * _W + i] = 0.0
         if full:
             out_p[f, order[0]] = complex(pr, pi)
-    if not keep:
+    if not keep:  # only the source's pressure, if anything, is asked for
+        for j in range(p_sel.size):
+            for i in range(fb):
+                out_p[f0 + i, j] = complex(root[i], root[_W + i])
         return
     # --- back substitution from the source outwards: row k becomes (P_k, Q_k)
-    for k in range(1, n):
-        rk = scratch[k]
-        rp = scratch[ppos[k]]
-        u0 = _substitute(rk, rp, 0)
-        u1 = _substitute(rk, rp, 1)
-        u2 = _substitute(rk, rp, 2)
-        u3 = _substitute(rk, rp, 3)
-        u4 = _substitute(rk, rp, 4)
-        u5 = _substitute(rk, rp, 5)
-        u6 = _substitute(rk, rp, 6)
-        u7 = _substitute(rk, rp, 7)
-        u8 = _substitute(rk, rp, 8)
-        u9 = _substitute(rk, rp, 9)
-        u10 = _substitute(rk, rp, 10)
-        u11 = _substitute(rk, rp, 11)
-        u12 = _substitute(rk, rp, 12)
-        u13 = _substitute(rk, rp, 13)
-        u14 = _substitute(rk, rp, 14)
-        u15 = _substitute(rk, rp, 15)
-        _store_child(rk, 0, u0)
-        _store_child(rk, 1, u1)
-        _store_child(rk, 2, u2)
-        _store_child(rk, 3, u3)
-        _store_child(rk, 4, u4)
-        _store_child(rk, 5, u5)
-        _store_child(rk, 6, u6)
-        _store_child(rk, 7, u7)
-        _store_child(rk, 8, u8)
-        _store_child(rk, 9, u9)
-        _store_child(rk, 10, u10)
-        _store_child(rk, 11, u11)
-        _store_child(rk, 12, u12)
-        _store_child(rk, 13, u13)
-        _store_child(rk, 14, u14)
-        _store_child(rk, 15, u15)
-        if full:
-            node = order[k]
-            b = branch[k]
-            sg = sign[k]
-            for i in range(fb):
-                out_p[f0 + i, node] = complex(rk[i], rk[_W + i])
-                out_q[f0 + i, b] = complex(sg * rk[2 * _W + i], sg * rk[3 * _W + i])
+    if full:
+        _back_full(scratch, ppos, stash, order, branch, sign, out_p, out_q, f0, fb)
+    else:
+        _back_substitute(scratch, ppos, full, order, branch, sign, out_p, out_q, f0, fb)
     if not full:  # chosen sites: gather from the scratch
         for j in range(p_sel.size):
             rk = scratch[p_sel[j]]
@@ -432,21 +576,22 @@ def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, root_mode, roo
 
 
 @nb.njit(cache=True, nogil=True)
-def _group(g, groups, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, root_mode, root_a, root_b, full, order,
-           branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched):
+def _group(g, groups, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
+           full, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched):
     """The blocks of thread group ``g``: a contiguous share of the frequencies."""
     n_blocks = -(-omega.size // _W)
     for blk in range((n_blocks * g) // groups, (n_blocks * (g + 1)) // groups):
-        _block(blk * _W, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, root_mode, root_a, root_b, full, order,
-               branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch[g], touched[g], blk + 1)
+        _block(blk * _W, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
+               full, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch[g], touched[g],
+               blk + 1)
 
 
 @nb.njit(cache=True, nogil=True)
-def _serial(groups, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, root_mode, root_a, root_b, full, order,
-            branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched):
+def _serial(groups, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
+            full, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched):
     for g in range(groups):
-        _group(g, groups, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, root_mode, root_a, root_b, full, order,
-               branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched)
+        _group(g, groups, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
+               full, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched)
 
 
 def block_layout(nf: int, threads: int) -> int:
@@ -482,8 +627,8 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
     touched = np.zeros((groups, n), dtype=np.int64)
     status = np.zeros(nf, dtype=np.int8)
     empty_i = np.zeros(0, dtype=np.int64)
-    args = (groups, omega, plan.R, plan.L, plan.C, plan.ppos, plan.zcol, xz, plan.ycol, xy, plan.is_open,
-            root_mode, root_a, root_b, full, plan.order, plan.branch, plan.sign,
+    args = (groups, omega, plan.R, plan.L, plan.C, plan.ppos, plan.zcol, xz, plan.ycol, xy, plan.is_open, plan.chain,
+            plan.stash, root_mode, root_a, root_b, full, plan.order, plan.branch, plan.sign,
             empty_i if p_sel is None else p_sel, empty_i if q_sel is None else q_sel,
             np.zeros(0) if q_sign is None else q_sign, out_p, out_q, out_zin, status, scratch, touched)
     if groups == 1:

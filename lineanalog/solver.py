@@ -467,7 +467,7 @@ def _affine_cells(circuit: Circuit) -> np.ndarray:
 
 @dataclass
 class TreePlan:
-    """A tree circuit laid out for the compiled elimination, by breadth-first position from the source.
+    """A tree circuit laid out for the compiled elimination, by depth-first (pre-order) position from the source.
 
     Per position k (node ``order[k]``, its parent at position ``ppos[k]``, joined by branch ``branch[k]`` of
     direction ``sign[k]``): the affine parts of its parent branch, z = R + jω L, and of its shunt, y = jω C;
@@ -486,6 +486,8 @@ class TreePlan:
     zcol: np.ndarray
     ycol: np.ndarray
     is_open: np.ndarray
+    chain: np.ndarray  # position k's parent is k − 1 and has no other child: swept in one run
+    stash: np.ndarray  # position k is the parent of a position other than k + 1
     nonaffine: np.ndarray  # cells tabulated from Circuit.cell_impedances
     z_extra: sp.csr_matrix  # (kz, n_nonaffine): corrections of the branches with a non-affine cell
     y_extra: sp.csr_matrix  # (ky, n_nonaffine): the same for node shunts (terminations have their own columns)
@@ -514,7 +516,14 @@ def tree_plan(circuit: Circuit, order: _TreeOrder | None = None) -> TreePlan:
 
 def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
     n, nb = circuit.n_nodes, circuit.n_branches
-    order = tree.order
+    # depth-first (pre-)order: every node after its parent, as in the breadth-first order, and each chain of
+    # single-child nodes (the cells of a vessel) at consecutive positions, which the kernels sweep as one run
+    # with its state held in a few registers' worth of scratch instead of a row per node
+    bf, bt = circuit.branch_from, circuit.branch_to
+    adjacency = sp.coo_matrix((np.ones(2 * nb), (np.concatenate([bf, bt]), np.concatenate([bt, bf]))),
+                              shape=(n, n)).tocsr()
+    order = csgraph.depth_first_order(adjacency, int(tree.order[0]), directed=False,
+                                      return_predecessors=False).astype(np.int64)
     position = np.empty(n, dtype=np.int64)
     position[order] = np.arange(n)
     branch = tree.parent_branch[order].copy()
@@ -554,6 +563,14 @@ def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
                             shape=(y_rows.size, y_cell_rows.size)) @ shunt_rest[y_cell_rows]
     is_open = np.zeros(n, dtype=np.bool_)
     is_open[position[open_nodes]] = True
+    # chain[k]: the parent of position k is position k − 1, k is its only child and it is not an open end
+    n_children = np.bincount(ppos[1:], minlength=n)
+    chain = np.zeros(n, dtype=np.bool_)
+    chain[1:] = (ppos[1:] == np.arange(n - 1)) & (n_children[ppos[1:]] == 1) & ~is_open[ppos[1:]]
+    # stash[k]: a child of k sits elsewhere than at k + 1, so the back substitution keeps P_k in k's row
+    stash = np.zeros(n, dtype=np.bool_)
+    far = np.flatnonzero(ppos[1:] != np.arange(n - 1)) + 1
+    stash[ppos[far]] = True
 
     sample_cell = circuit.sample_cell
     sample_affine = affine[sample_cell] if sample_cell.size else np.zeros(0, dtype=bool)
@@ -563,7 +580,8 @@ def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
                                 and np.array_equal(circuit.sample_branch, np.arange(nb)))
     return TreePlan(order=order, ppos=ppos, branch=branch, sign=sign, position=position,
                     branch_position=branch_position, R=R, L=L, C=np.ascontiguousarray(C), zcol=zcol,
-                    ycol=ycol_node[order], is_open=is_open, nonaffine=nonaffine, z_extra=series_rest[z_rows],
+                    ycol=ycol_node[order], is_open=is_open, chain=chain, stash=stash,
+                    nonaffine=nonaffine, z_extra=series_rest[z_rows],
                     y_extra=y_extra.tocsr(), ky=int(y_rows.size),
                     term_columns=ycol_node[np.asarray(terminals, dtype=np.int64)],
                     sample_c=np.where(sample_affine, circuit.cell_compliance[sample_cell], 0.0),
@@ -860,6 +878,8 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
         raise SolveError("frequencies must be finite and non-negative (Hz)")
     if circuit is None:
         circuit = build_circuit(network, float(np.max(f)), shape=shape)
+    else:  # a circuit built for other frequencies may not resolve these
+        circuit.check_cutoff(float(np.max(f)))
     method = solver
     if method == "auto":
         method = "tree" if network.is_tree() else "sparse"
@@ -868,8 +888,9 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
         kernels = _kernels()
         if kernels is None and backend == "compiled":
             raise SolveError("the compiled backend needs numba (pip install numba) and LINEANALOG_NO_NUMBA unset")
-    order = tree_order(circuit) if method == "tree" else None
-    plan = tree_plan(circuit, order) if kernels is not None else None
+    # the compiled path's plan is kept per circuit and makes its own order: none is needed again per solve
+    order = tree_order(circuit) if method == "tree" and kernels is None else None
+    plan = tree_plan(circuit) if kernels is not None else None
     if not (isinstance(outputs, str) and outputs == "all"):
         if isinstance(outputs, str) and outputs != "input":
             raise ValueError(f"outputs must be 'all', 'input' or a list of sites; got {outputs!r}")
@@ -907,14 +928,28 @@ def _output_arrays(circuit: Circuit, nf: int, out, plan):
             raise ValueError("out must be a Solution of the same circuit and number of frequencies")
         pressure, branch_flow, samples = arrays
     else:
-        pressure = np.empty(shapes[0], dtype=complex)
-        branch_flow = np.empty(shapes[1], dtype=complex)
+        pressure = _touched(shapes[0])
+        branch_flow = _touched(shapes[1])
         samples = None
     if plan is not None and plan.samples_are_branches:
         return pressure, branch_flow, branch_flow
     if samples is None or samples is branch_flow:
         samples = np.empty(shapes[2], dtype=complex)
     return pressure, branch_flow, samples
+
+
+def _touched(shape) -> np.ndarray:
+    """A fresh complex array for the kernels to fill; up to 32 MiB with every page touched first, in order.
+
+    On these virtual machines the first touch of a page is slow, and for arrays of some MB slower when it comes
+    from the kernels' frequency-by-frequency stores (16 rows at a time, from two threads) than from one
+    sequential fill: in the benchmark (ladder, all nodes) N = 1e3, F = 1000 went from 30–38 ms cold to 13–16 ms
+    (warm 5–8 ms).  For larger arrays the fill was as often slower as faster (the cost of a fault there varies
+    from run to run by 2× or more), so they are left to the kernels."""
+    array = np.empty(shape, dtype=complex)
+    if array.nbytes <= 32 * 2**20:
+        array.fill(0.0)
+    return array
 
 
 def flow_samples(circuit: Circuit, excitation: Excitation, pressure, branch_flow):

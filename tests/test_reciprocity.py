@@ -77,7 +77,7 @@ def test_random_trees_tree_equals_sparse(body, f):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", CutoffWarning)  # coarse random cells: the solvers, not accuracy, are tested
         tree = lineanalog.solve(network, f=f, solver="tree")
-    sparse = lineanalog.solve(network, f=f, solver="sparse", circuit=tree.circuit)
+        sparse = lineanalog.solve(network, f=f, solver="sparse", circuit=tree.circuit)
     check_invariants(tree)
     check_invariants(sparse, rtol=1e-10)  # LU of an indefinite matrix: a little growth on near-resonant trees
     scale = np.max(np.abs(tree.pressure_nodes))

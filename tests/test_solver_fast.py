@@ -134,13 +134,14 @@ def test_random_trees_three_solvers_agree(body, f):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", CutoffWarning)  # coarse random cells: the solvers, not accuracy, are tested
         numpy_path = lineanalog.solve(network, f=f, solver="tree", backend="numpy")
-    sparse = lineanalog.solve(network, f=f, solver="sparse", circuit=numpy_path.circuit)
+        sparse = lineanalog.solve(network, f=f, solver="sparse", circuit=numpy_path.circuit)
+        compiled = (lineanalog.solve(network, f=f, solver="tree", backend="compiled", circuit=numpy_path.circuit)
+                    if compiled_available() else None)
     scale = np.max(np.abs(numpy_path.pressure_nodes))
     # 1e-9 of the largest: near a resonance of a lossless tree every solver amplifies rounding alike (condition
     # numbers up to ~1e6 on these random trees)
     assert np.max(np.abs(numpy_path.pressure_nodes - sparse.pressure_nodes)) <= 1e-9 * scale
-    if compiled_available():
-        compiled = lineanalog.solve(network, f=f, solver="tree", backend="compiled", circuit=numpy_path.circuit)
+    if compiled is not None:
         if network.source.kind == "flow":  # (Solution.residual needs a free node; a pressure source and open
             check_invariants(compiled, rtol=1e-10)  # ends can fix them all)
         assert np.max(np.abs(compiled.pressure_nodes - numpy_path.pressure_nodes)) <= 1e-9 * scale

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import shutil
 import subprocess
+import warnings
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ import pytest
 import lineanalog
 from conftest import netlist, observed_order
 from lineanalog.boundary import Matched, Open, Resistance, Windkessel
+from lineanalog.circuit import CutoffWarning
 from lineanalog.errors import SolveError
 from lineanalog.timedomain import (
     Periodic,
@@ -201,7 +203,11 @@ def test_periodic_transient_is_the_bilinear_image_of_the_frequency_domain(case):
     transient = run_to_periodicity(equations, waveform, steps_per_period=steps, tolerance=1e-9, max_periods=400)
     h = transient.dt
     warped = np.tan(np.pi * waveform.frequencies * h) / (np.pi * h)
-    solution = lineanalog.solve(network, f=warped, circuit=equations.circuit)
+    with warnings.catch_warnings():
+        # the comparison is between two solves of one coarse circuit, exact to rounding at the warped frequencies
+        # whatever the cells resolve, so the cut-off warning is beside the point here
+        warnings.simplefilter("ignore", CutoffWarning)
+        solution = lineanalog.solve(network, f=warped, circuit=equations.circuit)
     basis = np.exp(1j * np.multiply.outer(transient.t, 2 * np.pi * np.arange(3) / waveform.period))
     p = np.real(basis @ (waveform.harmonics[:, None] * solution.pressure_nodes))
     q = np.real(basis @ (waveform.harmonics[:, None] * solution.flow_samples))
