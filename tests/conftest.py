@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import strategies as st
 
 import lineanalog
 
@@ -55,3 +56,53 @@ def observed_order(h, errors) -> float:
 # The shared design material sits beside the repository (../shared), on a developer's machine and in CI alike.
 REFERENCE_DATA = Path(__file__).resolve().parents[2] / "shared" / "reference-data"
 PAPER = Path(__file__).resolve().parents[2] / "shared" / "paper"
+
+
+def ladder(end: str, cells: int, extra=""):
+    return netlist(f"""
+[discretisation]
+shape = "T"
+cells = {cells}
+[[vessel]]
+name = "tube"
+proximal = "in"
+distal = "out"
+length = 100
+area = 1
+wave_speed = 500
+{extra}
+[[termination]]
+node = "out"
+kind = "{end}"
+[source]
+node = "in"
+kind = "flow"
+""", frequencies="[0.1]")
+
+
+@st.composite
+def random_tree(draw):
+    """A random tree of 1-8 vessels: random losses, walls, cell shapes, terminations and source kinds (CGS)."""
+    n = draw(st.integers(1, 8))
+    lines, children = [], {0: []}
+    for i in range(1, n + 1):
+        parent = draw(st.sampled_from(sorted(children)))
+        children[parent].append(i)
+        children[i] = []
+        viscous = draw(st.sampled_from(["none", "poiseuille", "womersley"]))
+        wall = draw(st.sampled_from(['"elastic"', '"voigt", relaxation_time = 0.002']))
+        lines.append(f'[[vessel]]\nname = "v{i}"\nproximal = "n{parent}"\ndistal = "n{i}"\n'
+                     f'length = {draw(st.floats(2, 30))}\narea = {draw(st.floats(0.05, 3))}\n'
+                     f'wave_speed = {draw(st.floats(300, 1200))}\nlosses = {{ viscous = "{viscous}", wall = {wall} }}\n'
+                     f'discretisation = {{ shape = "{draw(st.sampled_from(["T", "pi", "gamma", "exact"]))}", '
+                     f'cells = {draw(st.integers(1, 6))} }}\n')
+    if not children[0]:
+        return None
+    for node, kids in children.items():
+        if node != 0 and not kids:
+            kind = draw(st.sampled_from(["matched", "open", "closed", "resistance", "windkessel"]))
+            extra = {"resistance": "resistance = 3000\n", "windkessel": "r1 = 500\nr2 = 5000\ncompliance = 1e-5\n"}
+            lines.append(f'[[termination]]\nnode = "n{node}"\nkind = "{kind}"\n{extra.get(kind, "")}')
+    source = draw(st.sampled_from(['kind = "flow"', 'kind = "pressure"', 'kind = "pressure"\nimpedance = 800']))
+    lines.append(f'[source]\nnode = "n0"\n{source}\n')
+    return "\n".join(lines)

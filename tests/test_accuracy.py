@@ -12,32 +12,11 @@ import numpy as np
 import pytest
 
 import lineanalog
-from conftest import netlist
+from conftest import ladder
 from lineanalog.circuit import build_circuit
 from lineanalog.solver import assemble, solve_sparse, solve_tree
 
 EXTENDED = np.finfo(np.longdouble).eps < 1e-18  # x86 80-bit long double; elsewhere the reference is no better
-
-
-def ladder(end: str, cells: int):
-    return netlist(f"""
-[discretisation]
-shape = "T"
-cells = {cells}
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 100
-area = 1
-wave_speed = 500
-[[termination]]
-node = "out"
-kind = "{end}"
-[source]
-node = "in"
-kind = "flow"
-""", frequencies="[0.1]")
 
 
 def relative_to_largest(value, reference):

@@ -21,7 +21,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import lineanalog
-from conftest import check_invariants, netlist
+from conftest import check_invariants, ladder, netlist, random_tree
 from lineanalog.boundary import Source
 from lineanalog.circuit import CutoffWarning, build_circuit
 from lineanalog.errors import SolveError
@@ -96,34 +96,6 @@ def test_compiled_equals_numpy_for_every_cell_shape_and_loss_model(shape):
         assert relative_to_largest(compiled.flow_samples[keep], numpy_path.flow_samples[keep]) < 1e-12, name
 
 
-@st.composite
-def random_tree(draw):
-    """A random tree of 1-8 vessels: random losses, walls, cell shapes, terminations and source kinds (CGS)."""
-    n = draw(st.integers(1, 8))
-    lines, children = [], {0: []}
-    for i in range(1, n + 1):
-        parent = draw(st.sampled_from(sorted(children)))
-        children[parent].append(i)
-        children[i] = []
-        viscous = draw(st.sampled_from(["none", "poiseuille", "womersley"]))
-        wall = draw(st.sampled_from(['"elastic"', '"voigt", relaxation_time = 0.002']))
-        lines.append(f'[[vessel]]\nname = "v{i}"\nproximal = "n{parent}"\ndistal = "n{i}"\n'
-                     f'length = {draw(st.floats(2, 30))}\narea = {draw(st.floats(0.05, 3))}\n'
-                     f'wave_speed = {draw(st.floats(300, 1200))}\nlosses = {{ viscous = "{viscous}", wall = {wall} }}\n'
-                     f'discretisation = {{ shape = "{draw(st.sampled_from(["T", "pi", "gamma", "exact"]))}", '
-                     f'cells = {draw(st.integers(1, 6))} }}\n')
-    if not children[0]:
-        return None
-    for node, kids in children.items():
-        if node != 0 and not kids:
-            kind = draw(st.sampled_from(["matched", "open", "closed", "resistance", "windkessel"]))
-            extra = {"resistance": "resistance = 3000\n", "windkessel": "r1 = 500\nr2 = 5000\ncompliance = 1e-5\n"}
-            lines.append(f'[[termination]]\nnode = "n{node}"\nkind = "{kind}"\n{extra.get(kind, "")}')
-    source = draw(st.sampled_from(['kind = "flow"', 'kind = "pressure"', 'kind = "pressure"\nimpedance = 800']))
-    lines.append(f'[source]\nnode = "n0"\n{source}\n')
-    return "\n".join(lines)
-
-
 @settings(max_examples=30, deadline=None)
 @given(random_tree(), st.lists(st.floats(0.1, 25), min_size=1, max_size=18))
 def test_random_trees_three_solvers_agree(body, f):
@@ -147,28 +119,6 @@ def test_random_trees_three_solvers_agree(body, f):
         assert np.max(np.abs(compiled.pressure_nodes - numpy_path.pressure_nodes)) <= 1e-9 * scale
         assert (np.max(np.abs(compiled.flow_samples - numpy_path.flow_samples))
                 <= 1e-9 * np.max(np.abs(numpy_path.flow_samples)))
-
-
-def ladder(end: str, cells: int, extra=""):
-    return netlist(f"""
-[discretisation]
-shape = "T"
-cells = {cells}
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 100
-area = 1
-wave_speed = 500
-{extra}
-[[termination]]
-node = "out"
-kind = "{end}"
-[source]
-node = "in"
-kind = "flow"
-""", frequencies="[0.1]")
 
 
 @pytest.mark.skipif(not EXTENDED, reason="np.longdouble is not extended precision on this platform")
