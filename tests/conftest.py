@@ -106,3 +106,39 @@ def random_tree(draw):
     source = draw(st.sampled_from(['kind = "flow"', 'kind = "pressure"', 'kind = "pressure"\nimpedance = 800']))
     lines.append(f'[source]\nnode = "n0"\n{source}\n')
     return "\n".join(lines)
+
+
+# A parent "a" (in -> j) and two equal daughters to an open end "x" and an end "y" whose termination kind is filled
+# in: the steady (0 Hz) degeneracies between zero-resistance paths are tested on it.
+Y_JUNCTION = """
+[[vessel]]
+name = "a"
+proximal = "in"
+distal = "j"
+length = 10
+area = 1
+wave_speed = 500
+[[vessel]]
+name = "b"
+proximal = "j"
+distal = "x"
+length = 10
+area = 1
+wave_speed = 500
+[[vessel]]
+name = "c"
+proximal = "j"
+distal = "y"
+length = 10
+area = 1
+wave_speed = 500
+[[termination]]
+node = "x"
+kind = "open"
+[[termination]]
+node = "y"
+kind = {kind}
+[source]
+node = "in"
+kind = "flow"
+"""

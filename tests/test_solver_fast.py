@@ -21,7 +21,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import lineanalog
-from conftest import check_invariants, ladder, netlist, random_tree
+from conftest import Y_JUNCTION, check_invariants, ladder, netlist, random_tree
 from lineanalog.boundary import Source
 from lineanalog.circuit import CutoffWarning, build_circuit
 from lineanalog.errors import SolveError
@@ -275,38 +275,7 @@ def test_reused_output_arrays_give_the_same_solution(backend):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_steady_degeneracies_are_named_on_both_paths(backend):
     """ω = 0 goes through the kernel too; the cases it declines are redone and named by the numpy path."""
-    body = """
-[[vessel]]
-name = "a"
-proximal = "in"
-distal = "j"
-length = 10
-area = 1
-wave_speed = 500
-[[vessel]]
-name = "b"
-proximal = "j"
-distal = "x"
-length = 10
-area = 1
-wave_speed = 500
-[[vessel]]
-name = "c"
-proximal = "j"
-distal = "y"
-length = 10
-area = 1
-wave_speed = 500
-[[termination]]
-node = "x"
-kind = "open"
-[[termination]]
-node = "y"
-kind = {kind}
-[source]
-node = "in"
-kind = "flow"
-"""
+    body = Y_JUNCTION
     with pytest.raises(SolveError, match="indeterminate"):
         lineanalog.solve(netlist(body.format(kind='"open"'), frequencies="[0, 1]"), backend=backend)
     # one open end through an inviscid vessel: a short at 0 Hz, P = 0 on that side and the flow all goes there

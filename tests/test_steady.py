@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import lineanalog
-from conftest import check_invariants, netlist
+from conftest import Y_JUNCTION, check_invariants, netlist
 from lineanalog.errors import SolveError
 
 MU = 0.004  # Pa s (0.04 P in the CGS head of conftest)
@@ -123,38 +123,7 @@ def test_closed_tree_has_no_steady_return_path():
 
 
 def test_two_open_ends_without_resistance_are_indeterminate():
-    network = netlist("""
-[[vessel]]
-name = "a"
-proximal = "in"
-distal = "j"
-length = 10
-area = 1
-wave_speed = 500
-[[vessel]]
-name = "b"
-proximal = "j"
-distal = "x"
-length = 10
-area = 1
-wave_speed = 500
-[[vessel]]
-name = "c"
-proximal = "j"
-distal = "y"
-length = 10
-area = 1
-wave_speed = 500
-[[termination]]
-node = "x"
-kind = "open"
-[[termination]]
-node = "y"
-kind = "open"
-[source]
-node = "in"
-kind = "flow"
-""", frequencies="[0]")
+    network = netlist(Y_JUNCTION.format(kind='"open"'), frequencies="[0]")
     for solver in ("tree", "sparse"):
         with pytest.raises(SolveError, match="indeterminate"):
             lineanalog.solve(network, solver=solver)
