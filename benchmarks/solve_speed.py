@@ -232,7 +232,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cells", type=int, nargs="+", default=[100, 1000, 10_000, 100_000])
     parser.add_argument("--frequencies", type=int, nargs="+", default=[10, 100, 1000])
-    parser.add_argument("--networks", nargs="+", default=["ladder", "bifurcation", "stergiopulos1992-55"],
+    parser.add_argument("--networks", nargs="*", default=["ladder", "bifurcation", "stergiopulos1992-55"],
                         help="'ladder' and/or bundled tree names")
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--budget", type=float, default=3.0, help="fewer repeats beyond this many 1e7 node·freq")

@@ -433,9 +433,14 @@ def compiled_available() -> bool:
 _KERNELS = None
 
 
+def numba_allowed() -> bool:
+    """False when ``LINEANALOG_NO_NUMBA`` is set (to anything but 0, false, no): the numpy/SciPy paths are used."""
+    return os.environ.get("LINEANALOG_NO_NUMBA", "").strip().lower() in ("", "0", "false", "no")
+
+
 def _kernels():
     global _KERNELS
-    if os.environ.get("LINEANALOG_NO_NUMBA", "").strip().lower() not in ("", "0", "false", "no"):
+    if not numba_allowed():
         return None
     if _KERNELS is None:
         try:

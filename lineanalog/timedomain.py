@@ -33,7 +33,10 @@ at the new time:
 
 The matrix 2M/h + K is scaled (flows times a reference impedance, as in the frequency-domain solver) and factorised
 once with SuperLU (:func:`scipy.sparse.linalg.splu`); each step is one sparse product and one pair of triangular
-solves.  The trapezoidal rule is A-stable and, for a lossless LC circuit, conserves the discrete energy exactly:
+solves, run by the compiled loop of :mod:`lineanalog.stepping` with SuperLU's factors when numba is available
+(a step response of a 1e4-cell ladder: 0.27 ms per step against 1.0–1.2 ms for SuperLU's solve called from Python,
+chiefly because the loop flushes subnormals to zero; see that module), else in Python.  The trapezoidal rule is
+A-stable and, for a lossless LC circuit, conserves the discrete energy exactly:
 E_{n+1} − E_n = h x̄ᵀ(g ū − K x̄) with x̄ the mean of the two states, so the only change is the source's work minus
 the dissipation (the energy tests rely on this; backward Euler would lose energy at every step).
 
@@ -70,6 +73,7 @@ the vessels at the node), as its Norton equivalent.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -659,6 +663,12 @@ class _Integrator:
     def solve(self, rhs):
         return self.col * self.lu.solve(self.row * rhs)
 
+    def factors(self, stepping):
+        """SuperLU's factors laid out for the compiled loop (made once per integrator)."""
+        if getattr(self, "_factors", None) is None:
+            self._factors = stepping.Factors(self.lu, self.row, self.col)
+        return self._factors
+
     def trapezoid(self, x, u_now, u_next):
         return self.solve(self.g * u_next + self.differential * self.g * u_now + self.history @ x)
 
@@ -981,6 +991,40 @@ def simulate(network, waveform: Waveform, t_end: float, dt: float | None = None,
                 damp_breakpoints=damp_breakpoints)
 
 
+_TRAPEZOID, _HALF_STEPS, _BACKWARD_EULER = 0, 1, 2  # step kinds (as in lineanalog.stepping)
+
+
+def _step_plan(integrator, waveform, t, u, u_left, breaks):
+    """Per step n = 1 … n_steps: its kind and the two input values it uses (start and end of the step for the
+    trapezoid; the mid-step value and the end value for the two backward-Euler half steps at a breakpoint)."""
+    n_steps = t.size - 1
+    if integrator.scheme == "backward-euler":
+        return np.full(n_steps, _BACKWARD_EULER, dtype=np.int8), np.zeros(n_steps), u[1:].copy()
+    kinds = np.where(breaks[:-1], _HALF_STEPS, _TRAPEZOID).astype(np.int8)
+    first = u[:-1].copy()
+    at_breaks = np.flatnonzero(breaks[:-1])
+    if at_breaks.size:
+        first[at_breaks] = np.asarray(waveform.value(t[at_breaks] + 0.5 * integrator.dt), dtype=float)
+    return kinds, first, u_left[1:].copy()
+
+
+def _compiled_steps(n_unknowns: int, n_steps: int):
+    """The compiled step loop (:mod:`lineanalog.stepping`) when numba may be used and it pays: always once numba is
+    loaded, otherwise when the Python loop would take longer than loading numba and the cached loop (~0.3 s; the
+    Python loop costs about 30 µs per step plus 30 ns per unknown and step, measured here)."""
+    from .solver import numba_allowed
+
+    if not numba_allowed():
+        return None
+    if "numba" not in sys.modules and n_steps * (30e-6 + 30e-9 * n_unknowns) < 0.3:
+        return None
+    try:
+        from . import stepping
+    except ImportError:
+        return None
+    return stepping
+
+
 def _run(integrator: _Integrator, waveform, x, t_start, n_steps, *, stride, sites, everywhere, damp_breakpoints,
          values=None) -> Transient:
     eq, dt = integrator.eq, integrator.dt
@@ -1005,23 +1049,35 @@ def _run(integrator: _Integrator, waveform, x, t_start, n_steps, *, stride, site
     if sites:
         p_map, q_map = site_maps(eq, sites)
         site_p, site_q = np.empty((kept.size, len(sites))), np.empty((kept.size, len(sites)))
-    row = 0
-    for n in range(n_steps + 1):
-        if n > 0:
-            if integrator.scheme == "backward-euler":
-                x = integrator.backward_euler(x, u[n])
-            elif breaks[n - 1]:
-                x = integrator.backward_euler(x, float(waveform.value(t[n - 1] + 0.5 * dt)))
-                x = integrator.backward_euler(x, u_left[n])
-            else:
-                x = integrator.trapezoid(x, u[n - 1], u_left[n])
-        if keep[n]:
-            if everywhere:
-                states[row] = x
-            if sites:
-                site_p[row] = p_map.x @ x
-                site_q[row] = q_map.x @ x
-            row += 1
+    kinds, first, second = _step_plan(integrator, waveform, t, u, u_left, breaks)
+    stepping = _compiled_steps(eq.n_unknowns, n_steps)
+    if stepping is not None:
+        site_map = sp.vstack([p_map.x, q_map.x]).tocsr() if sites else sp.csr_matrix((0, eq.n_unknowns))
+        site_out = np.empty((kept.size, site_map.shape[0]))
+        x = np.array(x, dtype=float)
+        stepping.run_steps(integrator.factors(stepping), kinds, first, second, keep, x, integrator.g,
+                           integrator.m_over_h, integrator.differential, integrator.history,
+                           states if everywhere else np.empty((0, eq.n_unknowns)), site_map, site_out)
+        if sites:
+            site_p, site_q = site_out[:, :len(sites)], site_out[:, len(sites):]
+    else:
+        row = 0
+        for n in range(n_steps + 1):
+            if n > 0:
+                if kinds[n - 1] == _BACKWARD_EULER:
+                    x = integrator.backward_euler(x, second[n - 1])
+                elif kinds[n - 1] == _HALF_STEPS:
+                    x = integrator.backward_euler(x, first[n - 1])
+                    x = integrator.backward_euler(x, second[n - 1])
+                else:
+                    x = integrator.trapezoid(x, first[n - 1], second[n - 1])
+            if keep[n]:
+                if everywhere:
+                    states[row] = x
+                if sites:
+                    site_p[row] = p_map.x @ x
+                    site_q[row] = q_map.x @ x
+                row += 1
     rates = np.asarray(waveform.rate(t[kept]), dtype=float)
     result = Transient(equations=eq, t=t[kept], states=states, inputs=u[kept], dt=dt, scheme=integrator.scheme,
                        rates=rates, sites=sites)

@@ -1,0 +1,166 @@
+"""The compiled step loop (lineanalog.stepping) against the Python loop with SuperLU's own solve: the same steps
+(trapezoid, the backward-Euler half steps at breakpoints, the backward-Euler scheme), the same factors, so the two
+must agree to rounding on trees, loops, Windkessels and both kinds of source, and its flush-to-zero mode must stay
+inside the loop."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import lineanalog
+from conftest import netlist
+from lineanalog.circuit import CutoffWarning
+from lineanalog.examples import path as bundled_path
+from lineanalog.timedomain import Periodic, Ramp, Step, simulate
+
+pytest.importorskip("numba")
+stepping = pytest.importorskip("lineanalog.stepping")  # loading it makes `simulate` use it at every size
+
+X86 = stepping._X86
+
+BRANCHED = """
+[discretisation]
+shape = "{shape}"
+cells = 12
+[losses]
+viscous = "poiseuille"
+[[vessel]]
+name = "parent"
+proximal = "root"
+distal = "junction"
+length = 10
+area = 1.5
+wave_speed = 500
+[[vessel]]
+name = "daughter"
+proximal = "junction"
+distal = "end"
+length = 8
+area = 0.6
+wave_speed = 550
+[[vessel]]
+name = "side"
+proximal = "junction"
+distal = "side-end"
+length = 6
+area = 0.4
+wave_speed = 600
+[[termination]]
+node = "end"
+kind = "windkessel"
+r1 = 2000
+r2 = 20000
+compliance = 1e-5
+[[termination]]
+node = "side-end"
+kind = "{side}"
+{side_value}
+[source]
+node = "root"
+kind = "{source}"
+"""
+
+
+def branched(shape="T", source="flow", side="resistance"):
+    side_value = "resistance = 5000" if side == "resistance" else ""
+    return netlist(BRANCHED.format(shape=shape, source=source, side=side, side_value=side_value),
+                   frequencies="[1]")
+
+
+def circle_of_willis():
+    """The bundled circle of Willis (four loops) with Poiseuille instead of Womersley losses: Womersley has no
+    time-domain circuit."""
+    with open(bundled_path("circle-of-willis")) as handle:
+        text = handle.read().replace('viscous = "womersley"', 'viscous = "poiseuille"')
+    return lineanalog.parse_netlist(text, source="<circle of willis, Poiseuille>")
+
+
+def both_loops(monkeypatch, network, waveform, t_end, **options):
+    """The same run through the compiled loop and through the Python loop (LINEANALOG_NO_NUMBA)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CutoffWarning)
+        compiled = simulate(network, waveform, t_end, **options)
+        with monkeypatch.context() as patch:
+            patch.setenv("LINEANALOG_NO_NUMBA", "1")
+            python = simulate(network, waveform, t_end, **options)
+    return compiled, python
+
+
+def relative_to_largest(value, reference):
+    return float(np.max(np.abs(value - reference)) / np.max(np.abs(reference)))
+
+
+# The two loops do the same operations on the same factors, only in a different order within each row (the history
+# product, the triangular solves): rounding, 1e-16 per operation, carried through at most a few thousand steps of a
+# stable (A-stable, here dissipative or energy-conserving) recursion.  1e-12 of the largest value leaves room for that
+# and would catch any wrong coefficient, permutation or step kind (those give errors of order one).
+ROUNDING = 1e-12
+
+
+@pytest.mark.parametrize("shape", ["T", "pi", "gamma"])
+@pytest.mark.parametrize("source", ["flow", "pressure"])
+def test_compiled_steps_equal_the_python_steps_on_a_tree(monkeypatch, shape, source):
+    waveform = Step(1e-6 if source == "flow" else 1000.0, t0=0.002)  # a jump inside: half steps there
+    compiled, python = both_loops(monkeypatch, branched(shape, source), waveform, 0.08,
+                                  sites=[("parent", 0.05), ("side", 0.06)])
+    assert relative_to_largest(compiled.states, python.states) < ROUNDING
+    assert relative_to_largest(compiled.site_pressure, python.site_pressure) < ROUNDING
+    assert relative_to_largest(compiled.site_flow, python.site_flow) < ROUNDING
+    # and the run is not trivial: the jump reached the Windkessel end (18 cm at ~5 m/s: 36 ms)
+    assert np.max(np.abs(compiled.node_pressure("end"))) > 0.1 * np.max(np.abs(compiled.node_pressure("root")))
+
+
+def test_compiled_steps_equal_the_python_steps_for_backward_euler_and_sites_only(monkeypatch):
+    network = branched(side="matched")
+    options = dict(scheme="backward-euler", everywhere=False, stride=4, sites=[("daughter", 0.02)])
+    compiled, python = both_loops(monkeypatch, network, Ramp(1e-6, rise_time=0.004), 0.02, **options)
+    assert compiled.states is None and python.states is None
+    assert compiled.t.size == python.t.size
+    assert relative_to_largest(compiled.site_pressure, python.site_pressure) < ROUNDING
+    assert relative_to_largest(compiled.metadata["final_state"], python.metadata["final_state"]) < ROUNDING
+
+
+def test_compiled_steps_equal_the_python_steps_on_loops(monkeypatch):
+    """The circle of Willis: SuperLU's row pivoting and column order are those of a graph with loops."""
+    network = circle_of_willis()
+    compiled, python = both_loops(monkeypatch, network, Periodic(period=0.8, coefficients=(1e-6, 1e-6, -4e-7)),
+                                  0.05, dt=2e-5, initial="steady")
+    assert relative_to_largest(compiled.states, python.states) < ROUNDING
+
+
+@pytest.mark.skipif(not X86, reason="flush-to-zero is set only on x86")
+def test_subnormals_are_flushed_in_the_loop_and_only_there(monkeypatch):
+    """Ahead of a step front on a fine lossless ladder the trapezoidal rule leaves values that decay through the
+    subnormal range: the Python loop keeps them, the compiled loop (flush-to-zero) makes them 0.  Afterwards this
+    thread's arithmetic must be IEEE again: the mode is restored on exit."""
+    ladder = netlist("""
+[discretisation]
+shape = "T"
+cells = 400
+[[vessel]]
+name = "tube"
+proximal = "in"
+distal = "out"
+length = 100
+area = 1
+wave_speed = 500
+[[termination]]
+node = "out"
+kind = "matched"
+[source]
+node = "in"
+kind = "flow"
+""", frequencies="[1]")
+    compiled, python = both_loops(monkeypatch, ladder, Step(1e-6), 0.02)
+    tiny = np.finfo(float).tiny
+
+    def subnormal(x):
+        return np.count_nonzero((x != 0) & (np.abs(x) < tiny))
+
+    assert subnormal(python.states) > 0  # the case really has them
+    assert subnormal(compiled.states) == 0
+    assert relative_to_largest(compiled.states, python.states) < ROUNDING
+    assert np.float64(1e-310) / 2 != 0  # this thread's arithmetic is IEEE again (5e-311, a subnormal)
