@@ -288,12 +288,35 @@ def _back_substitute(scratch, ppos, full, order, branch, sign, out_p, out_q, f0,
                 out_q[f0 + i, b] = complex(sg * scratch[k, 2 * _W + i], sg * scratch[k, 3 * _W + i])
 
 
+TILE = 32  # nodes per tile of the outputs in _back_full: 2 × 16 lanes × 32 × 16 B = 16 KiB, inside L1
+
+
+@nb.njit(inline="always")
+def _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb):
+    """Write ``count`` consecutive nodes (from ``node0``) and branches (from ``branch0``) of the tile to the
+    outputs, one contiguous run per frequency row."""
+    for i in range(fb):
+        for t in range(count):
+            out_p[f0 + i, node0 + t] = tile_p[i, t]
+            out_q[f0 + i, branch0 + t] = tile_q[i, t]
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _back_full(scratch, ppos, stash, order, branch, sign, out_p, out_q, f0, fb):
     """:func:`_back_substitute` when every node goes to the outputs: the pressure of the previous position is
     carried along (in a chain it is the parent's), and a row gets its P back only where ``stash`` says another
-    child further on needs it, so the scratch is read once and written hardly at all."""
+    child further on needs it, so the scratch is read once and written hardly at all.
+
+    The outputs are frequency-first, (frequencies, nodes), while a step here makes one node for all the lanes:
+    written directly, every step would touch LANES rows far apart (at 1e5 nodes each row is 1.6 MB), which ran at
+    about 1e8 values/s.  Nodes are therefore gathered in a small tile while their node and branch numbers run on
+    consecutively (as they do along a vessel) and written to each frequency row as one contiguous run."""
     run = np.empty((2, _W))
+    tile_p = np.empty((_W, TILE), dtype=np.complex128)
+    tile_q = np.empty((_W, TILE), dtype=np.complex128)
+    count = 0
+    node0 = 0
+    branch0 = 0
     for i in range(_W):
         run[0, i] = scratch[0, i]
         run[1, i] = scratch[0, _W + i]
@@ -305,8 +328,14 @@ def _back_full(scratch, ppos, stash, order, branch, sign, out_p, out_q, f0, fb):
                 run[1, i] = scratch[p, _W + i]
         node = order[k]
         b = branch[k]
+        if count > 0 and (count == TILE or node != node0 + count or b != branch0 + count):
+            _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb)
+            count = 0
+        if count == 0:
+            node0 = node
+            branch0 = b
         sg = sign[k]
-        for i in range(fb):
+        for i in range(_W):
             pr = run[0, i]
             pi = run[1, i]
             xr = scratch[k, i]
@@ -315,14 +344,17 @@ def _back_full(scratch, ppos, stash, order, branch, sign, out_p, out_q, f0, fb):
             yi = scratch[k, 3 * _W + i]
             nr = pr + (pr * xr - pi * xi)
             ni = pi + (pr * xi + pi * xr)
-            out_p[f0 + i, node] = complex(nr, ni)
-            out_q[f0 + i, b] = complex(sg * (pr * yr - pi * yi), sg * (pr * yi + pi * yr))
+            tile_p[i, count] = complex(nr, ni)
+            tile_q[i, count] = complex(sg * (pr * yr - pi * yi), sg * (pr * yi + pi * yr))
             run[0, i] = nr
             run[1, i] = ni
+        count += 1
         if stash[k]:
             for i in range(_W):
                 scratch[k, i] = run[0, i]
                 scratch[k, _W + i] = run[1, i]
+    if count > 0:
+        _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb)
 
 
 @nb.njit(inline="always")
