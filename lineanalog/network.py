@@ -142,10 +142,14 @@ class Network:
         return list(self.terminations)
 
     def is_tree(self) -> bool:
-        """True when the undirected vessel graph has no loop."""
-        undirected = nx.Graph(self.graph)
-        return (self.graph.number_of_edges() == undirected.number_of_edges()
-                and nx.is_tree(undirected))
+        """True when the undirected vessel graph has no loop (found once per graph: every solve asks)."""
+        key = (id(self.graph), self.graph.number_of_edges(), self.graph.number_of_nodes())
+        if getattr(self, "_tree_key", None) != key:
+            undirected = nx.Graph(self.graph)
+            self._is_tree = (self.graph.number_of_edges() == undirected.number_of_edges()
+                             and nx.is_tree(undirected))
+            self._tree_key = key
+        return self._is_tree
 
     def loops(self) -> list:
         """Independent loops, each as a list of vessel names (a cycle basis of the undirected multigraph)."""

@@ -824,7 +824,7 @@ def _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network):
 
 
 # --- the entry point --------------------------------------------------------------------------------------------
-def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None = None, chunk_size: int = 512,
+def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None = None, chunk_size: int | None = None,
           circuit: Circuit | None = None, outputs="all", backend: str = "auto", out=None):
     """Solve ``network`` at frequencies ``f`` (Hz; default the netlist's own).
 
@@ -837,8 +837,9 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
         ``auto`` uses the tree elimination when the network has no loop, else the sparse MNA solve.
     shape : str, optional
         Override the cell shape of every vessel (``"T"``, ``"pi"``, ``"gamma"``, ``"exact"``).
-    chunk_size : int
+    chunk_size : int, optional
         Frequencies per chunk; bounds the memory of the element tables and of the numpy path's work arrays.
+        Default: as many as keep those within 64 MiB (:func:`chunk_length`).
     circuit : Circuit, optional
         A circuit already built for this network (its discretisation is then used as is).
     outputs : "all", "input" or list of sites
@@ -896,6 +897,10 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
     # the compiled path's plan is kept per circuit and makes its own order: none is needed again per solve
     order = tree_order(circuit) if method == "tree" and kernels is None else None
     plan = tree_plan(circuit) if kernels is not None else None
+    if chunk_size is None:
+        chunk_size = chunk_length(circuit, plan, f.size)
+    elif not (isinstance(chunk_size, (int, np.integer)) and chunk_size >= 1):
+        raise ValueError(f"chunk_size must be a positive integer, not {chunk_size!r}")
     if not (isinstance(outputs, str) and outputs == "all"):
         if isinstance(outputs, str) and outputs != "input":
             raise ValueError(f"outputs must be 'all', 'input' or a list of sites; got {outputs!r}")
@@ -921,6 +926,27 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
     return Solution(network=network, circuit=circuit, f=f, pressure_nodes=pressure, branch_flow=branch_flow,
                     flow_samples=samples, solver=method,
                     metadata={"backend": "compiled" if kernels is not None else "numpy"})
+
+
+CHUNK_BYTES = 64 * 2**20  # per-chunk work memory the default chunk length allows
+
+
+def chunk_length(circuit: Circuit, plan, nf: int) -> int:
+    """Frequencies per chunk by default.
+
+    The compiled path (``plan`` given) tabulates per frequency only the corrections it cannot form in its loop:
+    terminations and, when some cells are not affine in jω (Womersley, viscoelastic walls, exact cells), every
+    cell's series and shunt values (:meth:`Circuit.cell_impedances`); its chunks hold those within
+    :data:`CHUNK_BYTES`, so an affine network is solved in one chunk (each costs about 0.2 ms of set-up, which at
+    100 nodes and 1000 frequencies had been a fifth of the solve).  The numpy path vectorises over the frequencies
+    of a chunk and loops over nodes in Python, so fewer, larger chunks are what make it fast: 512 frequencies.
+    """
+    if plan is None:
+        return int(min(nf, 512))
+    columns = plan.ky + plan.z_extra.shape[0] + 4 * len(circuit.network.terminations) + 8
+    if plan.nonaffine.size:
+        columns += 2 * circuit.n_cells
+    return int(max(1, min(nf, CHUNK_BYTES // (16 * columns))))
 
 
 def _output_arrays(circuit: Circuit, nf: int, out, plan):

@@ -220,6 +220,24 @@ def test_chunked_and_unchunked_solves_agree_bit_for_bit(backend):
             assert relative_to_largest(chunked.flow_samples, whole.flow_samples) < 1e-14
 
 
+def test_default_chunks_bound_the_tables_and_bad_chunk_sizes_are_refused():
+    """An affine network needs no per-cell tables, so the compiled path solves it in one chunk; a Womersley
+    network tabulates every cell per frequency, and its default chunk keeps that within CHUNK_BYTES."""
+    from lineanalog.solver import CHUNK_BYTES, chunk_length, tree_plan
+
+    affine = lineanalog.examples.load("dog-aorta-fig6")
+    circuit = build_circuit(affine)
+    assert chunk_length(circuit, tree_plan(circuit), 100_000) == 100_000
+    assert chunk_length(circuit, None, 100_000) == 512  # the numpy path
+    viscous = lineanalog.examples.load("stergiopulos1992-55")
+    circuit = build_circuit(viscous)
+    chunk = chunk_length(circuit, tree_plan(circuit), 10**7)
+    assert 1 <= chunk < 10**7 and 2 * circuit.n_cells * 16 * chunk <= CHUNK_BYTES
+    for bad in (0, -3, 2.5):
+        with pytest.raises(ValueError, match="chunk_size"):
+            lineanalog.solve(affine, chunk_size=bad)
+
+
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_sites_and_input_impedance_equal_the_full_solution(backend):
     network = lineanalog.examples.load("stergiopulos1992-55")
