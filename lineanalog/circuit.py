@@ -119,6 +119,9 @@ class Circuit:
     sample_cell: np.ndarray
     sample_weight: np.ndarray  # signed share of the cell shunt current added to the branch flow
     layouts: list
+    # highest frequency (Hz) whose cut-off has been checked, or waived by build_circuit(..., warn_cutoff=False):
+    # a solve up to it does not warn again
+    cutoff_checked: float = 0.0
 
     @property
     def n_nodes(self) -> int:
@@ -177,10 +180,13 @@ class Circuit:
     def check_cutoff(self, f_max: float, fraction: float = 0.5) -> None:
         """Warn with :class:`CutoffWarning` when ``f_max`` exceeds ``fraction`` of any cell's cut-off.
 
+        Once per circuit and frequency: nothing is said again up to :attr:`cutoff_checked`.
+
         Half the cut-off is about six cells per wavelength: beyond it the ladder's phase error exceeds a few percent.
         """
-        if f_max <= 0:
+        if f_max <= max(0.0, self.cutoff_checked):
             return
+        self.cutoff_checked = float(f_max)
         f_c = self.cutoff_frequency()
         worst = int(np.argmin(f_c))
         if f_max > fraction * f_c[worst]:
@@ -289,7 +295,8 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
     shape : str, optional
         Overrides the cell shape of every vessel.
     warn_cutoff : bool
-        Warn when ``f_max`` approaches the ladder cut-off.
+        Warn when ``f_max`` approaches the ladder cut-off; False waives the check up to ``f_max`` (a solve up to
+        it with this circuit does not warn either).
     """
     if f_max is None:
         f_max = float(np.max(network.frequencies)) if network.frequencies.size else 0.0
@@ -393,4 +400,6 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
     )
     if warn_cutoff:
         circuit.check_cutoff(f_max)
+    elif f_max is not None:
+        circuit.cutoff_checked = float(f_max)  # the caller waived the check up to f_max
     return circuit

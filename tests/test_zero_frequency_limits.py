@@ -153,3 +153,41 @@ def test_solve_with_a_supplied_circuit_checks_the_cutoff():
     assert circuit.cutoff_frequency().min() < 10.0  # so 100 Hz is far beyond it
     with pytest.warns(CutoffWarning):
         lineanalog.solve(network, f=[100.0], circuit=circuit)
+
+
+def test_a_waived_cutoff_is_not_checked_again_and_a_warning_comes_once():
+    """build_circuit(..., warn_cutoff=False) waives the check up to its f_max (the analogue command's deliberately
+    coarse cells had warned twice in its report after the check above was added); beyond it the solve warns, once
+    per circuit and frequency."""
+    import warnings
+
+    from conftest import netlist
+    from lineanalog.circuit import CutoffWarning, build_circuit
+
+    network = netlist("""
+[discretisation]
+cells = 2
+[[vessel]]
+name = "tube"
+proximal = "in"
+distal = "out"
+length = 20
+area = 1
+wave_speed = 500
+[[termination]]
+node = "out"
+kind = "matched"
+[source]
+node = "in"
+kind = "flow"
+""", frequencies="[1]")
+    waived = build_circuit(network, 100.0, warn_cutoff=False)
+    assert 100.0 > 0.5 * waived.cutoff_frequency().min()  # 2 cells: 100 Hz is beyond what they resolve
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CutoffWarning)
+        lineanalog.solve(network, f=[100.0], circuit=waived)
+    with pytest.warns(CutoffWarning):
+        lineanalog.solve(network, f=[400.0], circuit=waived)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CutoffWarning)
+        lineanalog.solve(network, f=[400.0], circuit=waived)
