@@ -31,6 +31,7 @@ References
 
 from __future__ import annotations
 
+import sys
 from fractions import Fraction
 from math import factorial
 
@@ -142,9 +143,25 @@ def _womersley_ratio(alpha):
     large = alpha > _ASYMPTOTIC_ALPHA_MIN
     middle = ~(small | large)
     ratio[small] = _womersley_series_ratio(alpha[small])
-    ratio[middle] = _womersley_bessel_ratio(alpha[middle])
+    compiled = _compiled_ratio(int(np.count_nonzero(middle)))
+    ratio[middle] = (compiled.womersley_middle if compiled else _womersley_bessel_ratio)(alpha[middle])
     ratio[large] = _womersley_asymptotic_ratio(alpha[large])
     return ratio
+
+
+def _compiled_ratio(n_values: int):
+    """:mod:`lineanalog.bessel_ratio` (Miller's recurrence and Hankel's expansion, compiled: 4–10× faster than
+    ``jve``) when numba may be used and it pays: always once numba is loaded, otherwise from 3e5 values (where
+    ``jve`` takes longer than loading numba and the cached kernel, ~0.3 s)."""
+    from .solver import numba_allowed
+
+    if not numba_allowed() or ("numba" not in sys.modules and n_values < 300_000):
+        return None
+    try:
+        from . import bessel_ratio
+    except ImportError:
+        return None
+    return bessel_ratio
 
 
 def _womersley_prepare(area, omega, density, viscosity):
@@ -168,7 +185,9 @@ def womersley_series_impedance_per_length(area, omega, density, viscosity):
 
     * the series w = 1 + (2/3)t - t²/72 + t³/540 + ..., t = jα²/4, for α <= 1 (16 exact rational terms),
       which is exactly R' at ω = 0;
-    * exponentially scaled Bessel functions (``scipy.special.jve``) for 1 < α <= 1e6;
+    * for 1 < α <= 1e6, Miller's backward recurrence (α < 30) and Hankel's expansion (α >= 30), compiled
+      (:mod:`lineanalog.bessel_ratio`), when numba is available; else exponentially scaled Bessel functions
+      (``scipy.special.jve``).  The two agree to 1.5e-15;
     * w = (jα²/8)(1 + (1 - j)√2/α - 3j/α²) for α > 1e6 (see :func:`womersley_high_frequency_limit`).
 
     The branches agree to rounding at both switch-overs.  For ω < 0 the conjugate of z'(|ω|) is returned.

@@ -1,0 +1,78 @@
+"""The compiled Womersley ratio (lineanalog.bessel_ratio: Miller's backward recurrence below α = 30, Hankel's
+expansion above) against scipy's AMOS Bessel functions, across its switch, and through the public loss function
+against the direct Stokes solution."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.special import jve
+from test_losses import AREA, MU, RHO, omega_for_alpha, stokes_reference
+
+from lineanalog import losses
+
+pytest.importorskip("numba")
+from lineanalog.bessel_ratio import HANKEL_ALPHA_MIN, womersley_middle  # noqa: E402
+
+J_THREE_HALVES = complex(-np.sqrt(0.5), np.sqrt(0.5))
+
+# jve (AMOS) and the two methods here are each accurate to a few units in the last place of w: measured largest
+# relative difference 1.5e-15 over 2e5 points of (1, 1e6].  4e-15 leaves room for other platforms' libm and is
+# still far below any error that matters (a wrong term or a recurrence started too low gives 1e-13 or more).
+AGREEMENT = 4e-15
+
+
+def reference(alpha):
+    lam = alpha * J_THREE_HALVES
+    return -0.125j * alpha**2 * jve(0, lam) / jve(2, lam)
+
+
+def test_the_compiled_ratio_equals_the_bessel_library_over_its_whole_range():
+    alpha = np.geomspace(np.nextafter(1.0, 2.0), 1e6, 200_001)
+    w = womersley_middle(alpha)
+    assert np.max(np.abs(w / reference(alpha) - 1)) < AGREEMENT
+
+
+def test_the_recurrence_needs_its_fifteen_extra_orders():
+    """The backward recurrence's start, |Λ| + 15, is what makes it converge: started at |Λ| + 5 it is off by far
+    more than the agreement above (the check is not vacuous)."""
+    from lineanalog import bessel_ratio
+
+    alpha = np.linspace(1.5, 29.5, 57)
+    miller = bessel_ratio._miller.py_func  # the plain Python function reads the module's constant when called
+    assert np.max(np.abs(np.array([miller(a) for a in alpha]) / reference(alpha) - 1)) < AGREEMENT
+    previous = bessel_ratio._MILLER_EXTRA
+    try:
+        bessel_ratio._MILLER_EXTRA = 5
+        short = np.array([miller(a) for a in alpha])
+    finally:
+        bessel_ratio._MILLER_EXTRA = previous
+    assert np.max(np.abs(short / reference(alpha) - 1)) > 100 * AGREEMENT
+
+
+def test_the_ratio_is_smooth_across_the_switch_to_hankel():
+    """Second differences on a grid straddling α = 30: a jump δ between the two methods would show up as δ in
+    one of them; smooth variation is h³|w'''| (~1e-8 relative here) and rounding ~1e-15 of |w| ≈ 110."""
+    h = 1e-3
+    alpha = HANKEL_ALPHA_MIN + h * np.arange(-6, 7) + h / 2
+    w = womersley_middle(alpha)
+    d2 = w[2:] - 2 * w[1:-1] + w[:-2]
+    assert np.max(np.abs(np.diff(d2))) < 1e-9 * np.max(np.abs(w))
+    below, at = womersley_middle(np.array([np.nextafter(HANKEL_ALPHA_MIN, 0.0), HANKEL_ALPHA_MIN]))
+    assert abs(at / below - 1) < AGREEMENT
+
+
+def test_the_public_function_uses_it_and_agrees_with_the_library_path(monkeypatch):
+    alpha = np.geomspace(0.5, 2e6, 301)  # across all four branches
+    omega = omega_for_alpha(alpha)
+    compiled = losses.womersley_series_impedance_per_length(AREA, omega, RHO, MU)  # numba is loaded here
+    monkeypatch.setenv("LINEANALOG_NO_NUMBA", "1")
+    library = losses.womersley_series_impedance_per_length(AREA, omega, RHO, MU)
+    assert not np.array_equal(compiled, library)  # the two paths really differ (in the last bits)
+    assert np.max(np.abs(compiled / library - 1)) < AGREEMENT
+
+
+@pytest.mark.parametrize("alpha", [1.3, 7.0, 29.0, 31.0])
+def test_the_compiled_ratio_matches_the_direct_stokes_solution(alpha):
+    # the Chebyshev collocation reference of test_losses is converged to ~1e-10 (checked there)
+    assert abs(womersley_middle(np.array([alpha]))[0] / stokes_reference(alpha) - 1) < 1e-9
