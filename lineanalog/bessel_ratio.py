@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import cmath
 import math
+import os
 
 import numba as nb
 import numpy as np
@@ -93,9 +94,22 @@ def _middle(alpha, out):
         out[i] = _miller(a) if a < HANKEL_ALPHA_MIN else _hankel(a)
 
 
+PARALLEL_MIN = 20_000  # values from which both cores share the work (a thread's start costs ~50 µs)
+
+
 def womersley_middle(alpha) -> np.ndarray:
-    """w(α) for 1 < α ≤ 1e6 (a 1-D float array); see the module docstring."""
+    """w(α) for 1 < α ≤ 1e6 (a 1-D float array); see the module docstring.  Large arrays are split between the
+    cores (the loop releases the GIL)."""
     alpha = np.ascontiguousarray(alpha, dtype=float).ravel()
     out = np.empty(alpha.size, dtype=complex)
-    _middle(alpha, out)
+    if alpha.size < PARALLEL_MIN:
+        _middle(alpha, out)
+        return out
+    from .kernels import thread_pool
+
+    pieces = min(os.cpu_count() or 1, 8)
+    bounds = np.linspace(0, alpha.size, pieces + 1).astype(int)
+    futures = [thread_pool().submit(_middle, alpha[a:b], out[a:b]) for a, b in zip(bounds[:-1], bounds[1:])]
+    for future in futures:
+        future.result()
     return out

@@ -148,11 +148,22 @@ class Circuit:
         jw = 1j * omega
         series = jw * self.cell_inertance + self.cell_resistance
         shunt = jw * self.cell_compliance + np.zeros_like(self.cell_resistance)
+        # Womersley cells of all vessels with the same blood go to the Bessel ratio in one call (per vessel, the
+        # set-up of 55 small calls had cost more than the ratios themselves on the 55-artery tree)
+        womersley: dict = {}
         for index, vessel in enumerate(self.network.vessels):
             if vessel.is_lossless:
                 continue
             cells = self.layouts[index].cells
-            series[:, cells], shunt[:, cells] = _lossy_cells(self, vessel, cells, omega[:, 0])
+            if vessel.viscous == "womersley":
+                womersley.setdefault((vessel.density, vessel.viscosity), []).append(
+                    np.arange(cells.start, cells.stop))
+            cell_series, shunt[:, cells] = _lossy_cells(self, vessel, cells, omega[:, 0])
+            if cell_series is not None:
+                series[:, cells] = cell_series
+        for (density, viscosity), parts in womersley.items():
+            cells = np.concatenate(parts)
+            series[:, cells] = _womersley_cells(self, cells, omega[:, 0], density, viscosity)
         exact = self.cell_shape == CELL_SHAPES.index("exact")
         if np.any(exact):
             gamma_squared = series[:, exact] * shunt[:, exact]
@@ -246,15 +257,35 @@ def per_length_immittances(vessel, s, omega):
     return np.asarray(z, dtype=complex), np.asarray(y, dtype=complex)
 
 
+def _womersley_cells(circuit: Circuit, cells: np.ndarray, omega, density: float, viscosity: float):
+    """Series Z_k of Womersley cells (any vessels with this blood), shape (nf, cells.size).
+
+    The frequency-dependent viscous part of z' at the cell's effective area, rescaled so that at ω = 0 it is the
+    exact cell integral R_k (on a taper the harmonic-mean area alone underestimates it: 43 % on one cell of a 4:1
+    radius taper).  Uniform cells are unchanged.  The Bessel ratio is the cost of a Womersley solve: it is
+    evaluated once per distinct area (a uniform vessel has one).
+    """
+    from . import losses
+
+    jw = 1j * omega[:, None]
+    inertance = circuit.cell_inertance[cells]
+    area = density * circuit.cell_length[cells] / inertance
+    distinct, index = np.unique(area, return_inverse=True)
+    per_length = losses.series_impedance_per_length("womersley", distinct[None, :], omega[:, None], density,
+                                                    viscosity)[:, index]
+    viscous_part = per_length - jw * density / area
+    poiseuille = losses.poiseuille_resistance_per_length(area, viscosity)
+    return jw * inertance + circuit.cell_resistance[cells] * viscous_part / poiseuille
+
+
 def _lossy_cells(circuit: Circuit, vessel, cells: slice, omega):
-    """Cell Z_k, Y_k for a lossy vessel.
+    """Cell Z_k, Y_k for a lossy vessel (Z_k is None for Womersley, which :func:`_womersley_cells` gives).
 
     The loss models are evaluated at each cell's effective area A_k = rho h / L_k (the harmonic mean, so that the
     inviscid part is exactly jω L_k) and per-length compliance C_k / h, then multiplied by h.  Poiseuille uses the
     exact cell integral R_k, and Womersley's viscous part is scaled to it, so the steady resistance is exact.
     """
     h = circuit.cell_length[cells]
-    area = vessel.density * h / circuit.cell_inertance[cells]
     compliance_per_length = circuit.cell_compliance[cells] / h
     from . import losses
 
@@ -263,18 +294,8 @@ def _lossy_cells(circuit: Circuit, vessel, cells: slice, omega):
         series = jw * circuit.cell_inertance[cells]
     elif vessel.viscous == "poiseuille":
         series = circuit.cell_resistance[cells] + jw * circuit.cell_inertance[cells]
-    else:
-        # The frequency-dependent viscous part of z' at the cell's effective area, rescaled so that at ω = 0 it is the
-        # exact cell integral R_k (on a taper the harmonic-mean area alone underestimates it: 43 % on one cell of a
-        # 4:1 radius taper).  Uniform cells are unchanged.
-        # Bessel functions are the cost of a Womersley solve: evaluate once per distinct area (a uniform vessel
-        # has one)
-        distinct, index = np.unique(area, return_inverse=True)
-        per_length = losses.series_impedance_per_length(vessel.viscous, distinct[None, :], omega[:, None],
-                                                        vessel.density, vessel.viscosity)[:, index]
-        viscous_part = per_length - jw * vessel.density / area
-        poiseuille = losses.poiseuille_resistance_per_length(area, vessel.viscosity)
-        series = jw * circuit.cell_inertance[cells] + circuit.cell_resistance[cells] * viscous_part / poiseuille
+    else:  # Womersley: filled in by cell_impedances, all such cells at once (_womersley_cells)
+        series = None
     if vessel.wall == "elastic":
         shunt = jw * circuit.cell_compliance[cells]
     else:

@@ -667,7 +667,7 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
         _call(_serial, *args)
     else:  # the kernels release the GIL: one Python thread per group (numba's own thread pool wakes up slowly)
         group_args = args[1:]
-        futures = [_pool().submit(_call, _group, g, groups, *group_args) for g in range(groups)]
+        futures = [thread_pool().submit(_call, _group, g, groups, *group_args) for g in range(groups)]
         for future in futures:
             future.result()
     return status
@@ -676,7 +676,8 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
 _POOL = None
 
 
-def _pool():
+def thread_pool():
+    """The package's worker threads (one per core, at least two), for compiled loops that release the GIL."""
     global _POOL
     if _POOL is None:
         from concurrent.futures import ThreadPoolExecutor
