@@ -150,33 +150,40 @@ def _store_ratios(rk, i, v):
     rk[3 * _W + i] = v[8]
 
 
+# Rows of the chain state ``st`` (one array, so that the loop vectoriser needs no run-time alias checks between
+# the state and what it reads: with ω and z, y in arrays of their own a step took 1.5× as long)
+_A_RE, _A_IM, _B_RE, _B_IM, _OMEGA, _Z_RE, _Z_IM, _Y_RE, _Y_IM, _ACC = range(10)
+STATE_ROWS = 10
+
+
 @nb.njit(inline="always")
-def _chain_lanes(st, scratch, k, zb, keep, acc):
-    """The lanes of one step of a run of a chain: the state (a, b) of position k, in ``sa`` … ``sd`` (real and
-    imaginary parts, one array each), seen through its branch z into its parent, whose only child it is: the
-    parent's own a = 1 and b = y, so :func:`_eliminate` reduces to a' = a + z b, b_p = y a' + b.  With ``keep``,
-    τ and b / a' of position k go to its row ``rk`` as in :func:`_eliminate_keep`.  z and y are arrays over the
-    lanes.  The lanes are independent and the state is in arrays of its own, so LLVM's loop vectoriser turns
-    this loop into SIMD instructions (about three times as fast as the lane-by-lane form of :func:`_block`)."""
+def _chain_lanes(st, scratch, k, keep):
+    """The lanes of one step of a run of a chain: the state (a, b) of position k, in rows ``_A_RE`` … ``_B_IM``
+    of ``st`` (real and imaginary parts), seen through its branch z into its parent, whose only child it is: the
+    parent's own a = 1 and b = y, so :func:`_eliminate` reduces to a' = a + z b, b_p = y a' + b.  z and y are in
+    rows ``_Z_RE`` … ``_Y_IM``.  With ``keep``, τ and b / a' of position k go to its row of ``scratch`` as in
+    :func:`_eliminate_keep`, and the smallest |a'|² to row ``_ACC``.  The lanes are independent, so LLVM's loop
+    vectoriser turns this loop into SIMD instructions (about three times as fast as the lane-by-lane form of
+    :func:`_block`)."""
     for i in range(_W):
-        ar = st[0, i]
-        ai = st[1, i]
-        br = st[2, i]
-        bi = st[3, i]
-        zbr = zb[0, i] * br - zb[1, i] * bi
-        zbi = zb[0, i] * bi + zb[1, i] * br
+        ar = st[_A_RE, i]
+        ai = st[_A_IM, i]
+        br = st[_B_RE, i]
+        bi = st[_B_IM, i]
+        zbr = st[_Z_RE, i] * br - st[_Z_IM, i] * bi
+        zbi = st[_Z_RE, i] * bi + st[_Z_IM, i] * br
         thr = ar + zbr
         thi = ai + zbi
-        nbr = (zb[2, i] * thr - zb[3, i] * thi) + br
-        nbi = (zb[2, i] * thi + zb[3, i] * thr) + bi
+        nbr = (st[_Y_RE, i] * thr - st[_Y_IM, i] * thi) + br
+        nbi = (st[_Y_RE, i] * thi + st[_Y_IM, i] * thr) + bi
         inv = _inverse_power_of_two(max(max(abs(thr), abs(thi)), max(abs(nbr), abs(nbi))))
-        st[0, i] = thr * inv
-        st[1, i] = thi * inv
-        st[2, i] = nbr * inv
-        st[3, i] = nbi * inv
+        st[_A_RE, i] = thr * inv
+        st[_A_IM, i] = thi * inv
+        st[_B_RE, i] = nbr * inv
+        st[_B_IM, i] = nbi * inv
         if keep:
-            d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through acc
-            acc[i] = min(acc[i], d)
+            d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through _ACC
+            st[_ACC, i] = min(st[_ACC, i], d)
             inv_d = 1.0 / d
             scratch[k, i] = -(zbr * thr + zbi * thi) * inv_d
             scratch[k, _W + i] = -(zbi * thr - zbr * thi) * inv_d
@@ -185,17 +192,17 @@ def _chain_lanes(st, scratch, k, zb, keep, acc):
 
 
 @nb.njit(inline="always")
-def _chain_affine(st, scratch, k, om, r, lk, c, keep, acc):
-    """As :func:`_chain_lanes` for an affine branch and shunt: z = r + jω lk, y = jω c, formed in the loop
-    (reading them from arrays defeats the vectoriser)."""
+def _chain_affine(st, scratch, k, r, lk, c, keep):
+    """As :func:`_chain_lanes` for an affine branch and shunt: z = r + jω lk, y = jω c, formed in the loop from
+    row ``_OMEGA``."""
     for i in range(_W):
         zr = r
-        zi = om[i] * lk
-        yi = om[i] * c
-        ar = st[0, i]
-        ai = st[1, i]
-        br = st[2, i]
-        bi = st[3, i]
+        zi = st[_OMEGA, i] * lk
+        yi = st[_OMEGA, i] * c
+        ar = st[_A_RE, i]
+        ai = st[_A_IM, i]
+        br = st[_B_RE, i]
+        bi = st[_B_IM, i]
         zbr = zr * br - zi * bi
         zbi = zr * bi + zi * br
         thr = ar + zbr
@@ -203,13 +210,13 @@ def _chain_affine(st, scratch, k, om, r, lk, c, keep, acc):
         nbr = (0.0 * thr - yi * thi) + br
         nbi = (0.0 * thi + yi * thr) + bi
         inv = _inverse_power_of_two(max(max(abs(thr), abs(thi)), max(abs(nbr), abs(nbi))))
-        st[0, i] = thr * inv
-        st[1, i] = thi * inv
-        st[2, i] = nbr * inv
-        st[3, i] = nbi * inv
+        st[_A_RE, i] = thr * inv
+        st[_A_IM, i] = thi * inv
+        st[_B_RE, i] = nbr * inv
+        st[_B_IM, i] = nbi * inv
         if keep:
-            d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through acc
-            acc[i] = min(acc[i], d)
+            d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through _ACC
+            st[_ACC, i] = min(st[_ACC, i], d)
             inv_d = 1.0 / d
             scratch[k, i] = -(zbr * thr + zbi * thi) * inv_d
             scratch[k, _W + i] = -(zbi * thr - zbr * thi) * inv_d
@@ -221,30 +228,30 @@ def _make_chain_run(keep):
     """The run function for ``keep`` (a constant to numba, so each has straight loops)."""
 
     @nb.njit(cache=True, nogil=True, error_model="numpy")
-    def run(k, st, scratch, om, fi, R, L, zcol, xz, C, ycol, xy, chain, zb, acc):
+    def run(k, st, scratch, fi, R, L, zcol, xz, C, ycol, xy, chain):
         # no array views in the loop: each would cost reference counting (calls) at every step
         while k > 0 and chain[k]:
             zc = zcol[k]
             yc = ycol[k - 1]
             if zc < 0 and yc < 0:
-                _chain_affine(st, scratch, k, om, R[k], L[k], C[k - 1], keep, acc)
+                _chain_affine(st, scratch, k, R[k], L[k], C[k - 1], keep)
             else:
                 for i in range(_W):
-                    zb[0, i] = R[k]
-                    zb[1, i] = om[i] * L[k]
-                    zb[2, i] = 0.0
-                    zb[3, i] = om[i] * C[k - 1]
+                    st[_Z_RE, i] = R[k]
+                    st[_Z_IM, i] = st[_OMEGA, i] * L[k]
+                    st[_Y_RE, i] = 0.0
+                    st[_Y_IM, i] = st[_OMEGA, i] * C[k - 1]
                 if zc >= 0:
                     for i in range(_W):
                         z = xz[fi[i], zc]
-                        zb[0, i] += z.real
-                        zb[1, i] += z.imag
+                        st[_Z_RE, i] += z.real
+                        st[_Z_IM, i] += z.imag
                 if yc >= 0:
                     for i in range(_W):
                         y = xy[fi[i], yc]
-                        zb[2, i] += y.real
-                        zb[3, i] += y.imag
-                _chain_lanes(st, scratch, k, zb, keep, acc)
+                        st[_Y_RE, i] += y.real
+                        st[_Y_IM, i] += y.imag
+                _chain_lanes(st, scratch, k, keep)
             k -= 1
         return k
 
@@ -402,8 +409,9 @@ def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, 
         om[i] = omega[fi[i]]
     zb = np.empty(2 * _W)
     acc = np.full(_W, np.inf)
-    st = np.empty((4, _W))
-    zc4 = np.empty((4, _W))
+    st = np.empty((STATE_ROWS, _W))
+    for i in range(_W):
+        st[_OMEGA, i] = om[i]
     # --- forward sweep, from the last position to the first
     k = n - 1
     while k > 0:
@@ -415,10 +423,14 @@ def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, 
             for j in range(4):
                 for i in range(_W):
                     st[j, i] = rk[j * _W + i]
+            for i in range(_W):
+                st[_ACC, i] = acc[i]
             if keep:
-                k = _chain_run_keep(k, st, scratch, om, fi, R, L, zcol, xz, C, ycol, xy, chain, zc4, acc)
+                k = _chain_run_keep(k, st, scratch, fi, R, L, zcol, xz, C, ycol, xy, chain)
             else:
-                k = _chain_run_input(k, st, scratch, om, fi, R, L, zcol, xz, C, ycol, xy, chain, zc4, acc)
+                k = _chain_run_input(k, st, scratch, fi, R, L, zcol, xz, C, ycol, xy, chain)
+            for i in range(_W):
+                acc[i] = st[_ACC, i]
             rk = scratch[k]
             for j in range(4):
                 for i in range(_W):
