@@ -91,7 +91,10 @@ def _hankel(alpha):
 def _middle(alpha, out):
     for i in range(alpha.size):
         a = alpha[i]
-        out[i] = _miller(a) if a < HANKEL_ALPHA_MIN else _hankel(a)
+        if not math.isfinite(a):  # NaN in, NaN out (as jve), never an undefined int(NaN) in _miller
+            out[i] = complex(math.nan, math.nan)
+        else:
+            out[i] = _miller(a) if a < HANKEL_ALPHA_MIN else _hankel(a)
 
 
 PARALLEL_MIN = 20_000  # values from which both cores share the work (a thread's start costs ~50 µs)

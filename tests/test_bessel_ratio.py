@@ -76,3 +76,8 @@ def test_the_public_function_uses_it_and_agrees_with_the_library_path(monkeypatc
 def test_the_compiled_ratio_matches_the_direct_stokes_solution(alpha):
     # the Chebyshev collocation reference of test_losses is converged to ~1e-10 (checked there)
     assert abs(womersley_middle(np.array([alpha]))[0] / stokes_reference(alpha) - 1) < 1e-9
+
+
+def test_a_non_finite_alpha_gives_nan_not_an_error():
+    out = womersley_middle(np.array([np.nan, np.inf, 2.0]))
+    assert np.all(np.isnan(out[:2])) and np.isfinite(out[2])
