@@ -3,19 +3,20 @@ r"""Compiled (numba) Womersley ratio w(α) = (Λ²/8) J0(Λ)/J2(Λ), Λ = α j^{
 :func:`lineanalog.losses.womersley_series_impedance_per_length` needs w at every cell and frequency of a network
 with Womersley losses: on a tapered tree every cell has its own area, so one value per cell and frequency.
 ``scipy.special.jve`` (AMOS) costs 0.55–1.3 µs per complex argument and two are needed; that had made Womersley
-networks a hundred times slower than lossless ones.  Two classical methods give w directly, to about 1e-15:
+networks a hundred times slower than lossless ones.  Two classical methods give w directly, to about 1.5e-15:
 
 * 1 < α < 30, **Miller's backward recurrence**: y_{n−1} = (2n/Λ) y_n − y_{n+1} from y_{N+1} = 0, y_N = 1 with
   N = |Λ| + 15.  J_n is the recurrence's minimal solution for n > |Λ|, so y_n is proportional to J_n to within
   the ratio of minimal to dominant solutions at N (below 1e-17 at N − |Λ| = 15, measured), and
   w = (Λ²/8) y_0 / y_2: the unknown normalisation cancels and no subtraction of nearly equal values occurs.  The
-  values stay below 1e19 for α < 30.
+  values stay below 1e19 for 1 < α < 30 (the largest, 1.4e18, near α = 1).
 * α ≥ 30, **Hankel's asymptotic expansion** J_ν(Λ) = √(2/(πΛ)) (P_ν cos χ − Q_ν sin χ), χ = Λ − νπ/2 − π/4,
-  summed until a term falls below 1e-18 (19 terms at α = 30, 5 at 1e6; its smallest term is of order e^{−2|Λ|}).
+  summed until a term falls below 1e-18 (19 terms at α = 30, 3 at 1e6; its smallest term is of order e^{−2|Λ|}).
   With χ_2 = χ_0 − π, J2/J0 = −(P_2 − Q_2 τ)/(P_0 − Q_0 τ), τ = tan χ_0 = −j (e^{2jχ_0} − 1)/(e^{2jχ_0} + 1);
   Im χ_0 = α/√2 > 0, so e^{2jχ_0} is small and nothing overflows.
 
-Against ``jve`` over α ∈ (1, 1e6] both agree to 1e-15 relative (tests/test_bessel_ratio.py).  The series below
+Against ``jve`` over α ∈ (1, 1e6] both agree to 1.5e-15 relative (tests/test_bessel_ratio.py); against
+40-digit mpmath values the largest error found in review was 6.7e-16.  The series below
 α = 1 and the boundary-layer expansion above 1e6 stay in :mod:`lineanalog.losses`.
 """
 

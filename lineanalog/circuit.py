@@ -119,8 +119,8 @@ class Circuit:
     sample_cell: np.ndarray
     sample_weight: np.ndarray  # signed share of the cell shunt current added to the branch flow
     layouts: list
-    # highest frequency (Hz) whose cut-off has been checked, or waived by build_circuit(..., warn_cutoff=False):
-    # a solve up to it does not warn again
+    # the largest f_max / fraction (Hz) already checked, or waived by build_circuit(..., warn_cutoff=False) for
+    # its f_max and the default fraction: a check it covers is not made again
     cutoff_checked: float = 0.0
 
     @property
@@ -191,13 +191,13 @@ class Circuit:
     def check_cutoff(self, f_max: float, fraction: float = 0.5) -> None:
         """Warn with :class:`CutoffWarning` when ``f_max`` exceeds ``fraction`` of any cell's cut-off.
 
-        Once per circuit and frequency: nothing is said again up to :attr:`cutoff_checked`.
+        Once per circuit: a check no stricter than one already made (``f_max / fraction`` at most
+        :attr:`cutoff_checked`) is skipped.
 
         Half the cut-off is about six cells per wavelength: beyond it the ladder's phase error exceeds a few percent.
         """
-        if f_max <= max(0.0, self.cutoff_checked):
+        if f_max <= 0 or f_max / fraction <= self.cutoff_checked:
             return
-        self.cutoff_checked = float(f_max)
         f_c = self.cutoff_frequency()
         worst = int(np.argmin(f_c))
         if f_max > fraction * f_c[worst]:
@@ -205,6 +205,7 @@ class Circuit:
             warnings.warn(f"{f_max:g} Hz is {f_max / f_c[worst]:.2f} of the cut-off {f_c[worst]:.4g} Hz of the "
                           f"cells of vessel '{vessel.name}'; refine the discretisation (cells_per_wavelength) or "
                           "use exact cells", CutoffWarning, stacklevel=3)
+        self.cutoff_checked = f_max / fraction  # after the warning: one raised as an error is raised again
 
 
 def characteristic_admittance(vessel, s, omega) -> np.ndarray:
@@ -422,5 +423,5 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
     if warn_cutoff:
         circuit.check_cutoff(f_max)
     elif f_max is not None:
-        circuit.cutoff_checked = float(f_max)  # the caller waived the check up to f_max
+        circuit.cutoff_checked = float(f_max) / 0.5  # the caller waived the default check up to f_max
     return circuit

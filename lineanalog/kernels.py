@@ -40,6 +40,7 @@ degeneracies); the caller solves those frequencies again with the numpy path, wh
 from __future__ import annotations
 
 import os
+import threading
 
 import numba as nb
 import numpy as np
@@ -686,31 +687,34 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
 
 
 _POOL = None
+_POOL_LOCK = threading.Lock()
 
 
 def thread_pool():
     """The package's worker threads (one per core, at least two), for compiled loops that release the GIL."""
     global _POOL
-    if _POOL is None:
-        from concurrent.futures import ThreadPoolExecutor
+    with _POOL_LOCK:  # two first calls at once must not make two pools
+        if _POOL is None:
+            from concurrent.futures import ThreadPoolExecutor
 
-        _POOL = ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 2), thread_name_prefix="lineanalog")
+            _POOL = ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 2), thread_name_prefix="lineanalog")
     return _POOL
 
 
-_scratch_cache: dict = {}
+_kept = threading.local()  # one kept scratch per calling thread: solves in several threads never share one
 
 
 def _scratch(groups, n):
-    """Scratch (groups, n, 4 LANES), kept for the next call of the same shape (a fresh large allocation is slow:
-    every page faults on first touch).  Only the last shape is kept, and only up to 512 MiB."""
+    """Scratch (groups, n, 4 LANES), kept for the calling thread's next call of the same shape (a fresh large
+    allocation is slow: every page faults on first touch).  Only the last shape is kept, and only up to 512 MiB.
+    Kept per calling thread: two solves running at once in different threads (the kernels release the GIL) had
+    shared it and overwritten each other's eliminations."""
     key = (groups, n)
-    array = _scratch_cache.get(key)
-    if array is None:
-        _scratch_cache.clear()
-        array = np.empty((groups, n, 4 * _W))
-        if array.nbytes <= 512 * 2**20:
-            _scratch_cache[key] = array
+    kept = getattr(_kept, "scratch", None)
+    if kept is not None and kept[0] == key:
+        return kept[1]
+    array = np.empty((groups, n, 4 * _W))
+    _kept.scratch = (key, array) if array.nbytes <= 512 * 2**20 else None
     return array
 
 

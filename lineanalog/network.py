@@ -143,7 +143,7 @@ class Network:
 
     def is_tree(self) -> bool:
         """True when the undirected vessel graph has no loop (found once per graph: every solve asks)."""
-        key = (id(self.graph), self.graph.number_of_edges(), self.graph.number_of_nodes())
+        key = (id(self.graph), tuple(self.graph.edges()))  # the edges themselves: a rewired vessel changes it
         if getattr(self, "_tree_key", None) != key:
             undirected = nx.Graph(self.graph)
             self._is_tree = (self.graph.number_of_edges() == undirected.number_of_edges()

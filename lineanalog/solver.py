@@ -839,7 +839,8 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
         Override the cell shape of every vessel (``"T"``, ``"pi"``, ``"gamma"``, ``"exact"``).
     chunk_size : int, optional
         Frequencies per chunk; bounds the memory of the element tables and of the numpy path's work arrays.
-        Default: as many as keep those within 64 MiB (:func:`chunk_length`).
+        Default (:func:`chunk_length`): on the compiled tree path, as many as keep the per-chunk tables within
+        about 64 MiB; on the numpy and sparse paths, 512.
     circuit : Circuit, optional
         A circuit already built for this network (its discretisation is then used as is).
     outputs : "all", "input" or list of sites
@@ -936,16 +937,18 @@ def chunk_length(circuit: Circuit, plan, nf: int) -> int:
 
     The compiled path (``plan`` given) tabulates per frequency only the corrections it cannot form in its loop:
     terminations and, when some cells are not affine in jω (Womersley, viscoelastic walls, exact cells), every
-    cell's series and shunt values (:meth:`Circuit.cell_impedances`); its chunks hold those within
-    :data:`CHUNK_BYTES`, so an affine network is solved in one chunk (each costs about 0.2 ms of set-up, which at
-    100 nodes and 1000 frequencies had been a fifth of the solve).  The numpy path vectorises over the frequencies
-    of a chunk and loops over nodes in Python, so fewer, larger chunks are what make it fast: 512 frequencies.
+    cell's series and shunt values (:meth:`Circuit.cell_impedances`), whose evaluation peaks at about eight complex
+    values per cell and frequency (128 B, measured with tracemalloc on the 55-artery tree).  Its chunks keep that
+    within :data:`CHUNK_BYTES`, so an affine network is solved in one chunk (each costs about 0.2 ms of set-up,
+    which at 100 nodes and 1000 frequencies had been a fifth of the solve).  The numpy path vectorises over the
+    frequencies of a chunk and loops over nodes in Python, so fewer, larger chunks are what make it fast: 512
+    frequencies, whatever the memory.
     """
     if plan is None:
         return int(min(nf, 512))
     columns = plan.ky + plan.z_extra.shape[0] + 4 * len(circuit.network.terminations) + 8
     if plan.nonaffine.size:
-        columns += 2 * circuit.n_cells
+        columns += 8 * circuit.n_cells
     return int(max(1, min(nf, CHUNK_BYTES // (16 * columns))))
 
 

@@ -122,11 +122,13 @@ def _solve(b, x, work, row, col, perm_r, perm_c, l_ptr, l_idx, l_val, u_ptr, u_i
 @nb.njit(cache=True, nogil=True)
 def _loop(kinds, first, second, keep, x, g, dg, m_over_h, h_ptr, h_idx, h_val, row, col, perm_r, perm_c,
           l_ptr, l_idx, l_val, u_ptr, u_idx, u_val, u_inv, states, s_ptr, s_idx, s_val, site_out, flush):
-    previous = _flush_subnormals() if flush else 0
     n = x.size
     rhs = np.empty(n)
     work = np.empty(n)
     kept = 0
+    # from here to the restore nothing can raise (no allocation, division or bounds check), so the mode never
+    # leaks out of the loop
+    previous = _flush_subnormals() if flush else 0
     for step in range(kinds.size + 1):
         if step > 0:
             kind = kinds[step - 1]

@@ -51,13 +51,15 @@ def test_the_recurrence_needs_its_fifteen_extra_orders():
 
 
 def test_the_ratio_is_smooth_across_the_switch_to_hankel():
-    """Second differences on a grid straddling α = 30: a jump δ between the two methods would show up as δ in
-    one of them; smooth variation is h³|w'''| (~1e-8 relative here) and rounding ~1e-15 of |w| ≈ 110."""
+    """Third differences on a grid straddling α = 30: a jump δ between the two methods would show up as δ in
+    one of them.  Away from the switch (α = 25, 35) they are 1.7e-15 of |w| (rounding; the smooth part h³|w'''|
+    is smaller), at it 1.1e-15: 1e-14 of |w| catches any jump above that, and the next check any above
+    AGREEMENT."""
     h = 1e-3
     alpha = HANKEL_ALPHA_MIN + h * np.arange(-6, 7) + h / 2
     w = womersley_middle(alpha)
     d2 = w[2:] - 2 * w[1:-1] + w[:-2]
-    assert np.max(np.abs(np.diff(d2))) < 1e-9 * np.max(np.abs(w))
+    assert np.max(np.abs(np.diff(d2))) < 1e-14 * np.max(np.abs(w))
     below, at = womersley_middle(np.array([np.nextafter(HANKEL_ALPHA_MIN, 0.0), HANKEL_ALPHA_MIN]))
     assert abs(at / below - 1) < AGREEMENT
 

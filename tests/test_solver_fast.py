@@ -221,21 +221,44 @@ def test_chunked_and_unchunked_solves_agree_bit_for_bit(backend):
 
 
 def test_default_chunks_bound_the_tables_and_bad_chunk_sizes_are_refused():
-    """An affine network needs no per-cell tables, so the compiled path solves it in one chunk; a Womersley
-    network tabulates every cell per frequency, and its default chunk keeps that within CHUNK_BYTES."""
-    from lineanalog.solver import CHUNK_BYTES, chunk_length, tree_plan
+    """An affine network needs no per-cell tables, so the compiled path solves it in one chunk; bad sizes are
+    refused."""
+    from lineanalog.solver import chunk_length, tree_plan
 
     affine = lineanalog.examples.load("dog-aorta-fig6")
     circuit = build_circuit(affine)
     assert chunk_length(circuit, tree_plan(circuit), 100_000) == 100_000
     assert chunk_length(circuit, None, 100_000) == 512  # the numpy path
-    viscous = lineanalog.examples.load("stergiopulos1992-55")
-    circuit = build_circuit(viscous)
-    chunk = chunk_length(circuit, tree_plan(circuit), 10**7)
-    assert 1 <= chunk < 10**7 and 2 * circuit.n_cells * 16 * chunk <= CHUNK_BYTES
     for bad in (0, -3, 2.5):
         with pytest.raises(ValueError, match="chunk_size"):
             lineanalog.solve(affine, chunk_size=bad)
+
+
+@needs_numba
+def test_default_chunks_keep_a_womersley_solve_within_the_chunk_memory(monkeypatch):
+    """Womersley cells are tabulated per frequency (eight complex values per cell at the peak of their
+    evaluation), so the default chunk must bound the memory of a long sweep: measured with tracemalloc, with the
+    budget lowered to 2 MiB so that the tables of 4096 frequencies (about 170 MB unchunked) need many chunks.
+    Bound: the budget × 1.5 (the estimate of the peak per cell is measured, not exact) plus 200 B per frequency
+    for the outputs and frequency arrays; unchunked, the same solve must exceed ten budgets (the check can fail)."""
+    from lineanalog import solver
+
+    network = lineanalog.examples.load("stergiopulos1992-55")
+    circuit = build_circuit(network)
+    f = np.linspace(0.1, 10.0, 4096)
+    monkeypatch.setattr(solver, "CHUNK_BYTES", 2 * 2**20)
+
+    def peak(**options):
+        lineanalog.solve(network, f=f, circuit=circuit, outputs="input", **options)
+        tracemalloc.start()
+        try:
+            lineanalog.solve(network, f=f, circuit=circuit, outputs="input", **options)
+            return tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+
+    assert peak() < 1.5 * solver.CHUNK_BYTES + 200 * f.size
+    assert peak(chunk_size=f.size) > 10 * solver.CHUNK_BYTES
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -304,3 +327,26 @@ def test_steady_degeneracies_are_named_on_both_paths(backend):
     np.testing.assert_allclose(solution.flow("b", 0.05)[0], 1e-6, rtol=1e-12)  # 1 ml/s default amplitude, SI
     moved = dataclasses.replace(network, source=Source(node="y", kind="flow"), check_on_init=False)
     check_invariants(lineanalog.solve(moved, backend=backend))
+
+
+@needs_numba
+def test_solves_in_several_threads_at_once_do_not_disturb_each_other():
+    """The kernels release the GIL, so solves in different threads overlap; each must get its own scratch (a kept
+    scratch shared between threads had made 5 of 20 such solves wrong, found in review).  Two networks of the same
+    size but different element values, solved alternately in two threads, must give exactly their serial results."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    networks = [ladder("matched", 4000), ladder("closed", 4000)]
+    f = np.linspace(0.1, 10.0, 64)
+    circuits = [build_circuit(n, 10.0) for n in networks]
+    assert circuits[0].n_nodes == circuits[1].n_nodes  # the same shape: a kept scratch would be shared
+    serial = [lineanalog.solve(n, f=f, circuit=c).pressure_nodes for n, c in zip(networks, circuits)]
+
+    def run(i):
+        return [lineanalog.solve(networks[i], f=f, circuit=circuits[i]).pressure_nodes for _ in range(8)]
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        results = list(pool.map(run, [0, 1]))
+    for i in (0, 1):
+        for p in results[i]:
+            np.testing.assert_array_equal(p, serial[i])

@@ -271,3 +271,18 @@ def test_pwdb_baseline_matches_its_geometry_file():
             total += 1.0 / row["peripheral_r"]
     # The database's peripheral vascular resistance for subject 1 is the parallel sum of its terminals:
     assert 1.0 / total == pytest.approx(9.2167e7, rel=1e-4)  # pwdb_model_configs.csv prints 5 figures
+
+
+def test_is_tree_follows_a_graph_rewired_in_place():
+    """is_tree is found once per graph (every solve asks); rewiring a vessel in place, which closes a loop with the
+    same numbers of edges and nodes, must still be seen (found in review: the cache had keyed on the counts)."""
+    network = lineanalog.examples.load("bifurcation")
+    assert network.is_tree()
+    graph = network.graph
+    u, v, key, data = next((u, v, k, d) for u, v, k, d in graph.edges(keys=True, data=True)
+                           if graph.out_degree(v) == 0)  # a terminal vessel, junction → end
+    other_end = next(n for n in graph.nodes if graph.out_degree(n) == 0 and n != v)
+    graph.remove_edge(u, v, key)
+    graph.add_edge(other_end, u, **data)  # now the two daughters' ends form a loop with the junction
+    assert graph.number_of_edges() == len(network.vessels)
+    assert not network.is_tree()

@@ -191,3 +191,19 @@ kind = "flow"
     with warnings.catch_warnings():
         warnings.simplefilter("error", CutoffWarning)
         lineanalog.solve(network, f=[400.0], circuit=waived)
+
+
+def test_a_stricter_cutoff_check_is_made_even_after_a_lenient_one():
+    """The check remembers f_max / fraction, so a later check with a smaller fraction at the same frequency is
+    not skipped (found in review: only f_max had been remembered)."""
+    import warnings
+
+    from lineanalog.circuit import CutoffWarning, build_circuit
+
+    circuit = build_circuit(lineanalog.examples.load("uniform-matched"), 1.0)
+    f = 0.3 * circuit.cutoff_frequency().min()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CutoffWarning)
+        circuit.check_cutoff(f)  # 0.3 of the cut-off: within the default half
+    with pytest.warns(CutoffWarning):
+        circuit.check_cutoff(f, fraction=0.2)
