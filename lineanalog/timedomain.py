@@ -1025,6 +1025,17 @@ def _compiled_steps(n_unknowns: int, n_steps: int):
     return stepping
 
 
+def _add_input_terms(values, inputs, rates, linear_map: LinearMap) -> np.ndarray:
+    """``values`` (kept steps × sites, the state part) plus the terms in u and du/dt, in place and only in the
+    columns that have them (few sites see the input directly: at 3883 sites of ADAN56 the full outer products
+    had taken 5 s of a 23 s run)."""
+    for coefficients, series in ((linear_map.u, inputs), (linear_map.rate, rates)):
+        columns = np.flatnonzero(coefficients)
+        if columns.size:
+            values[:, columns] += np.multiply.outer(series, coefficients[columns])
+    return values
+
+
 def _run(integrator: _Integrator, waveform, x, t_start, n_steps, *, stride, sites, everywhere, damp_breakpoints,
          values=None) -> Transient:
     eq, dt = integrator.eq, integrator.dt
@@ -1082,8 +1093,8 @@ def _run(integrator: _Integrator, waveform, x, t_start, n_steps, *, stride, site
     result = Transient(equations=eq, t=t[kept], states=states, inputs=u[kept], dt=dt, scheme=integrator.scheme,
                        rates=rates, sites=sites)
     if sites:
-        result.site_pressure = site_p + np.multiply.outer(u[kept], p_map.u) + np.multiply.outer(rates, p_map.rate)
-        result.site_flow = site_q + np.multiply.outer(u[kept], q_map.u) + np.multiply.outer(rates, q_map.rate)
+        result.site_pressure = _add_input_terms(site_p, u[kept], rates, p_map)
+        result.site_flow = _add_input_terms(site_q, u[kept], rates, q_map)
     result.metadata["final_state"] = x
     return result
 
