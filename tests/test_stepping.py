@@ -9,9 +9,10 @@ import warnings
 
 import numpy as np
 import pytest
+from test_timedomain import tree
 
 import lineanalog
-from conftest import netlist
+from conftest import ladder
 from lineanalog.circuit import CutoffWarning
 from lineanalog.examples import path as bundled_path
 from lineanalog.timedomain import Periodic, Ramp, Step, simulate
@@ -21,53 +22,12 @@ stepping = pytest.importorskip("lineanalog.stepping")  # loading it makes `simul
 
 X86 = stepping._X86
 
-BRANCHED = """
-[discretisation]
-shape = "{shape}"
-cells = 12
-[losses]
-viscous = "poiseuille"
-[[vessel]]
-name = "parent"
-proximal = "root"
-distal = "junction"
-length = 10
-area = 1.5
-wave_speed = 500
-[[vessel]]
-name = "daughter"
-proximal = "junction"
-distal = "end"
-length = 8
-area = 0.6
-wave_speed = 550
-[[vessel]]
-name = "side"
-proximal = "junction"
-distal = "side-end"
-length = 6
-area = 0.4
-wave_speed = 600
-[[termination]]
-node = "end"
-kind = "windkessel"
-r1 = 2000
-r2 = 20000
-compliance = 1e-5
-[[termination]]
-node = "side-end"
-kind = "{side}"
-{side_value}
-[source]
-node = "root"
-kind = "{source}"
-"""
-
 
 def branched(shape="T", source="flow", side="resistance"):
-    side_value = "resistance = 5000" if side == "resistance" else ""
-    return netlist(BRANCHED.format(shape=shape, source=source, side=side, side_value=side_value),
-                   frequencies="[1]")
+    """test_timedomain's three-vessel tree, finer and with Poiseuille losses: a Windkessel on 'first', a
+    resistance or a matched end on 'second'."""
+    second = 'kind = "resistance"\nresistance = 5000' if side == "resistance" else 'kind = "matched"'
+    return tree(shape=shape, cells=12, viscous="poiseuille", second=second, source=f'kind = "{source}"')
 
 
 def circle_of_willis():
@@ -105,17 +65,17 @@ ROUNDING = 1e-12
 def test_compiled_steps_equal_the_python_steps_on_a_tree(monkeypatch, shape, source):
     waveform = Step(1e-6 if source == "flow" else 1000.0, t0=0.002)  # a jump inside: half steps there
     compiled, python = both_loops(monkeypatch, branched(shape, source), waveform, 0.08,
-                                  sites=[("parent", 0.05), ("side", 0.06)])
+                                  sites=[("parent", 0.05), ("second", 0.03)])
     assert relative_to_largest(compiled.states, python.states) < ROUNDING
     assert relative_to_largest(compiled.site_pressure, python.site_pressure) < ROUNDING
     assert relative_to_largest(compiled.site_flow, python.site_flow) < ROUNDING
     # and the run is not trivial: the jump reached the Windkessel end (18 cm at ~5 m/s: 36 ms)
-    assert np.max(np.abs(compiled.node_pressure("end"))) > 0.1 * np.max(np.abs(compiled.node_pressure("root")))
+    assert np.max(np.abs(compiled.node_pressure("first-end"))) > 0.1 * np.max(np.abs(compiled.node_pressure("root")))
 
 
 def test_compiled_steps_equal_the_python_steps_for_backward_euler_and_sites_only(monkeypatch):
     network = branched(side="matched")
-    options = dict(scheme="backward-euler", everywhere=False, stride=4, sites=[("daughter", 0.02)])
+    options = dict(scheme="backward-euler", everywhere=False, stride=4, sites=[("first", 0.02)])
     compiled, python = both_loops(monkeypatch, network, Ramp(1e-6, rise_time=0.004), 0.02, **options)
     assert compiled.states is None and python.states is None
     assert compiled.t.size == python.t.size
@@ -136,25 +96,8 @@ def test_subnormals_are_flushed_in_the_loop_and_only_there(monkeypatch):
     """Ahead of a step front on a fine lossless ladder the trapezoidal rule leaves values that decay through the
     subnormal range: the Python loop keeps them, the compiled loop (flush-to-zero) makes them 0.  Afterwards this
     thread's arithmetic must be IEEE again: the mode is restored on exit."""
-    ladder = netlist("""
-[discretisation]
-shape = "T"
-cells = 400
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 100
-area = 1
-wave_speed = 500
-[[termination]]
-node = "out"
-kind = "matched"
-[source]
-node = "in"
-kind = "flow"
-""", frequencies="[1]")
-    compiled, python = both_loops(monkeypatch, ladder, Step(1e-6), 0.02)
+    fine = ladder("matched", 400)  # 100 cm at 500 cm/s: by 0.02 s the front has covered 10 cm of it
+    compiled, python = both_loops(monkeypatch, fine, Step(1e-6), 0.02)
     tiny = np.finfo(float).tiny
 
     def subnormal(x):

@@ -161,26 +161,10 @@ def test_a_waived_cutoff_is_not_checked_again_and_a_warning_comes_once():
     per circuit and frequency."""
     import warnings
 
-    from conftest import netlist
+    from conftest import ladder
     from lineanalog.circuit import CutoffWarning, build_circuit
 
-    network = netlist("""
-[discretisation]
-cells = 2
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 20
-area = 1
-wave_speed = 500
-[[termination]]
-node = "out"
-kind = "matched"
-[source]
-node = "in"
-kind = "flow"
-""", frequencies="[1]")
+    network = ladder("matched", 2)
     waived = build_circuit(network, 100.0, warn_cutoff=False)
     assert 100.0 > 0.5 * waived.cutoff_frequency().min()  # 2 cells: 100 Hz is beyond what they resolve
     with warnings.catch_warnings():
