@@ -34,7 +34,7 @@ at the new time:
 The matrix 2M/h + K is scaled (flows times a reference impedance, as in the frequency-domain solver) and factorised
 once with SuperLU (:func:`scipy.sparse.linalg.splu`); each step is one sparse product and one pair of triangular
 solves, run by the compiled loop of :mod:`lineanalog.stepping` with SuperLU's factors when numba is available
-(a step response of a 1e4-cell ladder: 0.27 ms per step against 1.0–1.2 ms for SuperLU's solve called from Python,
+(a step response of a 1e4-cell ladder: 0.27 ms per step against 0.44–1.0 ms for SuperLU's solve called from Python,
 chiefly because the loop flushes subnormals to zero; see that module), else in Python.  The trapezoidal rule is
 A-stable and, for a lossless LC circuit, conserves the discrete energy exactly:
 E_{n+1} − E_n = h x̄ᵀ(g ū − K x̄) with x̄ the mean of the two states, so the only change is the source's work minus
