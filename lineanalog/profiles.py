@@ -71,8 +71,12 @@ def gauss_legendre_integral(function, lower, upper):
     total = np.zeros(a.size)
     for depth in range(13):
         mid = 0.5 * (a + b)
-        whole = _gauss_legendre(function, a, b)
-        halves = _gauss_legendre(function, a, mid) + _gauss_legendre(function, mid, b)
+        # the whole intervals and both halves in one evaluation of the function: the same points and sums as three
+        # calls, a third of the calls (building the 55-artery tree is mostly these integrals)
+        m = a.size
+        estimates = _gauss_legendre(function, np.concatenate([a, a, mid]), np.concatenate([b, mid, b]))
+        whole = estimates[:m]
+        halves = estimates[m:2 * m] + estimates[2 * m:]
         done = np.abs(whole - halves) <= _AGREEMENT * np.abs(halves) if depth < 12 else np.ones(a.size, bool)
         np.add.at(total, owner[done], halves[done])
         if np.all(done):
@@ -119,12 +123,23 @@ class Profile:
         kinks = self.breakpoints()
         if kinks.size == 0:
             return gauss_legendre_integral(function, s_from, s_to)
-        total = np.zeros(np.broadcast(s_from, s_to).shape)
-        for i, (a, b) in enumerate(np.broadcast(s_from, s_to)):
-            inner = kinks[(kinks > a) & (kinks < b)]
-            edges = np.concatenate(([a], inner, [b]))
-            total.flat[i] = gauss_legendre_integral(function, edges[:-1], edges[1:]).sum()
-        return total
+        shape = np.broadcast(s_from, s_to).shape
+        s_from, s_to = np.broadcast_to(s_from, shape).ravel(), np.broadcast_to(s_to, shape).ravel()
+        a, b = np.minimum(s_from, s_to), np.maximum(s_from, s_to)  # a reversed interval: its negative, below
+        # every interval cut at the kinks strictly inside it, all pieces integrated in one call (a loop over the
+        # intervals had made table profiles the slowest part of building a circuit)
+        first = np.searchsorted(kinks, a, side="right")  # the first kink > a
+        inside = np.maximum(np.searchsorted(kinks, b, side="left") - first, 0)  # kinks in (a, b)
+        owner = np.repeat(np.arange(a.size), inside + 1)
+        piece = np.arange(owner.size) - np.repeat(np.cumsum(inside + 1) - (inside + 1), inside + 1)
+        kink_before = kinks[np.clip(first[owner] + piece - 1, 0, kinks.size - 1)]
+        kink_after = kinks[np.clip(first[owner] + piece, 0, kinks.size - 1)]
+        lower = np.where(piece == 0, a[owner], kink_before)
+        upper = np.where(piece == inside[owner], b[owner], kink_after)
+        pieces = gauss_legendre_integral(function, lower, upper)
+        total = np.zeros(a.size)
+        np.add.at(total, owner, pieces)  # in order along each interval, as the sum of its pieces
+        return np.where(s_from > s_to, -total, total).reshape(shape)
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,27 @@ def test_linear_table_integral_splits_at_the_kinks():
     assert table.integrate_inverse(0.0, 3.0)[0] == pytest.approx(np.log(2.0) + 1.0, rel=1e-14)
 
 
+def test_table_integrals_split_every_interval_at_the_kinks_inside_it():
+    """Many intervals at once, with 0, 1 or many kinks inside, ends exactly on kinks, and reversed: ∫ v ds of a
+    piecewise-linear table is exact (the trapezoid rule between the kinks), and Gauss-Legendre is exact on each
+    linear piece, so only rounding separates them (1e-14 of the value).  Intervals not cut at their kinks are off
+    by up to 6e-7 here (as the reversed ones were, before they too were cut)."""
+    rng = np.random.default_rng(7)
+    positions = np.concatenate(([0.0], np.sort(rng.uniform(0.0, 10.0, 15)), [10.0]))
+    values = rng.uniform(1.0, 3.0, positions.size)
+    table = pr.Table(tuple(positions), tuple(values), "linear", 10.0)
+    cumulative = np.concatenate(([0.0], np.cumsum(np.diff(positions) * 0.5 * (values[1:] + values[:-1]))))
+
+    def exact(x):  # ∫_0^x v ds
+        i = np.clip(np.searchsorted(positions, x, side="right") - 1, 0, positions.size - 2)
+        return cumulative[i] + (x - positions[i]) * 0.5 * (values[i] + np.interp(x, positions, values))
+
+    a = np.concatenate((rng.uniform(0, 10, 40), positions[3:6], [0.0, 2.0]))
+    b = np.concatenate((rng.uniform(0, 10, 40), positions[9:12], [10.0, 2.0]))  # some reversed, one empty
+    integral = table.integrate(table.evaluate, a, b)
+    np.testing.assert_allclose(integral, exact(b) - exact(a), rtol=1e-14, atol=1e-14)
+
+
 def test_pchip_table_does_not_overshoot():
     table = pr.Table((0.0, 1.0, 2.0, 3.0), (1.0, 1.0, 3.0, 3.0), "pchip", 3.0)
     s = np.linspace(0, 3, 301)
