@@ -305,6 +305,16 @@ def _lossy_cells(circuit: Circuit, vessel, cells: slice, omega):
     return series, shunt
 
 
+def _with_halves(integral, edges, mids, halves: bool):
+    """``integral`` over every cell and, if ``halves``, over every cell's proximal half, in one call (each interval
+    is integrated on its own, so the values are those of two calls)."""
+    n = mids.size
+    if not halves:
+        return integral(edges[:-1], edges[1:]), None
+    both = integral(np.concatenate([edges[:-1], edges[:-1]]), np.concatenate([edges[1:], mids]))
+    return both[:n], both[n:]
+
+
 def build_circuit(network: Network, f_max: float | None = None, *, shape: str | None = None,
                   warn_cutoff: bool = True) -> Circuit:
     """Discretise every vessel of ``network`` and assemble the circuit arrays.
@@ -342,8 +352,9 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
         n = network.discretisation.cells_for(vessel, f_max)
         edges = np.linspace(0.0, vessel.length, n + 1)
         mids = 0.5 * (edges[:-1] + edges[1:])
-        inertance = vessel.inertance(edges[:-1], edges[1:])
-        compliance = vessel.compliance(edges[:-1], edges[1:])
+        # the cells and their proximal halves in one integration (T cells split the inertance, π the compliance)
+        inertance, inertance_left = _with_halves(vessel.inertance, edges, mids, vessel_shape == "T")
+        compliance, compliance_left = _with_halves(vessel.compliance, edges, mids, vessel_shape == "pi")
         resistance = (vessel.poiseuille_resistance(edges[:-1], edges[1:]) if vessel.viscous != "none"
                       else np.zeros(n))
         for key, values in (("vessel", np.full(n, vi)), ("shape", np.full(n, CELL_SHAPES.index(vessel_shape))),
@@ -364,7 +375,7 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
         branch_vessel.append(np.full(branches.size, vi))
 
         if vessel_shape == "T":
-            left = vessel.inertance(edges[:-1], mids) / inertance  # half-cell integrals, as fractions
+            left = inertance_left / inertance  # half-cell integrals, as fractions
             # branch k joins centre k-1 to centre k: the right half of cell k-1 and the left half of cell k
             series_parts.append((np.concatenate([branches[1:], branches[:-1]]), np.concatenate([cells, cells]),
                                  np.concatenate([1 - left, left])))
@@ -374,7 +385,7 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
             pressure_positions = np.concatenate(([0.0], mids, [vessel.length]))
         else:
             if vessel_shape == "pi":
-                left = vessel.compliance(edges[:-1], mids) / compliance
+                left = compliance_left / compliance
             elif vessel_shape == "gamma":
                 left = np.zeros(n)
             else:  # exact: the pi equivalent splits the transformed shunt equally
