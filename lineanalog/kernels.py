@@ -45,7 +45,7 @@ import threading
 import numba as nb
 import numpy as np
 from llvmlite import ir
-from numba.core import config, types
+from numba.core import cgutils, config, types
 from numba.extending import intrinsic
 
 __all__ = ["LANES", "tree_solve", "flow_samples", "block_layout"]
@@ -296,21 +296,62 @@ def _back_substitute(scratch, ppos, full, order, branch, sign, out_p, out_q, f0,
                 out_q[f0 + i, b] = complex(sg * scratch[k, 2 * _W + i], sg * scratch[k, 3 * _W + i])
 
 
+STREAM_BYTES = 64 * 2**20  # outputs (P and Q) above this are written with non-temporal stores
 TILE = 32  # nodes per tile of the outputs in _back_full: 2 × 16 lanes × 32 × 16 B = 16 KiB, inside L1
 
 
+@intrinsic
+def _stream_store(typingctx, array, row, col, re, im):
+    """``array[row, col] = complex(re, im)`` with non-temporal stores (LLVM ``!nontemporal``): the line goes to
+    memory without being read first and without displacing the caches.  Unchecked, like numba's own indexing."""
+    sig = types.void(array, row, col, re, im)
+
+    def codegen(context, builder, signature, args):
+        array_type = signature.args[0]
+        data = context.make_array(array_type)(context, builder, value=args[0])
+        item = cgutils.get_item_pointer(context, builder, array_type, data, [args[1], args[2]], wraparound=False)
+        pointer = builder.bitcast(item, ir.DoubleType().as_pointer())
+        hint = builder.module.add_metadata([ir.Constant(ir.IntType(32), 1)])
+        builder.store(args[3], pointer).set_metadata("nontemporal", hint)
+        second = builder.gep(pointer, [ir.Constant(ir.IntType(32), 1)])
+        builder.store(args[4], second).set_metadata("nontemporal", hint)
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@intrinsic
+def _store_fence(typingctx):
+    """A sequentially consistent fence: non-temporal stores are weakly ordered, so they are made visible before
+    the kernel returns and another thread reads the outputs."""
+
+    def codegen(context, builder, signature, args):
+        builder.fence("seq_cst")
+        return context.get_dummy_value()
+
+    return types.void(), codegen
+
+
 @nb.njit(inline="always")
-def _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb):
+def _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, stream):
     """Write ``count`` consecutive nodes (from ``node0``) and branches (from ``branch0``) of the tile to the
-    outputs, one contiguous run per frequency row."""
+    outputs, one contiguous run per frequency row; with ``stream``, by non-temporal stores."""
     for i in range(fb):
-        for t in range(count):
-            out_p[f0 + i, node0 + t] = tile_p[i, t]
-            out_q[f0 + i, branch0 + t] = tile_q[i, t]
+        if stream:
+            for t in range(count):
+                v = tile_p[i, t]
+                _stream_store(out_p, f0 + i, node0 + t, v.real, v.imag)
+            for t in range(count):
+                v = tile_q[i, t]
+                _stream_store(out_q, f0 + i, branch0 + t, v.real, v.imag)
+        else:
+            for t in range(count):
+                out_p[f0 + i, node0 + t] = tile_p[i, t]
+                out_q[f0 + i, branch0 + t] = tile_q[i, t]
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _back_full(scratch, ppos, stash, order, branch, sign, out_p, out_q, f0, fb):
+def _back_full(scratch, ppos, stash, order, branch, sign, out_p, out_q, f0, fb, stream):
     """:func:`_back_substitute` when every node goes to the outputs: the pressure of the previous position is
     carried along (in a chain it is the parent's), and a row gets its P back only where ``stash`` says another
     child further on needs it, so the scratch is read once and written hardly at all.
@@ -337,7 +378,7 @@ def _back_full(scratch, ppos, stash, order, branch, sign, out_p, out_q, f0, fb):
         node = order[k]
         b = branch[k]
         if count > 0 and (count == TILE or node != node0 + count or b != branch0 + count):
-            _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb)
+            _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, stream)
             count = 0
         if count == 0:
             node0 = node
@@ -362,7 +403,9 @@ def _back_full(scratch, ppos, stash, order, branch, sign, out_p, out_q, f0, fb):
                 scratch[k, i] = run[0, i]
                 scratch[k, _W + i] = run[1, i]
     if count > 0:
-        _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb)
+        _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, stream)
+    if stream:
+        _store_fence()
 
 
 @nb.njit(inline="always")
@@ -391,7 +434,7 @@ def _initialise(row, k, om, fi, C, ycol, xy, is_open):
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b, full,
-           order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched, stamp):
+           stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched, stamp):
     """One block of frequencies f0 … f0 + LANES − 1 (the last one repeated past the end): forward sweep, source,
     back substitution, outputs.  ``touched[k] == stamp`` once row k has been initialised in this block (fused into
     the sweep, so a chain never makes a separate pass over its scratch)."""
@@ -605,7 +648,7 @@ def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, 
         return
     # --- back substitution from the source outwards: row k becomes (P_k, Q_k)
     if full:
-        _back_full(scratch, ppos, stash, order, branch, sign, out_p, out_q, f0, fb)
+        _back_full(scratch, ppos, stash, order, branch, sign, out_p, out_q, f0, fb, stream)
     else:
         _back_substitute(scratch, ppos, full, order, branch, sign, out_p, out_q, f0, fb)
     if not full:  # chosen sites: gather from the scratch
@@ -622,21 +665,22 @@ def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, 
 
 @nb.njit(cache=True, nogil=True)
 def _group(g, groups, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
-           full, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched):
+           full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched):
     """The blocks of thread group ``g``: a contiguous share of the frequencies."""
     n_blocks = -(-omega.size // _W)
     for blk in range((n_blocks * g) // groups, (n_blocks * (g + 1)) // groups):
         _block(blk * _W, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
-               full, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch[g], touched[g],
-               blk + 1)
+               full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch[g],
+               touched[g], blk + 1)
 
 
 @nb.njit(cache=True, nogil=True)
 def _serial(groups, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
-            full, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched):
+            full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched):
     for g in range(groups):
         _group(g, groups, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
-               full, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched)
+               full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch,
+               touched)
 
 
 def block_layout(nf: int, threads: int) -> int:
@@ -668,12 +712,15 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
     nf = omega.size
     n = plan.ppos.size
     groups = block_layout(nf, threads if nf * n >= 50_000 else 1)
+    # outputs far larger than the caches go by non-temporal stores (N = 1e4, F = 1000: 52 → 44 ms; smaller ones
+    # stay cached for what reads them next, e.g. the flow samples)
+    stream = bool(full) and out_p.nbytes + out_q.nbytes > STREAM_BYTES
     scratch = _scratch(groups, n)
     touched = np.zeros((groups, n), dtype=np.int64)
     status = np.zeros(nf, dtype=np.int8)
     empty_i = np.zeros(0, dtype=np.int64)
     args = (groups, omega, plan.R, plan.L, plan.C, plan.ppos, plan.zcol, xz, plan.ycol, xy, plan.is_open, plan.chain,
-            plan.stash, root_mode, root_a, root_b, full, plan.order, plan.branch, plan.sign,
+            plan.stash, root_mode, root_a, root_b, full, stream, plan.order, plan.branch, plan.sign,
             empty_i if p_sel is None else p_sel, empty_i if q_sel is None else q_sel,
             np.zeros(0) if q_sign is None else q_sign, out_p, out_q, out_zin, status, scratch, touched)
     if groups == 1:

@@ -350,3 +350,21 @@ def test_solves_in_several_threads_at_once_do_not_disturb_each_other():
     for i in (0, 1):
         for p in results[i]:
             np.testing.assert_array_equal(p, serial[i])
+
+
+@needs_numba
+def test_streamed_outputs_equal_cached_ones_bit_for_bit(monkeypatch):
+    """Large outputs are written with non-temporal stores; they must hold exactly what ordinary stores write.
+    The size threshold is lowered so that a small ladder and the bundled bifurcation (non-consecutive node
+    numbers, so many short runs per tile) take that path."""
+    from lineanalog import kernels
+
+    f = np.linspace(0.0, 10.0, 37)  # 0 Hz included: the frequencies the kernel declines are redone outside it
+    for network in (ladder("matched", 300), lineanalog.examples.load("bifurcation")):
+        cached = lineanalog.solve(network, f=f, backend="compiled")
+        with monkeypatch.context() as patch:
+            patch.setattr(kernels, "STREAM_BYTES", 0)
+            streamed = lineanalog.solve(network, f=f, backend="compiled", circuit=cached.circuit)
+        np.testing.assert_array_equal(streamed.pressure_nodes, cached.pressure_nodes)
+        np.testing.assert_array_equal(streamed.branch_flow, cached.branch_flow)
+        np.testing.assert_array_equal(streamed.flow_samples, cached.flow_samples)
