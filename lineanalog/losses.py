@@ -31,7 +31,6 @@ References
 
 from __future__ import annotations
 
-import sys
 from fractions import Fraction
 from math import factorial
 
@@ -151,17 +150,10 @@ def _womersley_ratio(alpha):
 
 def _compiled_ratio(n_values: int):
     """:mod:`lineanalog.bessel_ratio` (Miller's recurrence and Hankel's expansion, compiled: 4–10× faster than
-    ``jve``) when numba may be used and it pays: always once numba is loaded, otherwise from 3e5 values (where
-    ``jve`` takes longer than loading numba and the cached kernel, ~0.3 s)."""
-    from .solver import numba_allowed
+    ``jve``, which takes about 1 µs per value) when it pays (:func:`lineanalog.solver.compiled_module`)."""
+    from .solver import compiled_module
 
-    if not numba_allowed() or ("numba" not in sys.modules and n_values < 300_000):
-        return None
-    try:
-        from . import bessel_ratio
-    except ImportError:
-        return None
-    return bessel_ratio
+    return compiled_module("bessel_ratio", 1e-6 * n_values)
 
 
 def _womersley_prepare(area, omega, density, viscosity):

@@ -29,6 +29,7 @@ sites) without making any (frequencies × nodes) array.  Set ``LINEANALOG_NO_NUM
 from __future__ import annotations
 
 import functools
+import importlib
 import os
 import sys
 import weakref
@@ -436,6 +437,19 @@ _KERNELS = None
 def numba_allowed() -> bool:
     """False when ``LINEANALOG_NO_NUMBA`` is set (to anything but 0, false, no): the numpy/SciPy paths are used."""
     return os.environ.get("LINEANALOG_NO_NUMBA", "").strip().lower() in ("", "0", "false", "no")
+
+
+def compiled_module(name: str, python_seconds: float):
+    """The compiled module ``lineanalog.<name>`` when numba may be used and it pays: always once numba is loaded,
+    otherwise when the Python path would take ``python_seconds`` or more, against the ~0.3 s of importing numba
+    and loading cached kernels (so that a small run never pays for it).  None when it does not pay, when numba is
+    missing or when ``LINEANALOG_NO_NUMBA`` is set."""
+    if not numba_allowed() or ("numba" not in sys.modules and python_seconds < 0.3):
+        return None
+    try:
+        return importlib.import_module(f"{__package__}.{name}")
+    except ImportError:
+        return None
 
 
 def _kernels():

@@ -73,7 +73,6 @@ the vessels at the node), as its Norton equivalent.
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -1009,20 +1008,11 @@ def _step_plan(integrator, waveform, t, u, u_left, breaks):
 
 
 def _compiled_steps(n_unknowns: int, n_steps: int):
-    """The compiled step loop (:mod:`lineanalog.stepping`) when numba may be used and it pays: always once numba is
-    loaded, otherwise when the Python loop would take longer than loading numba and the cached loop (~0.3 s; the
-    Python loop costs about 30 µs per step plus 30 ns per unknown and step, measured here)."""
-    from .solver import numba_allowed
+    """The compiled step loop (:mod:`lineanalog.stepping`) when it pays (:func:`lineanalog.solver.compiled_module`;
+    the Python loop costs about 30 µs per step plus 30 ns per unknown and step, measured here)."""
+    from .solver import compiled_module
 
-    if not numba_allowed():
-        return None
-    if "numba" not in sys.modules and n_steps * (30e-6 + 30e-9 * n_unknowns) < 0.3:
-        return None
-    try:
-        from . import stepping
-    except ImportError:
-        return None
-    return stepping
+    return compiled_module("stepping", n_steps * (30e-6 + 30e-9 * n_unknowns))
 
 
 def _add_input_terms(values, inputs, rates, linear_map: LinearMap) -> np.ndarray:
