@@ -9,23 +9,25 @@ substituted back from the source outwards).  Per node n, Q_in = (b_n / a_n) P_n 
 
     through its parent branch z:   a' = a + z b
     into the parent p:             a_p ← a_p a',  b_p ← b_p a' + a_p b   (the admittances b/a add)
-    back from the source:          P_n = P_p a / a' = P_p (1 + τ),  τ = −z b / a',  Q_n = P_p b / a'
+    back from the source:          Q_n = P_p w,  w = b / a',   P_n = P_p a / a' = P_p (1 + τ),  τ = −z w
 
 What makes them fast:
 
 - element values are formed inside the loop, z = R + jωL per branch and y = jωC per node, plus tabulated
   corrections only where a value is not affine in jω (terminations, frequency-dependent losses, exact cells), so
   no (frequencies × cells) array of element values is made;
-- frequencies go in blocks of :data:`LANES`, each node's state for the block in one row of the scratch; the
-  recurrence along a chain (each node waits for the one below it) then runs on sixteen frequencies at once;
+- frequencies go in blocks of :data:`LANES`; the recurrence along a chain (each node waits for the one below it)
+  then runs on sixteen frequencies at once;
 - a *run* of single children (the cells of a vessel: consecutive positions in the depth-first order) is swept by
   :func:`_chain_run_keep` / :func:`_chain_run_input` with its state in a (4, LANES) array instead of a parent
   row per node: a fresh parent has a = 1, b = y, so the step is a' = a + z b, b_p = y a' + b, written as a loop
-  over the lanes that LLVM's loop vectoriser turns into SIMD code.  With only the input impedance asked for,
-  nothing per node is stored at all.  These loops index the 2-D arrays directly: a row view inside the loop
+  over the lanes that LLVM's loop vectoriser turns into SIMD code.  Per position only w (2 LANES values) is
+  kept for the back substitution, which forms z and τ again; states of their own (4 LANES values) are kept only
+  where the sweep leaves a run (leaves, junctions).  With only the input impedance asked for, nothing per node
+  is stored at all.  These loops index the 2-D arrays directly: a row view inside the loop
   costs a reference-counting call per step, which had made the loop several times slower;
 - the back substitution (:func:`_back_full`) carries the parent's pressure along a chain and writes a row back
-  only where a junction needs it (``stash``), so the scratch is written once and read once;
+  only where a junction needs it (``stash``), so the kept w are written once and read once;
 - the rescaling that keeps a and b finite multiplies by an exact power of two (built from the exponent bits of the
   largest part), so it adds no rounding and needs no division;
 - each core takes a contiguous share of the blocks, with its own scratch, on a Python thread (the kernels
@@ -107,17 +109,15 @@ def _eliminate(rk, rp, zb, i):
 
 @nb.njit(inline="always")
 def _eliminate_keep(rk, rp, zb, i):
-    """As :func:`_eliminate`, and also a / a' and b / a' of row k for the back substitution; [4] is |a'|²."""
+    """As :func:`_eliminate`, and also w = b / a' of row k for the back substitution; [4] is |a'|²."""
     zr = zb[i]
     zi = zb[_W + i]
     ar = rk[i]
     ai = rk[_W + i]
     br = rk[2 * _W + i]
     bi = rk[3 * _W + i]
-    zbr = zr * br - zi * bi
-    zbi = zr * bi + zi * br
-    thr = ar + zbr
-    thi = ai + zbi
+    thr = ar + (zr * br - zi * bi)
+    thi = ai + (zr * bi + zi * br)
     apr = rp[i]
     api = rp[_W + i]
     bpr = rp[2 * _W + i]
@@ -129,10 +129,9 @@ def _eliminate_keep(rk, rp, zb, i):
     inv = _inverse_power_of_two(max(max(abs(nar), abs(nai)), max(abs(nbr), abs(nbi))))
     d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through [4]
     inv_d = 1.0 / d
-    # kept: τ = a/a' − 1 = −z b / a' (P_k = P_p + P_p τ, see _back_substitute) and b / a'
-    return (nar * inv, nai * inv, nbr * inv, nbi * inv, d,
-            -(zbr * thr + zbi * thi) * inv_d, -(zbi * thr - zbr * thi) * inv_d,
-            (br * thr + bi * thi) * inv_d, (bi * thr - br * thi) * inv_d)
+    # kept: w = b / a', the flow ratio Q_k = P_p w (and P_k = P_p − z Q_k, see _back_full)
+    return (nar * inv, nai * inv, nbr * inv, nbi * inv, d, (br * thr + bi * thi) * inv_d,
+            (bi * thr - br * thi) * inv_d)
 
 
 @nb.njit(inline="always")
@@ -144,11 +143,9 @@ def _store_parent(rp, i, v):
 
 
 @nb.njit(inline="always")
-def _store_ratios(rk, i, v):
-    rk[i] = v[5]
-    rk[_W + i] = v[6]
-    rk[2 * _W + i] = v[7]
-    rk[3 * _W + i] = v[8]
+def _store_ratio(ratio, k, i, v):
+    ratio[k, i] = v[5]
+    ratio[k, _W + i] = v[6]
 
 
 # Rows of the chain state ``st`` (one array, so that the loop vectoriser needs no run-time alias checks between
@@ -158,11 +155,11 @@ STATE_ROWS = 10
 
 
 @nb.njit(inline="always")
-def _chain_lanes(st, scratch, k, keep):
+def _chain_lanes(st, ratio, k, keep):
     """The lanes of one step of a run of a chain: the state (a, b) of position k, in rows ``_A_RE`` … ``_B_IM``
     of ``st`` (real and imaginary parts), seen through its branch z into its parent, whose only child it is: the
     parent's own a = 1 and b = y, so :func:`_eliminate` reduces to a' = a + z b, b_p = y a' + b.  z and y are in
-    rows ``_Z_RE`` … ``_Y_IM``.  With ``keep``, τ and b / a' of position k go to its row of ``scratch`` as in
+    rows ``_Z_RE`` … ``_Y_IM``.  With ``keep``, w = b / a' of position k goes to its row of ``ratio`` as in
     :func:`_eliminate_keep`, and the smallest |a'|² to row ``_ACC``.  The lanes are independent, so LLVM's loop
     vectoriser turns this loop into SIMD instructions (about three times as fast as the lane-by-lane form of
     :func:`_block`)."""
@@ -171,10 +168,8 @@ def _chain_lanes(st, scratch, k, keep):
         ai = st[_A_IM, i]
         br = st[_B_RE, i]
         bi = st[_B_IM, i]
-        zbr = st[_Z_RE, i] * br - st[_Z_IM, i] * bi
-        zbi = st[_Z_RE, i] * bi + st[_Z_IM, i] * br
-        thr = ar + zbr
-        thi = ai + zbi
+        thr = ar + (st[_Z_RE, i] * br - st[_Z_IM, i] * bi)
+        thi = ai + (st[_Z_RE, i] * bi + st[_Z_IM, i] * br)
         nbr = (st[_Y_RE, i] * thr - st[_Y_IM, i] * thi) + br
         nbi = (st[_Y_RE, i] * thi + st[_Y_IM, i] * thr) + bi
         inv = _inverse_power_of_two(max(max(abs(thr), abs(thi)), max(abs(nbr), abs(nbi))))
@@ -186,14 +181,12 @@ def _chain_lanes(st, scratch, k, keep):
             d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through _ACC
             st[_ACC, i] = min(st[_ACC, i], d)
             inv_d = 1.0 / d
-            scratch[k, i] = -(zbr * thr + zbi * thi) * inv_d
-            scratch[k, _W + i] = -(zbi * thr - zbr * thi) * inv_d
-            scratch[k, 2 * _W + i] = (br * thr + bi * thi) * inv_d
-            scratch[k, 3 * _W + i] = (bi * thr - br * thi) * inv_d
+            ratio[k, i] = (br * thr + bi * thi) * inv_d
+            ratio[k, _W + i] = (bi * thr - br * thi) * inv_d
 
 
 @nb.njit(inline="always")
-def _chain_affine(st, scratch, k, r, lk, c, keep):
+def _chain_affine(st, ratio, k, r, lk, c, keep):
     """As :func:`_chain_lanes` for an affine branch and shunt: z = r + jω lk, y = jω c, formed in the loop from
     row ``_OMEGA``."""
     for i in range(_W):
@@ -204,10 +197,8 @@ def _chain_affine(st, scratch, k, r, lk, c, keep):
         ai = st[_A_IM, i]
         br = st[_B_RE, i]
         bi = st[_B_IM, i]
-        zbr = zr * br - zi * bi
-        zbi = zr * bi + zi * br
-        thr = ar + zbr
-        thi = ai + zbi
+        thr = ar + (zr * br - zi * bi)
+        thi = ai + (zr * bi + zi * br)
         nbr = (0.0 * thr - yi * thi) + br
         nbi = (0.0 * thi + yi * thr) + bi
         inv = _inverse_power_of_two(max(max(abs(thr), abs(thi)), max(abs(nbr), abs(nbi))))
@@ -219,23 +210,21 @@ def _chain_affine(st, scratch, k, r, lk, c, keep):
             d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through _ACC
             st[_ACC, i] = min(st[_ACC, i], d)
             inv_d = 1.0 / d
-            scratch[k, i] = -(zbr * thr + zbi * thi) * inv_d
-            scratch[k, _W + i] = -(zbi * thr - zbr * thi) * inv_d
-            scratch[k, 2 * _W + i] = (br * thr + bi * thi) * inv_d
-            scratch[k, 3 * _W + i] = (bi * thr - br * thi) * inv_d
+            ratio[k, i] = (br * thr + bi * thi) * inv_d
+            ratio[k, _W + i] = (bi * thr - br * thi) * inv_d
 
 
 def _make_chain_run(keep):
     """The run function for ``keep`` (a constant to numba, so each has straight loops)."""
 
     @nb.njit(cache=True, nogil=True, error_model="numpy")
-    def run(k, st, scratch, fi, R, L, zcol, xz, C, ycol, xy, chain):
+    def run(k, st, ratio, fi, R, L, zcol, xz, C, ycol, xy, chain):
         # no array views in the loop: each would cost reference counting (calls) at every step
         while k > 0 and chain[k]:
             zc = zcol[k]
             yc = ycol[k - 1]
             if zc < 0 and yc < 0:
-                _chain_affine(st, scratch, k, R[k], L[k], C[k - 1], keep)
+                _chain_affine(st, ratio, k, R[k], L[k], C[k - 1], keep)
             else:
                 for i in range(_W):
                     st[_Z_RE, i] = R[k]
@@ -252,7 +241,7 @@ def _make_chain_run(keep):
                         y = xy[fi[i], yc]
                         st[_Y_RE, i] += y.real
                         st[_Y_IM, i] += y.imag
-                _chain_lanes(st, scratch, k, keep)
+                _chain_lanes(st, ratio, k, keep)
             k -= 1
         return k
 
@@ -263,37 +252,117 @@ _chain_run_keep = _make_chain_run(True)
 _chain_run_input = _make_chain_run(False)
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def _back_substitute(scratch, ppos, full, order, branch, sign, out_p, out_q, f0, fb):
-    """Back substitution from the source outwards: row k (τ, b / a') becomes (P_k, Q_k), P_k = P_p + P_p τ and
-    Q_k = P_p (b / a'); with ``full`` written to ``out_p[:, order[k]]`` and, times
-    ``sign[k]``, ``out_q[:, branch[k]]``.  Indexed, with no row views (their reference counting costs a call
-    each), and a lane loop the loop vectoriser takes.
+# Rows of the back substitution's carried state ``bs``: the parent's pressure, ω and the branch's z (one array,
+# for the same reason as ``st``)
+_P_RE, _P_IM, _BOMEGA, _BZ_RE, _BZ_IM = range(5)
+BACK_ROWS = 5
+
+
+@nb.njit(inline="always")
+def _back_lanes(bs, ratio, k, tile_p, tile_q, t, sg):
+    """One step of the back substitution, from the parent's pressure P_p (rows ``_P_RE``, ``_P_IM``, replaced by
+    P_k), the branch's z (rows ``_BZ_RE``, ``_BZ_IM``) and w = b / a' (row k of ``ratio``): τ = a/a' − 1 = −z w,
+    P_k = P_p + P_p τ and Q_k = P_p w, into column ``t`` of the tiles (Q times ``sg``).
+
+    Only w is kept from the forward sweep and τ is formed here again: that halves the scratch the sweep writes
+    and this pass reads (N = 1e5, F = 100: 80 → 57 ms).  τ does not depend on P, so the chain from one P to the
+    next is still one complex product and a sum.
 
     P_k as an increment of P_p rather than the product P_p (a/a'): along a fine uniform chain a/a' is the same
     number at every cell, so its rounding would repeat coherently and grow like N ε; τ ~ ωh/c is small, so its
-    rounding is negligible and what is left, the rounding of the sum, varies with P and grows like √N ε.
-    """
+    rounding is negligible and what is left, the rounding of the sum, varies with P and grows like √N ε."""
+    for i in range(_W):
+        zr = bs[_BZ_RE, i]
+        zi = bs[_BZ_IM, i]
+        wr = ratio[k, i]
+        wi = ratio[k, _W + i]
+        tr = -(zr * wr - zi * wi)  # τ = −z w, off the chain of P
+        ti = -(zr * wi + zi * wr)
+        pr = bs[_P_RE, i]
+        pi = bs[_P_IM, i]
+        nr = pr + (pr * tr - pi * ti)
+        ni = pi + (pr * ti + pi * tr)
+        bs[_P_RE, i] = nr
+        bs[_P_IM, i] = ni
+        tile_p[i, t] = complex(nr, ni)
+        tile_q[i, t] = complex(sg * (pr * wr - pi * wi), sg * (pr * wi + pi * wr))
+
+
+@nb.njit(inline="always")
+def _back_step(bs, ratio, k, fi, R, L, zcol, xz, tile_p, tile_q, t, sg):
+    """:func:`_back_lanes` for position k, its z = R + jω L (plus the tabulated part) formed first in rows
+    ``_BZ_RE``, ``_BZ_IM``.  Always through those rows: choosing between two inlined lane loops by ``zcol[k]``
+    made numba count references to the arrays at every step (1.5–2× slower)."""
+    col = zcol[k]
+    r = R[k]
+    lk = L[k]
+    for i in range(_W):
+        bs[_BZ_RE, i] = r
+        bs[_BZ_IM, i] = bs[_BOMEGA, i] * lk
+    if col >= 0:
+        for i in range(_W):
+            z = xz[fi[i], col]
+            bs[_BZ_RE, i] += z.real
+            bs[_BZ_IM, i] += z.imag
+    _back_lanes(bs, ratio, k, tile_p, tile_q, t, sg)
+
+
+@nb.njit(inline="always")
+def _back_start(bs, ratio, om):
+    """The carried state at the source: P_0 (row 0 of ``ratio`` once the source is solved) and ω."""
+    for i in range(_W):
+        bs[_P_RE, i] = ratio[0, i]
+        bs[_P_IM, i] = ratio[0, _W + i]
+        bs[_BOMEGA, i] = om[i]
+
+
+@nb.njit(inline="always")
+def _carry_from(bs, ratio, p):
+    """Start from the pressure kept in row p (a junction's, see ``stash``)."""
+    for i in range(_W):
+        bs[_P_RE, i] = ratio[p, i]
+        bs[_P_IM, i] = ratio[p, _W + i]
+
+
+@nb.njit(inline="always")
+def _keep_pressure(bs, ratio, k):
+    for i in range(_W):
+        ratio[k, i] = bs[_P_RE, i]
+        ratio[k, _W + i] = bs[_P_IM, i]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _back_sites(ratio, ppos, om, fi, R, L, zcol, xz, p_sel, q_sel, q_sign, out_p, out_q, f0, fb):
+    """The back substitution for chosen sites: every row of ``ratio`` becomes P of its position, the pressures at
+    positions ``p_sel`` go to the columns of ``out_p``, and the flows into positions ``q_sel`` (times
+    ``q_sign``) to those of ``out_q``, with the same arithmetic as :func:`_back_full`."""
+    w_sites = np.empty((q_sel.size, 2 * _W))  # w of the flow sites, before their rows become pressures
+    for j in range(q_sel.size):
+        for i in range(2 * _W):
+            w_sites[j, i] = ratio[q_sel[j], i]
+    bs = np.empty((BACK_ROWS, _W))
+    tile_p = np.empty((_W, 1), dtype=np.complex128)  # the step's outputs, not needed here
+    tile_q = np.empty((_W, 1), dtype=np.complex128)
+    _back_start(bs, ratio, om)
     for k in range(1, ppos.size):
         p = ppos[k]
-        for i in range(_W):
-            pr = scratch[p, i]
-            pi = scratch[p, _W + i]
-            xr = scratch[k, i]
-            xi = scratch[k, _W + i]
-            yr = scratch[k, 2 * _W + i]
-            yi = scratch[k, 3 * _W + i]
-            scratch[k, i] = pr + (pr * xr - pi * xi)
-            scratch[k, _W + i] = pi + (pr * xi + pi * xr)
-            scratch[k, 2 * _W + i] = pr * yr - pi * yi
-            scratch[k, 3 * _W + i] = pr * yi + pi * yr
-        if full:
-            node = order[k]
-            b = branch[k]
-            sg = sign[k]
-            for i in range(fb):
-                out_p[f0 + i, node] = complex(scratch[k, i], scratch[k, _W + i])
-                out_q[f0 + i, b] = complex(sg * scratch[k, 2 * _W + i], sg * scratch[k, 3 * _W + i])
+        if p != k - 1:
+            _carry_from(bs, ratio, p)
+        _back_step(bs, ratio, k, fi, R, L, zcol, xz, tile_p, tile_q, 0, 1.0)
+        _keep_pressure(bs, ratio, k)
+    for j in range(p_sel.size):
+        k = p_sel[j]
+        for i in range(fb):
+            out_p[f0 + i, j] = complex(ratio[k, i], ratio[k, _W + i])
+    for j in range(q_sel.size):
+        p = ppos[q_sel[j]]
+        sg = q_sign[j]
+        for i in range(fb):
+            pr = ratio[p, i]
+            pi = ratio[p, _W + i]
+            wr = w_sites[j, i]
+            wi = w_sites[j, _W + i]
+            out_q[f0 + i, j] = complex(sg * (pr * wr - pi * wi), sg * (pr * wi + pi * wr))
 
 
 STREAM_BYTES = 64 * 2**20  # outputs (P and Q) above this are written with non-temporal stores
@@ -351,30 +420,27 @@ def _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, str
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _back_full(scratch, ppos, stash, order, branch, sign, out_p, out_q, f0, fb, stream):
-    """:func:`_back_substitute` when every node goes to the outputs: the pressure of the previous position is
+def _back_full(ratio, ppos, stash, order, branch, sign, om, fi, R, L, zcol, xz, out_p, out_q, f0, fb, stream):
+    """The back substitution when every node goes to the outputs: the pressure of the previous position is
     carried along (in a chain it is the parent's), and a row gets its P back only where ``stash`` says another
-    child further on needs it, so the scratch is read once and written hardly at all.
+    child further on needs it, so ``ratio`` is read once and written hardly at all.  P_k goes to
+    ``out_p[:, order[k]]`` and, times ``sign[k]``, Q_k to ``out_q[:, branch[k]]``.
 
     The outputs are frequency-first, (frequencies, nodes), while a step here makes one node for all the lanes:
     written directly, every step would touch LANES rows far apart (at 1e5 nodes each row is 1.6 MB), which ran at
     about 1e8 values/s.  Nodes are therefore gathered in a small tile while their node and branch numbers run on
     consecutively (as they do along a vessel) and written to each frequency row as one contiguous run."""
-    run = np.empty((2, _W))
+    bs = np.empty((BACK_ROWS, _W))
     tile_p = np.empty((_W, TILE), dtype=np.complex128)
     tile_q = np.empty((_W, TILE), dtype=np.complex128)
     count = 0
     node0 = 0
     branch0 = 0
-    for i in range(_W):
-        run[0, i] = scratch[0, i]
-        run[1, i] = scratch[0, _W + i]
+    _back_start(bs, ratio, om)
     for k in range(1, ppos.size):
         p = ppos[k]
         if p != k - 1:
-            for i in range(_W):
-                run[0, i] = scratch[p, i]
-                run[1, i] = scratch[p, _W + i]
+            _carry_from(bs, ratio, p)
         node = order[k]
         b = branch[k]
         if count > 0 and (count == TILE or node != node0 + count or b != branch0 + count):
@@ -383,25 +449,10 @@ def _back_full(scratch, ppos, stash, order, branch, sign, out_p, out_q, f0, fb, 
         if count == 0:
             node0 = node
             branch0 = b
-        sg = sign[k]
-        for i in range(_W):
-            pr = run[0, i]
-            pi = run[1, i]
-            xr = scratch[k, i]
-            xi = scratch[k, _W + i]
-            yr = scratch[k, 2 * _W + i]
-            yi = scratch[k, 3 * _W + i]
-            nr = pr + (pr * xr - pi * xi)
-            ni = pi + (pr * xi + pi * xr)
-            tile_p[i, count] = complex(nr, ni)
-            tile_q[i, count] = complex(sg * (pr * yr - pi * yi), sg * (pr * yi + pi * yr))
-            run[0, i] = nr
-            run[1, i] = ni
+        _back_step(bs, ratio, k, fi, R, L, zcol, xz, tile_p, tile_q, count, sign[k])
         count += 1
         if stash[k]:
-            for i in range(_W):
-                scratch[k, i] = run[0, i]
-                scratch[k, _W + i] = run[1, i]
+            _keep_pressure(bs, ratio, k)
     if count > 0:
         _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, stream)
     if stream:
@@ -433,11 +484,17 @@ def _initialise(row, k, om, fi, C, ycol, xy, is_open):
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b, full,
-           stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched, stamp):
+def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
+           full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, ratio, state,
+           touched, stamp):
     """One block of frequencies f0 … f0 + LANES − 1 (the last one repeated past the end): forward sweep, source,
-    back substitution, outputs.  ``touched[k] == stamp`` once row k has been initialised in this block (fused into
-    the sweep, so a chain never makes a separate pass over its scratch)."""
+    back substitution, outputs.
+
+    ``state[srow[k]]`` holds the (a, b) of the positions that need a row of their own (leaves, junctions and
+    their children, the source; see :func:`lineanalog.solver.state_rows`): inside a run of a chain the state is
+    carried in ``st``.  ``ratio[k]`` receives w = b / a' of position k for the back substitution, and row 0 the
+    source's pressure.  ``touched[srow[k]] == stamp`` once that state row has been initialised in this block
+    (fused into the sweep, so a chain never makes a separate pass)."""
     n = ppos.size
     nf = omega.size
     fb = min(_W, nf - f0)
@@ -459,9 +516,10 @@ def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, 
     # --- forward sweep, from the last position to the first
     k = n - 1
     while k > 0:
-        rk = scratch[k]
-        if touched[k] != stamp:  # a leaf: its own admittance only
-            touched[k] = stamp
+        sk = srow[k]  # every position reached here (not inside a run) has a state row
+        rk = state[sk]
+        if touched[sk] != stamp:  # a leaf: its own admittance only
+            touched[sk] = stamp
             _initialise(rk, k, om, fi, C, ycol, xy, is_open)
         if chain[k]:  # a run of single children: k, k − 1, ... carried in st, no parent rows
             for j in range(4):
@@ -470,22 +528,24 @@ def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, 
             for i in range(_W):
                 st[_ACC, i] = acc[i]
             if keep:
-                k = _chain_run_keep(k, st, scratch, fi, R, L, zcol, xz, C, ycol, xy, chain)
+                k = _chain_run_keep(k, st, ratio, fi, R, L, zcol, xz, C, ycol, xy, chain)
             else:
-                k = _chain_run_input(k, st, scratch, fi, R, L, zcol, xz, C, ycol, xy, chain)
+                k = _chain_run_input(k, st, ratio, fi, R, L, zcol, xz, C, ycol, xy, chain)
             for i in range(_W):
                 acc[i] = st[_ACC, i]
-            rk = scratch[k]
+            sk = srow[k]
+            rk = state[sk]
             for j in range(4):
                 for i in range(_W):
                     rk[j * _W + i] = st[j, i]
-            touched[k] = stamp
+            touched[sk] = stamp
             if k == 0:
                 break
         p = ppos[k]
-        rp = scratch[p]
-        if touched[p] != stamp:  # the first of p's children to be eliminated
-            touched[p] = stamp
+        sp = srow[p]
+        rp = state[sp]
+        if touched[sp] != stamp:  # the first of p's children to be eliminated
+            touched[sp] = stamp
             _initialise(rp, p, om, fi, C, ycol, xy, is_open)
         r = R[k]
         lk = L[k]
@@ -547,22 +607,22 @@ def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, 
             _store_parent(rp, 13, v13)
             _store_parent(rp, 14, v14)
             _store_parent(rp, 15, v15)
-            _store_ratios(rk, 0, v0)
-            _store_ratios(rk, 1, v1)
-            _store_ratios(rk, 2, v2)
-            _store_ratios(rk, 3, v3)
-            _store_ratios(rk, 4, v4)
-            _store_ratios(rk, 5, v5)
-            _store_ratios(rk, 6, v6)
-            _store_ratios(rk, 7, v7)
-            _store_ratios(rk, 8, v8)
-            _store_ratios(rk, 9, v9)
-            _store_ratios(rk, 10, v10)
-            _store_ratios(rk, 11, v11)
-            _store_ratios(rk, 12, v12)
-            _store_ratios(rk, 13, v13)
-            _store_ratios(rk, 14, v14)
-            _store_ratios(rk, 15, v15)
+            _store_ratio(ratio, k, 0, v0)
+            _store_ratio(ratio, k, 1, v1)
+            _store_ratio(ratio, k, 2, v2)
+            _store_ratio(ratio, k, 3, v3)
+            _store_ratio(ratio, k, 4, v4)
+            _store_ratio(ratio, k, 5, v5)
+            _store_ratio(ratio, k, 6, v6)
+            _store_ratio(ratio, k, 7, v7)
+            _store_ratio(ratio, k, 8, v8)
+            _store_ratio(ratio, k, 9, v9)
+            _store_ratio(ratio, k, 10, v10)
+            _store_ratio(ratio, k, 11, v11)
+            _store_ratio(ratio, k, 12, v12)
+            _store_ratio(ratio, k, 13, v13)
+            _store_ratio(ratio, k, 14, v14)
+            _store_ratio(ratio, k, 15, v15)
         else:
             v0 = _eliminate(rk, rp, zb, 0)
             v1 = _eliminate(rk, rp, zb, 1)
@@ -597,10 +657,11 @@ def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, 
             _store_parent(rp, 14, v14)
             _store_parent(rp, 15, v15)
         k -= 1
-    if n == 1 or touched[0] != stamp:
-        _initialise(scratch[0], 0, om, fi, C, ycol, xy, is_open)
+    s0 = srow[0]
+    if n == 1 or touched[s0] != stamp:
+        _initialise(state[s0], 0, om, fi, C, ycol, xy, is_open)
     # --- the source node: the network's admittance there is b / a
-    root = scratch[0]
+    root = state[s0]
     for i in range(fb):
         f = f0 + i
         ar = root[i]
@@ -635,52 +696,45 @@ def _block(f0, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, 
             ni = jr * ai + ji * ar
             pr = (nr * dr + ni * di) / d
             pi = (ni * dr - nr * di) / d
-        root[i] = pr
-        root[_W + i] = pi
-        root[2 * _W + i] = 0.0
-        root[3 * _W + i] = 0.0
+        ratio[0, i] = pr
+        ratio[0, _W + i] = pi
         if full:
             out_p[f, order[0]] = complex(pr, pi)
+    for i in range(fb, _W):  # the lanes past the end repeat the last frequency: any finite value will do
+        ratio[0, i] = 0.0
+        ratio[0, _W + i] = 0.0
     if not keep:  # only the source's pressure, if anything, is asked for
         for j in range(p_sel.size):
             for i in range(fb):
-                out_p[f0 + i, j] = complex(root[i], root[_W + i])
+                out_p[f0 + i, j] = complex(ratio[0, i], ratio[0, _W + i])
         return
-    # --- back substitution from the source outwards: row k becomes (P_k, Q_k)
+    # --- back substitution from the source outwards
     if full:
-        _back_full(scratch, ppos, stash, order, branch, sign, out_p, out_q, f0, fb, stream)
+        _back_full(ratio, ppos, stash, order, branch, sign, om, fi, R, L, zcol, xz, out_p, out_q, f0, fb, stream)
     else:
-        _back_substitute(scratch, ppos, full, order, branch, sign, out_p, out_q, f0, fb)
-    if not full:  # chosen sites: gather from the scratch
-        for j in range(p_sel.size):
-            rk = scratch[p_sel[j]]
-            for i in range(fb):
-                out_p[f0 + i, j] = complex(rk[i], rk[_W + i])
-        for j in range(q_sel.size):
-            rk = scratch[q_sel[j]]
-            sg = q_sign[j]
-            for i in range(fb):
-                out_q[f0 + i, j] = complex(sg * rk[2 * _W + i], sg * rk[3 * _W + i])
+        _back_sites(ratio, ppos, om, fi, R, L, zcol, xz, p_sel, q_sel, q_sign, out_p, out_q, f0, fb)
 
 
 @nb.njit(cache=True, nogil=True)
-def _group(g, groups, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
-           full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched):
+def _group(g, groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
+           root_b, full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, ratio,
+           state, touched):
     """The blocks of thread group ``g``: a contiguous share of the frequencies."""
     n_blocks = -(-omega.size // _W)
     for blk in range((n_blocks * g) // groups, (n_blocks * (g + 1)) // groups):
-        _block(blk * _W, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
-               full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch[g],
-               touched[g], blk + 1)
+        _block(blk * _W, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
+               root_b, full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status,
+               ratio[g], state[g], touched[g], blk + 1)
 
 
 @nb.njit(cache=True, nogil=True)
-def _serial(groups, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
-            full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch, touched):
+def _serial(groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
+            root_b, full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, ratio,
+            state, touched):
     for g in range(groups):
-        _group(g, groups, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
-               full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, scratch,
-               touched)
+        _group(g, groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
+               root_b, full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status,
+               ratio, state, touched)
 
 
 def block_layout(nf: int, threads: int) -> int:
@@ -715,14 +769,14 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
     # outputs far larger than the caches go by non-temporal stores (N = 1e4, F = 1000: 52 → 44 ms; smaller ones
     # stay cached for what reads them next, e.g. the flow samples)
     stream = bool(full) and out_p.nbytes + out_q.nbytes > STREAM_BYTES
-    scratch = _scratch(groups, n)
-    touched = np.zeros((groups, n), dtype=np.int64)
+    ratio, state = _scratch(groups, n, plan.n_state)
+    touched = np.zeros((groups, plan.n_state), dtype=np.int64)
     status = np.zeros(nf, dtype=np.int8)
     empty_i = np.zeros(0, dtype=np.int64)
-    args = (groups, omega, plan.R, plan.L, plan.C, plan.ppos, plan.zcol, xz, plan.ycol, xy, plan.is_open, plan.chain,
-            plan.stash, root_mode, root_a, root_b, full, stream, plan.order, plan.branch, plan.sign,
+    args = (groups, omega, plan.R, plan.L, plan.C, plan.ppos, plan.srow, plan.zcol, xz, plan.ycol, xy, plan.is_open,
+            plan.chain, plan.stash, root_mode, root_a, root_b, full, stream, plan.order, plan.branch, plan.sign,
             empty_i if p_sel is None else p_sel, empty_i if q_sel is None else q_sel,
-            np.zeros(0) if q_sign is None else q_sign, out_p, out_q, out_zin, status, scratch, touched)
+            np.zeros(0) if q_sign is None else q_sign, out_p, out_q, out_zin, status, ratio, state, touched)
     if groups == 1:
         _call(_serial, *args)
     else:  # the kernels release the GIL: one Python thread per group (numba's own thread pool wakes up slowly)
@@ -751,18 +805,19 @@ def thread_pool():
 _kept = threading.local()  # one kept scratch per calling thread: solves in several threads never share one
 
 
-def _scratch(groups, n):
-    """Scratch (groups, n, 4 LANES), kept for the calling thread's next call of the same shape (a fresh large
+def _scratch(groups, n, n_state):
+    """Scratch for each thread group: ``ratio`` (groups, n, 2 LANES), one row per position, and ``state``
+    (groups, n_state, 4 LANES), kept for the calling thread's next call of the same shape (a fresh large
     allocation is slow: every page faults on first touch).  Only the last shape is kept, and only up to 512 MiB.
     Kept per calling thread: two solves running at once in different threads (the kernels release the GIL) had
     shared it and overwritten each other's eliminations."""
-    key = (groups, n)
+    key = (groups, n, n_state)
     kept = getattr(_kept, "scratch", None)
     if kept is not None and kept[0] == key:
         return kept[1]
-    array = np.empty((groups, n, 4 * _W))
-    _kept.scratch = (key, array) if array.nbytes <= 512 * 2**20 else None
-    return array
+    arrays = (np.empty((groups, n, 2 * _W)), np.empty((groups, n_state, 4 * _W)))
+    _kept.scratch = (key, arrays) if arrays[0].nbytes + arrays[1].nbytes <= 512 * 2**20 else None
+    return arrays
 
 
 @nb.njit(cache=True, nogil=True)

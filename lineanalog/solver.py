@@ -507,6 +507,8 @@ class TreePlan:
     is_open: np.ndarray
     chain: np.ndarray  # position k's parent is k − 1 and has no other child: swept in one run
     stash: np.ndarray  # position k is the parent of a position other than k + 1
+    srow: np.ndarray  # position -> its row of the kernels' state array, or −1 inside a run (state_rows)
+    n_state: int
     nonaffine: np.ndarray  # cells tabulated from Circuit.cell_impedances
     z_extra: sp.csr_matrix  # (kz, n_nonaffine): corrections of the branches with a non-affine cell
     y_extra: sp.csr_matrix  # (ky, n_nonaffine): the same for node shunts (terminations have their own columns)
@@ -590,6 +592,7 @@ def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
     stash = np.zeros(n, dtype=np.bool_)
     far = np.flatnonzero(ppos[1:] != np.arange(n - 1)) + 1
     stash[ppos[far]] = True
+    srow, n_state = state_rows(ppos, chain)
 
     sample_cell = circuit.sample_cell
     sample_affine = affine[sample_cell] if sample_cell.size else np.zeros(0, dtype=bool)
@@ -600,12 +603,33 @@ def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
     return TreePlan(order=order, ppos=ppos, branch=branch, sign=sign, position=position,
                     branch_position=branch_position, R=R, L=L, C=np.ascontiguousarray(C), zcol=zcol,
                     ycol=ycol_node[order], is_open=is_open, chain=chain, stash=stash,
+                    srow=srow, n_state=n_state,
                     nonaffine=nonaffine, z_extra=series_rest[z_rows],
                     y_extra=y_extra.tocsr(), ky=int(y_rows.size),
                     term_columns=ycol_node[np.asarray(terminals, dtype=np.int64)],
                     sample_c=np.where(sample_affine, circuit.cell_compliance[sample_cell], 0.0),
                     sample_col=np.where(sample_affine, -1, nonaffine_column[sample_cell]),
                     samples_are_branches=samples_are_branches)
+
+
+def state_rows(ppos: np.ndarray, chain: np.ndarray) -> tuple[np.ndarray, int]:
+    """The positions whose (a, b) the compiled forward sweep keeps in a row of its own, numbered: the source,
+    the leaves, every position that is not inside a run (``chain`` false) and the parents of those.  Inside a
+    run the state is carried from cell to cell, so a vessel's cells need no state rows and the per-position
+    scratch holds only what the back substitution reads (w = b / a').
+
+    Returns ``(srow, n_state)``: ``srow[k]`` the row of position k, or −1.
+    """
+    n = ppos.size
+    needed = np.zeros(n, dtype=bool)
+    needed[0] = True
+    needed[np.bincount(ppos[1:], minlength=n) == 0] = True  # leaves
+    outside = np.flatnonzero(~chain[1:]) + 1
+    needed[outside] = True
+    needed[ppos[outside]] = True
+    srow = np.full(n, -1, dtype=np.int64)
+    srow[needed] = np.arange(int(needed.sum()))
+    return srow, int(needed.sum())
 
 
 def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndarray):
