@@ -214,6 +214,95 @@ def _chain_affine(st, ratio, k, r, lk, c, keep):
             ratio[k, _W + i] = (bi * thr - br * thi) * inv_d
 
 
+@nb.njit(inline="always")
+def _affine_step(ar, ai, br, bi, zr, zi, yi):
+    """(a', b_p) of one unscaled step of a run through z = zr + j zi into a parent of y = j yi."""
+    thr = ar + (zr * br - zi * bi)
+    thi = ai + (zr * bi + zi * br)
+    return thr, thi, (0.0 * thr - yi * thi) + br, (0.0 * thi + yi * thr) + bi
+
+
+@nb.njit(inline="always")
+def _w_of(br, bi, thr, thi):
+    """|a'|² and w = b / a'."""
+    d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through _ACC
+    inv_d = 1.0 / d
+    return d, (br * thr + bi * thi) * inv_d, (bi * thr - br * thi) * inv_d
+
+
+@nb.njit(inline="always")
+def _chain_affine_group(st, ratio, k, R, L, C, keep):
+    """Four steps of :func:`_chain_affine` in one loop over the lanes, positions k … k − 3, rescaled only after
+    the last.
+
+    Rescaling multiplies by a power of two, which is exact, and every value of a step is homogeneous of degree
+    one in (a, b), and w of degree zero: so the result is bit for bit that of four single steps, with about a
+    third fewer operations per step (input impedance only, N = 1e4, F = 100: 0.91 → 0.64 ms; every node,
+    N = 1e5, F = 100: 57 → 51 ms).  Unscaled, a step grows the state by at most a factor 1 + |z| + |y| + |z y|,
+    far from overflowing in four steps for any physical element values.  The helpers take and return scalars:
+    an inlined helper that takes an array makes numba count references to it at every step (1.5× slower)."""
+    r0 = R[k]
+    l0 = L[k]
+    c0 = C[k - 1]
+    r1 = R[k - 1]
+    l1 = L[k - 1]
+    c1 = C[k - 2]
+    r2 = R[k - 2]
+    l2 = L[k - 2]
+    c2 = C[k - 3]
+    r3 = R[k - 3]
+    l3 = L[k - 3]
+    c3 = C[k - 4]
+    for i in range(_W):
+        om = st[_OMEGA, i]
+        ar = st[_A_RE, i]
+        ai = st[_A_IM, i]
+        br = st[_B_RE, i]
+        bi = st[_B_IM, i]
+        acc = st[_ACC, i]
+        thr, thi, nbr, nbi = _affine_step(ar, ai, br, bi, r0, om * l0, om * c0)
+        if keep:
+            d, wr, wi = _w_of(br, bi, thr, thi)
+            acc = min(acc, d)
+            ratio[k, i] = wr
+            ratio[k, _W + i] = wi
+        t2r, t2i, n2r, n2i = _affine_step(thr, thi, nbr, nbi, r1, om * l1, om * c1)
+        if keep:
+            d, wr, wi = _w_of(nbr, nbi, t2r, t2i)
+            acc = min(acc, d)
+            ratio[k - 1, i] = wr
+            ratio[k - 1, _W + i] = wi
+        t3r, t3i, n3r, n3i = _affine_step(t2r, t2i, n2r, n2i, r2, om * l2, om * c2)
+        if keep:
+            d, wr, wi = _w_of(n2r, n2i, t3r, t3i)
+            acc = min(acc, d)
+            ratio[k - 2, i] = wr
+            ratio[k - 2, _W + i] = wi
+        t4r, t4i, n4r, n4i = _affine_step(t3r, t3i, n3r, n3i, r3, om * l3, om * c3)
+        if keep:
+            d, wr, wi = _w_of(n3r, n3i, t4r, t4i)
+            acc = min(acc, d)
+            ratio[k - 3, i] = wr
+            ratio[k - 3, _W + i] = wi
+        inv = _inverse_power_of_two(max(max(abs(t4r), abs(t4i)), max(abs(n4r), abs(n4i))))
+        st[_A_RE, i] = t4r * inv
+        st[_A_IM, i] = t4i * inv
+        st[_B_RE, i] = n4r * inv
+        st[_B_IM, i] = n4i * inv
+        st[_ACC, i] = acc
+
+
+@nb.njit(inline="always")
+def _affine_run_ahead(k, chain, zcol, ycol):
+    """Positions k … k − 3 are affine steps of one run, a group for :func:`_chain_affine_group`."""
+    if k < 4:
+        return False
+    for j in range(4):
+        if not chain[k - j] or zcol[k - j] >= 0 or ycol[k - j - 1] >= 0:
+            return False
+    return True
+
+
 def _make_chain_run(keep):
     """The run function for ``keep`` (a constant to numba, so each has straight loops)."""
 
@@ -223,7 +312,10 @@ def _make_chain_run(keep):
         while k > 0 and chain[k]:
             zc = zcol[k]
             yc = ycol[k - 1]
-            if zc < 0 and yc < 0:
+            if _affine_run_ahead(k, chain, zcol, ycol):
+                _chain_affine_group(st, ratio, k, R, L, C, keep)
+                k -= 3
+            elif zc < 0 and yc < 0:
                 _chain_affine(st, ratio, k, R[k], L[k], C[k - 1], keep)
             else:
                 for i in range(_W):

@@ -368,3 +368,45 @@ def test_streamed_outputs_equal_cached_ones_bit_for_bit(monkeypatch):
         np.testing.assert_array_equal(streamed.pressure_nodes, cached.pressure_nodes)
         np.testing.assert_array_equal(streamed.branch_flow, cached.branch_flow)
         np.testing.assert_array_equal(streamed.flow_samples, cached.flow_samples)
+
+
+@needs_numba
+@pytest.mark.parametrize("keep", [False, True])
+def test_four_steps_rescaled_once_equal_four_single_steps_bit_for_bit(keep):
+    """The forward sweep rescales a run's state once every four affine cells.  Rescaling is by a power of two
+    and each step is homogeneous in (a, b), so the result must be bit for bit that of four steps each rescaled,
+    for element values from nothing to the extremes of small vessels at high frequency (R to 1e11, L to 1e9 and
+    C to 1e-16 in SI, ω to 1e5 rad/s, ω = 0 in one lane)."""
+    import numba as nb
+
+    from lineanalog import kernels
+
+    @nb.njit
+    def grouped(st, ratio, k, R, L, C):
+        kernels._chain_affine_group(st, ratio, k, R, L, C, keep)
+
+    @nb.njit
+    def single(st, ratio, k, R, L, C):
+        for j in range(4):
+            kernels._chain_affine(st, ratio, k - j, R[k - j], L[k - j], C[k - j - 1], keep)
+
+    rng = np.random.default_rng(7)
+    lanes = kernels.LANES
+    for trial in range(200):
+        n = 6
+        R = np.where(rng.random(n) < 0.3, 0.0, 10.0 ** rng.uniform(-2, 11, n))
+        L = 10.0 ** rng.uniform(-2, 9, n)
+        C = 10.0 ** rng.uniform(-16, -6, n)
+        state = np.zeros((kernels.STATE_ROWS, lanes))
+        state[:4] = rng.uniform(-2, 2, (4, lanes))
+        state[kernels._OMEGA] = 10.0 ** rng.uniform(-1, 5, lanes)
+        state[kernels._OMEGA, 0] = 0.0
+        state[kernels._ACC] = np.inf
+        one, other = state.copy(), state.copy()
+        ratio_one, ratio_other = np.zeros((n, 2 * lanes)), np.zeros((n, 2 * lanes))
+        grouped(one, ratio_one, 5, R, L, C)
+        single(other, ratio_other, 5, R, L, C)
+        # both end with the rescaling that brings the largest part into [1, 2): the states are equal exactly
+        np.testing.assert_array_equal(one[:4], other[:4], err_msg=f"trial {trial}")
+        np.testing.assert_array_equal(ratio_one, ratio_other, err_msg=f"trial {trial}")
+        assert np.array_equal(one[kernels._ACC] > 0, other[kernels._ACC] > 0)
