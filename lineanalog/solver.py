@@ -825,7 +825,7 @@ def _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network):
                        p_sel=plan.position[need_nodes], q_sel=plan.branch_position[need_branches],
                        q_sign=plan.sign[plan.branch_position[need_branches]])
     shunt_sample = np.zeros((nf, need_samples.size), dtype=complex)
-    affine = _affine_cells(circuit)
+    affine = _affine_cells(circuit) if need_samples.size else None  # O(cells): not for the input impedance alone
     for start in range(0, nf, chunk_size):
         chunk = slice(start, min(start + chunk_size, nf))
         if kernels is None or method != "tree":
