@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import losses
-from .circuit import Circuit, build_circuit, sinhc, tanhc
+from .circuit import CellKinds, Circuit, build_circuit, sinhc, tanhc
 from .errors import InputFileError, LineanalogError, SolveError
 from .network import CELL_SHAPES, Network
 
@@ -126,6 +126,12 @@ class AnalogueCircuit(Circuit):
             series[:, exact] = series[:, exact] * sinhc(gamma)
             shunt[:, exact] = shunt[:, exact] * tanhc(gamma / 2.0)
         return series, shunt
+
+    def cell_kinds(self) -> CellKinds:
+        """Fixed values: Z_k = R_k + jω L_k for every cell but exact ones, Y_k = jω C_k where G_k = 0."""
+        fixed = self.cell_shape != CELL_SHAPES.index("exact")
+        return CellKinds(series_affine=fixed, womersley=np.zeros_like(fixed),
+                         shunt_affine=fixed & (self.cell_conductance == 0))
 
     def end_characteristic_admittance(self, vessel_index: int, end: str, omega) -> np.ndarray:
         """sqrt((G' + jωC') / (R' + jωL')) of the fixed-value line at a vessel end; at ω = 0 the limit sqrt(G'/R')

@@ -172,6 +172,17 @@ class Circuit:
             shunt[:, exact] = shunt[:, exact] * tanhc(gamma / 2.0)
         return series, shunt
 
+    def cell_kinds(self) -> CellKinds:
+        """How :meth:`cell_impedances` forms each cell's values, for solvers that form them in their own loops
+        (the compiled tree elimination): see :class:`CellKinds`.  A subclass that forms them otherwise overrides
+        this with its own."""
+        vessels = self.network.vessels
+        exact = self.cell_shape == CELL_SHAPES.index("exact")
+        per_cell = [np.array([test(v) for v in vessels], dtype=bool)[self.cell_vessel] & ~exact
+                    for test in (lambda v: v.viscous in ("none", "poiseuille"), lambda v: v.viscous == "womersley",
+                                 lambda v: v.wall == "elastic")]
+        return CellKinds(*per_cell)
+
     def element_values(self, omega) -> tuple[np.ndarray, np.ndarray]:
         """Branch impedances (nf, n_branches) and node shunt admittances (nf, n_nodes) from the cells."""
         series, shunt = self.cell_impedances(omega)
@@ -206,6 +217,25 @@ class Circuit:
                           f"cells of vessel '{vessel.name}'; refine the discretisation (cells_per_wavelength) or "
                           "use exact cells", CutoffWarning, stacklevel=3)
         self.cutoff_checked = f_max / fraction  # after the warning: one raised as an error is raised again
+
+
+@dataclass
+class CellKinds:
+    """Per cell, which closed form :meth:`Circuit.cell_impedances` follows.
+
+    ``series_affine``: Z_k = R_k + jω L_k exactly (inviscid or Poiseuille); ``womersley``: Z_k = jω L_k + R_k φ
+    with φ = :func:`womersley_viscous_factor` at A_k = :func:`womersley_cell_areas` (density and viscosity of the
+    cell's vessel); ``shunt_affine``: Y_k = jω C_k exactly (elastic wall).  Exact cells are none of these.
+    ``tabulated``: the cells some of whose values only :meth:`Circuit.cell_impedances` gives.
+    """
+
+    series_affine: np.ndarray
+    womersley: np.ndarray
+    shunt_affine: np.ndarray
+
+    @property
+    def tabulated(self) -> np.ndarray:
+        return ~(self.series_affine | self.womersley) | ~self.shunt_affine
 
 
 def characteristic_admittance(vessel, s, omega) -> np.ndarray:
@@ -258,25 +288,35 @@ def per_length_immittances(vessel, s, omega):
     return np.asarray(z, dtype=complex), np.asarray(y, dtype=complex)
 
 
+def womersley_viscous_factor(omega, area, density: float, viscosity: float) -> np.ndarray:
+    """φ(ω, A) = (z'_Womersley − jωρ/A) / R'_Poiseuille, shape (nf, len(area)): Womersley's viscous part of z'
+    over its steady value (φ = 1 at ω = 0).  A cell's series impedance is then Z_k = jω L_k + R_k φ at its
+    effective area (:func:`_womersley_cells`), which the compiled solver forms from one φ per distinct area."""
+    from . import losses
+
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))[:, None]
+    area = np.atleast_1d(np.asarray(area, dtype=float))[None, :]
+    per_length = losses.series_impedance_per_length("womersley", area, omega, density, viscosity)
+    return (per_length - 1j * omega * density / area) / losses.poiseuille_resistance_per_length(area, viscosity)
+
+
+def womersley_cell_areas(circuit: Circuit, cells: np.ndarray, density: float) -> np.ndarray:
+    """Effective areas A_k = ρ h / L_k of the cells (the harmonic mean, so that the inviscid part is jω L_k)."""
+    return density * circuit.cell_length[cells] / circuit.cell_inertance[cells]
+
+
 def _womersley_cells(circuit: Circuit, cells: np.ndarray, omega, density: float, viscosity: float):
     """Series Z_k of Womersley cells (any vessels with this blood), shape (nf, cells.size).
 
     The frequency-dependent viscous part of z' at the cell's effective area, rescaled so that at ω = 0 it is the
     exact cell integral R_k (on a taper the harmonic-mean area alone underestimates it: 43 % on one cell of a 4:1
-    radius taper).  Uniform cells are unchanged.  The Bessel ratio is the cost of a Womersley solve: it is
-    evaluated once per distinct area (a uniform vessel has one).
+    radius taper): Z_k = jω L_k + R_k φ (:func:`womersley_viscous_factor`).  Uniform cells are unchanged.  The
+    Bessel ratio is the cost of a Womersley solve: it is evaluated once per distinct area (a uniform vessel has
+    one).
     """
-    from . import losses
-
-    jw = 1j * omega[:, None]
-    inertance = circuit.cell_inertance[cells]
-    area = density * circuit.cell_length[cells] / inertance
-    distinct, index = np.unique(area, return_inverse=True)
-    per_length = losses.series_impedance_per_length("womersley", distinct[None, :], omega[:, None], density,
-                                                    viscosity)[:, index]
-    viscous_part = per_length - jw * density / area
-    poiseuille = losses.poiseuille_resistance_per_length(area, viscosity)
-    return jw * inertance + circuit.cell_resistance[cells] * viscous_part / poiseuille
+    distinct, index = np.unique(womersley_cell_areas(circuit, cells, density), return_inverse=True)
+    factor = womersley_viscous_factor(omega, distinct, density, viscosity)[:, index]
+    return 1j * omega[:, None] * circuit.cell_inertance[cells] + circuit.cell_resistance[cells] * factor
 
 
 def _lossy_cells(circuit: Circuit, vessel, cells: slice, omega):

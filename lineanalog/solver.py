@@ -41,9 +41,9 @@ import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
 
 from .boundary import Open
-from .circuit import Circuit, build_circuit
+from .circuit import Circuit, build_circuit, womersley_cell_areas, womersley_viscous_factor
 from .errors import SolveError
-from .network import CELL_SHAPES, Network
+from .network import Network
 
 __all__ = ["solve", "SOLVERS", "BACKENDS", "assemble", "check_steady", "solve_tree", "solve_sparse", "Excitation",
            "Probes", "tree_order", "tree_plan", "compiled_available"]
@@ -476,12 +476,21 @@ def _worth_compiling(circuit: Circuit, n_frequencies: int) -> bool:
     return circuit.n_nodes * (8e-6 + 5e-9 * n_frequencies) > 0.3
 
 
-def _affine_cells(circuit: Circuit) -> np.ndarray:
-    """Cells whose Z_k = R_k + jω L_k and Y_k = jω C_k exactly (what :meth:`Circuit.cell_impedances` gives for
-    inviscid or Poiseuille series losses on an elastic wall, except for exact cells)."""
-    vessel_affine = np.array([v.viscous in ("none", "poiseuille") and v.wall == "elastic"
-                              for v in circuit.network.vessels], dtype=bool)
-    return vessel_affine[circuit.cell_vessel] & (circuit.cell_shape != CELL_SHAPES.index("exact"))
+def _womersley_columns(circuit: Circuit, womersley: np.ndarray):
+    """The φ columns of the Womersley cells: a list of (density, viscosity, distinct areas), one per blood, in
+    column order, and each Womersley cell's column (−1 for the others)."""
+    groups, column = [], np.full(circuit.n_cells, -1, dtype=np.int64)
+    vessels = circuit.network.vessels
+    bloods = sorted({(vessels[i].density, vessels[i].viscosity) for i in np.unique(circuit.cell_vessel[womersley])})
+    start = 0
+    for density, viscosity in bloods:
+        same = np.array([(v.density, v.viscosity) == (density, viscosity) for v in vessels], dtype=bool)
+        cells = np.flatnonzero(womersley & same[circuit.cell_vessel])
+        distinct, index = np.unique(womersley_cell_areas(circuit, cells, density), return_inverse=True)
+        column[cells] = start + index
+        groups.append((density, viscosity, distinct))
+        start += distinct.size
+    return groups, column
 
 
 @dataclass
@@ -490,7 +499,8 @@ class TreePlan:
 
     Per position k (node ``order[k]``, its parent at position ``ppos[k]``, joined by branch ``branch[k]`` of
     direction ``sign[k]``): the affine parts of its parent branch, z = R + jω L, and of its shunt, y = jω C;
-    ``zcol``/``ycol`` the column of a tabulated correction (non-affine cells, terminations) or −1.
+    ``zcol``/``ycol`` the column of a tabulated correction (Womersley's viscous part, exact cells, lossy walls,
+    terminations) or −1.
     """
 
     order: np.ndarray
@@ -509,9 +519,11 @@ class TreePlan:
     stash: np.ndarray  # position k is the parent of a position other than k + 1
     srow: np.ndarray  # position -> its row of the kernels' state array, or −1 inside a run (state_rows)
     n_state: int
-    nonaffine: np.ndarray  # cells tabulated from Circuit.cell_impedances
-    z_extra: sp.csr_matrix  # (kz, n_nonaffine): corrections of the branches with a non-affine cell
-    y_extra: sp.csr_matrix  # (ky, n_nonaffine): the same for node shunts (terminations have their own columns)
+    tabulated: np.ndarray  # cells with values from Circuit.cell_impedances (exact cells, lossy walls)
+    z_extra: sp.csr_matrix  # (kz, n_tabulated): their series parts in the branches' corrections
+    y_extra: sp.csr_matrix  # (ky, n_tabulated): their shunt parts in the nodes' (terminations have own columns)
+    womersley_groups: list  # (density, viscosity, distinct areas) of the φ columns, per blood
+    z_womersley: sp.csr_matrix  # (kz, n_φ): R_k φ of the Womersley cells in the branches' corrections
     ky: int
     term_columns: np.ndarray  # column of each non-open termination (in _Boundary order)
     sample_c: np.ndarray
@@ -555,19 +567,26 @@ def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
     branch_position = np.empty(nb, dtype=np.int64)
     branch_position[tree.parent_branch[order[1:]]] = np.arange(1, n)
 
-    affine = _affine_cells(circuit)
-    series_affine = circuit.series_map[:, affine]
-    shunt_affine = circuit.shunt_map[:, affine]
+    kinds = circuit.cell_kinds()
+    inductive = kinds.series_affine | kinds.womersley  # jω L_k in the loop; Womersley's R_k φ is tabulated
     R = np.zeros(n)
     L = np.zeros(n)
-    R[1:] = (series_affine @ circuit.cell_resistance[affine])[branch[1:]]
-    L[1:] = (series_affine @ circuit.cell_inertance[affine])[branch[1:]]
-    C = (shunt_affine @ circuit.cell_compliance[affine])[order]
+    R[1:] = (circuit.series_map[:, kinds.series_affine] @ circuit.cell_resistance[kinds.series_affine])[branch[1:]]
+    L[1:] = (circuit.series_map[:, inductive] @ circuit.cell_inertance[inductive])[branch[1:]]
+    C = (circuit.shunt_map[:, kinds.shunt_affine] @ circuit.cell_compliance[kinds.shunt_affine])[order]
 
-    nonaffine = np.flatnonzero(~affine)
-    series_rest = circuit.series_map[:, nonaffine].tocsr()
-    shunt_rest = circuit.shunt_map[:, nonaffine].tocsr()
-    z_rows = np.flatnonzero(np.diff(series_rest.indptr))
+    tabulated = np.flatnonzero(kinds.tabulated)
+    series_tabulated = ~inductive[tabulated]  # of those, the cells whose series value is tabulated too
+    series_rest = (circuit.series_map[:, tabulated] @ sp.diags(series_tabulated.astype(float))).tocsr()
+    shunt_rest = (circuit.shunt_map[:, tabulated] @ sp.diags((~kinds.shunt_affine[tabulated]).astype(float))).tocsr()
+    series_rest.eliminate_zeros()
+    shunt_rest.eliminate_zeros()
+    womersley_groups, phi_column = _womersley_columns(circuit, kinds.womersley)
+    wom = np.flatnonzero(kinds.womersley)
+    n_phi = sum(group[2].size for group in womersley_groups)
+    to_phi = sp.csr_matrix((circuit.cell_resistance[wom], (wom, phi_column[wom])), shape=(circuit.n_cells, n_phi))
+    series_womersley = (circuit.series_map @ to_phi).tocsr()  # (branches, n_φ): Σ w R_k per branch and area
+    z_rows = np.flatnonzero(np.diff(series_rest.indptr) + np.diff(series_womersley.indptr))
     zcol_branch = np.full(nb, -1, dtype=np.int64)
     zcol_branch[z_rows] = np.arange(z_rows.size)
     zcol = zcol_branch[branch]
@@ -579,7 +598,7 @@ def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
     y_rows = np.unique(np.concatenate([y_cell_rows, np.asarray(terminals, dtype=np.int64)]))
     ycol_node = np.full(n, -1, dtype=np.int64)
     ycol_node[y_rows] = np.arange(y_rows.size)
-    # the cells' part of the y corrections, as a (ky, n_nonaffine) map
+    # the cells' part of the y corrections, as a (ky, n_tabulated) map
     y_extra = sp.csr_matrix((np.ones(y_cell_rows.size), (ycol_node[y_cell_rows], np.arange(y_cell_rows.size))),
                             shape=(y_rows.size, y_cell_rows.size)) @ shunt_rest[y_cell_rows]
     is_open = np.zeros(n, dtype=np.bool_)
@@ -595,20 +614,20 @@ def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
     srow, n_state = state_rows(ppos, chain)
 
     sample_cell = circuit.sample_cell
-    sample_affine = affine[sample_cell] if sample_cell.size else np.zeros(0, dtype=bool)
-    nonaffine_column = np.full(circuit.n_cells, -1, dtype=np.int64)
-    nonaffine_column[nonaffine] = np.arange(nonaffine.size)
+    sample_affine = kinds.shunt_affine[sample_cell] if sample_cell.size else np.zeros(0, dtype=bool)
+    tabulated_column = np.full(circuit.n_cells, -1, dtype=np.int64)
+    tabulated_column[tabulated] = np.arange(tabulated.size)
     samples_are_branches = bool(np.all(circuit.sample_node < 0)
                                 and np.array_equal(circuit.sample_branch, np.arange(nb)))
     return TreePlan(order=order, ppos=ppos, branch=branch, sign=sign, position=position,
                     branch_position=branch_position, R=R, L=L, C=np.ascontiguousarray(C), zcol=zcol,
                     ycol=ycol_node[order], is_open=is_open, chain=chain, stash=stash,
                     srow=srow, n_state=n_state,
-                    nonaffine=nonaffine, z_extra=series_rest[z_rows],
-                    y_extra=y_extra.tocsr(), ky=int(y_rows.size),
+                    tabulated=tabulated, z_extra=series_rest[z_rows], y_extra=y_extra.tocsr(), ky=int(y_rows.size),
+                    womersley_groups=womersley_groups, z_womersley=series_womersley[z_rows],
                     term_columns=ycol_node[np.asarray(terminals, dtype=np.int64)],
                     sample_c=np.where(sample_affine, circuit.cell_compliance[sample_cell], 0.0),
-                    sample_col=np.where(sample_affine, -1, nonaffine_column[sample_cell]),
+                    sample_col=np.where(sample_affine, -1, tabulated_column[sample_cell]),
                     samples_are_branches=samples_are_branches)
 
 
@@ -633,24 +652,28 @@ def state_rows(ppos: np.ndarray, chain: np.ndarray) -> tuple[np.ndarray, int]:
 
 
 def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndarray):
-    """Tabulated corrections of one chunk: (xz (nf, kz), xy (nf, ky), cell shunts of the non-affine cells
-    (nf, n_nonaffine), boundary)."""
+    """Tabulated corrections of one chunk: (xz (nf, kz), xy (nf, ky), cell shunts of the tabulated cells
+    (nf, n_tabulated), boundary).  Womersley's viscous part enters xz as R_k φ from one φ per distinct area."""
     nf = omega.size
     boundary = _boundary(circuit, f, omega)
     xy = np.zeros((nf, plan.ky), dtype=complex)
-    if plan.nonaffine.size:
+    xz = np.zeros((nf, plan.z_extra.shape[0]), dtype=complex)
+    if plan.womersley_groups:
+        phi = np.concatenate([womersley_viscous_factor(omega, areas, density, viscosity)
+                              for density, viscosity, areas in plan.womersley_groups], axis=1)
+        xz += (plan.z_womersley @ phi.T).T
+    if plan.tabulated.size:
         cell_series, cell_shunt = circuit.cell_impedances(omega)
-        cell_series = cell_series[:, plan.nonaffine]
-        cell_shunt = np.ascontiguousarray(cell_shunt[:, plan.nonaffine])
-        xz = np.ascontiguousarray((plan.z_extra @ cell_series.T).T)
-        if plan.y_extra.shape[1]:
+        cell_shunt = np.ascontiguousarray(cell_shunt[:, plan.tabulated])
+        if plan.z_extra.nnz:
+            xz += (plan.z_extra @ cell_series[:, plan.tabulated].T).T
+        if plan.y_extra.nnz:
             xy += (plan.y_extra @ cell_shunt.T).T
     else:
-        xz = np.zeros((nf, 0), dtype=complex)
         cell_shunt = np.zeros((nf, 0), dtype=complex)
     if plan.term_columns.size:
         xy[:, plan.term_columns] += boundary.admittance
-    return np.ascontiguousarray(xz), xy, cell_shunt, boundary
+    return xz, xy, cell_shunt, boundary
 
 
 def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, out_zin, p_sel=None, q_sel=None,
@@ -825,7 +848,7 @@ def _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network):
                        p_sel=plan.position[need_nodes], q_sel=plan.branch_position[need_branches],
                        q_sign=plan.sign[plan.branch_position[need_branches]])
     shunt_sample = np.zeros((nf, need_samples.size), dtype=complex)
-    affine = _affine_cells(circuit) if need_samples.size else None  # O(cells): not for the input impedance alone
+    shunt_affine = circuit.cell_kinds().shunt_affine if need_samples.size else None  # O(cells): only for sites
     for start in range(0, nf, chunk_size):
         chunk = slice(start, min(start + chunk_size, nf))
         if kernels is None or method != "tree":
@@ -839,7 +862,7 @@ def _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network):
             omega = 2 * np.pi * f[chunk]
             cells = circuit.sample_cell[need_samples]
             shunt_sample[chunk] = 1j * omega[:, None] * circuit.cell_compliance[cells]
-            tabulated = ~affine[cells]
+            tabulated = ~shunt_affine[cells]
             if np.any(tabulated):  # a lossy wall or exact cell at a site: its shunt from the loss models
                 _, cell_shunt = circuit.cell_impedances(omega)
                 shunt_sample[chunk, tabulated] = cell_shunt[:, cells[tabulated]]
@@ -974,9 +997,10 @@ def chunk_length(circuit: Circuit, plan, nf: int) -> int:
     """Frequencies per chunk by default.
 
     The compiled path (``plan`` given) tabulates per frequency only the corrections it cannot form in its loop:
-    terminations and, when some cells are not affine in jω (Womersley, viscoelastic walls, exact cells), every
-    cell's series and shunt values (:meth:`Circuit.cell_impedances`), whose evaluation peaks at about eight complex
-    values per cell and frequency (128 B, measured with tracemalloc on the 55-artery tree).  Its chunks keep that
+    terminations, Womersley's viscous factor per distinct area, and, when some cells are neither affine in jω nor
+    Womersley cells on an elastic wall (viscoelastic walls, exact cells), every cell's series and shunt values
+    (:meth:`Circuit.cell_impedances`), whose evaluation peaks at about eight complex values per cell and frequency
+    (128 B, measured with tracemalloc on the 55-artery tree).  Its chunks keep that
     within :data:`CHUNK_BYTES`, so an affine network is solved in one chunk (each costs about 0.2 ms of set-up,
     which at 100 nodes and 1000 frequencies had been a fifth of the solve).  The numpy path vectorises over the
     frequencies of a chunk and loops over nodes in Python, so fewer, larger chunks are what make it fast: 512
@@ -985,7 +1009,8 @@ def chunk_length(circuit: Circuit, plan, nf: int) -> int:
     if plan is None:
         return int(min(nf, 512))
     columns = plan.ky + plan.z_extra.shape[0] + 4 * len(circuit.network.terminations) + 8
-    if plan.nonaffine.size:
+    columns += 8 * sum(group[2].size for group in plan.womersley_groups)  # φ per distinct area
+    if plan.tabulated.size:
         columns += 8 * circuit.n_cells
     return int(max(1, min(nf, CHUNK_BYTES // (16 * columns))))
 

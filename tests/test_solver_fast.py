@@ -96,6 +96,53 @@ def test_compiled_equals_numpy_for_every_cell_shape_and_loss_model(shape):
         assert relative_to_largest(compiled.flow_samples[keep], numpy_path.flow_samples[keep]) < 1e-12, name
 
 
+def _circuits_of_every_kind():
+    """Circuits of every bundled network, with T and exact cells, and a hardware analogue with a leaky
+    (Voigt) wall: each kind of cell the compiled path forms in its own way."""
+    from lineanalog import analogue
+
+    for name in lineanalog.examples.names():
+        network = lineanalog.examples.load(name)
+        for shape in ("T", "exact"):
+            yield name, build_circuit(network, float(np.max(network.frequencies)), shape=shape, warn_cutoff=False)
+    bifurcation = analogue.with_womersley(lineanalog.examples.load("bifurcation"), 3.5e-3)
+    voigt = dataclasses.replace(bifurcation, vessels=[
+        dataclasses.replace(v, wall="voigt", wall_parameters={"relaxation_time": 0.01}) if i % 2 else v
+        for i, v in enumerate(bifurcation.vessels)], check_on_init=False)
+    for network in (bifurcation, voigt):
+        yield "analogue", analogue.analogue_circuit(network, 3.0, cells=5)
+
+
+def test_cell_kinds_are_the_closed_forms_of_cell_impedances():
+    """The compiled path forms Z_k and Y_k itself where Circuit.cell_kinds says they follow a closed form (the
+    analogue circuit, whose fixed values override cell_impedances, has its own kinds).  The forms must be what
+    cell_impedances computes, at ω = 0 too."""
+    from lineanalog.circuit import womersley_cell_areas, womersley_viscous_factor
+
+    omega = 2 * np.pi * np.array([0.0, 0.7, 3.0, 25.0])
+    seen = set()
+    for name, circuit in _circuits_of_every_kind():
+        series, shunt = circuit.cell_impedances(omega)
+        kinds = circuit.cell_kinds()
+        jw = 1j * omega[:, None]
+        affine = kinds.series_affine
+        # 1e-14: the same products summed in another order
+        np.testing.assert_allclose(series[:, affine], circuit.cell_resistance[affine] + jw * circuit.cell_inertance[
+            affine], rtol=1e-14, atol=0, err_msg=name)
+        np.testing.assert_allclose(shunt[:, kinds.shunt_affine], jw * circuit.cell_compliance[kinds.shunt_affine],
+                                   rtol=1e-14, atol=0, err_msg=name)
+        for vessel_index in np.unique(circuit.cell_vessel[kinds.womersley]):
+            vessel = circuit.network.vessels[vessel_index]
+            cells = np.flatnonzero(kinds.womersley & (circuit.cell_vessel == vessel_index))
+            phi = womersley_viscous_factor(omega, womersley_cell_areas(circuit, cells, vessel.density),
+                                           vessel.density, vessel.viscosity)
+            np.testing.assert_allclose(series[:, cells], jw * circuit.cell_inertance[cells]
+                                       + circuit.cell_resistance[cells] * phi, rtol=1e-14, atol=0, err_msg=name)
+        seen.update(kind for kind, mask in (("affine", affine), ("womersley", kinds.womersley),
+                                            ("tabulated", kinds.tabulated)) if mask.any())
+    assert seen == {"affine", "womersley", "tabulated"}  # every route was checked
+
+
 @settings(max_examples=30, deadline=None)
 @given(random_tree(), st.lists(st.floats(0.1, 25), min_size=1, max_size=18))
 def test_random_trees_three_solvers_agree(body, f):
