@@ -15,6 +15,10 @@ networks a hundred times slower than lossless ones.  Two classical methods give 
   With χ_2 = χ_0 − π, J2/J0 = −(P_2 − Q_2 τ)/(P_0 − Q_0 τ), τ = tan χ_0 = −j (e^{2jχ_0} − 1)/(e^{2jχ_0} + 1);
   Im χ_0 = α/√2 > 0, so e^{2jχ_0} is small and nothing overflows.
 
+Values below α = 30 go through the recurrence sixteen at a time (:func:`_miller_group`, SIMD), each bit for bit
+what the one-value recurrence gives: 28 ns a value on sorted input, 40 ns in random order, against 100 ns one at
+a time.
+
 Against ``jve`` over α ∈ (1, 1e6] both agree to 1.5e-15 relative (tests/test_bessel_ratio.py); against
 40-digit mpmath values the largest error found in review was 6.7e-16.  The series below
 α = 1 and the boundary-layer expansion above 1e6 stay in :mod:`lineanalog.losses`.
@@ -88,14 +92,91 @@ def _hankel(alpha):
     return -(z * z / 8.0) * (p0 - q0 * tau) / (p2 - q2 * tau)
 
 
+MILLER_LANES = 16  # values swept together by _miller_group (8: 46 ns a value, 16: 22 ns, 32: 23 ns)
+# rows of the lane state (one array, so that the loop vectoriser needs no alias checks between them)
+_TR, _TI, _AR, _AI, _HR, _HI, _Y2R, _Y2I, _START = range(9)
+_LANE_ROWS = 9
+
+
+@nb.njit(inline="always")
+def _miller_group(alpha, out, first, last, st):
+    """:func:`_miller` for the values ``first`` … ``last − 1`` (at most :data:`MILLER_LANES`, all 1 < α < 30) in
+    one loop over lanes, which LLVM turns into SIMD code.  Alone, one value's recurrence is a chain of dependent
+    complex products and runs at the chain's latency (about 100 ns a value); sixteen independent ones fill the
+    vector units (about 22 ns a value when neighbouring values are close, as within a row of a table over sorted
+    areas, 30 ns for values in random order).
+
+    The loop runs from the largest starting order of the group; a lane holds y_{n+1} = 0, y_n = 1 until n reaches
+    its own start, and every step is the same arithmetic as :func:`_miller`, so each value is bit for bit what
+    :func:`_miller` gives, whatever its neighbours."""
+    start = 0
+    lowest = 1 << 62
+    for i in range(MILLER_LANES):
+        z = alpha[min(first + i, last - 1)] * _J_THREE_HALVES
+        own = int(abs(z)) + _MILLER_EXTRA
+        two_over_z = 2.0 / z
+        st[_TR, i] = two_over_z.real
+        st[_TI, i] = two_over_z.imag
+        st[_AR, i] = 0.0  # y_{n+1}
+        st[_AI, i] = 0.0
+        st[_HR, i] = 1.0  # y_n
+        st[_HI, i] = 0.0
+        st[_START, i] = own
+        start = max(start, own)
+        lowest = min(lowest, own)
+    for n in range(start, lowest, -1):  # some lanes still waiting for their start
+        for i in range(MILLER_LANES):
+            tr = n * st[_TR, i]
+            ti = n * st[_TI, i]
+            hr = st[_HR, i]
+            hi = st[_HI, i]
+            br = (tr * hr - ti * hi) - st[_AR, i]
+            bi = (tr * hi + ti * hr) - st[_AI, i]
+            started = n <= st[_START, i]
+            st[_AR, i] = hr if started else 0.0
+            st[_AI, i] = hi if started else 0.0
+            st[_HR, i] = br if started else 1.0
+            st[_HI, i] = bi if started else 0.0
+    for n in range(lowest, 0, -1):  # every lane under way (lowest > 3, so y_2 is kept here)
+        for i in range(MILLER_LANES):
+            tr = n * st[_TR, i]
+            ti = n * st[_TI, i]
+            hr = st[_HR, i]
+            hi = st[_HI, i]
+            br = (tr * hr - ti * hi) - st[_AR, i]
+            bi = (tr * hi + ti * hr) - st[_AI, i]
+            st[_AR, i] = hr
+            st[_AI, i] = hi
+            st[_HR, i] = br
+            st[_HI, i] = bi
+        if n == 3:
+            for i in range(MILLER_LANES):
+                st[_Y2R, i] = st[_HR, i]
+                st[_Y2I, i] = st[_HI, i]
+    for i in range(last - first):
+        z = alpha[first + i] * _J_THREE_HALVES
+        out[first + i] = (z * z / 8.0) * complex(st[_HR, i], st[_HI, i]) / complex(st[_Y2R, i], st[_Y2I, i])
+
+
 @nb.njit(cache=True, nogil=True)
 def _middle(alpha, out):
-    for i in range(alpha.size):
-        a = alpha[i]
-        if not math.isfinite(a):  # NaN in, NaN out (as jve), never an undefined int(NaN) in _miller
-            out[i] = complex(math.nan, math.nan)
-        else:
-            out[i] = _miller(a) if a < HANKEL_ALPHA_MIN else _hankel(a)
+    """w for each value: groups of :data:`MILLER_LANES` values all below :data:`HANKEL_ALPHA_MIN` by
+    :func:`_miller_group`, any other group value by value."""
+    st = np.zeros((_LANE_ROWS, MILLER_LANES))
+    for first in range(0, alpha.size, MILLER_LANES):
+        last = min(first + MILLER_LANES, alpha.size)
+        together = True
+        for i in range(first, last):
+            together = together and alpha[i] < HANKEL_ALPHA_MIN  # False for NaN
+        if together:
+            _miller_group(alpha, out, first, last, st)
+            continue
+        for i in range(first, last):
+            a = alpha[i]
+            if not math.isfinite(a):  # NaN in, NaN out (as jve), never an undefined int(NaN) in _miller
+                out[i] = complex(math.nan, math.nan)
+            else:
+                out[i] = _miller(a) if a < HANKEL_ALPHA_MIN else _hankel(a)
 
 
 PARALLEL_MIN = 20_000  # values from which both cores share the work (a thread's start costs ~50 µs)

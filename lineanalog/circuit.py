@@ -289,15 +289,15 @@ def per_length_immittances(vessel, s, omega):
 
 
 def womersley_viscous_factor(omega, area, density: float, viscosity: float) -> np.ndarray:
-    """φ(ω, A) = (z'_Womersley − jωρ/A) / R'_Poiseuille, shape (nf, len(area)): Womersley's viscous part of z'
-    over its steady value (φ = 1 at ω = 0).  A cell's series impedance is then Z_k = jω L_k + R_k φ at its
-    effective area (:func:`_womersley_cells`), which the compiled solver forms from one φ per distinct area."""
+    """φ(ω, A) = (z'_Womersley − jωρ/A)/R'_Poiseuille, shape (nf, len(area))
+    (:func:`lineanalog.losses.womersley_viscous_factor`; φ = 1 at ω = 0).  A cell's series impedance is then
+    Z_k = jω L_k + R_k φ at its effective area (:func:`_womersley_cells`), which the compiled solver forms from
+    one φ per distinct area."""
     from . import losses
 
     omega = np.atleast_1d(np.asarray(omega, dtype=float))[:, None]
     area = np.atleast_1d(np.asarray(area, dtype=float))[None, :]
-    per_length = losses.series_impedance_per_length("womersley", area, omega, density, viscosity)
-    return (per_length - 1j * omega * density / area) / losses.poiseuille_resistance_per_length(area, viscosity)
+    return np.asarray(losses.womersley_viscous_factor(area, omega, density, viscosity), dtype=complex)
 
 
 def womersley_cell_areas(circuit: Circuit, cells: np.ndarray, density: float) -> np.ndarray:

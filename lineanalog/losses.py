@@ -45,6 +45,7 @@ __all__ = [
     "shunt_admittance_per_length", "standard_linear_solid_shunt_admittance_per_length",
     "voigt_shunt_admittance_per_length", "westerhof_leakage_conductance_per_length", "womersley_high_frequency_limit",
     "womersley_low_frequency_limit", "womersley_number", "womersley_series_impedance_per_length",
+    "womersley_viscous_factor",
 ]
 
 VISCOUS_MODELS = ("none", "poiseuille", "womersley")
@@ -202,6 +203,26 @@ def womersley_series_impedance_per_length(area, omega, density, viscosity):
     ratio = _womersley_ratio(alpha)
     ratio = np.where(omega < 0, np.conj(ratio), ratio)
     return (resistance * ratio)[()]
+
+
+def womersley_viscous_factor(area, omega, density, viscosity):
+    r"""Viscous part of Womersley's impedance over its steady value (dimensionless):
+
+    .. math::
+
+        φ = \frac{z'(ω) − jωρ/A_0}{R'} = w(α) − \frac{jα^2}{8},
+
+    since jωρ/A0 = R' jα²/8.  φ = 1 at ω = 0 and φ ≈ (1 + j) α / (4√2) as α → ∞ (the boundary layer).  A cell of
+    inertance L_k and steady resistance R_k then has Z_k = jω L_k + R_k φ, where only φ, a function of α alone,
+    needs the Bessel functions.  Evaluated from w(α) as in :func:`womersley_series_impedance_per_length`, with
+    the same subtraction of jα²/8 that z' − jωρ/A0 makes (a relative cancellation of about 1/α at large α, in
+    the viscous part only).  For ω < 0 the conjugate of φ(|ω|).
+    """
+    area, omega, alpha, _ = _womersley_prepare(area, omega, density, viscosity)
+    factor = _womersley_ratio(alpha) - 0.125j * alpha * alpha
+    if np.any(omega < 0):
+        factor = np.where(omega < 0, np.conj(factor), factor)
+    return factor[()]
 
 
 def womersley_low_frequency_limit(area, omega, density, viscosity):

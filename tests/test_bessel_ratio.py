@@ -83,3 +83,32 @@ def test_the_compiled_ratio_matches_the_direct_stokes_solution(alpha):
 def test_a_non_finite_alpha_gives_nan_not_an_error():
     out = womersley_middle(np.array([np.nan, np.inf, 2.0]))
     assert np.all(np.isnan(out[:2])) and np.isfinite(out[2])
+
+
+def test_sixteen_values_at_a_time_give_each_value_bit_for_bit():
+    """Groups of values below α = 30 are swept together (SIMD) from the group's largest start; each value must
+    still be exactly what the one-value recurrence gives, whatever its neighbours: in random order, sorted,
+    in groups that mix Miller and Hankel values or hold a NaN, and in a short last group."""
+    import numba as nb
+
+    from lineanalog import bessel_ratio
+
+    @nb.njit
+    def one_at_a_time(alpha, out):
+        for i in range(alpha.size):
+            a = alpha[i]
+            if not np.isfinite(a):
+                out[i] = complex(np.nan, np.nan)
+            else:
+                out[i] = bessel_ratio._miller(a) if a < HANKEL_ALPHA_MIN else bessel_ratio._hankel(a)
+
+    rng = np.random.default_rng(3)
+    spread = rng.uniform(1.0 + 1e-12, HANKEL_ALPHA_MIN - 1e-12, 20_003)
+    mixed = np.geomspace(1.5, 200.0, 20_003)
+    mixed[::97] = np.nan
+    for alpha in (spread, np.sort(spread), mixed):
+        grouped = np.empty(alpha.size, dtype=complex)
+        single = np.empty(alpha.size, dtype=complex)
+        bessel_ratio._middle(alpha, grouped)
+        one_at_a_time(alpha, single)
+        np.testing.assert_array_equal(grouped, single)

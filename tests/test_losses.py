@@ -328,3 +328,19 @@ def test_unknown_models_and_bad_parameters_raise_value_error():
         losses.womersley_series_impedance_per_length(-1e-4, 1.0, RHO, MU)
     with pytest.raises(ValueError):
         losses.voigt_shunt_admittance_per_length(1e-9, 1.0, -0.1)
+
+
+def test_viscous_factor_is_the_viscous_part_of_womersley_over_poiseuille():
+    """φ = w(α) − jα²/8 must be (z' − jωρ/A0)/R' of the Womersley impedance: 1 at ω = 0, conjugate for ω < 0,
+    from α = 0 through the switch to the boundary-layer expansion.  Both subtract jα²/8 from w, so they agree
+    to rounding relative to |w| (measured 8e-16), not to |φ| (a cancellation of about 1/α at large α)."""
+    area = np.pi * np.geomspace(1e-5, 3e-2, 60) ** 2
+    omega = np.r_[0.0, np.geomspace(1e-3, 1e11, 90), -5.0][:, None]
+    resistance = losses.poiseuille_resistance_per_length(area, MU)
+    z = losses.womersley_series_impedance_per_length(area, omega, RHO, MU)
+    phi = losses.womersley_viscous_factor(area, omega, RHO, MU)
+    assert np.max(losses.womersley_number(area, omega, RHO, MU)) > 1e6  # every branch of w is visited
+    np.testing.assert_allclose(phi, (z - 1j * omega * RHO / area) / resistance, rtol=0,
+                               atol=4e-15 * np.max(np.abs(z / resistance)))
+    assert np.all(phi[0] == 1.0)
+    np.testing.assert_array_equal(phi[-1], np.conj(losses.womersley_viscous_factor(area, 5.0, RHO, MU)))
