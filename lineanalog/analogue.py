@@ -114,13 +114,14 @@ class AnalogueCircuit(Circuit):
     cell_conductance: np.ndarray = field(default=None)
     end_design: dict = field(default_factory=dict)
 
-    def cell_impedances(self, omega) -> tuple[np.ndarray, np.ndarray]:
-        """Z_k = R_k + jωL_k and Y_k = G_k + jωC_k (nf, n_cells); exact cells get the hyperbolic transformation of
-        their fixed-value uniform line."""
+    def cell_impedances(self, omega, cells=None) -> tuple[np.ndarray, np.ndarray]:
+        """Z_k = R_k + jωL_k and Y_k = G_k + jωC_k (nf, n_cells), or of the cells ``cells`` only; exact cells get
+        the hyperbolic transformation of their fixed-value uniform line."""
         omega = np.atleast_1d(np.asarray(omega, dtype=float))[:, None]
-        series = self.cell_resistance + 1j * omega * self.cell_inertance
-        shunt = self.cell_conductance + 1j * omega * self.cell_compliance
-        exact = self.cell_shape == CELL_SHAPES.index("exact")
+        chosen = slice(None) if cells is None else np.asarray(cells, dtype=np.int64)
+        series = self.cell_resistance[chosen] + 1j * omega * self.cell_inertance[chosen]
+        shunt = self.cell_conductance[chosen] + 1j * omega * self.cell_compliance[chosen]
+        exact = self.cell_shape[chosen] == CELL_SHAPES.index("exact")
         if np.any(exact):
             gamma = np.sqrt(series[:, exact] * shunt[:, exact])  # sinhc, tanhc are even: any root will do
             series[:, exact] = series[:, exact] * sinhc(gamma)

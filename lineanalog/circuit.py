@@ -139,32 +139,42 @@ class Circuit:
         return self.layouts[self.network.vessel_names.index(vessel_name)]
 
     # --- frequency-dependent element values ------------------------------------------------------------------
-    def cell_impedances(self, omega) -> tuple[np.ndarray, np.ndarray]:
-        """Series impedance Z_k(ω) and shunt admittance Y_k(ω) of every cell, shapes (nf, n_cells).
+    def cell_impedances(self, omega, cells=None) -> tuple[np.ndarray, np.ndarray]:
+        """Series impedance Z_k(ω) and shunt admittance Y_k(ω) of every cell, or of the cells ``cells`` (an index
+        array, in its order), shapes (nf, n_cells) or (nf, len(cells)).
 
         Losses come from :mod:`lineanalog.losses`; the exact cell's hyperbolic transformation is applied here.
+        Only the vessels that hold one of ``cells`` are evaluated (the compiled solver asks for the few cells it
+        cannot form itself: a single viscoelastic vessel must not cost every cell's Bessel ratio).
         """
         omega = np.atleast_1d(np.asarray(omega, dtype=float))[:, None]
+        chosen = np.arange(self.n_cells) if cells is None else np.asarray(cells, dtype=np.int64)
+        column = np.full(self.n_cells, -1, dtype=np.int64)  # each cell's column of the result, −1 if not asked
+        column[chosen] = np.arange(chosen.size)
         jw = 1j * omega
-        series = jw * self.cell_inertance + self.cell_resistance
-        shunt = jw * self.cell_compliance + np.zeros_like(self.cell_resistance)
+        series = jw * self.cell_inertance[chosen] + self.cell_resistance[chosen]
+        shunt = jw * self.cell_compliance[chosen] + np.zeros(chosen.size)
         # Womersley cells of all vessels with the same blood go to the Bessel ratio in one call (per vessel, the
         # set-up of 55 small calls had cost more than the ratios themselves on the 55-artery tree)
         womersley: dict = {}
         for index, vessel in enumerate(self.network.vessels):
             if vessel.is_lossless:
                 continue
-            cells = self.layouts[index].cells
+            span = self.layouts[index].cells
+            wanted = column[span] >= 0
+            if not wanted.any():
+                continue
+            mine = np.arange(span.start, span.stop)[wanted]
             if vessel.viscous == "womersley":
-                womersley.setdefault((vessel.density, vessel.viscosity), []).append(
-                    np.arange(cells.start, cells.stop))
-            cell_series, shunt[:, cells] = _lossy_cells(self, vessel, cells, omega[:, 0])
+                womersley.setdefault((vessel.density, vessel.viscosity), []).append(mine)
+            cell_series, cell_shunt = _lossy_cells(self, vessel, span, omega[:, 0])
+            shunt[:, column[mine]] = cell_shunt[:, wanted]
             if cell_series is not None:
-                series[:, cells] = cell_series
+                series[:, column[mine]] = cell_series[:, wanted]
         for (density, viscosity), parts in womersley.items():
-            cells = np.concatenate(parts)
-            series[:, cells] = _womersley_cells(self, cells, omega[:, 0], density, viscosity)
-        exact = self.cell_shape == CELL_SHAPES.index("exact")
+            mine = np.concatenate(parts)
+            series[:, column[mine]] = _womersley_cells(self, mine, omega[:, 0], density, viscosity)
+        exact = self.cell_shape[chosen] == CELL_SHAPES.index("exact")
         if np.any(exact):
             gamma_squared = series[:, exact] * shunt[:, exact]
             gamma = np.sqrt(gamma_squared)  # sinhc, tanhc are even, so the branch of the root does not matter

@@ -23,7 +23,8 @@ What makes them fast:
   row per node: a fresh parent has a = 1, b = y, so the step is a' = a + z b, b_p = y a' + b, written as a loop
   over the lanes that LLVM's loop vectoriser turns into SIMD code.  Per position only w (2 LANES values) is
   kept for the back substitution, which forms z and τ again; states of their own (4 LANES values) are kept only
-  where the sweep leaves a run (leaves, junctions).  With only the input impedance asked for, nothing per node
+  for the positions outside the runs and their parents (:func:`lineanalog.solver.state_rows`).  With only the
+  input impedance asked for, nothing per node
   is stored at all.  These loops index the 2-D arrays directly: a row view inside the loop
   costs a reference-counting call per step, which had made the loop several times slower;
 - the back substitution (:func:`_back_full`) carries the parent's pressure along a chain and writes a row back
@@ -129,7 +130,7 @@ def _eliminate_keep(rk, rp, zb, i):
     inv = _inverse_power_of_two(max(max(abs(nar), abs(nai)), max(abs(nbr), abs(nbi))))
     d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through [4]
     inv_d = 1.0 / d
-    # kept: w = b / a', the flow ratio Q_k = P_p w (and P_k = P_p − z Q_k, see _back_full)
+    # kept: w = b / a', the flow ratio Q_k = P_p w (and P_k = P_p + P_p τ with τ = −z w, see _back_lanes)
     return (nar * inv, nai * inv, nbr * inv, nbi * inv, d, (br * thr + bi * thi) * inv_d,
             (bi * thr - br * thi) * inv_d)
 
@@ -235,11 +236,15 @@ def _chain_affine_group(st, ratio, k, R, L, C, keep):
     """Four steps of :func:`_chain_affine` in one loop over the lanes, positions k … k − 3, rescaled only after
     the last.
 
-    Rescaling multiplies by a power of two, which is exact, and every value of a step is homogeneous of degree
-    one in (a, b), and w of degree zero: so the result is bit for bit that of four single steps, with about a
-    third fewer operations per step (input impedance only, N = 1e4, F = 100: 0.91 → 0.64 ms; every node,
-    N = 1e5, F = 100: 57 → 51 ms).  Unscaled, a step grows the state by at most a factor 1 + |z| + |y| + |z y|,
-    far from overflowing in four steps for any physical element values.  The helpers take and return scalars:
+    Rescaling multiplies by a power of two, which is exact, and the values of a step are homogeneous in (a, b):
+    a' and b_p of degree one, |a'|² of degree two, w of degree zero.  So, as long as nothing under- or overflows,
+    the result is bit for bit that of four single steps, with about a third fewer operations per step (input
+    impedance only, N = 1e4, F = 100: 0.91 → 0.64 ms; every node, N = 1e5, F = 100: 57 → 51 ms).  That holds
+    here: the state enters normalised (its largest part in [1, 2), as every step, elimination and initial state
+    leaves it), and one step changes its size by a factor between 1/g and g, g = 1 + |z| + |y| + |z y| (the step
+    has determinant 1), so four steps stay far inside the exponent range for any physical element values (SI
+    |z| below about 1e12).  A state entered with parts near 1e-150 could make |a'|² underflow in one path and not
+    the other (found in review with random states).  The helpers take and return scalars:
     an inlined helper that takes an array makes numba count references to it at every step (1.5× slower)."""
     r0 = R[k]
     l0 = L[k]
@@ -582,11 +587,11 @@ def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, s
     """One block of frequencies f0 … f0 + LANES − 1 (the last one repeated past the end): forward sweep, source,
     back substitution, outputs.
 
-    ``state[srow[k]]`` holds the (a, b) of the positions that need a row of their own (leaves, junctions and
-    their children, the source; see :func:`lineanalog.solver.state_rows`): inside a run of a chain the state is
-    carried in ``st``.  ``ratio[k]`` receives w = b / a' of position k for the back substitution, and row 0 the
-    source's pressure.  ``touched[srow[k]] == stamp`` once that state row has been initialised in this block
-    (fused into the sweep, so a chain never makes a separate pass)."""
+    ``state[srow[k]]`` holds the (a, b) of the positions that need a row of their own (the source, leaves,
+    positions outside a run and their parents: :func:`lineanalog.solver.state_rows`); inside a run of a chain
+    the state is carried in ``st``.  ``ratio[k]`` receives w = b / a' of position k for the back substitution,
+    and row 0 the source's pressure.  ``touched[srow[k]] == stamp`` once that state row has been initialised in
+    this block (fused into the sweep, so a chain never makes a separate pass)."""
     n = ppos.size
     nf = omega.size
     fb = min(_W, nf - f0)

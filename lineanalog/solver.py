@@ -663,10 +663,10 @@ def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndar
                               for density, viscosity, areas in plan.womersley_groups], axis=1)
         xz += (plan.z_womersley @ phi.T).T
     if plan.tabulated.size:
-        cell_series, cell_shunt = circuit.cell_impedances(omega)
-        cell_shunt = np.ascontiguousarray(cell_shunt[:, plan.tabulated])
+        cell_series, cell_shunt = circuit.cell_impedances(omega, plan.tabulated)
+        cell_shunt = np.ascontiguousarray(cell_shunt)
         if plan.z_extra.nnz:
-            xz += (plan.z_extra @ cell_series[:, plan.tabulated].T).T
+            xz += (plan.z_extra @ cell_series.T).T
         if plan.y_extra.nnz:
             xy += (plan.y_extra @ cell_shunt.T).T
     else:
@@ -864,8 +864,8 @@ def _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network):
             shunt_sample[chunk] = 1j * omega[:, None] * circuit.cell_compliance[cells]
             tabulated = ~shunt_affine[cells]
             if np.any(tabulated):  # a lossy wall or exact cell at a site: its shunt from the loss models
-                _, cell_shunt = circuit.cell_impedances(omega)
-                shunt_sample[chunk, tabulated] = cell_shunt[:, cells[tabulated]]
+                _, cell_shunt = circuit.cell_impedances(omega, cells[tabulated])
+                shunt_sample[chunk, tabulated] = cell_shunt
     sample_flow = {}
     for k, j in enumerate(need_samples):
         q = out_q[:, q_cols[int(circuit.sample_branch[j])]].copy()
@@ -997,10 +997,10 @@ def chunk_length(circuit: Circuit, plan, nf: int) -> int:
     """Frequencies per chunk by default.
 
     The compiled path (``plan`` given) tabulates per frequency only the corrections it cannot form in its loop:
-    terminations, Womersley's viscous factor per distinct area, and, when some cells are neither affine in jω nor
-    Womersley cells on an elastic wall (viscoelastic walls, exact cells), every cell's series and shunt values
-    (:meth:`Circuit.cell_impedances`), whose evaluation peaks at about eight complex values per cell and frequency
-    (128 B, measured with tracemalloc on the 55-artery tree).  Its chunks keep that
+    terminations, Womersley's viscous factor per distinct area, and the series and shunt values of the cells that
+    are neither affine in jω nor Womersley cells on an elastic wall (viscoelastic walls, exact cells;
+    :meth:`Circuit.cell_impedances` of those cells only).  Both evaluations peak at about eight complex values per
+    cell (or area) and frequency (128 B, measured with tracemalloc on the 55-artery tree).  Its chunks keep that
     within :data:`CHUNK_BYTES`, so an affine network is solved in one chunk (each costs about 0.2 ms of set-up,
     which at 100 nodes and 1000 frequencies had been a fifth of the solve).  The numpy path vectorises over the
     frequencies of a chunk and loops over nodes in Python, so fewer, larger chunks are what make it fast: 512
@@ -1010,8 +1010,7 @@ def chunk_length(circuit: Circuit, plan, nf: int) -> int:
         return int(min(nf, 512))
     columns = plan.ky + plan.z_extra.shape[0] + 4 * len(circuit.network.terminations) + 8
     columns += 8 * sum(group[2].size for group in plan.womersley_groups)  # φ per distinct area
-    if plan.tabulated.size:
-        columns += 8 * circuit.n_cells
+    columns += 8 * plan.tabulated.size
     return int(max(1, min(nf, CHUNK_BYTES // (16 * columns))))
 
 

@@ -116,13 +116,17 @@ def _circuits_of_every_kind():
 def test_cell_kinds_are_the_closed_forms_of_cell_impedances():
     """The compiled path forms Z_k and Y_k itself where Circuit.cell_kinds says they follow a closed form (the
     analogue circuit, whose fixed values override cell_impedances, has its own kinds).  The forms must be what
-    cell_impedances computes, at ω = 0 too."""
+    cell_impedances computes, at ω = 0 too; and cell_impedances of some cells, which the compiled path asks for
+    the rest, must be exactly those cells' values."""
     from lineanalog.circuit import womersley_cell_areas, womersley_viscous_factor
 
     omega = 2 * np.pi * np.array([0.0, 0.7, 3.0, 25.0])
     seen = set()
     for name, circuit in _circuits_of_every_kind():
         series, shunt = circuit.cell_impedances(omega)
+        some = np.random.default_rng(5).permutation(circuit.n_cells)[: max(1, circuit.n_cells // 3)]
+        for part, whole in zip(circuit.cell_impedances(omega, some), (series, shunt)):  # only the cells asked for
+            np.testing.assert_array_equal(part, whole[:, some], err_msg=name)
         kinds = circuit.cell_kinds()
         jw = 1j * omega[:, None]
         affine = kinds.series_affine
