@@ -27,6 +27,7 @@ boundaries; for T cells they are the branch flows, which sit at the boundaries a
 from __future__ import annotations
 
 import warnings
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -90,6 +91,63 @@ class VesselLayout:
     flow_positions: np.ndarray
 
 
+class NodeLabels(Sequence):
+    """The circuit's node names: the network's own nodes, then ``"vessel@s"`` (s the position along the vessel in
+    m, six significant figures) for the internal nodes, formatted only when asked for (one formatted string per
+    node had been a third of :func:`build_circuit` at 1e5 cells)."""
+
+    def __init__(self, named: list, vessel_names: list, node_vessel: np.ndarray, node_position: np.ndarray):
+        self._named = list(named)
+        self._vessel_names = list(vessel_names)
+        self._node_vessel = node_vessel
+        self._node_position = node_position
+
+    def __len__(self) -> int:
+        return self._node_vessel.size
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(len(self)))]
+        index = range(len(self))[index]  # negative indices; IndexError beyond the end
+        if index < len(self._named):
+            return self._named[index]
+        return f"{self._vessel_names[self._node_vessel[index]]}@{self._node_position[index]:.6g}"
+
+    def __eq__(self, other) -> bool:
+        return list(self) == list(other) if isinstance(other, (Sequence, list)) else NotImplemented
+
+    def __repr__(self) -> str:
+        return f"NodeLabels({len(self)} nodes: {', '.join(self[:3])}, ...)"
+
+
+class NodeIndex(Mapping):
+    """Node name → index: the network's own nodes at once, internal labels (:class:`NodeLabels`) from a table
+    made on the first lookup of one."""
+
+    def __init__(self, labels: NodeLabels):
+        self._labels = labels
+        self._named = {name: i for i, name in enumerate(labels._named)}
+        self._all = None
+
+    def _table(self) -> dict:
+        if self._all is None:
+            self._all = {name: i for i, name in enumerate(self._labels)}
+        return self._all
+
+    def __getitem__(self, name):
+        index = self._named.get(name)
+        return index if index is not None else self._table()[name]
+
+    def __contains__(self, name) -> bool:
+        return name in self._named or name in self._table()
+
+    def __iter__(self):
+        return iter(self._labels)
+
+    def __len__(self) -> int:
+        return len(self._labels)
+
+
 @dataclass
 class Circuit:
     """The lumped circuit of a network, as integer-indexed arrays.
@@ -99,8 +157,8 @@ class Circuit:
     """
 
     network: Network
-    node_names: list
-    node_index: dict
+    node_names: Sequence  # NodeLabels
+    node_index: Mapping  # NodeIndex
     node_vessel: np.ndarray
     node_position: np.ndarray
     branch_from: np.ndarray
@@ -385,8 +443,7 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
     network_nodes = list(network.nodes)
     named = {name: i for i, name in enumerate(network_nodes)}
     # Everything is built per vessel as numpy arrays and concatenated once: setup stays linear and cheap at 1e5 cells.
-    labels, node_vessel, node_position = [network_nodes], [np.full(len(network_nodes), -1)], \
-        [np.full(len(network_nodes), np.nan)]
+    node_vessel, node_position = [np.full(len(network_nodes), -1)], [np.full(len(network_nodes), np.nan)]
     branch_from, branch_to, branch_vessel = [], [], []
     cell_parts = {key: [] for key in ("vessel", "shape", "length", "inertance", "compliance", "resistance")}
     series_parts, shunt_parts, sample_parts = [], [], []  # (rows, cols, weights) and (branch, node, cell, weight)
@@ -415,7 +472,6 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
         ends = [named[vessel.proximal]], [named[vessel.distal]]
         internal_positions = mids if vessel_shape == "T" else edges[1:-1]
         internal = n_nodes + np.arange(internal_positions.size)
-        labels.append([f"{vessel.name}@{x:.6g}" for x in internal_positions])
         node_vessel.append(np.full(internal.size, vi))
         node_position.append(internal_positions)
         chain = np.concatenate([ends[0], internal, ends[1]]).astype(np.int64)
@@ -458,15 +514,17 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
         n_cells += n
         n_samples += samples
 
-    node_names = [name for part in labels for name in part]
+    node_vessel = np.concatenate(node_vessel).astype(np.int64)
+    node_position = np.concatenate(node_position)
+    node_names = NodeLabels(network_nodes, network.vessel_names, node_vessel, node_position)
 
     def joined(parts, column, dtype=None):
         return np.concatenate([part[column] for part in parts]).astype(dtype) if dtype else \
             np.concatenate([part[column] for part in parts])
 
     circuit = Circuit(
-        network=network, node_names=node_names, node_index=dict(zip(node_names, range(n_nodes))),
-        node_vessel=np.concatenate(node_vessel).astype(np.int64), node_position=np.concatenate(node_position),
+        network=network, node_names=node_names, node_index=NodeIndex(node_names),
+        node_vessel=node_vessel, node_position=node_position,
         branch_from=np.concatenate(branch_from).astype(np.int64), branch_to=np.concatenate(branch_to).astype(np.int64),
         branch_vessel=np.concatenate(branch_vessel).astype(np.int64),
         cell_vessel=np.concatenate(cell_parts["vessel"]).astype(np.int64),

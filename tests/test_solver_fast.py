@@ -461,3 +461,23 @@ def test_four_steps_rescaled_once_equal_four_single_steps_bit_for_bit(keep):
         np.testing.assert_array_equal(one[:4], other[:4], err_msg=f"trial {trial}")
         np.testing.assert_array_equal(ratio_one, ratio_other, err_msg=f"trial {trial}")
         assert np.array_equal(one[kernels._ACC] > 0, other[kernels._ACC] > 0)
+
+
+def test_node_labels_are_formatted_on_demand_but_read_as_the_list_they_stand_for():
+    """Circuit.node_names formats "vessel@s" only when read; it and node_index must behave as the eager list and
+    dict did: same labels, negative indices and slices, IndexError past the end, lookups of named and internal
+    nodes, `in`."""
+    network = lineanalog.examples.load("adan56")
+    circuit = build_circuit(network, warn_cutoff=False)
+    names, vessels = list(network.nodes), network.vessel_names
+    eager = [names[i] if v < 0 else f"{vessels[v]}@{s:.6g}"
+             for i, (v, s) in enumerate(zip(circuit.node_vessel, circuit.node_position))]
+    assert len(circuit.node_names) == len(eager) == circuit.n_nodes
+    assert list(circuit.node_names) == eager
+    assert circuit.node_names[-1] == eager[-1] and circuit.node_names[5:9] == eager[5:9]
+    with pytest.raises(IndexError):
+        circuit.node_names[len(eager)]
+    assert all(circuit.node_index[label] == i for i, label in enumerate(eager))
+    assert eager[-1] in circuit.node_index and "nowhere@0" not in circuit.node_index
+    with pytest.raises(KeyError):
+        circuit.node_index["nowhere@0"]
