@@ -94,9 +94,22 @@ class _Boundary:
     pressure: np.ndarray
 
 
-def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray) -> _Boundary:
+@dataclass
+class _BoundaryLayout:
+    """What :func:`_boundary` needs of a circuit whatever the frequencies: per non-open termination its node,
+    termination, vessel and end, and the end's characteristic admittance when it is a constant (a lossless vessel
+    of a plain :class:`Circuit`), else None; the open nodes; the source node and the vessels that meet there."""
+
+    terminals: list
+    open_nodes: list
+    root: int
+    source_vessels: list
+
+
+def _boundary_layout(circuit: Circuit) -> _BoundaryLayout:
     network = circuit.network
-    nodes, columns, open_nodes = [], [], []
+    plain = type(circuit).end_characteristic_admittance is Circuit.end_characteristic_admittance
+    terminals, open_nodes = [], []
     for node, termination in network.terminations.items():
         index = circuit.node_index[node]
         if isinstance(termination, Open):
@@ -104,7 +117,29 @@ def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray) -> _Boundary:
             continue
         (vessel, end), = network.vessels_at(node)
         vi = network.vessel_names.index(vessel.name)
-        admittance = termination.admittance(omega, functools.partial(circuit.end_characteristic_admittance, vi, end))
+        constant = None
+        if plain and vessel.is_lossless:  # what characteristic_admittance gives at every frequency
+            s = 0.0 if end == "proximal" else vessel.length
+            constant = float(np.asarray(vessel.characteristic_admittance(np.array([s])), dtype=float)[0])
+        terminals.append((index, node, termination, vi, end, constant))
+    source_vessels = [(network.vessel_names.index(v.name), end) for v, end in network.vessels_at(network.source.node)]
+    return _BoundaryLayout(terminals, open_nodes, circuit.node_index[network.source.node], source_vessels)
+
+
+def _constant_admittance(value: float):
+    return lambda omega: np.full(np.shape(omega), value, dtype=complex)
+
+
+def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray, layout: _BoundaryLayout | None = None) -> _Boundary:
+    """Terminations and source at frequencies ``f`` (``layout``: the circuit's :func:`_boundary_layout`, kept by
+    the compiled path's plan so that a solve does not look the vessels up again)."""
+    network = circuit.network
+    layout = layout or _boundary_layout(circuit)
+    nodes, columns = [], []
+    for index, node, termination, vi, end, constant in layout.terminals:
+        end_admittance = (_constant_admittance(constant) if constant is not None
+                          else functools.partial(circuit.end_characteristic_admittance, vi, end))
+        admittance = termination.admittance(omega, end_admittance)
         admittance = np.broadcast_to(np.asarray(admittance, dtype=complex), omega.shape)
         if np.any(~np.isfinite(admittance)):
             raise SolveError(f"termination at node '{node}' has an infinite admittance at "
@@ -113,21 +148,21 @@ def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray) -> _Boundary:
         columns.append(admittance)
     admittance = np.stack(columns, axis=1) if columns else np.zeros((omega.size, 0), dtype=complex)
     source = network.source
-    root = circuit.node_index[source.node]
+    root = layout.root
     amplitude = np.asarray(source.amplitude_at(f), dtype=complex)
     zero = np.zeros(omega.shape, dtype=complex)
     if source.kind == "flow":
-        return _Boundary(nodes, admittance, open_nodes, root, 0, amplitude, zero, zero)
+        return _Boundary(nodes, admittance, list(layout.open_nodes), root, 0, amplitude, zero, zero)
     if source.impedance is None:
-        return _Boundary(nodes, admittance, open_nodes, root, 1, zero, zero, amplitude)
+        return _Boundary(nodes, admittance, list(layout.open_nodes), root, 1, zero, zero, amplitude)
     if isinstance(source.impedance, str):  # "matched": the parallel characteristic admittance of the root
-        source_admittance = sum(
-            circuit.end_characteristic_admittance(network.vessel_names.index(v.name), end, omega)
-            for v, end in network.vessels_at(source.node))
+        source_admittance = sum(circuit.end_characteristic_admittance(vi, end, omega)
+                                for vi, end in layout.source_vessels)
     else:
         source_admittance = np.full(omega.shape, 1.0 / source.impedance, dtype=complex)
     # Norton equivalent of P_s behind Z_s
-    return _Boundary(nodes, admittance, open_nodes, root, 0, amplitude * source_admittance, source_admittance, zero)
+    return _Boundary(nodes, admittance, list(layout.open_nodes), root, 0, amplitude * source_admittance,
+                     source_admittance, zero)
 
 
 def assemble(circuit: Circuit, f) -> Excitation:
@@ -526,6 +561,7 @@ class TreePlan:
     z_womersley: sp.csr_matrix  # (kz, n_φ): R_k φ of the Womersley cells in the branches' corrections
     ky: int
     term_columns: np.ndarray  # column of each non-open termination (in _Boundary order)
+    boundary_layout: _BoundaryLayout
     sample_c: np.ndarray
     sample_col: np.ndarray
     samples_are_branches: bool  # T cells only: every flow sample is a branch flow, in branch order
@@ -626,6 +662,7 @@ def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
                     tabulated=tabulated, z_extra=series_rest[z_rows], y_extra=y_extra.tocsr(), ky=int(y_rows.size),
                     womersley_groups=womersley_groups, z_womersley=series_womersley[z_rows],
                     term_columns=ycol_node[np.asarray(terminals, dtype=np.int64)],
+                    boundary_layout=_boundary_layout(circuit),
                     sample_c=np.where(sample_affine, circuit.cell_compliance[sample_cell], 0.0),
                     sample_col=np.where(sample_affine, -1, tabulated_column[sample_cell]),
                     samples_are_branches=samples_are_branches)
@@ -655,7 +692,7 @@ def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndar
     """Tabulated corrections of one chunk: (xz (nf, kz), xy (nf, ky), cell shunts of the tabulated cells
     (nf, n_tabulated), boundary).  Womersley's viscous part enters xz as R_k φ from one φ per distinct area."""
     nf = omega.size
-    boundary = _boundary(circuit, f, omega)
+    boundary = _boundary(circuit, f, omega, plan.boundary_layout)
     xy = np.zeros((nf, plan.ky), dtype=complex)
     xz = np.zeros((nf, plan.z_extra.shape[0]), dtype=complex)
     if plan.womersley_groups:
