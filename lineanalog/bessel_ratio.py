@@ -167,7 +167,7 @@ def _middle(alpha, out):
         last = min(first + MILLER_LANES, alpha.size)
         together = True
         for i in range(first, last):
-            together = together and alpha[i] < HANKEL_ALPHA_MIN  # False for NaN
+            together = together and math.isfinite(alpha[i]) and alpha[i] < HANKEL_ALPHA_MIN
         if together:
             _miller_group(alpha, out, first, last, st)
             continue

@@ -206,7 +206,15 @@ class Circuit:
         cannot form itself: a single viscoelastic vessel must not cost every cell's Bessel ratio).
         """
         omega = np.atleast_1d(np.asarray(omega, dtype=float))[:, None]
-        chosen = np.arange(self.n_cells) if cells is None else np.asarray(cells, dtype=np.int64)
+        if cells is None:
+            return self._cell_values(omega, np.arange(self.n_cells))
+        # each distinct cell once: a cell asked for twice (two flow sites in one cell) must fill both columns
+        distinct, copies = np.unique(np.asarray(cells, dtype=np.int64), return_inverse=True)
+        series, shunt = self._cell_values(omega, distinct)
+        return series[:, copies], shunt[:, copies]
+
+    def _cell_values(self, omega, chosen):
+        """:meth:`cell_impedances` of the distinct cells ``chosen``, ω as a column (nf, 1)."""
         column = np.full(self.n_cells, -1, dtype=np.int64)  # each cell's column of the result, −1 if not asked
         column[chosen] = np.arange(chosen.size)
         jw = 1j * omega

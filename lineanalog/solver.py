@@ -94,49 +94,43 @@ class _Boundary:
     pressure: np.ndarray
 
 
-@dataclass
-class _BoundaryLayout:
-    """What :func:`_boundary` needs of a circuit whatever the frequencies: per non-open termination its node,
-    termination, vessel and end, and the end's characteristic admittance when it is a constant (a lossless vessel
-    of a plain :class:`Circuit`), else None; the open nodes; the source node and the vessels that meet there."""
-
-    terminals: list
-    open_nodes: list
-    root: int
-    source_vessels: list
-
-
-def _boundary_layout(circuit: Circuit) -> _BoundaryLayout:
+def _boundary_layout(circuit: Circuit) -> dict:
+    """What :func:`_boundary` needs of a circuit that depends neither on the frequencies nor on the terminations'
+    values: per terminated node its index, the vessel and end it terminates, and that end's characteristic
+    admittance when it is a constant (a lossless vessel of a plain :class:`Circuit`), else None.  The
+    terminations themselves are read from the network at every solve, so a changed one is never missed."""
     network = circuit.network
     plain = type(circuit).end_characteristic_admittance is Circuit.end_characteristic_admittance
-    terminals, open_nodes = [], []
-    for node, termination in network.terminations.items():
-        index = circuit.node_index[node]
-        if isinstance(termination, Open):
-            open_nodes.append(index)
-            continue
+    ends = {}
+    for node in network.terminations:
         (vessel, end), = network.vessels_at(node)
-        vi = network.vessel_names.index(vessel.name)
         constant = None
         if plain and vessel.is_lossless:  # what characteristic_admittance gives at every frequency
             s = 0.0 if end == "proximal" else vessel.length
             constant = float(np.asarray(vessel.characteristic_admittance(np.array([s])), dtype=float)[0])
-        terminals.append((index, node, termination, vi, end, constant))
-    source_vessels = [(network.vessel_names.index(v.name), end) for v, end in network.vessels_at(network.source.node)]
-    return _BoundaryLayout(terminals, open_nodes, circuit.node_index[network.source.node], source_vessels)
+        ends[node] = (circuit.node_index[node], network.vessel_names.index(vessel.name), end, constant)
+    return ends
 
 
 def _constant_admittance(value: float):
     return lambda omega: np.full(np.shape(omega), value, dtype=complex)
 
 
-def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray, layout: _BoundaryLayout | None = None) -> _Boundary:
+def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray, layout: dict | None = None) -> _Boundary:
     """Terminations and source at frequencies ``f`` (``layout``: the circuit's :func:`_boundary_layout`, kept by
     the compiled path's plan so that a solve does not look the vessels up again)."""
     network = circuit.network
     layout = layout or _boundary_layout(circuit)
-    nodes, columns = [], []
-    for index, node, termination, vi, end, constant in layout.terminals:
+    nodes, columns, open_nodes = [], [], []
+    for node, termination in network.terminations.items():
+        known = layout.get(node)
+        if known is None:  # a node terminated since the layout was made
+            layout = _boundary_layout(circuit)
+            known = layout[node]
+        index, vi, end, constant = known
+        if isinstance(termination, Open):
+            open_nodes.append(index)
+            continue
         end_admittance = (_constant_admittance(constant) if constant is not None
                           else functools.partial(circuit.end_characteristic_admittance, vi, end))
         admittance = termination.admittance(omega, end_admittance)
@@ -148,20 +142,21 @@ def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray, layout: _Bound
         columns.append(admittance)
     admittance = np.stack(columns, axis=1) if columns else np.zeros((omega.size, 0), dtype=complex)
     source = network.source
-    root = layout.root
+    root = circuit.node_index[source.node]
     amplitude = np.asarray(source.amplitude_at(f), dtype=complex)
     zero = np.zeros(omega.shape, dtype=complex)
     if source.kind == "flow":
-        return _Boundary(nodes, admittance, list(layout.open_nodes), root, 0, amplitude, zero, zero)
+        return _Boundary(nodes, admittance, open_nodes, root, 0, amplitude, zero, zero)
     if source.impedance is None:
-        return _Boundary(nodes, admittance, list(layout.open_nodes), root, 1, zero, zero, amplitude)
+        return _Boundary(nodes, admittance, open_nodes, root, 1, zero, zero, amplitude)
     if isinstance(source.impedance, str):  # "matched": the parallel characteristic admittance of the root
-        source_admittance = sum(circuit.end_characteristic_admittance(vi, end, omega)
-                                for vi, end in layout.source_vessels)
+        source_admittance = sum(
+            circuit.end_characteristic_admittance(network.vessel_names.index(v.name), end, omega)
+            for v, end in network.vessels_at(source.node))
     else:
         source_admittance = np.full(omega.shape, 1.0 / source.impedance, dtype=complex)
     # Norton equivalent of P_s behind Z_s
-    return _Boundary(nodes, admittance, list(layout.open_nodes), root, 0, amplitude * source_admittance,
+    return _Boundary(nodes, admittance, open_nodes, root, 0, amplitude * source_admittance,
                      source_admittance, zero)
 
 
@@ -561,7 +556,7 @@ class TreePlan:
     z_womersley: sp.csr_matrix  # (kz, n_φ): R_k φ of the Womersley cells in the branches' corrections
     ky: int
     term_columns: np.ndarray  # column of each non-open termination (in _Boundary order)
-    boundary_layout: _BoundaryLayout
+    boundary_layout: dict  # _boundary_layout
     sample_c: np.ndarray
     sample_col: np.ndarray
     samples_are_branches: bool  # T cells only: every flow sample is a branch flow, in branch order

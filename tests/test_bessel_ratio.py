@@ -81,8 +81,13 @@ def test_the_compiled_ratio_matches_the_direct_stokes_solution(alpha):
 
 
 def test_a_non_finite_alpha_gives_nan_not_an_error():
+    """NaN and ±inf give NaN, alone and inside a group of sixteen (−inf once passed the group's `α < 30` test
+    and looped for ever on an undefined starting order, found in review)."""
     out = womersley_middle(np.array([np.nan, np.inf, 2.0]))
     assert np.all(np.isnan(out[:2])) and np.isfinite(out[2])
+    for bad in (-np.inf, np.inf, np.nan):
+        out = womersley_middle(np.r_[np.full(5, 2.0), bad, np.full(10, 3.0)])
+        assert np.isnan(out[5]) and np.all(np.isfinite(np.delete(out, 5)))
 
 
 def test_sixteen_values_at_a_time_give_each_value_bit_for_bit():

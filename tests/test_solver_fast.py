@@ -125,6 +125,7 @@ def test_cell_kinds_are_the_closed_forms_of_cell_impedances():
     for name, circuit in _circuits_of_every_kind():
         series, shunt = circuit.cell_impedances(omega)
         some = np.random.default_rng(5).permutation(circuit.n_cells)[: max(1, circuit.n_cells // 3)]
+        some = np.concatenate([some, some[:3], some[:1]])  # cells asked for twice (two flow sites in one cell)
         for part, whole in zip(circuit.cell_impedances(omega, some), (series, shunt)):  # only the cells asked for
             np.testing.assert_array_equal(part, whole[:, some], err_msg=name)
         kinds = circuit.cell_kinds()
@@ -334,6 +335,48 @@ def test_sites_and_input_impedance_equal_the_full_solution(backend):
         only_input.node_pressure(vessel.distal)
     with pytest.raises(ValueError, match="unknown vessel"):
         lineanalog.solve(network, f=f, outputs=[("nowhere", 0.0)])
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("shape", ["pi", "gamma"])
+def test_flow_sites_in_one_cell_of_a_viscoelastic_vessel_equal_the_full_solution(backend, shape):
+    """With π and Γ cells a flow site takes a share of its cell's shunt current; sites in the same cell of a Voigt
+    vessel ask for that cell's shunt twice (found in review: the second copy had kept the lossless value)."""
+    from lineanalog import analogue
+
+    base = analogue.with_womersley(lineanalog.examples.load("bifurcation"), 3.5e-3)
+    network = dataclasses.replace(base, vessels=[dataclasses.replace(v, wall="voigt",
+                                                                     wall_parameters={"relaxation_time": 0.01})
+                                                 for v in base.vessels], check_on_init=False)
+    f = np.array([0.5, 3.0, 10.0])
+    full = lineanalog.solve(network, f=f, shape=shape, backend=backend)
+    vessel = network.vessels[0]
+    edges = full.circuit.layout(vessel.name).flow_positions
+    inside = [edges[-2] + w * (edges[-1] - edges[-2]) for w in (0.2, 0.5, 0.9)]  # three sites, one cell
+    probes = lineanalog.solve(network, f=f, shape=shape, outputs=[(vessel.name, s) for s in inside],
+                              backend=backend, circuit=full.circuit)
+    for s in inside:  # 1e-12: the same solve, the site's share of the shunt current added in another order
+        np.testing.assert_allclose(probes.flow(vessel.name, s), full.flow(vessel.name, s), rtol=1e-12)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_termination_changed_after_a_solve_is_used_by_the_next(backend):
+    """The compiled path keeps per circuit where the terminations are (found in review: it had kept the
+    terminations themselves, so a changed one was ignored).  Changed in place or by a new network, the next
+    solve of the same circuit must use it, as a fresh circuit would."""
+    from lineanalog.boundary import Resistance
+
+    network = lineanalog.examples.load("bifurcation")
+    f = bundled_f(network)
+    circuit = lineanalog.solve(network, f=f, backend=backend).circuit
+    node = next(iter(network.terminations))
+    changed = dict(network.terminations, **{node: Resistance(1e9)})
+    circuit.network = dataclasses.replace(network, terminations=changed, check_on_init=False)
+    again = lineanalog.solve(circuit.network, f=f, backend=backend, circuit=circuit)
+    fresh = lineanalog.solve(circuit.network, f=f, backend="numpy")
+    # 1e-12 of the largest: the same circuit, solved by the compiled and the numpy elimination
+    assert relative_to_largest(again.pressure_nodes, fresh.pressure_nodes) < 1e-12
+    assert relative_to_largest(again.pressure_nodes, lineanalog.solve(network, f=f).pressure_nodes) > 1e-3
 
 
 @needs_numba
