@@ -200,12 +200,18 @@ class Network:
     def check(self) -> None:
         """Raise :class:`~lineanalog.errors.TopologyError` for the first topology problem found.
 
-        Checks: no vessel joins a node to itself; the source and every termination name a node of the graph;
+        Checks: no node name contains '@' (reserved for internal nodes); no vessel joins a node to itself; the
+        source and every termination name a node of the graph;
         terminations only at end nodes (one vessel end); every end node except the source is terminated; the graph
         is connected (so every node is reachable from the source).
         """
         where_src = f"source at node '{self.source.node}'"
         for vessel in self.vessels:
+            for end in ("proximal", "distal"):
+                if "@" in getattr(vessel, end):  # the circuit names its internal nodes "vessel@position"
+                    raise TopologyError(f"node name '{getattr(vessel, end)}' contains '@', which is reserved for the "
+                                        "circuit's internal nodes (vessel@position)", source=self.origin,
+                                        where=f"vessel '{vessel.name}'", field=end)
             if vessel.proximal == vessel.distal:
                 raise TopologyError(f"proximal and distal node are both '{vessel.proximal}'", source=self.origin,
                                     where=f"vessel '{vessel.name}'", field="distal")

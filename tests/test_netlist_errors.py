@@ -88,6 +88,8 @@ CASES = [
     ("parameter of another kind", variant('kind = "matched"', 'kind = "matched"\nresistance = 100'),
      ["'resistance' does not belong"]),
     ("self loop", variant('distal = "j"', 'distal = "root"'), ["vessel 'aorta'", "both 'root'"]),
+    ("node name with the internal nodes' '@'", variant('distal = "j"', 'distal = "j@2"'),
+     ["vessel 'aorta'", "distal", "reserved"]),
     ("missing density", variant("density = 1.05", ""), ["[blood]", "density"]),
     ("invalid TOML", GOOD + "\nlength = = 3\n", ["not valid TOML"]),
     ("bad cell count", GOOD + "[discretisation]\ncells = 0\n", ["cells", "positive integer"]),
