@@ -415,7 +415,8 @@ def reference_markdown() -> str:
              "`\"100 mmHg\"` or `\"5 ml/s\"`.  Everything is converted to SI on reading.", "",
              "Vessels are edges between named nodes, proximal → distal (s from 0 to the length), so any graph "
              "can be written: n-way junctions and loops.  Every end node except the source node needs a "
-             "termination.", ""]
+             "termination.  Node names may be any string without `@`, which the circuit reserves for its "
+             "internal nodes (`vessel@s`, s in m).", ""]
     for section, fields in SECTIONS.items():
         array = section in ("vessel", "termination")
         lines += [f"## `[{'[' if array else ''}{section}{']' if array else ''}]`", "",
