@@ -33,7 +33,7 @@ import os
 import numba as nb
 import numpy as np
 
-__all__ = ["womersley_middle", "HANKEL_ALPHA_MIN"]
+__all__ = ["womersley_middle", "add_viscous_corrections", "HANKEL_ALPHA_MIN"]
 
 HANKEL_ALPHA_MIN = 30.0
 _MILLER_EXTRA = 15  # orders above |Λ| where the backward recurrence starts
@@ -198,3 +198,101 @@ def womersley_middle(alpha) -> np.ndarray:
     for future in futures:
         future.result()
     return out
+
+
+# --- Womersley's viscous factor tabulated straight into the solver's branch corrections -----------------------
+
+_SERIES_ALPHA_MAX = 1.0  # as lineanalog.losses: the series below, the boundary-layer expansion above 1e6
+_ASYMPTOTIC_ALPHA_MIN = 1.0e6
+
+
+@nb.njit(inline="always")
+def _series(alpha, coefficients):
+    """w = Σ c_k t^k, t = jα²/4 (Horner), for α ≤ 1 (:func:`lineanalog.losses._womersley_series_ratio`)."""
+    t = complex(0.0, 0.25 * alpha * alpha)
+    w = complex(coefficients[coefficients.size - 1], 0.0)
+    for k in range(coefficients.size - 2, -1, -1):
+        w = w * t + coefficients[k]
+    return w
+
+
+@nb.njit(inline="always")
+def _boundary_layer(alpha):
+    """w = (jα²/8)(1 + (1 − j)√2/α − 3j/α²) for α > 1e6 (:func:`lineanalog.losses._womersley_asymptotic_ratio`)."""
+    correction = 1.0 + complex(1.0, -1.0) * math.sqrt(2.0) / alpha - complex(0.0, 3.0) / (alpha * alpha)
+    return complex(0.0, 0.125 * alpha * alpha) * correction
+
+
+@nb.njit(cache=True, nogil=True)
+def _viscous_rows(first, last, speed, sign, radius, blood, indptr, indices, data, coefficients, xz):
+    """Rows ``first`` … ``last − 1`` of the branch corrections: for each frequency, α = r_d s_f of every distinct
+    area (r_d = √(A/π), s_f = √(|ω|ρ/μ) of its blood), w(α) by the same branches as
+    :func:`lineanalog.losses._womersley_ratio`, φ = w − jα²/8 (conjugated for ω < 0), and
+    ``xz[f, row] += Σ data φ[indices]`` over each row of the CSR map, while the row of φ is in cache."""
+    nd = radius.size
+    alpha = np.empty(nd)
+    phi = np.empty(nd, dtype=np.complex128)
+    st = np.zeros((_LANE_ROWS, MILLER_LANES))
+    for f in range(first, last):
+        for d in range(nd):
+            alpha[d] = radius[d] * speed[f, blood[d]]
+        for start in range(0, nd, MILLER_LANES):
+            stop = min(start + MILLER_LANES, nd)
+            together = True
+            for d in range(start, stop):
+                a = alpha[d]
+                together = together and math.isfinite(a) and _SERIES_ALPHA_MAX < a < HANKEL_ALPHA_MIN
+            if together:
+                _miller_group(alpha, phi, start, stop, st)
+                continue
+            for d in range(start, stop):
+                a = alpha[d]
+                if not math.isfinite(a):
+                    phi[d] = complex(math.nan, math.nan)
+                elif a <= _SERIES_ALPHA_MAX:
+                    phi[d] = _series(a, coefficients)
+                elif a < HANKEL_ALPHA_MIN:
+                    phi[d] = _miller(a)
+                elif a <= _ASYMPTOTIC_ALPHA_MIN:
+                    phi[d] = _hankel(a)
+                else:
+                    phi[d] = _boundary_layer(a)
+        for d in range(nd):
+            a = alpha[d]
+            value = complex(phi[d].real, phi[d].imag - (0.125 * a) * a)
+            phi[d] = value if sign[f] >= 0 else value.conjugate()
+        for row in range(indptr.size - 1):
+            acc = 0j
+            for j in range(indptr[row], indptr[row + 1]):
+                acc += data[j] * phi[indices[j]]
+            xz[f, row] += acc
+
+
+def add_viscous_corrections(omega, groups, matrix, xz):
+    """``xz += (matrix @ φ.T).T`` with φ(ω, A) Womersley's viscous factor
+    (:func:`lineanalog.losses.womersley_viscous_factor`) for ``groups`` = [(density, viscosity, distinct areas)],
+    whose areas, in order, are the columns of the sparse ``matrix``: one compiled pass per frequency, no
+    (frequencies × areas) table in memory.  Large tables are split between the cores by frequency."""
+    from .losses import _SERIES_COEFFICIENTS
+
+    omega = np.ascontiguousarray(omega, dtype=float)
+    radius = np.concatenate([np.sqrt(np.asarray(areas, dtype=float) / np.pi) for _, _, areas in groups])
+    blood = np.concatenate([np.full(len(areas), g, dtype=np.int64) for g, (_, _, areas) in enumerate(groups)])
+    speed = np.ascontiguousarray(np.stack([np.sqrt(np.abs(omega) * density / viscosity)
+                                           for density, viscosity, _ in groups], axis=1))
+    sign = np.where(omega < 0, -1.0, 1.0)
+    matrix = matrix.tocsr()
+    args = (speed, sign, radius, blood, matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64),
+            np.asarray(matrix.data, dtype=float), _SERIES_COEFFICIENTS, xz)
+    nf = omega.size
+    if nf * radius.size < PARALLEL_MIN or nf < 2:
+        _viscous_rows(0, nf, *args)
+        return xz
+    from .kernels import thread_pool
+
+    pieces = min(os.cpu_count() or 1, 8, nf)
+    bounds = np.linspace(0, nf, pieces + 1).astype(int)
+    futures = [thread_pool().submit(_viscous_rows, a, b, *args) for a, b in zip(bounds[:-1], bounds[1:])]
+    for future in futures:
+        future.result()
+    return xz

@@ -691,9 +691,13 @@ def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndar
     xy = np.zeros((nf, plan.ky), dtype=complex)
     xz = np.zeros((nf, plan.z_extra.shape[0]), dtype=complex)
     if plan.womersley_groups:
-        phi = np.concatenate([womersley_viscous_factor(omega, areas, density, viscosity)
-                              for density, viscosity, areas in plan.womersley_groups], axis=1)
-        xz += (plan.z_womersley @ phi.T).T
+        compiled = compiled_module("bessel_ratio", 1e-6 * nf * plan.z_womersley.shape[1])
+        if compiled is not None:  # one compiled pass per frequency (no (frequencies × areas) table)
+            compiled.add_viscous_corrections(omega, plan.womersley_groups, plan.z_womersley, xz)
+        else:
+            phi = np.concatenate([womersley_viscous_factor(omega, areas, density, viscosity)
+                                  for density, viscosity, areas in plan.womersley_groups], axis=1)
+            xz += (plan.z_womersley @ phi.T).T
     if plan.tabulated.size:
         cell_series, cell_shunt = circuit.cell_impedances(omega, plan.tabulated)
         cell_shunt = np.ascontiguousarray(cell_shunt)

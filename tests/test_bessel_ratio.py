@@ -117,3 +117,29 @@ def test_sixteen_values_at_a_time_give_each_value_bit_for_bit():
         bessel_ratio._middle(alpha, grouped)
         one_at_a_time(alpha, single)
         np.testing.assert_array_equal(grouped, single)
+
+
+def test_the_fused_viscous_corrections_equal_the_table_and_sparse_product():
+    """The compiled path forms R_k φ into the branch corrections one frequency row at a time
+    (bessel_ratio.add_viscous_corrections); it must equal the (frequencies × areas) table of
+    losses.womersley_viscous_factor times the sparse map, over every branch of w (α from 0 through the series,
+    Miller, Hankel and the boundary layer above 1e6), at ω = 0 and ω < 0, for two bloods.  The arithmetic is the
+    same, so they agree bit for bit (1e-15 allows for a platform's libm)."""
+    import scipy.sparse as sp
+
+    from lineanalog.bessel_ratio import add_viscous_corrections
+
+    groups = [(RHO, MU, np.pi * np.geomspace(1e-5, 3e-2, 700) ** 2),
+              (1060.0, 4.5e-3, np.pi * np.geomspace(3e-5, 1e-2, 300) ** 2)]
+    n_areas = sum(areas.size for _, _, areas in groups)
+    matrix = sp.random(2000, n_areas, density=0.002, random_state=3, format="csr") * 1e7
+    omega = np.r_[0.0, np.geomspace(1e-4, 1e12, 60), -3.0]
+    alpha = np.concatenate([losses.womersley_number(areas[None, :], omega[:, None], density, viscosity)
+                            for density, viscosity, areas in groups], axis=1)
+    assert alpha.min() == 0 and (alpha <= 1).any() and (alpha > 1e6).any()
+    phi = np.concatenate([losses.womersley_viscous_factor(areas[None, :], omega[:, None], density, viscosity)
+                          for density, viscosity, areas in groups], axis=1)
+    expected = 1.0 + (matrix @ phi.T).T
+    fused = add_viscous_corrections(omega, groups, matrix, np.ones((omega.size, 2000), dtype=complex))
+    scale = np.max(np.abs(expected - 1.0), axis=1, keepdims=True)
+    assert np.max(np.abs(fused - expected) / scale) <= 1e-15
