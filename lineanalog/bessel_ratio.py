@@ -99,6 +99,15 @@ _LANE_ROWS = 9
 
 
 @nb.njit(inline="always")
+def _miller_step(n, tr, ti, hr, hi, ar, ai):
+    """y_{n−1} = (2n/Λ) y_n − y_{n+1} in real and imaginary parts (2/Λ = tr + j ti), as :func:`_miller`'s complex
+    arithmetic does it."""
+    tr = n * tr
+    ti = n * ti
+    return (tr * hr - ti * hi) - ar, (tr * hi + ti * hr) - ai
+
+
+@nb.njit(inline="always")
 def _miller_group(alpha, out, first, last, st):
     """:func:`_miller` for the values ``first`` … ``last − 1`` (at most :data:`MILLER_LANES`, all 1 < α < 30) in
     one loop over lanes, which LLVM turns into SIMD code.  Alone, one value's recurrence is a chain of dependent
@@ -126,12 +135,9 @@ def _miller_group(alpha, out, first, last, st):
         lowest = min(lowest, own)
     for n in range(start, lowest, -1):  # some lanes still waiting for their start
         for i in range(MILLER_LANES):
-            tr = n * st[_TR, i]
-            ti = n * st[_TI, i]
             hr = st[_HR, i]
             hi = st[_HI, i]
-            br = (tr * hr - ti * hi) - st[_AR, i]
-            bi = (tr * hi + ti * hr) - st[_AI, i]
+            br, bi = _miller_step(n, st[_TR, i], st[_TI, i], hr, hi, st[_AR, i], st[_AI, i])
             started = n <= st[_START, i]
             st[_AR, i] = hr if started else 0.0
             st[_AI, i] = hi if started else 0.0
@@ -139,12 +145,9 @@ def _miller_group(alpha, out, first, last, st):
             st[_HI, i] = bi if started else 0.0
     for n in range(lowest, 0, -1):  # every lane under way (lowest > 3, so y_2 is kept here)
         for i in range(MILLER_LANES):
-            tr = n * st[_TR, i]
-            ti = n * st[_TI, i]
             hr = st[_HR, i]
             hi = st[_HI, i]
-            br = (tr * hr - ti * hi) - st[_AR, i]
-            bi = (tr * hi + ti * hr) - st[_AI, i]
+            br, bi = _miller_step(n, st[_TR, i], st[_TI, i], hr, hi, st[_AR, i], st[_AI, i])
             st[_AR, i] = hr
             st[_AI, i] = hi
             st[_HR, i] = br

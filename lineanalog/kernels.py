@@ -187,35 +187,6 @@ def _chain_lanes(st, ratio, k, keep):
 
 
 @nb.njit(inline="always")
-def _chain_affine(st, ratio, k, r, lk, c, keep):
-    """As :func:`_chain_lanes` for an affine branch and shunt: z = r + jω lk, y = jω c, formed in the loop from
-    row ``_OMEGA``."""
-    for i in range(_W):
-        zr = r
-        zi = st[_OMEGA, i] * lk
-        yi = st[_OMEGA, i] * c
-        ar = st[_A_RE, i]
-        ai = st[_A_IM, i]
-        br = st[_B_RE, i]
-        bi = st[_B_IM, i]
-        thr = ar + (zr * br - zi * bi)
-        thi = ai + (zr * bi + zi * br)
-        nbr = (0.0 * thr - yi * thi) + br
-        nbi = (0.0 * thi + yi * thr) + bi
-        inv = _inverse_power_of_two(max(max(abs(thr), abs(thi)), max(abs(nbr), abs(nbi))))
-        st[_A_RE, i] = thr * inv
-        st[_A_IM, i] = thi * inv
-        st[_B_RE, i] = nbr * inv
-        st[_B_IM, i] = nbi * inv
-        if keep:
-            d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through _ACC
-            st[_ACC, i] = min(st[_ACC, i], d)
-            inv_d = 1.0 / d
-            ratio[k, i] = (br * thr + bi * thi) * inv_d
-            ratio[k, _W + i] = (bi * thr - br * thi) * inv_d
-
-
-@nb.njit(inline="always")
 def _affine_step(ar, ai, br, bi, zr, zi, yi):
     """(a', b_p) of one unscaled step of a run through z = zr + j zi into a parent of y = j yi."""
     thr = ar + (zr * br - zi * bi)
@@ -306,6 +277,27 @@ def _affine_run_ahead(k, chain, zcol, ycol):
         if not chain[k - j] or zcol[k - j] >= 0 or ycol[k - j - 1] >= 0:
             return False
     return True
+
+
+@nb.njit(inline="always")
+def _chain_affine(st, ratio, k, r, lk, c, keep):
+    """As :func:`_chain_lanes` for an affine branch and shunt: z = r + jω lk, y = jω c, formed in the loop from
+    row ``_OMEGA`` (one step of :func:`_chain_affine_group`)."""
+    for i in range(_W):
+        om = st[_OMEGA, i]
+        br = st[_B_RE, i]
+        bi = st[_B_IM, i]
+        thr, thi, nbr, nbi = _affine_step(st[_A_RE, i], st[_A_IM, i], br, bi, r, om * lk, om * c)
+        inv = _inverse_power_of_two(max(max(abs(thr), abs(thi)), max(abs(nbr), abs(nbi))))
+        st[_A_RE, i] = thr * inv
+        st[_A_IM, i] = thi * inv
+        st[_B_RE, i] = nbr * inv
+        st[_B_IM, i] = nbi * inv
+        if keep:
+            d, wr, wi = _w_of(br, bi, thr, thi)
+            st[_ACC, i] = min(st[_ACC, i], d)
+            ratio[k, i] = wr
+            ratio[k, _W + i] = wi
 
 
 def _make_chain_run(keep):
