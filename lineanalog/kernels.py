@@ -217,6 +217,8 @@ def _chain_affine_group(st, ratio, k, R, L, C, keep):
     |z| below about 1e12).  A state entered with parts near 1e-150 could make |a'|² underflow in one path and not
     the other (found in review with random states).  The helpers take and return scalars:
     an inlined helper that takes an array makes numba count references to it at every step (1.5× slower)."""
+    # the four steps are written out: as a `for j in range(4)` loop inside the lane loop the lanes were no
+    # longer vectorised (input only, N = 1e4, F = 100: 0.8 -> 2.0 ms, measured)
     r0 = R[k]
     l0 = L[k]
     c0 = C[k - 1]

@@ -376,6 +376,8 @@ def test_a_termination_changed_after_a_solve_is_used_by_the_next(backend):
     fresh = lineanalog.solve(circuit.network, f=f, backend="numpy")
     # 1e-12 of the largest: the same circuit, solved by the compiled and the numpy elimination
     assert relative_to_largest(again.pressure_nodes, fresh.pressure_nodes) < 1e-12
+    # the change must matter for the check above to mean anything: a 1e9 Pa·s/m³ end moves P by far more than
+    # rounding (1e-3 of the largest is a margin of orders of magnitude)
     assert relative_to_largest(again.pressure_nodes, lineanalog.solve(network, f=f).pressure_nodes) > 1e-3
 
 
