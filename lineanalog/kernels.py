@@ -19,16 +19,24 @@ What makes them fast:
 - frequencies go in blocks of :data:`LANES`; the recurrence along a chain (each node waits for the one below it)
   then runs on sixteen frequencies at once;
 - a *run* of single children (the cells of a vessel: consecutive positions in the depth-first order) is swept by
-  :func:`_chain_run_keep` / :func:`_chain_run_input` with its state in a (4, LANES) array instead of a parent
+  the run functions (:func:`_make_chain_run`) with its state in rows of a small flat array instead of a parent
   row per node: a fresh parent has a = 1, b = y, so the step is a' = a + z b, b_p = y a' + b, written as a loop
-  over the lanes that LLVM's loop vectoriser turns into SIMD code.  Per position only w (2 LANES values) is
-  kept for the back substitution, which forms z and τ again; states of their own (4 LANES values) are kept only
-  for the positions outside the runs and their parents (:func:`lineanalog.solver.state_rows`).  With only the
-  input impedance asked for, nothing per node
-  is stored at all.  These loops index the 2-D arrays directly: a row view inside the loop
-  costs a reference-counting call per step, which had made the loop several times slower;
-- the back substitution (:func:`_back_full`) carries the parent's pressure along a chain and writes a row back
-  only where a junction needs it (``stash``), so the kept w are written once and read once;
+  over the lanes that LLVM's loop vectoriser turns into SIMD code.  States of their own (4 LANES values) are
+  kept only for the positions outside the runs and their parents (:func:`lineanalog.solver.state_rows`).  These
+  loops index the arrays directly: a row view inside the loop costs a reference-counting call per step, which
+  had made the loop several times slower;
+- with every node asked for, a run keeps nothing per position: the sweep leaves a *mark* (its state) every
+  :data:`SEGMENT` positions, and the back substitution (:func:`_back_full`) sweeps each segment again from its
+  mark into a buffer that stays in L1 and takes P = λ a, Q = λ b from those states (λ = P / a, carried from
+  cell to cell by the rescales, which are powers of two).  Against keeping w = b / a' at every position this
+  removes the scratch traffic (26 MB written and read again at N = 1e5, F = 10) and the division per position;
+  with chosen sites only, w is kept per position and substituted back as P_k = P_p (1 + τ), Q_k = P_p w;
+  with only the input impedance asked for, nothing per node is stored at all;
+- the back substitution carries the parent's pressure along a chain and writes a row back only where a
+  junction needs it (``stash``);
+- indices that LLVM must see through are unsigned where they are computed at run time (``np.uint64``): for a
+  signed index numba adds a select for negative values, after which LLVM can no longer tell that two stores do
+  not overlap and leaves the lane loop unvectorised (the kept states: 5.9 → 1.6 ms at 1e5 positions);
 - the rescaling that keeps a and b finite multiplies by an exact power of two (built from the exponent bits of the
   largest part), so it adds no rounding and needs no division;
 - each core takes a contiguous share of the blocks, with its own scratch, on a Python thread (the kernels
@@ -155,35 +163,57 @@ _A_RE, _A_IM, _B_RE, _B_IM, _OMEGA, _Z_RE, _Z_IM, _Y_RE, _Y_IM, _ACC = range(10)
 STATE_ROWS = 10
 
 
+# what a sweep along a run keeps per position (a constant of each run function)
+KEEP_NOTHING, KEEP_RATIO, KEEP_STATES = 0, 1, 2
+STATES_WIDTH = 5 * _W  # a row of KEEP_STATES: a, b (real and imaginary parts) and the rescale, per lane
+
+
 @nb.njit(inline="always")
-def _chain_lanes(st, ratio, k, keep):
+def _keep_state(kept, row, i, ar, ai, br, bi, inv):
+    """KEEP_STATES: the state (a, b) a step starts from and the factor its result is rescaled by, in row ``row``
+    of the flat ``kept`` (rows of :data:`STATES_WIDTH`: a, b and the rescale, each for all lanes)."""
+    # unsigned: numba then adds no wraparound for negative indices, whose select LLVM cannot see through
+    base = np.uint64(row) * np.uint64(STATES_WIDTH) + np.uint64(i)
+    kept[base] = ar
+    kept[base + np.uint64(_W)] = ai
+    kept[base + np.uint64(2 * _W)] = br
+    kept[base + np.uint64(3 * _W)] = bi
+    kept[base + np.uint64(4 * _W)] = inv
+
+
+@nb.njit(inline="always")
+def _chain_lanes(st, ratio, k, off, keep):
     """The lanes of one step of a run of a chain: the state (a, b) of position k, in rows ``_A_RE`` … ``_B_IM``
     of ``st`` (real and imaginary parts), seen through its branch z into its parent, whose only child it is: the
     parent's own a = 1 and b = y, so :func:`_eliminate` reduces to a' = a + z b, b_p = y a' + b.  z and y are in
-    rows ``_Z_RE`` … ``_Y_IM``.  With ``keep``, w = b / a' of position k goes to its row of ``ratio`` as in
-    :func:`_eliminate_keep`, and the smallest |a'|² to row ``_ACC``.  The lanes are independent, so LLVM's loop
-    vectoriser turns this loop into SIMD instructions (about three times as fast as the lane-by-lane form of
+    rows ``_Z_RE`` … ``_Y_IM``.  With ``keep`` = KEEP_RATIO, w = b / a' of position k goes to row k − off of
+    ``ratio`` as in :func:`_eliminate_keep`; with KEEP_STATES, the state and the rescale (:func:`_keep_state`).
+    Either way the smallest |a'|² goes to row ``_ACC``.  The lanes are independent, so LLVM's loop vectoriser
+    turns this loop into SIMD instructions (about three times as fast as the lane-by-lane form of
     :func:`_block`)."""
     for i in range(_W):
-        ar = st[_A_RE, i]
-        ai = st[_A_IM, i]
-        br = st[_B_RE, i]
-        bi = st[_B_IM, i]
-        thr = ar + (st[_Z_RE, i] * br - st[_Z_IM, i] * bi)
-        thi = ai + (st[_Z_RE, i] * bi + st[_Z_IM, i] * br)
-        nbr = (st[_Y_RE, i] * thr - st[_Y_IM, i] * thi) + br
-        nbi = (st[_Y_RE, i] * thi + st[_Y_IM, i] * thr) + bi
+        ar = st[_A_RE * _W + i]
+        ai = st[_A_IM * _W + i]
+        br = st[_B_RE * _W + i]
+        bi = st[_B_IM * _W + i]
+        thr = ar + (st[_Z_RE * _W + i] * br - st[_Z_IM * _W + i] * bi)
+        thi = ai + (st[_Z_RE * _W + i] * bi + st[_Z_IM * _W + i] * br)
+        nbr = (st[_Y_RE * _W + i] * thr - st[_Y_IM * _W + i] * thi) + br
+        nbi = (st[_Y_RE * _W + i] * thi + st[_Y_IM * _W + i] * thr) + bi
         inv = _inverse_power_of_two(max(max(abs(thr), abs(thi)), max(abs(nbr), abs(nbi))))
-        st[_A_RE, i] = thr * inv
-        st[_A_IM, i] = thi * inv
-        st[_B_RE, i] = nbr * inv
-        st[_B_IM, i] = nbi * inv
-        if keep:
+        st[_A_RE * _W + i] = thr * inv
+        st[_A_IM * _W + i] = thi * inv
+        st[_B_RE * _W + i] = nbr * inv
+        st[_B_IM * _W + i] = nbi * inv
+        if keep == KEEP_RATIO:
             d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through _ACC
-            st[_ACC, i] = min(st[_ACC, i], d)
+            st[_ACC * _W + i] = min(st[_ACC * _W + i], d)
             inv_d = 1.0 / d
-            ratio[k, i] = (br * thr + bi * thi) * inv_d
-            ratio[k, _W + i] = (bi * thr - br * thi) * inv_d
+            ratio[k - off, i] = (br * thr + bi * thi) * inv_d
+            ratio[k - off, _W + i] = (bi * thr - br * thi) * inv_d
+        elif keep == KEEP_STATES:
+            st[_ACC * _W + i] = min(st[_ACC * _W + i], thr * thr + thi * thi)
+            _keep_state(ratio, k - off, i, ar, ai, br, bi, inv)
 
 
 @nb.njit(inline="always")
@@ -203,7 +233,7 @@ def _w_of(br, bi, thr, thi):
 
 
 @nb.njit(inline="always")
-def _chain_affine_group(st, ratio, k, R, L, C, keep):
+def _chain_affine_group(st, ratio, k, off, R, L, C, keep):
     """Four steps of :func:`_chain_affine` in one loop over the lanes, positions k … k − 3, rescaled only after
     the last.
 
@@ -232,42 +262,49 @@ def _chain_affine_group(st, ratio, k, R, L, C, keep):
     l3 = L[k - 3]
     c3 = C[k - 4]
     for i in range(_W):
-        om = st[_OMEGA, i]
-        ar = st[_A_RE, i]
-        ai = st[_A_IM, i]
-        br = st[_B_RE, i]
-        bi = st[_B_IM, i]
-        acc = st[_ACC, i]
+        om = st[_OMEGA * _W + i]
+        ar = st[_A_RE * _W + i]
+        ai = st[_A_IM * _W + i]
+        br = st[_B_RE * _W + i]
+        bi = st[_B_IM * _W + i]
+        acc = st[_ACC * _W + i]
         thr, thi, nbr, nbi = _affine_step(ar, ai, br, bi, r0, om * l0, om * c0)
-        if keep:
+        if keep == KEEP_RATIO:
             d, wr, wi = _w_of(br, bi, thr, thi)
             acc = min(acc, d)
-            ratio[k, i] = wr
-            ratio[k, _W + i] = wi
+            ratio[k - off, i] = wr
+            ratio[k - off, _W + i] = wi
         t2r, t2i, n2r, n2i = _affine_step(thr, thi, nbr, nbi, r1, om * l1, om * c1)
-        if keep:
+        if keep == KEEP_RATIO:
             d, wr, wi = _w_of(nbr, nbi, t2r, t2i)
             acc = min(acc, d)
-            ratio[k - 1, i] = wr
-            ratio[k - 1, _W + i] = wi
+            ratio[k - 1 - off, i] = wr
+            ratio[k - 1 - off, _W + i] = wi
         t3r, t3i, n3r, n3i = _affine_step(t2r, t2i, n2r, n2i, r2, om * l2, om * c2)
-        if keep:
+        if keep == KEEP_RATIO:
             d, wr, wi = _w_of(n2r, n2i, t3r, t3i)
             acc = min(acc, d)
-            ratio[k - 2, i] = wr
-            ratio[k - 2, _W + i] = wi
+            ratio[k - 2 - off, i] = wr
+            ratio[k - 2 - off, _W + i] = wi
         t4r, t4i, n4r, n4i = _affine_step(t3r, t3i, n3r, n3i, r3, om * l3, om * c3)
-        if keep:
+        if keep == KEEP_RATIO:
             d, wr, wi = _w_of(n3r, n3i, t4r, t4i)
             acc = min(acc, d)
-            ratio[k - 3, i] = wr
-            ratio[k - 3, _W + i] = wi
+            ratio[k - 3 - off, i] = wr
+            ratio[k - 3 - off, _W + i] = wi
         inv = _inverse_power_of_two(max(max(abs(t4r), abs(t4i)), max(abs(n4r), abs(n4i))))
-        st[_A_RE, i] = t4r * inv
-        st[_A_IM, i] = t4i * inv
-        st[_B_RE, i] = n4r * inv
-        st[_B_IM, i] = n4i * inv
-        st[_ACC, i] = acc
+        if keep == KEEP_STATES:  # the first three results are kept as they are, unscaled
+            acc = min(min(acc, thr * thr + thi * thi), min(t2r * t2r + t2i * t2i, min(t3r * t3r + t3i * t3i,
+                                                                                       t4r * t4r + t4i * t4i)))
+            _keep_state(ratio, k - off, i, ar, ai, br, bi, 1.0)
+            _keep_state(ratio, k - 1 - off, i, thr, thi, nbr, nbi, 1.0)
+            _keep_state(ratio, k - 2 - off, i, t2r, t2i, n2r, n2i, 1.0)
+            _keep_state(ratio, k - 3 - off, i, t3r, t3i, n3r, n3i, inv)
+        st[_A_RE * _W + i] = t4r * inv
+        st[_A_IM * _W + i] = t4i * inv
+        st[_B_RE * _W + i] = n4r * inv
+        st[_B_IM * _W + i] = n4i * inv
+        st[_ACC * _W + i] = acc
 
 
 @nb.njit(inline="always")
@@ -282,78 +319,105 @@ def _affine_run_ahead(k, chain, zcol, ycol):
 
 
 @nb.njit(inline="always")
-def _chain_affine(st, ratio, k, r, lk, c, keep):
+def _chain_affine(st, ratio, k, off, r, lk, c, keep):
     """As :func:`_chain_lanes` for an affine branch and shunt: z = r + jω lk, y = jω c, formed in the loop from
     row ``_OMEGA`` (one step of :func:`_chain_affine_group`)."""
     for i in range(_W):
-        om = st[_OMEGA, i]
-        br = st[_B_RE, i]
-        bi = st[_B_IM, i]
-        thr, thi, nbr, nbi = _affine_step(st[_A_RE, i], st[_A_IM, i], br, bi, r, om * lk, om * c)
+        om = st[_OMEGA * _W + i]
+        br = st[_B_RE * _W + i]
+        bi = st[_B_IM * _W + i]
+        ar = st[_A_RE * _W + i]
+        ai = st[_A_IM * _W + i]
+        thr, thi, nbr, nbi = _affine_step(ar, ai, br, bi, r, om * lk, om * c)
         inv = _inverse_power_of_two(max(max(abs(thr), abs(thi)), max(abs(nbr), abs(nbi))))
-        st[_A_RE, i] = thr * inv
-        st[_A_IM, i] = thi * inv
-        st[_B_RE, i] = nbr * inv
-        st[_B_IM, i] = nbi * inv
-        if keep:
+        st[_A_RE * _W + i] = thr * inv
+        st[_A_IM * _W + i] = thi * inv
+        st[_B_RE * _W + i] = nbr * inv
+        st[_B_IM * _W + i] = nbi * inv
+        if keep == KEEP_RATIO:
             d, wr, wi = _w_of(br, bi, thr, thi)
-            st[_ACC, i] = min(st[_ACC, i], d)
-            ratio[k, i] = wr
-            ratio[k, _W + i] = wi
+            st[_ACC * _W + i] = min(st[_ACC * _W + i], d)
+            ratio[k - off, i] = wr
+            ratio[k - off, _W + i] = wi
+        elif keep == KEEP_STATES:
+            st[_ACC * _W + i] = min(st[_ACC * _W + i], thr * thr + thi * thi)
+            _keep_state(ratio, k - off, i, ar, ai, br, bi, inv)
 
 
 def _make_chain_run(keep):
     """The run function for ``keep`` (a constant to numba, so each has straight loops)."""
 
     @nb.njit(cache=True, nogil=True, error_model="numpy")
-    def run(k, st, ratio, fi, R, L, zcol, xz, C, ycol, xy, chain):
+    def run(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
         # no array views in the loop: each would cost reference counting (calls) at every step
-        while k > 0 and chain[k]:
+        while k > stop and chain[k]:
             zc = zcol[k]
             yc = ycol[k - 1]
             if _affine_run_ahead(k, chain, zcol, ycol):
-                _chain_affine_group(st, ratio, k, R, L, C, keep)
+                _chain_affine_group(st, ratio, k, off, R, L, C, keep)
                 k -= 3
             elif zc < 0 and yc < 0:
-                _chain_affine(st, ratio, k, R[k], L[k], C[k - 1], keep)
+                _chain_affine(st, ratio, k, off, R[k], L[k], C[k - 1], keep)
             else:
                 for i in range(_W):
-                    st[_Z_RE, i] = R[k]
-                    st[_Z_IM, i] = st[_OMEGA, i] * L[k]
-                    st[_Y_RE, i] = 0.0
-                    st[_Y_IM, i] = st[_OMEGA, i] * C[k - 1]
+                    st[_Z_RE * _W + i] = R[k]
+                    st[_Z_IM * _W + i] = st[_OMEGA * _W + i] * L[k]
+                    st[_Y_RE * _W + i] = 0.0
+                    st[_Y_IM * _W + i] = st[_OMEGA * _W + i] * C[k - 1]
                 if zc >= 0:
                     for i in range(_W):
                         z = xz[fi[i], zc]
-                        st[_Z_RE, i] += z.real
-                        st[_Z_IM, i] += z.imag
+                        st[_Z_RE * _W + i] += z.real
+                        st[_Z_IM * _W + i] += z.imag
                 if yc >= 0:
                     for i in range(_W):
                         y = xy[fi[i], yc]
-                        st[_Y_RE, i] += y.real
-                        st[_Y_IM, i] += y.imag
-                _chain_lanes(st, ratio, k, keep)
+                        st[_Y_RE * _W + i] += y.real
+                        st[_Y_IM * _W + i] += y.imag
+                _chain_lanes(st, ratio, k, off, keep)
             k -= 1
         return k
 
     return run
 
 
-_chain_run_keep = _make_chain_run(True)
-_chain_run_input = _make_chain_run(False)
+_chain_run_keep = _make_chain_run(KEEP_RATIO)
+_chain_run_input = _make_chain_run(KEEP_NOTHING)
+_chain_run_states = _make_chain_run(KEEP_STATES)
+
+SEGMENT = 32  # positions of a run between two marks (_chain_run_marked): their states, 32 × 640 B, fit in L1
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _chain_run_marked(k, st, mark_state, mark_first, mark_end, m, fi, R, L, zcol, xz, C, ycol, xy, chain):
+    """A run of a chain swept as :func:`_chain_run_input` does (nothing kept per position), in segments of
+    :data:`SEGMENT` positions or a few more: before each, its state (a, b) goes to ``mark_state[m]``, its first
+    position to ``mark_first[m]``, and after it the position where it stopped to ``mark_end[m]``.  From a mark,
+    :func:`_back_full` sweeps the segment again and gets the same numbers: where a step starts and whether four
+    go together depend only on the position and the plan.  Returns (k, the next free mark)."""
+    while k > 0 and chain[k]:
+        for j in range(4):
+            for i in range(_W):
+                mark_state[m, j, i] = st[j * _W + i]
+        mark_first[m] = k
+        k = _chain_run_input(k, k - SEGMENT, st, st, 0, fi, R, L, zcol, xz, C, ycol, xy, chain)
+        mark_end[m] = k
+        m += 1
+    return k, m
 
 
 # Rows of the back substitution's carried state ``bs``: the parent's pressure, ω and the branch's z (one array,
 # for the same reason as ``st``)
-_P_RE, _P_IM, _BOMEGA, _BZ_RE, _BZ_IM = range(5)
-BACK_ROWS = 5
+_P_RE, _P_IM, _BOMEGA, _BZ_RE, _BZ_IM, _Q_RE, _Q_IM, _LAM_RE, _LAM_IM = range(9)
+BACK_ROWS = 9
 
 
 @nb.njit(inline="always")
-def _back_lanes(bs, ratio, k, tile_p, tile_q, t, sg):
+def _back_lanes(bs, ratio, row, tile_p, tile_q, t, sg):
     """One step of the back substitution, from the parent's pressure P_p (rows ``_P_RE``, ``_P_IM``, replaced by
-    P_k), the branch's z (rows ``_BZ_RE``, ``_BZ_IM``) and w = b / a' (row k of ``ratio``): τ = a/a' − 1 = −z w,
-    P_k = P_p + P_p τ and Q_k = P_p w, into column ``t`` of the tiles (Q times ``sg``).
+    P_k), the branch's z (rows ``_BZ_RE``, ``_BZ_IM``) and w = b / a' (row ``row`` of ``ratio``):
+    τ = a/a' − 1 = −z w, P_k = P_p + P_p τ and Q_k = P_p w (also left, unsigned, in rows ``_Q_RE``, ``_Q_IM``),
+    into column ``t`` of the tiles (Q times ``sg``).
 
     Only w is kept from the forward sweep and τ is formed here again: that halves the scratch the sweep writes
     and this pass reads (N = 1e5, F = 100: 80 → 57 ms).  τ does not depend on P, so the chain from one P to the
@@ -365,25 +429,29 @@ def _back_lanes(bs, ratio, k, tile_p, tile_q, t, sg):
     for i in range(_W):
         zr = bs[_BZ_RE, i]
         zi = bs[_BZ_IM, i]
-        wr = ratio[k, i]
-        wi = ratio[k, _W + i]
+        wr = ratio[row, i]
+        wi = ratio[row, _W + i]
         tr = -(zr * wr - zi * wi)  # τ = −z w, off the chain of P
         ti = -(zr * wi + zi * wr)
         pr = bs[_P_RE, i]
         pi = bs[_P_IM, i]
         nr = pr + (pr * tr - pi * ti)
         ni = pi + (pr * ti + pi * tr)
+        qr = pr * wr - pi * wi
+        qi = pr * wi + pi * wr
         bs[_P_RE, i] = nr
         bs[_P_IM, i] = ni
-        tile_p[i, t] = complex(nr, ni)
-        tile_q[i, t] = complex(sg * (pr * wr - pi * wi), sg * (pr * wi + pi * wr))
+        bs[_Q_RE, i] = qr
+        bs[_Q_IM, i] = qi
+        tile_p[t, i] = complex(nr, ni)
+        tile_q[t, i] = complex(sg * qr, sg * qi)
 
 
 @nb.njit(inline="always")
-def _back_step(bs, ratio, k, fi, R, L, zcol, xz, tile_p, tile_q, t, sg):
-    """:func:`_back_lanes` for position k, its z = R + jω L (plus the tabulated part) formed first in rows
-    ``_BZ_RE``, ``_BZ_IM``.  Always through those rows: choosing between two inlined lane loops by ``zcol[k]``
-    made numba count references to the arrays at every step (1.5–2× slower)."""
+def _back_step(bs, ratio, row, k, fi, R, L, zcol, xz, tile_p, tile_q, t, sg):
+    """:func:`_back_lanes` for position k (its w in row ``row`` of ``ratio``), its z = R + jω L (plus the
+    tabulated part) formed first in rows ``_BZ_RE``, ``_BZ_IM``.  Always through those rows: choosing between two
+    inlined lane loops by ``zcol[k]`` made numba count references to the arrays at every step (1.5–2× slower)."""
     col = zcol[k]
     r = R[k]
     lk = L[k]
@@ -395,7 +463,7 @@ def _back_step(bs, ratio, k, fi, R, L, zcol, xz, tile_p, tile_q, t, sg):
             z = xz[fi[i], col]
             bs[_BZ_RE, i] += z.real
             bs[_BZ_IM, i] += z.imag
-    _back_lanes(bs, ratio, k, tile_p, tile_q, t, sg)
+    _back_lanes(bs, ratio, row, tile_p, tile_q, t, sg)
 
 
 @nb.njit(inline="always")
@@ -432,14 +500,14 @@ def _back_sites(ratio, ppos, om, fi, R, L, zcol, xz, p_sel, q_sel, q_sign, out_p
         for i in range(2 * _W):
             w_sites[j, i] = ratio[q_sel[j], i]
     bs = np.empty((BACK_ROWS, _W))
-    tile_p = np.empty((_W, 1), dtype=np.complex128)  # the step's outputs, not needed here
-    tile_q = np.empty((_W, 1), dtype=np.complex128)
+    tile_p = np.empty((1, _W), dtype=np.complex128)  # the step's outputs, not needed here
+    tile_q = np.empty((1, _W), dtype=np.complex128)
     _back_start(bs, ratio, om)
     for k in range(1, ppos.size):
         p = ppos[k]
         if p != k - 1:
             _carry_from(bs, ratio, p)
-        _back_step(bs, ratio, k, fi, R, L, zcol, xz, tile_p, tile_q, 0, 1.0)
+        _back_step(bs, ratio, k, k, fi, R, L, zcol, xz, tile_p, tile_q, 0, 1.0)
         _keep_pressure(bs, ratio, k)
     for j in range(p_sel.size):
         k = p_sel[j]
@@ -499,51 +567,163 @@ def _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, str
     for i in range(fb):
         if stream:
             for t in range(count):
-                v = tile_p[i, t]
+                v = tile_p[t, i]
                 _stream_store(out_p, f0 + i, node0 + t, v.real, v.imag)
             for t in range(count):
-                v = tile_q[i, t]
+                v = tile_q[t, i]
                 _stream_store(out_q, f0 + i, branch0 + t, v.real, v.imag)
-        else:
+        else:  # unsigned indices: see _keep_state
+            row = np.uint64(f0 + i)
+            lane = np.uint64(i)
+            first_node = np.uint64(node0)
+            first_branch = np.uint64(branch0)
             for t in range(count):
-                out_p[f0 + i, node0 + t] = tile_p[i, t]
-                out_q[f0 + i, branch0 + t] = tile_q[i, t]
+                column = np.uint64(t)
+                out_p[row, first_node + column] = tile_p[column, lane]
+                out_q[row, first_branch + column] = tile_q[column, lane]
+
+
+@nb.njit(inline="always")
+def _lambda_at_exit(bs, state, row, lam0, at_source):
+    """λ = P / a of the position a run is left by (its state in ``state[row]``), into rows ``_LAM_RE``,
+    ``_LAM_IM``: at the source the value the source's solve left in ``lam0``; elsewhere from the P and Q that
+    :func:`_back_lanes` left in ``bs``, as the least-squares λ (P ā + Q b̄) / (|a|² + |b|²) of P = λ a, Q = λ b,
+    which does not fail where a is small (a subtree of large admittance): the state is normalised, so the
+    denominator is at least 1."""
+    if at_source:
+        for i in range(_W):
+            bs[_LAM_RE, i] = lam0[i]
+            bs[_LAM_IM, i] = lam0[_W + i]
+        return
+    for i in range(_W):
+        ar = state[row, i]
+        ai = state[row, _W + i]
+        br = state[row, 2 * _W + i]
+        bi = state[row, 3 * _W + i]
+        pr = bs[_P_RE, i]
+        pi = bs[_P_IM, i]
+        qr = bs[_Q_RE, i]
+        qi = bs[_Q_IM, i]
+        d = (ar * ar + ai * ai) + (br * br + bi * bi)
+        bs[_LAM_RE, i] = ((pr * ar + pi * ai) + (qr * br + qi * bi)) / d
+        bs[_LAM_IM, i] = ((pi * ar - pr * ai) + (qi * br - qr * bi)) / d
+
+
+@nb.njit(inline="always")
+def _back_state_lanes(bs, states, row, tile_p, tile_q, t, sg):
+    """One step of the back substitution inside a run, from the state (a, b) the forward sweep started the
+    step of this position from and the factor s it rescaled the result by (row ``row`` of the flat ``states``, see
+    :func:`_keep_state`): λ ← λ s, P = λ a, Q = λ b, into column ``t`` of the tiles (Q times ``sg``).
+
+    Why: the parent's own a = 1, so the parent's state after the step is (a', b_p) = (P_p, Q_p) / λ of this
+    position, λ = P / a, and it is kept as (a', b_p) s; so λ of the parent is λ / s.  Along a run P and Q are
+    then λ times the states of the forward sweep, with no division per step (w = b / a' had cost one), and s is
+    a power of two, so carrying λ adds no rounding."""
+    base = np.uint64(row) * np.uint64(STATES_WIDTH)  # unsigned indices: see _keep_state
+    column = np.uint64(t)
+    for i in range(_W):
+        lane = np.uint64(i)
+        s = states[base + np.uint64(4 * _W) + lane]
+        lr = bs[_LAM_RE, i] * s
+        li = bs[_LAM_IM, i] * s
+        ar = states[base + lane]
+        ai = states[base + np.uint64(_W) + lane]
+        br = states[base + np.uint64(2 * _W) + lane]
+        bi = states[base + np.uint64(3 * _W) + lane]
+        pr = lr * ar - li * ai
+        pi = lr * ai + li * ar
+        bs[_LAM_RE, i] = lr
+        bs[_LAM_IM, i] = li
+        bs[_P_RE, i] = pr
+        bs[_P_IM, i] = pi
+        tile_p[column, lane] = complex(pr, pi)
+        tile_q[column, lane] = complex(sg * (lr * br - li * bi), sg * (lr * bi + li * br))
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _back_full(ratio, ppos, stash, order, branch, sign, om, fi, R, L, zcol, xz, out_p, out_q, f0, fb, stream):
+def _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C, zcol, xz, ycol, xy,
+               chain, marks, sbuf, acc, out_p, out_q, f0, fb, stream):
     """The back substitution when every node goes to the outputs: the pressure of the previous position is
     carried along (in a chain it is the parent's), and a row gets its P back only where ``stash`` says another
-    child further on needs it, so ``ratio`` is read once and written hardly at all.  P_k goes to
-    ``out_p[:, order[k]]`` and, times ``sign[k]``, Q_k to ``out_q[:, branch[k]]``.
+    child further on needs it.  P_k goes to ``out_p[:, order[k]]`` and, times ``sign[k]``, Q_k to
+    ``out_q[:, branch[k]]``.
+
+    Outside the runs this uses the w that the forward sweep kept in ``ratio``.  Inside them nothing per position
+    was kept: the sweep left the state at the start of each segment of about :data:`SEGMENT` positions
+    (``marks``, see :func:`_chain_run_marked`).  Segments are met here in the reverse of the order in which the
+    sweep left them; each is swept again from its mark, with the same arithmetic as the first time, keeping its
+    states in ``sbuf`` (a few KiB, so it stays in L1), and P and Q are λ times those states
+    (:func:`_back_state_lanes`, λ from :func:`_lambda_at_exit` at the top of each run).  That costs a second
+    sweep of the runs and no scratch traffic or division per position: at N = 1e5, F = 10 the sweep had written
+    26 MB of w, this pass read them back, and the division for w had taken as long as the sweep.  The smallest
+    |a'|² of the runs goes into ``acc``.
 
     The outputs are frequency-first, (frequencies, nodes), while a step here makes one node for all the lanes:
     written directly, every step would touch LANES rows far apart (at 1e5 nodes each row is 1.6 MB), which ran at
     about 1e8 values/s.  Nodes are therefore gathered in a small tile while their node and branch numbers run on
     consecutively (as they do along a vessel) and written to each frequency row as one contiguous run."""
+    mark_state, mark_first, mark_end, n_marks = marks
     bs = np.empty((BACK_ROWS, _W))
-    tile_p = np.empty((_W, TILE), dtype=np.complex128)
-    tile_q = np.empty((_W, TILE), dtype=np.complex128)
+    st = np.empty(STATE_ROWS * _W)
+    tile_p = np.empty((TILE, _W), dtype=np.complex128)
+    tile_q = np.empty((TILE, _W), dtype=np.complex128)
+    for i in range(_W):
+        st[_OMEGA * _W + i] = om[i]
     count = 0
     node0 = 0
     branch0 = 0
     _back_start(bs, ratio, om)
-    for k in range(1, ppos.size):
-        p = ppos[k]
-        if p != k - 1:
-            _carry_from(bs, ratio, p)
-        node = order[k]
-        b = branch[k]
-        if count > 0 and (count == TILE or node != node0 + count or b != branch0 + count):
-            _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, stream)
-            count = 0
-        if count == 0:
-            node0 = node
-            branch0 = b
-        _back_step(bs, ratio, k, fi, R, L, zcol, xz, tile_p, tile_q, count, sign[k])
-        count += 1
-        if stash[k]:
-            _keep_pressure(bs, ratio, k)
+    chained = False  # the previous positions were a segment of the same run: λ goes on from there
+    m = n_marks - 1
+    k = 1
+    n = ppos.size
+    while k < n:
+        if m >= 0 and k == mark_end[m] + 1:  # the top of a segment, positions k … last of a run
+            last = mark_first[m]
+            m -= 1
+            for j in range(4):
+                for i in range(_W):
+                    st[j * _W + i] = mark_state[m + 1, j, i]
+            for i in range(_W):
+                st[_ACC * _W + i] = acc[i]
+            _chain_run_states(last, last - SEGMENT, st, sbuf, k, fi, R, L, zcol, xz, C, ycol, xy, chain)
+            for i in range(_W):
+                acc[i] = st[_ACC * _W + i]
+            if not chained:  # the run's first segment: λ = P / a at the position it leaves the run by
+                _lambda_at_exit(bs, state, srow[k - 1], lam0, k == 1)
+            for j in range(k, last + 1):
+                node = order[j]
+                b = branch[j]
+                if count > 0 and (count == TILE or node != node0 + count or b != branch0 + count):
+                    _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, stream)
+                    count = 0
+                if count == 0:
+                    node0 = node
+                    branch0 = b
+                _back_state_lanes(bs, sbuf, j - k, tile_p, tile_q, count, sign[j])
+                count += 1
+                if stash[j]:
+                    _keep_pressure(bs, ratio, j)
+            chained = True
+        else:
+            p = ppos[k]
+            if p != k - 1:
+                _carry_from(bs, ratio, p)
+            node = order[k]
+            b = branch[k]
+            if count > 0 and (count == TILE or node != node0 + count or b != branch0 + count):
+                _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, stream)
+                count = 0
+            if count == 0:
+                node0 = node
+                branch0 = b
+            _back_step(bs, ratio, k, k, fi, R, L, zcol, xz, tile_p, tile_q, count, sign[k])
+            count += 1
+            if stash[k]:
+                _keep_pressure(bs, ratio, k)
+            last = k
+            chained = False
+        k = last + 1
     if count > 0:
         _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, stream)
     if stream:
@@ -577,15 +757,17 @@ def _initialise(row, k, om, fi, C, ycol, xy, is_open):
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
            full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, ratio, state,
-           touched, stamp):
+           touched, stamp, mark_state, mark_first, mark_end, sbuf):
     """One block of frequencies f0 … f0 + LANES − 1 (the last one repeated past the end): forward sweep, source,
     back substitution, outputs.
 
     ``state[srow[k]]`` holds the (a, b) of the positions that need a row of their own (the source, leaves,
     positions outside a run and their parents: :func:`lineanalog.solver.state_rows`); inside a run of a chain
-    the state is carried in ``st``.  ``ratio[k]`` receives w = b / a' of position k for the back substitution,
-    and row 0 the source's pressure.  ``touched[srow[k]] == stamp`` once that state row has been initialised in
-    this block (fused into the sweep, so a chain never makes a separate pass)."""
+    the state is carried in ``st``.  ``ratio[k]`` receives w = b / a' of position k for the back substitution
+    (with ``full``, only for positions outside the runs, whose marks go to ``mark_*`` and whose states are swept
+    again into ``sbuf``: :func:`_back_full`), and row 0 the source's pressure.  ``touched[srow[k]] == stamp``
+    once that state row has been initialised in this block (fused into the sweep, so a chain never makes a
+    separate pass)."""
     n = ppos.size
     nf = omega.size
     fb = min(_W, nf - f0)
@@ -600,10 +782,12 @@ def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, s
         fi[i] = min(f0 + i, nf - 1)
         om[i] = omega[fi[i]]
     zb = np.empty(2 * _W)
+    lam0 = np.empty(2 * _W)
     acc = np.full(_W, np.inf)
-    st = np.empty((STATE_ROWS, _W))
+    st = np.empty(STATE_ROWS * _W)
     for i in range(_W):
-        st[_OMEGA, i] = om[i]
+        st[_OMEGA * _W + i] = om[i]
+    n_marks = 0
     # --- forward sweep, from the last position to the first
     k = n - 1
     while k > 0:
@@ -615,20 +799,23 @@ def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, s
         if chain[k]:  # a run of single children: k, k − 1, ... carried in st, no parent rows
             for j in range(4):
                 for i in range(_W):
-                    st[j, i] = rk[j * _W + i]
+                    st[j * _W + i] = rk[j * _W + i]
             for i in range(_W):
-                st[_ACC, i] = acc[i]
-            if keep:
-                k = _chain_run_keep(k, st, ratio, fi, R, L, zcol, xz, C, ycol, xy, chain)
+                st[_ACC * _W + i] = acc[i]
+            if full:  # w comes again from marks in the back substitution
+                k, n_marks = _chain_run_marked(k, st, mark_state, mark_first, mark_end, n_marks, fi, R, L, zcol, xz,
+                                               C, ycol, xy, chain)
+            elif keep:
+                k = _chain_run_keep(k, 0, st, ratio, 0, fi, R, L, zcol, xz, C, ycol, xy, chain)
             else:
-                k = _chain_run_input(k, st, ratio, fi, R, L, zcol, xz, C, ycol, xy, chain)
+                k = _chain_run_input(k, 0, st, ratio, 0, fi, R, L, zcol, xz, C, ycol, xy, chain)
             for i in range(_W):
-                acc[i] = st[_ACC, i]
+                acc[i] = st[_ACC * _W + i]
             sk = srow[k]
             rk = state[sk]
             for j in range(4):
                 for i in range(_W):
-                    rk[j * _W + i] = st[j, i]
+                    rk[j * _W + i] = st[j * _W + i]
             touched[sk] = stamp
             if k == 0:
                 break
@@ -789,11 +976,23 @@ def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, s
             pi = (ni * dr - nr * di) / d
         ratio[0, i] = pr
         ratio[0, _W + i] = pi
+        # λ = P / a of the source, for the runs that start there (_lambda_at_exit); J / (b + Ys a) needs no a ≠ 0
+        if root_mode == 1:
+            d = ar * ar + ai * ai
+            if d == 0.0:
+                d = 1.0
+            lam0[i] = (pr * ar + pi * ai) / d
+            lam0[_W + i] = (pi * ar - pr * ai) / d
+        else:
+            lam0[i] = (jr * dr + ji * di) / d
+            lam0[_W + i] = (ji * dr - jr * di) / d
         if full:
             out_p[f, order[0]] = complex(pr, pi)
     for i in range(fb, _W):  # the lanes past the end repeat the last frequency: any finite value will do
         ratio[0, i] = 0.0
         ratio[0, _W + i] = 0.0
+        lam0[i] = 0.0
+        lam0[_W + i] = 0.0
     if not keep:  # only the source's pressure, if anything, is asked for
         for j in range(p_sel.size):
             for i in range(fb):
@@ -801,7 +1000,11 @@ def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, s
         return
     # --- back substitution from the source outwards
     if full:
-        _back_full(ratio, ppos, stash, order, branch, sign, om, fi, R, L, zcol, xz, out_p, out_q, f0, fb, stream)
+        _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C, zcol, xz, ycol, xy,
+                   chain, (mark_state, mark_first, mark_end, n_marks), sbuf, acc, out_p, out_q, f0, fb, stream)
+        for i in range(fb):
+            if not acc[i] > 0.0:  # a short to an open end inside a run (ω = 0), met in the second sweep
+                status[f0 + i] = 1
     else:
         _back_sites(ratio, ppos, om, fi, R, L, zcol, xz, p_sel, q_sel, q_sign, out_p, out_q, f0, fb)
 
@@ -809,23 +1012,23 @@ def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, s
 @nb.njit(cache=True, nogil=True)
 def _group(g, groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
            root_b, full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, ratio,
-           state, touched):
+           state, touched, mark_state, mark_first, mark_end, sbuf):
     """The blocks of thread group ``g``: a contiguous share of the frequencies."""
     n_blocks = -(-omega.size // _W)
     for blk in range((n_blocks * g) // groups, (n_blocks * (g + 1)) // groups):
         _block(blk * _W, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
                root_b, full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status,
-               ratio[g], state[g], touched[g], blk + 1)
+               ratio[g], state[g], touched[g], blk + 1, mark_state[g], mark_first[g], mark_end[g], sbuf[g])
 
 
 @nb.njit(cache=True, nogil=True)
 def _serial(groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
             root_b, full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, ratio,
-            state, touched):
+            state, touched, mark_state, mark_first, mark_end, sbuf):
     for g in range(groups):
         _group(g, groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
                root_b, full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status,
-               ratio, state, touched)
+               ratio, state, touched, mark_state, mark_first, mark_end, sbuf)
 
 
 def block_layout(nf: int, threads: int) -> int:
@@ -860,14 +1063,15 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
     # outputs far larger than the caches go by non-temporal stores (N = 1e4, F = 1000: 52 → 44 ms; smaller ones
     # stay cached for what reads them next, e.g. the flow samples)
     stream = bool(full) and out_p.nbytes + out_q.nbytes > STREAM_BYTES
-    ratio, state = _scratch(groups, n, plan.n_state)
+    ratio, state, mark_state, mark_first, mark_end, sbuf = _scratch(groups, n, plan.n_state, plan.n_runs)
     touched = np.zeros((groups, plan.n_state), dtype=np.int64)
     status = np.zeros(nf, dtype=np.int8)
     empty_i = np.zeros(0, dtype=np.int64)
     args = (groups, omega, plan.R, plan.L, plan.C, plan.ppos, plan.srow, plan.zcol, xz, plan.ycol, xy, plan.is_open,
             plan.chain, plan.stash, root_mode, root_a, root_b, full, stream, plan.order, plan.branch, plan.sign,
             empty_i if p_sel is None else p_sel, empty_i if q_sel is None else q_sel,
-            np.zeros(0) if q_sign is None else q_sign, out_p, out_q, out_zin, status, ratio, state, touched)
+            np.zeros(0) if q_sign is None else q_sign, out_p, out_q, out_zin, status, ratio, state, touched,
+            mark_state, mark_first, mark_end, sbuf)
     if groups == 1:
         _call(_serial, *args)
     else:  # the kernels release the GIL: one Python thread per group (numba's own thread pool wakes up slowly)
@@ -896,18 +1100,23 @@ def thread_pool():
 _kept = threading.local()  # one kept scratch per calling thread: solves in several threads never share one
 
 
-def _scratch(groups, n, n_state):
+def _scratch(groups, n, n_state, n_runs):
     """Scratch for each thread group: ``ratio`` (groups, n, 2 LANES), one row per position, and ``state``
-    (groups, n_state, 4 LANES), kept for the calling thread's next call of the same shape (a fresh large
-    allocation is slow: every page faults on first touch).  Only the last shape is kept, and only up to 512 MiB.
-    Kept per calling thread: two solves running at once in different threads (the kernels release the GIL) had
-    shared it and overwritten each other's eliminations."""
-    key = (groups, n, n_state)
+    (groups, n_state, 4 LANES), the marks of :func:`_chain_run_marked` for ``n_runs`` runs and the w of one
+    segment, kept for the calling thread's next call of the same shape (a fresh large allocation is slow: every
+    page faults on first touch).  Only the last shape is kept, and only up to 512 MiB.  Kept per calling thread:
+    two solves running at once in different threads (the kernels release the GIL) had shared it and overwritten
+    each other's eliminations."""
+    key = (groups, n, n_state, n_runs)
     kept = getattr(_kept, "scratch", None)
     if kept is not None and kept[0] == key:
         return kept[1]
-    arrays = (np.empty((groups, n, 2 * _W)), np.empty((groups, n_state, 4 * _W)))
-    _kept.scratch = (key, arrays) if arrays[0].nbytes + arrays[1].nbytes <= 512 * 2**20 else None
+    # a run of m positions is cut into at most m // SEGMENT + 1 segments
+    marks = n // SEGMENT + n_runs + 1
+    arrays = (np.empty((groups, n, 2 * _W)), np.empty((groups, n_state, 4 * _W)),
+              np.empty((groups, marks, 4, _W)), np.empty((groups, marks), dtype=np.int64),
+              np.empty((groups, marks), dtype=np.int64), np.empty((groups, (SEGMENT + 4) * STATES_WIDTH)))
+    _kept.scratch = (key, arrays) if sum(a.nbytes for a in arrays) <= 512 * 2**20 else None
     return arrays
 
 

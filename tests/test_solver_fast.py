@@ -467,24 +467,39 @@ def test_streamed_outputs_equal_cached_ones_bit_for_bit(monkeypatch):
 
 
 @needs_numba
-@pytest.mark.parametrize("keep", [False, True])
+@pytest.mark.parametrize("keep", ["KEEP_NOTHING", "KEEP_RATIO", "KEEP_STATES"])
 def test_four_steps_rescaled_once_equal_four_single_steps_bit_for_bit(keep):
     """The forward sweep rescales a run's state once every four affine cells.  Rescaling is by a power of two
     and each step is homogeneous in (a, b), so the result must be bit for bit that of four steps each rescaled,
     for element values from nothing to the extremes of small vessels at high frequency (R to 1e11, L to 1e9 and
-    C to 1e-16 in SI, ω to 1e5 rad/s, ω = 0 in one lane)."""
+    C to 1e-16 in SI, ω to 1e5 rad/s, ω = 0 in one lane).  With KEEP_STATES the kept states differ (the group
+    keeps three unscaled), but P = λ a and Q = λ b rebuilt from them as the back substitution does (λ times each
+    step's rescale) must agree bit for bit: every factor in between is a power of two."""
     import numba as nb
 
     from lineanalog import kernels
 
+    mode = getattr(kernels, keep)
+
     @nb.njit
     def grouped(st, ratio, k, R, L, C):
-        kernels._chain_affine_group(st, ratio, k, R, L, C, keep)
+        kernels._chain_affine_group(st, ratio, k, 0, R, L, C, mode)
 
     @nb.njit
     def single(st, ratio, k, R, L, C):
         for j in range(4):
-            kernels._chain_affine(st, ratio, k - j, R[k - j], L[k - j], C[k - j - 1], keep)
+            kernels._chain_affine(st, ratio, k - j, 0, R[k - j], L[k - j], C[k - j - 1], mode)
+
+    def rebuilt(kept, n, lanes):
+        """P and Q at positions 2 … 5 from the kept rows, λ = 1 at position 1 (the state the group ends in)."""
+        rows = kept.reshape(n, 5, lanes)
+        a, b, s = rows[:, 0] + 1j * rows[:, 1], rows[:, 2] + 1j * rows[:, 3], rows[:, 4]
+        lam, p, q = np.ones(lanes, dtype=complex), [], []
+        for k in range(2, 6):
+            lam = lam * s[k]
+            p.append(lam * a[k])
+            q.append(lam * b[k])
+        return np.array(p), np.array(q)
 
     rng = np.random.default_rng(7)
     lanes = kernels.LANES
@@ -498,14 +513,86 @@ def test_four_steps_rescaled_once_equal_four_single_steps_bit_for_bit(keep):
         state[kernels._OMEGA] = 10.0 ** rng.uniform(-1, 5, lanes)
         state[kernels._OMEGA, 0] = 0.0
         state[kernels._ACC] = np.inf
-        one, other = state.copy(), state.copy()
-        ratio_one, ratio_other = np.zeros((n, 2 * lanes)), np.zeros((n, 2 * lanes))
+        one, other = state.ravel().copy(), state.ravel().copy()  # the kernels' state is flat
+        shape = (n * kernels.STATES_WIDTH,) if mode == kernels.KEEP_STATES else (n, 2 * lanes)
+        ratio_one, ratio_other = np.zeros(shape), np.zeros(shape)
         grouped(one, ratio_one, 5, R, L, C)
         single(other, ratio_other, 5, R, L, C)
+        one, other = one.reshape(state.shape), other.reshape(state.shape)
         # both end with the rescaling that brings the largest part into [1, 2): the states are equal exactly
         np.testing.assert_array_equal(one[:4], other[:4], err_msg=f"trial {trial}")
-        np.testing.assert_array_equal(ratio_one, ratio_other, err_msg=f"trial {trial}")
-        assert np.array_equal(one[kernels._ACC] > 0, other[kernels._ACC] > 0)
+        if mode == kernels.KEEP_STATES:
+            for mine, theirs in zip(rebuilt(ratio_one, n, lanes), rebuilt(ratio_other, n, lanes)):
+                np.testing.assert_array_equal(mine, theirs, err_msg=f"trial {trial}")
+        else:
+            np.testing.assert_array_equal(ratio_one, ratio_other, err_msg=f"trial {trial}")
+        if mode != kernels.KEEP_NOTHING:
+            assert np.array_equal(one[kernels._ACC] > 0, other[kernels._ACC] > 0)
+
+
+@needs_numba
+@pytest.mark.parametrize("cells", [1, 31, 32, 33, 35, 36, 37, 69, 100])
+def test_runs_swept_again_from_marks_equal_the_numpy_path(cells):
+    """Every node of a run is solved from states swept again, segment by segment, from marks the forward sweep
+    left every SEGMENT (32) positions, as P = λ a and Q = λ b (kernels._back_full), λ found where each run is
+    left.  Runs of one to three segments and a few cells more or fewer, four runs joined at two junctions (one
+    of them a stashed parent), a Womersley vessel below an affine one (so that four-cell groups and single steps
+    meet at the marks) and a low-resistance daughter (10 dyn s/cm^5 against Z0 ≈ 525).  Compiled and numpy paths
+    are two independent eliminations of the same circuit: they must agree to rounding.  Measured ≤ 7e-15 of the
+    largest value; 1e-13 allows for other machines' rounding orders while a wrong λ or rescale (a factor of two
+    at least) cannot pass.  ω = 0 is among the frequencies."""
+    network = netlist(f"""
+[discretisation]
+shape = "T"
+cells = {cells}
+[[vessel]]
+name = "top"
+proximal = "in"
+distal = "j"
+length = 10
+area = 1
+wave_speed = 500
+[[vessel]]
+name = "lossy"
+proximal = "j"
+distal = "k"
+length = 10
+area = 0.5
+wave_speed = 600
+losses = {{ viscous = "womersley" }}
+[[vessel]]
+name = "short"
+proximal = "j"
+distal = "s"
+length = 5
+area = 0.3
+wave_speed = 700
+[[vessel]]
+name = "tail"
+proximal = "k"
+distal = "out"
+length = 7
+area = 0.4
+wave_speed = 800
+[[termination]]
+node = "s"
+kind = "resistance"
+resistance = 10
+[[termination]]
+node = "out"
+kind = "matched"
+[source]
+node = "in"
+kind = "flow"
+""", frequencies="[0, 0.1, 1, 3.3, 10, 25, 40, 60, 80, 100, 120, 140, 160, 180, 200, 220, 240]")
+    with warnings.catch_warnings():  # coarse cells at 240 Hz: both paths solve the same circuit
+        warnings.simplefilter("ignore", CutoffWarning)
+        compiled = lineanalog.solve(network, backend="compiled")
+        reference = lineanalog.solve(network, backend="numpy")
+    for mine, theirs in ((compiled.pressure_nodes, reference.pressure_nodes),
+                         (compiled.branch_flow, reference.branch_flow)):
+        assert relative_to_largest(mine, theirs) < 1e-13
+    check_invariants(compiled)
 
 
 def test_node_labels_are_formatted_on_demand_but_read_as_the_list_they_stand_for():
