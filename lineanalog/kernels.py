@@ -164,7 +164,7 @@ STATE_ROWS = 10
 
 
 # what a sweep along a run keeps per position (a constant of each run function)
-KEEP_NOTHING, KEEP_RATIO, KEEP_STATES = 0, 1, 2
+KEEP_NOTHING, KEEP_STATES = 0, 2
 STATES_WIDTH = 5 * _W  # a row of KEEP_STATES: a, b (real and imaginary parts) and the rescale, per lane
 
 
@@ -186,11 +186,10 @@ def _chain_lanes(st, ratio, k, off, keep):
     """The lanes of one step of a run of a chain: the state (a, b) of position k, in rows ``_A_RE`` … ``_B_IM``
     of ``st`` (real and imaginary parts), seen through its branch z into its parent, whose only child it is: the
     parent's own a = 1 and b = y, so :func:`_eliminate` reduces to a' = a + z b, b_p = y a' + b.  z and y are in
-    rows ``_Z_RE`` … ``_Y_IM``.  With ``keep`` = KEEP_RATIO, w = b / a' of position k goes to row k − off of
-    ``ratio`` as in :func:`_eliminate_keep`; with KEEP_STATES, the state and the rescale (:func:`_keep_state`).
-    Either way the smallest |a'|² goes to row ``_ACC``.  The lanes are independent, so LLVM's loop vectoriser
-    turns this loop into SIMD instructions (about three times as fast as the lane-by-lane form of
-    :func:`_block`)."""
+    rows ``_Z_RE`` … ``_Y_IM``.  With ``keep`` = KEEP_STATES, the state and the rescale go to row k − off of
+    ``ratio`` (:func:`_keep_state`) and the smallest |a'|² to row ``_ACC``.  The lanes are independent, so
+    LLVM's loop vectoriser turns this loop into SIMD instructions (about three times as fast as the lane-by-lane
+    form of :func:`_block`)."""
     for i in range(_W):
         ar = st[_A_RE * _W + i]
         ai = st[_A_IM * _W + i]
@@ -205,13 +204,8 @@ def _chain_lanes(st, ratio, k, off, keep):
         st[_A_IM * _W + i] = thi * inv
         st[_B_RE * _W + i] = nbr * inv
         st[_B_IM * _W + i] = nbi * inv
-        if keep == KEEP_RATIO:
-            d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through _ACC
-            st[_ACC * _W + i] = min(st[_ACC * _W + i], d)
-            inv_d = 1.0 / d
-            ratio[k - off, i] = (br * thr + bi * thi) * inv_d
-            ratio[k - off, _W + i] = (bi * thr - br * thi) * inv_d
-        elif keep == KEEP_STATES:
+        if keep == KEEP_STATES:
+            # |a'|² is 0 only for a short to an open end (ω = 0), which the numpy path treats: flagged by _ACC
             st[_ACC * _W + i] = min(st[_ACC * _W + i], thr * thr + thi * thi)
             _keep_state(ratio, k - off, i, ar, ai, br, bi, inv)
 
@@ -225,27 +219,21 @@ def _affine_step(ar, ai, br, bi, zr, zi, yi):
 
 
 @nb.njit(inline="always")
-def _w_of(br, bi, thr, thi):
-    """|a'|² and w = b / a'."""
-    d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through _ACC
-    inv_d = 1.0 / d
-    return d, (br * thr + bi * thi) * inv_d, (bi * thr - br * thi) * inv_d
-
-
-@nb.njit(inline="always")
 def _chain_affine_group(st, ratio, k, off, R, L, C, keep):
     """Four steps of :func:`_chain_affine` in one loop over the lanes, positions k … k − 3, rescaled only after
     the last.
 
     Rescaling multiplies by a power of two, which is exact, and the values of a step are homogeneous in (a, b):
-    a' and b_p of degree one, |a'|² of degree two, w of degree zero.  So, as long as nothing under- or overflows,
-    the result is bit for bit that of four single steps, with about a third fewer operations per step (input
+    a' and b_p of degree one, |a'|² of degree two.  So, as long as nothing under- or overflows, the result is
+    bit for bit that of four single steps, with about a third fewer operations per step (input
     impedance only, N = 1e4, F = 100: 0.91 → 0.64 ms; every node, N = 1e5, F = 100: 57 → 51 ms).  That holds
     here: the state enters normalised (its largest part in [1, 2), as every step, elimination and initial state
     leaves it), and one step changes its size by a factor between 1/g and g, g = 1 + |z| + |y| + |z y| (the step
     has determinant 1), so four steps stay far inside the exponent range for any physical element values (SI
     |z| below about 1e12).  A state entered with parts near 1e-150 could make |a'|² underflow in one path and not
-    the other (found in review with random states).  The helpers take and return scalars:
+    the other (found in review with random states).  With KEEP_STATES the first three results are kept unscaled
+    with the factor 1 and the last rescale with the fourth, so P = λ a and Q = λ b rebuilt from them
+    (:func:`_back_state_lanes`) are bit for bit those of four single steps.  The helpers take and return scalars:
     an inlined helper that takes an array makes numba count references to it at every step (1.5× slower)."""
     # the four steps are written out: as a `for j in range(4)` loop inside the lane loop the lanes were no
     # longer vectorised (input only, N = 1e4, F = 100: 0.8 -> 2.0 ms, measured)
@@ -269,29 +257,9 @@ def _chain_affine_group(st, ratio, k, off, R, L, C, keep):
         bi = st[_B_IM * _W + i]
         acc = st[_ACC * _W + i]
         thr, thi, nbr, nbi = _affine_step(ar, ai, br, bi, r0, om * l0, om * c0)
-        if keep == KEEP_RATIO:
-            d, wr, wi = _w_of(br, bi, thr, thi)
-            acc = min(acc, d)
-            ratio[k - off, i] = wr
-            ratio[k - off, _W + i] = wi
         t2r, t2i, n2r, n2i = _affine_step(thr, thi, nbr, nbi, r1, om * l1, om * c1)
-        if keep == KEEP_RATIO:
-            d, wr, wi = _w_of(nbr, nbi, t2r, t2i)
-            acc = min(acc, d)
-            ratio[k - 1 - off, i] = wr
-            ratio[k - 1 - off, _W + i] = wi
         t3r, t3i, n3r, n3i = _affine_step(t2r, t2i, n2r, n2i, r2, om * l2, om * c2)
-        if keep == KEEP_RATIO:
-            d, wr, wi = _w_of(n2r, n2i, t3r, t3i)
-            acc = min(acc, d)
-            ratio[k - 2 - off, i] = wr
-            ratio[k - 2 - off, _W + i] = wi
         t4r, t4i, n4r, n4i = _affine_step(t3r, t3i, n3r, n3i, r3, om * l3, om * c3)
-        if keep == KEEP_RATIO:
-            d, wr, wi = _w_of(n3r, n3i, t4r, t4i)
-            acc = min(acc, d)
-            ratio[k - 3 - off, i] = wr
-            ratio[k - 3 - off, _W + i] = wi
         inv = _inverse_power_of_two(max(max(abs(t4r), abs(t4i)), max(abs(n4r), abs(n4i))))
         if keep == KEEP_STATES:  # the first three results are kept as they are, unscaled
             acc = min(min(acc, thr * thr + thi * thi), min(t2r * t2r + t2i * t2i, min(t3r * t3r + t3i * t3i,
@@ -334,12 +302,7 @@ def _chain_affine(st, ratio, k, off, r, lk, c, keep):
         st[_A_IM * _W + i] = thi * inv
         st[_B_RE * _W + i] = nbr * inv
         st[_B_IM * _W + i] = nbi * inv
-        if keep == KEEP_RATIO:
-            d, wr, wi = _w_of(br, bi, thr, thi)
-            st[_ACC * _W + i] = min(st[_ACC * _W + i], d)
-            ratio[k - off, i] = wr
-            ratio[k - off, _W + i] = wi
-        elif keep == KEEP_STATES:
+        if keep == KEEP_STATES:
             st[_ACC * _W + i] = min(st[_ACC * _W + i], thr * thr + thi * thi)
             _keep_state(ratio, k - off, i, ar, ai, br, bi, inv)
 
@@ -381,7 +344,6 @@ def _make_chain_run(keep):
     return run
 
 
-_chain_run_keep = _make_chain_run(KEEP_RATIO)
 _chain_run_input = _make_chain_run(KEEP_NOTHING)
 _chain_run_states = _make_chain_run(KEEP_STATES)
 
@@ -488,40 +450,6 @@ def _keep_pressure(bs, ratio, k):
     for i in range(_W):
         ratio[k, i] = bs[_P_RE, i]
         ratio[k, _W + i] = bs[_P_IM, i]
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def _back_sites(ratio, ppos, om, fi, R, L, zcol, xz, p_sel, q_sel, q_sign, out_p, out_q, f0, fb):
-    """The back substitution for chosen sites: every row of ``ratio`` becomes P of its position, the pressures at
-    positions ``p_sel`` go to the columns of ``out_p``, and the flows into positions ``q_sel`` (times
-    ``q_sign``) to those of ``out_q``, with the same arithmetic as :func:`_back_full`."""
-    w_sites = np.empty((q_sel.size, 2 * _W))  # w of the flow sites, before their rows become pressures
-    for j in range(q_sel.size):
-        for i in range(2 * _W):
-            w_sites[j, i] = ratio[q_sel[j], i]
-    bs = np.empty((BACK_ROWS, _W))
-    tile_p = np.empty((1, _W), dtype=np.complex128)  # the step's outputs, not needed here
-    tile_q = np.empty((1, _W), dtype=np.complex128)
-    _back_start(bs, ratio, om)
-    for k in range(1, ppos.size):
-        p = ppos[k]
-        if p != k - 1:
-            _carry_from(bs, ratio, p)
-        _back_step(bs, ratio, k, k, fi, R, L, zcol, xz, tile_p, tile_q, 0, 1.0)
-        _keep_pressure(bs, ratio, k)
-    for j in range(p_sel.size):
-        k = p_sel[j]
-        for i in range(fb):
-            out_p[f0 + i, j] = complex(ratio[k, i], ratio[k, _W + i])
-    for j in range(q_sel.size):
-        p = ppos[q_sel[j]]
-        sg = q_sign[j]
-        for i in range(fb):
-            pr = ratio[p, i]
-            pi = ratio[p, _W + i]
-            wr = w_sites[j, i]
-            wi = w_sites[j, _W + i]
-            out_q[f0 + i, j] = complex(sg * (pr * wr - pi * wi), sg * (pr * wi + pi * wr))
 
 
 STREAM_BYTES = 64 * 2**20  # outputs (P and Q) above this are written with non-temporal stores
@@ -640,6 +568,21 @@ def _back_state_lanes(bs, states, row, tile_p, tile_q, t, sg):
         tile_q[column, lane] = complex(sg * (lr * br - li * bi), sg * (lr * bi + li * br))
 
 
+@nb.njit(inline="always")
+def _sweep_segment(st, sbuf, mark_state, m, first, top, acc, fi, R, L, zcol, xz, C, ycol, xy, chain):
+    """Sweep the segment of mark m again, from its first position ``first`` down to ``top``, with the arithmetic
+    of the forward sweep, keeping its states in the rows of ``sbuf`` from ``top`` on; the smallest |a'|² goes
+    into ``acc``."""
+    for j in range(4):
+        for i in range(_W):
+            st[j * _W + i] = mark_state[m, j, i]
+    for i in range(_W):
+        st[_ACC * _W + i] = acc[i]
+    _chain_run_states(first, first - SEGMENT, st, sbuf, top, fi, R, L, zcol, xz, C, ycol, xy, chain)
+    for i in range(_W):
+        acc[i] = st[_ACC * _W + i]
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C, zcol, xz, ycol, xy,
                chain, marks, sbuf, acc, out_p, out_q, f0, fb, stream):
@@ -680,15 +623,8 @@ def _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, f
     while k < n:
         if m >= 0 and k == mark_end[m] + 1:  # the top of a segment, positions k … last of a run
             last = mark_first[m]
+            _sweep_segment(st, sbuf, mark_state, m, last, k, acc, fi, R, L, zcol, xz, C, ycol, xy, chain)
             m -= 1
-            for j in range(4):
-                for i in range(_W):
-                    st[j * _W + i] = mark_state[m + 1, j, i]
-            for i in range(_W):
-                st[_ACC * _W + i] = acc[i]
-            _chain_run_states(last, last - SEGMENT, st, sbuf, k, fi, R, L, zcol, xz, C, ycol, xy, chain)
-            for i in range(_W):
-                acc[i] = st[_ACC * _W + i]
             if not chained:  # the run's first segment: λ = P / a at the position it leaves the run by
                 _lambda_at_exit(bs, state, srow[k - 1], lam0, k == 1)
             for j in range(k, last + 1):
@@ -731,6 +667,74 @@ def _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, f
 
 
 @nb.njit(inline="always")
+def _gather_sites(bs, tile_q, k, p_sel, p_col, q_sel, q_col, q_sign, cursor, out_p, out_q, f0, fb):
+    """The sites at position k, whose P is in ``bs`` and Q in ``tile_q[0]``: ``p_sel`` and ``q_sel`` are sorted,
+    ``cursor`` holds the next of each."""
+    j = cursor[0]
+    while j < p_sel.size and p_sel[j] == k:
+        c = p_col[j]
+        for i in range(fb):
+            out_p[f0 + i, c] = complex(bs[_P_RE, i], bs[_P_IM, i])
+        j += 1
+    cursor[0] = j
+    j = cursor[1]
+    while j < q_sel.size and q_sel[j] == k:
+        c = q_col[j]
+        sg = q_sign[j]
+        for i in range(fb):
+            out_q[f0 + i, c] = sg * tile_q[0, i]
+        j += 1
+    cursor[1] = j
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _back_sites(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz, ycol, xy, chain, marks, sbuf,
+                acc, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, f0, fb):
+    """The back substitution for chosen sites: as :func:`_back_full`, through every position (the smallest
+    |a'|² of every run is needed to flag the ω = 0 degeneracies as the numpy path does), but the pressures at the
+    positions ``p_sel`` (sorted) go to columns ``p_col`` of ``out_p`` and the flows into the positions
+    ``q_sel`` (sorted), times ``q_sign``, to columns ``q_col`` of ``out_q``; nothing per node is written."""
+    mark_state, mark_first, mark_end, n_marks = marks
+    bs = np.empty((BACK_ROWS, _W))
+    st = np.empty(STATE_ROWS * _W)
+    tile_p = np.empty((1, _W), dtype=np.complex128)  # one step's outputs: Q read from here
+    tile_q = np.empty((1, _W), dtype=np.complex128)
+    cursor = np.zeros(2, dtype=np.int64)
+    for i in range(_W):
+        st[_OMEGA * _W + i] = om[i]
+    _back_start(bs, ratio, om)
+    _gather_sites(bs, tile_q, 0, p_sel, p_col, q_sel, q_col, q_sign, cursor, out_p, out_q, f0, fb)
+    chained = False
+    m = n_marks - 1
+    k = 1
+    n = ppos.size
+    while k < n:
+        if m >= 0 and k == mark_end[m] + 1:
+            last = mark_first[m]
+            _sweep_segment(st, sbuf, mark_state, m, last, k, acc, fi, R, L, zcol, xz, C, ycol, xy, chain)
+            m -= 1
+            if not chained:
+                _lambda_at_exit(bs, state, srow[k - 1], lam0, k == 1)
+            for j in range(k, last + 1):
+                _back_state_lanes(bs, sbuf, j - k, tile_p, tile_q, 0, 1.0)
+                if stash[j]:
+                    _keep_pressure(bs, ratio, j)
+                _gather_sites(bs, tile_q, j, p_sel, p_col, q_sel, q_col, q_sign, cursor, out_p, out_q, f0, fb)
+            chained = True
+        else:
+            p = ppos[k]
+            if p != k - 1:
+                _carry_from(bs, ratio, p)
+            _back_step(bs, ratio, k, k, fi, R, L, zcol, xz, tile_p, tile_q, 0, 1.0)
+            if stash[k]:
+                _keep_pressure(bs, ratio, k)
+            _gather_sites(bs, tile_q, k, p_sel, p_col, q_sel, q_col, q_sign, cursor, out_p, out_q, f0, fb)
+            last = k
+            chained = False
+        k = last + 1
+
+
+@nb.njit(inline="always")
 def _initialise(row, k, om, fi, C, ycol, xy, is_open):
     """A node's own state: a = 1, b = its shunt admittance (jω C plus a tabulated part); an open end a = 0, b = 1."""
     if is_open[k]:
@@ -756,8 +760,8 @@ def _initialise(row, k, om, fi, C, ycol, xy, is_open):
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
-           full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, ratio, state,
-           touched, stamp, mark_state, mark_first, mark_end, sbuf):
+           full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status,
+           ratio, state, touched, stamp, mark_state, mark_first, mark_end, sbuf):
     """One block of frequencies f0 … f0 + LANES − 1 (the last one repeated past the end): forward sweep, source,
     back substitution, outputs.
 
@@ -802,11 +806,9 @@ def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, s
                     st[j * _W + i] = rk[j * _W + i]
             for i in range(_W):
                 st[_ACC * _W + i] = acc[i]
-            if full:  # w comes again from marks in the back substitution
+            if keep:  # the states come again from marks in the back substitution
                 k, n_marks = _chain_run_marked(k, st, mark_state, mark_first, mark_end, n_marks, fi, R, L, zcol, xz,
                                                C, ycol, xy, chain)
-            elif keep:
-                k = _chain_run_keep(k, 0, st, ratio, 0, fi, R, L, zcol, xz, C, ycol, xy, chain)
             else:
                 k = _chain_run_input(k, 0, st, ratio, 0, fi, R, L, zcol, xz, C, ycol, xy, chain)
             for i in range(_W):
@@ -996,39 +998,41 @@ def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, s
     if not keep:  # only the source's pressure, if anything, is asked for
         for j in range(p_sel.size):
             for i in range(fb):
-                out_p[f0 + i, j] = complex(ratio[0, i], ratio[0, _W + i])
+                out_p[f0 + i, p_col[j]] = complex(ratio[0, i], ratio[0, _W + i])
         return
     # --- back substitution from the source outwards
+    marks = (mark_state, mark_first, mark_end, n_marks)
     if full:
         _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C, zcol, xz, ycol, xy,
-                   chain, (mark_state, mark_first, mark_end, n_marks), sbuf, acc, out_p, out_q, f0, fb, stream)
-        for i in range(fb):
-            if not acc[i] > 0.0:  # a short to an open end inside a run (ω = 0), met in the second sweep
-                status[f0 + i] = 1
+                   chain, marks, sbuf, acc, out_p, out_q, f0, fb, stream)
     else:
-        _back_sites(ratio, ppos, om, fi, R, L, zcol, xz, p_sel, q_sel, q_sign, out_p, out_q, f0, fb)
+        _back_sites(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz, ycol, xy, chain, marks, sbuf,
+                    acc, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, f0, fb)
+    for i in range(fb):
+        if not acc[i] > 0.0:  # a short to an open end inside a run (ω = 0), met in the second sweep
+            status[f0 + i] = 1
 
 
 @nb.njit(cache=True, nogil=True)
 def _group(g, groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
-           root_b, full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, ratio,
-           state, touched, mark_state, mark_first, mark_end, sbuf):
+           root_b, full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin,
+           status, ratio, state, touched, mark_state, mark_first, mark_end, sbuf):
     """The blocks of thread group ``g``: a contiguous share of the frequencies."""
     n_blocks = -(-omega.size // _W)
     for blk in range((n_blocks * g) // groups, (n_blocks * (g + 1)) // groups):
         _block(blk * _W, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
-               root_b, full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status,
-               ratio[g], state[g], touched[g], blk + 1, mark_state[g], mark_first[g], mark_end[g], sbuf[g])
+               root_b, full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin,
+               status, ratio[g], state[g], touched[g], blk + 1, mark_state[g], mark_first[g], mark_end[g], sbuf[g])
 
 
 @nb.njit(cache=True, nogil=True)
 def _serial(groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
-            root_b, full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status, ratio,
-            state, touched, mark_state, mark_first, mark_end, sbuf):
+            root_b, full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin,
+            status, ratio, state, touched, mark_state, mark_first, mark_end, sbuf):
     for g in range(groups):
         _group(g, groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
-               root_b, full, stream, order, branch, sign, p_sel, q_sel, q_sign, out_p, out_q, out_zin, status,
-               ratio, state, touched, mark_state, mark_first, mark_end, sbuf)
+               root_b, full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin,
+               status, ratio, state, touched, mark_state, mark_first, mark_end, sbuf)
 
 
 def block_layout(nf: int, threads: int) -> int:
@@ -1066,12 +1070,16 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
     ratio, state, mark_state, mark_first, mark_end, sbuf = _scratch(groups, n, plan.n_state, plan.n_runs)
     touched = np.zeros((groups, plan.n_state), dtype=np.int64)
     status = np.zeros(nf, dtype=np.int8)
-    empty_i = np.zeros(0, dtype=np.int64)
+    # the sites in the order of their positions, which the back substitution meets in increasing order
+    p_sel = np.zeros(0, dtype=np.int64) if p_sel is None else np.asarray(p_sel, dtype=np.int64)
+    q_sel = np.zeros(0, dtype=np.int64) if q_sel is None else np.asarray(q_sel, dtype=np.int64)
+    q_sign = np.zeros(0) if q_sign is None else np.asarray(q_sign, dtype=float)
+    p_col = np.argsort(p_sel, kind="stable")
+    q_col = np.argsort(q_sel, kind="stable")
     args = (groups, omega, plan.R, plan.L, plan.C, plan.ppos, plan.srow, plan.zcol, xz, plan.ycol, xy, plan.is_open,
             plan.chain, plan.stash, root_mode, root_a, root_b, full, stream, plan.order, plan.branch, plan.sign,
-            empty_i if p_sel is None else p_sel, empty_i if q_sel is None else q_sel,
-            np.zeros(0) if q_sign is None else q_sign, out_p, out_q, out_zin, status, ratio, state, touched,
-            mark_state, mark_first, mark_end, sbuf)
+            p_sel[p_col], p_col, q_sel[q_col], q_col, q_sign[q_col], out_p, out_q, out_zin, status, ratio, state,
+            touched, mark_state, mark_first, mark_end, sbuf)
     if groups == 1:
         _call(_serial, *args)
     else:  # the kernels release the GIL: one Python thread per group (numba's own thread pool wakes up slowly)

@@ -467,7 +467,7 @@ def test_streamed_outputs_equal_cached_ones_bit_for_bit(monkeypatch):
 
 
 @needs_numba
-@pytest.mark.parametrize("keep", ["KEEP_NOTHING", "KEEP_RATIO", "KEEP_STATES"])
+@pytest.mark.parametrize("keep", ["KEEP_NOTHING", "KEEP_STATES"])
 def test_four_steps_rescaled_once_equal_four_single_steps_bit_for_bit(keep):
     """The forward sweep rescales a run's state once every four affine cells.  Rescaling is by a power of two
     and each step is homogeneous in (a, b), so the result must be bit for bit that of four steps each rescaled,
