@@ -159,12 +159,13 @@ def _store_ratio(ratio, k, i, v):
 
 # Rows of the chain state ``st`` (one array, so that the loop vectoriser needs no run-time alias checks between
 # the state and what it reads: with ω and z, y in arrays of their own a step took 1.5× as long)
-_A_RE, _A_IM, _B_RE, _B_IM, _OMEGA, _Z_RE, _Z_IM, _Y_RE, _Y_IM, _ACC = range(10)
-STATE_ROWS = 10
+_A_RE, _A_IM, _B_RE, _B_IM, _OMEGA, _Z_RE, _Z_IM, _Y_RE, _Y_IM, _ACC, _LOG2 = range(11)
+STATE_ROWS = 11
 
 
 # what a sweep along a run keeps per position (a constant of each run function)
-KEEP_NOTHING, KEEP_STATES = 0, 2
+# KEEP_SCALES: nothing per position, but the sum of log2 of the rescales in row _LOG2 (for _split_back)
+KEEP_NOTHING, KEEP_SCALES, KEEP_STATES = 0, 1, 2
 STATES_WIDTH = 5 * _W  # a row of KEEP_STATES: a, b (real and imaginary parts) and the rescale, per lane
 
 
@@ -179,6 +180,12 @@ def _keep_state(kept, row, i, ar, ai, br, bi, inv):
     kept[base + np.uint64(2 * _W)] = br
     kept[base + np.uint64(3 * _W)] = bi
     kept[base + np.uint64(4 * _W)] = inv
+
+
+@nb.njit(inline="always")
+def _log2_of(power):
+    """log2 of a power of two (of :func:`_inverse_power_of_two`), exactly, from its exponent bits."""
+    return float(((_bits(power) >> 52) & 0x7FF) - 1023)
 
 
 @nb.njit(inline="always")
@@ -208,6 +215,8 @@ def _chain_lanes(st, ratio, k, off, keep):
             # |a'|² is 0 only for a short to an open end (ω = 0), which the numpy path treats: flagged by _ACC
             st[_ACC * _W + i] = min(st[_ACC * _W + i], thr * thr + thi * thi)
             _keep_state(ratio, k - off, i, ar, ai, br, bi, inv)
+        elif keep == KEEP_SCALES:
+            st[_LOG2 * _W + i] += _log2_of(inv)
 
 
 @nb.njit(inline="always")
@@ -268,6 +277,8 @@ def _chain_affine_group(st, ratio, k, off, R, L, C, keep):
             _keep_state(ratio, k - 1 - off, i, thr, thi, nbr, nbi, 1.0)
             _keep_state(ratio, k - 2 - off, i, t2r, t2i, n2r, n2i, 1.0)
             _keep_state(ratio, k - 3 - off, i, t3r, t3i, n3r, n3i, inv)
+        elif keep == KEEP_SCALES:
+            st[_LOG2 * _W + i] += _log2_of(inv)
         st[_A_RE * _W + i] = t4r * inv
         st[_A_IM * _W + i] = t4i * inv
         st[_B_RE * _W + i] = n4r * inv
@@ -305,6 +316,8 @@ def _chain_affine(st, ratio, k, off, r, lk, c, keep):
         if keep == KEEP_STATES:
             st[_ACC * _W + i] = min(st[_ACC * _W + i], thr * thr + thi * thi)
             _keep_state(ratio, k - off, i, ar, ai, br, bi, inv)
+        elif keep == KEEP_SCALES:
+            st[_LOG2 * _W + i] += _log2_of(inv)
 
 
 def _make_chain_run(keep):
@@ -345,25 +358,32 @@ def _make_chain_run(keep):
 
 
 _chain_run_input = _make_chain_run(KEEP_NOTHING)
+_chain_run_scales = _make_chain_run(KEEP_SCALES)
 _chain_run_states = _make_chain_run(KEEP_STATES)
 
 SEGMENT = 32  # positions of a run between two marks (_chain_run_marked): their states, 32 × 640 B, fit in L1
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _chain_run_marked(k, st, mark_state, mark_first, mark_end, m, fi, R, L, zcol, xz, C, ycol, xy, chain):
-    """A run of a chain swept as :func:`_chain_run_input` does (nothing kept per position), in segments of
-    :data:`SEGMENT` positions or a few more: before each, its state (a, b) goes to ``mark_state[m]``, its first
-    position to ``mark_first[m]``, and after it the position where it stopped to ``mark_end[m]``.  From a mark,
-    :func:`_back_full` sweeps the segment again and gets the same numbers: where a step starts and whether four
-    go together depend only on the position and the plan.  Returns (k, the next free mark)."""
+def _chain_run_marked(k, st, mark_state, mark_first, mark_end, mark_log2, m, fi, R, L, zcol, xz, C, ycol, xy,
+                      chain):
+    """A run of a chain swept with nothing kept per position, in segments of :data:`SEGMENT` positions or a few
+    more: before each, its state (a, b) goes to ``mark_state[m]`` and its first position to ``mark_first[m]``;
+    after it, the position where it stopped goes to ``mark_end[m]`` and the sum of log2 of its rescales to
+    ``mark_log2[m]``.  From a mark, :func:`_back_full` sweeps the segment again and gets the same numbers: where
+    a step starts and whether four go together depend only on the position and the plan.  Returns (k, the next
+    free mark)."""
     while k > 0 and chain[k]:
         for j in range(4):
             for i in range(_W):
                 mark_state[m, j, i] = st[j * _W + i]
+        for i in range(_W):
+            st[_LOG2 * _W + i] = 0.0
         mark_first[m] = k
-        k = _chain_run_input(k, k - SEGMENT, st, st, 0, fi, R, L, zcol, xz, C, ycol, xy, chain)
+        k = _chain_run_scales(k, k - SEGMENT, st, st, 0, fi, R, L, zcol, xz, C, ycol, xy, chain)
         mark_end[m] = k
+        for i in range(_W):
+            mark_log2[m, i] = st[_LOG2 * _W + i]
         m += 1
     return k, m
 
@@ -585,7 +605,7 @@ def _sweep_segment(st, sbuf, mark_state, m, first, top, acc, fi, R, L, zcol, xz,
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C, zcol, xz, ycol, xy,
-               chain, marks, sbuf, acc, out_p, out_q, f0, fb, stream):
+               chain, marks, sbuf, acc, out_p, out_q, f0, fb, stream, span):
     """The back substitution when every node goes to the outputs: the pressure of the previous position is
     carried along (in a chain it is the parent's), and a row gets its P back only where ``stash`` says another
     child further on needs it.  P_k goes to ``out_p[:, order[k]]`` and, times ``sign[k]``, Q_k to
@@ -604,8 +624,12 @@ def _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, f
     The outputs are frequency-first, (frequencies, nodes), while a step here makes one node for all the lanes:
     written directly, every step would touch LANES rows far apart (at 1e5 nodes each row is 1.6 MB), which ran at
     about 1e8 values/s.  Nodes are therefore gathered in a small tile while their node and branch numbers run on
-    consecutively (as they do along a vessel) and written to each frequency row as one contiguous run."""
-    mark_state, mark_first, mark_end, n_marks = marks
+    consecutively (as they do along a vessel) and written to each frequency row as one contiguous run.
+
+    ``span`` = (first position, end position, first mark, λ there or an empty array) substitutes back only those
+    positions (:func:`_split_back`); (1, n, n_marks − 1, empty) is the whole tree."""
+    mark_state, mark_first, mark_end, _, n_marks = marks
+    k, n, m, lam_start = span
     bs = np.empty((BACK_ROWS, _W))
     st = np.empty(STATE_ROWS * _W)
     tile_p = np.empty((TILE, _W), dtype=np.complex128)
@@ -616,10 +640,11 @@ def _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, f
     node0 = 0
     branch0 = 0
     _back_start(bs, ratio, om)
-    chained = False  # the previous positions were a segment of the same run: λ goes on from there
-    m = n_marks - 1
-    k = 1
-    n = ppos.size
+    chained = lam_start.size > 0  # the previous positions were a segment of the same run: λ goes on from there
+    if chained:
+        for i in range(_W):
+            bs[_LAM_RE, i] = lam_start[i]
+            bs[_LAM_IM, i] = lam_start[_W + i]
     while k < n:
         if m >= 0 and k == mark_end[m] + 1:  # the top of a segment, positions k … last of a run
             last = mark_first[m]
@@ -694,7 +719,7 @@ def _back_sites(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz
     |a'|² of every run is needed to flag the ω = 0 degeneracies as the numpy path does), but the pressures at the
     positions ``p_sel`` (sorted) go to columns ``p_col`` of ``out_p`` and the flows into the positions
     ``q_sel`` (sorted), times ``q_sign``, to columns ``q_col`` of ``out_q``; nothing per node is written."""
-    mark_state, mark_first, mark_end, n_marks = marks
+    mark_state, mark_first, mark_end, _, n_marks = marks
     bs = np.empty((BACK_ROWS, _W))
     st = np.empty(STATE_ROWS * _W)
     tile_p = np.empty((1, _W), dtype=np.complex128)  # one step's outputs: Q read from here
@@ -758,36 +783,39 @@ def _initialise(row, k, om, fi, C, ycol, xy, is_open):
             row[3 * _W + i] += y.imag
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
-           full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status,
-           ratio, state, touched, stamp, mark_state, mark_first, mark_end, sbuf):
-    """One block of frequencies f0 … f0 + LANES − 1 (the last one repeated past the end): forward sweep, source,
-    back substitution, outputs.
-
-    ``state[srow[k]]`` holds the (a, b) of the positions that need a row of their own (the source, leaves,
-    positions outside a run and their parents: :func:`lineanalog.solver.state_rows`); inside a run of a chain
-    the state is carried in ``st``.  ``ratio[k]`` receives w = b / a' of position k for the back substitution
-    (with ``full``, only for positions outside the runs, whose marks go to ``mark_*`` and whose states are swept
-    again into ``sbuf``: :func:`_back_full`), and row 0 the source's pressure.  ``touched[srow[k]] == stamp``
-    once that state row has been initialised in this block (fused into the sweep, so a chain never makes a
-    separate pass)."""
-    n = ppos.size
+@nb.njit(inline="always")
+def _lanes(f0, omega):
+    """The frequency index and ω of each lane of the block from f0 (past the end, the last frequency again)."""
     nf = omega.size
-    fb = min(_W, nf - f0)
-    # the back substitution (and what the forward sweep keeps for it) only when a site other than the source is
-    # asked for: the source's own pressure is in row 0 once the source is solved
-    keep = full or q_sel.size > 0
-    for j in range(p_sel.size):
-        keep = keep or p_sel[j] != 0
     fi = np.empty(_W, dtype=np.int64)
     om = np.empty(_W)
     for i in range(_W):
         fi[i] = min(f0 + i, nf - 1)
         om[i] = omega[fi[i]]
+    return fi, om
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode, root_a, root_b, full,
+             keep, order, out_p, out_zin, status, ratio, state, touched, stamp, mark_state, mark_first, mark_end,
+             mark_log2, lam0, acc):
+    """The forward sweep and the source of the block of frequencies f0 … f0 + LANES − 1: the input impedance,
+    the source's pressure (row 0 of ``ratio``) and λ (``lam0``); with ``keep`` also what the back substitution
+    needs.  Returns the number of marks.
+
+    ``state[srow[k]]`` holds the (a, b) of the positions that need a row of their own (the source, leaves,
+    positions outside a run and their parents: :func:`lineanalog.solver.state_rows`); inside a run of a chain
+    the state is carried in ``st``.  ``ratio[k]`` receives w = b / a' of the positions outside the runs, for the
+    back substitution; runs leave marks (``mark_*``, :func:`_chain_run_marked`).  ``touched[srow[k]] == stamp``
+    once that state row has been initialised in this block (fused into the sweep, so a chain never makes a
+    separate pass).  ``acc`` receives the smallest |a'|² met outside the runs."""
+    n = ppos.size
+    nf = omega.size
+    fb = min(_W, nf - f0)
+    fi, om = _lanes(f0, omega)
     zb = np.empty(2 * _W)
-    lam0 = np.empty(2 * _W)
-    acc = np.full(_W, np.inf)
+    for i in range(_W):
+        acc[i] = np.inf
     st = np.empty(STATE_ROWS * _W)
     for i in range(_W):
         st[_OMEGA * _W + i] = om[i]
@@ -807,8 +835,8 @@ def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, s
             for i in range(_W):
                 st[_ACC * _W + i] = acc[i]
             if keep:  # the states come again from marks in the back substitution
-                k, n_marks = _chain_run_marked(k, st, mark_state, mark_first, mark_end, n_marks, fi, R, L, zcol, xz,
-                                               C, ycol, xy, chain)
+                k, n_marks = _chain_run_marked(k, st, mark_state, mark_first, mark_end, mark_log2, n_marks, fi, R, L,
+                                               zcol, xz, C, ycol, xy, chain)
             else:
                 k = _chain_run_input(k, 0, st, ratio, 0, fi, R, L, zcol, xz, C, ycol, xy, chain)
             for i in range(_W):
@@ -995,16 +1023,37 @@ def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, s
         ratio[0, _W + i] = 0.0
         lam0[i] = 0.0
         lam0[_W + i] = 0.0
+    return n_marks
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
+           full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status,
+           ratio, state, touched, stamp, mark_state, mark_first, mark_end, mark_log2, sbuf):
+    """One block of frequencies f0 … f0 + LANES − 1 (the last one repeated past the end): forward sweep and
+    source (:func:`_forward`), back substitution (:func:`_back_full` or :func:`_back_sites`), outputs."""
+    fb = min(_W, omega.size - f0)
+    # the back substitution (and what the forward sweep keeps for it) only when a site other than the source is
+    # asked for: the source's own pressure is in row 0 once the source is solved
+    keep = full or q_sel.size > 0
+    for j in range(p_sel.size):
+        keep = keep or p_sel[j] != 0
+    lam0 = np.empty(2 * _W)
+    acc = np.empty(_W)
+    n_marks = _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode, root_a,
+                       root_b, full, keep, order, out_p, out_zin, status, ratio, state, touched, stamp, mark_state,
+                       mark_first, mark_end, mark_log2, lam0, acc)
     if not keep:  # only the source's pressure, if anything, is asked for
         for j in range(p_sel.size):
             for i in range(fb):
                 out_p[f0 + i, p_col[j]] = complex(ratio[0, i], ratio[0, _W + i])
         return
     # --- back substitution from the source outwards
-    marks = (mark_state, mark_first, mark_end, n_marks)
+    fi, om = _lanes(f0, omega)
+    marks = (mark_state, mark_first, mark_end, mark_log2, n_marks)
     if full:
         _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C, zcol, xz, ycol, xy,
-                   chain, marks, sbuf, acc, out_p, out_q, f0, fb, stream)
+                   chain, marks, sbuf, acc, out_p, out_q, f0, fb, stream, (1, ppos.size, n_marks - 1, lam0[:0]))
     else:
         _back_sites(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz, ycol, xy, chain, marks, sbuf,
                     acc, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, f0, fb)
@@ -1016,23 +1065,24 @@ def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, s
 @nb.njit(cache=True, nogil=True)
 def _group(g, groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
            root_b, full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin,
-           status, ratio, state, touched, mark_state, mark_first, mark_end, sbuf):
+           status, ratio, state, touched, mark_state, mark_first, mark_end, mark_log2, sbuf):
     """The blocks of thread group ``g``: a contiguous share of the frequencies."""
     n_blocks = -(-omega.size // _W)
     for blk in range((n_blocks * g) // groups, (n_blocks * (g + 1)) // groups):
         _block(blk * _W, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
                root_b, full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin,
-               status, ratio[g], state[g], touched[g], blk + 1, mark_state[g], mark_first[g], mark_end[g], sbuf[g])
+               status, ratio[g], state[g], touched[g], blk + 1, mark_state[g], mark_first[g], mark_end[g],
+               mark_log2[g], sbuf[g])
 
 
 @nb.njit(cache=True, nogil=True)
 def _serial(groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
             root_b, full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin,
-            status, ratio, state, touched, mark_state, mark_first, mark_end, sbuf):
+            status, ratio, state, touched, mark_state, mark_first, mark_end, mark_log2, sbuf):
     for g in range(groups):
         _group(g, groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
                root_b, full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin,
-               status, ratio, state, touched, mark_state, mark_first, mark_end, sbuf)
+               status, ratio, state, touched, mark_state, mark_first, mark_end, mark_log2, sbuf)
 
 
 def block_layout(nf: int, threads: int) -> int:
@@ -1051,6 +1101,58 @@ def _call(kernel, *args):
         config.SLP_VECTORIZE = previous
 
 
+SPLIT_POSITIONS = 20_000  # one block of frequencies over more positions than this: its back substitution on two threads
+
+
+def _split_back(plan, args, status):
+    """One block of frequencies, every node asked for: the forward sweep on one thread, then the back
+    substitution on two, split at a mark of the first run (the run that leaves the source).
+
+    Along that run λ = P / a is λ at the source times the rescales of the forward sweep, which are powers of two
+    whose log2 the marks keep (``mark_log2``): so λ at any of its marks is known once the forward sweep is done,
+    and the positions from there on need nothing from the positions before.  The first thread takes the run up to
+    the split, the second the rest of the tree; the split is near the middle of the positions or at the end of
+    the first run, whichever comes first (a ladder: two halves; three equal vessels: a third and two thirds).
+    Without a mark of the first run past 1/8 of the positions, the block runs on one thread as usual."""
+    (_, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b, full,
+     stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status, ratio, state,
+     touched, mark_state, mark_first, mark_end, mark_log2, sbuf) = args
+    n = ppos.size
+    lam0 = np.empty(2 * _W)
+    acc = np.empty(_W)
+    n_marks = _call(_forward, 0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode, root_a,
+                    root_b, True, True, order, out_p, out_zin, status, ratio[0], state[0], touched[0], 1,
+                    mark_state[0], mark_first[0], mark_end[0], mark_log2[0], lam0, acc)
+    first_run = plan.first_run
+    tops = mark_end[0, :n_marks] + 1
+    # marks of the first run: the last ones the forward sweep left, their tops rising from position 1
+    candidates = np.flatnonzero((mark_first[0, :n_marks] <= first_run) & (tops > n // 8))
+    fi = np.minimum(np.arange(_W), omega.size - 1)
+    fb = min(_W, omega.size)
+    marks = (mark_state[0], mark_first[0], mark_end[0], mark_log2[0], n_marks)
+    whole = (1, n, n_marks - 1, lam0[:0])
+    if candidates.size == 0:
+        _call(_back_full, ratio[0], state[0], srow, lam0, ppos, stash, order, branch, sign, omega[fi], fi, R, L, C,
+              zcol, xz, ycol, xy, chain, marks, sbuf[0], acc, out_p, out_q, 0, fb, stream, whole)
+    else:
+        split = int(candidates[np.argmin(np.abs(tops[candidates] - min(n // 2, first_run)))])
+        top = int(tops[split])
+        # λ at the position before the split: λ at the source times the rescales of the marks between
+        exponent = mark_log2[0, split + 1:n_marks].sum(axis=0)
+        lam_start = np.concatenate([np.ldexp(lam0[:_W], exponent.astype(np.int64)),
+                                    np.ldexp(lam0[_W:], exponent.astype(np.int64))])
+        acc_second = acc.copy()
+        halves = ((sbuf[0], acc, (1, top, n_marks - 1, lam0[:0])), (sbuf[-1], acc_second, (top, n, split, lam_start)))
+        futures = [thread_pool().submit(_call, _back_full, ratio[0], state[0], srow, lam0, ppos, stash, order,
+                                        branch, sign, omega[fi], fi, R, L, C, zcol, xz, ycol, xy, chain, marks,
+                                        buffer, lane_acc, out_p, out_q, 0, fb, stream, span)
+                   for buffer, lane_acc, span in halves]
+        for future in futures:
+            future.result()
+        acc = np.minimum(acc, acc_second)
+    status[:fb][~(acc[:fb] > 0.0)] = 1  # a short to an open end inside a run (ω = 0): the numpy path redoes
+
+
 def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out_zin, *, full, p_sel=None,
                q_sel=None, q_sign=None, threads=2):
     """Run the elimination for all of ``omega``; returns the status array (1 where the numpy path must redo).
@@ -1067,7 +1169,8 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
     # outputs far larger than the caches go by non-temporal stores (N = 1e4, F = 1000: 52 → 44 ms; smaller ones
     # stay cached for what reads them next, e.g. the flow samples)
     stream = bool(full) and out_p.nbytes + out_q.nbytes > STREAM_BYTES
-    ratio, state, mark_state, mark_first, mark_end, sbuf = _scratch(groups, n, plan.n_state, plan.n_runs)
+    ratio, state, mark_state, mark_first, mark_end, mark_log2, sbuf = _scratch(groups, n, plan.n_state,
+                                                                               plan.n_runs)
     touched = np.zeros((groups, plan.n_state), dtype=np.int64)
     status = np.zeros(nf, dtype=np.int8)
     # the sites in the order of their positions, which the back substitution meets in increasing order
@@ -1079,8 +1182,10 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
     args = (groups, omega, plan.R, plan.L, plan.C, plan.ppos, plan.srow, plan.zcol, xz, plan.ycol, xy, plan.is_open,
             plan.chain, plan.stash, root_mode, root_a, root_b, full, stream, plan.order, plan.branch, plan.sign,
             p_sel[p_col], p_col, q_sel[q_col], q_col, q_sign[q_col], out_p, out_q, out_zin, status, ratio, state,
-            touched, mark_state, mark_first, mark_end, sbuf)
-    if groups == 1:
+            touched, mark_state, mark_first, mark_end, mark_log2, sbuf)
+    if full and nf <= _W and threads > 1 and n >= SPLIT_POSITIONS:
+        _split_back(plan, args, status)
+    elif groups == 1:
         _call(_serial, *args)
     else:  # the kernels release the GIL: one Python thread per group (numba's own thread pool wakes up slowly)
         group_args = args[1:]
@@ -1121,9 +1226,11 @@ def _scratch(groups, n, n_state, n_runs):
         return kept[1]
     # a run of m positions is cut into at most m // SEGMENT + 1 segments
     marks = n // SEGMENT + n_runs + 1
+    # the last is for the second thread of _split_back
     arrays = (np.empty((groups, n, 2 * _W)), np.empty((groups, n_state, 4 * _W)),
               np.empty((groups, marks, 4, _W)), np.empty((groups, marks), dtype=np.int64),
-              np.empty((groups, marks), dtype=np.int64), np.empty((groups, (SEGMENT + 4) * STATES_WIDTH)))
+              np.empty((groups, marks), dtype=np.int64), np.empty((groups, marks, _W)),
+              np.empty((groups + 1, (SEGMENT + 4) * STATES_WIDTH)))
     _kept.scratch = (key, arrays) if sum(a.nbytes for a in arrays) <= 512 * 2**20 else None
     return arrays
 

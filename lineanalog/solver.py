@@ -550,6 +550,7 @@ class TreePlan:
     srow: np.ndarray  # position -> its row of the kernels' state array, or −1 inside a run (state_rows)
     n_state: int
     n_runs: int  # runs of chains the kernels sweep (positions k with chain[k] but not chain[k + 1])
+    first_run: int  # the last position of the run that leaves the source (positions 1 … first_run), or 0
     tabulated: np.ndarray  # cells with values from Circuit.cell_impedances (exact cells, lossy walls)
     z_extra: sp.csr_matrix  # (kz, n_tabulated): their series parts in the branches' corrections
     y_extra: sp.csr_matrix  # (ky, n_tabulated): their shunt parts in the nodes' (terminations have own columns)
@@ -655,6 +656,7 @@ def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
                     branch_position=branch_position, R=R, L=L, C=np.ascontiguousarray(C), zcol=zcol,
                     ycol=ycol_node[order], is_open=is_open, chain=chain, stash=stash,
                     srow=srow, n_state=n_state, n_runs=int(np.count_nonzero(chain & ~np.append(chain[1:], False))),
+                    first_run=int(np.argmin(np.append(chain[1:], False))),
                     tabulated=tabulated, z_extra=series_rest[z_rows], y_extra=y_extra.tocsr(), ky=int(y_rows.size),
                     womersley_groups=womersley_groups, z_womersley=series_womersley[z_rows],
                     term_columns=ycol_node[np.asarray(terminals, dtype=np.int64)],

@@ -595,6 +595,70 @@ kind = "flow"
     check_invariants(compiled)
 
 
+SPLIT_CASES = {  # netlist body, cells per vessel, whether the back substitution is split
+    "Y junction": (Y_JUNCTION.replace("kind = {kind}", 'kind = "matched"'), 200, True),
+    "womersley first run": (Y_JUNCTION.replace("kind = {kind}", 'kind = "matched"').replace(
+        'name = "a"\n', 'name = "a"\nlosses = { viscous = "womersley" }\n'), 150, True),
+    "source with two children": ("""
+[[vessel]]
+name = "a"
+proximal = "in"
+distal = "x"
+length = 10
+area = 1
+wave_speed = 500
+[[vessel]]
+name = "b"
+proximal = "in"
+distal = "y"
+length = 10
+area = 1
+wave_speed = 500
+[[termination]]
+node = "x"
+kind = "open"
+[[termination]]
+node = "y"
+kind = "matched"
+[source]
+node = "in"
+kind = "flow"
+""", 200, False),
+}
+
+
+@needs_numba
+@pytest.mark.parametrize("case", SPLIT_CASES)
+def test_back_substitution_on_two_threads_equals_one_thread_bit_for_bit(monkeypatch, case):
+    """With one block of frequencies, every node asked for and many positions, the back substitution runs on
+    two threads, split at a mark of the run that leaves the source, λ there being λ at the source times powers
+    of two (kernels._split_back).  Those are exact, so the solution must be bit for bit that of one thread:
+    for a Y junction (the split at the end of the first run), a Womersley first run (single steps, no
+    four-cell groups) and a source with two children (no first run: one thread after all).  The threshold is
+    lowered so that small networks take this path; the test counts the back substitutions it starts."""
+    from lineanalog import kernels
+
+    body, cells, split = SPLIT_CASES[case]
+    network = netlist(f"[discretisation]\nshape = \"T\"\ncells = {cells}\n" + body,
+                      frequencies="[0, 0.1, 1, 3, 10, 30, 60, 100]")
+    calls = []
+    call = kernels._call  # patched rather than the kernel itself, which compiled kernels call by name
+
+    def counted(kernel, *args):
+        calls.append(kernel is kernels._back_full)
+        return call(kernel, *args)
+
+    monkeypatch.setattr(kernels, "_call", counted)
+    monkeypatch.setattr(kernels, "SPLIT_POSITIONS", 10)
+    two = lineanalog.solve(network, backend="compiled")
+    assert sum(calls) == (2 if split else 1)  # back substitutions started from Python
+    monkeypatch.setattr(kernels, "SPLIT_POSITIONS", 10**9)
+    one = lineanalog.solve(network, backend="compiled")
+    np.testing.assert_array_equal(two.pressure_nodes, one.pressure_nodes)
+    np.testing.assert_array_equal(two.branch_flow, one.branch_flow)
+    check_invariants(two)
+
+
 def test_node_labels_are_formatted_on_demand_but_read_as_the_list_they_stand_for():
     """Circuit.node_names formats "vessel@s" only when read; it and node_index must behave as the eager list and
     dict did: same labels, negative indices and slices, IndexError past the end, lookups of named and internal
