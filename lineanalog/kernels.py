@@ -30,8 +30,9 @@ What makes them fast:
   mark into a buffer that stays in L1 and takes P = λ a, Q = λ b from those states (λ = P / a, carried from
   cell to cell by the rescales, which are powers of two).  Against keeping w = b / a' at every position this
   removes the scratch traffic (26 MB written and read again at N = 1e5, F = 10) and the division per position;
-  with chosen sites only, w is kept per position and substituted back as P_k = P_p (1 + τ), Q_k = P_p w;
-  with only the input impedance asked for, nothing per node is stored at all;
+  chosen sites are gathered the same way as the back substitution meets them; outside the runs w = b / a' is
+  kept and P_k = P_p (1 + τ), Q_k = P_p w; with only the input impedance asked for, nothing per node is stored
+  at all;
 - the back substitution carries the parent's pressure along a chain and writes a row back only where a
   junction needs it (``stash``);
 - indices that LLVM must see through are unsigned where they are computed at run time (``np.uint64``): for a
@@ -40,7 +41,8 @@ What makes them fast:
 - the rescaling that keeps a and b finite multiplies by an exact power of two (built from the exponent bits of the
   largest part), so it adds no rounding and needs no division;
 - each core takes a contiguous share of the blocks, with its own scratch, on a Python thread (the kernels
-  release the GIL).
+  release the GIL); a single block over many positions has its back substitution split over two threads
+  (:func:`_split_back`).
 
 Nodes are addressed by their *position* in the depth-first (pre-)order from the source: position 0 is the source
 node, and every node's parent has a smaller position.  A kernel sets ``status[f] = 1`` where it meets a case it does not
@@ -1090,15 +1092,27 @@ def block_layout(nf: int, threads: int) -> int:
     return max(1, min(threads, -(-nf // _W)))
 
 
+_SLP_LOCK = threading.Lock()
+_slp_users = [0, None]  # kernels running under _call, and the setting found before the first of them
+
+
 def _call(kernel, *args):
     """Run a kernel with LLVM's SLP vectoriser on (numba leaves it off by default) should it compile now; a
-    kernel loaded from the on-disk cache is unaffected."""
-    previous = config.SLP_VECTORIZE
-    config.SLP_VECTORIZE = 1
+    kernel loaded from the on-disk cache is unaffected.  The setting is global, and kernels run on several
+    threads at once: it is switched on by the first of them and restored by the last (a plain save and restore
+    per call had left it on after about half of the two-thread solves, found in review)."""
+    with _SLP_LOCK:
+        if _slp_users[0] == 0:
+            _slp_users[1] = config.SLP_VECTORIZE
+            config.SLP_VECTORIZE = 1
+        _slp_users[0] += 1
     try:
         return kernel(*args)
     finally:
-        config.SLP_VECTORIZE = previous
+        with _SLP_LOCK:
+            _slp_users[0] -= 1
+            if _slp_users[0] == 0:
+                config.SLP_VECTORIZE = _slp_users[1]
 
 
 SPLIT_POSITIONS = 20_000  # one block of frequencies over more positions than this: its back substitution on two threads
@@ -1110,7 +1124,10 @@ def _split_back(plan, args, status):
 
     Along that run λ = P / a is λ at the source times the rescales of the forward sweep, which are powers of two
     whose log2 the marks keep (``mark_log2``): so λ at any of its marks is known once the forward sweep is done,
-    and the positions from there on need nothing from the positions before.  The first thread takes the run up to
+    and the positions from there on need nothing from the positions before.  ``np.ldexp`` applies them exactly,
+    so the solution is bit for bit that of one thread while λ stays a normal number (where it is subnormal, P is
+    below 1e-300 of the largest value and may differ in its last bits: found in review at 3 kHz on a 10 m
+    Womersley line).  The first thread takes the run up to
     the split, the second the rest of the tree; the split is near the middle of the positions or at the end of
     the first run, whichever comes first (a ladder: two halves; three equal vessels: a third and two thirds).
     Without a mark of the first run past 1/8 of the positions, the block runs on one thread as usual."""
@@ -1215,8 +1232,9 @@ _kept = threading.local()  # one kept scratch per calling thread: solves in seve
 
 def _scratch(groups, n, n_state, n_runs):
     """Scratch for each thread group: ``ratio`` (groups, n, 2 LANES), one row per position, and ``state``
-    (groups, n_state, 4 LANES), the marks of :func:`_chain_run_marked` for ``n_runs`` runs and the w of one
-    segment, kept for the calling thread's next call of the same shape (a fresh large allocation is slow: every
+    (groups, n_state, 4 LANES), the marks of :func:`_chain_run_marked` for ``n_runs`` runs and the states of one
+    segment (one buffer per group and one for the second thread of :func:`_split_back`), kept for the calling
+    thread's next call of the same shape (a fresh large allocation is slow: every
     page faults on first touch).  Only the last shape is kept, and only up to 512 MiB.  Kept per calling thread:
     two solves running at once in different threads (the kernels release the GIL) had shared it and overwritten
     each other's eliminations."""

@@ -155,6 +155,11 @@ def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray, layout: dict |
             for v, end in network.vessels_at(source.node))
     else:
         source_admittance = np.full(omega.shape, 1.0 / source.impedance, dtype=complex)
+    if np.any(~np.isfinite(source_admittance)):  # the Norton form below would be inf × P_s: NaN everywhere
+        raise SolveError(f"the matched source impedance at node '{source.node}' is zero at "
+                         f"{f[~np.isfinite(source_admittance)][0]:g} Hz (a vessel there leaks through its wall "
+                         "and has no viscous loss, so its Z0 vanishes at 0 Hz); give the source impedance as a "
+                         "number, leave it out for an ideal pressure source, or leave 0 Hz out")
     # Norton equivalent of P_s behind Z_s
     return _Boundary(nodes, admittance, open_nodes, root, 0, amplitude * source_admittance,
                      source_admittance, zero)

@@ -423,6 +423,28 @@ def test_steady_degeneracies_are_named_on_both_paths(backend):
     np.testing.assert_allclose(solution.flow("b", 0.05)[0], 1e-6, rtol=1e-12)  # 1 ml/s default amplitude, SI
     moved = dataclasses.replace(network, source=Source(node="y", kind="flow"), check_on_init=False)
     check_invariants(lineanalog.solve(moved, backend=backend))
+    # a matched pressure source on an inviscid vessel with a leaking wall: Z0 = 0 at 0 Hz (found in review: the
+    # solution had been NaN at 0 Hz on both paths, with no error)
+    leaking = netlist("""
+[[vessel]]
+name = "a"
+proximal = "in"
+distal = "out"
+length = 10
+area = 1
+wave_speed = 500
+losses = { wall = "conductance", conductance_per_length = 1e-6 }
+[[termination]]
+node = "out"
+kind = "resistance"
+resistance = 3000
+[source]
+node = "in"
+kind = "pressure"
+impedance = "matched"
+""", frequencies="[0, 1]")
+    with pytest.raises(SolveError, match="matched source impedance at node 'in' is zero at 0 Hz"):
+        lineanalog.solve(leaking, backend=backend)
 
 
 @needs_numba
@@ -632,7 +654,8 @@ kind = "flow"
 def test_back_substitution_on_two_threads_equals_one_thread_bit_for_bit(monkeypatch, case):
     """With one block of frequencies, every node asked for and many positions, the back substitution runs on
     two threads, split at a mark of the run that leaves the source, λ there being λ at the source times powers
-    of two (kernels._split_back).  Those are exact, so the solution must be bit for bit that of one thread:
+    of two (kernels._split_back).  Those are exact, so the solution must be bit for bit that of one thread (while
+    λ stays a normal number, as it does here):
     for a Y junction (the split at the end of the first run), a Womersley first run (single steps, no
     four-cell groups) and a source with two children (no first run: one thread after all).  The threshold is
     lowered so that small networks take this path; the test counts the back substitutions it starts."""
@@ -657,6 +680,23 @@ def test_back_substitution_on_two_threads_equals_one_thread_bit_for_bit(monkeypa
     np.testing.assert_array_equal(two.pressure_nodes, one.pressure_nodes)
     np.testing.assert_array_equal(two.branch_flow, one.branch_flow)
     check_invariants(two)
+
+
+@needs_numba
+def test_solves_on_two_threads_leave_numba_settings_as_they_found_them(monkeypatch):
+    """The kernels switch numba's SLP vectoriser on while they run and must restore it, also when two of them
+    run at once (a save and restore per call had left it on after about half of the two-thread solves)."""
+    from numba.core import config
+
+    from lineanalog import kernels
+
+    monkeypatch.setattr(kernels, "SPLIT_POSITIONS", 10)
+    before = config.SLP_VECTORIZE
+    network = ladder("matched", 2000)
+    for f in ([0.1, 1.0], np.linspace(0.1, 10, 40)):  # one block split over two threads; two blocks, two threads
+        for _ in range(20):
+            lineanalog.solve(network, f=f, backend="compiled")
+            assert config.SLP_VECTORIZE == before
 
 
 def test_node_labels_are_formatted_on_demand_but_read_as_the_list_they_stand_for():
