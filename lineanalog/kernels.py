@@ -302,7 +302,9 @@ def _affine_run_ahead(k, chain, zcol, ycol):
 @nb.njit(inline="always")
 def _chain_affine(st, ratio, k, off, r, lk, c, keep):
     """As :func:`_chain_lanes` for an affine branch and shunt: z = r + jω lk, y = jω c, formed in the loop from
-    row ``_OMEGA`` (one step of :func:`_chain_affine_group`)."""
+    row ``_OMEGA`` (one step of :func:`_chain_affine_group`).  The rescale and what is kept are written out here
+    and in :func:`_chain_lanes` alike: as one shared inlined helper they left both lane loops unvectorised (the
+    compiled runs had 44 packed multiplications instead of 148)."""
     for i in range(_W):
         om = st[_OMEGA * _W + i]
         br = st[_B_RE * _W + i]
