@@ -38,6 +38,8 @@ What makes them fast:
 - indices that LLVM must see through are unsigned where they are computed at run time (``np.uint64``): for a
   signed index numba adds a select for negative values, after which LLVM can no longer tell that two stores do
   not overlap and leaves the lane loop unvectorised (the kept states: 5.9 → 1.6 ms at 1e5 positions);
+- the products and sums of a step are fused multiply-adds (:func:`_fma`), which halve its instructions and the
+  latency of the chain from one position to the next (input impedance only, N = 1e5, F = 10: 1.27 → 0.65 ms);
 - the rescaling that keeps a and b finite multiplies by an exact power of two (built from the exponent bits of the
   largest part), so it adds no rounding and needs no division;
 - each core takes a contiguous share of the blocks, with its own scratch, on a Python thread (the kernels
@@ -85,6 +87,25 @@ def _from_bits(typingctx, x):
 
     def codegen(context, builder, signature, args):
         return builder.bitcast(args[0], ir.DoubleType())
+
+    return sig, codegen
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """a b + c rounded once (LLVM's ``llvm.fma``, one instruction on any x86-64 CPU with FMA).
+
+    The steps along a run are chains of products and sums, each waiting for the one before; fused, a step is
+    half the instructions and half the latency (input impedance only, N = 1e5, F = 10: 1.27 → 0.65 ms), and it
+    rounds once instead of twice.  numba does not fuse on its own (it compiles without fast-math, where LLVM may
+    not contract ``a * b + c``), and ``llvm.fma`` rather than ``llvm.fmuladd`` fixes the rounding exactly, so the
+    forward sweep and the sweep again from a mark (:func:`_back_full`) are the same numbers on every machine."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        double = ir.DoubleType()
+        fused = builder.module.declare_intrinsic("llvm.fma", [double], ir.FunctionType(double, [double] * 3))
+        return builder.call(fused, args)
 
     return sig, codegen
 
@@ -204,10 +225,14 @@ def _chain_lanes(st, ratio, k, off, keep):
         ai = st[_A_IM * _W + i]
         br = st[_B_RE * _W + i]
         bi = st[_B_IM * _W + i]
-        thr = ar + (st[_Z_RE * _W + i] * br - st[_Z_IM * _W + i] * bi)
-        thi = ai + (st[_Z_RE * _W + i] * bi + st[_Z_IM * _W + i] * br)
-        nbr = (st[_Y_RE * _W + i] * thr - st[_Y_IM * _W + i] * thi) + br
-        nbi = (st[_Y_RE * _W + i] * thi + st[_Y_IM * _W + i] * thr) + bi
+        zr = st[_Z_RE * _W + i]
+        zi = st[_Z_IM * _W + i]
+        yr = st[_Y_RE * _W + i]
+        yi = st[_Y_IM * _W + i]
+        thr = _fma(zr, br, _fma(-zi, bi, ar))  # a' = a + z b
+        thi = _fma(zr, bi, _fma(zi, br, ai))
+        nbr = _fma(yr, thr, _fma(-yi, thi, br))  # b_p = y a' + b
+        nbi = _fma(yr, thi, _fma(yi, thr, bi))
         inv = _inverse_power_of_two(max(max(abs(thr), abs(thi)), max(abs(nbr), abs(nbi))))
         st[_A_RE * _W + i] = thr * inv
         st[_A_IM * _W + i] = thi * inv
@@ -223,10 +248,11 @@ def _chain_lanes(st, ratio, k, off, keep):
 
 @nb.njit(inline="always")
 def _affine_step(ar, ai, br, bi, zr, zi, yi):
-    """(a', b_p) of one unscaled step of a run through z = zr + j zi into a parent of y = j yi."""
-    thr = ar + (zr * br - zi * bi)
-    thi = ai + (zr * bi + zi * br)
-    return thr, thi, (0.0 * thr - yi * thi) + br, (0.0 * thi + yi * thr) + bi
+    """(a', b_p) of one unscaled step of a run through z = zr + j zi into a parent of y = j yi, fused
+    (:func:`_fma`)."""
+    thr = _fma(zr, br, _fma(-zi, bi, ar))
+    thi = _fma(zr, bi, _fma(zi, br, ai))
+    return thr, thi, _fma(-yi, thi, br), _fma(yi, thr, bi)
 
 
 @nb.njit(inline="always")
@@ -417,14 +443,14 @@ def _back_lanes(bs, ratio, row, tile_p, tile_q, t, sg):
         zi = bs[_BZ_IM, i]
         wr = ratio[row, i]
         wi = ratio[row, _W + i]
-        tr = -(zr * wr - zi * wi)  # τ = −z w, off the chain of P
-        ti = -(zr * wi + zi * wr)
+        tr = -_fma(zr, wr, -(zi * wi))  # τ = −z w, off the chain of P
+        ti = -_fma(zr, wi, zi * wr)
         pr = bs[_P_RE, i]
         pi = bs[_P_IM, i]
-        nr = pr + (pr * tr - pi * ti)
-        ni = pi + (pr * ti + pi * tr)
-        qr = pr * wr - pi * wi
-        qi = pr * wi + pi * wr
+        nr = pr + _fma(pr, tr, -(pi * ti))
+        ni = pi + _fma(pr, ti, pi * tr)
+        qr = _fma(pr, wr, -(pi * wi))
+        qi = _fma(pr, wi, pi * wr)
         bs[_P_RE, i] = nr
         bs[_P_IM, i] = ni
         bs[_Q_RE, i] = qr
@@ -582,14 +608,14 @@ def _back_state_lanes(bs, states, row, tile_p, tile_q, t, sg):
         ai = states[base + np.uint64(_W) + lane]
         br = states[base + np.uint64(2 * _W) + lane]
         bi = states[base + np.uint64(3 * _W) + lane]
-        pr = lr * ar - li * ai
-        pi = lr * ai + li * ar
+        pr = _fma(lr, ar, -(li * ai))
+        pi = _fma(lr, ai, li * ar)
         bs[_LAM_RE, i] = lr
         bs[_LAM_IM, i] = li
         bs[_P_RE, i] = pr
         bs[_P_IM, i] = pi
         tile_p[column, lane] = complex(pr, pi)
-        tile_q[column, lane] = complex(sg * (lr * br - li * bi), sg * (lr * bi + li * br))
+        tile_q[column, lane] = complex(sg * _fma(lr, br, -(li * bi)), sg * _fma(lr, bi, li * br))
 
 
 @nb.njit(inline="always")
