@@ -38,8 +38,9 @@ What makes them fast:
 - indices that LLVM must see through are unsigned where they are computed at run time (``np.uint64``): for a
   signed index numba adds a select for negative values, after which LLVM can no longer tell that two stores do
   not overlap and leaves the lane loop unvectorised (the kept states: 5.9 → 1.6 ms at 1e5 positions);
-- the products and sums of a step are fused multiply-adds (:func:`_fma`), which halve its instructions and the
-  latency of the chain from one position to the next (input impedance only, N = 1e5, F = 10: 1.27 → 0.65 ms);
+- the products and sums of a step are fused multiply-adds (:func:`lineanalog.fused.fma`), which halve its
+  instructions and the latency of the chain from one position to the next (input impedance only, N = 1e5,
+  F = 10: 1.27 → 0.65 ms), with one rounding fixed on every machine;
 - the rescaling that keeps a and b finite multiplies by an exact power of two (built from the exponent bits of the
   largest part), so it adds no rounding and needs no division;
 - each core takes a contiguous share of the blocks, with its own scratch, on a Python thread (the kernels
@@ -62,6 +63,8 @@ import numpy as np
 from llvmlite import ir
 from numba.core import cgutils, config, types
 from numba.extending import intrinsic
+
+from .fused import fma as _fma
 
 __all__ = ["LANES", "tree_solve", "flow_samples", "block_layout"]
 
@@ -87,25 +90,6 @@ def _from_bits(typingctx, x):
 
     def codegen(context, builder, signature, args):
         return builder.bitcast(args[0], ir.DoubleType())
-
-    return sig, codegen
-
-
-@intrinsic
-def _fma(typingctx, a, b, c):
-    """a b + c rounded once (LLVM's ``llvm.fma``, one instruction on any x86-64 CPU with FMA).
-
-    The steps along a run are chains of products and sums, each waiting for the one before; fused, a step is
-    half the instructions and half the latency (input impedance only, N = 1e5, F = 10: 1.27 → 0.65 ms), and it
-    rounds once instead of twice.  numba does not fuse on its own (it compiles without fast-math, where LLVM may
-    not contract ``a * b + c``), and ``llvm.fma`` rather than ``llvm.fmuladd`` fixes the rounding exactly, so the
-    forward sweep and the sweep again from a mark (:func:`_back_full`) are the same numbers on every machine."""
-    sig = types.float64(types.float64, types.float64, types.float64)
-
-    def codegen(context, builder, signature, args):
-        double = ir.DoubleType()
-        fused = builder.module.declare_intrinsic("llvm.fma", [double], ir.FunctionType(double, [double] * 3))
-        return builder.call(fused, args)
 
     return sig, codegen
 
@@ -249,7 +233,7 @@ def _chain_lanes(st, ratio, k, off, keep):
 @nb.njit(inline="always")
 def _affine_step(ar, ai, br, bi, zr, zi, yi):
     """(a', b_p) of one unscaled step of a run through z = zr + j zi into a parent of y = j yi, fused
-    (:func:`_fma`)."""
+    (:func:`lineanalog.fused.fma`)."""
     thr = _fma(zr, br, _fma(-zi, bi, ar))
     thi = _fma(zr, bi, _fma(zi, br, ai))
     return thr, thi, _fma(-yi, thi, br), _fma(yi, thr, bi)

@@ -490,18 +490,19 @@ def test_streamed_outputs_equal_cached_ones_bit_for_bit(monkeypatch):
 
 @needs_numba
 def test_the_kernels_multiply_add_rounds_once():
-    """The steps along a run are fused multiply-adds (kernels._fma, LLVM's llvm.fma), whose single rounding is
-    what makes the forward sweep and the sweep again from a mark the same numbers on every machine.  With
-    a = 1 + 2⁻³⁰, b = 1 − 2⁻³⁰, c = −1 the exact a b + c is −2⁻⁶⁰; a product rounded first gives 1 and the sum 0,
-    so an unfused or contracted-at-will form fails this, inside a lane loop as the kernels use it."""
+    """The steps along a run are fused multiply-adds (lineanalog.fused.fma, LLVM's llvm.fma), whose single
+    rounding is what makes the forward sweep and the sweep again from a mark the same numbers on every machine.
+    With a = 1 + 2⁻³⁰, b = 1 − 2⁻³⁰, c = −1 the exact a b + c is −2⁻⁶⁰; a product rounded first gives 1 and the
+    sum 0, so an unfused or contracted-at-will form fails this, inside a lane loop as the kernels use it."""
     import numba as nb
 
     from lineanalog import kernels
+    from lineanalog.fused import fma
 
     @nb.njit
     def fused_lanes(a, b, c, out):
         for i in range(a.size):
-            out[i] = kernels._fma(a[i], b[i], c[i])
+            out[i] = fma(a[i], b[i], c[i])
 
     lanes = kernels.LANES
     a = np.full(lanes, 1.0 + 2.0**-30)
