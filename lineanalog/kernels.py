@@ -196,23 +196,29 @@ def _log2_of(power):
 
 
 @nb.njit(inline="always")
-def _chain_lanes(st, ratio, k, off, keep):
+def _chain_lanes(st, ratio, k, off, r, lk, c, keep):
     """The lanes of one step of a run of a chain: the state (a, b) of position k, in rows ``_A_RE`` … ``_B_IM``
     of ``st`` (real and imaginary parts), seen through its branch z into its parent, whose only child it is: the
-    parent's own a = 1 and b = y, so :func:`_eliminate` reduces to a' = a + z b, b_p = y a' + b.  z and y are in
-    rows ``_Z_RE`` … ``_Y_IM``.  With ``keep`` = KEEP_STATES, the state and the rescale go to row k − off of
+    parent's own a = 1 and b = y, so :func:`_eliminate` reduces to a' = a + z b, b_p = y a' + b, with
+    z = r + jω lk + the tabulated correction in rows ``_Z_RE``, ``_Z_IM`` and y = jω c + the one in rows
+    ``_Y_RE``, ``_Y_IM``.  With ``keep`` = KEEP_STATES, the state and the rescale go to row k − off of
     ``ratio`` (:func:`_keep_state`) and the smallest |a'|² to row ``_ACC``.  The lanes are independent, so
-    LLVM's loop vectoriser turns this loop into SIMD instructions (about three times as fast as the lane-by-lane
-    form of :func:`_block`)."""
+    LLVM's vectorisers turn this loop into SIMD instructions (about three times as fast as the lane-by-lane
+    form of :func:`_block`).
+
+    The affine parts come in as scalars and only ``st`` is read in the loop: with R[k], L[k], C[k − 1] read
+    from their arrays here (or the corrections gathered from the tables), LLVM cannot tell that the stores
+    into ``st`` leave them unchanged, and the loop ran one lane at a time (a Womersley cell, 50 → 30 ns)."""
     for i in range(_W):
         ar = st[_A_RE * _W + i]
         ai = st[_A_IM * _W + i]
         br = st[_B_RE * _W + i]
         bi = st[_B_IM * _W + i]
-        zr = st[_Z_RE * _W + i]
-        zi = st[_Z_IM * _W + i]
+        om = st[_OMEGA * _W + i]
+        zr = r + st[_Z_RE * _W + i]
+        zi = om * lk + st[_Z_IM * _W + i]
         yr = st[_Y_RE * _W + i]
-        yi = st[_Y_IM * _W + i]
+        yi = om * c + st[_Y_IM * _W + i]
         thr = _fma(zr, br, _fma(-zi, bi, ar))  # a' = a + z b
         thi = _fma(zr, bi, _fma(zi, br, ai))
         nbr = _fma(yr, thr, _fma(-yi, thi, br))  # b_p = y a' + b
@@ -348,23 +354,26 @@ def _make_chain_run(keep):
                 k -= 3
             elif zc < 0 and yc < 0:
                 _chain_affine(st, ratio, k, off, R[k], L[k], C[k - 1], keep)
-            else:
-                for i in range(_W):
-                    st[_Z_RE * _W + i] = R[k]
-                    st[_Z_IM * _W + i] = st[_OMEGA * _W + i] * L[k]
-                    st[_Y_RE * _W + i] = 0.0
-                    st[_Y_IM * _W + i] = st[_OMEGA * _W + i] * C[k - 1]
+            else:  # the tabulated corrections (or 0) into rows _Z_RE … _Y_IM, then the step
                 if zc >= 0:
                     for i in range(_W):
                         z = xz[fi[i], zc]
-                        st[_Z_RE * _W + i] += z.real
-                        st[_Z_IM * _W + i] += z.imag
+                        st[_Z_RE * _W + i] = z.real
+                        st[_Z_IM * _W + i] = z.imag
+                else:
+                    for i in range(_W):
+                        st[_Z_RE * _W + i] = 0.0
+                        st[_Z_IM * _W + i] = 0.0
                 if yc >= 0:
                     for i in range(_W):
                         y = xy[fi[i], yc]
-                        st[_Y_RE * _W + i] += y.real
-                        st[_Y_IM * _W + i] += y.imag
-                _chain_lanes(st, ratio, k, off, keep)
+                        st[_Y_RE * _W + i] = y.real
+                        st[_Y_IM * _W + i] = y.imag
+                else:
+                    for i in range(_W):
+                        st[_Y_RE * _W + i] = 0.0
+                        st[_Y_IM * _W + i] = 0.0
+                _chain_lanes(st, ratio, k, off, R[k], L[k], C[k - 1], keep)
             k -= 1
         return k
 
