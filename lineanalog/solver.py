@@ -754,6 +754,7 @@ def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, ou
         if samples is not None and not plan.samples_are_branches:
             kernels.flow_samples(omega, out_p[chunk], out_q[chunk], circuit.sample_branch, circuit.sample_node,
                                  circuit.sample_weight, plan.sample_c, plan.sample_col, cell_shunt, samples[chunk])
+        del xz, xy, cell_shunt  # else this chunk's tables live on while the next chunk's are made: twice the memory
 
 
 def _input_impedance(circuit, excitation, p, q):
@@ -1044,8 +1045,11 @@ def chunk_length(circuit: Circuit, plan, nf: int) -> int:
     terminations, Womersley's viscous factor per distinct area, and the series and shunt values of the cells that
     are neither affine in jω nor Womersley cells on an elastic wall (viscoelastic walls, exact cells;
     :meth:`Circuit.cell_impedances` of those cells only).  Both evaluations peak at about eight complex values per
-    cell (or area) and frequency (128 B, measured with tracemalloc on the 55-artery tree).  Its chunks keep that
-    within :data:`CHUNK_BYTES`, so an affine network is solved in one chunk (each costs about 0.2 ms of set-up,
+    cell (or area) and frequency (128 B, measured with tracemalloc on the 55-artery tree); the compiled Womersley
+    factor (:mod:`lineanalog.bessel_ratio`) makes no table per area at all, so only the numpy one counts it.  Its
+    chunks keep that within :data:`CHUNK_BYTES` and hold whole blocks of :data:`lineanalog.kernels.LANES`
+    frequencies (the 55-artery tree at 1e5 cells had been solved in chunks of 11, in blocks of 16 lanes and on one
+    thread each); an affine network is solved in one chunk (each costs about 0.2 ms of set-up,
     which at 100 nodes and 1000 frequencies had been a fifth of the solve).  The numpy path vectorises over the
     frequencies of a chunk and loops over nodes in Python, so fewer, larger chunks are what make it fast: 512
     frequencies, whatever the memory.
@@ -1053,9 +1057,15 @@ def chunk_length(circuit: Circuit, plan, nf: int) -> int:
     if plan is None:
         return int(min(nf, 512))
     columns = plan.ky + plan.z_extra.shape[0] + 4 * len(circuit.network.terminations) + 8
-    columns += 8 * sum(group[2].size for group in plan.womersley_groups)  # φ per distinct area
+    if plan.womersley_groups and compiled_module("bessel_ratio", 0.0) is None:
+        columns += 8 * sum(group[2].size for group in plan.womersley_groups)  # φ per distinct area, in numpy
     columns += 8 * plan.tabulated.size
-    return int(max(1, min(nf, CHUNK_BYTES // (16 * columns))))
+    length = int(max(1, min(nf, CHUNK_BYTES // (16 * columns))))
+    from .kernels import LANES
+
+    if LANES <= length < nf:  # whole blocks of lanes: a chunk of 11 had run 16 lanes for 11 frequencies
+        length -= length % LANES
+    return length
 
 
 def _output_arrays(circuit: Circuit, nf: int, out, plan):
