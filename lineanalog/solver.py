@@ -946,7 +946,7 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
     chunk_size : int, optional
         Frequencies per chunk; bounds the memory of the element tables and of the numpy path's work arrays.
         Default (:func:`chunk_length`): on the compiled tree path, as many as keep the per-chunk tables within
-        about 64 MiB; on the numpy and sparse paths, 512.
+        about 16 MiB (but at least 32 frequencies, two blocks of lanes); on the numpy and sparse paths, 512.
     circuit : Circuit, optional
         A circuit already built for this network (its discretisation is then used as is).
     outputs : "all", "input" or list of sites
@@ -1035,7 +1035,8 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
                     metadata={"backend": "compiled" if kernels is not None else "numpy"})
 
 
-CHUNK_BYTES = 64 * 2**20  # per-chunk work memory the default chunk length allows
+CHUNK_BYTES = 16 * 2**20  # per-chunk work memory the default chunk length allows
+MIN_CHUNK = 32  # frequencies per chunk at least (when there are as many): two blocks of lanes, one per core
 
 
 def chunk_length(circuit: Circuit, plan, nf: int) -> int:
@@ -1047,9 +1048,12 @@ def chunk_length(circuit: Circuit, plan, nf: int) -> int:
     :meth:`Circuit.cell_impedances` of those cells only).  Both evaluations peak at about eight complex values per
     cell (or area) and frequency (128 B, measured with tracemalloc on the 55-artery tree); the compiled Womersley
     factor (:mod:`lineanalog.bessel_ratio`) makes no table per area at all, so only the numpy one counts it.  Its
-    chunks keep that within :data:`CHUNK_BYTES` and hold whole blocks of :data:`lineanalog.kernels.LANES`
-    frequencies (the 55-artery tree at 1e5 cells had been solved in chunks of 11, in blocks of 16 lanes and on one
-    thread each); an affine network is solved in one chunk (each costs about 0.2 ms of set-up,
+    chunks keep that within :data:`CHUNK_BYTES`, hold whole blocks of :data:`lineanalog.kernels.LANES` frequencies
+    and at least :data:`MIN_CHUNK` of them, whatever the budget: so the tables of a chunk stay within
+    max(CHUNK_BYTES, 32 rows of corrections), O(cells).  Measured on the 55-artery tree, F = 1000: at 1e5 cells
+    the budget alone gave chunks of 11, run in blocks of 16 lanes on one thread (2.42 s against 1.87 s with 32);
+    at 1e4 cells, chunks of 96 took 152 ms and chunks of 400 (64 MiB of tables) 160–250 ms, the fresh pages of
+    each chunk's tables faulting again.  An affine network is solved in one chunk (each costs about 0.2 ms of set-up,
     which at 100 nodes and 1000 frequencies had been a fifth of the solve).  The numpy path vectorises over the
     frequencies of a chunk and loops over nodes in Python, so fewer, larger chunks are what make it fast: 512
     frequencies, whatever the memory.
@@ -1060,10 +1064,10 @@ def chunk_length(circuit: Circuit, plan, nf: int) -> int:
     if plan.womersley_groups and compiled_module("bessel_ratio", 0.0) is None:
         columns += 8 * sum(group[2].size for group in plan.womersley_groups)  # φ per distinct area, in numpy
     columns += 8 * plan.tabulated.size
-    length = int(max(1, min(nf, CHUNK_BYTES // (16 * columns))))
+    length = int(min(nf, max(MIN_CHUNK, CHUNK_BYTES // (16 * columns))))
     from .kernels import LANES
 
-    if LANES <= length < nf:  # whole blocks of lanes: a chunk of 11 had run 16 lanes for 11 frequencies
+    if length < nf:  # whole blocks of lanes: a chunk of 11 had run 16 lanes for 11 frequencies
         length -= length % LANES
     return length
 

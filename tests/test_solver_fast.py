@@ -279,11 +279,30 @@ def test_default_chunks_bound_the_tables_and_bad_chunk_sizes_are_refused():
 
     affine = lineanalog.examples.load("dog-aorta-fig6")
     circuit = build_circuit(affine)
-    assert chunk_length(circuit, tree_plan(circuit), 100_000) == 100_000
-    assert chunk_length(circuit, None, 100_000) == 512  # the numpy path
+    # a row of its tables is the terminations and the source, 13 complex values: CHUNK_BYTES (16 MiB) holds 80 000
+    assert chunk_length(circuit, tree_plan(circuit), 50_000) == 50_000
+    assert chunk_length(circuit, None, 50_000) == 512  # the numpy path
     for bad in (0, -3, 2.5):
         with pytest.raises(ValueError, match="chunk_size"):
             lineanalog.solve(affine, chunk_size=bad)
+
+
+@needs_numba
+def test_default_chunks_hold_whole_blocks_of_lanes_and_at_least_two(monkeypatch):
+    """A chunk of the compiled path is a whole number of blocks of LANES frequencies, and at least MIN_CHUNK (two
+    blocks, one per core) whatever the budget: at 1e5 cells the 55-artery tree had gone in chunks of 11 (16 lanes
+    for 11 frequencies, one thread), 1.3× slower."""
+    from lineanalog import kernels, solver
+
+    network = lineanalog.examples.load("stergiopulos1992-55")
+    circuit = build_circuit(network)
+    plan = solver.tree_plan(circuit)
+    row = 16 * (plan.ky + plan.z_extra.shape[0] + 4 * len(network.terminations) + 8)  # bytes per frequency
+    monkeypatch.setattr(solver, "CHUNK_BYTES", 50 * row)
+    assert solver.chunk_length(circuit, plan, 1000) == 48 == 3 * kernels.LANES
+    monkeypatch.setattr(solver, "CHUNK_BYTES", row)
+    assert solver.chunk_length(circuit, plan, 1000) == solver.MIN_CHUNK == 2 * kernels.LANES
+    assert solver.chunk_length(circuit, plan, 20) == 20  # fewer than that: one chunk
 
 
 @needs_numba
