@@ -185,7 +185,8 @@ def test_accuracy_against_extended_precision(backend, end, cells):
     f = [0.1, 1.0, 10.0]
     p_ref, q_ref = solve_tree(circuit, assemble(circuit, f), dtype=np.clongdouble)
     solution = lineanalog.solve(network, f=f, circuit=circuit, backend=backend)
-    # measured 4e-15 (compiled) and 7e-14 (numpy) at 1e5 cells, 0.1 Hz, matched end
+    # measured at 1e5 cells over the three frequencies: 3.2e-14 (compiled) and 5.3e-14 (numpy), matched end;
+    # 3.4e-14 both, open end.  The bound leaves the growth with N (about √N ε) a factor of 30
     assert relative_to_largest(solution.pressure_nodes, p_ref) < 1e-12
     assert relative_to_largest(solution.branch_flow, q_ref) < 1e-12
 
