@@ -38,9 +38,8 @@ What makes them fast:
 - indices that LLVM must see through are unsigned where they are computed at run time (``np.uint64``): for a
   signed index numba adds a select for negative values, after which LLVM can no longer tell that two stores do
   not overlap and leaves the lane loop unvectorised (the kept states: 5.9 → 1.6 ms at 1e5 positions);
-- the products and sums of a step are fused multiply-adds (:func:`lineanalog.fused.fma`), which halve its
-  instructions and the latency of the chain from one position to the next (input impedance only, N = 1e5,
-  F = 10: 1.27 → 0.65 ms), with one rounding fixed on every machine;
+- the products and sums of a step are fused multiply-adds (:func:`_fma`), which halve its instructions and the
+  latency of the chain from one position to the next (input impedance only, N = 1e5, F = 10: 1.27 → 0.65 ms);
 - the rescaling that keeps a and b finite multiplies by an exact power of two (built from the exponent bits of the
   largest part), so it adds no rounding and needs no division;
 - each core takes a contiguous share of the blocks, with its own scratch, on a Python thread (the kernels
@@ -63,8 +62,6 @@ import numpy as np
 from llvmlite import ir
 from numba.core import cgutils, config, types
 from numba.extending import intrinsic
-
-from .fused import fma as _fma
 
 __all__ = ["LANES", "tree_solve", "flow_samples", "block_layout"]
 
@@ -90,6 +87,51 @@ def _from_bits(typingctx, x):
 
     def codegen(context, builder, signature, args):
         return builder.bitcast(args[0], ir.DoubleType())
+
+    return sig, codegen
+
+
+def _target_has_fma() -> bool:
+    """Whether numba compiles for a CPU with fused multiply-add instructions (the host's unless NUMBA_CPU_NAME or
+    NUMBA_CPU_FEATURES say otherwise, e.g. ``generic`` for a cache shared between machines)."""
+    if config.CPU_FEATURES:
+        return "+fma" in config.CPU_FEATURES.split(",")
+    if config.CPU_NAME not in (None, "host"):
+        return False
+    import llvmlite.binding as llvm
+
+    return bool(llvm.get_host_cpu_features().get("fma", False))
+
+
+FUSED = _target_has_fma()  # whether _fma is one instruction here; else a product and a sum
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """a b + c: with one rounding (LLVM's ``llvm.fma``) when numba targets a CPU with FMA (:data:`FUSED`), else a
+    product and a sum, each rounded.
+
+    numba compiles without fast-math, where LLVM may not contract ``a * b + c`` into one instruction, and the
+    steps along a run are chains of products and sums, each waiting for the one before; fused, a step is half the
+    instructions and half the latency (input impedance only, N = 1e5, F = 10: 1.27 → 0.65 ms).  ``llvm.fma``
+    rather than ``llvm.fmuladd`` fixes the rounding whatever the code around it, so the forward sweep and the
+    sweep again from a mark (:func:`_back_full`) give the same numbers; a product and a sum without fast-math
+    flags are as deterministic.  Without FMA, ``llvm.fma`` would be a call to the C library's ``fma`` in every
+    lane, exact but unvectorised: with ``NUMBA_CPU_NAME=generic`` that took the input impedance at N = 1e5,
+    F = 10 from 2.65 to 10.7 ms (found in review).  Defined here, not in a module of its own: numba's cache
+    checks only the file that defines a kernel, so a change to a helper elsewhere would leave stale kernels."""
+    if not all(isinstance(t, (types.Float, types.Integer)) for t in (a, b, c)):
+        return None  # a typing error at the call, not a failure in code generation
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        double = ir.DoubleType()
+        x, y, z = (context.cast(builder, value, kind, types.float64)
+                   for value, kind in zip(args, signature.args))
+        if not FUSED:
+            return builder.fadd(builder.fmul(x, y), z)
+        fused = builder.module.declare_intrinsic("llvm.fma", [double], ir.FunctionType(double, [double] * 3))
+        return builder.call(fused, [x, y, z])
 
     return sig, codegen
 
@@ -208,7 +250,7 @@ def _chain_lanes(st, ratio, k, off, r, lk, c, keep):
 
     The affine parts come in as scalars and only ``st`` is read in the loop: with R[k], L[k], C[k − 1] read
     from their arrays here (or the corrections gathered from the tables), LLVM cannot tell that the stores
-    into ``st`` leave them unchanged, and the loop ran one lane at a time (a Womersley cell, 50 → 30 ns)."""
+    into ``st`` leave them unchanged, and the loop ran one lane at a time (a Womersley cell, 57 → 32 ns)."""
     for i in range(_W):
         ar = st[_A_RE * _W + i]
         ai = st[_A_IM * _W + i]
@@ -239,7 +281,7 @@ def _chain_lanes(st, ratio, k, off, r, lk, c, keep):
 @nb.njit(inline="always")
 def _affine_step(ar, ai, br, bi, zr, zi, yi):
     """(a', b_p) of one unscaled step of a run through z = zr + j zi into a parent of y = j yi, fused
-    (:func:`lineanalog.fused.fma`)."""
+    (:func:`_fma`)."""
     thr = _fma(zr, br, _fma(-zi, bi, ar))
     thi = _fma(zr, bi, _fma(zi, br, ai))
     return thr, thi, _fma(-yi, thi, br), _fma(yi, thr, bi)

@@ -754,7 +754,9 @@ def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, ou
         if samples is not None and not plan.samples_are_branches:
             kernels.flow_samples(omega, out_p[chunk], out_q[chunk], circuit.sample_branch, circuit.sample_node,
                                  circuit.sample_weight, plan.sample_c, plan.sample_col, cell_shunt, samples[chunk])
-        del xz, xy, cell_shunt  # else this chunk's tables live on while the next chunk's are made: twice the memory
+        # else this chunk's tables live on while the next chunk's are made: twice the memory (and 20–27 % of a
+        # chunk more for the boundary's arrays on the 56-artery tree, found in review)
+        del xz, xy, cell_shunt, boundary, root_a, status
 
 
 def _input_impedance(circuit, excitation, p, q):
@@ -1053,10 +1055,11 @@ def chunk_length(circuit: Circuit, plan, nf: int) -> int:
     max(CHUNK_BYTES, 32 rows of corrections), O(cells).  Measured on the 55-artery tree, F = 1000: at 1e5 cells
     the budget alone gave chunks of 11, run in blocks of 16 lanes on one thread (2.42 s against 1.87 s with 32);
     at 1e4 cells, chunks of 96 took 152 ms and chunks of 400 (64 MiB of tables) 160–250 ms, the fresh pages of
-    each chunk's tables faulting again.  An affine network is solved in one chunk (each costs about 0.2 ms of set-up,
-    which at 100 nodes and 1000 frequencies had been a fifth of the solve).  The numpy path vectorises over the
-    frequencies of a chunk and loops over nodes in Python, so fewer, larger chunks are what make it fast: 512
-    frequencies, whatever the memory.
+    each chunk's tables faulting again.  An affine network has tables for its terminations only, so it is solved
+    in one chunk unless it has many terminations and very many frequencies (the 56-artery tree: 6432 a chunk);
+    each chunk costs about 0.2 ms of set-up, which at 100 nodes and 1000 frequencies had been a fifth of the
+    solve.  The numpy path vectorises over the frequencies of a chunk and loops over nodes in Python, so fewer,
+    larger chunks are what make it fast: 512 frequencies, whatever the memory.
     """
     if plan is None:
         return int(min(nf, 512))

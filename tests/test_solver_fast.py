@@ -6,7 +6,9 @@
   (np.clongdouble, 64-bit mantissa on x86), up to 1e5 cells at 0.1 Hz, matched and open ends; loops within 1e-10,
   the looped reference being the symmetry of two identical parallel vessels, which carry what one vessel of twice
   the area carries.
-- Chunked and unchunked solves are the same arithmetic per frequency, so they agree bit for bit.
+- Chunked and unchunked solves are the same kernel arithmetic per frequency, so they agree bit for bit where the
+  tables are exact (numpy's tables of lossy exact cells and some terminations can differ in the last bit with the
+  chunk length: 7.6e-16 at most in review, on 4 of 630 random trees).
 """
 
 from __future__ import annotations
@@ -274,13 +276,13 @@ def test_chunked_and_unchunked_solves_agree_bit_for_bit(backend):
 
 
 def test_default_chunks_bound_the_tables_and_bad_chunk_sizes_are_refused():
-    """An affine network needs no per-cell tables, so the compiled path solves it in one chunk; bad sizes are
-    refused."""
+    """An affine network needs no per-cell tables (only its terminations'), so the compiled path solves it in one
+    chunk at any usual number of frequencies; bad sizes are refused."""
     from lineanalog.solver import chunk_length, tree_plan
 
     affine = lineanalog.examples.load("dog-aorta-fig6")
     circuit = build_circuit(affine)
-    # a row of its tables is the terminations and the source, 13 complex values: CHUNK_BYTES (16 MiB) holds 80 000
+    # its tables have 13 columns in the estimate of a row (terminations, source, 8 spare): 16 MiB hold 80 000 rows
     assert chunk_length(circuit, tree_plan(circuit), 50_000) == 50_000
     assert chunk_length(circuit, None, 50_000) == 512  # the numpy path
     for bad in (0, -3, 2.5):
@@ -510,19 +512,19 @@ def test_streamed_outputs_equal_cached_ones_bit_for_bit(monkeypatch):
 
 @needs_numba
 def test_the_kernels_multiply_add_rounds_once():
-    """The steps along a run are fused multiply-adds (lineanalog.fused.fma, LLVM's llvm.fma), whose single
-    rounding is what makes the forward sweep and the sweep again from a mark the same numbers on every machine.
-    With a = 1 + 2⁻³⁰, b = 1 − 2⁻³⁰, c = −1 the exact a b + c is −2⁻⁶⁰; a product rounded first gives 1 and the
-    sum 0, so an unfused or contracted-at-will form fails this, inside a lane loop as the kernels use it."""
+    """The steps along a run are fused multiply-adds (kernels._fma, LLVM's llvm.fma) where numba targets a CPU with
+    FMA: one rounding, fixed whatever the code around it.  With a = 1 + 2⁻³⁰, b = 1 − 2⁻³⁰, c = −1 the exact
+    a b + c is −2⁻⁶⁰, and a product rounded first gives 1 and the sum 0, so an unfused form fails this, inside a
+    lane loop as the kernels use it; llvm.fmuladd would pass it on this machine, so the compiled code is read too
+    (found in review).  Elsewhere (NUMBA_CPU_NAME=generic) it must be the product and the sum."""
     import numba as nb
 
     from lineanalog import kernels
-    from lineanalog.fused import fma
 
     @nb.njit
     def fused_lanes(a, b, c, out):
         for i in range(a.size):
-            out[i] = fma(a[i], b[i], c[i])
+            out[i] = kernels._fma(a[i], b[i], c[i])
 
     lanes = kernels.LANES
     a = np.full(lanes, 1.0 + 2.0**-30)
@@ -531,7 +533,29 @@ def test_the_kernels_multiply_add_rounds_once():
     out = np.empty(lanes)
     fused_lanes(a, b, c, out)
     assert a[0] * b[0] + c[0] == 0.0  # what numpy (two roundings) gives
-    np.testing.assert_array_equal(out, -(2.0**-60))
+    code = fused_lanes.inspect_llvm(fused_lanes.signatures[0])
+    if kernels.FUSED:
+        np.testing.assert_array_equal(out, -(2.0**-60))
+        assert "llvm.fma." in code and "fmuladd" not in code
+    else:
+        np.testing.assert_array_equal(out, 0.0)
+        assert "llvm.fma." not in code
+
+
+@needs_numba
+def test_the_multiply_add_refuses_complex_arguments_at_typing():
+    """A complex argument is a typing error at the call, not a failure inside code generation (found in review)."""
+    import numba as nb
+    from numba.core.errors import TypingError
+
+    from lineanalog import kernels
+
+    @nb.njit
+    def complex_fma(x):
+        return kernels._fma(x, x, x)
+
+    with pytest.raises(TypingError):
+        complex_fma(1.0 + 1.0j)
 
 
 @needs_numba
