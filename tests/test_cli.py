@@ -30,9 +30,9 @@ def test_run_writes_results_and_plots(tmp_path, capsys):
     # CSV numbers carry 10 significant digits; 1e-9 relative covers the rounding of that format
     np.testing.assert_allclose([float(r["Zin_modulus_dyn_s_per_cm5"]) for r in rows],
                                np.abs(solution.input_impedance()) / 1e5, rtol=1e-9)
-    data = np.load(out / "results.npz")
-    np.testing.assert_array_equal(data["pressure_Pa"], solution.pressure_nodes)
-    meta = json.loads(str(data["metadata"]))
+    with np.load(out / "results.npz") as data:  # closed here: an open NpzFile left to the collector warns later
+        np.testing.assert_array_equal(data["pressure_Pa"], solution.pressure_nodes)
+        meta = json.loads(str(data["metadata"]))
     assert meta["solver"] == "tree" and meta["units"] == "SI" and meta["losses"]["parent"]["viscous"] == "none"
     with open(out / "along_vessels.csv") as handle:
         header = next(csv.reader(handle))
