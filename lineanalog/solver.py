@@ -40,7 +40,7 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
 
-from .boundary import Open
+from .boundary import Open, Windkessel
 from .circuit import Circuit, build_circuit, womersley_cell_areas, womersley_viscous_factor
 from .errors import SolveError
 from .network import Network
@@ -121,7 +121,8 @@ def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray, layout: dict |
     the compiled path's plan so that a solve does not look the vessels up again)."""
     network = circuit.network
     layout = layout or _boundary_layout(circuit)
-    nodes, columns, open_nodes = [], [], []
+    nodes, names, columns, open_nodes = [], [], [], []
+    windkessels = []  # (column, r1, r2, C): evaluated together below
     for node, termination in network.terminations.items():
         known = layout.get(node)
         if known is None:  # a node terminated since the layout was made
@@ -131,16 +132,42 @@ def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray, layout: dict |
         if isinstance(termination, Open):
             open_nodes.append(index)
             continue
-        end_admittance = (_constant_admittance(constant) if constant is not None
-                          else functools.partial(circuit.end_characteristic_admittance, vi, end))
-        admittance = termination.admittance(omega, end_admittance)
-        admittance = np.broadcast_to(np.asarray(admittance, dtype=complex), omega.shape)
-        if np.any(~np.isfinite(admittance)):
-            raise SolveError(f"termination at node '{node}' has an infinite admittance at "
-                             f"{f[~np.isfinite(admittance)][0]:g} Hz (a zero impedance); use an open end instead")
+        if type(termination) is Windkessel:
+            windkessels.append((len(nodes), termination.r1, termination.r2, termination.compliance))
+            column = None
+        else:
+            end_admittance = (_constant_admittance(constant) if constant is not None
+                              else functools.partial(circuit.end_characteristic_admittance, vi, end))
+            column = termination.admittance(omega, end_admittance)
         nodes.append(index)
-        columns.append(admittance)
-    admittance = np.stack(columns, axis=1) if columns else np.zeros((omega.size, 0), dtype=complex)
+        names.append(node)
+        columns.append(column)
+    admittance = np.empty((omega.size, len(nodes)), dtype=complex)
+    for k, column in enumerate(columns):
+        if column is not None:
+            admittance[:, k] = column
+    if windkessels:
+        # all three-element Windkessels at once (a tree of 28 had spent 0.3 ms a solve in their own calls), in
+        # real arithmetic: 1 / (R1 + R2 / (1 + jωR2C)) = (R + ω²τ1τ2 + jωR2²C) / (R² + ω²τ1²) with R = R1 + R2,
+        # τ1 = R1R2C, τ2 = R2C; every term is positive, so nothing cancels (two complex divisions had cost more
+        # than the elimination at 184 nodes)
+        index, r1, r2, compliance = zip(*windkessels)
+        index = np.array(index)
+        r1, r2, compliance = (np.array(values, dtype=float) for values in (r1, r2, compliance))
+        total = r1 + r2
+        tau1 = r1 * r2 * compliance
+        tau2 = r2 * compliance
+        w2 = np.square(omega)[:, None]
+        denominator = np.square(total) + w2 * np.square(tau1)
+        block = admittance[:, index]
+        block.real = (total + w2 * (tau1 * tau2)) / denominator
+        block.imag = omega[:, None] * (np.square(r2) * compliance) / denominator
+        admittance[:, index] = block
+    finite = np.isfinite(admittance)
+    if not finite.all():
+        row, k = np.argwhere(~finite)[0]
+        raise SolveError(f"termination at node '{names[k]}' has an infinite admittance at {f[row]:g} Hz "
+                         "(a zero impedance); use an open end instead")
     source = network.source
     root = circuit.node_index[source.node]
     amplitude = np.asarray(source.amplitude_at(f), dtype=complex)
@@ -567,6 +594,11 @@ class TreePlan:
     sample_c: np.ndarray
     sample_col: np.ndarray
     samples_are_branches: bool  # T cells only: every flow sample is a branch flow, in branch order
+
+    @functools.cached_property
+    def state_position(self) -> np.ndarray:
+        """The position of each row of the kernels' state array (``srow[state_position[s]] == s``)."""
+        return np.flatnonzero(self.srow >= 0)
 
 
 _PLANS: dict = {}

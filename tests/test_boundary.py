@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 import lineanalog
 from conftest import check_invariants, netlist
-from lineanalog.circuit import CutoffWarning
+from lineanalog.circuit import CutoffWarning, build_circuit
 
 Z0 = 1050.0 * 5.0 / 1e-4
 
@@ -48,6 +50,35 @@ kind = "flow"
     omega = solution.omega
     load = r1 + r2 / (1 + 1j * omega * r2 * c)
     np.testing.assert_allclose(solution.input_impedance(), line_input(load, solution.f), rtol=1e-10)  # exact cells
+
+
+def test_windkessels_of_a_tree_evaluated_together_equal_their_own_impedance():
+    """The solvers take every three-element Windkessel in one real expression (solver._boundary); it must equal
+    1 / Windkessel.impedance term by term.  Bound 4 ulp: the two forms round differently, each by a few ulp
+    (measured 8e-16 over 200 random R1, R2, C spanning five decades, R1 = 0 included)."""
+    from lineanalog import solver
+    from lineanalog.boundary import Windkessel
+
+    network = lineanalog.examples.load("stergiopulos1992-55")
+    circuit = build_circuit(network, 10.0, warn_cutoff=False)
+    f = np.r_[0.0, np.logspace(-2, 3, 41)]
+    boundary = solver._boundary(circuit, f, 2 * np.pi * f)
+    kessels = [(circuit.node_index[node], t) for node, t in network.terminations.items() if isinstance(t, Windkessel)]
+    assert len(kessels) == 28  # the tree's terminals: a test of the batch, not of one termination
+    columns = {index: k for k, index in enumerate(boundary.nodes)}
+    for index, termination in kessels:
+        expected = 1.0 / termination.impedance(2 * np.pi * f)
+        np.testing.assert_allclose(boundary.admittance[:, columns[index]], expected, rtol=4 * 2.2e-16, atol=0)
+    # R1 = 0 (a pure R2 ∥ C) and a zero compliance (a resistance R1 + R2) go through the same expression
+    first, second = [node for node, t in network.terminations.items() if isinstance(t, Windkessel)][:2]
+    edge_cases = {first: Windkessel(0.0, 3e9, 2e-10), second: Windkessel(1e8, 2e9, 0.0)}
+    changed = dataclasses.replace(network, terminations={**network.terminations, **edge_cases})
+    circuit = build_circuit(changed, 10.0, warn_cutoff=False)
+    boundary = solver._boundary(circuit, f, 2 * np.pi * f)
+    for node, termination in edge_cases.items():
+        column = boundary.nodes.index(circuit.node_index[node])
+        np.testing.assert_allclose(boundary.admittance[:, column], 1.0 / termination.impedance(2 * np.pi * f),
+                                   rtol=4 * 2.2e-16, atol=0)
 
 
 def test_impedance_table_termination_and_refusal_outside_it():
