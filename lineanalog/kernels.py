@@ -142,68 +142,9 @@ def _inverse_power_of_two(s):
     return _from_bits(0x7FE0000000000000 - (_bits(s) & 0x7FF0000000000000))
 
 
-@nb.njit(inline="always")
-def _eliminate(rk, rp, zb, i):
-    """Lane i: the subtree of row k seen through its branch (z in zb), added into its parent's row p."""
-    zr = zb[i]
-    zi = zb[_W + i]
-    ar = rk[i]
-    ai = rk[_W + i]
-    br = rk[2 * _W + i]
-    bi = rk[3 * _W + i]
-    thr = ar + (zr * br - zi * bi)
-    thi = ai + (zr * bi + zi * br)
-    apr = rp[i]
-    api = rp[_W + i]
-    bpr = rp[2 * _W + i]
-    bpi = rp[3 * _W + i]
-    nar = apr * thr - api * thi
-    nai = apr * thi + api * thr
-    nbr = (bpr * thr - bpi * thi) + (apr * br - api * bi)
-    nbi = (bpr * thi + bpi * thr) + (apr * bi + api * br)
-    inv = _inverse_power_of_two(max(max(abs(nar), abs(nai)), max(abs(nbr), abs(nbi))))
-    return nar * inv, nai * inv, nbr * inv, nbi * inv
-
-
-@nb.njit(inline="always")
-def _eliminate_keep(rk, rp, zb, i):
-    """As :func:`_eliminate`, and also w = b / a' of row k for the back substitution; [4] is |a'|²."""
-    zr = zb[i]
-    zi = zb[_W + i]
-    ar = rk[i]
-    ai = rk[_W + i]
-    br = rk[2 * _W + i]
-    bi = rk[3 * _W + i]
-    thr = ar + (zr * br - zi * bi)
-    thi = ai + (zr * bi + zi * br)
-    apr = rp[i]
-    api = rp[_W + i]
-    bpr = rp[2 * _W + i]
-    bpi = rp[3 * _W + i]
-    nar = apr * thr - api * thi
-    nai = apr * thi + api * thr
-    nbr = (bpr * thr - bpi * thi) + (apr * br - api * bi)
-    nbi = (bpr * thi + bpi * thr) + (apr * bi + api * br)
-    inv = _inverse_power_of_two(max(max(abs(nar), abs(nai)), max(abs(nbr), abs(nbi))))
-    d = thr * thr + thi * thi  # 0 only for a short to an open end (ω = 0): flagged through [4]
-    inv_d = 1.0 / d
-    # kept: w = b / a', the flow ratio Q_k = P_p w (and P_k = P_p + P_p τ with τ = −z w, see _back_lanes)
-    return (nar * inv, nai * inv, nbr * inv, nbi * inv, d, (br * thr + bi * thi) * inv_d,
-            (bi * thr - br * thi) * inv_d)
-
-
-@nb.njit(inline="always")
-def _store_parent(rp, i, v):
-    rp[i] = v[0]
-    rp[_W + i] = v[1]
-    rp[2 * _W + i] = v[2]
-    rp[3 * _W + i] = v[3]
-
-
-@nb.njit(inline="always")
-def _store_ratio(ratio, k, i, v):
-    ratio[k, i] = v[5]
-    ratio[k, _W + i] = v[6]
+# Rows of ``ew``, the scratch of one elimination outside the runs (in :func:`_forward`): the branch's z and a'
+_EZ, _ET = 0, 2
+ELIMINATE_ROWS = 4
 
 
 # Rows of the chain state ``st`` (one array, so that the loop vectoriser needs no run-time alias checks between
@@ -385,7 +326,7 @@ def _chain_affine(st, ratio, k, off, r, lk, c, keep):
 def _make_chain_run(keep):
     """The run function for ``keep`` (a constant to numba, so each has straight loops)."""
 
-    @nb.njit(cache=True, nogil=True, error_model="numpy")
+    @nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
     def run(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
         # no array views in the loop: each would cost reference counting (calls) at every step
         while k > stop and chain[k]:
@@ -429,7 +370,7 @@ _chain_run_states = _make_chain_run(KEEP_STATES)
 SEGMENT = 32  # positions of a run between two marks (_chain_run_marked): their states, 32 × 640 B, fit in L1
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
 def _chain_run_marked(k, st, mark_state, mark_first, mark_end, mark_log2, m, fi, R, L, zcol, xz, C, ycol, xy,
                       chain):
     """A run of a chain swept with nothing kept per position, in segments of :data:`SEGMENT` positions or a few
@@ -596,7 +537,7 @@ def _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, str
                 out_q[row, first_branch + column] = tile_q[column, lane]
 
 
-@nb.njit(inline="always")
+@nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
 def _lambda_at_exit(bs, state, row, lam0, at_source):
     """λ = P / a of the position a run is left by (its state in ``state[row]``), into rows ``_LAM_RE``,
     ``_LAM_IM``: at the source the value the source's solve left in ``lam0``; elsewhere from the P and Q that
@@ -653,7 +594,12 @@ def _back_state_lanes(bs, states, row, tile_p, tile_q, t, sg):
         tile_q[column, lane] = complex(sg * _fma(lr, br, -(li * bi)), sg * _fma(lr, bi, li * br))
 
 
-@nb.njit(inline="always")
+# _lambda_at_exit and _sweep_segment are called once per segment or run: as inlined helpers their array arguments
+# cost 15 atomic reference counts a run (gdb), most of the time of a tree of short vessels; compiled apart
+# without reference counting they cost a call.  (The back substitutions themselves keep numba's reference
+# counting: their scratch allocated inside lets LLVM vectorise the step loops better; passed in, a long run
+# took 5–15 % longer.)
+@nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
 def _sweep_segment(st, sbuf, mark_state, m, first, top, acc, fi, R, L, zcol, xz, C, ycol, xy, chain):
     """Sweep the segment of mark m again, from its first position ``first`` down to ``top``, with the arithmetic
     of the forward sweep, keeping its states in the rows of ``sbuf`` from ``top`` on; the smallest |a'|² goes
@@ -825,45 +771,19 @@ def _back_sites(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz
 
 
 @nb.njit(inline="always")
-def _initialise(row, k, om, fi, C, ycol, xy, is_open):
-    """A node's own state: a = 1, b = its shunt admittance (jω C plus a tabulated part); an open end a = 0, b = 1."""
-    if is_open[k]:
-        for i in range(_W):
-            row[i] = 0.0
-            row[_W + i] = 0.0
-            row[2 * _W + i] = 1.0
-            row[3 * _W + i] = 0.0
-        return
-    c = C[k]
-    for i in range(_W):
-        row[i] = 1.0
-        row[_W + i] = 0.0
-        row[2 * _W + i] = 0.0
-        row[3 * _W + i] = om[i] * c
-    col = ycol[k]
-    if col >= 0:
-        for i in range(_W):
-            y = xy[fi[i], col]
-            row[2 * _W + i] += y.real
-            row[3 * _W + i] += y.imag
-
-
-@nb.njit(inline="always")
-def _lanes(f0, omega):
-    """The frequency index and ω of each lane of the block from f0 (past the end, the last frequency again)."""
+def _lanes(f0, omega, fi, om):
+    """The frequency index ``fi`` and ω ``om`` of each lane of the block from f0 (past the end, the last frequency
+    again)."""
     nf = omega.size
-    fi = np.empty(_W, dtype=np.int64)
-    om = np.empty(_W)
     for i in range(_W):
         fi[i] = min(f0 + i, nf - 1)
         om[i] = omega[fi[i]]
-    return fi, om
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
 def _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode, root_a, root_b, full,
-             keep, order, out_p, out_zin, status, ratio, state, touched, stamp, mark_state, mark_first, mark_end,
-             mark_log2, lam0, acc):
+             keep, order, out_p, out_zin, status, ratio, state, rows_at, mark_state, mark_first, mark_end,
+             mark_log2, lam0, acc, fi, om, ew, st):
     """The forward sweep and the source of the block of frequencies f0 … f0 + LANES − 1: the input impedance,
     the source's pressure (row 0 of ``ratio``) and λ (``lam0``); with ``keep`` also what the back substitution
     needs.  Returns the number of marks.
@@ -871,32 +791,57 @@ def _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain,
     ``state[srow[k]]`` holds the (a, b) of the positions that need a row of their own (the source, leaves,
     positions outside a run and their parents: :func:`lineanalog.solver.state_rows`); inside a run of a chain
     the state is carried in ``st``.  ``ratio[k]`` receives w = b / a' of the positions outside the runs, for the
-    back substitution; runs leave marks (``mark_*``, :func:`_chain_run_marked`).  ``touched[srow[k]] == stamp``
-    once that state row has been initialised in this block (fused into the sweep, so a chain never makes a
-    separate pass).  ``acc`` receives the smallest |a'|² met outside the runs."""
+    back substitution; runs leave marks (``mark_*``, :func:`_chain_run_marked`).  ``rows_at[s]`` is the
+    position of state row s (``srow[rows_at[s]] == s``).  ``acc`` receives the smallest |a'|² met outside the
+    runs.  ``fi``, ``om`` are the block's lanes (:func:`_lanes`); ``ew`` and ``st`` scratch.
+
+    Compiled without numba's reference counting (``_nrt=False``), as are the run functions it calls; its scratch
+    comes from :func:`_group`.  With it, an inlined helper that takes arrays and a call counted references to
+    each array argument with atomic operations (found with perf and gdb): 12 for each node's initialisation and
+    14 for each run, most of the time of a tree of 55 short vessels (184 nodes).
+    """
     n = ppos.size
     nf = omega.size
     fb = min(_W, nf - f0)
-    fi, om = _lanes(f0, omega)
-    zb = np.empty(2 * _W)
     for i in range(_W):
         acc[i] = np.inf
-    st = np.empty(STATE_ROWS * _W)
     for i in range(_W):
         st[_OMEGA * _W + i] = om[i]
     n_marks = 0
+    # Every state row starts as its node's own state: a = 1, b = its shunt admittance (jω C plus a tabulated
+    # part), an open end a = 0, b = 1; leaves keep it, parents add their children into it.  Written here once,
+    # in place: as an inlined helper called at each leaf and each parent, its six array arguments cost twelve
+    # atomic reference counts a call (found with perf and gdb), about 150 ns, most of the time of a position
+    # outside a run (a tree of 55 vessels at 184 nodes, input only: 15.4 → … µs a block).
+    for s in range(rows_at.size):
+        node = rows_at[s]
+        if is_open[node]:
+            for i in range(_W):
+                state[s, i] = 0.0
+                state[s, _W + i] = 0.0
+                state[s, 2 * _W + i] = 1.0
+                state[s, 3 * _W + i] = 0.0
+            continue
+        c = C[node]
+        for i in range(_W):
+            state[s, i] = 1.0
+            state[s, _W + i] = 0.0
+            state[s, 2 * _W + i] = 0.0
+            state[s, 3 * _W + i] = om[i] * c
+        col = ycol[node]
+        if col >= 0:
+            for i in range(_W):
+                y = xy[fi[i], col]
+                state[s, 2 * _W + i] += y.real
+                state[s, 3 * _W + i] += y.imag
     # --- forward sweep, from the last position to the first
     k = n - 1
     while k > 0:
         sk = srow[k]  # every position reached here (not inside a run) has a state row
-        rk = state[sk]
-        if touched[sk] != stamp:  # a leaf: its own admittance only
-            touched[sk] = stamp
-            _initialise(rk, k, om, fi, C, ycol, xy, is_open)
         if chain[k]:  # a run of single children: k, k − 1, ... carried in st, no parent rows
             for j in range(4):
                 for i in range(_W):
-                    st[j * _W + i] = rk[j * _W + i]
+                    st[j * _W + i] = state[sk, j * _W + i]
             for i in range(_W):
                 st[_ACC * _W + i] = acc[i]
             if keep:  # the states come again from marks in the back substitution
@@ -907,140 +852,79 @@ def _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain,
             for i in range(_W):
                 acc[i] = st[_ACC * _W + i]
             sk = srow[k]
-            rk = state[sk]
             for j in range(4):
                 for i in range(_W):
-                    rk[j * _W + i] = st[j * _W + i]
-            touched[sk] = stamp
+                    state[sk, j * _W + i] = st[j * _W + i]
             if k == 0:
                 break
         p = ppos[k]
         sp = srow[p]
-        rp = state[sp]
-        if touched[sp] != stamp:  # the first of p's children to be eliminated
-            touched[sp] = stamp
-            _initialise(rp, p, om, fi, C, ycol, xy, is_open)
         r = R[k]
         lk = L[k]
         for i in range(_W):
-            zb[i] = r
-            zb[_W + i] = om[i] * lk
+            ew[_EZ * _W + i] = r
+            ew[(_EZ + 1) * _W + i] = om[i] * lk
         col = zcol[k]
         if col >= 0:
             for i in range(_W):
                 z = xz[fi[i], col]
-                zb[i] += z.real
-                zb[_W + i] += z.imag
-        if keep:
-            v0 = _eliminate_keep(rk, rp, zb, 0)
-            v1 = _eliminate_keep(rk, rp, zb, 1)
-            v2 = _eliminate_keep(rk, rp, zb, 2)
-            v3 = _eliminate_keep(rk, rp, zb, 3)
-            v4 = _eliminate_keep(rk, rp, zb, 4)
-            v5 = _eliminate_keep(rk, rp, zb, 5)
-            v6 = _eliminate_keep(rk, rp, zb, 6)
-            v7 = _eliminate_keep(rk, rp, zb, 7)
-            v8 = _eliminate_keep(rk, rp, zb, 8)
-            v9 = _eliminate_keep(rk, rp, zb, 9)
-            v10 = _eliminate_keep(rk, rp, zb, 10)
-            v11 = _eliminate_keep(rk, rp, zb, 11)
-            v12 = _eliminate_keep(rk, rp, zb, 12)
-            v13 = _eliminate_keep(rk, rp, zb, 13)
-            v14 = _eliminate_keep(rk, rp, zb, 14)
-            v15 = _eliminate_keep(rk, rp, zb, 15)
-            acc[0] = min(acc[0], v0[4])
-            acc[1] = min(acc[1], v1[4])
-            acc[2] = min(acc[2], v2[4])
-            acc[3] = min(acc[3], v3[4])
-            acc[4] = min(acc[4], v4[4])
-            acc[5] = min(acc[5], v5[4])
-            acc[6] = min(acc[6], v6[4])
-            acc[7] = min(acc[7], v7[4])
-            acc[8] = min(acc[8], v8[4])
-            acc[9] = min(acc[9], v9[4])
-            acc[10] = min(acc[10], v10[4])
-            acc[11] = min(acc[11], v11[4])
-            acc[12] = min(acc[12], v12[4])
-            acc[13] = min(acc[13], v13[4])
-            acc[14] = min(acc[14], v14[4])
-            acc[15] = min(acc[15], v15[4])
-            _store_parent(rp, 0, v0)
-            _store_parent(rp, 1, v1)
-            _store_parent(rp, 2, v2)
-            _store_parent(rp, 3, v3)
-            _store_parent(rp, 4, v4)
-            _store_parent(rp, 5, v5)
-            _store_parent(rp, 6, v6)
-            _store_parent(rp, 7, v7)
-            _store_parent(rp, 8, v8)
-            _store_parent(rp, 9, v9)
-            _store_parent(rp, 10, v10)
-            _store_parent(rp, 11, v11)
-            _store_parent(rp, 12, v12)
-            _store_parent(rp, 13, v13)
-            _store_parent(rp, 14, v14)
-            _store_parent(rp, 15, v15)
-            _store_ratio(ratio, k, 0, v0)
-            _store_ratio(ratio, k, 1, v1)
-            _store_ratio(ratio, k, 2, v2)
-            _store_ratio(ratio, k, 3, v3)
-            _store_ratio(ratio, k, 4, v4)
-            _store_ratio(ratio, k, 5, v5)
-            _store_ratio(ratio, k, 6, v6)
-            _store_ratio(ratio, k, 7, v7)
-            _store_ratio(ratio, k, 8, v8)
-            _store_ratio(ratio, k, 9, v9)
-            _store_ratio(ratio, k, 10, v10)
-            _store_ratio(ratio, k, 11, v11)
-            _store_ratio(ratio, k, 12, v12)
-            _store_ratio(ratio, k, 13, v13)
-            _store_ratio(ratio, k, 14, v14)
-            _store_ratio(ratio, k, 15, v15)
-        else:
-            v0 = _eliminate(rk, rp, zb, 0)
-            v1 = _eliminate(rk, rp, zb, 1)
-            v2 = _eliminate(rk, rp, zb, 2)
-            v3 = _eliminate(rk, rp, zb, 3)
-            v4 = _eliminate(rk, rp, zb, 4)
-            v5 = _eliminate(rk, rp, zb, 5)
-            v6 = _eliminate(rk, rp, zb, 6)
-            v7 = _eliminate(rk, rp, zb, 7)
-            v8 = _eliminate(rk, rp, zb, 8)
-            v9 = _eliminate(rk, rp, zb, 9)
-            v10 = _eliminate(rk, rp, zb, 10)
-            v11 = _eliminate(rk, rp, zb, 11)
-            v12 = _eliminate(rk, rp, zb, 12)
-            v13 = _eliminate(rk, rp, zb, 13)
-            v14 = _eliminate(rk, rp, zb, 14)
-            v15 = _eliminate(rk, rp, zb, 15)
-            _store_parent(rp, 0, v0)
-            _store_parent(rp, 1, v1)
-            _store_parent(rp, 2, v2)
-            _store_parent(rp, 3, v3)
-            _store_parent(rp, 4, v4)
-            _store_parent(rp, 5, v5)
-            _store_parent(rp, 6, v6)
-            _store_parent(rp, 7, v7)
-            _store_parent(rp, 8, v8)
-            _store_parent(rp, 9, v9)
-            _store_parent(rp, 10, v10)
-            _store_parent(rp, 11, v11)
-            _store_parent(rp, 12, v12)
-            _store_parent(rp, 13, v13)
-            _store_parent(rp, 14, v14)
-            _store_parent(rp, 15, v15)
+                ew[_EZ * _W + i] += z.real
+                ew[(_EZ + 1) * _W + i] += z.imag
+        # The subtree of row sk seen through its branch (z in ew), added into its parent's row sp:
+        # a' = a + z b, then (a_p, b_p) <- (a_p a', b_p a' + a_p b), rescaled by a power of two (exact); with
+        # ``keep`` also w = b / a' (Q_k = P_p w and P_k = P_p + P_p τ, τ = −z w, see _back_lanes) and |a'|²
+        # (0 only for a short to an open end, ω = 0).  Both states are copied into ``ew`` first, so that the lane
+        # loop reads and writes one array at offsets LLVM can tell apart and becomes SIMD code; the rows are
+        # indexed unsigned (see _keep_state), else the copies ran one scalar at a time and the vector loads
+        # after them waited on store forwarding.  As sixteen scalar calls per lane a position had taken about
+        # 180 ns; the arithmetic is the same, so the results are bit for bit those of that form.
+        usk = np.uint64(sk)
+        usp = np.uint64(sp)
+        for i in range(_W):
+            zr = ew[_EZ * _W + i]
+            zi = ew[(_EZ + 1) * _W + i]
+            ar = state[usk, i]
+            ai = state[usk, _W + i]
+            br = state[usk, 2 * _W + i]
+            bi = state[usk, 3 * _W + i]
+            thr = ar + (zr * br - zi * bi)
+            thi = ai + (zr * bi + zi * br)
+            apr = state[usp, i]
+            api = state[usp, _W + i]
+            bpr = state[usp, 2 * _W + i]
+            bpi = state[usp, 3 * _W + i]
+            nar = apr * thr - api * thi
+            nai = apr * thi + api * thr
+            nbr = (bpr * thr - bpi * thi) + (apr * br - api * bi)
+            nbi = (bpr * thi + bpi * thr) + (apr * bi + api * br)
+            inv = _inverse_power_of_two(max(max(abs(nar), abs(nai)), max(abs(nbr), abs(nbi))))
+            state[usp, i] = nar * inv
+            state[usp, _W + i] = nai * inv
+            state[usp, 2 * _W + i] = nbr * inv
+            state[usp, 3 * _W + i] = nbi * inv
+            ew[_ET * _W + i] = thr
+            ew[(_ET + 1) * _W + i] = thi
+        if keep:  # a loop of its own: a branch inside the one above had kept it from being vectorised
+            uk = np.uint64(k)
+            for i in range(_W):
+                thr = ew[_ET * _W + i]
+                thi = ew[(_ET + 1) * _W + i]
+                br = state[usk, 2 * _W + i]
+                bi = state[usk, 3 * _W + i]
+                d = thr * thr + thi * thi
+                inv_d = 1.0 / d
+                ratio[uk, i] = (br * thr + bi * thi) * inv_d
+                ratio[uk, _W + i] = (bi * thr - br * thi) * inv_d
+                acc[i] = min(acc[i], d)
         k -= 1
     s0 = srow[0]
-    if n == 1 or touched[s0] != stamp:
-        _initialise(state[s0], 0, om, fi, C, ycol, xy, is_open)
     # --- the source node: the network's admittance there is b / a
-    root = state[s0]
     for i in range(fb):
         f = f0 + i
-        ar = root[i]
-        ai = root[_W + i]
-        br = root[2 * _W + i]
-        bi = root[3 * _W + i]
+        ar = state[s0, i]
+        ai = state[s0, _W + i]
+        br = state[s0, 2 * _W + i]
+        bi = state[s0, 3 * _W + i]
         if not acc[i] > 0.0 or not (ar != 0.0 or ai != 0.0 or br != 0.0 or bi != 0.0):
             status[f] = 1  # a zero or NaN on the way (ω = 0 degeneracies): the numpy path redoes f
         if not (np.isfinite(ar) and np.isfinite(ai) and np.isfinite(br) and np.isfinite(bi)):
@@ -1091,30 +975,38 @@ def _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain,
     return n_marks
 
 
+@nb.njit(cache=True)
+def _workspace():
+    """The small scratch of the forward sweep of one block (:func:`_block`): its lanes (fi, om), the elimination's
+    ``ew``, the run state ``st``, λ at the source and the smallest |a'|²."""
+    return (np.empty(_W, dtype=np.int64), np.empty(_W), np.empty(ELIMINATE_ROWS * _W), np.empty(STATE_ROWS * _W),
+            np.empty(2 * _W), np.empty(_W))
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
            full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status,
-           ratio, state, touched, stamp, mark_state, mark_first, mark_end, mark_log2, sbuf):
+           ratio, state, rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf, work):
     """One block of frequencies f0 … f0 + LANES − 1 (the last one repeated past the end): forward sweep and
-    source (:func:`_forward`), back substitution (:func:`_back_full` or :func:`_back_sites`), outputs."""
+    source (:func:`_forward`), back substitution (:func:`_back_full` or :func:`_back_sites`), outputs.
+    ``work``: the scratch of :func:`_workspace`."""
+    fi, om, ew, st, lam0, acc = work
     fb = min(_W, omega.size - f0)
     # the back substitution (and what the forward sweep keeps for it) only when a site other than the source is
     # asked for: the source's own pressure is in row 0 once the source is solved
     keep = full or q_sel.size > 0
     for j in range(p_sel.size):
         keep = keep or p_sel[j] != 0
-    lam0 = np.empty(2 * _W)
-    acc = np.empty(_W)
+    _lanes(f0, omega, fi, om)
     n_marks = _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode, root_a,
-                       root_b, full, keep, order, out_p, out_zin, status, ratio, state, touched, stamp, mark_state,
-                       mark_first, mark_end, mark_log2, lam0, acc)
+                       root_b, full, keep, order, out_p, out_zin, status, ratio, state, rows_at, mark_state,
+                       mark_first, mark_end, mark_log2, lam0, acc, fi, om, ew, st)
     if not keep:  # only the source's pressure, if anything, is asked for
         for j in range(p_sel.size):
             for i in range(fb):
                 out_p[f0 + i, p_col[j]] = complex(ratio[0, i], ratio[0, _W + i])
         return
     # --- back substitution from the source outwards
-    fi, om = _lanes(f0, omega)
     marks = (mark_state, mark_first, mark_end, mark_log2, n_marks)
     if full:
         _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C, zcol, xz, ycol, xy,
@@ -1130,24 +1022,25 @@ def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, s
 @nb.njit(cache=True, nogil=True)
 def _group(g, groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
            root_b, full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin,
-           status, ratio, state, touched, mark_state, mark_first, mark_end, mark_log2, sbuf):
-    """The blocks of thread group ``g``: a contiguous share of the frequencies."""
+           status, ratio, state, rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf):
+    """The blocks of thread group ``g``: a contiguous share of the frequencies, with one scratch for all."""
     n_blocks = -(-omega.size // _W)
+    work = _workspace()
     for blk in range((n_blocks * g) // groups, (n_blocks * (g + 1)) // groups):
         _block(blk * _W, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
                root_b, full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin,
-               status, ratio[g], state[g], touched[g], blk + 1, mark_state[g], mark_first[g], mark_end[g],
-               mark_log2[g], sbuf[g])
+               status, ratio[g], state[g], rows_at, mark_state[g], mark_first[g], mark_end[g],
+               mark_log2[g], sbuf[g], work)
 
 
 @nb.njit(cache=True, nogil=True)
 def _serial(groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
             root_b, full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin,
-            status, ratio, state, touched, mark_state, mark_first, mark_end, mark_log2, sbuf):
+            status, ratio, state, rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf):
     for g in range(groups):
         _group(g, groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
                root_b, full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin,
-               status, ratio, state, touched, mark_state, mark_first, mark_end, mark_log2, sbuf)
+               status, ratio, state, rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf)
 
 
 def block_layout(nf: int, threads: int) -> int:
@@ -1196,23 +1089,22 @@ def _split_back(plan, args, status):
     Without a mark of the first run past 1/8 of the positions, the block runs on one thread as usual."""
     (_, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b, full,
      stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status, ratio, state,
-     touched, mark_state, mark_first, mark_end, mark_log2, sbuf) = args
+     rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf) = args
     n = ppos.size
-    lam0 = np.empty(2 * _W)
-    acc = np.empty(_W)
+    fi, om, ew, st, lam0, acc = _workspace()
+    _lanes(0, omega, fi, om)
     n_marks = _call(_forward, 0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode, root_a,
-                    root_b, True, True, order, out_p, out_zin, status, ratio[0], state[0], touched[0], 1,
-                    mark_state[0], mark_first[0], mark_end[0], mark_log2[0], lam0, acc)
+                    root_b, True, True, order, out_p, out_zin, status, ratio[0], state[0], rows_at,
+                    mark_state[0], mark_first[0], mark_end[0], mark_log2[0], lam0, acc, fi, om, ew, st)
     first_run = plan.first_run
     tops = mark_end[0, :n_marks] + 1
     # marks of the first run: the last ones the forward sweep left, their tops rising from position 1
     candidates = np.flatnonzero((mark_first[0, :n_marks] <= first_run) & (tops > n // 8))
-    fi = np.minimum(np.arange(_W), omega.size - 1)
     fb = min(_W, omega.size)
     marks = (mark_state[0], mark_first[0], mark_end[0], mark_log2[0], n_marks)
     whole = (1, n, n_marks - 1, lam0[:0])
     if candidates.size == 0:
-        _call(_back_full, ratio[0], state[0], srow, lam0, ppos, stash, order, branch, sign, omega[fi], fi, R, L, C,
+        _call(_back_full, ratio[0], state[0], srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C,
               zcol, xz, ycol, xy, chain, marks, sbuf[0], acc, out_p, out_q, 0, fb, stream, whole)
     else:
         split = int(candidates[np.argmin(np.abs(tops[candidates] - min(n // 2, first_run)))])
@@ -1224,7 +1116,7 @@ def _split_back(plan, args, status):
         acc_second = acc.copy()
         halves = ((sbuf[0], acc, (1, top, n_marks - 1, lam0[:0])), (sbuf[-1], acc_second, (top, n, split, lam_start)))
         futures = [thread_pool().submit(_call, _back_full, ratio[0], state[0], srow, lam0, ppos, stash, order,
-                                        branch, sign, omega[fi], fi, R, L, C, zcol, xz, ycol, xy, chain, marks,
+                                        branch, sign, om, fi, R, L, C, zcol, xz, ycol, xy, chain, marks,
                                         buffer, lane_acc, out_p, out_q, 0, fb, stream, span)
                    for buffer, lane_acc, span in halves]
         for future in futures:
@@ -1251,7 +1143,6 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
     stream = bool(full) and out_p.nbytes + out_q.nbytes > STREAM_BYTES
     ratio, state, mark_state, mark_first, mark_end, mark_log2, sbuf = _scratch(groups, n, plan.n_state,
                                                                                plan.n_runs)
-    touched = np.zeros((groups, plan.n_state), dtype=np.int64)
     status = np.zeros(nf, dtype=np.int8)
     # the sites in the order of their positions, which the back substitution meets in increasing order
     p_sel = np.zeros(0, dtype=np.int64) if p_sel is None else np.asarray(p_sel, dtype=np.int64)
@@ -1262,7 +1153,7 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
     args = (groups, omega, plan.R, plan.L, plan.C, plan.ppos, plan.srow, plan.zcol, xz, plan.ycol, xy, plan.is_open,
             plan.chain, plan.stash, root_mode, root_a, root_b, full, stream, plan.order, plan.branch, plan.sign,
             p_sel[p_col], p_col, q_sel[q_col], q_col, q_sign[q_col], out_p, out_q, out_zin, status, ratio, state,
-            touched, mark_state, mark_first, mark_end, mark_log2, sbuf)
+            plan.state_position, mark_state, mark_first, mark_end, mark_log2, sbuf)
     if full and nf <= _W and threads > 1 and n >= SPLIT_POSITIONS:
         _split_back(plan, args, status)
     elif groups == 1:
