@@ -38,6 +38,7 @@ import scipy.sparse.linalg as spla
 
 import lineanalog
 from lineanalog.circuit import CutoffWarning, build_circuit
+from lineanalog.losses import VISCOUS_MODELS
 from lineanalog.solver import assemble
 
 try:  # load the compiled kernels up front, so that `auto` uses them at every size (solver._worth_compiling)
@@ -78,12 +79,19 @@ def ladder(cells: int):
 
 
 def bundled_tree(name: str, cells: int):
-    """A bundled tree with about ``cells`` cells in all: one cell length for every vessel."""
+    """A bundled tree with about ``cells`` cells in all: one cell length for every vessel.
+
+    ``name:model`` replaces every vessel's series loss by ``model`` (``none``, ``poiseuille``): the 55-artery tree
+    is bundled with Womersley losses, which no SPICE deck can hold, and ``stergiopulos1992-55:poiseuille`` is the
+    same tree as an R-L-C circuit that ngspice solves too."""
+    name, _, viscous = name.partition(":")
+    if viscous and viscous not in VISCOUS_MODELS:
+        raise SystemExit(f"--networks {name}:{viscous}: the loss model must be one of {', '.join(VISCOUS_MODELS)}")
     network = lineanalog.examples.load(name)
     total = sum(v.length for v in network.vessels)
     rule = dataclasses.replace(network.discretisation, cells=None, cells_per_wavelength=None,
                                cell_length=total / cells, min_cells=1)
-    vessels = [dataclasses.replace(v, discretisation={}) for v in network.vessels]
+    vessels = [dataclasses.replace(v, discretisation={}, viscous=viscous or v.viscous) for v in network.vessels]
     return dataclasses.replace(network, vessels=vessels, discretisation=rule, check_on_init=False)
 
 
@@ -232,8 +240,9 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cells", type=int, nargs="+", default=[100, 1000, 10_000, 100_000])
     parser.add_argument("--frequencies", type=int, nargs="+", default=[10, 100, 1000])
-    parser.add_argument("--networks", nargs="*", default=["ladder", "bifurcation", "stergiopulos1992-55"],
-                        help="'ladder' and/or bundled tree names")
+    parser.add_argument("--networks", nargs="*", default=["ladder", "bifurcation", "stergiopulos1992-55:poiseuille",
+                                                   "stergiopulos1992-55"],
+                        help="'ladder' and/or bundled tree names, each optionally ':none' or ':poiseuille'")
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--budget", type=float, default=3.0, help="fewer repeats beyond this many 1e7 node·freq")
     parser.add_argument("--spsolve-limit", type=float, default=2e6, help="largest nodes × F for the spsolve loop")
