@@ -19,6 +19,13 @@ Values below α = 30 go through the recurrence sixteen at a time (:func:`_miller
 what the one-value recurrence gives: 28 ns a value on sorted input, 40 ns in random order, against 100 ns one at
 a time.
 
+The solver needs the viscous factor φ = w − jα²/8 rather than w (:func:`lineanalog.losses.womersley_viscous_factor`),
+and for 1 < α < 128 takes it from Chebyshev series fitted to 40-digit values (:mod:`lineanalog.womersley_table`,
+made by ``tools/womersley_chebyshev.py``): 31 pieces of degree 15, 2.3e-16 relative, summed by Clenshaw's
+recurrence sixteen values at a time (:func:`womersley_factor_middle`, :func:`_viscous_rows`): 6.4 ns a value on
+two cores against 60 ns for the recurrence (3.6e6 sorted values of 1.5–60), and without the subtraction, which
+costs w − jα²/8 a factor of about α/3 in relative accuracy.
+
 Against ``jve`` over α ∈ (1, 1e6] both agree to 1.5e-15 relative (tests/test_bessel_ratio.py); against
 40-digit mpmath values the largest error found in review was 6.7e-16.  The series below
 α = 1 and the boundary-layer expansion above 1e6 stay in :mod:`lineanalog.losses`.
@@ -33,7 +40,7 @@ import os
 import numba as nb
 import numpy as np
 
-__all__ = ["womersley_middle", "add_viscous_corrections", "HANKEL_ALPHA_MIN"]
+__all__ = ["womersley_middle", "womersley_factor_middle", "add_viscous_corrections", "HANKEL_ALPHA_MIN"]
 
 HANKEL_ALPHA_MIN = 30.0
 _MILLER_EXTRA = 15  # orders above |Λ| where the backward recurrence starts
@@ -207,6 +214,7 @@ def womersley_middle(alpha) -> np.ndarray:
 
 _SERIES_ALPHA_MAX = 1.0  # as lineanalog.losses: the series below, the boundary-layer expansion above 1e6
 _ASYMPTOTIC_ALPHA_MIN = 1.0e6
+CHEBYSHEV_ALPHA_MAX = 128.0  # lineanalog.losses.CHEBYSHEV_ALPHA_MAX: Chebyshev series for φ below, Hankel above
 
 
 @nb.njit(inline="always")
@@ -226,44 +234,145 @@ def _boundary_layer(alpha):
     return complex(0.0, 0.125 * alpha * alpha) * correction
 
 
+@nb.njit(inline="always")
+def _chebyshev_piece(a):
+    """(piece, x) of 1 <= α < 128, the arithmetic of :func:`lineanalog.losses.chebyshev_piece`."""
+    if a < 8.0:
+        index = math.floor(a) - 1.0
+        low = index + 1.0
+        width = 1.0
+    elif a < 32.0:
+        index = 7.0 + math.floor((a - 8.0) * 0.5)
+        low = 8.0 + 2.0 * (index - 7.0)
+        width = 2.0
+    else:
+        index = 19.0 + math.floor((a - 32.0) * 0.125)
+        low = 32.0 + 8.0 * (index - 19.0)
+        width = 8.0
+    return int(index), (2.0 * a - (2.0 * low + width)) / width
+
+
+CHEBYSHEV_LANES = 16
+# rows of the lane state of _chebyshev_group
+_CX, _CB1R, _CB1I, _CB2R, _CB2I, _CPIECE = range(6)
+
+
+@nb.njit(inline="always")
+def _chebyshev_group(alpha, out, first, last, table, cs):
+    """φ(α) = w − jα²/8 of the values ``first`` … ``last − 1`` (at most :data:`CHEBYSHEV_LANES`, all 1 < α < 128)
+    from the Chebyshev series of :mod:`lineanalog.womersley_table` (``table``: pieces × (DEGREE + 1) × 2), by
+    Clenshaw's recurrence for all lanes at once, the arithmetic of
+    :func:`lineanalog.losses._womersley_chebyshev_factor` (so bit for bit its values)."""
+    common = -1  # the piece of every lane, if they share one (the usual case on sorted areas)
+    for i in range(CHEBYSHEV_LANES):
+        piece, x = _chebyshev_piece(alpha[min(first + i, last - 1)])
+        cs[_CX, i] = x
+        cs[_CPIECE, i] = piece
+        cs[_CB1R, i] = 0.0
+        cs[_CB1I, i] = 0.0
+        cs[_CB2R, i] = 0.0
+        cs[_CB2I, i] = 0.0
+        common = piece if i == 0 else (common if piece == common else -2)
+    if common >= 0:  # one coefficient for all lanes: no gathers, and the lane loop becomes SIMD code
+        for k in range(table.shape[1] - 1, 0, -1):
+            cr = table[common, k, 0]
+            ci = table[common, k, 1]
+            for i in range(CHEBYSHEV_LANES):
+                two_x = 2.0 * cs[_CX, i]
+                b1r = cs[_CB1R, i]
+                b1i = cs[_CB1I, i]
+                cs[_CB1R, i] = (cr + two_x * b1r) - cs[_CB2R, i]
+                cs[_CB1I, i] = (ci + two_x * b1i) - cs[_CB2I, i]
+                cs[_CB2R, i] = b1r
+                cs[_CB2I, i] = b1i
+    else:
+        for k in range(table.shape[1] - 1, 0, -1):
+            for i in range(CHEBYSHEV_LANES):
+                piece = int(cs[_CPIECE, i])
+                two_x = 2.0 * cs[_CX, i]
+                b1r = cs[_CB1R, i]
+                b1i = cs[_CB1I, i]
+                cs[_CB1R, i] = (table[piece, k, 0] + two_x * b1r) - cs[_CB2R, i]
+                cs[_CB1I, i] = (table[piece, k, 1] + two_x * b1i) - cs[_CB2I, i]
+                cs[_CB2R, i] = b1r
+                cs[_CB2I, i] = b1i
+    for i in range(last - first):
+        piece = int(cs[_CPIECE, i])
+        x = cs[_CX, i]
+        out[first + i] = complex((table[piece, 0, 0] + x * cs[_CB1R, i]) - cs[_CB2R, i],
+                                 (table[piece, 0, 1] + x * cs[_CB1I, i]) - cs[_CB2I, i])
+
+
 @nb.njit(cache=True, nogil=True)
-def _viscous_rows(first, last, speed, sign, radius, blood, indptr, indices, data, coefficients, xz):
+def _factor_middle(alpha, table, out):
+    cs = np.zeros((6, CHEBYSHEV_LANES))
+    for first in range(0, alpha.size, CHEBYSHEV_LANES):
+        _chebyshev_group(alpha, out, first, min(first + CHEBYSHEV_LANES, alpha.size), table, cs)
+
+
+def womersley_factor_middle(alpha) -> np.ndarray:
+    """φ(α) = w − jα²/8 for 1 < α < 128 (a 1-D float array) from the Chebyshev series, bit for bit
+    :func:`lineanalog.losses._womersley_chebyshev_factor`; large arrays split between the cores."""
+    from .losses import chebyshev_table
+
+    alpha = np.ascontiguousarray(alpha, dtype=float).ravel()
+    out = np.empty(alpha.size, dtype=complex)
+    table = chebyshev_table()
+    if alpha.size < PARALLEL_MIN:
+        _factor_middle(alpha, table, out)
+        return out
+    from .kernels import thread_pool
+
+    pieces = min(os.cpu_count() or 1, 8)
+    bounds = np.linspace(0, alpha.size, pieces + 1).astype(int)
+    futures = [thread_pool().submit(_factor_middle, alpha[a:b], table, out[a:b])
+               for a, b in zip(bounds[:-1], bounds[1:])]
+    for future in futures:
+        future.result()
+    return out
+
+
+@nb.njit(cache=True, nogil=True)
+def _viscous_rows(first, last, speed, sign, radius, blood, indptr, indices, data, coefficients, table, xz):
     """Rows ``first`` … ``last − 1`` of the branch corrections: for each frequency, α = r_d s_f of every distinct
-    area (r_d = √(A/π), s_f = √(|ω|ρ/μ) of its blood), w(α) by the same branches as
-    :func:`lineanalog.losses._womersley_ratio`, φ = w − jα²/8 (conjugated for ω < 0), and
-    ``xz[f, row] += Σ data φ[indices]`` over each row of the CSR map, while the row of φ is in cache."""
+    area (r_d = √(A/π), s_f = √(|ω|ρ/μ) of its blood), φ by the same branches as
+    :func:`lineanalog.losses.womersley_viscous_factor` (for 1 < α < 128 its Chebyshev series, sixteen values at
+    a time; else w − jα²/8), conjugated for ω < 0, and ``xz[f, row] += Σ data φ[indices]`` over each row of the
+    CSR map, while the row of φ is in cache."""
     nd = radius.size
     alpha = np.empty(nd)
     phi = np.empty(nd, dtype=np.complex128)
-    st = np.zeros((_LANE_ROWS, MILLER_LANES))
+    cs = np.zeros((6, CHEBYSHEV_LANES))
     for f in range(first, last):
         for d in range(nd):
             alpha[d] = radius[d] * speed[f, blood[d]]
-        for start in range(0, nd, MILLER_LANES):
-            stop = min(start + MILLER_LANES, nd)
+        for start in range(0, nd, CHEBYSHEV_LANES):
+            stop = min(start + CHEBYSHEV_LANES, nd)
             together = True
             for d in range(start, stop):
                 a = alpha[d]
-                together = together and math.isfinite(a) and _SERIES_ALPHA_MAX < a < HANKEL_ALPHA_MIN
+                together = together and math.isfinite(a) and _SERIES_ALPHA_MAX < a < CHEBYSHEV_ALPHA_MAX
             if together:
-                _miller_group(alpha, phi, start, stop, st)
+                _chebyshev_group(alpha, phi, start, stop, table, cs)
                 continue
             for d in range(start, stop):
                 a = alpha[d]
                 if not math.isfinite(a):
                     phi[d] = complex(math.nan, math.nan)
-                elif a <= _SERIES_ALPHA_MAX:
-                    phi[d] = _series(a, coefficients)
-                elif a < HANKEL_ALPHA_MIN:
-                    phi[d] = _miller(a)
+                    continue
+                if _SERIES_ALPHA_MAX < a < CHEBYSHEV_ALPHA_MAX:
+                    _chebyshev_group(alpha, phi, d, d + 1, table, cs)
+                    continue
+                if a <= _SERIES_ALPHA_MAX:
+                    w = _series(a, coefficients)
                 elif a <= _ASYMPTOTIC_ALPHA_MIN:
-                    phi[d] = _hankel(a)
+                    w = _hankel(a)
                 else:
-                    phi[d] = _boundary_layer(a)
-        for d in range(nd):
-            a = alpha[d]
-            value = complex(phi[d].real, phi[d].imag - (0.125 * a) * a)
-            phi[d] = value if sign[f] >= 0 else value.conjugate()
+                    w = _boundary_layer(a)
+                phi[d] = complex(w.real, w.imag - (0.125 * a) * a)
+        if sign[f] < 0:
+            for d in range(nd):
+                phi[d] = phi[d].conjugate()
         for row in range(indptr.size - 1):
             acc = 0j
             for j in range(indptr[row], indptr[row + 1]):
@@ -276,7 +385,7 @@ def add_viscous_corrections(omega, groups, matrix, xz):
     (:func:`lineanalog.losses.womersley_viscous_factor`) for ``groups`` = [(density, viscosity, distinct areas)],
     whose areas, in order, are the columns of the sparse ``matrix``: one compiled pass per frequency, no
     (frequencies × areas) table in memory.  Large tables are split between the cores by frequency."""
-    from .losses import _SERIES_COEFFICIENTS
+    from .losses import _SERIES_COEFFICIENTS, chebyshev_table
 
     omega = np.ascontiguousarray(omega, dtype=float)
     radius = np.concatenate([np.sqrt(np.asarray(areas, dtype=float) / np.pi) for _, _, areas in groups])
@@ -286,7 +395,7 @@ def add_viscous_corrections(omega, groups, matrix, xz):
     sign = np.where(omega < 0, -1.0, 1.0)
     matrix = matrix.tocsr()
     args = (speed, sign, radius, blood, matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64),
-            np.asarray(matrix.data, dtype=float), _SERIES_COEFFICIENTS, xz)
+            np.asarray(matrix.data, dtype=float), _SERIES_COEFFICIENTS, chebyshev_table(), xz)
     nf = omega.size
     if nf * radius.size < PARALLEL_MIN or nf < 2:
         _viscous_rows(0, nf, *args)

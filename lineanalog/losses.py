@@ -127,6 +127,58 @@ def _womersley_bessel_ratio(alpha):
     return -0.125j * alpha**2 * jve(0, lam) / jve(2, lam)
 
 
+# Between α = 1 and 128 the viscous factor φ = w − jα²/8 itself comes from Chebyshev series fitted to 40-digit
+# values (lineanalog.womersley_table, made by tools/womersley_chebyshev.py): 2.3e-16 relative, where w − jα²/8
+# from w loses a factor of about α/3 to the subtraction, and 16 multiply-adds a value where Miller's recurrence
+# takes |Λ| + 15 complex steps.
+CHEBYSHEV_ALPHA_MAX = 128.0
+_CHEBYSHEV = None
+
+
+def chebyshev_table() -> np.ndarray:
+    """The coefficients of :mod:`lineanalog.womersley_table` as a (pieces, DEGREE + 1, 2) float array."""
+    global _CHEBYSHEV
+    if _CHEBYSHEV is None:
+        from . import womersley_table
+
+        _CHEBYSHEV = np.ascontiguousarray(womersley_table.COEFFICIENTS, dtype=float)
+    return _CHEBYSHEV
+
+
+def chebyshev_piece(alpha):
+    """Piece index and the piece's coordinate x ∈ [−1, 1] of each 1 <= α < 128: unit pieces below 8, pieces of 2
+    up to 32, of 8 up to 128 (:data:`lineanalog.womersley_table.BANDS`).  Every operation is exact but the
+    subtraction for x, whose rounding the fit allows for; :func:`lineanalog.bessel_ratio._chebyshev_piece` does
+    the same arithmetic."""
+    alpha = np.asarray(alpha, dtype=float)
+    index = np.where(alpha < 8.0, np.floor(alpha) - 1.0,
+                     np.where(alpha < 32.0, 7.0 + np.floor((alpha - 8.0) * 0.5),
+                              19.0 + np.floor((alpha - 32.0) * 0.125)))
+    low = np.where(alpha < 8.0, index + 1.0, np.where(alpha < 32.0, 8.0 + 2.0 * (index - 7.0),
+                                                      32.0 + 8.0 * (index - 19.0)))
+    width = np.where(alpha < 8.0, 1.0, np.where(alpha < 32.0, 2.0, 8.0))
+    return index.astype(np.int64), (2.0 * alpha - (2.0 * low + width)) / width
+
+
+def _womersley_chebyshev_factor(alpha):
+    """φ(α) for 1 < α < 128 by Clenshaw's recurrence in real arithmetic, in the order the generator checked."""
+    piece, x = chebyshev_piece(alpha)
+    table = chebyshev_table()
+    real, imaginary = table[:, :, 0], table[:, :, 1]  # (pieces, DEGREE + 1): one coefficient gathered per pass
+    two_x = 2.0 * x
+    b1r = np.zeros(x.shape)
+    b1i = np.zeros(x.shape)
+    b2r = np.zeros(x.shape)
+    b2i = np.zeros(x.shape)
+    for k in range(table.shape[1] - 1, 0, -1):
+        b1r, b2r = (real[piece, k] + two_x * b1r) - b2r, b1r
+        b1i, b2i = (imaginary[piece, k] + two_x * b1i) - b2i, b1i
+    out = np.empty(x.shape, dtype=complex)
+    out.real = (real[piece, 0] + x * b1r) - b2r
+    out.imag = (imaginary[piece, 0] + x * b1i) - b2i
+    return out
+
+
 def _womersley_asymptotic_ratio(alpha, order=2):
     correction = 1.0 + 0j
     if order >= 1:
@@ -216,10 +268,16 @@ def womersley_viscous_factor(area, omega, density, viscosity):
     inertance L_k and steady resistance R_k then has Z_k = jω L_k + R_k φ, where only φ, a function of α alone,
     needs the Bessel functions.  Evaluated from w(α) as in :func:`womersley_series_impedance_per_length`, with
     the same subtraction of jα²/8 that z' − jωρ/A0 makes (a relative cancellation of about 1/α at large α, in
-    the viscous part only).  For ω < 0 the conjugate of φ(|ω|).
+    the viscous part only), except for 1 < α < 128, where φ comes from Chebyshev series fitted to 40-digit values
+    (2.3e-16 relative; :func:`chebyshev_table`).  For ω < 0 the conjugate of φ(|ω|).
     """
     area, omega, alpha, _ = _womersley_prepare(area, omega, density, viscosity)
-    factor = _womersley_ratio(alpha) - 0.125j * alpha * alpha
+    factor = np.empty(alpha.shape, dtype=complex)
+    fitted = (alpha > _SERIES_ALPHA_MAX) & (alpha < CHEBYSHEV_ALPHA_MAX)
+    compiled = _compiled_ratio(int(np.count_nonzero(fitted)))
+    factor[fitted] = (compiled.womersley_factor_middle if compiled else _womersley_chebyshev_factor)(alpha[fitted])
+    rest = alpha[~fitted]
+    factor[~fitted] = _womersley_ratio(rest) - 0.125j * rest * rest
     if np.any(omega < 0):
         factor = np.where(omega < 0, np.conj(factor), factor)
     return factor[()]

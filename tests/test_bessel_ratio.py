@@ -143,3 +143,40 @@ def test_the_fused_viscous_corrections_equal_the_table_and_sparse_product():
     fused = add_viscous_corrections(omega, groups, matrix, np.ones((omega.size, 2000), dtype=complex))
     scale = np.max(np.abs(expected - 1.0), axis=1, keepdims=True)
     assert np.max(np.abs(fused - expected) / scale) <= 1e-15
+
+
+# --- the Chebyshev series of φ = w − jα²/8 on (1, 128) (lineanalog.womersley_table) ---------------------------
+
+def _mpmath_factor(alpha):
+    mp = pytest.importorskip("mpmath")
+    with mp.workdps(40):
+        z = mp.mpf(alpha) * mp.expjpi(mp.mpf(3) / 4)
+        return complex((z * z / 8) * mp.besselj(0, z) / mp.besselj(2, z) - mp.mpc(0, 1) * mp.mpf(alpha) ** 2 / 8)
+
+
+def test_the_chebyshev_factor_equals_40_digit_values_to_two_ulp():
+    """The table was fitted to mpmath values; 400 fresh points of (1, 128), the edges of the bands and of pieces
+    included, must agree to 4.4e-16 relative (2 ulp: the Clenshaw sum's own rounding; the generator measured
+    2.25e-16 over 2001 points a piece).  w − jα²/8 from Miller's w is shown alongside to lose a factor of about
+    α/3 to the subtraction, which is why φ is fitted itself."""
+    rng = np.random.default_rng(11)
+    alpha = np.concatenate([rng.uniform(1.0, 128.0, 380), [1.0 + 2**-40, 2.0, 7.999999, 8.0, 8.000001, 31.9999,
+                                                          32.0, 40.0, 127.99999, 5.5, 17.0, 100.0, 64.0, 96.0,
+                                                          3.0, 4.0, 9.0, 10.0, 120.0, 126.0]])
+    exact = np.array([_mpmath_factor(a) for a in alpha])
+    fitted = losses.womersley_viscous_factor(np.pi * (alpha / np.sqrt(RHO / MU)) ** 2, 1.0, RHO, MU)
+    np.testing.assert_allclose(fitted, exact, rtol=4.4e-16, atol=0)
+    subtracted = losses._womersley_ratio(alpha) - 0.125j * alpha**2
+    assert np.max(np.abs(subtracted - exact) / np.abs(exact)) > 4 * 4.4e-16  # the old form is visibly worse
+
+
+def test_the_compiled_chebyshev_factor_is_the_numpy_one_bit_for_bit():
+    """Sixteen lanes at a time, with one shared piece or lanes in different pieces, compiled or in numpy: the
+    same arithmetic, so the same bits (a network's φ must not depend on which path or neighbours it had)."""
+    from lineanalog.bessel_ratio import womersley_factor_middle
+
+    rng = np.random.default_rng(5)
+    mixed = rng.uniform(1.0 + 1e-12, 128.0 - 1e-12, 40_000)  # neighbours in different pieces
+    sorted_ = np.sort(mixed)  # mostly one piece per group of sixteen
+    for alpha in (mixed, sorted_, sorted_[:17], mixed[:3]):
+        np.testing.assert_array_equal(womersley_factor_middle(alpha), losses._womersley_chebyshev_factor(alpha))
