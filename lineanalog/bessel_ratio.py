@@ -333,12 +333,13 @@ def womersley_factor_middle(alpha) -> np.ndarray:
 
 
 @nb.njit(cache=True, nogil=True)
-def _viscous_rows(first, last, speed, sign, radius, blood, indptr, indices, data, coefficients, table, xz):
+def _viscous_rows(first, last, speed, sign, radius, blood, indptr, indices, data, coefficients, table, xz, assign):
     """Rows ``first`` … ``last − 1`` of the branch corrections: for each frequency, α = r_d s_f of every distinct
     area (r_d = √(A/π), s_f = √(|ω|ρ/μ) of its blood), φ by the same branches as
     :func:`lineanalog.losses.womersley_viscous_factor` (for 1 < α < 128 its Chebyshev series, sixteen values at
     a time; else w − jα²/8), conjugated for ω < 0, and ``xz[f, row] += Σ data φ[indices]`` over each row of the
-    CSR map, while the row of φ is in cache."""
+    CSR map, while the row of φ is in cache (``xz[f, row] = …`` with ``assign``: every row is written, so the
+    table needs no zeros first)."""
     nd = radius.size
     alpha = np.empty(nd)
     phi = np.empty(nd, dtype=np.complex128)
@@ -377,11 +378,14 @@ def _viscous_rows(first, last, speed, sign, radius, blood, indptr, indices, data
             acc = 0j
             for j in range(indptr[row], indptr[row + 1]):
                 acc += data[j] * phi[indices[j]]
-            xz[f, row] += acc
+            if assign:
+                xz[f, row] = acc
+            else:
+                xz[f, row] += acc
 
 
-def add_viscous_corrections(omega, groups, matrix, xz):
-    """``xz += (matrix @ φ.T).T`` with φ(ω, A) Womersley's viscous factor
+def add_viscous_corrections(omega, groups, matrix, xz, assign=False):
+    """``xz += (matrix @ φ.T).T`` (``xz = …`` with ``assign``) with φ(ω, A) Womersley's viscous factor
     (:func:`lineanalog.losses.womersley_viscous_factor`) for ``groups`` = [(density, viscosity, distinct areas)],
     whose areas, in order, are the columns of the sparse ``matrix``: one compiled pass per frequency, no
     (frequencies × areas) table in memory.  Large tables are split between the cores by frequency."""
@@ -395,7 +399,7 @@ def add_viscous_corrections(omega, groups, matrix, xz):
     sign = np.where(omega < 0, -1.0, 1.0)
     matrix = matrix.tocsr()
     args = (speed, sign, radius, blood, matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64),
-            np.asarray(matrix.data, dtype=float), _SERIES_COEFFICIENTS, chebyshev_table(), xz)
+            np.asarray(matrix.data, dtype=float), _SERIES_COEFFICIENTS, chebyshev_table(), xz, assign)
     nf = omega.size
     if nf * radius.size < PARALLEL_MIN or nf < 2:
         _viscous_rows(0, nf, *args)

@@ -32,6 +32,7 @@ import functools
 import importlib
 import os
 import sys
+import threading
 import weakref
 from dataclasses import dataclass, field
 
@@ -729,15 +730,16 @@ def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndar
     nf = omega.size
     boundary = _boundary(circuit, f, omega, plan.boundary_layout)
     xy = np.zeros((nf, plan.ky), dtype=complex)
-    xz = np.zeros((nf, plan.z_extra.shape[0]), dtype=complex)
-    if plan.womersley_groups:
-        compiled = compiled_module("bessel_ratio", 1e-6 * nf * plan.z_womersley.shape[1])
-        if compiled is not None:  # one compiled pass per frequency (no (frequencies × areas) table)
-            compiled.add_viscous_corrections(omega, plan.womersley_groups, plan.z_womersley, xz)
-        else:
-            phi = np.concatenate([womersley_viscous_factor(omega, areas, density, viscosity)
-                                  for density, viscosity, areas in plan.womersley_groups], axis=1)
-            xz += (plan.z_womersley @ phi.T).T
+    compiled = plan.womersley_groups and compiled_module("bessel_ratio", 1e-6 * nf * plan.z_womersley.shape[1])
+    if compiled:  # one compiled pass per frequency, which writes every row: no zeros, and a kept buffer
+        xz = _kept_table(nf, plan.z_extra.shape[0])
+        compiled.add_viscous_corrections(omega, plan.womersley_groups, plan.z_womersley, xz, assign=True)
+    else:
+        xz = np.zeros((nf, plan.z_extra.shape[0]), dtype=complex)
+    if plan.womersley_groups and not compiled:
+        phi = np.concatenate([womersley_viscous_factor(omega, areas, density, viscosity)
+                              for density, viscosity, areas in plan.womersley_groups], axis=1)
+        xz += (plan.z_womersley @ phi.T).T
     if plan.tabulated.size:
         cell_series, cell_shunt = circuit.cell_impedances(omega, plan.tabulated)
         cell_shunt = np.ascontiguousarray(cell_shunt)
@@ -750,6 +752,22 @@ def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndar
     if plan.term_columns.size:
         xy[:, plan.term_columns] += boundary.admittance
     return xz, xy, cell_shunt, boundary
+
+
+_kept_tables = threading.local()
+
+
+def _kept_table(rows: int, columns: int) -> np.ndarray:
+    """An uninitialised (rows, columns) complex table for the Womersley corrections of a chunk, from a buffer kept
+    for the calling thread's next chunk or solve: a fresh one of 16 MiB faulted in every page again each chunk,
+    2.6 ms of a 96-frequency chunk of the 55-artery tree at 1e4 cells (about 25 ms of a solve at F = 1000).
+    Kept per thread (solves in different threads at once must not share it), only the last shape, up to
+    :data:`CHUNK_BYTES` × 4."""
+    kept = getattr(_kept_tables, "buffer", None)
+    if kept is None or kept.shape[1] != columns or kept.shape[0] < rows:
+        kept = np.empty((rows, columns), dtype=complex)
+        _kept_tables.buffer = kept if kept.nbytes <= 4 * CHUNK_BYTES else None
+    return kept[:rows]
 
 
 def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, out_zin, p_sel=None, q_sel=None,
