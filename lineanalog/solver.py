@@ -153,17 +153,23 @@ def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray, layout: dict |
         # τ1 = R1R2C, τ2 = R2C; every term is positive, so nothing cancels (two complex divisions had cost more
         # than the elimination at 184 nodes)
         index, r1, r2, compliance = zip(*windkessels)
-        index = np.array(index)
+        index = np.array(index, dtype=np.int64)
         r1, r2, compliance = (np.array(values, dtype=float) for values in (r1, r2, compliance))
         total = r1 + r2
         tau1 = r1 * r2 * compliance
         tau2 = r2 * compliance
-        w2 = np.square(omega)[:, None]
-        denominator = np.square(total) + w2 * np.square(tau1)
-        block = admittance[:, index]
-        block.real = (total + w2 * (tau1 * tau2)) / denominator
-        block.imag = omega[:, None] * (np.square(r2) * compliance) / denominator
-        admittance[:, index] = block
+        r2_squared_c = (r2 * r2) * compliance
+        kernels = compiled_module("kernels", 16e-9 * omega.size * index.size)
+        if kernels is not None:  # the same arithmetic, without (frequencies × terminations) temporaries
+            kernels.windkessel_admittance(np.ascontiguousarray(omega, dtype=float), total, tau1, tau2, r2_squared_c,
+                                          admittance, index)
+        else:
+            w2 = (omega * omega)[:, None]
+            denominator = total * total + w2 * (tau1 * tau1)
+            block = admittance[:, index]
+            block.real = (total + w2 * (tau1 * tau2)) / denominator
+            block.imag = omega[:, None] * r2_squared_c / denominator
+            admittance[:, index] = block
     finite = np.isfinite(admittance)
     if not finite.all():
         row, k = np.argwhere(~finite)[0]
