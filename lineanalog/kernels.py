@@ -182,12 +182,13 @@ def _log2_of(power):
 def _chain_lanes(st, ratio, k, off, r, lk, c, keep):
     """The lanes of one step of a run of a chain: the state (a, b) of position k, in rows ``_A_RE`` … ``_B_IM``
     of ``st`` (real and imaginary parts), seen through its branch z into its parent, whose only child it is: the
-    parent's own a = 1 and b = y, so :func:`_eliminate` reduces to a' = a + z b, b_p = y a' + b, with
+    parent's own a = 1 and b = y, so the elimination of :func:`_forward` reduces to a' = a + z b,
+    b_p = y a' + b, with
     z = r + jω lk + the tabulated correction in rows ``_Z_RE``, ``_Z_IM`` and y = jω c + the one in rows
     ``_Y_RE``, ``_Y_IM``.  With ``keep`` = KEEP_STATES, the state and the rescale go to row k − off of
     ``ratio`` (:func:`_keep_state`) and the smallest |a'|² to row ``_ACC``.  The lanes are independent, so
-    LLVM's vectorisers turn this loop into SIMD instructions (about three times as fast as the lane-by-lane
-    form of :func:`_block`).
+    LLVM's vectorisers turn this loop into SIMD instructions (about three times as fast as a lane-by-lane
+    form).
 
     The affine parts come in as scalars and only ``st`` is read in the loop: with R[k], L[k], C[k − 1] read
     from their arrays here (or the corrections gathered from the tables), LLVM cannot tell that the stores
@@ -796,7 +797,7 @@ def _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain,
     runs.  ``fi``, ``om`` are the block's lanes (:func:`_lanes`); ``ew`` and ``st`` scratch.
 
     Compiled without numba's reference counting (``_nrt=False``), as are the run functions it calls; its scratch
-    comes from :func:`_group`.  With it, an inlined helper that takes arrays and a call counted references to
+    comes from :func:`_group` (or :func:`_split_back`).  With it, an inlined helper that takes arrays and a call counted references to
     each array argument with atomic operations (found with perf and gdb): 12 for each node's initialisation and
     14 for each run, most of the time of a tree of 55 short vessels (184 nodes).
     """
@@ -812,7 +813,8 @@ def _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain,
     # part), an open end a = 0, b = 1; leaves keep it, parents add their children into it.  Written here once,
     # in place: as an inlined helper called at each leaf and each parent, its six array arguments cost twelve
     # atomic reference counts a call (found with perf and gdb), about 150 ns, most of the time of a position
-    # outside a run (a tree of 55 vessels at 184 nodes, input only: 15.4 → … µs a block).
+    # outside a run (with the other changes of that commit, a tree of 55 vessels at 184 nodes, F = 1000, one
+    # thread: input only 0.98 → 0.65 ms, every node 3.90 → 2.42 ms).
     for s in range(rows_at.size):
         node = rows_at[s]
         if is_open[node]:
@@ -1092,7 +1094,8 @@ def _split_back(plan, args, status):
      rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf) = args
     n = ppos.size
     fi, om, ew, st, lam0, acc = _workspace()
-    _lanes(0, omega, fi, om)
+    fi[:] = np.minimum(np.arange(_W), omega.size - 1)  # as _lanes(0, …), which would compile uncached from here
+    om[:] = omega[fi]
     n_marks = _call(_forward, 0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode, root_a,
                     root_b, True, True, order, out_p, out_zin, status, ratio[0], state[0], rows_at,
                     mark_state[0], mark_first[0], mark_end[0], mark_log2[0], lam0, acc, fi, om, ew, st)
@@ -1207,7 +1210,7 @@ def _scratch(groups, n, n_state, n_runs):
     return arrays
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, error_model="numpy")  # R1 = R2 = 0 gives inf/NaN for the caller to name
 def windkessel_admittance(omega, total, tau1, tau2, r2_squared_c, out, columns):
     """``out[f, columns[k]]`` = (R + ω²τ1τ2 + jωR2²C) / (R² + ω²τ1²) of Windkessel k (R = R1 + R2, τ1 = R1R2C,
     τ2 = R2C, R2²C given), the arithmetic of :func:`lineanalog.solver._boundary`'s numpy form, bit for bit; about

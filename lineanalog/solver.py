@@ -171,8 +171,9 @@ def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray, layout: dict |
             block.imag = omega[:, None] * r2_squared_c / denominator
             admittance[:, index] = block
     finite = np.isfinite(admittance)
-    if not finite.all():
-        row, k = np.argwhere(~finite)[0]
+    if not finite.all():  # the first termination in netlist order, at its first such frequency
+        k = int(np.flatnonzero(~finite.all(axis=0))[0])
+        row = int(np.flatnonzero(~finite[:, k])[0])
         raise SolveError(f"termination at node '{names[k]}' has an infinite admittance at {f[row]:g} Hz "
                          "(a zero impedance); use an open end instead")
     source = network.source
@@ -738,6 +739,8 @@ def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndar
     xy = np.zeros((nf, plan.ky), dtype=complex)
     compiled = plan.womersley_groups and compiled_module("bessel_ratio", 1e-6 * nf * plan.z_womersley.shape[1])
     if compiled:  # one compiled pass per frequency, which writes every row: no zeros, and a kept buffer
+        if plan.z_womersley.shape[0] != plan.z_extra.shape[0]:  # every row written: the two maps share their rows
+            raise AssertionError("the Womersley map and the tabulated map must have the same rows")
         xz = _kept_table(nf, plan.z_extra.shape[0])
         compiled.add_viscous_corrections(omega, plan.womersley_groups, plan.z_womersley, xz, assign=True)
     else:

@@ -180,3 +180,18 @@ def test_the_compiled_chebyshev_factor_is_the_numpy_one_bit_for_bit():
     sorted_ = np.sort(mixed)  # mostly one piece per group of sixteen
     for alpha in (mixed, sorted_, sorted_[:17], mixed[:3]):
         np.testing.assert_array_equal(womersley_factor_middle(alpha), losses._womersley_chebyshev_factor(alpha))
+
+
+def test_the_piece_formulas_match_the_tables_bands():
+    """Both piece functions hard-code the bands for speed; a table regenerated with other bands must fail here,
+    not give wrong φ silently."""
+    from lineanalog import bessel_ratio, womersley_table
+
+    assert womersley_table.BANDS == ((1, 1, 7), (8, 2, 12), (32, 8, 12))
+    start, width, count = womersley_table.BANDS[-1]
+    assert losses.CHEBYSHEV_ALPHA_MAX == bessel_ratio.CHEBYSHEV_ALPHA_MAX == start + width * count
+    assert len(womersley_table.COEFFICIENTS) == sum(n for _, _, n in womersley_table.BANDS)
+    lows = np.array([s + w * i for s, w, n in womersley_table.BANDS for i in range(n)], dtype=float)
+    piece, x = losses.chebyshev_piece(lows)
+    np.testing.assert_array_equal(piece, np.arange(lows.size))
+    np.testing.assert_array_equal(x, -1.0)

@@ -81,6 +81,21 @@ def test_windkessels_of_a_tree_evaluated_together_equal_their_own_impedance():
                                    rtol=4 * 2.2e-16, atol=0)
 
 
+def test_a_windkessel_of_no_resistance_is_named_not_a_division_error():
+    """R1 = R2 = 0 is a zero impedance at 0 Hz: the solve names the node (the compiled Windkessel loop returns
+    inf/NaN for the check to find; with Python's error model it had raised ZeroDivisionError, found in review)."""
+    pytest.importorskip("numba")
+    import lineanalog.kernels  # noqa: F401  (loaded: the compiled Windkessel loop is used)
+    from lineanalog.boundary import Windkessel
+    from lineanalog.errors import SolveError
+
+    network = lineanalog.examples.load("bifurcation")
+    node = next(iter(network.terminations))
+    network = dataclasses.replace(network, terminations={**network.terminations, node: Windkessel(0.0, 0.0, 1e-9)})
+    with pytest.raises(SolveError, match=f"node '{node}' has an infinite admittance at 0 Hz"):
+        lineanalog.solve(network, f=[0.0, 1.0])
+
+
 def test_impedance_table_termination_and_refusal_outside_it():
     network = netlist(TUBE + """
 [[termination]]
