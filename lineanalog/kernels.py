@@ -797,9 +797,9 @@ def _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain,
     runs.  ``fi``, ``om`` are the block's lanes (:func:`_lanes`); ``ew`` and ``st`` scratch.
 
     Compiled without numba's reference counting (``_nrt=False``), as are the run functions it calls; its scratch
-    comes from :func:`_group` (or :func:`_split_back`).  With it, an inlined helper that takes arrays and a call counted references to
-    each array argument with atomic operations (found with perf and gdb): 12 for each node's initialisation and
-    14 for each run, most of the time of a tree of 55 short vessels (184 nodes).
+    comes from :func:`_group` (or :func:`_split_back`).  With it, an inlined helper that takes arrays and a call
+    counted references to each array argument with atomic operations (found with perf and gdb): 12 for each
+    node's initialisation and 14 for each run, most of the time of a tree of 55 short vessels (184 nodes).
     """
     n = ppos.size
     nf = omega.size
