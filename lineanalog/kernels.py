@@ -657,6 +657,8 @@ def _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, f
         for i in range(_W):
             bs[_LAM_RE, i] = lam_start[i]
             bs[_LAM_IM, i] = lam_start[_W + i]
+    elif k > 1:  # a span below a junction (_split_back): from the pressure kept at the first position's parent
+        _carry_from(bs, ratio, ppos[k])
     while k < n:
         if m >= 0 and k == mark_end[m] + 1:  # the top of a segment, positions k … last of a run
             last = mark_first[m]
@@ -1088,7 +1090,12 @@ def _split_back(plan, args, status):
     Womersley line).  The first thread takes the run up to
     the split, the second the rest of the tree; the split is near the middle of the positions or at the end of
     the first run, whichever comes first (a ladder: two halves; three equal vessels: a third and two thirds).
-    Without a mark of the first run past 1/8 of the positions, the block runs on one thread as usual."""
+
+    Without a mark of the first run past 1/8 of the positions (a tree whose root vessel is short, as the
+    ascending aorta of the 55-artery tree), the split is at a junction J of the path from the source instead
+    (:attr:`lineanalog.solver.TreePlan.junction_split`): the path is substituted first, on this thread, then J's
+    first subtrees and the rest of the tree on two (55-artery LC tree at 1e5 cells, F = 10, every node: 6.5 →
+    5.2 ms).  Without either, the block runs on one thread as usual."""
     (_, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b, full,
      stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status, ratio, state,
      rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf) = args
@@ -1106,9 +1113,30 @@ def _split_back(plan, args, status):
     fb = min(_W, omega.size)
     marks = (mark_state[0], mark_first[0], mark_end[0], mark_log2[0], n_marks)
     whole = (1, n, n_marks - 1, lam0[:0])
-    if candidates.size == 0:
+    junction = plan.junction_split if candidates.size == 0 else None
+    if candidates.size == 0 and junction is None:
         _call(_back_full, ratio[0], state[0], srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C,
               zcol, xz, ycol, xy, chain, marks, sbuf[0], acc, out_p, out_q, 0, fb, stream, whole)
+    elif candidates.size == 0:
+        # At a junction J of the path from the source: this thread substitutes the path (positions 1 … J, a few
+        # vessels), which leaves P at its junctions in their rows; then one thread takes J's first subtrees
+        # (J + 1 … c − 1) and the other the rest (c … n − 1), each starting from the pressure kept at its
+        # parent.  The two read and write only rows of their own positions, and the path's rows (read by both)
+        # are no longer written: run at the same time as the path, a thread had overwritten with P a row whose w
+        # the other still had to read (caught by the test of a path through a one-cell vessel).
+        c, j = junction
+        _call(_back_full, ratio[0], state[0], srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C, zcol,
+              xz, ycol, xy, chain, marks, sbuf[0], acc, out_p, out_q, 0, fb, stream, (1, j + 1, n_marks - 1, lam0[:0]))
+        acc_second = acc.copy()
+        spans = ((sbuf[0], acc, (j + 1, c, int(np.count_nonzero(tops >= j + 1)) - 1, lam0[:0])),
+                 (sbuf[-1], acc_second, (c, n, int(np.count_nonzero(tops >= c)) - 1, lam0[:0])))
+        futures = [thread_pool().submit(_call, _back_full, ratio[0], state[0], srow, lam0, ppos, stash, order,
+                                        branch, sign, om, fi, R, L, C, zcol, xz, ycol, xy, chain, marks, buffer,
+                                        lane_acc, out_p, out_q, 0, fb, stream, span)
+                   for buffer, lane_acc, span in spans]
+        for future in futures:
+            future.result()
+        acc = np.minimum(acc, acc_second)
     else:
         split = int(candidates[np.argmin(np.abs(tops[candidates] - min(n // 2, first_run)))])
         top = int(tops[split])

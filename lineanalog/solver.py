@@ -604,6 +604,28 @@ class TreePlan:
     samples_are_branches: bool  # T cells only: every flow sample is a branch flow, in branch order
 
     @functools.cached_property
+    def junction_split(self) -> tuple[int, int] | None:
+        """(c, J) for the two-thread back substitution of one block of frequencies (kernels._split_back) when the
+        first run is too short to split: J a junction of the prefix 0 … K of positions that are each other's first
+        children (the path from the source, in depth-first order), c one of J's later children.  The path 1 … J
+        is substituted first, then one thread takes J + 1 … c − 1 and the other c … n − 1: the c minimising the
+        path plus the larger share, if that is at most three quarters of the positions; else None."""
+        ppos = self.ppos
+        n = ppos.size
+        if n < 3:
+            return None
+        breaks = np.flatnonzero(ppos[1:] != np.arange(n - 1))
+        prefix_end = int(breaks[0]) if breaks.size else n - 1  # positions 0 … prefix_end follow one another
+        later = np.flatnonzero((ppos >= 0) & (ppos <= prefix_end) & (np.arange(n) != ppos + 1))
+        if later.size == 0:
+            return None
+        larger = ppos[later] + np.maximum(later - 1 - ppos[later], n - later)
+        best = int(np.argmin(larger))
+        if larger[best] > 0.75 * n:
+            return None
+        return int(later[best]), int(ppos[later[best]])
+
+    @functools.cached_property
     def state_position(self) -> np.ndarray:
         """The position of each row of the kernels' state array (``srow[state_position[s]] == s``)."""
         return np.flatnonzero(self.srow >= 0)

@@ -687,10 +687,25 @@ kind = "flow"
     check_invariants(compiled)
 
 
-SPLIT_CASES = {  # netlist body, cells per vessel, whether the back substitution is split
-    "Y junction": (Y_JUNCTION.replace("kind = {kind}", 'kind = "matched"'), 200, True),
+def _vessel(name, proximal, distal, cells=None, length=10, shape=None):
+    own = f"discretisation = {{ cells = {cells}{f', shape = {shape!r}' if shape else ''} }}\n" if cells else ""
+    return (f'[[vessel]]\nname = "{name}"\nproximal = "{proximal}"\ndistal = "{distal}"\n{own}'
+            f"length = {length}\narea = 1\nwave_speed = 500\n")
+
+
+# a short path from the source (2 cells, a junction, a vessel of one π cell, whose end is a junction again), then
+# long vessels: the path holds a junction whose w is read and whose row then keeps its pressure, which two
+# threads running over the path at once had raced on (kernels._split_back)
+SHORT_PATH = (_vessel("r", "in", "x", 2, 0.2) + _vessel("a", "x", "y", 1, 0.1, "pi") + _vessel("b", "x", "z")
+              + _vessel("e", "y", "u") + _vessel("g", "y", "v")
+              + "".join(f'[[termination]]\nnode = "{node}"\nkind = "matched"\n' for node in "zuv")
+              + '[source]\nnode = "in"\nkind = "flow"\n')
+
+SPLIT_CASES = {  # netlist body, cells per vessel, back substitutions started from Python
+    "Y junction": (Y_JUNCTION.replace("kind = {kind}", 'kind = "matched"'), 200, 2),
     "womersley first run": (Y_JUNCTION.replace("kind = {kind}", 'kind = "matched"').replace(
-        'name = "a"\n', 'name = "a"\nlosses = { viscous = "womersley" }\n'), 150, True),
+        'name = "a"\n', 'name = "a"\nlosses = { viscous = "womersley" }\n'), 150, 2),
+    "short path, then a junction": (SHORT_PATH, 200, 3),  # the path, then two threads
     "source with two children": ("""
 [[vessel]]
 name = "a"
@@ -715,7 +730,7 @@ kind = "matched"
 [source]
 node = "in"
 kind = "flow"
-""", 200, False),
+""", 200, 3),
 }
 
 
@@ -723,12 +738,13 @@ kind = "flow"
 @pytest.mark.parametrize("case", SPLIT_CASES)
 def test_back_substitution_on_two_threads_equals_one_thread_bit_for_bit(monkeypatch, case):
     """With one block of frequencies, every node asked for and many positions, the back substitution runs on
-    two threads, split at a mark of the run that leaves the source, λ there being λ at the source times powers
-    of two (kernels._split_back).  Those are exact, so the solution must be bit for bit that of one thread (while
-    λ stays a normal number, as it does here):
-    for a Y junction (the split at the end of the first run), a Womersley first run (single steps, no
-    four-cell groups) and a source with two children (no first run: one thread after all).  The threshold is
-    lowered so that small networks take this path; the test counts the back substitutions it starts."""
+    two threads (kernels._split_back): split at a mark of the run that leaves the source, λ there being λ at the
+    source times powers of two, which are exact; or, where that run is short, at a junction of the path from
+    the source, substituted first.  Either way the solution must be bit for bit that of
+    one thread (while λ stays a normal number, as it does here): for a Y junction (the split at the end of the
+    first run), a Womersley first run (single steps, no four-cell groups), a short path through two junctions
+    and a source with two children (the junction splits: three back substitutions).  The threshold is lowered
+    so that small networks take this path; the test counts the back substitutions it starts."""
     from lineanalog import kernels
 
     body, cells, split = SPLIT_CASES[case]
@@ -744,7 +760,7 @@ def test_back_substitution_on_two_threads_equals_one_thread_bit_for_bit(monkeypa
     monkeypatch.setattr(kernels, "_call", counted)
     monkeypatch.setattr(kernels, "SPLIT_POSITIONS", 10)
     two = lineanalog.solve(network, backend="compiled")
-    assert sum(calls) == (2 if split else 1)  # back substitutions started from Python
+    assert sum(calls) == split  # back substitutions started from Python
     monkeypatch.setattr(kernels, "SPLIT_POSITIONS", 10**9)
     one = lineanalog.solve(network, backend="compiled")
     np.testing.assert_array_equal(two.pressure_nodes, one.pressure_nodes)
