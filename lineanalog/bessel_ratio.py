@@ -40,6 +40,8 @@ import os
 import numba as nb
 import numpy as np
 
+from .losses import CHEBYSHEV_ALPHA_MAX  # Chebyshev series for φ below it, Hankel's expansion above
+
 __all__ = ["womersley_middle", "womersley_factor_middle", "add_viscous_corrections", "HANKEL_ALPHA_MIN"]
 
 HANKEL_ALPHA_MIN = 30.0
@@ -214,7 +216,6 @@ def womersley_middle(alpha) -> np.ndarray:
 
 _SERIES_ALPHA_MAX = 1.0  # as lineanalog.losses: the series below, the boundary-layer expansion above 1e6
 _ASYMPTOTIC_ALPHA_MIN = 1.0e6
-CHEBYSHEV_ALPHA_MAX = 128.0  # lineanalog.losses.CHEBYSHEV_ALPHA_MAX: Chebyshev series for φ below, Hankel above
 
 
 @nb.njit(inline="always")

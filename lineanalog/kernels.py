@@ -1114,9 +1114,21 @@ def _split_back(plan, args, status):
     marks = (mark_state[0], mark_first[0], mark_end[0], mark_log2[0], n_marks)
     whole = (1, n, n_marks - 1, lam0[:0])
     junction = plan.junction_split if candidates.size == 0 else None
+
+    def back(buffer, lane_acc, span):  # the back substitution of the positions of span (see _back_full)
+        _call(_back_full, ratio[0], state[0], srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C, zcol,
+              xz, ycol, xy, chain, marks, buffer, lane_acc, out_p, out_q, 0, fb, stream, span)
+
+    def on_two_threads(first_span, second_span):
+        acc_second = acc.copy()
+        futures = [thread_pool().submit(back, sbuf[0], acc, first_span),
+                   thread_pool().submit(back, sbuf[-1], acc_second, second_span)]
+        for future in futures:
+            future.result()
+        return np.minimum(acc, acc_second)
+
     if candidates.size == 0 and junction is None:
-        _call(_back_full, ratio[0], state[0], srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C,
-              zcol, xz, ycol, xy, chain, marks, sbuf[0], acc, out_p, out_q, 0, fb, stream, whole)
+        back(sbuf[0], acc, whole)
     elif candidates.size == 0:
         # At a junction J of the path from the source: this thread substitutes the path (positions 1 … J, a few
         # vessels), which leaves P at its junctions in their rows; then one thread takes J's first subtrees
@@ -1125,18 +1137,9 @@ def _split_back(plan, args, status):
         # are no longer written: run at the same time as the path, a thread had overwritten with P a row whose w
         # the other still had to read (caught by the test of a path through a one-cell vessel).
         c, j = junction
-        _call(_back_full, ratio[0], state[0], srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C, zcol,
-              xz, ycol, xy, chain, marks, sbuf[0], acc, out_p, out_q, 0, fb, stream, (1, j + 1, n_marks - 1, lam0[:0]))
-        acc_second = acc.copy()
-        spans = ((sbuf[0], acc, (j + 1, c, int(np.count_nonzero(tops >= j + 1)) - 1, lam0[:0])),
-                 (sbuf[-1], acc_second, (c, n, int(np.count_nonzero(tops >= c)) - 1, lam0[:0])))
-        futures = [thread_pool().submit(_call, _back_full, ratio[0], state[0], srow, lam0, ppos, stash, order,
-                                        branch, sign, om, fi, R, L, C, zcol, xz, ycol, xy, chain, marks, buffer,
-                                        lane_acc, out_p, out_q, 0, fb, stream, span)
-                   for buffer, lane_acc, span in spans]
-        for future in futures:
-            future.result()
-        acc = np.minimum(acc, acc_second)
+        back(sbuf[0], acc, (1, j + 1, n_marks - 1, lam0[:0]))
+        acc = on_two_threads((j + 1, c, int(np.count_nonzero(tops >= j + 1)) - 1, lam0[:0]),
+                             (c, n, int(np.count_nonzero(tops >= c)) - 1, lam0[:0]))
     else:
         split = int(candidates[np.argmin(np.abs(tops[candidates] - min(n // 2, first_run)))])
         top = int(tops[split])
@@ -1144,15 +1147,7 @@ def _split_back(plan, args, status):
         exponent = mark_log2[0, split + 1:n_marks].sum(axis=0)
         lam_start = np.concatenate([np.ldexp(lam0[:_W], exponent.astype(np.int64)),
                                     np.ldexp(lam0[_W:], exponent.astype(np.int64))])
-        acc_second = acc.copy()
-        halves = ((sbuf[0], acc, (1, top, n_marks - 1, lam0[:0])), (sbuf[-1], acc_second, (top, n, split, lam_start)))
-        futures = [thread_pool().submit(_call, _back_full, ratio[0], state[0], srow, lam0, ppos, stash, order,
-                                        branch, sign, om, fi, R, L, C, zcol, xz, ycol, xy, chain, marks,
-                                        buffer, lane_acc, out_p, out_q, 0, fb, stream, span)
-                   for buffer, lane_acc, span in halves]
-        for future in futures:
-            future.result()
-        acc = np.minimum(acc, acc_second)
+        acc = on_two_threads((1, top, n_marks - 1, lam0[:0]), (top, n, split, lam_start))
     status[:fb][~(acc[:fb] > 0.0)] = 1  # a short to an open end inside a run (ω = 0): the numpy path redoes
 
 
