@@ -1184,11 +1184,15 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
         _split_back(plan, args, status)
     elif groups == 1:
         _call(_serial, *args)
-    else:  # the kernels release the GIL: one Python thread per group (numba's own thread pool wakes up slowly)
+    else:  # the kernels release the GIL: one Python thread per group (numba's own thread pool wakes up slowly),
+        # the first on this thread (a worker's wake-up and hand-back cost about 40 µs)
         group_args = args[1:]
-        futures = [thread_pool().submit(_call, _group, g, groups, *group_args) for g in range(groups)]
-        for future in futures:
-            future.result()
+        futures = [thread_pool().submit(_call, _group, g, groups, *group_args) for g in range(1, groups)]
+        try:
+            _call(_group, 0, groups, *group_args)
+        finally:  # the workers still write into the outputs: wait for them whatever happened here
+            for future in futures:
+                future.result()
     return status
 
 

@@ -597,7 +597,7 @@ class TreePlan:
     womersley_groups: list  # (density, viscosity, distinct areas) of the φ columns, per blood
     z_womersley: sp.csr_matrix  # (kz, n_φ): R_k φ of the Womersley cells in the branches' corrections
     ky: int
-    term_columns: np.ndarray  # column of each non-open termination (in _Boundary order)
+    n_terminal_columns: int  # columns 0 … n − 1 of xy: the non-open terminations, in _Boundary order
     boundary_layout: dict  # _boundary_layout
     sample_c: np.ndarray
     sample_col: np.ndarray
@@ -695,7 +695,10 @@ def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
     terminals = [circuit.node_index[node] for node, t in network.terminations.items() if not isinstance(t, Open)]
     open_nodes = [circuit.node_index[node] for node, t in network.terminations.items() if isinstance(t, Open)]
     y_cell_rows = np.flatnonzero(np.diff(shunt_rest.indptr))
-    y_rows = np.unique(np.concatenate([y_cell_rows, np.asarray(terminals, dtype=np.int64)]))
+    # the terminations' columns first, in _Boundary order: their admittances are then the table's first columns
+    # as they come (the whole table, without a zeroed table and a scattered sum, when no cell adds to it)
+    terminal_rows = np.asarray(terminals, dtype=np.int64)
+    y_rows = np.concatenate([terminal_rows, np.setdiff1d(y_cell_rows, terminal_rows)])
     ycol_node = np.full(n, -1, dtype=np.int64)
     ycol_node[y_rows] = np.arange(y_rows.size)
     # the cells' part of the y corrections, as a (ky, n_tabulated) map
@@ -726,7 +729,7 @@ def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
                     first_run=int(np.argmin(np.append(chain[1:], False))),
                     tabulated=tabulated, z_extra=series_rest[z_rows], y_extra=y_extra.tocsr(), ky=int(y_rows.size),
                     womersley_groups=womersley_groups, z_womersley=series_womersley[z_rows],
-                    term_columns=ycol_node[np.asarray(terminals, dtype=np.int64)],
+                    n_terminal_columns=terminal_rows.size,
                     boundary_layout=_boundary_layout(circuit),
                     sample_c=np.where(sample_affine, circuit.cell_compliance[sample_cell], 0.0),
                     sample_col=np.where(sample_affine, -1, tabulated_column[sample_cell]),
@@ -758,7 +761,14 @@ def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndar
     (nf, n_tabulated), boundary).  Womersley's viscous part enters xz as R_k φ from one φ per distinct area."""
     nf = omega.size
     boundary = _boundary(circuit, f, omega, plan.boundary_layout)
-    xy = np.zeros((nf, plan.ky), dtype=complex)
+    n_terminal = plan.n_terminal_columns
+    if boundary.admittance.shape[1] != n_terminal:
+        raise SolveError("the network's terminations have changed since its circuit was built; build it again")
+    if plan.ky == n_terminal:  # (0 + y) + a = y + a: the same bits as a zeroed table with both added
+        xy = boundary.admittance
+    else:
+        xy = np.zeros((nf, plan.ky), dtype=complex)
+        xy[:, :n_terminal] = boundary.admittance
     compiled = plan.womersley_groups and compiled_module("bessel_ratio", 1e-6 * nf * plan.z_womersley.shape[1])
     if compiled:  # one compiled pass per frequency, which writes every row: no zeros, and a kept buffer
         if plan.z_womersley.shape[0] != plan.z_extra.shape[0]:  # every row written: the two maps share their rows
@@ -780,8 +790,6 @@ def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndar
             xy += (plan.y_extra @ cell_shunt.T).T
     else:
         cell_shunt = np.zeros((nf, 0), dtype=complex)
-    if plan.term_columns.size:
-        xy[:, plan.term_columns] += boundary.admittance
     return xz, xy, cell_shunt, boundary
 
 
