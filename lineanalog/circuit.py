@@ -26,12 +26,14 @@ boundaries; for T cells they are the branch flows, which sit at the boundaries a
 
 from __future__ import annotations
 
+import functools
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse import csgraph
 
 from .network import CELL_SHAPES, Network
 
@@ -192,6 +194,17 @@ class Circuit:
     @property
     def n_cells(self) -> int:
         return len(self.cell_vessel)
+
+    @functools.cached_property
+    def is_tree(self) -> bool:
+        """True when the branches join all the nodes without a loop (n − 1 branches, one connected piece): the
+        tree solver applies.  Found once per circuit (every solve asks; the network's own
+        :meth:`~lineanalog.network.Network.is_tree` reads its graph each time)."""
+        n = self.n_nodes
+        if self.n_branches != n - 1:
+            return False
+        joined = sp.coo_matrix((np.ones(self.n_branches), (self.branch_from, self.branch_to)), shape=(n, n))
+        return csgraph.connected_components(joined, directed=False, return_labels=False) == 1
 
     def layout(self, vessel_name: str) -> VesselLayout:
         return self.layouts[self.network.vessel_names.index(vessel_name)]

@@ -170,8 +170,8 @@ def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray, layout: dict |
             block.real = (total + w2 * (tau1 * tau2)) / denominator
             block.imag = omega[:, None] * r2_squared_c / denominator
             admittance[:, index] = block
-    finite = np.isfinite(admittance)
-    if not finite.all():  # the first termination in netlist order, at its first such frequency
+    if not np.isfinite(admittance.view(float)).all():  # (on the float view: a third of the complex test's time)
+        finite = np.isfinite(admittance)  # the first termination in netlist order, at its first such frequency
         k = int(np.flatnonzero(~finite.all(axis=0))[0])
         row = int(np.flatnonzero(~finite[:, k])[0])
         raise SolveError(f"termination at node '{names[k]}' has an infinite admittance at {f[row]:g} Hz "
@@ -963,16 +963,21 @@ def _bracket(positions, s, indices):
 def _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network):
     """Solve for the input impedance and the sites only."""
     sites, node_sites, vessel_sites = _parse_sites(circuit, outputs)
-    need_nodes = [index for _, index in node_sites]
-    need_samples = []
-    for _, p_rule, q_rule in vessel_sites:
-        need_nodes += [index for _, index in p_rule]
-        need_samples += [j for _, j in q_rule]
-    need_samples = np.unique(np.asarray(need_samples, dtype=np.int64))
-    sample_nodes = circuit.sample_node[need_samples]
-    need_nodes = np.unique(np.concatenate([np.asarray(need_nodes, dtype=np.int64), sample_nodes[sample_nodes >= 0],
-                                           [circuit.node_index[network.source.node]]]))
-    need_branches = np.unique(circuit.sample_branch[need_samples])
+    source_node = circuit.node_index[network.source.node]
+    if sites:
+        need_nodes = [index for _, index in node_sites]
+        need_samples = []
+        for _, p_rule, q_rule in vessel_sites:
+            need_nodes += [index for _, index in p_rule]
+            need_samples += [j for _, j in q_rule]
+        need_samples = np.unique(np.asarray(need_samples, dtype=np.int64))
+        sample_nodes = circuit.sample_node[need_samples]
+        need_nodes = np.unique(np.concatenate([np.asarray(need_nodes, dtype=np.int64),
+                                               sample_nodes[sample_nodes >= 0], [source_node]]))
+        need_branches = np.unique(circuit.sample_branch[need_samples])
+    else:  # the input impedance only (and the source's pressure, which comes with it)
+        need_nodes = np.array([source_node], dtype=np.int64)
+        need_samples = need_branches = np.zeros(0, dtype=np.int64)
     nf = f.size
     p_cols = {int(n): k for k, n in enumerate(need_nodes)}
     q_cols = {int(b): k for k, b in enumerate(need_branches)}
@@ -1085,8 +1090,8 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
     else:  # a circuit built for other frequencies may not resolve these
         circuit.check_cutoff(float(np.max(f)))
     method = solver
-    if method == "auto":
-        method = "tree" if network.is_tree() else "sparse"
+    if method == "auto":  # by the circuit that is solved (a tree of vessels makes a tree of cells)
+        method = "tree" if circuit.is_tree else "sparse"
     kernels = None
     if method == "tree" and (backend == "compiled" or (backend == "auto" and _worth_compiling(circuit, f.size))):
         kernels = _kernels()

@@ -69,6 +69,13 @@ def test_windkessels_of_a_tree_evaluated_together_equal_their_own_impedance():
     for index, termination in kessels:
         expected = 1.0 / termination.impedance(2 * np.pi * f)
         np.testing.assert_allclose(boundary.admittance[:, columns[index]], expected, rtol=4 * 2.2e-16, atol=0)
+    if solver.compiled_module("kernels", 1.0) is not None:  # the compiled batch is the numpy form, bit for bit
+        r1, r2, c = (np.array([getattr(t, name) for _, t in kessels]) for name in ("r1", "r2", "compliance"))
+        w = 2 * np.pi * f[:, None]
+        denominator = (r1 + r2) ** 2 + w * w * (r1 * r2 * c) ** 2
+        numpy_form = ((r1 + r2) + w * w * ((r1 * r2 * c) * (r2 * c))) / denominator + 1j * (w * (r2 * r2 * c) / denominator)
+        compiled = np.column_stack([boundary.admittance[:, columns[index]] for index, _ in kessels])
+        assert np.array_equal(compiled.view(float), numpy_form.view(float))
     # R1 = 0 (a pure R2 ∥ C) and a zero compliance (a resistance R1 + R2) go through the same expression
     first, second = [node for node, t in network.terminations.items() if isinstance(t, Windkessel)][:2]
     edge_cases = {first: Windkessel(0.0, 3e9, 2e-10), second: Windkessel(1e8, 2e9, 0.0)}

@@ -15,6 +15,7 @@ import pytest
 import lineanalog
 from conftest import REFERENCE_DATA
 from lineanalog import examples
+from lineanalog.circuit import build_circuit
 from lineanalog.errors import SolveError
 from lineanalog.io.openbf import empirical_thickness
 
@@ -93,6 +94,25 @@ def test_tree_and_sparse_solvers_agree(name, solutions):
     assert tree.solver == "tree" and sparse.solver == "sparse"
     for a, b in ((tree.pressure_nodes, sparse.pressure_nodes), (tree.branch_flow, sparse.branch_flow)):
         assert np.max(np.abs(a - b)) / np.max(np.abs(b)) < ROUNDING
+
+
+@pytest.mark.parametrize("name", TREES + LOOPED)
+def test_the_circuit_is_a_tree_where_the_network_is(name):
+    """solve() picks its method by the circuit's own (cached) test, not by the network graph's."""
+    network = examples.load(name)
+    assert build_circuit(network, 10.0, warn_cutoff=False).is_tree == network.is_tree() == (name in TREES)
+
+
+def test_a_circuit_in_two_pieces_is_not_a_tree():
+    """n − 1 branches but a loop in one piece and a lone node in another: not a tree (counting alone would say so)."""
+    circuit = build_circuit(examples.load("bifurcation"), 10.0, warn_cutoff=False)
+    bf, bt = circuit.branch_from.copy(), circuit.branch_to.copy()
+    leaf = int(np.setdiff1d(np.arange(circuit.n_nodes), bf)[0])  # a node no branch leaves from: a terminal end
+    (b,) = np.flatnonzero(bt == leaf)
+    bf[b], bt[b] = bf[0], bt[0]  # its branch becomes a second copy of branch 0: a loop, and the end left alone
+    loose = dataclasses.replace(circuit, branch_from=bf, branch_to=bt)
+    assert leaf not in np.r_[bf, bt] and loose.n_branches == loose.n_nodes - 1
+    assert circuit.is_tree and not loose.is_tree
 
 
 @pytest.mark.parametrize("name", LOOPED)
