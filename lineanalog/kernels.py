@@ -783,34 +783,75 @@ def _lanes(f0, omega, fi, om):
         om[i] = omega[fi[i]]
 
 
+@nb.njit(inline="always")
+def _eliminate(k, keep, R, L, ppos, srow, zcol, xz, ratio, state, acc, fi, om, ew):
+    """Position k (outside a run, its state in its row) added into its parent's row; with ``keep`` also w and
+    |a'|² (see :func:`_sweep`)."""
+    sk = srow[k]
+    p = ppos[k]
+    sp = srow[p]
+    r = R[k]
+    lk = L[k]
+    for i in range(_W):
+        ew[_EZ * _W + i] = r
+        ew[(_EZ + 1) * _W + i] = om[i] * lk
+    col = zcol[k]
+    if col >= 0:
+        for i in range(_W):
+            z = xz[fi[i], col]
+            ew[_EZ * _W + i] += z.real
+            ew[(_EZ + 1) * _W + i] += z.imag
+    # The subtree of row sk seen through its branch (z in ew), added into its parent's row sp:
+    # a' = a + z b, then (a_p, b_p) <- (a_p a', b_p a' + a_p b), rescaled by a power of two (exact); with
+    # ``keep`` also w = b / a' (Q_k = P_p w and P_k = P_p + P_p τ, τ = −z w, see _back_lanes) and |a'|²
+    # (0 only for a short to an open end, ω = 0).  Both states are copied into ``ew`` first, so that the lane
+    # loop reads and writes one array at offsets LLVM can tell apart and becomes SIMD code; the rows are
+    # indexed unsigned (see _keep_state), else the copies ran one scalar at a time and the vector loads
+    # after them waited on store forwarding.  As sixteen scalar calls per lane a position had taken about
+    # 180 ns; the arithmetic is the same, so the results are bit for bit those of that form.
+    usk = np.uint64(sk)
+    usp = np.uint64(sp)
+    for i in range(_W):
+        zr = ew[_EZ * _W + i]
+        zi = ew[(_EZ + 1) * _W + i]
+        ar = state[usk, i]
+        ai = state[usk, _W + i]
+        br = state[usk, 2 * _W + i]
+        bi = state[usk, 3 * _W + i]
+        thr = ar + (zr * br - zi * bi)
+        thi = ai + (zr * bi + zi * br)
+        apr = state[usp, i]
+        api = state[usp, _W + i]
+        bpr = state[usp, 2 * _W + i]
+        bpi = state[usp, 3 * _W + i]
+        nar = apr * thr - api * thi
+        nai = apr * thi + api * thr
+        nbr = (bpr * thr - bpi * thi) + (apr * br - api * bi)
+        nbi = (bpr * thi + bpi * thr) + (apr * bi + api * br)
+        inv = _inverse_power_of_two(max(max(abs(nar), abs(nai)), max(abs(nbr), abs(nbi))))
+        state[usp, i] = nar * inv
+        state[usp, _W + i] = nai * inv
+        state[usp, 2 * _W + i] = nbr * inv
+        state[usp, 3 * _W + i] = nbi * inv
+        ew[_ET * _W + i] = thr
+        ew[(_ET + 1) * _W + i] = thi
+    if keep:  # a loop of its own: a branch inside the one above had kept it from being vectorised
+        uk = np.uint64(k)
+        for i in range(_W):
+            thr = ew[_ET * _W + i]
+            thi = ew[(_ET + 1) * _W + i]
+            br = state[usk, 2 * _W + i]
+            bi = state[usk, 3 * _W + i]
+            d = thr * thr + thi * thi
+            inv_d = 1.0 / d
+            ratio[uk, i] = (br * thr + bi * thi) * inv_d
+            ratio[uk, _W + i] = (bi * thr - br * thi) * inv_d
+            acc[i] = min(acc[i], d)
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
-def _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode, root_a, root_b, full,
-             keep, order, out_p, out_zin, status, ratio, state, rows_at, mark_state, mark_first, mark_end,
-             mark_log2, lam0, acc, fi, om, ew, st):
-    """The forward sweep and the source of the block of frequencies f0 … f0 + LANES − 1: the input impedance,
-    the source's pressure (row 0 of ``ratio``) and λ (``lam0``); with ``keep`` also what the back substitution
-    needs.  Returns the number of marks.
-
-    ``state[srow[k]]`` holds the (a, b) of the positions that need a row of their own (the source, leaves,
-    positions outside a run and their parents: :func:`lineanalog.solver.state_rows`); inside a run of a chain
-    the state is carried in ``st``.  ``ratio[k]`` receives w = b / a' of the positions outside the runs, for the
-    back substitution; runs leave marks (``mark_*``, :func:`_chain_run_marked`).  ``rows_at[s]`` is the
-    position of state row s (``srow[rows_at[s]] == s``).  ``acc`` receives the smallest |a'|² met outside the
-    runs.  ``fi``, ``om`` are the block's lanes (:func:`_lanes`); ``ew`` and ``st`` scratch.
-
-    Compiled without numba's reference counting (``_nrt=False``), as are the run functions it calls; its scratch
-    comes from :func:`_group` (or :func:`_split_back`).  With it, an inlined helper that takes arrays and a call
-    counted references to each array argument with atomic operations (found with perf and gdb): 12 for each
-    node's initialisation and 14 for each run, most of the time of a tree of 55 short vessels (184 nodes).
-    """
-    n = ppos.size
-    nf = omega.size
-    fb = min(_W, nf - f0)
-    for i in range(_W):
-        acc[i] = np.inf
-    for i in range(_W):
-        st[_OMEGA * _W + i] = om[i]
-    n_marks = 0
+def _init_rows(state, rows_at, is_open, C, ycol, xy, fi, om):
+    """The state rows of a block before its forward sweep (``rows_at[s]``: the position of row s)."""
     # Every state row starts as its node's own state: a = 1, b = its shunt admittance (jω C plus a tabulated
     # part), an open end a = 0, b = 1; leaves keep it, parents add their children into it.  Written here once,
     # in place: as an inlined helper called at each leaf and each parent, its six array arguments cost twelve
@@ -838,9 +879,21 @@ def _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain,
                 y = xy[fi[i], col]
                 state[s, 2 * _W + i] += y.real
                 state[s, 3 * _W + i] += y.imag
-    # --- forward sweep, from the last position to the first
-    k = n - 1
-    while k > 0:
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+def _sweep(k, stop, skip, deferred, keep, R, L, C, ppos, srow, zcol, xz, ycol, xy, chain, ratio, state, mark_state,
+           mark_first, mark_end, mark_log2, n_marks, acc, fi, om, ew, st):
+    """The forward sweep of positions k, k − 1, … stop + 1, each added into its parent's row, except those whose
+    parent is ``skip`` (≥ 0: left for a later call, with the positions of ``deferred``, which are added first,
+    in their order).  A run never ends below ``stop``: stop is 0 or a position before a non-chain one.  Returns
+    the number of marks.  With skip = −1 and no deferred positions, one call from n − 1 to 0 is the whole sweep;
+    :func:`_split_forward` splits it over two threads and gets the same bits."""
+    for d in range(deferred.size):
+        _eliminate(deferred[d], keep, R, L, ppos, srow, zcol, xz, ratio, state, acc, fi, om, ew)
+    for i in range(_W):
+        st[_OMEGA * _W + i] = om[i]
+    while k > stop:
         sk = srow[k]  # every position reached here (not inside a run) has a state row
         if chain[k]:  # a run of single children: k, k − 1, ... carried in st, no parent rows
             for j in range(4):
@@ -859,68 +912,22 @@ def _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain,
             for j in range(4):
                 for i in range(_W):
                     state[sk, j * _W + i] = st[j * _W + i]
-            if k == 0:
+            if k <= stop:
                 break
-        p = ppos[k]
-        sp = srow[p]
-        r = R[k]
-        lk = L[k]
-        for i in range(_W):
-            ew[_EZ * _W + i] = r
-            ew[(_EZ + 1) * _W + i] = om[i] * lk
-        col = zcol[k]
-        if col >= 0:
-            for i in range(_W):
-                z = xz[fi[i], col]
-                ew[_EZ * _W + i] += z.real
-                ew[(_EZ + 1) * _W + i] += z.imag
-        # The subtree of row sk seen through its branch (z in ew), added into its parent's row sp:
-        # a' = a + z b, then (a_p, b_p) <- (a_p a', b_p a' + a_p b), rescaled by a power of two (exact); with
-        # ``keep`` also w = b / a' (Q_k = P_p w and P_k = P_p + P_p τ, τ = −z w, see _back_lanes) and |a'|²
-        # (0 only for a short to an open end, ω = 0).  Both states are copied into ``ew`` first, so that the lane
-        # loop reads and writes one array at offsets LLVM can tell apart and becomes SIMD code; the rows are
-        # indexed unsigned (see _keep_state), else the copies ran one scalar at a time and the vector loads
-        # after them waited on store forwarding.  As sixteen scalar calls per lane a position had taken about
-        # 180 ns; the arithmetic is the same, so the results are bit for bit those of that form.
-        usk = np.uint64(sk)
-        usp = np.uint64(sp)
-        for i in range(_W):
-            zr = ew[_EZ * _W + i]
-            zi = ew[(_EZ + 1) * _W + i]
-            ar = state[usk, i]
-            ai = state[usk, _W + i]
-            br = state[usk, 2 * _W + i]
-            bi = state[usk, 3 * _W + i]
-            thr = ar + (zr * br - zi * bi)
-            thi = ai + (zr * bi + zi * br)
-            apr = state[usp, i]
-            api = state[usp, _W + i]
-            bpr = state[usp, 2 * _W + i]
-            bpi = state[usp, 3 * _W + i]
-            nar = apr * thr - api * thi
-            nai = apr * thi + api * thr
-            nbr = (bpr * thr - bpi * thi) + (apr * br - api * bi)
-            nbi = (bpr * thi + bpi * thr) + (apr * bi + api * br)
-            inv = _inverse_power_of_two(max(max(abs(nar), abs(nai)), max(abs(nbr), abs(nbi))))
-            state[usp, i] = nar * inv
-            state[usp, _W + i] = nai * inv
-            state[usp, 2 * _W + i] = nbr * inv
-            state[usp, 3 * _W + i] = nbi * inv
-            ew[_ET * _W + i] = thr
-            ew[(_ET + 1) * _W + i] = thi
-        if keep:  # a loop of its own: a branch inside the one above had kept it from being vectorised
-            uk = np.uint64(k)
-            for i in range(_W):
-                thr = ew[_ET * _W + i]
-                thi = ew[(_ET + 1) * _W + i]
-                br = state[usk, 2 * _W + i]
-                bi = state[usk, 3 * _W + i]
-                d = thr * thr + thi * thi
-                inv_d = 1.0 / d
-                ratio[uk, i] = (br * thr + bi * thi) * inv_d
-                ratio[uk, _W + i] = (bi * thr - br * thi) * inv_d
-                acc[i] = min(acc[i], d)
+        if ppos[k] == skip:
+            k -= 1
+            continue
+        _eliminate(k, keep, R, L, ppos, srow, zcol, xz, ratio, state, acc, fi, om, ew)
         k -= 1
+    return n_marks
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+def _source(f0, omega, srow, root_mode, root_a, root_b, full, order, out_p, out_zin, status, ratio, state, lam0, acc):
+    """The source node of the block f0 … f0 + LANES − 1 once every other position is swept into it: the input
+    impedance, the source's pressure (row 0 of ``ratio``) and λ (``lam0``)."""
+    nf = omega.size
+    fb = min(_W, nf - f0)
     s0 = srow[0]
     # --- the source node: the network's admittance there is b / a
     for i in range(fb):
@@ -976,6 +983,34 @@ def _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain,
         ratio[0, _W + i] = 0.0
         lam0[i] = 0.0
         lam0[_W + i] = 0.0
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+def _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode, root_a, root_b, full,
+             keep, order, out_p, out_zin, status, ratio, state, rows_at, mark_state, mark_first, mark_end,
+             mark_log2, lam0, acc, fi, om, ew, st):
+    """The forward sweep and the source of the block of frequencies f0 … f0 + LANES − 1: the input impedance,
+    the source's pressure (row 0 of ``ratio``) and λ (``lam0``); with ``keep`` also what the back substitution
+    needs.  Returns the number of marks.
+
+    ``state[srow[k]]`` holds the (a, b) of the positions that need a row of their own (the source, leaves,
+    positions outside a run and their parents: :func:`lineanalog.solver.state_rows`); inside a run of a chain
+    the state is carried in ``st``.  ``ratio[k]`` receives w = b / a' of the positions outside the runs, for the
+    back substitution; runs leave marks (``mark_*``, :func:`_chain_run_marked`).  ``rows_at[s]`` is the
+    position of state row s (``srow[rows_at[s]] == s``).  ``acc`` receives the smallest |a'|² met outside the
+    runs.  ``fi``, ``om`` are the block's lanes (:func:`_lanes`); ``ew`` and ``st`` scratch.
+
+    Compiled without numba's reference counting (``_nrt=False``), as are the run functions it calls; its scratch
+    comes from :func:`_group` (or :func:`_split_back`).  With it, an inlined helper that takes arrays and a call
+    counted references to each array argument with atomic operations (found with perf and gdb): 12 for each
+    node's initialisation and 14 for each run, most of the time of a tree of 55 short vessels (184 nodes).
+    """
+    for i in range(_W):
+        acc[i] = np.inf
+    _init_rows(state, rows_at, is_open, C, ycol, xy, fi, om)
+    n_marks = _sweep(ppos.size - 1, 0, -1, rows_at[:0], keep, R, L, C, ppos, srow, zcol, xz, ycol, xy, chain, ratio,
+                     state, mark_state, mark_first, mark_end, mark_log2, 0, acc, fi, om, ew, st)
+    _source(f0, omega, srow, root_mode, root_a, root_b, full, order, out_p, out_zin, status, ratio, state, lam0, acc)
     return n_marks
 
 
@@ -1151,6 +1186,45 @@ def _split_back(plan, args, status):
     status[:fb][~(acc[:fb] > 0.0)] = 1  # a short to an open end inside a run (ω = 0): the numpy path redoes
 
 
+def _split_forward(plan, args):
+    """One block of frequencies, only the input impedance (and the source's pressure) asked for: the forward
+    sweep on two threads, split at a junction (:attr:`lineanalog.solver.TreePlan.forward_split`), bit for bit
+    that of one thread.  Used where it saves at least ``SPLIT_POSITIONS // 2`` positions of one thread's sweep
+    (about 60 µs, against some 40 µs to hand work to the other thread and back)."""
+    (_, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b, full,
+     stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status, ratio, state,
+     rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf) = args
+    c, j, deferred, _ = plan.forward_split
+    n = ppos.size
+    fi, om, ew, st, lam0, acc = _workspace()
+    _, _, ew_other, st_other, _, acc_other = _workspace()
+    fi[:] = np.minimum(np.arange(_W), omega.size - 1)  # as _lanes(0, …), which would compile uncached from here
+    om[:] = omega[fi]
+    acc[:] = np.inf
+    acc_other[:] = np.inf
+    _call(_init_rows, state[0], rows_at, is_open, C, ycol, xy, fi, om)
+    nothing = np.zeros(0, dtype=np.int64)
+
+    def sweep(k, stop, skip, first, lane_acc, scratch, run_state):
+        _call(_sweep, k, stop, skip, first, False, R, L, C, ppos, srow, zcol, xz, ycol, xy, chain, ratio[0],
+              state[0], mark_state[0], mark_first[0], mark_end[0], mark_log2[0], 0, lane_acc, fi, om, scratch,
+              run_state)
+
+    future = thread_pool().submit(sweep, n - 1, c - 1, -1, nothing, acc_other, ew_other, st_other)
+    try:
+        sweep(c - 1, j, j, nothing, acc, ew, st)
+    finally:  # the other thread still writes into the state rows: wait for it whatever happened here
+        future.result()
+    np.minimum(acc, acc_other, out=acc)
+    sweep(j, 0, -1, deferred, acc, ew, st)
+    _call(_source, 0, omega, srow, root_mode, root_a, root_b, False, order, out_p, out_zin, status, ratio[0],
+          state[0], lam0, acc)
+    fb = min(_W, omega.size)
+    for column in p_col:  # the source's pressure, where asked for (_block's "not keep" case)
+        out_p[:fb, column].real = ratio[0, 0, :fb]
+        out_p[:fb, column].imag = ratio[0, 0, _W:_W + fb]
+
+
 def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out_zin, *, full, p_sel=None,
                q_sel=None, q_sign=None, threads=2):
     """Run the elimination for all of ``omega``; returns the status array (1 where the numpy path must redo).
@@ -1180,8 +1254,12 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
             plan.chain, plan.stash, root_mode, root_a, root_b, full, stream, plan.order, plan.branch, plan.sign,
             p_sel[p_col], p_col, q_sel[q_col], q_col, q_sign[q_col], out_p, out_q, out_zin, status, ratio, state,
             plan.state_position, mark_state, mark_first, mark_end, mark_log2, sbuf)
+    keep = full or q_sel.size > 0 or bool(np.any(p_sel != 0))  # as in _block: a back substitution is needed
     if full and nf <= _W and threads > 1 and n >= SPLIT_POSITIONS:
         _split_back(plan, args, status)
+    elif (not keep and nf <= _W and threads > 1 and plan.forward_split is not None
+          and plan.forward_split[3] >= SPLIT_POSITIONS // 2):
+        _split_forward(plan, args)
     elif groups == 1:
         _call(_serial, *args)
     else:  # the kernels release the GIL: one Python thread per group (numba's own thread pool wakes up slowly),

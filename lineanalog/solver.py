@@ -626,6 +626,34 @@ class TreePlan:
         return int(later[best]), int(ppos[later[best]])
 
     @functools.cached_property
+    def forward_split(self) -> tuple[int, int, np.ndarray, int] | None:
+        """(c, J, deferred, saving) for the two-thread forward sweep of one block of frequencies
+        (kernels._split_forward): c a later child of the junction J.  One thread sweeps c … n − 1 (c's subtree,
+        J's later children and what follows J's subtree, none of which adds into a row of J + 1 … c − 1), the
+        other J + 1 … c − 1 but for the additions of J's children there into J, which are ``deferred`` (in
+        descending order) until both are done; then J … 1 as usual.  Each row receives its additions in the
+        order of one thread, so the bits are the same.  The (c, J) of least J + max(n − c, c − 1 − J), with the
+        positions that saves against one thread (``saving``); None without a junction, and None where fewer than
+        half the branches have a tabulated correction (Womersley's φ, an exact cell): the affine steps of an R-L-C
+        sweep keep a core's vector units busy, and two at once on this machine's two cores each ran at half
+        speed (the 55-artery tree at 1e5 cells, F = 10: 0.70 ms on one thread, 0.73 on two; with Womersley
+        losses, whose steps wait on their table's loads, 3.07 → 1.80 ms)."""
+        ppos = self.ppos
+        n = ppos.size
+        if 2 * np.count_nonzero(self.zcol >= 0) < n:
+            return None
+        k = np.arange(1, n)
+        later = k[ppos[1:] != k - 1]  # a junction's children after its first (which is at J + 1)
+        if later.size == 0:
+            return None
+        junction = ppos[later]
+        cost = junction + np.maximum(n - later, later - 1 - junction)
+        best = int(np.argmin(cost))
+        c, j = int(later[best]), int(junction[best])
+        deferred = (np.flatnonzero(ppos[j + 1:c] == j) + j + 1)[::-1].astype(np.int64)
+        return c, j, deferred, int(n - 1 - cost[best])
+
+    @functools.cached_property
     def state_position(self) -> np.ndarray:
         """The position of each row of the kernels' state array (``srow[state_position[s]] == s``)."""
         return np.flatnonzero(self.srow >= 0)

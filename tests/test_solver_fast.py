@@ -768,6 +768,59 @@ def test_back_substitution_on_two_threads_equals_one_thread_bit_for_bit(monkeypa
     check_invariants(two)
 
 
+def _womersley_everywhere(body):
+    return body.replace("[[vessel]]\n", '[[vessel]]\nlosses = { viscous = "womersley" }\n')
+
+
+FORWARD_SPLIT_CASES = {  # netlist body, cells per vessel
+    "Y junction": (_womersley_everywhere(Y_JUNCTION.replace("kind = {kind}", 'kind = "matched"')), 300),
+    "junctions off the first path": (_womersley_everywhere(SHORT_PATH), 200),
+    "source with two children": (_womersley_everywhere(SPLIT_CASES["source with two children"][0]), 200),
+    # two of the four daughters on each thread: the two deferred additions must go into J in one thread's order
+    "four daughters": (_womersley_everywhere(
+        _vessel("root", "in", "j", None, 2) + "".join(_vessel(f"d{k}", "j", f"e{k}", None, 10 + 3 * k) for k in range(4))
+        + "".join(f'[[termination]]\nnode = "e{k}"\nkind = "{kind}"\n' for k, kind in enumerate(["matched", "open"] * 2))
+        + '[source]\nnode = "in"\nkind = "flow"\n'), 100),
+}
+
+
+@needs_numba
+@pytest.mark.parametrize("case", FORWARD_SPLIT_CASES)
+@pytest.mark.parametrize("outputs", ["input", "source"])
+def test_forward_sweep_on_two_threads_equals_one_thread_bit_for_bit(monkeypatch, case, outputs):
+    """With one block of frequencies, only the input impedance (or the source's pressure) asked for and Womersley
+    steps, the forward sweep runs on two threads (kernels._split_forward), split at a junction, the additions
+    into it from the first thread's share deferred: every row receives its additions in one thread's order,
+    so Z_in and the source's pressure must be bit for bit those of one thread.  The threshold is lowered so that
+    small networks take this path; the test counts the sweeps it starts (two at once, then the rest)."""
+    from lineanalog import kernels
+
+    body, cells = FORWARD_SPLIT_CASES[case]
+    network = netlist(f"[discretisation]\nshape = \"T\"\ncells = {cells}\n" + body,
+                      frequencies="[0.1, 1, 3, 10, 30, 60, 100]")
+    sites = "input" if outputs == "input" else [network.source.node]
+    calls = []
+    call = kernels._call
+
+    def counted(kernel, *args):
+        calls.append(kernel is kernels._sweep)
+        return call(kernel, *args)
+
+    monkeypatch.setattr(kernels, "_call", counted)
+    monkeypatch.setattr(kernels, "SPLIT_POSITIONS", 10)
+    two = lineanalog.solve(network, backend="compiled", outputs=sites)
+    assert sum(calls) == 3
+    monkeypatch.setattr(kernels, "SPLIT_POSITIONS", 10**9)
+    one = lineanalog.solve(network, backend="compiled", outputs=sites)
+    np.testing.assert_array_equal(two.input_impedance(), one.input_impedance())
+    np.testing.assert_array_equal(two.source_pressure, one.source_pressure)
+    if outputs == "source":
+        np.testing.assert_array_equal(two.node_pressure(network.source.node), one.node_pressure(network.source.node))
+    # and the elimination is the right one: the numpy path to rounding (1e-12: the bound of the accuracy tests)
+    reference = lineanalog.solve(network, backend="numpy", outputs=sites)
+    assert relative_to_largest(two.input_impedance(), reference.input_impedance()) < 1e-12
+
+
 @needs_numba
 def test_solves_on_two_threads_leave_numba_settings_as_they_found_them(monkeypatch):
     """The kernels switch numba's SLP vectoriser on while they run and must restore it, also when two of them
