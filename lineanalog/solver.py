@@ -252,16 +252,23 @@ def check_steady(circuit: Circuit, excitation: Excitation, index: int) -> None:
     the reference pressure has nowhere to send the steady flow.
     """
     network = circuit.network
-    z = excitation.series[index]
-    shorts = _UnionFind(circuit.n_nodes)
-    for b in np.flatnonzero(z == 0):
-        if not shorts.union(circuit.branch_from[b], circuit.branch_to[b]):
-            loop = network.vessels[circuit.branch_vessel[b]].name
-            raise SolveError(f"at 0 Hz the steady flow round a loop through vessel '{loop}' is indeterminate: the loop "
-                             "has no resistance (give the vessels viscous losses, or leave 0 Hz out)")
+    n = circuit.n_nodes
+    shorts = np.flatnonzero(excitation.series[index] == 0)
+    # the nodes joined by branches without impedance, in C (a lossless ladder of 1e5 cells: 100 ms as a Python
+    # union-find over its branches); k branches among n nodes in c pieces close a loop exactly when k > n − c
+    joined = sp.coo_matrix((np.ones(shorts.size), (circuit.branch_from[shorts], circuit.branch_to[shorts])),
+                           shape=(n, n))
+    pieces, group = csgraph.connected_components(joined, directed=False)
+    if shorts.size > n - pieces:  # name the first branch, in branch order, that closes one
+        found = _UnionFind(n)
+        for b in shorts:
+            if not found.union(circuit.branch_from[b], circuit.branch_to[b]):
+                loop = network.vessels[circuit.branch_vessel[b]].name
+                raise SolveError(f"at 0 Hz the steady flow round a loop through vessel '{loop}' is indeterminate: "
+                                 "the loop has no resistance (give the vessels viscous losses, or leave 0 Hz out)")
     fixed_by_group = {}
     for node in excitation.fixed:
-        fixed_by_group.setdefault(shorts.find(node), []).append(node)
+        fixed_by_group.setdefault(int(group[node]), []).append(node)
     for nodes in fixed_by_group.values():
         if len(nodes) > 1:
             names = [f"'{circuit.node_names[n]}'" for n in nodes]
@@ -602,6 +609,7 @@ class TreePlan:
     sample_c: np.ndarray
     sample_col: np.ndarray
     samples_are_branches: bool  # T cells only: every flow sample is a branch flow, in branch order
+    termination_layout: tuple = ()  # _termination_layout of the network the plan was made for (set by tree_plan)
 
     @functools.cached_property
     def junction_split(self) -> tuple[int, int] | None:
@@ -662,16 +670,26 @@ class TreePlan:
 _PLANS: dict = {}
 
 
+def _termination_layout(circuit: Circuit) -> tuple:
+    """Which nodes are terminated, and which of them open: what a plan's columns and open ends were made for."""
+    return tuple((node, isinstance(termination, Open)) for node, termination in circuit.network.terminations.items())
+
+
 def tree_plan(circuit: Circuit, order: _TreeOrder | None = None) -> TreePlan:
-    """The :class:`TreePlan` of a tree circuit, made once per circuit and kept while the circuit lives."""
+    """The :class:`TreePlan` of a tree circuit, made once per circuit and kept while the circuit lives, and made
+    again when its network's terminations move or change between open and not (their values are read at every
+    solve)."""
     key = id(circuit)
     cached = _PLANS.get(key)
-    if cached is not None and cached[0]() is circuit:
+    ends = _termination_layout(circuit)
+    if cached is not None and cached[0]() is circuit and cached[1].termination_layout == ends:
         return cached[1]
     order = order or tree_order(circuit)
     plan = _make_plan(circuit, order)
+    plan.termination_layout = ends
+    if cached is None or cached[0]() is not circuit:  # one finalizer per circuit, however often its plan is made
+        weakref.finalize(circuit, _PLANS.pop, key, None)
     _PLANS[key] = (weakref.ref(circuit), plan)
-    weakref.finalize(circuit, _PLANS.pop, key, None)
     return plan
 
 
@@ -790,8 +808,8 @@ def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndar
     nf = omega.size
     boundary = _boundary(circuit, f, omega, plan.boundary_layout)
     n_terminal = plan.n_terminal_columns
-    if boundary.admittance.shape[1] != n_terminal:
-        raise SolveError("the network's terminations have changed since its circuit was built; build it again")
+    if boundary.admittance.shape[1] != n_terminal:  # tree_plan makes a new plan when they change
+        raise AssertionError("the plan was made for other terminations")
     if plan.ky == n_terminal:  # (0 + y) + a = y + a: the same bits as a zeroed table with both added
         xy = boundary.admittance
     else:
@@ -837,6 +855,45 @@ def _kept_table(rows: int, columns: int) -> np.ndarray:
     return kept[:rows]
 
 
+def _steady_excitation(circuit: Circuit, plan: TreePlan) -> Excitation:
+    """What :func:`check_steady` reads of the excitation at 0 Hz, from the plan's element values: the branch
+    impedances R + tabulated part (ωL = 0), the node admittances (ωC = 0, plus terminations, tabulated cells
+    and the source's admittance) and the fixed pressures; :func:`assemble` would evaluate every cell (the
+    lossless ladder of 1e5 cells: about 5 ms)."""
+    zero = np.zeros(1)
+    xz, xy, _, boundary = _plan_tables(circuit, plan, zero, zero)
+    positions = np.arange(1, plan.ppos.size)
+    series = np.zeros((1, circuit.n_branches), dtype=complex)
+    z = plan.R[positions].astype(complex)
+    tabulated = plan.zcol[positions] >= 0
+    z[tabulated] += xz[0, plan.zcol[positions[tabulated]]]
+    series[0, plan.branch[positions]] = z
+    shunt = np.zeros((1, circuit.n_nodes), dtype=complex)
+    with_column = plan.ycol >= 0
+    shunt[0, plan.order[with_column]] = xy[0, plan.ycol[with_column]]
+    fixed = {index: np.zeros(1, dtype=complex) for index in boundary.open_nodes}
+    if boundary.root_mode == 1:
+        fixed[boundary.root] = boundary.pressure
+    else:
+        shunt[0, boundary.root] += boundary.source_admittance[0]
+    return Excitation(omega=zero, series=series, shunt=shunt, injection=np.zeros_like(shunt), fixed=fixed,
+                      cell_shunt=np.zeros((1, 0), dtype=complex))
+
+
+def _check_steady_once(circuit: Circuit, plan: TreePlan) -> None:
+    """:func:`check_steady` at 0 Hz, made again only when the terminations or the source are other objects than
+    at the last check that passed (they are frozen, so the same objects have the same values; the plan holds
+    them, so their ids are not reused): 3.5 ms a solve on a ladder of 1e5 cells otherwise."""
+    network = circuit.network
+    key = (tuple(network.terminations), tuple(network.terminations.values()), network.source)
+    known = getattr(plan, "_steady_passed", None)
+    if (known is not None and known[0] == key[0] and known[2] is key[2]
+            and all(old is new for old, new in zip(known[1], key[1]))):
+        return
+    check_steady(circuit, _steady_excitation(circuit, plan), 0)
+    plan._steady_passed = key
+
+
 def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, out_zin, p_sel=None, q_sel=None,
                    q_sign=None, samples=None):
     """Fill the outputs for all ``f`` with the compiled elimination, chunk by chunk; frequencies the kernel
@@ -846,10 +903,8 @@ def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, ou
         chunk = slice(start, min(start + chunk_size, nf))
         fc = f[chunk]
         omega = 2.0 * np.pi * fc
-        if np.any(omega == 0):
-            excitation = assemble(circuit, fc[omega == 0])
-            for i in range(excitation.omega.size):
-                check_steady(circuit, excitation, i)
+        if np.any(omega == 0):  # the same element values at every 0 Hz: checked once
+            _check_steady_once(circuit, plan)
         xz, xy, cell_shunt, boundary = _plan_tables(circuit, plan, fc, omega)
         root_a = boundary.pressure if boundary.root_mode == 1 else boundary.injection
         status = kernels.tree_solve(plan, omega, xz, xy, boundary.root_mode, np.ascontiguousarray(root_a),

@@ -24,7 +24,7 @@ from hypothesis import strategies as st
 
 import lineanalog
 from conftest import Y_JUNCTION, check_invariants, ladder, netlist, random_tree
-from lineanalog.boundary import Source
+from lineanalog.boundary import Open, Source
 from lineanalog.circuit import CutoffWarning, build_circuit
 from lineanalog.errors import SolveError
 from lineanalog.solver import assemble, compiled_available, solve_tree
@@ -467,6 +467,23 @@ impedance = "matched"
 """, frequencies="[0, 1]")
     with pytest.raises(SolveError, match="matched source impedance at node 'in' is zero at 0 Hz"):
         lineanalog.solve(leaking, backend=backend)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_the_steady_check_follows_terminations_changed_after_a_passing_solve(backend):
+    """The compiled path checks 0 Hz once per circuit and termination objects (a lossless ladder of 1e5 cells
+    had spent 100 ms a solve on it); a solve of the same circuit after its terminations changed must check
+    again: here a resistance at y becomes an open end, which with the open end at x makes the steady flow
+    indeterminate."""
+    network = netlist(Y_JUNCTION.format(kind='"resistance"\nresistance = 4000'), frequencies="[0, 1, 3]")
+    circuit = lineanalog.solve(network, backend=backend).circuit
+    lineanalog.solve(network, backend=backend, circuit=circuit)  # passes again, now from the kept check
+    circuit.network = dataclasses.replace(network, terminations={**network.terminations, "y": Open()},
+                                          check_on_init=False)
+    with pytest.raises(SolveError, match="indeterminate"):
+        lineanalog.solve(circuit.network, backend=backend, circuit=circuit)
+    circuit.network = network  # and back: the first terminations pass
+    check_invariants(lineanalog.solve(network, backend=backend, circuit=circuit))
 
 
 @needs_numba
