@@ -150,7 +150,9 @@ ELIMINATE_ROWS = 4
 # Rows of the chain state ``st`` (one array, so that the loop vectoriser needs no run-time alias checks between
 # the state and what it reads: with ω and z, y in arrays of their own a step took 1.5× as long)
 _A_RE, _A_IM, _B_RE, _B_IM, _OMEGA, _Z_RE, _Z_IM, _Y_RE, _Y_IM, _ACC, _LOG2 = range(11)
-STATE_ROWS = 11
+# the tabulated z corrections of the second to fourth step of a group (_chain_affine_group), the first's in _Z_RE
+_Z1_RE, _Z1_IM, _Z2_RE, _Z2_IM, _Z3_RE, _Z3_IM = range(11, 17)
+STATE_ROWS = 17
 
 
 # what a sweep along a run keeps per position (a constant of each run function)
@@ -230,9 +232,12 @@ def _affine_step(ar, ai, br, bi, zr, zi, yi):
 
 
 @nb.njit(inline="always")
-def _chain_affine_group(st, ratio, k, off, R, L, C, keep):
+def _chain_affine_group(st, ratio, k, off, R, L, C, keep, tabulated):
     """Four steps of :func:`_chain_affine` in one loop over the lanes, positions k … k − 3, rescaled only after
-    the last.
+    the last; with ``tabulated`` (a constant at each call) z has a tabulated part too, in rows ``_Z_RE``,
+    ``_Z_IM``, ``_Z1_RE`` … ``_Z3_IM`` (Womersley's R φ: :func:`_tabulated_run_ahead`), added as
+    :func:`_chain_lanes` adds it, so the bits are those of four of its steps (a Womersley cell, input impedance
+    of the 55-artery tree at 1e5 cells, one block: 32 → 21 ns; an affine cell takes 6.5).
 
     Rescaling multiplies by a power of two, which is exact, and the values of a step are homogeneous in (a, b):
     a' and b_p of degree one, |a'|² of degree two.  So, as long as nothing under- or overflows, the result is
@@ -267,10 +272,20 @@ def _chain_affine_group(st, ratio, k, off, R, L, C, keep):
         br = st[_B_RE * _W + i]
         bi = st[_B_IM * _W + i]
         acc = st[_ACC * _W + i]
-        thr, thi, nbr, nbi = _affine_step(ar, ai, br, bi, r0, om * l0, om * c0)
-        t2r, t2i, n2r, n2i = _affine_step(thr, thi, nbr, nbi, r1, om * l1, om * c1)
-        t3r, t3i, n3r, n3i = _affine_step(t2r, t2i, n2r, n2i, r2, om * l2, om * c2)
-        t4r, t4i, n4r, n4i = _affine_step(t3r, t3i, n3r, n3i, r3, om * l3, om * c3)
+        z0r, z0i, z1r, z1i, z2r, z2i, z3r, z3i = r0, om * l0, r1, om * l1, r2, om * l2, r3, om * l3
+        if tabulated:
+            z0r += st[_Z_RE * _W + i]
+            z0i += st[_Z_IM * _W + i]
+            z1r += st[_Z1_RE * _W + i]
+            z1i += st[_Z1_IM * _W + i]
+            z2r += st[_Z2_RE * _W + i]
+            z2i += st[_Z2_IM * _W + i]
+            z3r += st[_Z3_RE * _W + i]
+            z3i += st[_Z3_IM * _W + i]
+        thr, thi, nbr, nbi = _affine_step(ar, ai, br, bi, z0r, z0i, om * c0)
+        t2r, t2i, n2r, n2i = _affine_step(thr, thi, nbr, nbi, z1r, z1i, om * c1)
+        t3r, t3i, n3r, n3i = _affine_step(t2r, t2i, n2r, n2i, z2r, z2i, om * c2)
+        t4r, t4i, n4r, n4i = _affine_step(t3r, t3i, n3r, n3i, z3r, z3i, om * c3)
         inv = _inverse_power_of_two(max(max(abs(t4r), abs(t4i)), max(abs(n4r), abs(n4i))))
         if keep == KEEP_STATES:  # the first three results are kept as they are, unscaled
             acc = min(min(acc, thr * thr + thi * thi), min(t2r * t2r + t2i * t2i, min(t3r * t3r + t3i * t3i,
@@ -295,6 +310,18 @@ def _affine_run_ahead(k, chain, zcol, ycol):
         return False
     for j in range(4):
         if not chain[k - j] or zcol[k - j] >= 0 or ycol[k - j - 1] >= 0:
+            return False
+    return True
+
+
+@nb.njit(inline="always")
+def _tabulated_run_ahead(k, chain, zcol, ycol):
+    """Positions k … k − 3 are steps of one run with a tabulated z and an affine y (Womersley cells), a group
+    for :func:`_chain_affine_group` with ``tabulated``."""
+    if k < 4:
+        return False
+    for j in range(4):
+        if not chain[k - j] or zcol[k - j] < 0 or ycol[k - j - 1] >= 0:
             return False
     return True
 
@@ -334,7 +361,17 @@ def _make_chain_run(keep):
             zc = zcol[k]
             yc = ycol[k - 1]
             if _affine_run_ahead(k, chain, zcol, ycol):
-                _chain_affine_group(st, ratio, k, off, R, L, C, keep)
+                _chain_affine_group(st, ratio, k, off, R, L, C, keep, False)
+                k -= 3
+            elif _tabulated_run_ahead(k, chain, zcol, ycol):
+                for j in range(4):  # rows _Z_RE, _Z_IM, then _Z1_RE … _Z3_IM
+                    row = _Z_RE if j == 0 else _Z1_RE + 2 * (j - 1)
+                    col = zcol[k - j]
+                    for i in range(_W):
+                        z = xz[fi[i], col]
+                        st[row * _W + i] = z.real
+                        st[(row + 1) * _W + i] = z.imag
+                _chain_affine_group(st, ratio, k, off, R, L, C, keep, True)
                 k -= 3
             elif zc < 0 and yc < 0:
                 _chain_affine(st, ratio, k, off, R[k], L[k], C[k - 1], keep)

@@ -576,12 +576,15 @@ def test_the_multiply_add_refuses_complex_arguments_at_typing():
 
 
 @needs_numba
+@pytest.mark.parametrize("tabulated", [False, True])
 @pytest.mark.parametrize("keep", ["KEEP_NOTHING", "KEEP_STATES"])
-def test_four_steps_rescaled_once_equal_four_single_steps_bit_for_bit(keep):
-    """The forward sweep rescales a run's state once every four affine cells.  Rescaling is by a power of two
-    and each step is homogeneous in (a, b), so the result must be bit for bit that of four steps each rescaled,
-    for element values from nothing to the extremes of small vessels at high frequency (R to 1e11, L to 1e9 and
-    C to 1e-16 in SI, ω to 1e5 rad/s, ω = 0 in one lane).  With KEEP_STATES the kept states differ (the group
+def test_four_steps_rescaled_once_equal_four_single_steps_bit_for_bit(keep, tabulated):
+    """The forward sweep rescales a run's state once every four affine cells, or four cells with a tabulated z
+    (Womersley's R φ) and an affine y.  Rescaling is by a power of two and each step is homogeneous in (a, b),
+    so the result must be bit for bit that of four steps each rescaled (_chain_affine, or _chain_lanes with the
+    corrections in rows _Z_RE, _Z_IM and y's in rows _Y_RE, _Y_IM zero), for element values from nothing to the
+    extremes of small vessels at high frequency (R to 1e11, L to 1e9 and C to 1e-16 in SI, ω to 1e5 rad/s,
+    ω = 0 in one lane; corrections of either sign up to R).  With KEEP_STATES the kept states differ (the group
     keeps three unscaled), but P = λ a and Q = λ b rebuilt from them as the back substitution does (λ times each
     step's rescale) must agree bit for bit: every factor in between is a power of two."""
     import numba as nb
@@ -589,15 +592,32 @@ def test_four_steps_rescaled_once_equal_four_single_steps_bit_for_bit(keep):
     from lineanalog import kernels
 
     mode = getattr(kernels, keep)
+    W = kernels.LANES
+    rows = [(kernels._Z_RE, kernels._Z_IM), (kernels._Z1_RE, kernels._Z1_IM), (kernels._Z2_RE, kernels._Z2_IM),
+            (kernels._Z3_RE, kernels._Z3_IM)]
+    z_rows = np.array(rows, dtype=np.int64)
 
     @nb.njit
-    def grouped(st, ratio, k, R, L, C):
-        kernels._chain_affine_group(st, ratio, k, 0, R, L, C, mode)
+    def grouped(st, ratio, k, R, L, C, corrections):
+        if tabulated:
+            for j in range(4):
+                for i in range(W):
+                    st[z_rows[j, 0] * W + i] = corrections[j, 0, i]
+                    st[z_rows[j, 1] * W + i] = corrections[j, 1, i]
+        kernels._chain_affine_group(st, ratio, k, 0, R, L, C, mode, tabulated)
 
     @nb.njit
-    def single(st, ratio, k, R, L, C):
+    def single(st, ratio, k, R, L, C, corrections):
         for j in range(4):
-            kernels._chain_affine(st, ratio, k - j, 0, R[k - j], L[k - j], C[k - j - 1], mode)
+            if tabulated:  # as the run function fills the rows for one step of _chain_lanes
+                for i in range(W):
+                    st[z_rows[0, 0] * W + i] = corrections[j, 0, i]
+                    st[z_rows[0, 1] * W + i] = corrections[j, 1, i]
+                    st[kernels._Y_RE * W + i] = 0.0
+                    st[kernels._Y_IM * W + i] = 0.0
+                kernels._chain_lanes(st, ratio, k - j, 0, R[k - j], L[k - j], C[k - j - 1], mode)
+            else:
+                kernels._chain_affine(st, ratio, k - j, 0, R[k - j], L[k - j], C[k - j - 1], mode)
 
     def rebuilt(kept, n, lanes):
         """P and Q at positions 2 … 5 from the kept rows, λ = 1 at position 1 (the state the group ends in)."""
@@ -625,8 +645,9 @@ def test_four_steps_rescaled_once_equal_four_single_steps_bit_for_bit(keep):
         one, other = state.ravel().copy(), state.ravel().copy()  # the kernels' state is flat
         shape = (n * kernels.STATES_WIDTH,) if mode == kernels.KEEP_STATES else (n, 2 * lanes)
         ratio_one, ratio_other = np.zeros(shape), np.zeros(shape)
-        grouped(one, ratio_one, 5, R, L, C)
-        single(other, ratio_other, 5, R, L, C)
+        corrections = rng.uniform(-1, 1, (4, 2, lanes)) * R[5 - np.arange(4), None, None]
+        grouped(one, ratio_one, 5, R, L, C, corrections)
+        single(other, ratio_other, 5, R, L, C, corrections)
         one, other = one.reshape(state.shape), other.reshape(state.shape)
         # both end with the rescaling that brings the largest part into [1, 2): the states are equal exactly
         np.testing.assert_array_equal(one[:4], other[:4], err_msg=f"trial {trial}")
