@@ -5,8 +5,10 @@ in one process and one run; each number is the median of ``--repeats`` runs.  Wh
 
 - ``setup``: :func:`lineanalog.circuit.build_circuit` (netlist → circuit arrays), reported apart;
 - ``solve``: :func:`lineanalog.solve` on the built circuit, everything per frequency included (element values,
-  terminations, the elimination, the Solution's arrays).  ``cold``: fresh output arrays every run (a first touch
-  of every page faults); ``warm``: the arrays of the previous run reused through ``out=``; ``input``: only the
+  terminations, the elimination, the Solution's arrays).  ``first``: the first solve of that size in the
+  process, once (its fresh pages are new to the virtual machine too, and the host backs them: several times
+  ``cold``); ``cold``: fresh output arrays every run after it (a first touch of every page faults, and the
+  kernel zeroes each); ``warm``: the arrays of the previous run reused through ``out=``; ``input``: only the
   input impedance (``outputs="input"``);
 - ``spsolve``: the nodal admittance matrix Y P = I assembled and solved with ``scipy.sparse.linalg.spsolve`` once
   per frequency (the plain approach);
@@ -15,7 +17,7 @@ in one process and one run; each number is the median of ``--repeats`` runs.  Wh
 - transient: :func:`lineanalog.timedomain.simulate` against ngspice ``.tran`` with the same step and end time.
 
 Throughputs are node·frequency solutions per second (circuit nodes × frequencies / time); the ratios to ngspice
-are given against both the cold and the warm solve.
+are given against the cold, the warm and the first solve.
 """
 
 from __future__ import annotations
@@ -162,6 +164,12 @@ def frequency_benchmarks(args, report):
                 f = np.linspace(0.1, 10.0, nf)
                 repeats = max(1, min(args.repeats, int(args.budget / max(nodes * nf, 1) * 1e7)))
                 lineanalog.solve(network, f=f[: min(nf, 16)], circuit=circuit)  # kernels and plan loaded
+                # the first solve of this size in the process: its fresh pages are new to the VM as well, which
+                # makes the host back them (ladder, 1e4 cells, F = 1000: 560 ms, then 65 ms a solve with fresh
+                # arrays, 28 ms reusing them); timed apart, then ``cold`` as the median of the runs after it
+                start = time.perf_counter()
+                lineanalog.solve(network, f=f, circuit=circuit)
+                first_run = time.perf_counter() - start
                 cold = median_time(functools.partial(lineanalog.solve, network, f=f, circuit=circuit), repeats)
                 first = lineanalog.solve(network, f=f, circuit=circuit)
                 warm = median_time(functools.partial(lineanalog.solve, network, f=f, circuit=circuit, out=first),
@@ -169,8 +177,8 @@ def frequency_benchmarks(args, report):
                 del first
                 only_input = median_time(functools.partial(lineanalog.solve, network, f=f, circuit=circuit,
                                                            outputs="input"), repeats)
-                row = dict(network=kind, cells=circuit.n_cells, nodes=nodes, F=nf, setup_s=setup, cold_s=cold,
-                           warm_s=warm, input_s=only_input, spsolve_s=None, ngspice_s=None)
+                row = dict(network=kind, cells=circuit.n_cells, nodes=nodes, F=nf, setup_s=setup, first_s=first_run,
+                           cold_s=cold, warm_s=warm, input_s=only_input, spsolve_s=None, ngspice_s=None)
                 if nodes * nf <= args.spsolve_limit:
                     row["spsolve_s"] = median_time(functools.partial(spsolve_loop, circuit, f), max(1, min(repeats, 3)))
                 if shutil.which("ngspice") and nodes <= args.ngspice_limit:
@@ -188,7 +196,7 @@ def frequency_benchmarks(args, report):
 def format_row(row) -> str:
     work = row["nodes"] * row["F"]
     text = (f"{row['network']:>22s} N={row['cells']:>7d} F={row['F']:>5d}  setup {row['setup_s'] * 1e3:8.1f} ms  "
-            f"cold {row['cold_s'] * 1e3:9.2f} ms {work / row['cold_s']:8.2e}/s  "
+            f"first {row['first_s'] * 1e3:9.2f} ms  cold {row['cold_s'] * 1e3:9.2f} ms {work / row['cold_s']:8.2e}/s  "
             f"warm {row['warm_s'] * 1e3:9.2f} ms {work / row['warm_s']:8.2e}/s  "
             f"input {row['input_s'] * 1e3:8.2f} ms {work / row['input_s']:8.2e}/s")
     if row.get("spsolve_s"):
@@ -196,7 +204,7 @@ def format_row(row) -> str:
     if row.get("ngspice_s"):
         ratio = row["ngspice_s"] / row["cold_s"]
         text += (f"  ngspice {row['ngspice_s']:7.2f} s {work / row['ngspice_s']:8.2e}/s (x{ratio:7.1f} cold, "
-                 f"x{row['ngspice_s'] / row['warm_s']:7.1f} warm)")
+                 f"x{row['ngspice_s'] / row['warm_s']:7.1f} warm, x{row['ngspice_s'] / row['first_s']:7.1f} first)")
     return text
 
 
