@@ -163,10 +163,10 @@ def frequency_benchmarks(args, report):
             for nf in args.frequencies:
                 f = np.linspace(0.1, 10.0, nf)
                 repeats = max(1, min(args.repeats, int(args.budget / max(nodes * nf, 1) * 1e7)))
-                lineanalog.solve(network, f=f[: min(nf, 16)], circuit=circuit)  # kernels and plan loaded
+                lineanalog.solve(network, f=f[:1], circuit=circuit)  # kernels and plan loaded (another size)
                 # the first solve of this size in the process: its fresh pages are new to the VM as well, which
-                # makes the host back them (ladder, 1e4 cells, F = 1000: 560 ms, then 65 ms a solve with fresh
-                # arrays, 28 ms reusing them); timed apart, then ``cold`` as the median of the runs after it
+                # makes the host back them (ladder, 1e4 cells, F = 1000: 560–590 ms, then 65–85 ms a solve with
+                # fresh arrays, 28–40 ms reusing them); timed apart, then ``cold`` as the median of the runs after
                 start = time.perf_counter()
                 lineanalog.solve(network, f=f, circuit=circuit)
                 first_run = time.perf_counter() - start

@@ -236,8 +236,9 @@ def _chain_affine_group(st, ratio, k, off, R, L, C, keep, tabulated):
     """Four steps of :func:`_chain_affine` in one loop over the lanes, positions k … k − 3, rescaled only after
     the last; with ``tabulated`` (a constant at each call) z has a tabulated part too, in rows ``_Z_RE``,
     ``_Z_IM``, ``_Z1_RE`` … ``_Z3_IM`` (Womersley's R φ: :func:`_tabulated_run_ahead`), added as
-    :func:`_chain_lanes` adds it, so the bits are those of four of its steps (a Womersley cell, input impedance
-    of the 55-artery tree at 1e5 cells, one block: 32 → 21 ns; an affine cell takes 6.5).
+    :func:`_chain_lanes` adds it, so the bits are those of four of its steps but for the sign of an exact zero
+    (its y = 0 + jωc enters as 0·a' + …, which can turn −0 into +0; found in review at ω = 0) (a Womersley cell,
+    input impedance of the 55-artery tree at 1e5 cells, one block: 32 → 21 ns; an affine cell takes 6.5).
 
     Rescaling multiplies by a power of two, which is exact, and the values of a step are homogeneous in (a, b):
     a' and b_p of degree one, |a'|² of degree two.  So, as long as nothing under- or overflows, the result is
@@ -1227,7 +1228,8 @@ def _split_forward(plan, args):
     """One block of frequencies, only the input impedance (and the source's pressure) asked for: the forward
     sweep on two threads, split at a junction (:attr:`lineanalog.solver.TreePlan.forward_split`), bit for bit
     that of one thread.  Used where it saves at least ``SPLIT_POSITIONS // 2`` positions of one thread's sweep
-    (about 60 µs, against some 40 µs to hand work to the other thread and back)."""
+    (0.2–0.4 ms of Womersley cells, the only ones it is used for, against some 40–100 µs to hand work to the
+    other thread and back)."""
     (_, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b, full,
      stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status, ratio, state,
      rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf) = args

@@ -28,6 +28,7 @@ sites) without making any (frequencies × nodes) array.  Set ``LINEANALOG_NO_NUM
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import importlib
 import os
@@ -671,14 +672,18 @@ _PLANS: dict = {}
 
 
 def _termination_layout(circuit: Circuit) -> tuple:
-    """Which nodes are terminated, and which of them open: what a plan's columns and open ends were made for."""
-    return tuple((node, isinstance(termination, Open)) for node, termination in circuit.network.terminations.items())
+    """The source node (the plan's order starts there), which nodes are terminated and which of them open: what
+    a plan's order, columns and open ends were made for."""
+    network = circuit.network
+    return (network.source.node,) + tuple((node, isinstance(termination, Open))
+                                          for node, termination in network.terminations.items())
 
 
 def tree_plan(circuit: Circuit, order: _TreeOrder | None = None) -> TreePlan:
     """The :class:`TreePlan` of a tree circuit, made once per circuit and kept while the circuit lives, and made
-    again when its network's terminations move or change between open and not (their values are read at every
-    solve)."""
+    again when its network's source moves or its terminations move or change between open and not (their values
+    are read at every solve; switching back and forth between two such layouts makes the plan again each
+    time).  The vessels themselves are the circuit's: a network with other vessels needs a new circuit."""
     key = id(circuit)
     cached = _PLANS.get(key)
     ends = _termination_layout(circuit)
@@ -811,7 +816,8 @@ def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndar
     if boundary.admittance.shape[1] != n_terminal:  # tree_plan makes a new plan when they change
         raise AssertionError("the plan was made for other terminations")
     if plan.ky == n_terminal:  # (0 + y) + a = y + a: the same bits as a zeroed table with both added
-        xy = boundary.admittance
+        # the boundary's own array, copied only if cells add to it below (the boundary keeps its values)
+        xy = boundary.admittance if not plan.y_extra.nnz else boundary.admittance.copy()
     else:
         xy = np.zeros((nf, plan.ky), dtype=complex)
         xy[:, :n_terminal] = boundary.admittance
@@ -880,12 +886,20 @@ def _steady_excitation(circuit: Circuit, plan: TreePlan) -> Excitation:
                       cell_shunt=np.zeros((1, 0), dtype=complex))
 
 
+def _frozen(value) -> bool:
+    return dataclasses.is_dataclass(value) and value.__dataclass_params__.frozen
+
+
 def _check_steady_once(circuit: Circuit, plan: TreePlan) -> None:
     """:func:`check_steady` at 0 Hz, made again only when the terminations or the source are other objects than
-    at the last check that passed (they are frozen, so the same objects have the same values; the plan holds
-    them, so their ids are not reused): 3.5 ms a solve on a ladder of 1e5 cells otherwise."""
+    at the last check that passed (frozen dataclasses, as all of lineanalog's are, so the same objects have the
+    same values; other classes are checked every time; the plan holds them, so their ids are not reused):
+    3.5 ms a solve on a ladder of 1e5 cells otherwise."""
     network = circuit.network
     key = (tuple(network.terminations), tuple(network.terminations.values()), network.source)
+    if not all(_frozen(part) for part in key[1] + (key[2],)):  # a user's class whose values may change in place
+        check_steady(circuit, _steady_excitation(circuit, plan), 0)
+        return
     known = getattr(plan, "_steady_passed", None)
     if (known is not None and known[0] == key[0] and known[2] is key[2]
             and all(old is new for old, new in zip(known[1], key[1]))):

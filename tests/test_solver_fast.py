@@ -469,6 +469,20 @@ impedance = "matched"
         lineanalog.solve(leaking, backend=backend)
 
 
+@pytest.mark.parametrize("outputs", ["all", "input"])
+def test_a_source_moved_after_a_solve_is_used_by_the_next(outputs):
+    """The compiled path's plan is ordered from the source node; moving the source on a kept circuit must give a
+    plan from the new one (found in review: the old plan gave Z_in 4e16 times too large every node, 36 % off
+    for the input impedance alone)."""
+    network = netlist(Y_JUNCTION.format(kind='"resistance"\nresistance = 4000'), frequencies="[0.5, 2, 7]")
+    circuit = lineanalog.solve(network).circuit
+    circuit.network = dataclasses.replace(network, source=Source(node="j", kind="flow"), check_on_init=False)
+    kept = lineanalog.solve(circuit.network, circuit=circuit, outputs=outputs)
+    fresh = lineanalog.solve(circuit.network, backend="numpy", outputs=outputs)
+    # 1e-12: two eliminations of the same circuit; the stale plan is off by far more
+    assert relative_to_largest(kept.input_impedance(), fresh.input_impedance()) < 1e-12
+
+
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_the_steady_check_follows_terminations_changed_after_a_passing_solve(backend):
     """The compiled path checks 0 Hz once per circuit and termination objects (a lossless ladder of 1e5 cells
@@ -582,7 +596,8 @@ def test_four_steps_rescaled_once_equal_four_single_steps_bit_for_bit(keep, tabu
     """The forward sweep rescales a run's state once every four affine cells, or four cells with a tabulated z
     (Womersley's R φ) and an affine y.  Rescaling is by a power of two and each step is homogeneous in (a, b),
     so the result must be bit for bit that of four steps each rescaled (_chain_affine, or _chain_lanes with the
-    corrections in rows _Z_RE, _Z_IM and y's in rows _Y_RE, _Y_IM zero), for element values from nothing to the
+    corrections in rows _Z_RE, _Z_IM and y's in rows _Y_RE, _Y_IM zero; there up to the sign of an exact zero,
+    which assert_array_equal does not tell apart), for element values from nothing to the
     extremes of small vessels at high frequency (R to 1e11, L to 1e9 and C to 1e-16 in SI, ω to 1e5 rad/s,
     ω = 0 in one lane; corrections of either sign up to R).  With KEEP_STATES the kept states differ (the group
     keeps three unscaled), but P = λ a and Q = λ b rebuilt from them as the back substitution does (λ times each
