@@ -352,10 +352,10 @@ def _chain_affine(st, ratio, k, off, r, lk, c, keep):
             st[_LOG2 * _W + i] += _log2_of(inv)
 
 
-def _make_chain_run(keep):
+def _make_chain_run(keep, inline=False):
     """The run function for ``keep`` (a constant to numba, so each has straight loops)."""
 
-    @nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+    @(nb.njit(inline="always") if inline else nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False))
     def run(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
         # no array views in the loop: each would cost reference counting (calls) at every step
         while k > stop and chain[k]:
@@ -402,7 +402,7 @@ def _make_chain_run(keep):
     return run
 
 
-_chain_run_input = _make_chain_run(KEEP_NOTHING)
+_chain_run_input = _make_chain_run(KEEP_NOTHING, inline=True)
 _chain_run_scales = _make_chain_run(KEEP_SCALES)
 _chain_run_states = _make_chain_run(KEEP_STATES)
 
