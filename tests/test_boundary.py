@@ -73,7 +73,8 @@ def test_windkessels_of_a_tree_evaluated_together_equal_their_own_impedance():
         r1, r2, c = (np.array([getattr(t, name) for _, t in kessels]) for name in ("r1", "r2", "compliance"))
         w = 2 * np.pi * f[:, None]
         denominator = (r1 + r2) ** 2 + w * w * (r1 * r2 * c) ** 2
-        numpy_form = ((r1 + r2) + w * w * ((r1 * r2 * c) * (r2 * c))) / denominator + 1j * (w * (r2 * r2 * c) / denominator)
+        numpy_form = (((r1 + r2) + w * w * ((r1 * r2 * c) * (r2 * c))) / denominator
+                      + 1j * (w * (r2 * r2 * c) / denominator))
         compiled = np.column_stack([boundary.admittance[:, columns[index]] for index, _ in kessels])
         assert np.array_equal(compiled.view(float), numpy_form.view(float))
     # R1 = 0 (a pure R2 ∥ C) and a zero compliance (a resistance R1 + R2) go through the same expression

@@ -831,8 +831,10 @@ FORWARD_SPLIT_CASES = {  # netlist body, cells per vessel
     "source with two children": (_womersley_everywhere(SPLIT_CASES["source with two children"][0]), 200),
     # two of the four daughters on each thread: the two deferred additions must go into J in one thread's order
     "four daughters": (_womersley_everywhere(
-        _vessel("root", "in", "j", None, 2) + "".join(_vessel(f"d{k}", "j", f"e{k}", None, 10 + 3 * k) for k in range(4))
-        + "".join(f'[[termination]]\nnode = "e{k}"\nkind = "{kind}"\n' for k, kind in enumerate(["matched", "open"] * 2))
+        _vessel("root", "in", "j", None, 2)
+        + "".join(_vessel(f"d{k}", "j", f"e{k}", None, 10 + 3 * k) for k in range(4))
+        + "".join(f'[[termination]]\nnode = "e{k}"\nkind = "{kind}"\n'
+                  for k, kind in enumerate(["matched", "open"] * 2))
         + '[source]\nnode = "in"\nkind = "flow"\n'), 100),
 }
 
