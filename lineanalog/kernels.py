@@ -1148,6 +1148,15 @@ def _call(kernel, *args):
                 config.SLP_VECTORIZE = _slp_users[1]
 
 
+def _first_block_workspace(omega):
+    """A :func:`_workspace` whose lanes are those of the block from frequency 0, for the splits started from
+    Python (as _lanes(0, …), an inlined kernel, would set them: called from here it compiled uncached)."""
+    work = _workspace()
+    work[0][:] = np.minimum(np.arange(_W), omega.size - 1)
+    work[1][:] = omega[work[0]]
+    return work
+
+
 SPLIT_POSITIONS = 20_000  # one block of frequencies over more positions than this: its back substitution on two threads
 
 
@@ -1173,9 +1182,7 @@ def _split_back(plan, args, status):
      stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status, ratio, state,
      rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf) = args
     n = ppos.size
-    fi, om, ew, st, lam0, acc = _workspace()
-    fi[:] = np.minimum(np.arange(_W), omega.size - 1)  # as _lanes(0, …), which would compile uncached from here
-    om[:] = omega[fi]
+    fi, om, ew, st, lam0, acc = _first_block_workspace(omega)
     n_marks = _call(_forward, 0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode, root_a,
                     root_b, True, True, order, out_p, out_zin, status, ratio[0], state[0], rows_at,
                     mark_state[0], mark_first[0], mark_end[0], mark_log2[0], lam0, acc, fi, om, ew, st)
@@ -1235,10 +1242,8 @@ def _split_forward(plan, args):
      rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf) = args
     c, j, deferred, _ = plan.forward_split
     n = ppos.size
-    fi, om, ew, st, lam0, acc = _workspace()
+    fi, om, ew, st, lam0, acc = _first_block_workspace(omega)
     _, _, ew_other, st_other, _, acc_other = _workspace()
-    fi[:] = np.minimum(np.arange(_W), omega.size - 1)  # as _lanes(0, …), which would compile uncached from here
-    om[:] = omega[fi]
     acc[:] = np.inf
     acc_other[:] = np.inf
     _call(_init_rows, state[0], rows_at, is_open, C, ycol, xy, fi, om)
