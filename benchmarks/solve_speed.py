@@ -7,9 +7,10 @@ in one process and one run; each number is the median of ``--repeats`` runs.  Wh
 - ``solve``: :func:`lineanalog.solve` on the built circuit, everything per frequency included (element values,
   terminations, the elimination, the Solution's arrays).  ``first``: the first solve of that size in the
   process, once (its fresh pages are new to the virtual machine too, and the host backs them: several times
-  ``cold``); ``cold``: fresh output arrays every run after it (a first touch of every page faults, and the
-  kernel zeroes each); ``warm``: the arrays of the previous run reused through ``out=``; ``input``: only the
-  input impedance (``outputs="input"``);
+  ``cold``); ``cold``: fresh output arrays every run after it, :mod:`lineanalog.memory`'s pool turned off (a
+  first touch of every page faults, and the kernel zeroes each); ``pooled``: solves as a loop of them runs by
+  default, each result dropped and its memory reused by the pool; ``warm``: the arrays of the previous run
+  reused through ``out=``; ``input``: only the input impedance (``outputs="input"``);
 - ``spsolve``: the nodal admittance matrix Y P = I assembled and solved with ``scipy.sparse.linalg.spsolve`` once
   per frequency (the plain approach);
 - ``ngspice``: ``ngspice -b`` on the exported deck (``.ac`` only, ``.option noopac``), timed as a whole process,
@@ -17,7 +18,7 @@ in one process and one run; each number is the median of ``--repeats`` runs.  Wh
 - transient: :func:`lineanalog.timedomain.simulate` against ngspice ``.tran`` with the same step and end time.
 
 Throughputs are node·frequency solutions per second (circuit nodes × frequencies / time); the ratios to ngspice
-are given against the cold, the warm and the first solve.
+are given against the cold, the pooled, the warm and the first solve.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 import lineanalog
+from lineanalog import memory
 from lineanalog.circuit import CutoffWarning, build_circuit
 from lineanalog.losses import VISCOUS_MODELS
 from lineanalog.solver import assemble
@@ -167,10 +169,14 @@ def frequency_benchmarks(args, report):
                 # the first solve of this size in the process: its fresh pages are new to the VM as well, which
                 # makes the host back them (ladder, 1e4 cells, F = 1000: 560–590 ms, then 65–85 ms a solve with
                 # fresh arrays, 28–40 ms reusing them); timed apart, then ``cold`` as the median of the runs after
-                start = time.perf_counter()
-                lineanalog.solve(network, f=f, circuit=circuit)
-                first_run = time.perf_counter() - start
-                cold = median_time(functools.partial(lineanalog.solve, network, f=f, circuit=circuit), repeats)
+                solve = functools.partial(lineanalog.solve, network, f=f, circuit=circuit)
+                with memory.pooling(False):  # fresh arrays each solve, as without lineanalog.memory's pool
+                    start = time.perf_counter()
+                    solve()
+                    first_run = time.perf_counter() - start
+                    cold = median_time(solve, repeats)
+                # as a loop of solves runs by default: each result dropped, its memory reused by the next
+                pooled = median_time(solve, repeats)
                 first = lineanalog.solve(network, f=f, circuit=circuit)
                 warm = median_time(functools.partial(lineanalog.solve, network, f=f, circuit=circuit, out=first),
                                    repeats)
@@ -178,7 +184,8 @@ def frequency_benchmarks(args, report):
                 only_input = median_time(functools.partial(lineanalog.solve, network, f=f, circuit=circuit,
                                                            outputs="input"), repeats)
                 row = dict(network=kind, cells=circuit.n_cells, nodes=nodes, F=nf, setup_s=setup, first_s=first_run,
-                           cold_s=cold, warm_s=warm, input_s=only_input, spsolve_s=None, ngspice_s=None)
+                           cold_s=cold, pooled_s=pooled, warm_s=warm, input_s=only_input, spsolve_s=None,
+                           ngspice_s=None)
                 if nodes * nf <= args.spsolve_limit:
                     row["spsolve_s"] = median_time(functools.partial(spsolve_loop, circuit, f), max(1, min(repeats, 3)))
                 if shutil.which("ngspice") and nodes <= args.ngspice_limit:
@@ -197,6 +204,7 @@ def format_row(row) -> str:
     work = row["nodes"] * row["F"]
     text = (f"{row['network']:>22s} N={row['cells']:>7d} F={row['F']:>5d}  setup {row['setup_s'] * 1e3:8.1f} ms  "
             f"first {row['first_s'] * 1e3:9.2f} ms  cold {row['cold_s'] * 1e3:9.2f} ms {work / row['cold_s']:8.2e}/s  "
+            f"pooled {row['pooled_s'] * 1e3:9.2f} ms {work / row['pooled_s']:8.2e}/s  "
             f"warm {row['warm_s'] * 1e3:9.2f} ms {work / row['warm_s']:8.2e}/s  "
             f"input {row['input_s'] * 1e3:8.2f} ms {work / row['input_s']:8.2e}/s")
     if row.get("spsolve_s"):
@@ -204,6 +212,7 @@ def format_row(row) -> str:
     if row.get("ngspice_s"):
         ratio = row["ngspice_s"] / row["cold_s"]
         text += (f"  ngspice {row['ngspice_s']:7.2f} s {work / row['ngspice_s']:8.2e}/s (x{ratio:7.1f} cold, "
+                 f"x{row['ngspice_s'] / row['pooled_s']:7.1f} pooled, "
                  f"x{row['ngspice_s'] / row['warm_s']:7.1f} warm, x{row['ngspice_s'] / row['first_s']:7.1f} first)")
     return text
 

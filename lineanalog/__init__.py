@@ -20,7 +20,7 @@ _LAZY = {
 }
 
 _SUBMODULES = ("examples", "units", "theory", "along", "validation", "losses", "profiles", "schema", "circuit",
-               "solver", "timedomain", "periodic", "fronts", "reflection", "analogue", "comparison")
+               "solver", "memory", "timedomain", "periodic", "fronts", "reflection", "analogue", "comparison")
 
 __all__ = sorted(_LAZY) + ["__version__"]
 

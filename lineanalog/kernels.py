@@ -63,6 +63,8 @@ from llvmlite import ir
 from numba.core import cgutils, config, types
 from numba.extending import intrinsic
 
+from . import memory
+
 __all__ = ["LANES", "tree_solve", "flow_samples", "block_layout"]
 
 LANES = 16  # frequencies per block: enough independent chains to hide the latency of one elimination step
@@ -1357,6 +1359,9 @@ def _scratch(groups, n, n_state, n_runs):
               np.empty((groups + 1, (SEGMENT + 4) * STATES_WIDTH)))
     _kept.scratch = (key, arrays) if sum(a.nbytes for a in arrays) <= 512 * 2**20 else None
     return arrays
+
+
+memory.register_release(lambda: setattr(_kept, "scratch", None))
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")  # R1 = R2 = 0 gives inf/NaN for the caller to name

@@ -42,6 +42,7 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
 
+from . import memory
 from .boundary import Open, Windkessel
 from .circuit import Circuit, build_circuit, womersley_cell_areas, womersley_viscous_factor
 from .errors import SolveError
@@ -861,6 +862,9 @@ def _kept_table(rows: int, columns: int) -> np.ndarray:
     return kept[:rows]
 
 
+memory.register_release(lambda: setattr(_kept_tables, "buffer", None))
+
+
 def _steady_excitation(circuit: Circuit, plan: TreePlan) -> Excitation:
     """What :func:`check_steady` reads of the excitation at 0 Hz, from the plan's element values: the branch
     impedances R + tabulated part (ωL = 0), the node admittances (ωC = 0, plus terminations, tabulated cells
@@ -1152,7 +1156,9 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
         ``LINEANALOG_NO_NUMBA`` is not set); ``compiled`` insists on them.  The sparse solver is numpy/SciPy.
     out : Solution, optional
         A previous Solution of the same circuit and number of frequencies whose arrays are overwritten and reused
-        (a fresh large allocation is slow: every page faults on first touch).  ``out`` then shares them.
+        (a fresh large allocation is slow: every page faults on first touch).  ``out`` then shares them.  Without
+        it, arrays of 1 MiB and more come from :mod:`lineanalog.memory`'s pool, which reuses the memory of
+        results no longer referenced anywhere (:func:`lineanalog.memory.release` gives it back).
 
     Returns
     -------
@@ -1276,25 +1282,26 @@ def _output_arrays(circuit: Circuit, nf: int, out, plan):
             raise ValueError("out must be a Solution of the same circuit and number of frequencies")
         pressure, branch_flow, samples = arrays
     else:
-        pressure = _touched(shapes[0])
-        branch_flow = _touched(shapes[1])
+        pressure = _result_array(shapes[0])
+        branch_flow = _result_array(shapes[1])
         samples = None
     if plan is not None and plan.samples_are_branches:
         return pressure, branch_flow, branch_flow
     if samples is None or samples is branch_flow:
-        samples = np.empty(shapes[2], dtype=complex)
+        samples = _result_array(shapes[2])
     return pressure, branch_flow, samples
 
 
-def _touched(shape) -> np.ndarray:
-    """A fresh complex array for the kernels to fill; up to 32 MiB with every page touched first, in order.
+def _result_array(shape) -> np.ndarray:
+    """A complex array for the solve to fill: memory of a dropped result when :mod:`lineanalog.memory`'s pool has
+    some, else a fresh one, up to 32 MiB with every page touched first, in order.
 
     On these virtual machines the first touch of a page is slow, and for arrays of some MB slower when it comes
     from the kernels' frequency-by-frequency stores (16 rows at a time, from two threads) than from one
     sequential fill: in the benchmark (ladder, all nodes) N = 1e3, F = 1000 went from 30–38 ms cold to 13–16 ms
     (warm 5–8 ms).  For larger arrays the fill was as often slower as faster (the cost of a fault there varies
     from run to run by 2× or more), so they are left to the kernels."""
-    array = np.empty(shape, dtype=complex)
+    array, reused = memory.RESULTS.empty(shape)
     if array.nbytes <= 32 * 2**20:
         array.fill(0.0)
     return array
