@@ -1098,28 +1098,43 @@ def _block(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, s
             status[f0 + i] = 1
 
 
+@intrinsic
+def _take_block(typingctx, counter):
+    """``counter[0] += 1`` as one atomic operation; returns the value before it: the next block of frequencies,
+    handed to whichever thread asks first."""
+    sig = types.int64(counter)
+
+    def codegen(context, builder, signature, args):
+        array_type = signature.args[0]
+        data = context.make_array(array_type)(context, builder, value=args[0])
+        zero = ir.Constant(ir.IntType(64), 0)
+        item = cgutils.get_item_pointer(context, builder, array_type, data, [zero], wraparound=False)
+        # monotonic: each value is taken once; what the blocks write is published by the threads' join
+        return builder.atomic_rmw("add", item, ir.Constant(ir.IntType(64), 1), "monotonic")
+
+    return sig, codegen
+
+
 @nb.njit(cache=True, nogil=True)
 def _group(g, groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
            root_b, full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin,
-           status, ratio, state, rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf):
-    """The blocks of thread group ``g``: a contiguous share of the frequencies, with one scratch for all."""
+           status, ratio, state, rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf, counter):
+    """The blocks that thread group ``g`` takes from ``counter`` (:func:`_take_block`), with one scratch for all.
+
+    Taken one at a time rather than as a fixed share: a worker starts 20–50 µs after the calling thread (its
+    wake-up), and either vCPU of these machines can lose tens of µs to the host at any time; a fixed half had
+    left the first thread waiting for the other (55-artery LC tree, 1086 nodes, F = 1000, input only: the
+    worker ending 54 µs after it).  Each block's numbers are the same whichever thread solves it."""
     n_blocks = -(-omega.size // _W)
     work = _workspace()
-    for blk in range((n_blocks * g) // groups, (n_blocks * (g + 1)) // groups):
+    while True:
+        blk = _take_block(counter)
+        if blk >= n_blocks:
+            break
         _block(blk * _W, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
                root_b, full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin,
                status, ratio[g], state[g], rows_at, mark_state[g], mark_first[g], mark_end[g],
                mark_log2[g], sbuf[g], work)
-
-
-@nb.njit(cache=True, nogil=True)
-def _serial(groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
-            root_b, full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin,
-            status, ratio, state, rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf):
-    for g in range(groups):
-        _group(g, groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
-               root_b, full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin,
-               status, ratio, state, rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf)
 
 
 def block_layout(nf: int, threads: int) -> int:
@@ -1307,10 +1322,10 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
           and plan.forward_split[3] >= SPLIT_POSITIONS // 2):
         _split_forward(plan, args)
     elif groups == 1:
-        _call(_serial, *args)
+        _call(_group, 0, *args, np.zeros(1, dtype=np.int64))
     else:  # the kernels release the GIL: one Python thread per group (numba's own thread pool wakes up slowly),
         # the first on this thread (a worker's wake-up and hand-back cost about 40 µs)
-        group_args = args[1:]
+        group_args = args[1:] + (np.zeros(1, dtype=np.int64),)  # the blocks' counter, shared
         futures = [thread_pool().submit(_call, _group, g, groups, *group_args) for g in range(1, groups)]
         try:
             _call(_group, 0, groups, *group_args)

@@ -877,6 +877,41 @@ def test_forward_sweep_on_two_threads_equals_one_thread_bit_for_bit(monkeypatch,
 
 
 @needs_numba
+@pytest.mark.parametrize("outputs", ["all", "input"])
+def test_blocks_taken_from_a_shared_counter_are_each_solved_once_and_alike(monkeypatch, outputs):
+    """Two threads take the blocks of frequencies one at a time from a shared atomic counter
+    (kernels._take_block): every block must be solved exactly once, by whichever thread takes it, with the bits
+    of one thread solving them all (nothing of a block depends on the thread)."""
+    import functools
+
+    from lineanalog import kernels
+
+    network = lineanalog.examples.load("stergiopulos1992-55")
+    f = np.linspace(0.0, 20.0, 203)  # 13 blocks of 16, the last one partly filled; 0 Hz among them
+    counters = []
+    call = kernels._call
+
+    def spied(kernel, *args):
+        if kernel is kernels._group:
+            counters.append(args[-1])
+        return call(kernel, *args)
+
+    monkeypatch.setattr(kernels, "_call", spied)
+    two = lineanalog.solve(network, f=f, backend="compiled", outputs=outputs)
+    assert len(counters) == 2 and counters[0] is counters[1]  # two groups, one counter
+    # each group takes blocks until one past the end: 13 blocks handed out, then one refusal per group
+    assert counters[0][0] == 13 + 2
+    monkeypatch.setattr(kernels, "tree_solve", functools.partial(kernels.tree_solve, threads=1))
+    one = lineanalog.solve(network, f=f, backend="compiled", outputs=outputs)
+    assert len(counters) == 3
+    np.testing.assert_array_equal(two.input_impedance(), one.input_impedance())
+    if outputs == "all":
+        np.testing.assert_array_equal(two.pressure_nodes, one.pressure_nodes)
+        np.testing.assert_array_equal(two.branch_flow, one.branch_flow)
+        check_invariants(two)
+
+
+@needs_numba
 def test_solves_on_two_threads_leave_numba_settings_as_they_found_them(monkeypatch):
     """The kernels switch numba's SLP vectoriser on while they run and must restore it, also when two of them
     run at once (a save and restore per call had left it on after about half of the two-thread solves)."""
