@@ -42,9 +42,9 @@ What makes them fast:
   latency of the chain from one position to the next (input impedance only, N = 1e5, F = 10: 1.27 → 0.65 ms);
 - the rescaling that keeps a and b finite multiplies by an exact power of two (built from the exponent bits of the
   largest part), so it adds no rounding and needs no division;
-- each core takes a contiguous share of the blocks, with its own scratch, on a Python thread (the kernels
-  release the GIL); a single block over many positions has its back substitution split over two threads
-  (:func:`_split_back`).
+- each core takes blocks one at a time from a shared atomic counter (:func:`_take_block`), with its own
+  scratch, on a Python thread (the kernels release the GIL); a single block over many positions has its back
+  substitution split over two threads (:func:`_split_back`).
 
 Nodes are addressed by their *position* in the depth-first (pre-)order from the source: position 0 is the source
 node, and every node's parent has a smaller position.  A kernel sets ``status[f] = 1`` where it meets a case it does not
