@@ -175,7 +175,9 @@ def frequency_benchmarks(args, report):
                     solve()
                     first_run = time.perf_counter() - start
                     cold = median_time(solve, repeats)
-                # as a loop of solves runs by default: each result dropped, its memory reused by the next
+                # as a loop of solves runs by default: each result dropped, its memory reused by the next (one
+                # solve first, untimed, for the pool to hold arrays of this size)
+                solve()
                 pooled = median_time(solve, repeats)
                 first = lineanalog.solve(network, f=f, circuit=circuit)
                 warm = median_time(functools.partial(lineanalog.solve, network, f=f, circuit=circuit, out=first),

@@ -8,9 +8,11 @@ that solves thousands of trees, or a sweep that solves one tree again and again,
 solve; the pool hands that memory to the next solve instead.
 
 An array is handed out again only when nothing refers to it any more: every view of it (``sol.pressure[:, 3]``,
-``np.asarray(...)``, a memoryview) holds a reference to it, which :func:`sys.getrefcount` counts.  The pool keeps
+``np.asarray(...)``, a memoryview) holds a reference to it, which :func:`sys.getrefcount` counts; and only for a
+result of at least half its size, so that a small result never holds on to a large block.  The memory of a
+dropped result stays with the pool until a later solve takes it or :func:`release` gives it back; the pool keeps
 at most :data:`MAX_KEPT_BYTES` in all (the least recently handed out are forgotten first, the free ones before
-those in use); :func:`release` gives back what it keeps, and :func:`pooling` turns it off for a block of code.
+those in use).  :func:`pooling` turns it off for a block of code in the calling thread.
 """
 
 from __future__ import annotations
@@ -50,16 +52,19 @@ class ResultPool:
         self.enabled = True
         self._owners: list[np.ndarray] = []  # flat complex arrays, the most recently handed out last
         self._lock = threading.Lock()  # solves in several threads at once must never take the same array
+        self._thread = threading.local()  # a `pooling` setting of the calling thread, over `enabled`
 
     def empty(self, shape) -> tuple[np.ndarray, bool]:
         """An uninitialised C-contiguous complex array of ``shape`` and whether its pages have been touched
         before (memory reused from the pool)."""
         size = int(np.prod(shape))
-        if not self.enabled or not self.min_bytes <= 16 * size <= self.max_kept_bytes:
+        enabled = getattr(self._thread, "enabled", self.enabled)
+        if not enabled or size == 0 or not self.min_bytes <= 16 * size <= self.max_kept_bytes:
             return np.empty(shape, dtype=complex), False
         with self._lock:
             owners = self._owners
-            free = [i for i in range(len(owners)) if owners[i].size >= size and _references(owners, i) == _FREE]
+            free = [i for i in range(len(owners))
+                    if size <= owners[i].size <= 2 * size and _references(owners, i) == _FREE]
             if free:  # the smallest that fits, so that a large one stays for a large result
                 owner = owners.pop(min(free, key=lambda i: owners[i].size))
                 reused = True
@@ -114,9 +119,16 @@ def release() -> None:
 
 @contextlib.contextmanager
 def pooling(enabled: bool):
-    """Turn the result pool on or off inside a ``with`` block (the benchmark's cold runs turn it off)."""
-    before, RESULTS.enabled = RESULTS.enabled, enabled
+    """Turn the result pool on or off for the solves of the calling thread inside a ``with`` block (the
+    benchmark's cold runs turn it off); other threads keep :attr:`ResultPool.enabled`."""
+    pool = RESULTS
+    local = pool._thread
+    before = getattr(local, "enabled", None)
+    local.enabled = enabled
     try:
-        yield RESULTS
+        yield pool
     finally:
-        RESULTS.enabled = before
+        if before is None:
+            del local.enabled
+        else:
+            local.enabled = before

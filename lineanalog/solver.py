@@ -1158,7 +1158,8 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
         A previous Solution of the same circuit and number of frequencies whose arrays are overwritten and reused
         (a fresh large allocation is slow: every page faults on first touch).  ``out`` then shares them.  Without
         it, arrays of 1 MiB and more come from :mod:`lineanalog.memory`'s pool, which reuses the memory of
-        results no longer referenced anywhere (:func:`lineanalog.memory.release` gives it back).
+        results no longer referenced anywhere: the memory of a dropped result stays with the pool (up to 512 MiB
+        in all) until a later solve takes it or :func:`lineanalog.memory.release` gives it back.
 
     Returns
     -------
@@ -1302,7 +1303,7 @@ def _result_array(shape) -> np.ndarray:
     (warm 5–8 ms).  For larger arrays the fill was as often slower as faster (the cost of a fault there varies
     from run to run by 2× or more), so they are left to the kernels."""
     array, reused = memory.RESULTS.empty(shape)
-    if array.nbytes <= 32 * 2**20:
+    if not reused and array.nbytes <= 32 * 2**20:  # (a reused one has had its pages touched)
         array.fill(0.0)
     return array
 

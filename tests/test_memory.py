@@ -76,20 +76,23 @@ def test_a_result_still_referenced_is_never_reused(pool):
     assert pool.kept_bytes > 0
 
 
-def test_the_smallest_free_array_that_fits_is_taken(pool):
-    big, _ = pool.empty((100,))
-    small, _ = pool.empty((10,))
-    big_owner, small_owner = id(owner(big)), id(owner(small))  # ids: a reference would keep them in use
-    del big, small
+def test_the_smallest_free_array_that_fits_is_taken_and_never_one_over_twice_the_size(pool):
+    larger, _ = pool.empty((12,))
+    smaller, _ = pool.empty((10,))
+    huge, _ = pool.empty((100,))
+    larger_id, smaller_id = id(owner(larger)), id(owner(smaller))  # ids: a reference would keep them in use
+    del larger, smaller, huge
     array, reused = pool.empty((8,))
-    assert reused and id(owner(array)) == small_owner
+    assert reused and id(owner(array)) == smaller_id
     array2, reused2 = pool.empty((8,))
-    assert reused2 and id(owner(array2)) == big_owner  # the small one is in use
+    assert reused2 and id(owner(array2)) == larger_id  # the smaller one is in use
     array3, reused3 = pool.empty((8,))
-    assert not reused3
+    assert not reused3  # only the huge one is free: a small result must not hold on to it
+    empty, reused_empty = pool.empty((5, 0))
+    assert not reused_empty and empty.shape == (5, 0)
 
 
-def test_the_pool_keeps_at_most_its_limit_and_forgets_free_arrays_first(monkeypatch):
+def test_the_pool_keeps_at_most_its_limit_and_forgets_free_arrays_first():
     pool = memory.ResultPool(min_bytes=0, max_kept_bytes=16 * 100)  # a hundred complex values
     in_use, _ = pool.empty((40,))
     free, _ = pool.empty((40,))
@@ -106,37 +109,47 @@ def test_the_pool_keeps_at_most_its_limit_and_forgets_free_arrays_first(monkeypa
     assert np.all(in_use == 1.0)
 
 
-def test_pooling_off_and_release(pool):
+def test_pooling_off_in_one_thread_and_release(pool):
     network = lineanalog.examples.load("bifurcation")
     lineanalog.solve(network)
     kept = pool.kept_bytes
     assert kept > 0
+    seen = []
     with memory.pooling(False):
         solution = lineanalog.solve(network)
+        other = threading.Thread(target=lambda: seen.append(pool.empty((4,))[0]))
+        other.start()
+        other.join()
     assert all(not any(owner(a) is o for o in pool._owners) for a in arrays(solution))
-    assert pool.enabled and pool.kept_bytes == kept
+    assert any(owner(seen[0]) is o for o in pool._owners)  # the other thread still pooled
+    assert pool.enabled
+    seen.clear()
     memory.release()
     assert pool.kept_bytes == 0
 
 
 @needs_numba
 def test_solves_in_threads_at_once_never_share_memory(pool):
+    """Each thread solves at its own frequencies, so two threads handed the same memory would overwrite each
+    other's numbers.  The pool's lock is what prevents it; without the lock the race lies within a few bytecodes
+    under the GIL, which this test checks the outcome of but cannot force."""
     network = lineanalog.examples.load("stergiopulos1992-55")
-    reference = lineanalog.solve(network).pressure_nodes.copy()
+    frequencies = [np.linspace(0.1 + t, 10.0 + t, 40) for t in range(4)]
+    references = [lineanalog.solve(network, f=f).pressure_nodes.copy() for f in frequencies]
     results, errors = [], []
 
-    def work():
+    def work(t):
         try:
             for _ in range(10):
-                solution = lineanalog.solve(network)
+                solution = lineanalog.solve(network, f=frequencies[t])
                 results.append(solution)
                 if len(results) > 4:
                     results.pop(0)  # dropped while other threads take arrays
-                np.testing.assert_array_equal(solution.pressure_nodes, reference)
+                np.testing.assert_array_equal(solution.pressure_nodes, references[t])
         except Exception as error:  # noqa: BLE001 - reported below, on the main thread
             errors.append(error)
 
-    threads = [threading.Thread(target=work) for _ in range(4)]
+    threads = [threading.Thread(target=work, args=(t,)) for t in range(4)]
     for thread in threads:
         thread.start()
     for thread in threads:
