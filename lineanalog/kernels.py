@@ -1174,6 +1174,28 @@ def _first_block_workspace(omega):
     return work
 
 
+def _on_two_threads(first, second):
+    """``first()`` on this thread and ``second()`` on a worker, or on this thread too, after ``first``, when no
+    worker has started it by then; the two must be free to run at the same time or one after the other.
+
+    A worker can take milliseconds to wake on these machines: with both halves of a split handed to the pool, one
+    worker had run them one after the other (ladder of 1e5 cells, F = 10, every node: 8.4 ms, against 6.7–7.0).
+    Whatever happens, the call returns only once nothing runs any more."""
+    claim = threading.Lock()
+
+    def claimed():
+        if claim.acquire(blocking=False):
+            second()
+
+    future = thread_pool().submit(claimed)
+    try:
+        first()
+        claimed()
+    finally:  # keep the worker from starting it now (after an error), and wait for it should it have started
+        claim.acquire(blocking=False)
+        future.result()
+
+
 SPLIT_POSITIONS = 20_000  # one block of frequencies over more positions than this: its back substitution on two threads
 
 
@@ -1218,10 +1240,7 @@ def _split_back(plan, args, status):
 
     def on_two_threads(first_span, second_span):
         acc_second = acc.copy()
-        futures = [thread_pool().submit(back, sbuf[0], acc, first_span),
-                   thread_pool().submit(back, sbuf[-1], acc_second, second_span)]
-        for future in futures:
-            future.result()
+        _on_two_threads(lambda: back(sbuf[0], acc, first_span), lambda: back(sbuf[-1], acc_second, second_span))
         return np.minimum(acc, acc_second)
 
     if candidates.size == 0 and junction is None:
@@ -1271,11 +1290,8 @@ def _split_forward(plan, args):
               state[0], mark_state[0], mark_first[0], mark_end[0], mark_log2[0], 0, lane_acc, fi, om, scratch,
               run_state)
 
-    future = thread_pool().submit(sweep, n - 1, c - 1, -1, nothing, acc_other, ew_other, st_other)
-    try:
-        sweep(c - 1, j, j, nothing, acc, ew, st)
-    finally:  # the other thread still writes into the state rows: wait for it whatever happened here
-        future.result()
+    _on_two_threads(lambda: sweep(c - 1, j, j, nothing, acc, ew, st),
+                    lambda: sweep(n - 1, c - 1, -1, nothing, acc_other, ew_other, st_other))
     np.minimum(acc, acc_other, out=acc)
     sweep(j, 0, -1, deferred, acc, ew, st)
     _call(_source, 0, omega, srow, root_mode, root_a, root_b, False, order, out_p, out_zin, status, ratio[0],

@@ -754,6 +754,40 @@ SHORT_PATH = (_vessel("r", "in", "x", 2, 0.2) + _vessel("a", "x", "y", 1, 0.1, "
               + "".join(f'[[termination]]\nnode = "{node}"\nkind = "matched"\n' for node in "zuv")
               + '[source]\nnode = "in"\nkind = "flow"\n')
 
+class _LatePool:
+    """A worker that starts only when its result is asked for: the calling thread finds the share unclaimed."""
+
+    def submit(self, function, *args):
+        class Deferred:
+            def result(self):
+                return function(*args)
+
+        return Deferred()
+
+
+class _EagerPool:
+    """A worker that runs its share at once, before the calling thread starts its own."""
+
+    def submit(self, function, *args):
+        from concurrent.futures import Future
+
+        future = Future()
+        future.set_result(function(*args))
+        return future
+
+
+@pytest.fixture(params=["pool", "late worker", "eager worker"])
+def worker(request, monkeypatch):
+    """The two shares of a split run at once (the real pool), one after the other on the calling thread (a worker
+    that wakes too late: kernels._on_two_threads claims its share), or the worker's share first."""
+    from lineanalog import kernels
+
+    if request.param != "pool":
+        fake = _LatePool() if request.param == "late worker" else _EagerPool()
+        monkeypatch.setattr(kernels, "thread_pool", lambda: fake)
+    return request.param
+
+
 SPLIT_CASES = {  # netlist body, cells per vessel, back substitutions started from Python
     "Y junction": (Y_JUNCTION.replace("kind = {kind}", 'kind = "matched"'), 200, 2),
     "womersley first run": (Y_JUNCTION.replace("kind = {kind}", 'kind = "matched"').replace(
@@ -789,7 +823,7 @@ kind = "flow"
 
 @needs_numba
 @pytest.mark.parametrize("case", SPLIT_CASES)
-def test_back_substitution_on_two_threads_equals_one_thread_bit_for_bit(monkeypatch, case):
+def test_back_substitution_on_two_threads_equals_one_thread_bit_for_bit(monkeypatch, case, worker):
     """With one block of frequencies, every node asked for and many positions, the back substitution runs on
     two threads (kernels._split_back): split at a mark of the run that leaves the source, λ there being λ at the
     source times powers of two, which are exact; or, where that run is short, at a junction of the path from
@@ -842,7 +876,7 @@ FORWARD_SPLIT_CASES = {  # netlist body, cells per vessel
 @needs_numba
 @pytest.mark.parametrize("case", FORWARD_SPLIT_CASES)
 @pytest.mark.parametrize("outputs", ["input", "source"])
-def test_forward_sweep_on_two_threads_equals_one_thread_bit_for_bit(monkeypatch, case, outputs):
+def test_forward_sweep_on_two_threads_equals_one_thread_bit_for_bit(monkeypatch, case, outputs, worker):
     """With one block of frequencies, only the input impedance (or the source's pressure) asked for and Womersley
     steps, the forward sweep runs on two threads (kernels._split_forward), split at a junction, the additions
     into it from the first thread's share deferred: every row receives its additions in one thread's order,
