@@ -108,19 +108,21 @@ def median_time(function, repeats: int) -> float:
     return float(np.median(times))
 
 
-def spsolve_loop(circuit, f):
-    """Y P = I per frequency with Y = A diag(1/z) Aᵀ + diag(y), the plain nodal form (element values included)."""
-    excitation = assemble(circuit, f)
+def spsolve_loop(circuit, f, chunk=64):
+    """Y P = I per frequency with Y = A diag(1/z) Aᵀ + diag(y), the plain nodal form (element values included,
+    evaluated ``chunk`` frequencies at a time: all at once, N = 1e5 and F = 1000 would need some 10 GB)."""
     n, nb = circuit.n_nodes, circuit.n_branches
     incidence = sp.csr_matrix((np.r_[np.ones(nb), -np.ones(nb)],
                                (np.r_[circuit.branch_from, circuit.branch_to], np.r_[np.arange(nb), np.arange(nb)])),
                               shape=(n, nb))
-    free = np.setdiff1d(np.arange(n), list(excitation.fixed))
     pressure = np.zeros((len(f), n), dtype=complex)
-    for i in range(len(f)):
-        matrix = (incidence @ sp.diags(1 / excitation.series[i]) @ incidence.T
-                  + sp.diags(excitation.shunt[i])).tocsc()[free][:, free]
-        pressure[i, free] = spla.spsolve(matrix, excitation.injection[i, free])
+    for start in range(0, len(f), chunk):
+        excitation = assemble(circuit, f[start:start + chunk])
+        free = np.setdiff1d(np.arange(n), list(excitation.fixed))
+        for i in range(excitation.omega.size):
+            matrix = (incidence @ sp.diags(1 / excitation.series[i]) @ incidence.T
+                      + sp.diags(excitation.shunt[i])).tocsc()[free][:, free]
+            pressure[start + i, free] = spla.spsolve(matrix, excitation.injection[i, free])
     return pressure
 
 
@@ -264,7 +266,8 @@ def main(argv=None) -> int:
                         help="'ladder' and/or bundled tree names, each optionally ':none' or ':poiseuille'")
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--budget", type=float, default=3.0, help="fewer repeats beyond this many 1e7 node·freq")
-    parser.add_argument("--spsolve-limit", type=float, default=2e6, help="largest nodes × F for the spsolve loop")
+    parser.add_argument("--spsolve-limit", type=float, default=1e9,
+                        help="largest nodes × F for the spsolve loop (default: every size; 1e8 takes about a minute)")
     parser.add_argument("--ngspice-limit", type=int, default=200_000, help="largest circuit (nodes) for ngspice")
     parser.add_argument("--ngspice-repeats", type=int, default=3)
     parser.add_argument("--ngspice-timeout", type=float, default=900.0)
