@@ -119,13 +119,25 @@ def _constant_admittance(value: float):
     return lambda omega: np.full(np.shape(omega), value, dtype=complex)
 
 
-def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray, layout: dict | None = None) -> _Boundary:
-    """Terminations and source at frequencies ``f`` (``layout``: the circuit's :func:`_boundary_layout`, kept by
-    the compiled path's plan so that a solve does not look the vessels up again)."""
+@dataclass
+class _TerminalSetup:
+    """What :func:`_boundary` needs of the terminations that does not depend on the frequencies: their nodes and
+    names in netlist order, the open ends, the columns evaluated one by one (column, termination, vessel index,
+    end, constant characteristic admittance or None) and the three-element Windkessels' columns and constants
+    (R = R1 + R2, τ1 = R1R2C, τ2 = R2C, R2²C), all evaluated at once."""
+
+    nodes: list
+    names: list
+    open_nodes: list
+    columns: list
+    wk_index: np.ndarray
+    wk_constants: tuple
+
+
+def _terminal_setup(circuit: Circuit, layout: dict) -> _TerminalSetup:
     network = circuit.network
-    layout = layout or _boundary_layout(circuit)
     nodes, names, columns, open_nodes = [], [], [], []
-    windkessels = []  # (column, r1, r2, C): evaluated together below
+    windkessels = []  # (column, r1, r2, C): evaluated together in _boundary
     for node, termination in network.terminations.items():
         known = layout.get(node)
         if known is None:  # a node terminated since the layout was made
@@ -137,30 +149,51 @@ def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray, layout: dict |
             continue
         if type(termination) is Windkessel:
             windkessels.append((len(nodes), termination.r1, termination.r2, termination.compliance))
-            column = None
-        else:
-            end_admittance = (_constant_admittance(constant) if constant is not None
-                              else functools.partial(circuit.end_characteristic_admittance, vi, end))
-            column = termination.admittance(omega, end_admittance)
+        else:  # (no bound method of the circuit kept: the kept setup must not keep its circuit alive)
+            columns.append((len(nodes), termination, vi, end, constant))
         nodes.append(index)
         names.append(node)
-        columns.append(column)
+    index, r1, r2, compliance = zip(*windkessels) if windkessels else ((), (), (), ())
+    r1, r2, compliance = (np.array(values, dtype=float) for values in (r1, r2, compliance))
+    constants = (r1 + r2, r1 * r2 * compliance, r2 * compliance, (r2 * r2) * compliance)
+    return _TerminalSetup(nodes, names, open_nodes, columns, np.array(index, dtype=np.int64), constants)
+
+
+def _kept_terminal_setup(circuit: Circuit, layout: dict) -> _TerminalSetup:
+    """:func:`_terminal_setup`, kept per circuit and made again when the terminations are other objects than
+    those it was made from, or when one is not a frozen dataclass (whose values could change in place); a tree of
+    28 Windkessels spent about 20 µs a solve making it."""
+    terminations = circuit.network.terminations
+    key = (layout, tuple(terminations), tuple(terminations.values()))
+    kept = circuit.__dict__.get("_terminal_setup")  # kept by the circuit itself (as its cached properties are)
+    if (kept is not None and kept[0][0] is layout and kept[0][1] == key[1]
+            and all(old is new for old, new in zip(kept[0][2], key[2]))):
+        return kept[1]  # the same objects, all frozen when they were kept
+    setup = _terminal_setup(circuit, layout)
+    if all(_frozen(termination) for termination in key[2]):
+        circuit.__dict__["_terminal_setup"] = (key, setup)
+    return setup
+
+
+def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray, layout: dict | None = None) -> _Boundary:
+    """Terminations and source at frequencies ``f`` (``layout``: the circuit's :func:`_boundary_layout`, kept by
+    the compiled path's plan so that a solve does not look the vessels up again)."""
+    network = circuit.network
+    layout = layout or _boundary_layout(circuit)
+    setup = _kept_terminal_setup(circuit, layout)
+    nodes, names, open_nodes = setup.nodes, setup.names, setup.open_nodes
     admittance = np.empty((omega.size, len(nodes)), dtype=complex)
-    for k, column in enumerate(columns):
-        if column is not None:
-            admittance[:, k] = column
-    if windkessels:
+    for k, termination, vi, end, constant in setup.columns:
+        end_admittance = (_constant_admittance(constant) if constant is not None
+                          else functools.partial(circuit.end_characteristic_admittance, vi, end))
+        admittance[:, k] = termination.admittance(omega, end_admittance)
+    index = setup.wk_index
+    if index.size:
         # all three-element Windkessels at once (a tree of 28 had spent 0.3 ms a solve in their own calls), in
         # real arithmetic: 1 / (R1 + R2 / (1 + jωR2C)) = (R + ω²τ1τ2 + jωR2²C) / (R² + ω²τ1²) with R = R1 + R2,
         # τ1 = R1R2C, τ2 = R2C; every term is positive, so nothing cancels (two complex divisions had cost more
         # than the elimination at 184 nodes)
-        index, r1, r2, compliance = zip(*windkessels)
-        index = np.array(index, dtype=np.int64)
-        r1, r2, compliance = (np.array(values, dtype=float) for values in (r1, r2, compliance))
-        total = r1 + r2
-        tau1 = r1 * r2 * compliance
-        tau2 = r2 * compliance
-        r2_squared_c = (r2 * r2) * compliance
+        total, tau1, tau2, r2_squared_c = setup.wk_constants
         kernels = compiled_module("kernels", 16e-9 * omega.size * index.size)
         if kernels is not None:  # the same arithmetic, without (frequencies × terminations) temporaries
             kernels.windkessel_admittance(np.ascontiguousarray(omega, dtype=float), total, tau1, tau2, r2_squared_c,

@@ -382,6 +382,41 @@ def test_flow_sites_in_one_cell_of_a_viscoelastic_vessel_equal_the_full_solution
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
+def test_terminations_replaced_in_the_dict_or_changed_in_place_are_used_by_the_next_solve(backend):
+    """What the solver makes of the terminations once (nodes, columns, Windkessel constants) is kept per circuit
+    for the same termination objects, and only when they are frozen dataclasses: a Windkessel replaced in the
+    network's dict, and a user's mutable termination changed in place, must both be seen by the next solve."""
+    from lineanalog.boundary import Termination, Windkessel
+
+    class Leak(Termination):  # not a dataclass: its value can change in place
+        kind = "leak"
+
+        def __init__(self, resistance):
+            self.resistance = resistance
+
+        def admittance(self, omega, end_admittance):
+            return np.full(np.shape(omega), 1.0 / self.resistance, dtype=complex)
+
+    network = lineanalog.examples.load("stergiopulos1992-55")
+    f = np.linspace(0.0, 20.0, 64)
+    first = lineanalog.solve(network, f=f, backend=backend)
+    windkessel, leaky = [node for node, t in network.terminations.items() if type(t) is Windkessel][:2]
+    old = network.terminations[windkessel]
+    network.terminations[windkessel] = Windkessel(old.r1 * 3, old.r2 / 2, old.compliance * 5)
+    leak = Leak(1e9)
+    network.terminations[leaky] = leak
+    second = lineanalog.solve(network, f=f, backend=backend, circuit=first.circuit)
+    leak.resistance = 1e7
+    third = lineanalog.solve(network, f=f, backend=backend, circuit=first.circuit)
+    fresh = lineanalog.solve(network, f=f, backend=backend, circuit=build_circuit(network, 20.0))
+    # 1e-12 of the largest: the same circuit and method, a kept setup against one made afresh
+    assert relative_to_largest(third.pressure_nodes, fresh.pressure_nodes) < 1e-12
+    # each change must matter for the check to mean anything (1e-3: orders of magnitude above rounding)
+    assert relative_to_largest(second.pressure_nodes, first.pressure_nodes) > 1e-3
+    assert relative_to_largest(third.pressure_nodes, second.pressure_nodes) > 1e-3
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_a_termination_changed_after_a_solve_is_used_by_the_next(backend):
     """The compiled path keeps per circuit where the terminations are (found in review: it had kept the
     terminations themselves, so a changed one was ignored).  Changed in place or by a new network, the next
