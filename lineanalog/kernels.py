@@ -1116,7 +1116,7 @@ def _take_block(typingctx, counter):
 
 
 @nb.njit(cache=True, nogil=True)
-def _group(g, groups, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
+def _group(g, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
            root_b, full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin,
            status, ratio, state, rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf, counter):
     """The blocks that thread group ``g`` takes from ``counter`` (:func:`_take_block`), with one scratch for all.
@@ -1217,7 +1217,7 @@ def _split_back(plan, args, status):
     (:attr:`lineanalog.solver.TreePlan.junction_split`): the path is substituted first, on this thread, then J's
     first subtrees and the rest of the tree on two (55-artery LC tree at 1e5 cells, F = 10, every node: 6.5 →
     5.2 ms).  Without either, the block runs on one thread as usual."""
-    (_, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b, full,
+    (omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b, full,
      stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status, ratio, state,
      rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf) = args
     n = ppos.size
@@ -1273,7 +1273,7 @@ def _split_forward(plan, args):
     that of one thread.  Used where it saves at least ``SPLIT_POSITIONS // 2`` positions of one thread's sweep
     (0.2–0.4 ms of Womersley cells, the only ones it is used for, against some 40–100 µs to hand work to the
     other thread and back)."""
-    (_, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b, full,
+    (omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b, full,
      stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status, ratio, state,
      rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf) = args
     c, j, deferred, _ = plan.forward_split
@@ -1327,7 +1327,7 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
     q_sign = np.zeros(0) if q_sign is None else np.asarray(q_sign, dtype=float)
     p_col = np.argsort(p_sel, kind="stable")
     q_col = np.argsort(q_sel, kind="stable")
-    args = (groups, omega, plan.R, plan.L, plan.C, plan.ppos, plan.srow, plan.zcol, xz, plan.ycol, xy, plan.is_open,
+    args = (omega, plan.R, plan.L, plan.C, plan.ppos, plan.srow, plan.zcol, xz, plan.ycol, xy, plan.is_open,
             plan.chain, plan.stash, root_mode, root_a, root_b, full, stream, plan.order, plan.branch, plan.sign,
             p_sel[p_col], p_col, q_sel[q_col], q_col, q_sign[q_col], out_p, out_q, out_zin, status, ratio, state,
             plan.state_position, mark_state, mark_first, mark_end, mark_log2, sbuf)
@@ -1341,10 +1341,10 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
         _call(_group, 0, *args, np.zeros(1, dtype=np.int64))
     else:  # the kernels release the GIL: one Python thread per group (numba's own thread pool wakes up slowly),
         # the first on this thread (a worker's wake-up and hand-back cost about 40 µs)
-        group_args = args[1:] + (np.zeros(1, dtype=np.int64),)  # the blocks' counter, shared
-        futures = [thread_pool().submit(_call, _group, g, groups, *group_args) for g in range(1, groups)]
+        group_args = args + (np.zeros(1, dtype=np.int64),)  # the blocks' counter, shared
+        futures = [thread_pool().submit(_call, _group, g, *group_args) for g in range(1, groups)]
         try:
-            _call(_group, 0, groups, *group_args)
+            _call(_group, 0, *group_args)
         finally:  # the workers still write into the outputs: wait for them whatever happened here
             for future in futures:
                 future.result()
