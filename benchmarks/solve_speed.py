@@ -1,7 +1,8 @@
 """Speed of the frequency-domain solve against ngspice and a plain ``spsolve`` loop, and of the transient.
 
 Run from the repository root:  ``python benchmarks/solve_speed.py``  (``--help`` for the options).  Everything runs
-in one process and one run; each number is the median of ``--repeats`` runs.  What is timed:
+in one process and one run; each number is the median of ``--repeats`` runs (lineanalog's: the median of
+``--rounds`` such medians, the rounds interleaved over every size).  What is timed:
 
 - ``setup``: :func:`lineanalog.circuit.build_circuit` (netlist → circuit arrays), reported apart;
 - ``solve``: :func:`lineanalog.solve` on the built circuit, everything per frequency included (element values,
@@ -153,8 +154,44 @@ def time_ngspice(deck: str, repeats: int, timeout: float) -> float:
         return median_time(run, repeats)
 
 
+def _time_lineanalog(network, circuit, f, repeats, with_first):
+    """The lineanalog times of one size (medians of ``repeats``): cold, pooled, warm and input, and first."""
+    times = {}
+    lineanalog.solve(network, f=f[:1], circuit=circuit)  # kernels and plan loaded (another size)
+    # the first solve of this size in the process: its fresh pages are new to the VM as well, which makes the
+    # host back them (ladder, 1e4 cells, F = 1000: 560–590 ms, then 65–85 ms a solve with fresh arrays, 28–40 ms
+    # reusing them); timed apart, in the first round only, then ``cold`` as the median of the runs after
+    solve = functools.partial(lineanalog.solve, network, f=f, circuit=circuit)
+    with memory.pooling(False):  # fresh arrays each solve, as without lineanalog.memory's pool
+        if with_first:
+            start = time.perf_counter()
+            solve()
+            times["first_s"] = time.perf_counter() - start
+        times["cold_s"] = median_time(solve, repeats)
+    # as a loop of solves runs by default: each result dropped, its memory reused by the next (one solve first,
+    # untimed, for the pool to hold arrays of this size)
+    solve()
+    times["pooled_s"] = median_time(solve, repeats)
+    first = lineanalog.solve(network, f=f, circuit=circuit)
+    times["warm_s"] = median_time(functools.partial(lineanalog.solve, network, f=f, circuit=circuit, out=first),
+                                  repeats)
+    del first
+    times["input_s"] = median_time(functools.partial(lineanalog.solve, network, f=f, circuit=circuit,
+                                                     outputs="input"), repeats)
+    return times
+
+
+LINEANALOG_TIMES = ("cold_s", "pooled_s", "warm_s", "input_s")
+
+
 def frequency_benchmarks(args, report):
-    rows = []
+    """Every network and size built first; then ``--rounds`` rounds, each timing lineanalog at every size in
+    turn (medians of ``--repeats`` solves), and each time reported as the median of its rounds' medians, its
+    range across rounds alongside in the JSON (``*_rounds``).  This host's vCPUs lose speed to its neighbours
+    for seconds at a time (the same solve, 55-artery LC tree at 1e5 cells, F = 10, input only, moving between
+    0.83 and 1.3 ms from one second to the next with nothing changed): interleaved rounds keep one slow stretch
+    from deciding a whole row.  Then spsolve and ngspice, once per size (they run for seconds to minutes)."""
+    cases = []
     for kind in args.networks:
         for cells in args.cells:
             with warnings.catch_warnings():
@@ -165,42 +202,33 @@ def frequency_benchmarks(args, report):
                 setup = time.perf_counter() - start
             nodes = circuit.n_nodes
             for nf in args.frequencies:
-                f = np.linspace(0.1, 10.0, nf)
                 repeats = max(1, min(args.repeats, int(args.budget / max(nodes * nf, 1) * 1e7)))
-                lineanalog.solve(network, f=f[:1], circuit=circuit)  # kernels and plan loaded (another size)
-                # the first solve of this size in the process: its fresh pages are new to the VM as well, which
-                # makes the host back them (ladder, 1e4 cells, F = 1000: 560–590 ms, then 65–85 ms a solve with
-                # fresh arrays, 28–40 ms reusing them); timed apart, then ``cold`` as the median of the runs after
-                solve = functools.partial(lineanalog.solve, network, f=f, circuit=circuit)
-                with memory.pooling(False):  # fresh arrays each solve, as without lineanalog.memory's pool
-                    start = time.perf_counter()
-                    solve()
-                    first_run = time.perf_counter() - start
-                    cold = median_time(solve, repeats)
-                # as a loop of solves runs by default: each result dropped, its memory reused by the next (one
-                # solve first, untimed, for the pool to hold arrays of this size)
-                solve()
-                pooled = median_time(solve, repeats)
-                first = lineanalog.solve(network, f=f, circuit=circuit)
-                warm = median_time(functools.partial(lineanalog.solve, network, f=f, circuit=circuit, out=first),
-                                   repeats)
-                del first
-                only_input = median_time(functools.partial(lineanalog.solve, network, f=f, circuit=circuit,
-                                                           outputs="input"), repeats)
-                row = dict(network=kind, cells=circuit.n_cells, nodes=nodes, F=nf, setup_s=setup, first_s=first_run,
-                           cold_s=cold, pooled_s=pooled, warm_s=warm, input_s=only_input, spsolve_s=None,
+                row = dict(network=kind, cells=circuit.n_cells, nodes=nodes, F=nf, setup_s=setup, spsolve_s=None,
                            ngspice_s=None)
-                if nodes * nf <= args.spsolve_limit:
-                    row["spsolve_s"] = median_time(functools.partial(spsolve_loop, circuit, f), max(1, min(repeats, 3)))
-                if shutil.which("ngspice") and nodes <= args.ngspice_limit:
-                    try:
-                        deck = ngspice_deck(network, circuit, f, "ac")
-                        row["ngspice_s"] = time_ngspice(deck, max(1, min(repeats, args.ngspice_repeats)),
-                                                        args.ngspice_timeout)
-                    except Exception as error:  # noqa: BLE001 - a deck ngspice refuses is reported, not fatal
-                        row["ngspice_error"] = str(error)[:120]
-                rows.append(row)
-                print(format_row(row), flush=True)
+                cases.append((row, network, circuit, np.linspace(0.1, 10.0, nf), repeats, []))
+    for round_ in range(args.rounds):
+        for row, network, circuit, f, repeats, rounds in cases:
+            times = _time_lineanalog(network, circuit, f, repeats, with_first=round_ == 0)
+            row.update({key: times[key] for key in times if key == "first_s"})
+            rounds.append(times)
+        print(f"round {round_ + 1} of {args.rounds} timed", flush=True)
+    rows = []
+    for row, network, circuit, f, repeats, rounds in cases:
+        for key in LINEANALOG_TIMES:
+            values = [times[key] for times in rounds]
+            row[key] = float(np.median(values))
+            row[key.replace("_s", "_rounds")] = [min(values), max(values)]
+        if row["nodes"] * row["F"] <= args.spsolve_limit:
+            row["spsolve_s"] = median_time(functools.partial(spsolve_loop, circuit, f), max(1, min(repeats, 3)))
+        if shutil.which("ngspice") and row["nodes"] <= args.ngspice_limit:
+            try:
+                deck = ngspice_deck(network, circuit, f, "ac")
+                row["ngspice_s"] = time_ngspice(deck, max(1, min(repeats, args.ngspice_repeats)),
+                                                args.ngspice_timeout)
+            except Exception as error:  # noqa: BLE001 - a deck ngspice refuses is reported, not fatal
+                row["ngspice_error"] = str(error)[:120]
+        rows.append(row)
+        print(format_row(row), flush=True)
     report["frequency"] = rows
 
 
@@ -265,6 +293,8 @@ def main(argv=None) -> int:
                                                    "stergiopulos1992-55"],
                         help="'ladder' and/or bundled tree names, each optionally ':none' or ':poiseuille'")
     parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--rounds", type=int, default=3,
+                        help="rounds of the lineanalog timings over every size, interleaved; medians across them")
     parser.add_argument("--budget", type=float, default=3.0, help="fewer repeats beyond this many 1e7 node·freq")
     parser.add_argument("--spsolve-limit", type=float, default=1e9,
                         help="largest nodes × F for the spsolve loop (default: every size; 1e8 takes about a minute)")
