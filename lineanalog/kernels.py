@@ -1197,6 +1197,13 @@ def _on_two_threads(first, second):
 
 
 SPLIT_POSITIONS = 20_000  # one block of frequencies over more positions than this: its back substitution on two threads
+# the forward sweep of one block (input only) goes to two threads where that saves this many affine positions
+# (TreePlan.forward_split) of one thread's sweep, some 200 µs: going to two threads and back costs about 150–200
+# µs on these VMs (the worker's wake-up, the join, and this thread's Python run again with caches the sweep has
+# emptied).  55-artery LC tree, F = 10, one thread against two (medians of 21, alternating, five rounds): 1e5
+# cells (47,000 positions saved) 0.82–0.90 → 0.70–0.73 ms; 7e4 (33,000) 0.61–0.64 → 0.56–0.58; 5e4 (23,500)
+# 0.47–0.50 → 0.45–0.55; 3e4 (14,000) 0.30–0.35 → 0.35–0.44
+FORWARD_SPLIT_WORK = 30_000
 
 
 def _split_back(plan, args, status):
@@ -1270,9 +1277,8 @@ def _split_back(plan, args, status):
 def _split_forward(plan, args):
     """One block of frequencies, only the input impedance (and the source's pressure) asked for: the forward
     sweep on two threads, split at a junction (:attr:`lineanalog.solver.TreePlan.forward_split`), bit for bit
-    that of one thread.  Used where it saves at least ``SPLIT_POSITIONS // 2`` positions of one thread's sweep
-    (0.2–0.4 ms of Womersley cells, the only ones it is used for, against some 40–100 µs to hand work to the
-    other thread and back)."""
+    that of one thread.  Used where it saves at least :data:`FORWARD_SPLIT_WORK` affine positions of one
+    thread's sweep."""
     (omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b, full,
      stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status, ratio, state,
      rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf) = args
@@ -1335,7 +1341,7 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
     if full and nf <= _W and threads > 1 and n >= SPLIT_POSITIONS:
         _split_back(plan, args, status)
     elif (not keep and nf <= _W and threads > 1 and plan.forward_split is not None
-          and plan.forward_split[3] >= SPLIT_POSITIONS // 2):
+          and plan.forward_split[3] >= FORWARD_SPLIT_WORK):
         _split_forward(plan, args)
     elif groups == 1:
         _call(_group, 0, *args, np.zeros(1, dtype=np.int64))

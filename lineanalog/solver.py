@@ -675,16 +675,15 @@ class TreePlan:
         J's later children and what follows J's subtree, none of which adds into a row of J + 1 … c − 1), the
         other J + 1 … c − 1 but for the additions of J's children there into J, which are ``deferred`` (in
         descending order) until both are done; then J … 1 as usual.  Each row receives its additions in the
-        order of one thread, so the bits are the same.  The (c, J) of least J + max(n − c, c − 1 − J), with the
-        positions that saves against one thread (``saving``); None without a junction, and None where fewer than
-        half the branches have a tabulated correction (Womersley's φ, an exact cell): the affine steps of an R-L-C
-        sweep keep a core's vector units busy, and two at once on this machine's two cores each ran at half
-        speed (the 55-artery tree at 1e5 cells, F = 10: 0.70 ms on one thread, 0.73 on two; with Womersley
-        losses, whose steps wait on their table's loads, 3.07 → 1.80 ms)."""
+        order of one thread, so the bits are the same.  The (c, J) of least J + max(n − c, c − 1 − J); None
+        without a junction.
+
+        ``saving`` is what that saves against one thread in affine positions (R-L-C steps, about 7 ns each for
+        one block): the positions saved, three times over where at least half the branches have a tabulated
+        correction (Womersley's φ, an exact cell: about 21 ns a position), for kernels.FORWARD_SPLIT_WORK to
+        weigh against the cost of going to two threads."""
         ppos = self.ppos
         n = ppos.size
-        if 2 * np.count_nonzero(self.zcol >= 0) < n:
-            return None
         k = np.arange(1, n)
         later = k[ppos[1:] != k - 1]  # a junction's children after its first (which is at J + 1)
         if later.size == 0:
@@ -694,7 +693,8 @@ class TreePlan:
         best = int(np.argmin(cost))
         c, j = int(later[best]), int(junction[best])
         deferred = (np.flatnonzero(ppos[j + 1:c] == j) + j + 1)[::-1].astype(np.int64)
-        return c, j, deferred, int(n - 1 - cost[best])
+        weight = 3 if 2 * np.count_nonzero(self.zcol >= 0) >= n else 1
+        return c, j, deferred, weight * int(n - 1 - cost[best])
 
     @functools.cached_property
     def state_position(self) -> np.ndarray:

@@ -894,12 +894,12 @@ def _womersley_everywhere(body):
     return body.replace("[[vessel]]\n", '[[vessel]]\nlosses = { viscous = "womersley" }\n')
 
 
-FORWARD_SPLIT_CASES = {  # netlist body, cells per vessel
-    "Y junction": (_womersley_everywhere(Y_JUNCTION.replace("kind = {kind}", 'kind = "matched"')), 300),
-    "junctions off the first path": (_womersley_everywhere(SHORT_PATH), 200),
-    "source with two children": (_womersley_everywhere(SPLIT_CASES["source with two children"][0]), 200),
+FORWARD_SPLIT_CASES = {  # netlist body (R-L-C cells; with Womersley losses too), cells per vessel
+    "Y junction": (Y_JUNCTION.replace("kind = {kind}", 'kind = "matched"'), 300),
+    "junctions off the first path": (SHORT_PATH, 200),
+    "source with two children": (SPLIT_CASES["source with two children"][0], 200),
     # two of the four daughters on each thread: the two deferred additions must go into J in one thread's order
-    "four daughters": (_womersley_everywhere(
+    "four daughters": ((
         _vessel("root", "in", "j", None, 2)
         + "".join(_vessel(f"d{k}", "j", f"e{k}", None, 10 + 3 * k) for k in range(4))
         + "".join(f'[[termination]]\nnode = "e{k}"\nkind = "{kind}"\n'
@@ -911,15 +911,18 @@ FORWARD_SPLIT_CASES = {  # netlist body, cells per vessel
 @needs_numba
 @pytest.mark.parametrize("case", FORWARD_SPLIT_CASES)
 @pytest.mark.parametrize("outputs", ["input", "source"])
-def test_forward_sweep_on_two_threads_equals_one_thread_bit_for_bit(monkeypatch, case, outputs, worker):
-    """With one block of frequencies, only the input impedance (or the source's pressure) asked for and Womersley
-    steps, the forward sweep runs on two threads (kernels._split_forward), split at a junction, the additions
-    into it from the first thread's share deferred: every row receives its additions in one thread's order,
-    so Z_in and the source's pressure must be bit for bit those of one thread.  The threshold is lowered so that
-    small networks take this path; the test counts the sweeps it starts (two at once, then the rest)."""
+@pytest.mark.parametrize("womersley", [False, True], ids=["RLC", "womersley"])
+def test_forward_sweep_on_two_threads_equals_one_thread_bit_for_bit(monkeypatch, case, outputs, womersley, worker):
+    """With one block of frequencies and only the input impedance (or the source's pressure) asked for, the
+    forward sweep runs on two threads (kernels._split_forward), split at a junction, the additions into it from
+    the first thread's share deferred: every row receives its additions in one thread's order, so Z_in and the
+    source's pressure must be bit for bit those of one thread, with R-L-C cells (four-cell groups) and with
+    Womersley ones (tabulated steps).  The threshold is lowered so that small networks take this path; the test
+    counts the sweeps it starts (two at once, then the rest)."""
     from lineanalog import kernels
 
     body, cells = FORWARD_SPLIT_CASES[case]
+    body = _womersley_everywhere(body) if womersley else body
     network = netlist(f"[discretisation]\nshape = \"T\"\ncells = {cells}\n" + body,
                       frequencies="[0.1, 1, 3, 10, 30, 60, 100]")
     sites = "input" if outputs == "input" else [network.source.node]
@@ -931,10 +934,10 @@ def test_forward_sweep_on_two_threads_equals_one_thread_bit_for_bit(monkeypatch,
         return call(kernel, *args)
 
     monkeypatch.setattr(kernels, "_call", counted)
-    monkeypatch.setattr(kernels, "SPLIT_POSITIONS", 10)
+    monkeypatch.setattr(kernels, "FORWARD_SPLIT_WORK", 10)
     two = lineanalog.solve(network, backend="compiled", outputs=sites)
     assert sum(calls) == 3
-    monkeypatch.setattr(kernels, "SPLIT_POSITIONS", 10**9)
+    monkeypatch.setattr(kernels, "FORWARD_SPLIT_WORK", 10**9)
     one = lineanalog.solve(network, backend="compiled", outputs=sites)
     np.testing.assert_array_equal(two.input_impedance(), one.input_impedance())
     np.testing.assert_array_equal(two.source_pressure, one.source_pressure)
@@ -943,6 +946,24 @@ def test_forward_sweep_on_two_threads_equals_one_thread_bit_for_bit(monkeypatch,
     # and the elimination is the right one: the numpy path to rounding (1e-12: the bound of the accuracy tests)
     reference = lineanalog.solve(network, backend="numpy", outputs=sites)
     assert relative_to_largest(two.input_impedance(), reference.input_impedance()) < 1e-12
+
+
+def test_forward_split_saving_counts_positions_weighted_by_their_cost():
+    """TreePlan.forward_split's saving, weighed against kernels.FORWARD_SPLIT_WORK, is the positions one thread
+    no longer sweeps (all n − 1 but the path to J and the larger share): about one daughter of the Y junction,
+    300 cells; three times that with Womersley cells, whose steps cost about three R-L-C ones."""
+    from lineanalog.solver import tree_plan
+
+    body = Y_JUNCTION.replace("kind = {kind}", 'kind = "matched"')
+    splits = []
+    for text in (body, _womersley_everywhere(body)):
+        plan = tree_plan(build_circuit(netlist('[discretisation]\nshape = "T"\ncells = 300\n' + text), 10.0))
+        splits.append(plan.forward_split)
+    (c, j, _, rlc), (c_w, j_w, _, womersley) = splits
+    n = plan.ppos.size
+    assert (c, j) == (c_w, j_w) and plan.ppos[c] == j
+    assert rlc == n - 1 - j - max(n - c, c - 1 - j) and 250 < rlc < 350
+    assert womersley == 3 * rlc
 
 
 @needs_numba
