@@ -209,7 +209,8 @@ def frequency_benchmarks(args, report):
     for round_ in range(args.rounds):
         for row, network, circuit, f, repeats, rounds in cases:
             times = _time_lineanalog(network, circuit, f, repeats, with_first=round_ == 0)
-            row.update({key: times[key] for key in times if key == "first_s"})
+            if "first_s" in times:
+                row["first_s"] = times["first_s"]
             rounds.append(times)
         print(f"round {round_ + 1} of {args.rounds} timed", flush=True)
     rows = []
@@ -217,7 +218,7 @@ def frequency_benchmarks(args, report):
         for key in LINEANALOG_TIMES:
             values = [times[key] for times in rounds]
             row[key] = float(np.median(values))
-            row[key.replace("_s", "_rounds")] = [min(values), max(values)]
+            row[key[:-len("_s")] + "_rounds"] = [min(values), max(values)]
         if row["nodes"] * row["F"] <= args.spsolve_limit:
             row["spsolve_s"] = median_time(functools.partial(spsolve_loop, circuit, f), max(1, min(repeats, 3)))
         if shutil.which("ngspice") and row["nodes"] <= args.ngspice_limit:
