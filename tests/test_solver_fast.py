@@ -948,6 +948,38 @@ def test_forward_sweep_on_two_threads_equals_one_thread_bit_for_bit(monkeypatch,
     assert relative_to_largest(two.input_impedance(), reference.input_impedance()) < 1e-12
 
 
+@needs_numba
+@settings(max_examples=40, deadline=None)
+@given(random_tree(), st.lists(st.sampled_from([0.0, 0.1, 1.0, 7.0, 25.0]), min_size=1, max_size=16),
+       st.booleans())
+def test_random_trees_forward_split_equals_one_thread_bit_for_bit(body, f, source_pressure):
+    """The two-thread forward sweep (kernels._split_forward, forced on) on random trees of mixed cells, 0 Hz among
+    the frequencies at times (where the kernel may leave a frequency to the numpy path, which must happen alike):
+    Z_in and the source's pressure bit for bit those of one thread."""
+    from lineanalog import kernels
+
+    if body is None:
+        return
+    network = lineanalog.parse_netlist('[netlist]\nunits = "CGS"\n[blood]\ndensity = 1.05\nviscosity = 0.04\n'
+                                       '[analysis]\nfrequencies = [1]\n' + body)
+    sites = [network.source.node] if source_pressure else "input"
+    results = []
+    for work in (1, 10**12):  # every tree with a junction split, then none
+        with pytest.MonkeyPatch.context() as patch, warnings.catch_warnings():
+            patch.setattr(kernels, "FORWARD_SPLIT_WORK", work)
+            warnings.simplefilter("ignore", CutoffWarning)  # coarse random cells: only the split is tested
+            try:
+                results.append(lineanalog.solve(network, f=f, backend="compiled", outputs=sites))
+            except SolveError as error:  # a steady problem without a unique solution: refused alike
+                results.append(str(error))
+    two, one = results
+    if isinstance(one, str):
+        assert two == one
+        return
+    np.testing.assert_array_equal(two.input_impedance(), one.input_impedance())
+    np.testing.assert_array_equal(two.source_pressure, one.source_pressure)
+
+
 def test_forward_split_saving_counts_positions_weighted_by_their_cost():
     """TreePlan.forward_split's saving, weighed against kernels.FORWARD_SPLIT_WORK, is the positions one thread
     no longer sweeps (all n − 1 but the path to J and the larger share): about one daughter of the Y junction,
