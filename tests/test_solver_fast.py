@@ -899,12 +899,12 @@ FORWARD_SPLIT_CASES = {  # netlist body (R-L-C cells; with Womersley losses too)
     "junctions off the first path": (SHORT_PATH, 200),
     "source with two children": (SPLIT_CASES["source with two children"][0], 200),
     # two of the four daughters on each thread: the two deferred additions must go into J in one thread's order
-    "four daughters": ((
+    "four daughters": (
         _vessel("root", "in", "j", None, 2)
         + "".join(_vessel(f"d{k}", "j", f"e{k}", None, 10 + 3 * k) for k in range(4))
         + "".join(f'[[termination]]\nnode = "e{k}"\nkind = "{kind}"\n'
                   for k, kind in enumerate(["matched", "open"] * 2))
-        + '[source]\nnode = "in"\nkind = "flow"\n'), 100),
+        + '[source]\nnode = "in"\nkind = "flow"\n', 100),
 }
 
 
