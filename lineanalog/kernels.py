@@ -65,6 +65,31 @@ from numba.extending import intrinsic
 
 from . import memory
 
+
+def _noalias_option() -> dict:
+    """``{"noalias": True}`` for the kernels' decorators where this numba can take it, else ``{}``.
+
+    numba's compiler has a flag that marks every pointer argument of a function ``noalias`` (its parfors compile
+    their gufuncs so), but its decorators have no option for it: one is mapped here onto that flag.  It tells LLVM
+    that no two arrays a kernel is handed overlap, which they never do (no call passes one array twice, nor two
+    views of one buffer that it writes); without it LLVM must allow for that, and either checks every lane loop
+    that reads one array and writes another at run time (about 150 instructions in each elimination outside the
+    runs) or leaves it, and the row copies, one scalar at a time.  55-artery tree, 1086 nodes, input impedance on
+    one thread: 14.8 → 10.9 ns per node and block of frequencies (four rounds, alternating processes); a ladder,
+    one long run, 7.3 either way.  The arithmetic is unchanged, and so are the results, bit for bit.  A numba
+    without the flag compiles the kernels without it."""
+    from numba.core import compiler, cpu, options
+
+    if not isinstance(getattr(compiler.Flags, "noalias", None), property):
+        return {}
+    if not hasattr(cpu.CPUTargetOptions, "noalias"):
+        cpu.CPUTargetOptions.noalias = options.TargetOptions.Mapping("noalias")
+    return {"noalias": True}
+
+
+# the kernels that run without reference counting (see _forward) and whose array arguments never overlap
+_KERNEL = dict(cache=True, nogil=True, error_model="numpy", _nrt=False, **_noalias_option())
+
 __all__ = ["LANES", "tree_solve", "flow_samples", "block_layout"]
 
 LANES = 16  # frequencies per block: enough independent chains to hide the latency of one elimination step
@@ -145,8 +170,9 @@ def _inverse_power_of_two(s):
 
 
 # Rows of ``ew``, the scratch of one elimination outside the runs (in :func:`_forward`): the branch's z and a'
-_EZ, _ET = 0, 2
-ELIMINATE_ROWS = 4
+# the branch's z and a', then the child's state (a, b: four rows), the parent's and the parent's new state
+_EZ, _ET, _EC, _EP, _EN = 0, 2, 4, 8, 12
+ELIMINATE_ROWS = 16
 
 
 # Rows of the chain state ``st`` (one array, so that the loop vectoriser needs no run-time alias checks between
@@ -357,7 +383,7 @@ def _chain_affine(st, ratio, k, off, r, lk, c, keep):
 def _make_chain_run(keep, inline=False):
     """The run function for ``keep`` (a constant to numba, so each has straight loops)."""
 
-    @(nb.njit(inline="always") if inline else nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False))
+    @(nb.njit(inline="always") if inline else nb.njit(**_KERNEL))
     def run(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
         # no array views in the loop: each would cost reference counting (calls) at every step
         while k > stop and chain[k]:
@@ -411,7 +437,7 @@ _chain_run_states = _make_chain_run(KEEP_STATES)
 SEGMENT = 32  # positions of a run between two marks (_chain_run_marked): their states, 32 × 640 B, fit in L1
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+@nb.njit(**_KERNEL)
 def _chain_run_marked(k, st, mark_state, mark_first, mark_end, mark_log2, m, fi, R, L, zcol, xz, C, ycol, xy,
                       chain):
     """A run of a chain swept with nothing kept per position, in segments of :data:`SEGMENT` positions or a few
@@ -578,7 +604,7 @@ def _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, str
                 out_q[row, first_branch + column] = tile_q[column, lane]
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+@nb.njit(**_KERNEL)
 def _lambda_at_exit(bs, state, row, lam0, at_source):
     """λ = P / a of the position a run is left by (its state in ``state[row]``), into rows ``_LAM_RE``,
     ``_LAM_IM``: at the source the value the source's solve left in ``lam0``; elsewhere from the P and Q that
@@ -640,7 +666,7 @@ def _back_state_lanes(bs, states, row, tile_p, tile_q, t, sg):
 # without reference counting they cost a call.  (The back substitutions themselves keep numba's reference
 # counting: their scratch allocated inside lets LLVM vectorise the step loops better; passed in, a long run
 # took 5–15 % longer.)
-@nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+@nb.njit(**_KERNEL)
 def _sweep_segment(st, sbuf, mark_state, m, first, top, acc, fi, R, L, zcol, xz, C, ycol, xy, chain):
     """Sweep the segment of mark m again, from its first position ``first`` down to ``top``, with the arithmetic
     of the forward sweep, keeping its states in the rows of ``sbuf`` from ``top`` on; the smallest |a'|² goes
@@ -844,44 +870,53 @@ def _eliminate(k, keep, R, L, ppos, srow, zcol, xz, ratio, state, acc, fi, om, e
     # The subtree of row sk seen through its branch (z in ew), added into its parent's row sp:
     # a' = a + z b, then (a_p, b_p) <- (a_p a', b_p a' + a_p b), rescaled by a power of two (exact); with
     # ``keep`` also w = b / a' (Q_k = P_p w and P_k = P_p + P_p τ, τ = −z w, see _back_lanes) and |a'|²
-    # (0 only for a short to an open end, ω = 0).  Both states are copied into ``ew`` first, so that the lane
-    # loop reads and writes one array at offsets LLVM can tell apart and becomes SIMD code; the rows are
-    # indexed unsigned (see _keep_state), else the copies ran one scalar at a time and the vector loads
-    # after them waited on store forwarding.  As sixteen scalar calls per lane a position had taken about
-    # 180 ns; the arithmetic is the same, so the results are bit for bit those of that form.
+    # (0 only for a short to an open end, ω = 0).  Both states are copied into ``ew`` first and the parent's
+    # new state back from it, so that the lane loop reads and writes one array at offsets LLVM can tell apart
+    # and becomes SIMD code: rows sk and sp of ``state`` it cannot, and read and written there directly the
+    # loop was preceded by a run-time overlap check of some 150 instructions (with the copies, 55-artery tree,
+    # 1086 nodes, input impedance on one thread: 15.5 → 14.9 ns per node and block).  The rows are indexed
+    # unsigned (see _keep_state), else the copies ran one scalar at a time and the vector loads after them
+    # waited on store forwarding.  As sixteen scalar calls per lane a position had taken about 180 ns; the
+    # arithmetic is the same, so the results are bit for bit those of that form.
     usk = np.uint64(sk)
     usp = np.uint64(sp)
+    for j in range(4 * _W):
+        ew[_EC * _W + j] = state[usk, j]
+    for j in range(4 * _W):
+        ew[_EP * _W + j] = state[usp, j]
     for i in range(_W):
         zr = ew[_EZ * _W + i]
         zi = ew[(_EZ + 1) * _W + i]
-        ar = state[usk, i]
-        ai = state[usk, _W + i]
-        br = state[usk, 2 * _W + i]
-        bi = state[usk, 3 * _W + i]
+        ar = ew[_EC * _W + i]
+        ai = ew[(_EC + 1) * _W + i]
+        br = ew[(_EC + 2) * _W + i]
+        bi = ew[(_EC + 3) * _W + i]
         thr = ar + (zr * br - zi * bi)
         thi = ai + (zr * bi + zi * br)
-        apr = state[usp, i]
-        api = state[usp, _W + i]
-        bpr = state[usp, 2 * _W + i]
-        bpi = state[usp, 3 * _W + i]
+        apr = ew[_EP * _W + i]
+        api = ew[(_EP + 1) * _W + i]
+        bpr = ew[(_EP + 2) * _W + i]
+        bpi = ew[(_EP + 3) * _W + i]
         nar = apr * thr - api * thi
         nai = apr * thi + api * thr
         nbr = (bpr * thr - bpi * thi) + (apr * br - api * bi)
         nbi = (bpr * thi + bpi * thr) + (apr * bi + api * br)
         inv = _inverse_power_of_two(max(max(abs(nar), abs(nai)), max(abs(nbr), abs(nbi))))
-        state[usp, i] = nar * inv
-        state[usp, _W + i] = nai * inv
-        state[usp, 2 * _W + i] = nbr * inv
-        state[usp, 3 * _W + i] = nbi * inv
+        ew[_EN * _W + i] = nar * inv
+        ew[(_EN + 1) * _W + i] = nai * inv
+        ew[(_EN + 2) * _W + i] = nbr * inv
+        ew[(_EN + 3) * _W + i] = nbi * inv
         ew[_ET * _W + i] = thr
         ew[(_ET + 1) * _W + i] = thi
+    for j in range(4 * _W):
+        state[usp, j] = ew[_EN * _W + j]
     if keep:  # a loop of its own: a branch inside the one above had kept it from being vectorised
         uk = np.uint64(k)
         for i in range(_W):
             thr = ew[_ET * _W + i]
             thi = ew[(_ET + 1) * _W + i]
-            br = state[usk, 2 * _W + i]
-            bi = state[usk, 3 * _W + i]
+            br = ew[(_EC + 2) * _W + i]
+            bi = ew[(_EC + 3) * _W + i]
             d = thr * thr + thi * thi
             inv_d = 1.0 / d
             ratio[uk, i] = (br * thr + bi * thi) * inv_d
@@ -889,7 +924,9 @@ def _eliminate(k, keep, R, L, ppos, srow, zcol, xz, ratio, state, acc, fi, om, e
             acc[i] = min(acc[i], d)
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+
+
+@nb.njit(**_KERNEL)
 def _init_rows(state, rows_at, is_open, C, ycol, xy, fi, om):
     """The state rows of a block before its forward sweep (``rows_at[s]``: the position of row s)."""
     # Every state row starts as its node's own state: a = 1, b = its shunt admittance (jω C plus a tabulated
@@ -921,7 +958,7 @@ def _init_rows(state, rows_at, is_open, C, ycol, xy, fi, om):
                 state[s, 3 * _W + i] += y.imag
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+@nb.njit(**_KERNEL)
 def _sweep(k, stop, skip, deferred, keep, R, L, C, ppos, srow, zcol, xz, ycol, xy, chain, ratio, state, mark_state,
            mark_first, mark_end, mark_log2, n_marks, acc, fi, om, ew, st):
     """The forward sweep of positions k, k − 1, … stop + 1, each added into its parent's row, except those whose
@@ -962,7 +999,7 @@ def _sweep(k, stop, skip, deferred, keep, R, L, C, ppos, srow, zcol, xz, ycol, x
     return n_marks
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+@nb.njit(**_KERNEL)
 def _source(f0, omega, srow, root_mode, root_a, root_b, full, order, out_p, out_zin, status, ratio, state, lam0, acc):
     """The source node of the block f0 … f0 + LANES − 1 once every other position is swept into it: the input
     impedance, the source's pressure (row 0 of ``ratio``) and λ (``lam0``)."""
@@ -1025,7 +1062,7 @@ def _source(f0, omega, srow, root_mode, root_a, root_b, full, order, out_p, out_
         lam0[_W + i] = 0.0
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+@nb.njit(**_KERNEL)
 def _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode, root_a, root_b, full,
              keep, order, out_p, out_zin, status, ratio, state, rows_at, mark_state, mark_first, mark_end,
              mark_log2, lam0, acc, fi, om, ew, st):

@@ -609,6 +609,37 @@ def test_the_kernels_multiply_add_rounds_once():
 
 
 @needs_numba
+def test_the_kernels_array_arguments_are_compiled_noalias():
+    """The kernels' option ``noalias`` (kernels._noalias_option) reaches the compiled code: each array argument's
+    data pointer is marked noalias, which lets LLVM vectorise the lane loops without run-time overlap checks
+    (55-artery tree, 1086 nodes, input impedance: about a quarter of the kernel's time).  The same function compiled
+    without the option has them without, so a numba that dropped the flag, or a mapping that stopped reaching
+    it, fails here."""
+    import re
+
+    import numba as nb
+
+    from lineanalog import kernels
+
+    assert kernels._KERNEL.get("noalias") is True  # the numba this project pins (≥ 0.60) has the flag
+
+    def copy_lanes(src, dst):
+        for i in range(src.size):
+            dst[i] = src[i]
+
+    def noalias_data(options):  # which of the two arrays' data pointers (numba's argument field 4) are noalias
+        kernel = nb.njit(**options)(copy_lanes)
+        kernel(np.ones(kernels.LANES), np.zeros(kernels.LANES))
+        code = kernel.inspect_llvm(kernel.signatures[0])
+        header = next(line for line in code.splitlines() if line.startswith("define") and "copy_lanes" in line)
+        return [bool(re.search(rf"ptr noalias[^,%]*%arg\.{name}\.4\b", header)) for name in ("src", "dst")]
+
+    options = {key: value for key, value in kernels._KERNEL.items() if key != "cache"}
+    assert noalias_data(dict(options, noalias=False)) == [False, False]
+    assert noalias_data(options) == [True, True]
+
+
+@needs_numba
 def test_the_multiply_add_refuses_complex_arguments_at_typing():
     """A complex argument is a typing error at the call, not a failure inside code generation (found in review)."""
     import numba as nb
