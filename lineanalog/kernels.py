@@ -170,8 +170,8 @@ def _inverse_power_of_two(s):
     return _from_bits(0x7FE0000000000000 - (_bits(s) & 0x7FF0000000000000))
 
 
-# Rows of ``ew``, the scratch of one elimination outside the runs (in :func:`_forward`): the branch's z and a'
-# the branch's z and a', then the child's state (a, b: four rows), the parent's and the parent's new state
+# Rows of ``ew``, the scratch of one elimination outside the runs (in :func:`_forward`): the branch's z and a',
+# then the child's state (a, b: four rows), the parent's, and the parent's new state (see _eliminate)
 _EZ, _ET, _EC, _EP, _EN = 0, 2, 4, 8, 12
 ELIMINATE_ROWS = 16
 
@@ -923,8 +923,6 @@ def _eliminate(k, keep, R, L, ppos, srow, zcol, xz, ratio, state, acc, fi, om, e
             ratio[uk, i] = (br * thr + bi * thi) * inv_d
             ratio[uk, _W + i] = (bi * thr - br * thi) * inv_d
             acc[i] = min(acc[i], d)
-
-
 
 
 @nb.njit(**_KERNEL)
