@@ -4,11 +4,11 @@ Run from the repository root:  ``python benchmarks/solve_speed.py``  (``--help``
 in one process and one run; each number is the median of ``--repeats`` runs (lineanalog's: the median of
 ``--rounds`` such medians, the rounds interleaved over every size).  What is timed:
 
-- ``setup``: :func:`lineanalog.circuit.build_circuit` (netlist → circuit arrays), reported apart;
+- ``setup``: :func:`lineanalog.circuit.cells.build_circuit` (netlist → circuit arrays), reported apart;
 - ``solve``: :func:`lineanalog.solve` on the built circuit, everything per frequency included (element values,
   terminations, the elimination, the Solution's arrays).  ``first``: the first solve of that size in the
   process, once (its fresh pages are new to the virtual machine too, and the host backs them: several times
-  ``cold``); ``cold``: fresh output arrays every run after it, :mod:`lineanalog.memory`'s pool turned off (a
+  ``cold``); ``cold``: fresh output arrays every run after it, :mod:`lineanalog.frequency.memory`'s pool turned off (a
   first touch of every page faults, and the kernel zeroes each); ``pooled``: solves as a loop of them runs by
   default, each result dropped and its memory reused by the pool; ``warm``: the arrays of the previous run
   reused through ``out=``; ``input``: only the input impedance (``outputs="input"``);
@@ -16,7 +16,7 @@ in one process and one run; each number is the median of ``--repeats`` runs (lin
   per frequency (the plain approach);
 - ``ngspice``: ``ngspice -b`` on the exported deck (``.ac`` only, ``.option noopac``), timed as a whole process,
   start-up and file output included;
-- transient: :func:`lineanalog.timedomain.simulate` against ngspice ``.tran`` with the same step and end time.
+- transient: :func:`lineanalog.time.transient.simulate` against ngspice ``.tran`` with the same step and end time.
 
 Throughputs are node·frequency solutions per second (circuit nodes × frequencies / time); the ratios to ngspice
 are given against the cold, the pooled, the warm and the first solve.
@@ -41,13 +41,13 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 import lineanalog
-from lineanalog import memory
-from lineanalog.circuit import CutoffWarning, build_circuit
-from lineanalog.losses import VISCOUS_MODELS
-from lineanalog.solver import assemble
+from lineanalog.circuit.cells import CutoffWarning, build_circuit
+from lineanalog.frequency import memory
+from lineanalog.frequency.assembly import assemble
+from lineanalog.physics.losses import VISCOUS_MODELS
 
 try:  # load the compiled kernels up front, so that `auto` uses them at every size (solver._worth_compiling)
-    import lineanalog.kernels  # noqa: F401
+    import lineanalog.frequency.kernels  # noqa: F401
 except ImportError:  # numba missing: the numpy path is measured
     pass
 
@@ -162,7 +162,7 @@ def _time_lineanalog(network, circuit, f, repeats, with_first):
     # host back them (ladder, 1e4 cells, F = 1000: 560–590 ms, then 65–85 ms a solve with fresh arrays, 28–40 ms
     # reusing them); timed apart, in the first round only, then ``cold`` as the median of the runs after
     solve = functools.partial(lineanalog.solve, network, f=f, circuit=circuit)
-    with memory.pooling(False):  # fresh arrays each solve, as without lineanalog.memory's pool
+    with memory.pooling(False):  # fresh arrays each solve, as without lineanalog.frequency.memory's pool
         if with_first:
             start = time.perf_counter()
             solve()
@@ -252,9 +252,9 @@ def format_row(row) -> str:
 
 def transient_benchmarks(args, report):
     try:
-        from lineanalog import timedomain
+        from lineanalog.time import transient as timedomain
     except ImportError:
-        print("transient: lineanalog.timedomain is not available")
+        print("transient: lineanalog.time.transient is not available")
         return
     rows = []
     for cells in args.transient_cells:

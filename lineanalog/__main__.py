@@ -1,5 +1,5 @@
 import sys
 
-from .cli import main
+from lineanalog.cli import main
 
 sys.exit(main())

@@ -14,8 +14,8 @@ import pkgutil
 import sys
 import warnings
 
-from . import __version__
-from .errors import LineanalogError
+from lineanalog import __version__
+from lineanalog.errors import LineanalogError
 
 __all__ = ["main", "build_parser"]
 
@@ -26,7 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Electrical-analogue transmission-line networks for pulse waves in arterial trees.")
     parser.add_argument("--version", action="version", version=f"lineanalog {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
-    from . import commands
+    from lineanalog import commands
 
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
         module = importlib.import_module(f"{commands.__name__}.{info.name}")

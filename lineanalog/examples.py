@@ -37,7 +37,7 @@ def path(name: str) -> Path:
 
 
 def load(name: str):
-    """Read the bundled netlist ``name`` into a :class:`~lineanalog.network.Network`."""
-    from .io.netlist import read_netlist
+    """Read the bundled netlist ``name`` into a :class:`~lineanalog.model.network.Network`."""
+    from lineanalog.io.netlist import read_netlist
 
     return read_netlist(path(name))

@@ -13,8 +13,10 @@ import pytest
 
 import lineanalog
 from conftest import ladder
-from lineanalog.circuit import build_circuit
-from lineanalog.solver import assemble, solve_sparse, solve_tree
+from lineanalog.circuit.cells import build_circuit
+from lineanalog.frequency.assembly import assemble
+from lineanalog.frequency.sparse import solve_sparse
+from lineanalog.frequency.tree import solve_tree
 
 EXTENDED = np.finfo(np.longdouble).eps < 1e-18  # x86 80-bit long double; elsewhere the reference is no better
 

@@ -1,5 +1,5 @@
-"""Along-vessel quantities (lineanalog.along): normalisation, phase gradients and their order of accuracy, and the
-same class built from the reference solver and from a solved network."""
+"""Along-vessel quantities (lineanalog.analysis.along): normalisation, phase gradients and their order of accuracy, and
+the same class built from the reference solver and from a solved network."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import lineanalog
-from lineanalog import theory
-from lineanalog.along import AlongVessel, phase_gradient
+from lineanalog.analysis.along import AlongVessel, phase_gradient
+from lineanalog.analysis.validation import observed_order, with_cells
 from lineanalog.errors import LineanalogError
-from lineanalog.validation import observed_order, with_cells
+from lineanalog.physics import theory
 
 RHO = 1050.0
 LINE = theory.UniformLine(area=1e-4, wave_speed=5.0, density=RHO, length=0.5)

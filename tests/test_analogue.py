@@ -9,10 +9,13 @@ import numpy as np
 import pytest
 
 import lineanalog
-from lineanalog import analogue, losses
-from lineanalog.circuit import build_circuit
+from lineanalog.analysis import analogue as analysis_analogue
+from lineanalog.circuit import analogue
+from lineanalog.circuit.cells import build_circuit
 from lineanalog.cli import main
 from lineanalog.errors import InputFileError, LineanalogError
+from lineanalog.io import cell_counts
+from lineanalog.physics import losses
 
 MU = 4e-3  # Pa s
 F = np.array([0.0, 1.0, 5.0, 10.0, 20.0])
@@ -27,7 +30,7 @@ def womersley_bifurcation():
 
 def reference_impedance(network):
     """Continuous reference: exact cells are exact for uniform vessels, whatever their number."""
-    return analogue.solve_frequency_exact(network, F, cells=4, shape="exact").input_impedance()
+    return analysis_analogue.solve_frequency_exact(network, F, cells=4, shape="exact").input_impedance()
 
 
 def observed_order(cells, errors):
@@ -92,7 +95,7 @@ def test_error_at_the_design_frequency_shrinks_at_the_cell_order(shape, order):
     cells = np.array([4, 8, 16, 32, 64])
     errors = []
     for n in cells:
-        z = analogue.solve_analogue(network, F_DESIGN, F, cells=int(n), shape=shape).input_impedance()
+        z = analysis_analogue.solve_analogue(network, F_DESIGN, F, cells=int(n), shape=shape).input_impedance()
         errors.append(abs(z[K_DESIGN] / reference[K_DESIGN] - 1))
     assert observed_order(cells, errors) == pytest.approx(order, abs=0.1)  # observed 2.00, 2.00, 0.99
     assert errors[-1] < 2e-3 if order == 2 else errors[-1] < 2e-2
@@ -104,14 +107,14 @@ def test_away_from_the_design_frequency_the_error_levels_off_at_the_cost_of_fixe
     continuum differs from Womersley's by a plateau that more cells cannot remove, zero only at f_d."""
     network = womersley_bifurcation()
     reference = reference_impedance(network)
-    continuum = analogue.solve_analogue(network, F_DESIGN, F, cells=4, shape="exact").input_impedance()
+    continuum = analysis_analogue.solve_analogue(network, F_DESIGN, F, cells=4, shape="exact").input_impedance()
     plateau = np.abs(continuum / reference - 1)
     assert plateau[K_DESIGN] < 1e-12  # exactly Womersley's values at f_d (observed 1e-16)
     assert np.all(np.delete(plateau, K_DESIGN) > 3e-3)  # observed 5e-3 (0 Hz) to 4e-2 (20 Hz)
     cells = np.array([4, 8, 16, 32, 64])
     to_continuum = []
     for n in cells:
-        z = analogue.solve_analogue(network, F_DESIGN, F, cells=int(n), shape=shape).input_impedance()
+        z = analysis_analogue.solve_analogue(network, F_DESIGN, F, cells=int(n), shape=shape).input_impedance()
         to_continuum.append(np.max(np.abs(z / continuum - 1)))
     assert observed_order(cells, to_continuum) == pytest.approx(order, abs=0.15)  # observed 2.0, 1.0
     if order == 2:  # at 64 T cells the fixed values cost 20× more than the discretisation (observed 8e-5)
@@ -122,7 +125,8 @@ def test_frequency_exact_network_converges_over_the_whole_band():
     network = womersley_bifurcation()
     reference = reference_impedance(network)
     cells = np.array([4, 8, 16, 32])
-    errors = [np.max(np.abs(analogue.solve_frequency_exact(network, F, cells=int(n), shape="T").input_impedance()
+    errors = [np.max(np.abs(analysis_analogue.solve_frequency_exact(network, F, cells=int(n),
+    shape="T").input_impedance()
                             / reference - 1)) for n in cells]
     assert observed_order(cells, errors) == pytest.approx(2.0, abs=0.1)  # observed 2.0
 
@@ -141,8 +145,8 @@ def test_a_tapered_vessel_reference_is_richardson_extrapolated():
     network = analogue.with_womersley(lineanalog.examples.load("dog-aorta-fig6"), MU)
     f = np.array([1.0, 5.0, 10.0])
     positions = np.linspace(0.0, 0.36, 5)
-    coarse = analogue.continuous_reference(network, f, [("aorta", positions)], cells=16)
-    fine = analogue.continuous_reference(network, f, [("aorta", positions)], cells=64)
+    coarse = analysis_analogue.continuous_reference(network, f, [("aorta", positions)], cells=16)
+    fine = analysis_analogue.continuous_reference(network, f, [("aorta", positions)], cells=64)
     # the exact cells' O(M⁻²) error is removed, leaving O(M⁻⁴): the 16-cell extrapolation is already within
     # its own error estimate of the 64-cell one, which is far smaller
     assert np.max(np.abs(coarse.input_impedance / fine.input_impedance - 1)) <= coarse.error_estimate
@@ -151,7 +155,7 @@ def test_a_tapered_vessel_reference_is_richardson_extrapolated():
 
 def test_study_rows_orders_and_design_sweep():
     network = womersley_bifurcation()
-    study = analogue.analogue_study(network, cells=(4, 8, 16), design_frequency=5.0,
+    study = analysis_analogue.analogue_study(network, cells=(4, 8, 16), design_frequency=5.0,
                                     design_frequencies=(1.0, 10.0), shape="T", f=np.linspace(0, 20, 21),
                                     points_per_vessel=9, reference_cells=16)
     rows = study.errors()
@@ -169,7 +173,7 @@ def test_segment_table_and_cells_mapping(tmp_path):
     network = womersley_bifurcation()
     table = tmp_path / "segments.csv"
     table.write_text("vessel,cells\nparent,3\nleft,2\nright,2\n")
-    counts = analogue.read_segment_table(table)
+    counts = cell_counts.read_segment_table(table)
     assert counts == {"parent": 3, "left": 2, "right": 2}
     circuit = analogue.analogue_circuit(network, 5.0, cells=counts, shape="gamma")
     assert [circuit.layouts[i].cells.stop - circuit.layouts[i].cells.start for i in range(3)] == [3, 2, 2]
@@ -177,7 +181,7 @@ def test_segment_table_and_cells_mapping(tmp_path):
         analogue.with_cells(network, {"aorta": 2})
     table.write_text("vessel,cells\nparent,three\n")
     with pytest.raises(InputFileError, match="line 2: vessel 'parent': 'cells' must be a whole number"):
-        analogue.read_segment_table(table)
+        cell_counts.read_segment_table(table)
     with pytest.raises(LineanalogError, match="viscosity"):
         analogue.with_womersley(lineanalog.examples.load("bifurcation"))
 
@@ -209,9 +213,9 @@ def test_analogue_command_needs_a_viscosity(tmp_path, capsys):
 def test_the_profile_follows_the_aorta_through_its_segments():
     network = lineanalog.parse_netlist(lineanalog.examples.path("bifurcation").read_text().replace(
         'name = "parent"', 'name = "thoracic aorta"').replace('name = "left"', 'name = "abdominal aorta"'))
-    path = [v.name for v, _ in analogue.study_path(network)]
+    path = [v.name for v, _ in analysis_analogue.study_path(network)]
     assert path == ["thoracic aorta", "abdominal aorta"]
-    sites, distance = analogue.path_sites(analogue.study_path(network), 5)
+    sites, distance = analysis_analogue.path_sites(analysis_analogue.study_path(network), 5)
     assert [s.size for _, s in sites] == [5, 4]  # the shared node once
     assert distance[-1] == pytest.approx(0.15 + 0.06, rel=1e-15)
     assert np.all(np.diff(distance) > 0)

@@ -1,4 +1,4 @@
-"""The compiled Womersley ratio (lineanalog.bessel_ratio: Miller's backward recurrence below α = 30, Hankel's
+"""The compiled Womersley ratio (lineanalog.physics.bessel_ratio: Miller's backward recurrence below α = 30, Hankel's
 expansion above) against scipy's AMOS Bessel functions, across its switch, and through the public loss function
 against the direct Stokes solution."""
 
@@ -9,10 +9,10 @@ import pytest
 from scipy.special import jve
 from test_losses import AREA, MU, RHO, omega_for_alpha, stokes_reference
 
-from lineanalog import losses
+from lineanalog.physics import losses
 
 pytest.importorskip("numba")
-from lineanalog.bessel_ratio import HANKEL_ALPHA_MIN, womersley_middle  # noqa: E402
+from lineanalog.physics.bessel_ratio import HANKEL_ALPHA_MIN, womersley_middle  # noqa: E402
 
 J_THREE_HALVES = complex(-np.sqrt(0.5), np.sqrt(0.5))
 
@@ -36,7 +36,7 @@ def test_the_compiled_ratio_equals_the_bessel_library_over_its_whole_range():
 def test_the_recurrence_needs_its_fifteen_extra_orders():
     """The backward recurrence's start, |Λ| + 15, is what makes it converge: started at |Λ| + 5 it is off by far
     more than the agreement above (the check is not vacuous)."""
-    from lineanalog import bessel_ratio
+    from lineanalog.physics import bessel_ratio
 
     alpha = np.linspace(1.5, 29.5, 57)
     miller = bessel_ratio._miller.py_func  # the plain Python function reads the module's constant when called
@@ -96,7 +96,7 @@ def test_sixteen_values_at_a_time_give_each_value_bit_for_bit():
     in groups that mix Miller and Hankel values or hold a NaN, and in a short last group."""
     import numba as nb
 
-    from lineanalog import bessel_ratio
+    from lineanalog.physics import bessel_ratio
 
     @nb.njit
     def one_at_a_time(alpha, out):
@@ -127,7 +127,7 @@ def test_the_fused_viscous_corrections_equal_the_table_and_sparse_product():
     same, so they agree bit for bit (1e-15 allows for a platform's libm)."""
     import scipy.sparse as sp
 
-    from lineanalog.bessel_ratio import add_viscous_corrections
+    from lineanalog.physics.bessel_ratio import add_viscous_corrections
 
     groups = [(RHO, MU, np.pi * np.geomspace(1e-5, 3e-2, 700) ** 2),
               (1060.0, 4.5e-3, np.pi * np.geomspace(3e-5, 1e-2, 300) ** 2)]
@@ -145,7 +145,7 @@ def test_the_fused_viscous_corrections_equal_the_table_and_sparse_product():
     assert np.max(np.abs(fused - expected) / scale) <= 1e-15
 
 
-# --- the Chebyshev series of φ = w − jα²/8 on (1, 128) (lineanalog.womersley_table) ---------------------------
+# --- the Chebyshev series of φ = w − jα²/8 on (1, 128) (lineanalog.physics.womersley_table) ---------------------------
 
 def _mpmath_factor(alpha):
     mp = pytest.importorskip("mpmath")
@@ -173,7 +173,7 @@ def test_the_chebyshev_factor_equals_40_digit_values_to_two_ulp():
 def test_the_compiled_chebyshev_factor_is_the_numpy_one_bit_for_bit():
     """Sixteen lanes at a time, with one shared piece or lanes in different pieces, compiled or in numpy: the
     same arithmetic, so the same bits (a network's φ must not depend on which path or neighbours it had)."""
-    from lineanalog.bessel_ratio import womersley_factor_middle
+    from lineanalog.physics.bessel_ratio import womersley_factor_middle
 
     rng = np.random.default_rng(5)
     mixed = rng.uniform(1.0 + 1e-12, 128.0 - 1e-12, 40_000)  # neighbours in different pieces
@@ -185,7 +185,7 @@ def test_the_compiled_chebyshev_factor_is_the_numpy_one_bit_for_bit():
 def test_the_piece_formulas_match_the_tables_bands():
     """Both piece functions hard-code the bands for speed; a table regenerated with other bands must fail here,
     not give wrong φ silently."""
-    from lineanalog import bessel_ratio, womersley_table
+    from lineanalog.physics import bessel_ratio, womersley_table
 
     assert womersley_table.BANDS == ((1, 1, 7), (8, 2, 12), (32, 8, 12))
     start, width, count = womersley_table.BANDS[-1]

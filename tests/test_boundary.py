@@ -9,7 +9,7 @@ import pytest
 
 import lineanalog
 from conftest import check_invariants, netlist
-from lineanalog.circuit import CutoffWarning, build_circuit
+from lineanalog.circuit.cells import CutoffWarning, build_circuit
 
 Z0 = 1050.0 * 5.0 / 1e-4
 
@@ -53,23 +53,24 @@ kind = "flow"
 
 
 def test_windkessels_of_a_tree_evaluated_together_equal_their_own_impedance():
-    """The solvers take every three-element Windkessel in one real expression (solver._boundary); it must equal
+    """The solvers take every three-element Windkessel in one real expression (assembly._boundary); it must equal
     1 / Windkessel.impedance term by term.  Bound 4 ulp: the two forms round differently, each by a few ulp
     (measured 8e-16 over 200 random R1, R2, C spanning five decades, R1 = 0 included)."""
-    from lineanalog import solver
-    from lineanalog.boundary import Windkessel
+    from lineanalog.compiled import compiled_module
+    from lineanalog.frequency import assembly
+    from lineanalog.model.boundary import Windkessel
 
     network = lineanalog.examples.load("stergiopulos1992-55")
     circuit = build_circuit(network, 10.0, warn_cutoff=False)
     f = np.r_[0.0, np.logspace(-2, 3, 41)]
-    boundary = solver._boundary(circuit, f, 2 * np.pi * f)
+    boundary = assembly._boundary(circuit, f, 2 * np.pi * f)
     kessels = [(circuit.node_index[node], t) for node, t in network.terminations.items() if isinstance(t, Windkessel)]
     assert len(kessels) == 28  # the tree's terminals: a test of the batch, not of one termination
     columns = {index: k for k, index in enumerate(boundary.nodes)}
     for index, termination in kessels:
         expected = 1.0 / termination.impedance(2 * np.pi * f)
         np.testing.assert_allclose(boundary.admittance[:, columns[index]], expected, rtol=4 * 2.2e-16, atol=0)
-    if solver.compiled_module("kernels", 1.0) is not None:  # the compiled batch is the numpy form, bit for bit
+    if compiled_module("lineanalog.frequency.kernels", 1.0) is not None:  # compiled: the numpy form, bit for bit
         r1, r2, c = (np.array([getattr(t, name) for _, t in kessels]) for name in ("r1", "r2", "compliance"))
         w = 2 * np.pi * f[:, None]
         denominator = (r1 + r2) ** 2 + w * w * (r1 * r2 * c) ** 2
@@ -82,7 +83,7 @@ def test_windkessels_of_a_tree_evaluated_together_equal_their_own_impedance():
     edge_cases = {first: Windkessel(0.0, 3e9, 2e-10), second: Windkessel(1e8, 2e9, 0.0)}
     changed = dataclasses.replace(network, terminations={**network.terminations, **edge_cases})
     circuit = build_circuit(changed, 10.0, warn_cutoff=False)
-    boundary = solver._boundary(circuit, f, 2 * np.pi * f)
+    boundary = assembly._boundary(circuit, f, 2 * np.pi * f)
     for node, termination in edge_cases.items():
         column = boundary.nodes.index(circuit.node_index[node])
         np.testing.assert_allclose(boundary.admittance[:, column], 1.0 / termination.impedance(2 * np.pi * f),
@@ -93,9 +94,9 @@ def test_a_windkessel_of_no_resistance_is_named_not_a_division_error():
     """R1 = R2 = 0 is a zero impedance at 0 Hz: the solve names the node (the compiled Windkessel loop returns
     inf/NaN for the check to find; with Python's error model it had raised ZeroDivisionError, found in review)."""
     pytest.importorskip("numba")
-    import lineanalog.kernels  # noqa: F401  (loaded: the compiled Windkessel loop is used)
-    from lineanalog.boundary import Windkessel
+    import lineanalog.frequency.kernels  # noqa: F401  (loaded: the compiled Windkessel loop is used)
     from lineanalog.errors import SolveError
+    from lineanalog.model.boundary import Windkessel
 
     network = lineanalog.examples.load("bifurcation")
     node = next(iter(network.terminations))

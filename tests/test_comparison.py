@@ -4,7 +4,7 @@ the periodic steady state and the trees' input impedance must satisfy.
 The digitised curves are in ../shared/reference-data/xiao2014-flores2016-digitized/ (see its PROVENANCE.md); the
 tests that need them skip when the folder is absent.  Thresholds come from the reference data's stated digitisation
 error, about 1–3 % in amplitude and 5–10 ms in time, at the upper ends (3 %, 10 ms): see
-:func:`lineanalog.comparison.digitisation_budget`.  The model gets no allowance of its own.
+:func:`lineanalog.analysis.comparison.digitisation_budget`.  The model gets no allowance of its own.
 """
 
 from __future__ import annotations
@@ -16,11 +16,12 @@ import pytest
 
 import lineanalog
 from conftest import REFERENCE_DATA
-from lineanalog import comparison, examples
+from lineanalog import examples
+from lineanalog.analysis import comparison
 from lineanalog.cli import main
 from lineanalog.errors import InputFileError
 from lineanalog.io.waveforms import read_inflow
-from lineanalog.periodic import periodic_steady_state, pressure_summary
+from lineanalog.time.periodic import periodic_steady_state, pressure_summary
 
 DIGITISED = REFERENCE_DATA / comparison.REFERENCE_FOLDER
 needs_reference = pytest.mark.skipif(not DIGITISED.is_dir(), reason=f"reference data not found: {DIGITISED}")

@@ -9,14 +9,14 @@ import pytest
 
 import lineanalog
 from conftest import check_invariants
-from lineanalog import schema
+from lineanalog.model import schema
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 
 
 def test_reference_page_is_up_to_date():
     page = (DOCS / "netlist.md").read_text(encoding="utf-8")
-    assert page == schema.reference_markdown() + "\n", "regenerate: python -m lineanalog.schema > docs/netlist.md"
+    assert page == schema.reference_markdown() + "\n", "regenerate: python -m lineanalog.model.schema > docs/netlist.md"
 
 
 @pytest.mark.parametrize("title, text", schema.EXAMPLES + (("template", schema.TEMPLATE),),
@@ -28,7 +28,7 @@ def test_examples_parse_and_solve(title, text):
 
 
 def test_every_schema_field_is_documented_with_a_unit():
-    from lineanalog import units
+    from lineanalog.model import units
 
     for section, fields in schema.SECTIONS.items():
         for field in fields:

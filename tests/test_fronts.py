@@ -1,6 +1,6 @@
 """Step fronts in the lumped ladder against the paper's step-wave theory (eqs. 4–10), with observed rates.
 
-Every check reads fronts with :func:`lineanalog.fronts.find_front` at a *fixed* physical reading window while the
+Every check reads fronts with :func:`lineanalog.time.fronts.find_front` at a *fixed* physical reading window while the
 cells are refined, so the reading rule does not change with the discretisation (with the default window of ten
 rise times the reading error would be a constant fraction, because the ladder's Airy-shaped front is
 self-similar).  Sources are locally matched pressure steps (the paper's step waves: returning waves are absorbed),
@@ -18,8 +18,9 @@ from scipy.special import airy
 
 import lineanalog
 from conftest import netlist
-from lineanalog.boundary import Source
-from lineanalog.fronts import (
+from lineanalog.model.boundary import Source
+from lineanalog.model.network import Discretisation
+from lineanalog.time.fronts import (
     FrontNotFound,
     find_front,
     first_fronts,
@@ -28,8 +29,7 @@ from lineanalog.fronts import (
     quiet_time,
     source_front,
 )
-from lineanalog.network import Discretisation
-from lineanalog.timedomain import Step, simulate
+from lineanalog.time.transient import Step, simulate
 
 JUNCTION = """
 [discretisation]

@@ -1,4 +1,5 @@
-"""Tests of lineanalog.losses: Womersley impedance limits and accuracy, wall models, dispatchers, broadcasting."""
+"""Tests of lineanalog.physics.losses: Womersley impedance limits and accuracy, wall models, dispatchers,
+broadcasting."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lineanalog import losses
+from lineanalog.physics import losses
 
 # Representative large-artery values (SI); the dimensionless results do not depend on them.
 RHO = 1050.0

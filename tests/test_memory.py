@@ -1,4 +1,4 @@
-"""The result pool (lineanalog.memory): a dropped result's memory is reused, one still referenced never is.
+"""The result pool (lineanalog.frequency.memory): a dropped result's memory is reused, one still referenced never is.
 
 Every test runs on a pool of its own that takes arrays of any size (the default pool takes those of 1 MiB and more,
 which the small bundled networks never make)."""
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import lineanalog
-from lineanalog import memory
-from lineanalog.solver import compiled_available
+from lineanalog.frequency import memory
+from lineanalog.frequency.solver import compiled_available
 
 needs_numba = pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
 # (solver, backend, shape): both tree paths, the sparse solve, and π cells, whose flow samples are a third array

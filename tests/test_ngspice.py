@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import lineanalog
-from lineanalog import analogue, ngspice
-from lineanalog.io import spice
+from lineanalog.circuit import analogue
+from lineanalog.io import ngspice, spice
 
 needs_ngspice = pytest.mark.skipif(shutil.which("ngspice") is None, reason="ngspice is not installed")
 
@@ -208,9 +208,9 @@ def test_transient_agrees_at_the_integrators_order(which, method):
 
 @needs_ngspice
 def test_transient_agrees_with_the_time_domain_module():
-    """ngspice's .tran against lineanalog.timedomain (a trapezoidal integrator of its own) on the same deck's
+    """ngspice's .tran against lineanalog.time.transient (a trapezoidal integrator of its own) on the same deck's
     network: both are within their O(dt²) error of the exact solution, so of each other."""
-    timedomain = pytest.importorskip("lineanalog.timedomain")
+    timedomain = pytest.importorskip("lineanalog.time.transient")
     network = lineanalog.parse_netlist(LADDER)
     deck = spice.deck_from_network(network, transient=spice.TransientSpec(frequency=10.0, stop=0.2))
     dt = 2.5e-5

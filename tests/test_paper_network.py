@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 import lineanalog
-from lineanalog import theory
-from lineanalog.along import AlongVessel
-from lineanalog.boundary import Windkessel
+from lineanalog.analysis.along import AlongVessel
+from lineanalog.analysis.validation import cells_per_shortest_wavelength, observed_order, with_cells
 from lineanalog.io.netlist import parse_document
-from lineanalog.validation import cells_per_shortest_wavelength, observed_order, with_cells
+from lineanalog.model.boundary import Windkessel
+from lineanalog.physics import theory
 
 # (netlist, ω in rad/s): the Fig. 5 tube at ωl/c_r = 20 (the highest of the figure) and the dog aorta at the
 # Fig. 6 frequency, ωl/c_r = 14.4

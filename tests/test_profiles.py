@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import lineanalog
-from lineanalog import profiles as pr
-from lineanalog.circuit import build_circuit
-from lineanalog.network import Discretisation
+from lineanalog.circuit.cells import build_circuit
+from lineanalog.model import profiles as pr
+from lineanalog.model.network import Discretisation
 
 
 def test_exponential_inverse_integral_is_exact():
@@ -79,7 +79,7 @@ def test_cell_totals_are_the_vessel_integrals(shape, cells):
 
 
 def test_wall_laws():
-    from lineanalog.vessel import stiffness_from_wall
+    from lineanalog.model.vessel import stiffness_from_wall
 
     area, rho, modulus, thickness = 2e-4, 1050.0, 4e5, 1e-3
     radius = np.sqrt(area / np.pi)
@@ -89,7 +89,7 @@ def test_wall_laws():
     assert np.sqrt(area * twi / rho) == pytest.approx(np.sqrt(2 * modulus * thickness / (3 * rho * radius)),
                                                       rel=1e-14)
     # the netlist's wall form must give the same stiffness as the function
-    text = lineanalog.schema.EXAMPLES[5][1]
+    text = lineanalog.model.schema.EXAMPLES[5][1]
     vessel = lineanalog.parse_netlist(text).vessel("walled")
     expected = stiffness_from_wall("thin-wall-incompressible", 4e5, 1e-3, 0.5e-4)
     assert float(vessel.stiffness(0.0)) == pytest.approx(expected, rel=1e-14)

@@ -15,8 +15,8 @@ from hypothesis import strategies as st
 
 import lineanalog
 from conftest import check_invariants, random_tree
-from lineanalog.boundary import Source
-from lineanalog.circuit import CutoffWarning
+from lineanalog.circuit.cells import CutoffWarning
+from lineanalog.model.boundary import Source
 
 
 def moved_source(network, node):

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import lineanalog
-from lineanalog import analogue, reflection
+from lineanalog.analysis import reflection
+from lineanalog.circuit import analogue
 from lineanalog.cli import main
 
 RHO = 1050.0

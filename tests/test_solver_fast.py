@@ -24,10 +24,12 @@ from hypothesis import strategies as st
 
 import lineanalog
 from conftest import Y_JUNCTION, check_invariants, ladder, netlist, random_tree
-from lineanalog.boundary import Open, Source
-from lineanalog.circuit import CutoffWarning, build_circuit
+from lineanalog.circuit.cells import CutoffWarning, build_circuit
 from lineanalog.errors import SolveError
-from lineanalog.solver import assemble, compiled_available, solve_tree
+from lineanalog.frequency.assembly import assemble
+from lineanalog.frequency.solver import compiled_available
+from lineanalog.frequency.tree import solve_tree
+from lineanalog.model.boundary import Open, Source
 
 EXTENDED = np.finfo(np.longdouble).eps < 1e-18  # x86 80-bit long double; elsewhere the reference is no better
 needs_numba = pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
@@ -101,7 +103,7 @@ def test_compiled_equals_numpy_for_every_cell_shape_and_loss_model(shape):
 def _circuits_of_every_kind():
     """Circuits of every bundled network, with T and exact cells, and a hardware analogue with a leaky
     (Voigt) wall: each kind of cell the compiled path forms in its own way."""
-    from lineanalog import analogue
+    from lineanalog.circuit import analogue
 
     for name in lineanalog.examples.names():
         network = lineanalog.examples.load(name)
@@ -120,7 +122,7 @@ def test_cell_kinds_are_the_closed_forms_of_cell_impedances():
     analogue circuit, whose fixed values override cell_impedances, has its own kinds).  The forms must be what
     cell_impedances computes, at ω = 0 too; and cell_impedances of some cells, which the compiled path asks for
     the rest, must be exactly those cells' values."""
-    from lineanalog.circuit import womersley_cell_areas, womersley_viscous_factor
+    from lineanalog.circuit.cells import womersley_cell_areas, womersley_viscous_factor
 
     omega = 2 * np.pi * np.array([0.0, 0.7, 3.0, 25.0])
     seen = set()
@@ -278,7 +280,8 @@ def test_chunked_and_unchunked_solves_agree_bit_for_bit(backend):
 def test_default_chunks_bound_the_tables_and_bad_chunk_sizes_are_refused():
     """An affine network needs no per-cell tables (only its terminations'), so the compiled path solves it in one
     chunk at any usual number of frequencies; bad sizes are refused."""
-    from lineanalog.solver import chunk_length, tree_plan
+    from lineanalog.frequency.compiled_tree import tree_plan
+    from lineanalog.frequency.solver import chunk_length
 
     affine = lineanalog.examples.load("dog-aorta-fig6")
     circuit = build_circuit(affine)
@@ -295,17 +298,18 @@ def test_default_chunks_hold_whole_blocks_of_lanes_and_at_least_two(monkeypatch)
     """A chunk of the compiled path is a whole number of blocks of LANES frequencies, and at least MIN_CHUNK (two
     blocks, one per core) whatever the budget: at 1e5 cells the 55-artery tree had gone in chunks of 11 (16 lanes
     for 11 frequencies, one thread), 1.3× slower."""
-    from lineanalog import kernels, solver
+    from lineanalog.frequency import compiled_tree, kernels
+    from lineanalog.frequency.compiled_tree import tree_plan
 
     network = lineanalog.examples.load("stergiopulos1992-55")
     circuit = build_circuit(network)
-    plan = solver.tree_plan(circuit)
+    plan = tree_plan(circuit)
     row = 16 * (plan.ky + plan.z_extra.shape[0] + 4 * len(network.terminations) + 8)  # bytes per frequency
-    monkeypatch.setattr(solver, "CHUNK_BYTES", 50 * row)
-    assert solver.chunk_length(circuit, plan, 1000) == 48 == 3 * kernels.LANES
-    monkeypatch.setattr(solver, "CHUNK_BYTES", row)
-    assert solver.chunk_length(circuit, plan, 1000) == solver.MIN_CHUNK == 2 * kernels.LANES
-    assert solver.chunk_length(circuit, plan, 20) == 20  # fewer than that: one chunk
+    monkeypatch.setattr(compiled_tree, "CHUNK_BYTES", 50 * row)
+    assert compiled_tree.chunk_length(circuit, plan, 1000) == 48 == 3 * kernels.LANES
+    monkeypatch.setattr(compiled_tree, "CHUNK_BYTES", row)
+    assert compiled_tree.chunk_length(circuit, plan, 1000) == compiled_tree.MIN_CHUNK == 2 * kernels.LANES
+    assert compiled_tree.chunk_length(circuit, plan, 20) == 20  # fewer than that: one chunk
 
 
 @needs_numba
@@ -315,12 +319,12 @@ def test_default_chunks_keep_a_womersley_solve_within_the_chunk_memory(monkeypat
     budget lowered to 2 MiB so that the tables of 4096 frequencies (about 170 MB unchunked) need many chunks.
     Bound: the budget × 1.5 (the estimate of the peak per cell is measured, not exact) plus 200 B per frequency
     for the outputs and frequency arrays; unchunked, the same solve must exceed ten budgets (the check can fail)."""
-    from lineanalog import solver
+    from lineanalog.frequency import compiled_tree
 
     network = lineanalog.examples.load("stergiopulos1992-55")
     circuit = build_circuit(network)
     f = np.linspace(0.1, 10.0, 4096)
-    monkeypatch.setattr(solver, "CHUNK_BYTES", 2 * 2**20)
+    monkeypatch.setattr(compiled_tree, "CHUNK_BYTES", 2 * 2**20)
 
     def peak(**options):
         lineanalog.solve(network, f=f, circuit=circuit, outputs="input", **options)
@@ -331,8 +335,8 @@ def test_default_chunks_keep_a_womersley_solve_within_the_chunk_memory(monkeypat
         finally:
             tracemalloc.stop()
 
-    assert peak() < 1.5 * solver.CHUNK_BYTES + 200 * f.size
-    assert peak(chunk_size=f.size) > 10 * solver.CHUNK_BYTES
+    assert peak() < 1.5 * compiled_tree.CHUNK_BYTES + 200 * f.size
+    assert peak(chunk_size=f.size) > 10 * compiled_tree.CHUNK_BYTES
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -364,7 +368,7 @@ def test_sites_and_input_impedance_equal_the_full_solution(backend):
 def test_flow_sites_in_one_cell_of_a_viscoelastic_vessel_equal_the_full_solution(backend, shape):
     """With π and Γ cells a flow site takes a share of its cell's shunt current; sites in the same cell of a Voigt
     vessel ask for that cell's shunt twice (found in review: the second copy had kept the lossless value)."""
-    from lineanalog import analogue
+    from lineanalog.circuit import analogue
 
     base = analogue.with_womersley(lineanalog.examples.load("bifurcation"), 3.5e-3)
     network = dataclasses.replace(base, vessels=[dataclasses.replace(v, wall="voigt",
@@ -386,7 +390,7 @@ def test_terminations_replaced_in_the_dict_or_changed_in_place_are_used_by_the_n
     """What the solver makes of the terminations once (nodes, columns, Windkessel constants) is kept per circuit
     for the same termination objects, and only when they are frozen dataclasses: a Windkessel replaced in the
     network's dict, and a user's mutable termination changed in place, must both be seen by the next solve."""
-    from lineanalog.boundary import Termination, Windkessel
+    from lineanalog.model.boundary import Termination, Windkessel
 
     class Leak(Termination):  # not a dataclass: its value can change in place
         kind = "leak"
@@ -421,7 +425,7 @@ def test_a_termination_changed_after_a_solve_is_used_by_the_next(backend):
     """The compiled path keeps per circuit where the terminations are (found in review: it had kept the
     terminations themselves, so a changed one was ignored).  Changed in place or by a new network, the next
     solve of the same circuit must use it, as a fresh circuit would."""
-    from lineanalog.boundary import Resistance
+    from lineanalog.model.boundary import Resistance
 
     network = lineanalog.examples.load("bifurcation")
     f = bundled_f(network)
@@ -563,7 +567,7 @@ def test_streamed_outputs_equal_cached_ones_bit_for_bit(monkeypatch):
     """Large outputs are written with non-temporal stores; they must hold exactly what ordinary stores write.
     The size threshold is lowered so that a small ladder and the bundled bifurcation (non-consecutive node
     numbers, so many short runs per tile) take that path."""
-    from lineanalog import kernels
+    from lineanalog.frequency import kernels
 
     f = np.linspace(0.0, 10.0, 37)  # 0 Hz included: the frequencies the kernel declines are redone outside it
     for network in (ladder("matched", 300), lineanalog.examples.load("bifurcation")):
@@ -585,7 +589,7 @@ def test_the_kernels_multiply_add_rounds_once():
     (found in review).  Elsewhere (NUMBA_CPU_NAME=generic) it must be the product and the sum."""
     import numba as nb
 
-    from lineanalog import kernels
+    from lineanalog.frequency import kernels
 
     @nb.njit
     def fused_lanes(a, b, c, out):
@@ -619,7 +623,7 @@ def test_the_kernels_array_arguments_are_compiled_noalias():
 
     import numba as nb
 
-    from lineanalog import kernels
+    from lineanalog.frequency import kernels
 
     assert kernels._KERNEL.get("noalias") is True  # the numba this project pins (≥ 0.60) has the flag
 
@@ -645,7 +649,7 @@ def test_the_multiply_add_refuses_complex_arguments_at_typing():
     import numba as nb
     from numba.core.errors import TypingError
 
-    from lineanalog import kernels
+    from lineanalog.frequency import kernels
 
     @nb.njit
     def complex_fma(x):
@@ -670,7 +674,7 @@ def test_four_steps_rescaled_once_equal_four_single_steps_bit_for_bit(keep, tabu
     step's rescale) must agree bit for bit: every factor in between is a power of two."""
     import numba as nb
 
-    from lineanalog import kernels
+    from lineanalog.frequency import kernels
 
     mode = getattr(kernels, keep)
     W = kernels.LANES
@@ -846,7 +850,7 @@ class _EagerPool:
 def worker(request, monkeypatch):
     """The two shares of a split run at once (the real pool), one after the other on the calling thread (a worker
     that wakes too late: kernels._on_two_threads claims its share), or the worker's share first."""
-    from lineanalog import kernels
+    from lineanalog.frequency import kernels
 
     if request.param != "pool":
         fake = _LatePool() if request.param == "late worker" else _EagerPool()
@@ -898,7 +902,7 @@ def test_back_substitution_on_two_threads_equals_one_thread_bit_for_bit(monkeypa
     first run), a Womersley first run (single steps, no four-cell groups), a short path through two junctions
     and a source with two children (the junction splits: three back substitutions).  The threshold is lowered
     so that small networks take this path; the test counts the back substitutions it starts."""
-    from lineanalog import kernels
+    from lineanalog.frequency import kernels
 
     body, cells, split = SPLIT_CASES[case]
     network = netlist(f"[discretisation]\nshape = \"T\"\ncells = {cells}\n" + body,
@@ -950,7 +954,7 @@ def test_forward_sweep_on_two_threads_equals_one_thread_bit_for_bit(monkeypatch,
     source's pressure must be bit for bit those of one thread, with R-L-C cells (four-cell groups) and with
     Womersley ones (tabulated steps).  The threshold is lowered so that small networks take this path; the test
     counts the sweeps it starts (two at once, then the rest)."""
-    from lineanalog import kernels
+    from lineanalog.frequency import kernels
 
     body, cells = FORWARD_SPLIT_CASES[case]
     body = _womersley_everywhere(body) if womersley else body
@@ -987,7 +991,7 @@ def test_random_trees_forward_split_equals_one_thread_bit_for_bit(body, f, sourc
     """The two-thread forward sweep (kernels._split_forward, forced on) on random trees of mixed cells, 0 Hz among
     the frequencies at times (where the kernel may leave a frequency to the numpy path, which must happen alike):
     Z_in and the source's pressure bit for bit those of one thread."""
-    from lineanalog import kernels
+    from lineanalog.frequency import kernels
 
     if body is None:
         return
@@ -1015,7 +1019,7 @@ def test_forward_split_saving_counts_positions_weighted_by_their_cost():
     """TreePlan.forward_split's saving, weighed against kernels.FORWARD_SPLIT_WORK, is the positions one thread
     no longer sweeps (all n − 1 but the path to J and the larger share): about one daughter of the Y junction,
     300 cells; three times that with Womersley cells, whose steps cost about three R-L-C ones."""
-    from lineanalog.solver import tree_plan
+    from lineanalog.frequency.compiled_tree import tree_plan
 
     body = Y_JUNCTION.replace("kind = {kind}", 'kind = "matched"')
     splits = []
@@ -1037,7 +1041,7 @@ def test_blocks_taken_from_a_shared_counter_are_each_solved_once_and_alike(monke
     of one thread solving them all (nothing of a block depends on the thread)."""
     import functools
 
-    from lineanalog import kernels
+    from lineanalog.frequency import kernels
 
     network = lineanalog.examples.load("stergiopulos1992-55")
     f = np.linspace(0.0, 20.0, 203)  # 13 blocks of 16, the last one partly filled; 0 Hz among them
@@ -1070,7 +1074,7 @@ def test_solves_on_two_threads_leave_numba_settings_as_they_found_them(monkeypat
     run at once (a save and restore per call had left it on after about half of the two-thread solves)."""
     from numba.core import config
 
-    from lineanalog import kernels
+    from lineanalog.frequency import kernels
 
     monkeypatch.setattr(kernels, "SPLIT_POSITIONS", 10)
     before = config.SLP_VECTORIZE

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import lineanalog
-from lineanalog import analogue
+from lineanalog.circuit import analogue
 from lineanalog.errors import InputFileError
 from lineanalog.io import spice
 

@@ -1,4 +1,4 @@
-"""The compiled step loop (lineanalog.stepping) against the Python loop with SuperLU's own solve: the same steps
+"""The compiled step loop (lineanalog.time.stepping) against the Python loop with SuperLU's own solve: the same steps
 (trapezoid, the backward-Euler half steps at breakpoints, the backward-Euler scheme), the same factors, so the two
 must agree to rounding on trees, loops, Windkessels and both kinds of source, and its flush-to-zero mode must stay
 inside the loop."""
@@ -13,12 +13,12 @@ from test_timedomain import tree
 
 import lineanalog
 from conftest import ladder
-from lineanalog.circuit import CutoffWarning
+from lineanalog.circuit.cells import CutoffWarning
 from lineanalog.examples import path as bundled_path
-from lineanalog.timedomain import Periodic, Ramp, Step, simulate
+from lineanalog.time.transient import Periodic, Ramp, Step, simulate
 
 pytest.importorskip("numba")
-stepping = pytest.importorskip("lineanalog.stepping")  # loading it makes `simulate` use it at every size
+stepping = pytest.importorskip("lineanalog.time.stepping")  # loading it makes `simulate` use it at every size
 
 X86 = stepping._X86
 

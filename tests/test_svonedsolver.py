@@ -18,8 +18,8 @@ import pytest
 import lineanalog
 from conftest import REFERENCE_DATA
 from lineanalog import examples
-from lineanalog.boundary import Resistance
 from lineanalog.io.netlist import parse_document
+from lineanalog.model.boundary import Resistance
 
 DECKS = REFERENCE_DATA / "svonedsolver-tests"
 # The decks quote results to 9-10 significant figures (3958.0048 has 8): 1e-7 relative is their rounding.

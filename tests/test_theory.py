@@ -1,5 +1,5 @@
-"""The continuous theory (lineanalog.theory): the reference solver against exact solutions, and every closed form
-against the reference solver in its regime, with the scaling the paper's derivations predict."""
+"""The continuous theory (lineanalog.physics.theory): the reference solver against exact solutions, and every closed
+form against the reference solver in its regime, with the scaling the paper's derivations predict."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import lineanalog
-from lineanalog import theory
-from lineanalog.boundary import Closed, ImpedanceTable, Open, Resistance, Source, Windkessel
 from lineanalog.errors import LineanalogError, SolveError
+from lineanalog.model.boundary import Closed, ImpedanceTable, Open, Resistance, Source, Windkessel
+from lineanalog.physics import theory
 
 RHO = 1050.0
 # The reference solver runs at rtol 1e-12 (observed error ~1e-12); the issue asks for agreement with exact
@@ -148,7 +148,7 @@ def test_zero_frequency_is_exact_and_explicit():
 
 
 def test_pressure_source_with_impedance_and_source_object():
-    """P(0) + Z_s Q(0) = P_s; a lineanalog.boundary.Source carries kind, amplitude table and impedance."""
+    """P(0) + Z_s Q(0) = P_s; a lineanalog.model.boundary.Source carries kind, amplitude table and impedance."""
     z0 = RHO * 5.0 / 1e-4
     sol = theory.solve_line(LINE, 12.0, termination=Resistance(2 * z0), source="pressure", amplitude=2.0,
                             source_impedance="matched")
@@ -282,7 +282,7 @@ def test_ripple_period_is_half_the_local_wavelength(ripple):
     """Zero crossings of the deviation about its running mean: every period equals π c(x)/ω, half the local
     wavelength, to 1 % (observed ≤ 0.55 %, dog aorta at β = 10: c changes within a period, and the ripple varies at
     O(1/β²))."""
-    from lineanalog.validation import ripple_periods
+    from lineanalog.analysis.validation import ripple_periods
 
     vessel, s = ripple["vessel"], ripple["s"]
     for omega, d in zip(ripple["omega"], ripple["d"]):
@@ -294,7 +294,7 @@ def test_ripple_period_is_half_the_local_wavelength(ripple):
 def test_deviation_falls_like_one_over_beta_and_its_running_mean_faster(ripple):
     """Max |deviation from the infinite-frequency limit| ∝ 1/β (the ripple of eq. 21); averaged over one
     oscillation (π/ω in τ) the ripple cancels and what is left is second order, ∝ 1/β²."""
-    from lineanalog.validation import running_mean
+    from lineanalog.analysis.validation import running_mean
 
     maxima, means = [], []
     for omega, d in zip(ripple["omega"], ripple["d"]):
@@ -347,7 +347,7 @@ def test_eq31_misprint_matters(aorta):
 def test_table_one_limits(name):
     """Table I: the reference solution approaches the zero-frequency column like β² and the infinite-frequency
     column like 1/β, for all four quantities (phase velocities from exact phase gradients)."""
-    from lineanalog.along import AlongVessel
+    from lineanalog.analysis.along import AlongVessel
 
     vessel = lineanalog.examples.load(name).vessels[0]
     c_r = reference_speed(vessel)

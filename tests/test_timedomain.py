@@ -12,10 +12,10 @@ import pytest
 
 import lineanalog
 from conftest import netlist, observed_order
-from lineanalog.boundary import Matched, Open, Resistance, Windkessel
-from lineanalog.circuit import CutoffWarning
+from lineanalog.circuit.cells import CutoffWarning
 from lineanalog.errors import SolveError
-from lineanalog.timedomain import (
+from lineanalog.model.boundary import Matched, Open, Resistance, Windkessel
+from lineanalog.time.transient import (
     Periodic,
     Ramp,
     Step,

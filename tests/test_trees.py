@@ -15,7 +15,7 @@ import pytest
 import lineanalog
 from conftest import REFERENCE_DATA
 from lineanalog import examples
-from lineanalog.circuit import build_circuit
+from lineanalog.circuit.cells import build_circuit
 from lineanalog.errors import SolveError
 from lineanalog.io.openbf import empirical_thickness
 

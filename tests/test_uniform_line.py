@@ -126,7 +126,7 @@ kind = "flow"
 
 def test_exact_cell_with_poiseuille_losses_matches_lossy_line_formula():
     """A lossy uniform line, exact cells: Z_in = Z_c coth(gamma l) for a closed end, Z_c = sqrt(z'/y')."""
-    from lineanalog.losses import poiseuille_resistance_per_length
+    from lineanalog.physics.losses import poiseuille_resistance_per_length
 
     mu = 0.004
     text = f"""

@@ -1,4 +1,4 @@
-"""Tests of lineanalog.units: the unit table against pint, the unit systems, parsing, errors and round trips."""
+"""Tests of lineanalog.model.units: the unit table against pint, the unit systems, parsing, errors and round trips."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import re
 import pytest
 
 from lineanalog.errors import UnitError
-from lineanalog.units import (
+from lineanalog.model.units import (
     CMH2O,
     DIMENSIONS,
     DYN,

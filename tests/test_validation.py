@@ -6,8 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from lineanalog.analysis.validation import Settings, build_report
 from lineanalog.cli import main
-from lineanalog.validation import Settings, build_report, render_markdown, write_report
+from lineanalog.reports.validation import render_markdown, write_report
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

@@ -146,7 +146,7 @@ def test_solve_with_a_supplied_circuit_checks_the_cutoff():
     tube's |Z_in| comes out 12.5 Z0 instead of Z0.  (periodic_steady_state passes a transient's circuit the same
     way.)  Expected: a CutoffWarning, as build_circuit(network, 100) with these cells would give.
     """
-    from lineanalog.circuit import CutoffWarning, build_circuit
+    from lineanalog.circuit.cells import CutoffWarning, build_circuit
 
     network = lineanalog.examples.load("uniform-matched")
     circuit = build_circuit(network, 1.0)
@@ -162,7 +162,7 @@ def test_a_waived_cutoff_is_not_checked_again_and_a_warning_comes_once():
     import warnings
 
     from conftest import ladder
-    from lineanalog.circuit import CutoffWarning, build_circuit
+    from lineanalog.circuit.cells import CutoffWarning, build_circuit
 
     network = ladder("matched", 2)
     waived = build_circuit(network, 100.0, warn_cutoff=False)
@@ -182,7 +182,7 @@ def test_a_stricter_cutoff_check_is_made_even_after_a_lenient_one():
     not skipped (found in review: only f_max had been remembered)."""
     import warnings
 
-    from lineanalog.circuit import CutoffWarning, build_circuit
+    from lineanalog.circuit.cells import CutoffWarning, build_circuit
 
     circuit = build_circuit(lineanalog.examples.load("uniform-matched"), 1.0)
     f = 0.3 * circuit.cutoff_frequency().min()

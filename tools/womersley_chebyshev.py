@@ -1,6 +1,6 @@
 """Write ``lineanalog/womersley_table.py``: Chebyshev coefficients of Womersley's viscous factor φ(α).
 
-φ(α) = w(α) − jα²/8, w = (Λ²/8) J0(Λ)/J2(Λ), Λ = α j^{3/2} (:func:`lineanalog.losses.womersley_viscous_factor`),
+φ(α) = w(α) − jα²/8, w = (Λ²/8) J0(Λ)/J2(Λ), Λ = α j^{3/2} (:func:`lineanalog.physics.losses.womersley_viscous_factor`),
 is computed here with mpmath at 40 digits at the Chebyshev points of each piece of α ∈ [1, 128), and its
 coefficients are found by the discrete cosine transform in the same precision, then rounded once to float64.
 φ is meromorphic in α with poles where J2(Λ) = 0, the nearest to the real axis at (j_{2,k}/√2)(1 + j), so a

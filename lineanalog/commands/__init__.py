@@ -1,4 +1,7 @@
-"""One module per ``lineanalog`` subcommand; each defines ``register(subparsers)``."""
+"""The command line: one module per ``lineanalog`` subcommand; each defines ``register(subparsers)``.
+
+The top layer, with :mod:`lineanalog.cli`: may import everything; nothing else in lineanalog imports it.
+"""
 
 from __future__ import annotations
 
@@ -13,9 +16,9 @@ def load_network(spec: str):
     """A network from a file path, or from a bundled netlist name when no such file exists."""
     from pathlib import Path
 
-    from .. import examples
-    from ..errors import NetlistError
-    from ..io.netlist import read_netlist
+    from lineanalog import examples
+    from lineanalog.errors import NetlistError
+    from lineanalog.io.netlist import read_netlist
 
     path = Path(spec)
     if path.exists() or spec.endswith(".toml") or "/" in spec:

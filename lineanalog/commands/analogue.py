@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import add_netlist_argument, load_network
+from lineanalog.commands import add_netlist_argument, load_network
 
 
 def register(subparsers) -> None:
@@ -41,7 +41,7 @@ def register(subparsers) -> None:
 
 
 def _numbers(text: str, what: str, kind=float) -> list:
-    from ..errors import LineanalogError
+    from lineanalog.errors import LineanalogError
 
     try:
         values = [kind(x) for x in text.split(",") if x.strip()]
@@ -53,20 +53,23 @@ def _numbers(text: str, what: str, kind=float) -> list:
 
 
 def run(args) -> int:
-    from .. import analogue, units
-    from ..io.files import atomic_write_text, staged_directory
+    from lineanalog.analysis import analogue as analysis_analogue
+    from lineanalog.circuit import analogue
+    from lineanalog.io import cell_counts
+    from lineanalog.io.files import atomic_write_text, staged_directory
+    from lineanalog.model import units
 
     network = load_network(args.netlist)
     system = args.units or network.unit_system
     viscosity = None if args.viscosity is None else units.to_si(args.viscosity, "viscosity", network.unit_system)
     womersley = analogue.with_womersley(network, viscosity)
-    table = analogue.read_segment_table(args.segments) if args.segments else None
+    table = cell_counts.read_segment_table(args.segments) if args.segments else None
     if table:
         analogue.with_cells(womersley, table)  # names checked here, with the list of vessels
     cells = _numbers(args.cells, "cells", int)
     sweep = _numbers(args.design_sweep, "design-sweep")
     f = np.linspace(0.0, args.f_max, int(round(args.f_max / 0.25)) + 1)
-    study = analogue.analogue_study(womersley, cells=cells, design_frequency=args.design_frequency,
+    study = analysis_analogue.analogue_study(womersley, cells=cells, design_frequency=args.design_frequency,
                                     design_frequencies=sweep, shape=args.shape, vessel=args.vessel, f=f,
                                     segment_table=table)
     with staged_directory(args.output) as staging:
@@ -76,7 +79,7 @@ def run(args) -> int:
         written += [staging / "errors.csv", staging / "input_impedance.csv"]
         plots = []
         if not args.no_plots:
-            from ..plotting import analogue as figures
+            from lineanalog.plotting import analogue as figures
 
             plots = ["input_impedance.png", "pressure_along_vessel.png", "error_vs_cells.png",
                      "error_vs_design_frequency.png"]
@@ -116,7 +119,7 @@ def errors_csv(study) -> str:
 
 
 def impedance_csv(study, system: str) -> str:
-    from .. import units
+    from lineanalog.model import units
 
     unit = units.unit_label("resistance", system)
     to = units.from_si(1.0, "resistance", unit)
@@ -140,7 +143,8 @@ def impedance_csv(study, system: str) -> str:
 
 def report(study, system, plots, args) -> str:
     """The Markdown report of an analogue study."""
-    from .. import analogue, units
+    from lineanalog.circuit import analogue
+    from lineanalog.model import units
 
     network = study.network
     ref = study.reference

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import add_netlist_argument, load_network
+from lineanalog.commands import add_netlist_argument, load_network
 
 
 def register(subparsers) -> None:
@@ -16,10 +16,10 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from .. import units
-    from ..circuit import build_circuit
-    from ..errors import SolveError
-    from ..solver import solve
+    from lineanalog.circuit.cells import build_circuit
+    from lineanalog.errors import SolveError
+    from lineanalog.frequency.solver import solve
+    from lineanalog.model import units
 
     network = load_network(args.netlist)
     f_max = float(np.max(network.frequencies))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 
 def register(subparsers) -> None:
-    from ..comparison import REFERENCE_FOLDER, default_reference_data
+    from lineanalog.analysis.comparison import REFERENCE_FOLDER, default_reference_data
 
     parser = subparsers.add_parser(
         "compare", help="compare the 2015 benchmark cases with digitised reference waveforms and write a report",
@@ -26,8 +26,9 @@ def register(subparsers) -> None:
 def run(args) -> int:
     import dataclasses
 
-    from ..comparison import Settings, build_report, write_report
-    from ..errors import LineanalogError
+    from lineanalog.analysis.comparison import Settings, build_report
+    from lineanalog.errors import LineanalogError
+    from lineanalog.reports.comparison import write_report
 
     settings = Settings()
     if args.harmonics is not None:

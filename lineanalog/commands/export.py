@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from . import add_netlist_argument, load_network
+from lineanalog.commands import add_netlist_argument, load_network
 
 FORMATS = ("spice",)
 
@@ -38,7 +38,7 @@ def register(subparsers) -> None:
 def run(args) -> int:
     import numpy as np
 
-    from ..io.spice import TransientSpec, write_spice
+    from lineanalog.io.spice import TransientSpec, write_spice
 
     network = load_network(args.netlist)
     spec = TransientSpec(waveform=args.waveform, frequency=args.tran_frequency, stop=args.tran_stop,
@@ -58,8 +58,8 @@ def run(args) -> int:
         if note.startswith("approximation"):
             print(f"  {note}")
     if args.check:
-        from .. import ngspice
-        from ..solver import solve
+        from lineanalog.frequency.solver import solve
+        from lineanalog.io import ngspice
 
         if ngspice.available() is None:
             raise ngspice.NgspiceError("--check needs ngspice (Debian/Ubuntu: apt-get install ngspice)")

@@ -42,9 +42,9 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..errors import InputFileError
-    from ..io.files import atomic_write_text
-    from ..io.netlist import dump_netlist, parse_document
+    from lineanalog.errors import InputFileError
+    from lineanalog.io.files import atomic_write_text
+    from lineanalog.io.netlist import dump_netlist, parse_document
 
     source = Path(args.source)
     output = Path(args.output)
@@ -74,11 +74,11 @@ def import_document(source, fmt: str, *, viscous=None, wk2="matched", density=No
                     termination=None, source_node=None) -> dict:
     """The netlist document of ``source`` in format ``fmt`` (``"openbf"`` or ``"segments"``)."""
     if fmt == "openbf":
-        from ..io.openbf import read_openbf
+        from lineanalog.io.openbf import read_openbf
 
         return read_openbf(source, viscous=viscous, wk2=wk2)
     if fmt == "segments":
-        from ..io.segments import read_segments
+        from lineanalog.io.segments import read_segments
 
         return read_segments(source, density=density, viscosity=viscosity, viscous=viscous or "none",
                              wall_law=wall_law, termination=termination, source_node=source_node)

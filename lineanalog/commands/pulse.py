@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import add_netlist_argument, load_network
+from lineanalog.commands import add_netlist_argument, load_network
 
 DEFAULT_HARMONICS = 25
 
@@ -48,13 +48,13 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from .. import units
-    from ..errors import LineanalogError
-    from ..io.files import atomic_write_text, staged_directory
-    from ..io.waveforms import bundled_inflow_path, read_inflow
-    from ..periodic import pressure_summary
-    from ..timedomain import Periodic, path_profile, terminal_sites
-    from .step import _csv, _path_nodes
+    from lineanalog.commands.step import _csv, _path_nodes
+    from lineanalog.errors import LineanalogError
+    from lineanalog.io.files import atomic_write_text, staged_directory
+    from lineanalog.io.waveforms import bundled_inflow_path, read_inflow
+    from lineanalog.model import units
+    from lineanalog.time.periodic import pressure_summary
+    from lineanalog.time.transient import Periodic, path_profile, terminal_sites
 
     network = load_network(args.netlist)
     system = args.units or network.unit_system
@@ -113,7 +113,11 @@ def run(args) -> int:
             [f"{ti:.6f}"] + [f"{v * kp:.8g}" for v in row] for ti, row in zip(t, along_p)]))
         written = ["pressure_summary.csv", "waveforms.csv", "path_waveforms.csv"]
         if not args.no_plots:
-            from ..plotting.timedomain import pulse_along_path_figure, terminal_waveforms_figure, wave_diagram_figure
+            from lineanalog.plotting.timedomain import (
+                pulse_along_path_figure,
+                terminal_waveforms_figure,
+                wave_diagram_figure,
+            )
 
             title = network.title or network.origin
             pulse_along_path_figure(t, along, along_p, staging / "pulse_along_path.png", length_unit=lu,
@@ -143,12 +147,12 @@ def run(args) -> int:
 
 def _periodic(network, waveform, args):
     """The periodic steady state by the method asked for, with ``pressure``/``flow``/``t`` like a PeriodicSolution."""
-    from ..periodic import flow_driven, periodic_steady_state
+    from lineanalog.time.periodic import flow_driven, periodic_steady_state
 
     if args.method == "synthesis":
         return periodic_steady_state(network, waveform, samples=args.samples, shape=args.shape)
-    from ..circuit import build_circuit
-    from ..timedomain import run_to_periodicity
+    from lineanalog.circuit.cells import build_circuit
+    from lineanalog.time.transient import run_to_periodicity
 
     driven = flow_driven(network)
     circuit = build_circuit(driven, float(waveform.frequencies[-1]), shape=args.shape)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import add_netlist_argument, load_network
+from lineanalog.commands import add_netlist_argument, load_network
 
 
 def register(subparsers) -> None:
@@ -31,8 +31,8 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..io.files import atomic_write_text, staged_directory
-    from ..reflection import reflection_study
+    from lineanalog.analysis.reflection import reflection_study
+    from lineanalog.io.files import atomic_write_text, staged_directory
 
     network = load_network(args.netlist)
     study = reflection_study(network, shape=args.shape, cells_per_wavelength=args.cells_per_wavelength,
@@ -41,7 +41,7 @@ def run(args) -> int:
         atomic_write_text(staging / "reflection.csv", table_csv(study))
         written = [staging / "reflection.csv"]
         if not args.no_plots:
-            from ..plotting.reflection import reflection_figure
+            from lineanalog.plotting.reflection import reflection_figure
 
             reflection_figure(study, staging / "reflection.png")
             written.append(staging / "reflection.png")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import add_netlist_argument, load_network
+from lineanalog.commands import add_netlist_argument, load_network
 
 
 def register(subparsers) -> None:
@@ -25,10 +25,10 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from .. import units
-    from ..io.files import staged_directory
-    from ..io.results import write_csv_tables, write_npz
-    from ..solver import solve
+    from lineanalog.frequency.solver import solve
+    from lineanalog.io.files import staged_directory
+    from lineanalog.io.results import write_csv_tables, write_npz
+    from lineanalog.model import units
 
     network = load_network(args.netlist)
     system = args.units or network.unit_system
@@ -38,7 +38,7 @@ def run(args) -> int:
         written = write_csv_tables(solution, staging, system)
         written.append(write_npz(solution, staging / "results.npz"))
         if not args.no_plots:
-            from ..plotting.run import input_impedance_figure, pressure_along_paths_figure
+            from lineanalog.plotting.run import input_impedance_figure, pressure_along_paths_figure
 
             input_impedance_figure(solution, staging / "input_impedance.png", system)
             pressure_along_paths_figure(solution, staging / "pressure_along_paths.png", system)

@@ -11,7 +11,7 @@ import dataclasses
 
 import numpy as np
 
-from . import add_netlist_argument, load_network
+from lineanalog.commands import add_netlist_argument, load_network
 
 
 def register(subparsers) -> None:
@@ -19,7 +19,7 @@ def register(subparsers) -> None:
         "step", help="step response in time: front arrival and amplitude at sites, wave diagram",
         description="Simulate the lumped circuit's response to a step of the source (trapezoidal rule) and read "
                     "the first front at sites along every vessel: arrival time (first crossing of a third of the "
-                    "front, see lineanalog.fronts) and amplitude just behind it, beside the ray theory (eq. 10 "
+                    "front, see lineanalog.time.fronts) and amplitude just behind it, beside the ray theory (eq. 10 "
                     "along vessels, 1 + Gamma of eqs. 5-6 at nodes, arrival = integral of ds/c).  Writes "
                     "fronts.csv, step_pressure.csv, step_pressure.png and wave_diagram.png.")
     add_netlist_argument(parser)
@@ -78,11 +78,11 @@ def resolution_cells(network, resolution: float, max_cells: int | None = None):
 def with_overrides(network, shape=None, cells=None, resolution=None, max_cells=None):
     """The network with the cell shape, a fixed cell count per vessel, or a time resolution
     (:func:`resolution_cells`) imposed."""
-    from ..network import Discretisation
+    from lineanalog.model.network import Discretisation
 
     if resolution is not None and cells is None:
         if resolution < 1:
-            from ..errors import LineanalogError
+            from lineanalog.errors import LineanalogError
 
             raise LineanalogError(f"--resolution must be at least 1, got {resolution}")
         counts, _ = resolution_cells(network, resolution, max_cells)
@@ -95,7 +95,7 @@ def with_overrides(network, shape=None, cells=None, resolution=None, max_cells=N
     rule = network.discretisation
     if cells is not None:
         if cells < 1:
-            from ..errors import LineanalogError
+            from lineanalog.errors import LineanalogError
 
             raise LineanalogError(f"--cells must be at least 1, got {cells}")
         rule = Discretisation(shape=shape or rule.shape, cells_per_wavelength=None, cells=cells,
@@ -128,9 +128,9 @@ def sites_along(network, per_vessel: int) -> list:
 
 def source_step(network, amplitude, matched: bool):
     """(network with the source used, step value in SI): ``--amplitude`` and ``--matched-source`` applied."""
-    from .. import units
-    from ..boundary import Source
-    from ..errors import LineanalogError
+    from lineanalog.errors import LineanalogError
+    from lineanalog.model import units
+    from lineanalog.model.boundary import Source
 
     source = network.source
     if amplitude is not None:
@@ -155,8 +155,8 @@ def source_step(network, amplitude, matched: bool):
 
 
 def _time(text, what):
-    from .. import units
-    from ..errors import LineanalogError
+    from lineanalog.errors import LineanalogError
+    from lineanalog.model import units
 
     try:
         value = units.to_si(text, "time", "SI")
@@ -168,11 +168,11 @@ def _time(text, what):
 
 
 def run(args) -> int:
-    from .. import units
-    from ..errors import LineanalogError
-    from ..fronts import RayTheory, first_fronts
-    from ..io.files import staged_directory
-    from ..timedomain import Step, path_sites, simulate, state_equations
+    from lineanalog.errors import LineanalogError
+    from lineanalog.io.files import staged_directory
+    from lineanalog.model import units
+    from lineanalog.time.fronts import RayTheory, first_fronts
+    from lineanalog.time.transient import Step, path_sites, simulate, state_equations
 
     original = load_network(args.netlist)
     network = with_overrides(original, args.shape, args.cells, args.resolution, args.max_cells)
@@ -220,7 +220,7 @@ def run(args) -> int:
     path_p = transient.site_pressure[:, len(front_sites):]
     path_q = transient.site_flow[:, len(front_sites):] * sign
     with staged_directory(args.output) as staging:
-        from ..io.files import atomic_write_text
+        from lineanalog.io.files import atomic_write_text
 
         atomic_write_text(staging / "fronts.csv", _csv(header, rows))
         columns = ["t_s"] + [f"P_{name}_{plabel}" for name, _, _ in sites]
@@ -229,7 +229,7 @@ def run(args) -> int:
                                          for t, row in zip(transient.t, site_p)]))
         written = ["fronts.csv", "step_pressure.csv"]
         if not args.no_plots:
-            from ..plotting.timedomain import site_pressure_figure, wave_diagram_figure
+            from lineanalog.plotting.timedomain import site_pressure_figure, wave_diagram_figure
 
             marks = [(by_site[(v, s)].arrival, by_site[(v, s)].amplitude) if (v, s) in by_site else None
                      for _, v, s in sites]

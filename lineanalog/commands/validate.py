@@ -16,7 +16,8 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..validation import Settings, build_report, write_report
+    from lineanalog.analysis.validation import Settings, build_report
+    from lineanalog.reports.validation import write_report
 
     settings = Settings.quick() if args.quick else Settings()
     report = build_report(settings)

@@ -1,4 +1,4 @@
-"""Reading and writing netlists (TOML), validated against :mod:`lineanalog.schema`.
+"""Reading and writing netlists (TOML), validated against :mod:`lineanalog.model.schema`.
 
 Every problem is reported as a :class:`~lineanalog.errors.NetlistError` naming the file, the table (vessel,
 termination, node) and the key, and saying what was expected.
@@ -15,12 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import profiles as pr
-from .. import schema, units
-from ..boundary import Closed, ImpedanceTable, Matched, Open, Resistance, Source, Windkessel
-from ..errors import NetlistError, UnitError
-from ..network import Discretisation, Network
-from ..vessel import Vessel
+from lineanalog.errors import NetlistError, UnitError
+from lineanalog.model import profiles as pr
+from lineanalog.model import schema, units
+from lineanalog.model.boundary import Closed, ImpedanceTable, Matched, Open, Resistance, Source, Windkessel
+from lineanalog.model.network import Discretisation, Network
+from lineanalog.model.vessel import Vessel
 
 __all__ = ["read_netlist", "parse_netlist", "parse_document", "write_netlist", "dump_netlist"]
 
@@ -57,7 +57,7 @@ def read_netlist(path) -> Network:
 
 
 def parse_netlist(text: str, source: str = "<string>") -> Network:
-    """Parse netlist text (TOML) into a :class:`~lineanalog.network.Network`.
+    """Parse netlist text (TOML) into a :class:`~lineanalog.model.network.Network`.
 
     Examples
     --------
@@ -95,7 +95,7 @@ def parse_netlist(text: str, source: str = "<string>") -> Network:
 
 def write_netlist(document: dict, path, header: str | None = None) -> None:
     """Write a netlist document (a dict in the schema's shape) as TOML, atomically."""
-    from .files import atomic_write_text
+    from lineanalog.io.files import atomic_write_text
 
     atomic_write_text(Path(path), dump_netlist(document, header))
 

@@ -2,7 +2,7 @@
 
 openBF [1]_ is a 1-D finite-volume blood-flow solver; its models are YAML files with a ``blood`` table and a
 ``network`` list of vessels.  :func:`read_openbf` turns one into a netlist *document* (the dict a TOML netlist
-parses to, see :mod:`lineanalog.schema`), which :func:`lineanalog.io.netlist.parse_document` builds a network from
+parses to, see :mod:`lineanalog.model.schema`), which :func:`lineanalog.io.netlist.parse_document` builds a network from
 and :func:`lineanalog.io.netlist.write_netlist` saves for editing.  Everything is written in SI, as openBF is.
 
 How openBF's keys map
@@ -72,7 +72,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputFileError
+from lineanalog.errors import InputFileError
 
 __all__ = ["read_openbf", "openbf_document", "empirical_thickness", "WK2_MODES", "EMPIRICAL_THICKNESS"]
 

@@ -14,8 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__, units
-from .files import atomic_path, atomic_write_text
+from lineanalog import __version__
+from lineanalog.io.files import atomic_path, atomic_write_text
+from lineanalog.model import units
 
 __all__ = ["write_csv_tables", "write_npz", "metadata"]
 

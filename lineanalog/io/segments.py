@@ -14,7 +14,7 @@ The format
 * **Every column holding a dimensional quantity carries its unit in the header**, written ``length [cm]``,
   ``length (cm)`` or, as many published tables do, as a suffix ``length_cm``: ``_per_`` means ``/``, other ``_``
   separate factors and a trailing digit is a power (``wk3_R1_Pa_s_per_m3`` is R1 in Pa*s/m^3, ``C_m3_per_Pa`` a
-  compliance in m^3/Pa).  Units are those of :mod:`lineanalog.units`.  A dimensional column without a unit is an
+  compliance in m^3/Pa).  Units are those of :mod:`lineanalog.model.units`.  A dimensional column without a unit is an
   error, never a guess.
 * Column names are case-insensitive; spaces and dashes count as underscores.  Recognised columns (aliases in
   brackets); others are listed in the description and not imported:
@@ -63,8 +63,8 @@ import math
 import re
 from pathlib import Path
 
-from .. import units
-from ..errors import InputFileError, UnitError
+from lineanalog.errors import InputFileError, UnitError
+from lineanalog.model import units
 
 __all__ = ["read_segments", "segments_document", "COLUMNS", "parse_header"]
 

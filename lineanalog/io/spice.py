@@ -1,6 +1,6 @@
 r"""SPICE decks of a discretised network, and a reader for the subset this module writes.
 
-The deck is the lumped circuit of :func:`lineanalog.circuit.build_circuit` in the flow analogue, **in SI units
+The deck is the lumped circuit of :func:`lineanalog.circuit.cells.build_circuit` in the flow analogue, **in SI units
 directly**:
 
 ===========================  ==============================  ======================
@@ -28,12 +28,12 @@ an impedance), each with an ``AC`` magnitude/phase and a transient waveform (``S
 Frequency-dependent elements SPICE cannot express as R, L, C — Womersley's z'(ω), viscoelastic walls, impedance
 tables, exact cells, matched ends of lossy vessels — are refused (:class:`SpiceExportError`, naming the vessel or
 node and the field) unless ``approximate=True``: then the network is exported as its hardware-style analogue with
-element values fixed at ``design_frequency`` (:mod:`lineanalog.analogue`), exact cells become pi cells, and a
+element values fixed at ``design_frequency`` (:mod:`lineanalog.circuit.analogue`), exact cells become pi cells, and a
 lossy matched end becomes the resistor sqrt(L'/C') of the analogue line at that end (its high-frequency limit).
 Every approximation is listed in the deck header.
 
-:meth:`SpiceDeck.solve_ac` solves a deck by modified nodal analysis, independently of :mod:`lineanalog.solver`,
-so export → import → solve can be compared with the original solution.
+:meth:`SpiceDeck.solve_ac` solves a deck by modified nodal analysis, independently of
+:mod:`lineanalog.frequency.solver`, so export → import → solve can be compared with the original solution.
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..errors import InputFileError, LineanalogError, SolveError
+from lineanalog.errors import InputFileError, LineanalogError, SolveError
 
 __all__ = [
     "SpiceExportError", "Element", "NodeInfo", "SpiceDeck", "DeckSolution", "TransientSpec", "deck_from_network",
@@ -319,7 +319,7 @@ def deck_from_network(network, *, f=None, shape: str | None = None, approximate:
     transient : TransientSpec, optional
         The ``.tran`` analysis and source waveform (default :class:`TransientSpec()`).
     circuit : Circuit, optional
-        A circuit already built (for instance an :class:`~lineanalog.analogue.AnalogueCircuit`); its element
+        A circuit already built (for instance an :class:`~lineanalog.circuit.analogue.AnalogueCircuit`); its element
         values are written as they are.
     options : dict, optional
         Extra ``.options``.  Always set: ``noopac`` (the AC analysis of a linear circuit needs no operating point,
@@ -341,8 +341,8 @@ def deck_from_network(network, *, f=None, shape: str | None = None, approximate:
     >>> parse_spice(text).to_text() == text
     True
     """
-    from ..analogue import AnalogueCircuit, analogue_circuit
-    from ..circuit import build_circuit
+    from lineanalog.circuit.analogue import AnalogueCircuit, analogue_circuit
+    from lineanalog.circuit.cells import build_circuit
 
     f = np.asarray(network.frequencies if f is None else f, dtype=float)
     notes = []
@@ -397,7 +397,7 @@ def deck_from_network(network, *, f=None, shape: str | None = None, approximate:
 def _resistive_matching(network, circuit):
     """``network`` with matched ends and a matched source impedance of lossy lines replaced by the resistor
     sqrt(L'/C') the deck writes, so that solving it with ``circuit`` reproduces the deck exactly."""
-    from ..boundary import Matched, Resistance
+    from lineanalog.model.boundary import Matched, Resistance
 
     terminations = dict(network.terminations)
     changed = False
@@ -421,7 +421,7 @@ def _resistive_matching(network, circuit):
 def write_spice(network, path, **kwargs) -> SpiceDeck:
     """Write the deck of ``network`` to ``path`` atomically; returns the deck.  Keywords as
     :func:`deck_from_network`."""
-    from .files import atomic_write_text
+    from lineanalog.io.files import atomic_write_text
 
     deck = deck_from_network(network, **kwargs)
     atomic_write_text(path, deck.to_text())
@@ -431,7 +431,7 @@ def write_spice(network, path, **kwargs) -> SpiceDeck:
 def _unexpressible(network, shape, circuit):
     """[(description, approximable)], one per kind of problem (naming every vessel or node it concerns), and
     whether a design frequency is needed."""
-    from ..analogue import AnalogueCircuit
+    from lineanalog.circuit.analogue import AnalogueCircuit
 
     fixed = isinstance(circuit, AnalogueCircuit)
     groups = {}  # (what, field text, reason, approximable) -> names
@@ -487,7 +487,7 @@ def _listing(names, limit=5) -> str:
 
 def _lossy_end(network, circuit, vessel, end) -> bool:
     """Whether the characteristic impedance at a vessel end depends on frequency."""
-    from ..analogue import AnalogueCircuit
+    from lineanalog.circuit.analogue import AnalogueCircuit
 
     if isinstance(circuit, AnalogueCircuit):
         r, _, g, _ = circuit.end_design[(network.vessel_names.index(vessel.name), end)]
@@ -529,8 +529,8 @@ def _decimals_for(positions) -> int:
 
 
 def _circuit_deck(network, circuit, f, approximate, notes) -> SpiceDeck:
-    from ..analogue import AnalogueCircuit
-    from ..boundary import Closed, Matched, Open, Resistance, Windkessel
+    from lineanalog.circuit.analogue import AnalogueCircuit
+    from lineanalog.model.boundary import Closed, Matched, Open, Resistance, Windkessel
 
     names = _Names()
     nodes = {}
@@ -651,7 +651,7 @@ def _cell_conductance(network, circuit) -> np.ndarray:
 
 def _matched_resistance(circuit, vessel, end) -> float:
     """Z0 at a vessel end: rho c / A0 (lossless), or sqrt(L'/C') of the analogue line / of the lossless part."""
-    from ..analogue import AnalogueCircuit
+    from lineanalog.circuit.analogue import AnalogueCircuit
 
     if isinstance(circuit, AnalogueCircuit):
         vi = circuit.network.vessel_names.index(vessel.name)

@@ -6,7 +6,7 @@ Format
 - An optional header line names the two columns with their units in brackets or parentheses, e.g.
   ``t [s],Q [ml/s]`` or ``time (ms); flow (l/min)``.  The first column must be time (a name starting with ``t``)
   and the second the quantity (for an inflow, a name starting with ``Q`` or ``flow``); units come from the closed
-  table of :mod:`lineanalog.units`.
+  table of :mod:`lineanalog.model.units`.
 - Without a header the columns are SI (s and m³/s), the convention of openBF's ``*_inlet.dat`` files.
 - Each data line holds exactly two numbers, separated by a comma, a semicolon, a tab or spaces (with spaces, a
   header's bracketed unit stays with its name: ``t [s] Q [ml/s]``); the times increase strictly; at least two
@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import units
-from ..errors import InputFileError, UnitError
+from lineanalog.errors import InputFileError, UnitError
+from lineanalog.model import units
 
 __all__ = ["read_inflow", "parse_inflow", "read_waveform", "parse_waveform", "bundled_inflow_path",
            "bundled_inflow"]

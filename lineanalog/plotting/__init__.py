@@ -1,4 +1,7 @@
-"""Figures.  The only package that imports matplotlib (with the non-interactive Agg backend), one module per job."""
+"""Figures.  The only package that imports matplotlib (with the non-interactive Agg backend), one module per job.
+
+May import every layer up to :mod:`lineanalog.analysis`; never reports or commands.
+"""
 
 from __future__ import annotations
 

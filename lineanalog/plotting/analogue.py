@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import units
-from . import pyplot
+from lineanalog.model import units
+from lineanalog.plotting import pyplot
 
 __all__ = ["input_impedance_figure", "pressure_figure", "error_figure", "design_sweep_figure"]
 
@@ -81,7 +81,7 @@ def pressure_figure(study, path, system="CGS", frequencies=(1.0, 5.0, 10.0, 20.0
 
 def error_figure(study, path):
     """Relative errors against cells per segment (log-log, with the cell shape's predicted slope)."""
-    from ..analogue import impedance_error, profile_error
+    from lineanalog.analysis.analogue import impedance_error, profile_error
 
     plt = pyplot()
     ref = study.reference
@@ -115,7 +115,7 @@ def error_figure(study, path):
 
 def design_sweep_figure(study, path):
     """Error of Z_in over frequency for each design frequency, at ``study.sweep_cells`` cells per segment."""
-    from ..analogue import impedance_error
+    from lineanalog.analysis.analogue import impedance_error
 
     plt = pyplot()
     ref = study.reference

@@ -1,14 +1,14 @@
 """Figures of ``lineanalog compare``: benchmark waveforms over digitised curves, tree impedance and aortic pulse.
 
-Each function takes a result of :mod:`lineanalog.comparison` and writes one PNG.
+Each function takes a result of :mod:`lineanalog.analysis.comparison` and writes one PNG.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .. import units
-from . import pyplot
+from lineanalog.model import units
+from lineanalog.plotting import pyplot
 
 __all__ = ["benchmark_figure", "impedance_figure", "along_figure", "waveforms_figure"]
 
@@ -144,7 +144,7 @@ def along_figure(tree, harmonics: int, path) -> None:
     """Systolic, mean and diastolic pressure along the aortic path (top) and the amplitude of the first
     ``harmonics`` pressure harmonics along it (bottom)."""
     plt = pyplot()
-    from ..periodic import pressure_summary
+    from lineanalog.time.periodic import pressure_summary
 
     summary = pressure_summary(tree.t, tree.pressure_along)
     d = tree.distance * 100

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import pyplot
+from lineanalog.plotting import pyplot
 
 __all__ = ["reflection_figure"]
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import units
-from . import pyplot
+from lineanalog.model import units
+from lineanalog.plotting import pyplot
 
 __all__ = ["input_impedance_figure", "pressure_along_paths_figure", "path_profile"]
 

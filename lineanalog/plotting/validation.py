@@ -1,6 +1,6 @@
 """Figures of ``lineanalog validate``: the paper's Figs. 5–7 regenerated, convergence and junction charts.
 
-Each function takes a part of :class:`lineanalog.validation.Report` and writes PNG files.
+Each function takes a part of :class:`lineanalog.analysis.validation.Report` and writes PNG files.
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import pyplot
+from lineanalog.plotting import pyplot
 
 __all__ = ["fig5_panels", "fig6_panels", "fig7_chart", "convergence_chart", "junction_chart"]
 

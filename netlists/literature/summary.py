@@ -17,7 +17,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent.parent))
 
 import lineanalog  # noqa: E402
-from lineanalog import examples, units  # noqa: E402
+from lineanalog import examples
+from lineanalog.model import units  # noqa: E402
 
 TREES = ["boileau2015-common-carotid", "boileau2015-upper-thoracic-aorta", "boileau2015-aortic-bifurcation", "adan56",
          "stergiopulos1992-55", "matthys2007-37", "circle-of-willis", "pwdb-baseline"]

@@ -1,0 +1,548 @@
+"""Discretisation: vessels become lumped cells, and the network becomes an integer-indexed circuit.
+
+Each vessel of length l is cut into n cells of equal length h.  Cell values are integrals over the cell, so the total
+inertance and compliance are exact and the zero-frequency limits of Table I hold for any n:
+
+    L_k = ∫ rho / A0 ds,   C_k = ∫ ds / E,   R_k = ∫ 8 pi mu / A0² ds  (Poiseuille).
+
+Every cell contributes a series impedance Z_k(ω) and a shunt admittance Y_k(ω) (losses included).  The cell shape
+decides where they go:
+
+=======  ==========================================================================================  =======
+shape    layout                                                                                      order
+=======  ==========================================================================================  =======
+T        Z/2 – Y – Z/2: a node at the cell centre carries Y_k; the halves are the half-cell integrals  2
+pi       Y/2 – Z – Y/2: nodes at the cell ends; the shunt halves are the half-cell compliance integrals  2
+gamma    Z then Y (the hardware analogues' L section): Y_k at the distal end of the cell                 1
+exact    the exact two-port of the cell's mean uniform line, as its pi equivalent:                       2
+         series Z sinh(γ)/γ, shunts (Y/2) tanh(γ/2)/(γ/2) at both ends, γ² = Z_k Y_k                   (exact if
+                                                                                                     uniform)
+=======  ==========================================================================================  =======
+
+Pressure is known at circuit nodes and flow on series branches.  For pi, gamma and exact cells the flow at a cell
+boundary is the branch flow plus the boundary's share of the shunt current, so flows are sampled at the cell
+boundaries; for T cells they are the branch flows, which sit at the boundaries already.
+"""
+
+from __future__ import annotations
+
+import functools
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse import csgraph
+
+from lineanalog.model.network import CELL_SHAPES, Network
+from lineanalog.physics.special import sinhc, tanhc
+
+__all__ = ["Circuit", "VesselLayout", "build_circuit", "CutoffWarning", "characteristic_admittance",
+           "low_frequency_admittance_coefficient", "per_length_immittances"]
+
+
+class CutoffWarning(UserWarning):
+    """Frequencies near or above a lumped ladder's cut-off c / (pi h): the ladder no longer represents the line."""
+
+
+@dataclass
+class VesselLayout:
+    """Where one vessel's unknowns live in the circuit.
+
+    Attributes
+    ----------
+    cells : slice
+        Its cells in the circuit's cell arrays.
+    shape : str
+        Cell shape.
+    boundaries : numpy.ndarray
+        Cell boundary positions s_0 = 0 … s_n = l.
+    pressure_nodes, pressure_positions : numpy.ndarray
+        Circuit nodes along the vessel (proximal end first) and their s.
+    flow_samples : slice
+        Its flow samples in the circuit's sample arrays; positions in ``flow_positions``.
+    """
+
+    index: int
+    cells: slice
+    shape: str
+    boundaries: np.ndarray
+    pressure_nodes: np.ndarray
+    pressure_positions: np.ndarray
+    flow_samples: slice
+    flow_positions: np.ndarray
+
+
+class NodeLabels(Sequence):
+    """The circuit's node names: the network's own nodes, then ``"vessel@s"`` (s the position along the vessel in
+    m, six significant figures) for the internal nodes, formatted only when asked for (one formatted string per
+    node had been a third of :func:`build_circuit` at 1e5 cells)."""
+
+    def __init__(self, named: list, vessel_names: list, node_vessel: np.ndarray, node_position: np.ndarray):
+        self._named = list(named)
+        self._vessel_names = list(vessel_names)
+        self._node_vessel = node_vessel
+        self._node_position = node_position
+
+    def __len__(self) -> int:
+        return self._node_vessel.size
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(len(self)))]
+        index = range(len(self))[index]  # negative indices; IndexError beyond the end
+        if index < len(self._named):
+            return self._named[index]
+        return f"{self._vessel_names[self._node_vessel[index]]}@{self._node_position[index]:.6g}"
+
+    def __eq__(self, other) -> bool:
+        return list(self) == list(other) if isinstance(other, (Sequence, list)) else NotImplemented
+
+    def __repr__(self) -> str:
+        return f"NodeLabels({len(self)} nodes: {', '.join(self[:3])}, ...)"
+
+
+class NodeIndex(Mapping):
+    """Node name → index: the network's own nodes at once, internal labels (:class:`NodeLabels`) from a table
+    made on the first lookup of one."""
+
+    def __init__(self, labels: NodeLabels):
+        self._labels = labels
+        self._named = {name: i for i, name in enumerate(labels._named)}
+        self._all = None
+
+    def _table(self) -> dict:
+        if self._all is None:
+            self._all = {name: i for i, name in enumerate(self._labels)}
+        return self._all
+
+    def __getitem__(self, name):
+        index = self._named.get(name)
+        return index if index is not None else self._table()[name]
+
+    def __contains__(self, name) -> bool:
+        return name in self._named or name in self._table()
+
+    def __iter__(self):
+        return iter(self._labels)
+
+    def __len__(self) -> int:
+        return len(self._labels)
+
+
+@dataclass
+class Circuit:
+    """The lumped circuit of a network, as integer-indexed arrays.
+
+    Node 0..n_network_nodes-1 are the network's named nodes, in ``network.nodes`` order; the rest are internal.
+    Branches run ``branch_from`` → ``branch_to`` (positive flow in that direction).
+    """
+
+    network: Network
+    node_names: Sequence  # NodeLabels
+    node_index: Mapping  # NodeIndex
+    node_vessel: np.ndarray
+    node_position: np.ndarray
+    branch_from: np.ndarray
+    branch_to: np.ndarray
+    branch_vessel: np.ndarray
+    cell_vessel: np.ndarray
+    cell_shape: np.ndarray  # index into CELL_SHAPES
+    cell_length: np.ndarray
+    cell_inertance: np.ndarray
+    cell_compliance: np.ndarray
+    cell_resistance: np.ndarray
+    series_map: sp.csr_matrix  # branches × cells: branch impedance = map @ cell impedance
+    shunt_map: sp.csr_matrix  # nodes × cells: node admittance = map @ cell admittance
+    sample_branch: np.ndarray
+    sample_node: np.ndarray
+    sample_cell: np.ndarray
+    sample_weight: np.ndarray  # signed share of the cell shunt current added to the branch flow
+    layouts: list
+    # the largest f_max / fraction (Hz) already checked, or waived by build_circuit(..., warn_cutoff=False) for
+    # its f_max and the default fraction: a check it covers is not made again
+    cutoff_checked: float = 0.0
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.node_names)
+
+    @property
+    def n_branches(self) -> int:
+        return len(self.branch_from)
+
+    @property
+    def n_cells(self) -> int:
+        return len(self.cell_vessel)
+
+    @functools.cached_property
+    def is_tree(self) -> bool:
+        """True when the branches join all the nodes without a loop (n − 1 branches, one connected piece): the
+        tree solver applies.  Found once per circuit (every solve asks; the network's own
+        :meth:`~lineanalog.model.network.Network.is_tree` reads its graph each time)."""
+        n = self.n_nodes
+        if self.n_branches != n - 1:
+            return False
+        joined = sp.coo_matrix((np.ones(self.n_branches), (self.branch_from, self.branch_to)), shape=(n, n))
+        return csgraph.connected_components(joined, directed=False, return_labels=False) == 1
+
+    def layout(self, vessel_name: str) -> VesselLayout:
+        return self.layouts[self.network.vessel_names.index(vessel_name)]
+
+    # --- frequency-dependent element values ------------------------------------------------------------------
+    def cell_impedances(self, omega, cells=None) -> tuple[np.ndarray, np.ndarray]:
+        """Series impedance Z_k(ω) and shunt admittance Y_k(ω) of every cell, or of the cells ``cells`` (an index
+        array, in its order), shapes (nf, n_cells) or (nf, len(cells)).
+
+        Losses come from :mod:`lineanalog.physics.losses`; the exact cell's hyperbolic transformation is applied here.
+        Only the vessels that hold one of ``cells`` are evaluated (the compiled solver asks for the few cells it
+        cannot form itself: a single viscoelastic vessel must not cost every cell's Bessel ratio).
+        """
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))[:, None]
+        if cells is None:
+            return self._cell_values(omega, np.arange(self.n_cells))
+        # each distinct cell once: a cell asked for twice (two flow sites in one cell) must fill both columns
+        distinct, copies = np.unique(np.asarray(cells, dtype=np.int64), return_inverse=True)
+        series, shunt = self._cell_values(omega, distinct)
+        return series[:, copies], shunt[:, copies]
+
+    def _cell_values(self, omega, chosen):
+        """:meth:`cell_impedances` of the distinct cells ``chosen``, ω as a column (nf, 1)."""
+        column = np.full(self.n_cells, -1, dtype=np.int64)  # each cell's column of the result, −1 if not asked
+        column[chosen] = np.arange(chosen.size)
+        jw = 1j * omega
+        series = jw * self.cell_inertance[chosen] + self.cell_resistance[chosen]
+        shunt = jw * self.cell_compliance[chosen] + np.zeros(chosen.size)
+        # Womersley cells of all vessels with the same blood go to the Bessel ratio in one call (per vessel, the
+        # set-up of 55 small calls had cost more than the ratios themselves on the 55-artery tree)
+        womersley: dict = {}
+        for index, vessel in enumerate(self.network.vessels):
+            if vessel.is_lossless:
+                continue
+            span = self.layouts[index].cells
+            wanted = column[span] >= 0
+            if not wanted.any():
+                continue
+            mine = np.arange(span.start, span.stop)[wanted]
+            if vessel.viscous == "womersley":
+                womersley.setdefault((vessel.density, vessel.viscosity), []).append(mine)
+            cell_series, cell_shunt = _lossy_cells(self, vessel, span, omega[:, 0])
+            shunt[:, column[mine]] = cell_shunt[:, wanted]
+            if cell_series is not None:
+                series[:, column[mine]] = cell_series[:, wanted]
+        for (density, viscosity), parts in womersley.items():
+            mine = np.concatenate(parts)
+            series[:, column[mine]] = _womersley_cells(self, mine, omega[:, 0], density, viscosity)
+        exact = self.cell_shape[chosen] == CELL_SHAPES.index("exact")
+        if np.any(exact):
+            gamma_squared = series[:, exact] * shunt[:, exact]
+            gamma = np.sqrt(gamma_squared)  # sinhc, tanhc are even, so the branch of the root does not matter
+            series[:, exact] = series[:, exact] * sinhc(gamma)
+            shunt[:, exact] = shunt[:, exact] * tanhc(gamma / 2.0)
+        return series, shunt
+
+    def cell_kinds(self) -> CellKinds:
+        """How :meth:`cell_impedances` forms each cell's values, for solvers that form them in their own loops
+        (the compiled tree elimination): see :class:`CellKinds`.  A subclass that forms them otherwise overrides
+        this with its own."""
+        vessels = self.network.vessels
+        exact = self.cell_shape == CELL_SHAPES.index("exact")
+        per_cell = [np.array([test(v) for v in vessels], dtype=bool)[self.cell_vessel] & ~exact
+                    for test in (lambda v: v.viscous in ("none", "poiseuille"), lambda v: v.viscous == "womersley",
+                                 lambda v: v.wall == "elastic")]
+        return CellKinds(*per_cell)
+
+    def element_values(self, omega) -> tuple[np.ndarray, np.ndarray]:
+        """Branch impedances (nf, n_branches) and node shunt admittances (nf, n_nodes) from the cells."""
+        series, shunt = self.cell_impedances(omega)
+        return (self.series_map @ series.T).T, (self.shunt_map @ shunt.T).T
+
+    def end_characteristic_admittance(self, vessel_index: int, end: str, omega) -> np.ndarray:
+        """Characteristic admittance of a vessel at one end, shape of ``omega`` (:func:`characteristic_admittance`)."""
+        vessel = self.network.vessels[vessel_index]
+        s = 0.0 if end == "proximal" else vessel.length
+        return characteristic_admittance(vessel, np.array([s]), omega)[:, 0]
+
+    def cutoff_frequency(self) -> np.ndarray:
+        """Per-cell cut-off 1/(pi sqrt(L_k C_k)) (Hz) of the lumped ladder; inf for exact cells."""
+        f_c = 1.0 / (np.pi * np.sqrt(self.cell_inertance * self.cell_compliance))
+        return np.where(self.cell_shape == CELL_SHAPES.index("exact"), np.inf, f_c)
+
+    def check_cutoff(self, f_max: float, fraction: float = 0.5) -> None:
+        """Warn with :class:`CutoffWarning` when ``f_max`` exceeds ``fraction`` of any cell's cut-off.
+
+        Once per circuit: a check no stricter than one already made (``f_max / fraction`` at most
+        :attr:`cutoff_checked`) is skipped.
+
+        Half the cut-off is about six cells per wavelength: beyond it the ladder's phase error exceeds a few percent.
+        """
+        if f_max <= 0 or f_max / fraction <= self.cutoff_checked:
+            return
+        f_c = self.cutoff_frequency()
+        worst = int(np.argmin(f_c))
+        if f_max > fraction * f_c[worst]:
+            vessel = self.network.vessels[self.cell_vessel[worst]]
+            warnings.warn(f"{f_max:g} Hz is {f_max / f_c[worst]:.2f} of the cut-off {f_c[worst]:.4g} Hz of the "
+                          f"cells of vessel '{vessel.name}'; refine the discretisation (cells_per_wavelength) or "
+                          "use exact cells", CutoffWarning, stacklevel=3)
+        self.cutoff_checked = f_max / fraction  # after the warning: one raised as an error is raised again
+
+
+@dataclass
+class CellKinds:
+    """Per cell, which closed form :meth:`Circuit.cell_impedances` follows.
+
+    ``series_affine``: Z_k = R_k + jω L_k exactly (inviscid or Poiseuille); ``womersley``: Z_k = jω L_k + R_k φ
+    with φ = :func:`womersley_viscous_factor` at A_k = :func:`womersley_cell_areas` (density and viscosity of the
+    cell's vessel); ``shunt_affine``: Y_k = jω C_k exactly (elastic wall).  Exact cells are none of these.
+    ``tabulated``: the cells some of whose values only :meth:`Circuit.cell_impedances` gives.
+    """
+
+    series_affine: np.ndarray
+    womersley: np.ndarray
+    shunt_affine: np.ndarray
+
+    @property
+    def tabulated(self) -> np.ndarray:
+        return ~(self.series_affine | self.womersley) | ~self.shunt_affine
+
+
+def characteristic_admittance(vessel, s, omega) -> np.ndarray:
+    """Local characteristic admittance Y0 = sqrt(y'/z') of ``vessel`` at positions ``s``, shape (nf, len(s)).
+
+    Lossless: A0/(rho c) at every frequency.  Lossy, at ω = 0, the limit as ω → 0 is taken explicitly: with z' = y'
+    = 0 the lossless value; with only the wall leaking (z' = 0, y' = G') infinity; with only viscosity (y' = 0) zero;
+    with both sqrt(G'/R').  The constant-phase wall's limit carries a phase e^{−jφ/2} that is not applied at exactly
+    ω = 0 (the model is defined per frequency only).
+    """
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    lossless = np.asarray(vessel.characteristic_admittance(s), dtype=float)
+    if vessel.is_lossless:
+        return np.broadcast_to(lossless, (omega.size, s.size)).astype(complex)
+    z, y = per_length_immittances(vessel, s, omega)
+    result = np.empty((omega.size, s.size), dtype=complex)
+    dc = omega == 0
+    result[~dc] = np.sqrt(y[~dc] / z[~dc])
+    if np.any(dc):
+        z0, y0 = z[dc][0], y[dc][0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            limit = np.where((z0 == 0) & (y0 == 0), lossless + 0j,
+                             np.where(z0 == 0, np.inf + 0j, np.sqrt(y0 / np.where(z0 == 0, 1.0, z0))))
+        result[dc] = limit
+    return result
+
+
+def low_frequency_admittance_coefficient(vessel, s) -> np.ndarray:
+    """k with Y0 ≈ k sqrt(jω) as ω → 0, for a viscous vessel without wall leakage: k = sqrt(C'/R'), C' = 1/E.
+
+    Used where every admittance at a node vanishes at ω = 0 and Γ is the ratio of these coefficients.
+    """
+    from lineanalog.physics import losses
+
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    resistance = losses.poiseuille_resistance_per_length(vessel.area(s), vessel.viscosity)
+    return np.sqrt(1.0 / (vessel.stiffness(s) * resistance))
+
+
+def per_length_immittances(vessel, s, omega):
+    """Loss-model series impedance and shunt admittance per length at positions s, shapes (nf, len(s))."""
+    from lineanalog.physics import losses
+
+    area = vessel.area(s)
+    z = losses.series_impedance_per_length(vessel.viscous, area[None, :], omega[:, None], vessel.density,
+                                           vessel.viscosity)
+    y = losses.shunt_admittance_per_length(vessel.wall, (1.0 / vessel.stiffness(s))[None, :], omega[:, None],
+                                           **vessel.wall_parameters)
+    return np.asarray(z, dtype=complex), np.asarray(y, dtype=complex)
+
+
+def womersley_viscous_factor(omega, area, density: float, viscosity: float) -> np.ndarray:
+    """φ(ω, A) = (z'_Womersley − jωρ/A)/R'_Poiseuille, shape (nf, len(area))
+    (:func:`lineanalog.physics.losses.womersley_viscous_factor`; φ = 1 at ω = 0).  A cell's series impedance is then
+    Z_k = jω L_k + R_k φ at its effective area (:func:`_womersley_cells`), which the compiled solver forms from
+    one φ per distinct area."""
+    from lineanalog.physics import losses
+
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))[:, None]
+    area = np.atleast_1d(np.asarray(area, dtype=float))[None, :]
+    return np.asarray(losses.womersley_viscous_factor(area, omega, density, viscosity), dtype=complex)
+
+
+def womersley_cell_areas(circuit: Circuit, cells: np.ndarray, density: float) -> np.ndarray:
+    """Effective areas A_k = ρ h / L_k of the cells (the harmonic mean, so that the inviscid part is jω L_k)."""
+    return density * circuit.cell_length[cells] / circuit.cell_inertance[cells]
+
+
+def _womersley_cells(circuit: Circuit, cells: np.ndarray, omega, density: float, viscosity: float):
+    """Series Z_k of Womersley cells (any vessels with this blood), shape (nf, cells.size).
+
+    The frequency-dependent viscous part of z' at the cell's effective area, rescaled so that at ω = 0 it is the
+    exact cell integral R_k (on a taper the harmonic-mean area alone underestimates it: 43 % on one cell of a 4:1
+    radius taper): Z_k = jω L_k + R_k φ (:func:`womersley_viscous_factor`).  Uniform cells are unchanged.  The
+    Bessel ratio is the cost of a Womersley solve: it is evaluated once per distinct area (a uniform vessel has
+    one).
+    """
+    distinct, index = np.unique(womersley_cell_areas(circuit, cells, density), return_inverse=True)
+    factor = womersley_viscous_factor(omega, distinct, density, viscosity)[:, index]
+    return 1j * omega[:, None] * circuit.cell_inertance[cells] + circuit.cell_resistance[cells] * factor
+
+
+def _lossy_cells(circuit: Circuit, vessel, cells: slice, omega):
+    """Cell Z_k, Y_k for a lossy vessel (Z_k is None for Womersley, which :func:`_womersley_cells` gives).
+
+    The loss models are evaluated at each cell's effective area A_k = rho h / L_k (the harmonic mean, so that the
+    inviscid part is exactly jω L_k) and per-length compliance C_k / h, then multiplied by h.  Poiseuille uses the
+    exact cell integral R_k, and Womersley's viscous part is scaled to it, so the steady resistance is exact.
+    """
+    h = circuit.cell_length[cells]
+    compliance_per_length = circuit.cell_compliance[cells] / h
+    from lineanalog.physics import losses
+
+    jw = 1j * omega[:, None]
+    if vessel.viscous == "none":
+        series = jw * circuit.cell_inertance[cells]
+    elif vessel.viscous == "poiseuille":
+        series = circuit.cell_resistance[cells] + jw * circuit.cell_inertance[cells]
+    else:  # Womersley: filled in by cell_impedances, all such cells at once (_womersley_cells)
+        series = None
+    if vessel.wall == "elastic":
+        shunt = jw * circuit.cell_compliance[cells]
+    else:
+        shunt = h * losses.shunt_admittance_per_length(vessel.wall, compliance_per_length[None, :], omega[:, None],
+                                                       **vessel.wall_parameters)
+    return series, shunt
+
+
+def _with_halves(integral, edges, mids, halves: bool):
+    """``integral`` over every cell and, if ``halves``, over every cell's proximal half, in one call (each interval
+    is integrated on its own, so the values are those of two calls)."""
+    n = mids.size
+    if not halves:
+        return integral(edges[:-1], edges[1:]), None
+    both = integral(np.concatenate([edges[:-1], edges[:-1]]), np.concatenate([edges[1:], mids]))
+    return both[:n], both[n:]
+
+
+def build_circuit(network: Network, f_max: float | None = None, *, shape: str | None = None,
+                  warn_cutoff: bool = True) -> Circuit:
+    """Discretise every vessel of ``network`` and assemble the circuit arrays.
+
+    Parameters
+    ----------
+    network : Network
+    f_max : float, optional
+        Highest frequency (Hz) the cells must resolve; default the network's highest analysis frequency.
+    shape : str, optional
+        Overrides the cell shape of every vessel.
+    warn_cutoff : bool
+        Warn when ``f_max`` approaches the ladder cut-off; False waives the check up to ``f_max`` (a solve up to
+        it with this circuit does not warn either).
+    """
+    if f_max is None:
+        f_max = float(np.max(network.frequencies)) if network.frequencies.size else 0.0
+    network_nodes = list(network.nodes)
+    named = {name: i for i, name in enumerate(network_nodes)}
+    # Everything is built per vessel as numpy arrays and concatenated once: setup stays linear and cheap at 1e5 cells.
+    node_vessel, node_position = [np.full(len(network_nodes), -1)], [np.full(len(network_nodes), np.nan)]
+    branch_from, branch_to, branch_vessel = [], [], []
+    cell_parts = {key: [] for key in ("vessel", "shape", "length", "inertance", "compliance", "resistance")}
+    series_parts, shunt_parts, sample_parts = [], [], []  # (rows, cols, weights) and (branch, node, cell, weight)
+    layouts = []
+    n_nodes = len(network_nodes)
+    n_branches = n_cells = n_samples = 0
+
+    for vi, vessel in enumerate(network.vessels):
+        rule = network.discretisation.for_vessel(vessel)
+        vessel_shape = shape or rule.shape
+        if vessel_shape not in CELL_SHAPES:
+            raise ValueError(f"unknown cell shape {vessel_shape!r}; expected one of {', '.join(CELL_SHAPES)}")
+        n = network.discretisation.cells_for(vessel, f_max)
+        edges = np.linspace(0.0, vessel.length, n + 1)
+        mids = 0.5 * (edges[:-1] + edges[1:])
+        # the cells and their proximal halves in one integration (T cells split the inertance, π the compliance)
+        inertance, inertance_left = _with_halves(vessel.inertance, edges, mids, vessel_shape == "T")
+        compliance, compliance_left = _with_halves(vessel.compliance, edges, mids, vessel_shape == "pi")
+        resistance = (vessel.poiseuille_resistance(edges[:-1], edges[1:]) if vessel.viscous != "none"
+                      else np.zeros(n))
+        for key, values in (("vessel", np.full(n, vi)), ("shape", np.full(n, CELL_SHAPES.index(vessel_shape))),
+                            ("length", np.diff(edges)), ("inertance", inertance), ("compliance", compliance),
+                            ("resistance", resistance)):
+            cell_parts[key].append(values)
+        cells = n_cells + np.arange(n)
+        ends = [named[vessel.proximal]], [named[vessel.distal]]
+        internal_positions = mids if vessel_shape == "T" else edges[1:-1]
+        internal = n_nodes + np.arange(internal_positions.size)
+        node_vessel.append(np.full(internal.size, vi))
+        node_position.append(internal_positions)
+        chain = np.concatenate([ends[0], internal, ends[1]]).astype(np.int64)
+        branches = n_branches + np.arange(chain.size - 1)
+        branch_from.append(chain[:-1])
+        branch_to.append(chain[1:])
+        branch_vessel.append(np.full(branches.size, vi))
+
+        if vessel_shape == "T":
+            left = inertance_left / inertance  # half-cell integrals, as fractions
+            # branch k joins centre k-1 to centre k: the right half of cell k-1 and the left half of cell k
+            series_parts.append((np.concatenate([branches[1:], branches[:-1]]), np.concatenate([cells, cells]),
+                                 np.concatenate([1 - left, left])))
+            shunt_parts.append((internal, cells, np.ones(n)))
+            sample_parts.append((branches, np.full(branches.size, -1), np.zeros(branches.size, dtype=np.int64),
+                                 np.zeros(branches.size)))
+            pressure_positions = np.concatenate(([0.0], mids, [vessel.length]))
+        else:
+            if vessel_shape == "pi":
+                left = compliance_left / compliance
+            elif vessel_shape == "gamma":
+                left = np.zeros(n)
+            else:  # exact: the pi equivalent splits the transformed shunt equally
+                left = np.full(n, 0.5)
+            series_parts.append((branches, cells, np.ones(n)))
+            has_left = left != 0
+            shunt_parts.append((np.concatenate([chain[:-1][has_left], chain[1:]]),
+                                np.concatenate([cells[has_left], cells]), np.concatenate([left[has_left], 1 - left])))
+            # flow entering cell k at its proximal boundary: branch flow plus the left shunt's current; at the
+            # distal end, the flow leaving the last cell: branch flow minus its right shunt's current
+            sample_parts.append((np.concatenate([branches, branches[-1:]]), chain,
+                                 np.concatenate([cells, cells[-1:]]), np.concatenate([left, [-(1 - left[-1])]])))
+            pressure_positions = edges.copy()
+        samples = sample_parts[-1][0].size
+        layouts.append(VesselLayout(index=vi, cells=slice(n_cells, n_cells + n), shape=vessel_shape,
+                                    boundaries=edges, pressure_nodes=chain, pressure_positions=pressure_positions,
+                                    flow_samples=slice(n_samples, n_samples + samples), flow_positions=edges.copy()))
+        n_nodes += internal.size
+        n_branches += branches.size
+        n_cells += n
+        n_samples += samples
+
+    node_vessel = np.concatenate(node_vessel).astype(np.int64)
+    node_position = np.concatenate(node_position)
+    node_names = NodeLabels(network_nodes, network.vessel_names, node_vessel, node_position)
+
+    def joined(parts, column, dtype=None):
+        return np.concatenate([part[column] for part in parts]).astype(dtype) if dtype else \
+            np.concatenate([part[column] for part in parts])
+
+    circuit = Circuit(
+        network=network, node_names=node_names, node_index=NodeIndex(node_names),
+        node_vessel=node_vessel, node_position=node_position,
+        branch_from=np.concatenate(branch_from).astype(np.int64), branch_to=np.concatenate(branch_to).astype(np.int64),
+        branch_vessel=np.concatenate(branch_vessel).astype(np.int64),
+        cell_vessel=np.concatenate(cell_parts["vessel"]).astype(np.int64),
+        cell_shape=np.concatenate(cell_parts["shape"]).astype(np.int64),
+        cell_length=np.concatenate(cell_parts["length"]), cell_inertance=np.concatenate(cell_parts["inertance"]),
+        cell_compliance=np.concatenate(cell_parts["compliance"]),
+        cell_resistance=np.concatenate(cell_parts["resistance"]),
+        series_map=sp.csr_matrix((joined(series_parts, 2), (joined(series_parts, 0), joined(series_parts, 1))),
+                                 shape=(n_branches, n_cells)),
+        shunt_map=sp.csr_matrix((joined(shunt_parts, 2), (joined(shunt_parts, 0), joined(shunt_parts, 1))),
+                                shape=(n_nodes, n_cells)),
+        sample_branch=joined(sample_parts, 0, np.int64), sample_node=joined(sample_parts, 1, np.int64),
+        sample_cell=joined(sample_parts, 2, np.int64), sample_weight=joined(sample_parts, 3, float), layouts=layouts,
+    )
+    if warn_cutoff:
+        circuit.check_cutoff(f_max)
+    elif f_max is not None:
+        circuit.cutoff_checked = float(f_max) / 0.5  # the caller waived the default check up to f_max
+    return circuit

@@ -1,0 +1,303 @@
+"""Element values, terminations and the source of a circuit at given frequencies, ready for a solver.
+
+:func:`assemble` forms, per frequency, every branch impedance ``z = series_map @ Z_cell(ω)``, every node admittance
+to ground ``y = shunt_map @ Y_cell(ω)`` plus the terminations' admittances, the injected flow of a flow source (or
+the Norton equivalent of a pressure source behind an impedance) and the pressures imposed at open ends and by an
+ideal pressure source: an :class:`Excitation`.  The compiled tree path forms most element values inside its
+kernels and takes only the boundary from here (:func:`_boundary`).
+
+ω = 0 is explicit: :func:`check_steady` finds, before any arithmetic, the steady-flow cases that a circuit leaves
+indeterminate or singular (a loop of impedance-free branches, a flow source with nowhere to go) and names them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.csgraph as csgraph
+
+from lineanalog.circuit.cells import Circuit
+from lineanalog.compiled import compiled_module
+from lineanalog.errors import SolveError
+from lineanalog.model.boundary import Open, Windkessel
+
+
+@dataclass
+class Excitation:
+    """Element values and sources of one frequency chunk, ready for a solver.
+
+    Attributes
+    ----------
+    omega : (nf,) angular frequencies
+    series : (nf, n_branches) branch impedances z_b
+    shunt : (nf, n_nodes) node admittances to ground (cells, terminations, source impedance)
+    injection : (nf, n_nodes) injected flows (only the source node is non-zero)
+    fixed : dict node index -> (nf,) imposed pressures (open ends and a pressure source)
+    cell_shunt : (nf, n_cells) cell shunt admittances, for the flow samples
+    """
+
+    omega: np.ndarray
+    series: np.ndarray
+    shunt: np.ndarray
+    injection: np.ndarray
+    fixed: dict
+    cell_shunt: np.ndarray
+
+
+@dataclass
+class _Boundary:
+    """Terminations and source at one chunk of frequencies, as the solvers need them.
+
+    ``nodes``/``admittance`` (nf, k): shunt admittances of the non-open terminations; ``open_nodes``: P = 0;
+    ``root_mode`` 0 for an injected flow ``injection`` behind the source admittance ``source_admittance``
+    (a flow source has none; a pressure source with an impedance is its Norton equivalent), 1 for an imposed
+    pressure ``pressure``.
+    """
+
+    nodes: list
+    admittance: np.ndarray
+    open_nodes: list
+    root: int
+    root_mode: int
+    injection: np.ndarray
+    source_admittance: np.ndarray
+    pressure: np.ndarray
+
+
+def _boundary_layout(circuit: Circuit) -> dict:
+    """What :func:`_boundary` needs of a circuit that depends neither on the frequencies nor on the terminations'
+    values: per terminated node its index, the vessel and end it terminates, and that end's characteristic
+    admittance when it is a constant (a lossless vessel of a plain :class:`Circuit`), else None.  The
+    terminations themselves are read from the network at every solve, so a changed one is never missed."""
+    network = circuit.network
+    plain = type(circuit).end_characteristic_admittance is Circuit.end_characteristic_admittance
+    ends = {}
+    for node in network.terminations:
+        (vessel, end), = network.vessels_at(node)
+        constant = None
+        if plain and vessel.is_lossless:  # what characteristic_admittance gives at every frequency
+            s = 0.0 if end == "proximal" else vessel.length
+            constant = float(np.asarray(vessel.characteristic_admittance(np.array([s])), dtype=float)[0])
+        ends[node] = (circuit.node_index[node], network.vessel_names.index(vessel.name), end, constant)
+    return ends
+
+
+def _constant_admittance(value: float):
+    return lambda omega: np.full(np.shape(omega), value, dtype=complex)
+
+
+@dataclass
+class _TerminalSetup:
+    """What :func:`_boundary` needs of the terminations that does not depend on the frequencies: their nodes and
+    names in netlist order, the open ends, the columns evaluated one by one (column, termination, vessel index,
+    end, constant characteristic admittance or None) and the three-element Windkessels' columns and constants
+    (R = R1 + R2, τ1 = R1R2C, τ2 = R2C, R2²C), all evaluated at once."""
+
+    nodes: list
+    names: list
+    open_nodes: list
+    columns: list
+    wk_index: np.ndarray
+    wk_constants: tuple
+
+
+def _terminal_setup(circuit: Circuit, layout: dict) -> _TerminalSetup:
+    network = circuit.network
+    nodes, names, columns, open_nodes = [], [], [], []
+    windkessels = []  # (column, r1, r2, C): evaluated together in _boundary
+    for node, termination in network.terminations.items():
+        known = layout.get(node)
+        if known is None:  # a node terminated since the layout was made
+            layout = _boundary_layout(circuit)
+            known = layout[node]
+        index, vi, end, constant = known
+        if isinstance(termination, Open):
+            open_nodes.append(index)
+            continue
+        if type(termination) is Windkessel:
+            windkessels.append((len(nodes), termination.r1, termination.r2, termination.compliance))
+        else:  # (no bound method of the circuit kept: the kept setup must not keep its circuit alive)
+            columns.append((len(nodes), termination, vi, end, constant))
+        nodes.append(index)
+        names.append(node)
+    index, r1, r2, compliance = zip(*windkessels) if windkessels else ((), (), (), ())
+    r1, r2, compliance = (np.array(values, dtype=float) for values in (r1, r2, compliance))
+    constants = (r1 + r2, r1 * r2 * compliance, r2 * compliance, (r2 * r2) * compliance)
+    return _TerminalSetup(nodes, names, open_nodes, columns, np.array(index, dtype=np.int64), constants)
+
+
+def _kept_terminal_setup(circuit: Circuit, layout: dict) -> _TerminalSetup:
+    """:func:`_terminal_setup`, kept per circuit and made again when the terminations are other objects than
+    those it was made from, or when one is not a frozen dataclass (whose values could change in place); a tree of
+    28 Windkessels spent about 20 µs a solve making it."""
+    terminations = circuit.network.terminations
+    key = (layout, tuple(terminations), tuple(terminations.values()))
+    kept = circuit.__dict__.get("_terminal_setup")  # kept by the circuit itself (as its cached properties are)
+    if (kept is not None and kept[0][0] is layout and kept[0][1] == key[1]
+            and all(old is new for old, new in zip(kept[0][2], key[2]))):
+        return kept[1]  # the same objects, all frozen when they were kept
+    setup = _terminal_setup(circuit, layout)
+    if all(_frozen(termination) for termination in key[2]):
+        circuit.__dict__["_terminal_setup"] = (key, setup)
+    return setup
+
+
+def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray, layout: dict | None = None) -> _Boundary:
+    """Terminations and source at frequencies ``f`` (``layout``: the circuit's :func:`_boundary_layout`, kept by
+    the compiled path's plan so that a solve does not look the vessels up again)."""
+    network = circuit.network
+    layout = layout or _boundary_layout(circuit)
+    setup = _kept_terminal_setup(circuit, layout)
+    nodes, names, open_nodes = setup.nodes, setup.names, setup.open_nodes
+    admittance = np.empty((omega.size, len(nodes)), dtype=complex)
+    for k, termination, vi, end, constant in setup.columns:
+        end_admittance = (_constant_admittance(constant) if constant is not None
+                          else functools.partial(circuit.end_characteristic_admittance, vi, end))
+        admittance[:, k] = termination.admittance(omega, end_admittance)
+    index = setup.wk_index
+    if index.size:
+        # all three-element Windkessels at once (a tree of 28 had spent 0.3 ms a solve in their own calls), in
+        # real arithmetic: 1 / (R1 + R2 / (1 + jωR2C)) = (R + ω²τ1τ2 + jωR2²C) / (R² + ω²τ1²) with R = R1 + R2,
+        # τ1 = R1R2C, τ2 = R2C; every term is positive, so nothing cancels (two complex divisions had cost more
+        # than the elimination at 184 nodes)
+        total, tau1, tau2, r2_squared_c = setup.wk_constants
+        kernels = compiled_module("lineanalog.frequency.kernels", 16e-9 * omega.size * index.size)
+        if kernels is not None:  # the same arithmetic, without (frequencies × terminations) temporaries
+            kernels.windkessel_admittance(np.ascontiguousarray(omega, dtype=float), total, tau1, tau2, r2_squared_c,
+                                          admittance, index)
+        else:
+            w2 = (omega * omega)[:, None]
+            denominator = total * total + w2 * (tau1 * tau1)
+            block = admittance[:, index]
+            block.real = (total + w2 * (tau1 * tau2)) / denominator
+            block.imag = omega[:, None] * r2_squared_c / denominator
+            admittance[:, index] = block
+    if not np.isfinite(admittance.view(float)).all():  # (on the float view: a third of the complex test's time)
+        finite = np.isfinite(admittance)  # the first termination in netlist order, at its first such frequency
+        k = int(np.flatnonzero(~finite.all(axis=0))[0])
+        row = int(np.flatnonzero(~finite[:, k])[0])
+        raise SolveError(f"termination at node '{names[k]}' has an infinite admittance at {f[row]:g} Hz "
+                         "(a zero impedance); use an open end instead")
+    source = network.source
+    root = circuit.node_index[source.node]
+    amplitude = np.asarray(source.amplitude_at(f), dtype=complex)
+    zero = np.zeros(omega.shape, dtype=complex)
+    if source.kind == "flow":
+        return _Boundary(nodes, admittance, open_nodes, root, 0, amplitude, zero, zero)
+    if source.impedance is None:
+        return _Boundary(nodes, admittance, open_nodes, root, 1, zero, zero, amplitude)
+    if isinstance(source.impedance, str):  # "matched": the parallel characteristic admittance of the root
+        source_admittance = sum(
+            circuit.end_characteristic_admittance(network.vessel_names.index(v.name), end, omega)
+            for v, end in network.vessels_at(source.node))
+    else:
+        source_admittance = np.full(omega.shape, 1.0 / source.impedance, dtype=complex)
+    if np.any(~np.isfinite(source_admittance)):  # the Norton form below would be inf × P_s: NaN everywhere
+        raise SolveError(f"the matched source impedance at node '{source.node}' is zero at "
+                         f"{f[~np.isfinite(source_admittance)][0]:g} Hz (a vessel there leaks through its wall "
+                         "and has no viscous loss, so its Z0 vanishes at 0 Hz); give the source impedance as a "
+                         "number, leave it out for an ideal pressure source, or leave 0 Hz out")
+    # Norton equivalent of P_s behind Z_s
+    return _Boundary(nodes, admittance, open_nodes, root, 0, amplitude * source_admittance,
+                     source_admittance, zero)
+
+
+def assemble(circuit: Circuit, f) -> Excitation:
+    """Element values, terminations and source at frequencies ``f`` (Hz)."""
+    f = np.atleast_1d(np.asarray(f, dtype=float))
+    omega = 2.0 * np.pi * f
+    cell_series, cell_shunt = circuit.cell_impedances(omega)
+    series = (circuit.series_map @ cell_series.T).T
+    shunt = (circuit.shunt_map @ cell_shunt.T).T
+    injection = np.zeros_like(shunt)
+    boundary = _boundary(circuit, f, omega)
+    fixed = {index: np.zeros(omega.shape, dtype=complex) for index in boundary.open_nodes}
+    for k, index in enumerate(boundary.nodes):
+        shunt[:, index] += boundary.admittance[:, k]
+    root = boundary.root
+    if boundary.root_mode == 1:
+        fixed[root] = boundary.pressure
+    else:
+        shunt[:, root] += boundary.source_admittance
+        injection[:, root] = boundary.injection
+    return Excitation(omega=omega, series=series, shunt=shunt, injection=injection, fixed=fixed,
+                      cell_shunt=cell_shunt)
+
+
+# --- the steady (ω = 0) case ----------------------------------------------------------------------------------
+class _UnionFind:
+    def __init__(self, n):
+        self.parent = np.arange(n)
+
+    def find(self, i):
+        root = i
+        while self.parent[root] != root:
+            root = self.parent[root]
+        while self.parent[i] != root:
+            self.parent[i], i = root, self.parent[i]
+        return root
+
+    def union(self, i, j) -> bool:
+        ri, rj = self.find(i), self.find(j)
+        if ri == rj:
+            return False
+        self.parent[ri] = rj
+        return True
+
+
+def check_steady(circuit: Circuit, excitation: Excitation, index: int) -> None:
+    """Refuse a steady (ω = 0) problem that has no unique solution, naming the place.
+
+    At ω = 0 inductors are shorts and capacitors open.  Three things then go wrong: a loop of branches without
+    resistance carries an indeterminate circulating flow; two fixed-pressure nodes joined without resistance are
+    either shorted (infinite flow) or share flow indeterminately; and with a flow source, a network with no path to
+    the reference pressure has nowhere to send the steady flow.
+    """
+    network = circuit.network
+    n = circuit.n_nodes
+    shorts = np.flatnonzero(excitation.series[index] == 0)
+    # the nodes joined by branches without impedance, in C (a lossless ladder of 1e5 cells: 100 ms as a Python
+    # union-find over its branches); k branches among n nodes in c pieces close a loop exactly when k > n − c
+    joined = sp.coo_matrix((np.ones(shorts.size), (circuit.branch_from[shorts], circuit.branch_to[shorts])),
+                           shape=(n, n))
+    pieces, group = csgraph.connected_components(joined, directed=False)
+    if shorts.size > n - pieces:  # name the first branch, in branch order, that closes one
+        found = _UnionFind(n)
+        for b in shorts:
+            if not found.union(circuit.branch_from[b], circuit.branch_to[b]):
+                loop = network.vessels[circuit.branch_vessel[b]].name
+                raise SolveError(f"at 0 Hz the steady flow round a loop through vessel '{loop}' is indeterminate: "
+                                 "the loop has no resistance (give the vessels viscous losses, or leave 0 Hz out)")
+    fixed_by_group = {}
+    for node in excitation.fixed:
+        fixed_by_group.setdefault(int(group[node]), []).append(node)
+    for nodes in fixed_by_group.values():
+        if len(nodes) > 1:
+            names = [f"'{circuit.node_names[n]}'" for n in nodes]
+            values = {complex(excitation.fixed[n][index]) for n in nodes}
+            what = ("the imposed pressures conflict (infinite steady flow)" if len(values) > 1
+                    else "the steady flow divides indeterminately between them")
+            raise SolveError(f"at 0 Hz nodes {', '.join(names)} are joined by vessels without resistance and both "
+                             f"have a fixed pressure: {what}; give the vessels viscous losses or leave 0 Hz out")
+    grounded = bool(excitation.fixed) or np.any(excitation.shunt[index] != 0)
+    if network.source.kind == "flow" and not grounded:
+        ends = ", ".join(f"'{n}' ({t.kind})" for n, t in network.terminations.items()) or "none"
+        raise SolveError(f"at 0 Hz the steady flow injected at '{network.source.node}' has no return path: no "
+                         f"termination passes steady flow (terminations: {ends}); add a resistance, Windkessel or "
+                         "open end, or leave 0 Hz out (a matched end of a vessel with viscous losses has an infinite "
+                         "characteristic impedance at 0 Hz)")
+
+
+def _frozen(value) -> bool:
+    return dataclasses.is_dataclass(value) and value.__dataclass_params__.frozen
+
+
+def flow_samples(circuit: Circuit, excitation: Excitation, pressure, branch_flow):
+    """Flows at the sample positions: the branch flow plus the boundary's share of the cell shunt current."""
+    shunt_current = (circuit.sample_weight * excitation.cell_shunt[:, circuit.sample_cell]
+                     * pressure[:, np.maximum(circuit.sample_node, 0)])
+    return branch_flow[:, circuit.sample_branch] + np.where(circuit.sample_node >= 0, shunt_current, 0)

@@ -1,0 +1,473 @@
+"""The compiled tree path: a circuit laid out once for the kernels, and the driver that runs them chunk by chunk.
+
+A :class:`TreePlan` orders a tree circuit depth-first from the source and keeps, per position, what the kernels
+of :mod:`lineanalog.frequency.kernels` read: cell values that are affine in jω (R, L, C), the columns of the
+corrections that are not (terminations, Womersley's viscous factor per distinct area, viscoelastic walls, exact
+cells), runs of single children and the junctions between them.  Plans are kept per circuit.
+:func:`_compiled_tree` fills the outputs of every frequency, tabulating the corrections per chunk; the frequencies
+a kernel declines (the ω = 0 degeneracies) are solved again by :func:`lineanalog.frequency.tree.solve_tree`,
+which treats or names them.
+"""
+
+from __future__ import annotations
+
+import functools
+import threading
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.csgraph as csgraph
+
+from lineanalog.circuit.cells import Circuit, womersley_cell_areas, womersley_viscous_factor
+from lineanalog.compiled import compiled_module
+from lineanalog.frequency import memory
+from lineanalog.frequency.assembly import (
+    Excitation,
+    _boundary,
+    _boundary_layout,
+    _frozen,
+    assemble,
+    check_steady,
+    flow_samples,
+)
+from lineanalog.frequency.tree import _TreeOrder, solve_tree, tree_order
+from lineanalog.model.boundary import Open
+
+
+def _womersley_columns(circuit: Circuit, womersley: np.ndarray):
+    """The φ columns of the Womersley cells: a list of (density, viscosity, distinct areas), one per blood, in
+    column order, and each Womersley cell's column (−1 for the others)."""
+    groups, column = [], np.full(circuit.n_cells, -1, dtype=np.int64)
+    vessels = circuit.network.vessels
+    bloods = sorted({(vessels[i].density, vessels[i].viscosity) for i in np.unique(circuit.cell_vessel[womersley])})
+    start = 0
+    for density, viscosity in bloods:
+        same = np.array([(v.density, v.viscosity) == (density, viscosity) for v in vessels], dtype=bool)
+        cells = np.flatnonzero(womersley & same[circuit.cell_vessel])
+        distinct, index = np.unique(womersley_cell_areas(circuit, cells, density), return_inverse=True)
+        column[cells] = start + index
+        groups.append((density, viscosity, distinct))
+        start += distinct.size
+    return groups, column
+
+
+@dataclass
+class TreePlan:
+    """A tree circuit laid out for the compiled elimination, by depth-first (pre-order) position from the source.
+
+    Per position k (node ``order[k]``, its parent at position ``ppos[k]``, joined by branch ``branch[k]`` of
+    direction ``sign[k]``): the affine parts of its parent branch, z = R + jω L, and of its shunt, y = jω C;
+    ``zcol``/``ycol`` the column of a tabulated correction (Womersley's viscous part, exact cells, lossy walls,
+    terminations) or −1.
+    """
+
+    order: np.ndarray
+    ppos: np.ndarray
+    branch: np.ndarray
+    sign: np.ndarray
+    position: np.ndarray  # node -> position
+    branch_position: np.ndarray  # branch -> position of its child end
+    R: np.ndarray
+    L: np.ndarray
+    C: np.ndarray
+    zcol: np.ndarray
+    ycol: np.ndarray
+    is_open: np.ndarray
+    chain: np.ndarray  # position k's parent is k − 1 and has no other child: swept in one run
+    stash: np.ndarray  # position k is the parent of a position other than k + 1
+    srow: np.ndarray  # position -> its row of the kernels' state array, or −1 inside a run (state_rows)
+    n_state: int
+    n_runs: int  # runs of chains the kernels sweep (positions k with chain[k] but not chain[k + 1])
+    first_run: int  # the last position of the run that leaves the source (positions 1 … first_run), or 0
+    tabulated: np.ndarray  # cells with values from Circuit.cell_impedances (exact cells, lossy walls)
+    z_extra: sp.csr_matrix  # (kz, n_tabulated): their series parts in the branches' corrections
+    y_extra: sp.csr_matrix  # (ky, n_tabulated): their shunt parts in the nodes' (terminations have own columns)
+    womersley_groups: list  # (density, viscosity, distinct areas) of the φ columns, per blood
+    z_womersley: sp.csr_matrix  # (kz, n_φ): R_k φ of the Womersley cells in the branches' corrections
+    ky: int
+    n_terminal_columns: int  # columns 0 … n − 1 of xy: the non-open terminations, in _Boundary order
+    boundary_layout: dict  # _boundary_layout
+    sample_c: np.ndarray
+    sample_col: np.ndarray
+    samples_are_branches: bool  # T cells only: every flow sample is a branch flow, in branch order
+    termination_layout: tuple = ()  # _termination_layout of the network the plan was made for (set by tree_plan)
+
+    @functools.cached_property
+    def junction_split(self) -> tuple[int, int] | None:
+        """(c, J) for the two-thread back substitution of one block of frequencies (kernels._split_back) when the
+        first run is too short to split: J a junction of the prefix 0 … K of positions that are each other's first
+        children (the path from the source, in depth-first order), c one of J's later children.  The path 1 … J
+        is substituted first, then one thread takes J + 1 … c − 1 and the other c … n − 1: the c minimising the
+        path plus the larger share, if that is at most three quarters of the positions; else None."""
+        ppos = self.ppos
+        n = ppos.size
+        if n < 3:
+            return None
+        breaks = np.flatnonzero(ppos[1:] != np.arange(n - 1))
+        prefix_end = int(breaks[0]) if breaks.size else n - 1  # positions 0 … prefix_end follow one another
+        later = np.flatnonzero((ppos >= 0) & (ppos <= prefix_end) & (np.arange(n) != ppos + 1))
+        if later.size == 0:
+            return None
+        larger = ppos[later] + np.maximum(later - 1 - ppos[later], n - later)
+        best = int(np.argmin(larger))
+        if larger[best] > 0.75 * n:
+            return None
+        return int(later[best]), int(ppos[later[best]])
+
+    @functools.cached_property
+    def forward_split(self) -> tuple[int, int, np.ndarray, int] | None:
+        """(c, J, deferred, saving) for the two-thread forward sweep of one block of frequencies
+        (kernels._split_forward): c a later child of the junction J.  One thread sweeps c … n − 1 (c's subtree,
+        J's later children and what follows J's subtree, none of which adds into a row of J + 1 … c − 1), the
+        other J + 1 … c − 1 but for the additions of J's children there into J, which are ``deferred`` (in
+        descending order) until both are done; then J … 1 as usual.  Each row receives its additions in the
+        order of one thread, so the bits are the same.  The (c, J) of least J + max(n − c, c − 1 − J); None
+        without a junction.
+
+        ``saving`` is what that saves against one thread in affine positions (R-L-C steps, about 7 ns each for
+        one block): the positions saved, three times over where at least half the branches have a tabulated
+        correction (Womersley's φ, an exact cell: about 21 ns a position), for kernels.FORWARD_SPLIT_WORK to
+        weigh against the cost of going to two threads."""
+        ppos = self.ppos
+        n = ppos.size
+        k = np.arange(1, n)
+        later = k[ppos[1:] != k - 1]  # a junction's children after its first (which is at J + 1)
+        if later.size == 0:
+            return None
+        junction = ppos[later]
+        cost = junction + np.maximum(n - later, later - 1 - junction)
+        best = int(np.argmin(cost))
+        c, j = int(later[best]), int(junction[best])
+        deferred = (np.flatnonzero(ppos[j + 1:c] == j) + j + 1)[::-1].astype(np.int64)
+        weight = 3 if 2 * np.count_nonzero(self.zcol >= 0) >= n else 1
+        return c, j, deferred, weight * int(n - 1 - cost[best])
+
+    @functools.cached_property
+    def state_position(self) -> np.ndarray:
+        """The position of each row of the kernels' state array (``srow[state_position[s]] == s``)."""
+        return np.flatnonzero(self.srow >= 0)
+
+
+_PLANS: dict = {}
+
+
+def _termination_layout(circuit: Circuit) -> tuple:
+    """The source node (the plan's order starts there), which nodes are terminated and which of them open: what
+    a plan's order, columns and open ends were made for."""
+    network = circuit.network
+    return (network.source.node,) + tuple((node, isinstance(termination, Open))
+                                          for node, termination in network.terminations.items())
+
+
+def tree_plan(circuit: Circuit, order: _TreeOrder | None = None) -> TreePlan:
+    """The :class:`TreePlan` of a tree circuit, made once per circuit and kept while the circuit lives, and made
+    again when its network's source moves or its terminations move or change between open and not (their values
+    are read at every solve; switching back and forth between two such layouts makes the plan again each
+    time).  The vessels themselves are the circuit's: a network with other vessels needs a new circuit."""
+    key = id(circuit)
+    cached = _PLANS.get(key)
+    ends = _termination_layout(circuit)
+    if cached is not None and cached[0]() is circuit and cached[1].termination_layout == ends:
+        return cached[1]
+    order = order or tree_order(circuit)
+    plan = _make_plan(circuit, order)
+    plan.termination_layout = ends
+    if cached is None or cached[0]() is not circuit:  # one finalizer per circuit, however often its plan is made
+        weakref.finalize(circuit, _PLANS.pop, key, None)
+    _PLANS[key] = (weakref.ref(circuit), plan)
+    return plan
+
+
+def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
+    n, nb = circuit.n_nodes, circuit.n_branches
+    # depth-first (pre-)order: every node after its parent, as in the breadth-first order, and each chain of
+    # single-child nodes (the cells of a vessel) at consecutive positions, which the kernels sweep as one run
+    # with its state held in a few registers' worth of scratch instead of a row per node
+    bf, bt = circuit.branch_from, circuit.branch_to
+    adjacency = sp.coo_matrix((np.ones(2 * nb), (np.concatenate([bf, bt]), np.concatenate([bt, bf]))),
+                              shape=(n, n)).tocsr()
+    order = csgraph.depth_first_order(adjacency, int(tree.order[0]), directed=False,
+                                      return_predecessors=False).astype(np.int64)
+    position = np.empty(n, dtype=np.int64)
+    position[order] = np.arange(n)
+    branch = tree.parent_branch[order].copy()
+    branch[0] = 0  # the source has no parent branch; never read
+    ppos = np.full(n, -1, dtype=np.int64)
+    ppos[1:] = position[tree.parent[order[1:]]]
+    sign = tree.parent_sign[order].astype(float)
+    branch_position = np.empty(nb, dtype=np.int64)
+    branch_position[tree.parent_branch[order[1:]]] = np.arange(1, n)
+
+    kinds = circuit.cell_kinds()
+    inductive = kinds.series_affine | kinds.womersley  # jω L_k in the loop; Womersley's R_k φ is tabulated
+    R = np.zeros(n)
+    L = np.zeros(n)
+    R[1:] = (circuit.series_map[:, kinds.series_affine] @ circuit.cell_resistance[kinds.series_affine])[branch[1:]]
+    L[1:] = (circuit.series_map[:, inductive] @ circuit.cell_inertance[inductive])[branch[1:]]
+    C = (circuit.shunt_map[:, kinds.shunt_affine] @ circuit.cell_compliance[kinds.shunt_affine])[order]
+
+    tabulated = np.flatnonzero(kinds.tabulated)
+    series_tabulated = ~inductive[tabulated]  # of those, the cells whose series value is tabulated too
+    series_rest = (circuit.series_map[:, tabulated] @ sp.diags(series_tabulated.astype(float))).tocsr()
+    shunt_rest = (circuit.shunt_map[:, tabulated] @ sp.diags((~kinds.shunt_affine[tabulated]).astype(float))).tocsr()
+    series_rest.eliminate_zeros()
+    shunt_rest.eliminate_zeros()
+    womersley_groups, phi_column = _womersley_columns(circuit, kinds.womersley)
+    wom = np.flatnonzero(kinds.womersley)
+    n_phi = sum(group[2].size for group in womersley_groups)
+    to_phi = sp.csr_matrix((circuit.cell_resistance[wom], (wom, phi_column[wom])), shape=(circuit.n_cells, n_phi))
+    series_womersley = (circuit.series_map @ to_phi).tocsr()  # (branches, n_φ): Σ w R_k per branch and area
+    z_rows = np.flatnonzero(np.diff(series_rest.indptr) + np.diff(series_womersley.indptr))
+    zcol_branch = np.full(nb, -1, dtype=np.int64)
+    zcol_branch[z_rows] = np.arange(z_rows.size)
+    zcol = zcol_branch[branch]
+    zcol[0] = -1
+    network = circuit.network
+    terminals = [circuit.node_index[node] for node, t in network.terminations.items() if not isinstance(t, Open)]
+    open_nodes = [circuit.node_index[node] for node, t in network.terminations.items() if isinstance(t, Open)]
+    y_cell_rows = np.flatnonzero(np.diff(shunt_rest.indptr))
+    # the terminations' columns first, in _Boundary order: their admittances are then the table's first columns
+    # as they come (the whole table, without a zeroed table and a scattered sum, when no cell adds to it)
+    terminal_rows = np.asarray(terminals, dtype=np.int64)
+    y_rows = np.concatenate([terminal_rows, np.setdiff1d(y_cell_rows, terminal_rows)])
+    ycol_node = np.full(n, -1, dtype=np.int64)
+    ycol_node[y_rows] = np.arange(y_rows.size)
+    # the cells' part of the y corrections, as a (ky, n_tabulated) map
+    y_extra = sp.csr_matrix((np.ones(y_cell_rows.size), (ycol_node[y_cell_rows], np.arange(y_cell_rows.size))),
+                            shape=(y_rows.size, y_cell_rows.size)) @ shunt_rest[y_cell_rows]
+    is_open = np.zeros(n, dtype=np.bool_)
+    is_open[position[open_nodes]] = True
+    # chain[k]: the parent of position k is position k − 1, k is its only child and it is not an open end
+    n_children = np.bincount(ppos[1:], minlength=n)
+    chain = np.zeros(n, dtype=np.bool_)
+    chain[1:] = (ppos[1:] == np.arange(n - 1)) & (n_children[ppos[1:]] == 1) & ~is_open[ppos[1:]]
+    # stash[k]: a child of k sits elsewhere than at k + 1, so the back substitution keeps P_k in k's row
+    stash = np.zeros(n, dtype=np.bool_)
+    far = np.flatnonzero(ppos[1:] != np.arange(n - 1)) + 1
+    stash[ppos[far]] = True
+    srow, n_state = state_rows(ppos, chain)
+
+    sample_cell = circuit.sample_cell
+    sample_affine = kinds.shunt_affine[sample_cell] if sample_cell.size else np.zeros(0, dtype=bool)
+    tabulated_column = np.full(circuit.n_cells, -1, dtype=np.int64)
+    tabulated_column[tabulated] = np.arange(tabulated.size)
+    samples_are_branches = bool(np.all(circuit.sample_node < 0)
+                                and np.array_equal(circuit.sample_branch, np.arange(nb)))
+    return TreePlan(order=order, ppos=ppos, branch=branch, sign=sign, position=position,
+                    branch_position=branch_position, R=R, L=L, C=np.ascontiguousarray(C), zcol=zcol,
+                    ycol=ycol_node[order], is_open=is_open, chain=chain, stash=stash,
+                    srow=srow, n_state=n_state, n_runs=int(np.count_nonzero(chain & ~np.append(chain[1:], False))),
+                    first_run=int(np.argmin(np.append(chain[1:], False))),
+                    tabulated=tabulated, z_extra=series_rest[z_rows], y_extra=y_extra.tocsr(), ky=int(y_rows.size),
+                    womersley_groups=womersley_groups, z_womersley=series_womersley[z_rows],
+                    n_terminal_columns=terminal_rows.size,
+                    boundary_layout=_boundary_layout(circuit),
+                    sample_c=np.where(sample_affine, circuit.cell_compliance[sample_cell], 0.0),
+                    sample_col=np.where(sample_affine, -1, tabulated_column[sample_cell]),
+                    samples_are_branches=samples_are_branches)
+
+
+def state_rows(ppos: np.ndarray, chain: np.ndarray) -> tuple[np.ndarray, int]:
+    """The positions whose (a, b) the compiled forward sweep keeps in a row of its own, numbered: the source,
+    the leaves, every position that is not inside a run (``chain`` false) and the parents of those.  Inside a
+    run the state is carried from cell to cell, so a vessel's cells need no state rows and the per-position
+    scratch holds only what the back substitution reads (w = b / a').
+
+    Returns ``(srow, n_state)``: ``srow[k]`` the row of position k, or −1.
+    """
+    n = ppos.size
+    needed = np.zeros(n, dtype=bool)
+    needed[0] = True
+    needed[np.bincount(ppos[1:], minlength=n) == 0] = True  # leaves
+    outside = np.flatnonzero(~chain[1:]) + 1
+    needed[outside] = True
+    needed[ppos[outside]] = True
+    srow = np.full(n, -1, dtype=np.int64)
+    srow[needed] = np.arange(int(needed.sum()))
+    return srow, int(needed.sum())
+
+
+def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndarray):
+    """Tabulated corrections of one chunk: (xz (nf, kz), xy (nf, ky), cell shunts of the tabulated cells
+    (nf, n_tabulated), boundary).  Womersley's viscous part enters xz as R_k φ from one φ per distinct area."""
+    nf = omega.size
+    boundary = _boundary(circuit, f, omega, plan.boundary_layout)
+    n_terminal = plan.n_terminal_columns
+    if boundary.admittance.shape[1] != n_terminal:  # tree_plan makes a new plan when they change
+        raise AssertionError("the plan was made for other terminations")
+    if plan.ky == n_terminal:  # (0 + y) + a = y + a: the same bits as a zeroed table with both added
+        # the boundary's own array, copied only if cells add to it below (the boundary keeps its values)
+        xy = boundary.admittance if not plan.y_extra.nnz else boundary.admittance.copy()
+    else:
+        xy = np.zeros((nf, plan.ky), dtype=complex)
+        xy[:, :n_terminal] = boundary.admittance
+    compiled = plan.womersley_groups and compiled_module("lineanalog.physics.bessel_ratio",
+                                                         1e-6 * nf * plan.z_womersley.shape[1])
+    if compiled:  # one compiled pass per frequency, which writes every row: no zeros, and a kept buffer
+        if plan.z_womersley.shape[0] != plan.z_extra.shape[0]:  # every row written: the two maps share their rows
+            raise AssertionError("the Womersley map and the tabulated map must have the same rows")
+        xz = _kept_table(nf, plan.z_extra.shape[0])
+        compiled.add_viscous_corrections(omega, plan.womersley_groups, plan.z_womersley, xz, assign=True)
+    else:
+        xz = np.zeros((nf, plan.z_extra.shape[0]), dtype=complex)
+    if plan.womersley_groups and not compiled:
+        phi = np.concatenate([womersley_viscous_factor(omega, areas, density, viscosity)
+                              for density, viscosity, areas in plan.womersley_groups], axis=1)
+        xz += (plan.z_womersley @ phi.T).T
+    if plan.tabulated.size:
+        cell_series, cell_shunt = circuit.cell_impedances(omega, plan.tabulated)
+        cell_shunt = np.ascontiguousarray(cell_shunt)
+        if plan.z_extra.nnz:
+            xz += (plan.z_extra @ cell_series.T).T
+        if plan.y_extra.nnz:
+            xy += (plan.y_extra @ cell_shunt.T).T
+    else:
+        cell_shunt = np.zeros((nf, 0), dtype=complex)
+    return xz, xy, cell_shunt, boundary
+
+
+_kept_tables = threading.local()
+
+
+def _kept_table(rows: int, columns: int) -> np.ndarray:
+    """An uninitialised (rows, columns) complex table for the Womersley corrections of a chunk, from a buffer kept
+    for the calling thread's next chunk or solve: a fresh one of 16 MiB faulted in every page again each chunk,
+    2.6 ms of a 96-frequency chunk of the 55-artery tree at 1e4 cells (about 25 ms of a solve at F = 1000).
+    Kept per thread (solves in different threads at once must not share it), only the last shape, up to
+    :data:`CHUNK_BYTES` × 4."""
+    kept = getattr(_kept_tables, "buffer", None)
+    if kept is None or kept.shape[1] != columns or kept.shape[0] < rows:
+        kept = np.empty((rows, columns), dtype=complex)
+        _kept_tables.buffer = kept if kept.nbytes <= 4 * CHUNK_BYTES else None
+    return kept[:rows]
+
+
+memory.register_release(lambda: setattr(_kept_tables, "buffer", None))
+
+
+def _steady_excitation(circuit: Circuit, plan: TreePlan) -> Excitation:
+    """What :func:`check_steady` reads of the excitation at 0 Hz, from the plan's element values: the branch
+    impedances R + tabulated part (ωL = 0), the node admittances (ωC = 0, plus terminations, tabulated cells
+    and the source's admittance) and the fixed pressures; :func:`assemble` would evaluate every cell (the
+    lossless ladder of 1e5 cells: about 5 ms)."""
+    zero = np.zeros(1)
+    xz, xy, _, boundary = _plan_tables(circuit, plan, zero, zero)
+    positions = np.arange(1, plan.ppos.size)
+    series = np.zeros((1, circuit.n_branches), dtype=complex)
+    z = plan.R[positions].astype(complex)
+    tabulated = plan.zcol[positions] >= 0
+    z[tabulated] += xz[0, plan.zcol[positions[tabulated]]]
+    series[0, plan.branch[positions]] = z
+    shunt = np.zeros((1, circuit.n_nodes), dtype=complex)
+    with_column = plan.ycol >= 0
+    shunt[0, plan.order[with_column]] = xy[0, plan.ycol[with_column]]
+    fixed = {index: np.zeros(1, dtype=complex) for index in boundary.open_nodes}
+    if boundary.root_mode == 1:
+        fixed[boundary.root] = boundary.pressure
+    else:
+        shunt[0, boundary.root] += boundary.source_admittance[0]
+    return Excitation(omega=zero, series=series, shunt=shunt, injection=np.zeros_like(shunt), fixed=fixed,
+                      cell_shunt=np.zeros((1, 0), dtype=complex))
+
+
+def _check_steady_once(circuit: Circuit, plan: TreePlan) -> None:
+    """:func:`check_steady` at 0 Hz, made again only when the terminations or the source are other objects than
+    at the last check that passed (frozen dataclasses, as all of lineanalog's are, so the same objects have the
+    same values; other classes are checked every time; the plan holds them, so their ids are not reused):
+    3.5 ms a solve on a ladder of 1e5 cells otherwise."""
+    network = circuit.network
+    key = (tuple(network.terminations), tuple(network.terminations.values()), network.source)
+    if not all(_frozen(part) for part in key[1] + (key[2],)):  # a user's class whose values may change in place
+        check_steady(circuit, _steady_excitation(circuit, plan), 0)
+        return
+    known = getattr(plan, "_steady_passed", None)
+    if (known is not None and known[0] == key[0] and known[2] is key[2]
+            and all(old is new for old, new in zip(known[1], key[1]))):
+        return
+    check_steady(circuit, _steady_excitation(circuit, plan), 0)
+    plan._steady_passed = key
+
+
+def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, out_zin, p_sel=None, q_sel=None,
+                   q_sign=None, samples=None):
+    """Fill the outputs for all ``f`` with the compiled elimination, chunk by chunk; frequencies the kernel
+    declines (ω = 0 degeneracies) are solved by :func:`solve_tree`, which treats or names them."""
+    nf = f.size
+    for start in range(0, nf, chunk_size):
+        chunk = slice(start, min(start + chunk_size, nf))
+        fc = f[chunk]
+        omega = 2.0 * np.pi * fc
+        if np.any(omega == 0):  # the same element values at every 0 Hz: checked once
+            _check_steady_once(circuit, plan)
+        xz, xy, cell_shunt, boundary = _plan_tables(circuit, plan, fc, omega)
+        root_a = boundary.pressure if boundary.root_mode == 1 else boundary.injection
+        status = kernels.tree_solve(plan, omega, xz, xy, boundary.root_mode, np.ascontiguousarray(root_a),
+                                    np.ascontiguousarray(boundary.source_admittance), out_p[chunk], out_q[chunk],
+                                    out_zin[chunk], full=full, p_sel=p_sel, q_sel=q_sel, q_sign=q_sign)
+        redo = np.flatnonzero(status)
+        if redo.size:
+            excitation = assemble(circuit, fc[redo])
+            p, q = solve_tree(circuit, excitation)
+            rows = start + redo
+            if full:
+                out_p[rows], out_q[rows] = p, q
+            else:
+                nodes = plan.order[p_sel] if p_sel is not None else np.zeros(0, dtype=np.int64)
+                branches = plan.branch[q_sel] if q_sel is not None else np.zeros(0, dtype=np.int64)
+                out_p[rows] = p[:, nodes]
+                out_q[rows] = q[:, branches]  # q_sign turns the kernel's parent → child flows into these
+            out_zin[rows] = _input_impedance(circuit, excitation, p, q)
+        if samples is not None and not plan.samples_are_branches:
+            kernels.flow_samples(omega, out_p[chunk], out_q[chunk], circuit.sample_branch, circuit.sample_node,
+                                 circuit.sample_weight, plan.sample_c, plan.sample_col, cell_shunt, samples[chunk])
+        # else this chunk's tables live on while the next chunk's are made: twice the memory (and 20–27 % of a
+        # chunk more for the boundary's arrays on the 56-artery tree, found in review)
+        del xz, xy, cell_shunt, boundary, root_a, status
+
+
+def _input_impedance(circuit, excitation, p, q):
+    from lineanalog.frequency.solution import Solution
+
+    samples = flow_samples(circuit, excitation, p, q)
+    return Solution(network=circuit.network, circuit=circuit, f=excitation.omega / (2 * np.pi), pressure_nodes=p,
+                    branch_flow=q, flow_samples=samples, solver="tree").input_impedance()
+
+
+CHUNK_BYTES = 16 * 2**20  # per-chunk work memory the default chunk length allows
+MIN_CHUNK = 32  # frequencies per chunk at least (when there are as many): two blocks of lanes, one per core
+
+
+def chunk_length(circuit: Circuit, plan, nf: int) -> int:
+    """Frequencies per chunk by default.
+
+    The compiled path (``plan`` given) tabulates per frequency only the corrections it cannot form in its loop:
+    terminations, Womersley's viscous factor per distinct area, and the series and shunt values of the cells that
+    are neither affine in jω nor Womersley cells on an elastic wall (viscoelastic walls, exact cells;
+    :meth:`Circuit.cell_impedances` of those cells only).  Both evaluations peak at about eight complex values per
+    cell (or area) and frequency (128 B, measured with tracemalloc on the 55-artery tree); the compiled Womersley
+    factor (:mod:`lineanalog.physics.bessel_ratio`) makes no table per area at all, so only the numpy one counts it.
+    Its chunks keep that within :data:`CHUNK_BYTES`, hold whole blocks of :data:`lineanalog.frequency.kernels.LANES`
+    frequencies and at least :data:`MIN_CHUNK` of them, whatever the budget: so the tables of a chunk stay within
+    max(CHUNK_BYTES, 32 rows of corrections), O(cells).  Measured on the 55-artery tree, F = 1000: at 1e5 cells
+    the budget alone gave chunks of 11, run in blocks of 16 lanes on one thread (2.42 s against 1.87 s with 32);
+    at 1e4 cells, chunks of 96 took 152 ms and chunks of 400 (64 MiB of tables) 160–250 ms, the fresh pages of
+    each chunk's tables faulting again.  An affine network has tables for its terminations only, so it is solved
+    in one chunk unless it has many terminations and very many frequencies (the 56-artery tree: 6432 a chunk);
+    each chunk costs about 0.2 ms of set-up, which at 100 nodes and 1000 frequencies had been a fifth of the
+    solve.  The numpy path vectorises over the frequencies of a chunk and loops over nodes in Python, so fewer,
+    larger chunks are what make it fast: 512 frequencies, whatever the memory.
+    """
+    if plan is None:
+        return int(min(nf, 512))
+    columns = plan.ky + plan.z_extra.shape[0] + 4 * len(circuit.network.terminations) + 8
+    if plan.womersley_groups and compiled_module("lineanalog.physics.bessel_ratio", 0.0) is None:
+        columns += 8 * sum(group[2].size for group in plan.womersley_groups)  # φ per distinct area, in numpy
+    columns += 8 * plan.tabulated.size
+    length = int(min(nf, max(MIN_CHUNK, CHUNK_BYTES // (16 * columns))))
+    from lineanalog.frequency.kernels import LANES
+
+    if length < nf:  # whole blocks of lanes: a chunk of 11 had run 16 lanes for 11 frequencies
+        length -= length % LANES
+    return length

@@ -1,0 +1,310 @@
+"""The solution of a network over frequency, and everything derived from it.
+
+Arrays are frequency-first: ``pressure_nodes[nf, n_nodes]``.  Values along a vessel are interpolated linearly
+between the circuit's samples (second-order accurate, like the T and pi cells).  Sign conventions: flow is positive
+from a vessel's proximal to its distal node; ``P+`` travels towards increasing s (distally), ``P−`` towards the
+source; time-harmonic factor e^{+jωt}.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lineanalog.circuit.cells import Circuit
+from lineanalog.model.network import Network
+
+__all__ = ["Solution", "theory_reflection_coefficient"]
+
+
+@dataclass
+class Solution:
+    """Pressure and flow of a solved network at every circuit node and frequency.
+
+    Attributes
+    ----------
+    network, circuit :
+        What was solved.
+    f : numpy.ndarray
+        Frequencies, Hz.  ``omega`` is 2 pi f.
+    pressure_nodes : (nf, n_nodes) complex
+        Pressure (Pa) at every circuit node.
+    branch_flow : (nf, n_branches) complex
+        Flow (m³/s) in every series branch, positive ``branch_from`` → ``branch_to``.
+    flow_samples : (nf, n_samples) complex
+        Flow at the sample positions of every vessel (:attr:`VesselLayout.flow_positions`).
+    solver : str
+        ``"tree"`` or ``"sparse"``.
+
+    Examples
+    --------
+    A uniform tube (20 cm, 1 cm², c = 5 m/s) with an open end, exact cells, driven by 1 ml/s:
+
+    >>> import numpy as np, lineanalog
+    >>> net = lineanalog.examples.load("uniform-open")
+    >>> sol = lineanalog.solve(net, f=[0.0, 2.0], shape="exact")
+    >>> sol.f, sol.omega.round(4)
+    (array([0., 2.]), array([ 0.    , 12.5664]))
+    >>> z0 = 1050 * 5.0 / 1e-4                          # rho c / A0, Pa s/m^3
+    >>> zin = sol.input_impedance()                     # j Z0 tan(kl) for an open end
+    >>> bool(np.allclose(zin, 1j * z0 * np.tan(sol.omega * 0.2 / 5.0), rtol=1e-12))
+    True
+    >>> p = sol.pressure("tube", 0.2)                   # P = 0 at the open end
+    >>> bool(np.all(p == 0))
+    True
+    >>> q = sol.flow("tube", 0.2)                       # flow at the open end, m^3/s
+    >>> bool(np.allclose(q[1], 1e-6 / np.cos(sol.omega[1] * 0.2 / 5.0)))
+    True
+    >>> t = sol.transfer("tube", 0.1)                   # P(s) / P(source)
+    >>> bool(np.isclose(abs(t[1]), np.sin(sol.omega[1] * 0.1 / 5.0) / np.sin(sol.omega[1] * 0.2 / 5.0)))
+    True
+    >>> forward, backward = sol.forward_backward("tube", 0.2)
+    >>> bool(np.allclose(backward[1] / forward[1], -1))   # an open end reflects with Gamma = -1
+    True
+    >>> sol.reflection_coefficient("out")[1].round(12)
+    np.complex128(-1+0j)
+    """
+
+    network: Network
+    circuit: Circuit
+    f: np.ndarray
+    pressure_nodes: np.ndarray
+    branch_flow: np.ndarray
+    flow_samples: np.ndarray
+    solver: str
+    metadata: dict = field(default_factory=dict)
+
+    @property
+    def omega(self) -> np.ndarray:
+        return 2.0 * np.pi * self.f
+
+    # --- raw access ------------------------------------------------------------------------------------------
+    def node_pressure(self, node: str) -> np.ndarray:
+        """Pressure at a named network node, (nf,)."""
+        return self.pressure_nodes[:, self.circuit.node_index[node]]
+
+    def _vessel_layout(self, vessel):
+        name = vessel if isinstance(vessel, str) else vessel.name
+        return self.network.vessel(name), self.circuit.layout(name)
+
+    def pressure_profile(self, vessel) -> tuple[np.ndarray, np.ndarray]:
+        """(positions s, pressures (nf, n)) at the circuit nodes of ``vessel``, proximal end first."""
+        _, layout = self._vessel_layout(vessel)
+        return layout.pressure_positions, self.pressure_nodes[:, layout.pressure_nodes]
+
+    def flow_profile(self, vessel) -> tuple[np.ndarray, np.ndarray]:
+        """(positions s, flows (nf, n)) at the flow samples of ``vessel``, proximal end first."""
+        _, layout = self._vessel_layout(vessel)
+        return layout.flow_positions, self.flow_samples[:, layout.flow_samples]
+
+    # --- along a vessel --------------------------------------------------------------------------------------
+    def pressure(self, vessel, s) -> np.ndarray:
+        """Pressure (Pa) at distance ``s`` (m) from the proximal end of ``vessel``; shape (nf,) or (nf, len(s))."""
+        return self._interpolate(*self.pressure_profile(vessel), vessel, s)
+
+    def flow(self, vessel, s) -> np.ndarray:
+        """Volume flow (m³/s, positive distally) at distance ``s`` (m) along ``vessel``."""
+        return self._interpolate(*self.flow_profile(vessel), vessel, s)
+
+    def velocity(self, vessel, s) -> np.ndarray:
+        """Mean velocity V = Q / A0 (m/s)."""
+        v, _ = self._vessel_layout(vessel)
+        return self.flow(vessel, s) / v.area(s)
+
+    def transfer(self, vessel, s) -> np.ndarray:
+        """Pressure at (vessel, s) relative to the pressure at the source node.
+
+        Undefined (NaN) at frequencies where the source pressure is exactly zero, e.g. an open lossless tube at 0 Hz.
+        """
+        source = _broadcast(self.node_pressure(self.network.source.node), np.ndim(s))
+        pressure = self.pressure(vessel, s)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = pressure / source
+        return np.where(source == 0, np.nan + 0j, ratio)
+
+    def characteristic_impedance(self, vessel, s) -> np.ndarray:
+        """Local characteristic impedance Z0(ω, s) (Pa·s/m³): rho c / A0, or sqrt(z'/y') with losses (0 or inf in the
+        ω = 0 limits of :func:`lineanalog.circuit.cells.characteristic_admittance`)."""
+        y0 = self.characteristic_admittance(vessel, s)
+        with np.errstate(divide="ignore"):
+            return np.where(y0 == 0, np.inf + 0j, 1.0 / y0)
+
+    def characteristic_admittance(self, vessel, s) -> np.ndarray:
+        """Local characteristic admittance Y0(ω, s) = 1 / Z0 (m³/(Pa·s))."""
+        from lineanalog.circuit.cells import characteristic_admittance
+
+        v, _ = self._vessel_layout(vessel)
+        y0 = characteristic_admittance(v, s, self.omega)
+        return y0 if np.ndim(s) else y0[:, 0]
+
+    def forward_backward(self, vessel, s) -> tuple[np.ndarray, np.ndarray]:
+        """Forward and backward pressure waves P± = (P ± Z0 Q) / 2 at (vessel, s)."""
+        p, q = self.pressure(vessel, s), self.flow(vessel, s)
+        z0 = self.characteristic_impedance(vessel, s)
+        return 0.5 * (p + z0 * q), 0.5 * (p - z0 * q)
+
+    # --- network quantities ----------------------------------------------------------------------------------
+    def source_flow(self) -> np.ndarray:
+        """Flow from the source node into the network (sum over the vessels that leave it), (nf,)."""
+        total = np.zeros(self.f.size, dtype=complex)
+        for vessel, end in self.network.vessels_at(self.network.source.node):
+            layout = self.circuit.layout(vessel.name)
+            samples = self.flow_samples[:, layout.flow_samples]
+            total += samples[:, 0] if end == "proximal" else -samples[:, -1]
+        return total
+
+    def input_impedance(self) -> np.ndarray:
+        """Input impedance Z_in(ω) = P / Q at the source node (Pa·s/m³).
+
+        Where no flow enters (a closed network at 0 Hz) it is infinite, and returned as inf.
+        """
+        q = self.source_flow()
+        p = self.node_pressure(self.network.source.node)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z = p / q
+        return np.where(q == 0, np.inf + 0j, z)
+
+    def end_values(self, vessel, end: str) -> tuple[np.ndarray, np.ndarray]:
+        """(P, Q) at one end of a vessel, Q positive distally."""
+        layout = self.circuit.layout(vessel)
+        k = 0 if end == "proximal" else -1
+        return (self.pressure_nodes[:, layout.pressure_nodes[k]],
+                self.flow_samples[:, layout.flow_samples][:, k])
+
+    def incident_vessel(self, node: str):
+        """The vessel end through which waves from the source arrive at ``node``: (vessel, end)."""
+        path = self.network.path_to(node)
+        if not path:
+            raise ValueError(f"node '{node}' is the source node; no wave arrives there")
+        last = self.network.vessel(path[-1])
+        return last, ("distal" if last.distal == node else "proximal")
+
+    def reflection_coefficient(self, node: str) -> np.ndarray:
+        """Measured reflection coefficient at ``node``: P_reflected / P_incident in the vessel that carries waves from
+        the source to the node, at its end there (P± from the solved P and Q, Z0 of that end)."""
+        vessel, end = self.incident_vessel(node)
+        p, q = self.end_values(vessel.name, end)
+        q = q if end == "distal" else -q  # flow towards the node
+        y0 = self.characteristic_admittance(vessel.name, vessel.length if end == "distal" else 0.0)
+        # Γ = (Y0 P − q) / (Y0 P + q), which is P−/P+ written so that Y0 = 0 (Z0 = ∞: a viscous vessel at 0 Hz)
+        # needs no special case; where Y0 = ∞ (a leaky inviscid wall at 0 Hz) Γ = (P − Z0 q)/(P + Z0 q) with Z0 = 0.
+        infinite = ~np.isfinite(y0)
+        y0 = np.where(infinite, 0.0, y0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            gamma = (y0 * p - q) / (y0 * p + q)
+        return np.where(infinite, 1.0 + 0j, gamma)
+
+    def theory_reflection_coefficient(self, node: str) -> np.ndarray:
+        """Reflection coefficient at ``node`` from the local characteristic admittances (paper eq. 6 generalised)."""
+        return theory_reflection_coefficient(self, node)
+
+    # --- invariants ------------------------------------------------------------------------------------------
+    def flow_imbalance(self) -> np.ndarray:
+        """For every network node, |Σ flow in − Σ flow out − flow to ground − injection| / (largest flow), (nf, n).
+
+        Kirchhoff's current law holds at every node up to rounding; tests check this after every solve.
+        """
+        network = self.network
+        names = network.nodes
+        imbalance = np.zeros((self.f.size, len(names)), dtype=complex)
+        from lineanalog.frequency.assembly import assemble
+
+        excitation = assemble(self.circuit, self.f)
+        for i, node in enumerate(names):
+            index = self.circuit.node_index[node]
+            total = -excitation.injection[:, index]
+            for vessel, end in network.vessels_at(node):
+                _, q = self.end_values(vessel.name, end)
+                total += q if end == "proximal" else -q
+            if index in excitation.fixed:
+                continue  # a fixed node's flow to ground is whatever arrives
+            total += self._node_own_shunt(excitation, index)
+            imbalance[:, i] = total
+        scale = np.max(np.abs(self.flow_samples)) or 1.0
+        return np.abs(imbalance) / scale
+
+    def _node_own_shunt(self, excitation, index):
+        """Current to ground at a network node not already in the vessel end flows: terminations and a source
+        impedance (the cells' shunt shares at the node are part of the end flows)."""
+        cells_share = (self.circuit.shunt_map[index] @ excitation.cell_shunt.T).ravel()
+        return (excitation.shunt[:, index] - cells_share) * self.pressure_nodes[:, index]
+
+    def residual(self) -> tuple[float, float]:
+        """Relative residuals of the circuit equations: (Kirchhoff's current law at every free circuit node,
+        the branch law P_from − P_to − z Q), each divided by the largest term of its kind.  Both are rounding-level
+        for a correct solve."""
+        from lineanalog.frequency.assembly import assemble
+
+        c = self.circuit
+        excitation = assemble(c, self.f)
+        p, q = self.pressure_nodes, self.branch_flow
+        kcl = excitation.shunt * p - excitation.injection
+        np.add.at(kcl.T, c.branch_from, q.T)
+        np.subtract.at(kcl.T, c.branch_to, q.T)
+        free = np.ones(c.n_nodes, dtype=bool)
+        free[list(excitation.fixed)] = False
+        flow_scale = max(np.max(np.abs(q)), np.max(np.abs(excitation.injection))) or 1.0  # all-zero: absolute
+        drop = p[:, c.branch_from] - p[:, c.branch_to]
+        law = drop - excitation.series * q
+        pressure_scale = np.max(np.abs(p)) or 1.0
+        kcl_worst = float(np.max(np.abs(kcl[:, free]))) if np.any(free) else 0.0  # every node may be fixed
+        law_worst = float(np.max(np.abs(law))) if law.size else 0.0
+        return kcl_worst / flow_scale, law_worst / pressure_scale
+
+    def _interpolate(self, positions, values, vessel, s):
+        v, _ = self._vessel_layout(vessel)
+        s_arr = np.atleast_1d(np.asarray(s, dtype=float))
+        slack = 1e-12 * v.length  # positions computed from the length may miss its ends by rounding only
+        if not np.all(np.isfinite(s_arr)) or np.any(s_arr < -slack) or np.any(s_arr > v.length + slack):
+            raise ValueError(f"s must lie in [0, {v.length:g}] m along vessel '{v.name}'")
+        out = np.empty((self.f.size, s_arr.size), dtype=complex)
+        for i in range(self.f.size):
+            out[i] = (np.interp(s_arr, positions, values[i].real) + 1j * np.interp(s_arr, positions, values[i].imag))
+        return out if np.ndim(s) else out[:, 0]
+
+
+def _broadcast(array, ndim):
+    return array[:, None] if ndim else array
+
+
+def theory_reflection_coefficient(solution: Solution, node: str) -> np.ndarray:
+    """Γ = (Y_in − Y_out) / (Y_in + Y_out) at ``node`` (paper eq. 6; n daughters: eq. 6 with ΣY).
+
+    Y_in is the characteristic admittance of the vessel carrying the incident wave at its end; Y_out is the sum of
+    the other vessels' characteristic admittances at their ends (the junction sees matched daughters), or the
+    termination's admittance at an end node.  With losses the admittances are complex and frequency dependent.
+    """
+    network, circuit = solution.network, solution.circuit
+    incident, incident_end = solution.incident_vessel(node)
+    names = network.vessel_names
+    omega = solution.omega
+    y_in = circuit.end_characteristic_admittance(names.index(incident.name), incident_end, omega)
+    others = [(v, e) for v, e in network.vessels_at(node) if v.name != incident.name]
+    if node in network.terminations:
+        termination = network.terminations[node]
+        if termination.kind == "open":
+            return -np.ones(omega.shape, dtype=complex)
+        y_out = termination.admittance(omega, lambda w: y_in)
+    else:
+        y_out = np.zeros(omega.shape, dtype=complex)
+        for vessel, end in others:
+            y_out = y_out + circuit.end_characteristic_admittance(names.index(vessel.name), end, omega)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gamma = (y_in - y_out) / (y_in + y_out)
+    # the ω = 0 limits: an infinite admittance on one side dominates; where both sides vanish (viscous vessels
+    # without leakage) each Y0 ≈ k sqrt(jω) with k = sqrt(C'/R'), and Γ is the ratio of the coefficients
+    gamma = np.where(np.isinf(y_in) & np.isfinite(y_out), 1.0 + 0j, gamma)
+    gamma = np.where(np.isinf(y_out) & np.isfinite(y_in), -1.0 + 0j, gamma)
+    both_zero = (omega == 0) & (y_in == 0) & (y_out == 0)
+    if np.any(both_zero):
+        from lineanalog.circuit.cells import low_frequency_admittance_coefficient
+
+        def coefficient(vessel, end):
+            s = vessel.length if end == "distal" else 0.0
+            return 0.0 if vessel.viscous == "none" else float(low_frequency_admittance_coefficient(vessel, s)[0])
+
+        k_in = coefficient(incident, incident_end)
+        k_out = 0.0 if node in network.terminations else sum(coefficient(v, e) for v, e in others)
+        gamma = np.where(both_zero, (k_in - k_out) / (k_in + k_out), gamma)
+    return gamma

@@ -1,0 +1,221 @@
+"""The public entry point of the frequency domain: :func:`solve` picks a method, chunks the frequencies and
+collects the result.
+
+Two methods solve the same equations (Kirchhoff's current law at the nodes, the branch law P_from − P_to = z Q):
+
+``tree``
+    For networks without loops (:mod:`lineanalog.frequency.tree`): the circuit is rooted at the source and
+    eliminated from the terminations towards it, then substituted back.  O(cells × frequencies).  Two
+    implementations: the compiled kernels (:mod:`lineanalog.frequency.kernels`, numba; element values formed
+    inside the loop, frequencies in SIMD lanes, both cores) on a plan kept per circuit
+    (:mod:`lineanalog.frequency.compiled_tree`), used when numba is installed and it pays; and the numpy one
+    (:func:`~lineanalog.frequency.tree.solve_tree`), the reference of the compiled one.
+``sparse``
+    Any graph, loops included (:mod:`lineanalog.frequency.sparse`): modified nodal analysis, one sparse LU per
+    frequency.
+
+``auto`` picks ``tree`` for trees and ``sparse`` otherwise.  Frequencies are processed in chunks so memory stays
+bounded (:func:`chunk_length`).  ω = 0 is solved exactly (the steady-flow limit): inductors are shorts, capacitors
+open; the cases it makes indeterminate or singular are detected and reported by name before any arithmetic
+(:func:`~lineanalog.frequency.assembly.check_steady`).
+
+``solve(..., outputs="input")`` or ``outputs=[sites]`` returns a :class:`~lineanalog.frequency.probes.Probes`
+(:mod:`lineanalog.frequency.probes`) without making any (frequencies × nodes) array.  Set
+``LINEANALOG_NO_NUMBA=1`` (or pass ``backend="numpy"``) to use the numpy path only.
+"""
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from lineanalog.circuit.cells import Circuit, build_circuit
+from lineanalog.compiled import numba_allowed
+from lineanalog.errors import SolveError
+from lineanalog.frequency import memory
+from lineanalog.frequency.assembly import assemble, check_steady, flow_samples
+from lineanalog.frequency.compiled_tree import _compiled_tree, chunk_length, tree_plan
+from lineanalog.frequency.probes import _probes
+from lineanalog.frequency.sparse import solve_sparse
+from lineanalog.frequency.tree import solve_tree, tree_order
+from lineanalog.model.network import Network
+
+SOLVERS = ("auto", "tree", "sparse")
+BACKENDS = ("auto", "compiled", "numpy")
+
+
+# --- the compiled tree path -------------------------------------------------------------------------------------
+def compiled_available() -> bool:
+    """True when the compiled kernels can run: numba importable and ``LINEANALOG_NO_NUMBA`` not set."""
+    return _kernels() is not None
+
+
+_KERNELS = None
+
+
+def _kernels():
+    global _KERNELS
+    if not numba_allowed():
+        return None
+    if _KERNELS is None:
+        try:
+            from lineanalog.frequency import kernels
+        except ImportError:  # numba missing: the numpy path serves
+            _KERNELS = False
+        else:
+            _KERNELS = kernels
+    return _KERNELS or None
+
+
+def _worth_compiling(circuit: Circuit, n_frequencies: int) -> bool:
+    """Whether ``auto`` should use the compiled kernels: always once numba is loaded; otherwise only when the numpy
+    path would take longer than importing numba and loading the cached kernels (about 0.3 s here), so that a small
+    ``lineanalog run`` stays well under a second.  The numpy path costs about 8 µs per node plus 5 ns per node and
+    frequency (measured on the project's 2-core machine)."""
+    if "numba" in sys.modules:
+        return True
+    return circuit.n_nodes * (8e-6 + 5e-9 * n_frequencies) > 0.3
+
+
+# --- the entry point --------------------------------------------------------------------------------------------
+def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None = None, chunk_size: int | None = None,
+          circuit: Circuit | None = None, outputs="all", backend: str = "auto", out=None):
+    """Solve ``network`` at frequencies ``f`` (Hz; default the netlist's own).
+
+    Parameters
+    ----------
+    network : Network
+    f : array_like, optional
+        Frequencies in Hz, any order; 0 is allowed and solved exactly.
+    solver : {"auto", "tree", "sparse"}
+        ``auto`` uses the tree elimination when the network has no loop, else the sparse MNA solve.
+    shape : str, optional
+        Override the cell shape of every vessel (``"T"``, ``"pi"``, ``"gamma"``, ``"exact"``).
+    chunk_size : int, optional
+        Frequencies per chunk; bounds the memory of the element tables and of the numpy path's work arrays.
+        Default (:func:`chunk_length`): on the compiled tree path, as many as keep the per-chunk tables within
+        about 16 MiB (but at least 32 frequencies, two blocks of lanes); on the numpy and sparse paths, 512.
+    circuit : Circuit, optional
+        A circuit already built for this network (its discretisation is then used as is).
+    outputs : "all", "input" or list of sites
+        ``"all"`` (default) returns a :class:`~lineanalog.frequency.solution.Solution` with every node and branch.
+        ``"input"`` returns a :class:`Probes` with the input impedance and the source pressure only; a list of
+        sites (node names and ``(vessel, s)`` pairs, s in m) adds the pressure (and, along vessels, the flow)
+        there.  Neither makes a (frequencies × nodes) array.
+    backend : {"auto", "compiled", "numpy"}
+        The tree solver's implementation: ``auto`` uses the compiled kernels when numba is installed (and
+        ``LINEANALOG_NO_NUMBA`` is not set); ``compiled`` insists on them.  The sparse solver is numpy/SciPy.
+    out : Solution, optional
+        A previous Solution of the same circuit and number of frequencies whose arrays are overwritten and reused
+        (a fresh large allocation is slow: every page faults on first touch).  ``out`` then shares them.  Without
+        it, arrays of 1 MiB and more come from :mod:`lineanalog.frequency.memory`'s pool, which reuses the memory of
+        results no longer referenced anywhere: the memory of a dropped result stays with the pool (up to 512 MiB
+        in all) until a later solve takes it or :func:`lineanalog.frequency.memory.release` gives it back.
+
+    Returns
+    -------
+    Solution or Probes
+
+    Examples
+    --------
+    >>> import lineanalog
+    >>> net = lineanalog.examples.load("uniform-matched")
+    >>> sol = lineanalog.solve(net, f=[0.0, 5.0], shape="exact")
+    >>> z0 = net.vessels[0].characteristic_impedance(0.0)
+    >>> bool(abs(sol.input_impedance()[1] / z0 - 1) < 1e-12)  # exact cells on a uniform tube
+    True
+    >>> probes = lineanalog.solve(net, f=[5.0], shape="exact", outputs=["out", ("tube", 0.1)])
+    >>> bool(abs(probes.input_impedance()[0] / z0 - 1) < 1e-12)
+    True
+    """
+    from lineanalog.frequency.solution import Solution
+
+    if solver not in SOLVERS:
+        raise ValueError(f"unknown solver {solver!r}; expected one of {', '.join(SOLVERS)}")
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}")
+    f = network.frequencies if f is None else np.atleast_1d(np.asarray(f, dtype=float))
+    f = np.ascontiguousarray(f, dtype=float)
+    if f.size == 0:
+        raise SolveError("no frequencies to solve at")
+    if np.any(~np.isfinite(f)) or np.any(f < 0):
+        raise SolveError("frequencies must be finite and non-negative (Hz)")
+    if circuit is None:
+        circuit = build_circuit(network, float(np.max(f)), shape=shape)
+    else:  # a circuit built for other frequencies may not resolve these
+        circuit.check_cutoff(float(np.max(f)))
+    method = solver
+    if method == "auto":  # by the circuit that is solved (a tree of vessels makes a tree of cells)
+        method = "tree" if circuit.is_tree else "sparse"
+    kernels = None
+    if method == "tree" and (backend == "compiled" or (backend == "auto" and _worth_compiling(circuit, f.size))):
+        kernels = _kernels()
+        if kernels is None and backend == "compiled":
+            raise SolveError("the compiled backend needs numba (pip install numba) and LINEANALOG_NO_NUMBA unset")
+    # the compiled path's plan is kept per circuit and makes its own order: none is needed again per solve
+    order = tree_order(circuit) if method == "tree" and kernels is None else None
+    plan = tree_plan(circuit) if kernels is not None else None
+    if chunk_size is None:
+        chunk_size = chunk_length(circuit, plan, f.size)
+    elif not (isinstance(chunk_size, (int, np.integer)) and chunk_size >= 1):
+        raise ValueError(f"chunk_size must be a positive integer, not {chunk_size!r}")
+    if not (isinstance(outputs, str) and outputs == "all"):
+        if isinstance(outputs, str) and outputs != "input":
+            raise ValueError(f"outputs must be 'all', 'input' or a list of sites; got {outputs!r}")
+        return _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network)
+
+    nf = f.size
+    pressure, branch_flow, samples = _output_arrays(circuit, nf, out, plan)
+    if kernels is not None:
+        _compiled_tree(kernels, circuit, plan, f, chunk_size, True, pressure, branch_flow,
+                       np.empty(nf, dtype=complex), samples=samples)
+    else:
+        for start in range(0, nf, chunk_size):
+            chunk = slice(start, min(start + chunk_size, nf))
+            excitation = assemble(circuit, f[chunk])
+            for i in np.flatnonzero(excitation.omega == 0):
+                check_steady(circuit, excitation, i)
+            if method == "tree":
+                p, q = solve_tree(circuit, excitation, order)
+            else:
+                p, q = solve_sparse(circuit, excitation)
+            pressure[chunk], branch_flow[chunk] = p, q
+            samples[chunk] = flow_samples(circuit, excitation, p, q)
+    return Solution(network=network, circuit=circuit, f=f, pressure_nodes=pressure, branch_flow=branch_flow,
+                    flow_samples=samples, solver=method,
+                    metadata={"backend": "compiled" if kernels is not None else "numpy"})
+
+
+def _output_arrays(circuit: Circuit, nf: int, out, plan):
+    """(pressure, branch flow, flow samples) arrays to fill: ``out``'s when their shapes fit, else new ones.
+    With T cells only, the flow samples are the branch flows themselves, so one array serves both."""
+    shapes = ((nf, circuit.n_nodes), (nf, circuit.n_branches), (nf, circuit.sample_branch.size))
+    if out is not None:
+        arrays = (out.pressure_nodes, out.branch_flow, out.flow_samples)
+        if any(a.shape != s or a.dtype != complex or not a.flags.c_contiguous for a, s in zip(arrays, shapes)):
+            raise ValueError("out must be a Solution of the same circuit and number of frequencies")
+        pressure, branch_flow, samples = arrays
+    else:
+        pressure = _result_array(shapes[0])
+        branch_flow = _result_array(shapes[1])
+        samples = None
+    if plan is not None and plan.samples_are_branches:
+        return pressure, branch_flow, branch_flow
+    if samples is None or samples is branch_flow:
+        samples = _result_array(shapes[2])
+    return pressure, branch_flow, samples
+
+
+def _result_array(shape) -> np.ndarray:
+    """A complex array for the solve to fill: memory of a dropped result when :mod:`lineanalog.frequency.memory`'s pool
+    has some, else a fresh one, up to 32 MiB with every page touched first, in order.
+
+    On these virtual machines the first touch of a page is slow, and for arrays of some MB slower when it comes
+    from the kernels' frequency-by-frequency stores (16 rows at a time, from two threads) than from one
+    sequential fill: in the benchmark (ladder, all nodes) N = 1e3, F = 1000 went from 30–38 ms cold to 13–16 ms
+    (warm 5–8 ms).  For larger arrays the fill was as often slower as faster (the cost of a fault there varies
+    from run to run by 2× or more), so they are left to the kernels."""
+    array, reused = memory.RESULTS.empty(shape)
+    if not reused and array.nbytes <= 32 * 2**20:  # (a reused one has had its pages touched)
+        array.fill(0.0)
+    return array

@@ -1,0 +1,177 @@
+"""Boundary conditions: terminations at end nodes and the source at the root.
+
+Terminations (the load an end node sees to ground, i.e. to the external reference pressure):
+
+==============  ==========================================  =========================================
+kind            impedance Z(ω) to ground                    notes
+==============  ==========================================  =========================================
+matched         Z0 of the vessel at its end                 Γ = 0 for a lossless vessel (paper, Table I)
+open            0                                           P = 0 imposed; a fixed node, not a big admittance
+closed          ∞                                           Q = 0
+resistance      R                                           R > 0
+windkessel      R1 + R2 / (1 + jω R2 C)                     three-element Windkessel R1 + (R2 ∥ C)
+impedance       Z(f) from a table                           linear interpolation of Re and Im in f
+==============  ==========================================  =========================================
+
+A source is a flow injected at a node, or a pressure imposed there, with a complex amplitude per frequency; a
+pressure source may sit behind a source impedance (``"matched"`` = the root vessel's Z0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from lineanalog.errors import SolveError
+
+__all__ = [
+    "TERMINATION_KINDS", "Termination", "Matched", "Open", "Closed", "Resistance", "Windkessel", "ImpedanceTable",
+    "SOURCE_KINDS", "Source",
+]
+
+TERMINATION_KINDS = ("matched", "open", "closed", "resistance", "windkessel", "impedance")
+SOURCE_KINDS = ("flow", "pressure")
+
+
+class Termination:
+    """Base class.  ``admittance(omega, end_admittance)`` returns Y(ω) to ground, shape of ``omega``."""
+
+    kind: str
+    fixes_pressure = False
+
+    def admittance(self, omega, end_admittance):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def describe(self) -> str:
+        return self.kind
+
+
+@dataclass(frozen=True)
+class Matched(Termination):
+    """The vessel's own characteristic impedance at its end (frequency dependent when the vessel is lossy)."""
+
+    kind = "matched"
+
+    def admittance(self, omega, end_admittance):
+        return end_admittance(omega)
+
+
+@dataclass(frozen=True)
+class Open(Termination):
+    """P = 0: the node is fixed to the reference pressure (eliminated, never faked with a large admittance)."""
+
+    kind = "open"
+    fixes_pressure = True
+
+    def admittance(self, omega, end_admittance):
+        raise TypeError("an open end fixes the pressure; it has no finite admittance")
+
+
+@dataclass(frozen=True)
+class Closed(Termination):
+    """Q = 0: no admittance to ground."""
+
+    kind = "closed"
+
+    def admittance(self, omega, end_admittance):
+        return np.zeros(np.shape(omega), dtype=complex)
+
+
+@dataclass(frozen=True)
+class Resistance(Termination):
+    """A pure resistance R (Pa·s/m³) to ground."""
+
+    resistance: float
+    kind = "resistance"
+
+    def admittance(self, omega, end_admittance):
+        return np.full(np.shape(omega), 1.0 / self.resistance, dtype=complex)
+
+    def describe(self) -> str:
+        return f"resistance R={self.resistance:.4g} Pa·s/m³"
+
+
+@dataclass(frozen=True)
+class Windkessel(Termination):
+    """Three-element Windkessel: R1 in series with (R2 ∥ C).  Z(0) = R1 + R2."""
+
+    r1: float
+    r2: float
+    compliance: float
+    kind = "windkessel"
+
+    def impedance(self, omega):
+        omega = np.asarray(omega, dtype=float)
+        return self.r1 + self.r2 / (1.0 + 1j * omega * self.r2 * self.compliance)
+
+    def admittance(self, omega, end_admittance):
+        return 1.0 / self.impedance(omega)
+
+    def describe(self) -> str:
+        return f"windkessel R1={self.r1:.4g}, R2={self.r2:.4g} Pa·s/m³, C={self.compliance:.4g} m³/Pa"
+
+
+@dataclass(frozen=True)
+class ImpedanceTable(Termination):
+    """Z(f) given at frequencies ``f`` (Hz); Re and Im interpolated linearly, never extrapolated."""
+
+    f: tuple
+    impedance_values: tuple  # complex
+    kind = "impedance"
+
+    def impedance(self, omega):
+        f = np.asarray(omega, dtype=float) / (2.0 * np.pi)
+        grid = np.asarray(self.f, dtype=float)
+        values = np.asarray(self.impedance_values, dtype=complex)
+        # A small tolerance on the ends only absorbs the rounding of f -> omega -> f.
+        span = grid[-1] - grid[0]
+        outside = (f < grid[0] - 1e-12 * span) | (f > grid[-1] + 1e-12 * span)
+        if np.any(outside):
+            bad = f[outside][0]
+            raise SolveError(f"impedance table covers {grid[0]:g}–{grid[-1]:g} Hz; {bad:g} Hz is outside it "
+                             "(tables are interpolated, never extrapolated)")
+        return np.interp(f, grid, values.real) + 1j * np.interp(f, grid, values.imag)
+
+    def admittance(self, omega, end_admittance):
+        return 1.0 / self.impedance(omega)
+
+    def describe(self) -> str:
+        return f"impedance table ({len(self.f)} points, {self.f[0]:g}–{self.f[-1]:g} Hz)"
+
+
+@dataclass(frozen=True)
+class Source:
+    """The driving source at one node.
+
+    Parameters
+    ----------
+    node : str
+        Where it acts.
+    kind : {"flow", "pressure"}
+        A flow injected into the node (m³/s) or a pressure imposed on it (Pa).
+    amplitude : complex or tuple of (f, complex)
+        A constant complex amplitude, or a table over frequency (Hz) interpolated linearly in Re and Im.
+    impedance : None, "matched" or float
+        For a pressure source, an optional source impedance in series (Pa·s/m³); ``"matched"`` uses the
+        characteristic impedance of the vessel leaving the node, so the source launches a wave without reflecting
+        returning ones.
+    """
+
+    node: str
+    kind: str
+    amplitude: complex = 1.0
+    amplitude_table: tuple | None = None
+    impedance: object = None
+
+    def amplitude_at(self, f) -> np.ndarray:
+        """Complex amplitude at frequencies ``f`` (Hz)."""
+        f = np.asarray(f, dtype=float)
+        if self.amplitude_table is None:
+            return np.full(f.shape, complex(self.amplitude))
+        grid = np.asarray([row[0] for row in self.amplitude_table], dtype=float)
+        values = np.asarray([row[1] for row in self.amplitude_table], dtype=complex)
+        if np.any(f < grid[0]) or np.any(f > grid[-1]):
+            raise SolveError(f"source amplitude table covers {grid[0]:g}–{grid[-1]:g} Hz; asked for "
+                             f"{f.min():g}–{f.max():g} Hz")
+        return np.interp(f, grid, values.real) + 1j * np.interp(f, grid, values.imag)

@@ -1,0 +1,264 @@
+"""The arterial network: vessels as edges of a networkx graph between named nodes, with node roles.
+
+Topology lives here and only here; the numerics (:mod:`lineanalog.circuit.cells`, :mod:`lineanalog.frequency.solver`)
+see integer arrays.  Node roles: the *source* node (where the source acts), *terminals* (end nodes with a termination),
+*junctions* (three or more vessel ends), and *internal* nodes (two ends: a change of vessel).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import networkx as nx
+import numpy as np
+
+from lineanalog.errors import TopologyError
+from lineanalog.model.boundary import Source
+from lineanalog.model.vessel import Vessel
+
+__all__ = ["Network", "Discretisation", "CELL_SHAPES"]
+
+CELL_SHAPES = ("T", "pi", "gamma", "exact")
+"""Symmetric T (Z/2 – Y – Z/2) and pi (Y/2 – Z – Y/2), second order; the Γ (L) cell of the hardware analogues
+(Z then Y), first order; and the exact uniform-line two-port of each cell's mean line."""
+
+
+@dataclass(frozen=True)
+class Discretisation:
+    """How vessels become cells.
+
+    Exactly one rule decides the cell count of a vessel: ``cells`` (a fixed count), ``cell_length`` (m), or
+    ``cells_per_wavelength`` (at the highest analysis frequency, the number of wavelengths being ∫ f_max / c ds).
+    A vessel always gets at least ``min_cells``.
+    """
+
+    shape: str = "T"
+    cells_per_wavelength: float | None = 20.0
+    cells: int | None = None
+    cell_length: float | None = None
+    min_cells: int = 1
+
+    def cells_for(self, vessel: Vessel, f_max: float) -> int:
+        """Number of cells for ``vessel``, after its own overrides."""
+        rule = self.for_vessel(vessel)
+        if rule.cells is not None:
+            return int(rule.cells)
+        if rule.cell_length is not None:
+            return max(rule.min_cells, int(np.ceil(vessel.length / rule.cell_length - 1e-9)))
+        wavelengths = vessel.wavelengths(f_max)
+        return max(rule.min_cells, int(np.ceil(rule.cells_per_wavelength * wavelengths - 1e-9)))
+
+    def for_vessel(self, vessel: Vessel) -> Discretisation:
+        """The rule with ``vessel.discretisation`` overrides applied (a given rule replaces the others)."""
+        override = dict(vessel.discretisation)
+        if not override:
+            return self
+        if any(k in override for k in ("cells", "cell_length", "cells_per_wavelength")):
+            base = replace(self, cells=None, cell_length=None, cells_per_wavelength=None)
+        else:
+            base = self
+        return replace(base, **override)
+
+
+@dataclass
+class Network:
+    """An arterial network ready to be discretised and solved.
+
+    Parameters
+    ----------
+    vessels : list of Vessel
+        In netlist order; names unique.
+    terminations : dict
+        End node name → :class:`~lineanalog.model.boundary.Termination`.
+    source : Source
+        The driving source.
+    frequencies : numpy.ndarray
+        The analysis frequencies in Hz (the default of :func:`lineanalog.solve`).
+    discretisation : Discretisation
+        The cell rule.
+    density, viscosity : float
+        Blood properties (SI).
+    title, description, references : str
+        Metadata from the netlist.
+    origin : str
+        File name the network came from (for messages).
+    unit_system : str
+        The netlist's unit system (``"SI"`` or ``"CGS"``): the default units of reports and files.
+    """
+
+    vessels: list
+    terminations: dict
+    source: Source
+    frequencies: np.ndarray
+    discretisation: Discretisation = field(default_factory=Discretisation)
+    density: float = 1050.0
+    viscosity: float = 0.0
+    title: str = ""
+    description: str = ""
+    references: list = field(default_factory=list)
+    origin: str = "<network>"
+    unit_system: str = "SI"
+    check_on_init: bool = True
+
+    def __post_init__(self):
+        self.frequencies = np.asarray(self.frequencies, dtype=float)
+        self._by_name = {}
+        for vessel in self.vessels:
+            if vessel.name in self._by_name:
+                raise TopologyError("vessel name used twice; names must be unique", source=self.origin,
+                                    where=f"vessel '{vessel.name}'", field="name")
+            self._by_name[vessel.name] = vessel
+        self.graph = nx.MultiDiGraph()
+        for vessel in self.vessels:
+            self.graph.add_edge(vessel.proximal, vessel.distal, key=vessel.name, vessel=vessel)
+        if self.check_on_init:
+            self.check()
+
+    # --- access -----------------------------------------------------------------------------------------------
+    def vessel(self, name: str) -> Vessel:
+        try:
+            return self._by_name[name]
+        except KeyError:
+            raise KeyError(f"no vessel named {name!r}; vessels are: {', '.join(self._by_name)}") from None
+
+    @property
+    def vessel_names(self) -> list:
+        return [v.name for v in self.vessels]
+
+    @property
+    def nodes(self) -> list:
+        return list(self.graph.nodes)
+
+    def degree(self, node) -> int:
+        return self.graph.degree(node)
+
+    @property
+    def junctions(self) -> list:
+        """Nodes where three or more vessel ends meet."""
+        return [n for n in self.graph.nodes if self.graph.degree(n) >= 3]
+
+    @property
+    def terminal_nodes(self) -> list:
+        return list(self.terminations)
+
+    def is_tree(self) -> bool:
+        """True when the undirected vessel graph has no loop (found once per graph: every solve asks)."""
+        key = (id(self.graph), tuple(self.graph.edges()))  # the edges themselves: a rewired vessel changes it
+        if getattr(self, "_tree_key", None) != key:
+            undirected = nx.Graph(self.graph)
+            self._is_tree = (self.graph.number_of_edges() == undirected.number_of_edges()
+                             and nx.is_tree(undirected))
+            self._tree_key = key
+        return self._is_tree
+
+    def loops(self) -> list:
+        """Independent loops, each as a list of vessel names (a cycle basis of the undirected multigraph)."""
+        basis = []
+        undirected = nx.MultiGraph(self.graph)
+        for cycle in nx.cycle_basis(nx.Graph(undirected)):
+            names = []
+            for a, b in zip(cycle, cycle[1:] + cycle[:1]):
+                names.append(sorted(undirected.get_edge_data(a, b))[0])
+            basis.append(names)
+        for a, b in {(a, b) for a, b, _ in undirected.edges(keys=True)}:
+            parallel = sorted(undirected.get_edge_data(a, b))
+            for extra in parallel[1:]:
+                basis.append([parallel[0], extra])
+        return basis
+
+    def vessels_at(self, node) -> list:
+        """Vessels with an end at ``node``, as (vessel, end) with end ``"proximal"`` or ``"distal"``."""
+        ends = [(d["vessel"], "distal") for _, _, d in self.graph.in_edges(node, data=True)]
+        ends += [(d["vessel"], "proximal") for _, _, d in self.graph.out_edges(node, data=True)]
+        return ends
+
+    def path_to(self, node) -> list:
+        """Vessel names on the path from the source node to ``node`` (the shortest, counted in vessels)."""
+        return [vessel.name for vessel, _ in self.path_segments(node)]
+
+    def path_segments(self, node) -> list:
+        """The path from the source node to ``node`` as (vessel, along) pairs; ``along`` is False where the path
+        runs against the vessel's proximal → distal orientation."""
+        undirected = nx.MultiGraph(self.graph)
+        nodes = nx.shortest_path(nx.Graph(undirected), self.source.node, node)
+        segments = []
+        for a, b in zip(nodes, nodes[1:]):
+            vessel = self.vessel(sorted(undirected.get_edge_data(a, b))[0])
+            segments.append((vessel, vessel.proximal == a))
+        return segments
+
+    def total_compliance(self) -> float:
+        """Sum of the vessels' ∫ ds/E plus terminal Windkessel compliances, m³/Pa."""
+        total = sum(float(v.compliance()[0]) for v in self.vessels)
+        total += sum(getattr(t, "compliance", 0.0) for t in self.terminations.values())
+        return total
+
+    def with_frequencies(self, frequencies) -> Network:
+        return replace(self, frequencies=np.asarray(frequencies, dtype=float), check_on_init=False)
+
+    # --- checks -----------------------------------------------------------------------------------------------
+    def check(self) -> None:
+        """Raise :class:`~lineanalog.errors.TopologyError` for the first topology problem found.
+
+        Checks: no node name contains '@' (reserved for internal nodes); no vessel joins a node to itself; the
+        source and every termination name a node of the graph;
+        terminations only at end nodes (one vessel end); every end node except the source is terminated; the graph
+        is connected (so every node is reachable from the source).
+        """
+        where_src = f"source at node '{self.source.node}'"
+        for vessel in self.vessels:
+            for end in ("proximal", "distal"):
+                if "@" in getattr(vessel, end):  # the circuit names its internal nodes "vessel@position"
+                    raise TopologyError(f"node name '{getattr(vessel, end)}' contains '@', which is reserved for the "
+                                        "circuit's internal nodes (vessel@position)", source=self.origin,
+                                        where=f"vessel '{vessel.name}'", field=end)
+            if vessel.proximal == vessel.distal:
+                raise TopologyError(f"proximal and distal node are both '{vessel.proximal}'", source=self.origin,
+                                    where=f"vessel '{vessel.name}'", field="distal")
+        if self.source.node not in self.graph:
+            raise TopologyError(f"unknown node '{self.source.node}'; nodes are: {_listing(self.graph.nodes)}",
+                                source=self.origin, where=where_src, field="node")
+        for node in self.terminations:
+            if node not in self.graph:
+                raise TopologyError(f"unknown node; nodes are: {_listing(self.graph.nodes)}", source=self.origin,
+                                    where=f"termination at node '{node}'", field="node")
+            if self.graph.degree(node) != 1:
+                raise TopologyError(f"node '{node}' joins {self.graph.degree(node)} vessel ends; terminations "
+                                    "belong at end nodes (one vessel end)", source=self.origin,
+                                    where=f"termination at node '{node}'", field="node")
+            if node == self.source.node:
+                raise TopologyError("the source node cannot also be terminated; give the source an impedance "
+                                    "instead", source=self.origin, where=f"termination at node '{node}'",
+                                    field="node")
+        for node in self.graph.nodes:
+            if self.graph.degree(node) == 1 and node != self.source.node and node not in self.terminations:
+                vessel, end = self.vessels_at(node)[0]
+                raise TopologyError(f"end node '{node}' ({end} end of vessel '{vessel.name}') has no termination; "
+                                    "add one (matched, open, closed, resistance, windkessel, impedance)",
+                                    source=self.origin, where=f"node '{node}'")
+        components = list(nx.weakly_connected_components(self.graph))
+        if len(components) > 1:
+            main = next(c for c in components if self.source.node in c)
+            stray = sorted(set().union(*[c for c in components if c is not main]))
+            stray_vessels = sorted({d["vessel"].name for a, b, d in self.graph.edges(data=True) if a in stray})
+            raise TopologyError(f"part of the network is not connected to the source node '{self.source.node}': "
+                                f"nodes {_listing(stray)} (vessels {_listing(stray_vessels)})",
+                                source=self.origin, where="network")
+
+    def summary(self) -> dict:
+        """Counts and totals for ``lineanalog check``."""
+        return {
+            "vessels": len(self.vessels),
+            "nodes": self.graph.number_of_nodes(),
+            "junctions": self.junctions,
+            "terminals": self.terminal_nodes,
+            "loops": len(self.loops()),
+            "total_length_m": sum(v.length for v in self.vessels),
+            "total_compliance_m3_per_Pa": self.total_compliance(),
+        }
+
+
+def _listing(items, limit=12) -> str:
+    items = [str(i) for i in items]
+    shown = ", ".join(f"'{i}'" for i in items[:limit])
+    return shown + (f" and {len(items) - limit} more" if len(items) > limit else "")

@@ -1,0 +1,416 @@
+r"""Compiled (numba) Womersley ratio w(α) = (Λ²/8) J0(Λ)/J2(Λ), Λ = α j^{3/2}, for 1 < α ≤ 1e6.
+
+:func:`lineanalog.physics.losses.womersley_series_impedance_per_length` needs w at every cell and frequency of a network
+with Womersley losses: on a tapered tree every cell has its own area, so one value per cell and frequency.
+``scipy.special.jve`` (AMOS) costs 0.55–1.3 µs per complex argument and two are needed; that had made Womersley
+networks a hundred times slower than lossless ones.  Two classical methods give w directly, to about 1.5e-15:
+
+* 1 < α < 30, **Miller's backward recurrence**: y_{n−1} = (2n/Λ) y_n − y_{n+1} from y_{N+1} = 0, y_N = 1 with
+  N = |Λ| + 15.  J_n is the recurrence's minimal solution for n > |Λ|, so y_n is proportional to J_n to within
+  the ratio of minimal to dominant solutions at N (below 1e-17 at N − |Λ| = 15, measured), and
+  w = (Λ²/8) y_0 / y_2: the unknown normalisation cancels and no subtraction of nearly equal values occurs.  The
+  values stay below 1e19 for 1 < α < 30 (the largest, 1.4e18, near α = 1).
+* α ≥ 30, **Hankel's asymptotic expansion** J_ν(Λ) = √(2/(πΛ)) (P_ν cos χ − Q_ν sin χ), χ = Λ − νπ/2 − π/4,
+  summed until a term falls below 1e-18 (19 terms at α = 30, 3 at 1e6; its smallest term is of order e^{−2|Λ|}).
+  With χ_2 = χ_0 − π, J2/J0 = −(P_2 − Q_2 τ)/(P_0 − Q_0 τ), τ = tan χ_0 = −j (e^{2jχ_0} − 1)/(e^{2jχ_0} + 1);
+  Im χ_0 = α/√2 > 0, so e^{2jχ_0} is small and nothing overflows.
+
+Values below α = 30 go through the recurrence sixteen at a time (:func:`_miller_group`, SIMD), each bit for bit
+what the one-value recurrence gives: 28 ns a value on sorted input, 40 ns in random order, against 100 ns one at
+a time.
+
+The solver needs the viscous factor φ = w − jα²/8 rather than w
+(:func:`lineanalog.physics.losses.womersley_viscous_factor`), and for 1 < α < 128 takes it from Chebyshev series fitted
+to 40-digit values (:mod:`lineanalog.physics.womersley_table`, made by ``tools/womersley_chebyshev.py``): 31 pieces of
+degree 15, 2.3e-16 relative, summed by Clenshaw's recurrence sixteen values at a time (:func:`womersley_factor_middle`,
+:func:`_viscous_rows`): 6.4 ns a value on two cores against 60 ns for the recurrence (3.6e6 sorted values of 1.5–60),
+and without the subtraction, which costs w − jα²/8 a factor of about α/3 in relative accuracy.
+
+Against ``jve`` over α ∈ (1, 1e6] both agree to 1.5e-15 relative (tests/test_bessel_ratio.py); against
+40-digit mpmath values the largest error found in review was 6.7e-16.  The series below
+α = 1 and the boundary-layer expansion above 1e6 stay in :mod:`lineanalog.physics.losses`.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+import os
+
+import numba as nb
+import numpy as np
+
+from lineanalog.physics.losses import CHEBYSHEV_ALPHA_MAX  # Chebyshev series for φ below it, Hankel's expansion above
+
+__all__ = ["womersley_middle", "womersley_factor_middle", "add_viscous_corrections", "HANKEL_ALPHA_MIN"]
+
+HANKEL_ALPHA_MIN = 30.0
+_MILLER_EXTRA = 15  # orders above |Λ| where the backward recurrence starts
+_J_THREE_HALVES = complex(-math.sqrt(0.5), math.sqrt(0.5))
+
+
+@nb.njit(inline="always")
+def _miller(alpha):
+    z = alpha * _J_THREE_HALVES
+    start = int(abs(z)) + _MILLER_EXTRA
+    two_over_z = 2.0 / z
+    above = 0j  # y_{n+1}
+    here = 1.0 + 0j  # y_n
+    y2 = 0j
+    for n in range(start, 0, -1):
+        below = (n * two_over_z) * here - above
+        above = here
+        here = below
+        if n == 3:
+            y2 = below
+    return (z * z / 8.0) * here / y2
+
+
+@nb.njit(inline="always")
+def _hankel(alpha):
+    """Orders 0 and 2 in one pass: term k of order ν is a_k(ν)/Λ^k, a_k = a_{k−1} (4ν² − (2k − 1)²)/(8k), with
+    (−1)^{k//2} into P (k even) or Q (k odd); stops once both terms are below 1e-18 (compared squared)."""
+    z = alpha * _J_THREE_HALVES
+    inverse_z = 1.0 / z
+    power = 1.0 + 0j  # Λ^{-k}
+    a0 = 1.0
+    a2 = 1.0
+    p0 = 1.0 + 0j
+    q0 = 0j
+    p2 = 1.0 + 0j
+    q2 = 0j
+    for k in range(1, 64):
+        power = power * inverse_z
+        odd = (2 * k - 1) ** 2
+        a0 = a0 * (0.0 - odd) / (8.0 * k)
+        a2 = a2 * (16.0 - odd) / (8.0 * k)
+        sign = 1.0 if (k // 2) % 2 == 0 else -1.0
+        t0 = (sign * a0) * power
+        t2 = (sign * a2) * power
+        if k % 2 == 0:
+            p0 += t0
+            p2 += t2
+        else:
+            q0 += t0
+            q2 += t2
+        size = power.real * power.real + power.imag * power.imag
+        if size * max(a0 * a0, a2 * a2) < 1e-36:
+            break
+    e = cmath.exp(2j * (z - math.pi / 4.0))
+    tau = -1j * (e - 1.0) / (e + 1.0)
+    return -(z * z / 8.0) * (p0 - q0 * tau) / (p2 - q2 * tau)
+
+
+MILLER_LANES = 16  # values swept together by _miller_group (8: 46 ns a value, 16: 22 ns, 32: 23 ns)
+# rows of the lane state (one array, so that the loop vectoriser needs no alias checks between them)
+_TR, _TI, _AR, _AI, _HR, _HI, _Y2R, _Y2I, _START = range(9)
+_LANE_ROWS = 9
+
+
+@nb.njit(inline="always")
+def _miller_step(n, tr, ti, hr, hi, ar, ai):
+    """y_{n−1} = (2n/Λ) y_n − y_{n+1} in real and imaginary parts (2/Λ = tr + j ti), as :func:`_miller`'s complex
+    arithmetic does it."""
+    tr = n * tr
+    ti = n * ti
+    return (tr * hr - ti * hi) - ar, (tr * hi + ti * hr) - ai
+
+
+@nb.njit(inline="always")
+def _miller_group(alpha, out, first, last, st):
+    """:func:`_miller` for the values ``first`` … ``last − 1`` (at most :data:`MILLER_LANES`, all 1 < α < 30) in
+    one loop over lanes, which LLVM turns into SIMD code.  Alone, one value's recurrence is a chain of dependent
+    complex products and runs at the chain's latency (about 100 ns a value); sixteen independent ones fill the
+    vector units (about 22 ns a value when neighbouring values are close, as within a row of a table over sorted
+    areas, 30 ns for values in random order).
+
+    The loop runs from the largest starting order of the group; a lane holds y_{n+1} = 0, y_n = 1 until n reaches
+    its own start, and every step is the same arithmetic as :func:`_miller`, so each value is bit for bit what
+    :func:`_miller` gives, whatever its neighbours."""
+    start = 0
+    lowest = 1 << 62
+    for i in range(MILLER_LANES):
+        z = alpha[min(first + i, last - 1)] * _J_THREE_HALVES
+        own = int(abs(z)) + _MILLER_EXTRA
+        two_over_z = 2.0 / z
+        st[_TR, i] = two_over_z.real
+        st[_TI, i] = two_over_z.imag
+        st[_AR, i] = 0.0  # y_{n+1}
+        st[_AI, i] = 0.0
+        st[_HR, i] = 1.0  # y_n
+        st[_HI, i] = 0.0
+        st[_START, i] = own
+        start = max(start, own)
+        lowest = min(lowest, own)
+    for n in range(start, lowest, -1):  # some lanes still waiting for their start
+        for i in range(MILLER_LANES):
+            hr = st[_HR, i]
+            hi = st[_HI, i]
+            br, bi = _miller_step(n, st[_TR, i], st[_TI, i], hr, hi, st[_AR, i], st[_AI, i])
+            started = n <= st[_START, i]
+            st[_AR, i] = hr if started else 0.0
+            st[_AI, i] = hi if started else 0.0
+            st[_HR, i] = br if started else 1.0
+            st[_HI, i] = bi if started else 0.0
+    for n in range(lowest, 0, -1):  # every lane under way (lowest > 3, so y_2 is kept here)
+        for i in range(MILLER_LANES):
+            hr = st[_HR, i]
+            hi = st[_HI, i]
+            br, bi = _miller_step(n, st[_TR, i], st[_TI, i], hr, hi, st[_AR, i], st[_AI, i])
+            st[_AR, i] = hr
+            st[_AI, i] = hi
+            st[_HR, i] = br
+            st[_HI, i] = bi
+        if n == 3:
+            for i in range(MILLER_LANES):
+                st[_Y2R, i] = st[_HR, i]
+                st[_Y2I, i] = st[_HI, i]
+    for i in range(last - first):
+        z = alpha[first + i] * _J_THREE_HALVES
+        out[first + i] = (z * z / 8.0) * complex(st[_HR, i], st[_HI, i]) / complex(st[_Y2R, i], st[_Y2I, i])
+
+
+@nb.njit(cache=True, nogil=True)
+def _middle(alpha, out):
+    """w for each value: groups of :data:`MILLER_LANES` values all below :data:`HANKEL_ALPHA_MIN` by
+    :func:`_miller_group`, any other group value by value."""
+    st = np.zeros((_LANE_ROWS, MILLER_LANES))
+    for first in range(0, alpha.size, MILLER_LANES):
+        last = min(first + MILLER_LANES, alpha.size)
+        together = True
+        for i in range(first, last):
+            together = together and math.isfinite(alpha[i]) and alpha[i] < HANKEL_ALPHA_MIN
+        if together:
+            _miller_group(alpha, out, first, last, st)
+            continue
+        for i in range(first, last):
+            a = alpha[i]
+            if not math.isfinite(a):  # NaN in, NaN out (as jve), never an undefined int(NaN) in _miller
+                out[i] = complex(math.nan, math.nan)
+            else:
+                out[i] = _miller(a) if a < HANKEL_ALPHA_MIN else _hankel(a)
+
+
+PARALLEL_MIN = 20_000  # values from which both cores share the work (a thread's start costs ~50 µs)
+
+
+def womersley_middle(alpha) -> np.ndarray:
+    """w(α) for 1 < α ≤ 1e6 (a 1-D float array); see the module docstring.  Large arrays are split between the
+    cores (the loop releases the GIL)."""
+    alpha = np.ascontiguousarray(alpha, dtype=float).ravel()
+    out = np.empty(alpha.size, dtype=complex)
+    if alpha.size < PARALLEL_MIN:
+        _middle(alpha, out)
+        return out
+    from lineanalog.compiled import thread_pool
+
+    pieces = min(os.cpu_count() or 1, 8)
+    bounds = np.linspace(0, alpha.size, pieces + 1).astype(int)
+    futures = [thread_pool().submit(_middle, alpha[a:b], out[a:b]) for a, b in zip(bounds[:-1], bounds[1:])]
+    for future in futures:
+        future.result()
+    return out
+
+
+# --- Womersley's viscous factor tabulated straight into the solver's branch corrections -----------------------
+
+_SERIES_ALPHA_MAX = 1.0  # as lineanalog.physics.losses: the series below, the boundary-layer expansion above 1e6
+_ASYMPTOTIC_ALPHA_MIN = 1.0e6
+
+
+@nb.njit(inline="always")
+def _series(alpha, coefficients):
+    """w = Σ c_k t^k, t = jα²/4 (Horner), for α ≤ 1 (:func:`lineanalog.physics.losses._womersley_series_ratio`)."""
+    t = complex(0.0, 0.25 * alpha * alpha)
+    w = complex(coefficients[coefficients.size - 1], 0.0)
+    for k in range(coefficients.size - 2, -1, -1):
+        w = w * t + coefficients[k]
+    return w
+
+
+@nb.njit(inline="always")
+def _boundary_layer(alpha):
+    """w = (jα²/8)(1 + (1 − j)√2/α − 3j/α²) for α > 1e6
+    (:func:`lineanalog.physics.losses._womersley_asymptotic_ratio`)."""
+    correction = 1.0 + complex(1.0, -1.0) * math.sqrt(2.0) / alpha - complex(0.0, 3.0) / (alpha * alpha)
+    return complex(0.0, 0.125 * alpha * alpha) * correction
+
+
+@nb.njit(inline="always")
+def _chebyshev_piece(a):
+    """(piece, x) of 1 <= α < 128, the arithmetic of :func:`lineanalog.physics.losses.chebyshev_piece`."""
+    if a < 8.0:
+        index = math.floor(a) - 1.0
+        low = index + 1.0
+        width = 1.0
+    elif a < 32.0:
+        index = 7.0 + math.floor((a - 8.0) * 0.5)
+        low = 8.0 + 2.0 * (index - 7.0)
+        width = 2.0
+    else:
+        index = 19.0 + math.floor((a - 32.0) * 0.125)
+        low = 32.0 + 8.0 * (index - 19.0)
+        width = 8.0
+    return int(index), (2.0 * a - (2.0 * low + width)) / width
+
+
+CHEBYSHEV_LANES = 16
+# rows of the lane state of _chebyshev_group
+_CX, _CB1R, _CB1I, _CB2R, _CB2I, _CPIECE = range(6)
+
+
+@nb.njit(inline="always")
+def _chebyshev_group(alpha, out, first, last, table, cs):
+    """φ(α) = w − jα²/8 of the values ``first`` … ``last − 1`` (at most :data:`CHEBYSHEV_LANES`, all 1 < α < 128)
+    from the Chebyshev series of :mod:`lineanalog.physics.womersley_table` (``table``: pieces × (DEGREE + 1) × 2), by
+    Clenshaw's recurrence for all lanes at once, the arithmetic of
+    :func:`lineanalog.physics.losses._womersley_chebyshev_factor` (so bit for bit its values)."""
+    common = -1  # the piece of every lane, if they share one (the usual case on sorted areas)
+    for i in range(CHEBYSHEV_LANES):
+        piece, x = _chebyshev_piece(alpha[min(first + i, last - 1)])
+        cs[_CX, i] = x
+        cs[_CPIECE, i] = piece
+        cs[_CB1R, i] = 0.0
+        cs[_CB1I, i] = 0.0
+        cs[_CB2R, i] = 0.0
+        cs[_CB2I, i] = 0.0
+        common = piece if i == 0 else (common if piece == common else -2)
+    if common >= 0:  # one coefficient for all lanes: no gathers, and the lane loop becomes SIMD code
+        for k in range(table.shape[1] - 1, 0, -1):
+            cr = table[common, k, 0]
+            ci = table[common, k, 1]
+            for i in range(CHEBYSHEV_LANES):
+                two_x = 2.0 * cs[_CX, i]
+                b1r = cs[_CB1R, i]
+                b1i = cs[_CB1I, i]
+                cs[_CB1R, i] = (cr + two_x * b1r) - cs[_CB2R, i]
+                cs[_CB1I, i] = (ci + two_x * b1i) - cs[_CB2I, i]
+                cs[_CB2R, i] = b1r
+                cs[_CB2I, i] = b1i
+    else:
+        for k in range(table.shape[1] - 1, 0, -1):
+            for i in range(CHEBYSHEV_LANES):
+                piece = int(cs[_CPIECE, i])
+                two_x = 2.0 * cs[_CX, i]
+                b1r = cs[_CB1R, i]
+                b1i = cs[_CB1I, i]
+                cs[_CB1R, i] = (table[piece, k, 0] + two_x * b1r) - cs[_CB2R, i]
+                cs[_CB1I, i] = (table[piece, k, 1] + two_x * b1i) - cs[_CB2I, i]
+                cs[_CB2R, i] = b1r
+                cs[_CB2I, i] = b1i
+    for i in range(last - first):
+        piece = int(cs[_CPIECE, i])
+        x = cs[_CX, i]
+        out[first + i] = complex((table[piece, 0, 0] + x * cs[_CB1R, i]) - cs[_CB2R, i],
+                                 (table[piece, 0, 1] + x * cs[_CB1I, i]) - cs[_CB2I, i])
+
+
+@nb.njit(cache=True, nogil=True)
+def _factor_middle(alpha, table, out):
+    cs = np.zeros((6, CHEBYSHEV_LANES))
+    for first in range(0, alpha.size, CHEBYSHEV_LANES):
+        _chebyshev_group(alpha, out, first, min(first + CHEBYSHEV_LANES, alpha.size), table, cs)
+
+
+def womersley_factor_middle(alpha) -> np.ndarray:
+    """φ(α) = w − jα²/8 for 1 < α < 128 (a 1-D float array) from the Chebyshev series, bit for bit
+    :func:`lineanalog.physics.losses._womersley_chebyshev_factor`; large arrays split between the cores."""
+    from lineanalog.physics.losses import chebyshev_table
+
+    alpha = np.ascontiguousarray(alpha, dtype=float).ravel()
+    out = np.empty(alpha.size, dtype=complex)
+    table = chebyshev_table()
+    if alpha.size < PARALLEL_MIN:
+        _factor_middle(alpha, table, out)
+        return out
+    from lineanalog.compiled import thread_pool
+
+    pieces = min(os.cpu_count() or 1, 8)
+    bounds = np.linspace(0, alpha.size, pieces + 1).astype(int)
+    futures = [thread_pool().submit(_factor_middle, alpha[a:b], table, out[a:b])
+               for a, b in zip(bounds[:-1], bounds[1:])]
+    for future in futures:
+        future.result()
+    return out
+
+
+@nb.njit(cache=True, nogil=True)
+def _viscous_rows(first, last, speed, sign, radius, blood, indptr, indices, data, coefficients, table, xz, assign):
+    """Rows ``first`` … ``last − 1`` of the branch corrections: for each frequency, α = r_d s_f of every distinct
+    area (r_d = √(A/π), s_f = √(|ω|ρ/μ) of its blood), φ by the same branches as
+    :func:`lineanalog.physics.losses.womersley_viscous_factor` (for 1 < α < 128 its Chebyshev series, sixteen values at
+    a time; else w − jα²/8), conjugated for ω < 0, and ``xz[f, row] += Σ data φ[indices]`` over each row of the
+    CSR map, while the row of φ is in cache (``xz[f, row] = …`` with ``assign``: every row is written, so the
+    table needs no zeros first)."""
+    nd = radius.size
+    alpha = np.empty(nd)
+    phi = np.empty(nd, dtype=np.complex128)
+    cs = np.zeros((6, CHEBYSHEV_LANES))
+    for f in range(first, last):
+        for d in range(nd):
+            alpha[d] = radius[d] * speed[f, blood[d]]
+        for start in range(0, nd, CHEBYSHEV_LANES):
+            stop = min(start + CHEBYSHEV_LANES, nd)
+            together = True
+            for d in range(start, stop):
+                a = alpha[d]
+                together = together and math.isfinite(a) and _SERIES_ALPHA_MAX < a < CHEBYSHEV_ALPHA_MAX
+            if together:
+                _chebyshev_group(alpha, phi, start, stop, table, cs)
+                continue
+            for d in range(start, stop):
+                a = alpha[d]
+                if not math.isfinite(a):
+                    phi[d] = complex(math.nan, math.nan)
+                    continue
+                if _SERIES_ALPHA_MAX < a < CHEBYSHEV_ALPHA_MAX:
+                    _chebyshev_group(alpha, phi, d, d + 1, table, cs)
+                    continue
+                if a <= _SERIES_ALPHA_MAX:
+                    w = _series(a, coefficients)
+                elif a <= _ASYMPTOTIC_ALPHA_MIN:
+                    w = _hankel(a)
+                else:
+                    w = _boundary_layer(a)
+                phi[d] = complex(w.real, w.imag - (0.125 * a) * a)
+        if sign[f] < 0:
+            for d in range(nd):
+                phi[d] = phi[d].conjugate()
+        for row in range(indptr.size - 1):
+            acc = 0j
+            for j in range(indptr[row], indptr[row + 1]):
+                acc += data[j] * phi[indices[j]]
+            if assign:
+                xz[f, row] = acc
+            else:
+                xz[f, row] += acc
+
+
+def add_viscous_corrections(omega, groups, matrix, xz, assign=False):
+    """``xz += (matrix @ φ.T).T`` (``xz = …`` with ``assign``) with φ(ω, A) Womersley's viscous factor
+    (:func:`lineanalog.physics.losses.womersley_viscous_factor`) for ``groups`` = [(density, viscosity, distinct
+    areas)], whose areas, in order, are the columns of the sparse ``matrix``: one compiled pass per frequency, no
+    (frequencies × areas) table in memory.  Large tables are split between the cores by frequency."""
+    from lineanalog.physics.losses import _SERIES_COEFFICIENTS, chebyshev_table
+
+    omega = np.ascontiguousarray(omega, dtype=float)
+    radius = np.concatenate([np.sqrt(np.asarray(areas, dtype=float) / np.pi) for _, _, areas in groups])
+    blood = np.concatenate([np.full(len(areas), g, dtype=np.int64) for g, (_, _, areas) in enumerate(groups)])
+    speed = np.ascontiguousarray(np.stack([np.sqrt(np.abs(omega) * density / viscosity)
+                                           for density, viscosity, _ in groups], axis=1))
+    sign = np.where(omega < 0, -1.0, 1.0)
+    matrix = matrix.tocsr()
+    args = (speed, sign, radius, blood, matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64),
+            np.asarray(matrix.data, dtype=float), _SERIES_COEFFICIENTS, chebyshev_table(), xz, assign)
+    nf = omega.size
+    if nf * radius.size < PARALLEL_MIN or nf < 2:
+        _viscous_rows(0, nf, *args)
+        return xz
+    from lineanalog.compiled import thread_pool
+
+    pieces = min(os.cpu_count() or 1, 8, nf)
+    bounds = np.linspace(0, nf, pieces + 1).astype(int)
+    futures = [thread_pool().submit(_viscous_rows, a, b, *args) for a, b in zip(bounds[:-1], bounds[1:])]
+    for future in futures:
+        future.result()
+    return xz
