@@ -119,8 +119,9 @@ TREES = (Tree("adan56", "adan56-inflow.csv"), Tree("stergiopulos1992-55", None))
 
 # --- reference data ------------------------------------------------------------------------------------------------
 def default_reference_data() -> Path:
-    """``../shared/reference-data`` beside the repository (where it sits on a developer's machine and in CI)."""
-    return Path(__file__).resolve().parents[2] / "shared" / "reference-data"
+    """The reference data that ships with lineanalog (``lineanalog/data/reference``, installed with the package):
+    the digitised curves with their provenance note."""
+    return Path(__file__).resolve().parents[1] / "data" / "reference"
 
 
 def reference_folder(reference_data=None) -> Path:

@@ -16,8 +16,8 @@ def register(subparsers) -> None:
                     "when all are complete).")
     parser.add_argument("-o", "--output", default="docs/benchmarks", help="output folder (default: docs/benchmarks)")
     parser.add_argument("--reference-data", default=str(default_reference_data()), metavar="DIR",
-                        help=f"the reference data folder holding {REFERENCE_FOLDER}/ (default: "
-                             "../shared/reference-data beside the repository)")
+                        help=f"the reference data folder holding {REFERENCE_FOLDER}/ (default: the copy that "
+                             "ships with lineanalog)")
     parser.add_argument("--harmonics", type=int, default=None,
                         help="harmonics of each inflow kept (default 40)")
     parser.set_defaults(handler=run)

@@ -56,7 +56,7 @@ def render_markdown(report: Report) -> str:
         "The check is the mean: the model's mean pressure is Q̄ (R1 + R2 + the vessels' Poiseuille resistance) and "
         "it matches the digitised curves' time means to within the digitisation error (column *mean, model − ref* "
         "below); an outflow pressure of 1 mmHg would show there as 1 mmHg.",
-        "* **Reference curves** (`../shared/reference-data/xiao2014-flores2016-digitized/`, see its PROVENANCE.md): "
+        "* **Reference curves** (`lineanalog/data/reference/xiao2014-flores2016-digitized/`, see its PROVENANCE.md): "
         "digitised with WebPlotDigitizer from the figures of Xiao et al. 2014 as plotted in Flores et al. 2016; "
         "pressure in Pa, flow in ml/s; whether the 3-D (FSI) or the 1-D curve of each figure was digitised is not "
         "certain. Stated error about 1–3 % in amplitude and 5–10 ms in time. Rows are not uniformly spaced and some "
