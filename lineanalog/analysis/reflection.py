@@ -108,7 +108,7 @@ def matched_daughters_network(network: Network, site: ReflectionSite, *, cells_p
     discretisation = network.discretisation
     if cells_per_wavelength is not None:
         discretisation = dataclasses.replace(discretisation, cells_per_wavelength=float(cells_per_wavelength),
-                                             cells=None, cell_length=None)
+                                             cells=None, cell_length=None, tolerance=None)
     return dataclasses.replace(network, vessels=vessels, terminations=terminations, source=source,
                                discretisation=discretisation, title=f"matched daughters at '{site.node}'",
                                check_on_init=True)

@@ -40,7 +40,7 @@ import numpy as np
 
 from lineanalog.circuit.cells import CellKinds, Circuit, build_circuit
 from lineanalog.errors import LineanalogError
-from lineanalog.model.network import CELL_SHAPES, Network
+from lineanalog.model.network import CELL_SHAPES, Discretisation, Network
 from lineanalog.physics import losses
 from lineanalog.physics.special import sinhc, tanhc
 
@@ -227,7 +227,7 @@ def with_cells(network: Network, cells=None, shape: str | None = None) -> Networ
             n = int(counts[vessel.name])
             if n < 1:
                 raise LineanalogError(f"vessel '{vessel.name}': cells per segment must be at least 1 (got {n})")
-            for key in ("cells", "cell_length", "cells_per_wavelength"):
+            for key in Discretisation.RULES:
                 override.pop(key, None)
             override["cells"] = n
         if shape is not None:

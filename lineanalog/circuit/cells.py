@@ -346,6 +346,70 @@ def low_frequency_admittance_coefficient(vessel, s) -> np.ndarray:
     return np.sqrt(1.0 / (vessel.stiffness(s) * resistance))
 
 
+ORDER = {"T": 2, "pi": 2, "gamma": 1, "exact": 2}
+"""Order of accuracy of each cell shape in the cell length h (``exact``: exact on uniform vessels, 2 on tapers)."""
+
+LAW_SAFETY = 4.0
+"""The tolerance rule asks the error law for ``tolerance / LAW_SAFETY``: the law is that of the propagation and of
+the image impedance of a uniform line; at the input of a line whose far end reflects, the error is that times the
+sensitivity of Z_in to the line's phase, which measured on the bundled uniform tubes with open and closed ends,
+0.5–30 Hz, reached 1.1–5.7 times the law (tests/…/test_discretisation_rule.py)."""
+
+MAX_CELLS_PER_VESSEL = 10**6
+"""Above this the tolerance rule refuses and names the vessel: exact cells, a fixed count or a looser tolerance."""
+
+
+def electrical_length(vessel, f_max: float) -> float:
+    """φ = ∫ |γ(s, ω_max)| ds, γ² = z'(ω) y'(ω) from the vessel's loss models: its phase (ω l / c for a lossless
+    vessel, computed exactly from the transit time) and, where the losses make |γ| larger than ω/c, that too (the
+    largest ratio |γ| c / ω over 33 points along the vessel scales the lossless phase)."""
+    if f_max <= 0:
+        return 0.0
+    omega = 2.0 * np.pi * f_max
+    phase = float(omega * vessel.transit_time()[0])
+    if vessel.is_lossless:
+        return phase
+    s = np.linspace(0.0, vessel.length, 33)
+    z, y = per_length_immittances(vessel, s, np.array([omega]))
+    ratio = np.abs(np.sqrt(z[0] * y[0])) * vessel.wave_speed(s) / omega
+    return phase * max(1.0, float(np.max(ratio)))
+
+
+def _is_uniform(vessel) -> bool:
+    s = np.linspace(0.0, vessel.length, 33)
+    return bool(np.ptp(vessel.area(s)) == 0 and np.ptp(vessel.stiffness(s)) == 0)
+
+
+def cells_for_tolerance(vessel, f_max: float, rule, shape: str | None = None) -> int:
+    """Cells that keep the relative error of ``vessel``'s propagation at ``f_max`` within ``rule.tolerance``.
+
+    With φ the electrical length (:func:`electrical_length`) and N cells of a second-order shape (T, π), the phase
+    error of a uniform ladder is φ (φ/N)²/24 (cos θ = 1 − (ωτ)²/2 per cell of delay τ, so θ = ωτ (1 + (ωτ)²/24))
+    and its image impedance is off by (φ/N)²/8 (Z_T = Z0 (1 + ZY/4)^½): the law is (φ²/8 + φ³/24) / N².  A Γ cell
+    adds half a cell's series impedance at the input, jωL_k/2, a first-order error φ/(2N).  Exact cells are exact
+    on a uniform vessel (one cell) and second order on a taper (the T law, a bound: the mean line per cell is closer
+    than a T cell).  The law is asked for ``tolerance / LAW_SAFETY``; :meth:`Solution.discretisation_error` measures
+    what it gives.
+    """
+    shape = shape or rule.shape
+    budget = rule.tolerance / LAW_SAFETY
+    if f_max <= 0:
+        return rule.min_cells
+    if shape == "exact" and _is_uniform(vessel):
+        return rule.min_cells
+    phi = electrical_length(vessel, f_max)
+    if shape == "gamma":
+        n = phi / (2.0 * budget)
+    else:
+        n = np.sqrt((phi * phi / 8.0 + phi ** 3 / 24.0) / budget)
+    n = int(np.ceil(n - 1e-9))
+    if n > MAX_CELLS_PER_VESSEL:
+        raise ValueError(f"vessel '{vessel.name}': the tolerance {rule.tolerance:g} at {f_max:g} Hz needs {n:.3g} "
+                         f"{shape} cells (an electrical length of {phi:.3g} rad), more than "
+                         f"{MAX_CELLS_PER_VESSEL:.0e}; use exact cells, a fixed count (cells = N) or a looser tolerance")
+    return max(rule.min_cells, n)
+
+
 def per_length_immittances(vessel, s, omega):
     """Loss-model series impedance and shunt admittance per length at positions s, shapes (nf, len(s))."""
     from lineanalog.physics import losses
@@ -458,7 +522,8 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
         vessel_shape = shape or rule.shape
         if vessel_shape not in CELL_SHAPES:
             raise ValueError(f"unknown cell shape {vessel_shape!r}; expected one of {', '.join(CELL_SHAPES)}")
-        n = network.discretisation.cells_for(vessel, f_max)
+        n = network.discretisation.cells_for(
+            vessel, f_max, law=lambda v, fm, r, s=vessel_shape: cells_for_tolerance(v, fm, r, s))
         edges = np.linspace(0.0, vessel.length, n + 1)
         mids = 0.5 * (edges[:-1] + edges[1:])
         # the cells and their proximal halves in one integration (T cells split the inertance, π the compliance)

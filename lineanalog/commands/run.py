@@ -10,9 +10,10 @@ from lineanalog.commands import add_netlist_argument, load_network
 def register(subparsers) -> None:
     parser = subparsers.add_parser("run", help="solve a netlist and write results and plots",
                                    description="Solve a netlist over its frequencies.  Writes input_impedance.csv, "
-                                               "along_vessels.csv (tidy, units in the column names), results.npz "
+                                               "along_vessels.csv (tidy, units in the column names; see --csv), results.npz "
                                                "(complex SI arrays with metadata), input_impedance.png and "
-                                               "pressure_along_paths.png.  Files appear only when all are complete.")
+                                               "pressure_along_paths.png, and prints the estimated discretisation "
+                                               "error.  Files appear only when all are complete.")
     add_netlist_argument(parser)
     parser.add_argument("-o", "--output", default="out", help="output folder (default: out)")
     parser.add_argument("--units", choices=("CGS", "SI"), default=None,
@@ -21,21 +22,28 @@ def register(subparsers) -> None:
     parser.add_argument("--shape", choices=("T", "pi", "gamma", "exact"), default=None,
                         help="override every vessel's cell shape")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument("--csv", choices=("auto", "input", "all"), default="auto",
+                        help="which CSV files: input_impedance.csv only, or also along_vessels.csv (every node at "
+                             "every frequency); auto (default) writes along_vessels.csv up to 100,000 rows")
+    parser.add_argument("--no-error-estimate", action="store_true",
+                        help="skip the discretisation error estimate (a second solve at three times the cells)")
     parser.set_defaults(handler=run)
 
 
 def run(args) -> int:
     from lineanalog.frequency.solver import solve
     from lineanalog.io.files import staged_directory
-    from lineanalog.io.results import write_csv_tables, write_npz
+    from lineanalog.io.results import ALONG_ROWS_BY_DEFAULT, along_rows, write_csv_tables, write_npz
     from lineanalog.model import units
 
     network = load_network(args.netlist)
     system = args.units or network.unit_system
-    solution = solve(network, solver=args.solver, shape=args.shape)
+    solution = solve(network, solver=args.solver, shape=args.shape, estimate_error=not args.no_error_estimate)
     kcl, law = solution.residual()
     with staged_directory(args.output) as staging:
-        written = write_csv_tables(solution, staging, system)
+        rows = along_rows(solution)
+        along = args.csv == "all" or (args.csv == "auto" and rows <= ALONG_ROWS_BY_DEFAULT)
+        written = write_csv_tables(solution, staging, system, along=along)
         written.append(write_npz(solution, staging / "results.npz"))
         if not args.no_plots:
             from lineanalog.plotting.run import input_impedance_figure, pressure_along_paths_figure
@@ -49,12 +57,20 @@ def run(args) -> int:
     print(f"  solved {solution.f.size} frequencies ({solution.f.min():g}–{solution.f.max():g} Hz), "
           f"{solution.circuit.n_cells} cells, {solution.solver} solver; residuals: current law {kcl:.1e}, "
           f"branch law {law:.1e}")
+    if solution.error_estimate is not None:
+        zin, p, f_worst = solution.error_estimate.worst()
+        rule = network.discretisation
+        asked = f", rule: tolerance {rule.tolerance:g}" if rule.rule == "tolerance" else f", rule: {rule.rule}"
+        print(f"  estimated discretisation error (Richardson, 3x cells{asked}): Z_in {zin:.1e}, "
+              f"pressure {p:.1e} (worst at {f_worst:g} Hz)")
     print(f"  input impedance at '{network.source.node}' ({unit}):")
     for i in _summary_rows(solution.f):
         zi = z[i]
         modulus = units.format_quantity(abs(zi), "resistance", unit, 5) if np.isfinite(zi) else "inf"
         print(f"    {solution.f[i]:8.4g} Hz   |Z| = {modulus:>22}   phase = {np.degrees(np.angle(zi)):7.2f} deg")
     print(f"  wrote {len(written)} files to {args.output}/: " + ", ".join(p.name for p in written))
+    if not along and args.csv == "auto":
+        print(f"  (along_vessels.csv left out: {rows:,} rows; --csv all writes it, results.npz has every node)")
     return 0
 
 

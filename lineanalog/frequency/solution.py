@@ -74,6 +74,7 @@ class Solution:
     flow_samples: np.ndarray
     solver: str
     metadata: dict = field(default_factory=dict)
+    error_estimate: object = field(default=None, repr=False)
 
     @property
     def omega(self) -> np.ndarray:
@@ -153,6 +154,15 @@ class Solution:
             samples = self.flow_samples[:, layout.flow_samples]
             total += samples[:, 0] if end == "proximal" else -samples[:, -1]
         return total
+
+    def discretisation_error(self):
+        """The estimated relative discretisation error per frequency of Z_in and of the node pressures (an
+        :class:`~lineanalog.frequency.error_estimate.ErrorEstimate`), made by ``solve(..., estimate_error=True)``."""
+        if self.error_estimate is None:
+            from lineanalog.errors import LineanalogError
+
+            raise LineanalogError("this solution carries no error estimate: solve with estimate_error=True")
+        return self.error_estimate
 
     def input_impedance(self) -> np.ndarray:
         """Input impedance Z_in(ω) = P / Q at the source node (Pa·s/m³).

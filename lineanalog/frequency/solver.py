@@ -79,7 +79,8 @@ def _worth_compiling(circuit: Circuit, n_frequencies: int) -> bool:
 
 # --- the entry point --------------------------------------------------------------------------------------------
 def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None = None, chunk_size: int | None = None,
-          circuit: Circuit | None = None, outputs="all", backend: str = "auto", out=None):
+          circuit: Circuit | None = None, outputs="all", backend: str = "auto", out=None,
+          estimate_error: bool = False):
     """Solve ``network`` at frequencies ``f`` (Hz; default the netlist's own).
 
     Parameters
@@ -105,6 +106,14 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
     backend : {"auto", "compiled", "numpy"}
         The tree solver's implementation: ``auto`` uses the compiled kernels when numba is installed (and
         ``LINEANALOG_NO_NUMBA`` is not set); ``compiled`` insists on them.  The sparse solver is numpy/SciPy.
+    estimate_error : bool
+        Also estimate the discretisation error (:mod:`lineanalog.frequency.error_estimate`: a second solve with
+        three times the cells, Richardson's factor for the cells' order), kept on the Solution and returned by
+        :meth:`~lineanalog.frequency.solution.Solution.discretisation_error`.  Where the vessels follow the
+        tolerance rule and the estimate exceeds it (near a resonance of a lossless network), they are refined
+        and solved again (:func:`~lineanalog.frequency.error_estimate.refine_to_tolerance`), with a
+        :class:`~lineanalog.frequency.error_estimate.DiscretisationWarning` if that does not suffice.  Needs
+        ``outputs="all"``.
     out : Solution, optional
         A previous Solution of the same circuit and number of frequencies whose arrays are overwritten and reused
         (a fresh large allocation is slow: every page faults on first touch).  ``out`` then shares them.  Without
@@ -140,6 +149,7 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
         raise SolveError("no frequencies to solve at")
     if np.any(~np.isfinite(f)) or np.any(f < 0):
         raise SolveError("frequencies must be finite and non-negative (Hz)")
+    given_circuit = circuit
     if circuit is None:
         circuit = build_circuit(network, float(np.max(f)), shape=shape)
     else:  # a circuit built for other frequencies may not resolve these
@@ -162,6 +172,8 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
     if not (isinstance(outputs, str) and outputs == "all"):
         if isinstance(outputs, str) and outputs != "input":
             raise ValueError(f"outputs must be 'all', 'input' or a list of sites; got {outputs!r}")
+        if estimate_error:
+            raise ValueError("estimate_error needs outputs='all' (it compares every node's pressure)")
         return _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network)
 
     nf = f.size
@@ -181,9 +193,20 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
                 p, q = solve_sparse(circuit, excitation)
             pressure[chunk], branch_flow[chunk] = p, q
             samples[chunk] = flow_samples(circuit, excitation, p, q)
-    return Solution(network=network, circuit=circuit, f=f, pressure_nodes=pressure, branch_flow=branch_flow,
-                    flow_samples=samples, solver=method,
-                    metadata={"backend": "compiled" if kernels is not None else "numpy"})
+    solution = Solution(network=network, circuit=circuit, f=f, pressure_nodes=pressure, branch_flow=branch_flow,
+                        flow_samples=samples, solver=method,
+                        metadata={"backend": "compiled" if kernels is not None else "numpy"})
+    if estimate_error:
+        from lineanalog.frequency.error_estimate import estimate_discretisation_error, refine_to_tolerance
+
+        def again(*args, **options):
+            return solve(*args, solver=solver, backend=backend, **options)
+
+        estimate = estimate_discretisation_error(solution, again)
+        if given_circuit is None:  # a circuit handed in is used as it is
+            solution, estimate = refine_to_tolerance(solution, again, estimate)
+        solution.error_estimate = estimate
+    return solution
 
 
 def _output_arrays(circuit: Circuit, nf: int, out, plan):

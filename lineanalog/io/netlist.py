@@ -419,7 +419,7 @@ def _discretisation(reader: _Reader, table: dict, where: str, base: Discretisati
     values = {}
     if "shape" in table:
         values["shape"] = reader.choice(table, "shape", schema.CELL_SHAPES, where)
-    rules = [k for k in ("cells_per_wavelength", "cells", "cell_length") if k in table]
+    rules = [k for k in Discretisation.RULES if k in table]
     if len(rules) > 1:
         raise reader.error(f"give one cell rule, not {' and '.join(rules)}", where, rules[1])
     if "cells" in table:
@@ -434,6 +434,12 @@ def _discretisation(reader: _Reader, table: dict, where: str, base: Discretisati
         if not _is_number(cpw) or not cpw > 0:
             raise reader.error(f"must be a positive number, got {cpw!r}", where, "cells_per_wavelength")
         values["cells_per_wavelength"] = float(cpw)
+    if "tolerance" in table:
+        tolerance = table["tolerance"]
+        if not _is_number(tolerance) or not 0 < tolerance < 1:
+            raise reader.error(f"must be a number between 0 and 1 (a relative error), got {tolerance!r}", where,
+                               "tolerance")
+        values["tolerance"] = float(tolerance)
     if "min_cells" in table:
         m = table["min_cells"]
         if not isinstance(m, int) or isinstance(m, bool) or m < 1:
@@ -441,8 +447,6 @@ def _discretisation(reader: _Reader, table: dict, where: str, base: Discretisati
         values["min_cells"] = m
     if base is not None:  # a per-vessel override: returned as a dict of what it changes
         return values
-    if rules and rules[0] != "cells_per_wavelength":
-        values.setdefault("cells_per_wavelength", None)
     return Discretisation(**values)
 
 

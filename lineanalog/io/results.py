@@ -49,8 +49,20 @@ def _table_text(header, rows) -> str:
     return buffer.getvalue()
 
 
-def write_csv_tables(solution, directory, system: str = "CGS") -> list[Path]:
-    """Write ``input_impedance.csv`` and ``along_vessels.csv`` into ``directory``; returns the paths."""
+ALONG_ROWS_BY_DEFAULT = 100_000
+"""``along_vessels.csv`` is written by default only up to this many rows (frequencies × circuit nodes): formatting
+costs about 25 µs a row (4.2 s of a 6.4 s ``run`` of the 55-artery tree at 3218 cells and 81 frequencies), and
+results.npz holds every node anyway."""
+
+
+def along_rows(solution) -> int:
+    """Rows ``along_vessels.csv`` would have: frequencies × pressure nodes of all vessels."""
+    return int(solution.f.size * sum(layout.pressure_nodes.size for layout in solution.circuit.layouts))
+
+
+def write_csv_tables(solution, directory, system: str = "CGS", along: bool = True) -> list[Path]:
+    """Write ``input_impedance.csv`` and, with ``along``, ``along_vessels.csv`` into ``directory``; returns the
+    paths."""
     directory = Path(directory)
     f = solution.f
     to = {d: units.from_si(1.0, d, units.unit_label(d, system)) for d in ("pressure", "flow", "length",
@@ -62,6 +74,8 @@ def write_csv_tables(solution, directory, system: str = "CGS") -> list[Path]:
              f"{abs(zi) * to['resistance']:.10g}", f"{np.degrees(np.angle(zi)):.10g}"] for fi, zi in zip(f, z)]
     paths = [directory / "input_impedance.csv"]
     atomic_write_text(paths[0], _table_text(header, rows))
+    if not along:
+        return paths
 
     pl, ql, ll = _label("pressure", system), _label("flow", system), _label("length", system)
     header = ["f_Hz", "vessel", f"s_{ll}", "node", f"P_real_{pl}", f"P_imag_{pl}", f"P_modulus_{pl}", "P_phase_deg",

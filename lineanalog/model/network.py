@@ -27,34 +27,66 @@ CELL_SHAPES = ("T", "pi", "gamma", "exact")
 class Discretisation:
     """How vessels become cells.
 
-    Exactly one rule decides the cell count of a vessel: ``cells`` (a fixed count), ``cell_length`` (m), or
-    ``cells_per_wavelength`` (at the highest analysis frequency, the number of wavelengths being ∫ f_max / c ds).
+    One rule decides the cell count of a vessel, the first of these that is set (so a fixed count given beside the
+    default tolerance wins):
+
+    ``cells``
+        A fixed count (the hardware analogues; never changed).
+    ``cell_length``
+        A target cell length (m).
+    ``cells_per_wavelength``
+        At the highest analysis frequency, the number of wavelengths being ∫ f_max / c ds.
+    ``tolerance`` (the default, 1e-3)
+        The relative error of the vessel's propagation against the continuous line at the highest analysis
+        frequency, over its whole length: the count comes from the cell shape's error law
+        (:func:`lineanalog.circuit.cells.cells_for_tolerance`), so a long vessel gets more cells per wavelength
+        than a short one.
+
     A vessel always gets at least ``min_cells``.
     """
 
     shape: str = "T"
-    cells_per_wavelength: float | None = 20.0
+    tolerance: float | None = 1e-3
+    cells_per_wavelength: float | None = None
     cells: int | None = None
     cell_length: float | None = None
     min_cells: int = 1
 
-    def cells_for(self, vessel: Vessel, f_max: float) -> int:
-        """Number of cells for ``vessel``, after its own overrides."""
+    RULES = ("cells", "cell_length", "cells_per_wavelength", "tolerance")
+
+    @property
+    def rule(self) -> str:
+        """The name of the rule in force: the first of :data:`RULES` that is set."""
+        for name in self.RULES:
+            if getattr(self, name) is not None:
+                return name
+        raise ValueError("a discretisation needs one of " + ", ".join(self.RULES))
+
+    def cells_for(self, vessel: Vessel, f_max: float, law=None) -> int:
+        """Number of cells for ``vessel``, after its own overrides.
+
+        ``law(vessel, f_max, rule)`` gives the count of the ``tolerance`` rule (the circuit layer's error laws); without
+        it the tolerance rule is refused here, since the model layer does not know the cells' error.
+        """
         rule = self.for_vessel(vessel)
         if rule.cells is not None:
             return int(rule.cells)
         if rule.cell_length is not None:
             return max(rule.min_cells, int(np.ceil(vessel.length / rule.cell_length - 1e-9)))
-        wavelengths = vessel.wavelengths(f_max)
-        return max(rule.min_cells, int(np.ceil(rule.cells_per_wavelength * wavelengths - 1e-9)))
+        if rule.cells_per_wavelength is not None:
+            wavelengths = vessel.wavelengths(f_max)
+            return max(rule.min_cells, int(np.ceil(rule.cells_per_wavelength * wavelengths - 1e-9)))
+        if law is None:
+            raise ValueError("the tolerance rule needs the cells' error law (lineanalog.circuit.cells)")
+        return max(rule.min_cells, int(law(vessel, f_max, rule)))
 
     def for_vessel(self, vessel: Vessel) -> Discretisation:
         """The rule with ``vessel.discretisation`` overrides applied (a given rule replaces the others)."""
         override = dict(vessel.discretisation)
         if not override:
             return self
-        if any(k in override for k in ("cells", "cell_length", "cells_per_wavelength")):
-            base = replace(self, cells=None, cell_length=None, cells_per_wavelength=None)
+        if any(k in override for k in self.RULES):
+            base = replace(self, **{name: None for name in self.RULES})
         else:
             base = self
         return replace(base, **override)

@@ -91,10 +91,13 @@ SECTIONS: dict[str, tuple[Field, ...]] = {
     "discretisation": (
         Field("shape", "choice", "Cell shape: T and pi (2nd order), gamma (1st order, the hardware analogues' L "
               "section), exact (uniform-line two-port per cell).", default="T", choices=CELL_SHAPES),
-        Field("cells_per_wavelength", "number", "Cells per shortest wavelength (at the highest analysis frequency); "
-              "the default rule.", default=20.0),
-        Field("cells", "integer", "A fixed number of cells per vessel (replaces the wavelength rule)."),
-        Field("cell_length", "quantity", "A target cell length (replaces the wavelength rule).", "length"),
+        Field("tolerance", "number", "The default rule: the relative error of each vessel's propagation against the "
+              "continuous line at the highest analysis frequency, over its whole length; cells per vessel from the "
+              "cell shape's error law (long vessels get more cells per wavelength).", default=1e-3),
+        Field("cells_per_wavelength", "number", "Cells per shortest wavelength at the highest analysis frequency "
+              "(replaces the tolerance rule)."),
+        Field("cells", "integer", "A fixed number of cells per vessel (replaces the tolerance rule; never changed)."),
+        Field("cell_length", "quantity", "A target cell length (replaces the tolerance rule).", "length"),
         Field("min_cells", "integer", "Fewest cells in any vessel.", default=1),
     ),
     "vessel": (
@@ -173,7 +176,7 @@ frequency_unit = "Hz"
 
 [discretisation]
 shape = "T"                        # T | pi | gamma | exact
-cells_per_wavelength = 20          # or: cells = 10, or: cell_length = "1 cm"
+tolerance = 1e-3                   # or: cells = 10, cell_length = "1 cm", cells_per_wavelength = 20
 min_cells = 1
 
 [[vessel]]
