@@ -406,7 +406,8 @@ def cells_for_tolerance(vessel, f_max: float, rule, shape: str | None = None) ->
     if n > MAX_CELLS_PER_VESSEL:
         raise ValueError(f"vessel '{vessel.name}': the tolerance {rule.tolerance:g} at {f_max:g} Hz needs {n:.3g} "
                          f"{shape} cells (an electrical length of {phi:.3g} rad), more than "
-                         f"{MAX_CELLS_PER_VESSEL:.0e}; use exact cells, a fixed count (cells = N) or a looser tolerance")
+                         f"{MAX_CELLS_PER_VESSEL:.0e}; use exact cells, a fixed count (cells = N) or a looser "
+                         "tolerance")
     return max(rule.min_cells, n)
 
 

@@ -10,8 +10,8 @@ from lineanalog.commands import add_netlist_argument, load_network
 def register(subparsers) -> None:
     parser = subparsers.add_parser("run", help="solve a netlist and write results and plots",
                                    description="Solve a netlist over its frequencies.  Writes input_impedance.csv, "
-                                               "along_vessels.csv (tidy, units in the column names; see --csv), results.npz "
-                                               "(complex SI arrays with metadata), input_impedance.png and "
+                                               "along_vessels.csv (tidy, units in the column names; see --csv), "
+                                               "results.npz (complex SI arrays with metadata), input_impedance.png and "
                                                "pressure_along_paths.png, and prints the estimated discretisation "
                                                "error.  Files appear only when all are complete.")
     add_netlist_argument(parser)
