@@ -39,7 +39,8 @@ from lineanalog.model.network import CELL_SHAPES, Network
 from lineanalog.physics.special import sinhc, tanhc
 
 __all__ = ["Circuit", "VesselLayout", "build_circuit", "CutoffWarning", "characteristic_admittance",
-           "low_frequency_admittance_coefficient", "per_length_immittances"]
+           "low_frequency_admittance_coefficient", "per_length_immittances", "vessel_cells",
+           "cells_for_tolerance", "electrical_length"]
 
 
 class CutoffWarning(UserWarning):
@@ -411,6 +412,16 @@ def cells_for_tolerance(vessel, f_max: float, rule, shape: str | None = None) ->
     return max(rule.min_cells, n)
 
 
+def vessel_cells(network, vessel, f_max: float, shape: str | None = None) -> int:
+    """The number of cells of ``vessel`` in ``network`` at ``f_max`` by its discretisation rule (fixed count, cell
+    length, cells per wavelength or, the default, the tolerance rule's error law); ``shape`` overrides the rule's
+    cell shape."""
+    rule = network.discretisation.for_vessel(vessel)
+    vessel_shape = shape or rule.shape
+    return network.discretisation.cells_for(
+        vessel, f_max, law=lambda v, fm, r: cells_for_tolerance(v, fm, r, vessel_shape))
+
+
 def per_length_immittances(vessel, s, omega):
     """Loss-model series impedance and shunt admittance per length at positions s, shapes (nf, len(s))."""
     from lineanalog.physics import losses
@@ -523,8 +534,7 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
         vessel_shape = shape or rule.shape
         if vessel_shape not in CELL_SHAPES:
             raise ValueError(f"unknown cell shape {vessel_shape!r}; expected one of {', '.join(CELL_SHAPES)}")
-        n = network.discretisation.cells_for(
-            vessel, f_max, law=lambda v, fm, r, s=vessel_shape: cells_for_tolerance(v, fm, r, s))
+        n = vessel_cells(network, vessel, f_max, vessel_shape)
         edges = np.linspace(0.0, vessel.length, n + 1)
         mids = 0.5 * (edges[:-1] + edges[1:])
         # the cells and their proximal halves in one integration (T cells split the inertance, π the compliance)
