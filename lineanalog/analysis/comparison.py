@@ -430,6 +430,16 @@ def _termination_resistance(termination, node) -> float:
     raise ValueError(f"node '{node}': the steady resistance of a {termination.kind} termination is not defined here")
 
 
+def _exact_cells_like(network, pss):
+    """``network`` with every vessel in exact cells, as many as the periodic state ``pss`` was solved with."""
+    import dataclasses
+
+    counts = np.bincount(pss.circuit.cell_vessel, minlength=len(network.vessels))
+    vessels = [dataclasses.replace(v, discretisation={"shape": "exact", "cells": int(n)})
+               for v, n in zip(network.vessels, counts)]
+    return dataclasses.replace(network, vessels=vessels, check_on_init=False)
+
+
 def compare_benchmark(benchmark: Benchmark, folder, settings: Settings | None = None) -> BenchmarkResult:
     """The periodic steady state of one benchmark case and its comparison with the digitised curves in ``folder``
     (the ``xiao2014-flores2016-digitized`` folder)."""
@@ -477,8 +487,9 @@ def compare_benchmark(benchmark: Benchmark, folder, settings: Settings | None = 
              - _site_harmonics(pss, last.vessel, last.fraction * network.vessel(last.vessel).length, "pressure"))
         comparisons.append(compare(label, kind, read_digitised(folder / f"{stem}.csv", "pressure"), h))
 
-    # the discretisation's share: the same synthesis with exact (transmission-line) cells
-    exact = periodic_steady_state(network, pss.waveform, shape="exact")
+    # the discretisation's share: the same synthesis with exact (transmission-line) cells, as many as the T cells
+    # (so that both are read at the same nodes)
+    exact = periodic_steady_state(_exact_cells_like(network, pss), pss.waveform)
     worst = 0.0
     for site in benchmark.sites:
         s = site.fraction * network.vessel(site.vessel).length

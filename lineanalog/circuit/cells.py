@@ -388,18 +388,19 @@ def cells_for_tolerance(vessel, f_max: float, rule, shape: str | None = None) ->
     error of a uniform ladder is φ (φ/N)²/24 (cos θ = 1 − (ωτ)²/2 per cell of delay τ, so θ = ωτ (1 + (ωτ)²/24))
     and its image impedance is off by (φ/N)²/8 (Z_T = Z0 (1 + ZY/4)^½): the law is (φ²/8 + φ³/24) / N².  A Γ cell
     adds half a cell's series impedance at the input, jωL_k/2, a first-order error φ/(2N).  Exact cells are exact
-    on a uniform vessel (one cell) and second order on a taper (the T law, a bound: the mean line per cell is closer
-    than a T cell).  The law is asked for ``tolerance / LAW_SAFETY``; :meth:`Solution.discretisation_error` measures
-    what it gives.
+    at their nodes on a uniform vessel, and values between the nodes are interpolated linearly (as for every shape),
+    with an error (φ/N)²/8: N = φ/√(8 tol); on a taper they are second order (the T law, a bound: the mean line per
+    cell is closer than a T cell).  The law is asked for ``tolerance / LAW_SAFETY``;
+    :meth:`Solution.discretisation_error` measures what it gives.
     """
     shape = shape or rule.shape
     budget = rule.tolerance / LAW_SAFETY
     if f_max <= 0:
         return rule.min_cells
-    if shape == "exact" and _is_uniform(vessel):
-        return rule.min_cells
     phi = electrical_length(vessel, f_max)
-    if shape == "gamma":
+    if shape == "exact" and _is_uniform(vessel):
+        n = phi / np.sqrt(8.0 * budget)  # exact at the nodes: as many as interpolating between them needs
+    elif shape == "gamma":
         n = phi / (2.0 * budget)
     else:
         n = np.sqrt((phi * phi / 8.0 + phi ** 3 / 24.0) / budget)
