@@ -53,6 +53,8 @@ def observed_order(h, errors) -> float:
     return float(np.polyfit(np.log(h), np.log(errors), 1)[0])
 
 
+# The repository's root (tests/ is one folder below it), whatever sub-folder of tests/ a test sits in.
+REPOSITORY = Path(__file__).resolve().parents[1]
 # The shared design material sits beside the repository (../shared), on a developer's machine and in CI alike.
 REFERENCE_DATA = Path(__file__).resolve().parents[2] / "shared" / "reference-data"
 PAPER = Path(__file__).resolve().parents[2] / "shared" / "paper"

@@ -13,13 +13,13 @@ import numpy as np
 import pytest
 
 import lineanalog
-from conftest import REFERENCE_DATA
+from conftest import REFERENCE_DATA, REPOSITORY
 from lineanalog import examples
 from lineanalog.circuit.cells import build_circuit
 from lineanalog.errors import SolveError
 from lineanalog.io.openbf import empirical_thickness
 
-LITERATURE = Path(__file__).resolve().parent.parent / "netlists" / "literature"
+LITERATURE = REPOSITORY / "netlists" / "literature"
 REFERENCE = REFERENCE_DATA
 TREES = ["boileau2015-common-carotid", "boileau2015-upper-thoracic-aorta", "boileau2015-aortic-bifurcation", "adan56",
          "stergiopulos1992-55", "matthys2007-37"]
