@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import lineanalog
-from conftest import check_invariants, netlist, observed_order
+from conftest import check_invariants, observed_order
+from networks import netlist
 
 LENGTH, AREA, SPEED, RHO = 0.20, 1e-4, 5.0, 1050.0  # SI: 20 cm, 1 cm^2, 5 m/s
 Z0 = RHO * SPEED / AREA

@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 
 import lineanalog
-from conftest import ladder
 from lineanalog.circuit.cells import build_circuit
 from lineanalog.frequency.assembly import assemble
 from lineanalog.frequency.sparse import solve_sparse
 from lineanalog.frequency.tree import solve_tree
+from networks import ladder
 
 EXTENDED = np.finfo(np.longdouble).eps < 1e-18  # x86 80-bit long double; elsewhere the reference is no better
 

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 import lineanalog
-from conftest import check_invariants, netlist
+from conftest import check_invariants
 from lineanalog.circuit.cells import CutoffWarning, build_circuit
+from networks import netlist
 
 Z0 = 1050.0 * 5.0 / 1e-4
 

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 import lineanalog
-from conftest import check_invariants, netlist, observed_order
+from conftest import check_invariants, observed_order
+from networks import netlist
 
 RHO = 1050.0
 

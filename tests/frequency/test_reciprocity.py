@@ -14,9 +14,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import lineanalog
-from conftest import check_invariants, random_tree
+from conftest import check_invariants
 from lineanalog.circuit.cells import CutoffWarning
 from lineanalog.model.boundary import Source
+from networks import random_tree
 
 
 def moved_source(network, node):

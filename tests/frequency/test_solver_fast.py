@@ -23,13 +23,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import lineanalog
-from conftest import Y_JUNCTION, check_invariants, ladder, netlist, random_tree
+from conftest import check_invariants
 from lineanalog.circuit.cells import CutoffWarning, build_circuit
 from lineanalog.errors import SolveError
 from lineanalog.frequency.assembly import assemble
 from lineanalog.frequency.solver import compiled_available
 from lineanalog.frequency.tree import solve_tree
 from lineanalog.model.boundary import Open, Source
+from networks import Y_JUNCTION, ladder, netlist, random_tree
 
 EXTENDED = np.finfo(np.longdouble).eps < 1e-18  # x86 80-bit long double; elsewhere the reference is no better
 needs_numba = pytest.mark.skipif(not compiled_available(), reason="numba is not installed")

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 import lineanalog
-from conftest import Y_JUNCTION, check_invariants, netlist
+from conftest import check_invariants
 from lineanalog.errors import SolveError
+from networks import Y_JUNCTION, netlist
 
-MU = 0.004  # Pa s (0.04 P in the CGS head of conftest)
+MU = 0.004  # Pa s (0.04 P in the CGS head of networks.netlist)
 
 
 def poiseuille(length_cm, area_cm2):

@@ -161,8 +161,8 @@ def test_a_waived_cutoff_is_not_checked_again_and_a_warning_comes_once():
     per circuit and frequency."""
     import warnings
 
-    from conftest import ladder
     from lineanalog.circuit.cells import CutoffWarning, build_circuit
+    from networks import ladder
 
     network = ladder("matched", 2)
     waived = build_circuit(network, 100.0, warn_cutoff=False)

@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.special import jve
-from test_losses import AREA, MU, RHO, omega_for_alpha, stokes_reference
 
 from lineanalog.physics import losses
+from networks import AREA, MU, RHO, omega_for_alpha, stokes_reference
 
 pytest.importorskip("numba")
 from lineanalog.physics.bessel_ratio import HANKEL_ALPHA_MIN, womersley_middle  # noqa: E402

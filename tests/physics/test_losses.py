@@ -9,17 +9,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from lineanalog.physics import losses
+from networks import AREA, MU, RHO, omega_for_alpha, stokes_reference
 
-# Representative large-artery values (SI); the dimensionless results do not depend on them.
-RHO = 1050.0
-MU = 3.5e-3
-AREA = 3.0e-4
 EPS = np.finfo(float).eps
-
-
-def omega_for_alpha(alpha, area=AREA, density=RHO, viscosity=MU):
-    """Angular frequency at which the tube has Womersley number ``alpha`` (α² = A0 ω ρ / (π μ))."""
-    return np.asarray(alpha, dtype=float) ** 2 * np.pi * viscosity / (area * density)
 
 
 def normalised_womersley(alpha):
@@ -30,51 +22,6 @@ def normalised_womersley(alpha):
 
 def log_slope(x, y):
     return np.polyfit(np.log(x), np.log(y), 1)[0]
-
-
-# --- independent reference: Chebyshev collocation of the oscillatory Stokes problem ----------------------------------
-
-def chebyshev(n):
-    """Gauss-Lobatto points x_j = cos(πj/n) and the collocation differentiation matrix on them."""
-    x = np.cos(np.pi * np.arange(n + 1) / n)
-    c = np.ones(n + 1)
-    c[[0, -1]] = 2.0
-    c *= (-1.0) ** np.arange(n + 1)
-    dx = x[:, None] - x[None, :]
-    d = np.outer(c, 1.0 / c) / (dx + np.eye(n + 1))
-    d -= np.diag(d.sum(axis=1))
-    return x, d
-
-
-def clenshaw_curtis_weights(n):
-    """Quadrature weights on the Gauss-Lobatto points, from integrating the Chebyshev interpolant term by term."""
-    k = np.arange(n + 1)
-    integrals = np.where(k % 2 == 0, 2.0 / (1.0 - k.astype(float) ** 2 + (k == 1)), 0.0)
-    integrals[[0, -1]] *= 0.5                              # first and last coefficients carry half weight
-    half = np.ones(n + 1)
-    half[[0, -1]] = 0.5
-    cosines = np.cos(np.pi * np.outer(k, k) / n)           # [coefficient k, point j]
-    return (2.0 / n) * half * (integrals @ cosines)
-
-
-def stokes_reference(alpha, n=96):
-    """w(α) = z'/R' by collocation, in units R = μ = G = 1 (so ωρ = α² and R' = 8/π).
-
-    In s = r² the operator u'' + u'/r becomes 4 (s u_s)_s, which is regular at the axis: collocating the equation
-    at s = 0 itself enforces a bounded solution, and u(s) is entire, so Chebyshev converges spectrally.
-    Equation 4(s u_ss + u_s) - jα² u = -1 on s in [0, 1], u(1) = 0;  Q = π ∫ u ds;  w = (1/Q)/(8/π).
-    """
-    x, d = chebyshev(n)
-    s = 0.5 * (1.0 + x)
-    ds = 2.0 * d                                           # d/ds = 2 d/dx
-    operator = 4.0 * (s[:, None] * (ds @ ds) + ds) - 1j * alpha**2 * np.eye(n + 1)
-    rhs = -np.ones(n + 1, dtype=complex)
-    operator[0] = 0.0                                      # x_0 = 1 is the wall s = 1: no slip
-    operator[0, 0] = 1.0
-    rhs[0] = 0.0
-    u = np.linalg.solve(operator, rhs)
-    integral = 0.5 * clenshaw_curtis_weights(n) @ u        # ∫_0^1 u ds = (1/2) ∫_{-1}^{1} u dx
-    return 1.0 / (8.0 * integral)
 
 
 def test_stokes_reference_is_converged_and_poiseuille_at_rest():

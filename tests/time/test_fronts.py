@@ -17,7 +17,6 @@ from scipy.integrate import cumulative_simpson, quad
 from scipy.special import airy
 
 import lineanalog
-from conftest import netlist
 from lineanalog.model.boundary import Source
 from lineanalog.model.network import Discretisation
 from lineanalog.time.fronts import (
@@ -30,6 +29,7 @@ from lineanalog.time.fronts import (
     source_front,
 )
 from lineanalog.time.transient import Step, simulate
+from networks import netlist
 
 JUNCTION = """
 [discretisation]

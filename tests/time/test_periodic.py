@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 
 import lineanalog
-from conftest import netlist, observed_order
+from conftest import observed_order
 from lineanalog.errors import SolveError
 from lineanalog.io.waveforms import bundled_inflow
 from lineanalog.time.periodic import flow_driven, periodic_steady_state, pressure_summary
 from lineanalog.time.transient import Periodic, run_to_periodicity, state_equations
+from networks import netlist
 
 
 def test_fourier_coefficients_of_a_triangle_are_exact():

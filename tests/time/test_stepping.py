@@ -9,13 +9,12 @@ import warnings
 
 import numpy as np
 import pytest
-from test_timedomain import tree
 
 import lineanalog
-from conftest import ladder
 from lineanalog.circuit.cells import CutoffWarning
 from lineanalog.examples import path as bundled_path
 from lineanalog.time.transient import Periodic, Ramp, Step, simulate
+from networks import ladder, tree
 
 pytest.importorskip("numba")
 stepping = pytest.importorskip("lineanalog.time.stepping")  # loading it makes `simulate` use it at every size

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import lineanalog
-from conftest import netlist, observed_order
+from conftest import observed_order
 from lineanalog.circuit.cells import CutoffWarning
 from lineanalog.errors import SolveError
 from lineanalog.model.boundary import Matched, Open, Resistance, Windkessel
@@ -26,54 +26,7 @@ from lineanalog.time.transient import (
     state_equations,
     steady_state,
 )
-
-TREE = """
-[discretisation]
-shape = "{shape}"
-cells = {cells}
-[losses]
-viscous = "{viscous}"
-wall = "{wall}"
-{wall_parameters}
-[[vessel]]
-name = "parent"
-proximal = "root"
-distal = "junction"
-length = 10
-area = 1.5
-wave_speed = 500
-[[vessel]]
-name = "first"
-proximal = "junction"
-distal = "first-end"
-length = 8
-area = 0.6
-wave_speed = 550
-[[vessel]]
-name = "second"
-proximal = "junction"
-distal = "second-end"
-length = 6
-area = 0.4
-wave_speed = 600
-[[termination]]
-node = "first-end"
-{first}
-[[termination]]
-node = "second-end"
-{second}
-[source]
-node = "root"
-{source}
-"""
-
-WINDKESSEL = 'kind = "windkessel"\nr1 = 2000\nr2 = 20000\ncompliance = 1e-5'
-
-
-def tree(shape="T", cells=6, viscous="none", wall="elastic", wall_parameters="", first=WINDKESSEL,
-         second='kind = "resistance"\nresistance = 5000', source='kind = "flow"'):
-    return netlist(TREE.format(shape=shape, cells=cells, viscous=viscous, wall=wall, wall_parameters=wall_parameters,
-                               first=first, second=second, source=source), frequencies="[1]")
+from networks import tree
 
 
 # --- ngspice: an independent circuit simulator --------------------------------------------------------------------
