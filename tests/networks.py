@@ -21,26 +21,6 @@ from hypothesis import strategies as st
 
 import lineanalog
 
-HEAD = """
-[netlist]
-units = "CGS"
-[blood]
-density = 1.05
-viscosity = 0.04
-"""
-
-
-def netlist(body: str, frequencies="[1, 5, 10]", extra="") -> lineanalog.Network:
-    """A network from a netlist body (vessels, terminations, source) in CGS units."""
-    return lineanalog.parse_netlist(HEAD + extra + f"\n[analysis]\nfrequencies = {frequencies}\n" + body,
-                                    source="<test>")
-
-
-def random_network(body: str) -> lineanalog.Network:
-    """A body drawn by :func:`random_tree` under the CGS head, at 1 Hz (the tests pass their own frequencies)."""
-    return lineanalog.parse_netlist('[netlist]\nunits = "CGS"\n[blood]\ndensity = 1.05\nviscosity = 0.04\n'
-                                    '[analysis]\nfrequencies = [1]\n' + body)
-
 
 # --- one table each --------------------------------------------------------------------------------------------------
 def toml_value(value) -> str:
@@ -65,8 +45,26 @@ def toml_value(value) -> str:
     raise TypeError(f"no TOML form for {value!r}")
 
 
+
 def _lines(fields: dict) -> str:
     return "".join(f"{key} = {toml_value(value)}\n" for key, value in fields.items() if value is not None)
+
+
+def table(name: str, **fields) -> str:
+    """One ``[name]`` table, the fields in order (one given as None is left out):
+    ``table("analysis", frequency_range={"start": 0, "stop": 20, "count": 41})``."""
+    return f"[{name}]\n" + _lines(fields)
+
+
+def cgs_head(viscosity="4 cP", title=None) -> str:
+    """The ``[netlist]`` (CGS units, and a title if given) and ``[blood]`` tables: density 1.05 g/cm³, the viscosity
+    as given (a string with its unit or a number in poise; None: none)."""
+    return "\n" + table("netlist", title=title, units="CGS") + table("blood", density=1.05, viscosity=viscosity)
+
+
+def discretisation_table(**rule) -> str:
+    """The global ``[discretisation]`` table: ``discretisation_table(shape="T", cells=8)``."""
+    return table("discretisation", **rule)
 
 
 def vessel_table(name: str, proximal: str, distal: str, length=10, area=1, wave_speed=500, **fields) -> str:
@@ -78,9 +76,11 @@ def vessel_table(name: str, proximal: str, distal: str, length=10, area=1, wave_
                                     **size, "wave_speed": wave_speed, **fields})
 
 
+
 def termination_table(node: str, kind: str, **parameters) -> str:
     """One ``[[termination]]`` table: ``termination_table("out", "windkessel", r1=1000, r2=9000, compliance=1e-5)``."""
     return "[[termination]]\n" + _lines({"node": node, "kind": kind, **parameters})
+
 
 
 def source_table(node="in", kind="flow", **parameters) -> str:
@@ -88,9 +88,21 @@ def source_table(node="in", kind="flow", **parameters) -> str:
     return "[source]\n" + _lines({"node": node, "kind": kind, **parameters})
 
 
-def discretisation_table(**rule) -> str:
-    """The global ``[discretisation]`` table: ``discretisation_table(shape="T", cells=8)``."""
-    return "[discretisation]\n" + _lines(rule)
+
+# --- parsed networks -------------------------------------------------------------------------------------------------
+HEAD = cgs_head(viscosity=0.04)  # the head of every netlist(): CGS units, blood of 1.05 g/cm³ and 0.04 P (4 mPa s)
+
+
+def netlist(body: str, frequencies="[1, 5, 10]", extra="") -> lineanalog.Network:
+    """A network from a netlist body (vessels, terminations, source) in CGS units; ``extra`` is TOML put before
+    the ``[analysis]`` table (``'[losses]\\nviscous = "poiseuille"\\n'``)."""
+    return lineanalog.parse_netlist(HEAD + extra + f"\n[analysis]\nfrequencies = {frequencies}\n" + body,
+                                    source="<test>")
+
+
+def random_network(body: str) -> lineanalog.Network:
+    """A body drawn by :func:`random_tree` under :data:`HEAD`, at 1 Hz (the tests pass their own frequencies)."""
+    return lineanalog.parse_netlist(HEAD + table("analysis", frequencies=[1]) + body)
 
 
 # --- networks of more than one test file -----------------------------------------------------------------------------
@@ -102,11 +114,13 @@ def uniform_tube(end="matched", length=20, name="tube", **fields) -> str:
     return vessel_table(name, "in", "out", length, **fields) + termination_table("out", end) + source_table("in")
 
 
+
 def ladder(end: str, cells: int, extra=""):
     """A long uniform tube (100 cm) in ``cells`` T cells at 0.1 Hz, ended by ``end``: the fine, ill-conditioned
     ladders of the accuracy tests.  ``extra`` is TOML added to the vessel's table."""
     return netlist(discretisation_table(shape="T", cells=cells) + vessel_table("tube", "in", "out", 100) + extra + "\n"
                    + termination_table("out", end) + source_table("in"), frequencies="[0.1]")
+
 
 
 # A parent "a" (in -> j) and two equal daughters to an open end "x" and an end "y" whose termination kind is filled
@@ -135,6 +149,7 @@ def tree(shape="T", cells=6, viscous="none", wall="elastic", wall_parameters="",
                    + f'[source]\nnode = "root"\n{source}\n', frequencies="[1]")
 
 
+
 def rejoining_paths() -> str:
     """An "inlet" (root -> a, 10 cm, radius 0.6 cm, 600 cm/s) and two paths from "a" that rejoin at "b": "upper"
     (8 cm, radius 0.35 cm, 700 cm/s) and "lower" (12 cm, radius 0.3 cm, 750 cm/s).  The vessels only: the loop
@@ -142,6 +157,7 @@ def rejoining_paths() -> str:
     return (vessel_table("inlet", "root", "a", 10, radius=0.6, wave_speed=600)
             + vessel_table("upper", "a", "b", 8, radius=0.35, wave_speed=700)
             + vessel_table("lower", "a", "b", 12, radius=0.3, wave_speed=750))
+
 
 
 @st.composite

@@ -11,7 +11,7 @@ import pytest
 
 import lineanalog
 from conftest import check_invariants, observed_order
-from networks import netlist
+from networks import discretisation_table, netlist, source_table, termination_table, uniform_tube, vessel_table
 
 LENGTH, AREA, SPEED, RHO = 0.20, 1e-4, 5.0, 1050.0  # SI: 20 cm, 1 cm^2, 5 m/s
 Z0 = RHO * SPEED / AREA
@@ -19,24 +19,7 @@ F = 7.3  # Hz: kl = 1.83 rad, away from the open and closed resonances (kl = pi/
 
 
 def tube(end: str, cells: int, shape: str) -> lineanalog.Network:
-    return netlist(f"""
-[discretisation]
-shape = "{shape}"
-cells = {cells}
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 20
-area = 1
-wave_speed = 500
-[[termination]]
-node = "out"
-kind = "{end}"
-[source]
-node = "in"
-kind = "flow"
-""", frequencies=f"[{F}]")
+    return netlist(discretisation_table(shape=shape, cells=cells) + uniform_tube(end), frequencies=f"[{F}]")
 
 
 def exact_input_impedance(end: str, f: float) -> complex:
@@ -99,25 +82,9 @@ def test_agrees_with_scikit_rf():
     line = medium.line(LENGTH, unit="m")
     load = medium.load((load_impedance - Z0) / (load_impedance + Z0))
     reference = (line ** load).z[:, 0, 0]
-    network = netlist(f"""
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 20
-area = 1
-wave_speed = 500
-[discretisation]
-shape = "exact"
-cells = 1
-[[termination]]
-node = "out"
-kind = "resistance"
-resistance = "{load_impedance} Pa*s/m^3"
-[source]
-node = "in"
-kind = "flow"
-""", frequencies="[1]")
+    end = termination_table("out", "resistance", resistance=f"{load_impedance} Pa*s/m^3")
+    network = netlist(vessel_table("tube", "in", "out", 20) + discretisation_table(shape="exact", cells=1) + end
+                      + source_table("in"), frequencies="[1]")
     solution = lineanalog.solve(network, f=f)
     check_invariants(solution)
     # 1e-9: scikit-rf goes through S-parameters and back (a few conditioned complex divisions); both are exact
@@ -129,35 +96,9 @@ def test_exact_cell_with_poiseuille_losses_matches_lossy_line_formula():
     """A lossy uniform line, exact cells: Z_in = Z_c coth(gamma l) for a closed end, Z_c = sqrt(z'/y')."""
     from lineanalog.physics.losses import poiseuille_resistance_per_length
 
-    mu = 0.004
-    text = f"""
-[netlist]
-units = "CGS"
-[blood]
-density = 1.05
-viscosity = {mu * 10}
-[losses]
-viscous = "poiseuille"
-[analysis]
-frequencies = [0.5, 4, 11]
-[discretisation]
-shape = "exact"
-cells = 2
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 20
-area = 1
-wave_speed = 500
-[[termination]]
-node = "out"
-kind = "closed"
-[source]
-node = "in"
-kind = "flow"
-"""
-    solution = lineanalog.solve(lineanalog.parse_netlist(text))
+    mu = 0.004  # Pa s (0.04 P in the CGS head of networks.netlist)
+    solution = lineanalog.solve(netlist(discretisation_table(shape="exact", cells=2) + uniform_tube("closed"),
+                                        frequencies="[0.5, 4, 11]", extra='[losses]\nviscous = "poiseuille"\n'))
     check_invariants(solution)
     omega = solution.omega
     z = poiseuille_resistance_per_length(AREA, mu) + 1j * omega * RHO / AREA

@@ -10,22 +10,11 @@ import pytest
 import lineanalog
 from conftest import check_invariants
 from lineanalog.circuit.cells import CutoffWarning, build_circuit
-from networks import netlist
+from networks import discretisation_table, netlist, source_table, termination_table, vessel_table
 
 Z0 = 1050.0 * 5.0 / 1e-4
 
-TUBE = """
-[discretisation]
-shape = "exact"
-cells = 1
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 20
-area = 1
-wave_speed = 500
-"""
+TUBE = discretisation_table(shape="exact", cells=1) + vessel_table("tube", "in", "out", 20)
 
 
 def line_input(load, f):
@@ -35,17 +24,8 @@ def line_input(load, f):
 
 def test_windkessel_termination():
     r1, r2, c = 1000e5, 9000e5, 1e-5 * 1e-5  # CGS numbers below, SI here
-    network = netlist(TUBE + """
-[[termination]]
-node = "out"
-kind = "windkessel"
-r1 = 1000
-r2 = 9000
-compliance = 1e-5
-[source]
-node = "in"
-kind = "flow"
-""", frequencies="[0, 0.5, 3, 12]")
+    network = netlist(TUBE + termination_table("out", "windkessel", r1=1000, r2=9000, compliance=1e-5)
+                      + source_table("in"), frequencies="[0, 0.5, 3, 12]")
     solution = lineanalog.solve(network)
     check_invariants(solution)
     omega = solution.omega
@@ -107,15 +87,8 @@ def test_a_windkessel_of_no_resistance_is_named_not_a_division_error():
 
 
 def test_impedance_table_termination_and_refusal_outside_it():
-    network = netlist(TUBE + """
-[[termination]]
-node = "out"
-kind = "impedance"
-table = [[0, 5000, 0], [10, 1000, -3000]]
-[source]
-node = "in"
-kind = "flow"
-""", frequencies="[0, 5, 10]")
+    network = netlist(TUBE + termination_table("out", "impedance", table=[[0, 5000, 0], [10, 1000, -3000]])
+                      + source_table("in"), frequencies="[0, 5, 10]")
     solution = lineanalog.solve(network)
     load = np.array([5000, 3000 - 1500j, 1000 - 3000j]) * 1e5  # linear interpolation of Re and Im
     np.testing.assert_allclose(solution.input_impedance(), line_input(load, solution.f), rtol=1e-10)
@@ -125,17 +98,9 @@ kind = "flow"
 
 def test_pressure_source_with_matched_impedance_launches_half_the_pressure():
     """A pressure source P_s behind Z0 into a matched tube: the tube sees P_s / 2 and no reflection."""
-    network = netlist(TUBE + """
-[[termination]]
-node = "out"
-kind = "matched"
-[source]
-node = "in"
-kind = "pressure"
-amplitude = "2 mmHg"
-phase = "30 deg"
-impedance = "matched"
-""", frequencies="[1, 7]")
+    network = netlist(TUBE + termination_table("out", "matched")
+                      + source_table("in", "pressure", amplitude="2 mmHg", phase="30 deg", impedance="matched"),
+                      frequencies="[1, 7]")
     solution = lineanalog.solve(network)
     check_invariants(solution)
     expected = 133.322387415 * np.exp(1j * np.pi / 6)
@@ -144,15 +109,8 @@ impedance = "matched"
 
 
 def test_ideal_pressure_source_and_transfer():
-    network = netlist(TUBE + """
-[[termination]]
-node = "out"
-kind = "closed"
-[source]
-node = "in"
-kind = "pressure"
-amplitude = 100
-""", frequencies="[2.5]")
+    network = netlist(TUBE + termination_table("out", "closed") + source_table("in", "pressure", amplitude=100),
+                      frequencies="[2.5]")
     solution = lineanalog.solve(network)
     assert solution.node_pressure("in")[0] == 10.0  # 100 dyn/cm^2 = 10 Pa, imposed exactly
     kl = 2 * np.pi * 2.5 * 0.2 / 5.0
@@ -161,29 +119,16 @@ amplitude = 100
 
 
 def test_source_amplitude_table():
-    network = netlist(TUBE + """
-[[termination]]
-node = "out"
-kind = "matched"
-[source]
-node = "in"
-kind = "flow"
-table = [[0, 2, "0 deg"], [10, 4, "90 deg"]]
-""", frequencies="[0, 5, 10]")
+    network = netlist(TUBE + termination_table("out", "matched")
+                      + source_table("in", table=[[0, 2, "0 deg"], [10, 4, "90 deg"]]), frequencies="[0, 5, 10]")
     solution = lineanalog.solve(network)
     flows = solution.source_flow()
     np.testing.assert_allclose(flows * 1e6, [2, 1 + 2j, 4j], atol=1e-12)  # Re and Im interpolated linearly
 
 
 def test_cutoff_warning():
-    network = netlist(TUBE.replace('shape = "exact"', 'shape = "T"').replace("cells = 1", "cells = 4") + """
-[[termination]]
-node = "out"
-kind = "matched"
-[source]
-node = "in"
-kind = "flow"
-""", frequencies="[30]")
+    network = netlist(TUBE.replace('shape = "exact"', 'shape = "T"').replace("cells = 1", "cells = 4")
+                      + termination_table("out", "matched") + source_table("in"), frequencies="[30]")
     # cut-off c / (pi h) = 5 / (pi 0.05) = 31.8 Hz per cell
     with pytest.warns(CutoffWarning, match="cut-off"):
         lineanalog.solve(network)

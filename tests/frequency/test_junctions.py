@@ -10,42 +10,17 @@ import pytest
 
 import lineanalog
 from conftest import check_invariants, observed_order
-from networks import netlist
+from networks import discretisation_table, netlist, source_table, termination_table, vessel_table
 
 RHO = 1050.0
 
 
 def junction(daughters, cells=None, shape="T"):
     """Parent area 1 cm^2, c = 500 cm/s; daughters (area cm^2, c cm/s) with matched ends."""
-    rule = f"cells = {cells}" if cells else "cells_per_wavelength = 20"
-    body = f"""
-[discretisation]
-shape = "{shape}"
-{rule}
-[[vessel]]
-name = "parent"
-proximal = "root"
-distal = "j"
-length = 15
-area = 1
-wave_speed = 500
-[source]
-node = "root"
-kind = "flow"
-"""
+    rule = {"cells": cells} if cells else {"cells_per_wavelength": 20}
+    body = discretisation_table(shape=shape, **rule) + vessel_table("parent", "root", "j", 15) + source_table("root")
     for i, (area, speed) in enumerate(daughters):
-        body += f"""
-[[vessel]]
-name = "d{i}"
-proximal = "j"
-distal = "e{i}"
-length = {8 + 2 * i}
-area = {area}
-wave_speed = {speed}
-[[termination]]
-node = "e{i}"
-kind = "matched"
-"""
+        body += vessel_table(f"d{i}", "j", f"e{i}", 8 + 2 * i, area, speed) + termination_table(f"e{i}", "matched")
     return netlist(body, frequencies="[6.0]")
 
 
@@ -99,25 +74,8 @@ def test_matched_daughters_without_reflection_are_transparent():
 def test_terminal_reflection_coefficient():
     """A resistance R at the end of a uniform tube reflects (R - Z0)/(R + Z0) (eq. 6 with a lumped load)."""
     z0 = RHO * 5.0 / 1e-4
-    network = netlist(f"""
-[discretisation]
-shape = "exact"
-cells = 1
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 20
-area = 1
-wave_speed = 500
-[[termination]]
-node = "out"
-kind = "resistance"
-resistance = "{3 * z0} Pa*s/m^3"
-[source]
-node = "in"
-kind = "flow"
-""")
+    network = netlist(discretisation_table(shape="exact", cells=1) + vessel_table("tube", "in", "out", 20)
+                      + termination_table("out", "resistance", resistance=f"{3 * z0} Pa*s/m^3") + source_table("in"))
     solution = lineanalog.solve(network)
     check_invariants(solution)
     np.testing.assert_allclose(solution.reflection_coefficient("out"), 0.5, atol=1e-12)  # (3-1)/(3+1); rounding

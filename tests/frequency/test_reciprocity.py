@@ -17,7 +17,7 @@ import lineanalog
 from conftest import check_invariants
 from lineanalog.circuit.cells import CutoffWarning
 from lineanalog.model.boundary import Source
-from networks import random_tree
+from networks import random_network, random_tree
 
 
 def moved_source(network, node):
@@ -47,8 +47,7 @@ def test_reciprocity_on_random_trees(body, f):
     that node (random losses, walls, cell shapes and terminations; the solvers' agreement is in test_solver_fast)."""
     if body is None:
         return
-    network = lineanalog.parse_netlist('[netlist]\nunits = "CGS"\n[blood]\ndensity = 1.05\nviscosity = 0.04\n'
-                                       '[analysis]\nfrequencies = [1]\n' + body)
+    network = random_network(body)
     ports = [n for n in network.nodes if n != network.source.node and n not in network.terminations]
     if not ports:
         return

@@ -30,7 +30,17 @@ from lineanalog.frequency.assembly import assemble
 from lineanalog.frequency.solver import compiled_available
 from lineanalog.frequency.tree import solve_tree
 from lineanalog.model.boundary import Open, Source
-from networks import Y_JUNCTION, ladder, netlist, random_tree
+from networks import (
+    Y_JUNCTION,
+    discretisation_table,
+    ladder,
+    netlist,
+    random_network,
+    random_tree,
+    source_table,
+    termination_table,
+    vessel_table,
+)
 
 EXTENDED = np.finfo(np.longdouble).eps < 1e-18  # x86 80-bit long double; elsewhere the reference is no better
 needs_numba = pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
@@ -158,8 +168,7 @@ def test_cell_kinds_are_the_closed_forms_of_cell_impedances():
 def test_random_trees_three_solvers_agree(body, f):
     if body is None:
         return
-    network = lineanalog.parse_netlist('[netlist]\nunits = "CGS"\n[blood]\ndensity = 1.05\nviscosity = 0.04\n'
-                                       '[analysis]\nfrequencies = [1]\n' + body)
+    network = random_network(body)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", CutoffWarning)  # coarse random cells: the solvers, not accuracy, are tested
         numpy_path = lineanalog.solve(network, f=f, solver="tree", backend="numpy")
@@ -196,44 +205,15 @@ def test_accuracy_against_extended_precision(backend, end, cells):
     assert relative_to_largest(solution.branch_flow, q_ref) < 1e-12
 
 
-LOOP = """
-[discretisation]
-shape = "T"
-cells_per_wavelength = 20
-[[vessel]]
-name = "a"
-proximal = "in"
-distal = "j"
-length = 30
-area = 1
-wave_speed = 500
-discretisation = {{ cells = {n} }}
-{middle}
-[[vessel]]
-name = "c"
-proximal = "k"
-distal = "out"
-length = 30
-area = 1
-wave_speed = 500
-discretisation = {{ cells = {n} }}
-[[termination]]
-node = "out"
-kind = "{end}"
-[source]
-node = "in"
-kind = "flow"
-"""
-PARALLEL = """
-[[vessel]]
-name = "{name}"
-proximal = "j"
-distal = "k"
-length = 40
-area = {area}
-wave_speed = 500
-discretisation = {{ cells = {{n}} }}
-"""
+def parallel_loop(end, n, areas):
+    """"a" (in -> j) and "c" (k -> out), 30 cm each, joined by parallel 40 cm vessels "b1", "b2" … of the given
+    areas; n T cells in every vessel, a termination of kind ``end`` at "out"."""
+    cells = {"cells": n}
+    parallel = [vessel_table(f"b{i}", "j", "k", 40, area, discretisation=cells) for i, area in enumerate(areas, 1)]
+    return (discretisation_table(shape="T", cells_per_wavelength=20)
+            + vessel_table("a", "in", "j", 30, discretisation=cells) + "".join(parallel)
+            + vessel_table("c", "k", "out", 30, discretisation=cells)
+            + termination_table("out", end) + source_table("in"))
 
 
 @pytest.mark.skipif(not EXTENDED, reason="np.longdouble is not extended precision on this platform")
@@ -243,10 +223,8 @@ def test_loops_against_extended_precision(end):
     impedance halved, shunt admittance doubled, cell by cell), so the looped network's sparse solve is checked
     against the extended-precision tree solve of the equivalent tree: within 1e-10 of the largest, 0.1 Hz."""
     n = 6000
-    pair = PARALLEL.format(name="b1", area=0.5) + PARALLEL.format(name="b2", area=0.5)
-    looped = netlist(LOOP.format(middle=pair, end=end, n=n).replace("{n}", str(n)), frequencies="[0.1, 2]")
-    single = netlist(LOOP.format(middle=PARALLEL.format(name="b1", area=1.0), end=end, n=n).replace("{n}", str(n)),
-                     frequencies="[0.1, 2]")
+    looped = netlist(parallel_loop(end, n, [0.5, 0.5]), frequencies="[0.1, 2]")
+    single = netlist(parallel_loop(end, n, [1.0]), frequencies="[0.1, 2]")
     assert not looped.is_tree()
     solution = lineanalog.solve(looped)
     assert solution.solver == "sparse"
@@ -487,24 +465,9 @@ def test_steady_degeneracies_are_named_on_both_paths(backend):
     check_invariants(lineanalog.solve(moved, backend=backend))
     # a matched pressure source on an inviscid vessel with a leaking wall: Z0 = 0 at 0 Hz (found in review: the
     # solution had been NaN at 0 Hz on both paths, with no error)
-    leaking = netlist("""
-[[vessel]]
-name = "a"
-proximal = "in"
-distal = "out"
-length = 10
-area = 1
-wave_speed = 500
-losses = { wall = "conductance", conductance_per_length = 1e-6 }
-[[termination]]
-node = "out"
-kind = "resistance"
-resistance = 3000
-[source]
-node = "in"
-kind = "pressure"
-impedance = "matched"
-""", frequencies="[0, 1]")
+    leaking = netlist(vessel_table("a", "in", "out", losses={"wall": "conductance", "conductance_per_length": 1e-6})
+                      + termination_table("out", "resistance", resistance=3000)
+                      + source_table("in", "pressure", impedance="matched"), frequencies="[0, 1]")
     with pytest.raises(SolveError, match="matched source impedance at node 'in' is zero at 0 Hz"):
         lineanalog.solve(leaking, backend=backend)
 
@@ -757,50 +720,12 @@ def test_runs_swept_again_from_marks_equal_the_numpy_path(cells):
     are two independent eliminations of the same circuit: they must agree to rounding.  Measured ≤ 7e-15 of the
     largest value; 1e-13 allows for other machines' rounding orders while a wrong λ or rescale (a factor of two
     at least) cannot pass.  ω = 0 is among the frequencies."""
-    network = netlist(f"""
-[discretisation]
-shape = "T"
-cells = {cells}
-[[vessel]]
-name = "top"
-proximal = "in"
-distal = "j"
-length = 10
-area = 1
-wave_speed = 500
-[[vessel]]
-name = "lossy"
-proximal = "j"
-distal = "k"
-length = 10
-area = 0.5
-wave_speed = 600
-losses = {{ viscous = "womersley" }}
-[[vessel]]
-name = "short"
-proximal = "j"
-distal = "s"
-length = 5
-area = 0.3
-wave_speed = 700
-[[vessel]]
-name = "tail"
-proximal = "k"
-distal = "out"
-length = 7
-area = 0.4
-wave_speed = 800
-[[termination]]
-node = "s"
-kind = "resistance"
-resistance = 10
-[[termination]]
-node = "out"
-kind = "matched"
-[source]
-node = "in"
-kind = "flow"
-""", frequencies="[0, 0.1, 1, 3.3, 10, 25, 40, 60, 80, 100, 120, 140, 160, 180, 200, 220, 240]")
+    network = netlist(discretisation_table(shape="T", cells=cells) + vessel_table("top", "in", "j")
+                      + vessel_table("lossy", "j", "k", 10, 0.5, 600, losses={"viscous": "womersley"})
+                      + vessel_table("short", "j", "s", 5, 0.3, 700) + vessel_table("tail", "k", "out", 7, 0.4, 800)
+                      + termination_table("s", "resistance", resistance=10) + termination_table("out", "matched")
+                      + source_table("in"),
+                      frequencies="[0, 0.1, 1, 3.3, 10, 25, 40, 60, 80, 100, 120, 140, 160, 180, 200, 220, 240]")
     with warnings.catch_warnings():  # coarse cells at 240 Hz: both paths solve the same circuit
         warnings.simplefilter("ignore", CutoffWarning)
         compiled = lineanalog.solve(network, backend="compiled")
@@ -811,19 +736,15 @@ kind = "flow"
     check_invariants(compiled)
 
 
-def _vessel(name, proximal, distal, cells=None, length=10, shape=None):
-    own = f"discretisation = {{ cells = {cells}{f', shape = {shape!r}' if shape else ''} }}\n" if cells else ""
-    return (f'[[vessel]]\nname = "{name}"\nproximal = "{proximal}"\ndistal = "{distal}"\n{own}'
-            f"length = {length}\narea = 1\nwave_speed = 500\n")
 
 
 # a short path from the source (2 cells, a junction, a vessel of one π cell, whose end is a junction again), then
 # long vessels: the path holds a junction whose w is read and whose row then keeps its pressure, which two
 # threads running over the path at once had raced on (kernels._split_back)
-SHORT_PATH = (_vessel("r", "in", "x", 2, 0.2) + _vessel("a", "x", "y", 1, 0.1, "pi") + _vessel("b", "x", "z")
-              + _vessel("e", "y", "u") + _vessel("g", "y", "v")
-              + "".join(f'[[termination]]\nnode = "{node}"\nkind = "matched"\n' for node in "zuv")
-              + '[source]\nnode = "in"\nkind = "flow"\n')
+SHORT_PATH = (vessel_table("r", "in", "x", 0.2, discretisation={"cells": 2})
+              + vessel_table("a", "x", "y", 0.1, discretisation={"cells": 1, "shape": "pi"})
+              + vessel_table("b", "x", "z") + vessel_table("e", "y", "u") + vessel_table("g", "y", "v")
+              + "".join(termination_table(node, "matched") for node in "zuv") + source_table("in"))
 
 class _LatePool:
     """A worker that starts only when its result is asked for: the calling thread finds the share unclaimed."""
@@ -864,31 +785,9 @@ SPLIT_CASES = {  # netlist body, cells per vessel, back substitutions started fr
     "womersley first run": (Y_JUNCTION.replace("kind = {kind}", 'kind = "matched"').replace(
         'name = "a"\n', 'name = "a"\nlosses = { viscous = "womersley" }\n'), 150, 2),
     "short path, then a junction": (SHORT_PATH, 200, 3),  # the path, then two threads
-    "source with two children": ("""
-[[vessel]]
-name = "a"
-proximal = "in"
-distal = "x"
-length = 10
-area = 1
-wave_speed = 500
-[[vessel]]
-name = "b"
-proximal = "in"
-distal = "y"
-length = 10
-area = 1
-wave_speed = 500
-[[termination]]
-node = "x"
-kind = "open"
-[[termination]]
-node = "y"
-kind = "matched"
-[source]
-node = "in"
-kind = "flow"
-""", 200, 3),
+    "source with two children": (vessel_table("a", "in", "x") + vessel_table("b", "in", "y")
+                                 + termination_table("x", "open") + termination_table("y", "matched")
+                                 + source_table("in"), 200, 3),
 }
 
 
@@ -936,11 +835,10 @@ FORWARD_SPLIT_CASES = {  # netlist body (R-L-C cells; with Womersley losses too)
     "source with two children": (SPLIT_CASES["source with two children"][0], 200),
     # two of the four daughters on each thread: the two deferred additions must go into J in one thread's order
     "four daughters": (
-        _vessel("root", "in", "j", None, 2)
-        + "".join(_vessel(f"d{k}", "j", f"e{k}", None, 10 + 3 * k) for k in range(4))
-        + "".join(f'[[termination]]\nnode = "e{k}"\nkind = "{kind}"\n'
-                  for k, kind in enumerate(["matched", "open"] * 2))
-        + '[source]\nnode = "in"\nkind = "flow"\n', 100),
+        vessel_table("root", "in", "j", 2)
+        + "".join(vessel_table(f"d{k}", "j", f"e{k}", 10 + 3 * k) for k in range(4))
+        + "".join(termination_table(f"e{k}", kind) for k, kind in enumerate(["matched", "open"] * 2))
+        + source_table("in"), 100),
 }
 
 
@@ -996,8 +894,7 @@ def test_random_trees_forward_split_equals_one_thread_bit_for_bit(body, f, sourc
 
     if body is None:
         return
-    network = lineanalog.parse_netlist('[netlist]\nunits = "CGS"\n[blood]\ndensity = 1.05\nviscosity = 0.04\n'
-                                       '[analysis]\nfrequencies = [1]\n' + body)
+    network = random_network(body)
     sites = [network.source.node] if source_pressure else "input"
     results = []
     for work in (1, 10**12):  # every tree with a junction split, then none

@@ -8,7 +8,15 @@ import pytest
 import lineanalog
 from conftest import check_invariants
 from lineanalog.errors import SolveError
-from networks import Y_JUNCTION, netlist
+from networks import (
+    Y_JUNCTION,
+    discretisation_table,
+    netlist,
+    source_table,
+    termination_table,
+    uniform_tube,
+    vessel_table,
+)
 
 MU = 0.004  # Pa s (0.04 P in the CGS head of networks.netlist)
 
@@ -18,45 +26,12 @@ def poiseuille(length_cm, area_cm2):
     return 8 * np.pi * MU * length_cm * 1e-2 / (area_cm2 * 1e-4) ** 2
 
 
-SMALL_TREE = """
-[losses]
-viscous = "poiseuille"
-[[vessel]]
-name = "parent"
-proximal = "root"
-distal = "j"
-length = 10
-area = 1
-wave_speed = 500
-[[vessel]]
-name = "left"
-proximal = "j"
-distal = "l"
-length = 6
-area = 0.4
-wave_speed = 600
-[[vessel]]
-name = "right"
-proximal = "j"
-distal = "r"
-length = 8
-area = 0.3
-wave_speed = 650
-[[termination]]
-node = "l"
-kind = "resistance"
-resistance = 8000
-[[termination]]
-node = "r"
-kind = "windkessel"
-r1 = 2000
-r2 = 9000
-compliance = 1e-5
-[source]
-node = "root"
-kind = "flow"
-amplitude = "3 ml/s"
-"""
+SMALL_TREE = ('[losses]\nviscous = "poiseuille"\n'
+              + vessel_table("parent", "root", "j", 10) + vessel_table("left", "j", "l", 6, 0.4, 600)
+              + vessel_table("right", "j", "r", 8, 0.3, 650)
+              + termination_table("l", "resistance", resistance=8000)
+              + termination_table("r", "windkessel", r1=2000, r2=9000, compliance=1e-5)
+              + source_table("root", amplitude="3 ml/s"))
 
 
 @pytest.mark.parametrize("solver", ["tree", "sparse"])
@@ -93,21 +68,7 @@ def test_inviscid_steady_pressure_is_uniform():
 
 
 def test_open_end_at_zero_frequency_is_a_short():
-    network = netlist("""
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 20
-area = 1
-wave_speed = 500
-[[termination]]
-node = "out"
-kind = "open"
-[source]
-node = "in"
-kind = "flow"
-""", frequencies="[0, 3]")
+    network = netlist(uniform_tube("open"), frequencies="[0, 3]")
     solution = lineanalog.solve(network)
     assert solution.input_impedance()[0] == 0
     assert np.all(solution.pressure_nodes[0] == 0)
@@ -131,43 +92,9 @@ def test_two_open_ends_without_resistance_are_indeterminate():
 
 
 def test_lossless_loop_at_zero_frequency_is_refused_and_lossy_loop_solves():
-    loop = """
-[[vessel]]
-name = "a"
-proximal = "in"
-distal = "j"
-length = 10
-area = 1
-wave_speed = 500
-[[vessel]]
-name = "b1"
-proximal = "j"
-distal = "k"
-length = 10
-area = 0.5
-wave_speed = 500
-[[vessel]]
-name = "b2"
-proximal = "j"
-distal = "k"
-length = 12
-area = 0.5
-wave_speed = 500
-[[vessel]]
-name = "c"
-proximal = "k"
-distal = "out"
-length = 5
-area = 1
-wave_speed = 500
-[[termination]]
-node = "out"
-kind = "resistance"
-resistance = 5000
-[source]
-node = "in"
-kind = "flow"
-"""
+    loop = (vessel_table("a", "in", "j") + vessel_table("b1", "j", "k", 10, 0.5) + vessel_table("b2", "j", "k", 12, 0.5)
+            + vessel_table("c", "k", "out", 5) + termination_table("out", "resistance", resistance=5000)
+            + source_table("in"))
     with pytest.raises(SolveError, match="loop"):
         lineanalog.solve(netlist(loop, frequencies="[0]"))
     lossy = netlist('[losses]\nviscous = "poiseuille"\n' + loop, frequencies="[0]")
@@ -183,23 +110,9 @@ def test_womersley_taper_has_the_exact_steady_resistance(cells):
     """At 0 Hz Womersley's impedance is Poiseuille's, cell by cell: the steady input resistance of a 4:1 radius taper
     is the exact integral ∫ 8 pi mu / A0² ds for any cell count (the effective-area shortcut alone is 43 % low on one
     cell)."""
-    body = f"""
-[discretisation]
-cells = {cells}
-[[vessel]]
-name = "taper"
-proximal = "a"
-distal = "b"
-length = 20
-radius = {{ kind = "linear", proximal = 0.8, distal = 0.2 }}
-wave_speed = 500
-[[termination]]
-node = "b"
-kind = "open"
-[source]
-node = "a"
-kind = "flow"
-"""
+    body = (discretisation_table(cells=cells)
+            + vessel_table("taper", "a", "b", 20, radius={"kind": "linear", "proximal": 0.8, "distal": 0.2})
+            + termination_table("b", "open") + source_table("a"))
     womersley = lineanalog.solve(netlist('[losses]\nviscous = "womersley"\n' + body, frequencies="[0]"))
     # ∫ 8 pi mu / (pi r(s)^2)^2 ds for r linear from r0 to r1 over l: 8 mu l (r0^-3 - r1^-3) / (3 pi (r1 - r0))
     r0, r1, length = 0.008, 0.002, 0.2

@@ -29,48 +29,15 @@ from lineanalog.time.fronts import (
     source_front,
 )
 from lineanalog.time.transient import Step, simulate
-from networks import netlist
+from networks import netlist, source_table, termination_table, vessel_table
 
-JUNCTION = """
-[discretisation]
-cells = {cells}
-[[vessel]]
-name = "parent"
-proximal = "root"
-distal = "junction"
-length = 30
-area = 2.0
-wave_speed = 500
-[[vessel]]
-name = "d1"
-proximal = "junction"
-distal = "end1"
-length = 30
-area = 0.6
-wave_speed = 700
-[[termination]]
-node = "end1"
-kind = "matched"
-{second}
-[source]
-node = "root"
-kind = "pressure"
-amplitude = 1000
-impedance = "matched"
-"""
+# A parent and a daughter with a matched end ({second}: room for a second daughter, SECOND), N cells per vessel
+# ({cells}), fed by a locally matched pressure step: the step junction of eqs. 4-6.
+JUNCTION = ("[discretisation]\ncells = {cells}\n" + vessel_table("parent", "root", "junction", 30, 2.0)
+            + vessel_table("d1", "junction", "end1", 30, 0.6, 700) + termination_table("end1", "matched") + "{second}\n"
+            + source_table("root", "pressure", amplitude=1000, impedance="matched"))
 
-SECOND = """
-[[vessel]]
-name = "d2"
-proximal = "junction"
-distal = "end2"
-length = 25
-area = 0.5
-wave_speed = 800
-[[termination]]
-node = "end2"
-kind = "matched"
-"""
+SECOND = vessel_table("d2", "junction", "end2", 25, 0.5, 800) + termination_table("end2", "matched")
 
 
 def _airy_tail():
@@ -188,15 +155,8 @@ def test_ray_theory_of_the_junction():
 @pytest.mark.parametrize("kind, factor", [("closed", 2.0), ("open", 0.0), ("matched", 1.0)])
 def test_ray_theory_at_an_end(kind, factor):
     """At a closed end the front doubles (Γ = 1), at an open end it vanishes (Γ = −1)."""
-    body = JUNCTION.split("[[vessel]]\nname = \"d1\"")[0].format(cells=5) + f"""
-[[termination]]
-node = "junction"
-kind = "{kind}"
-[source]
-node = "root"
-kind = "flow"
-amplitude = 1
-"""
+    body = (JUNCTION.split("[[vessel]]\nname = \"d1\"")[0].format(cells=5) + termination_table("junction", kind)
+            + source_table("root", amplitude=1))
     net = netlist(body, frequencies="[1]")
     z0 = float(net.vessels[0].characteristic_impedance(0.0))
     _, amplitude = front_theory(net, "parent", 0.30, 1e-6)

@@ -12,7 +12,7 @@ from lineanalog.errors import SolveError
 from lineanalog.io.waveforms import bundled_inflow
 from lineanalog.time.periodic import flow_driven, periodic_steady_state, pressure_summary
 from lineanalog.time.transient import Periodic, run_to_periodicity, state_equations
-from networks import netlist
+from networks import netlist, source_table, termination_table, vessel_table
 
 
 def test_fourier_coefficients_of_a_triangle_are_exact():
@@ -113,28 +113,9 @@ def test_lossy_networks_go_through_the_synthesis():
     """Womersley viscous losses and a Voigt wall: the transient refuses them, the synthesis does not.  The mean
     pressure at the root is the mean inflow times the steady input resistance (Poiseuille resistance of the
     vessels plus the terminal resistances), computed here by hand."""
-    body = """
-[losses]
-viscous = "womersley"
-wall = "voigt"
-relaxation_time = "2 ms"
-[[vessel]]
-name = "aorta"
-proximal = "root"
-distal = "end"
-length = 30
-radius = 0.8
-wave_speed = 600
-[[termination]]
-node = "end"
-kind = "windkessel"
-r1 = 300
-r2 = 12000
-compliance = 1e-4
-[source]
-node = "root"
-kind = "flow"
-"""
+    body = ('[losses]\nviscous = "womersley"\nwall = "voigt"\nrelaxation_time = "2 ms"\n'
+            + vessel_table("aorta", "root", "end", 30, radius=0.8, wave_speed=600)
+            + termination_table("end", "windkessel", r1=300, r2=12000, compliance=1e-4) + source_table("root"))
     network = netlist(body, frequencies="[1]")
     t, q = bundled_inflow()
     pss = periodic_steady_state(network, (t, q), harmonics=15)
