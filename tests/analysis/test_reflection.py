@@ -11,6 +11,7 @@ import lineanalog
 from lineanalog.analysis import reflection
 from lineanalog.circuit import analogue
 from lineanalog.cli import main
+from networks import cgs_head, rejoining_paths, source_table, table, termination_table, vessel_table
 
 RHO = 1050.0
 F = np.array([2.0, 8.0, 20.0])
@@ -82,52 +83,11 @@ def test_in_the_real_network_reflections_from_downstream_add_up():
 
 
 def test_sites_of_a_network_with_a_loop():
-    network = lineanalog.parse_netlist("""
-[netlist]
-units = "CGS"
-[blood]
-density = 1.05
-viscosity = "4 cP"
-[losses]
-viscous = "poiseuille"
-[analysis]
-frequencies = [1, 5]
-[[vessel]]
-name = "inlet"
-proximal = "root"
-distal = "a"
-length = 10
-radius = 0.6
-wave_speed = 600
-[[vessel]]
-name = "upper"
-proximal = "a"
-distal = "b"
-length = 8
-radius = 0.35
-wave_speed = 700
-[[vessel]]
-name = "lower"
-proximal = "a"
-distal = "b"
-length = 12
-radius = 0.3
-wave_speed = 750
-[[vessel]]
-name = "outlet"
-proximal = "b"
-distal = "end"
-length = 6
-radius = 0.45
-wave_speed = 700
-[[termination]]
-node = "end"
-kind = "resistance"
-resistance = 20000
-[source]
-node = "root"
-kind = "flow"
-""")
+    head = cgs_head() + table("losses", viscous="poiseuille") + table("analysis", frequencies=[1, 5])
+    network = lineanalog.parse_netlist(head + rejoining_paths()
+                                       + vessel_table("outlet", "b", "end", 6, radius=0.45, wave_speed=700)
+                                       + termination_table("end", "resistance", resistance=20000)
+                                       + source_table("root"))
     sites = {s.node: s for s in reflection.reflection_sites(network)}
     assert set(sites) == {"a", "b", "end"}
     assert sites["a"].role == "junction" and sorted(sites["a"].others) == ["lower", "upper"]

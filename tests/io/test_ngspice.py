@@ -14,6 +14,15 @@ import pytest
 import lineanalog
 from lineanalog.circuit import analogue
 from lineanalog.io import ngspice, spice
+from networks import (
+    cgs_head,
+    discretisation_table,
+    rejoining_paths,
+    source_table,
+    table,
+    termination_table,
+    vessel_table,
+)
 
 needs_ngspice = pytest.mark.skipif(shutil.which("ngspice") is None, reason="ngspice is not installed")
 
@@ -22,112 +31,21 @@ needs_ngspice = pytest.mark.skipif(shutil.which("ngspice") is None, reason="ngsp
 # agreement is limited by conditioning (observed 1e-15 to 4e-12).  1e-9 is the issue's requirement.
 AC_TOLERANCE = 1e-9
 
-LOOP = """
-[netlist]
-title = "Two parallel paths that rejoin, and a side branch (Poiseuille losses)"
-units = "CGS"
-[blood]
-density = 1.05
-viscosity = "4 cP"
-[losses]
-viscous = "poiseuille"
-[analysis]
-frequency_range = { start = 0, stop = 20, count = 41 }
-[discretisation]
-cells_per_wavelength = 20
-[[vessel]]
-name = "inlet"
-proximal = "root"
-distal = "a"
-length = 10
-radius = 0.6
-wave_speed = 600
-[[vessel]]
-name = "upper"
-proximal = "a"
-distal = "b"
-length = 8
-radius = 0.35
-wave_speed = 700
-[[vessel]]
-name = "lower"
-proximal = "a"
-distal = "b"
-length = 12
-radius = 0.3
-wave_speed = 750
-[[vessel]]
-name = "bridge"
-proximal = "b"
-distal = "c"
-length = 5
-radius = 0.4
-wave_speed = 650
-[[vessel]]
-name = "shunt"
-proximal = "a"
-distal = "c"
-length = 15
-radius = 0.25
-wave_speed = 800
-[[vessel]]
-name = "outlet"
-proximal = "c"
-distal = "end"
-length = 6
-radius = 0.45
-wave_speed = 700
-[[vessel]]
-name = "side"
-proximal = "a"
-distal = "side-end"
-length = 4
-radius = 0.2
-wave_speed = 900
-[[termination]]
-node = "end"
-kind = "windkessel"
-r1 = 800
-r2 = 12000
-compliance = 1e-4
-[[termination]]
-node = "side-end"
-kind = "resistance"
-resistance = 40000
-[source]
-node = "root"
-kind = "flow"
-amplitude = "1 ml/s"
-"""
+LOOP = (cgs_head(title="Two parallel paths that rejoin, and a side branch (Poiseuille losses)")
+        + table("losses", viscous="poiseuille")
+        + table("analysis", frequency_range={"start": 0, "stop": 20, "count": 41})
+        + discretisation_table(cells_per_wavelength=20)
+        + rejoining_paths() + vessel_table("bridge", "b", "c", 5, radius=0.4, wave_speed=650)
+         + vessel_table("shunt", "a", "c", 15, radius=0.25, wave_speed=800)
+        + vessel_table("outlet", "c", "end", 6, radius=0.45, wave_speed=700)
+        + vessel_table("side", "a", "side-end", 4, radius=0.2, wave_speed=900)
+        + termination_table("end", "windkessel", r1=800, r2=12000, compliance=1e-4)
+        + termination_table("side-end", "resistance", resistance=40000) + source_table("root", amplitude="1 ml/s"))
 
-LADDER = """
-[netlist]
-title = "Uniform ladder into a Windkessel"
-units = "CGS"
-[blood]
-density = 1.05
-[analysis]
-frequencies = [10.0]
-[discretisation]
-cells = 8
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 20
-area = 1.0
-wave_speed = 500
-[[termination]]
-node = "out"
-kind = "windkessel"
-r1 = 525
-r2 = 5000
-compliance = 1e-4
-[source]
-node = "in"
-kind = "flow"
-amplitude = "1 ml/s"
-"""
+LADDER = (cgs_head(viscosity=None, title="Uniform ladder into a Windkessel") + table("analysis", frequencies=[10.0])
+          + discretisation_table(cells=8) + vessel_table("tube", "in", "out", 20, 1.0)
+          + termination_table("out", "windkessel", r1=525, r2=5000, compliance=1e-4)
+          + source_table("in", amplitude="1 ml/s"))
 
 
 def networks():

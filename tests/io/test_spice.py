@@ -11,111 +11,36 @@ import lineanalog
 from lineanalog.circuit import analogue
 from lineanalog.errors import InputFileError
 from lineanalog.io import spice
+from networks import cgs_head, discretisation_table, source_table, table, termination_table, vessel_table
 
-CGS_HEAD = """
-[netlist]
-units = "CGS"
-[blood]
-density = 1.05
-viscosity = "4 cP"
-"""
+CGS_HEAD = cgs_head()
 
 # A network with every termination the exporter writes exactly, a leaky (conductance) wall, Poiseuille losses and
 # a pressure source behind a resistance.
-MIXED = CGS_HEAD + """
-[analysis]
-frequency_range = { start = 0, stop = 20, count = 21 }
-[discretisation]
-shape = "pi"
-cells = 6
-[[vessel]]
-name = "trunk"
-proximal = "root"
-distal = "split"
-length = 12
-radius = { kind = "linear", proximal = 0.8, distal = 0.6 }
-wave_speed = 600
-losses = { viscous = "poiseuille", wall = "conductance", conductance_per_length = 1e-7 }
-[[vessel]]
-name = "a"
-proximal = "split"
-distal = "a-end"
-length = 6
-radius = 0.4
-wave_speed = 700
-discretisation = { shape = "T", cells = 5 }
-[[vessel]]
-name = "b"
-proximal = "split"
-distal = "b-end"
-length = 5
-radius = 0.35
-wave_speed = 750
-discretisation = { shape = "gamma", cells = 4 }
-[[vessel]]
-name = "c"
-proximal = "split"
-distal = "c-end"
-length = 4
-radius = 0.3
-wave_speed = 800
-[[vessel]]
-name = "d"
-proximal = "split"
-distal = "d-end"
-length = 3
-radius = 0.25
-wave_speed = 850
-[[termination]]
-node = "a-end"
-kind = "windkessel"
-r1 = 2000
-r2 = 20000
-compliance = 5e-5
-[[termination]]
-node = "b-end"
-kind = "resistance"
-resistance = 30000
-[[termination]]
-node = "c-end"
-kind = "open"
-[[termination]]
-node = "d-end"
-kind = "closed"
-[source]
-node = "root"
-kind = "pressure"
-amplitude = "10 mmHg"
-phase = "30 deg"
-impedance = 500
-"""
+MIXED = (CGS_HEAD + table("analysis", frequency_range={"start": 0, "stop": 20, "count": 21})
+         + discretisation_table(shape="pi", cells=6)
+         + vessel_table("trunk", "root", "split", 12, radius={"kind": "linear", "proximal": 0.8, "distal": 0.6},
+                        wave_speed=600,
+                        losses={"viscous": "poiseuille", "wall": "conductance", "conductance_per_length": 1e-7})
+         + vessel_table("a", "split", "a-end", 6, radius=0.4, wave_speed=700, discretisation={"shape": "T", "cells": 5})
+         + vessel_table("b", "split", "b-end", 5, radius=0.35, wave_speed=750,
+                        discretisation={"shape": "gamma", "cells": 4})
+         + vessel_table("c", "split", "c-end", 4, radius=0.3, wave_speed=800)
+         + vessel_table("d", "split", "d-end", 3, radius=0.25, wave_speed=850)
+         + termination_table("a-end", "windkessel", r1=2000, r2=20000, compliance=5e-5)
+         + termination_table("b-end", "resistance", resistance=30000) + termination_table("c-end", "open")
+         + termination_table("d-end", "closed")
+         + source_table("root", "pressure", amplitude="10 mmHg", phase="30 deg", impedance=500))
 
 
-def womersley_network(termination="windkessel"):
-    end = ('kind = "windkessel"\nr1 = 1671\nr2 = 15000\ncompliance = 1e-4' if termination == "windkessel"
-           else f'kind = "{termination}"')
-    return lineanalog.parse_netlist(CGS_HEAD + f"""
-[losses]
-viscous = "womersley"
-[analysis]
-frequency_range = {{ start = 0, stop = 20, count = 11 }}
-[discretisation]
-cells = 8
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 15
-radius = 0.6
-wave_speed = 700
-[[termination]]
-node = "out"
-{end}
-[source]
-node = "in"
-kind = "flow"
-amplitude = "1 ml/s"
-""")
+def womersley_network(end="windkessel"):
+    ending = (termination_table("out", "windkessel", r1=1671, r2=15000, compliance=1e-4) if end == "windkessel"
+              else termination_table("out", end))
+    return lineanalog.parse_netlist(CGS_HEAD + table("losses", viscous="womersley")
+                                    + table("analysis", frequency_range={"start": 0, "stop": 20, "count": 11})
+                                    + discretisation_table(cells=8)
+                                    + vessel_table("tube", "in", "out", 15, radius=0.6, wave_speed=700) + ending
+                                    + source_table("in", amplitude="1 ml/s"))
 
 
 def pressures_of(deck_solution, solution):
