@@ -39,7 +39,7 @@ def observed_order(h, errors) -> float:
 
 # The repository's root (tests/ is one folder below it), whatever sub-folder of tests/ a test sits in.
 REPOSITORY = Path(__file__).resolve().parents[1]
-# The shared design material sits beside the repository (../shared), on a developer's machine and in CI alike.
-REFERENCE_DATA = Path(__file__).resolve().parents[2] / "shared" / "reference-data"
-PAPER = Path(__file__).resolve().parents[2] / "shared" / "paper"
+# The published models and tables the tests read, copied into the repository with their provenance (data/README.md):
+# a fresh clone has them, so no test skips for want of a file.
+REFERENCE_DATA = REPOSITORY / "data"
 

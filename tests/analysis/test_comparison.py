@@ -1,9 +1,9 @@
 """The benchmark comparison: the 2015 benchmark cases against the digitised reference curves, and the identities
 the periodic steady state and the trees' input impedance must satisfy.
 
-The digitised curves are in ../shared/reference-data/xiao2014-flores2016-digitized/ (see its PROVENANCE.md); the
-tests that need them skip when the folder is absent.  Thresholds come from the reference data's stated digitisation
-error, about 1–3 % in amplitude and 5–10 ms in time, at the upper ends (3 %, 10 ms): see
+The digitised curves ship with lineanalog, in lineanalog/data/reference/xiao2014-flores2016-digitized/ (see its
+PROVENANCE.md), where ``lineanalog compare`` reads them by default.  Thresholds come from the reference data's
+stated digitisation error, about 1–3 % in amplitude and 5–10 ms in time, at the upper ends (3 %, 10 ms): see
 :func:`lineanalog.analysis.comparison.digitisation_budget`.  The model gets no allowance of its own.
 """
 
@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 
 import lineanalog
-from conftest import REFERENCE_DATA
 from lineanalog import examples
 from lineanalog.analysis import comparison
 from lineanalog.cli import main
@@ -23,16 +22,13 @@ from lineanalog.errors import InputFileError
 from lineanalog.io.waveforms import read_inflow
 from lineanalog.time.periodic import periodic_steady_state, pressure_summary
 
-DIGITISED = REFERENCE_DATA / comparison.REFERENCE_FOLDER
-needs_reference = pytest.mark.skipif(not DIGITISED.is_dir(), reason=f"reference data not found: {DIGITISED}")
+DIGITISED = comparison.reference_folder()  # the packaged copy; InputFileError, not a skip, if it were missing
 SETTINGS = comparison.Settings(harmonics=40)  # 36 Hz at T = 1.1 s, well past the waveforms' content
 TAU = SETTINGS.timing_error                   # 10 ms, the upper end of the stated timing error
 
 
 @pytest.fixture(scope="module")
 def results():
-    if not DIGITISED.is_dir():
-        pytest.skip(f"reference data not found: {DIGITISED}")
     return {b.name: comparison.compare_benchmark(b, DIGITISED, SETTINGS) for b in comparison.BENCHMARKS}
 
 
@@ -106,7 +102,6 @@ def _table(result, raw=False):
                      f"(budget {c.budget_peak:.1%})" for c in result.comparisons)
 
 
-@needs_reference
 @pytest.mark.parametrize("name", [b.name for b in comparison.BENCHMARKS])
 def test_waveforms_within_the_digitisation_budget(results, name):
     """With the clock offset from the inflow, every curve of the case (pressure, flow, and the carotid's inlet −
@@ -120,7 +115,6 @@ def test_waveforms_within_the_digitisation_budget(results, name):
     assert not bad, f"{name} outside the digitisation budget:\n{_table(result)}"
 
 
-@needs_reference
 @pytest.mark.parametrize("name", [b.name for b in comparison.BENCHMARKS])
 def test_unshifted_waveforms_where_the_clocks_agree(results, name):
     """Where the inflow-derived clock offset is within the digitisation's timing error, the offset is not
@@ -132,7 +126,6 @@ def test_unshifted_waveforms_where_the_clocks_agree(results, name):
     assert within == (abs(result.offset) < TAU), f"{name}, Δ = {result.offset * 1e3:.1f} ms:\n{_table(result, True)}"
 
 
-@needs_reference
 def test_clock_offsets_come_from_the_inflow_and_agree_between_digitisations(results):
     """Each case's digitised inflows (two or three digitisations) give the same delay to within the timing error,
     and fit the openBF inflow to within the amplitude error once delayed (residual RMS 0.3–1.1 % measured)."""
@@ -146,7 +139,6 @@ def test_clock_offsets_come_from_the_inflow_and_agree_between_digitisations(resu
             assert rms / curve.amplitude < SETTINGS.amplitude_error, (name, curve.path.name, rms / curve.amplitude)
 
 
-@needs_reference
 def test_no_curve_needs_more_than_the_timing_error_beyond_the_clock_offset(results):
     """The delay that would fit each curve alone differs from the case's offset by less than τ = 10 ms (measured
     up to 7 ms: the bifurcation's pressure figures against its inflow figure), so no hidden shift is needed."""
@@ -155,7 +147,6 @@ def test_no_curve_needs_more_than_the_timing_error_beyond_the_clock_offset(resul
             assert abs(c.lag - c.offset) < TAU, (name, c.site, c.quantity, c.lag - c.offset)
 
 
-@needs_reference
 def test_mean_pressures_need_no_outflow_pressure_offset(results):
     """The benchmark's outflow pressure is zero: the model's mean (Q̄ times the steady resistance) equals the
     digitised curves' time means to within the amplitude error (3 % of the pulse, 1.3–1.8 mmHg); measured at most
@@ -168,7 +159,6 @@ def test_mean_pressures_need_no_outflow_pressure_offset(results):
             assert difference < SETTINGS.amplitude_error * c.amplitude, (name, c.site, difference)
 
 
-@needs_reference
 def test_the_discretisation_is_not_part_of_the_error(results):
     """T cells against exact transmission-line cells at the sites: below 0.1 % of the pulse amplitude (measured
     5e-4 at most), far under the errors against the digitised curves."""
@@ -294,10 +284,11 @@ def test_compare_without_reference_data_is_a_clear_error(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
-@needs_reference
-def test_compare_writes_the_report(tmp_path, capsys):
+def test_compare_writes_the_report(tmp_path, capsys, monkeypatch):
+    """From any folder, with the reference data that ships with the package (no --reference-data)."""
+    monkeypatch.chdir(tmp_path)
     out = tmp_path / "bench"
-    assert main(["compare", "-o", str(out), "--reference-data", str(REFERENCE_DATA), "--harmonics", "20"]) == 0
+    assert main(["compare", "-o", str(out), "--harmonics", "20"]) == 0
     names = sorted(p.name for p in out.iterdir())
     expected = {"README.md", "errors.csv", "input_impedance.png"} | {f"{b.name}.png" for b in comparison.BENCHMARKS} \
         | {f"{t.name}-{k}.png" for t in comparison.TREES for k in ("along", "waveforms")}

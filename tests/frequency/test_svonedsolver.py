@@ -3,9 +3,9 @@
 svOneDSolver's own tests assert the steady pressures of a straight tube and of the Xiao/Boileau aortic bifurcation
 under a constant inflow; at 0 Hz lineanalog's network is exactly that resistor problem, so it must reproduce them to
 the digits the decks quote.  The decks are read here in their keyword format (``NODE``, ``SEGMENT``, ``MATERIAL``,
-``DATATABLE`` ... ``ENDDATATABLE``, ``SOLVEROPTIONS``) from the team's reference data
-(../shared/reference-data/svonedsolver-tests, see its PROVENANCE.md); where that folder is absent, the same
-decks' numbers, written below with the line they come from, are used, so the physics test always runs.
+``DATATABLE`` ... ``ENDDATATABLE``, ``SOLVEROPTIONS``) from the copy in the repository (data/svonedsolver-tests,
+see its PROVENANCE.md); the same decks' numbers are also written below with the line they come from, and a test
+checks the two agree.
 """
 
 from __future__ import annotations
@@ -93,8 +93,7 @@ SOLVEROPTIONS 0.001087 50 1000 2 STEADY_FLOW FLOW 1.0e-6 1 1
 
 
 def deck_text(name: str) -> str:
-    path = DECKS / f"{name}.in"
-    return path.read_text() if path.is_file() else EMBEDDED[name]
+    return (DECKS / f"{name}.in").read_text()
 
 
 def parse_deck(text: str) -> dict:
@@ -186,8 +185,6 @@ def test_steady_pressures_and_flows_match_svonedsolver(name, invariants):
 
 
 def test_the_embedded_numbers_are_the_decks():
-    if not DECKS.is_dir():
-        pytest.skip(f"svOneDSolver decks not found at {DECKS}")
     for name, text in EMBEDDED.items():
         embedded, deck = parse_deck(text), parse_deck((DECKS / f"{name}.in").read_text())
         for key in ("segments", "materials", "options"):

@@ -14,6 +14,7 @@ import pytest
 
 import lineanalog
 from conftest import REFERENCE_DATA
+from lineanalog.analysis import comparison
 from lineanalog.cli import main
 from lineanalog.errors import InputFileError
 from lineanalog.io.netlist import dump_netlist, parse_document, read_netlist, write_netlist
@@ -95,8 +96,6 @@ OPENBF_MODELS = ["boileau2015-openbf/cca.yaml", "boileau2015-openbf/uta.yaml", "
 @pytest.mark.parametrize("model", OPENBF_MODELS)
 def test_openbf_reference_models_import_and_round_trip(model, tmp_path, invariants):
     path = REFERENCE / model
-    if not path.is_file():
-        pytest.skip(f"reference model not found at {path}")
     document = read_openbf(path)
     network = parse_document(document, source=str(path))
     config = yaml.safe_load(path.read_text())
@@ -129,9 +128,8 @@ def test_quirk_yaml11_floats_read_as_strings_are_numbers(tmp_path):
     a = next(t for t in document["termination"] if t["node"] == "n3")
     assert (a["r1"], a["r2"], a["compliance"]) == (2.67e9, 1.0e8, 1e-13)
     assert document["vessel"][0]["thickness"] == 1e-3
-    if (REFERENCE / "matthys2007-invitro37-openbf/invitro_model.yaml").is_file():  # the real case: Cc: 1e-13
-        matthys = read_openbf(REFERENCE / "matthys2007-invitro37-openbf/invitro_model.yaml")
-        assert all(t["compliance"] == 1e-13 for t in matthys["termination"])
+    matthys = read_openbf(REFERENCE / "matthys2007-invitro37-openbf/invitro_model.yaml")  # the real case: Cc: 1e-13
+    assert all(t["compliance"] == 1e-13 for t in matthys["termination"])
 
 
 @pytest.mark.parametrize("value, message", [("'abc'", "expected a number, got 'abc'"),
@@ -481,9 +479,7 @@ def test_segments_cycle_of_parents_is_refused(tmp_path):
 def test_segments_read_a_published_table():
     """The full-aorta table of the reference data (suffix units, 'vessel'/'parent' ids, 0 = root and 0 in the
     terminal columns of non-terminal rows) imports as it stands, given the wall law and the blood."""
-    path = REFERENCE / "xiao2014-flores2016-digitized/full_aorta_parameters.csv"
-    if not path.is_file():
-        pytest.skip(f"reference table not found at {path}")
+    path = comparison.reference_folder() / "full_aorta_parameters.csv"
     document = read_segments(path, density="1060 kg/m^3", wall_law="thin-wall-incompressible")
     network = parse_document(document)
     assert len(network.vessels) == 20 and len(network.terminations) == 10

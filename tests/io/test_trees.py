@@ -1,6 +1,6 @@
 """The bundled literature trees (netlists/literature/): they load, check and solve; the solvers agree; the
 benchmark's characteristic-impedance and mean-pressure identities hold; and the committed numbers are the
-reference data's numbers (transcription checks against ../shared/reference-data when it is present)."""
+reference data's numbers (transcription checks against the copies in data/, see data/README.md)."""
 
 from __future__ import annotations
 
@@ -46,8 +46,8 @@ def csv_rows(path):
 
 
 def needs_reference():
-    if not REFERENCE.is_dir():
-        pytest.skip(f"reference data not found at {REFERENCE}")
+    """The transcribed tables are in the repository (data/): their absence is a failure, not a skip."""
+    assert REFERENCE.is_dir(), f"reference data not found at {REFERENCE}"
 
 
 @pytest.fixture(scope="module")
