@@ -6,7 +6,8 @@ and what was expected.  The command-line interface prints ``str(error)`` and exi
 
 from __future__ import annotations
 
-__all__ = ["LineanalogError", "NetlistError", "UnitError", "TopologyError", "SolveError", "InputFileError"]
+__all__ = ["LineanalogError", "NetlistError", "UnitError", "TopologyError", "SolveError", "InputFileError",
+           "OutputError", "Terminated"]
 
 
 class LineanalogError(ValueError):
@@ -62,3 +63,34 @@ class SolveError(LineanalogError):
 
 class InputFileError(LineanalogError):
     """A data file (inflow waveform, impedance table, segment list) with bad content."""
+
+
+class OutputError(LineanalogError):
+    """An output that cannot be written: the folder or file named by ``-o`` (or a result inside it) is a file where
+    a folder is needed or the other way round, is not writable, or the file system refused (full, read-only, file
+    too large ...).
+
+    Parameters
+    ----------
+    reason : str
+        What is wrong, e.g. ``"is a folder, so the result of that name cannot be written"``.
+    path : str or path, optional
+        The place; the message is ``"{path}: {reason}"``.
+    errno : int, optional
+        The operating system's error number when there was one.
+    """
+
+    def __init__(self, reason: str, *, path=None, errno: int | None = None):
+        self.reason = reason
+        self.path = None if path is None else str(path)
+        self.errno = errno
+        super().__init__(f"{self.path}: {reason}" if self.path is not None else reason)
+
+
+class Terminated(KeyboardInterrupt):
+    """Raised by the command line's SIGTERM handler, so that a termination unwinds like Ctrl-C: every ``finally``
+    runs (staging folders are removed, earlier results stay as they were).  ``signal`` is the signal number."""
+
+    def __init__(self, signal: int):
+        self.signal = signal
+        super().__init__(f"terminated by signal {signal}")

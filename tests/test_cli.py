@@ -60,7 +60,8 @@ def test_no_partial_output_after_a_solve_error(tmp_path):
 
 
 def test_failure_while_writing_leaves_nothing(tmp_path, monkeypatch):
-    """An error after some files are written (here: plotting) removes the staged files; the folder stays empty."""
+    """An error after some files are written (here: plotting) removes the staged files, and the folder made for
+    them: a failed run leaves -o as it was (here: not there)."""
     import lineanalog.plotting.run as plots
 
     def broken(*args, **kwargs):
@@ -69,7 +70,7 @@ def test_failure_while_writing_leaves_nothing(tmp_path, monkeypatch):
     monkeypatch.setattr(plots, "pressure_along_paths_figure", broken)
     out = tmp_path / "out"
     assert main(["run", "bifurcation", "-o", str(out)]) == 1
-    assert list(out.iterdir()) == []
+    assert not out.exists()
 
 
 def test_check_prints_the_network(capsys):

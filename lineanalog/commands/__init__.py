@@ -5,11 +5,20 @@ The top layer, with :mod:`lineanalog.cli`: may import everything; nothing else i
 
 from __future__ import annotations
 
-__all__ = ["add_netlist_argument", "load_network"]
+__all__ = ["add_netlist_argument", "load_network", "check_output"]
 
 
 def add_netlist_argument(parser) -> None:
     parser.add_argument("netlist", help="a netlist file (TOML), or the name of a bundled netlist")
+
+
+def check_output(folder, names=()) -> None:
+    """Refuse a ``-o`` folder that cannot take the results before any work is done (a file, a folder below a file,
+    a folder not writable, a result name that is an existing folder); see
+    :func:`lineanalog.io.files.check_output_directory`."""
+    from lineanalog.io.files import check_output_directory
+
+    check_output_directory(folder, names)
 
 
 def load_network(spec: str):

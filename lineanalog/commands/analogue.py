@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lineanalog.commands import add_netlist_argument, load_network
+from lineanalog.commands import add_netlist_argument, check_output, load_network
 
 
 def register(subparsers) -> None:
@@ -60,6 +60,8 @@ def run(args) -> int:
     from lineanalog.model import units
 
     network = load_network(args.netlist)
+    check_output(args.output, ("errors.csv", "input_impedance.csv", "report.md", "input_impedance.png",
+                               "pressure_along_vessel.png", "error_vs_cells.png", "error_vs_design_frequency.png"))
     system = args.units or network.unit_system
     viscosity = None if args.viscosity is None else units.to_si(args.viscosity, "viscosity", network.unit_system)
     womersley = analogue.with_womersley(network, viscosity)

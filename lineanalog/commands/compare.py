@@ -27,9 +27,11 @@ def run(args) -> int:
     import dataclasses
 
     from lineanalog.analysis.comparison import Settings, build_report
+    from lineanalog.commands import check_output
     from lineanalog.errors import LineanalogError
     from lineanalog.reports.comparison import write_report
 
+    check_output(args.output, ("README.md", "errors.csv"))
     settings = Settings()
     if args.harmonics is not None:
         if args.harmonics < 1:

@@ -38,9 +38,11 @@ def register(subparsers) -> None:
 def run(args) -> int:
     import numpy as np
 
+    from lineanalog.io.files import check_output_file
     from lineanalog.io.spice import TransientSpec, write_spice
 
     network = load_network(args.netlist)
+    check_output_file(args.output)
     spec = TransientSpec(waveform=args.waveform, frequency=args.tran_frequency, stop=args.tran_stop,
                          step=args.tran_step)
     deck = write_spice(network, args.output, shape=args.shape, approximate=args.approximate,

@@ -43,7 +43,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from lineanalog.errors import InputFileError
-    from lineanalog.io.files import atomic_write_text
+    from lineanalog.io.files import atomic_write_text, check_output_file
     from lineanalog.io.netlist import dump_netlist, parse_document
 
     source = Path(args.source)
@@ -52,6 +52,7 @@ def run(args) -> int:
     if fmt is None:
         raise InputFileError(f"{source}: cannot tell the format from the suffix '{source.suffix}'; pass "
                              f"--format {' or '.join(FORMATS)}")
+    check_output_file(output)
     if output.exists() and not args.force:
         raise InputFileError(f"{output}: exists; pass --force to overwrite it")
     if output.resolve() == source.resolve():

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lineanalog.commands import add_netlist_argument, load_network
+from lineanalog.commands import add_netlist_argument, check_output, load_network
 
 DEFAULT_HARMONICS = 25
 
@@ -57,6 +57,8 @@ def run(args) -> int:
     from lineanalog.time.transient import Periodic, path_profile, terminal_sites
 
     network = load_network(args.netlist)
+    check_output(args.output, ("pressure_summary.csv", "waveforms.csv", "path_waveforms.csv", "pulse_along_path.png",
+                               "terminal_waveforms.png", "wave_diagram.png"))
     system = args.units or network.unit_system
     try:
         units.to_si(f"1 {args.pressure_unit}", "pressure")

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lineanalog.commands import add_netlist_argument, load_network
+from lineanalog.commands import add_netlist_argument, check_output, load_network
 
 
 def register(subparsers) -> None:
@@ -35,6 +35,7 @@ def run(args) -> int:
     from lineanalog.io.files import atomic_write_text, staged_directory
 
     network = load_network(args.netlist)
+    check_output(args.output, ("reflection.csv", "reflection.png", "summary.txt"))
     study = reflection_study(network, shape=args.shape, cells_per_wavelength=args.cells_per_wavelength,
                              threshold=args.threshold)
     with staged_directory(args.output) as staging:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lineanalog.commands import add_netlist_argument, load_network
+from lineanalog.commands import add_netlist_argument, check_output, load_network
 
 
 def register(subparsers) -> None:
@@ -37,6 +37,8 @@ def run(args) -> int:
     from lineanalog.model import units
 
     network = load_network(args.netlist)
+    check_output(args.output, ["input_impedance.csv", "along_vessels.csv", "results.npz"]
+                 + ([] if args.no_plots else ["input_impedance.png", "pressure_along_paths.png"]))
     system = args.units or network.unit_system
     solution = solve(network, solver=args.solver, shape=args.shape, estimate_error=not args.no_error_estimate)
     kcl, law = solution.residual()

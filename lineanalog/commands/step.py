@@ -11,7 +11,7 @@ import dataclasses
 
 import numpy as np
 
-from lineanalog.commands import add_netlist_argument, load_network
+from lineanalog.commands import add_netlist_argument, check_output, load_network
 
 
 def register(subparsers) -> None:
@@ -175,6 +175,7 @@ def run(args) -> int:
     from lineanalog.time.transient import Step, path_sites, simulate, state_equations
 
     original = load_network(args.netlist)
+    check_output(args.output, ("fronts.csv", "step_pressure.csv", "step_pressure.png", "wave_diagram.png"))
     network = with_overrides(original, args.shape, args.cells, args.resolution, args.max_cells)
     note = ""
     if args.cells is None:

@@ -17,8 +17,10 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from lineanalog.analysis.validation import Settings, build_report
+    from lineanalog.commands import check_output
     from lineanalog.reports.validation import write_report
 
+    check_output(args.output, ("README.md",))
     settings = Settings.quick() if args.quick else Settings()
     report = build_report(settings)
     written = write_report(report, args.output)
