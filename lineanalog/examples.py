@@ -23,17 +23,26 @@ def directory() -> Path:
     return Path(__file__).resolve().parent.parent / "netlists"
 
 
+def _bundled() -> dict:
+    """Bundled netlists by name (file stem); where two folders hold the same name, the first path in sorted
+    order."""
+    found = {}
+    for netlist in sorted(directory().rglob("*.toml")):
+        found.setdefault(netlist.stem, netlist)
+    return found
+
+
 def names() -> list[str]:
     """Names of the bundled netlists (file stems), sorted."""
-    return sorted(p.stem for p in directory().rglob("*.toml"))
+    return sorted(_bundled())
 
 
 def path(name: str) -> Path:
-    """Path of the bundled netlist ``name``."""
-    matches = sorted(directory().rglob(f"{name}.toml"))
-    if not matches:
-        raise KeyError(f"no bundled netlist named {name!r}; bundled netlists are: {', '.join(names())}")
-    return matches[0]
+    """Path of the bundled netlist ``name``: the name exactly as given (no wildcards, no case folding)."""
+    bundled = _bundled()
+    if not isinstance(name, str) or name not in bundled:
+        raise KeyError(f"no bundled netlist named {name!r}; bundled netlists are: {', '.join(sorted(bundled))}")
+    return bundled[name]
 
 
 def load(name: str):

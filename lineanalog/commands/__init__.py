@@ -22,13 +22,17 @@ def check_output(folder, names=()) -> None:
 
 
 def load_network(spec: str):
-    """A network from a file path, or from a bundled netlist name when no such file exists."""
+    """A network from a file path, or from a bundled netlist name when no such file exists.  The name is matched
+    exactly (never as a pattern); an unknown one gets an error listing the bundled names."""
     from pathlib import Path
 
     from lineanalog import examples
     from lineanalog.errors import NetlistError
     from lineanalog.io.netlist import read_netlist
 
+    if not spec.strip():
+        raise NetlistError("no netlist given: name a file, or one of the bundled netlists: "
+                           + ", ".join(examples.names()))
     path = Path(spec)
     if path.exists() or spec.endswith(".toml") or "/" in spec:
         return read_netlist(path)
