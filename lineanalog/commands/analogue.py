@@ -107,17 +107,12 @@ def run(args) -> int:
 
 
 def errors_csv(study) -> str:
-    import csv
-    import io
+    from lineanalog.io.results import csv_text
 
-    buffer = io.StringIO()
     rows = study.errors()
-    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({k: ("" if v is None else (f"{v:.6g}" if isinstance(v, float) else v))
-                         for k, v in row.items()})
-    return buffer.getvalue()
+    header = list(rows[0])
+    return csv_text(header, [["" if row.get(k) is None else (f"{row[k]:.6g}" if isinstance(row[k], float)
+                                                              else row[k]) for k in header] for row in rows])
 
 
 def impedance_csv(study, system: str) -> str:
@@ -126,13 +121,16 @@ def impedance_csv(study, system: str) -> str:
     unit = units.unit_label("resistance", system)
     to = units.from_si(1.0, "resistance", unit)
     label = unit.replace("/", "_per_").replace("^", "").replace("*", "_")
-    lines = [f"f_Hz,model,cells_per_segment,design_frequency_Hz,Zin_real_{label},Zin_imag_{label},"
-             f"Zin_modulus_{label},Zin_phase_deg"]
+    from lineanalog.io.results import csv_text
+
+    header = ["f_Hz", "model", "cells_per_segment", "design_frequency_Hz", f"Zin_real_{label}", f"Zin_imag_{label}",
+              f"Zin_modulus_{label}", "Zin_phase_deg"]
+    rows = []
 
     def add(model, cells, fd, z):
         for fi, zi in zip(study.f, z):
-            lines.append(f"{fi:.6g},{model},{cells},{fd},{zi.real * to:.10g},{zi.imag * to:.10g},"
-                         f"{abs(zi) * to:.10g},{np.degrees(np.angle(zi)):.6f}")
+            rows.append([f"{fi:.6g}", model, cells, fd, f"{zi.real * to:.10g}", f"{zi.imag * to:.10g}",
+                         f"{abs(zi) * to:.10g}", f"{np.degrees(np.angle(zi)):.6f}"])
 
     add("reference", "", "", study.reference.input_impedance)
     for n in study.cells:
@@ -140,7 +138,7 @@ def impedance_csv(study, system: str) -> str:
         add("frequency-exact", n, "", study.z_exact[n])
     for fd in study.design_frequencies:
         add("analogue", study.sweep_cells, f"{fd:g}", study.z_sweep[fd])
-    return "\n".join(lines) + "\n"
+    return csv_text(header, rows)
 
 
 def report(study, system, plots, args) -> str:

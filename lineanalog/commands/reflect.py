@@ -54,17 +54,12 @@ def run(args) -> int:
 
 
 def table_csv(study) -> str:
+    from lineanalog.io.results import csv_text  # quoted where needed; texts that would start a formula get a '
+
     rows = study.rows()
     header = list(rows[0])
-    lines = [",".join(header)]
-    for row in rows:
-        lines.append(",".join(f"{row[k]:.10g}" if isinstance(row[k], float) else _csv_text(str(row[k]))
-                              for k in header))
-    return "\n".join(lines) + "\n"
-
-
-def _csv_text(text: str) -> str:
-    return f'"{text}"' if ("," in text or '"' in text) else text
+    return csv_text(header, [[f"{row[k]:.10g}" if isinstance(row[k], float) else str(row[k]) for k in header]
+                             for row in rows])
 
 
 def summary(study, top: int = 3) -> str:

@@ -273,14 +273,9 @@ def _relative(value, reference):
 
 
 def _csv(header, rows) -> str:
-    import csv
-    import io
+    from lineanalog.io.results import csv_text  # texts that would start a formula are quoted
 
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(header)
-    writer.writerows(rows)
-    return buffer.getvalue()
+    return csv_text(header, rows)
 
 
 def _latest_terminal(network, rays) -> str:

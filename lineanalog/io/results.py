@@ -18,7 +18,7 @@ from lineanalog import __version__
 from lineanalog.io.files import atomic_path, atomic_write_text
 from lineanalog.model import units
 
-__all__ = ["write_csv_tables", "write_npz", "metadata"]
+__all__ = ["write_csv_tables", "write_npz", "metadata", "csv_cell", "csv_text"]
 
 
 def metadata(solution) -> dict:
@@ -41,11 +41,33 @@ def _label(dimension, system):
     return units.unit_label(dimension, system).replace("/", "_per_").replace("^", "").replace("*", "_")
 
 
-def _table_text(header, rows) -> str:
+_FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
+
+
+def csv_cell(value):
+    """A CSV cell that a spreadsheet shows as written: a text (a vessel, node or site name ...) starting with
+    ``=``, ``+``, ``-``, ``@``, a tab or a carriage return would be read as a formula, so it gets a leading single
+    quote.  Numbers, and texts that read as a number (``"-1.5e-3"``, ``"-inf"``), stay as they are.
+
+    >>> [csv_cell(v) for v in ("=1+2", "@SUM(A1)", "-aorta", "aorta", "-1.5e-3", -2.0)]
+    ["'=1+2", "'@SUM(A1)", "'-aorta", 'aorta', '-1.5e-3', -2.0]
+    """
+    if not isinstance(value, str) or not value.startswith(_FORMULA_STARTS):
+        return value
+    try:
+        float(value)
+    except ValueError:
+        return "'" + value
+    return value
+
+
+def csv_text(header, rows) -> str:
+    """A CSV table (header and rows, quoted where needed, ``\\n`` line ends), every cell through
+    :func:`csv_cell`.  Every CSV file lineanalog writes goes through here."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(header)
-    writer.writerows(rows)
+    writer.writerow([csv_cell(cell) for cell in header])
+    writer.writerows([csv_cell(cell) for cell in row] for row in rows)
     return buffer.getvalue()
 
 
@@ -73,7 +95,7 @@ def write_csv_tables(solution, directory, system: str = "CGS", along: bool = Tru
     rows = [[f"{fi:.10g}", f"{zi.real * to['resistance']:.10g}", f"{zi.imag * to['resistance']:.10g}",
              f"{abs(zi) * to['resistance']:.10g}", f"{np.degrees(np.angle(zi)):.10g}"] for fi, zi in zip(f, z)]
     paths = [directory / "input_impedance.csv"]
-    atomic_write_text(paths[0], _table_text(header, rows))
+    atomic_write_text(paths[0], csv_text(header, rows))
     if not along:
         return paths
 
@@ -94,7 +116,7 @@ def write_csv_tables(solution, directory, system: str = "CGS", along: bool = Tru
                              f"{pk.imag:.10g}", f"{abs(pk):.10g}", f"{np.degrees(np.angle(pk)):.10g}",
                              f"{qk.real:.10g}", f"{qk.imag:.10g}"])
     paths.append(directory / "along_vessels.csv")
-    atomic_write_text(paths[1], _table_text(header, rows))
+    atomic_write_text(paths[1], csv_text(header, rows))
     return paths
 
 

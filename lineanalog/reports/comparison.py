@@ -334,6 +334,7 @@ def error_rows(report: Report) -> tuple[list, list]:
 def write_report(report: Report, directory) -> list:
     """Write ``README.md``, ``errors.csv`` and the figures into ``directory`` (all or nothing).  Returns the paths."""
     from lineanalog.io.files import staged_directory
+    from lineanalog.io.results import csv_text
     from lineanalog.plotting import comparison as plots
 
     directory = Path(directory)
@@ -346,7 +347,7 @@ def write_report(report: Report, directory) -> list:
             plots.along_figure(tree, report.settings.along_harmonics, staging / f"{tree.tree.name}-along.png")
             plots.waveforms_figure(tree, staging / f"{tree.tree.name}-waveforms.png")
         header, rows = error_rows(report)
-        (staging / "errors.csv").write_text("\n".join(",".join(r) for r in [header] + rows) + "\n", encoding="utf-8")
+        (staging / "errors.csv").write_text(csv_text(header, rows), encoding="utf-8")
         (staging / "README.md").write_text(render_markdown(report), encoding="utf-8")
         names = sorted(p.name for p in staging.iterdir())
     return [directory / name for name in names]
