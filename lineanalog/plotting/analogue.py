@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from lineanalog.model import units
-from lineanalog.plotting import pyplot
+from lineanalog.plotting import plain, pyplot
 
 __all__ = ["input_impedance_figure", "pressure_figure", "error_figure", "design_sweep_figure"]
 
@@ -43,8 +43,8 @@ def input_impedance_figure(study, path, system="CGS"):
     bottom.set_ylabel("phase of Z_in (deg)")
     bottom.set_xlabel(f"frequency (Hz); dotted: design frequency {study.design_frequency:g} Hz")
     bottom.grid(True, alpha=0.3)
-    top.set_title(f"Input impedance, {study.shape} cells, values fixed at {study.design_frequency:g} Hz — "
-                  f"{study.network.title}"[:100], fontsize=9)
+    top.set_title(plain(f"Input impedance, {study.shape} cells, values fixed at {study.design_frequency:g} Hz — "
+                        f"{study.network.title}"[:100]), fontsize=9)
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -73,7 +73,7 @@ def pressure_figure(study, path, system="CGS", frequencies=(1.0, 5.0, 10.0, 20.0
         for x in boundaries:
             ax.axvline(x, color="0.8", lw=0.6)
     axes[-1, 0].set_xlabel(f"distance from the source ({length_unit}); grey lines: vessel ends")
-    fig.suptitle(f"Pressure amplitude along {study.path_label}\n(unit source; analogue values fixed at "
+    fig.suptitle(f"Pressure amplitude along {plain(study.path_label)}\n(unit source; analogue values fixed at "
                  f"{study.design_frequency:g} Hz, {study.shape} cells)", fontsize=10)
     fig.savefig(path, dpi=120)
     plt.close(fig)

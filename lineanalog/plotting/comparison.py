@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from lineanalog.model import units
-from lineanalog.plotting import pyplot
+from lineanalog.plotting import plain, pyplot
 
 __all__ = ["benchmark_figure", "impedance_figure", "along_figure", "waveforms_figure"]
 
@@ -24,7 +24,7 @@ def _note(c) -> str:
 
 
 def _reference(ax, curve, scale, label):
-    ax.plot(curve.t * 1e3, curve.values * scale, "o", ms=2.6, mfc="none", mew=0.7, color=_REF, label=label)
+    ax.plot(curve.t * 1e3, curve.values * scale, "o", ms=2.6, mfc="none", mew=0.7, color=_REF, label=plain(label))
 
 
 def benchmark_figure(result, path, amplitude_error: float = 0.03) -> None:
@@ -51,9 +51,9 @@ def benchmark_figure(result, path, amplitude_error: float = 0.03) -> None:
     model(ax, q_model, _Q)
     for curve, lag, _ in result.inflow_fits:
         ax.plot(curve.t * 1e3, curve.values * _Q, "o", ms=2.2, mfc="none", mew=0.6,
-                label=f"{curve.path.name} ({lag * 1e3:+.0f} ms)")
+                label=plain(f"{curve.path.name} ({lag * 1e3:+.0f} ms)"))
     ax.set_ylabel("inflow (ml/s)")
-    ax.set_title(f"inflow {result.inflow_path.name} vs digitised; clock offset Δ = {offset * 1e3:+.1f} ms",
+    ax.set_title(f"inflow {plain(result.inflow_path.name)} vs digitised; clock offset Δ = {offset * 1e3:+.1f} ms",
                  fontsize=8)
     ax.legend(fontsize=6.5, loc="upper right")
 
@@ -61,7 +61,7 @@ def benchmark_figure(result, path, amplitude_error: float = 0.03) -> None:
     colours = plt.cm.tab10(np.arange(len(result.comparisons)) % 10)
     for c, colour in zip(result.comparisons, colours):
         ax.plot(c.curve.t * 1e3, 100 * c.error / c.amplitude, lw=0.9, color=colour,
-                label=f"{c.site} {'Q' if c.quantity == 'flow' else 'P' if c.quantity == 'pressure' else 'ΔP'} "
+                label=f"{plain(c.site)} {'Q' if c.quantity == 'flow' else 'P' if c.quantity == 'pressure' else 'ΔP'} "
                       f"(RMS {c.rms / c.amplitude:.1%})")
     ax.axhline(0.0, color="k", lw=0.6)
     for sign in (-1, 1):
@@ -83,7 +83,7 @@ def benchmark_figure(result, path, amplitude_error: float = 0.03) -> None:
             else:
                 note = "no digitised curve: model only"
             ax.set_ylabel(f"{quantity} ({unit})")
-            ax.set_title(f"{site.label} ({site.vessel}, {site.fraction:g} L) — {note}", fontsize=8)
+            ax.set_title(plain(f"{site.label} ({site.vessel}, {site.fraction:g} L) — {note}"), fontsize=8)
             ax.legend(fontsize=6.5, loc="upper right")
     for row, comparison in enumerate(extras, start=len(sites) + 1):
         ax = axes[row, 0]
@@ -91,7 +91,7 @@ def benchmark_figure(result, path, amplitude_error: float = 0.03) -> None:
         model(ax, result.site_pressure[first.label] - result.site_pressure[last.label], _P)
         _reference(ax, comparison.curve, _P, f"digitised {comparison.curve.path.name}")
         ax.set_ylabel("P_in − P_out (mmHg)")
-        ax.set_title(f"{first.label} − {last.label} pressure — {_note(comparison)}", fontsize=8)
+        ax.set_title(plain(f"{first.label} − {last.label} pressure — {_note(comparison)}"), fontsize=8)
         ax.legend(fontsize=6.5, loc="upper right")
         axes[row, 1].set_axis_off()
     for ax in axes.ravel():
@@ -102,7 +102,7 @@ def benchmark_figure(result, path, amplitude_error: float = 0.03) -> None:
     if extras:
         axes[-2, 1].tick_params(labelbottom=True)
         axes[-2, 1].set_xlabel("time on the reference's clock (ms)")
-    fig.suptitle(f"{b.title} — lineanalog (linear, {result.pss.waveform.harmonics.size - 1} harmonics) against "
+    fig.suptitle(f"{plain(b.title)} — lineanalog (linear, {result.pss.waveform.harmonics.size - 1} harmonics) against "
                  "the digitised reference curves", fontsize=10)
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -113,10 +113,10 @@ def impedance_figure(trees, path) -> None:
     plt = pyplot()
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.5, 6.4), sharex=True, constrained_layout=True)
     for tree, colour in zip(trees, ("C0", "C1")):
-        top.plot(tree.f, np.abs(tree.z_in) * _R, color=colour, lw=1.3, label=f"{tree.tree.name}")
+        top.plot(tree.f, np.abs(tree.z_in) * _R, color=colour, lw=1.3, label=plain(tree.tree.name))
         top.axhline(tree.z0_root * _R, color=colour, ls="--", lw=0.9,
-                    label=f"{tree.tree.name}: ρc/A0 at the root ({tree.root_vessel})")
-        bottom.plot(tree.f, np.degrees(np.angle(tree.z_in)), color=colour, lw=1.3, label=tree.tree.name)
+                    label=plain(f"{tree.tree.name}: ρc/A0 at the root ({tree.root_vessel})"))
+        bottom.plot(tree.f, np.degrees(np.angle(tree.z_in)), color=colour, lw=1.3, label=plain(tree.tree.name))
     top.set_yscale("log")
     top.set_ylabel("|Z_in| (mmHg·s/ml)")
     top.set_title("Input impedance at the aortic root (per unit inflow; linear model)", fontsize=10)
@@ -136,7 +136,7 @@ def _site_lines(ax, tree, labels=True):
     for label, _, d in tree.sites:
         ax.axvline(d * 100, color="0.7", lw=0.7, ls=":")
         if labels:
-            ax.text(d * 100, 1.0, f" {label}", rotation=90, va="top", ha="left", fontsize=6.5, color="0.35",
+            ax.text(d * 100, 1.0, plain(f" {label}"), rotation=90, va="top", ha="left", fontsize=6.5, color="0.35",
                     transform=ax.get_xaxis_transform())
 
 
@@ -154,7 +154,7 @@ def along_figure(tree, harmonics: int, path) -> None:
     top.plot(d, summary["diastolic"] * _P, color="C0", lw=1.4, label="diastolic")
     top.set_ylabel("pressure (mmHg)")
     top.legend(fontsize=8, loc="center left")
-    top.set_title(f"{tree.tree.name}: pressure along the aorta to the end of {tree.femoral} "
+    top.set_title(f"{plain(tree.tree.name)}: pressure along the aorta to the end of {plain(tree.femoral)} "
                   f"({tree.period:.3g} s beat, mean inflow {tree.mean_flow * _Q:.1f} ml/s)", fontsize=9.5)
     colours = plt.cm.viridis(np.linspace(0.0, 0.9, harmonics))
     for k, colour in zip(range(1, harmonics + 1), colours):
@@ -179,11 +179,11 @@ def waveforms_figure(tree, path) -> None:
                                       gridspec_kw={"height_ratios": [1, 2.2]})
     top.plot(tree.t * 1e3, tree.inflow_q * _Q, color="k", lw=1.2)
     top.set_ylabel("inflow (ml/s)")
-    top.set_title(f"{tree.tree.name}: inflow at the root and the pressure pulse along the aorta", fontsize=9.5)
+    top.set_title(f"{plain(tree.tree.name)}: inflow at the root and the pressure pulse along the aorta", fontsize=9.5)
     colours = plt.cm.plasma(np.linspace(0.0, 0.85, len(tree.sites)))
     for j, ((label, vessel, d), colour) in enumerate(zip(tree.sites, colours)):
         bottom.plot(tree.t * 1e3, tree.site_pressure[:, j] * _P, color=colour, lw=1.3,
-                    label=f"{label}: {vessel}, {d * 100:.1f} cm")
+                    label=plain(f"{label}: {vessel}, {d * 100:.1f} cm"))
     bottom.set_ylabel("pressure (mmHg)")
     bottom.set_xlabel("time (ms)")
     bottom.legend(fontsize=7.5)

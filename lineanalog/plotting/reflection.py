@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lineanalog.plotting import pyplot
+from lineanalog.plotting import plain, pyplot
 
 __all__ = ["reflection_figure"]
 
@@ -25,7 +25,7 @@ def reflection_figure(study, path, max_sites: int = 8):
     stride = max(1, f.size // 20)
     for colour, site in zip(colours, shown):
         theory = study.theory[site.node]
-        label = f"{site.node} ({site.role}, from '{site.incident}')"
+        label = plain(f"{site.node} ({site.role}, from '{site.incident}')")
         top.plot(f, np.abs(theory), "-", color=colour, lw=1.6, label=label)
         top.plot(f[::stride], np.abs(study.matched[site.node][::stride]), "o", color=colour, ms=4, mfc="none")
         top.plot(f, np.abs(study.network_measured[site.node]), "--", color=colour, lw=0.9)
@@ -44,6 +44,6 @@ def reflection_figure(study, path, max_sites: int = 8):
     bottom.set_ylabel("phase of Γ (deg)")
     bottom.set_xlabel("frequency (Hz)")
     bottom.grid(True, alpha=0.3)
-    top.set_title(f"Reflection coefficients — {study.network.title}"[:100], fontsize=10)
+    top.set_title(plain(f"Reflection coefficients — {study.network.title}"[:100]), fontsize=10)
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from lineanalog.model import units
-from lineanalog.plotting import pyplot
+from lineanalog.plotting import plain, pyplot
 
 __all__ = ["input_impedance_figure", "pressure_along_paths_figure", "path_profile"]
 
@@ -27,7 +27,8 @@ def input_impedance_figure(solution, path, system="CGS"):
     bottom.set_ylabel("phase of Z_in (deg)")
     bottom.set_xlabel("frequency (Hz)")
     bottom.grid(True, alpha=0.3)
-    top.set_title(f"Input impedance at '{solution.network.source.node}' — {solution.network.title}"[:90], fontsize=10)
+    top.set_title(plain(f"Input impedance at '{solution.network.source.node}' — {solution.network.title}"[:90]),
+                  fontsize=10)
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -62,13 +63,14 @@ def pressure_along_paths_figure(solution, path, system="CGS", max_panels=4):
     for ax, i in zip(axes[:, 0], picks):
         for terminal in terminals:
             d, p = path_profile(solution, terminal)
-            ax.plot(d * to_length, np.abs(p[i]) * to_pressure, lw=1, label=terminal if len(terminals) <= 12 else None)
+            ax.plot(d * to_length, np.abs(p[i]) * to_pressure, lw=1,
+                    label=plain(terminal) if len(terminals) <= 12 else None)
         ax.set_ylabel(f"|P| ({pressure_unit})")
         ax.set_title(f"{f[i]:g} Hz", fontsize=9)
         ax.grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel(f"distance from the source along the path ({length_unit})")
     if len(terminals) <= 12:
         axes[0, 0].legend(fontsize=7, ncol=2)
-    fig.suptitle(f"Pressure amplitude from '{solution.network.source.node}' to each terminal", fontsize=10)
+    fig.suptitle(plain(f"Pressure amplitude from '{solution.network.source.node}' to each terminal"), fontsize=10)
     fig.savefig(path, dpi=120)
     plt.close(fig)

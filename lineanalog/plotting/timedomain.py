@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from lineanalog.model import units
-from lineanalog.plotting import pyplot
+from lineanalog.plotting import plain, pyplot
 
 __all__ = ["site_pressure_figure", "wave_diagram_figure", "pulse_along_path_figure", "terminal_waveforms_figure"]
 
@@ -24,7 +24,7 @@ def site_pressure_figure(t, labels, pressures, path, *, pressure_unit="Pa", titl
     fig, ax = plt.subplots(figsize=(8, 4.8), constrained_layout=True)
     colours = plt.cm.viridis(np.linspace(0, 0.95, len(labels)))
     for j, (label, colour) in enumerate(zip(labels, colours)):
-        ax.plot(t * 1e3, pressures[:, j] * k, lw=1.0, color=colour, label=label)
+        ax.plot(t * 1e3, pressures[:, j] * k, lw=1.0, color=colour, label=plain(label))
         if fronts is not None and fronts[j] is not None:
             arrival, amplitude = fronts[j]
             ax.plot([arrival * 1e3], [amplitude * k], "o", ms=4, color=colour, mec="k", mew=0.5)
@@ -33,7 +33,7 @@ def site_pressure_figure(t, labels, pressures, path, *, pressure_unit="Pa", titl
     ax.grid(True, alpha=0.3)
     if len(labels) <= 14:
         ax.legend(fontsize=7, ncol=2, loc="best")
-    ax.set_title(title[:100], fontsize=10)
+    ax.set_title(plain(title[:100]), fontsize=10)
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -59,12 +59,12 @@ def wave_diagram_figure(distance, t, p, q, z0, path, *, length_unit="cm", pressu
     for ax, what in zip(axes, ("pressure", "backward-running wave")):
         for d, name in nodes:
             ax.axvline(d * kd, color="w" if ax is axes[0] else "k", lw=0.6, ls="--", alpha=0.7)
-            ax.text(d * kd, y[-1], f" {name}", rotation=90, va="top", ha="left", fontsize=7,
+            ax.text(d * kd, y[-1], plain(f" {name}"), rotation=90, va="top", ha="left", fontsize=7,
                     color="w" if ax is axes[0] else "k")
         ax.set_xlabel(f"distance from the source along the path ({length_unit})")
         ax.set_title(what, fontsize=9)
     axes[0].set_ylabel("time (ms)")
-    fig.suptitle(title[:120], fontsize=10)
+    fig.suptitle(plain(title[:120]), fontsize=10)
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -91,7 +91,7 @@ def pulse_along_path_figure(t, distance, p, path, *, length_unit="cm", pressure_
     right.set_ylabel(f"pressure ({pressure_unit})")
     right.grid(True, alpha=0.3)
     right.legend(fontsize=8)
-    fig.suptitle(title[:120], fontsize=10)
+    fig.suptitle(plain(title[:120]), fontsize=10)
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -102,8 +102,8 @@ def terminal_waveforms_figure(t, labels, p, q, path, *, pressure_unit="mmHg", fl
     kp, kq = _scale("pressure", pressure_unit), _scale("flow", flow_unit)
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6.4), sharex=True, constrained_layout=True)
     for j, label in enumerate(labels):
-        top.plot(t * 1e3, p[:, j] * kp, lw=1.1, label=label)
-        bottom.plot(t * 1e3, q[:, j] * kq, lw=1.1, label=label)
+        top.plot(t * 1e3, p[:, j] * kp, lw=1.1, label=plain(label))
+        bottom.plot(t * 1e3, q[:, j] * kq, lw=1.1, label=plain(label))
     top.set_ylabel(f"pressure ({pressure_unit})")
     bottom.set_ylabel(f"flow ({flow_unit})")
     bottom.set_xlabel("time in the beat (ms)")
@@ -111,6 +111,6 @@ def terminal_waveforms_figure(t, labels, p, q, path, *, pressure_unit="mmHg", fl
         ax.grid(True, alpha=0.3)
     if len(labels) <= 14:
         top.legend(fontsize=7, ncol=2)
-    fig.suptitle(title[:120], fontsize=10)
+    fig.suptitle(plain(title[:120]), fontsize=10)
     fig.savefig(path, dpi=120)
     plt.close(fig)

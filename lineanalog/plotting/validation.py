@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lineanalog.plotting import pyplot
+from lineanalog.plotting import plain, pyplot
 
 __all__ = ["fig5_panels", "fig6_panels", "fig7_chart", "convergence_chart", "junction_chart"]
 
@@ -69,7 +69,7 @@ def fig6_panels(fig6: dict, directory) -> list:
         if window:
             shown = shown[xn[shown] >= -window * 1.05]
         ax.plot(xn[shown], net.pressure_phase_velocity[0][shown], "o", ms=3.2, mfc="none", color="C1",
-                label=f"network ({net.source.split('(')[-1].rstrip(')')}, {fig6['cells']} cells)")
+                label=plain(f"network ({net.source.split('(')[-1].rstrip(')')}, {fig6['cells']} cells)"))
         ax.plot(xr, fig6["zero"].pressure_phase_velocity, "k--", lw=1.5, label=r"zero-frequency limit $A_0/A_r$")
         ax.plot(xr, fig6["infinite"].pressure_phase_velocity, "k:", lw=2.0, label=r"infinite-frequency limit $c/c_r$")
         ax.set_xlabel(r"$x/\lambda_r$")
@@ -206,7 +206,7 @@ def junction_chart(junctions: list, path):
     right.bar(positions - 0.2, [max(j["error_T"], floor) for j in junctions], 0.4, label="T cells")
     right.bar(positions + 0.2, [max(j["error_exact"], floor) for j in junctions], 0.4, label="exact cells")
     right.set_yscale("log")
-    right.set_xticks(positions, [j["name"] for j in junctions], rotation=35, ha="right", fontsize=7)
+    right.set_xticks(positions, [plain(j["name"]) for j in junctions], rotation=35, ha="right", fontsize=7)
     right.set_ylabel("|Γ network − Γ theory|")
     right.grid(True, axis="y", alpha=0.3)
     right.legend(fontsize=8, loc="center left")
