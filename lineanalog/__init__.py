@@ -36,6 +36,7 @@ _LAZY = {
     "LineanalogError": "lineanalog.errors",
     "NetlistError": "lineanalog.errors",
     "SolveError": "lineanalog.errors",
+    "OutputError": "lineanalog.errors",
 }
 
 _SUBPACKAGES = ("model", "physics", "circuit", "io", "frequency", "time", "analysis", "plotting", "reports",

@@ -109,6 +109,13 @@ def check_output_directory(directory, names=()) -> None:
     existing file.  Raises :class:`OutputError` naming the path.  Nothing is created.
     """
     directory = Path(directory)
+    try:
+        _check_output_directory(directory, names)
+    except OSError as error:  # a folder above that cannot even be looked into
+        raise output_error(error, directory) from error
+
+
+def _check_output_directory(directory: Path, names) -> None:
     if _exists(directory):
         if not directory.is_dir():
             raise OutputError("exists and is a file; -o needs a folder (a new or an existing one)", path=directory,
@@ -125,10 +132,13 @@ def check_output_file(path) -> None:
     """Refuse, before any work, an output file that cannot be written: an existing folder of that name, a file
     where a folder is needed above it, a folder that is not writable.  Raises :class:`OutputError`."""
     path = Path(path)
-    if path.is_dir():
-        raise OutputError("is a folder; -o needs a file name here", path=path, errno=errno_codes.EISDIR)
-    existing = _check_parents(path, path)
-    _check_writable_folder(existing, path)
+    try:
+        if path.is_dir():
+            raise OutputError("is a folder; -o needs a file name here", path=path, errno=errno_codes.EISDIR)
+        existing = _check_parents(path, path)
+        _check_writable_folder(existing, path)
+    except OSError as error:
+        raise output_error(error, path) from error
 
 
 def _check_destination(directory: Path, relative: Path) -> None:
