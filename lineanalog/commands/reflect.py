@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lineanalog.commands import add_netlist_argument, load_network
+from lineanalog.commands import add_netlist_argument, check_output, load_network
 
 
 def register(subparsers) -> None:
@@ -35,6 +35,7 @@ def run(args) -> int:
     from lineanalog.io.files import atomic_write_text, staged_directory
 
     network = load_network(args.netlist)
+    check_output(args.output, ("reflection.csv", "reflection.png", "summary.txt"))
     study = reflection_study(network, shape=args.shape, cells_per_wavelength=args.cells_per_wavelength,
                              threshold=args.threshold)
     with staged_directory(args.output) as staging:
@@ -53,17 +54,12 @@ def run(args) -> int:
 
 
 def table_csv(study) -> str:
+    from lineanalog.io.results import csv_text  # quoted where needed; texts that would start a formula get a '
+
     rows = study.rows()
     header = list(rows[0])
-    lines = [",".join(header)]
-    for row in rows:
-        lines.append(",".join(f"{row[k]:.10g}" if isinstance(row[k], float) else _csv_text(str(row[k]))
-                              for k in header))
-    return "\n".join(lines) + "\n"
-
-
-def _csv_text(text: str) -> str:
-    return f'"{text}"' if ("," in text or '"' in text) else text
+    return csv_text(header, [[f"{row[k]:.10g}" if isinstance(row[k], float) else str(row[k]) for k in header]
+                             for row in rows])
 
 
 def summary(study, top: int = 3) -> str:

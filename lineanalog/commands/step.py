@@ -11,7 +11,7 @@ import dataclasses
 
 import numpy as np
 
-from lineanalog.commands import add_netlist_argument, load_network
+from lineanalog.commands import add_netlist_argument, check_output, load_network
 
 
 def register(subparsers) -> None:
@@ -177,6 +177,7 @@ def run(args) -> int:
     from lineanalog.time.transient import Step, path_sites, simulate, state_equations
 
     original = load_network(args.netlist)
+    check_output(args.output, ("fronts.csv", "step_pressure.csv", "step_pressure.png", "wave_diagram.png"))
     network = with_overrides(original, args.shape, args.cells, args.resolution, args.max_cells)
     note = ""
     if args.cells is None:
@@ -274,14 +275,9 @@ def _relative(value, reference):
 
 
 def _csv(header, rows) -> str:
-    import csv
-    import io
+    from lineanalog.io.results import csv_text  # texts that would start a formula are quoted
 
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(header)
-    writer.writerows(rows)
-    return buffer.getvalue()
+    return csv_text(header, rows)
 
 
 def _latest_terminal(network, rays) -> str:
