@@ -43,3 +43,29 @@ REPOSITORY = Path(__file__).resolve().parents[1]
 # a fresh clone has them, so no test skips for want of a file.
 REFERENCE_DATA = REPOSITORY / "data"
 
+
+
+def solve_agreement_bound(solution) -> float:
+    """2 m ε max_f κ₁(A_f): how far two backward-stable direct solves (LU with partial pivoting, double precision)
+    of the MNA systems A_f of ``solution``'s circuit may differ, relative to the solution.
+
+    Each solve's backward error is at most about m ε (m unknowns; the growth factors of partial pivoting are small
+    on these matrices), so each forward error is below m ε κ₁(A_f) and their difference below twice that.
+    κ₁ = ‖A‖₁ ‖A⁻¹‖₁, the second factor by Hager–Higham's estimate (scipy's onenormest, a lower bound within a small
+    factor: doubled here).
+    """
+    import scipy.sparse.linalg as spla
+
+    from lineanalog.frequency.assembly import assemble
+    from lineanalog.frequency.sparse import MNASystem
+
+    system = MNASystem(solution.circuit, assemble(solution.circuit, solution.f))
+    worst = 0.0
+    for i in range(solution.f.size):
+        matrix = system.matrix(i)
+        lu = spla.splu(matrix)
+        inverse = spla.LinearOperator(matrix.shape, matvec=lu.solve, rmatvec=lambda x, lu=lu: lu.solve(x, "H"),
+                                      dtype=complex)
+        norm = float(abs(matrix).sum(axis=0).max())
+        worst = max(worst, norm * 2 * spla.onenormest(inverse))
+    return 2 * system.size * np.finfo(float).eps * worst

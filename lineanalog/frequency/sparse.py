@@ -23,58 +23,89 @@ def reference_impedance(circuit: Circuit) -> float:
     return float(np.exp(np.mean(np.log(values))))
 
 
-def solve_sparse(circuit: Circuit, excitation: Excitation, dtype=complex):
-    """Modified nodal analysis with branch flows as unknowns, one sparse LU per frequency.  Returns (P, Q_branch).
+class MNASystem:
+    """The modified nodal equations of a circuit at the frequencies of an excitation, one sparse system each.
 
     Unknowns are the free node pressures and the scaled branch flows Z_ref Q.  Rows: Kirchhoff's current law at
     each free node (times Z_ref) and P_from − P_to − (z / Z_ref) (Z_ref Q) = 0 for each branch.  No 1/(jωL)
     appears, so the matrix stays bounded as ω → 0 and at ω = 0 it is exactly the steady problem.  The sparsity
-    pattern and a fill-reducing column order (SuperLU's COLAMD, from the first frequency) are computed once; each
-    frequency then refills the values and factorises with partial pivoting.
+    pattern is laid out once; :meth:`matrix` refills its values for frequency ``i``.
     """
-    n, nb = circuit.n_nodes, circuit.n_branches
+
+    def __init__(self, circuit: Circuit, excitation: Excitation):
+        n, nb = circuit.n_nodes, circuit.n_branches
+        self.circuit, self.excitation = circuit, excitation
+        self.z_ref = reference_impedance(circuit)
+        fixed = np.zeros(n, dtype=bool)
+        fixed[list(excitation.fixed)] = True
+        self.fixed, self.free = fixed, np.flatnonzero(~fixed)
+        free = self.free
+        column = np.full(n, -1)
+        column[free] = np.arange(free.size)
+        self.size = m = free.size + nb
+        bf, bt = circuit.branch_from, circuit.branch_to
+        b_rows = free.size + np.arange(nb)
+        rows, cols, static = [], [], []
+        for nodes, sign in ((bf, 1.0), (bt, -1.0)):
+            keep = ~fixed[nodes]
+            rows += [column[nodes[keep]], b_rows[keep]]  # KCL entry and its transpose in the branch row
+            cols += [b_rows[keep], column[nodes[keep]]]
+            static += [np.full(keep.sum(), sign)] * 2
+        rows = np.concatenate(rows + [b_rows, column[free]])
+        cols = np.concatenate(cols + [b_rows, column[free]])
+        static = np.concatenate(static)
+        # the pattern once: slot[i] is where COO entry i lands in the CSC data (the entries are distinct)
+        self.pattern = pattern = sp.csc_matrix((np.arange(1, rows.size + 1, dtype=float), (rows, cols)),
+                                               shape=(m, m))
+        pattern.sort_indices()
+        self.slot = np.empty(rows.size, dtype=np.int64)
+        self.slot[pattern.data.astype(np.int64) - 1] = np.arange(rows.size)
+        self.values = np.empty(rows.size, dtype=complex)
+        self.values[:static.size] = static
+        self.n_static, self.n_series = static.size, static.size + nb
+
+    def matrix(self, i: int) -> sp.csc_matrix:
+        """The system matrix at frequency ``i`` of the excitation."""
+        values, free = self.values, self.free
+        values[self.n_static:self.n_series] = -self.excitation.series[i] / self.z_ref
+        values[self.n_series:] = self.z_ref * self.excitation.shunt[i, free]
+        data = np.empty(values.size, dtype=complex)
+        data[self.slot] = values
+        return sp.csc_matrix((data, self.pattern.indices, self.pattern.indptr), shape=(self.size, self.size))
+
+    def known_pressures(self, i: int) -> np.ndarray:
+        """Pressures of every node at frequency ``i``, the imposed ones set and the others zero."""
+        known = np.zeros(self.circuit.n_nodes, dtype=complex)
+        for node, value in self.excitation.fixed.items():
+            known[node] = value[i]
+        return known
+
+    def rhs(self, i: int) -> np.ndarray:
+        """The right-hand side at frequency ``i``: the injected flows and the imposed pressures' share."""
+        free = self.free
+        rhs = np.zeros(self.size, dtype=complex)
+        rhs[:free.size] = self.z_ref * self.excitation.injection[i, free]
+        known = self.known_pressures(i)
+        rhs[free.size:] = -(known[self.circuit.branch_from] - known[self.circuit.branch_to])
+        return rhs
+
+
+def solve_sparse(circuit: Circuit, excitation: Excitation, dtype=complex):
+    """Modified nodal analysis (:class:`MNASystem`) with branch flows as unknowns, one sparse LU per frequency.
+    Returns (P, Q_branch).
+
+    A fill-reducing column order (SuperLU's COLAMD, from the first frequency) is computed once; each frequency then
+    refills the values and factorises with partial pivoting.
+    """
+    system = MNASystem(circuit, excitation)
     nf = excitation.omega.size
-    z_ref = reference_impedance(circuit)
-    fixed = np.zeros(n, dtype=bool)
-    fixed[list(excitation.fixed)] = True
-    free = np.flatnonzero(~fixed)
-    column = np.full(n, -1)
-    column[free] = np.arange(free.size)
-    m = free.size + nb
-    bf, bt = circuit.branch_from, circuit.branch_to
-    b_rows = free.size + np.arange(nb)
-    rows, cols, static = [], [], []
-    for nodes, sign in ((bf, 1.0), (bt, -1.0)):
-        keep = ~fixed[nodes]
-        rows += [column[nodes[keep]], b_rows[keep]]  # KCL entry and its transpose in the branch row
-        cols += [b_rows[keep], column[nodes[keep]]]
-        static += [np.full(keep.sum(), sign)] * 2
-    rows = np.concatenate(rows + [b_rows, column[free]])
-    cols = np.concatenate(cols + [b_rows, column[free]])
-    static = np.concatenate(static)
-    # the pattern once: slot[i] is where COO entry i lands in the CSC data (the entries are distinct)
-    pattern = sp.csc_matrix((np.arange(1, rows.size + 1, dtype=float), (rows, cols)), shape=(m, m))
-    pattern.sort_indices()
-    slot = np.empty(rows.size, dtype=np.int64)
-    slot[pattern.data.astype(np.int64) - 1] = np.arange(rows.size)
-    data = np.empty(rows.size, dtype=complex)
-    values = np.empty(rows.size, dtype=complex)
-    values[:static.size] = static
-    n_series = static.size + nb
-    pressure = np.empty((nf, n), dtype=dtype)
-    branch_flow = np.empty((nf, nb), dtype=dtype)
+    free, fixed = system.free, system.fixed
+    pressure = np.empty((nf, circuit.n_nodes), dtype=dtype)
+    branch_flow = np.empty((nf, circuit.n_branches), dtype=dtype)
     permutation = None
     for i in range(nf):
-        values[static.size:n_series] = -excitation.series[i] / z_ref
-        values[n_series:] = z_ref * excitation.shunt[i, free]
-        data[slot] = values
-        matrix = sp.csc_matrix((data, pattern.indices, pattern.indptr), shape=(m, m))
-        rhs = np.zeros(m, dtype=complex)
-        rhs[:free.size] = z_ref * excitation.injection[i, free]
-        known = np.zeros(n, dtype=complex)
-        for node, value in excitation.fixed.items():
-            known[node] = value[i]
-        rhs[free.size:] = -(known[bf] - known[bt])
+        matrix = system.matrix(i)
+        rhs = system.rhs(i)
         try:
             if permutation is None:
                 lu = spla.splu(matrix)
@@ -87,8 +118,8 @@ def solve_sparse(circuit: Circuit, excitation: Excitation, dtype=complex):
             raise SolveError(f"the circuit matrix is singular at {excitation.omega[i] / (2 * np.pi):g} Hz "
                              f"({error}); the network resonates or has no unique solution there") from None
         pressure[i, free] = x[:free.size]
-        pressure[i, fixed] = known[fixed]
-        branch_flow[i] = x[free.size:] / z_ref
+        pressure[i, fixed] = system.known_pressures(i)[fixed]
+        branch_flow[i] = x[free.size:] / system.z_ref
     return pressure, branch_flow
 
 

@@ -142,7 +142,11 @@ def test_cell_kinds_are_the_closed_forms_of_cell_impedances():
         some = np.random.default_rng(5).permutation(circuit.n_cells)[: max(1, circuit.n_cells // 3)]
         some = np.concatenate([some, some[:3], some[:1]])  # cells asked for twice (two flow sites in one cell)
         for part, whole in zip(circuit.cell_impedances(omega, some), (series, shunt)):  # only the cells asked for
-            np.testing.assert_array_equal(part, whole[:, some], err_msg=name)
+            # the whole and the part may take different evaluations of Womersley's φ (compiled once the numpy
+            # one would take 0.3 s, lineanalog.compiled.compiled_module; the tree under the default rule has
+            # enough cells for the whole to cross that and not the third asked for), each within 1.5e-15 of
+            # scipy's jve (tests/physics/test_bessel_ratio.py): 3e-15 between them; a wrong cell is off by O(1)
+            np.testing.assert_allclose(part, whole[:, some], rtol=3e-15, atol=0, err_msg=name)
         kinds = circuit.cell_kinds()
         jw = 1j * omega[:, None]
         affine = kinds.series_affine

@@ -6,6 +6,8 @@ The networks are two short SI tubes built from a TOML-shaped dict, solved with e
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -142,13 +144,14 @@ def test_solve_with_a_supplied_circuit_checks_the_cutoff():
     """``lineanalog.solve(network, f, circuit=c)`` never checks ``f`` against the supplied circuit's cut-off.
 
     build_circuit warns (CutoffWarning) only for the f_max it was built for; solve calls it only when it builds the
-    circuit itself.  Here a 2-cell T ladder (cut-off 7.96 Hz) is solved at 100 Hz without a warning, and the matched
+    circuit itself.  Here a 1-cell T ladder (cut-off 7.96 Hz) is solved at 100 Hz without a warning, and the matched
     tube's |Z_in| comes out 12.5 Z0 instead of Z0.  (periodic_steady_state passes a transient's circuit the same
     way.)  Expected: a CutoffWarning, as build_circuit(network, 100) with these cells would give.
     """
     from lineanalog.circuit.cells import CutoffWarning, build_circuit
 
     network = lineanalog.examples.load("uniform-matched")
+    network = dataclasses.replace(network, discretisation=dataclasses.replace(network.discretisation, cells=1))
     circuit = build_circuit(network, 1.0)
     assert circuit.cutoff_frequency().min() < 10.0  # so 100 Hz is far beyond it
     with pytest.warns(CutoffWarning):

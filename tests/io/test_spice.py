@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import lineanalog
+from conftest import solve_agreement_bound
 from lineanalog.circuit import analogue
 from lineanalog.errors import InputFileError
 from lineanalog.io import spice
@@ -63,11 +64,16 @@ def test_export_import_solve_reproduces_the_solution(name):
     solution = lineanalog.solve(network)
     text = spice.deck_from_network(network).to_text()
     back = spice.parse_spice(text, source=f"{name}.cir").solve_ac()
-    # Both are direct, backward-stable solves of the same linear system in double precision; the matrices'
-    # condition numbers here are below 1e3, so agreement is a few hundred ulps (observed <= 1e-13).
-    assert relative(pressures_of(back, solution), solution.pressure_nodes) <= 1e-11
+    # Both are direct, backward-stable solves of the same linear system in double precision: they may differ by
+    # 2 m ε κ₁ (conftest.solve_agreement_bound: the lossless uniform closed and open tubes at 0.25 Hz steps meet
+    # their resonances, 6.25 and 12.5 Hz, where κ₁ reaches 1e8 and the bound 3e-5), and at least 1e-11 is allowed
+    # where the circuit is well conditioned.  Below 1e-4 the bound stays under the error of a wrong element, node
+    # or orientation (1e-2 or more; one cell's L off by 1 % moves these nodes by 1e-4).
+    bound = max(1e-11, solve_agreement_bound(solution))
+    assert bound < 1e-4, bound
+    assert relative(pressures_of(back, solution), solution.pressure_nodes) <= bound
     flows = np.stack([back.current(f"L_b{b}") for b in range(solution.circuit.n_branches)], axis=1)
-    assert relative(flows, solution.branch_flow) <= 1e-11  # the inductor currents are the branch flows
+    assert relative(flows, solution.branch_flow) <= bound  # the inductor currents are the branch flows
 
 
 def test_mixed_network_round_trip_and_solve():

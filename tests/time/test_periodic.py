@@ -3,6 +3,8 @@ and networks only the synthesis can do (Womersley, viscoelastic walls)."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -41,7 +43,13 @@ def test_fourier_coefficients_match_a_fine_rfft():
 
 
 def _bifurcation(harmonics=10):
+    """The bundled bifurcation at 20 cells per wavelength (15 cells), the circuit these cross-checks were made on:
+    under the default tolerance rule (133 cells) the lossless ladder's cell modes near its cut-off, which the
+    trapezoidal rule does not damp and the Windkessel ends barely reach, keep the transient from settling to 1e-10
+    per beat within 200 beats."""
     network = lineanalog.examples.load("bifurcation")
+    network = dataclasses.replace(network, discretisation=dataclasses.replace(network.discretisation,
+                                                                              cells_per_wavelength=20.0))
     t, q = bundled_inflow()
     return network, Periodic.from_samples(t, q, harmonics=harmonics)
 

@@ -3,6 +3,7 @@ accuracy in time, the DC-consistent start, index-2 node pressures, refusals, and
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 import subprocess
 import warnings
@@ -269,8 +270,11 @@ def test_steady_start_is_the_dc_solution():
 def test_index2_root_pressure_is_reconstructed():
     """A flow ramp into T cells: the root has no capacitor, so its pressure is P_1 + L_0 dQ/dt.  The stored value
     carries the trapezoidal rule's undamped alternating mode, excited where dQ/dt jumps (the ramp's end); the
-    reported value follows the hidden constraint instead and has no such mode."""
+    reported value follows the hidden constraint instead and has no such mode.  At 20 cells per wavelength (8
+    cells): the finer default ladder excites the mode too, but less than the 2 % of the pulse asserted below."""
     network = lineanalog.examples.load("uniform-closed")
+    network = dataclasses.replace(network, discretisation=dataclasses.replace(network.discretisation,
+                                                                              cells_per_wavelength=20.0))
     equations = state_equations(network)
     root = equations.circuit.node_index["in"]
     assert root in equations.hidden[0]
