@@ -70,10 +70,14 @@ def test_step_with_the_netlists_flow_source(tmp_path, capsys):
     out = tmp_path / "open"
     assert main(["step", "uniform-open", "--cells", "40", "-o", str(out), "--units", "SI"]) == 0
     printed = capsys.readouterr().out
-    assert "flow step of 1e-06 m^3/s" in printed and "no front read at 1 site" in printed
+    assert "flow step of 1e-06 m^3/s" in printed and "[no front] no reading at 1 site(s) (out)" in printed
     rows = _rows(out / "fronts.csv")
     z0 = float(lineanalog.examples.load("uniform-open").vessels[0].characteristic_impedance(0.0))
+    unread = [r for r in rows if r["status"] != "ok"]  # the open end is in the table, flagged, with no number
+    assert [(r["site"], r["status"], r["amplitude_Pa"]) for r in unread] == [("out", "no front", "")]
     for r in rows:
+        if r["status"] != "ok":
+            continue
         assert float(r["amplitude_theory_Pa"]) == pytest.approx(z0 * 1e-6, rel=1e-5)
         assert float(r["amplitude_Pa"]) == pytest.approx(z0 * 1e-6, rel=2e-2)  # 2 %: 40 cells, default reading
 

@@ -206,16 +206,20 @@ def run(args) -> int:
     plabel = pu.replace("/", "_per_").replace("^", "")
     header = ["site", "vessel", f"s_{label}", f"distance_{label}", "arrival_s", "arrival_theory_s",
               "arrival_relative_error", f"amplitude_{plabel}", f"amplitude_theory_{plabel}",
-              "amplitude_relative_error", "rise_time_s", "window_s"]
-    rows = []
+              "amplitude_relative_error", "rise_time_s", "window_s", "status", "note"]
+    rows, shown = [], []
     for name, vessel, s in sites:
-        r = by_site.get((vessel, s))
-        if r is None:
-            continue
-        rows.append([name, vessel, f"{s * kl:.6g}", f"{r.distance * kl:.6g}", f"{r.arrival:.6e}",
-                     f"{r.theory_arrival:.6e}", f"{_relative(r.arrival, r.theory_arrival):.3e}",
-                     f"{r.amplitude * kp:.6g}", f"{r.theory_amplitude * kp:.6g}",
-                     f"{_relative(r.amplitude, r.theory_amplitude):.3e}", f"{r.rise_time:.3e}", f"{r.window:.3e}"])
+        r = by_site[(vessel, s)]
+        theory = [f"{s * kl:.6g}", f"{r.distance * kl:.6g}"]
+        if r.read:
+            rows.append([name, vessel, *theory, f"{r.arrival:.6e}", f"{r.theory_arrival:.6e}",
+                         f"{_relative(r.arrival, r.theory_arrival):.3e}", f"{r.amplitude * kp:.6g}",
+                         f"{r.theory_amplitude * kp:.6g}", f"{_relative(r.amplitude, r.theory_amplitude):.3e}",
+                         f"{r.rise_time:.3e}", f"{r.window:.3e}", r.status, ""])
+        else:  # no number where the rule could not read one: the status says why, the note what to do
+            rows.append([name, vessel, *theory, "", f"{r.theory_arrival:.6e}", "", "", f"{r.theory_amplitude * kp:.6g}",
+                         "", "", "", r.status, r.note])
+        shown.append((name, r))
     site_p = transient.site_pressure[:, :len(front_sites)]
     path_p = transient.site_pressure[:, len(front_sites):]
     path_q = transient.site_flow[:, len(front_sites):] * sign
@@ -231,8 +235,7 @@ def run(args) -> int:
         if not args.no_plots:
             from lineanalog.plotting.timedomain import site_pressure_figure, wave_diagram_figure
 
-            marks = [(by_site[(v, s)].arrival, by_site[(v, s)].amplitude) if (v, s) in by_site else None
-                     for _, v, s in sites]
+            marks = [(r.arrival, r.amplitude) if r.read else None for _, r in shown]
             site_pressure_figure(transient.t, [n for n, _, _ in sites], site_p, staging / "step_pressure.png",
                                  pressure_unit=pu, fronts=marks,
                                  title=f"Step response — {network.title or network.origin}")
@@ -250,21 +253,31 @@ def run(args) -> int:
             f"{transient.t[-1]:.4g} s")
     print(f"  first fronts (arrival: first crossing of 1/3 of the front; amplitude: level just behind it; "
           f"theory: eqs. 4-10), pressure in {pu}:")
-    print(f"    {'site':<24} {'arrival (ms)':>12} {'theory':>9} {'amplitude':>11} {'theory':>11}")
-    coarse = 0
-    for row in rows:
-        mark = "*" if float(row[11]) < 4.0 * float(row[10]) else ""
-        coarse += bool(mark)
-        print(f"    {row[0][:24]:<24} {float(row[4]) * 1e3:12.4f} {float(row[5]) * 1e3:9.4f} "
-              f"{float(row[7]):11.5g} {float(row[8]):11.5g} {mark}")
-    if coarse:
-        print("  * the reading window (until a reflected front can arrive) is under four rise times of the front: "
-              "the amplitude includes its overshoot; refine (--resolution)")
-    missing = len(sites) - len(rows)
-    if missing:
-        print(f"  no front read at {missing} site(s) (the signal never crossed the threshold in the run)")
+    print(f"    {'site':<24} {'arrival (ms)':>12} {'theory':>9} {'amplitude':>12} {'theory':>11}")
+    refused = {}
+    for name, r in shown:
+        if r.read:
+            measured = f"{r.arrival * 1e3:12.4f} {r.theory_arrival * 1e3:9.4f} {r.amplitude * kp:12.5g}"
+        else:
+            refused.setdefault(r.status, []).append(name)
+            measured = f"{'-':>12} {r.theory_arrival * 1e3:9.4f} {'[' + FLAGS[r.status] + ']':>12}"
+        print(f"    {name[:24]:<24} {measured} {r.theory_amplitude * kp:11.5g}")
+    for status, names in refused.items():
+        print(f"  [{FLAGS[status]}] no reading at {len(names)} site(s) ({', '.join(names)}): {REASONS[status]}")
     print(f"  wrote {len(written)} files to {args.output}/: " + ", ".join(written))
     return 0
+
+
+FLAGS = {"no front": "no front", "window off record": "off record", "ringing not settled": "unsettled",
+         "unresolved": "unresolved"}
+"""Short labels of the statuses of :class:`lineanalog.time.fronts.FrontRecord` in the printed table."""
+REASONS = {
+    "no front": "the signal never left its level in the run (no front reaches the site, e.g. an open end)",
+    "window off record": "the reading window runs past the end of the run; run longer (--duration)",
+    "ringing not settled": "a reflected front can arrive before the front's overshoot and ringing are averaged out "
+                           "(fewer than six rise times or four ringing periods); refine the cells (--resolution)",
+    "unresolved": "the front's rise fills its reading window; refine the cells (--resolution)",
+}
 
 
 def _relative(value, reference):

@@ -5,26 +5,60 @@ Reading a front from a simulated signal
 A lumped ladder is dispersive: its phase per cell is θ = 2 asin(ω τ/2) ≈ ωτ (1 + (ωτ)²/24) with τ = sqrt(L_k C_k),
 and it cuts off at ω_c = 2/τ (f_c = c/(π Δx)).  A step that has crossed m cells is therefore not a step but, to
 leading order, an Airy-integral front: P(t) ≈ A ∫_{−ζ}^{∞} Ai(σ) dσ with ζ = (t − t_0)/W, t_0 = mτ the
-dispersion-free arrival time and W = (m/8)^{1/3} τ (from the cubic term of the phase); it overshoots by 27 % and
-rings behind, the ringing slowly approaching the cut-off frequency.  :func:`find_front` reads it as follows.
+dispersion-free arrival time and W = (m/8)^{1/3} τ (from the cubic term of the phase); its 10–90 % rise is 2.17 W,
+it overshoots by 27 % at ζ = 2.34 and rings behind.  The ringing chirps up towards the cut-off (local period
+2π W/ζ^{1/2}, tending to π τ) and its envelope, π^{−1/2} ζ^{−3/4} of the front, decays only slowly: a fixed number
+of rise times behind the front it is the same fraction of the front however many cells were crossed (the front is
+self-similar), and a fixed time behind it grows like m^{1/4}.  Next to the source (m ≈ 0) the front rises within a
+time step and the ladder's input rings at the cut-off, with an envelope decaying like (t/τ)^{−3/2}.
+:func:`find_front` reads a front as follows; every step uses the record only near the front, so the reading does
+not depend on how long the record is.
 
+Where the front is
+    The onset is the first sample that leaves the level before (``before``, or the first sample) by ``onset`` of
+    the largest excursion in the searched interval: 10⁻³ from rest, where a ladder's precursor is exponentially
+    small; a third from a level read at ``start``, where the previous front may still ring.  The *early excursion*
+    is the largest excursion from the start to a horizon that grows until it lies ``4 ×`` (crossing − onset) plus a
+    settling time (three ringing periods π τ, or four samples without a ringing period) beyond the first crossing
+    of ``fraction`` of that excursion: it covers the front's rise and its overshoot, and nothing much later.  That
+    excursion (not the record's extreme, which a slow rise behind the front or a later reflection can dwarf) is
+    the first estimate of the amplitude.
 Amplitude
     The level behind the front is a Hann-weighted (sin²) least-squares straight line fitted over a window
-    [t_a, t_a + Δ], evaluated at the arrival time t_a; the level before is the same fit over [t_a − Δ, t_a] (or a
-    given value, e.g. 0 for a start from rest).  The amplitude is their difference.  The Hann weights vanish at
-    both window ends, so the front's own rise and the ringing enter only weakly (the residual falls like (W/Δ)³),
-    and the straight line removes the slow change behind a front in a taper (the stream of reflections, eq. 9),
-    so the value is the jump *at* the front.  By default Δ is ten 10–90 % rise times of the front (a fixed
-    multiple of W: the Airy shape is self-similar, so the reading error is then a fixed ≈ 0.7 % in a uniform
-    ladder).  For a refinement study pass a fixed ``window`` (seconds): then the error falls at second order as
-    the cells are refined (tests/test_fronts.py measures the rate).
+    [t_a, t_a + Δ], evaluated at the arrival time t_a; the level before is the same fit over [t_a − Δ, t_a] (cut at
+    ``start``), or a given value, e.g. 0 for a start from rest.  The amplitude is their difference.  The Hann
+    weights vanish at both window ends, so the front's own rise and its ringing enter only weakly, and the
+    straight line removes the slow change behind a front in a taper (the stream of reflections, eq. 9), so the value
+    is the jump *at* the front.  By default Δ is ten 10–90 % rise times of the front and at least ten ringing
+    periods π τ of the cell at the site (``ringing_period``, ``ringing_periods``): averaged over that many periods
+    the ringing leaves a residual far below its envelope.  For an Airy front the reading error is then a function
+    of Δ/W alone, :func:`airy_reading_bias` (+0.70 % at ten rise times, falling like (rise/Δ)³: +0.09 % at
+    twenty); next to the source, ten ringing periods leave 1e-4 of the front.  For a refinement study pass a fixed
+    ``window`` (seconds): then the error falls at second order as the cells are refined (tests/test_fronts.py
+    measures the rate).
 Arrival time
     The first crossing of ``before + fraction × amplitude``, interpolated linearly between samples; the default
     fraction is 1/3 because the Airy-integral front has exactly a third of its height at the dispersion-free
     arrival time (∫_0^∞ Ai = 1/3), so the crossing is unbiased at leading order: its error falls like m^{−4/3}
     instead of the m^{−2/3} of a 50 % crossing, whose delay behind t_0 is a constant number of W.
 Amplitude and arrival time depend on each other (the threshold needs the amplitude, the window starts at the
-arrival), so they are iterated to a fixed point from the first crossing of a third of the largest excursion.
+arrival), so they are iterated to a fixed point from the early excursion.
+Readings that cannot be made
+    :class:`FrontNotFound` when the signal never leaves its level; :class:`FrontUnreadable` (a subclass, with a
+    ``reason`` and the provisional ``front``) when a front is there but the rule cannot read it: the window runs
+    off the record (``WINDOW_OFF_RECORD``); the window of the rule (cut by ``max_window``, the time before a
+    reflected front can arrive) holds fewer than ``min_rise_times`` rise times or ``min_ringing_periods`` ringing
+    periods, so the overshoot and ringing are not averaged out (``RINGING_NOT_SETTLED``: an Airy front read over six
+    rise times is 3 % high; a ``window`` given in seconds is the caller's choice and is not refused for this); or
+    the level read behind the front is not beyond the level before (``UNRESOLVED``).
+Later fronts
+    :func:`find_fronts` reads the first front and then every later jump (reflected steps) larger than a threshold.
+    A jump detector marks them: at each instant, the step coefficient of a Hann-weighted least-squares fit of a
+    quadratic plus a unit step there, over the first front's window either side.  A step becomes a narrow bump of
+    its own height, a constant, linear or quadratic drift (the taper's stream of reflections) gives nothing, and the
+    ringing is averaged over the window; a change of slope gives a bump in proportion to the window, so a bump that
+    doubles over twice the window is not counted.  Each front found is read by the rule above, its level before
+    fitted over the window before it.
 
 Ray theory
 ----------
@@ -38,7 +72,7 @@ front can reach the site (a lattice-diagram argument), which caps the reading wi
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import networkx as nx
 import numpy as np
@@ -47,16 +81,55 @@ from lineanalog.errors import LineanalogError
 from lineanalog.model.boundary import Closed, Matched, Open, Resistance, Windkessel
 from lineanalog.model.network import Network
 
-__all__ = ["Front", "FrontNotFound", "find_front", "front_theory", "quiet_time", "source_front", "first_fronts",
-           "FrontRecord", "RayTheory", "DEFAULT_FRACTION", "DEFAULT_RISE_TIMES", "arrival_theory", "observed_rate",
-           "ringing_period", "node_reflection"]
+__all__ = ["Front", "FrontNotFound", "FrontUnreadable", "find_front", "find_fronts", "front_theory", "quiet_time",
+           "source_front", "first_fronts", "FrontRecord", "RayTheory", "DEFAULT_FRACTION", "DEFAULT_RISE_TIMES",
+           "DEFAULT_RINGING_PERIODS", "MIN_RISE_TIMES", "MIN_RINGING_PERIODS", "DEFAULT_RELATIVE_THRESHOLD",
+           "NO_FRONT", "WINDOW_OFF_RECORD", "RINGING_NOT_SETTLED", "UNRESOLVED", "arrival_theory", "observed_rate",
+           "ringing_period", "node_reflection", "airy_reading_bias"]
 
 DEFAULT_FRACTION = 1.0 / 3.0
 DEFAULT_RISE_TIMES = 10.0
+DEFAULT_RINGING_PERIODS = 10.0
+MIN_RISE_TIMES = 6.0
+"""A window shorter than this many rise times reads an Airy front 3 % high or more: the reading is refused."""
+MIN_RINGING_PERIODS = 4.0
+"""A window shorter than this many ringing periods does not average the ringing out: the reading is refused."""
+DEFAULT_RELATIVE_THRESHOLD = 0.02
+"""Default threshold of :func:`find_fronts` on later jumps, as a fraction of the first front."""
+STEP_LIKE = 1.5
+"""A later jump is not a front when the detector over twice the window sees more than this multiple of it."""
+ONSET_FROM_REST = 1e-3
+ONSET_FROM_LEVEL = 1.0 / 3.0
+HORIZON_FACTOR = 4.0
+SETTLING_PERIODS = 3.0
+
+NO_FRONT = "no front"
+WINDOW_OFF_RECORD = "window off record"
+RINGING_NOT_SETTLED = "ringing not settled"
+UNRESOLVED = "unresolved"
 
 
 class FrontNotFound(LineanalogError):
-    """No front in the searched interval of a signal."""
+    """No front in the searched interval of a signal (the base of every refusal to read one)."""
+
+    reason = NO_FRONT
+
+
+class FrontUnreadable(FrontNotFound):
+    """A front is in the signal but its amplitude cannot be read by the rule.
+
+    Attributes
+    ----------
+    reason : str
+        :data:`WINDOW_OFF_RECORD`, :data:`RINGING_NOT_SETTLED` or :data:`UNRESOLVED`.
+    front : Front or None
+        The provisional reading (its ``status`` is ``reason``), not to be reported as a measurement.
+    """
+
+    def __init__(self, message: str, reason: str, front: Front | None = None):
+        super().__init__(message)
+        self.reason = reason
+        self.front = front
 
 
 @dataclass(frozen=True)
@@ -77,6 +150,8 @@ class Front:
         10–90 % rise time of the front, s.
     window : float
         Length of the reading windows, s.
+    status : str
+        ``"ok"``, or why the reading was refused (the provisional front of a :class:`FrontUnreadable`).
     """
 
     arrival: float
@@ -86,6 +161,7 @@ class Front:
     threshold: float
     rise_time: float
     window: float
+    status: str = "ok"
 
 
 def _first_crossing(t, y, level, direction):
@@ -97,6 +173,13 @@ def _first_crossing(t, y, level, direction):
     if not above[k]:
         return None
     return float(t[k - 1] + (level - y[k - 1]) / (y[k] - y[k - 1]) * (t[k] - t[k - 1]))
+
+
+def _crossings(t, y, level, direction):
+    """Every time y crosses ``level`` in ``direction`` (from below to at-or-above it), interpolated."""
+    above = direction * (y - level) >= 0
+    k = np.flatnonzero(above[1:] & ~above[:-1]) + 1
+    return t[k - 1] + (level - y[k - 1]) / (y[k] - y[k - 1]) * (t[k] - t[k - 1])
 
 
 def _hann_line(t, y, t0, t1, at):
@@ -115,11 +198,47 @@ def _hann_line(t, y, t0, t1, at):
     return float(coefficients[0])
 
 
+def _window_length(rise, window, rise_times, floor, cap):
+    """Δ from the rule: ``window`` or ``rise_times`` rise times, at least ``floor``, at most ``cap``."""
+    length = rise_times * rise if window is None else float(window)
+    if floor is not None:
+        length = max(length, floor)
+    if cap is not None:
+        length = min(length, cap)
+    return length
+
+
+def _refusal(front, length, rise, period, stop, spacing, min_rise_times, min_ringing_periods, given):
+    """None when the reading stands, else (reason, message).  A ``given`` window is the caller's choice (a
+    refinement study keeps it fixed in seconds): only its running off the record is refused."""
+    if front.arrival + length > stop + 0.5 * spacing:
+        return WINDOW_OFF_RECORD, (f"the reading window of the front at {front.arrival:g} s ({length:g} s) runs past "
+                                   f"the end of the record at {stop:g} s; run longer")
+    if given:
+        return None
+    short = []
+    if length < min_rise_times * rise * (1 - 1e-9):
+        short.append(f"{length / rise:.3g} rise times (at least {min_rise_times:g} needed)")
+    if period and length < min_ringing_periods * period * (1 - 1e-9):
+        short.append(f"{length / period:.3g} ringing periods (at least {min_ringing_periods:g} needed)")
+    if short:
+        return RINGING_NOT_SETTLED, (f"the reading window of the front at {front.arrival:g} s ({length:g} s) holds "
+                                     "only " + " and ".join(short)
+                                     + ": its overshoot and ringing are not averaged out; refine the cells")
+    return None
+
+
 def find_front(t, y, *, start: float | None = None, stop: float | None = None, window: float | None = None,
                rise_times: float = DEFAULT_RISE_TIMES, fraction: float = DEFAULT_FRACTION,
                before: float | None = None, min_window: float | None = None, max_window: float | None = None,
-               iterations: int = 30) -> Front:
+               ringing_period: float | None = None, ringing_periods: float = DEFAULT_RINGING_PERIODS,
+               onset: float | None = None, min_rise_times: float = MIN_RISE_TIMES,
+               min_ringing_periods: float = MIN_RINGING_PERIODS, iterations: int = 30) -> Front:
     """Read the first front of ``y(t)`` after ``start`` (see the module notes for the rule).
+
+    The reading uses the record near the front only, so it does not change when the record is made longer (the
+    one global number is the onset's scale, 10⁻³ of the largest excursion from rest: a record whose excursion
+    grows past a thousand times the front's would move the onset).
 
     Parameters
     ----------
@@ -128,19 +247,32 @@ def find_front(t, y, *, start: float | None = None, stop: float | None = None, w
     start, stop : float, optional
         The interval searched (default: all of it).  Windows are clipped to it.
     window : float, optional
-        Length Δ of the reading windows (s); default ``rise_times`` × the front's 10–90 % rise time.
+        Length Δ of the reading windows (s); default ``rise_times`` × the front's 10–90 % rise time, at least
+        ``ringing_periods`` × ``ringing_period`` and ``min_window``, at most ``max_window``.
     fraction : float
         Threshold as a fraction of the amplitude (default 1/3).
     before : float, optional
         The level before the front, when known (0 for a start from rest); default: read from the window before.
     min_window, max_window : float, optional
-        Bounds on Δ: e.g. a few ringing periods of the cells (a front next to the source rises in one step, so
-        its rise time says nothing about the ringing), and :func:`quiet_time` (so no later front enters).
+        Bounds on Δ: e.g. a few ringing periods of the cells, and :func:`quiet_time` (so no later front enters).
+    ringing_period : float, optional
+        Period π sqrt(L_k C_k) of the cut-off ringing of the cells at the site (:func:`ringing_period`), s.  It sets
+        the settling time of the early excursion (three periods), a floor on Δ (``ringing_periods`` periods) and the
+        refusal of a window holding fewer than ``min_ringing_periods``.
+    onset : float, optional
+        Fraction of the largest excursion in the interval that marks the onset of the front (default 10⁻³ with
+        ``before`` given, a third without).
+    min_rise_times, min_ringing_periods : float
+        The shortest window of the rule, in rise times and in ringing periods, whose reading is reported (default 6
+        and 4); a ``window`` given in seconds is not checked against them.
 
     Raises
     ------
     FrontNotFound
         When the signal does not move in the interval or never crosses the threshold.
+    FrontUnreadable
+        When the front is there but the window runs off the record, holds too few rise times or ringing periods,
+        or is too short for the front's rise (``reason`` says which; ``front`` is the provisional reading).
     """
     t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
     start = t[0] if start is None else float(start)
@@ -149,13 +281,20 @@ def find_front(t, y, *, start: float | None = None, stop: float | None = None, w
     ts, ys = t[inside], y[inside]
     if ts.size < 4:
         raise FrontNotFound(f"fewer than four samples between {start:g} s and {stop:g} s")
+    stop = min(stop, float(ts[-1]))
+    spacing = float(np.min(np.diff(ts)))
     base = ys[0] if before is None else float(before)
     excursion = ys - base
-    extreme = excursion[np.argmax(np.abs(excursion))]
+    extreme = float(np.max(np.abs(excursion)))
     if extreme == 0 or not np.isfinite(extreme):
         raise FrontNotFound(f"the signal does not move between {start:g} s and {stop:g} s")
-    level_before, amplitude = base, float(extreme)
-    arrival = None
+    period = float(ringing_period) if ringing_period else None
+    settle = SETTLING_PERIODS * period if period else 4.0 * spacing
+    if onset is None:
+        onset = ONSET_FROM_REST if before is not None else ONSET_FROM_LEVEL
+    level_before, amplitude, direction = _early_excursion(ts, ys, base, onset * extreme, settle, stop)
+    floor = max(min_window or 0.0, ringing_periods * period if period else 0.0) or None
+    arrival = rise = length = None
     for _ in range(iterations):
         direction = 1.0 if amplitude > 0 else -1.0
         threshold = level_before + fraction * amplitude
@@ -164,31 +303,248 @@ def find_front(t, y, *, start: float | None = None, stop: float | None = None, w
         t90 = _first_crossing(ts, ys, level_before + 0.9 * amplitude, direction)
         if new_arrival is None or t10 is None or t90 is None:
             raise FrontNotFound(f"the signal never crosses {threshold:g} between {start:g} s and {stop:g} s")
-        rise = float(max(t90 - t10, ts[1] - ts[0]))
-        length = rise_times * rise if window is None else float(window)
-        if min_window is not None:
-            length = max(length, float(min_window))
-        if max_window is not None:
-            length = min(length, float(max_window))
+        rise = float(max(t90 - t10, spacing))
+        length = _window_length(rise, window, rise_times, floor, max_window)
         after = _hann_line(ts, ys, new_arrival, new_arrival + length, new_arrival)
         if after is None:
-            raise FrontNotFound(f"no samples to read the level behind the front at {new_arrival:g} s (window "
-                                f"{length:g} s, interval ends at {stop:g} s)")
+            raise FrontUnreadable(f"no samples to read the level behind the front at {new_arrival:g} s (window "
+                                  f"{length:g} s, interval ends at {stop:g} s)", WINDOW_OFF_RECORD)
         if before is None:
-            fitted = _hann_line(ts, ys, new_arrival - length, new_arrival, new_arrival)
+            fitted = _hann_line(ts, ys, max(new_arrival - length, ts[0]), new_arrival, new_arrival)
             level_before = base if fitted is None else fitted
         new_amplitude = after - level_before
-        if new_amplitude * extreme <= 0:
-            raise FrontNotFound(f"the level read behind the front at {new_arrival:g} s is not beyond the level "
-                                f"before it: the window ({length:g} s) is too short for the front's rise "
-                                f"({rise:g} s); refine the cells or lengthen the window")
+        if new_amplitude * direction <= 0:
+            provisional = Front(arrival=new_arrival, amplitude=new_amplitude, before=level_before, after=after,
+                                threshold=threshold, rise_time=rise, window=length, status=UNRESOLVED)
+            raise FrontUnreadable(f"the level read behind the front at {new_arrival:g} s is not beyond the level "
+                                  f"before it: the window ({length:g} s) is too short for the front's rise "
+                                  f"({rise:g} s); refine the cells or lengthen the window", UNRESOLVED, provisional)
         converged = (arrival is not None and abs(new_arrival - arrival) <= 1e-12 * max(abs(arrival), rise)
                      and abs(new_amplitude - amplitude) <= 1e-12 * abs(amplitude))
         arrival, amplitude = new_arrival, new_amplitude
         if converged:
             break
-    return Front(arrival=arrival, amplitude=amplitude, before=level_before, after=level_before + amplitude,
-                 threshold=level_before + fraction * amplitude, rise_time=rise, window=length)
+    front = Front(arrival=arrival, amplitude=amplitude, before=level_before, after=level_before + amplitude,
+                  threshold=level_before + fraction * amplitude, rise_time=rise, window=length)
+    refused = _refusal(front, length, rise, period, stop, spacing, min_rise_times, min_ringing_periods,
+                       window is not None)
+    if refused:
+        reason, message = refused
+        raise FrontUnreadable(message, reason, replace(front, status=reason))
+    return front
+
+
+def _early_excursion(ts, ys, base, onset_level, settle, stop):
+    """(level before, first amplitude estimate, direction) from the record near the front's onset only.
+
+    The early excursion E is the largest excursion from the start to a horizon; the horizon starts ``settle`` after
+    the onset and grows until it lies HORIZON_FACTOR rise times (from the 10 % and 90 % crossings of E) plus
+    ``settle`` beyond the 90 % crossing.  A precursor growing towards the front, or a ramp, keeps moving its 90 %
+    crossing to the horizon, so the horizon grows; behind a front E stops growing and the horizon with it.  E only
+    seeds the iteration of :func:`find_front`.
+    """
+    excursion = ys - base
+    moved = np.abs(excursion) >= onset_level
+    k_on = int(np.argmax(moved))
+    direction = 1.0 if excursion[k_on] > 0 else -1.0
+    end = float(ts[k_on]) + settle
+    need = np.inf
+    for _ in range(200):
+        upto = ts <= end
+        early = float(np.max(direction * excursion[upto]))
+        t10 = _first_crossing(ts[upto], ys[upto], base + direction * 0.1 * early, direction)
+        t90 = _first_crossing(ts[upto], ys[upto], base + direction * 0.9 * early, direction)
+        need = t90 + HORIZON_FACTOR * (t90 - t10) + settle
+        if end >= need * (1 - 1e-12) or end >= ts[-1]:
+            break
+        end = min(need, float(ts[-1]))
+    if end < need * (1 - 1e-12):
+        raise FrontUnreadable(f"the front that starts at {ts[k_on]:g} s is still rising at the end of the interval "
+                              f"({stop:g} s): no level to read behind it; run longer", WINDOW_OFF_RECORD)
+    return base, direction * early, direction
+
+
+def _jump_measure(ts, ys, length):
+    """The height J(t) of a step at t in the samples within ``length`` of t, on a uniform grid.
+
+    J is the step coefficient of a least-squares fit of a + b u + c u² + J H(u) (u = t' − t, H the unit step) over
+    [t − length, t + length] with Hann weights cos²(π u / (2 length)): a step of height A at t gives J = A, and a
+    drift that is constant, linear or quadratic over the window gives zero.  A step at distance d gives a bump of
+    half-width 0.07 ``length`` and two opposite lobes of −0.26 A at d = ±0.45 ``length``; a change of slope Δs gives
+    at most 0.1 Δs ``length`` (in proportion to the window, which tells it from a step).  Returns (times, J).
+    """
+    spacing = (ts[-1] - ts[0]) / (ts.size - 1)
+    if not np.allclose(np.diff(ts), spacing, rtol=1e-6, atol=0):
+        grid = np.linspace(ts[0], ts[-1], ts.size)
+        ys, ts = np.interp(grid, ts, ys), grid
+    n = max(int(round(length / spacing)), 3)
+    if ts.size < 2 * n + 1:
+        return ts[:0], ys[:0]
+    u = np.arange(-n, n + 1, dtype=float) / n
+    w = np.cos(0.5 * np.pi * u) ** 2
+    design = np.column_stack([np.ones_like(u), u, u * u, (u >= 0).astype(float)])
+    kernel = np.linalg.solve(design.T @ (w[:, None] * design), (design * w[:, None]).T)[3]
+    return ts[n:ts.size - n], np.correlate(ys, kernel, mode="valid")
+
+
+def find_fronts(t, y, *, threshold: float | None = None, relative_threshold: float = DEFAULT_RELATIVE_THRESHOLD,
+                start: float | None = None, stop: float | None = None, before: float | None = None,
+                window: float | None = None, rise_times: float = DEFAULT_RISE_TIMES,
+                fraction: float = DEFAULT_FRACTION, min_window: float | None = None,
+                max_window: float | None = None, ringing_period: float | None = None,
+                ringing_periods: float = DEFAULT_RINGING_PERIODS, min_rise_times: float = MIN_RISE_TIMES,
+                min_ringing_periods: float = MIN_RINGING_PERIODS) -> list[Front]:
+    """Every front of ``y(t)``: the first (:func:`find_front`) and each later jump larger than a threshold.
+
+    Later fronts (steps reflected at junctions and ends, re-reflected ...) are marked by the jump detector of the
+    module notes, run with the first front's window as its half-width, so ringing (averaged over that many
+    periods) and the slow change behind a front in a taper (linear and quadratic drifts cancel) do not trigger it.
+    Each is read by the rule of :func:`find_front`: its level before is the Hann-weighted line over the window
+    before it (not reaching back past the previous front's rise), its window ends before the next front's rise,
+    and its arrival is the crossing of ``fraction`` of it nearest to the detector's peak.
+
+    Parameters
+    ----------
+    t, y : array_like
+        Sample times (increasing) and the signal.
+    threshold : float, optional
+        Smallest jump reported, in the signal's unit; default ``relative_threshold`` × |first amplitude|.
+    relative_threshold : float
+        Default 0.02: a reflection of 2 % of the first front (|Γ| = 0.02).
+    start, stop, before, window, rise_times, fraction, min_window, max_window, ringing_period, ringing_periods,
+    min_rise_times, min_ringing_periods :
+        As :func:`find_front`; ``max_window`` bounds the first front's window only (e.g. :func:`quiet_time`).
+
+    Returns
+    -------
+    list of Front
+        In order of arrival.  A later front that is there but cannot be read is in the list with its ``status``
+        saying why (its numbers are provisional).
+
+    Raises
+    ------
+    FrontNotFound, FrontUnreadable
+        As :func:`find_front`, for the first front.
+    """
+    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    common = dict(rise_times=rise_times, fraction=fraction, ringing_period=ringing_period,
+                  ringing_periods=ringing_periods, min_rise_times=min_rise_times,
+                  min_ringing_periods=min_ringing_periods)
+    first = find_front(t, y, start=start, stop=stop, window=window, before=before, min_window=min_window,
+                       max_window=max_window, **common)
+    lo = t[0] if start is None else float(start)
+    hi = t[-1] if stop is None else float(stop)
+    inside = (t >= lo) & (t <= hi)
+    ts, ys = t[inside], y[inside]
+    limit = abs(first.amplitude) * relative_threshold if threshold is None else abs(float(threshold))
+    half = first.window if window is None else float(window)
+    times, jump = _jump_measure(ts, ys, half)
+    wider_times, wider = _jump_measure(ts, ys, 2.0 * half)
+    peaks = []
+    if times.size:
+        over = np.abs(jump) >= limit
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], over.astype(np.int8), [0]])))
+        bumps = [a + int(np.argmax(np.abs(jump[a:b]))) for a, b in zip(edges[::2], edges[1::2])]
+        for k in bumps:
+            # a step also gives the detector two opposite lobes of a quarter of it, 0.45 half-widths either side (any
+            # kernel that cancels a drift has them): a bump counts only if it is the largest within 0.6 half-widths
+            near = (times >= times[k] - 0.6 * half) & (times <= times[k] + 0.6 * half)
+            if abs(jump[k]) < np.max(np.abs(jump[near])) or times[k] <= first.arrival + 0.5 * half:
+                continue
+            # a step reads the same over twice the window; a change of slope (where a taper's stream of reflections
+            # ends) gives a bump in proportion to the window, twice as large over twice of it: not a front
+            close = (wider_times >= times[k] - half) & (wider_times <= times[k] + half)
+            if np.any(close) and np.max(np.sign(jump[k]) * wider[close]) > STEP_LIKE * abs(jump[k]):
+                continue
+            peaks.append((float(times[k]), float(jump[k])))
+    fronts = [first]
+    period = float(ringing_period) if ringing_period else None
+    floor = max(min_window or 0.0, ringing_periods * period if period else 0.0) or None
+    for j, (peak, height) in enumerate(peaks):
+        previous = fronts[-1]
+        earliest = previous.arrival + 2.0 * (previous.rise_time if np.isfinite(previous.rise_time) else 0.0)
+        latest = peaks[j + 1][0] - 0.5 * half if j + 1 < len(peaks) else float(ts[-1])
+        fronts.append(_later_front(ts, ys, peak, height, half, earliest, latest, window, rise_times, fraction,
+                                   floor, period, min_rise_times, min_ringing_periods))
+    return fronts
+
+
+def _later_front(ts, ys, peak, height, half, earliest, latest, window, rise_times, fraction, floor, period,
+                 min_rise_times, min_ringing_periods) -> Front:
+    """Read the jump the detector found at ``peak`` (see :func:`find_fronts`)."""
+    spacing = float(np.min(np.diff(ts)))
+    near = (ts >= peak - 0.5 * half) & (ts <= peak + 0.5 * half)
+    tn, yn = ts[near], ys[near]
+    level_before = _hann_line(ts, ys, max(peak - half, earliest), peak, peak)
+    amplitude = height
+    arrival = rise = length = None
+    status = "ok"
+    for _ in range(30):
+        direction = 1.0 if amplitude > 0 else -1.0
+        threshold = level_before + fraction * amplitude
+        candidates = _crossings(tn, yn, threshold, direction)
+        if candidates.size == 0:
+            status = UNRESOLVED
+            break
+        new_arrival = float(candidates[np.argmin(np.abs(candidates - peak))])
+        lows = _crossings(tn, yn, level_before + 0.1 * amplitude, direction)
+        highs = _crossings(tn, yn, level_before + 0.9 * amplitude, direction)
+        lows, highs = lows[lows <= new_arrival], highs[highs >= new_arrival]
+        t10 = float(lows[-1]) if lows.size else new_arrival
+        t90 = float(highs[0]) if highs.size else new_arrival
+        rise = float(max(t90 - t10, spacing))
+        length = _window_length(rise, window, rise_times, floor, max(latest - new_arrival, spacing))
+        after = _hann_line(ts, ys, new_arrival, new_arrival + length, new_arrival)
+        fitted = _hann_line(ts, ys, max(new_arrival - length, earliest), new_arrival, new_arrival)
+        if after is None or fitted is None:
+            status = UNRESOLVED
+            break
+        level_before = fitted
+        new_amplitude = after - level_before
+        if new_amplitude * direction <= 0:
+            status = UNRESOLVED
+            break
+        converged = (arrival is not None and abs(new_arrival - arrival) <= 1e-12 * max(abs(arrival), rise)
+                     and abs(new_amplitude - amplitude) <= 1e-12 * abs(amplitude))
+        arrival, amplitude = new_arrival, new_amplitude
+        if converged:
+            break
+    if arrival is None:
+        return Front(arrival=peak, amplitude=height, before=np.nan, after=np.nan, threshold=np.nan,
+                     rise_time=np.nan, window=half, status=UNRESOLVED)
+    front = Front(arrival=arrival, amplitude=amplitude, before=level_before, after=level_before + amplitude,
+                  threshold=level_before + fraction * amplitude, rise_time=rise, window=length, status=status)
+    if status == "ok":
+        refused = _refusal(front, length, rise, period, float(ts[-1]), spacing, min_rise_times, min_ringing_periods,
+                           window is not None)
+        if refused:
+            front = replace(front, status=refused[0])
+    return front
+
+
+_AIRY_BIAS = {}
+
+
+def airy_reading_bias(rise_times: float = DEFAULT_RISE_TIMES) -> float:
+    """Relative error of :func:`find_front` (from rest) on an exact Airy-integral front read over ``rise_times``
+    10–90 % rise times: the part of the reading error that the dispersive ladder's own front shape causes.
+
+    The front ∫_{−ζ}^∞ Ai is self-similar, so this is the same at every site far enough from the source and for any
+    number of cells; it falls like (1/``rise_times``)³ (the Hann weights admit the rise, and the overshoot and
+    ringing behind it, only weakly): +0.70 % at 10, +0.09 % at 20.  Computed once per value, by reading the front
+    sampled 400 times per W.
+    """
+    key = round(float(rise_times), 9)
+    if key not in _AIRY_BIAS:
+        from scipy.integrate import cumulative_simpson
+        from scipy.special import airy
+
+        zeta = np.linspace(-30.0, 40.0 + 2.2 * key, int(round((70.0 + 2.2 * key) * 400)) + 1)
+        # G(ζ) = ∫_{−ζ}^∞ Ai = ∫_{−30}^{ζ} Ai(−σ) dσ up to Ai(30) ~ 1e-48
+        values = cumulative_simpson(airy(-zeta)[0], dx=zeta[1] - zeta[0], initial=0.0)
+        reading = find_front(zeta, values, before=0.0, rise_times=key, min_rise_times=0.0)
+        _AIRY_BIAS[key] = reading.amplitude - 1.0
+    return _AIRY_BIAS[key]
 
 
 # --- ray theory -------------------------------------------------------------------------------------------------
@@ -389,7 +745,12 @@ def quiet_time(network: Network, vessel: str, s: float) -> float:
 
 @dataclass(frozen=True)
 class FrontRecord:
-    """A first front at one site, measured and from the ray theory."""
+    """A first front at one site, measured and from the ray theory.
+
+    ``status`` is ``"ok"`` or why no reading is reported (:data:`NO_FRONT`, :data:`WINDOW_OFF_RECORD`,
+    :data:`RINGING_NOT_SETTLED`, :data:`UNRESOLVED`); then ``arrival``, ``amplitude``, ``rise_time`` and ``window``
+    are NaN, ``note`` says what to do, and ``provisional`` holds the refused reading when there is one.
+    """
 
     vessel: str
     s: float
@@ -400,11 +761,20 @@ class FrontRecord:
     theory_amplitude: float
     rise_time: float
     window: float
+    status: str = "ok"
+    note: str = ""
+    provisional: Front | None = None
+
+    @property
+    def read(self) -> bool:
+        """Whether the front was read (``status`` is ``"ok"``)."""
+        return self.status == "ok"
 
 
 def first_fronts(transient, sites, value: float, *, window: float | None = None,
                  rise_times: float = DEFAULT_RISE_TIMES, fraction: float = DEFAULT_FRACTION,
-                 ringing_periods: float = 10.0, initial_level=None) -> list:
+                 ringing_periods: float = DEFAULT_RINGING_PERIODS, initial_level=None,
+                 min_rise_times: float = MIN_RISE_TIMES, min_ringing_periods: float = MIN_RINGING_PERIODS) -> list:
     """Read the first front at each site of a step response and set it beside the ray theory.
 
     Parameters
@@ -414,13 +784,15 @@ def first_fronts(transient, sites, value: float, *, window: float | None = None,
     sites : list of (vessel, s)
     value : float
         The source step (SI), for :func:`front_theory`.
-    window, rise_times, fraction :
+    window, rise_times, fraction, min_rise_times, min_ringing_periods :
         As :func:`find_front`.  Each window is at least ``ringing_periods`` periods π sqrt(L_k C_k) of the cut-off
-        ringing of the cell at the site, and at most :func:`quiet_time`, so no reflected front enters it.
+        ringing of the cell at the site (:func:`ringing_period`), and at most :func:`quiet_time`, so no reflected
+        front enters it.
 
     Returns
     -------
-    list of FrontRecord (sites where no front is found are left out)
+    list of FrontRecord
+        One per site, in order; a site whose front could not be read has its ``status`` set and NaN readings.
     """
     network = transient.network
     rays = RayTheory(network)
@@ -431,16 +803,21 @@ def first_fronts(transient, sites, value: float, *, window: float | None = None,
         p = transient.site_pressure[:, kept[vessel, s]] if (vessel, s) in kept else transient.pressure(vessel, s)
         theory_t, theory_p = rays.front(vessel, s, value)
         cap = rays.quiet_time(vessel, s)
+        common = dict(vessel=vessel, s=float(s), distance=rays.distance(vessel, s), theory_arrival=theory_t,
+                      theory_amplitude=theory_p)
         try:
             front = find_front(transient.t, p, window=window, rise_times=rise_times, fraction=fraction,
                                before=0.0 if initial_level is None else initial_level,
-                               min_window=ringing_periods * ringing_period(transient.circuit, vessel, s),
-                               max_window=cap if np.isfinite(cap) else None)
-        except FrontNotFound:
+                               ringing_period=ringing_period(transient.circuit, vessel, s),
+                               ringing_periods=ringing_periods, max_window=cap if np.isfinite(cap) else None,
+                               min_rise_times=min_rise_times, min_ringing_periods=min_ringing_periods)
+        except FrontNotFound as refusal:
+            records.append(FrontRecord(arrival=np.nan, amplitude=np.nan, rise_time=np.nan, window=np.nan,
+                                       status=refusal.reason, note=str(refusal),
+                                       provisional=getattr(refusal, "front", None), **common))
             continue
-        records.append(FrontRecord(vessel=vessel, s=float(s), distance=rays.distance(vessel, s),
-                                   arrival=front.arrival, amplitude=front.amplitude, theory_arrival=theory_t,
-                                   theory_amplitude=theory_p, rise_time=front.rise_time, window=front.window))
+        records.append(FrontRecord(arrival=front.arrival, amplitude=front.amplitude, rise_time=front.rise_time,
+                                   window=front.window, **common))
     return records
 
 
