@@ -1,6 +1,7 @@
 """``lineanalog step NETLIST -o DIR``: the step response in time; front arrival and amplitude at sites; x–t diagram.
 
-Writes ``fronts.csv`` (first-front arrival time and amplitude at each site beside the ray theory of eqs. 4–10),
+Writes ``fronts.csv`` (first-front arrival time and amplitude at each site beside the ray theory of eqs. 4–10, with
+a ``status`` and a ``note``: a site whose front cannot be read has no measured numbers, and says why),
 ``step_pressure.csv`` (P(t) at the sites), ``step_pressure.png`` and ``wave_diagram.png`` (distance along a path
 against time, pressure as colour: the paper's Fig. 1 from a simulation).  Nothing is written unless all succeed.
 """
@@ -19,9 +20,12 @@ def register(subparsers) -> None:
         "step", help="step response in time: front arrival and amplitude at sites, wave diagram",
         description="Simulate the lumped circuit's response to a step of the source (trapezoidal rule) and read "
                     "the first front at sites along every vessel: arrival time (first crossing of a third of the "
-                    "front, see lineanalog.time.fronts) and amplitude just behind it, beside the ray theory (eq. 10 "
-                    "along vessels, 1 + Gamma of eqs. 5-6 at nodes, arrival = integral of ds/c).  Writes "
-                    "fronts.csv, step_pressure.csv, step_pressure.png and wave_diagram.png.")
+                    "front, see lineanalog.time.fronts) and amplitude just behind it (a window sized from the "
+                    "front's own rise, so the reading does not depend on --duration), beside the ray theory (eq. 10 "
+                    "along vessels, 1 + Gamma of eqs. 5-6 at nodes, arrival = integral of ds/c).  A reading that "
+                    "cannot be made (no front, window past the end of the run, ringing not settled before a "
+                    "reflection arrives) is flagged instead of printed.  Writes fronts.csv, step_pressure.csv, "
+                    "step_pressure.png and wave_diagram.png.")
     add_netlist_argument(parser)
     parser.add_argument("-o", "--output", default="out", help="output folder (default: out)")
     parser.add_argument("--amplitude", default=None,
