@@ -14,11 +14,14 @@ terminal the sum is the termination's admittance.  Γ > 0 is a "closed-type" (po
 waves, P± = (P ± Z0 Q)/2 (:meth:`lineanalog.frequency.solution.Solution.forward_backward`), Γ = P−/P+ (towards the node
 over away from it).  Two measurements:
 
-* **with matched daughters**: a network of the incident vessel alone, driven at its far end, whose node carries
-  the other vessels replaced by uniform vessels with their end properties (area, stiffness, losses) terminated in
-  their characteristic impedance — so nothing downstream reflects and the measurement isolates the junction.  It
-  tends to the theory as the cells are refined, at the order of the cell shape.
-* **in the real network**: the network as given, where Γ also carries every reflection from downstream.
+* **local** (:func:`local_reflection_coefficient`, "with matched daughters"): a network of the incident vessel
+  alone, driven at its far end, whose node carries the other vessels replaced by uniform vessels with their end
+  properties (area, stiffness, losses) terminated in their characteristic impedance — so nothing downstream
+  reflects and the measurement isolates the junction, which is eq. 6's premise.  It tends to the theory as the
+  cells are refined, at the order of the cell shape: this is the measurement to set beside eq. 6.
+* **in the real network** (:meth:`~lineanalog.frequency.solution.Solution.in_network_reflection_coefficient`): the
+  network as given, where Γ also carries every reflection from downstream; it equals the local one only where
+  nothing downstream reflects (at a terminal, or with matched uniform daughters).
 """
 
 from __future__ import annotations
@@ -33,8 +36,8 @@ from lineanalog.model.boundary import Matched, Source
 from lineanalog.model.network import Network
 from lineanalog.model.profiles import Constant
 
-__all__ = ["ReflectionSite", "ReflectionStudy", "reflection_sites", "matched_daughters_network",
-           "reflection_study", "WELL_MATCHED"]
+__all__ = ["ReflectionSite", "ReflectionStudy", "reflection_sites", "reflection_site", "matched_daughters_network",
+           "local_reflection_coefficient", "reflection_study", "WELL_MATCHED"]
 
 WELL_MATCHED = 0.1
 """Default threshold on |Γ| below which a node counts as well matched (1 % of the incident wave's power
@@ -60,21 +63,69 @@ def reflection_sites(network: Network) -> list[ReflectionSite]:
     The incident vessel is the last on the shortest path from the source (in a loop waves arrive along more than
     one path; the shortest is taken).
     """
-    sites = []
-    for node in network.nodes:
-        if node == network.source.node:
-            continue
-        path = network.path_segments(node)
-        vessel, along = path[-1]
-        end = "distal" if along else "proximal"
-        degree = network.degree(node)
-        if node in network.terminations:
-            role, others = "terminal", [network.terminations[node].kind]
-        else:
-            role = "junction" if degree >= 3 else "joint"
-            others = [v.name for v, e in network.vessels_at(node) if not (v.name == vessel.name and e == end)]
-        sites.append(ReflectionSite(node=node, role=role, incident=vessel.name, incident_end=end, others=others))
-    return sites
+    return [reflection_site(network, node) for node in network.nodes if node != network.source.node]
+
+
+def reflection_site(network: Network, node: str) -> ReflectionSite:
+    """The :class:`ReflectionSite` of one node (as :func:`reflection_sites` gives it)."""
+    if node == network.source.node:
+        raise LineanalogError(f"node '{node}' is the source node; no wave arrives there")
+    if node not in network.nodes:
+        raise LineanalogError(f"no node '{node}' in the network; nodes are: {', '.join(network.nodes)}")
+    path = network.path_segments(node)
+    vessel, along = path[-1]
+    end = "distal" if along else "proximal"
+    if node in network.terminations:
+        role, others = "terminal", [network.terminations[node].kind]
+    else:
+        role = "junction" if network.degree(node) >= 3 else "joint"
+        others = [v.name for v, e in network.vessels_at(node) if not (v.name == vessel.name and e == end)]
+    return ReflectionSite(node=node, role=role, incident=vessel.name, incident_end=end, others=others)
+
+
+def local_reflection_coefficient(network: Network, node: str, f=None, *, shape: str | None = None,
+                                 cells_per_wavelength=None) -> np.ndarray:
+    """Γ at ``node`` measured locally: the junction alone, with matched daughters — the measurement of eq. 6.
+
+    The incident vessel (the last on the path from the source) is kept and driven at its far end; the node's other
+    vessels are replaced by uniform vessels with their end properties, each ending in its characteristic impedance
+    (:func:`matched_daughters_network`; a terminal keeps its termination).  That network is solved and Γ = P−/P+ is
+    read at the incident vessel's end (:meth:`Solution.in_network_reflection_coefficient
+    <lineanalog.frequency.solution.Solution.in_network_reflection_coefficient>` of the small network, where nothing
+    downstream reflects).
+
+    Compare it with the theory, :meth:`Solution.theory_reflection_coefficient
+    <lineanalog.frequency.solution.Solution.theory_reflection_coefficient>` (eq. 6: Γ = [1 − (c1/A01)/(c2/A02)] /
+    [1 + (c1/A01)/(c2/A02)], generalised to Γ = (Y1 − ΣYk)/(Y1 + ΣYk) with Y = A0/(ρc), complex with losses): the
+    two differ only by the discretisation of the cells, which falls at the order of the cell shape (T and π cells:
+    second order, about (kh)²/8 for kh radians per cell).  The in-network P−/P+ of a solution of ``network`` itself
+    differs from both wherever something downstream reflects.
+
+    Parameters
+    ----------
+    network : Network
+    node : str
+        A junction, joint or terminal (not the source node).
+    f : array_like, optional
+        Frequencies (Hz); default the network's.
+    shape : str, optional
+        Cell shape override.
+    cells_per_wavelength : float, optional
+        Cells of every vessel of the small network (default: ``network``'s discretisation rule).
+
+    Returns
+    -------
+    (nf,) complex
+    """
+    f = np.asarray(network.frequencies if f is None else f, dtype=float)
+    return _local(network, reflection_site(network, node), f, shape, cells_per_wavelength)
+
+
+def _local(network, site, f, shape, cells_per_wavelength):
+    from lineanalog.frequency.solver import solve
+
+    small = matched_daughters_network(network, site, cells_per_wavelength=cells_per_wavelength)
+    return solve(small, f, shape=shape).in_network_reflection_coefficient(site.node)
 
 
 def matched_daughters_network(network: Network, site: ReflectionSite, *, cells_per_wavelength=None) -> Network:
@@ -216,9 +267,8 @@ def reflection_study(network: Network, f=None, *, shape: str | None = None, cell
     theory, matched, measured = {}, {}, {}
     for site in sites:
         theory[site.node] = solution.theory_reflection_coefficient(site.node)
-        measured[site.node] = solution.reflection_coefficient(site.node)
-        sub = matched_daughters_network(network, site, cells_per_wavelength=cells_per_wavelength)
-        matched[site.node] = _measured(solve(sub, f, shape=shape), site)
+        measured[site.node] = solution.in_network_reflection_coefficient(site.node)
+        matched[site.node] = _local(network, site, f, shape, cells_per_wavelength)
     return ReflectionStudy(network=network, f=f, sites=sites, theory=theory, matched=matched,
                            network_measured=measured, threshold=threshold, notes=notes)
 
@@ -229,12 +279,3 @@ def _refined(network, cells_per_wavelength):
     rule = dataclasses.replace(network.discretisation, cells_per_wavelength=float(cells_per_wavelength), cells=None,
                                cell_length=None)
     return dataclasses.replace(network, vessels=vessels, discretisation=rule, check_on_init=False)
-
-
-def _measured(solution, site) -> np.ndarray:
-    """Γ = P−/P+ at the incident vessel's end at the site (waves towards the site over waves away from it)."""
-    vessel = solution.network.vessel(site.incident)
-    s = vessel.length if site.incident_end == "distal" else 0.0
-    forward, backward = solution.forward_backward(vessel.name, s)
-    incident, reflected = (forward, backward) if site.incident_end == "distal" else (backward, forward)
-    return reflected / incident

@@ -429,7 +429,8 @@ def _junctions(settings: Settings) -> list:
         measured = {}
         for shape in ("T", "exact"):
             solution = solve(junction_network(parent, daughters, shape, settings.cells_per_wavelength, f))
-            measured[shape] = complex(solution.reflection_coefficient("junction")[0])
+            # the daughters are uniform and matched, so the in-network P−/P+ is the local Γ here
+            measured[shape] = complex(solution.in_network_reflection_coefficient("junction")[0])
         out.append({"name": name, "daughters": len(daughters), "theory": theory_gamma, "T": measured["T"],
                     "exact": measured["exact"], "error_T": abs(measured["T"] - theory_gamma),
                     "error_exact": abs(measured["exact"] - theory_gamma)})

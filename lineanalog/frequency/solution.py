@@ -8,6 +8,7 @@ source; time-harmonic factor e^{+jωt}.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -62,8 +63,24 @@ class Solution:
     >>> forward, backward = sol.forward_backward("tube", 0.2)
     >>> bool(np.allclose(backward[1] / forward[1], -1))   # an open end reflects with Gamma = -1
     True
-    >>> sol.reflection_coefficient("out")[1].round(12)
+    >>> sol.in_network_reflection_coefficient("out")[1].round(12)
     np.complex128(-1+0j)
+
+    Reflection coefficients
+    -----------------------
+    Three quantities, not to be confused:
+
+    - :meth:`theory_reflection_coefficient`: Γ = (Y_in − ΣY_out)/(Y_in + ΣY_out) from the characteristic
+      admittances at the node (eq. 6, with n daughters and losses); it assumes the daughters are matched.
+    - :func:`lineanalog.analysis.reflection.local_reflection_coefficient` ``(network, node, f)``: Γ *measured* with
+      that premise — the incident vessel alone, the node's other vessels replaced by uniform vessels of their end
+      properties ending in their characteristic impedance, solved and split into P±.  It tends to eq. 6 at the
+      order of the cell shape; it is the measurement to set beside the theory.  (It lives in the analysis layer
+      because it builds and solves another network.)
+    - :meth:`in_network_reflection_coefficient`: P−/P+ at the same place in *this* network, which also carries every
+      reflection from downstream.  At the bundled bifurcation its modulus falls from 0.86 at 0 Hz to 0.09–0.10
+      above 10 Hz, against 0.125 from eq. 6 (and the local measurement), because the Windkessel ends send back what
+      the junction passed.
     """
 
     network: Network
@@ -190,9 +207,17 @@ class Solution:
         last = self.network.vessel(path[-1])
         return last, ("distal" if last.distal == node else "proximal")
 
-    def reflection_coefficient(self, node: str) -> np.ndarray:
-        """Measured reflection coefficient at ``node``: P_reflected / P_incident in the vessel that carries waves from
-        the source to the node, at its end there (P± from the solved P and Q, Z0 of that end)."""
+    def in_network_reflection_coefficient(self, node: str) -> np.ndarray:
+        """Reflection coefficient at ``node`` measured in the whole solved network: P_reflected / P_incident in the
+        vessel that carries waves from the source to the node, at its end there (P± from the solved P and Q, Z0 of
+        that end), (nf,) complex.
+
+        This is what a probe at that end would see: the wave coming back carries the node's own reflection *and*
+        every reflection from downstream (terminals, other junctions, tapers), so it is not the local Γ of eq. 6
+        unless nothing downstream reflects.  At a terminal it is local (the termination is all there is); at a
+        junction compare :meth:`theory_reflection_coefficient` with
+        :func:`lineanalog.analysis.reflection.local_reflection_coefficient` instead (see the class notes).
+        """
         vessel, end = self.incident_vessel(node)
         p, q = self.end_values(vessel.name, end)
         q = q if end == "distal" else -q  # flow towards the node
@@ -205,8 +230,20 @@ class Solution:
             gamma = (y0 * p - q) / (y0 * p + q)
         return np.where(infinite, 1.0 + 0j, gamma)
 
+    def reflection_coefficient(self, node: str) -> np.ndarray:
+        """Deprecated (goes in 0.3): the in-network P−/P+, :meth:`in_network_reflection_coefficient`, under a name
+        that let it pass for the local Γ of eq. 6.  Warns with a :class:`DeprecationWarning`."""
+        warnings.warn("Solution.reflection_coefficient is deprecated and goes in lineanalog 0.3: it is P-/P+ measured "
+                      "in the whole network; call Solution.in_network_reflection_coefficient (the same values), or "
+                      "lineanalog.analysis.reflection.local_reflection_coefficient for the junction's own Gamma to "
+                      "compare with eq. 6 (Solution.theory_reflection_coefficient)", DeprecationWarning, stacklevel=2)
+        return self.in_network_reflection_coefficient(node)
+
     def theory_reflection_coefficient(self, node: str) -> np.ndarray:
-        """Reflection coefficient at ``node`` from the local characteristic admittances (paper eq. 6 generalised)."""
+        """Reflection coefficient at ``node`` from the local characteristic admittances (paper eq. 6 generalised):
+        the junction alone, its other vessels seen as matched.  Measured, that is
+        :func:`lineanalog.analysis.reflection.local_reflection_coefficient`, not
+        :meth:`in_network_reflection_coefficient`."""
         return theory_reflection_coefficient(self, node)
 
     # --- invariants ------------------------------------------------------------------------------------------

@@ -180,7 +180,8 @@ def render_markdown(report: Report) -> str:
         "",
         "Parent 0.2 m, uniform daughters 0.15 m with matched ends, flow source, 5 Hz.  Theory: "
         "Γ = (Y1 − ΣYk)/(Y1 + ΣYk), Y = A0/(ρc).  Network: P−/P+ at the parent's distal end "
-        "(`Solution.reflection_coefficient`), with T cells at "
+        "(`Solution.in_network_reflection_coefficient`, the local Γ here since the daughters are matched), with T "
+        "cells at "
         f"{_g(s.cells_per_wavelength)} cells per wavelength and with exact cells.",
         "",
         "![junctions](junctions.png)",
