@@ -384,7 +384,11 @@ def _jump_measure(ts, ys, length):
     w = np.cos(0.5 * np.pi * u) ** 2
     design = np.column_stack([np.ones_like(u), u, u * u, (u >= 0).astype(float)])
     kernel = np.linalg.solve(design.T @ (w[:, None] * design), (design * w[:, None]).T)[3]
-    return ts[n:ts.size - n], np.correlate(ys, kernel, mode="valid")
+    if n <= 64:
+        return ts[n:ts.size - n], np.correlate(ys, kernel, mode="valid")
+    from scipy.signal import oaconvolve
+
+    return ts[n:ts.size - n], oaconvolve(ys, kernel[::-1], mode="valid")  # the same, in O(N log n)
 
 
 def find_fronts(t, y, *, threshold: float | None = None, relative_threshold: float = DEFAULT_RELATIVE_THRESHOLD,
