@@ -10,7 +10,8 @@ it overshoots by 27 % at ζ = 2.34 and rings behind.  The ringing chirps up towa
 2π W/ζ^{1/2}, tending to π τ) and its envelope, π^{−1/2} ζ^{−3/4} of the front, decays only slowly: a fixed number
 of rise times behind the front it is the same fraction of the front however many cells were crossed (the front is
 self-similar), and a fixed time behind it grows like m^{1/4}.  Next to the source (m ≈ 0) the front rises within a
-time step and the ladder's input rings at the cut-off, with an envelope decaying like (t/τ)^{−3/2}.
+time step and the ladder's input rings at the cut-off, with an envelope decaying faster (about (t/τ)^{−3/2} in
+the runs of tests/test_front_eq10.py).
 :func:`find_front` reads a front as follows; every step uses the record only near the front, so the reading does
 not depend on how long the record is.
 
@@ -18,11 +19,12 @@ Where the front is
     The onset is the first sample that leaves the level before (``before``, or the first sample) by ``onset`` of
     the largest excursion in the searched interval: 10⁻³ from rest, where a ladder's precursor is exponentially
     small; a third from a level read at ``start``, where the previous front may still ring.  The *early excursion*
-    is the largest excursion from the start to a horizon that grows until it lies ``4 ×`` (crossing − onset) plus a
-    settling time (three ringing periods π τ, or four samples without a ringing period) beyond the first crossing
-    of ``fraction`` of that excursion: it covers the front's rise and its overshoot, and nothing much later.  That
-    excursion (not the record's extreme, which a slow rise behind the front or a later reflection can dwarf) is
-    the first estimate of the amplitude.
+    is the largest excursion from the start to a horizon that grows until it lies four rise times (between the
+    10 % and 90 % crossings of that excursion) plus a settling time (three ringing periods π τ, or four samples
+    without a ringing period) beyond its 90 % crossing: a precursor or a ramp keeps pushing its 90 % crossing to
+    the horizon, so the horizon grows; behind a front the excursion stops growing, so the horizon covers the
+    front's rise and overshoot and nothing much later.  That excursion — not the record's extreme, which a slow
+    rise behind the front or a later reflection can dwarf — seeds the iteration below.
 Amplitude
     The level behind the front is a Hann-weighted (sin²) least-squares straight line fitted over a window
     [t_a, t_a + Δ], evaluated at the arrival time t_a; the level before is the same fit over [t_a − Δ, t_a] (cut at
@@ -429,6 +431,12 @@ def find_fronts(t, y, *, threshold: float | None = None, relative_threshold: flo
     ------
     FrontNotFound, FrontUnreadable
         As :func:`find_front`, for the first front.
+
+    Notes
+    -----
+    Two fronts less than 0.6 window apart are not told apart (the smaller is left out, and the larger's reading
+    includes it), and a front whose rise is comparable to the window reads as a change of slope and is left out:
+    pass a longer ``window`` for broad fronts.
     """
     t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
     common = dict(rise_times=rise_times, fraction=fraction, ringing_period=ringing_period,
