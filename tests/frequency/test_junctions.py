@@ -43,7 +43,7 @@ def test_exact_cells_give_eq6(daughters):
     solution = lineanalog.solve(junction(daughters, cells=1, shape="exact"), f=[0.5, 6.0, 17.0])
     check_invariants(solution)
     # 1e-12: exact cells on uniform vessels, so the daughters present exactly Y0; rounding only
-    np.testing.assert_allclose(solution.reflection_coefficient("j"), eq6(daughters), atol=1e-12)
+    np.testing.assert_allclose(solution.in_network_reflection_coefficient("j"), eq6(daughters), atol=1e-12)
     np.testing.assert_allclose(solution.theory_reflection_coefficient("j"), eq6(daughters), atol=1e-15)
 
 
@@ -54,7 +54,7 @@ def test_lumped_cells_converge_to_eq6_at_second_order(daughters):
     for n in cells:
         solution = lineanalog.solve(junction(daughters, cells=int(n)))
         check_invariants(solution)
-        errors.append(abs(solution.reflection_coefficient("j")[0] - eq6(daughters)))
+        errors.append(abs(solution.in_network_reflection_coefficient("j")[0] - eq6(daughters)))
     order = observed_order(1.0 / cells, errors)
     # +-0.15 around 2: the T ladder's image admittance differs from Y0 by O((omega h / c)^2)
     assert abs(order - 2) < 0.15, f"observed order {order:.3f}, errors {errors}"
@@ -78,5 +78,5 @@ def test_terminal_reflection_coefficient():
                       + termination_table("out", "resistance", resistance=f"{3 * z0} Pa*s/m^3") + source_table("in"))
     solution = lineanalog.solve(network)
     check_invariants(solution)
-    np.testing.assert_allclose(solution.reflection_coefficient("out"), 0.5, atol=1e-12)  # (3-1)/(3+1); rounding
+    np.testing.assert_allclose(solution.in_network_reflection_coefficient("out"), 0.5, atol=1e-12)  # (3-1)/(3+1); rounding
     np.testing.assert_allclose(solution.theory_reflection_coefficient("out"), 0.5, atol=1e-15)

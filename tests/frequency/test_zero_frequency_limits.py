@@ -82,7 +82,7 @@ def test_measured_reflection_at_dc_leaky_poiseuille_matches_theory():
     """
     solution = _solve(_leaky_poiseuille())
     with np.errstate(invalid="ignore", divide="ignore"):
-        measured = solution.reflection_coefficient("out")
+        measured = solution.in_network_reflection_coefficient("out")
     theory = solution.theory_reflection_coefficient("out")
     # Both are exact for exact cells on a uniform line: rounding only.
     assert np.isfinite(measured[0])
@@ -98,7 +98,7 @@ def test_measured_reflection_at_dc_viscous_vessel_is_the_limit():
     """
     solution = _solve(_network("poiseuille", frequencies=(0.0, 1e-9)))
     with np.errstate(invalid="ignore", divide="ignore"):
-        measured = solution.reflection_coefficient("out")
+        measured = solution.in_network_reflection_coefficient("out")
     assert solution.theory_reflection_coefficient("out")[0] == -1
     # The limit: Γ ≈ −1 + 2 Y0 R_load with Y0 ∝ sqrt(ω), 1.3e-4 at 1e-9 Hz; at 0 Hz it is −1 exactly.
     assert measured[1] == pytest.approx(-1.0, abs=1e-3)
@@ -133,7 +133,7 @@ def test_reflection_at_dc_inviscid_leaky_wall_is_plus_one():
     network = _network("none", "conductance", {"conductance_per_length": G_LEAK}, frequencies=(0.0, 1e-4))
     solution = _solve(network)
     with np.errstate(invalid="ignore", divide="ignore"):
-        measured = solution.reflection_coefficient("out")
+        measured = solution.in_network_reflection_coefficient("out")
         theory = solution.theory_reflection_coefficient("out")
     # Closed-form limit; rounding only.
     assert theory[0] == pytest.approx(1.0, abs=1e-12)

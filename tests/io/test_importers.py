@@ -222,7 +222,7 @@ def test_quirk_reflection_coefficient_outlet(tmp_path, rt):
     term = next(t for t in document["termination"] if t["node"] == "n3")
     assert term["kind"] == {0.0: "matched", 1.0: "closed", -1.0: "open"}.get(rt, "resistance")
     solution = lineanalog.solve(parse_document(document), f=[2.0, 9.0], shape="exact")
-    assert np.allclose(solution.reflection_coefficient("n3"), rt, rtol=0, atol=1e-12)
+    assert np.allclose(solution.in_network_reflection_coefficient("n3"), rt, rtol=0, atol=1e-12)
 
 
 def test_quirk_no_outlet_data_is_openbf_default_matched(tmp_path):
