@@ -78,5 +78,6 @@ def test_terminal_reflection_coefficient():
                       + termination_table("out", "resistance", resistance=f"{3 * z0} Pa*s/m^3") + source_table("in"))
     solution = lineanalog.solve(network)
     check_invariants(solution)
-    np.testing.assert_allclose(solution.in_network_reflection_coefficient("out"), 0.5, atol=1e-12)  # (3-1)/(3+1); rounding
+    gamma = solution.in_network_reflection_coefficient("out")
+    np.testing.assert_allclose(gamma, 0.5, atol=1e-12)  # (3-1)/(3+1); rounding
     np.testing.assert_allclose(solution.theory_reflection_coefficient("out"), 0.5, atol=1e-15)
