@@ -26,7 +26,7 @@ from lineanalog.analysis.reflection import local_reflection_coefficient
 from lineanalog.errors import LineanalogError
 
 F = np.array([0.0, 1.0, 5.0, 10.0, 20.0])  # Hz
-README = Path(__file__).resolve().parent.parent / "README.md"
+README = Path(__file__).resolve().parents[2] / "README.md"  # tests/analysis/ → the repository
 
 
 def _bound(f, cells_per_wavelength):

@@ -6,6 +6,7 @@ transient used as the time-domain reference is checked against a closed form her
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 
 import numpy as np
@@ -58,6 +59,11 @@ LADDER = (cgs_head(viscosity=None, title="Uniform ladder into a Windkessel") + t
           + source_table("in", amplitude="1 ml/s"))
 
 
+def _per_wavelength(network, cells_per_wavelength: float):
+    return dataclasses.replace(network, discretisation=dataclasses.replace(
+        network.discretisation, cells_per_wavelength=cells_per_wavelength))
+
+
 def networks():
     loop = lineanalog.parse_netlist(LOOP, source="loop.toml")
     assert loop.loops(), "the loop network must have loops"
@@ -66,7 +72,10 @@ def networks():
         "bifurcation": lineanalog.examples.load("bifurcation"),
         "trifurcation": lineanalog.examples.load("trifurcation"),
         "loop": loop,
-        "bundled tree (dog-aorta-fig6, non-uniform frequencies)": lineanalog.examples.load("dog-aorta-fig6"),
+        # at 40 cells per wavelength (131 cells), as the netlist had it: ngspice takes 0.1 s on that deck and 159 s on
+        # the 1264 cells of the default tolerance rule (13 frequencies; its .ac grows far faster than the circuit)
+        "bundled tree (dog-aorta-fig6, non-uniform frequencies)": _per_wavelength(
+            lineanalog.examples.load("dog-aorta-fig6"), 40.0),
     }
 
 
