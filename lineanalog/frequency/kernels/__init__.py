@@ -53,8 +53,8 @@ degeneracies); the caller solves those frequencies again with the numpy path, wh
 
 The modules, each importing only those before it:
 
-- :mod:`~lineanalog.frequency.kernels.compilation`: the decorator options (``_KERNEL``, noalias) and
-  :data:`LANES`;
+- :mod:`~lineanalog.frequency.kernels.compilation`: the decorator options (``_KERNEL``, noalias), :data:`LANES`,
+  and one cache stamp for the whole package, so that an edit of a helper recompiles the kernels that inline it;
 - :mod:`~lineanalog.frequency.kernels.intrinsics`: bit casts, the fused multiply-add, the exact power-of-two
   rescale, non-temporal stores and the atomic block counter;
 - :mod:`~lineanalog.frequency.kernels.chain_runs`: the state along a run of single children and the run functions,
@@ -79,6 +79,17 @@ numba and llvmlite; nothing else of lineanalog.
 """
 
 from __future__ import annotations
+
+# first: the package's cache stamp goes in place before any kernel below is defined (see compilation)
+from lineanalog.frequency.kernels.compilation import (  # noqa: F401  (every kernel's name is re-exported: see above)
+    _KERNEL,
+    _W,
+    LANES,
+    PACKAGE_STAMPED,
+    _noalias_option,
+)
+
+# isort: split
 
 import threading
 
@@ -157,12 +168,6 @@ from lineanalog.frequency.kernels.chain_runs import (  # noqa: F401
     _keep_state,
     _make_chain_run,
     _tabulated_run_ahead,
-)
-from lineanalog.frequency.kernels.compilation import (  # noqa: F401
-    _KERNEL,
-    _W,
-    LANES,
-    _noalias_option,
 )
 from lineanalog.frequency.kernels.forward_sweep import (  # noqa: F401
     _EC,

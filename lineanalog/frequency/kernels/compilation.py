@@ -1,13 +1,20 @@
-"""How the kernels are compiled, and how many frequencies a block holds.
+"""How the kernels are compiled and cached, and how many frequencies a block holds.
 
 - :data:`LANES` (``_W`` inside the kernels): the frequencies of one block, the width of every lane loop;
 - ``_KERNEL``: the decorator options of the kernels that run without numba's reference counting, with
-  ``noalias`` (:func:`_noalias_option`).
+  ``noalias`` (:func:`_noalias_option`);
+- one cache stamp for the whole package (:func:`package_stamp`): a kernel's cache entry is fresh only while
+  every module of this package is unchanged, not just the one that defines it.
 
-The lowest module of the package: imports numba only.
+The lowest module of the package: imports numba only, and is imported by the package before any kernel is
+defined (every ``cache=True`` decorator must find the stamp in place).
 """
 
 from __future__ import annotations
+
+import functools
+import hashlib
+import os
 
 
 def _noalias_option() -> dict:
@@ -39,3 +46,85 @@ _KERNEL = dict(cache=True, nogil=True, error_model="numpy", _nrt=False, **_noali
 LANES = 16  # frequencies per block: enough independent chains to hide the latency of one elimination step
 _W = LANES
 
+
+_PACKAGE = os.path.dirname(os.path.abspath(__file__))
+
+
+@functools.cache
+def package_stamp() -> str | None:
+    """The sha256 of every module of this package (names and contents, in name order), once per process; None
+    where the folder cannot be read as one (a zip import)."""
+    digest = hashlib.sha256()
+    try:
+        for name in sorted(os.listdir(_PACKAGE)):
+            if name.endswith(".py"):
+                with open(os.path.join(_PACKAGE, name), "rb") as source:
+                    digest.update(name.encode() + b"\0" + source.read() + b"\0")
+    except OSError:
+        return None
+    return digest.hexdigest()
+
+
+def _stamp_caches_by_package() -> bool:
+    """Make :func:`package_stamp` the freshness stamp of the on-disk cache of every kernel defined in this package;
+    returns whether it is in place.
+
+    numba stamps a function's cache entry with the source of the one file that defines it, but the kernels
+    inline helpers, intrinsics and constants of the other modules here (:func:`_fma`, the row numbers …): an
+    edit of one of those would leave every kernel that uses it loaded stale from the cache, with no error (found
+    in review when ``_fma`` first went into a module of its own: ``benchmarks/README.md``, fifth round).
+    numba's decorators have no option for this; a cache locator first in numba's list takes the functions of
+    this package's files, finds their cache folder as numba's own locators would (``NUMBA_CACHE_DIR``,
+    ``__pycache__`` …) and stamps them with the package's stamp.  An edit anywhere in the package then recompiles
+    every kernel, as an edit of the one file ``kernels.py`` did.  Skipped where numba lacks the classes this
+    relies on, and bypassed where ``NUMBA_CACHE_LOCATOR_CLASSES`` names the locators: numba's per-file stamps
+    then hold."""
+    try:
+        from numba.core import caching
+
+        locators = caching.CacheImpl._locator_classes
+        base = caching._CacheLocator
+    except (ImportError, AttributeError):
+        return False
+    if any(getattr(cls, "package", None) == _PACKAGE for cls in locators):
+        return True  # this module executed again (importlib.reload)
+
+    class PackageLocator(base):
+        package = _PACKAGE
+
+        def __init__(self, inner, py_file, stamp):
+            self._inner = inner
+            self._py_file = py_file  # read by numba's warning that a function cannot be cached
+            self._stamp = stamp
+
+        def ensure_cache_path(self):
+            self._inner.ensure_cache_path()
+
+        def get_cache_path(self):
+            return self._inner.get_cache_path()
+
+        def get_source_stamp(self):
+            return self._stamp
+
+        def get_disambiguator(self):
+            return self._inner.get_disambiguator()
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            if os.path.dirname(os.path.abspath(py_file)) != cls.package:
+                return None
+            stamp = package_stamp()
+            if stamp is None:
+                return None
+            for other in locators:
+                if getattr(other, "package", None) is None:  # numba's own, in numba's order
+                    inner = other.from_function(py_func, py_file)
+                    if inner is not None:
+                        return cls(inner, py_file, stamp)
+            return None
+
+    locators.insert(0, PackageLocator)
+    return True
+
+
+PACKAGE_STAMPED = _stamp_caches_by_package()

@@ -9,7 +9,8 @@ exact power-of-two helpers built on them.
 - :func:`_take_block`: an atomic counter's next value, the next block of frequencies for whichever thread asks.
 
 Imports numba and llvmlite only.  Intrinsics and ``inline="always"`` functions are compiled into the kernels that
-call them, in whichever module those live.
+call them, in whichever module those live; the package's cache stamp
+(:func:`lineanalog.frequency.kernels.compilation.package_stamp`) sees an edit here.
 """
 
 from __future__ import annotations
@@ -69,7 +70,9 @@ def _fma(typingctx, a, b, c):
     sweep again from a mark (:func:`_back_full`) give the same numbers; a product and a sum without fast-math
     flags are as deterministic.  Without FMA, ``llvm.fma`` would be a call to the C library's ``fma`` in every
     lane, exact but unvectorised: with ``NUMBA_CPU_NAME=generic`` that took the input impedance at N = 1e5,
-    F = 10 from 2.65 to 10.7 ms (found in review)."""
+    F = 10 from 2.65 to 10.7 ms (found in review).  numba's cache checks only the file that defines a kernel, so
+    an edit here would leave the kernels elsewhere stale but for the package's cache stamp
+    (:func:`lineanalog.frequency.kernels.compilation.package_stamp`)."""
     if not all(isinstance(t, (types.Float, types.Integer)) for t in (a, b, c)):
         return None  # a typing error at the call, not a failure in code generation
     sig = types.float64(types.float64, types.float64, types.float64)
