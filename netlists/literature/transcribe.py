@@ -1,6 +1,6 @@
 """Write the bundled literature netlists from the team's reference data.
 
-    python netlists/literature/transcribe.py [--reference-data ../shared/reference-data]
+    python netlists/literature/transcribe.py [--reference-data data]
 
 The netlists (``*.toml`` beside this script) are the committed artefact; this script records how their numbers were
 taken from the reference files, so a transcription can be re-checked or redone.  Every choice it makes is explained
@@ -28,6 +28,9 @@ from lineanalog.io.openbf import read_openbf  # noqa: E402
 ANALYSIS = {"frequency_range": {"start": 0.0, "stop": 20.0, "count": 81}}
 UNIT_FLOW = {"kind": "flow", "amplitude": "1 ml/s"}
 TABLE_POINTS = 11  # thickness / wave-speed tables of tapered vessels (README: pointwise error below 3e-5)
+
+
+XIAO = Path(__file__).resolve().parents[2] / "lineanalog" / "data" / "reference" / "xiao2014-flores2016-digitized"
 
 
 def write(document: dict, path: Path, header: str) -> None:
@@ -68,7 +71,7 @@ def impedance(density, speed, radius):
 # --- Boileau et al. 2015 benchmark: three single-vessel / bifurcation cases --------------------------------------
 def boileau_cases(ref: Path, out: Path) -> None:
     table = {(r["case"], r["segment"]): r for r in
-             read_csv(ref / "xiao2014-flores2016-digitized/single_vessel_and_bifurcation_parameters.csv")}
+             read_csv(XIAO / "single_vessel_and_bifurcation_parameters.csv")}
     common = ("Boileau E et al. (2015) A benchmark study of numerical schemes for one-dimensional arterial blood flow "
               "modelling. Int J Numer Meth Biomed Eng 31:e02732, doi:10.1002/cnm.2732")
     xiao = ("Xiao N, Alastruey J, Figueroa CA (2014) A systematic comparison between 1-D and 3-D hemodynamics in "
@@ -418,7 +421,9 @@ def pwdb(ref: Path, out: Path) -> None:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--reference-data", type=Path, default=HERE.parents[2] / "shared" / "reference-data")
+    parser.add_argument("--reference-data", type=Path, default=HERE.parents[1] / "data",
+                        help="the published models and tables (default: the repository's data/; the digitised "
+                             "benchmark tables are read from the package's lineanalog/data/reference)")
     args = parser.parse_args(argv)
     ref = args.reference_data
     boileau_cases(ref, HERE / "boileau2015")
