@@ -191,7 +191,7 @@ def _signals_held():
     pending, previous = [], {}
     for number in (signal.SIGINT, signal.SIGTERM):
         handler = signal.getsignal(number)
-        if handler is None:  # set outside Python: cannot be put back
+        if handler is None or handler == signal.SIG_IGN:  # set outside Python (cannot be put back), or ignored
             continue
         previous[number] = handler
         signal.signal(number, lambda received, frame: pending.append(received))

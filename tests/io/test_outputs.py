@@ -322,7 +322,10 @@ def test_interrupt_while_writing_leaves_the_folder_as_it_was(earlier, monkeypatc
 
 
 def test_signals_during_the_move_wait_for_its_end(earlier, monkeypatch):
-    """A SIGINT arriving while results are moved in is acted on once all are in."""
+    """A SIGINT arriving while results are moved in is acted on once all are in.  Python's own SIGINT handler is put
+    in place for the test: a process started in the background by a non-interactive shell (as CI may be) inherits
+    SIGINT ignored, and an ignored signal is rightly left ignored."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     real = os.replace
     sent = []
 
@@ -333,10 +336,13 @@ def test_signals_during_the_move_wait_for_its_end(earlier, monkeypatch):
             signal.raise_signal(signal.SIGINT)
 
     monkeypatch.setattr(files.os, "replace", replace)
-    with pytest.raises(KeyboardInterrupt):
-        with staged_directory(earlier) as staging:
-            for name in RUN_RESULTS:
-                atomic_write_text(staging / name, "new")
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with staged_directory(earlier) as staging:
+                for name in RUN_RESULTS:
+                    atomic_write_text(staging / name, "new")
+    finally:
+        signal.signal(signal.SIGINT, previous)
     monkeypatch.setattr(files.os, "replace", real)
     assert sent
     assert all((earlier / name).read_text() == "new" for name in RUN_RESULTS)
