@@ -106,21 +106,66 @@ def solve_sparse(circuit: Circuit, excitation: Excitation, dtype=complex):
     for i in range(nf):
         matrix = system.matrix(i)
         rhs = system.rhs(i)
-        try:
-            if permutation is None:
-                lu = spla.splu(matrix)
-                permutation = np.argsort(lu.perm_c)  # A Pc = A[:, argsort(perm_c)]
-            else:
-                lu = spla.splu(matrix[:, permutation], permc_spec="NATURAL")
-                lu = _PermutedLU(lu, permutation)
-            x = lu.solve(rhs)
-        except RuntimeError as error:  # an exactly singular matrix: a resonance or an unreported degeneracy
-            raise SolveError(f"the circuit matrix is singular at {excitation.omega[i] / (2 * np.pi):g} Hz "
-                             f"({error}); the network resonates or has no unique solution there") from None
+        f_hz = excitation.omega[i] / (2 * np.pi)
+        x, order = _checked_solve(matrix, rhs, permutation, f_hz)
+        if order is not None:
+            permutation = order
         pressure[i, free] = x[:free.size]
         pressure[i, fixed] = system.known_pressures(i)[fixed]
         branch_flow[i] = x[free.size:] / system.z_ref
     return pressure, branch_flow
+
+
+BACKWARD_ERROR_LIMIT = 1e3
+"""A solve is accepted when its normwise backward error ‖A x − b‖∞ / (‖A‖∞ ‖x‖∞ + ‖b‖∞) is at most this many
+times √m ε (m unknowns): LU with partial pivoting is backward stable, a few √m ε in practice, so a larger value
+means the factorisation lost accuracy (SuperLU with its COLAMD order returned a backward error of order one on
+the circle of Willis with a 3 Pa vessel: Re Z_in < 0 at 48 of 81 frequencies of a passive network)."""
+
+
+def _backward_error(matrix, x, rhs) -> float:
+    residual = matrix @ x - rhs
+    scale = spla.norm(matrix, np.inf) * np.max(np.abs(x)) + np.max(np.abs(rhs))
+    return float(np.max(np.abs(residual)) / scale) if scale > 0 else 0.0
+
+
+def _checked_solve(matrix, rhs, permutation, f_hz: float):
+    """x with A x = b to rounding, and the column order to keep for later frequencies (None: keep the one given).
+
+    First with the kept order (COLAMD from the first frequency); if the backward error exceeds
+    :data:`BACKWARD_ERROR_LIMIT` √m ε, then with SuperLU's MMD on AᵀA and with the natural order, the first that is
+    accurate becoming the kept order; a singular matrix, running out of memory or no accurate order is a
+    :class:`SolveError` naming the frequency.
+    """
+    limit = BACKWARD_ERROR_LIMIT * np.sqrt(matrix.shape[0]) * np.finfo(float).eps
+    attempts = [permutation, "MMD_ATA", "NATURAL"] if permutation is not None else ["COLAMD", "MMD_ATA", "NATURAL"]
+    worst = 0.0
+    for k, attempt in enumerate(attempts):
+        try:
+            if isinstance(attempt, str):
+                lu = spla.splu(matrix, permc_spec=attempt)
+                order = np.argsort(lu.perm_c)  # A Pc = A[:, argsort(perm_c)]
+            else:
+                lu = _PermutedLU(spla.splu(matrix[:, attempt], permc_spec="NATURAL"), attempt)
+                order = None
+            x = lu.solve(rhs)
+        except MemoryError:
+            raise SolveError(f"the sparse LU ran out of memory at {f_hz:g} Hz ({matrix.shape[0]} unknowns, "
+                             f"{matrix.nnz} non-zeros); use fewer cells (a looser tolerance) or the tree solver "
+                             "where the network has no loops") from None
+        except RuntimeError as error:  # an exactly singular matrix: a resonance or an unreported degeneracy
+            if "malloc" in str(error).lower() or "memory" in str(error).lower():
+                raise SolveError(f"the sparse LU ran out of memory at {f_hz:g} Hz ({matrix.shape[0]} unknowns); "
+                                 "use fewer cells (a looser tolerance)") from None
+            raise SolveError(f"the circuit matrix is singular at {f_hz:g} Hz ({error}); the network resonates or "
+                             "has no unique solution there") from None
+        eta = _backward_error(matrix, x, rhs)
+        if eta <= limit:
+            return x, order if (k > 0 or permutation is None) else None
+        worst = max(worst, eta)
+    raise SolveError(f"the sparse LU lost accuracy at {f_hz:g} Hz: backward error {worst:.1e} with every column "
+                     f"order (COLAMD, MMD on AᵀA, natural), above {limit:.1e}; the circuit is too ill-conditioned "
+                     "for double precision there")
 
 
 class _PermutedLU:
