@@ -61,7 +61,8 @@ def test_steady_solve_equals_a_direct_resistive_solve(network):
     """At 0 Hz the inductors short and the capacitors open: each vessel is its Poiseuille resistance
     8 mu L / (pi r^4) (the radii are uniform) and each terminal its R1 + R2.  Kirchhoff's law for that resistor
     network, G p = q, solved here with numpy from the netlist's numbers, must give the lineanalog steady solution.
-    The conductances span five decades (cond(G) ~ 1e6), so agreement to 1e-10 is rounding with margin."""
+    Both are backward-stable solves of G p = q (LU with partial pivoting; lineanalog's sparse MNA of the same
+    network), so they agree to 2 n ε κ₁(G), n the nodes: the conductances span five decades (κ₁ ~ 1e6)."""
     doc = document()
     mu = doc["blood"]["viscosity"]
     nodes = network.nodes
@@ -82,15 +83,20 @@ def test_steady_solve_equals_a_direct_resistive_solve(network):
     q = np.zeros(len(nodes))
     q[index[doc["source"]["node"]]] = 1e-6  # the netlist's 1 ml/s
     p = np.linalg.solve(g, q)
+    rounding = 2 * len(nodes) * np.finfo(float).eps * np.linalg.cond(g, 1)
+    assert rounding < 1e-6, rounding  # the check stays far below a wrong resistance (1e-2 or more)
+    print(f"2 n eps cond(G) = {rounding:.1e}")
 
     solution = lineanalog.solve(network, f=[0.0])
     lineanalog_p = np.array([solution.node_pressure(n)[0] for n in nodes])
     assert np.max(np.abs(lineanalog_p.imag)) == 0.0
-    assert np.max(np.abs(lineanalog_p.real - p)) < 1e-10 * np.max(p)
+    assert np.max(np.abs(lineanalog_p.real - p)) < rounding * np.max(p)
     for v in doc["vessel"]:
         direct = (p[index[v["proximal"]]] - p[index[v["distal"]]]) / resistance[v["name"]]
         flow = solution.flow(v["name"], 0.0)[0]
-        assert abs(flow - direct) < 1e-10 * 1e-6  # relative to the inflow
+        # a vessel's flow is a pressure difference over its resistance: the pressures' error, over the smallest
+        # resistance's share of the inflow
+        assert abs(flow - direct) < rounding * np.max(p) / resistance[v["name"]] + rounding * 1e-6
 
 
 def _symmetric_cerebral_network():
