@@ -432,12 +432,10 @@ def _termination_resistance(termination, node) -> float:
 
 def _exact_cells_like(network, pss):
     """``network`` with every vessel in exact cells, as many as the periodic state ``pss`` was solved with."""
-    import dataclasses
+    from lineanalog.circuit.analogue import with_cells
 
     counts = np.bincount(pss.circuit.cell_vessel, minlength=len(network.vessels))
-    vessels = [dataclasses.replace(v, discretisation={"shape": "exact", "cells": int(n)})
-               for v, n in zip(network.vessels, counts)]
-    return dataclasses.replace(network, vessels=vessels, check_on_init=False)
+    return with_cells(network, {v.name: int(n) for v, n in zip(network.vessels, counts)}, "exact")
 
 
 def compare_benchmark(benchmark: Benchmark, folder, settings: Settings | None = None) -> BenchmarkResult:

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import lineanalog
+from lineanalog.circuit.analogue import with_cells
 from lineanalog.physics import theory
 
 TOLERANCE = 1e-3
@@ -139,10 +140,7 @@ def test_a_tapered_bifurcation_meets_the_default_tolerance():
     solution = solved(network, f)
 
     def exact(cells):
-        fine = dataclasses.replace(network, vessels=[dataclasses.replace(v, discretisation={"shape": "exact",
-                                                                                            "cells": cells})
-                                                     for v in network.vessels])
-        return lineanalog.solve(fine, f=f)
+        return lineanalog.solve(with_cells(network, cells, "exact"), f=f)
 
     reference, half = exact(4096), exact(2048)
     assert np.max(np.abs(half.input_impedance() / reference.input_impedance() - 1)) < 1e-7
