@@ -35,6 +35,14 @@ REFINEMENT = 3
 MAX_REFINEMENTS = 2
 """Refinements :func:`refine_to_tolerance` makes before it warns."""
 
+MAX_REFINEMENT_FACTOR = 4.0
+"""The most one refinement multiplies a vessel's cells by: near a zero of Z_in (a lossless open tube at its half-wave
+frequency) the relative estimate is unbounded, and an unbounded factor had asked for 23 GB."""
+
+REFINEMENT_BYTES = 256 * 2**20
+"""No refinement whose estimate (three times its cells, every node and branch at every frequency, complex) would
+exist in more than this; past it :func:`refine_to_tolerance` stops and warns."""
+
 
 class DiscretisationWarning(UserWarning):
     """The estimated discretisation error of a solution exceeds the tolerance asked for."""
@@ -125,8 +133,9 @@ def refine_to_tolerance(solution, solve, estimate: ErrorEstimate):
     vessel; at the input of a lossless line whose far end reflects, the error of Z_in is that times the sensitivity
     of Z_in to the line's phase, 2/|sin 2φ| for an open or closed end, which grows without bound at a resonance.
     So, where the estimate of Z_in or of the pressures exceeds the smallest tolerance of the vessels that follow
-    the tolerance rule, those vessels get (estimate / tolerance)^(1/p) × 1.2 times their cells and the network is
-    solved and estimated again, up to :data:`MAX_REFINEMENTS` times; fixed counts (``cells = N``) are never
+    the tolerance rule, those vessels get (estimate / tolerance)^(1/p) × 1.2 times their cells (at most
+    :data:`MAX_REFINEMENT_FACTOR`, and only while the refined estimate fits in :data:`REFINEMENT_BYTES`) and the
+    network is solved and estimated again, up to :data:`MAX_REFINEMENTS` times; fixed counts (``cells = N``) are never
     changed.  Returns (solution, estimate); warns with :class:`DiscretisationWarning`, naming the worst
     frequency, if the tolerance is still not met (a frequency on an exact resonance of a lossless network).
     """
@@ -142,8 +151,11 @@ def refine_to_tolerance(solution, solve, estimate: ErrorEstimate):
         worst = max(np.nan_to_num(zin, nan=np.inf), p)
         if worst <= tolerance or not np.isfinite(worst):
             break
-        factor = (worst / tolerance) ** (1.0 / estimate.order) * 1.2
+        factor = min((worst / tolerance) ** (1.0 / estimate.order) * 1.2, MAX_REFINEMENT_FACTOR)
         counts = np.bincount(solution.circuit.cell_vessel, minlength=len(network.vessels))
+        refined_cells = counts.sum() + sum((factor - 1.0) * counts[vi] for vi, _tol in chosen)
+        if REFINEMENT * refined_cells * 2 * solution.f.size * 16 * 3 > REFINEMENT_BYTES:
+            break  # the estimate of the refined network would not fit: warn below instead
         vessels = list(network.vessels)
         for vi, _tol in chosen:
             layout = solution.circuit.layouts[vi]
@@ -157,7 +169,7 @@ def refine_to_tolerance(solution, solve, estimate: ErrorEstimate):
     if not (max(zin, p) <= tolerance):
         warnings.warn(f"{network.title or network.origin or 'network'}: the estimated discretisation error "
                       f"({max(zin, p):.2g}, at {f_worst:g} Hz) exceeds the tolerance {tolerance:g} after "
-                      f"{MAX_REFINEMENTS} refinements; the frequency may sit on a resonance of a lossless part of "
+                      "refinement; the frequency may sit on a resonance (or a zero of Z_in) of a lossless part of "
                       "the network (where Z_in's sensitivity to the phase is unbounded): leave it out, add losses, "
                       "or use exact cells", DiscretisationWarning, stacklevel=3)
     return solution, estimate

@@ -172,3 +172,17 @@ def test_an_estimate_needs_every_node():
         lineanalog.solve(network, f=[1.0], outputs="input", estimate_error=True)
     with pytest.raises(lineanalog.LineanalogError, match="estimate_error=True"):
         lineanalog.solve(network, f=[1.0]).discretisation_error()
+
+
+def test_refinement_at_a_zero_of_the_input_impedance_is_bounded_and_warned():
+    """A lossless open tube at its half-wave frequency (12.5 Hz here) has Z_in = 0 on the continuous line, so the
+    relative estimate there is unbounded: refinement asks for at most MAX_REFINEMENT_FACTOR times the cells per step
+    (an unbounded factor had asked for 23 GB through ``lineanalog run uniform-open``) and then warns by name."""
+    from lineanalog.circuit.cells import build_circuit
+    from lineanalog.frequency.error_estimate import MAX_REFINEMENT_FACTOR, MAX_REFINEMENTS, DiscretisationWarning
+
+    network = lineanalog.examples.load("uniform-open")
+    base = build_circuit(network, 12.5).n_cells
+    with pytest.warns(DiscretisationWarning, match="12.5 Hz"):
+        solution = solved(network, [12.5])
+    assert solution.circuit.n_cells <= np.ceil(base * MAX_REFINEMENT_FACTOR ** MAX_REFINEMENTS)
