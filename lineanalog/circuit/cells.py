@@ -41,7 +41,7 @@ from lineanalog.physics.special import sinhc, tanhc
 
 __all__ = ["Circuit", "VesselLayout", "build_circuit", "CutoffWarning", "characteristic_admittance",
            "low_frequency_admittance_coefficient", "per_length_immittances", "vessel_cells",
-           "cells_for_tolerance", "electrical_length"]
+           "cells_for_tolerance", "electrical_length", "electrical_lengths", "cell_counts"]
 
 
 class CutoffWarning(UserWarning):
@@ -367,16 +367,46 @@ def electrical_length(vessel, f_max: float) -> float:
     """φ = ∫ |γ(s, ω_max)| ds, γ² = z'(ω) y'(ω) from the vessel's loss models: its phase (ω l / c for a lossless
     vessel, computed exactly from the transit time) and, where the losses make |γ| larger than ω/c, that too (the
     largest ratio |γ| c / ω over 33 points along the vessel scales the lossless phase)."""
+    return float(electrical_lengths([vessel], f_max)[0])
+
+
+def electrical_lengths(vessels, f_max: float) -> np.ndarray:
+    """:func:`electrical_length` of every vessel in ``vessels``, the loss models evaluated once per group of
+    vessels with the same models and blood (one Womersley evaluation for a whole tree, not one per vessel)."""
+    phi = np.zeros(len(vessels))
     if f_max <= 0:
-        return 0.0
+        return phi
     omega = 2.0 * np.pi * f_max
-    phase = float(omega * vessel.transit_time()[0])
-    if vessel.is_lossless:
-        return phase
-    s = np.linspace(0.0, vessel.length, 33)
-    z, y = per_length_immittances(vessel, s, np.array([omega]))
-    ratio = np.abs(np.sqrt(z[0] * y[0])) * vessel.wave_speed(s) / omega
-    return phase * max(1.0, float(np.max(ratio)))
+    groups: dict = {}
+    for i, vessel in enumerate(vessels):
+        phi[i] = omega * vessel.transit_time()[0]
+        if not vessel.is_lossless:
+            key = (vessel.viscous, vessel.wall, tuple(sorted(vessel.wall_parameters)), vessel.density,
+                   vessel.viscosity)
+            groups.setdefault(key, []).append(i)
+    from lineanalog.physics import losses
+
+    points = 33
+    for (viscous, wall, names, density, viscosity), members in groups.items():
+        area, stiffness, parameters = [], [], {name: [] for name in names}
+        for i in members:
+            s = np.linspace(0.0, vessels[i].length, points)
+            area.append(vessels[i].area(s))
+            stiffness.append(vessels[i].stiffness(s))
+            for name in names:  # each vessel's wall parameters at each of its points
+                parameters[name].append(np.full(points, vessels[i].wall_parameters[name], dtype=float))
+        area, stiffness = np.concatenate(area)[None, :], np.concatenate(stiffness)[None, :]
+        # z' depends on the area alone: evaluated once per distinct area (a uniform vessel has one; Womersley's
+        # Bessel ratio is the cost here)
+        distinct, index = np.unique(area, return_inverse=True)
+        z = np.asarray(losses.series_impedance_per_length(viscous, distinct[None, :], np.array([[omega]]), density,
+                                                          viscosity), dtype=complex)[:, index.ravel()]
+        y = losses.shunt_admittance_per_length(wall, 1.0 / stiffness, np.array([[omega]]),
+                                               **{name: np.concatenate(v)[None, :] for name, v in parameters.items()})
+        speed = np.sqrt(area * stiffness / density)
+        ratio = (np.abs(np.sqrt(np.asarray(z, dtype=complex) * np.asarray(y, dtype=complex))) * speed / omega)
+        phi[members] *= np.maximum(1.0, np.max(ratio.reshape(len(members), points), axis=1))
+    return phi
 
 
 def _is_uniform(vessel) -> bool:
@@ -384,7 +414,7 @@ def _is_uniform(vessel) -> bool:
     return bool(np.ptp(vessel.area(s)) == 0 and np.ptp(vessel.stiffness(s)) == 0)
 
 
-def cells_for_tolerance(vessel, f_max: float, rule, shape: str | None = None) -> int:
+def cells_for_tolerance(vessel, f_max: float, rule, shape: str | None = None, phi: float | None = None) -> int:
     """Cells that keep the relative error of ``vessel``'s propagation at ``f_max`` within ``rule.tolerance``.
 
     With φ the electrical length (:func:`electrical_length`) and N cells of a second-order shape (T, π), the phase
@@ -394,14 +424,15 @@ def cells_for_tolerance(vessel, f_max: float, rule, shape: str | None = None) ->
     at their nodes on a uniform vessel, and values between the nodes are interpolated linearly (as for every shape),
     with an error (φ/N)²/8: N = φ/√(8 tol); on a taper they are second order (the T law, a bound: the mean line per
     cell is closer than a T cell).  The law is asked for ``tolerance / LAW_SAFETY``;
-    :meth:`Solution.discretisation_error` measures what it gives.
+    :meth:`Solution.discretisation_error` measures what it gives.  ``phi``: the electrical length, where the
+    caller has it (:func:`electrical_lengths`).
     """
     shape = shape or rule.shape
     budget = np.float64(rule.tolerance) / LAW_SAFETY
     if f_max <= 0:
         return rule.min_cells
     with np.errstate(all="ignore"):  # an electrical length or a budget beyond floating point is refused below
-        phi = np.float64(electrical_length(vessel, f_max))
+        phi = np.float64(electrical_length(vessel, f_max) if phi is None else phi)
         if shape == "exact" and _is_uniform(vessel):
             n = phi / np.sqrt(8.0 * budget)  # exact at the nodes: as many as interpolating between them needs
         elif shape == "gamma":
@@ -419,10 +450,19 @@ def cells_for_tolerance(vessel, f_max: float, rule, shape: str | None = None) ->
     return max(rule.min_cells, int(np.ceil(n - 1e-9)))
 
 
-def vessel_cells(network, vessel, f_max: float, shape: str | None = None) -> int:
+def cell_counts(network, f_max: float, shape: str | None = None) -> list[int]:
+    """:func:`vessel_cells` of every vessel of ``network``, in order, the electrical lengths the tolerance rule
+    needs evaluated together (:func:`electrical_lengths`)."""
+    by_tolerance = [i for i, vessel in enumerate(network.vessels)
+                    if network.discretisation.for_vessel(vessel).rule == "tolerance"]
+    phi = dict(zip(by_tolerance, electrical_lengths([network.vessels[i] for i in by_tolerance], f_max)))
+    return [vessel_cells(network, vessel, f_max, shape, phi=phi.get(i)) for i, vessel in enumerate(network.vessels)]
+
+
+def vessel_cells(network, vessel, f_max: float, shape: str | None = None, phi: float | None = None) -> int:
     """The number of cells of ``vessel`` in ``network`` at ``f_max`` by its discretisation rule (fixed count, cell
     length, cells per wavelength or, the default, the tolerance rule's error law); ``shape`` overrides the rule's
-    cell shape."""
+    cell shape; ``phi``, the vessel's electrical length at ``f_max`` where the caller has it."""
     rule = network.discretisation.for_vessel(vessel)
     vessel_shape = shape or rule.shape
     with np.errstate(all="ignore"):  # the counts the cell-length and per-wavelength rules form, checked finite first
@@ -436,7 +476,7 @@ def vessel_cells(network, vessel, f_max: float, shape: str | None = None) -> int
         raise SolveError(f"vessel '{vessel.name}': the discretisation rule ({rule.rule}) gives {count} cells at "
                          f"{f_max:g} Hz (the vessel's length or wave speed leave floating point)")
     n = network.discretisation.cells_for(
-        vessel, f_max, law=lambda v, fm, r: cells_for_tolerance(v, fm, r, vessel_shape))
+        vessel, f_max, law=lambda v, fm, r: cells_for_tolerance(v, fm, r, vessel_shape, phi))
     if n > MAX_CELLS_PER_VESSEL:  # a tiny cell_length, or many cells per wavelength of a slow wave
         raise SolveError(f"vessel '{vessel.name}': the discretisation rule ({rule.rule}) asks for {n:.3g} cells at "
                          f"{f_max:g} Hz, more than {MAX_CELLS_PER_VESSEL:.0e}; use exact cells, fewer cells or a "
@@ -552,6 +592,8 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
     series_parts, shunt_parts, sample_parts = [], [], []  # (rows, cols, weights) and (branch, node, cell, weight)
     layouts = []
     n_nodes = len(network_nodes)
+    if counts is None:
+        counts = cell_counts(network, f_max, shape)
     n_branches = n_cells = n_samples = 0
 
     for vi, vessel in enumerate(network.vessels):
@@ -559,7 +601,7 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
         vessel_shape = shape or rule.shape
         if vessel_shape not in CELL_SHAPES:
             raise ValueError(f"unknown cell shape {vessel_shape!r}; expected one of {', '.join(CELL_SHAPES)}")
-        n = int(counts[vi]) if counts is not None else vessel_cells(network, vessel, f_max, vessel_shape)
+        n = int(counts[vi])
         edges = np.linspace(0.0, vessel.length, n + 1)
         mids = 0.5 * (edges[:-1] + edges[1:])
         # the cells and their proximal halves in one integration (T cells split the inertance, π the compliance)

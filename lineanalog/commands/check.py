@@ -19,7 +19,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from lineanalog.circuit.cells import build_circuit, vessel_cells
+    from lineanalog.circuit.cells import build_circuit, cell_counts
     from lineanalog.errors import SolveError
     from lineanalog.frequency.budget import check_budget, estimate
     from lineanalog.frequency.solver import solve
@@ -27,7 +27,7 @@ def run(args) -> int:
 
     network = load_network(args.netlist)
     f_max = float(np.max(network.frequencies))
-    counts = [vessel_cells(network, vessel, f_max) for vessel in network.vessels]
+    counts = cell_counts(network, f_max)
     job = estimate(network, network.frequencies.size, f_max, estimate_error=True, cells=counts)
     check_budget(job, args.max_memory)  # what `run` will need, before this command builds anything
     circuit = build_circuit(network, f_max, counts=counts)

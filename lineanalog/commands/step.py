@@ -117,9 +117,9 @@ def resolution_cells(network, resolution: float, max_cells: int | None = None):
     With ``max_cells``, the resolution is lowered until the total fits.  Returns (counts, resolution used)."""
     f_max = float(np.max(network.frequencies)) if network.frequencies.size else 0.0
     transits = np.array([float(v.transit_time()[0]) for v in network.vessels])
-    from lineanalog.circuit.cells import vessel_cells
+    from lineanalog.circuit.cells import cell_counts
 
-    own = np.array([vessel_cells(network, v, f_max) for v in network.vessels])
+    own = np.array(cell_counts(network, f_max))
 
     def counts(r):
         # 1e-9 absorbs the rounding of a transit ratio meant to be an integer

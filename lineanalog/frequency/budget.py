@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lineanalog.circuit.cells import vessel_cells
+from lineanalog.circuit.cells import cell_counts
 from lineanalog.errors import LineanalogError, SolveError
 from lineanalog.model.network import Network
 
@@ -128,7 +128,7 @@ def estimate(network: Network, frequencies: int, f_max: float, *, shape: str | N
     evaluated as :func:`~lineanalog.circuit.cells.build_circuit` will.
     """
     if cells is None:
-        cells = [vessel_cells(network, vessel, f_max, shape) for vessel in network.vessels]
+        cells = cell_counts(network, f_max, shape)
     n_cells = int(np.sum(cells, dtype=np.int64))
     n_vessels = len(network.vessels)
     nodes = n_cells + len(network.nodes)  # T cells: one node per cell inside each vessel; π: one fewer

@@ -29,7 +29,7 @@ import sys
 
 import numpy as np
 
-from lineanalog.circuit.cells import Circuit, build_circuit, vessel_cells
+from lineanalog.circuit.cells import Circuit, build_circuit, cell_counts
 from lineanalog.compiled import numba_allowed
 from lineanalog.errors import SolveError
 from lineanalog.frequency import memory
@@ -180,7 +180,7 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
     given_circuit = circuit
     f_max = float(np.max(f))
     if circuit is None:  # the job's size before anything is allocated
-        counts = [vessel_cells(network, vessel, f_max, shape) for vessel in network.vessels]
+        counts = cell_counts(network, f_max, shape)
         check_budget(job_estimate(network, f.size, f_max, outputs=outputs, estimate_error=estimate_error, cells=counts),
                      max_memory)
         circuit = build_circuit(network, f_max, shape=shape, counts=counts)

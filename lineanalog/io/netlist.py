@@ -353,7 +353,7 @@ class _Reader:
                              "scale many orders of magnitude apart)", where, field)
         if not low > 0:
             raise self.error(f"the profile is not positive everywhere: {low:g} (SI) at s = {at:g} m", where, field)
-        s = np.linspace(0.0, length, 401)
+        s = length * pr.SAMPLE_FRACTIONS
         with np.errstate(all="ignore"):
             values = profile(s)
         bad = ~np.isfinite(values)

@@ -40,7 +40,7 @@ import numpy as np
 
 __all__ = [
     "Profile", "Constant", "Linear", "Exponential", "Polynomial", "Table", "Product", "Power", "Sum", "COORDINATES",
-    "INTERPOLATIONS", "gauss_legendre_integral",
+    "INTERPOLATIONS", "PowerForm", "gauss_legendre_integral",
 ]
 
 COORDINATES = ("s", "x")
@@ -52,6 +52,10 @@ INTERPOLATIONS = ("linear", "pchip")
 # profile over one cell is integrated to rounding for any cell a wave can resolve.
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(10)
 _AGREEMENT = 4e-15  # about 20 ulps: two estimates closer than this agree to rounding
+
+SAMPLE_FRACTIONS = np.linspace(0.0, 1.0, 401)
+"""Where a check looks along a vessel, as fractions of its length (``length * SAMPLE_FRACTIONS``: one product, not
+a call of ``numpy.linspace`` — tens of microseconds — per profile checked)."""
 
 
 def gauss_legendre_integral(function, lower, upper):
@@ -105,6 +109,58 @@ def _gauss_legendre(function, lower, upper):
     return half * np.sum(function(points) * _GL_WEIGHTS, axis=-1)
 
 
+@dataclass(frozen=True)
+class PowerForm:
+    """A profile of the form ``k (alpha + beta s)^p`` (``line = (alpha, beta)``; ``None`` with ``p = 0`` for a
+    constant ``k``): constants, linear profiles and products of powers of one line — a linearly tapered radius
+    ``r(s)``, its area ``pi r^2``, a stiffness ``E h / r ∝ r^-1.5`` of the bundled trees — whose cell integrals
+    have a closed form (:meth:`integral`)."""
+
+    k: float
+    line: tuple | None
+    p: float
+
+    def raised(self, exponent: float) -> PowerForm | None:
+        """``v ** exponent`` (None where ``k^exponent`` is not a positive real)."""
+        if not self.k > 0:
+            return None
+        return PowerForm(self.k ** exponent, self.line, self.p * exponent if self.line is not None else 0.0)
+
+    def times(self, other: PowerForm) -> PowerForm | None:
+        """The product of two forms; None unless both lines are the same up to a positive factor."""
+        if self.line is None or other.line is None:
+            return PowerForm(self.k * other.k, self.line or other.line,
+                             self.p if other.line is None else other.p)
+        (a1, b1), (a2, b2) = self.line, other.line
+        if not (a1 > 0 and a2 > 0) or b2 * a1 != b1 * a2:  # not one line (exactly: a shared profile object is)
+            return None
+        ratio = a2 / a1  # other's line = ratio × this line
+        return PowerForm(self.k * other.k * ratio ** other.p, self.line, self.p + other.p)
+
+    def integral(self, s_from, s_to) -> np.ndarray:
+        """``∫ k (alpha + beta s)^p ds`` over each interval, to a few ulps for any taper.
+
+        With ``u = alpha + beta a``, ``t = beta (b - a) / u`` and ``q = p + 1`` the integral is
+        ``k u^p (b - a) E`` with ``E = ((1 + t)^q - 1) / (q t) = expm1(q log1p(t)) / (q t)`` (``log1p(t) / t`` at
+        ``q = 0``, 1 at ``t = 0``): written this way no difference of nearly equal powers is formed, so a short
+        cell of a mild taper keeps full precision (the textbook ``(w^q - u^q) / (beta q)`` loses ``log10(1/t)``
+        digits).
+        """
+        a = np.atleast_1d(np.asarray(s_from, dtype=float))
+        width = np.atleast_1d(np.asarray(s_to, dtype=float)) - a  # the intervals' broadcast shape
+        if self.line is None or self.p == 0:
+            return self.k * width
+        alpha, beta = self.line
+        u = alpha + beta * a
+        t = beta * width / u
+        q = self.p + 1.0
+        flat = t == 0
+        t_safe = np.where(flat, 1.0, t)  # t = 0 (a uniform line or an empty interval): E = 1, taken below
+        growth = np.log1p(t_safe) / t_safe if q == 0 else np.expm1(q * np.log1p(t_safe)) / (q * t_safe)
+        growth = np.where(flat, 1.0, growth)
+        return self.k * u ** self.p * width * growth
+
+
 class Profile:
     """Base class: a vectorised SI-valued function of the distance ``s`` from the proximal end."""
 
@@ -125,18 +181,28 @@ class Profile:
         sample points (a profile that dips to zero between samples is found)."""
         raise NotImplementedError  # pragma: no cover - every kind has its own
 
+    def power_form(self) -> PowerForm | None:
+        """The profile as ``k (alpha + beta s)^p`` where it is one (:class:`PowerForm`), else None."""
+        return None
+
     def integrate_inverse(self, s_from, s_to) -> np.ndarray:
         """``∫ ds / v(s)`` from ``s_from`` to ``s_to`` (elementwise), exact to rounding for smooth profiles.
 
-        Intervals are split at :meth:`breakpoints` so that quadrature never straddles a kink of a table.
+        In closed form where the profile is a power of a line (:meth:`power_form`); otherwise by quadrature, the
+        intervals split at :meth:`breakpoints` so that it never straddles a kink of a table.
         """
+        form = self.power_form()
+        inverse = form.raised(-1.0) if form is not None else None
+        if inverse is not None:
+            return inverse.integral(s_from, s_to)
         return self.integrate(lambda s: 1.0 / self.evaluate(s), s_from, s_to)
 
-    def integrate(self, function, s_from, s_to) -> np.ndarray:
-        """``∫ function(s) ds`` over each interval, split at the profile's breakpoints."""
+    def integrate(self, function, s_from, s_to, kinks=None) -> np.ndarray:
+        """``∫ function(s) ds`` over each interval, split at ``kinks`` (sorted; default the profile's breakpoints:
+        pass those of every profile ``function`` involves)."""
         s_from = np.atleast_1d(np.asarray(s_from, dtype=float))
         s_to = np.atleast_1d(np.asarray(s_to, dtype=float))
-        kinks = self.breakpoints()
+        kinks = self.breakpoints() if kinks is None else np.asarray(kinks, dtype=float)
         if kinks.size == 0:
             return gauss_legendre_integral(function, s_from, s_to)
         shape = np.broadcast(s_from, s_to).shape
@@ -256,6 +322,9 @@ class Constant(Profile):
     def minimum(self):
         return float(self.value), 0.0
 
+    def power_form(self):
+        return PowerForm(float(self.value), None, 0.0)
+
     def integrate_inverse(self, s_from, s_to):
         return np.atleast_1d(np.asarray(s_to, dtype=float) - np.asarray(s_from, dtype=float)) / self.value
 
@@ -282,6 +351,9 @@ class Linear(Profile):
 
     def minimum(self):  # a straight line: its smaller end
         return (float(self.proximal), 0.0) if self.proximal <= self.distal else (float(self.distal), self.length)
+
+    def power_form(self):
+        return PowerForm(1.0, (float(self.proximal), (float(self.distal) - float(self.proximal)) / self.length), 1.0)
 
     def _map(self, function):
         return Linear(function(float(self.proximal)), function(float(self.distal)), self.length)
@@ -311,6 +383,17 @@ class Exponential(Profile):
 
     def minimum(self):  # monotone: its smaller end
         return (float(self.proximal), 0.0) if self.proximal <= self.distal else (float(self.distal), self.length)
+
+    def integrate_inverse(self, s_from, s_to):
+        """``∫ ds / v = e^{-r a} (b - a) (1 - e^{-r (b - a)}) / (r (b - a))`` with ``r`` the :attr:`rate`, written
+        with ``expm1`` so that a short cell keeps full precision."""
+        a, b = np.broadcast_arrays(np.atleast_1d(np.asarray(s_from, dtype=float)),
+                                   np.atleast_1d(np.asarray(s_to, dtype=float)))
+        width, rate = b - a, float(self.rate)
+        x = -rate * width
+        with np.errstate(invalid="ignore", divide="ignore"):
+            growth = np.where(x == 0, 1.0, np.expm1(x) / x)
+        return np.exp(-rate * a) / float(self.proximal) * width * growth
 
     def _map(self, function):
         proximal, distal = function(float(self.proximal)), function(float(self.distal))
@@ -416,8 +499,9 @@ class Polynomial(Profile):
 class Table(Profile):
     """Interpolated from points.  ``positions`` are s (from the proximal end) after conversion.
 
-    ``linear`` is piecewise linear (breakpoints at the inner points); ``pchip`` is scipy's monotone piecewise cubic
-    Hermite interpolant, which never overshoots the data.  The table must cover [0, length].
+    ``linear`` is piecewise linear (breakpoints at the inner points); ``pchip`` is the monotone piecewise cubic
+    Hermite interpolant (:func:`_pchip_coefficients`, the same as scipy's ``PchipInterpolator``), which never
+    overshoots the data.  The table must cover [0, length].
     """
 
     positions: tuple
@@ -428,19 +512,21 @@ class Table(Profile):
 
     def __post_init__(self):
         if self.interpolation == "pchip":
-            from scipy.interpolate import PchipInterpolator
-
+            x, y = np.asarray(self.positions, dtype=float), np.asarray(self.values, dtype=float)
             with np.errstate(all="ignore"):
-                slopes = np.diff(np.asarray(self.values, dtype=float)) / np.diff(np.asarray(self.positions,
-                                                                                            dtype=float))
-            if not np.all(np.isfinite(slopes)):  # (scipy would refuse them with a ValueError of its own)
+                slopes = np.diff(y) / np.diff(x)
+            if not np.all(np.isfinite(slopes)):
                 raise ValueError("the table's slopes leave floating point: its positions are too close together "
                                  "for the change of its values")
-            object.__setattr__(self, "_interpolant", PchipInterpolator(self.positions, self.values))
+            object.__setattr__(self, "_interpolant", _pchip_coefficients(x, y, slopes))
 
     def evaluate(self, s):
         if self.interpolation == "pchip":
-            return self._interpolant(s)
+            x, c = self._interpolant
+            s = np.asarray(s, dtype=float)
+            k = np.clip(np.searchsorted(x, s, side="right") - 1, 0, x.size - 2)  # the edge pieces extend outwards
+            t = s - x[k]
+            return c[3, k] + t * (c[2, k] + t * (c[1, k] + t * c[0, k]))
         return np.interp(s, self.positions, self.values)
 
     def breakpoints(self):
@@ -466,6 +552,43 @@ class Table(Profile):
         return Table(positions, self.values, self.interpolation, length)
 
 
+def _pchip_coefficients(x, y, slopes):
+    """The monotone cubic Hermite interpolant through (x, y): ``(x, c)`` with the piece on ``[x_k, x_k+1]`` equal
+    to ``c[3,k] + t (c[2,k] + t (c[1,k] + t c[0,k]))``, ``t = s - x_k``.
+
+    The derivatives are Fritsch & Butland's (1984, SIAM J Sci Stat Comput 5:300) weighted harmonic mean of the
+    neighbouring slopes, zero where the slopes differ in sign or one is zero (so each piece is monotone, Fritsch
+    & Carlson 1980), and at the ends the three-point formula limited to keep the end piece monotone — the rules of
+    scipy's ``PchipInterpolator``, written out here because constructing and calling that object cost ~1 ms per
+    table, most of the time of reading a tree of tabulated vessels.
+    """
+    h = np.diff(x)
+    d = np.empty_like(y)
+    if x.size == 2:
+        d[:] = slopes[0]
+    else:
+        w1, w2 = 2.0 * h[1:] + h[:-1], h[1:] + 2.0 * h[:-1]
+        same = np.sign(slopes[:-1]) * np.sign(slopes[1:]) > 0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            d[1:-1] = np.where(same, (w1 + w2) / (w1 / slopes[:-1] + w2 / slopes[1:]), 0.0)
+        d[0] = _pchip_end(h[0], h[1], slopes[0], slopes[1])
+        d[-1] = _pchip_end(h[-1], h[-2], slopes[-1], slopes[-2])
+    excess = (d[:-1] + d[1:] - 2.0 * slopes) / h
+    c = np.array([excess / h, (slopes - d[:-1]) / h - excess, d[:-1], y[:-1]])
+    return x, c
+
+
+def _pchip_end(h0, h1, m0, m1):
+    """The end derivative: the non-centred three-point estimate, zero if it points against the end slope, three
+    times the end slope at most where the slopes change sign (Fritsch & Carlson's monotonicity region)."""
+    d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+    if np.sign(d) != np.sign(m0):
+        return 0.0
+    if np.sign(m0) != np.sign(m1) and abs(d) > 3.0 * abs(m0):
+        return 3.0 * m0
+    return d
+
+
 @dataclass(frozen=True)
 class Product(Profile):
     """Pointwise product of profiles raised to powers: ``factor * prod_i p_i(s) ** e_i``.
@@ -483,11 +606,22 @@ class Product(Profile):
             result = result * profile.evaluate(s) ** exponent
         return result
 
-    def integrate_inverse(self, s_from, s_to):
-        if all(isinstance(p, Constant) for p, _ in self.factors):  # e.g. E = rho c^2 / A0 of a uniform vessel
-            value = float(self.evaluate(np.zeros(1))[0])
-            return np.atleast_1d(np.asarray(s_to, dtype=float) - np.asarray(s_from, dtype=float)) / value
-        return super().integrate_inverse(s_from, s_to)
+    def power_form(self):
+        try:  # formed once per profile (the build asks for it once per cell integral)
+            return self.__dict__["_power_form"]
+        except KeyError:
+            form = self.__dict__["_power_form"] = self._form()
+            return form
+
+    def _form(self):
+        form = PowerForm(float(self.factor), None, 0.0)
+        for profile, exponent in self.factors:
+            part = profile.power_form()
+            part = part.raised(exponent) if part is not None else None
+            form = form.times(part) if part is not None else None
+            if form is None:
+                return None
+        return form
 
     def breakpoints(self):
         parts = [p.breakpoints() for p, _ in self.factors]
@@ -500,7 +634,13 @@ class Product(Profile):
             low, at = profile.minimum()
             if not low > 0:
                 return low, at
-        s = np.linspace(0.0, self.length, 401)
+        form = self.power_form()
+        if form is not None:  # k (alpha + beta s)^p is monotone: its smaller end
+            ends = np.array([0.0, self.length])
+            values = self.evaluate(ends)
+            k = int(np.argmin(values))
+            return float(values[k]), float(ends[k])
+        s = self.length * SAMPLE_FRACTIONS
         values = self.evaluate(s)
         k = int(np.argmin(values))
         return float(values[k]), float(s[k])
@@ -544,7 +684,7 @@ class Sum(Profile):
         positive); else, when the terms' minima (closed form) add up to a positive bound, the sum is positive and the
         sampled value is returned for messages; else that bound, which is not positive: a sum whose positivity the
         terms cannot prove is reported as not positive (the vessel checks then refuse it, on the safe side)."""
-        s = np.unique(np.concatenate([np.linspace(0.0, self.length, 401), self.breakpoints()]))
+        s = np.unique(np.concatenate([self.length * SAMPLE_FRACTIONS, self.breakpoints()]))
         values = self.evaluate(s)
         k = int(np.argmin(values))
         sampled, at = float(values[k]), float(s[k])

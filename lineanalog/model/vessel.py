@@ -135,6 +135,9 @@ class Vessel:
     def poiseuille_resistance(self, s_from=0.0, s_to=None):
         """∫ 8 pi mu / A0² ds over [s_from, s_to], Pa·s/m³ (the steady viscous resistance)."""
         s_to = self.length if s_to is None else s_to
+        form = _power(self.area, -2.0)
+        if form is not None:  # a power of a line: closed form (PowerForm.integral)
+            return 8.0 * np.pi * self.viscosity * form.integral(s_from, s_to)
         return 8.0 * np.pi * self.viscosity * self.area.integrate(lambda s: self.area.evaluate(s) ** -2.0,
                                                                   s_from, s_to)
 
@@ -145,8 +148,21 @@ class Vessel:
     def transit_time(self, s_from=0.0, s_to=None):
         """Front travel time ∫ ds / c(s) (the step-wave result below eq. 10), s."""
         s_to = self.length if s_to is None else s_to
-        return self.area.integrate(lambda s: 1.0 / self.wave_speed(s), s_from, s_to)
+        area, stiffness = _power(self.area, -0.5), _power(self.stiffness, -0.5)
+        slowness = area.times(stiffness) if area is not None and stiffness is not None else None
+        if slowness is not None:  # 1/c = sqrt(rho) (A0 E)^-1/2, a power of one line: closed form
+            return np.sqrt(self.density) * slowness.integral(s_from, s_to)
+        # split at the kinks of both profiles: a table stiffness's knots, straddled, had the quadrature refine to
+        # its depth limit there
+        kinks = np.union1d(self.area.breakpoints(), self.stiffness.breakpoints())
+        return self.area.integrate(lambda s: 1.0 / self.wave_speed(s), s_from, s_to, kinks=kinks)
 
     def wavelengths(self, frequency: float) -> float:
         """Number of wavelengths in the vessel at ``frequency`` Hz: ∫ f / c(s) ds."""
         return float(frequency * self.transit_time()[0])
+
+
+def _power(profile, exponent: float):
+    """``profile ** exponent`` as a :class:`~lineanalog.model.profiles.PowerForm`, or None where it is none."""
+    form = profile.power_form()
+    return form.raised(exponent) if form is not None else None
