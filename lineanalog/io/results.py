@@ -71,9 +71,14 @@ def csv_text(header, rows) -> str:
     return buffer.getvalue()
 
 
+def _csv_field(text: str) -> str:
+    """One text cell as :func:`csv_text` writes it (formula guard, then quoted where the csv module would)."""
+    return csv_text([text], [])[:-1]
+
+
 ALONG_ROWS_BY_DEFAULT = 100_000
 """``along_vessels.csv`` is written by default only up to this many rows (frequencies × circuit nodes): formatting
-costs about 25 µs a row (4.2 s of a 6.4 s ``run`` of the 55-artery tree at 3218 cells and 81 frequencies), and
+costs about 5 µs a row (it was 25 µs when each cell was formatted from a numpy scalar), 0.5 s at this limit, and
 results.npz holds every node anyway."""
 
 
@@ -102,21 +107,26 @@ def write_csv_tables(solution, directory, system: str = "CGS", along: bool = Tru
     pl, ql, ll = _label("pressure", system), _label("flow", system), _label("length", system)
     header = ["f_Hz", "vessel", f"s_{ll}", "node", f"P_real_{pl}", f"P_imag_{pl}", f"P_modulus_{pl}", "P_phase_deg",
               f"Q_real_{ql}", f"Q_imag_{ql}"]
-    rows = []
+    chunks = [csv_text(header, [])]
     circuit = solution.circuit
+    # Every column of a vessel formed as an array and the rows formatted from Python floats in one %-format each:
+    # the same text as formatting numpy scalars cell by cell (f"{x:.10g}" and "%.10g" % x agree for every float,
+    # nan and inf included), at a tenth of the cost.  Names are quoted once per vessel, as csv_text would.
+    row_format = "%.10g,{vessel},%.10g,%s,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g\n"
     for vessel in solution.network.vessels:
         s, p = solution.pressure_profile(vessel.name)
         q = solution.flow(vessel.name, s)
-        nodes = [circuit.node_names[i] if circuit.node_vessel[i] < 0 else "" for i in
+        nodes = [_csv_field(circuit.node_names[i]) if circuit.node_vessel[i] < 0 else "" for i in
                  circuit.layout(vessel.name).pressure_nodes]
-        for i, fi in enumerate(f):
-            for k, sk in enumerate(s):
-                pk, qk = p[i, k] * to["pressure"], q[i, k] * to["flow"]
-                rows.append([f"{fi:.10g}", vessel.name, f"{sk * to['length']:.10g}", nodes[k], f"{pk.real:.10g}",
-                             f"{pk.imag:.10g}", f"{abs(pk):.10g}", f"{np.degrees(np.angle(pk)):.10g}",
-                             f"{qk.real:.10g}", f"{qk.imag:.10g}"])
+        pk, qk = p * to["pressure"], q * to["flow"]
+        columns = [np.repeat(f, s.size), np.tile(s * to["length"], f.size), np.tile(np.arange(s.size), f.size),
+                   pk.real.ravel(), pk.imag.ravel(), np.abs(pk).ravel(), np.degrees(np.angle(pk)).ravel(),
+                   qk.real.ravel(), qk.imag.ravel()]
+        fmt = row_format.replace("{vessel}", _csv_field(vessel.name).replace("%", "%%"))
+        chunks.append("".join(fmt % (fi, sk, nodes[k], *rest) for fi, sk, k, *rest in
+                              zip(*(column.tolist() for column in columns))))
     paths.append(directory / "along_vessels.csv")
-    atomic_write_text(paths[1], csv_text(header, rows))
+    atomic_write_text(paths[1], "".join(chunks))
     return paths
 
 
@@ -125,7 +135,7 @@ def write_npz(solution, path) -> Path:
     circuit = solution.circuit
     with atomic_path(path) as temporary:
         with open(temporary, "wb") as handle:
-            np.savez_compressed(
+            np.savez(  # uncompressed: complex results compress by a quarter only, at 20x the time
                 handle, f_Hz=solution.f, pressure_Pa=solution.pressure_nodes, branch_flow_m3_per_s=solution.branch_flow,
                 flow_samples_m3_per_s=solution.flow_samples, input_impedance_Pa_s_per_m3=solution.input_impedance(),
                 node_names=np.array(circuit.node_names), node_vessel=circuit.node_vessel,
