@@ -64,6 +64,9 @@ def main(argv=None) -> int:
     """Run the command line; returns the exit status (0 success, 1 bad input, an output that cannot be written, an
     unsolvable problem or an internal error, 2 usage, 130 interrupted, 143 terminated)."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    from lineanalog.compiled import announce_compilation
+
+    announce_compilation()  # a first run compiles for a minute: say so on stderr, not sit silent
     try:
         with _terminate_as_interrupt():
             parser = build_parser()

@@ -13,7 +13,7 @@ import os
 import sys
 import threading
 
-__all__ = ["numba_allowed", "compiled_module", "thread_pool"]
+__all__ = ["numba_allowed", "compiled_module", "thread_pool", "announce_compilation"]
 
 
 def numba_allowed() -> bool:
@@ -32,9 +32,84 @@ def compiled_module(name: str, python_seconds: float):
     if not numba_allowed() or ("numba" not in sys.modules and python_seconds < 0.3):
         return None
     try:
+        if _ANNOUNCE["stream"] is not None:
+            _listen_for_compilation()
         return importlib.import_module(name)
     except ImportError:
         return None
+
+
+_ANNOUNCE = {"stream": None, "listening": False, "started": None, "seconds": 0.0, "kernels": 0}
+_ANNOUNCE_LOCK = threading.Lock()
+
+
+def announce_compilation(stream=None) -> None:
+    """Say on ``stream`` (default ``sys.stderr``) when numba starts compiling lineanalog's kernels, and at exit how
+    long it took.
+
+    That happens on a cache miss only — the first run after installing or upgrading lineanalog, or with a new
+    ``NUMBA_CACHE_DIR`` — and takes tens of seconds, where a cached start takes a fraction of one: a command must
+    not sit silent meanwhile.  Loading kernels from the cache says nothing.  The command line turns it on; the
+    library is silent unless asked.  numba's own compile event (``numba:compile``, fired on cache misses only) is
+    listened to from the first use of a compiled module on, so numba is still not imported here.
+    """
+    _ANNOUNCE["stream"] = stream if stream is not None else sys.stderr
+    if "numba" in sys.modules:
+        _listen_for_compilation()
+
+
+def _listen_for_compilation() -> None:
+    with _ANNOUNCE_LOCK:
+        if _ANNOUNCE["listening"]:
+            return
+        _ANNOUNCE["listening"] = True
+    import atexit
+    import time
+
+    from numba.core import event
+
+    depth = threading.local()
+
+    class _Announcer(event.Listener):
+        def on_start(self, data):
+            dispatcher = data.data.get("dispatcher") if isinstance(data.data, dict) else None
+            module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
+            depth.level = getattr(depth, "level", 0) + 1
+            if depth.level > 1 or not module.startswith("lineanalog"):
+                return
+            with _ANNOUNCE_LOCK:
+                _ANNOUNCE["kernels"] += 1
+                depth.start = time.perf_counter()
+                if _ANNOUNCE["started"] is None:
+                    _ANNOUNCE["started"] = depth.start
+                    _say("lineanalog: compiling the numerical kernels for this machine, once after installing or "
+                         "upgrading (one to several minutes; numba caches them for later runs) ...")
+
+        def on_end(self, data):
+            depth.level = getattr(depth, "level", 1) - 1
+            start = getattr(depth, "start", None)
+            if depth.level == 0 and start is not None:
+                with _ANNOUNCE_LOCK:
+                    _ANNOUNCE["seconds"] += time.perf_counter() - start
+                depth.start = None
+
+    event.register("numba:compile", _Announcer())
+    atexit.register(_report_compilation)
+
+
+def _say(text: str) -> None:
+    stream = _ANNOUNCE["stream"]
+    if stream is not None:
+        try:
+            print(text, file=stream, flush=True)
+        except (OSError, ValueError):  # a closed or vanished stream: the note is not worth an error
+            pass
+
+
+def _report_compilation() -> None:
+    if _ANNOUNCE["kernels"]:
+        _say(f"lineanalog: {_ANNOUNCE['kernels']} kernels compiled in {_ANNOUNCE['seconds']:.0f} s; later runs load "
+             "them from the cache")
 
 
 _POOL = None

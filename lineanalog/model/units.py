@@ -67,7 +67,7 @@ _TABLE: dict[str, dict[str, Fraction | float | int]] = {
     "compliance": {"m^3/Pa": 1, "cm^5/dyn": _CM**5 / _DYN, "ml/mmHg": _ML / _MMHG},
     "inertance": {"Pa*s^2/m^3": 1, "g/cm^4": _G / _CM**4, "dyn*s^2/cm^5": _DYN / _CM**5,
                   "mmHg*s^2/ml": _MMHG / _ML, "kg/m^4": 1},
-    "frequency": {"Hz": 1, "kHz": 1000, "rad/s": 1 / (2 * math.pi)},
+    "frequency": {"Hz": 1, "kHz": 1000, "rad/s": 1 / (2 * math.pi), "bpm": 1 / _MIN, "1/min": 1 / _MIN},
     "time": {"s": 1, "ms": _MILLI},
     "angle": {"rad": 1, "deg": math.pi / 180},
     "young_modulus": {"Pa": 1, "kPa": 1000, "MPa": 10**6, "dyn/cm^2": _DYN / _CM**2, "mmHg": _MMHG},

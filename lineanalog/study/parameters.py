@@ -9,8 +9,10 @@ A path names one field of one or more items of the network::
                                         conductance_per_length (wall-model parameters the vessel has)
     termination.<nodes>.<field>         resistance; r1, r2, compliance (Windkessels); outflow_pressure
     blood.<field>                       density, viscosity: every vessel's, and the network's
-    source.inflow.stroke_volume         the inflow of the periodic analysis, rescaled
-                                        (:func:`lineanalog.time.inflow.rescale_inflow`)
+    source.inflow.<field>               stroke_volume, heart_rate (e.g. "72 bpm"), cardiac_output: the inflow of
+                                        the periodic analysis, rescaled (:func:`lineanalog.time.inflow.rescale_inflow`;
+                                        the harmonics follow the new period); two of them may vary together, all
+                                        three cannot
 
 ``<vessels>`` and ``<nodes>`` are a name (vessel names may hold dots and spaces: the kind is what stands before the
 first dot and the field what follows the last), or a glob (``*``, ``?``, ``[...]``; matched case-sensitively with
@@ -65,7 +67,7 @@ FIELDS = {
     "termination": {"resistance": "resistance", "r1": "resistance", "r2": "resistance", "compliance": "compliance",
                     "outflow_pressure": "pressure"},
     "blood": {"density": "density", "viscosity": "viscosity"},
-    "source": {"stroke_volume": "volume"},
+    "source": {"stroke_volume": "volume", "heart_rate": "frequency", "cardiac_output": "flow"},
 }
 """Kind → field → the dimension of its value (:mod:`lineanalog.model.units`) when it applies as a value."""
 
@@ -310,16 +312,16 @@ def parse_path(path: str, parameter: Parameter | None = None, source: str | None
         return StudyError(f"{message} (path {path!r})", source=source, where=where, field="path")
 
     if not isinstance(path, str) or "." not in path:
-        raise error("a path is kind.items.field (vessel, termination), blood.field or source.inflow.stroke_volume")
+        raise error("a path is kind.items.field (vessel, termination), blood.field or source.inflow.field")
     kind, rest = path.split(".", 1)
     if kind not in FIELDS:
         raise error(f"unknown kind '{kind}'; paths start with {', '.join(FIELDS)}")
     if kind == "blood":
         selector, field = "", rest
     elif kind == "source":
-        if rest != "inflow.stroke_volume":
-            raise error("the source's parameter is source.inflow.stroke_volume")
-        selector, field = "inflow", "stroke_volume"
+        if not rest.startswith("inflow.") or rest.count(".") != 1:
+            raise error(f"the source's parameters are source.inflow.{{{', '.join(FIELDS['source'])}}}")
+        selector, field = "inflow", rest.split(".", 1)[1]
     else:
         if "." not in rest:
             raise error(f"a {kind} path is {kind}.<names or glob>.<field>")
@@ -415,6 +417,10 @@ def check_overlaps(parameters, resolved: dict, source: str | None = None) -> Non
                                           f"{first.describe()}); each field may belong to one parameter", "path",
                                           source)
                 owner.setdefault(key, (parameter.name, target))
+    beat = [p for p in parameters if any(t.kind == "source" for t in resolved[p.name])]
+    if len({t.field for p in beat for t in resolved[p.name]}) == 3:
+        raise beat[-1].error("stroke_volume, heart_rate and cardiac_output of the inflow cannot all vary: any two "
+                             "fix the third", "path", source)
 
 
 # --- applying a parameter set -------------------------------------------------------------------------------------
@@ -494,6 +500,7 @@ def apply_parameters(network, inflow, assignments, *, label: str = "", rescale_m
     terminations = dict(network.terminations)
     sites = dict(network.sites)
     network_fields = {}
+    beat = {}  # the inflow's targets: stroke volume, heart rate, cardiac output, applied together below
     for name, value, targets in assignments:
         value = float(value)
         try:
@@ -516,10 +523,12 @@ def apply_parameters(network, inflow, assignments, *, label: str = "", rescale_m
                         vessel_old = getattr(vessels[vessel_name], target.field)
                         changes[vessel_name][target.field] = (new if target.apply == "value"
                                                               else vessel_old * value)
-                else:  # source.inflow.stroke_volume
-                    inflow = _rescaled_inflow(inflow, value, target.apply, rescale_method, what)
+                else:  # source.inflow.<field>
+                    beat[target.field] = (value, target.apply, f"parameter '{name}' = {value:.6g}: {what}")
         except VariantError as error:
             raise VariantError(f"parameter '{name}' = {value:.6g}: {error}") from None
+    if beat:
+        inflow = _rescaled_inflow(inflow, beat, rescale_method)
     for name, change in changes.items():
         if change:
             vessels[name] = dataclasses.replace(vessels[name], **change)
@@ -568,14 +577,20 @@ def _apply_vessel(vessels, changes, sites, target, value, what):
                                  what)
 
 
-def _rescaled_inflow(inflow, value, apply, method, what):
+def _rescaled_inflow(inflow, beat, method):
+    """The inflow with the beat's targets (field → (value, apply, what)), in one rescaling: the PWDB rule's
+    ejection time depends on the stroke volume and the heart rate together, so applying them one after the other
+    would not give the same beat."""
     from lineanalog.time.inflow import inflow_summary, rescale_inflow
 
     t, q = inflow
-    volume = inflow_summary(t, q).stroke_volume
-    target = _checked(volume * value if apply == "factor" else value, "positive", what)
+    now = inflow_summary(t, q)
+    current = {"stroke_volume": now.stroke_volume, "heart_rate": now.heart_rate, "cardiac_output": now.mean_flow}
+    targets = {field: _checked(current[field] * value if apply == "factor" else value, "positive", what)
+               for field, (value, apply, what) in beat.items()}
     try:
-        rescaled = rescale_inflow(t, q, stroke_volume=target, method=method)
+        rescaled = rescale_inflow(t, q, method=method, **targets)
     except LineanalogError as error:
-        raise VariantError(f"{what}: {error}") from None
+        whats = "; ".join(what for _, _, what in beat.values())
+        raise VariantError(f"{whats}: {error}") from None
     return rescaled.t, rescaled.q

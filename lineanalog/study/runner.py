@@ -171,6 +171,8 @@ def prepare(study: Study, *, chunk_size: int | None = None) -> Plan:
         inflow = tuple(np.asarray(a, dtype=float) for a in inflow)
         period = float(inflow[0][-1] - inflow[0][0])
         times = np.linspace(0.0, period, analysis.samples + 1)
+        if any(t.kind == "source" and t.field != "stroke_volume" for ts in targets.values() for t in ts):
+            times = times / period  # the period varies: waveforms share beat fractions, not times (store.py)
     if any("time" in spec.dims for spec in outputs) and times is None:
         times = np.linspace(0.0, 1.0, analysis.samples + 1)  # callable outputs over "time" without an inflow
     values = sample(parameters, study.sampling, source=source, folder=study.folder)

@@ -91,7 +91,8 @@ class Analysis:
     shape : str, optional
         Cell shape override of every solve (``"T"``, ``"pi"``, ``"gamma"``, ``"exact"``).
     rescale_method : {"pwdb", "stretch"}
-        How ``source.inflow.stroke_volume`` rescales the inflow (:func:`lineanalog.time.inflow.rescale_inflow`).
+        How ``source.inflow.*`` (stroke volume, heart rate, cardiac output) rescales the inflow
+        (:func:`lineanalog.time.inflow.rescale_inflow`).
     """
 
     frequencies: tuple | None = None
@@ -301,7 +302,7 @@ def _parameter(spec: dict, index: int, source) -> Parameter:
                              where=where, field=key)
     if not isinstance(paths, list) or not paths or not all(isinstance(p, str) for p in paths):
         raise StudyError("must be a path (vessel.<names>.<field>, termination.<nodes>.<field>, blood.<field>, "
-                         "source.inflow.stroke_volume) or a list of them", source=source, where=where, field="path")
+                         "source.inflow.heart_rate) or a list of them", source=source, where=where, field="path")
     if name is None:
         if len(paths) > 1 or any(c in paths[0] for c in "*?["):
             raise StudyError("a parameter of a glob or of several paths needs a name", source=source, where=where,

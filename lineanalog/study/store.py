@@ -63,8 +63,11 @@ def _coordinates(plan) -> dict:
     if "frequency" in dims:
         coords["frequency"] = ("frequency", np.asarray(plan.frequencies, dtype=float), {"units": "Hz"})
     if "time" in dims:
-        coords["time"] = ("time", np.asarray(plan.times, dtype=float), {"units": "s",
-                                                                         "long_name": "time over one beat"})
+        varying_period = any(t.kind == "source" and t.field != "stroke_volume"
+                             for ts in plan.targets.values() for t in ts)
+        attrs = ({"units": "1", "long_name": "fraction of the beat (the heart rate varies from variant to variant)"}
+                 if varying_period else {"units": "s", "long_name": "time over one beat"})
+        coords["time"] = ("time", np.asarray(plan.times, dtype=float), attrs)
     return coords
 
 

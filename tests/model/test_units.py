@@ -30,7 +30,7 @@ ALL_UNITS = [(dim, unit) for dim in DIMENSIONS for unit in UNITS[dim]]
 # the test does not rely on pint reading "P" as poise or "l" as litre, and "1" is pint's dimensionless.
 PINT_TOKENS = {"P": "poise", "cP": "centipoise", "ml": "milliliter", "l": "liter", "um": "micrometer",
                "dyn": "dyne", "g": "gram", "min": "minute", "deg": "degree", "mmHg": "millimeter_Hg",
-               "cmH2O": "centimeter_H2O"}
+               "cmH2O": "centimeter_H2O", "bpm": "(1/minute)"}  # beats per minute: pint has no bpm
 
 
 def pint_expression(unit: str) -> str:

@@ -168,3 +168,53 @@ def test_importing_the_study_layer_loads_none_of_its_optional_packages():
               "'tqdm', 'h5netcdf', 'pandas', 'matplotlib') if m in sys.modules]; print(heavy)")
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "[]"
+
+
+def test_heart_rate_and_stroke_volume_rescale_the_inflow_together(bifurcation):
+    """Both targets reach the beat in one rescaling: the period is 1/HR exactly (the stretch rule divides the
+    times by the rate ratio: a few ulps), the stroke volume is the target (trapezoidal volume, rounding), and
+    the PWDB rule, whose ejection time depends on both, gives what one call of rescale_inflow gives."""
+    from lineanalog.model import units
+    from lineanalog.time.inflow import rescale_inflow
+
+    hr = resolve(Parameter("hr", "source.inflow.heart_rate", low=1.0, high=2.0), bifurcation)
+    sv = resolve(Parameter("sv", "source.inflow.stroke_volume", low=50e-6, high=90e-6), bifurcation)
+    t = np.array([0.0, 0.1, 0.3, 0.35, 0.4, 1.0])
+    q = np.array([0.0, 400e-6, 0.0, -50e-6, 0.0, 0.0])
+    rate = units.to_si("90 bpm", "frequency")
+    assert rate == pytest.approx(1.5, rel=1e-15)
+    _, (t2, q2) = apply_parameters(bifurcation, (t, q), [("hr", rate, hr), ("sv", 7e-5, sv)],
+                                   rescale_method="stretch")
+    assert t2[-1] - t2[0] == pytest.approx(1 / 1.5, rel=1e-15)
+    assert np.trapezoid(q2, t2) == pytest.approx(7e-5, rel=1e-14)
+    _, (t3, q3) = apply_parameters(bifurcation, (t, q), [("hr", rate, hr), ("sv", 7e-5, sv)])
+    once = rescale_inflow(t, q, stroke_volume=7e-5, heart_rate=1.5, method="pwdb")
+    np.testing.assert_array_equal(t3, once.t)
+    np.testing.assert_array_equal(q3, once.q)
+
+
+def test_the_three_beat_fields_cannot_all_vary(bifurcation):
+    from lineanalog.study.parameters import check_overlaps
+
+    parameters = [Parameter("sv", "source.inflow.stroke_volume", low=50e-6, high=90e-6),
+                  Parameter("hr", "source.inflow.heart_rate", low=1.0, high=2.0),
+                  Parameter("co", "source.inflow.cardiac_output", low=50e-6, high=90e-6)]
+    resolved = {p.name: resolve(p, bifurcation) for p in parameters}
+    with pytest.raises(StudyError, match="cannot all vary"):
+        check_overlaps(parameters, resolved)
+    check_overlaps(parameters[:2], resolved)
+
+
+def test_a_heart_rate_study_gives_beat_fractions_and_the_mean_pressure_follows_the_rate():
+    """Stroke volume kept, heart rate 60 and 90 bpm: the mean flow, and with it the mean pressure Q̄·Z_in(0) of
+    the lossless bifurcation, grows by 1.5 exactly.  The mean of the beat's samples is its zeroth harmonic to the
+    rounding of summing 256 samples (~256 ε times the ratio of the pulse to the mean, ~1e-13); 1e-12 leaves room.
+    The waveforms of both share a time axis of beat fractions, labelled so."""
+    study = Study(network="bifurcation", parameters=[Parameter("hr", "source.inflow.heart_rate",
+                                                               values=(1.0, 1.5))],
+                  outputs=["pressure@root", "mean_pressure@root"], sampling=Sampling("grid"))
+    ds = run_study(study)
+    assert ds["time"].attrs["units"] == "1" and ds["time"].values[-1] == 1.0
+    mean = ds["mean_pressure@root"].values
+    assert mean[1] / mean[0] == pytest.approx(1.5, rel=1e-12)
+    assert np.all(np.isfinite(ds["pressure@root"].values))
