@@ -399,14 +399,26 @@ def electrical_lengths(vessels, f_max: float) -> np.ndarray:
         # z' depends on the area alone: evaluated once per distinct area (a uniform vessel has one; Womersley's
         # Bessel ratio is the cost here)
         distinct, index = np.unique(area, return_inverse=True)
-        z = np.asarray(losses.series_impedance_per_length(viscous, distinct[None, :], np.array([[omega]]), density,
-                                                          viscosity), dtype=complex)[:, index.ravel()]
+        z = _series_at(viscous, distinct.tobytes(), omega, density, viscosity)[None, index.ravel()]
         y = losses.shunt_admittance_per_length(wall, 1.0 / stiffness, np.array([[omega]]),
                                                **{name: np.concatenate(v)[None, :] for name, v in parameters.items()})
         speed = np.sqrt(area * stiffness / density)
         ratio = (np.abs(np.sqrt(np.asarray(z, dtype=complex) * np.asarray(y, dtype=complex))) * speed / omega)
         phi[members] *= np.maximum(1.0, np.max(ratio.reshape(len(members), points), axis=1))
     return phi
+
+
+@functools.lru_cache(maxsize=64)
+def _series_at(viscous: str, areas: bytes, omega: float, density: float, viscosity: float) -> np.ndarray:
+    """z'(ω) at the areas (float64 bytes): remembered, since the variants of a study that change stiffness or loads
+    keep every area, and the Womersley evaluation is most of the cell-count rule's cost."""
+    from lineanalog.physics import losses
+
+    area = np.frombuffer(areas, dtype=float)
+    z = np.asarray(losses.series_impedance_per_length(viscous, area[None, :], np.array([[omega]]), density,
+                                                      viscosity), dtype=complex)[0]
+    z.flags.writeable = False
+    return z
 
 
 def _is_uniform(vessel) -> bool:
