@@ -587,16 +587,21 @@ def analyse_tree(tree: Tree, settings: Settings | None = None) -> TreeResult:
                       inflow_t=pss.t, inflow_q=pss.waveform.value(pss.t))
 
 
-def build_report(settings: Settings | None = None, reference_data=None) -> Report:
-    """Every comparison (a few seconds)."""
+def build_report(settings: Settings | None = None, reference_data=None, progress=None) -> Report:
+    """Every comparison (a few seconds); ``progress(name)``, if given, is called as each benchmark and tree
+    starts."""
     settings = settings or Settings()
     folder = reference_folder(reference_data)
     report = Report(settings=settings, reference=folder)
     for benchmark in BENCHMARKS:
+        if progress is not None:
+            progress(benchmark.name)
         start = time.perf_counter()
         report.benchmarks.append(compare_benchmark(benchmark, folder, settings))
         report.timings[benchmark.name] = time.perf_counter() - start
     for tree in TREES:
+        if progress is not None:
+            progress(tree.name)
         start = time.perf_counter()
         report.trees.append(analyse_tree(tree, settings))
         report.timings[tree.name] = time.perf_counter() - start

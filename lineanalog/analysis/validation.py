@@ -437,13 +437,20 @@ def _junctions(settings: Settings) -> list:
     return out
 
 
-def build_report(settings: Settings | None = None) -> Report:
-    """Run every comparison (about half a minute with the default settings)."""
+PARTS = ("fig5", "fig6", "fig7", "table_one", "convergence", "junctions")
+"""The parts of the report, in the order :func:`build_report` computes them."""
+
+
+def build_report(settings: Settings | None = None, progress=None) -> Report:
+    """Run every comparison (about half a minute with the default settings); ``progress(part)``, if given, is
+    called as each of :data:`PARTS` starts."""
     settings = settings or Settings()
     report = Report(settings=settings)
     for part, job in (("fig5", lambda: _fig5(settings)), ("fig6", lambda: _fig6(settings)),
                       ("fig7", lambda: _fig7(settings)), ("table_one", lambda: _table_one(settings, report.fig5)),
                       ("convergence", lambda: _convergence(settings)), ("junctions", lambda: _junctions(settings))):
+        if progress is not None:
+            progress(part)
         start = time.perf_counter()
         setattr(report, part, job())
         report.timings[part] = time.perf_counter() - start

@@ -5,7 +5,8 @@ The top layer, with :mod:`lineanalog.cli`: may import everything; nothing else i
 
 from __future__ import annotations
 
-__all__ = ["add_netlist_argument", "add_memory_argument", "load_network", "check_output"]
+__all__ = ["add_netlist_argument", "add_memory_argument", "add_format_argument", "add_quiet_argument",
+           "figure_formats", "Stages", "load_network", "check_output"]
 
 
 def add_netlist_argument(parser) -> None:
@@ -16,6 +17,65 @@ def add_memory_argument(parser) -> None:
     parser.add_argument("--max-memory", default=None, metavar="SIZE",
                         help="the most memory the solve may need, e.g. 4GB or 512MiB (default: 80%% of the memory "
                              "available now); the size is estimated before any work and a larger job refused")
+
+
+def add_format_argument(parser) -> None:
+    parser.add_argument("--format", action="append", default=None, metavar="FORMAT",
+                        help="figure formats besides PNG: svg, pdf (repeatable, or a comma list: --format svg,pdf); "
+                             "each figure is written as NAME.png and NAME.svg ...")
+
+
+def add_quiet_argument(parser) -> None:
+    parser.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+
+
+def figure_formats(args) -> tuple:
+    """The figure formats asked for with ``--format`` (PNG first and always); checked before any work."""
+    from lineanalog.plotting import parse_formats
+
+    return parse_formats(getattr(args, "format", None))
+
+
+class Stages:
+    """A progress bar over a command's stages (tqdm, on stderr): shown only when stderr is a terminal and
+    ``--quiet`` was not given, so pipes, logs and tests see nothing.
+
+    >>> with Stages(["solve", "figures"], quiet=True) as stages:
+    ...     stages.next("solve")
+    ...     stages.next("figures")
+    """
+
+    def __init__(self, names, quiet: bool = False, desc: str = "lineanalog"):
+        import sys
+
+        self.names = list(names)
+        self.desc = desc
+        self.bar = None
+        if not quiet and sys.stderr.isatty():
+            try:
+                from tqdm import tqdm
+            except ImportError:  # the bar is a convenience: without tqdm the command runs as before
+                return
+            self.bar = tqdm(total=len(self.names), file=sys.stderr, desc=desc, unit="stage", dynamic_ncols=True,
+                            bar_format="{desc}: {n_fmt}/{total_fmt} stages |{bar}| {elapsed} elapsed{postfix}")
+
+    def next(self, name: str) -> None:
+        """Mark the stage before ``name`` done and show ``name`` as running."""
+        if self.bar is not None:
+            if self.bar.postfix:
+                self.bar.update(1)
+            self.bar.set_postfix_str(name)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.bar is not None:
+            if exc[0] is None:
+                self.bar.update(self.bar.total - self.bar.n)
+                self.bar.set_postfix_str("done")
+            self.bar.close()
+            self.bar = None
 
 
 def check_output(folder, names=()) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lineanalog.commands import add_netlist_argument, check_output, load_network
+from lineanalog.commands import add_format_argument, add_netlist_argument, check_output, figure_formats, load_network
 
 
 def register(subparsers) -> None:
@@ -36,7 +36,8 @@ def register(subparsers) -> None:
     parser.add_argument("--f-max", type=float, default=20.0, metavar="HZ", help="highest frequency (default 20)")
     parser.add_argument("--units", choices=("CGS", "SI"), default=None,
                         help="unit system of the tables and plots (default: the netlist's own)")
-    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument("--no-plots", action="store_true", help="skip the plots")
+    add_format_argument(parser)
     parser.set_defaults(handler=run)
 
 
@@ -60,6 +61,7 @@ def run(args) -> int:
     from lineanalog.model import units
 
     network = load_network(args.netlist)
+    formats = figure_formats(args)
     check_output(args.output, ("errors.csv", "input_impedance.csv", "report.md", "input_impedance.png",
                                "pressure_along_vessel.png", "error_vs_cells.png", "error_vs_design_frequency.png"))
     system = args.units or network.unit_system
@@ -82,14 +84,16 @@ def run(args) -> int:
         plots = []
         if not args.no_plots:
             from lineanalog.plotting import analogue as figures
+            from lineanalog.plotting import outputs, saving
 
             plots = ["input_impedance.png", "pressure_along_vessel.png", "error_vs_cells.png",
                      "error_vs_design_frequency.png"]
-            figures.input_impedance_figure(study, staging / plots[0], system)
-            figures.pressure_figure(study, staging / plots[1], system)
-            figures.error_figure(study, staging / plots[2])
-            figures.design_sweep_figure(study, staging / plots[3])
-            written += [staging / p for p in plots]
+            with saving(formats):
+                figures.input_impedance_figure(study, staging / plots[0], system)
+                figures.pressure_figure(study, staging / plots[1], system)
+                figures.error_figure(study, staging / plots[2])
+                figures.design_sweep_figure(study, staging / plots[3])
+                written += [out for p in plots for out in outputs(staging / p)]
         atomic_write_text(staging / "report.md", report(study, system, plots, args))
         written.append(staging / "report.md")
     orders = study.observed_orders()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from lineanalog.commands import add_format_argument, add_quiet_argument, figure_formats
+
 
 def register(subparsers) -> None:
     from lineanalog.analysis.comparison import REFERENCE_FOLDER, default_reference_data
@@ -20,25 +22,33 @@ def register(subparsers) -> None:
                              "ships with lineanalog)")
     parser.add_argument("--harmonics", type=int, default=None,
                         help="harmonics of each inflow kept (default 40)")
+    add_format_argument(parser)
+    add_quiet_argument(parser)
     parser.set_defaults(handler=run)
 
 
 def run(args) -> int:
     import dataclasses
 
-    from lineanalog.analysis.comparison import Settings, build_report
-    from lineanalog.commands import check_output
+    from lineanalog.analysis.comparison import BENCHMARKS, TREES, Settings, build_report
+    from lineanalog.commands import Stages, check_output
     from lineanalog.errors import LineanalogError
+    from lineanalog.plotting import saving
     from lineanalog.reports.comparison import write_report
 
+    formats = figure_formats(args)
     check_output(args.output, ("README.md", "errors.csv"))
     settings = Settings()
     if args.harmonics is not None:
         if args.harmonics < 1:
             raise LineanalogError(f"--harmonics must be at least 1, got {args.harmonics}")
         settings = dataclasses.replace(settings, harmonics=args.harmonics, tree_harmonics=args.harmonics)
-    report = build_report(settings, args.reference_data)
-    written = write_report(report, args.output)
+    names = [b.name for b in BENCHMARKS] + [t.name for t in TREES] + ["figures"]
+    with Stages(names, quiet=args.quiet, desc="lineanalog compare") as stages:
+        report = build_report(settings, args.reference_data, progress=stages.next)
+        stages.next("figures")
+        with saving(formats):
+            written = write_report(report, args.output)
     print("lineanalog compare: the 2015 benchmark cases against the digitised reference curves")
     for result in report.benchmarks:
         print(f"  {result.benchmark.name}: clock offset {result.offset * 1e3:+.1f} ms")

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lineanalog.commands import add_netlist_argument, check_output, load_network
+from lineanalog.commands import add_format_argument, add_netlist_argument, check_output, figure_formats, load_network
 
 DEFAULT_HARMONICS = 25
 SHORT_TABLE_ROWS = 16
@@ -83,12 +83,13 @@ def register(subparsers) -> None:
     parser.add_argument("--units", choices=("CGS", "SI"), default=None,
                         help="unit system of lengths and flows (default: the netlist's own)")
     parser.add_argument("--pressure-unit", default="mmHg", help="pressure unit of tables and plots (default mmHg)")
-    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument("--no-plots", action="store_true", help="skip the plots")
+    add_format_argument(parser)
     parser.set_defaults(handler=run)
 
 
 def run(args) -> int:
-    from lineanalog.commands.step import _csv, _path_nodes
+    from lineanalog.commands.step import _csv, _path_nodes, _terminal_name
     from lineanalog.errors import LineanalogError
     from lineanalog.io.files import atomic_write_text, staged_directory
     from lineanalog.model import units
@@ -96,6 +97,7 @@ def run(args) -> int:
     from lineanalog.time.transient import Periodic, path_profile, terminal_sites
 
     network = load_network(args.netlist)
+    formats = figure_formats(args)
     from lineanalog.reports.indices import CSV_NAME, indices_report
 
     check_output(args.output, ("pressure_summary.csv", "waveforms.csv", "path_waveforms.csv", CSV_NAME,
@@ -159,6 +161,7 @@ def run(args) -> int:
         atomic_write_text(staging / CSV_NAME, report.csv)
         written = ["pressure_summary.csv", "waveforms.csv", "path_waveforms.csv", CSV_NAME]
         if not args.no_plots:
+            from lineanalog.plotting import branch_groups, outputs, saving, terminal_vessel
             from lineanalog.plotting.timedomain import (
                 pulse_along_path_figure,
                 terminal_waveforms_figure,
@@ -166,15 +169,22 @@ def run(args) -> int:
             )
 
             title = network.title or network.origin
-            pulse_along_path_figure(t, along, along_p, staging / "pulse_along_path.png", length_unit=lu,
-                                    pressure_unit=pu, title=f"Pressure pulse from '{network.source.node}' to "
-                                                            f"'{terminal}' — {title}")
-            terminal_waveforms_figure(t, names, site_p, site_q, staging / "terminal_waveforms.png", pressure_unit=pu,
-                                      flow_unit=fu, title=f"Root and terminals over one beat — {title}")
-            wave_diagram_figure(distance, t, path_p, path_q, z0, staging / "wave_diagram.png", length_unit=lu,
-                                pressure_unit=pu, nodes=_path_nodes(network, terminal),
-                                title=f"One beat along the path to '{terminal}' — {title}")
-            written += ["pulse_along_path.png", "terminal_waveforms.png", "wave_diagram.png"]
+            end = _terminal_name(network, terminal)
+            regions = branch_groups(network, network.terminal_nodes)
+            labels = [f"{terminal_vessel(network, names[0])} (root)"] + [terminal_vessel(network, n)
+                                                                       for n in names[1:]]
+            with saving(formats):
+                pulse_along_path_figure(t, along, along_p, staging / "pulse_along_path.png", length_unit=lu,
+                                        pressure_unit=pu, title=f"Pressure pulse from the root to '{end}' — {title}")
+                terminal_waveforms_figure(t, labels, site_p, site_q, staging / "terminal_waveforms.png",
+                                          pressure_unit=pu, flow_unit=fu, groups=["root"] + [regions[n] for n in
+                                                                                             names[1:]],
+                                          title=f"Root and terminals over one beat — {title}")
+                wave_diagram_figure(distance, t, path_p, path_q, z0, staging / "wave_diagram.png", length_unit=lu,
+                                    pressure_unit=pu, nodes=_path_nodes(network, terminal),
+                                    title=f"One beat along the path to '{end}' — {title}")
+                written += [p.name for name in ("pulse_along_path.png", "terminal_waveforms.png", "wave_diagram.png")
+                            for p in outputs(staging / name)]
 
     print(f"{network.origin}: {network.title or '(untitled)'}")
     print(f"  inflow {inflow_label}")

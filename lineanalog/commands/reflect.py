@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lineanalog.commands import add_netlist_argument, check_output, load_network
+from lineanalog.commands import add_format_argument, add_netlist_argument, check_output, figure_formats, load_network
 
 
 def register(subparsers) -> None:
@@ -26,7 +26,8 @@ def register(subparsers) -> None:
     parser.add_argument("--cells-per-wavelength", type=float, default=None,
                         help="refine every network the study solves (default: the netlist's rule)")
     parser.add_argument("--top", type=int, default=3, help="how many of the strongest reflectors to flag")
-    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plot")
+    parser.add_argument("--no-plots", action="store_true", help="skip the plot")
+    add_format_argument(parser)
     parser.set_defaults(handler=run)
 
 
@@ -35,6 +36,7 @@ def run(args) -> int:
     from lineanalog.io.files import atomic_write_text, staged_directory
 
     network = load_network(args.netlist)
+    formats = figure_formats(args)
     check_output(args.output, ("reflection.csv", "reflection.png", "summary.txt"))
     study = reflection_study(network, shape=args.shape, cells_per_wavelength=args.cells_per_wavelength,
                              threshold=args.threshold)
@@ -42,10 +44,12 @@ def run(args) -> int:
         atomic_write_text(staging / "reflection.csv", table_csv(study))
         written = [staging / "reflection.csv"]
         if not args.no_plots:
+            from lineanalog.plotting import outputs, saving
             from lineanalog.plotting.reflection import reflection_figure
 
-            reflection_figure(study, staging / "reflection.png")
-            written.append(staging / "reflection.png")
+            with saving(formats):
+                reflection_figure(study, staging / "reflection.png")
+                written += outputs(staging / "reflection.png")
         atomic_write_text(staging / "summary.txt", summary(study, args.top))
         written.append(staging / "summary.txt")
     print(summary(study, args.top), end="")

@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from lineanalog.commands import add_memory_argument, add_netlist_argument, check_output, load_network
+from lineanalog.commands import (
+    add_format_argument,
+    add_memory_argument,
+    add_netlist_argument,
+    check_output,
+    figure_formats,
+    load_network,
+)
 
 
 def register(subparsers) -> None:
@@ -21,7 +28,8 @@ def register(subparsers) -> None:
     parser.add_argument("--solver", choices=("auto", "tree", "sparse"), default="auto")
     parser.add_argument("--shape", choices=("T", "pi", "gamma", "exact"), default=None,
                         help="override every vessel's cell shape")
-    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument("--no-plots", action="store_true", help="skip the plots")
+    add_format_argument(parser)
     parser.add_argument("--csv", choices=("auto", "input", "all"), default="auto",
                         help="which CSV files: input_impedance.csv only, or also along_vessels.csv (every node at "
                              "every frequency); auto (default) writes along_vessels.csv up to 100,000 rows")
@@ -38,6 +46,7 @@ def run(args) -> int:
     from lineanalog.model import units
 
     network = load_network(args.netlist)
+    formats = figure_formats(args)
     check_output(args.output, ["input_impedance.csv", "along_vessels.csv", "results.npz"]
                  + ([] if args.no_plots else ["input_impedance.png", "pressure_along_paths.png"]))
     system = args.units or network.unit_system
@@ -50,13 +59,15 @@ def run(args) -> int:
         written = write_csv_tables(solution, staging, system, along=along)
         written.append(write_npz(solution, staging / "results.npz"))
         if not args.no_plots:
+            from lineanalog.plotting import outputs, saving
             from lineanalog.plotting.run import input_impedance_figure, pressure_along_paths_figure
 
-            input_impedance_figure(solution, staging / "input_impedance.png", system)
-            pressure_along_paths_figure(solution, staging / "pressure_along_paths.png", system)
-            written += [staging / "input_impedance.png", staging / "pressure_along_paths.png"]
+            with saving(formats):
+                input_impedance_figure(solution, staging / "input_impedance.png", system)
+                pressure_along_paths_figure(solution, staging / "pressure_along_paths.png", system)
+                written += outputs(staging / "input_impedance.png") + outputs(staging / "pressure_along_paths.png")
     z = solution.input_impedance()
-    unit = "dyn*s/cm^5" if system == "CGS" else "Pa*s/m^3"
+    unit = units.unit_label("resistance", system)
     print(f"{network.origin}: {network.title or '(untitled)'}")
     print(f"  solved {solution.f.size} frequencies ({solution.f.min():g}–{solution.f.max():g} Hz), "
           f"{solution.circuit.n_cells} cells, {solution.solver} solver; residuals: current law {kcl:.1e}, "

@@ -12,7 +12,15 @@ import dataclasses
 
 import numpy as np
 
-from lineanalog.commands import add_netlist_argument, check_output, load_network
+from lineanalog.commands import (
+    Stages,
+    add_format_argument,
+    add_netlist_argument,
+    add_quiet_argument,
+    check_output,
+    figure_formats,
+    load_network,
+)
 
 
 def register(subparsers) -> None:
@@ -55,10 +63,12 @@ def register(subparsers) -> None:
                              "front reaches last)")
     parser.add_argument("--units", choices=("CGS", "SI"), default=None,
                         help="unit system of the tables and plots (default: the netlist's own)")
-    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument("--no-plots", action="store_true", help="skip the plots")
+    add_format_argument(parser)
     parser.add_argument("--no-error-estimate", action="store_true",
                         help="skip the discretisation error estimate (a second run at half the cells, a quarter of "
                              "the work)")
+    add_quiet_argument(parser)
     parser.set_defaults(handler=run)
 
 
@@ -226,14 +236,23 @@ def _time(text, what):
 
 
 def run(args) -> int:
+    original = load_network(args.netlist)
+    formats = figure_formats(args)
+    check_output(args.output, ("fronts.csv", "step_pressure.csv", "step_pressure.png", "wave_diagram.png"))
+    stages = Stages(["set-up"] + ["transient"] + ([] if args.no_error_estimate else ["error estimate (half cells)"])
+                    + ([] if args.no_plots else ["figures"]), quiet=args.quiet, desc="lineanalog step")
+    with stages:
+        return _run(args, original, formats, stages)
+
+
+def _run(args, original, formats, stages) -> int:
     from lineanalog.errors import LineanalogError
     from lineanalog.io.files import staged_directory
     from lineanalog.model import units
     from lineanalog.time.fronts import RayTheory, first_fronts
     from lineanalog.time.transient import Step, path_sites, simulate, state_equations
 
-    original = load_network(args.netlist)
-    check_output(args.output, ("fronts.csv", "step_pressure.csv", "step_pressure.png", "wave_diagram.png"))
+    stages.next("set-up")
     network = with_overrides(original, args.shape, args.cells, args.resolution, args.max_cells)
     note = ""
     if args.cells is None:
@@ -256,6 +275,7 @@ def run(args) -> int:
     front_sites = [(v, s) for _, v, s in sites]
     distance, path, sign, z0 = path_sites(equations.circuit, terminal)
     # only the sites are kept (every step), so memory grows with sites × steps, not unknowns × steps
+    stages.next("transient")
     transient = simulate(equations, Step(value), duration, dt, sites=front_sites + path, everywhere=False)
     records = first_fronts(transient, front_sites, value)
     by_site = {(r.vessel, r.s): r for r in records}
@@ -266,6 +286,7 @@ def run(args) -> int:
     estimates = [(float("nan"), float("nan"))] * len(records)
     coarse_cells = None
     if not args.no_error_estimate:  # the same run at half the cells (and so half the steps): a quarter of the work
+        stages.next("error estimate (half cells)")
         coarse_equations = state_equations(halved(network, transient.circuit))
         coarse = simulate(coarse_equations, Step(value), duration, None if dt is None else 2.0 * dt,
                           sites=front_sites, everywhere=False)
@@ -306,17 +327,22 @@ def run(args) -> int:
                                          for t, row in zip(transient.t, site_p)]))
         written = ["fronts.csv", "step_pressure.csv"]
         if not args.no_plots:
+            from lineanalog.plotting import outputs, saving, vessel_regions
             from lineanalog.plotting.timedomain import site_pressure_figure, wave_diagram_figure
 
+            stages.next("figures")
             marks = [(r.arrival, r.amplitude) if r.read else None for _, r in shown]
-            site_pressure_figure(transient.t, [n for n, _, _ in sites], site_p, staging / "step_pressure.png",
-                                 pressure_unit=pu, fronts=marks,
-                                 title=f"Step response — {network.title or network.origin}")
-            wave_diagram_figure(distance, transient.t, path_p, path_q, z0, staging / "wave_diagram.png",
-                                length_unit=lu,
-                                pressure_unit=pu, nodes=_path_nodes(network, terminal),
-                                title=f"Wave diagram, source to '{terminal}' — {network.title or network.origin}")
-            written += ["step_pressure.png", "wave_diagram.png"]
+            title = network.title or network.origin
+            with saving(formats):
+                site_pressure_figure(transient.t, [site_label(network, *site) for site in sites], site_p,
+                                     staging / "step_pressure.png", pressure_unit=pu, fronts=marks,
+                                     groups=_site_groups(network, sites, vessel_regions),
+                                     title=f"Step response — {title}")
+                wave_diagram_figure(distance, transient.t, path_p, path_q, z0, staging / "wave_diagram.png",
+                                    length_unit=lu, pressure_unit=pu, nodes=_path_nodes(network, terminal),
+                                    title=f"Wave diagram, source to '{_terminal_name(network, terminal)}' — {title}")
+                written += [p.name for name in ("step_pressure.png", "wave_diagram.png")
+                            for p in outputs(staging / name)]
     what = "pressure" if network.source.kind == "pressure" else "flow"
     unit = pu if what == "pressure" else units.unit_label("flow", system)
     print(f"{network.origin}: {network.title or '(untitled)'}")
@@ -401,10 +427,35 @@ def _latest_terminal(network, rays) -> str:
 
 
 def _path_nodes(network, terminal):
-    """(distance from the source, name) of the nodes between vessels on the path to ``terminal``."""
+    """(distance from the source, name of the vessel that begins there) at the nodes between vessels on the path
+    to ``terminal``: a figure names the vessels, not the node ids."""
     marks, offset = [], 0.0
     segments = network.path_segments(terminal)
-    for vessel, along in segments[:-1]:
+    for (vessel, _), (following, _) in zip(segments[:-1], segments[1:]):
         offset += vessel.length
-        marks.append((offset, vessel.distal if along else vessel.proximal))
+        marks.append((offset, following.name))
     return marks
+
+
+def _site_groups(network, sites, vessel_regions):
+    """Colour groups of the sites in the figure: the vessel while there are few vessels, else the region."""
+    vessels = {v for _, v, _ in sites}
+    if len(vessels) <= 10:
+        return [v for _, v, _ in sites]
+    regions = vessel_regions(network)
+    return [regions[v] for _, v, _ in sites]
+
+
+def _terminal_name(network, terminal) -> str:
+    at = network.vessels_at(terminal)
+    return f"{at[0][0].name} end" if at else str(terminal)
+
+
+def site_label(network, label, vessel, s) -> str:
+    """A site as a figure names it: by its vessel and where along it (``Femoral, end``, ``Femoral, 0.5 L``)."""
+    length = network.vessel(vessel).length
+    if s == 0:
+        return f"{vessel}, start"
+    if s == length:
+        return f"{vessel}, end"
+    return f"{vessel}, {s / length:.2g} L"

@@ -19,6 +19,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from lineanalog.commands import add_format_argument, figure_formats
+
 DISPLAY_UNITS = {"Pa": ("pressure", "mmHg"), "m^3": ("volume", "ml"), "m^3/s": ("flow", "ml/s"),
                  "Pa*s/m^3": ("resistance", "mmHg*s/ml"), "m^3/Pa": ("compliance", "ml/mmHg")}
 """How the summary shows an SI output: pressures in mmHg, volumes in ml ... (the results stay in SI)."""
@@ -55,6 +57,7 @@ def register(subparsers) -> None:
     parser.add_argument("--figure", default=None, metavar="PNG",
                         help="the Sobol' indices' bar chart (default: beside RESULTS, RESULTS stem + .sobol.png)")
     parser.add_argument("--no-plots", action="store_true", help="skip the figure")
+    add_format_argument(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(handler=run)
 
@@ -81,6 +84,7 @@ def run(args) -> int:
                                                            resamples=study.sensitivity.resamples))
         except StudyError as error:
             raise StudyError(error.message, source=error.source, where="--sobol", field=None) from None
+    formats = figure_formats(args)
     figure = None
     if study.sensitivity.outputs and not args.no_plots:
         figure = Path(args.figure) if args.figure else output.with_name(output.stem + ".sobol.png")
@@ -101,10 +105,12 @@ def run(args) -> int:
         bar.close()
     written = [str(output)]
     if figure is not None and result.sobol:
+        from lineanalog.plotting import outputs, saving
         from lineanalog.plotting.sensitivity import sobol_figure
 
-        sobol_figure(result.sobol, figure, title=study.title or result.plan.title)
-        written.append(str(figure))
+        with saving(formats):
+            sobol_figure(result.sobol, figure, title=study.title or result.plan.title)
+            written += [str(p) for p in outputs(figure)]
     print(summary(study, result, written))
     return 0
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from lineanalog.commands import add_format_argument, add_quiet_argument, figure_formats
+
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
@@ -12,18 +14,25 @@ def register(subparsers) -> None:
     parser.add_argument("-o", "--output", default="docs/validation", help="output folder (default: docs/validation)")
     parser.add_argument("--quick", action="store_true",
                         help="a reduced setting (fewer frequencies and refinements), for a fast check")
+    add_format_argument(parser)
+    add_quiet_argument(parser)
     parser.set_defaults(handler=run)
 
 
 def run(args) -> int:
-    from lineanalog.analysis.validation import Settings, build_report
-    from lineanalog.commands import check_output
+    from lineanalog.analysis.validation import PARTS, Settings, build_report
+    from lineanalog.commands import Stages, check_output
+    from lineanalog.plotting import saving
     from lineanalog.reports.validation import write_report
 
+    formats = figure_formats(args)
     check_output(args.output, ("README.md",))
     settings = Settings.quick() if args.quick else Settings()
-    report = build_report(settings)
-    written = write_report(report, args.output)
+    with Stages(list(PARTS) + ["figures"], quiet=args.quiet, desc="lineanalog validate") as stages:
+        report = build_report(settings, progress=stages.next)
+        stages.next("figures")
+        with saving(formats):
+            written = write_report(report, args.output)
     convergence = report.convergence["results"]
     print("lineanalog validate: the network against the continuous theory")
     print("  observed orders (dog aorta, complex P): "

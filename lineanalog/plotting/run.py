@@ -1,36 +1,49 @@
-"""Figures of ``lineanalog run``: input impedance over frequency, pressure amplitude along source-terminal paths."""
+"""Figures of ``lineanalog run``: input impedance over frequency, pressure amplitude along source-terminal paths.
+
+Each function draws into a given figure (``fig``) or a new one, saves it when given a ``path`` (PNG, and the
+formats of :func:`lineanalog.plotting.saving`), and returns the figure.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
 from lineanalog.model import units
-from lineanalog.plotting import plain, pyplot
+from lineanalog.plotting import (
+    branch_groups,
+    draw_lines,
+    figure_for,
+    label,
+    outside_legend,
+    save,
+    terminal_vessel,
+    title,
+)
 
 __all__ = ["input_impedance_figure", "pressure_along_paths_figure", "path_profile"]
 
 
-def input_impedance_figure(solution, path, system="CGS"):
-    """Modulus and phase of Z_in(f) at the source node, written to ``path`` (PNG)."""
-    plt = pyplot()
+def input_impedance_figure(solution, path=None, system="CGS", *, fig=None):
+    """Modulus and phase of Z_in(f) at the source node; saved to ``path`` when given.  Returns the figure."""
     unit = units.unit_label("resistance", system)
     order = np.argsort(solution.f)
     f, z = solution.f[order], solution.input_impedance()[order]
     finite = np.isfinite(z)
-    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(7, 6), constrained_layout=True)
+    fig = figure_for(fig, (7, 6))
+    top, bottom = fig.subplots(2, 1, sharex=True)
     top.plot(f[finite], np.abs(z[finite]) * units.from_si(1.0, "resistance", unit), "o-", ms=3)
-    top.set_ylabel(f"|Z_in| ({unit})")
+    top.set_ylabel(label(r"$|Z_\mathrm{in}|$", unit))
     top.set_yscale("log")
     top.grid(True, which="both", alpha=0.3)
-    bottom.plot(f[finite], np.degrees(np.angle(z[finite])), "o-", ms=3)
+    bottom.plot(f[finite], np.degrees(np.unwrap(np.angle(z[finite]))), "o-", ms=3)
     bottom.axhline(0.0, color="k", lw=0.6)
-    bottom.set_ylabel("phase of Z_in (deg)")
+    bottom.set_ylabel(r"phase of $Z_\mathrm{in}$ (deg)")
     bottom.set_xlabel("frequency (Hz)")
     bottom.grid(True, alpha=0.3)
-    top.set_title(plain(f"Input impedance at '{solution.network.source.node}' — {solution.network.title}"[:90]),
-                  fontsize=10)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    network = solution.network
+    title(top, f"Input impedance at '{network.source.node}'" + (f"\n{network.title}" if network.title else ""))
+    save(fig, path)
+    return fig
 
 
 def path_profile(solution, terminal):
@@ -46,9 +59,10 @@ def path_profile(solution, terminal):
     return np.concatenate(distance), np.concatenate(values, axis=1)
 
 
-def pressure_along_paths_figure(solution, path, system="CGS", max_panels=4):
-    """|P| along the path from the source to each terminal, at up to ``max_panels`` frequencies."""
-    plt = pyplot()
+def pressure_along_paths_figure(solution, path=None, system="CGS", max_panels=4, *, fig=None):
+    """|P| along the path from the source to each terminal, at up to ``max_panels`` frequencies: one line per
+    terminal vessel, coloured by the region its path leaves the trunk by, mirror pairs (equal results) drawn
+    once.  Saved to ``path`` when given; returns the figure."""
     f = solution.f
     candidates = np.argsort(f)
     nonzero = [i for i in candidates if f[i] > 0] or list(candidates)
@@ -57,20 +71,25 @@ def pressure_along_paths_figure(solution, path, system="CGS", max_panels=4):
     length_unit, pressure_unit = units.unit_label("length", system), units.unit_label("pressure", system)
     to_length = units.from_si(1.0, "length", length_unit)
     to_pressure = units.from_si(1.0, "pressure", pressure_unit)
-    fig, axes = plt.subplots(len(picks), 1, figsize=(7, 2.4 * len(picks) + 0.6), sharex=True,
-                             constrained_layout=True, squeeze=False)
-    terminals = solution.network.terminal_nodes
-    for ax, i in zip(axes[:, 0], picks):
-        for terminal in terminals:
-            d, p = path_profile(solution, terminal)
-            ax.plot(d * to_length, np.abs(p[i]) * to_pressure, lw=1,
-                    label=plain(terminal) if len(terminals) <= 12 else None)
-        ax.set_ylabel(f"|P| ({pressure_unit})")
+    network = solution.network
+    terminals = network.terminal_nodes
+    many = len(terminals) > 10
+    fig = figure_for(fig, (9.5 if many else 7, 2.4 * len(picks) + 0.9))
+    axes = fig.subplots(len(picks), 1, sharex=True, squeeze=False)[:, 0]
+    profiles = [path_profile(solution, terminal) for terminal in terminals]
+    xs = [d * to_length for d, _ in profiles]
+    ys = [[np.abs(p[i]) * to_pressure for _, p in profiles] for i in picks]
+    groups = branch_groups(network, terminals)
+    names = [terminal_vessel(network, t) for t in terminals]
+    handles, labels, note = draw_lines(axes, xs, ys, names, groups=[groups[t] for t in terminals])
+    for ax, i in zip(axes, picks):
+        ax.set_ylabel(label("|P|", pressure_unit))
         ax.set_title(f"{f[i]:g} Hz", fontsize=9)
         ax.grid(True, alpha=0.3)
-    axes[-1, 0].set_xlabel(f"distance from the source along the path ({length_unit})")
-    if len(terminals) <= 12:
-        axes[0, 0].legend(fontsize=7, ncol=2)
-    fig.suptitle(plain(f"Pressure amplitude from '{solution.network.source.node}' to each terminal"), fontsize=10)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    axes[-1].set_xlabel(label("distance from the source along the path", length_unit))
+    if len(handles) > 1:
+        outside_legend(fig, handles, labels, title="terminal vessel" + ("\n(colour: region)" if many else ""))
+    title(fig, f"Pressure amplitude from '{network.source.node}' to each terminal (unit source)"
+          + (f"\n{network.title}" if network.title else "") + (f"\n{note}" if note else ""), 10)
+    save(fig, path)
+    return fig

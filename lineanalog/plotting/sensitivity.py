@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from lineanalog.plotting import plain, pyplot
+from lineanalog.plotting import figure_for, plain, save
+from lineanalog.plotting import title as _title
 
 __all__ = ["sobol_figure"]
 
 
-def sobol_figure(indices, path, *, title: str = "") -> None:
+def sobol_figure(indices, path=None, *, title: str = "", fig=None):
     """First-order and total Sobol' indices with their confidence intervals, as horizontal bars.
 
     Parameters
@@ -22,12 +23,17 @@ def sobol_figure(indices, path, *, title: str = "") -> None:
     indices : list of SobolIndices
         One panel each (:class:`lineanalog.study.sensitivity.SobolIndices`), parameters in the order of the
         first one's total index, largest at the top.
-    path : str or path
-        The PNG written.
+    path : str or path, optional
+        The PNG written (and the formats of :func:`lineanalog.plotting.saving` beside it); none: not saved.
     title : str
-        Above the panels.
+        Above the panels (wrapped to the figure's width).
+    fig : matplotlib Figure or SubFigure, optional
+        Drawn into; default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
-    plt = pyplot()
     indices = list(indices)
     if not indices:
         raise ValueError("no Sobol' indices to draw")
@@ -35,9 +41,8 @@ def sobol_figure(indices, path, *, title: str = "") -> None:
     order = np.argsort(-np.asarray(indices[0].total), kind="stable")[::-1]  # largest at the top
     height = 0.38
     rows = np.arange(len(names))
-    fig, axes = plt.subplots(1, len(indices), sharey=True, squeeze=False, constrained_layout=True,
-                             figsize=(4.2 * len(indices) + 1.6, 0.45 * len(names) + 1.8))
-    axes = axes[0]
+    fig = figure_for(fig, (4.2 * len(indices) + 1.6, 0.45 * len(names) + 2.0))
+    axes = fig.subplots(1, len(indices), sharey=True, squeeze=False)[0]
     for ax, s in zip(axes, indices):
         first, total = np.asarray(s.first)[order], np.asarray(s.total)[order]
         first_conf, total_conf = np.asarray(s.first_conf)[order], np.asarray(s.total_conf)[order]
@@ -54,7 +59,7 @@ def sobol_figure(indices, path, *, title: str = "") -> None:
     axes[0].set_yticks(rows, [plain(names[j]) for j in order], fontsize=9)
     axes[0].legend(fontsize=8, loc="lower right")
     level = f"{100 * indices[0].confidence:g} %"
-    fig.suptitle(plain((title + " — " if title else "") + f"Saltelli N = {indices[0].base_samples}, bars ± {level} "
-                       "bootstrap interval"), fontsize=10)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _title(fig, (title + " — " if title else "") + f"Saltelli N = {indices[0].base_samples}, bars ± {level} "
+           "bootstrap interval", 10)
+    save(fig, path)
+    return fig

@@ -1,6 +1,8 @@
 """Figures of ``lineanalog validate``: the paper's Figs. 5–7 regenerated, convergence and junction charts.
 
-Each function takes a part of :class:`lineanalog.analysis.validation.Report` and writes PNG files.
+Each ``*_figure``/``*_chart`` function takes a part of :class:`lineanalog.analysis.validation.Report`, draws
+into a given axes or figure (``ax``/``fig``) or a new one, saves it when given a path and returns the figure;
+``fig5_panels`` and ``fig6_panels`` write their panels into a folder.
 """
 
 from __future__ import annotations
@@ -9,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lineanalog.plotting import plain, pyplot
+from lineanalog.plotting import axes_for, figure_for, plain, save
 
 __all__ = ["fig5_panels", "fig6_panels", "fig7_chart", "convergence_chart", "junction_chart"]
 
@@ -22,96 +24,120 @@ def _markers(n, count=28):
     return np.unique(np.linspace(0, n - 1, min(n, count)).round().astype(int))
 
 
-def fig5_panels(fig5: dict, directory) -> list:
-    """Figs. 5a–d: the four normalised quantities against x/l for every ωl/c_r, network (markers) over the
-    reference solver (lines), with Table I's zero- (dashed) and infinite-frequency (dotted) limits."""
-    plt = pyplot()
-    directory = Path(directory)
+def _log_ticks(ax) -> None:
+    """Log axes labelled at 1, 2 and 5 times the powers of ten in plain numbers, minor ticks unlabelled: over
+    less than two decades matplotlib labels every minor tick (2×10⁻¹, 3×10⁻¹ …) and they overlap."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    for axis, limits in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+        low, high = sorted(limits)
+        if axis.get_scale() == "log" and low > 0 and np.log10(high / low) < 2.0:
+            axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+            axis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
+            axis.set_minor_formatter(NullFormatter())
+
+
+def fig5_figure(fig5: dict, panel: str, *, ax=None):
+    """Fig. 5``panel`` (a–d): one normalised quantity against x/l for every ωl/c_r, network (markers) over the
+    reference solver (lines), with Table I's zero- (dashed) and infinite-frequency (dotted) limits.  Returns the
+    figure."""
+    from matplotlib import colormaps
+
+    name, quantity, label = next(item for item in _FIG5 if item[0][4] == panel)
     net, ref = fig5["network"], fig5["reference"]
-    colours = plt.cm.viridis(np.linspace(0.0, 0.9, fig5["betas"].size))
+    colours = colormaps["viridis"](np.linspace(0.0, 0.9, fig5["betas"].size))
     picks = _markers(net.s.size)
+    fig, ax = axes_for(ax, (6.4, 4.6))
+    for i, beta in enumerate(fig5["betas"]):
+        ax.plot(ref.x_over_length, getattr(ref, quantity)[i], color=colours[i], lw=1.3,
+                label=rf"$\omega l/c_r$ = {beta:g}")
+        ax.plot(net.x_over_length[picks], getattr(net, quantity)[i][picks], "o", ms=3.2, mfc="none",
+                color=colours[i])
+    ax.plot(ref.x_over_length, getattr(fig5["zero"], quantity), "k--", lw=1.6, label="zero-frequency limit")
+    ax.plot(ref.x_over_length, getattr(fig5["infinite"], quantity), "k:", lw=2.0, label="infinite-frequency limit")
+    ax.plot([], [], "ko", mfc="none", ms=3.2, label=f"network ({fig5['shape']}, {fig5['cells']} cells)")
+    ax.set_xlabel("$x / l$")
+    ax.set_ylabel(label)
+    ax.set_xlim(-1.0, 0.0)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=2, loc="best")
+    ax.set_title(f"Fig. 5{panel}: {label}, $A_0/A_r$ = 1, $E/E_r$ = 1 + 0.6 $x/l$, matched at $x$ = 0", fontsize=9)
+    return fig
+
+
+def fig5_panels(fig5: dict, directory) -> list:
+    """Figs. 5a–d (:func:`fig5_figure`) written as ``fig5a.png`` … into ``directory``; returns the PNG paths."""
+    directory = Path(directory)
     written = []
-    for name, quantity, label in _FIG5:
-        fig, ax = plt.subplots(figsize=(6.4, 4.6), constrained_layout=True)
-        for i, beta in enumerate(fig5["betas"]):
-            ax.plot(ref.x_over_length, getattr(ref, quantity)[i], color=colours[i], lw=1.3,
-                    label=rf"$\omega l/c_r$ = {beta:g}")
-            ax.plot(net.x_over_length[picks], getattr(net, quantity)[i][picks], "o", ms=3.2, mfc="none",
-                    color=colours[i])
-        ax.plot(ref.x_over_length, getattr(fig5["zero"], quantity), "k--", lw=1.6, label="zero-frequency limit")
-        ax.plot(ref.x_over_length, getattr(fig5["infinite"], quantity), "k:", lw=2.0,
-                label="infinite-frequency limit")
-        ax.plot([], [], "ko", mfc="none", ms=3.2, label=f"network ({fig5['shape']}, {fig5['cells']} cells)")
-        ax.set_xlabel("x / l")
-        ax.set_ylabel(label)
-        ax.set_xlim(-1.0, 0.0)
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7, ncol=2, loc="best")
-        ax.set_title(f"Fig. 5{name[4]}: {label}, A0/Ar = 1, E/Er = 1 + 0.6 x/l, matched at x = 0", fontsize=9)
-        fig.savefig(directory / name, dpi=120)
-        plt.close(fig)
+    for name, _, _ in _FIG5:
+        save(fig5_figure(fig5, name[4]), directory / name)
         written.append(directory / name)
     return written
+
+
+def fig6_figure(fig6: dict, panel: str, *, ax=None):
+    """Fig. 6a (a_p/c_r against x/λ_r over the dog aorta) or Fig. 6b (the expanded view near x = 0).  Returns the
+    figure."""
+    net, ref = fig6["network"], fig6["reference"]
+    window = {"a": None, "b": 0.12}[panel]
+    fig, ax = axes_for(ax, (6.4, 4.4))
+    xr = ref.x_over_wavelength[0]
+    xn = net.x_over_wavelength[0]
+    ax.plot(xr, ref.pressure_phase_velocity[0], color="C0", lw=1.3, label="reference solver")
+    shown = np.arange(xn.size) if window else _markers(xn.size, 60)
+    if window:
+        shown = shown[xn[shown] >= -window * 1.05]
+    ax.plot(xn[shown], net.pressure_phase_velocity[0][shown], "o", ms=3.2, mfc="none", color="C1",
+            label=plain(f"network ({net.source.split('(')[-1].rstrip(')')}, {fig6['cells']} cells)"))
+    ax.plot(xr, fig6["zero"].pressure_phase_velocity, "k--", lw=1.5, label=r"zero-frequency limit $A_0/A_r$")
+    ax.plot(xr, fig6["infinite"].pressure_phase_velocity, "k:", lw=2.0, label=r"infinite-frequency limit $c/c_r$")
+    ax.set_xlabel(r"$x/\lambda_r$")
+    ax.set_ylabel(r"$a_p/c_r$")
+    if window:
+        ax.set_xlim(-window, 0.0)
+        inside = xr >= -window
+        values = np.concatenate((ref.pressure_phase_velocity[0][inside], fig6["zero"].pressure_phase_velocity[
+            inside], fig6["infinite"].pressure_phase_velocity[inside]))
+        ax.set_ylim(values.min() - 0.05 * np.ptp(values), values.max() + 0.05 * np.ptp(values))
+        title = "Fig. 6b: the region near x = 0 expanded"
+    else:
+        ax.set_xlim(xr[0], 0.0)
+        top = 2.0 * max(np.max(ref.pressure_phase_velocity[0]), np.max(fig6["infinite"].pressure_phase_velocity))
+        ax.set_ylim(0.0, top)
+        peak = float(np.max(fig6["zero"].pressure_phase_velocity))
+        if peak > top:
+            ax.annotate(f"A0/Ar rises to {peak:.3g} at x = −l", (xr[0], top), textcoords="offset points",
+                        xytext=(8, -14), fontsize=8)
+        title = f"Fig. 6a: dog aorta, ω = {fig6['omega']:g} rad/s (ωl/c_r = {fig6['beta']:.3g})"
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=9)
+    return fig
 
 
 def fig6_panels(fig6: dict, directory) -> list:
-    """Fig. 6a (a_p/c_r against x/λ_r over the dog aorta) and Fig. 6b (the expanded view near x = 0)."""
-    plt = pyplot()
+    """Figs. 6a and 6b (:func:`fig6_figure`) written as ``fig6a.png`` and ``fig6b.png``; returns the paths."""
     directory = Path(directory)
-    net, ref = fig6["network"], fig6["reference"]
     written = []
-    for name, window in (("fig6a.png", None), ("fig6b.png", 0.12)):
-        fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
-        xr = ref.x_over_wavelength[0]
-        xn = net.x_over_wavelength[0]
-        ax.plot(xr, ref.pressure_phase_velocity[0], color="C0", lw=1.3, label="reference solver")
-        shown = np.arange(xn.size) if window else _markers(xn.size, 60)
-        if window:
-            shown = shown[xn[shown] >= -window * 1.05]
-        ax.plot(xn[shown], net.pressure_phase_velocity[0][shown], "o", ms=3.2, mfc="none", color="C1",
-                label=plain(f"network ({net.source.split('(')[-1].rstrip(')')}, {fig6['cells']} cells)"))
-        ax.plot(xr, fig6["zero"].pressure_phase_velocity, "k--", lw=1.5, label=r"zero-frequency limit $A_0/A_r$")
-        ax.plot(xr, fig6["infinite"].pressure_phase_velocity, "k:", lw=2.0, label=r"infinite-frequency limit $c/c_r$")
-        ax.set_xlabel(r"$x/\lambda_r$")
-        ax.set_ylabel(r"$a_p/c_r$")
-        if window:
-            ax.set_xlim(-window, 0.0)
-            inside = xr >= -window
-            values = np.concatenate((ref.pressure_phase_velocity[0][inside], fig6["zero"].pressure_phase_velocity[
-                inside], fig6["infinite"].pressure_phase_velocity[inside]))
-            ax.set_ylim(values.min() - 0.05 * np.ptp(values), values.max() + 0.05 * np.ptp(values))
-            title = "Fig. 6b: the region near x = 0 expanded"
-        else:
-            ax.set_xlim(xr[0], 0.0)
-            top = 2.0 * max(np.max(ref.pressure_phase_velocity[0]), np.max(fig6["infinite"].pressure_phase_velocity))
-            ax.set_ylim(0.0, top)
-            peak = float(np.max(fig6["zero"].pressure_phase_velocity))
-            if peak > top:
-                ax.annotate(f"A0/Ar rises to {peak:.3g} at x = −l", (xr[0], top), textcoords="offset points",
-                            xytext=(8, -14), fontsize=8)
-            title = f"Fig. 6a: dog aorta, ω = {fig6['omega']:g} rad/s (ωl/c_r = {fig6['beta']:.3g})"
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-        ax.set_title(title, fontsize=9)
-        fig.savefig(directory / name, dpi=120)
-        plt.close(fig)
-        written.append(directory / name)
+    for panel in "ab":
+        save(fig6_figure(fig6, panel), directory / f"fig6{panel}.png")
+        written.append(directory / f"fig6{panel}.png")
     return written
 
 
-def fig7_chart(fig7: dict, path):
+def fig7_chart(fig7: dict, path=None, *, fig=None):
     """The Fig. 7-style chart: where the oscillation about the infinite-frequency limit stays under 5 % and
     12.5 %, over the plane (𝓛/λ_r, ωl/c_r) and for tubes of fixed shape."""
     from matplotlib.colors import LogNorm
 
-    plt = pyplot()
     y, beta, d = fig7["y"], fig7["beta"], fig7["deviation"]
     colours = ("C3", "C0")
-    fig, (left, right) = plt.subplots(1, 2, figsize=(11.5, 4.8), constrained_layout=True)
+    fig = figure_for(fig, (11.5, 4.8))
+    left, right = fig.subplots(1, 2)
     finite = d[np.isfinite(d)]
     mesh = left.pcolormesh(y, beta, np.ma.masked_invalid(d.T), shading="auto", cmap="Greys", alpha=0.6,
                            norm=LogNorm(vmin=max(finite.min(), 1e-3), vmax=min(finite.max(), 1.0)))
-    fig.colorbar(mesh, ax=left, label="D = largest oscillation / |P(−l)|")
+    fig.colorbar(mesh, ax=left, label=r"$D$ = largest oscillation / $|P(-l)|$")
     yy, bb = np.meshgrid(y, beta, indexing="ij")
     for t, colour in zip(fig7["thresholds"], colours):
         left.contour(yy, bb, np.ma.masked_invalid(d), levels=[t], colors=[colour], linewidths=2.2)
@@ -136,6 +162,7 @@ def fig7_chart(fig7: dict, path):
     left.set_ylabel(r"$\omega l / c_r$")
     left.legend(fontsize=7, loc="lower right")
     left.set_title("D over the plane; a fixed tube is a ray through the origin", fontsize=9)
+    _log_ticks(left)
     ratios = fig7["ratios"]
     for t, colour in zip(fig7["thresholds"], colours):
         shape = fig7["shapes"][t]
@@ -150,22 +177,23 @@ def fig7_chart(fig7: dict, path):
                        fontsize=7)
     right.set_xscale("log")
     right.set_yscale("log")
-    right.set_xlabel(r"total change of c/A0 along the tube, $(c/A_0)_r / (c/A_0)_{-l}$")
+    right.set_xlabel(r"total change of $c/A_0$ along the tube, $(c/A_0)_r / (c/A_0)_{-l}$")
     right.set_ylabel(r"$\omega l / c_r$ needed")
     right.grid(True, which="both", alpha=0.3)
     right.legend(fontsize=7, loc="upper left")
-    right.set_title("Tubes of fixed shape: how large ωl/c_r must be", fontsize=9)
-    fig.suptitle("Fig. 7-style: c/A0 rising linearly to a matched end (c constant), computed with the reference "
-                 "solver", fontsize=10)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    right.set_title(r"Tubes of fixed shape: how large $\omega l/c_r$ must be", fontsize=9)
+    _log_ticks(right)
+    fig.suptitle("Fig. 7-style: $c/A_0$ rising linearly to a matched end ($c$ constant), computed with the "
+                 "reference solver", fontsize=10)
+    save(fig, path)
+    return fig
 
 
-def convergence_chart(convergence: dict, path):
-    """Error against cells per shortest wavelength for every cell shape, with the observed orders."""
-    plt = pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4.3), constrained_layout=True)
+def convergence_chart(convergence: dict, path=None, *, fig=None):
+    """Error against cells per shortest wavelength for every cell shape, with the observed orders.  Saved to
+    ``path`` when given; returns the figure."""
+    fig = figure_for(fig, (10, 4.3))
+    axes = fig.subplots(1, 2)
     for (shape, r), colour in zip(convergence["results"].items(), ("C0", "C1", "C2", "C3")):
         n = np.asarray(r["cells_per_wavelength"], dtype=float)
         axes[0].loglog(n, r["pressure"], "o-", color=colour, label=f"{shape} (order {r['order']:.2f})")
@@ -179,19 +207,20 @@ def convergence_chart(convergence: dict, path):
         ax.set_xlabel("cells per shortest wavelength")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
-    axes[0].set_ylabel("max |P_net − P_ref| / max |P_ref|")
-    axes[1].set_ylabel("max relative error of a_p")
-    fig.suptitle(f"Dog aorta, ω = {convergence['omega']:g} rad/s (ωl/c_r = {convergence['beta']:.3g}): network "
-                 "against the reference solver", fontsize=10)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+        _log_ticks(ax)
+    axes[0].set_ylabel(r"max $|P_\mathrm{net} - P_\mathrm{ref}|$ / max $|P_\mathrm{ref}|$")
+    axes[1].set_ylabel("max relative error of $a_p$")
+    fig.suptitle(rf"Dog aorta, $\omega$ = {convergence['omega']:g} rad/s ($\omega l/c_r$ = {convergence['beta']:.3g}): "
+                 "network against the reference solver", fontsize=10)
+    save(fig, path)
+    return fig
 
 
-def junction_chart(junctions: list, path):
-    """Γ of eq. 6 (n daughters) against the network's measured P−/P+, and the differences."""
-    plt = pyplot()
-    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4.3), constrained_layout=True)
+def junction_chart(junctions: list, path=None, *, fig=None):
+    """Γ of eq. 6 (n daughters) against the network's measured P−/P+, and the differences.  Saved to ``path``
+    when given; returns the figure."""
+    fig = figure_for(fig, (10, 4.3))
+    left, right = fig.subplots(1, 2)
     theory = np.array([j["theory"] for j in junctions])
     left.plot(theory, [j["T"].real for j in junctions], "o", mfc="none", ms=8, label="network, T cells")
     left.plot(theory, [j["exact"].real for j in junctions], "x", ms=7, label="network, exact cells")
@@ -211,6 +240,5 @@ def junction_chart(junctions: list, path):
     right.grid(True, axis="y", alpha=0.3)
     right.legend(fontsize=8, loc="center left")
     fig.suptitle("Junction reflection: eq. 6 generalised to n daughters, against the network", fontsize=10)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    save(fig, path)
+    return fig
