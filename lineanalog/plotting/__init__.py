@@ -13,7 +13,7 @@ import textwrap
 from pathlib import Path
 
 __all__ = ["pyplot", "plain", "FORMATS", "parse_formats", "saving", "save", "outputs", "figure_for", "axes_for",
-           "unit_text", "label", "wrap", "title", "draw_lines", "colour_scale"]
+           "unit_text", "label", "wrap", "title", "log_ticks", "draw_lines", "colour_scale"]
 
 
 class _Figures:
@@ -191,6 +191,21 @@ def title(target, text: str, fontsize: float = 10.0, *, literal: bool = True):
                            x=0.5 * (width - beside) / width)
 
 
+def log_ticks(ax) -> None:
+    """Log axes labelled at 1, 2 and 5 times the powers of ten in plain numbers, minor ticks unlabelled: over
+    less than two decades matplotlib labels every minor tick (2×10⁻¹, 3×10⁻¹ …) and they overlap."""
+    import numpy as np
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    for axis, limits in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+        low, high = sorted(limits)
+        if axis.get_scale() == "log" and low > 0 and np.log10(high / low) < 2.0:
+            axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+            axis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
+            axis.set_minor_formatter(NullFormatter())
+
+
+
 # --- many lines: mirror pairs once, colour by group, a legend outside --------------------------------------------
 
 _STYLES = ("-", "--", ":", "-.")
@@ -354,8 +369,10 @@ def terminal_vessel(network, node) -> str:
 
 
 def colour_scale(values, *, sequential="viridis", diverging="RdBu_r") -> dict:
-    """``cmap``, ``vmin`` and ``vmax`` for data ``values``: a sequential map over the data's range when they
-    keep one sign, a diverging map symmetric about zero only when they change sign."""
+    """``cmap``, ``vmin`` and ``vmax`` for data ``values``: a diverging map symmetric about zero when they change
+    sign substantially (the smaller side reaching at least 5 % of the larger), else a sequential map over the
+    data's range (one-signed data, or a front's ringing a little past zero, which a symmetric scale would squeeze
+    into half the colours)."""
     import warnings
 
     import numpy as np
@@ -371,9 +388,9 @@ def colour_scale(values, *, sequential="viridis", diverging="RdBu_r") -> dict:
         if finite.size == 0:
             return {"cmap": sequential, "vmin": 0.0, "vmax": 1.0}
         low, high = float(finite.min()), float(finite.max())
-    if low < 0.0 < high:
+    if low < 0.0 < high and min(-low, high) >= 0.05 * max(-low, high):
         limit = max(-low, high)
         return {"cmap": diverging, "vmin": -limit, "vmax": limit}
     if low == high:
         low, high = low - 0.5 * (abs(low) or 1.0), high + 0.5 * (abs(high) or 1.0)
-    return {"cmap": sequential if high > 0 else sequential + "_r", "vmin": low, "vmax": high}
+    return {"cmap": sequential if high > -low else sequential + "_r", "vmin": low, "vmax": high}

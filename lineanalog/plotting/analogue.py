@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from lineanalog.model import units
-from lineanalog.plotting import axes_for, figure_for, label, plain, save, title
+from lineanalog.plotting import axes_for, figure_for, label, log_ticks, plain, save, title
 
 __all__ = ["input_impedance_figure", "pressure_figure", "error_figure", "design_sweep_figure"]
 
@@ -159,5 +159,6 @@ def design_sweep_figure(study, path=None, *, fig=None):
     right.set_ylabel(r"largest relative error of $Z_\mathrm{in}$ over the band")
     right.grid(True, which="both", alpha=0.3)
     right.set_title("Error against the design frequency", fontsize=9)
+    log_ticks(right)
     save(fig, path)
     return fig

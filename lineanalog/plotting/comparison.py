@@ -146,11 +146,13 @@ def impedance_figure(trees, path=None, *, fig=None):
 
 
 def _site_lines(ax, tree, labels=True):
+    low, high = ax.get_xlim()
     for label, _, d in tree.sites:
         ax.axvline(d * 100, color="0.7", lw=0.7, ls=":")
-        if labels:
-            ax.text(d * 100, 1.0, plain(f" {label}"), rotation=90, va="top", ha="left", fontsize=6.5, color="0.35",
-                    transform=ax.get_xaxis_transform())
+        if labels:  # named on the side with room: a site at the right edge gets its name on its left
+            right = d * 100 > low + 0.97 * (high - low)
+            ax.text(d * 100, 1.0, plain(f"{label} " if right else f" {label}"), rotation=90, va="top",
+                    ha="right" if right else "left", fontsize=6.5, color="0.35", transform=ax.get_xaxis_transform())
 
 
 def along_figure(tree, harmonics: int, path=None, *, fig=None):

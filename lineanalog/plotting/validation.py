@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lineanalog.plotting import axes_for, figure_for, plain, save
+from lineanalog.plotting import axes_for, figure_for, log_ticks, plain, save
 
 __all__ = ["fig5_panels", "fig6_panels", "fig7_chart", "convergence_chart", "junction_chart"]
 
@@ -22,19 +22,6 @@ _FIG5 = (("fig5a.png", "pressure_ratio", r"$|P_u/P_r|$"), ("fig5b.png", "velocit
 
 def _markers(n, count=28):
     return np.unique(np.linspace(0, n - 1, min(n, count)).round().astype(int))
-
-
-def _log_ticks(ax) -> None:
-    """Log axes labelled at 1, 2 and 5 times the powers of ten in plain numbers, minor ticks unlabelled: over
-    less than two decades matplotlib labels every minor tick (2×10⁻¹, 3×10⁻¹ …) and they overlap."""
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
-
-    for axis, limits in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
-        low, high = sorted(limits)
-        if axis.get_scale() == "log" and low > 0 and np.log10(high / low) < 2.0:
-            axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
-            axis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
-            axis.set_minor_formatter(NullFormatter())
 
 
 def fig5_figure(fig5: dict, panel: str, *, ax=None):
@@ -162,7 +149,7 @@ def fig7_chart(fig7: dict, path=None, *, fig=None):
     left.set_ylabel(r"$\omega l / c_r$")
     left.legend(fontsize=7, loc="lower right")
     left.set_title("D over the plane; a fixed tube is a ray through the origin", fontsize=9)
-    _log_ticks(left)
+    log_ticks(left)
     ratios = fig7["ratios"]
     for t, colour in zip(fig7["thresholds"], colours):
         shape = fig7["shapes"][t]
@@ -182,7 +169,7 @@ def fig7_chart(fig7: dict, path=None, *, fig=None):
     right.grid(True, which="both", alpha=0.3)
     right.legend(fontsize=7, loc="upper left")
     right.set_title(r"Tubes of fixed shape: how large $\omega l/c_r$ must be", fontsize=9)
-    _log_ticks(right)
+    log_ticks(right)
     fig.suptitle("Fig. 7-style: $c/A_0$ rising linearly to a matched end ($c$ constant), computed with the "
                  "reference solver", fontsize=10)
     save(fig, path)
@@ -207,7 +194,7 @@ def convergence_chart(convergence: dict, path=None, *, fig=None):
         ax.set_xlabel("cells per shortest wavelength")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
-        _log_ticks(ax)
+        log_ticks(ax)
     axes[0].set_ylabel(r"max $|P_\mathrm{net} - P_\mathrm{ref}|$ / max $|P_\mathrm{ref}|$")
     axes[1].set_ylabel("max relative error of $a_p$")
     fig.suptitle(rf"Dog aorta, $\omega$ = {convergence['omega']:g} rad/s ($\omega l/c_r$ = {convergence['beta']:.3g}): "
