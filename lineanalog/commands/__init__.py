@@ -57,6 +57,7 @@ class Stages:
             except ImportError:  # the bar is a convenience: without tqdm the command runs as before
                 return
             self.bar = tqdm(total=len(self.names), file=sys.stderr, desc=desc, unit="stage", dynamic_ncols=True,
+                            leave=False,  # erased when done: the command's own report follows on stdout
                             bar_format="{desc}: {n_fmt}/{total_fmt} stages |{bar}| {elapsed} elapsed{postfix}")
 
     def next(self, name: str) -> None:
@@ -66,16 +67,17 @@ class Stages:
                 self.bar.update(1)
             self.bar.set_postfix_str(name)
 
+    def close(self) -> None:
+        """Remove the bar (before the command prints its report); closing again does nothing."""
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
     def __enter__(self):
         return self
 
     def __exit__(self, *exc) -> None:
-        if self.bar is not None:
-            if exc[0] is None:
-                self.bar.update(self.bar.total - self.bar.n)
-                self.bar.set_postfix_str("done")
-            self.bar.close()
-            self.bar = None
+        self.close()
 
 
 def check_output(folder, names=()) -> None:

@@ -343,6 +343,7 @@ def _run(args, original, formats, stages) -> int:
                                     title=f"Wave diagram, source to '{_terminal_name(network, terminal)}' — {title}")
                 written += [p.name for name in ("step_pressure.png", "wave_diagram.png")
                             for p in outputs(staging / name)]
+    stages.close()
     what = "pressure" if network.source.kind == "pressure" else "flow"
     unit = pu if what == "pressure" else units.unit_label("flow", system)
     print(f"{network.origin}: {network.title or '(untitled)'}")
