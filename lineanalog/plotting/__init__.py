@@ -1,6 +1,12 @@
 """Figures.  The only package that imports matplotlib, one module per job, on its object API (no backend is chosen:
 figures are made and saved without pyplot).
 
+Every figure function draws into a given axes or figure (``ax=``/``fig=``, a Figure or SubFigure) or a new
+constrained-layout figure, saves it only when given a path, and returns the figure.  The helpers here are shared
+by all of them: :func:`save` and :func:`saving` (PNG, plus the vector formats of ``--format``), :func:`label` and
+:func:`unit_text` (units in mathtext), :func:`title` (wrapped to the width available), :func:`draw_lines` (many
+curves: equal ones once, coloured by group, a legend outside), :func:`colour_scale` (a map that fits the data).
+
 May import every layer up to :mod:`lineanalog.analysis`; never reports or commands.
 """
 
@@ -192,15 +198,17 @@ def title(target, text: str, fontsize: float = 10.0, *, literal: bool = True):
 
 
 def log_ticks(ax) -> None:
-    """Log axes labelled at 1, 2 and 5 times the powers of ten in plain numbers, minor ticks unlabelled: over
-    less than two decades matplotlib labels every minor tick (2×10⁻¹, 3×10⁻¹ …) and they overlap."""
+    """Log axes over less than two decades labelled in plain numbers at 1, 2 and 5 times the powers of ten (1, 2, 3,
+    4, 6, 8 within one decade), minor ticks unlabelled: there matplotlib labels every minor tick (2×10⁻¹,
+    3×10⁻¹ …) and they overlap."""
     import numpy as np
     from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
     for axis, limits in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
         low, high = sorted(limits)
         if axis.get_scale() == "log" and low > 0 and np.log10(high / low) < 2.0:
-            axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+            subs = (1.0, 2.0, 3.0, 4.0, 6.0, 8.0) if np.log10(high / low) < 1.0 else (1.0, 2.0, 5.0)
+            axis.set_major_locator(LogLocator(base=10, subs=subs))
             axis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
             axis.set_minor_formatter(NullFormatter())
 

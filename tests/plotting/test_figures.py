@@ -250,3 +250,13 @@ def test_the_checks_fail_on_the_defects_they_look_for():
         check_figure(figure(ylabel="|Z| (dyn*s/cm^5)")[0])
     with pytest.raises(AssertionError, match="no unit"):
         check_figure(figure(ylabel="pressure")[0])
+
+
+def test_an_unknown_format_is_refused_before_any_work(tmp_path, capsys):
+    from lineanalog.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", "bifurcation", "--format", "svg,jpg", "-o", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "--format: unknown figure format 'jpg'; expected one of: png, svg, pdf" in err
+    assert not out.exists()
