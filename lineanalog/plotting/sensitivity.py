@@ -57,6 +57,7 @@ def sobol_figure(indices, path=None, *, title: str = "", fig=None):
         ax.set_title(plain(s.output), fontsize=10)
         ax.grid(True, axis="x", alpha=0.3)
     axes[0].set_yticks(rows, [plain(names[j]) for j in order], fontsize=9)
+    axes[0].set_ylabel("parameter")
     axes[0].legend(fontsize=8, loc="lower right")
     level = f"{100 * indices[0].confidence:g} %"
     _title(fig, (title + " — " if title else "") + f"Saltelli N = {indices[0].base_samples}, bars ± {level} "

@@ -104,11 +104,14 @@ def _picked(coordinates, count: int):
     return np.unique(np.clip(np.searchsorted(c, np.linspace(c[0], c[-1], 4 * count)), 0, c.size - 1))
 
 
-def _image(ax, x, y, values, pixels, **scale):
-    """``values`` (len(y), len(x)) drawn as one image resampled to ``pixels`` (columns, rows): drawing time and
-    file size follow the figure's resolution, not the number of cells and steps."""
+def _to_pixels(values, x, y, pixels):
+    """``values`` (len(y), len(x)) resampled to at most ``pixels`` (columns, rows): drawing time and file size
+    follow the figure's resolution, not the number of cells and steps."""
     columns, rows = pixels
-    data = resample(resample(values, x, min(columns, max(4 * x.size, 2)), 1), y, min(rows, max(y.size, 2)), 0)
+    return resample(resample(values, x, min(columns, max(4 * x.size, 2)), 1), y, min(rows, max(y.size, 2)), 0)
+
+
+def _image(ax, x, y, data, **scale):
     return ax.imshow(data, origin="lower", aspect="auto", interpolation="antialiased",
                      extent=(x[0], x[-1], y[0], y[-1]), **scale)
 
@@ -131,13 +134,16 @@ def wave_diagram_figure(distance, t, p, q, z0, path=None, *, length_unit="cm", p
     height = fig.get_figheight() if hasattr(fig, "get_figheight") else 5.2
     pixels = (int(width * _DPI / 2), int(height * _DPI))
     rows = _picked(y, pixels[1])
-    y, p, q = y[rows], np.asarray(p)[rows], np.asarray(q)[rows]
-    pressure = p * kp
-    backward = 0.5 * (p - z0[None, :] * q) * kp
-    del p, q
-    image = _image(axes[0], x, y, pressure, pixels, **colour_scale(pressure))
+    y = y[rows]
+    # resampling is linear, so P− = (P − Z0 Q)/2 is formed from the resampled P and Z0 Q (Z0 applied per cell
+    # first): the arithmetic runs on pixels, not on cells × steps
+    p_pixels = _to_pixels(np.asarray(p)[rows], x, y, pixels)
+    zq_pixels = _to_pixels(np.asarray(q)[rows] * np.asarray(z0)[None, :], x, y, pixels)
+    pressure = p_pixels * kp
+    backward = 0.5 * (p_pixels - zq_pixels) * kp
+    image = _image(axes[0], x, y, pressure, **colour_scale(pressure))
     fig.colorbar(image, ax=axes[0], label=label("P", pressure_unit))
-    image = _image(axes[1], x, y, backward, pixels, **colour_scale(backward))
+    image = _image(axes[1], x, y, backward, **colour_scale(backward))
     fig.colorbar(image, ax=axes[1], label=label(r"$P^- = (P - Z_0 Q)/2$", pressure_unit))
     span = (x[-1] - x[0]) or 1.0
     room = span * 12.0 / (0.4 * width * 72.0)  # a 7-point label and a gap: ~12 pt of a ~0.4·width axes

@@ -27,7 +27,7 @@ TREES = ("stergiopulos1992-55", "bifurcation")
 # than a pixel is not cut.
 PIXEL = 1.0
 
-DIMENSIONLESS = re.compile(r"Γ|\$[^$]*/[^$]*\$|relative|error|index|ratio|cells per|/", re.IGNORECASE)
+DIMENSIONLESS = re.compile(r"Γ|\$[^$]*/[^$]*\$|relative|error|index|ratio|cells per|parameter", re.IGNORECASE)
 
 
 def _drawn(fig):
@@ -260,3 +260,19 @@ def test_an_unknown_format_is_refused_before_any_work(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "--format: unknown figure format 'jpg'; expected one of: png, svg, pdf" in err
     assert not out.exists()
+
+
+def test_sobol_figure():
+    """``sweep``'s bar chart (indices made up: the layout is checked, not the numbers), with a long title."""
+    from lineanalog.plotting.sensitivity import sobol_figure
+    from lineanalog.study.sensitivity import SobolIndices
+
+    names = ("vessel.*.stiffness", "vessel.Ascending aorta.area", "termination.*.resistance", "blood.viscosity")
+
+    def indices(output):
+        return SobolIndices(output=output, parameters=names, first=np.array([0.5, 0.2, 0.1, 0.01]),
+                            first_conf=np.full(4, 0.05), total=np.array([0.6, 0.25, 0.15, 0.02]),
+                            total_conf=np.full(4, 0.05), confidence=0.95, base_samples=256)
+
+    check_figure(sobol_figure([indices("pulse_pressure@root"), indices("cf_pwv")],
+                              title=load("stergiopulos1992-55").title + ": stiffness, area, resistance, viscosity"))
