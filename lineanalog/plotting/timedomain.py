@@ -73,8 +73,8 @@ def _title(target, text, fontsize=10):
 
 def resample(values, coordinates, count: int, axis: int):
     """``values`` at the centres of ``count`` equal bins of ``coordinates`` (increasing) along ``axis``: bin means
-    when there are more than twice as many samples as points (so a wave diagram of 7000 steps is averaged over
-    the rows one pixel holds, not subsampled), linear interpolation otherwise."""
+    when there are more than twice as many samples as points (the wave diagram's four picked rows per pixel row
+    are averaged, not subsampled), linear interpolation otherwise."""
     values = np.moveaxis(np.asarray(values), axis, 0)
     c = np.asarray(coordinates, dtype=float)
     n = c.size
