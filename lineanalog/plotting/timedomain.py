@@ -121,10 +121,11 @@ def wave_diagram_figure(distance, t, p, q, z0, path=None, *, length_unit="cm", p
     """The x–t diagram of a path: pressure (left) and the backward-running wave P− = (P − Z0 Q)/2 (right) as
     colour over distance from the source (horizontal) and time (vertical, upwards), as in the paper's Fig. 1.
 
-    Each panel is an image resampled to the figure's pixels (about 2 s for any bundled tree, against minutes
-    for a Gouraud-shaded mesh of every cell and step); the colour map is sequential when the data keep one sign,
-    diverging about zero when they change sign.  ``nodes`` is a list of (distance, name) drawn as vertical lines
-    (junctions, vessel joins), named where there is room.  Returns the figure.
+    Each panel is an image resampled to the figure's pixels (1–2 s for the bundled trees and for 4534 cells ×
+    7377 steps, against minutes for a Gouraud-shaded mesh of every cell and step: ``benchmarks/draw_speed.py``);
+    the colour map fits the data (:func:`lineanalog.plotting.colour_scale`): sequential over their range,
+    diverging about zero only when they change sign substantially.  ``nodes`` is a list of (distance, name)
+    drawn as vertical lines (junctions, vessel joins), named where there is room.  Returns the figure.
     """
     kd, kp = _scale("length", length_unit), _scale("pressure", pressure_unit)
     fig = figure_for(fig, (11, 5.2))
