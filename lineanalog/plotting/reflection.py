@@ -70,8 +70,9 @@ def reflection_figure(study, path=None, max_sites: int = 8, *, fig=None):
         handles.append(line)
         labels.append(together[i])
     top.axhline(study.threshold, color="k", lw=0.7, ls=":")
-    top.text(0.99, study.threshold, f"well matched below |Γ| = {study.threshold:g}", fontsize=7, ha="right",
-             va="bottom", transform=top.get_yaxis_transform())
+    top.text(0.99, study.threshold, f"well matched below |Γ| = {study.threshold:g} ", fontsize=7, ha="right",
+             va="top", transform=top.get_yaxis_transform(), bbox={"facecolor": "white", "edgecolor": "none",
+                                                                   "alpha": 0.7, "pad": 1.0})
     top.set_ylabel("|Γ|")
     top.set_ylim(0, max(1.05, 1.05 * max(np.nanmax(np.abs(v)) for v in study.network_measured.values())))
     top.grid(True, alpha=0.3)
