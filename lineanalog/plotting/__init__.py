@@ -187,14 +187,18 @@ def title(target, text: str, fontsize: float = 10.0, *, literal: bool = True):
     wrapped to the width available.  ``literal`` texts (from a netlist) are drawn as written (:func:`plain`)."""
     text = plain(text) if literal else str(text)
     if hasattr(target, "set_title"):
-        figure = target.figure
-        width = target.get_position().width * figure.get_figwidth()
-        return target.set_title(wrap(text, width, fontsize), fontsize=fontsize)
-    width = target.get_figwidth() if hasattr(target, "get_figwidth") else target.figure.get_figwidth()
+        return target.set_title(wrap(text, _inches(target)[0], fontsize), fontsize=fontsize)
+    width = _inches(target)[0]
     # a legend outside on the right: the title centred over the rest
     beside = min(getattr(target, "_lineanalog_legend_width", 0.0), 0.45 * width)
     return target.suptitle(wrap(text, width - beside, fontsize), fontsize=fontsize,
                            x=0.5 * (width - beside) / width)
+
+
+def _inches(artist) -> tuple:
+    """(width, height) in inches of a figure, subfigure or axes, from its bounding box on the canvas."""
+    box, dpi = artist.bbox, artist.figure.dpi
+    return box.width / dpi, box.height / dpi
 
 
 def log_ticks(ax) -> None:
@@ -333,7 +337,7 @@ MAX_LEGEND = 40
 def outside_legend(fig, handles, labels, *, title=None, fontsize=6.5):
     """A legend to the right of the axes (constrained layout makes room), in as many columns as its height
     needs."""
-    height = fig.get_figheight() * 72.0 if hasattr(fig, "get_figheight") else 360.0
+    height = _inches(fig)[1] * 72.0
     rows = max(4, int(0.85 * height / (1.45 * fontsize)) - (2 if title else 0))
     ncol = max(1, -(-len(labels) // rows))
     legend = fig.legend(handles, labels, loc="outside right upper", fontsize=fontsize, ncol=ncol, title=title,

@@ -12,6 +12,7 @@ import numpy as np
 
 from lineanalog.model import units
 from lineanalog.plotting import (
+    _inches,
     axes_for,
     colour_scale,
     draw_lines,
@@ -60,13 +61,14 @@ def site_pressure_figure(t, labels, pressures, path=None, *, pressure_unit="Pa",
                            "site" + ("\n(colour: group)" if groups else ""))
         else:
             ax.legend(fontsize=7, ncol=2, loc="best")
-    _title(fig if own else ax,
-           title + (" (dots: first fronts)" if fronts is not None else "") + (f"\n{note}" if note else ""))
+    _title(fig if own else ax, title + (" (dots: first fronts)" if title and fronts is not None else ""), note)
     save(fig, path, _DPI)
     return fig
 
 
-def _title(target, text, fontsize=10):
+def _title(target, *lines, fontsize=10):
+    """The title from the lines given that are not empty (a figure's title, then its notes)."""
+    text = "\n".join(line for line in lines if line)
     if text:
         _wrapped_title(target, text, fontsize)
 
@@ -131,8 +133,7 @@ def wave_diagram_figure(distance, t, p, q, z0, path=None, *, length_unit="cm", p
     fig = figure_for(fig, (11, 5.2))
     axes = fig.subplots(1, 2, sharey=True)
     x, y = np.asarray(distance) * kd, np.asarray(t) * 1e3
-    width = fig.get_figwidth() if hasattr(fig, "get_figwidth") else 11.0
-    height = fig.get_figheight() if hasattr(fig, "get_figheight") else 5.2
+    width, height = _inches(fig)
     pixels = (int(width * _DPI / 2), int(height * _DPI))
     rows = _picked(y, pixels[1])
     y = y[rows]
@@ -159,7 +160,7 @@ def wave_diagram_figure(distance, t, p, q, z0, path=None, *, length_unit="cm", p
         ax.set_xlabel(label("distance from the source along the path", length_unit))
         ax.set_title(what, fontsize=9)
     axes[0].set_ylabel("time (ms)")
-    _title(fig, title + ("\nnamed lines: where the vessel of that name begins" if nodes else ""))
+    _title(fig, title, "named lines: where the vessel of that name begins" if nodes else "")
     save(fig, path, _DPI)
     return fig
 
@@ -235,6 +236,6 @@ def terminal_waveforms_figure(t, labels, p, q, path=None, *, pressure_unit="mmHg
             outside_legend(fig, handles, names, title="site" + ("\n(colour: region)" if groups else ""))
         else:
             top.legend(handles, names, fontsize=7, ncol=2)
-    _title(fig, title + (f"\n{note}" if note else ""))
+    _title(fig, title, note)
     save(fig, path, _DPI)
     return fig

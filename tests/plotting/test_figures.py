@@ -48,6 +48,10 @@ def _data_lines(ax):
     return [line for line in ax.get_lines() if np.size(line.get_xdata()) > 2 and line.get_visible()]
 
 
+def _with_subfigures(fig) -> list:
+    return [fig] + [f for sub in fig.subfigs for f in _with_subfigures(sub)]
+
+
 def _colourbar(ax) -> bool:
     return hasattr(ax, "_colorbar")
 
@@ -55,10 +59,11 @@ def _colourbar(ax) -> bool:
 def check_figure(fig) -> None:
     renderer = _drawn(fig)
     canvas = fig.bbox
-    texts = list(fig.texts) + [t for legend in fig.legends for t in legend.get_texts()]
-    if fig._suptitle is not None:
-        texts.append(fig._suptitle)
-    boxes = [(legend.get_window_extent(renderer), "figure legend") for legend in fig.legends]
+    figures = _with_subfigures(fig)
+    legends = [legend for f in figures for legend in f.legends]
+    texts = [t for f in figures for t in f.texts] + [t for legend in legends for t in legend.get_texts()]
+    texts += [f._suptitle for f in figures if f._suptitle is not None]
+    boxes = [(legend.get_window_extent(renderer), "figure legend") for legend in legends]
     for ax in fig.axes:
         for axis, name in ((ax.xaxis, "x axis"), (ax.yaxis, "y axis")):
             box = axis.get_tightbbox(renderer)
@@ -82,7 +87,7 @@ def check_figure(fig) -> None:
         if not lines and not ax.images:
             continue
         if len(lines) > 1:
-            keyed = (fig.legends or any(a.get_legend() is not None for a in fig.axes) or ax.texts
+            keyed = (legends or any(a.get_legend() is not None for a in fig.axes) or ax.texts
                      or any(_colourbar(a) for a in fig.axes))
             assert keyed, f"{len(lines)} lines without a legend or labels on '{ax.get_title()}'"
         for shared, get, name in ((ax.get_shared_x_axes(), "get_xlabel", "x"), (ax.get_shared_y_axes(), "get_ylabel",
@@ -276,3 +281,22 @@ def test_sobol_figure():
 
     check_figure(sobol_figure([indices("pulse_pressure@root"), indices("cf_pwv")],
                               title=load("stergiopulos1992-55").title + ": stiffness, area, resistance, viscosity"))
+
+
+def test_figures_draw_into_given_axes_and_subfigures(solution, pulse):
+    """A notebook composes figures: a function given ``fig`` (here a subfigure) or ``ax`` draws there and returns
+    the (sub)figure it drew into."""
+    from matplotlib.figure import Figure
+
+    from lineanalog.plotting.run import input_impedance_figure
+    from lineanalog.plotting.timedomain import site_pressure_figure
+
+    parent = Figure(figsize=(12, 5), layout="constrained")
+    left, right = parent.subfigures(1, 2)
+    assert input_impedance_figure(solution, fig=left) is left
+    result, p, _, _, _ = pulse
+    ax = right.add_subplot()
+    assert site_pressure_figure(result.t, ["root"] + [f"t{k}" for k in range(p.shape[1] - 1)], p,
+                                pressure_unit="mmHg", ax=ax) is right
+    assert len(left.axes) == 2 and ax.get_lines()
+    check_figure(parent)
