@@ -1,7 +1,10 @@
 """The fast tree solve (compiled kernels and the numpy path), the light outputs, chunking and the accuracy bound.
 
 - The compiled elimination, the numpy elimination and the general sparse MNA solver are three programs for the same
-  equations: they must agree to rounding on every bundled network and on random trees.
+  equations: each tree elimination must be backward stable, its componentwise backward error within its budget
+  (conftest.tree_backward_error_budget, (d + 4) ε), and the three must agree within the sum of their forward error
+  bounds (conftest.forward_error_bound: the budget times Skeel's condition of each network, the sparse LU's from its
+  own residual) on every bundled network and on random trees.
 - Accuracy: every node within 1e-12 of the largest value against the same circuit solved in extended precision
   (np.clongdouble, 64-bit mantissa on x86), up to 1e5 cells at 0.1 Hz, matched and open ends; loops within 1e-10,
   the looped reference being the symmetry of two identical parallel vessels, which carry what one vessel of twice
@@ -23,7 +26,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import lineanalog
-from conftest import check_invariants
+from conftest import (
+    backward_error,
+    check_invariants,
+    flow_sample_bound,
+    forward_error_bound,
+    input_impedance_bound,
+    tree_backward_error_budget,
+)
 from lineanalog.circuit.cells import CutoffWarning, build_circuit
 from lineanalog.errors import SolveError
 from lineanalog.frequency.assembly import assemble
@@ -47,12 +57,67 @@ EPS = np.finfo(float).eps
 # Two evaluations of Womersley's w (scipy's jve, the compiled ratio) agree within 4e-15 of |w|: the measured 1.5e-15
 # with room for other libms (AGREEMENT in tests/physics/test_bessel_ratio.py).
 WOMERSLEY_AGREEMENT = 4e-15
+# The compiled path forms some element values itself (R + jωL per cell, Womersley's φ by its own evaluation): they
+# differ from assemble's by at most this much of themselves (test_cell_kinds_are_the_closed_forms_of_cell_impedances),
+# a perturbation of the equations that its backward error budget must take in beside the rounding.
+COMPILED_DATA = WOMERSLEY_AGREEMENT + 4 * EPS
 needs_numba = pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
 BACKENDS = [pytest.param("compiled", marks=needs_numba), "numpy"]
 
 
 def relative_to_largest(value, reference):
     return float(np.max(np.abs(value - reference)) / np.max(np.abs(reference)))
+
+
+def budget(solution) -> float:
+    """The componentwise backward error a tree elimination of ``solution``'s circuit may reach: the rounding of
+    the elimination (conftest.tree_backward_error_budget) and, on the compiled path, its own element values."""
+    data = COMPILED_DATA if solution.metadata.get("backend") == "compiled" else 0.0
+    return tree_backward_error_budget(solution.circuit) + data
+
+
+def assert_within_forward_bounds(solution, reference, reference_budget=None, samples=True, label=""):
+    """``solution``, a tree elimination, is backward stable (its componentwise backward error within
+    :func:`budget`), and it and ``reference`` (the same circuit by another solver) agree, per frequency, within
+    the sum of their forward error bounds (conftest.forward_error_bound): the budget's for ``solution``; for the
+    reference its own budget, or, with ``reference_budget=None``, the rigorous bound from its own residual (the
+    sparse LU, whose componentwise backward error is not bounded a priori).  The compiled path forms pressures as
+    increments, so its KCL rows are measured on the wider scale that allows for (conftest._equations: 46 ε on the
+    narrow scale, 0.8 ε on this one, on a random tree's single 22 cm cell at 24 Hz).  Measured: backward errors ≤ 1.6 ε
+    against budgets of 6–8 ε (+ COMPILED_DATA); differences 200–7000 times below the bound, which takes the
+    worst alignment of every row's rounding (Skeel's condition grows like the cells of a path, the errors of
+    independent roundings like its square root at most)."""
+    eta, increments = budget(solution), solution.metadata.get("backend") == "compiled"
+    omega = backward_error(solution, increments)
+    assert np.all(omega <= eta), (label, omega / EPS, eta / EPS)
+    p_bound, q_bound = forward_error_bound(solution, eta, increments)
+    p_ref, q_ref = forward_error_bound(reference, reference_budget)
+    p_bound, q_bound = p_bound + p_ref, q_bound + q_ref
+    dp = np.max(np.abs(solution.pressure_nodes - reference.pressure_nodes), axis=1)
+    dq = np.max(np.abs(solution.branch_flow - reference.branch_flow), axis=1)
+    assert np.all(dp <= p_bound), (label, dp, p_bound)
+    assert np.all(dq <= q_bound), (label, dq, q_bound)
+    if samples:  # formed from (P, Q) on each side, the compiled one with its own cell admittances
+        data = COMPILED_DATA if solution.metadata.get("backend") == "compiled" else 0.0
+        bound = 2 * flow_sample_bound(solution, p_bound, q_bound, data)  # each side's forming rounds
+        ds = np.max(np.abs(solution.flow_samples - reference.flow_samples), axis=1, initial=0.0)
+        assert np.all(ds <= bound), (label, ds, bound)
+
+
+def impedance_bound(full) -> np.ndarray:
+    """The bound on the error of Z_in (conftest.input_impedance_bound) of a tree elimination within its budget,
+    from its full solution ``full`` (the bound depends on the solution to first order only, so a solve of the same
+    circuit that keeps only Z_in has the same)."""
+    compiled = full.metadata.get("backend") == "compiled"
+    p_bound, q_bound = forward_error_bound(full, budget(full), compiled)
+    return input_impedance_bound(full, p_bound, q_bound, COMPILED_DATA if compiled else 0.0)
+
+
+def assert_impedances_within_bounds(mine, theirs, full_mine, full_theirs):
+    """Z_in of two tree eliminations agree within the sum of their bounds (:func:`impedance_bound`)."""
+    difference = np.abs(mine.input_impedance() - theirs.input_impedance())
+    bound = impedance_bound(full_mine) + impedance_bound(full_theirs)
+    assert np.all(difference <= bound), (difference, bound)
 
 
 def test_the_compiled_path_is_the_default_and_the_switch_turns_it_off(monkeypatch):
@@ -71,13 +136,6 @@ def bundled_f(network):
     return np.sort(network.frequencies)[:: max(1, network.frequencies.size // 6)]
 
 
-def resonant(solution):
-    """Frequencies where a lossless network is (numerically) at a resonance: |P| beyond 1e8 of its median, where
-    the problem itself is singular and no two solvers need agree."""
-    scale = np.max(np.abs(solution.pressure_nodes), axis=1)
-    return scale > 1e8 * np.median(scale)
-
-
 @pytest.mark.parametrize("name", lineanalog.examples.names())
 def test_tree_solvers_equal_the_general_solver_on_every_bundled_network(name):
     network = lineanalog.examples.load(name)
@@ -88,14 +146,12 @@ def test_tree_solvers_equal_the_general_solver_on_every_bundled_network(name):
         with pytest.raises(SolveError, match="loops"):
             lineanalog.solve(network, f=f, solver="tree", circuit=sparse.circuit)
         return
-    keep = ~resonant(sparse)
     for backend in ("numpy", "compiled") if compiled_available() else ("numpy",):
         tree = lineanalog.solve(network, f=f, solver="tree", circuit=sparse.circuit, backend=backend)
         assert tree.metadata["backend"] == backend
-        # 1e-11 of the largest: stable solves of one circuit; rounding differs in the order of operations only
-        assert relative_to_largest(tree.pressure_nodes[keep], sparse.pressure_nodes[keep]) < 1e-11, backend
-        assert relative_to_largest(tree.branch_flow[keep], sparse.branch_flow[keep]) < 1e-11, backend
-        assert relative_to_largest(tree.flow_samples[keep], sparse.flow_samples[keep]) < 1e-11, backend
+        # within the tree path's budget and the sparse LU's residual bound (assert_within_forward_bounds): at a
+        # resonance of a lossless network the bound grows with the condition, where no two solvers need agree
+        assert_within_forward_bounds(tree, sparse, label=backend)
 
 
 @needs_numba
@@ -108,11 +164,9 @@ def test_compiled_equals_numpy_for_every_cell_shape_and_loss_model(shape):
         f = bundled_f(network)
         numpy_path = lineanalog.solve(network, f=f, shape=shape, backend="numpy")
         compiled = lineanalog.solve(network, f=f, shape=shape, backend="compiled", circuit=numpy_path.circuit)
-        keep = ~resonant(numpy_path)
-        # 1e-12 of the largest: the same elimination; the kernel's exact power-of-two rescaling and its
-        # z = R + jωL per branch round differently in the last place
-        assert relative_to_largest(compiled.pressure_nodes[keep], numpy_path.pressure_nodes[keep]) < 1e-12, name
-        assert relative_to_largest(compiled.flow_samples[keep], numpy_path.flow_samples[keep]) < 1e-12, name
+        # two eliminations, each within its budget (the kernel's exact power-of-two rescaling and its
+        # z = R + jωL per branch round differently in the last place): the sum of their forward bounds
+        assert_within_forward_bounds(compiled, numpy_path, budget(numpy_path), label=name)
 
 
 def _circuits_of_every_kind():
@@ -189,16 +243,11 @@ def test_random_trees_three_solvers_agree(body, f):
         sparse = lineanalog.solve(network, f=f, solver="sparse", circuit=numpy_path.circuit)
         compiled = (lineanalog.solve(network, f=f, solver="tree", backend="compiled", circuit=numpy_path.circuit)
                     if compiled_available() else None)
-    scale = np.max(np.abs(numpy_path.pressure_nodes))
-    # 1e-9 of the largest: near a resonance of a lossless tree every solver amplifies rounding alike (condition
-    # numbers up to ~1e6 on these random trees)
-    assert np.max(np.abs(numpy_path.pressure_nodes - sparse.pressure_nodes)) <= 1e-9 * scale
+    # near a resonance of a lossless tree every solver amplifies rounding alike (condition numbers up to ~1e6 on
+    # these random trees): the forward bounds follow each tree's condition at each frequency
+    assert_within_forward_bounds(numpy_path, sparse, label="numpy")
     if compiled is not None:
-        if network.source.kind == "flow":  # (Solution.residual needs a free node; a pressure source and open
-            check_invariants(compiled, rtol=1e-10)  # ends can fix them all)
-        assert np.max(np.abs(compiled.pressure_nodes - numpy_path.pressure_nodes)) <= 1e-9 * scale
-        assert (np.max(np.abs(compiled.flow_samples - numpy_path.flow_samples))
-                <= 1e-9 * np.max(np.abs(numpy_path.flow_samples)))
+        assert_within_forward_bounds(compiled, numpy_path, budget(numpy_path), label="compiled")
 
 
 @pytest.mark.skipif(not EXTENDED, reason="np.longdouble is not extended precision on this platform")
@@ -265,9 +314,9 @@ def test_chunked_and_unchunked_solves_agree_bit_for_bit(backend):
             np.testing.assert_array_equal(whole.flow_samples, chunked.flow_samples)
         else:
             # to rounding: numpy's SIMD loops (with fused multiply-adds) and their scalar tails round differently
-            # in the last bit, and where an array's tail falls depends on the chunk length
-            assert relative_to_largest(chunked.pressure_nodes, whole.pressure_nodes) < 1e-14
-            assert relative_to_largest(chunked.flow_samples, whole.flow_samples) < 1e-14
+            # in the last bit, and where an array's tail falls depends on the chunk length; each solve within its
+            # budget, the two within their forward bounds
+            assert_within_forward_bounds(chunked, whole, budget(whole), label=chunk)
 
 
 def test_default_chunks_bound_the_tables_and_bad_chunk_sizes_are_refused():
@@ -408,8 +457,9 @@ def test_terminations_replaced_in_the_dict_or_changed_in_place_are_used_by_the_n
     leak.resistance = 1e7
     third = lineanalog.solve(network, f=f, backend=backend, circuit=first.circuit)
     fresh = lineanalog.solve(network, f=f, backend=backend, circuit=build_circuit(network, 20.0))
-    # 1e-12 of the largest: the same circuit and method, a kept setup against one made afresh
-    assert relative_to_largest(third.pressure_nodes, fresh.pressure_nodes) < 1e-12
+    # the same circuit and method, a kept setup against one made afresh: each within its budget, the two within
+    # their forward bounds
+    assert_within_forward_bounds(third, fresh, budget(fresh))
     # each change must matter for the check to mean anything (1e-3: orders of magnitude above rounding)
     assert relative_to_largest(second.pressure_nodes, first.pressure_nodes) > 1e-3
     assert relative_to_largest(third.pressure_nodes, second.pressure_nodes) > 1e-3
@@ -430,8 +480,8 @@ def test_a_termination_changed_after_a_solve_is_used_by_the_next(backend):
     circuit.network = dataclasses.replace(network, terminations=changed, check_on_init=False)
     again = lineanalog.solve(circuit.network, f=f, backend=backend, circuit=circuit)
     fresh = lineanalog.solve(circuit.network, f=f, backend="numpy")
-    # 1e-12 of the largest: the same circuit, solved by the compiled and the numpy elimination
-    assert relative_to_largest(again.pressure_nodes, fresh.pressure_nodes) < 1e-12
+    # the same circuit, solved by the compiled (or numpy) and the numpy elimination: within their forward bounds
+    assert_within_forward_bounds(again, fresh, budget(fresh))
     # the change must matter for the check above to mean anything: a 1e9 Pa·s/m³ end moves P by far more than
     # rounding (1e-3 of the largest is a margin of orders of magnitude)
     assert relative_to_largest(again.pressure_nodes, lineanalog.solve(network, f=f).pressure_nodes) > 1e-3
@@ -498,8 +548,10 @@ def test_a_source_moved_after_a_solve_is_used_by_the_next(outputs):
     circuit.network = dataclasses.replace(network, source=Source(node="j", kind="flow"), check_on_init=False)
     kept = lineanalog.solve(circuit.network, circuit=circuit, outputs=outputs)
     fresh = lineanalog.solve(circuit.network, backend="numpy", outputs=outputs)
-    # 1e-12: two eliminations of the same circuit; the stale plan is off by far more
-    assert relative_to_largest(kept.input_impedance(), fresh.input_impedance()) < 1e-12
+    # two eliminations of the same circuit, within the sum of their bounds on Z_in (about 1e-13 of |Z_in|); the
+    # stale plan is off by far more
+    assert_impedances_within_bounds(kept, fresh, lineanalog.solve(circuit.network, circuit=circuit),
+                                    lineanalog.solve(circuit.network, backend="numpy", circuit=fresh.circuit))
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -733,9 +785,9 @@ def test_runs_swept_again_from_marks_equal_the_numpy_path(cells):
     left.  Runs of one to three segments and a few cells more or fewer, four runs joined at two junctions (one
     of them a stashed parent), a Womersley vessel below an affine one (so that four-cell groups and single steps
     meet at the marks) and a low-resistance daughter (10 dyn s/cm^5 against Z0 ≈ 525).  Compiled and numpy paths
-    are two independent eliminations of the same circuit: they must agree to rounding.  Measured ≤ 7e-15 of the
-    largest value; 1e-13 allows for other machines' rounding orders while a wrong λ or rescale (a factor of two
-    at least) cannot pass.  ω = 0 is among the frequencies."""
+    are two independent eliminations of the same circuit: each within its backward error budget, the two within
+    the sum of their forward bounds (assert_within_forward_bounds; measured ≤ 7e-15 of the largest value), which
+    a wrong λ or rescale (a factor of two at least) cannot pass.  ω = 0 is among the frequencies."""
     network = netlist(discretisation_table(shape="T", cells=cells) + vessel_table("top", "in", "j")
                       + vessel_table("lossy", "j", "k", 10, 0.5, 600, losses={"viscous": "womersley"})
                       + vessel_table("short", "j", "s", 5, 0.3, 700) + vessel_table("tail", "k", "out", 7, 0.4, 800)
@@ -746,9 +798,7 @@ def test_runs_swept_again_from_marks_equal_the_numpy_path(cells):
         warnings.simplefilter("ignore", CutoffWarning)
         compiled = lineanalog.solve(network, backend="compiled")
         reference = lineanalog.solve(network, backend="numpy")
-    for mine, theirs in ((compiled.pressure_nodes, reference.pressure_nodes),
-                         (compiled.branch_flow, reference.branch_flow)):
-        assert relative_to_largest(mine, theirs) < 1e-13
+    assert_within_forward_bounds(compiled, reference, budget(reference))
     check_invariants(compiled)
 
 
@@ -893,9 +943,11 @@ def test_forward_sweep_on_two_threads_equals_one_thread_bit_for_bit(monkeypatch,
     np.testing.assert_array_equal(two.source_pressure, one.source_pressure)
     if outputs == "source":
         np.testing.assert_array_equal(two.node_pressure(network.source.node), one.node_pressure(network.source.node))
-    # and the elimination is the right one: the numpy path to rounding (1e-12: the bound of the accuracy tests)
+    # and the elimination is the right one: the numpy path within the sum of their bounds on Z_in (the bounds
+    # from full solves of each backend)
     reference = lineanalog.solve(network, backend="numpy", outputs=sites)
-    assert relative_to_largest(two.input_impedance(), reference.input_impedance()) < 1e-12
+    assert_impedances_within_bounds(two, reference, lineanalog.solve(network, backend="compiled"),
+                                    lineanalog.solve(network, backend="numpy"))
 
 
 @needs_numba
