@@ -15,6 +15,7 @@ from lineanalog.io import spice
 from networks import cgs_head, discretisation_table, source_table, table, termination_table, vessel_table
 
 CGS_HEAD = cgs_head()
+EPS = np.finfo(float).eps
 
 # A network with every termination the exporter writes exactly, a leaky (conductance) wall, Poiseuille losses and
 # a pressure source behind a resistance.
@@ -87,11 +88,14 @@ def test_mixed_network_round_trip_and_solve():
         [(e.name, e.kind, e.node_p, e.node_n, e.value, e.ac, e.waveform) for e in deck.elements]
     assert np.array_equal(back.frequencies, deck.frequencies)
     result = back.solve_ac()
-    assert relative(pressures_of(result, solution), solution.pressure_nodes) <= 1e-11  # as above
+    # as above, two stable solves of one system: 2 m ε κ₁ (2.0e-11 here; measured 1.2e-13 for P, 7.6e-14 for the
+    # outflow, a branch flow of the same solve, relative to its largest value)
+    bound = solve_agreement_bound(solution)
+    assert relative(pressures_of(result, solution), solution.pressure_nodes) <= bound
     # The 0 V source of the open end carries the outflow there: the flow sample at the end of vessel c.
     outflow = solution.end_values("c", "distal")[1]
     source = [e.name for e in back.elements if e.name.startswith("V_open")][0]
-    assert np.max(np.abs(result.current(source) - outflow)) <= 1e-11 * np.max(np.abs(outflow))
+    assert np.max(np.abs(result.current(source) - outflow)) <= bound * np.max(np.abs(outflow))
 
 
 def test_element_values_add_up_to_the_vessel_integrals():
@@ -105,20 +109,27 @@ def test_element_values_add_up_to_the_vessel_integrals():
                      == "trunk")
     resistance = sum(e.value for e in deck.elements if e.name.startswith("R_b")
                      and names[branch_vessel[int(e.name[3:])]] == "trunk")
-    # Cell values are integrals over the cells, so the totals are the vessel's integrals to rounding.
-    assert inductance == pytest.approx(float(trunk.inertance()[0]), rel=1e-13)
-    assert resistance == pytest.approx(float(trunk.poiseuille_resistance()[0]), rel=1e-13)
+    # Cell values are integrals over the cells, so the totals are the vessel's integrals to rounding: 6 positive
+    # cell values summed (5ε) and each cell's closed form against the vessel's (a few ε); 16ε (observed exact)
+    assert inductance == pytest.approx(float(trunk.inertance()[0]), rel=16 * EPS, abs=0)
+    assert resistance == pytest.approx(float(trunk.poiseuille_resistance()[0]), rel=16 * EPS, abs=0)
     own_c = [e for e in deck.elements if e.kind == "C" and vessel_of.get(e.node_p) == "trunk"]
     # pi cells put shunt halves on the network nodes too; the trunk's interior nodes carry all but the end halves
     circuit = deck.circuit
     total = float(circuit.cell_compliance[circuit.layout("trunk").cells].sum())
-    assert total == pytest.approx(float(trunk.compliance()[0]), rel=1e-13)
+    assert total == pytest.approx(float(trunk.compliance()[0]), rel=16 * EPS, abs=0)  # as above (observed exact)
     assert sum(e.value for e in own_c) < total
-    # The leaky wall: G' h per cell, the pi halves of the 5 interior nodes carrying 5 whole cells of the 6.
+    # The leaky wall: G' h per cell, shared between the two nodes of a pi cell as its compliance is (on this
+    # tapered trunk the shares are 0.487-0.514, not halves), the 5 interior nodes carrying the shares of theirs.
+    # (Until this was checked with abs=0, pytest.approx's default abs=1e-12 let 5/6 of the cells pass, 5.7e-4 off.)
     leak = [e for e in deck.elements if e.name.startswith("R_g") and vessel_of.get(e.node_p) == "trunk"]
     conductance = float(trunk.wall_parameters["conductance_per_length"])
     assert len(leak) == 5
-    assert sum(1.0 / e.value for e in leak) == pytest.approx(trunk.length * conductance * 5 / 6, rel=1e-12)
+    layout = circuit.layout("trunk")
+    shares = circuit.shunt_map[layout.pressure_nodes[1:-1]][:, layout.cells].toarray()
+    expected = conductance * float(np.sum(shares * circuit.cell_length[layout.cells]))
+    # per node two products and a sum, then 1/R and 1/(1/R) (5 roundings), and the sums of 5 (4ε each): 16ε
+    assert sum(1.0 / e.value for e in leak) == pytest.approx(expected, rel=16 * EPS, abs=0)
     windkessel = {e.name: e.value for e in deck.elements if "wk" in e.name}
     termination = network.terminations["a-end"]
     assert sorted(windkessel.values()) == sorted([termination.r1, termination.r2, termination.compliance])
@@ -134,7 +145,8 @@ def test_node_names_say_vessel_and_position():
             match = re.fullmatch(rf"{vessel}_(\d+)p(\d+)", name)
             assert match, name
             s = float(f"{match.group(1)}.{match.group(2)}")
-            assert s == pytest.approx(info.s, abs=0.5e-4)  # the name carries s to 0.1 mm (4 decimals of m)
+            # the name carries s to 0.1 mm (4 decimals of m), rounded to the nearest: half a unit off at most
+            assert s == pytest.approx(info.s, abs=0.5e-4)
     assert "a_end" in deck.nodes and deck.nodes["a_end"].label == "a-end"
     text = deck.to_text()
     assert "1 V = 1 Pa" in text and "1 A = 1 m^3/s" in text
@@ -147,8 +159,9 @@ def test_sources_in_the_deck():
     deck = spice.deck_from_network(network, transient=spice.TransientSpec(frequency=2.0))
     v = deck.element("V_source")
     amplitude = complex(network.source.amplitude)
-    assert v.ac[0] == pytest.approx(abs(amplitude), rel=1e-15)
-    assert v.ac[1] == pytest.approx(30.0, rel=1e-13)  # degrees, as SPICE wants them
+    assert v.ac[0] == pytest.approx(abs(amplitude), rel=2 * EPS, abs=0)  # |a| and a unit conversion (observed exact)
+    # degrees, as SPICE wants them: 30° → radians → a → angle → degrees, one rounding each (observed 0.5ε)
+    assert v.ac[1] == pytest.approx(30.0, rel=4 * EPS, abs=0)
     assert v.waveform[0] == "SIN" and v.waveform[1][2] == 2.0
     assert deck.element("R_source").value == 500 * 1e5  # dyn s/cm^5 → Pa s/m^3
     flow = spice.deck_from_network(lineanalog.examples.load("bifurcation"),
@@ -159,7 +172,9 @@ def test_sources_in_the_deck():
     # A unit steady flow into a resistive network: the root pressure is the steady input resistance.
     steady = flow.solve_ac([0.0]).voltage("root")[0]
     windkessel = flow.circuit.network.terminations["left-end"]
-    assert steady.real == pytest.approx((windkessel.r1 + windkessel.r2) / 2 * 1e-6, rel=1e-12)
+    # the reader's MNA solve at 0 Hz: two R1 + R2 paths in parallel behind about 64 shorted (inviscid) branches
+    # each, one elimination of the LU per node on a path, each a rounding at most: 64ε (measured 6ε)
+    assert steady.real == pytest.approx((windkessel.r1 + windkessel.r2) / 2 * 1e-6, rel=64 * EPS, abs=0)
 
 
 def test_womersley_is_refused_with_a_clear_message():
@@ -198,15 +213,16 @@ def test_approximated_deck_is_the_hardware_analogue():
     circuit = analogue.analogue_circuit(network, 5.0)
     solution = lineanalog.solve(network, deck.frequencies, circuit=circuit)
     result = spice.parse_spice(deck.to_text()).solve_ac()
-    assert relative(pressures_of(result, solution), solution.pressure_nodes) <= 1e-11  # as the exact exports
+    # as the exact exports, two stable solves of one system (2 m ε κ₁ = 9.0e-12; measured 4.5e-14)
+    assert relative(pressures_of(result, solution), solution.pressure_nodes) <= solve_agreement_bound(solution)
     # A matched end of the lossy line becomes a resistor sqrt(L'/C') of the analogue line at that end.
     matched = spice.deck_from_network(womersley_network("matched"), approximate=True, design_frequency=5.0)
     r, l, g, c = matched.circuit.end_design[(0, "distal")]
     resistor = [e for e in matched.elements if e.node_p == "out" and e.kind == "R"][0]
-    assert resistor.value == pytest.approx(np.sqrt(l / c), rel=1e-14)
+    assert resistor.value == pytest.approx(np.sqrt(l / c), rel=2 * EPS, abs=0)  # a division and a root (exact)
     again = lineanalog.solve(matched.circuit.network, matched.frequencies, circuit=matched.circuit)
     assert relative(pressures_of(spice.parse_spice(matched.to_text()).solve_ac(), again),
-                    again.pressure_nodes) <= 1e-11
+                    again.pressure_nodes) <= solve_agreement_bound(again)  # 7.6e-13; measured 3.3e-14
 
 
 def test_non_uniform_frequencies_survive_the_round_trip():
@@ -244,14 +260,17 @@ def test_reader_accepts_spice_suffixes_and_continuations():
                              "SIN (0 1m 2 0 0 0)\n.ac dec 2 1 100\n.end\n")
     assert deck.element("R1").value == 2500.0
     assert deck.element("L1").value == 1e7
-    assert deck.element("C1").value == pytest.approx(3e-6, rel=1e-15)
+    assert deck.element("C1").value == pytest.approx(3e-6, rel=EPS, abs=0)  # 3 × 1e-6: one rounding (exact)
     assert deck.element("I1").ac == (1e-3, 90.0)
     assert deck.element("I1").waveform == ("SIN", (0.0, 1e-3, 2.0, 0.0, 0.0, 0.0))
-    assert np.allclose(deck.frequencies, [1, 10**0.5, 10, 10**1.5, 100], rtol=1e-12)
-    assert spice.spice_number("1e-6") == 1e-6 and spice.spice_number("5mil") == pytest.approx(127e-6)
+    # 10^(k/2): a power of a rounded exponent, a few ε (observed exact)
+    np.testing.assert_allclose(deck.frequencies, [1, 10**0.5, 10, 10**1.5, 100], rtol=4 * EPS, atol=0)
+    # 5 × 25.4e-6: one rounding (observed exact)
+    assert spice.spice_number("1e-6") == 1e-6 and spice.spice_number("5mil") == pytest.approx(127e-6, rel=EPS, abs=0)
     # A voltage divider solved by the reader's MNA: 1 mA into 2.5 kΩ.
     result = deck.solve_ac([0.0])
-    assert result.voltage("a")[0] == pytest.approx(2.5j, rel=1e-14)  # AC 1m at 90 degrees
+    # AC 1m at 90 degrees: cos(π/2) rounds to 6e-17, the 2×2 solve a few ε (observed 0.3ε)
+    assert result.voltage("a")[0] == pytest.approx(2.5j, rel=8 * EPS, abs=0)
 
 
 def test_export_command(tmp_path, capsys):
