@@ -13,20 +13,25 @@ from lineanalog.circuit.cells import build_circuit
 from lineanalog.model import profiles as pr
 from lineanalog.model.network import Discretisation
 
+EPS = np.finfo(float).eps
+
 
 def test_exponential_inverse_integral_is_exact():
     p = pr.Exponential(2.0, 0.5, 3.0)
     rate = np.log(0.25) / 3.0
     a, b = np.array([0.0, 1.0]), np.array([1.0, 3.0])
     exact = (np.exp(-rate * a) - np.exp(-rate * b)) / (2.0 * rate)
-    # 1e-14: 10-point Gauss-Legendre on an entire function over a short interval; rounding only
-    np.testing.assert_allclose(p.integrate_inverse(a, b), exact, rtol=1e-14)
+    # 10-point Gauss-Legendre on an entire function over a short interval: its error (b − a)^21 f^(20) / … is below
+    # 1e-20, so rounding only, a weighted sum of 10 terms: 16ε (the former 1e-14 was 45ε)
+    np.testing.assert_allclose(p.integrate_inverse(a, b), exact, rtol=16 * EPS)
 
 
 def test_linear_table_integral_splits_at_the_kinks():
     table = pr.Table((0.0, 1.0, 3.0), (1.0, 2.0, 2.0), "linear", 3.0)
     # ∫ ds / v: ln(2) over [0, 1] (v = 1 + s) plus 2/2 over [1, 3]
-    assert table.integrate_inverse(0.0, 3.0)[0] == pytest.approx(np.log(2.0) + 1.0, rel=1e-14)
+    # 10-point Gauss-Legendre on each kink-free piece: on [0, 1], 1/(1 + s) has its pole at t = −3 of the mapped
+    # interval, so the error falls like ρ^(−20), ρ = 3 + √8: 5e-16; with the rounding of the sums, 16ε in all
+    assert table.integrate_inverse(0.0, 3.0)[0] == pytest.approx(np.log(2.0) + 1.0, rel=16 * EPS, abs=0)
 
 
 def test_table_integrals_split_every_interval_at_the_kinks_inside_it():
@@ -59,8 +64,10 @@ def test_pchip_table_does_not_overshoot():
 def test_polynomial_from_either_end():
     from_proximal = pr.Polynomial(2.0, (1.0, 0.5), "s", 4.0, 4.0)
     from_distal = pr.Polynomial(3.0, (1.0, 0.5), "x", 4.0, 4.0)  # 3 (1 + 0.5 (s - 4)/4)
-    assert from_proximal(4.0) == pytest.approx(3.0)
-    assert from_distal(0.0) == pytest.approx(1.5) and from_distal(4.0) == pytest.approx(3.0)
+    # 2 (1 + 0.5 · 1) and 3 (1 + 0.5 (s − 4)/4): a few roundings of exact binary fractions (observed exact)
+    assert from_proximal(4.0) == pytest.approx(3.0, rel=4 * EPS, abs=0)
+    assert from_distal(0.0) == pytest.approx(1.5, rel=4 * EPS, abs=0)
+    assert from_distal(4.0) == pytest.approx(3.0, rel=4 * EPS, abs=0)
 
 
 @pytest.mark.parametrize("shape", ["T", "pi", "gamma", "exact"])
@@ -70,12 +77,17 @@ def test_cell_totals_are_the_vessel_integrals(shape, cells):
     rule = Discretisation(shape=shape, cells=cells, cells_per_wavelength=None)
     circuit = build_circuit(dataclasses.replace(network, discretisation=rule, check_on_init=False), 1.0)
     vessel = network.vessels[0]
-    # 1e-13: the cells partition the vessel, and each cell's integral is exact to rounding
-    assert circuit.cell_inertance.sum() == pytest.approx(float(vessel.inertance()[0]), rel=1e-13)
-    assert circuit.cell_compliance.sum() == pytest.approx(float(vessel.compliance()[0]), rel=1e-13)
-    # the branch and node maps distribute each cell's series and shunt values completely
-    np.testing.assert_allclose(np.asarray(circuit.series_map.sum(axis=0)).ravel()[: circuit.n_cells], 1.0, rtol=1e-14)
-    np.testing.assert_allclose(np.asarray(circuit.shunt_map.sum(axis=0)).ravel(), 1.0, rtol=1e-14)
+    # the cells partition the vessel and each cell's integral is its quadrature to rounding (a weighted sum of
+    # 10 points, 16ε), then n cells are summed ((n − 1)ε): (16 + n)ε.  abs=0: the compliance, 3.7e-9 m⁴/N,
+    # had passed within approx's default abs of 1e-12 (270 times itself) whatever the cells held
+    bound = (16 + cells) * EPS
+    assert circuit.cell_inertance.sum() == pytest.approx(float(vessel.inertance()[0]), rel=bound, abs=0)
+    assert circuit.cell_compliance.sum() == pytest.approx(float(vessel.compliance()[0]), rel=bound, abs=0)
+    # the branch and node maps distribute each cell's series and shunt values completely: shares w and 1 − w,
+    # their sum off by an ulp or two
+    np.testing.assert_allclose(np.asarray(circuit.series_map.sum(axis=0)).ravel()[: circuit.n_cells], 1.0,
+                               rtol=2 * EPS)
+    np.testing.assert_allclose(np.asarray(circuit.shunt_map.sum(axis=0)).ravel(), 1.0, rtol=2 * EPS)
 
 
 def test_wall_laws():
@@ -85,11 +97,14 @@ def test_wall_laws():
     radius = np.sqrt(area / np.pi)
     mk = stiffness_from_wall("moens-korteweg", modulus, thickness, area)
     twi = stiffness_from_wall("thin-wall-incompressible", modulus, thickness, area)
-    assert np.sqrt(area * mk / rho) == pytest.approx(np.sqrt(modulus * thickness / (2 * rho * radius)), rel=1e-14)
+    # each side a handful of products, a quotient and a root (√ halves the relative error): 8ε
+    assert np.sqrt(area * mk / rho) == pytest.approx(np.sqrt(modulus * thickness / (2 * rho * radius)),
+                                                     rel=8 * EPS, abs=0)
     assert np.sqrt(area * twi / rho) == pytest.approx(np.sqrt(2 * modulus * thickness / (3 * rho * radius)),
-                                                      rel=1e-14)
+                                                      rel=8 * EPS, abs=0)
     # the netlist's wall form must give the same stiffness as the function
     text = lineanalog.model.schema.EXAMPLES[5][1]
     vessel = lineanalog.parse_netlist(text).vessel("walled")
     expected = stiffness_from_wall("thin-wall-incompressible", 4e5, 1e-3, 0.5e-4)
-    assert float(vessel.stiffness(0.0)) == pytest.approx(expected, rel=1e-14)
+    # the same function of the same inputs after a unit conversion of each (one rounding each, three inputs): 8ε
+    assert float(vessel.stiffness(0.0)) == pytest.approx(expected, rel=8 * EPS, abs=0)
