@@ -25,6 +25,7 @@ from lineanalog.time.periodic import periodic_steady_state, pressure_summary
 DIGITISED = comparison.reference_folder()  # the packaged copy; InputFileError, not a skip, if it were missing
 SETTINGS = comparison.Settings(harmonics=40)  # 36 Hz at T = 1.1 s, well past the waveforms' content
 TAU = SETTINGS.timing_error                   # 10 ms, the upper end of the stated timing error
+EPS = np.finfo(float).eps
 
 
 @pytest.fixture(scope="module")
@@ -65,9 +66,10 @@ def test_time_weights_sum_to_the_period_and_weight_sparse_rows_more():
     rng = np.random.default_rng(1)
     t = np.sort(rng.uniform(0.0, 1.1, 50))
     w = comparison.time_weights(t, 1.1)
-    assert w.sum() == pytest.approx(1.1, rel=1e-14)  # a telescoping sum: rounding only
-    # the time-RMS of a constant is the constant, however the rows are spaced
-    assert comparison.weighted_rms(np.full(t.size, 3.0), w) == pytest.approx(3.0, rel=1e-14)
+    # a telescoping sum of N differences, rounding only: N ε (observed exact)
+    assert w.sum() == pytest.approx(1.1, rel=t.size * EPS, abs=0)
+    # the time-RMS of a constant is the constant, however the rows are spaced: the same sum, a quotient and a root
+    assert comparison.weighted_rms(np.full(t.size, 3.0), w) == pytest.approx(3.0, rel=t.size * EPS, abs=0)
 
 
 def test_best_lag_recovers_a_known_delay():
@@ -201,27 +203,37 @@ def test_mean_inlet_pressure_is_mean_flow_times_total_resistance(name):
     Q̄ (R1 + R2) of the single Windkessel, or Q̄ (R1 + R2)/2 for the bifurcation's two equal ones; with the
     viscous vessels the Poiseuille resistances 8μL/(πr⁴) (Womersley's impedance at ω = 0 is Poiseuille's) add in
     series.  The period mean of the uniformly sampled synthesis is exact for a trigonometric polynomial of lower
-    degree, so the agreement is rounding: 1e-12."""
+    degree, so the agreement is rounding: the cells' resistances summed along the path (n_cells ε at most) and
+    the trapezoidal mean of N samples (N ε of the largest pressure), measured up to 219ε (the upper thoracic aorta's
+    654 cells) against 990ε there."""
     network = examples.load(name)
     t, q = _inflow(name)
     for net, viscous in ((_inviscid(network), False), (network, True)):
         pss = periodic_steady_state(net, (t, q), harmonics=40)
-        mean_p = pressure_summary(pss.t, pss.node_pressure(net.source.node))["mean"]
+        p = pss.node_pressure(net.source.node)
+        mean_p = pressure_summary(pss.t, p)["mean"]
         expected = pss.waveform.mean * _expected_resistance(net, viscous)
-        assert mean_p == pytest.approx(expected, rel=1e-12), (name, viscous)
-    # the bifurcation's inviscid value is half of one Windkessel's R1 + R2
+        bound = (pss.circuit.n_cells + pss.t.size * np.max(np.abs(p)) / abs(mean_p) + 16) * EPS
+        assert mean_p == pytest.approx(expected, rel=bound, abs=0), (name, viscous)
+    # the bifurcation's inviscid value is half of one Windkessel's R1 + R2: two inversions, a sum, an inversion
+    # (observed exact)
     if len(network.terminations) == 2:
         w = next(iter(network.terminations.values()))
-        assert _expected_resistance(network, False) == pytest.approx((w.r1 + w.r2) / 2, rel=1e-15)
+        assert _expected_resistance(network, False) == pytest.approx((w.r1 + w.r2) / 2, rel=4 * EPS, abs=0)
 
 
 def test_steady_resistance_closed_form_matches_the_solver():
     """The report's closed form for P̄/Q̄ (series and parallel from the terminals back) against the 0 Hz solve,
-    on the bifurcation and on ADAN56 (77 vessels): rounding, 1e-12."""
+    on the bifurcation and on ADAN56 (77 vessels): rounding.  The closed form takes a sum, an inversion and a sum
+    per vessel (3ε each); the solve's elimination sums the cells' resistances (an ε per cell at most, all
+    positive, so no cancellation): (3 vessels + cells) ε, 1.5e-12 on ADAN56 (measured 0 and 1ε; the 1e-12 of
+    before was below this worst case)."""
     for name in ("boileau2015-aortic-bifurcation", "adan56"):
         network = examples.load(name)
-        z0 = lineanalog.solve(network, f=[0.0]).input_impedance()[0].real
-        assert comparison._steady_resistance(network) == pytest.approx(z0, rel=1e-12), name
+        solution = lineanalog.solve(network, f=[0.0])
+        z0 = solution.input_impedance()[0].real
+        bound = (3 * len(network.vessels) + solution.circuit.n_cells) * EPS
+        assert comparison._steady_resistance(network) == pytest.approx(z0, rel=bound, abs=0), name
 
 
 # --- the trees ------------------------------------------------------------------------------------------------------
@@ -252,14 +264,17 @@ def test_input_impedance_tends_to_the_root_characteristic_impedance(trees):
 
 def test_tree_mean_pressure_is_mean_flow_times_input_resistance(trees):
     """With inviscid vessels every node of a tree sits at Q̄ / Σ 1/(R1 + R2) on average (no resistance but the
-    terminals'), whatever the inflow's shape: rounding, 1e-11 (a 77-vessel steady solve)."""
+    terminals'), whatever the inflow's shape: rounding, the terminal conductances summed (an ε each) and the
+    trapezoidal mean of N samples (N ε of the largest pressure; the harmonics k ≥ 1 sum to zero over a period)."""
     for name, result in trees.items():
         network = _inviscid(result.network)
         conductance = sum(1.0 / (w.r1 + w.r2) for w in network.terminations.values())
         pss = periodic_steady_state(network, (result.t, result.inflow_q), harmonics=4)
         p = pss.pressure_nodes
         means = np.trapezoid(p, pss.t, axis=0) / pss.period
-        np.testing.assert_allclose(means, pss.waveform.mean / conductance, rtol=1e-11, err_msg=name)
+        expected = pss.waveform.mean / conductance
+        bound = (2 * len(network.terminations) + pss.t.size * np.max(np.abs(p)) / abs(expected) + 16) * EPS
+        np.testing.assert_allclose(means, expected, rtol=bound, atol=0, err_msg=name)
         # and the viscous tree's root mean is Q̄ × R_in(0) as the report states
         # 1e-4: the two solves use different cells (f_max 20 Hz and 42 Hz); a tapered Womersley cell's steady
         # resistance depends on its length (docs/trees.md: 0.004 % at the default resolution)

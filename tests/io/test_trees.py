@@ -28,6 +28,7 @@ ALL = TREES + LOOPED
 # A few frequencies span the steady limit, the first harmonics and the top of the default 0-20 Hz range; the
 # invariants tested hold frequency by frequency, so more frequencies would only slow the tests.
 F = np.array([0.0, 1.1, 4.0, 12.5])
+EPS = np.finfo(float).eps
 # Kirchhoff residuals of a correct solve are rounding-level (measured below 1e-15); 1e-12 leaves a thousandfold
 # margin for the few thousand terms summed per equation, and catches any real error, which is O(1).
 ROUNDING = 1e-12
@@ -144,7 +145,7 @@ def test_benchmark_r1_is_the_characteristic_impedance(name, r1_stated):
         young, thickness = spec["young_modulus"], spec["thickness"]
         speed = math.sqrt(2.0 * young * thickness / (3.0 * network.density * radius))
         by_hand = network.density * speed / (math.pi * radius**2)
-        assert abs(by_hand / r1_stated - 1) < 1e-4
+        assert abs(by_hand / r1_stated - 1) < 1e-4  # five printed figures: half a unit of the fifth, ≤ 5e-5
         assert abs(float(vessel.characteristic_impedance(vessel.length)) / by_hand - 1) < ROUNDING
 
 
@@ -205,7 +206,9 @@ def test_tapered_thickness_tables_follow_the_empirical_law():
     for vessel in network.vessels:
         spec = _vessel_spec("adan56", vessel.name)
         if not isinstance(spec["radius"], dict):
-            assert spec["thickness"] == pytest.approx(float(empirical_thickness(spec["radius"])), rel=1e-15)
+            # the netlist's h0 is the law's value at the netlist's radius, written with all its digits (two
+            # exponentials, products and a sum evaluated again: 8ε; abs=0, h0 being 1e-3 m)
+            assert spec["thickness"] == pytest.approx(float(empirical_thickness(spec["radius"])), rel=8 * EPS, abs=0)
             continue
         tapered += 1
         s = np.linspace(0.0, vessel.length, 501)
@@ -240,15 +243,18 @@ def test_openbf_trees_match_their_yaml():
             assert vessel.length == float(spec["L"])
             rp = float(spec.get("Rp", spec.get("R0")))
             rd = float(spec.get("Rd", rp))
-            assert math.sqrt(float(vessel.area(0.0)) / math.pi) == pytest.approx(rp, rel=1e-14)
-            assert math.sqrt(float(vessel.area(vessel.length)) / math.pi) == pytest.approx(rd, rel=1e-14)
+            # r → π r² → √(A/π): three roundings and a root's half, 4ε (abs=0: radii of 1e-3 m would pass within
+            # approx's default abs=1e-12 at 1e-9 relative whatever rel said)
+            assert math.sqrt(float(vessel.area(0.0)) / math.pi) == pytest.approx(rp, rel=4 * EPS, abs=0)
+            assert math.sqrt(float(vessel.area(vessel.length)) / math.pi) == pytest.approx(rd, rel=4 * EPS, abs=0)
             if "R1" in spec and "R2" in spec:  # ADAN56: the benchmark's Windkessels verbatim
                 termination = network.terminations[vessel.distal]
                 assert (termination.r1, termination.r2, termination.compliance) == (
                     float(spec["R1"]), float(spec["R2"]), float(spec["Cc"]))
             elif "R1" in spec:  # total peripheral resistance R_T = openBF's R1
                 termination = network.terminations[vessel.distal]
-                assert steady_resistance(termination) == pytest.approx(float(spec["R1"]), rel=1e-14)
+                # R_T split into R1 + R2 and summed again: three roundings, 4ε
+                assert steady_resistance(termination) == pytest.approx(float(spec["R1"]), rel=4 * EPS, abs=0)
 
 
 def test_pwdb_baseline_matches_its_geometry_file():
@@ -261,16 +267,19 @@ def test_pwdb_baseline_matches_its_geometry_file():
     for row, vessel in zip(rows, network.vessels):
         assert (vessel.proximal, vessel.distal) == (f"n{int(row['inlet_node'])}", f"n{int(row['outlet_node'])}")
         assert vessel.length == row["length"]
-        assert math.sqrt(float(vessel.area(0.0)) / math.pi) == pytest.approx(row["inlet_radius"], rel=1e-14)
+        # as for openBF's trees: 4ε, abs=0
+        assert math.sqrt(float(vessel.area(0.0)) / math.pi) == pytest.approx(row["inlet_radius"], rel=4 * EPS, abs=0)
         assert math.sqrt(float(vessel.area(vessel.length)) / math.pi) == pytest.approx(row["outlet_radius"],
-                                                                                      rel=1e-14)
+                                                                                      rel=4 * EPS, abs=0)
         if row["peripheral_r"]:
             termination = network.terminations[vessel.distal]
-            assert steady_resistance(termination) == pytest.approx(row["peripheral_r"], rel=1e-14)
+            assert steady_resistance(termination) == pytest.approx(row["peripheral_r"], rel=4 * EPS, abs=0)  # as above
             assert termination.compliance == row["peripheral_c"]
             total += 1.0 / row["peripheral_r"]
     # The database's peripheral vascular resistance for subject 1 is the parallel sum of its terminals:
-    assert 1.0 / total == pytest.approx(9.2167e7, rel=1e-4)  # pwdb_model_configs.csv prints 5 figures
+    # pwdb_model_configs.csv prints 5 figures: half a unit of the fifth is 5.4e-6 of 9.2167e7, and the parallel
+    # sum of 116 terms rounds by 116ε more (1e-4 had been set)
+    assert 1.0 / total == pytest.approx(9.2167e7, rel=0.5e-4 / 9.2167 + 2 * len(rows) * EPS, abs=0)
 
 
 def test_is_tree_follows_a_graph_rewired_in_place():

@@ -31,6 +31,8 @@ from lineanalog.time.fronts import (
 from lineanalog.time.transient import Step, simulate
 from networks import netlist, source_table, termination_table, vessel_table
 
+EPS = np.finfo(float).eps
+
 # A parent and a daughter with a matched end ({second}: room for a second daughter, SECOND), N cells per vessel
 # ({cells}), fed by a locally matched pressure step: the step junction of eqs. 4-6.
 JUNCTION = ("[discretisation]\ncells = {cells}\n" + vessel_table("parent", "root", "junction", 30, 2.0)
@@ -83,7 +85,9 @@ def test_a_falling_front_and_a_flat_signal():
     t = np.linspace(0.0, 1.0, 2001)
     y = 3.0 - 2.0 * airy_front((t - 0.5) / 0.01)  # from 3 down to 1
     front = find_front(t, y, window=0.45)
-    assert front.amplitude == pytest.approx(-2.0, rel=1e-3)  # 1e-3: (W/Δ)³ and the Airy tail at Δ = 45 W
+    # 1e-3: (W/Δ)³ and the Airy tail at Δ = 45 W (measured 4.2e-4); the level before is read from the same
+    # window's early part, with the same two errors (measured 2.6e-4)
+    assert front.amplitude == pytest.approx(-2.0, rel=1e-3)
     assert front.before == pytest.approx(3.0, rel=1e-3)
     assert abs(front.arrival - 0.5) < 1e-4  # 1e-4 s: a fifth of the sample spacing
     with pytest.raises(FrontNotFound, match="does not move"):
@@ -142,13 +146,17 @@ def test_ray_theory_of_the_junction():
     net = netlist(JUNCTION.format(cells=10, second=""), frequencies="[1]")
     ratio = (500 / 2.0) / (700 / 0.6)
     gamma = (1 - ratio) / (1 + ratio)
-    assert source_front(net, 100.0) == pytest.approx(50.0, rel=1e-12)
+    # the matched source's divider Z0 / (Z0 + Z0): a sum and a quotient (observed exact)
+    assert source_front(net, 100.0) == pytest.approx(50.0, rel=2 * EPS, abs=0)
     t, a = front_theory(net, "d1", 0.15, 100.0)
-    assert t == pytest.approx(0.06 + 0.15 / 7.0, rel=1e-9)  # 1e-9: quadrature of ∫ds/c for a constant c
-    assert a == pytest.approx((1 + gamma) * 50.0, rel=1e-12)
+    # ∫ds/c by Gauss quadrature is exact for a constant c, so rounding: two lengths over speeds summed, and the
+    # quadrature's weighted sum, 8ε (measured 1.5ε; 1e-9 had been set)
+    assert t == pytest.approx(0.06 + 0.15 / 7.0, rel=8 * EPS, abs=0)
+    # the transmission 1 + Γ from the two admittances: a quotient, a sum and a product, 4ε (measured 1ε)
+    assert a == pytest.approx((1 + gamma) * 50.0, rel=4 * EPS, abs=0)
     _, at_junction = front_theory(net, "parent", 0.30, 100.0)  # a site on the junction sees the transmitted step
-    assert at_junction == pytest.approx((1 + gamma) * 50.0, rel=1e-12)
-    assert quiet_time(net, "parent", 0.10) == pytest.approx(2 * 0.20 / 5.0, rel=1e-9)
+    assert at_junction == pytest.approx((1 + gamma) * 50.0, rel=4 * EPS, abs=0)
+    assert quiet_time(net, "parent", 0.10) == pytest.approx(2 * 0.20 / 5.0, rel=8 * EPS, abs=0)  # as t (1.5ε)
     assert quiet_time(net, "d1", 0.15) == np.inf  # matched end, matched source: nothing comes back
 
 
@@ -160,7 +168,8 @@ def test_ray_theory_at_an_end(kind, factor):
     net = netlist(body, frequencies="[1]")
     z0 = float(net.vessels[0].characteristic_impedance(0.0))
     _, amplitude = front_theory(net, "parent", 0.30, 1e-6)
-    assert amplitude == pytest.approx(factor * z0 * 1e-6, rel=1e-12, abs=1e-12)
+    # (1 + Γ) Z0 Q with Γ = 1, −1, 0: a few roundings (observed exact); the open end's 0 needs the absolute part
+    assert amplitude == pytest.approx(factor * z0 * 1e-6, rel=4 * EPS, abs=4 * EPS * z0 * 1e-6)
 
 
 # --- tapered vessels: eq. 10 and ∫dx/c ----------------------------------------------------------------------------
