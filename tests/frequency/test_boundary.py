@@ -15,11 +15,21 @@ from networks import discretisation_table, netlist, source_table, termination_ta
 Z0 = 1050.0 * 5.0 / 1e-4
 
 TUBE = discretisation_table(shape="exact", cells=1) + vessel_table("tube", "in", "out", 20)
+EPS = np.finfo(float).eps
 
 
 def line_input(load, f):
     t = np.tan(2 * np.pi * f * 0.2 / 5.0)
     return Z0 * (load + 1j * Z0 * t) / (Z0 + 1j * load * t)
+
+
+def line_rounding(f):
+    """How far one exact cell of the tube and :func:`line_input` may differ, relative: kl rounds by ε kl, which
+    tan(kl) amplifies by 1 / |sin kl cos kl|, and the load formula by a few more: 16ε (1 + max kl / |sin kl cos kl|)
+    (1.1e-13 at 10 Hz, kl = 2.5, measured 16ε there)."""
+    kl = 2 * np.pi * np.asarray(f, dtype=float) * 0.2 / 5.0
+    kl = kl[kl > 0]
+    return 16 * EPS * (1 + np.max(kl / np.abs(np.sin(kl) * np.cos(kl)), initial=0.0))
 
 
 def test_windkessel_termination():
@@ -30,7 +40,8 @@ def test_windkessel_termination():
     check_invariants(solution)
     omega = solution.omega
     load = r1 + r2 / (1 + 1j * omega * r2 * c)
-    np.testing.assert_allclose(solution.input_impedance(), line_input(load, solution.f), rtol=1e-10)  # exact cells
+    np.testing.assert_allclose(solution.input_impedance(), line_input(load, solution.f),
+                               rtol=line_rounding(solution.f))  # exact cells (1e-10 had been set)
 
 
 def test_windkessels_of_a_tree_evaluated_together_equal_their_own_impedance():
@@ -50,7 +61,9 @@ def test_windkessels_of_a_tree_evaluated_together_equal_their_own_impedance():
     columns = {index: k for k, index in enumerate(boundary.nodes)}
     for index, termination in kessels:
         expected = 1.0 / termination.impedance(2 * np.pi * f)
-        np.testing.assert_allclose(boundary.admittance[:, columns[index]], expected, rtol=4 * 2.2e-16, atol=0)
+        # the batch's closed form against 1 / Z(ω) of the termination: each a quotient of sums of products, a few
+        # roundings apart: 4ε
+        np.testing.assert_allclose(boundary.admittance[:, columns[index]], expected, rtol=4 * EPS, atol=0)
     if compiled_module("lineanalog.frequency.kernels", 1.0) is not None:  # compiled: the numpy form, bit for bit
         r1, r2, c = (np.array([getattr(t, name) for _, t in kessels]) for name in ("r1", "r2", "compliance"))
         w = 2 * np.pi * f[:, None]
@@ -68,7 +81,7 @@ def test_windkessels_of_a_tree_evaluated_together_equal_their_own_impedance():
     for node, termination in edge_cases.items():
         column = boundary.nodes.index(circuit.node_index[node])
         np.testing.assert_allclose(boundary.admittance[:, column], 1.0 / termination.impedance(2 * np.pi * f),
-                                   rtol=4 * 2.2e-16, atol=0)
+                                   rtol=4 * EPS, atol=0)  # as above
 
 
 def test_a_windkessel_of_no_resistance_is_named_not_a_division_error():
@@ -91,7 +104,8 @@ def test_impedance_table_termination_and_refusal_outside_it():
                       + source_table("in"), frequencies="[0, 5, 10]")
     solution = lineanalog.solve(network)
     load = np.array([5000, 3000 - 1500j, 1000 - 3000j]) * 1e5  # linear interpolation of Re and Im
-    np.testing.assert_allclose(solution.input_impedance(), line_input(load, solution.f), rtol=1e-10)
+    # one exact cell against the closed form (line_rounding; 1e-10 had been set)
+    np.testing.assert_allclose(solution.input_impedance(), line_input(load, solution.f), rtol=line_rounding(solution.f))
     with pytest.raises(lineanalog.SolveError, match="outside"):
         lineanalog.solve(network, f=[11.0])
 
@@ -104,8 +118,10 @@ def test_pressure_source_with_matched_impedance_launches_half_the_pressure():
     solution = lineanalog.solve(network)
     check_invariants(solution)
     expected = 133.322387415 * np.exp(1j * np.pi / 6)
-    np.testing.assert_allclose(solution.node_pressure("in"), expected, rtol=1e-12)
-    np.testing.assert_allclose(np.abs(solution.node_pressure("out")), abs(expected), rtol=1e-12)
+    # the unit conversion, e^{jπ/6} and the divider Z0 / (Z0 + Z0): a few roundings; |e^{−jkl}| of the exact cell
+    # one more: 8ε (measured 1.1ε; 1e-12 had been set)
+    np.testing.assert_allclose(solution.node_pressure("in"), expected, rtol=8 * EPS)
+    np.testing.assert_allclose(np.abs(solution.node_pressure("out")), abs(expected), rtol=8 * EPS)
 
 
 def test_ideal_pressure_source_and_transfer():
@@ -115,7 +131,8 @@ def test_ideal_pressure_source_and_transfer():
     assert solution.node_pressure("in")[0] == 10.0  # 100 dyn/cm^2 = 10 Pa, imposed exactly
     kl = 2 * np.pi * 2.5 * 0.2 / 5.0
     # closed end: P(l)/P(0) = 1 / cos(kl); exact cells
-    assert solution.transfer("tube", 0.2)[0] == pytest.approx(1 / np.cos(kl), rel=1e-10)
+    # cos(kl) of a rounded kl, condition kl tan kl = 0.46, and the cell's own: 8ε (measured 1ε; 1e-10 had been set)
+    assert solution.transfer("tube", 0.2)[0] == pytest.approx(1 / np.cos(kl), rel=8 * EPS, abs=0)
 
 
 def test_source_amplitude_table():
@@ -123,7 +140,8 @@ def test_source_amplitude_table():
                       + source_table("in", table=[[0, 2, "0 deg"], [10, 4, "90 deg"]]), frequencies="[0, 5, 10]")
     solution = lineanalog.solve(network)
     flows = solution.source_flow()
-    np.testing.assert_allclose(flows * 1e6, [2, 1 + 2j, 4j], atol=1e-12)  # Re and Im interpolated linearly
+    # Re and Im interpolated linearly, the unit conversions and 1e6 back: 8ε of the largest, 4 (measured 3.8ε)
+    np.testing.assert_allclose(flows * 1e6, [2, 1 + 2j, 4j], rtol=0, atol=8 * EPS * 4)
 
 
 def test_cutoff_warning():

@@ -29,6 +29,8 @@ from lineanalog.time.transient import (
 )
 from networks import tree
 
+EPS = np.finfo(float).eps
+
 
 # --- ngspice: an independent circuit simulator --------------------------------------------------------------------
 def spice_deck(network, circuit, source_card, t_end, max_step, output):
@@ -229,7 +231,8 @@ def test_second_order_in_time():
         errors = []
         for fraction in (1, 2, 4):
             run = simulate(equations, waveform, t_end, dt=base / fraction, scheme=scheme, stride=fraction)
-            assert run.t.size == reference.t.size and np.allclose(run.t, reference.t, rtol=1e-12)
+            # k (h/m) m against k (h/64) 64: two roundings each (observed exact)
+            assert run.t.size == reference.t.size and np.allclose(run.t, reference.t, rtol=4 * EPS, atol=0)
             errors.append(np.max(np.abs(run.pressure_nodes - reference.pressure_nodes))
                           / np.max(np.abs(reference.pressure_nodes)))
         # 0.15: the reference's own error (h/64) and the pre-asymptotic start keep the slope from being exact
@@ -282,13 +285,18 @@ def test_index2_root_pressure_is_reconstructed():
     reported = run.pressure_nodes[:, root]
     stored = run.states[:, equations.node_unknown[root]]
     mode = (stored - reported)[run.t > 0.0101]
-    np.testing.assert_allclose(mode[1:], -mode[:-1], rtol=1e-9)  # exactly alternating, undamped
+    # exactly alternating, undamped: one step's rounding of the states, a few ε of the largest, against a mode of
+    # at least 11 % of it (observed exact; rtol=1e-9 had been set)
+    np.testing.assert_allclose(mode[1:], -mode[:-1], rtol=0, atol=8 * EPS * np.max(np.abs(stored)))
     assert np.min(np.abs(mode)) > 0.02 * np.max(np.abs(reported))  # and not small: the reconstruction matters
     inertance = equations.circuit.series_map @ equations.circuit.cell_inertance
     first_centre = equations.circuit.layout("tube").pressure_nodes[1]
     during = (run.t > 0.002) & (run.t < 0.009)
-    expected = run.pressure_nodes[during, first_centre] + inertance[0] * 1e-6 / 0.01  # lossless: P_0 = P_1 + L_0 Q'
-    np.testing.assert_allclose(reported[during], expected, rtol=1e-12)
+    drop = inertance[0] * 1e-6 / 0.01
+    expected = run.pressure_nodes[during, first_centre] + drop  # lossless: P_0 = P_1 + L_0 Q'
+    # a product and a sum on each side: 4ε of the terms, P_1 being up to 3 times P_0 (observed exact)
+    np.testing.assert_allclose(reported[during], expected, rtol=0,
+                               atol=4 * EPS * np.max(np.abs(run.pressure_nodes[during, first_centre]) + abs(drop)))
 
 
 def test_sites_stride_and_everywhere_agree():
@@ -297,11 +305,15 @@ def test_sites_stride_and_everywhere_agree():
     full = simulate(network, Ramp(1e-6, rise_time=0.005), 0.03, sites=sites)
     lean = simulate(network, Ramp(1e-6, rise_time=0.005), 0.03, sites=sites, everywhere=False, stride=3)
     assert lean.states is None and lean.t.size == len(range(0, full.t.size, 3)) + (1 if (full.t.size - 1) % 3 else 0)
+    # the same two-term interpolation of the same states, during the run and after it: bit for bit as observed;
+    # 4ε of the largest value lets numpy's SIMD loops and scalar tails round the two terms differently
     for j, (vessel, s) in enumerate(sites):
-        np.testing.assert_allclose(full.site_pressure[:, j], full.pressure(vessel, s), rtol=1e-12, atol=1e-20)
-        np.testing.assert_allclose(full.site_flow[:, j], full.flow(vessel, s), rtol=1e-12, atol=1e-24)
+        p_scale = 4 * EPS * np.max(np.abs(full.site_pressure[:, j]))
+        q_scale = 4 * EPS * np.max(np.abs(full.site_flow[:, j]))
+        np.testing.assert_allclose(full.site_pressure[:, j], full.pressure(vessel, s), rtol=0, atol=p_scale)
+        np.testing.assert_allclose(full.site_flow[:, j], full.flow(vessel, s), rtol=0, atol=q_scale)
         kept = np.isin(full.t, lean.t)
-        np.testing.assert_allclose(lean.site_pressure[:, j], full.site_pressure[kept, j], rtol=1e-12, atol=1e-20)
+        np.testing.assert_allclose(lean.site_pressure[:, j], full.site_pressure[kept, j], rtol=0, atol=p_scale)
 
 
 def test_flow_samples_conserve_flow_at_the_junction():
@@ -311,7 +323,8 @@ def test_flow_samples_conserve_flow_at_the_junction():
     run = simulate(network, Periodic(period=0.05, coefficients=(2e-6, -2e-6)), 0.05)
     q_in = run.flow("parent", 0.1)
     q_out = run.flow("first", 0.0) + run.flow("second", 0.0)
-    assert np.max(np.abs(q_in - q_out)) < 1e-12 * np.max(np.abs(q_in))
+    # three flows, each a branch flow plus a share of C dP/dt, and their sum: 8ε of the largest (measured 0.7ε)
+    assert np.max(np.abs(q_in - q_out)) < 8 * EPS * np.max(np.abs(q_in))
 
 
 # --- what the time domain refuses ---------------------------------------------------------------------------------
@@ -340,8 +353,11 @@ def test_no_periodic_state_without_damping():
 def test_step_waveforms():
     step, ramp = Step(2.0, t0=0.1), Ramp(3.0, rise_time=0.2, t0=0.1)
     assert step.value(0.1) == 2.0 and step.left_value(0.1) == 0.0 and step.jumps == (0.1,)
-    assert ramp.value(0.2) == pytest.approx(1.5) and ramp.rate(0.2) == pytest.approx(15.0) and ramp.rate(0.4) == 0
+    # 3 (0.2 − 0.1) / 0.2 and 3 / 0.2, a linear table's value and slope: a few roundings each
+    assert ramp.value(0.2) == pytest.approx(1.5, rel=4 * EPS, abs=0)
+    assert ramp.rate(0.2) == pytest.approx(15.0, rel=2 * EPS, abs=0) and ramp.rate(0.4) == 0
     table = Table(t=(0.0, 1.0, 3.0), values=(0.0, 2.0, 0.0))
-    assert table.value(2.0) == pytest.approx(1.0) and table.rate(2.0) == pytest.approx(-1.0)
+    assert table.value(2.0) == pytest.approx(1.0, rel=4 * EPS, abs=0)
+    assert table.rate(2.0) == pytest.approx(-1.0, rel=2 * EPS, abs=0)
     with pytest.raises(ValueError, match="increase"):
         Table(t=(0.0, 0.0), values=(1.0, 2.0))
