@@ -298,10 +298,11 @@ def test_compliance_split_of_uniform_vessels_and_a_windkessel():
                    for l, a, c in ((10, 1.5, 500), (8, 0.6, 550), (6, 0.4, 600)))
     split = ix.compliance_split(network)
     # Rounding: the profiles' inverse integrals of constants, a few operations each (16 ε); the Windkessel's C is
-    # converted from cm⁵/dyn once.
-    assert split.vessels == pytest.approx(expected, rel=16 * EPS)
-    assert split.terminals == pytest.approx(units.to_si("1e-5 cm^5/dyn", "compliance"), rel=2 * EPS)
-    assert split.total == pytest.approx(network.total_compliance(), rel=4 * EPS)
+    # converted from cm⁵/dyn once.  abs=0: with approx's default abs=1e-12 these compliances of 1e-10 m⁵/N had
+    # passed within 1 % of themselves whatever rel said.
+    assert split.vessels == pytest.approx(expected, rel=16 * EPS, abs=0)
+    assert split.terminals == pytest.approx(units.to_si("1e-5 cm^5/dyn", "compliance"), rel=2 * EPS, abs=0)
+    assert split.total == pytest.approx(network.total_compliance(), rel=4 * EPS, abs=0)
 
 
 def test_path_lengths_from_the_root():

@@ -141,7 +141,8 @@ def test_westerhof_leakage_conductance_of_a_voigt_wall():
     # and the products ω_d C' tan φ and ω_d² τ C' by 4ε
     phi = np.arctan(omega * tau)
     bound = 1.5 * np.spacing(np.pi / 2) / (np.sin(phi) * np.cos(phi)) + 4 * EPS
-    assert g[0] == pytest.approx(omega**2 * tau * compliance[0], rel=bound)
+    # (abs=0: g is 1.4e-9, below approx's default abs=1e-12 by only 1400 times)
+    assert g[0] == pytest.approx(omega**2 * tau * compliance[0], rel=bound, abs=0)
     assert c[0] == compliance[0]
     _, _, g0, _ = analogue.design_per_length(vessel, area, compliance, 0.0)
     assert g0[0] == 0.0
@@ -353,5 +354,5 @@ def test_the_profile_follows_the_aorta_through_its_segments():
     assert path == ["thoracic aorta", "abdominal aorta"]
     sites, distance = analysis_analogue.path_sites(analysis_analogue.study_path(network), 5)
     assert [s.size for _, s in sites] == [5, 4]  # the shared node once
-    assert distance[-1] == pytest.approx(0.15 + 0.06, rel=2 * EPS)  # a sum of two lengths: a rounding each
+    assert distance[-1] == pytest.approx(0.15 + 0.06, rel=2 * EPS, abs=0)  # a sum of two lengths: a rounding each
     assert np.all(np.diff(distance) > 0)
