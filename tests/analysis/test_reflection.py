@@ -10,12 +10,14 @@ import pytest
 import lineanalog
 from lineanalog.analysis import reflection
 from lineanalog.circuit import analogue
+from lineanalog.circuit.cells import build_circuit
 from lineanalog.cli import main
 from networks import cgs_head, rejoining_paths, source_table, table, termination_table, vessel_table
 
 RHO = 1050.0
 F = np.array([2.0, 8.0, 20.0])
 CELLS = np.array([4, 8, 16, 32, 64])
+EPS = np.finfo(float).eps
 
 
 def asymmetric_bifurcation():
@@ -30,7 +32,10 @@ def test_theory_is_eq6_generalised_from_the_netlist_numbers():
     study = reflection.reflection_study(lineanalog.examples.load("trifurcation"))
     admittance = [area * 1e-4 / (RHO * c * 1e-2) for area, c in ((1.5, 500), (0.6, 550), (0.4, 600), (0.2, 650))]
     expected = (admittance[0] - sum(admittance[1:])) / (admittance[0] + sum(admittance[1:]))
-    assert np.allclose(study.theory["junction"], expected, rtol=1e-14, atol=0)  # lossless: the same at every f
+    # lossless: the same at every f.  The admittances a product and a quotient each, their sums, and the quotient
+    # (Y_p − ΣY)/(Y_p + ΣY), whose difference loses 1/|Γ| = 5.4 in relative terms: 4ε (1 + 1/|Γ|) (measured 1ε;
+    # 1e-14 had been set)
+    assert np.allclose(study.theory["junction"], expected, rtol=4 * EPS * (1 + 1 / abs(expected)), atol=0)
     assert expected > 0 and study.kind("junction") == "closed-type (positive)"  # daughters narrower in sum
     assert not study.well_matched("junction")
     assert all(study.well_matched(n) for n in ("first-end", "second-end", "third-end"))  # matched ends: Γ = 0
@@ -64,20 +69,29 @@ def test_terminals_are_measured_exactly():
         edited = text.replace('kind = "windkessel"\nr1 = 1671\nr2 = 15000\ncompliance = 1e-4', replacement, 1)
         network = lineanalog.parse_netlist(edited)
         study = reflection.reflection_study(network, F)
+        # Γ = (Y0 − Y_T)/(Y0 + Y_T) by eq. 6 and as P−/P+ = (P − Z0 Q)/(P + Z0 Q) with Q = Y_T P: a few roundings
+        # each on values |Γ| ≤ 1: 8ε (measured ≤ 0.8ε; 1e-13 had been set)
         for node in ("left-end", "right-end"):
-            assert np.max(np.abs(study.matched[node] - study.theory[node])) <= 1e-13
-            assert np.max(np.abs(study.network_measured[node] - study.theory[node])) <= 1e-13
+            assert np.max(np.abs(study.matched[node] - study.theory[node])) <= 8 * EPS
+            assert np.max(np.abs(study.network_measured[node] - study.theory[node])) <= 8 * EPS
         assert any(t.kind == replacement.split('"')[1] for t in network.terminations.values())
         if replacement == 'kind = "open"':
             node, = [n for n, t in network.terminations.items() if t.kind == "open"]
-            assert np.allclose(study.theory[node], -1.0, rtol=0, atol=1e-15)  # P = 0: total negative reflection
+            # P = 0: total negative reflection, (Y0 − ∞)/(Y0 + ∞) taken as −1 (observed exact)
+            assert np.allclose(study.theory[node], -1.0, rtol=0, atol=4 * EPS)
 
 
 def test_in_the_real_network_reflections_from_downstream_add_up():
     """Trifurcation with matched uniform daughters: the real network is the matched-daughters network, so the two
     measurements agree to rounding; in the Windkessel-terminated bifurcation they do not."""
-    study = reflection.reflection_study(lineanalog.examples.load("trifurcation"))
-    assert np.max(np.abs(study.network_measured["junction"] - study.matched["junction"])) <= 1e-12
+    network = lineanalog.examples.load("trifurcation")
+    study = reflection.reflection_study(network)
+    # both are P−/P+ at the junction of two solves whose daughters present exactly their matched ends: rounding
+    # along the daughters' cells (an ε per cell at worst), which the split P− = (P − Z0 Q)/2 enlarges by 1/|Γ|
+    # (measured 0.7ε against 2.0e-13; 1e-12 had been set)
+    gamma = np.abs(study.theory["junction"])
+    bound = build_circuit(network).n_cells * EPS * np.max(1 + 1 / gamma)
+    assert np.max(np.abs(study.network_measured["junction"] - study.matched["junction"])) <= bound
     bifurcation = reflection.reflection_study(lineanalog.examples.load("bifurcation"))
     assert np.max(np.abs(bifurcation.network_measured["bifurcation"] - bifurcation.theory["bifurcation"])) > 0.1
 

@@ -27,6 +27,7 @@ from lineanalog.errors import LineanalogError
 
 F = np.array([0.0, 1.0, 5.0, 10.0, 20.0])  # Hz
 README = Path(__file__).resolve().parents[2] / "README.md"  # tests/analysis/ → the repository
+EPS = np.finfo(float).eps
 
 
 def _bound(f, cells_per_wavelength):
@@ -46,15 +47,18 @@ def test_local_measurement_at_the_bundled_bifurcation_is_eq_6(cells_per_waveleng
     tree = lineanalog.examples.load("bifurcation")
     y_parent, y_daughter = 0.6 ** 2 / 700.0, 0.4 ** 2 / 800.0  # π/ρ cancels
     eq6 = (y_parent - 2 * y_daughter) / (y_parent + 2 * y_daughter)
-    assert eq6 == pytest.approx(0.125, rel=1e-12)
+    # products and quotients (4ε), and the difference y_p − 2 y_d, which loses 1/Γ = 8: 4ε (1 + 8) (measured
+    # 2.5ε; 1e-12 had been set); the solution's eq. 6 from its own Y0, as many roundings again
+    rounding = 4 * EPS * (1 + 1 / 0.125)
+    assert eq6 == pytest.approx(0.125, rel=rounding, abs=0)
     solution = lineanalog.solve(tree, f=F)
-    np.testing.assert_allclose(solution.theory_reflection_coefficient("bifurcation"), eq6, rtol=1e-12)
+    np.testing.assert_allclose(solution.theory_reflection_coefficient("bifurcation"), eq6, rtol=2 * rounding)
     local = local_reflection_coefficient(tree, "bifurcation", F, cells_per_wavelength=cells_per_wavelength)
     assert np.all(np.abs(local - eq6) <= _bound(F, cells_per_wavelength) + 1e-14)  # 1e-14: rounding at 0 Hz
     in_network = solution.in_network_reflection_coefficient("bifurcation")
     low = F <= 5.0
     assert np.all(np.abs(in_network[low] - eq6) > 0.05)  # 0.73, 0.40, 0.09: the ends' echoes
-    assert abs(in_network[0]) == pytest.approx(0.855, abs=1e-3)
+    assert abs(in_network[0]) == pytest.approx(0.855, abs=5e-4)  # the stated value, to its three figures
 
 
 def test_local_measurement_with_known_ratios_and_closed_ends():
@@ -107,11 +111,14 @@ amplitude = 1
     network = lineanalog.parse_netlist(body, source="<known ratios>")
     f = network.frequencies
     eq6 = (2.0 / 500 - 0.6 / 700 - 0.5 / 800) / (2.0 / 500 + 0.6 / 700 + 0.5 / 800)
-    assert eq6 == pytest.approx(0.4593, abs=1e-4)
+    assert eq6 == pytest.approx(0.4593, abs=5e-5)  # the value to its four figures
     local = local_reflection_coefficient(network, "junction", f, cells_per_wavelength=30)
     assert np.all(np.abs(local - eq6) <= _bound(f, 30))
     in_network = lineanalog.solve(network, f=f, shape="T").in_network_reflection_coefficient("junction")
-    np.testing.assert_allclose(np.abs(in_network), 1.0, rtol=1e-9)  # 1e-9: rounding of P± near standing-wave nodes
+    # closed ends: lossless, |P−| = |P+|.  P± = (P ± Z0 Q)/2 with |P|, |Z0 Q| ≤ 2 |P±|, so the split rounds by a
+    # few ε of |P±| even at a node of P: 16ε, and the solve's own error, a few ε on this small network: 64ε
+    # (measured 0.5ε; 1e-9 had been set for the node, which costs nothing)
+    np.testing.assert_allclose(np.abs(in_network), 1.0, rtol=64 * EPS)
     assert np.all(np.abs(in_network - eq6) > 0.5)
 
 
@@ -120,7 +127,8 @@ def test_at_a_terminal_both_measurements_are_local():
     tree = lineanalog.examples.load("bifurcation")
     solution = lineanalog.solve(tree, f=F[1:])
     np.testing.assert_allclose(local_reflection_coefficient(tree, "left-end", F[1:]),
-                               solution.in_network_reflection_coefficient("left-end"), rtol=0, atol=1e-12)
+                               solution.in_network_reflection_coefficient("left-end"), rtol=0,
+                               atol=8 * EPS)  # both P−/P+ with Q = Y_T P at the end: as test_reflection (0.35ε)
     with pytest.raises(LineanalogError, match="source node"):
         local_reflection_coefficient(tree, "root", F)
     with pytest.raises(LineanalogError, match="no node 'nowhere'"):
