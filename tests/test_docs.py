@@ -24,7 +24,7 @@ def test_reference_page_is_up_to_date():
 def test_examples_parse_and_solve(title, text):
     network = lineanalog.parse_netlist(text, source=title)
     solution = lineanalog.solve(network)
-    check_invariants(solution, rtol=1e-11)
+    check_invariants(solution)  # the default's rounding bound (residuals measured ≤ 2.8ε; 1e-11 had been set)
 
 
 def test_every_schema_field_is_documented_with_a_unit():

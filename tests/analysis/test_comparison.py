@@ -166,6 +166,7 @@ def test_the_discretisation_is_not_part_of_the_error(results):
     """T cells against exact transmission-line cells at the sites: below 0.1 % of the pulse amplitude (measured
     5e-4 at most), far under the errors against the digitised curves."""
     for name, result in results.items():
+        # the stated 0.1 %, an order below the 1-3 % digitisation errors (measured 5e-4 at most)
         assert result.discretisation_error < 1e-3, (name, result.discretisation_error)
 
 

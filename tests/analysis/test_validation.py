@@ -53,11 +53,14 @@ def test_junctions(report):
     """Exact cells of uniform vessels reproduce eq. 6 (n daughters) to rounding; T cells at 40 cells per wavelength
     to the ladder's O((kh)²) ~ 3e-3; the matched trifurcation reflects nothing."""
     assert len(report.junctions) >= 6
+    # exact cells: Γ = P−/P+ from one solve of a few uniform cells, a few roundings of values |Γ| ≤ 1, the split
+    # P− = (P − Z0 Q)/2 losing at most 1/|Γ| of them: 16ε (1 + 1/|Γ|) (measured ≤ 0.76ε; 1e-12 had been set)
+    eps = np.finfo(float).eps
     for j in report.junctions:
-        assert j["error_exact"] < 1e-12, j
+        assert j["error_exact"] < 16 * eps * (1 + 1 / max(abs(j["theory"]), 1e-3)), j
         assert j["error_T"] < 5e-3, j
     matched = [j for j in report.junctions if "matched" in j["name"]][0]
-    assert abs(matched["theory"]) < 1e-15
+    assert abs(matched["theory"]) < 8 * eps  # eq. 6 with ΣY = Y1: a cancelling difference of sums, 8ε of Y1
 
 
 def test_fig5_shows_what_the_paper_says(report):

@@ -143,6 +143,8 @@ def test_a_tapered_bifurcation_meets_the_default_tolerance():
         return lineanalog.solve(with_cells(network, cells, "exact"), f=f)
 
     reference, half = exact(4096), exact(2048)
+    # exact cells on a taper are second order in h, so the step from 2048 to 4096 cells is 3 times the error left
+    # at 4096: below 1e-7 it bounds the reference's own error by 3.3e-8, far under the tolerance tested
     assert np.max(np.abs(half.input_impedance() / reference.input_impedance() - 1)) < 1e-7
     zin = np.abs(solution.input_impedance() / reference.input_impedance() - 1)
     assert np.max(zin) <= TOLERANCE

@@ -77,7 +77,7 @@ def test_error_at_40_cells_per_shortest_wavelength(convergence, name):
     shortest wavelength (tested below).  Observed: T |P| 0.26 / 0.55 %, π 0.33 / 0.29 % (Fig. 5 / Fig. 6)."""
     k = REFINEMENTS.index(40)
     exact = convergence[name, "exact"][k]
-    assert exact["|P|"] < 1e-3, exact
+    assert exact["|P|"] < 1e-3, exact  # the 0.1 % target; exact cells carry no ladder error, only the sampling's
     for shape in ("T", "pi"):
         e = convergence[name, shape][k]
         assert e["|P|"] < 6e-3 and e["a_p"] < 4e-3, (shape, e)
@@ -90,14 +90,14 @@ def test_one_per_mille_at_100_cells_per_shortest_wavelength(name, omega, shape):
     """0.1 % in |P| and a_p, the issue's target, is reached by T and π cells at 100 cells per shortest
     wavelength (the ladder errors above scaled by (40/100)² = 0.16)."""
     e = compare(name, omega, shape, 100)
-    assert e["|P|"] < 1e-3 and e["a_p"] < 1e-3, e
+    assert e["|P|"] < 1e-3 and e["a_p"] < 1e-3, e  # 0.55 % × 0.16 = 8.8e-4 for the worst (T, Fig. 6), within 1e-3
 
 
 def test_fig5_a_p_at_40_cells_with_exact_cells():
     """On the Fig. 5 tube exact cells also give a_p within 0.1 % at 40 cells per shortest wavelength.  (On the dog
     aorta the second-order difference of its strongly rippled phase, amplitude ~4 %, is itself ~0.2 % off at that
     spacing, whatever the cells.)"""
-    assert compare("fig5-tube", 200.0, "exact", 40)["a_p"] < 1e-3
+    assert compare("fig5-tube", 200.0, "exact", 40)["a_p"] < 1e-3  # the 0.1 % target, as the docstring says
 
 
 @pytest.mark.parametrize("shape", ["T", "pi"])

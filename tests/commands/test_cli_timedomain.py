@@ -78,7 +78,8 @@ def test_step_with_the_netlists_flow_source(tmp_path, capsys):
     for r in rows:
         if r["status"] != "ok":
             continue
-        assert float(r["amplitude_theory_Pa"]) == pytest.approx(z0 * 1e-6, rel=1e-5)
+        # the CSV's 6 significant digits (:.6g): half a unit of the sixth, at most 5e-6 (1e-5 had been set)
+        assert float(r["amplitude_theory_Pa"]) == pytest.approx(z0 * 1e-6, rel=5e-6)
         assert float(r["amplitude_Pa"]) == pytest.approx(z0 * 1e-6, rel=2e-2)  # 2 %: 40 cells, default reading
 
 

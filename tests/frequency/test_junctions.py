@@ -65,7 +65,9 @@ def test_lumped_cells_converge_to_eq6_at_second_order(daughters):
 def test_matched_daughters_without_reflection_are_transparent():
     """Four daughters whose admittances sum to the parent's: no reflected wave in the parent at all."""
     daughters = CASES[3]
-    assert eq6(daughters) == pytest.approx(0.0, abs=1e-15)
+    # y_p − Σy of four equal parts, each y a product and a quotient: (4 + 2)ε of y_p + Σy, so Γ to 8ε
+    # (observed exact; 1e-15 had been set)
+    assert eq6(daughters) == pytest.approx(0.0, abs=8 * np.finfo(float).eps)
     solution = lineanalog.solve(junction(daughters, cells=1, shape="exact"), f=[3.0, 11.0])
     forward, backward = solution.forward_backward("parent", np.linspace(0, 0.15, 4))
     assert np.max(np.abs(backward)) < 1e-12 * np.max(np.abs(forward))  # rounding only

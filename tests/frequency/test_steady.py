@@ -20,6 +20,8 @@ from networks import (
 
 MU = 0.004  # Pa s (0.04 P in the CGS head of networks.netlist)
 
+EPS = np.finfo(float).eps
+
 
 def poiseuille(length_cm, area_cm2):
     """8 pi mu l / A^2 in SI, by hand."""
@@ -46,16 +48,19 @@ def test_steady_tree_by_hand(solver, shape):
     parallel = left * right / (left + right)
     p_root = q * (poiseuille(10, 1) + parallel)
     p_junction = q * parallel
-    # 1e-13: a handful of exact operations on numbers of one sign; rounding only
-    assert solution.node_pressure("root")[0].real == pytest.approx(p_root, rel=1e-13)
-    assert solution.node_pressure("j")[0].real == pytest.approx(p_junction, rel=1e-13)
-    assert solution.flow("left", 0.0)[0].real == pytest.approx(p_junction / left, rel=1e-13)
-    assert solution.flow("right", 0.08)[0].real == pytest.approx(p_junction / right, rel=1e-13)
+    # a handful of operations on numbers of one sign, by hand and in the solve (5 cells a vessel): 16ε, rounding
+    # only (measured ≤ 2.5ε).  abs=0: the flows, 3e-6 m³/s, had passed within approx's default abs=1e-12 (3e-7 of
+    # themselves) whatever rel said
+    bound = 16 * EPS
+    assert solution.node_pressure("root")[0].real == pytest.approx(p_root, rel=bound, abs=0)
+    assert solution.node_pressure("j")[0].real == pytest.approx(p_junction, rel=bound, abs=0)
+    assert solution.flow("left", 0.0)[0].real == pytest.approx(p_junction / left, rel=bound, abs=0)
+    assert solution.flow("right", 0.08)[0].real == pytest.approx(p_junction / right, rel=bound, abs=0)
     assert np.all(solution.pressure_nodes.imag == 0)
     # the steady pressure falls linearly along a uniform Poiseuille tube
     s = np.linspace(0, 0.1, 7)
     expected = p_root - q * poiseuille(10, 1) * s / 0.1
-    np.testing.assert_allclose(solution.pressure("parent", s)[0].real, expected, rtol=1e-12)
+    np.testing.assert_allclose(solution.pressure("parent", s)[0].real, expected, rtol=bound)  # as above (2ε)
 
 
 def test_inviscid_steady_pressure_is_uniform():
@@ -64,7 +69,8 @@ def test_inviscid_steady_pressure_is_uniform():
     solution = lineanalog.solve(network)
     check_invariants(solution)
     terminal = 1 / (1 / 8000e5 + 1 / 11000e5)
-    np.testing.assert_allclose(solution.pressure_nodes[0].real, 3e-6 * terminal, rtol=1e-13)
+    # two resistances in parallel and a product, by hand and in the solve: 16ε (observed exact)
+    np.testing.assert_allclose(solution.pressure_nodes[0].real, 3e-6 * terminal, rtol=16 * EPS)
 
 
 def test_open_end_at_zero_frequency_is_a_short():

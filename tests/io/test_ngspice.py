@@ -206,6 +206,8 @@ def test_exact_transient_of_a_ladder_starts_from_rest_and_satisfies_the_equation
     residual = c @ dxdt + g @ x[:, 3] - b * np.sin(2 * np.pi * 10.0 * t[3])
     currents = slice(0, len(nodes))  # Kirchhoff rows, in m³/s; then the inductor rows, in Pa
     pressures = slice(len(nodes), len(names))
+    # the difference quotient's ~1e-5 (above) with 10 times room for ngspice's own truncation error between its
+    # printed points; the rows' scales are the other kind's (C x' against P, L x' against Q)
     assert np.max(np.abs(residual[currents])) <= 1e-4 * np.max(np.abs(x[pressures, 3]))
     assert np.max(np.abs(residual[pressures])) <= 1e-4 * np.max(np.abs(x[currents, 3]))
 

@@ -71,7 +71,8 @@ def test_the_bundled_inflow():
     """The transcription of Boileau et al. 2015's upper-thoracic-aorta inflow: its documented period and mean
     (0.955 s, 103.1 ml/s), a closed beat, and its header citing the source."""
     t, q = bundled_inflow()
-    assert t.size == 100 and t[0] == 0.0 and t[-1] == pytest.approx(0.955, abs=1e-12)
+    # the file's "0.955" read once: the nearest double, to an ulp (1e-12 had been set)
+    assert t.size == 100 and t[0] == 0.0 and t[-1] == pytest.approx(0.955, rel=np.finfo(float).eps, abs=0)
     assert q[0] == q[-1]
     mean = np.trapezoid(q, t) / t[-1]
     assert mean * 1e6 == pytest.approx(103.085, abs=1e-3)  # 6-digit rounding of the values: ≤ 1e-6 relative

@@ -27,6 +27,7 @@ from lineanalog.time.fronts import (
 )
 
 DT = 1e-3  # s, the sample spacing of the synthetic records
+EPS = np.finfo(float).eps
 CURVATURE = 0.109  # |intercept| / Δ² of the Hann-weighted line fitted to u²/2 over [0, Δ]
 
 
@@ -41,16 +42,22 @@ def test_a_step_then_a_slow_rise_reads_the_step_at_every_record_length(t_end):
     this read 0.9993 on a record to t = 3 and 1.885 on one to t = 10 (the window grew with the slow rise)."""
     t = np.arange(0.0, t_end + 0.5 * DT, DT)
     front = find_front(t, step_then_slow_rise(t), before=0.0)
-    # the window is ten rise times, the rise one sample (the jump falls between two samples)
-    assert front.rise_time == pytest.approx(DT, rel=1e-9) and front.window == pytest.approx(10 * DT, rel=1e-9)
+    # the window is ten rise times, the rise one sample (the jump falls between two samples).  The reader's sample
+    # interval comes from times up to t_end, rounded by ε t_end each: 2 ε t_end / DT relative (measured 350 ε t_end,
+    # 2.3e-12 at t_end = 30; 1e-9 had been set)
+    interval = 2 * EPS * t_end / DT
+    assert front.rise_time == pytest.approx(DT, rel=interval, abs=0)
+    assert front.window == pytest.approx(10 * DT, rel=interval, abs=0)
     # slope 1 behind the jump times |t_a − 1| ≤ DT, plus the curvature residual (y'' = −1 at the jump)
     assert abs(front.amplitude - 1.0) <= DT * 1.0 + CURVATURE * front.window ** 2
     assert abs(front.arrival - 1.0) <= DT
     # and the same reading, to rounding, at every length: only the record near the front is used
     reference = find_front(np.arange(0.0, 2.0 + 0.5 * DT, DT), step_then_slow_rise(np.arange(0.0, 2.0005, DT)),
                            before=0.0)
-    assert front.amplitude == pytest.approx(reference.amplitude, rel=1e-12)
-    assert front.arrival == pytest.approx(reference.arrival, rel=1e-12)
+    # (the times' rounding, ε t_end, moves the arrival and, through the slope 1 behind the jump, the amplitude:
+    # 4 ε t_end; measured 1.5ε at t_end = 10; 1e-12 had been set)
+    assert front.amplitude == pytest.approx(reference.amplitude, rel=4 * EPS * t_end, abs=0)
+    assert front.arrival == pytest.approx(reference.arrival, rel=4 * EPS * t_end, abs=0)
 
 
 def test_two_steps_with_a_drift_are_both_found_and_read():
@@ -100,7 +107,10 @@ def test_two_ringing_fronts_are_read_to_the_airy_bias():
 
 def test_the_airy_reading_bias_falls_like_the_cube_of_the_window():
     """The rule's own error on the ladder's front: +0.7 % at ten rise times, eight times less at twenty."""
-    assert airy_reading_bias(10) == pytest.approx(0.0069, abs=2e-4)
+    # 0.0069 to its two figures, half a unit of the last (measured 0.006895).  The ratio is the leading term's
+    # 2³ = 8, moved by the next term of the bias: 7.67 at 10/20, 7.86 at 20/40, tending to 8 as it should; 5 %
+    # holds the measured 4.1 % (no closed form of the next term: a measured spread, not a derivation)
+    assert airy_reading_bias(10) == pytest.approx(0.0069, abs=5e-5)
     assert airy_reading_bias(10) / airy_reading_bias(20) == pytest.approx(8.0, rel=0.05)
     assert airy_reading_bias(6) < 0.03  # the shortest window reported by default
 
@@ -125,7 +135,8 @@ def test_readings_that_cannot_be_made_are_refused():
         find_front(tr, ringing, before=0.0, max_window=8e-3)
     assert short.value.reason == RINGING_NOT_SETTLED
     provisional = short.value.front
-    assert provisional.status == RINGING_NOT_SETTLED and provisional.window == pytest.approx(8e-3)
+    # the window is max_window itself (observed exact)
+    assert provisional.status == RINGING_NOT_SETTLED and provisional.window == pytest.approx(8e-3, rel=EPS, abs=0)
     assert provisional.amplitude > 1.05  # what it would have reported: the overshoot, several per cent high
     # a window given in seconds is the caller's choice (a refinement study): read, not refused
     assert find_front(tr, ringing, before=0.0, window=8e-3).status == "ok"
