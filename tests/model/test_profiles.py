@@ -37,7 +37,7 @@ def test_linear_table_integral_splits_at_the_kinks():
 def test_table_integrals_split_every_interval_at_the_kinks_inside_it():
     """Many intervals at once, with 0, 1 or many kinks inside, ends exactly on kinks, and reversed: ∫ v ds of a
     piecewise-linear table is exact (the trapezoid rule between the kinks), and Gauss-Legendre is exact on each
-    linear piece, so only rounding separates them (1e-14 of the value).  Intervals not cut at their kinks are off
+    linear piece, so only rounding separates them.  Intervals not cut at their kinks are off
     by up to 6e-7 here (as the reversed ones were, before they too were cut)."""
     rng = np.random.default_rng(7)
     positions = np.concatenate(([0.0], np.sort(rng.uniform(0.0, 10.0, 15)), [10.0]))
@@ -52,7 +52,11 @@ def test_table_integrals_split_every_interval_at_the_kinks_inside_it():
     a = np.concatenate((rng.uniform(0, 10, 40), positions[3:6], [0.0, 2.0]))
     b = np.concatenate((rng.uniform(0, 10, 40), positions[9:12], [10.0, 2.0]))  # some reversed, one empty
     integral = table.integrate(table.evaluate, a, b)
-    np.testing.assert_allclose(integral, exact(b) - exact(a), rtol=1e-14, atol=1e-14)
+    # rounding only: per piece a 10-point Gauss sum (16ε of it) against a trapezoid, summed over up to n pieces of
+    # the table ((n − 1)ε of the total): (16 + n)ε of ∫|v| over the table, 650ε here (measured 32ε; rtol=1e-14
+    # with atol=1e-14 had been set)
+    scale = (16 + positions.size) * EPS * float(np.sum(np.diff(positions) * 0.5 * np.abs(values[1:] + values[:-1])))
+    np.testing.assert_allclose(integral, exact(b) - exact(a), rtol=0, atol=scale)
 
 
 def test_pchip_table_does_not_overshoot():
