@@ -315,7 +315,7 @@ def test_segments_round_trip(tmp_path):
     document = read_segments(path, density="1050 kg/m^3", viscosity="3.5 mPa*s", viscous="womersley",
                              wall_law="moens-korteweg")
     aorta = document["vessel"][0]
-    assert aorta["length"] == pytest.approx(0.2, rel=1e-15)
+    assert aorta["length"] == pytest.approx(0.2, rel=1e-15, abs=0)  # 20 cm to m: one rounding (abs=0: 0.2 m)
     assert aorta["radius"] == {"kind": "linear", "proximal": 0.01, "distal": 0.008}
     assert aorta["young_modulus"] == 4e5 and aorta["wall_law"] == "moens-korteweg"
     assert [v["proximal"] for v in document["vessel"]] == ["inlet", "aorta-end", "aorta-end"]

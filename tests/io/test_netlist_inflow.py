@@ -62,7 +62,8 @@ def test_a_netlist_from_a_string_reads_relative_to_the_current_directory(tmp_pat
     monkeypatch.chdir(tmp_path)
     source = lineanalog.parse_netlist(netlist('inflow = "beat.csv"')).source
     assert source.inflow_origin == str(tmp_path / "beat.csv")
-    assert source.inflow[1][1] == pytest.approx(300e-6, rel=1e-15)
+    # one unit conversion, a rounding (abs=0: at 3e-4 m³/s approx's default abs=1e-12 would allow 3e-9)
+    assert source.inflow[1][1] == pytest.approx(300e-6, rel=1e-15, abs=0)
 
 
 def test_a_folder_given_to_the_parser(tmp_path, monkeypatch):

@@ -29,7 +29,8 @@ def test_a_constant_phase_wall_outside_0_to_90_degrees_is_refused(angle):
 
 def test_a_constant_phase_wall_inside_the_range_is_accepted():
     network = netlist(wall(wall="constant-phase", phase_angle="10 deg"))
-    assert network.vessels[0].wall_parameters["phase_angle"] == pytest.approx(math.radians(10), rel=1e-15)
+    # degrees to radians: one product, as math.radians (abs=0: 0.17 rad is below approx's default abs's reach)
+    assert network.vessels[0].wall_parameters["phase_angle"] == pytest.approx(math.radians(10), rel=1e-15, abs=0)
 
 
 def test_a_standard_linear_solid_with_creep_faster_than_relaxation_is_refused():
