@@ -148,8 +148,9 @@ def backward_error(solution, increments=False) -> np.ndarray:
     Kirchhoff's current law y_n P_n + Σ ±Q_b = J_n at every free node and the branch law P_from − P_to − z_b Q_b
     = 0, with the element values of ``assemble``.  ω is the smallest δ for which x̂ solves equations whose every
     coefficient and right-hand side is off by at most δ of itself (Higham, Accuracy and Stability of Numerical
-    Algorithms, thm. 7.3): what a solver's rounding, and any element value it forms in its own way, amounts to.
-    The residual is formed in np.clongdouble (64-bit mantissa on x86), so its own rounding is far below ε.
+    Algorithms, thm. 7.3, Oettli–Prager): what a solver's rounding, and any element value it forms in its own
+    way, amounts to.  The residual is formed in np.clongdouble (64-bit mantissa on x86), so its own rounding is
+    far below ε.
     ``increments``: the KCL rows measured on the wider scale of a solver that forms pressures as increments
     (:func:`_equations`).
     """
@@ -162,8 +163,9 @@ def backward_error(solution, increments=False) -> np.ndarray:
 def tree_backward_error_budget(circuit) -> float:
     """ω that the tree elimination (either backend) may reach on ``circuit``: (d + 4) ε, d the most branches at
     one node.  Its back substitution meets each equation with one rounded operation per term: a node's KCL is a
-    sum of d flows and y P ((d + 1) ε of its terms, Higham eq. 3.5), y P and z Q complex products (√2 γ₂ ≈ 3ε);
-    the branch law is a product and two sums, within the same.  Measured ≤ 1.6 ε on every bundled tree."""
+    sum of d flows and y P ((d + 1) ε of its terms: Higham, Accuracy and Stability of Numerical Algorithms, §4.2),
+    y P and z Q complex products (√2 γ₂ ≈ 3ε); the branch law is a product and two sums, within the same.
+    Measured ≤ 1.6 ε on every bundled tree."""
     degree = np.bincount(np.concatenate([circuit.branch_from, circuit.branch_to]), minlength=circuit.n_nodes)
     return float((degree.max() + 4) * np.finfo(float).eps)
 
@@ -176,7 +178,7 @@ def forward_error_bound(solution, eta=None, increments=False) -> tuple[np.ndarra
     equations (those of :func:`backward_error`) and (P̂, Q̂) ``solution``'s.
 
     With x the exact and x̂ the computed unknowns, x − x̂ = A⁻¹ r (r = b − A x̂), so |x − x̂| ≤ |A⁻¹| |r|
-    componentwise (Higham eq. 7.30, the bound LAPACK's xGERFS returns as FERR).  Two uses:
+    componentwise (Higham, §7.2; the bound LAPACK's xGERFS returns as FERR).  Two uses:
 
     - ``eta=None``: a posteriori, from ``solution``'s own residual (formed in extended precision, its rounding
       added).  It holds for any x̂ whatever, so it bounds a reference solution's error (the sparse LU's); it cannot
@@ -191,7 +193,8 @@ def forward_error_bound(solution, eta=None, increments=False) -> tuple[np.ndarra
     |A⁻¹| v is formed exactly (dense inverse) up to :data:`DENSE_BOUND_SIZE` unknowns; above, its largest entry
     over the pressure rows and over the flow rows is the ∞-norm of A⁻¹ diag(v) restricted to them, estimated by
     Hager–Higham (scipy's onenormest, a lower bound, exact on most matrices and rarely off by more than a factor
-    of 3 [Higham & Tisseur 2000]; doubled here).  Both are to first order: A⁻¹ is itself computed, with relative
+    of 3 [Higham & Tisseur 2000]; doubled here: on the bundled networks below 600 unknowns the doubled estimate
+    was exactly twice the dense value).  Both are to first order: A⁻¹ is itself computed, with relative
     error about κ ε, negligible wherever the bound is small.
     """
     import scipy.sparse.linalg as spla
