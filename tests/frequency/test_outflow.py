@@ -40,7 +40,7 @@ def test_netlist_default_and_override_reach_the_terminations():
     net = y_network(termination_table("x", "resistance", resistance=2000),
                     termination_table("y", "windkessel", r1=100, r2=1900, compliance=1e-5,
                                       outflow_pressure="5 mmHg"))
-    assert outflow_pressures(net) == {"y": pytest.approx(5 * MMHG, rel=4 * EPS)}  # one unit conversion
+    assert outflow_pressures(net) == {"y": pytest.approx(5 * MMHG, rel=4 * EPS, abs=0)}  # one unit conversion
     text = ('[netlist]\nunits = "CGS"\noutflow_pressure = "10 mmHg"\n[blood]\ndensity = 1.05\nviscosity = 0.04\n'
             + '[analysis]\nfrequencies = [0]\n'
             + vessel_table("a", "in", "j") + vessel_table("b", "j", "x") + vessel_table("c", "j", "y")
@@ -48,8 +48,8 @@ def test_netlist_default_and_override_reach_the_terminations():
             + termination_table("y", "resistance", resistance=2000, outflow_pressure="2 mmHg")
             + source_table("in"))
     net = lineanalog.parse_netlist(text)
-    assert outflow_pressures(net) == {"x": pytest.approx(10 * MMHG, rel=4 * EPS),
-                                      "y": pytest.approx(2 * MMHG, rel=4 * EPS)}
+    assert outflow_pressures(net) == {"x": pytest.approx(10 * MMHG, rel=4 * EPS, abs=0),
+                                      "y": pytest.approx(2 * MMHG, rel=4 * EPS, abs=0)}
     assert "p_out" in net.terminations["x"].describe()
 
 
