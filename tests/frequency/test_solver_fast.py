@@ -392,15 +392,27 @@ def test_sites_and_input_impedance_equal_the_full_solution(backend):
     sites = [vessel.distal, (vessel.name, 0.37 * vessel.length), (network.vessels[0].name, 0.0)]
     probes = lineanalog.solve(network, f=f, outputs=sites, backend=backend, circuit=full.circuit)
     only_input = lineanalog.solve(network, f=f, outputs="input", backend=backend, circuit=full.circuit)
-    # 1e-13 relative: the same solve, values gathered or interpolated in another order
+    # The same elimination, its steps grouped and its values gathered in another order.  Each step of the forward
+    # sweep (Z of a subtree, one branch further) and of the back substitution (P_k = P_p + P_p τ, Q = P_p w) is a
+    # complex product and a sum, 4ε of its result; relative errors add along a chain.  So Z_in and the source flow
+    # differ by at most 2 · 4ε times the deepest path in branches (953 here), and a site's P and Q by 2 · 4ε times
+    # the branches from the source to it (71 here; one more step for Q, one interpolation).  Measured ≤ 1.1ε
+    # throughout (1e-13 and 1e-12 had been set).
+    counts = np.bincount(full.circuit.branch_vessel, minlength=len(network.vessels))
+
+    def branches_to(node):
+        return int(sum(counts[network.vessel_names.index(v)] for v in network.path_to(node)))
+
+    sweep = 8 * EPS * max(branches_to(node) for node in network.terminations)
+    back = 8 * EPS * (branches_to(vessel.distal) + 2)
     for result in (probes, only_input):
-        np.testing.assert_allclose(result.input_impedance(), full.input_impedance(), rtol=1e-13)
-        np.testing.assert_allclose(result.source_flow(), full.source_flow(), rtol=1e-13)
-    np.testing.assert_allclose(probes.node_pressure(vessel.distal), full.node_pressure(vessel.distal), rtol=1e-13)
+        np.testing.assert_allclose(result.input_impedance(), full.input_impedance(), rtol=sweep)
+        np.testing.assert_allclose(result.source_flow(), full.source_flow(), rtol=sweep)
+    np.testing.assert_allclose(probes.node_pressure(vessel.distal), full.node_pressure(vessel.distal), rtol=back)
     s = 0.37 * vessel.length
-    np.testing.assert_allclose(probes.pressure(vessel.name, s), full.pressure(vessel.name, s), rtol=1e-13)
-    np.testing.assert_allclose(probes.flow(vessel.name, s), full.flow(vessel.name, s), rtol=1e-12)
-    np.testing.assert_allclose(probes.flow(network.vessels[0].name, 0.0), full.source_flow(), rtol=1e-13)
+    np.testing.assert_allclose(probes.pressure(vessel.name, s), full.pressure(vessel.name, s), rtol=back)
+    np.testing.assert_allclose(probes.flow(vessel.name, s), full.flow(vessel.name, s), rtol=back)
+    np.testing.assert_allclose(probes.flow(network.vessels[0].name, 0.0), full.source_flow(), rtol=sweep)
     with pytest.raises(KeyError, match="not among the sites"):
         only_input.node_pressure(vessel.distal)
     with pytest.raises(ValueError, match="unknown vessel"):
