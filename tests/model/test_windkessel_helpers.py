@@ -67,8 +67,8 @@ def test_murray_splits_the_steady_flow_as_the_cube_of_the_radius(tree):
     cubes = {node: _end_radius(net, node) ** 3 for node in net.terminations}
     total_flow, total_cube = math.fsum(flows.values()), math.fsum(cubes.values())
     for node in net.terminations:
-        assert flows[node] / total_flow == pytest.approx(cubes[node] / total_cube, rel=2e-14)
-    assert total_flow == pytest.approx(solution.source_flow()[0].real, rel=2e-14)
+        assert flows[node] / total_flow == pytest.approx(cubes[node] / total_cube, rel=2e-14, abs=0)
+    assert total_flow == pytest.approx(solution.source_flow()[0].real, rel=2e-14, abs=0)  # abs=0: 1e-6 m³/s
 
 
 def test_equal_time_constants(tree):
@@ -88,7 +88,7 @@ def test_equal_time_constants(tree):
     again = distribute_windkessels(tree, R_TOTAL, C_TOTAL, match_r1=False, compliance_rule="time_constant")
     for node in tree.terminations:  # without R1 the two rules agree (to the roundings of two normalisations)
         assert again.terminations[node].compliance == pytest.approx(plain.terminations[node].compliance,
-                                                                    rel=4 * n * U)
+                                                                    rel=4 * n * U, abs=0)
 
 
 def test_a_given_split_and_a_subset_of_terminals(tree):
