@@ -212,7 +212,7 @@ def test_junction_closed_forms():
     # |Γ|² Y1 + |1 + Γ|² ΣY: Γ's and T's 4 roundings each, doubled by the squares, then 3 products and a sum, all
     # of terms below Y1: 20ε (observed exact; 1e-14 had been stated)
     assert gamma ** 2 * y1 + theory.junction_transmission(y1, daughters) ** 2 * daughters.sum() == \
-        pytest.approx(y1, rel=20 * EPS)
+        pytest.approx(y1, rel=20 * EPS, abs=0)  # abs=0: Y1 is 1.9e-8, under approx's default abs=1e-12's reach
 
 
 @pytest.mark.parametrize("daughters", [[(0.5e-4, 5.0)], [(0.575e-4, 5.0), (0.575e-4, 5.0)],

@@ -80,7 +80,8 @@ def test_factors_scale_the_profiles_exactly(tree):
         np.testing.assert_allclose(check(variant.vessel(name)), 1.0, rtol=4 * np.finfo(float).eps)
     targets = resolve(Parameter("k", f"vessel.{name}.stiffness", low=0.5, high=2), tree)
     variant, _ = apply_parameters(tree, None, [("k", 2.0, targets)])
-    assert variant.vessel(name).compliance()[0] == pytest.approx(base.compliance()[0] / 2, rel=1e-15)
+    # abs=0: a compliance of 1.5e-10 would pass within approx's default abs=1e-12 at 0.7 % whatever rel said
+    assert variant.vessel(name).compliance()[0] == pytest.approx(base.compliance()[0] / 2, rel=1e-15, abs=0)
     assert variant.vessel("Ascending aorta") is tree.vessel("Ascending aorta")  # nothing else touched
 
 
@@ -116,7 +117,7 @@ def test_terminations_blood_and_stroke_volume(bifurcation):
         assert termination.r2 == 2.0 * bifurcation.terminations[node].r2
     assert variant.viscosity == 4e-3 and all(v.viscosity == 4e-3 for v in variant.vessels)
     # the stretch rule at the same heart rate only multiplies the flow; the trapezoidal volume is exact to rounding
-    assert np.trapezoid(q2, t2) == pytest.approx(7e-5, rel=1e-14)
+    assert np.trapezoid(q2, t2) == pytest.approx(7e-5, rel=1e-14, abs=0)  # abs=0: 7e-5 m³
     np.testing.assert_array_equal(t2, t)
 
 

@@ -84,7 +84,7 @@ def test_taper_fronts_follow_eq_10_whatever_the_duration(name):
                 assert (duration, r.s, r.status) == (1.25, vessel.length, "window off record")
                 continue
             assert r.amplitude == pytest.approx(ref.amplitude, rel=1e-12)  # the same samples, the same reading
-            assert r.arrival == pytest.approx(ref.arrival, rel=1e-12)
+            assert r.arrival == pytest.approx(ref.arrival, rel=1e-12, abs=0)  # abs=0: arrivals of 4.5e-5 s
     shape = _shape_departure(cells)
     for r in readings[4.0][:len(FRACTIONS)]:
         eq10 = 0.5 * float(step_wave_amplitude(vessel, r.s))
