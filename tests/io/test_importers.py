@@ -165,7 +165,7 @@ def test_quirk_missing_h0_uses_the_empirical_law(tmp_path):
     a, b, c, d = EMPIRICAL_THICKNESS
     daughter = document["vessel"][1]
     assert daughter["thickness"] == pytest.approx(0.004 * (a * math.exp(b * 0.004) + c * math.exp(d * 0.004)),
-                                                  rel=1e-15)
+                                                  rel=1e-15, abs=0)  # abs=0: h of 6.6e-4 m
     table = document["vessel"][0]["thickness"]
     assert table["kind"] == "table" and table["interpolation"] == "pchip" and len(table["positions"]) == 7
     radii = 0.01 + (0.008 - 0.01) * np.array(table["positions"]) / 0.1
@@ -175,7 +175,7 @@ def test_quirk_missing_h0_uses_the_empirical_law(tmp_path):
     # The benchmark's CGS form of the law (b = -5.053 /cm, d = -0.1114 /cm) is the same law:
     r_cm = 0.5
     h_cm = r_cm * (0.2802 * math.exp(-5.053 * r_cm) + 0.1324 * math.exp(-0.1114 * r_cm))
-    assert float(empirical_thickness(r_cm / 100)) * 100 == pytest.approx(h_cm, rel=1e-12)
+    assert float(empirical_thickness(r_cm / 100)) * 100 == pytest.approx(h_cm, rel=1e-12, abs=0)
 
 
 def _z0(document, vessel_name):
