@@ -62,7 +62,9 @@ Documented quirks of the format (each has a test)
   (``<<: *defaults``) within those limits read as usual.
 * **Checked values.**  Every number must be finite and in the physical range of :mod:`lineanalog.io.ranges`
   (lengths and radii 0.1 µm to 100 m, E 1 Pa to 1e12 Pa, ...); a node id a whole number from 0 to 2^53; a label
-  text or a number (``yes``/``no``, which YAML 1.1 reads as booleans, must be quoted); ``inlet`` Q or P.
+  text or a number (``yes``/``no``, which YAML 1.1 reads as booleans, must be quoted); ``inlet`` Q or P.  YAML
+  1.1's base-60 numbers (``L: 1:20``, which PyYAML reads as 80) are not numbers here: they are refused naming the
+  field.
 * **Ignored keys** that have no linear frequency-domain meaning (``Pext``, the reference pressure A0 refers to;
   ``M``; solver settings; ``visco-elastic`` and
   ``phi`` when non-zero) are listed in the netlist description, never dropped silently.
@@ -78,13 +80,14 @@ References
 from __future__ import annotations
 
 import math
+import re
 from collections import Counter
 from pathlib import Path
 
 import numpy as np
 
 from lineanalog.errors import InputFileError
-from lineanalog.io.ranges import range_problem
+from lineanalog.io.ranges import range_problem, thickness_problem
 
 __all__ = ["read_openbf", "openbf_document", "empirical_thickness", "WK2_MODES", "EMPIRICAL_THICKNESS",
            "MAX_YAML_DEPTH", "MAX_YAML_NODES"]
@@ -189,6 +192,18 @@ class _YamlLimit(Exception):
 
 
 _LOADER = []
+_NUMBER_TAGS = ("tag:yaml.org,2002:int", "tag:yaml.org,2002:float")
+
+
+class _NotSexagesimal:
+    """A YAML resolver pattern that matches what ``pattern`` matches, except a value with a colon (a YAML 1.1
+    base-60 number; no other int or float has one)."""
+
+    def __init__(self, pattern):
+        self.pattern = pattern
+
+    def match(self, value):
+        return None if ":" in value else self.pattern.match(value)
 
 
 def _bounded_loader():
@@ -221,6 +236,23 @@ def _bounded_loader():
             _check_expanded_size(node)
             return node
 
+        def construct_yaml_int(self, node):  # an explicit !!int 1:20 is not base 60 either
+            if ":" in str(node.value):
+                return self.construct_scalar(node)
+            return super().construct_yaml_int(node)
+
+        def construct_yaml_float(self, node):
+            if ":" in str(node.value):
+                return self.construct_scalar(node)
+            return super().construct_yaml_float(node)
+
+    # YAML 1.1's sexagesimal numbers (1:20 is 80, 1:20.5 is 80.5) read as the text they are: a time or a ratio
+    # written so is far likelier than a base-60 length, and _number refuses the text naming the field
+    BoundedLoader.yaml_implicit_resolvers = {
+        first: [(tag, _NotSexagesimal(pattern) if tag in _NUMBER_TAGS else pattern) for tag, pattern in entries]
+        for first, entries in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+    BoundedLoader.add_constructor("tag:yaml.org,2002:int", BoundedLoader.construct_yaml_int)
+    BoundedLoader.add_constructor("tag:yaml.org,2002:float", BoundedLoader.construct_yaml_float)
     _LOADER.append(BoundedLoader)
     return BoundedLoader
 
@@ -392,6 +424,10 @@ def _number(value, source, what, field, *, positive=False, nonnegative=False, in
         try:
             number = float(text)
         except ValueError:
+            if _SEXAGESIMAL.fullmatch(text):
+                raise InputFileError(f"{where}, field '{field}': expected a number, got {_shown(value)}, which "
+                                     "YAML 1.1 reads as a base-60 number and this reader does not; write the "
+                                     "value itself") from None
             raise InputFileError(f"{where}, field '{field}': expected a number, got {_shown(value)}") from None
         if text.lower() in ("nan", "inf", "+inf", "-inf", "infinity", "-infinity", "+infinity"):
             raise InputFileError(f"{where}, field '{field}': expected a finite number, got {_shown(value)}")
@@ -413,6 +449,9 @@ def _number(value, source, what, field, *, positive=False, nonnegative=False, in
         if problem:
             raise InputFileError(f"{where}, field '{field}': {problem}")
     return number
+
+
+_SEXAGESIMAL = re.compile(r"[-+]?[0-9][0-9_]*(:[0-5]?[0-9])+(\.[0-9_]*)?")
 
 
 def _shown(value) -> str:
@@ -489,6 +528,10 @@ class _Vessel:
             raise InputFileError(f"{_where(source, self.label, index)}, field 'R0': missing radius; give R0 (constant) "
                                  "or Rp and Rd (linear taper)")
         self.h0 = number("h0", positive=True, dimension="length") if "h0" in spec else None
+        if self.h0 is not None:  # R is linear from Rp to Rd: thinnest at the smaller end (the empirical law: h < R)
+            problem = thickness_problem(self.h0, min(self.rp, self.rd))
+            if problem:
+                raise InputFileError(f"{_where(source, self.label, index)}, field 'h0': {problem}")
         self.gamma = number("gamma_profile", positive=True) if "gamma_profile" in spec else 2.0  # openBF's default
         if not self.gamma <= 1e3:
             raise InputFileError(f"{_where(source, self.label, index)}, field 'gamma_profile': the velocity profile's "

@@ -118,6 +118,28 @@ def test_labels_inlets_and_outlets_have_a_type(tmp_path, vessel, message):
     refused(lambda: read_openbf(path), path, message)
 
 
+@pytest.mark.parametrize("value", ["1:20", "1:20.5", "-1:00", "!!int 1:20", "!!float 1:20.5"])
+def test_a_base_60_number_is_not_a_number(tmp_path, value):
+    # YAML 1.1 reads 1:20 as 60 + 20 = 80 (and PyYAML's safe loader did: a vessel 80 m long, silently)
+    path = openbf(tmp_path, vessel=VESSEL.replace("L: 0.1", f"L: {value}"))
+    refused(lambda: read_openbf(path), path, "vessel 'a' (#1), field 'L': expected a number",
+            "base-60 number and this reader does not")
+
+
+@pytest.mark.parametrize("vessel", [VESSEL.replace("h0: 0.001", "h0: 0.01"),  # h = R
+                                    VESSEL.replace("R0: 0.01", "Rp: 0.02, Rd: 0.005").replace("h0: 0.001", "h0: 0.006")])
+def test_a_wall_as_thick_as_the_radius_is_refused(tmp_path, vessel):
+    # the thin-wall law needs h0 < R everywhere; a taper is thinnest at its smaller end
+    path = openbf(tmp_path, vessel=vessel)
+    refused(lambda: read_openbf(path), path, "vessel 'a' (#1), field 'h0': the wall thickness",
+            "not less than the radius")
+
+
+def test_a_label_like_a_time_stays_text(tmp_path):
+    path = openbf(tmp_path, vessel=VESSEL.replace("label: a", "label: 1:20"))
+    assert [v["name"] for v in read_openbf(path)["vessel"]] == ["1:20"]
+
+
 def test_a_huge_ignored_value_is_still_ignored(tmp_path):
     # phi is read only to see whether it is zero: an integer beyond floating point raised OverflowError there
     path = openbf(tmp_path, vessel=VESSEL.replace("Rt: 0.0", "Rt: 0.0, phi: " + "9" * 400))
@@ -159,6 +181,13 @@ def test_a_cell_beyond_the_csv_field_limit_is_refused_naming_the_line(tmp_path):
     # _csv.Error "field larger than field limit (131072)" before
     path, read = segments(tmp_path, TREE.replace("leaf,root", "leaf" + "x" * 200_000 + ",root"))
     refused(read, path, "line 3 has 200,0", f"at most {MAX_LINE:,}")
+
+
+def test_a_wall_thicker_than_the_radius_is_refused_naming_the_row(tmp_path):
+    text = TREE.replace("wave_speed [m/s]", "young_modulus [kPa],thickness [mm]").replace(",5,0,0,0", ",400,2,0,0,0")
+    path, read = segments(tmp_path, text.replace(",6,300,", ",400,5,300,"), wall_law="moens-korteweg")
+    refused(read, path, "row 3 (vessel 'leaf'), column 'thickness [mm]': the wall thickness 0.005 m is not less "
+                        "than the radius 0.005 m")
 
 
 def test_a_quote_left_open_is_refused(tmp_path):
