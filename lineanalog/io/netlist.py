@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from lineanalog.errors import NetlistError, UnitError
+from lineanalog.io.ranges import thickness_problem
 from lineanalog.model import inputs, schema, units
 from lineanalog.model import profiles as pr
 from lineanalog.model.boundary import (
@@ -368,6 +369,20 @@ class _Reader:
                              f"where the solve stays in floating point (a magnitude from {SI_RANGE[0]:g} to "
                              f"{SI_RANGE[1]:g} in SI)", where, field)
 
+    def check_thinner_than_radius(self, thickness, area, length, where):
+        """h(s) < r(s) = √(A0(s)/π) (:func:`lineanalog.io.ranges.thickness_problem`), at 2001 points and the
+        profiles' breakpoints: h/r is smooth between them (a ratio of the kinds' smooth pieces), and a slip of units
+        or a diameter for a radius shows everywhere, not between two points."""
+        s = np.unique(np.concatenate([np.linspace(0.0, length, 2001), thickness.breakpoints(), area.breakpoints()]))
+        s = s[(s >= 0) & (s <= length)]
+        with np.errstate(all="ignore"):
+            h, r = thickness(s), np.sqrt(area(s) / np.pi)
+        bad = np.flatnonzero(~(h < r))
+        if bad.size:
+            k = int(bad[np.argmax(h[bad] / r[bad])])
+            raise self.error(thickness_problem(float(h[k]), float(r[k]), f"at s = {s[k]:.6g} m"), where,
+                             "thickness")
+
     # --- sections ---------------------------------------------------------------------------------------------
     def section(self, name) -> dict:
         table = self.document.get(name, {})
@@ -592,6 +607,7 @@ def _vessel(reader: _Reader, spec: dict, index: int, density, viscosity, network
         law = reader.choice(spec, "wall_law", schema.WALL_LAWS, where)
         modulus = reader.profile(spec["young_modulus"], "young_modulus", length, where, "young_modulus")
         thickness = reader.profile(spec["thickness"], "length", length, where, "thickness")
+        reader.check_thinner_than_radius(thickness, area, length, where)
         # E = rho c^2 / A0 with c^2 = k E_w h / (rho r), r = sqrt(A0/pi): E = k sqrt(pi) E_w h A0^(-3/2)
         stiffness = inputs.wall_stiffness(law, modulus, thickness, area)
         given_as = f"wall:{law}"

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["RANGES", "range_problem"]
+__all__ = ["RANGES", "range_problem", "thickness_problem"]
 
 RANGES: dict[str, tuple[float, float, str]] = {
     "length": (1e-7, 100.0, "m"),
@@ -59,3 +59,22 @@ def range_problem(value: float, dimension: str) -> str | None:
     noun = dimension.replace("_", " ").replace("young modulus", "Young's modulus")
     article = "an" if noun[0] in "aeiou" else "a"
     return f"outside the physical range of {article} {noun}, {low:g} to {high:g} {unit} (got {value:g} {unit})"
+
+
+def thickness_problem(thickness: float, radius: float, where: str = "") -> str | None:
+    """None when a wall thickness is less than the lumen radius it surrounds (both in m), else what is wrong.
+
+    Both wall laws (Moens–Korteweg, c² = E h / (2ρr), and the thin-wall incompressible one, c² = 2E h / (3ρr)) are
+    thin-wall results: their error grows with h/r, and at h = r the wall is as thick as the lumen is wide in
+    radius, beyond any artery (h/r is about 0.05 to 0.5, openBF's empirical law gives at most 0.41) and beyond
+    where a thin-wall formula means anything; a thickness of the radius or more is a unit slip or a diameter taken
+    for a radius.  So h < r is required, h = r refused too.
+
+    >>> thickness_problem(0.001, 0.01) is None, thickness_problem(0.02, 0.01)[:56]
+    (True, 'the wall thickness 0.02 m is not less than the radius 0.01')
+    """
+    if thickness < radius:
+        return None
+    there = f" {where}" if where else ""
+    return (f"the wall thickness {thickness:.6g} m is not less than the radius {radius:.6g} m{there}; the wall laws "
+            "are for walls thin against the radius (h/r about 0.05 to 0.5 in arteries)")

@@ -67,7 +67,7 @@ import re
 from pathlib import Path
 
 from lineanalog.errors import InputFileError, UnitError
-from lineanalog.io.ranges import range_problem
+from lineanalog.io.ranges import range_problem, thickness_problem
 from lineanalog.model import units
 
 __all__ = ["read_segments", "segments_document", "COLUMNS", "parse_header", "MAX_LINE"]
@@ -444,6 +444,9 @@ class _Row:
         elif modulus is not None:
             entry["young_modulus"] = modulus
             entry["thickness"] = self.quantity("thickness", required=True)
+            problem = thickness_problem(entry["thickness"], min(rp, rd))  # r linear from rp to rd
+            if problem:
+                raise self.error("thickness", problem)
             entry["wall_law"] = self.law(wall_law)
         else:
             raise self.error("young_modulus", "no stiffness: give 'young_modulus' with 'thickness' (and a wall law), "

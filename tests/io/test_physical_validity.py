@@ -76,3 +76,27 @@ def test_an_interpolated_table_of_positive_values_stays_positive(interpolation):
     table = pr.Table(tuple(positions), tuple(values), interpolation, 0.2)
     s = np.linspace(0.0, 0.2, 200_001)
     assert table.minimum()[0] == values.min() and table(s).min() >= values.min() * (1 - 4 * np.finfo(float).eps)
+
+
+def walled_tube(thickness, radius=0.5) -> str:
+    """The tube of 0.5 cm radius with its stiffness from a Young's modulus and a wall ``thickness`` (cm or a
+    profile table)."""
+    return (vessel_table("tube", "in", "out", radius=radius, wave_speed=None, young_modulus="400 kPa",
+                         thickness=thickness, wall_law="moens-korteweg")
+            + termination_table("out", "matched") + source_table("in"))
+
+
+@pytest.mark.parametrize("thickness, at", [(0.5, "s = 0 m"), (0.8, "s = 0 m"),
+                                           ({"kind": "linear", "proximal": 0.1, "distal": 0.6}, "s = 0.1 m")])
+def test_a_wall_as_thick_as_the_radius_or_thicker_is_refused(thickness, at):
+    # the thin-wall laws need h < r (lineanalog.io.ranges.thickness_problem); h = r is refused too; a linear
+    # thickness from 0.1 to 0.6 cm passes r = 0.5 cm at 4/5 of the 10 cm vessel and is worst at its distal end
+    with pytest.raises(NetlistError) as caught:
+        netlist(walled_tube(thickness))
+    message = str(caught.value)
+    assert "vessel 'tube', field 'thickness': the wall thickness" in message and "not less than the radius" in message
+    assert at in message
+
+
+def test_a_wall_thinner_than_the_radius_is_accepted():
+    assert netlist(walled_tube(0.499)).vessels[0].length == pytest.approx(0.1)
