@@ -130,14 +130,32 @@ def _normalise(unit: str) -> str:
 
 def _check_dimension(dimension: str) -> Mapping[str, float]:
     if dimension not in UNITS:
-        raise UnitError(f"unknown dimension {dimension!r}; expected one of: {', '.join(DIMENSIONS)}")
+        raise UnitError(f"unknown dimension {_shown(dimension)}; expected one of: {', '.join(DIMENSIONS)}")
     return UNITS[dimension]
 
 
 def _check_system(system: str) -> Mapping[str, str]:
     if system not in SYSTEMS:
-        raise UnitError(f"unknown unit system {system!r}; expected one of: {', '.join(SYSTEMS)}")
+        raise UnitError(f"unknown unit system {_shown(system)}; expected one of: {', '.join(SYSTEMS)}")
     return SYSTEMS[system]
+
+
+def _shown(value, limit: int = 40) -> str:
+    """A value from a file for a message, bounded: a string cut to ``limit`` characters (with its length), a float
+    to six digits, an integer beyond 64 bits by its number of digits (str() of one of more than 4300 digits raises
+    ValueError, and one of 1000 fills a screen)."""
+    if isinstance(value, bool):
+        return str(value)
+    if isinstance(value, int):
+        bits = abs(value).bit_length()
+        return str(value) if bits <= 64 else f"an integer of about {int(bits * math.log10(2)) + 1} digits"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, str):
+        text = value.strip()
+        return repr(text) if len(text) <= limit else f"{text[:limit]!r}… ({len(text):,} characters)"
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "…"
 
 
 def _factor(dimension: str, unit: str) -> tuple[str, float]:
@@ -150,21 +168,21 @@ def _factor(dimension: str, unit: str) -> tuple[str, float]:
     others = _DIMENSIONS_OF.get(canonical)
     if others:
         kinds = " or ".join(_noun(d) for d in others)
-        raise UnitError(f"{unit.strip()!r} is a unit for {kinds}, not for {_noun(dimension)}; "
+        raise UnitError(f"{_shown(unit)} is a unit for {kinds}, not for {_noun(dimension)}; "
                         f"expected one of: {accepted}")
-    raise UnitError(f"unknown unit {unit.strip()!r} for {_noun(dimension)}; expected one of: {accepted}")
+    raise UnitError(f"unknown unit {_shown(unit)} for {_noun(dimension)}; expected one of: {accepted}")
 
 
 def _real(value: object, what: str) -> float:
     """Return ``value`` as a float if it is a real number (not a bool); raise UnitError otherwise."""
     # bool is a numbers.Real, but True as a length is always a mistake in the input file.
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        got = f"a boolean ({value})" if isinstance(value, bool) else type(value).__name__
+        got = f"a boolean ({value})" if isinstance(value, bool) else type(value).__name__[:40]
         raise UnitError(f"expected {what}, got {got}")
     try:
         return float(value)
     except OverflowError:
-        raise UnitError(f"{value} is too large for a float") from None
+        raise UnitError(f"{_shown(value)} is too large for a float") from None
 
 
 def to_si(value: float | str, dimension: str, system: str = "SI") -> float:
@@ -199,18 +217,17 @@ def to_si(value: float | str, dimension: str, system: str = "SI") -> float:
             raise UnitError("empty quantity; expected '<number> <unit>', e.g. '12 mm'")
         match = _QUANTITY.fullmatch(value)
         if match is None:
-            raise UnitError(f"cannot read {value.strip()!r} as a quantity; expected '<number> <unit>', e.g. '12 mm'")
+            raise UnitError(f"cannot read {_shown(value)} as a quantity; expected '<number> <unit>', e.g. '12 mm'")
         number = float(match.group(1))
         factor = _factor(dimension, match.group(2))[1] if match.group(2) else units[bare_unit]
     else:
         number = _real(value, "a number or a string '<number> <unit>'")
         factor = units[bare_unit]
     if not math.isfinite(number):
-        shown = repr(value.strip()) if isinstance(value, str) else str(number)
-        raise UnitError(f"expected a finite number, got {shown}")
+        raise UnitError(f"expected a finite number, got {_shown(value if isinstance(value, str) else number)}")
     result = number * factor
     if not math.isfinite(result):
-        raise UnitError(f"{value!r} is out of range once converted to SI")
+        raise UnitError(f"{_shown(value)} is out of range once converted to SI")
     return result
 
 

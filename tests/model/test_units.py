@@ -293,6 +293,17 @@ def test_bad_values(value, fragment):
     assert fragment in raises(value)
 
 
+@pytest.mark.parametrize("value, shown", [
+    (10**1000, "an integer of about 1001 digits is too large"),  # printed in full before: 1000 digits
+    (-(10**5000), "an integer of about 5001 digits is too large"),  # str() of it raises ValueError (4300 digits)
+    ("9" * 100_000 + " mm", "(100,003 characters)"),
+    ("12 " + "q" * 10_000, "unknown unit 'qqqq"),
+], ids=["1000 digits", "5000 digits", "long number", "long unit"])
+def test_messages_show_huge_values_bounded(value, shown):
+    message = raises(value)
+    assert shown in message and len(message) < 300  # a cut value (40 characters) and the accepted units
+
+
 def test_overflow_after_conversion():
     assert "out of range" in raises("1e308 dyn*s/cm^5", "resistance")
 
