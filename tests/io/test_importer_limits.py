@@ -126,8 +126,11 @@ def test_a_base_60_number_is_not_a_number(tmp_path, value):
             "base-60 number and this reader does not")
 
 
+TAPERED = VESSEL.replace("R0: 0.01", "Rp: 0.02, Rd: 0.005")
+
+
 @pytest.mark.parametrize("vessel", [VESSEL.replace("h0: 0.001", "h0: 0.01"),  # h = R
-                                    VESSEL.replace("R0: 0.01", "Rp: 0.02, Rd: 0.005").replace("h0: 0.001", "h0: 0.006")])
+                                    TAPERED.replace("h0: 0.001", "h0: 0.006")])
 def test_a_wall_as_thick_as_the_radius_is_refused(tmp_path, vessel):
     # the thin-wall law needs h0 < R everywhere; a taper is thinnest at its smaller end
     path = openbf(tmp_path, vessel=vessel)
