@@ -258,7 +258,7 @@ class NetworkBuilder:
     # --- terminations and the source ------------------------------------------------------------------------------
     def termination(self, node: str, kind: str, **fields) -> NetworkBuilder:
         """A ``[[termination]]`` of ``kind`` at end node ``node``, replacing one there before; ``fields`` are the
-        kind's keys (``resistance``; ``r1`` (or ``"matched"``), ``r2``, ``compliance``; ``table``;
+        kind's keys (``resistance``; ``r1`` (or ``"matched"``), ``r2``, ``compliance``; ``table``, ``active``;
         ``outflow_pressure``)."""
         terminations = self._document.setdefault("termination", [])
         spec = {"node": node, "kind": kind}
@@ -301,9 +301,9 @@ class NetworkBuilder:
         return self.termination(node, "windkessel", r1=r1, r2=r2, compliance=compliance,
                                 outflow_pressure=outflow_pressure)
 
-    def impedance(self, node: str, table, *, outflow_pressure=None) -> NetworkBuilder:
-        """An impedance Z(f) from rows ``[f, Re Z, Im Z]``."""
-        return self.termination(node, "impedance", table=table, outflow_pressure=outflow_pressure)
+    def impedance(self, node: str, table, *, outflow_pressure=None, active=None) -> NetworkBuilder:
+        """An impedance Z(f) from rows ``[f, Re Z, Im Z]``; passive (Re Z ≥ 0) unless ``active=True``."""
+        return self.termination(node, "impedance", table=table, outflow_pressure=outflow_pressure, active=active)
 
     def flow_source(self, node: str, amplitude=None, *, phase=None, table=None, inflow=None) -> NetworkBuilder:
         """``[source]``: a flow injected at ``node``: a complex amplitude (``amplitude``, ``phase``) or a ``table``

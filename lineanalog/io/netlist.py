@@ -650,6 +650,8 @@ def _terminations(reader: _Reader, raw, outflow_default: float = 0.0, vessels=()
         needed = _TERMINATION_KEYS[kind]
         takes_outflow = kind in OUTFLOW_KINDS
         for key in spec:
+            if key == "active" and kind == "impedance":
+                continue
             if key == "outflow_pressure" and not takes_outflow:
                 raise reader.error(f"kind = '{kind}' takes no outflow pressure (only "
                                    f"{', '.join(OUTFLOW_KINDS)} drain to one)", where, key)
@@ -688,8 +690,14 @@ def _terminations(reader: _Reader, raw, outflow_default: float = 0.0, vessels=()
                 raise reader.error("r1 + r2 must be positive (use kind = 'open' for P = 0)", where, "r1")
             termination = Windkessel(r1, r2, c, outflow_pressure=outflow)
         else:
+            active = spec.get("active", False)
+            if not isinstance(active, bool):
+                raise reader.error(f"expected true or false, got {_shown(active)}", where, "active")
             termination = dataclasses.replace(_impedance_table(reader, spec["table"], where),
-                                              outflow_pressure=outflow)
+                                              outflow_pressure=outflow, active=active)
+            problem = termination.passivity_problem()
+            if problem:
+                raise reader.error(problem, where, "table")
         result[node] = termination
     return result
 

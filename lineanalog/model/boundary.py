@@ -135,7 +135,25 @@ class ImpedanceTable(Termination):
     f: tuple
     impedance_values: tuple  # complex
     outflow_pressure: float = 0.0
+    active: bool = False  # Re Z < 0 allowed (an active load, which the netlist must say: see passivity_problem)
     kind = "impedance"
+
+    def passivity_problem(self) -> str | None:
+        """None when the load is passive (or declared ``active``), else what is wrong, for a message.
+
+        A terminal load of a passive arterial model must absorb power, Re Z(ω) ≥ 0 at every ω.  Re Z is
+        interpolated linearly between the rows, so it is non-negative everywhere exactly when it is at every row.
+        A row may fall short of zero by :data:`PASSIVITY_ROUNDING` ε |Z|: a pure reactance computed elsewhere
+        (Z of an LC network, a fitted model) comes with a real part of rounding size and either sign."""
+        if self.active:
+            return None
+        for f, z in zip(self.f, self.impedance_values):
+            z = complex(z)
+            if z.real < -PASSIVITY_ROUNDING * _EPS * abs(z):
+                return (f"Re Z = {z.real:.6g} Pa*s/m^3 < 0 at {f:g} Hz (Z = {z.real:.6g}{z.imag:+.6g}j): the load "
+                        "gives out power there, which a passive arterial model's load cannot; fix the table, or "
+                        "say active = true on this termination if the load is meant to be active")
+        return None
 
     def impedance(self, omega):
         f = np.asarray(omega, dtype=float) / (2.0 * np.pi)
@@ -155,6 +173,12 @@ class ImpedanceTable(Termination):
 
     def describe(self) -> str:
         return f"impedance table ({len(self.f)} points, {self.f[0]:g}–{self.f[-1]:g} Hz)" + _outflow_note(self)
+
+
+PASSIVITY_ROUNDING = 16
+"""k of the passivity check's allowance Re Z ≥ −k ε |Z| (:meth:`ImpedanceTable.passivity_problem`): the rounding
+of a value computed with a dozen or so operations (a reactance's real part, of either sign)."""
+_EPS = 2.0 ** -52
 
 
 OUTFLOW_KINDS = ("resistance", "windkessel", "impedance")

@@ -154,6 +154,8 @@ def _termination(node, termination) -> dict:
     elif isinstance(termination, ImpedanceTable):
         spec["table"] = [[float(f), _quantity(z.real, resistance), _quantity(z.imag, resistance)]
                          for f, z in zip(termination.f, termination.impedance_values)]
+        if termination.active:
+            spec["active"] = True
     else:
         raise NotWritable(f"termination at node '{node}': a {type(termination).__name__} is not a netlist termination")
     if termination.outflow_pressure:

@@ -343,6 +343,11 @@ def termination(network, value, where: str) -> Termination:
         if len(value.f) < 2 or np.any(np.diff(value.f) <= 0) or any(z == 0 for z in value.impedance_values):
             raise _error(network, "an impedance table needs two or more strictly increasing frequencies and no zero "
                          "impedance", where, "table")
+        if not isinstance(value.active, bool):
+            raise _error(network, f"active must be True or False, got {value.active!r}"[:200], where, "active")
+        problem = value.passivity_problem()
+        if problem:
+            raise _error(network, problem, where, "table")
     outflow = value.outflow_pressure
     if isinstance(outflow, bool) or not isinstance(outflow, numbers.Real) or not math.isfinite(outflow):
         raise _error(network, f"outflow_pressure must be a finite number (Pa), got {outflow!r}", where,

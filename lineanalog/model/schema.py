@@ -135,6 +135,10 @@ SECTIONS: dict[str, tuple[Field, ...]] = {
               "a string), Z as quantities of resistance dimension.", "resistance"),
         Field("outflow_pressure", "quantity", "kinds resistance, windkessel, impedance: the pressure the load "
               "drains to (default [netlist] outflow_pressure).", "pressure"),
+        Field("active", "boolean", "kind = impedance: true allows Re Z < 0 (an active load, one that gives out "
+              "power). Without it a table must be passive, Re Z >= 0 at every row (so everywhere between them, "
+              "interpolated linearly), to within 16 eps abs(Z) for rounding; a row below is refused naming it.",
+              default=False),
     ),
     "source": (
         Field("node", "string", "Where the source acts.", default=REQUIRED),

@@ -100,3 +100,61 @@ def test_a_wall_as_thick_as_the_radius_or_thicker_is_refused(thickness, at):
 
 def test_a_wall_thinner_than_the_radius_is_accepted():
     assert netlist(walled_tube(0.499)).vessels[0].length == pytest.approx(0.1)
+
+
+def table_tube(rows, **fields) -> str:
+    return (vessel_table("tube", "in", "out", 20) + termination_table("out", "impedance", table=rows, **fields)
+            + source_table("in"))
+
+
+def test_an_impedance_table_with_a_negative_real_part_is_refused_naming_the_row():
+    # Re Z < 0 at 5 Hz: a load that gives out power (linear interpolation: negative between 2 and 10 Hz too)
+    with pytest.raises(NetlistError) as caught:
+        netlist(table_tube([[0, 11000, 0], [5, -300, -2000], [10, 1100, -2000]]), frequencies="[1]")
+    message = str(caught.value)
+    assert message.startswith("<test>: termination at node 'out', field 'table': Re Z = -3e+07 Pa*s/m^3 < 0 at 5 Hz")  # -300 CGS
+    assert "active = true" in message  # and says how to ask for it
+
+
+def test_an_active_load_is_accepted_when_the_netlist_says_so_and_written_back():
+    from lineanalog.model.document import network_document
+
+    network = netlist(table_tube([[0, 11000, 0], [5, -300, -2000], [10, 1100, -2000]], active=True),
+                      frequencies="[1]")
+    assert network.terminations["out"].active
+    assert network_document(network)["termination"][0]["active"] is True
+
+
+def test_the_passivity_allowance_is_rounding_only():
+    # Re Z = -1e-14 |Z| is a reactance's rounding (16 eps |Z| = 3.6e-15 |Z| is the allowance): refused at 1e-14,
+    # accepted at 1e-15 and at exactly 0
+    for fraction, refused in ((1e-14, True), (1e-15, False), (0.0, False)):
+        rows = [[0, 11000, 0], [10, -fraction * 2000, -2000]]
+        if refused:
+            with pytest.raises(NetlistError, match="Re Z = .* < 0 at 10 Hz"):
+                netlist(table_tube(rows), frequencies="[1]")
+        else:
+            assert not netlist(table_tube(rows), frequencies="[1]").terminations["out"].active
+
+
+@pytest.mark.parametrize("fields, message", [({"active": "yes"}, "field 'active': expected true or false"),
+                                             ({"active": 1}, "field 'active': expected true or false")])
+def test_active_is_a_boolean(fields, message):
+    with pytest.raises(NetlistError, match=message):
+        netlist(table_tube([[0, 11000, 0], [10, 1100, -2000]], **fields), frequencies="[1]")
+
+
+def test_active_belongs_to_impedance_tables_only():
+    text = vessel_table("tube", "in", "out", 20) + termination_table("out", "resistance", resistance=1e3, active=True)
+    with pytest.raises(NetlistError, match="'active' does not belong to kind = 'resistance'"):
+        netlist(text + source_table("in"), frequencies="[1]")
+
+
+def test_an_active_table_set_through_the_api_is_refused_too():
+    from lineanalog.model.boundary import ImpedanceTable
+    from lineanalog.model.edit import with_termination
+
+    network = netlist(table_tube([[0, 11000, 0], [10, 1100, -2000]]), frequencies="[1]")
+    with pytest.raises(NetlistError, match="Re Z = -1 Pa"):
+        with_termination(network, "out", ImpedanceTable((0.0, 10.0), (1.0 + 0j, -1.0 + 0j)))
+    assert with_termination(network, "out", ImpedanceTable((0.0, 10.0), (1.0 + 0j, -1.0 + 0j), active=True))
