@@ -112,7 +112,8 @@ def test_an_impedance_table_with_a_negative_real_part_is_refused_naming_the_row(
     with pytest.raises(NetlistError) as caught:
         netlist(table_tube([[0, 11000, 0], [5, -300, -2000], [10, 1100, -2000]]), frequencies="[1]")
     message = str(caught.value)
-    assert message.startswith("<test>: termination at node 'out', field 'table': Re Z = -3e+07 Pa*s/m^3 < 0 at 5 Hz")  # -300 CGS
+    # -300 dyn s/cm^5 = -3e7 Pa s/m^3
+    assert message.startswith("<test>: termination at node 'out', field 'table': Re Z = -3e+07 Pa*s/m^3 < 0 at 5 Hz")
     assert "active = true" in message  # and says how to ask for it
 
 
