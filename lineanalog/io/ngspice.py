@@ -50,6 +50,7 @@ class Plot:
     name: str
     scale: np.ndarray
     vectors: dict
+    scale_name: str = ""  # the scale's vector name (an operating point has no scale of its own: its first node)
 
 
 @dataclass
@@ -63,6 +64,7 @@ class NgspiceResult:
     ac: dict = field(default_factory=dict)
     time: np.ndarray = field(default_factory=lambda: np.zeros(0))
     tran: dict = field(default_factory=dict)
+    op: dict = field(default_factory=dict)  # the .op (DC operating point) values, real, by vector name
     log: str = ""
 
     def voltage(self, node: str) -> np.ndarray:
@@ -74,7 +76,8 @@ class NgspiceResult:
         return self.ac[f"i({element.lower()})"]
 
 
-def run_ngspice(deck, *, ac: bool = True, tran: bool = True, f=None, tran_step: float | None = None,
+def run_ngspice(deck, *, ac: bool = True, tran: bool = True, op: bool = False, f=None,
+                tran_step: float | None = None,
                 tran_stop: float | None = None, tran_max_step: float | None = None, options: dict | None = None,
                 timeout: float = 300.0, executable: str | None = None) -> NgspiceResult:
     """Run ngspice in batch mode (``ngspice -b``) on ``deck`` (a :class:`~lineanalog.io.spice.SpiceDeck` or a
@@ -82,8 +85,9 @@ def run_ngspice(deck, *, ac: bool = True, tran: bool = True, f=None, tran_step: 
 
     Parameters
     ----------
-    ac, tran : bool
-        Which analyses to run (the deck must carry a ``.tran`` for ``tran``).
+    ac, tran, op : bool
+        Which analyses to run (the deck must carry a ``.tran`` for ``tran``); ``op`` the DC operating point
+        (every source at its DC value: the outflow pressures' steady state, the network's source at rest).
     f : array_like, optional
         AC frequencies (Hz), default the deck's.
     tran_step, tran_stop, tran_max_step : float, optional
@@ -114,6 +118,10 @@ def run_ngspice(deck, *, ac: bool = True, tran: bool = True, f=None, tran_step: 
                 name = folder / f"ac{k}.raw"
                 commands += [f"ac lin {n} {float(f0)!r} {float(f1)!r}", f"write {name} all"]
                 ac_files.append(name)
+        op_file = None
+        if op:
+            op_file = folder / "op.raw"
+            commands += ["op", f"write {op_file} all"]
         tran_file = None
         if tran:
             if deck.tran is None and tran_step is None:
@@ -137,8 +145,8 @@ def run_ngspice(deck, *, ac: bool = True, tran: bool = True, f=None, tran_step: 
         except OSError as error:
             raise NgspiceError(f"ngspice is not installed or cannot run at {program} ({error})") from None
         log = completed.stdout + completed.stderr
-        failed = completed.returncode != 0 or any(not p.exists() for p in ac_files) or (
-            tran_file is not None and not tran_file.exists())
+        failed = completed.returncode != 0 or any(not p.exists() for p in ac_files) or any(
+            name is not None and not name.exists() for name in (tran_file, op_file))
         if failed:
             tail = "\n".join(log.strip().splitlines()[-15:])
             raise NgspiceError(f"ngspice failed on '{deck.title}' (exit status {completed.returncode}):\n{tail}")
@@ -147,6 +155,10 @@ def run_ngspice(deck, *, ac: bool = True, tran: bool = True, f=None, tran_step: 
             plots = [parse_raw(p.read_text())[0] for p in ac_files]
             result.f = np.concatenate([p.scale.real for p in plots])
             result.ac = {name: np.concatenate([p.vectors[name] for p in plots]) for name in plots[0].vectors}
+        if op_file is not None:
+            plot = parse_raw(op_file.read_text())[0]
+            result.op = {name: float(values.real[0]) for name, values in plot.vectors.items()}
+            result.op[plot.scale_name] = float(plot.scale.real[0])
         if tran_file is not None:
             plot = parse_raw(tran_file.read_text())[0]
             result.time = plot.scale.real
@@ -194,7 +206,8 @@ def parse_raw(text: str) -> list[Plot]:
                 else:
                     values[p, v] = float(token)
         plots.append(Plot(name=header.get("Plotname", ""), scale=values[:, 0],
-                          vectors={names[k].lower(): values[:, k] for k in range(1, n_vars)}))
+                          vectors={names[k].lower(): values[:, k] for k in range(1, n_vars)},
+                          scale_name=names[0].lower()))
     if not plots:
         raise NgspiceError("raw file: no plot found")
     return plots

@@ -21,7 +21,10 @@ SPICE-safe, lower case), an internal node is ``<vessel>_<s>`` with s in metres a
 SPICE) record the original labels, frequencies and source so :func:`parse_spice` restores everything.
 
 Terminations, their frequency-independent part: matched → R = Z0 at the end (lossless vessels); Windkessel →
-R1 + (R2 ∥ C); resistance → R; open → a 0 V source (its current is the outflow); closed → nothing.  Sources: a
+R1 + (R2 ∥ C); resistance → R; open → a 0 V source (its current is the outflow); closed → nothing.  A resistance
+or Windkessel with an outflow pressure p_out has its ground end on a voltage source ``V_pout_<node>`` of
+``DC p_out`` (and ``AC 0``): the AC analysis is unchanged, and the ``.op`` (sources at their DC values, the
+network's source at 0) is the outflow state of :func:`lineanalog.frequency.outflow.outflow_state`.  Sources: a
 flow source is a current source into its node, a pressure source a voltage source (behind a resistor when it has
 an impedance), each with an ``AC`` magnitude/phase and a transient waveform (``SIN`` or ``PULSE``).
 
@@ -617,17 +620,26 @@ def _circuit_deck(network, circuit, f, approximate, notes) -> SpiceDeck:
             elements.append(Element(f"V_open_{tag}", "V", at, "0", 0.0, ac=(0.0, 0.0)))
         elif isinstance(termination, Closed):
             continue
-        elif isinstance(termination, Resistance):
-            elements.append(Element(f"R_term_{tag}", "R", at, "0", float(termination.resistance)))
-        elif isinstance(termination, Windkessel):
+        elif isinstance(termination, (Resistance, Windkessel)):
+            # a load draining to an outflow pressure p_out: its ground end on a DC source of p_out (no AC part),
+            # so the .op and the transient's steady state are lineanalog's outflow state (frequency.outflow)
+            ground = "0"
+            if termination.outflow_pressure:
+                ground = names.make(f"{node}_pout")
+                nodes[ground] = NodeInfo(label=None, role="termination")
+                elements.append(Element(f"V_pout_{tag}", "V", ground, "0", float(termination.outflow_pressure),
+                                        ac=(0.0, 0.0)))
+            if isinstance(termination, Resistance):
+                elements.append(Element(f"R_term_{tag}", "R", at, ground, float(termination.resistance)))
+                continue
             inner = names.make(f"{node}_wk")
             nodes[inner] = NodeInfo(label=None, role="termination")
             if termination.r1 > 0:
                 elements.append(Element(f"R_wk1_{tag}", "R", at, inner, float(termination.r1)))
             else:
                 inner = at
-            elements.append(Element(f"R_wk2_{tag}", "R", inner, "0", float(termination.r2)))
-            elements.append(Element(f"C_wk_{tag}", "C", inner, "0", float(termination.compliance)))
+            elements.append(Element(f"R_wk2_{tag}", "R", inner, ground, float(termination.r2)))
+            elements.append(Element(f"C_wk_{tag}", "C", inner, ground, float(termination.compliance)))
         elif isinstance(termination, Matched):
             (vessel, end), = network.vessels_at(node)
             elements.append(Element(f"R_match_{tag}", "R", at, "0", _matched_resistance(circuit, vessel, end)))

@@ -248,3 +248,41 @@ def test_export_command_checks_with_ngspice(tmp_path, capsys):
     assert main(["export", "trifurcation", "-o", str(tmp_path / "t.cir"), "--check"]) == 0
     line = [x for x in capsys.readouterr().out.splitlines() if "ngspice check" in x][0]
     assert float(line.split("largest difference ")[1].split()[0]) <= AC_TOLERANCE
+
+
+def with_outflow(network, pressures):
+    ends = {node: dataclasses.replace(t, outflow_pressure=pressures[node]) if node in pressures else t
+            for node, t in network.terminations.items()}
+    return dataclasses.replace(network, terminations=ends)
+
+
+@needs_ngspice
+def test_the_operating_point_of_a_deck_with_outflow_pressures_is_the_outflow_state():
+    # Different outflow pressures at the Windkessel and the resistance of the looped network (Poiseuille losses;
+    # a flow source, at rest in the .op): steady flow runs from one load to the other through the vessels.  ngspice's .op solves the
+    # resistive network (inductors shorts, capacitors open) by one LU with partial pivoting, as the outflow state's
+    # sparse MNA solve does: they differ by at most solve_agreement_bound (2 m ε κ₁) plus the 15 printed digits
+    from lineanalog.frequency.outflow import outflow_state
+
+    network = with_outflow(lineanalog.parse_netlist(LOOP, source="loop.toml"), {"end": 1333.0, "side-end": 666.0})
+    deck = spice.deck_from_network(network)
+    assert sorted(e.value for e in deck.elements if e.name.startswith("V_pout")) == [666.0, 1333.0]
+    state = outflow_state(network, circuit=deck.circuit)
+    result = ngspice.run_ngspice(deck, ac=False, tran=False, op=True)
+    by_label = {info.label: name for name, info in deck.nodes.items() if info.label is not None}
+    expected = state.pressure_nodes[0].real
+    got = np.array([result.op[f"v({by_label[label]})"] for label in deck.circuit.node_names])
+    bound = solve_agreement_bound(state) + 1e-15
+    assert bound < 1e-6  # the comparison can fail: the two pressures differ by half, the flows by all of them
+    assert np.max(np.abs(got - expected)) <= bound * np.max(np.abs(expected))
+    assert np.ptp(expected) > 1  # steady flow between the loads (4 Pa of drop), not one pressure everywhere
+    # and the AC analysis is that of the network without outflow pressures (the DC sources have no AC part): the
+    # two decks' LU solves differ by agreement_bound at most (one more node and unknown, another pivot order)
+    plain = spice.deck_from_network(lineanalog.parse_netlist(LOOP, source="loop.toml")).solve_ac()
+    mine, theirs = deck.solve_ac().voltage(by_label["end"]), plain.voltage(by_label["end"])
+    assert np.max(np.abs(mine - theirs)) <= agreement_bound(lineanalog.solve(network)) * np.max(np.abs(theirs))
+
+
+def test_a_load_without_outflow_pressure_keeps_its_ground():
+    deck = spice.deck_from_network(lineanalog.examples.load("bifurcation"))
+    assert not [e for e in deck.elements if e.name.startswith("V_pout")]
