@@ -259,9 +259,10 @@ def with_outflow(network, pressures):
 @needs_ngspice
 def test_the_operating_point_of_a_deck_with_outflow_pressures_is_the_outflow_state():
     # Different outflow pressures at the Windkessel and the resistance of the looped network (Poiseuille losses;
-    # a flow source, at rest in the .op): steady flow runs from one load to the other through the vessels.  ngspice's .op solves the
-    # resistive network (inductors shorts, capacitors open) by one LU with partial pivoting, as the outflow state's
-    # sparse MNA solve does: they differ by at most solve_agreement_bound (2 m ε κ₁) plus the 15 printed digits
+    # a flow source, at rest in the .op): steady flow runs from one load to the other through the vessels.
+    # ngspice's .op solves the resistive network (inductors shorts, capacitors open) by one LU with partial
+    # pivoting, as the outflow state's sparse MNA solve does: they differ by at most solve_agreement_bound
+    # (2 m ε κ₁) plus the 15 printed digits
     from lineanalog.frequency.outflow import outflow_state
 
     network = with_outflow(lineanalog.parse_netlist(LOOP, source="loop.toml"), {"end": 1333.0, "side-end": 666.0})
