@@ -32,6 +32,7 @@ from lineanalog.frequency.assembly import (
     check_steady,
     flow_samples,
 )
+from lineanalog.frequency.residual import tree_backward_error
 from lineanalog.frequency.tree import _TreeOrder, solve_tree, tree_order
 from lineanalog.model.boundary import Open
 
@@ -391,9 +392,11 @@ def _check_steady_once(circuit: Circuit, plan: TreePlan) -> None:
 
 
 def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, out_zin, p_sel=None, q_sel=None,
-                   q_sign=None, samples=None):
+                   q_sign=None, samples=None, eta=None, row=None):
     """Fill the outputs for all ``f`` with the compiled elimination, chunk by chunk; frequencies the kernel
-    declines (ω = 0 degeneracies) are solved by :func:`solve_tree`, which treats or names them."""
+    declines (ω = 0 degeneracies) are solved by :func:`solve_tree`, which treats or names them.  With ``full``
+    and ``eta``/``row`` given, these receive each frequency's componentwise backward error and the row of its
+    largest residual (:mod:`lineanalog.frequency.residual`), while the chunk's tables are at hand."""
     nf = f.size
     for start in range(0, nf, chunk_size):
         chunk = slice(start, min(start + chunk_size, nf))
@@ -407,12 +410,18 @@ def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, ou
                                     np.ascontiguousarray(boundary.source_admittance), out_p[chunk], out_q[chunk],
                                     out_zin[chunk], full=full, p_sel=p_sel, q_sel=q_sel, q_sign=q_sign)
         redo = np.flatnonzero(status)
+        if full and eta is not None:
+            kernels.backward_error(plan, omega, xz, xy, boundary.root_mode, np.ascontiguousarray(root_a),
+                                   np.ascontiguousarray(boundary.source_admittance), out_p[chunk], out_q[chunk],
+                                   eta[chunk], row[chunk], kernels._on_two_threads)
         if redo.size:
             excitation = assemble(circuit, fc[redo])
             p, q = solve_tree(circuit, excitation)
             rows = start + redo
             if full:
                 out_p[rows], out_q[rows] = p, q
+                if eta is not None:
+                    eta[rows], row[rows] = tree_backward_error(circuit, excitation, p, q)
             else:
                 nodes = plan.order[p_sel] if p_sel is not None else np.zeros(0, dtype=np.int64)
                 branches = plan.branch[q_sel] if q_sel is not None else np.zeros(0, dtype=np.int64)

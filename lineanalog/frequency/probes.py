@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lineanalog.circuit.cells import Circuit
-from lineanalog.errors import SolveError
 from lineanalog.frequency.assembly import assemble, check_steady
 from lineanalog.frequency.compiled_tree import _compiled_tree, _input_impedance
+from lineanalog.frequency.residual import check_backward_error, check_finite, tree_backward_error, tree_limit
 from lineanalog.frequency.sparse import solve_sparse
 from lineanalog.frequency.tree import solve_tree
 from lineanalog.model.network import Network
@@ -185,6 +185,8 @@ def _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network):
     out_p = np.empty((nf, need_nodes.size), dtype=complex)
     out_q = np.empty((nf, need_branches.size), dtype=complex)
     zin = np.empty(nf, dtype=complex)
+    checked = method == "tree" and kernels is None
+    eta, worst = np.zeros(nf), np.zeros(nf, dtype=np.int64)
     if kernels is not None and method == "tree":
         _compiled_tree(kernels, circuit, plan, f, chunk_size, False, out_p, out_q, zin,
                        p_sel=plan.position[need_nodes], q_sel=plan.branch_position[need_branches],
@@ -198,6 +200,8 @@ def _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network):
             for i in np.flatnonzero(excitation.omega == 0):
                 check_steady(circuit, excitation, i)
             p, q = (solve_tree(circuit, excitation) if method == "tree" else solve_sparse(circuit, excitation))
+            if checked:
+                eta[chunk], worst[chunk] = tree_backward_error(circuit, excitation, p, q)
             out_p[chunk], out_q[chunk] = p[:, need_nodes], q[:, need_branches]
             zin[chunk] = _input_impedance(circuit, excitation, p, q)
         if need_samples.size:
@@ -208,13 +212,13 @@ def _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network):
             if np.any(tabulated):  # a lossy wall or exact cell at a site: its shunt from the loss models
                 _, cell_shunt = circuit.cell_impedances(omega, cells[tabulated])
                 shunt_sample[chunk, tabulated] = cell_shunt
-    for values, columns, what in ((out_p, need_nodes, "pressure"), (out_q, need_branches, "flow")):
-        if not np.isfinite(values.view(float)).all():  # as solve's check_finite, on the columns solved for
-            row, k = (int(i[0]) for i in np.nonzero(~np.isfinite(values)))
-            place = (f"node '{circuit.node_names[int(columns[k])]}'" if what == "pressure" else
-                     f"vessel '{network.vessels[int(circuit.branch_vessel[int(columns[k])])].name}'")
-            raise SolveError(f"the {what} at {place} is {values[row, k]} at {f[row]:g} Hz: the element values or "
-                             "the source amplitude leave floating point (check the netlist for extreme values)")
+    # as solve's check_finite, on the columns solved for
+    check_finite(out_p, lambda k: f"node '{circuit.node_names[int(need_nodes[k])]}'", "pressure", f)
+    check_finite(out_q, lambda k: f"vessel '{network.vessels[int(circuit.branch_vessel[int(need_branches[k])])].name}'",
+                 "flow", f)
+    if checked:  # the numpy tree path solved every node: its backward error, as solve's (the compiled one here
+        # gathers the sites only, and the sparse path checks each frequency as it solves)
+        check_backward_error(circuit, f, eta, worst, tree_limit(circuit))
     sample_flow = {}
     for k, j in enumerate(need_samples):
         q = out_q[:, q_cols[int(circuit.sample_branch[j])]].copy()

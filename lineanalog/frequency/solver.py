@@ -32,7 +32,7 @@ import numpy as np
 from lineanalog.circuit.cells import Circuit, build_circuit, vessel_cells
 from lineanalog.compiled import numba_allowed
 from lineanalog.errors import SolveError
-from lineanalog.frequency import memory
+from lineanalog.frequency import memory, residual
 from lineanalog.frequency.assembly import assemble, check_steady, flow_samples
 from lineanalog.frequency.budget import check_budget
 from lineanalog.frequency.budget import estimate as job_estimate
@@ -213,9 +213,10 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
 
     nf = f.size
     pressure, branch_flow, samples = _output_arrays(circuit, nf, out, plan)
+    eta, worst = np.zeros(nf), np.zeros(nf, dtype=np.int64)  # the tree path's backward errors (residual.py)
     if kernels is not None:
         _compiled_tree(kernels, circuit, plan, f, chunk_size, True, pressure, branch_flow,
-                       np.empty(nf, dtype=complex), samples=samples)
+                       np.empty(nf, dtype=complex), samples=samples, eta=eta, row=worst)
     else:
         for start in range(0, nf, chunk_size):
             chunk = slice(start, min(start + chunk_size, nf))
@@ -224,11 +225,14 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
                 check_steady(circuit, excitation, i)
             if method == "tree":
                 p, q = solve_tree(circuit, excitation, order)
+                eta[chunk], worst[chunk] = residual.tree_backward_error(circuit, excitation, p, q)
             else:
                 p, q = solve_sparse(circuit, excitation)
             pressure[chunk], branch_flow[chunk] = p, q
             samples[chunk] = flow_samples(circuit, excitation, p, q)
     check_finite(circuit, f, pressure, samples)
+    if method == "tree":  # the sparse path checks each frequency's backward error as it solves
+        residual.check_backward_error(circuit, f, eta, worst, residual.tree_limit(circuit, kernels is not None))
     solution = Solution(network=network, circuit=circuit, f=f, pressure_nodes=pressure, branch_flow=branch_flow,
                         flow_samples=samples, solver=method,
                         metadata={"backend": "compiled" if kernels is not None else "numpy"})
@@ -247,26 +251,15 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
 
 
 def check_finite(circuit: Circuit, f: np.ndarray, pressure: np.ndarray, flow: np.ndarray) -> None:
-    """Refuse a result with a NaN or an infinity, naming the first node (or flow sample) and frequency.
+    """Refuse a result with a NaN or an infinity, naming the first node (or flow sample) and frequency
+    (:func:`lineanalog.frequency.residual.check_finite`)."""
+    def sample(column):
+        vessel = circuit.network.vessels[int(circuit.branch_vessel[circuit.sample_branch[column]])].name
+        return f"vessel '{vessel}' (flow sample {column})"
 
-    Every finite netlist gives finite element values, but their products can leave floating point (an amplitude of
-    1e308, a density of 5e-324): the solve then returns NaN or inf without an error of its own.  The check is one
-    pass over the arrays (17 ms for 10⁷ complex values here, against 50 ms for the compiled solve that made them).
-    """
-    for values, what in ((pressure, "pressure"), (flow, "flow")):
-        if np.isfinite(values.view(float)).all():
-            continue
-        bad = ~np.isfinite(values)
-        row = int(np.flatnonzero(bad.any(axis=1))[0])
-        column = int(np.flatnonzero(bad[row])[0])
-        if what == "pressure":
-            place = f"node '{circuit.node_names[column]}'"
-        else:
-            vessel = circuit.network.vessels[int(circuit.branch_vessel[circuit.sample_branch[column]])].name
-            place = f"vessel '{vessel}' (flow sample {column})"
-        raise SolveError(f"the {what} at {place} is {values[row, column]} at {f[row]:g} Hz: the element values or "
-                         "the source amplitude leave floating point (check the netlist for extreme values: "
-                         "amplitudes, densities, areas or viscosities many orders of magnitude from physiological)")
+    residual.check_finite(pressure, lambda column: f"node '{circuit.node_names[column]}'", "pressure", f)
+    residual.check_finite(flow, sample, "flow", f)
+
 
 def _output_arrays(circuit: Circuit, nf: int, out, plan):
     """(pressure, branch flow, flow samples) arrays to fill: ``out``'s when their shapes fit, else new ones.

@@ -14,6 +14,7 @@ import scipy.sparse.linalg as spla
 from lineanalog.circuit.cells import Circuit
 from lineanalog.errors import SolveError
 from lineanalog.frequency.assembly import Excitation
+from lineanalog.frequency.residual import normwise_backward_error
 
 
 # --- general sparse MNA -----------------------------------------------------------------------------------------
@@ -123,10 +124,7 @@ means the factorisation lost accuracy (SuperLU with its COLAMD order returned a 
 the circle of Willis with a 3 Pa vessel: Re Z_in < 0 at 48 of 81 frequencies of a passive network)."""
 
 
-def _backward_error(matrix, x, rhs) -> float:
-    residual = matrix @ x - rhs
-    scale = spla.norm(matrix, np.inf) * np.max(np.abs(x)) + np.max(np.abs(rhs))
-    return float(np.max(np.abs(residual)) / scale) if scale > 0 else 0.0
+_backward_error = normwise_backward_error  # (shared with the tree path's checks: lineanalog.frequency.residual)
 
 
 def _checked_solve(matrix, rhs, permutation, f_hz: float):

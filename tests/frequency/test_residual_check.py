@@ -1,0 +1,107 @@
+"""The tree path's backward-error check (lineanalog.frequency.residual, issue 22): at rounding level on sound solves,
+one SolveError naming the netlist, frequency and node when the elimination goes wrong — shown with the near-short
+end that the sum form of the back substitution breaks and with a kernel that returns a corrupted answer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import lineanalog
+from lineanalog.errors import SolveError
+from lineanalog.frequency import kernels, residual, tree
+from lineanalog.frequency.assembly import assemble
+from lineanalog.frequency.sparse import MNASystem
+
+NEAR_SHORT = lineanalog.examples.path("uniform-matched").read_text(encoding="utf-8").replace(
+    'kind = "matched"', 'kind = "resistance"\nresistance = "1e-25 Pa*s/m^3"')
+
+
+def near_short():
+    return lineanalog.parse_netlist(NEAR_SHORT, source="near-short.toml")
+
+
+@pytest.mark.parametrize("name", ["bifurcation", "uniform-matched", "stergiopulos1992-55"])
+@pytest.mark.parametrize("backend", ["numpy", "compiled"])
+def test_sound_solves_are_at_rounding_level_and_both_measures_agree(name, backend, monkeypatch):
+    network = lineanalog.examples.load(name)
+    measured = []
+    real = residual.check_backward_error
+    monkeypatch.setattr(residual, "check_backward_error", lambda *args: measured.append(args[2]) or real(*args))
+    solution = lineanalog.solve(network, backend=backend)  # the check ran and passed
+    circuit = solution.circuit
+    eta, _ = residual.tree_backward_error(circuit, assemble(circuit, solution.f), solution.pressure_nodes,
+                                          solution.branch_flow)
+    limit = residual.tree_limit(circuit)
+    # the derivation in residual's docstring gives a few n ε with n the longest row; the limit is 32 n ε.  The
+    # solve's own measure (the compiled kernel's, from the plan's element values, on that path) is the same
+    # quantity with the element values formed in another order: also a few n ε
+    assert np.max(eta) < limit / 8 and np.max(measured[0]) < limit / 8
+    assert np.max(measured[0]) > 0  # it measured something: a solve is never exact to the last bit everywhere
+
+
+def unguarded_where(condition, *args):
+    """np.where for the tree's back substitution without its guard: the sum form P_p + P_p τ everywhere."""
+    if len(args) == 2 and getattr(condition, "dtype", None) == np.dtype(bool) and condition.ndim == 2:
+        return args[0]
+    return np.where(condition, *args)
+
+
+class _Numpy:
+    def __getattr__(self, name):
+        return unguarded_where if name == "where" else getattr(np, name)
+
+
+def test_the_unguarded_near_short_is_caught_by_the_componentwise_measure_only(monkeypatch):
+    network = near_short()
+    sound = lineanalog.solve(network, f=[1.0, 20.0], backend="numpy")
+    monkeypatch.setattr(tree, "np", _Numpy())
+    with pytest.raises(SolveError) as caught:
+        lineanalog.solve(network, f=[1.0, 20.0], backend="numpy")
+    message = str(caught.value)
+    assert message.startswith("near-short.toml: the tree solve lost accuracy at 20 Hz")  # the worst of the two
+    assert "Kirchhoff's current law at node 'out'" in message
+    # the same wrong answer, measured normwise as the sparse path measures its own: at rounding level, since ‖A‖∞
+    # holds the near-short's 1e25 admittance (2.6e-18 here) — why the tree path is held to the componentwise one
+    circuit = sound.circuit
+    excitation = assemble(circuit, np.array([20.0]))
+    p, q = tree.solve_tree(circuit, excitation)
+    system = MNASystem(circuit, excitation)
+    x = np.concatenate([p[0, system.free], system.z_ref * q[0]])
+    assert residual.normwise_backward_error(system.matrix(0), x, system.rhs(0)) < 1e3 * np.finfo(float).eps
+    eta, _ = residual.tree_backward_error(circuit, excitation, p, q)
+    assert eta[0] > 0.1  # the current law at 'out' is wrong by all of its own terms: ω = 1 here
+
+
+@pytest.mark.parametrize("backend", ["numpy", "compiled"])
+def test_the_guarded_near_short_passes(backend):
+    solution = lineanalog.solve(near_short(), f=[0.0, 1.0, 20.0], backend=backend)
+    assert np.isfinite(solution.pressure_nodes).all()
+
+
+def test_a_kernel_returning_a_corrupted_answer_is_one_error_naming_netlist_frequency_and_node(monkeypatch):
+    network = lineanalog.examples.load("bifurcation")
+    real = kernels.tree_solve
+    target = sorted(network.terminations)[0]
+    column = lineanalog.solve(network, f=[1.0]).circuit.node_index[target]
+
+    def corrupted(*args, **options):  # (plan, omega, xz, xy, root_mode, root_a, root_b, out_p, …)
+        status = real(*args, **options)
+        if options.get("full"):
+            # a relative error of 1e-9 in one pressure: 1e-9 in the laws that hold it, 4e5 times the limit
+            args[7][-1, column] *= 1 + 1e-9
+        return status
+
+    monkeypatch.setattr(kernels, "tree_solve", corrupted)
+    with pytest.raises(SolveError) as caught:
+        lineanalog.solve(network, f=[1.0, 5.0], backend="compiled")
+    message = str(caught.value)
+    assert message.startswith(f"{network.origin}: the tree solve lost accuracy at 5 Hz")
+    assert f"'{target}'" in message  # its current law, or the branch law into it
+
+
+def test_the_probes_of_the_numpy_path_are_checked(monkeypatch):
+    network = near_short()
+    monkeypatch.setattr(tree, "np", _Numpy())
+    with pytest.raises(SolveError, match="lost accuracy at 20 Hz"):
+        lineanalog.solve(network, f=[20.0], backend="numpy", outputs="input")
