@@ -48,9 +48,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 REPOSITORY = Path(__file__).resolve().parents[1]
-FORMATS = ("netlist", "openbf", "spice", "segments")
-FORMAT_WEIGHTS = {"netlist": 0.4, "openbf": 0.2, "spice": 0.2, "segments": 0.2}
-SUFFIX = {"netlist": ".toml", "openbf": ".yaml", "spice": ".cir", "segments": ".csv"}
+FORMATS = ("netlist", "openbf", "spice", "segments", "builder")
+FORMAT_WEIGHTS = {"netlist": 0.4, "openbf": 0.17, "spice": 0.17, "segments": 0.17, "builder": 0.09}
+SUFFIX = {"netlist": ".toml", "openbf": ".yaml", "spice": ".cir", "segments": ".csv", "builder": ".toml"}
 RTOL = 1e-12  # the invariants' tolerance (as in the test suite)
 SOLVE_MEMORY = "256 MB"
 
@@ -421,7 +421,7 @@ def load_seeds(formats) -> list[Seed]:
     from lineanalog.model import schema
 
     seeds = []
-    if "netlist" in formats:
+    if "netlist" in formats or "builder" in formats:
         texts = [(name, lineanalog.examples.path(name).read_text(encoding="utf-8"), lineanalog.examples.path(name))
                  for name in lineanalog.examples.names()]
         texts += [(f"schema-example-{i + 1}", text, None) for i, (_, text) in enumerate(schema.EXAMPLES)]
@@ -433,7 +433,11 @@ def load_seeds(formats) -> list[Seed]:
                 # a waveform file named relative to the netlist: absolute, since the cases are written elsewhere
                 source["inflow"] = str((path.parent / source["inflow"]).resolve())
                 text = toml_text(document)
-            seeds.append(Seed("netlist", name, text, weight=min(1.0, 4000 / len(text)) ** 2, document=document))
+            weight = min(1.0, 4000 / len(text)) ** 2
+            if "netlist" in formats:
+                seeds.append(Seed("netlist", name, text, weight=weight, document=document))
+            if "builder" in formats:  # the NetworkBuilder's methods called with wrong types on the same documents
+                seeds.append(Seed("builder", name, text, weight=weight, document=document))
     if "openbf" in formats:
         files = sorted(REPOSITORY.glob("data/*openbf*/*.yaml")) + sorted(REPOSITORY.glob("data/*/*openbf*.yml"))
         texts = [(p.name, p.read_text(encoding="utf-8")) for p in files] + list(OPENBF_SEEDS.items())
@@ -496,6 +500,107 @@ class Case:
     data: bytes = b""
     document: object = None  # a netlist document handed to parse_document directly (no file)
     options: dict = field(default_factory=dict)
+
+
+INFLOW_TABLES = (
+    {"t": [0.0, 0.3, 0.1, 0.8], "flow": [0, 400, 50, 0], "units": ["s", "ml/s"]},  # not monotone
+    {"t": [0.0, 0.3, 0.3, 0.8], "flow": [0, 400, 50, 0], "units": ["s", "ml/s"]},  # a time repeated
+    {"t": [0.0, 0.3, 0.5, 0.8], "flow": [0, float("nan"), 50, 0], "units": ["s", "ml/s"]},
+    {"t": [0.0, float("nan"), 0.5, 0.8], "flow": [0, 1, 50, 0], "units": ["s", "ml/s"]},
+    {"t": [0.0, -0.3, -0.8], "flow": [0, 400, 0], "units": ["s", "ml/s"]},  # a negative period
+    {"t": [0.8, 0.4, 0.0], "flow": [0, 400, 0], "units": ["s", "ml/s"]},
+    {"t": [0.0], "flow": [1.0], "units": ["s", "ml/s"]},  # one row
+    {"t": [], "flow": [], "units": ["s", "ml/s"]},
+    {"t": [0.0, 0.5], "flow": [1.0], "units": ["s", "ml/s"]},  # lengths differ
+    {"t": [0.0, 0.5, 1.0], "flow": [0.0, 1e308, 0.0], "units": ["s", "ml/s"]},
+    {"t": [0.0, 1e-300, 2e-300], "flow": [0.0, 1.0, 0.0], "units": ["s", "ml/s"]},
+    {"t": [0.0, 1e30, 2e30], "flow": [0.0, 1.0, 0.0], "units": ["s", "ml/s"]},
+    {"t": [0.0, 0.5, 1.0], "flow": [0.0, 1.0, 0.0], "units": ["s", "mmHg"]},
+    {"t": [0.0, 0.5, 1.0], "flow": [0.0, 1.0, 0.0], "units": ["ml/s", "s"]},
+    {"t": [0.0, 0.5, 1.0], "flow": [0.0, 1.0, 0.0], "units": "s"},
+    {"t": "0, 0.5", "flow": {"a": 1}},
+    {"t": [0.0, 0.5, 1.0], "flow": ["1 ml/s", "2 mmHg", 3]},
+    {"t": [0.0, 0.5, 1.0], "flow": [0.0, 1.0, 0.0], "extra": 1},
+    [[0.0, 1.0], [0.5, 2.0]], 5, "",
+    "huge",
+)
+"""[source] inline inflows the fuzzer tries ("huge": 10^4 or 10^5 rows, made when drawn)."""
+
+INFLOW_FILES = {
+    "nonmonotone.csv": "t [s],Q [ml/s]\n0,0\n0.3,400\n0.1,50\n0.8,0\n",
+    "nan-row.csv": "t [s],Q [ml/s]\n0,0\n0.3,nan\n0.8,0\n",
+    "negative-period.csv": "t [s],Q [ml/s]\n0.8,0\n0.3,400\n0,0\n",
+    "one-row.csv": "t [s],Q [ml/s]\n0,1\n",
+    "header-only.csv": "t [s],Q [ml/s]\n",
+    "empty.csv": "",
+    "garbage.csv": "\x00\xff\xfe binary \x01\x02\n",
+    "wrong-units.csv": "t [Hz],Q [mmHg]\n0,0\n0.5,1\n",
+    "long-line.csv": "t [s],Q [ml/s]\n0," + "9" * 300_000 + "\n0.5,1\n",
+    "huge.csv": None,  # 10^6 rows, written when first used
+}
+"""Inflow files the fuzzer names (:func:`inflow_file` writes them once per machine, in the temporary folder)."""
+
+
+def inflow_file(name: str) -> Path:
+    """The path of the fuzzer's inflow file ``name`` (written, atomically, if it is not there yet); ``"missing.csv"``
+    names none and ``"folder"`` a folder."""
+    folder = Path(tempfile.gettempdir()) / f"lineanalog-fuzz-inflows-{os.getuid()}"
+    folder.mkdir(exist_ok=True)
+    path = folder / name
+    if name == "folder":
+        path.mkdir(exist_ok=True)
+    elif name in INFLOW_FILES and not path.exists():
+        text = INFLOW_FILES[name]
+        if text is None:
+            text = "t [s],Q [ml/s]\n" + "".join(f"{k * 1e-6!r},{k % 7}\n" for k in range(1_000_000))
+        partial = path.with_suffix(f".{os.getpid()}.part")
+        partial.write_bytes(text.encode("utf-8", errors="surrogateescape"))
+        os.replace(partial, path)
+    return path
+
+
+BUILDER_BAD = (None, 1, -1, 0, 1.5, float("nan"), float("inf"), 1e308, "", "x", "1 furlong", "10 mmHg", [1], [],
+               {}, {"kind": "linear"}, True, b"12", (1, 2), object)
+"""Values the NetworkBuilder's methods are called with where another type or value belongs (``object``: an
+instance of it, made per call)."""
+
+
+def builder_call(rng, vessel, node):
+    """One (method name, args, kwargs) call of the NetworkBuilder with a wrong type or value in one place."""
+    def bad():
+        value = rng.choice(BUILDER_BAD)
+        return object() if value is object else copy.deepcopy(value)
+
+    good = {"blood": ([1050.0], {"viscosity": 0.004}), "losses": ([], {"viscous": "poiseuille"}),
+            "frequencies": ([[0.0, 1.0, 5.0]], {}), "frequency_range": ([0.0, 10.0], {"count": 5}),
+            "discretisation": ([], {"cells": 4}),
+            "vessel": (["new", node, "new-end"], {"length": 0.1, "radius": 0.005, "wave_speed": 5.0}),
+            "update_vessel": ([vessel], {"length": 0.2}), "remove_vessel": ([vessel], {}),
+            "termination": ([node, "resistance"], {"resistance": 1e8}), "remove_termination": ([node], {}),
+            "matched": ([node], {}), "open": ([node], {}), "closed": ([node], {}), "resistance": ([node, 1e8], {}),
+            "windkessel": ([node, 1e7, 1e9, 1e-9], {"outflow_pressure": 1333.0}),
+            "impedance": ([node, [[0.0, 1e8, 0.0], [100.0, 1e7, -1e7]]], {}),
+            "flow_source": ([node, 1e-6], {"phase": 0.0}), "pressure_source": ([node, 1333.0], {"impedance": 1e7}),
+            "site": (["site", vessel, "50%"], {})}
+    name = rng.choice(sorted(good))
+    args, kwargs = copy.deepcopy(good[name])
+    places = [("arg", i) for i in range(len(args))] + [("kw", k) for k in kwargs]
+    if name in ("termination", "discretisation", "losses") and (rng.random() < 0.3 or not places):
+        # (only these take any keyword: another method called with one it lacks is Python's TypeError, the
+        # API's contract and not the library's to check)
+        kwargs[rng.choice(["bogus", "amplitude", "table", "inflow", "active", "r1", "s", "tolerance"])] = bad()
+    elif not places:
+        args.append(bad())
+    else:
+        where, key = rng.choice(places)
+        if where == "arg":
+            args[key] = bad()
+        else:
+            kwargs[key] = bad()
+    if name == "update_vessel" and rng.random() < 0.3:
+        kwargs = {rng.choice(["area", "stiffness", "losses", "discretisation", "name", "proximal"]): bad()}
+    return name, args, kwargs
+
 
 
 class Generator:
@@ -837,6 +942,124 @@ class Generator:
         if kind in ("windkessel", "resistance", "impedance", "matched") and rng.random() < 0.3:
             t["outflow_pressure"] = rng.choice([1e308, -1e308, 1333, "10 mmHg", 5e-324, "1e308 mmHg"])
         d.append(f"termination {node!r} = {_short(t, 100)}")
+
+    def n_inflow(self, rng, doc, d, direct):
+        """[source] inflow: inline tables and files that are not one beat of flow (non-monotone or repeated times,
+        NaN rows, a negative period, one row, huge, wrong types and units), on a flow or a pressure source."""
+        source = doc.setdefault("source", {})
+        if not isinstance(source, dict):
+            return
+        if rng.random() < 0.85:
+            source["kind"] = "flow"
+        if rng.random() < 0.5:
+            value = rng.choice(INFLOW_TABLES)
+            if value == "huge":
+                n = rng.choice((10_000, 100_000))
+                value = {"t": [k / n for k in range(n)], "flow": [float(k % 7) for k in range(n)],
+                         "units": ["s", "ml/s"]}
+            source["inflow"] = copy.deepcopy(value)
+        else:
+            name = rng.choice(sorted(INFLOW_FILES) + ["missing.csv", "folder"])
+            source["inflow"] = str(inflow_file(name))
+        d.append(f"source inflow = {_short(source['inflow'], 100)}")
+
+    def n_sites(self, rng, doc, d, direct):
+        """[sites]: unknown vessels, positions outside the vessel or not numbers, labels that are node names or
+        empty, wrong types, many sites."""
+        vessels = [v.get("name") for v in doc.get("vessel", []) if isinstance(v, dict)] or ["x"]
+        nodes = [v.get(k) for v in doc.get("vessel", []) if isinstance(v, dict) for k in ("proximal", "distal")]
+        vessel = rng.choice(vessels)
+        sites = doc.setdefault("sites", {}) if rng.random() < 0.9 else doc
+        if not isinstance(sites, dict):
+            return
+        op = rng.choice(["vessel", "s", "label", "type", "many", "table"])
+        label = rng.choice(["site", "carotid", "a b"])
+        if op == "vessel":
+            sites[label] = {"vessel": rng.choice(["nowhere", "", vessel.upper() if isinstance(vessel, str) else 1,
+                                                   5, None if direct else "none"]), "s": 0.0}
+        elif op == "s":
+            sites[label] = {"vessel": vessel, "s": rng.choice(
+                [-1e-3, "-1 cm", 1e3, "1 km", float("nan"), float("inf"), "nan m", "150%", "-5%", "101%", "end ",
+                 "middle", 1e308, 5e-324, [0.1], {"value": 1}, True, "10 mmHg", "1e400 m"])}
+        elif op == "label":
+            label = rng.choice([n for n in nodes if isinstance(n, str)] or ["in"]) if rng.random() < 0.5 else \
+                rng.choice(["", " ", "x@0.1", "a" * 5000, "\x00", "=SUM(A1)"])
+            sites[label] = {"vessel": vessel, "s": "50%"}
+        elif op == "type":
+            sites[label] = rng.choice(["carotid", 5, [vessel, 0.1], {"vessel": vessel}, {"s": 0.1},
+                                       {"vessel": vessel, "s": 0.1, "extra": 1}, {"vessel": [vessel], "s": 0.1}])
+        elif op == "many":
+            for k in range(rng.choice((100, 5000))):
+                sites[f"site{k}"] = {"vessel": vessel, "s": f"{k % 101}%"}
+        else:
+            doc["sites"] = rng.choice([[1, 2], "sites", 5, {"a": {"b": {"c": 1}}}])
+        d.append(f"sites {op}: {_short(doc.get('sites'), 100)}")
+
+    def n_outflow(self, rng, doc, d, direct):
+        """Outflow pressures: negative, non-finite, huge, on ends that drain to none (open, closed, matched), and
+        the netlist's default."""
+        value = rng.choice([-1333, "-200 mmHg", "nan Pa", float("nan"), float("inf"), "inf mmHg", 1e308, -1e308,
+                            "1e30 Pa", "1e-30 Pa", 5e-324, "10 mmHg", "10 ml/s", [1], True])
+        if rng.random() < 0.3:
+            doc.setdefault("netlist", {})["outflow_pressure"] = value
+            d.append(f"netlist.outflow_pressure = {_short(value)}")
+            return
+        terminations = doc.get("termination")
+        if not isinstance(terminations, list) or not terminations:
+            return
+        t = rng.choice(terminations)
+        if rng.random() < 0.4:
+            t.clear()
+            t.update(node=rng.choice([x.get("node") for x in terminations if isinstance(x, dict)]),
+                     kind=rng.choice(["open", "closed", "matched"]))
+        t["outflow_pressure"] = value
+        d.append(f"termination outflow_pressure: {_short(t, 100)}")
+
+    def n_matched(self, rng, doc, d, direct):
+        """r1 = "matched" where it cannot be (the source's node, a junction, a resistance's value, odd spellings)
+        and a matched source impedance on a flow source."""
+        terminations = doc.setdefault("termination", [])
+        if not isinstance(terminations, list):
+            return
+        nodes = [v.get(k) for v in doc.get("vessel", []) if isinstance(v, dict) for k in ("proximal", "distal")]
+        node = rng.choice([n for n in nodes if isinstance(n, str)] or ["x"])
+        op = rng.choice(["r1", "r1-node", "resistance", "source", "r2"])
+        if op == "r1":
+            t = rng.choice(terminations) if terminations else {"node": node}
+            t.clear() if rng.random() < 0.5 else None
+            t.update(node=t.get("node", node), kind="windkessel", r2=1e9, compliance=1e-9,
+                     r1=rng.choice(["matched", "Matched", " matched", "matched!", ["matched"], {"matched": 1}]))
+            if t not in terminations:
+                terminations.append(t)
+        elif op == "r1-node":  # a termination at any node (the source's, a junction's), r1 = "matched"
+            terminations.append({"node": node, "kind": "windkessel", "r1": "matched", "r2": 1e9, "compliance": 1e-9})
+        elif op == "resistance":
+            terminations.append({"node": node, "kind": "resistance", "resistance": "matched"})
+        elif op == "r2":
+            if terminations and isinstance(terminations[0], dict):
+                terminations[0].update(kind="windkessel", r1=0, r2="matched", compliance=1e-9)
+        else:
+            source = doc.setdefault("source", {})
+            if isinstance(source, dict):
+                source["impedance"] = "matched"
+                source["kind"] = rng.choice(["flow", "pressure"])
+        d.append(f"matched misuse {op} at {node!r}")
+
+    # --- the NetworkBuilder API ---------------------------------------------------------------------------------------
+    def _builder(self, rng, seed, description) -> Case:
+        """A seed's document in a NetworkBuilder, then one to three method calls with wrong types or values."""
+        doc = copy.deepcopy(seed.document)
+        source = doc.get("source")
+        if isinstance(source, dict) and isinstance(source.get("inflow"), str):
+            source.pop("inflow")  # (a relative file name: what the builder gets is the call's own)
+        vessels = [v.get("name") for v in doc.get("vessel", []) if isinstance(v, dict)] or ["x"]
+        nodes = sorted({v.get(k) for v in doc.get("vessel", []) if isinstance(v, dict)
+                        for k in ("proximal", "distal")} - {None}) or ["x"]
+        calls = []
+        for _ in range(rng.choice((1, 1, 2, 3))):
+            calls.append(builder_call(rng, rng.choice(vessels), rng.choice(nodes)))
+        description.extend(f"{name}({_short(args, 60)}, {_short(kwargs, 60)})" for name, args, kwargs in calls)
+        return Case(0, "", "", "", document=doc, options={"calls": calls})
 
     # --- openBF YAML --------------------------------------------------------------------------------------------------
     def _openbf(self, rng, seed, description) -> Case:
@@ -1321,7 +1544,8 @@ class Generator:
 NETLIST_OPS_W = ((Generator.n_delete, 3), (Generator.n_type, 3), (Generator.n_known_type, 3), (Generator.n_extreme, 5),
                  (Generator.n_scale, 5), (Generator.n_unit, 2), (Generator.n_name, 2), (Generator.n_topology, 3),
                  (Generator.n_counts, 2), (Generator.n_profile, 4), (Generator.n_deep, 1), (Generator.n_unknown, 1),
-                 (Generator.n_losses, 2), (Generator.n_source, 2), (Generator.n_termination, 2))
+                 (Generator.n_losses, 2), (Generator.n_source, 2), (Generator.n_termination, 2),
+                 (Generator.n_inflow, 2), (Generator.n_sites, 2), (Generator.n_outflow, 1.5), (Generator.n_matched, 1))
 NETLIST_OPS = [op for op, _ in NETLIST_OPS_W]
 OPENBF_OPS_W = ((Generator.y_delete, 3), (Generator.y_type, 3), (Generator.y_extreme, 6), (Generator.y_scale, 5),
                 (Generator.y_name, 1), (Generator.y_topology, 3), (Generator.y_outlet, 3), (Generator.y_bomb, 0.6),
@@ -1364,7 +1588,7 @@ def _where(error: BaseException) -> str:
 def _passive(network) -> bool:
     from lineanalog.model.boundary import ImpedanceTable
 
-    return not any(isinstance(t, ImpedanceTable) and min(complex(z).real for z in t.impedance_values) < 0
+    return not any(isinstance(t, ImpedanceTable) and (t.active or min(complex(z).real for z in t.impedance_values) < 0)
                    for t in network.terminations.values())
 
 
@@ -1454,6 +1678,8 @@ class Runner:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             for fmt, seeds in self.generator.by_format.items():
+                if fmt == "builder":  # the netlist seeds themselves: warmed up as netlists
+                    continue
                 for seed in seeds:
                     case = Case(-1, fmt, seed.name, "warm-up", data=seed.text.encode("utf-8"), options=seed.options)
                     try:
@@ -1504,6 +1730,7 @@ class Runner:
             message = str(error)
             if isinstance(error, LineanalogError):
                 named = str(path) in message or (case.document is not None and "fuzz-case.toml" in message)
+                named = named or stage[0] == "calls"  # a NetworkBuilder method's own error: there is no file yet
                 if not named:
                     result.outcome = "unnamed"
                 else:
@@ -1549,7 +1776,16 @@ class Runner:
             stage[0] = "check"
             return check_deck(deck, solution)
         problems = []
-        if case.format == "netlist":
+        if case.format == "builder":
+            from lineanalog.io.builder import NetworkBuilder
+
+            stage[0] = "calls"
+            builder = NetworkBuilder.from_document(case.document)
+            for name, args, kwargs in case.options["calls"]:
+                getattr(builder, name)(*args, **kwargs)
+            stage[0] = "read"
+            network = builder.build(source="fuzz-case.toml")
+        elif case.format == "netlist":
             if case.document is not None:
                 network = parse_document(case.document, source="fuzz-case.toml")
             else:
@@ -1577,7 +1813,30 @@ class Runner:
         chosen = sorted({float(f[0]), float(f[-1]), float(f[len(f) // 2])})
         solution = lineanalog.solve(network, f=chosen, max_memory=SOLVE_MEMORY)
         stage[0] = "check"
-        return check_solution(solution)
+        problems = check_solution(solution)
+        if problems:
+            return problems
+        if network.sites:  # the named sites, solved for alone (the probes path)
+            stage[0] = "solve"
+            probes = lineanalog.solve(network, f=chosen, outputs=list(network.sites.values())[:50],
+                                      max_memory=SOLVE_MEMORY)
+            stage[0] = "check"
+            for site in probes.sites:
+                values = probes.node_pressure(site) if isinstance(site, str) else probes.pressure(*site)
+                if not np.isfinite(values).all():
+                    return [f"non-finite pressure at site {site!r}"]
+        inflow = network.source.inflow_waveform()
+        if inflow is not None:  # what `lineanalog pulse` does with it: the periodic steady state
+            from lineanalog.time.periodic import periodic_steady_state
+
+            stage[0] = "solve"
+            state = periodic_steady_state(network, inflow, harmonics=min(8, max(1, inflow[0].size // 2)),
+                                          samples=32)
+            stage[0] = "check"
+            p = state.node_pressure(network.source.node)
+            if not np.isfinite(p).all():
+                return ["non-finite periodic pressure at the source"]
+        return problems
 
 
 # --- workers ----------------------------------------------------------------------------------------------------------

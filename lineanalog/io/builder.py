@@ -149,10 +149,15 @@ class NetworkBuilder:
 
     def frequencies(self, values, unit: str | None = None) -> NetworkBuilder:
         """``[analysis] frequencies``: a list of frequencies (bare numbers in Hz, or ``unit`` ``"rad/s"``)."""
+        if not isinstance(values, str):
+            try:
+                values = list(values)
+            except TypeError:  # a number, None …: the reader's message, not Python's
+                raise NetlistError(f"expected a list of frequencies, got a {type(values).__name__}",
+                                   where="[analysis]", field="frequencies") from None
         table = self._table("analysis")
         table.pop("frequency_range", None)
-        return self._set(table, frequencies=_plain(list(values) if not isinstance(values, str) else values),
-                         frequency_unit=unit)
+        return self._set(table, frequencies=_plain(values), frequency_unit=unit)
 
     def frequency_range(self, start, stop, *, count: int | None = None, step=None,
                         unit: str | None = None) -> NetworkBuilder:

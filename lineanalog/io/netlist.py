@@ -780,7 +780,7 @@ def _inflow(reader, value, where) -> dict:
     an inline table ``{ t = [...], flow = [...], units = ["s", "ml/s"] }``.  Returns the Source keywords ``inflow``
     (SI tuples) and ``inflow_origin``."""
     from lineanalog.errors import InputFileError
-    from lineanalog.io.waveforms import read_inflow
+    from lineanalog.io.waveforms import MAX_WAVEFORM_ROWS, read_inflow
 
     field = "inflow"
     if isinstance(value, str):
@@ -818,7 +818,7 @@ def _inflow(reader, value, where) -> dict:
         if (not isinstance(unit_names, list) or len(unit_names) != 2
                 or not all(isinstance(u, str) and u.strip() for u in unit_names)):
             raise reader.error(f"expected two unit names, of time and of flow, e.g. [\"s\", \"ml/s\"], got "
-                               f"{unit_names!r}", where, "inflow.units")
+                               f"{_shown(unit_names)}", where, "inflow.units")
         for unit, dimension in zip(unit_names, ("time", "flow")):
             try:
                 units.to_si(f"1 {unit}", dimension)
@@ -831,6 +831,22 @@ def _inflow(reader, value, where) -> dict:
         sub = f"inflow.{key}"
         if not isinstance(values, list):
             raise reader.error(f"expected a list of {dimension} values, got a {type(values).__name__}", where, sub)
+        if len(values) > MAX_WAVEFORM_ROWS:
+            raise reader.error(f"{len(values):,} values, more than the {MAX_WAVEFORM_ROWS:,} rows an inflow over one "
+                               "beat may have (a few hundred resolve it)", where, sub)
+        if values and all(type(item) is float or (type(item) is int and abs(item) < 2**53) for item in values):
+            # bare numbers, the common case (10^5 rows: 7.7 s one by one): one factor, checked as a whole, each
+            # value as reader.quantity would (finite, 0 or in SI_RANGE; a flow may be tinier)
+            factor = (units.to_si(f"1 {unit_names[column]}", dimension) if unit_names is not None
+                      else units.to_si(1.0, dimension, reader.system))
+            with np.errstate(over="ignore", invalid="ignore"):
+                array = np.array(values, dtype=float) * factor
+            low, high = SI_RANGE
+            size = np.abs(array)
+            bad = ~np.isfinite(array) | (size > high) | ((array != 0) & (size < low) & (dimension != "flow"))
+            if not np.any(bad):  # (else one by one below, for the reader's own message)
+                columns.append(array.tolist())
+                continue
         converted = []
         for item in values:
             if unit_names is not None and _is_number(item):
@@ -860,15 +876,15 @@ def _sites(reader, table, vessels) -> dict:
     lengths = {vessel.name: vessel.length for vessel in vessels}
     sites = {}
     for label, spec in table.items():
-        where = f"[sites] site '{label}'"
+        where = f"[sites] site {_shown(label)}"
         if not isinstance(spec, dict):
-            raise reader.error(f"expected an inline table {{ vessel = ..., s = ... }}, got {spec!r}", where)
+            raise reader.error(f"expected an inline table {{ vessel = ..., s = ... }}, got {_shown(spec)}", where)
         reader.check_fields(spec, "sites", where)
         name = reader.string(spec, "vessel", where)
         if name not in lengths:
             hint = difflib.get_close_matches(name, list(lengths), n=1)
-            raise reader.error(f"no vessel named '{name}'" + (f" (did you mean '{hint[0]}'?)" if hint else ""),
-                               where, "vessel")
+            hint = f" (did you mean '{hint[0]}'?)" if hint else ""
+            raise reader.error(f"no vessel named {_shown(name)}{hint}", where, "vessel")
         length, value = lengths[name], spec["s"]
         if value in ("start", "end"):
             s = 0.0 if value == "start" else length
@@ -876,12 +892,13 @@ def _sites(reader, table, vessels) -> dict:
             try:
                 fraction = float(value.strip()[:-1]) / 100.0
             except ValueError:
-                raise reader.error(f"expected a percentage such as '50%', got {value!r}", where, "s") from None
+                raise reader.error(f"expected a percentage such as '50%', got {_shown(value)}", where, "s") from None
             s = fraction * length
         else:
             s = reader.quantity(value, "length", where, "s")
         if not (math.isfinite(s) and 0.0 <= s <= length * (1 + 1e-12)):  # 1e-12: a length typed in cm, rounded
-            raise reader.error(f"{value!r} is outside the vessel, which runs from 0 to {length:g} m", where, "s")
+            raise reader.error(f"{_shown(value)} is outside the vessel '{name}', which runs from 0 to {length:g} m",
+                               where, "s")
         sites[label] = (name, min(s, length))
     return sites
 

@@ -10,7 +10,7 @@ Format
 - Without a header the columns are SI (s and m³/s), the convention of openBF's ``*_inlet.dat`` files.
 - Each data line holds exactly two numbers, separated by a comma, a semicolon, a tab or spaces (with spaces, a
   header's bracketed unit stays with its name: ``t [s] Q [ml/s]``); the times increase strictly; at least two
-  lines; every value finite.
+  lines and at most :data:`MAX_WAVEFORM_ROWS`, in a file of at most :data:`MAX_WAVEFORM_BYTES`; every value finite.
 
 Every problem raises :class:`~lineanalog.errors.InputFileError` naming the file, the line and what was expected.
 """
@@ -28,6 +28,12 @@ from lineanalog.model import units
 
 __all__ = ["read_inflow", "parse_inflow", "read_waveform", "parse_waveform", "bundled_inflow_path",
            "bundled_inflow"]
+
+MAX_WAVEFORM_ROWS = 100_000
+"""The most rows a waveform may have: one beat sampled at 100 kHz (the bundled inflows have a few hundred; a
+periodic solve keeps half as many harmonics, each a solve of the network)."""
+MAX_WAVEFORM_BYTES = 8 << 20
+"""The largest waveform file read (100,000 rows of two 17-digit numbers are about 4 MB)."""
 
 _HEADER_COLUMN = re.compile(r"^\s*([A-Za-z_][\w .-]*?)\s*(?:\[([^\]]*)\]|\(([^)]*)\))\s*$")
 _NAMES = {"flow": ("q", "flow"), "pressure": ("p", "pressure")}
@@ -62,6 +68,10 @@ def read_waveform(path, dimension: str = "flow") -> tuple[np.ndarray, np.ndarray
     """Read a two-column waveform file of time and ``dimension`` ("flow" or "pressure"), in SI."""
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_WAVEFORM_BYTES:
+            raise InputFileError(f"{path}: {size:,} bytes, more than a waveform file may have "
+                                 f"({MAX_WAVEFORM_BYTES:,}; at most {MAX_WAVEFORM_ROWS:,} rows)")
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise InputFileError(f"{path}: file not found") from None
@@ -115,14 +125,17 @@ def parse_waveform(text: str, dimension: str = "flow", source: str = "<string>")
             continue
         if len(fields) != 2:
             raise InputFileError(f"{where}: expected two columns (time, then {dimension}), found {len(fields)}: "
-                                 f"{line!r}; {quantity} has exactly two columns, e.g. a header '{example}' and rows "
-                                 "'0.0,1.3'")
+                                 f"{_cut(line)}; {quantity} has exactly two columns, e.g. a header '{example}' and "
+                                 "rows '0.0,1.3'")
+        if len(times) == MAX_WAVEFORM_ROWS:
+            raise InputFileError(f"{where}: more than {MAX_WAVEFORM_ROWS:,} rows; {quantity} over one beat needs "
+                                 "far fewer (a few hundred resolve it)")
         for column, (field, value) in enumerate(zip(fields, numeric)):
             name = "time" if column == 0 else dimension
             if value is None:
-                raise InputFileError(f"{where}: {name} {field!r} is not a number")
+                raise InputFileError(f"{where}: {name} {_cut(field)} is not a number")
             if not math.isfinite(value):
-                raise InputFileError(f"{where}: {name} is {field!r}; every value must be a finite number")
+                raise InputFileError(f"{where}: {name} is {_cut(field)}; every value must be a finite number")
         t, v = numeric[0] * time_factor, numeric[1] * value_factor
         if times and not t > times[-1]:
             raise InputFileError(f"{where}: time {numeric[0]:g} is not after the previous line's "
@@ -139,21 +152,26 @@ def parse_waveform(text: str, dimension: str = "flow", source: str = "<string>")
     return np.array(times), np.array(values)
 
 
+def _cut(text: str, limit: int = 60) -> str:
+    """repr of a field or line for a message, cut to ``limit`` characters."""
+    return repr(text) if len(text) <= limit else f"{text[:limit]!r}… ({len(text):,} characters)"
+
+
 def _header(fields, dimension, where, example):
     if len(fields) != 2:
-        raise InputFileError(f"{where}: the header has {len(fields)} columns ({', '.join(map(repr, fields))}); "
+        raise InputFileError(f"{where}: the header has {len(fields)} columns ({', '.join(map(_cut, fields[:4]))}); "
                              f"expected two, time and {dimension} with units, e.g. '{example}'")
     factors = []
     for column, (field, dim, names) in enumerate(zip(fields, ("time", dimension), (("t", "time"), _NAMES[dimension]))):
         match = _HEADER_COLUMN.match(field)
         if match is None:
-            raise InputFileError(f"{where}: header column {column + 1} {field!r} does not say its unit; expected a "
+            raise InputFileError(f"{where}: header column {column + 1} {_cut(field)} does not say its unit; expected a "
                                  f"name and a unit in brackets, e.g. '{example}'")
         name, unit = match.group(1), (match.group(2) if match.group(2) is not None else match.group(3)).strip()
         if not name.lower().startswith(names):
             what = "time (a name starting with 't')" if column == 0 else (
                 f"{dimension} (a name starting with {' or '.join(repr(n) for n in names)})")
-            raise InputFileError(f"{where}: header column {column + 1} is {name!r}; expected {what}, e.g. "
+            raise InputFileError(f"{where}: header column {column + 1} is {_cut(name)}; expected {what}, e.g. "
                                  f"'{example}'")
         try:
             factors.append(units.to_si(f"1 {unit}", dim))
