@@ -112,7 +112,7 @@ edits = st.lists(st.tuples(st.integers(0, 10**6), st.sampled_from(("set", "set",
 
 
 def passive(network) -> bool:
-    return not any(isinstance(t, ImpedanceTable) and min(complex(z).real for z in t.impedance_values) < 0
+    return not any(isinstance(t, ImpedanceTable) and (t.active or min(complex(z).real for z in t.impedance_values) < 0)
                    for t in network.terminations.values())
 
 
@@ -151,6 +151,117 @@ def test_a_mutated_netlist_document_is_sound_or_refused(which, changes):
 
     def run():
         network = parse_document(document, source="fuzz.toml")
+        solved_soundly_or_refused(network, "fuzz.toml")
+    netlist_contract(run)
+
+
+# --- the newer features, mutated where they are easy to get wrong (the fuzzer's n_inflow, n_sites, n_outflow,
+# n_matched and builder cases) ---------------------------------------------------------------------------------------
+times = st.lists(st.one_of(st.floats(-1.0, 2.0), st.sampled_from((math.nan, math.inf, 0.0, 1e-300, 1e30))),
+                 max_size=6)
+INFLOWS = st.one_of(
+    st.fixed_dictionaries({"t": times, "flow": times},
+                          optional={"units": st.sampled_from((["s", "ml/s"], ["ms", "l/min"], ["s"], "s",
+                                                              ["s", "mmHg"], ["Hz", "ml/s"]))}),
+    st.sampled_from(({"t": [0.0, 0.3, 0.1], "flow": [0, 1, 0]}, {"t": [0.8, 0.4, 0.0], "flow": [0, 1, 0]},
+                     {"t": [0.0], "flow": [1.0]}, {"t": [0.0, 0.5, 1.0], "flow": [0.0, 400.0, 0.0]})),
+    values)
+SITE = st.one_of(st.fixed_dictionaries({"vessel": st.one_of(st.just("VESSEL"), st.sampled_from(NAMES), values),
+                                        "s": st.one_of(st.sampled_from(("50%", "150%", "-5%", "start", "end",
+                                                                        "1 km", "-1 cm", "nan m")), values)}),
+                 values)
+TARGETED = st.one_of(
+    st.tuples(st.just("inflow"), INFLOWS),
+    st.tuples(st.just("sites"), st.one_of(st.dictionaries(st.sampled_from(NAMES + ("carotid",)), SITE, max_size=3),
+                                          values)),
+    st.tuples(st.just("outflow"), st.one_of(values, st.sampled_from(("-10 mmHg", "10 mmHg", "1e40 Pa")))),
+    st.tuples(st.just("netlist outflow"), st.one_of(values, st.sampled_from(("-10 mmHg", "10 mmHg")))),
+    st.tuples(st.just("matched"), st.sampled_from(("r1", "resistance", "source", "Matched"))))
+
+
+def targeted(document, edit):
+    """``document`` with one targeted edit (see TARGETED); ``VESSEL`` stands for the document's first vessel."""
+    document = copy.deepcopy(document)
+    what, value = edit
+    first = next((v.get("name") for v in document.get("vessel", []) if isinstance(v, dict)), "x")
+    value = json.loads(json.dumps(value, default=str).replace('"VESSEL"', json.dumps(first))) \
+        if not isinstance(value, float) else value
+    source = document.setdefault("source", {})
+    ends = [t for t in document.get("termination", []) if isinstance(t, dict)]
+    if what == "inflow":
+        source["kind"] = "flow"
+        source["inflow"] = value
+    elif what == "sites":
+        document["sites"] = value
+    elif what == "outflow" and ends:
+        ends[0]["outflow_pressure"] = value
+    elif what == "netlist outflow":
+        document.setdefault("netlist", {})["outflow_pressure"] = value
+    elif what == "matched" and ends:
+        if value == "resistance":
+            ends[0].update(kind="resistance", resistance="matched")
+        elif value == "source":
+            source["impedance"] = "matched"
+        else:
+            ends[0].clear()
+            ends[0].update(node=first and document["vessel"][0].get("proximal"), kind="windkessel",
+                           r1="matched" if value == "r1" else value, r2=1e9, compliance=1e-9)
+    return document
+
+
+@examples(200)
+@given(st.sampled_from(range(len(NETLISTS))), TARGETED)
+def test_the_newer_features_mutated_are_sound_or_refused(which, edit):
+    document = targeted(NETLISTS[which], edit)
+
+    def run():
+        network = parse_document(document, source="fuzz.toml")
+        solved_soundly_or_refused(network, "fuzz.toml")
+        f = [float(np.unique(network.frequencies)[-1])]
+        if network.sites:  # the sites alone (the probes path): finite
+            probes = lineanalog.solve(network, f=f, outputs=list(network.sites.values()), max_memory="256 MB")
+            assert all(np.isfinite(probes.pressure(*site)).all() for site in probes.sites if not isinstance(site, str))
+        inflow = network.source.inflow_waveform()
+        if inflow is not None:  # what `lineanalog pulse` does with it
+            from lineanalog.time.periodic import periodic_steady_state
+
+            state = periodic_steady_state(network, inflow, harmonics=min(4, max(1, inflow[0].size // 2)), samples=16)
+            assert np.isfinite(state.node_pressure(network.source.node)).all()
+    netlist_contract(run)
+
+
+BUILDER_VALUES = st.one_of(values, st.sampled_from(("1 furlong", "10 mmHg", [[0, 1, 0]], {"kind": "linear"})))
+BUILDER_CALLS = st.sampled_from((
+    ("blood", lambda v: ((v,), {})), ("frequencies", lambda v: ((v,), {})),
+    ("frequency_range", lambda v: ((0.0, v), {"count": 5})), ("discretisation", lambda v: ((), {"cells": v})),
+    ("vessel", lambda v: (("new", "NODE", "new-end"), {"length": v, "radius": 0.005, "wave_speed": 5.0})),
+    ("update_vessel", lambda v: (("VESSEL",), {"length": v})), ("resistance", lambda v: (("NODE", v), {})),
+    ("windkessel", lambda v: (("NODE", 1e7, v, 1e-9), {})), ("impedance", lambda v: (("NODE", v), {})),
+    ("flow_source", lambda v: (("NODE", v), {})), ("pressure_source", lambda v: (("NODE", 1333.0), {"impedance": v})),
+    ("site", lambda v: (("site", "VESSEL", v), {})), ("losses", lambda v: ((), {"viscous": v})),
+    ("termination", lambda v: (("NODE", "windkessel"), {"r1": v, "r2": 1e9, "compliance": 1e-9}))))
+
+
+@examples(150)
+@given(st.sampled_from(range(len(NETLISTS))), st.lists(st.tuples(BUILDER_CALLS, BUILDER_VALUES), min_size=1,
+                                                         max_size=2))
+def test_the_builder_with_wrong_types_is_sound_or_refused(which, calls):
+    from lineanalog.io.builder import NetworkBuilder
+
+    document = NETLISTS[which]
+    vessel = document["vessel"][0]
+    builder = NetworkBuilder.from_document(document)
+
+    def run():
+        try:
+            for (name, make), value in calls:
+                args, kwargs = make(copy.deepcopy(value))
+                args = tuple({"NODE": vessel["distal"], "VESSEL": vessel["name"]}.get(a, a) if isinstance(a, str)
+                             else a for a in args)
+                getattr(builder, name)(*args, **kwargs)
+        except LineanalogError:
+            return  # a method's own refusal: there is no file yet
+        network = builder.build(source="fuzz.toml")
         solved_soundly_or_refused(network, "fuzz.toml")
     netlist_contract(run)
 
