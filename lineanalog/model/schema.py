@@ -114,7 +114,8 @@ SECTIONS: dict[str, tuple[Field, ...]] = {
               "wave_speed, or young_modulus + thickness + wall_law.", "stiffness"),
         Field("wave_speed", "profile", "c(s); E = rho c^2 / A0.", "wave_speed"),
         Field("young_modulus", "profile", "Wall Young's modulus E_w(s).", "young_modulus"),
-        Field("thickness", "profile", "Wall thickness h(s).", "length"),
+        Field("thickness", "profile", "Wall thickness h(s), less than the radius everywhere (the wall laws are "
+              "thin-wall results).", "length"),
         Field("wall_law", "choice", "How E_w and h give c: Moens-Korteweg c^2 = E_w h / (2 rho r), or the thin-wall "
               "incompressible c^2 = 2 E_w h / (3 rho r).", choices=WALL_LAWS),
         Field("losses", "table", "Per-vessel override of [losses] (same keys)."),
