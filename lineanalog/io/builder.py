@@ -328,6 +328,8 @@ class NetworkBuilder:
     def site(self, label: str, vessel: str, s) -> NetworkBuilder:
         """A named measurement site (``[sites]``): ``s`` a length from the vessel's proximal end, ``"NN%"``, or
         ``"start"`` / ``"end"``."""
+        if not isinstance(label, str):  # a key of [sites]: a list or a dict cannot be one
+            raise NetlistError(f"a site's label is text, got a {type(label).__name__}", where="[sites]")
         self._table("sites")[label] = {"vessel": vessel, "s": _plain(s)}
         return self
 

@@ -147,6 +147,7 @@ def test_matched_where_it_does_not_belong_is_refused(termination, message):
     lambda b: b.impedance("out", "table"),
     lambda b: b.site("s", "tube", [0.1]),
     lambda b: b.discretisation(cells="many"),
+    lambda b: b.site([], "tube", "50%"),  # TypeError: unhashable type: 'list', before (fuzz seed 2028)
 ])
 def test_the_builder_called_with_wrong_types_gives_one_lineanalog_error(call):
     builder = NetworkBuilder.from_toml(NETLIST, source="case.toml")
