@@ -411,7 +411,7 @@ def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, ou
                                     out_zin[chunk], full=full, p_sel=p_sel, q_sel=q_sel, q_sign=q_sign)
         redo = np.flatnonzero(status)
         if full and eta is not None:
-            kernels.backward_error(plan, omega, xz, xy, boundary.root_mode, np.ascontiguousarray(root_a),
+            kernels.backward_error(plan, circuit, omega, xz, xy, boundary.root_mode, np.ascontiguousarray(root_a),
                                    np.ascontiguousarray(boundary.source_admittance), out_p[chunk], out_q[chunk],
                                    eta[chunk], row[chunk], kernels._on_two_threads)
         if redo.size:

@@ -32,74 +32,90 @@ def _worse(residual, scale, terms, worst):
 
 
 @nb.njit(cache=True, nogil=True)
-def _backward_error(f_start, f_stop, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, order, branch, sign,
-                    root_mode, root_a, root_b, pressure, flow, eta, row):
-    # One sweep per frequency from the last position to the source: a position's children come after it, so
-    # when it is reached its current law has every child's flow and is closed with its own shunt and inflow,
-    # and its branch law is checked; then its inflow goes to its parent's sum.
-    n = ppos.size
+def _backward_error(f_start, f_stop, omega, bf, bt, R, L, zcol, xz, C, ycol, xy, fixed, terms, root, root_mode,
+                    root_a, root_b, pressure, flow, eta, row):
+    # In the circuit's own node and branch order, so that the rows of the results are read in sequence: the branch
+    # laws first, each branch's flow added to its two nodes' sums on the way, then every node's current law
+    n, nb = C.size, bf.size
     kcl = np.zeros(n, dtype=np.complex128)
     kcl_scale = np.zeros(n)
-    terms = np.full(n, 2.0)  # the number of terms of each current law: its branches, shunt and source
-    for k in range(1, n):
-        terms[k] += 1.0
-        terms[ppos[k]] += 1.0
     for f in range(f_start, f_stop):
         w = omega[f]
         worst = 0.0
         where = 0
-        for k in range(n - 1, -1, -1):
-            p = pressure[f, order[k]]
+        for b in range(nb):
+            a, c = bf[b], bt[b]
+            q = flow[f, b]
+            pa = pressure[f, a]
+            pc = pressure[f, c]
+            z = complex(R[b], w * L[b])
+            if zcol[b] >= 0:
+                z += xz[f, zcol[b]]
+            aq = _mag(q)
+            value = _worse(pa - pc - z * q, _mag(pa) + _mag(pc) + _mag(z) * aq, 3.0, worst)
+            if value >= 0.0 or value != value:  # the worst so far, or NaN
+                worst = value
+                where = 2 * b + 1
+            kcl[a] += q
+            kcl[c] -= q
+            kcl_scale[a] += aq
+            kcl_scale[c] += aq
+        for k in range(n):
+            p = pressure[f, k]
             y = complex(0.0, w * C[k])
             if ycol[k] >= 0:
                 y += xy[f, ycol[k]]
-            if k == 0:
-                if root_mode == 0:  # a flow behind the source admittance
-                    y += root_b[f]
-                    r = kcl[0] + y * p - root_a[f]
-                    scale = kcl_scale[0] + _mag(y) * _mag(p) + _mag(root_a[f])
-                    value = _worse(r, scale, terms[0], worst)
-                    if value >= 0.0 or value != value:
-                        worst = value
-                        where = 2 * order[0]
-                kcl[0] = 0.0
-                kcl_scale[0] = 0.0
-                break
-            parent = ppos[k]
-            q = sign[k] * flow[f, branch[k]]  # parent → child
-            aq = _mag(q)
-            if not is_open[k]:  # a fixed pressure has no current law of its own
-                value = _worse(kcl[k] + y * p - q, kcl_scale[k] + _mag(y) * _mag(p) + aq, terms[k], worst)
-                if value >= 0.0 or value != value:  # the worst so far, or NaN
-                    worst = value
-                    where = 2 * order[k]
+            r = kcl[k] + y * p
+            scale = kcl_scale[k]
             kcl[k] = 0.0  # ready for the next frequency
             kcl_scale[k] = 0.0
-            p_parent = pressure[f, order[parent]]
-            z = complex(R[k], w * L[k])
-            if zcol[k] >= 0:
-                z += xz[f, zcol[k]]
-            value = _worse(p_parent - p - z * q, _mag(p_parent) + _mag(p) + _mag(z) * aq, 3.0, worst)
+            if fixed[k]:  # a fixed pressure has no current law of its own
+                continue
+            if k == root:  # a flow behind the source admittance
+                ys = root_b[f]
+                r += ys * p - root_a[f]
+                scale += _mag(y + ys) * _mag(p) + _mag(root_a[f])
+            else:
+                scale += _mag(y) * _mag(p)
+            value = _worse(r, scale, terms[k], worst)
             if value >= 0.0 or value != value:
                 worst = value
-                where = 2 * branch[k] + 1
-            kcl[parent] += q
-            kcl_scale[parent] += aq
+                where = 2 * k
         eta[f] = worst
         row[f] = where
 
 
-def backward_error(plan, omega, xz, xy, root_mode, root_a, root_b, pressure, flow, eta, row, run):
+def _node_order(plan, n_nodes, n_branches, root_mode):
+    """The plan's element values by branch and by node (it keeps them by position), made once per plan."""
+    kept = plan.__dict__.get("_residual_order")
+    if kept is not None and kept[0] == root_mode:
+        return kept[1]
+    position, branch_position = plan.position, plan.branch_position
+    degree = np.bincount(plan.ppos[1:], minlength=n_nodes)[position] + 1.0  # children, and the parent branch
+    degree[plan.order[0]] -= 1.0
+    fixed = plan.is_open[position].copy()
+    root = int(plan.order[0])
+    if root_mode == 1:
+        fixed[root] = True
+    arrays = (np.ascontiguousarray(plan.R[branch_position]), np.ascontiguousarray(plan.L[branch_position]),
+              np.ascontiguousarray(plan.zcol[branch_position]), np.ascontiguousarray(plan.C[position]),
+              np.ascontiguousarray(plan.ycol[position]), fixed, degree + 2.0, root if root_mode == 0 else -1)
+    plan.__dict__["_residual_order"] = (root_mode, arrays)
+    return arrays
+
+
+def backward_error(plan, circuit, omega, xz, xy, root_mode, root_a, root_b, pressure, flow, eta, row, run):
     """Fill ``eta[f]`` with the componentwise backward error of the solve (``pressure`` (nf, nodes), ``flow``
     (nf, branches)) at each frequency and ``row[f]`` with the row of its largest residual (2 node for a current
     law, 2 branch + 1 for a branch law), from the plan's element values and the chunk's tables, as the kernels
     used them.  ``run(first, second)`` runs two callables, perhaps at once (the kernels' ``_on_two_threads``);
     each takes half of the frequencies."""
     nf = omega.size
-    args = (omega, plan.R, plan.L, plan.C, plan.ppos, plan.zcol, xz, plan.ycol, xy, plan.is_open, plan.order,
-            plan.branch, plan.sign, root_mode, root_a, root_b, pressure, flow, eta, row)
+    R, L, zcol, C, ycol, fixed, terms, root = _node_order(plan, circuit.n_nodes, circuit.n_branches, root_mode)
+    args = (omega, circuit.branch_from, circuit.branch_to, R, L, zcol, xz, C, ycol, xy, fixed, terms, root,
+            root_mode, root_a, root_b, pressure, flow, eta, row)
     half = nf // 2
-    if half == 0 or nf * plan.ppos.size < 50_000:  # as tree_solve: a small job on one thread
+    if half == 0 or nf * C.size < 50_000:  # as tree_solve: a small job on one thread
         _backward_error(0, nf, *args)
         return
     run(lambda: _backward_error(0, half, *args), lambda: _backward_error(half, nf, *args))
