@@ -43,6 +43,11 @@ Magnitudes of complex values are taken as |Re x| + |Im x| (:func:`magnitude`), w
 without its square root (the compiled check, 81 frequencies of the 55-artery tree: 50 → 3 ms): ω is then the
 backward error for perturbations measured so, within √2 of the usual one, which c absorbs.
 
+Cost: one more pass over P and Q, O(nodes × frequencies); on the compiled path 20–40 ns per node and frequency on
+the project's loaded 2-core machine, 13–47 % of a solve of the 55- and 56-artery trees at 81 and 1000 frequencies
+(benchmarks/README.md); computing it inside the back substitution would make it a few per cent.  The compiled path's
+``outputs="input"`` and site solves do not make every node's P and Q, and are checked for finite values only.
+
 Below the underflow threshold rounding is absolute, not relative: at most half the spacing of the subnormal
 numbers, ε × the smallest normal number, an operation.  So row i is measured as |rᵢ| / ((|A||x̂| + |b|)ᵢ + n_i
 × the smallest normal number), which for a normal scale is the plain ratio and for a row of subnormal values
