@@ -149,10 +149,15 @@ class NetworkBuilder:
 
     def frequencies(self, values, unit: str | None = None) -> NetworkBuilder:
         """``[analysis] frequencies``: a list of frequencies (bare numbers in Hz, or ``unit`` ``"rad/s"``)."""
+        if not isinstance(values, str):
+            try:
+                values = list(values)
+            except TypeError:  # a number, None …: the reader's message, not Python's
+                raise NetlistError(f"expected a list of frequencies, got a {type(values).__name__}",
+                                   where="[analysis]", field="frequencies") from None
         table = self._table("analysis")
         table.pop("frequency_range", None)
-        return self._set(table, frequencies=_plain(list(values) if not isinstance(values, str) else values),
-                         frequency_unit=unit)
+        return self._set(table, frequencies=_plain(values), frequency_unit=unit)
 
     def frequency_range(self, start, stop, *, count: int | None = None, step=None,
                         unit: str | None = None) -> NetworkBuilder:
@@ -258,7 +263,7 @@ class NetworkBuilder:
     # --- terminations and the source ------------------------------------------------------------------------------
     def termination(self, node: str, kind: str, **fields) -> NetworkBuilder:
         """A ``[[termination]]`` of ``kind`` at end node ``node``, replacing one there before; ``fields`` are the
-        kind's keys (``resistance``; ``r1`` (or ``"matched"``), ``r2``, ``compliance``; ``table``;
+        kind's keys (``resistance``; ``r1`` (or ``"matched"``), ``r2``, ``compliance``; ``table``, ``active``;
         ``outflow_pressure``)."""
         terminations = self._document.setdefault("termination", [])
         spec = {"node": node, "kind": kind}
@@ -301,9 +306,9 @@ class NetworkBuilder:
         return self.termination(node, "windkessel", r1=r1, r2=r2, compliance=compliance,
                                 outflow_pressure=outflow_pressure)
 
-    def impedance(self, node: str, table, *, outflow_pressure=None) -> NetworkBuilder:
-        """An impedance Z(f) from rows ``[f, Re Z, Im Z]``."""
-        return self.termination(node, "impedance", table=table, outflow_pressure=outflow_pressure)
+    def impedance(self, node: str, table, *, outflow_pressure=None, active=None) -> NetworkBuilder:
+        """An impedance Z(f) from rows ``[f, Re Z, Im Z]``; passive (Re Z ≥ 0) unless ``active=True``."""
+        return self.termination(node, "impedance", table=table, outflow_pressure=outflow_pressure, active=active)
 
     def flow_source(self, node: str, amplitude=None, *, phase=None, table=None, inflow=None) -> NetworkBuilder:
         """``[source]``: a flow injected at ``node``: a complex amplitude (``amplitude``, ``phase``) or a ``table``
@@ -323,6 +328,8 @@ class NetworkBuilder:
     def site(self, label: str, vessel: str, s) -> NetworkBuilder:
         """A named measurement site (``[sites]``): ``s`` a length from the vessel's proximal end, ``"NN%"``, or
         ``"start"`` / ``"end"``."""
+        if not isinstance(label, str):  # a key of [sites]: a list or a dict cannot be one
+            raise NetlistError(f"a site's label is text, got a {type(label).__name__}", where="[sites]")
         self._table("sites")[label] = {"vessel": vessel, "s": _plain(s)}
         return self
 

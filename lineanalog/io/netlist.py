@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from lineanalog.errors import NetlistError, UnitError
+from lineanalog.io.ranges import thickness_problem
 from lineanalog.model import inputs, schema, units
 from lineanalog.model import profiles as pr
 from lineanalog.model.boundary import (
@@ -368,6 +369,20 @@ class _Reader:
                              f"where the solve stays in floating point (a magnitude from {SI_RANGE[0]:g} to "
                              f"{SI_RANGE[1]:g} in SI)", where, field)
 
+    def check_thinner_than_radius(self, thickness, area, length, where):
+        """h(s) < r(s) = √(A0(s)/π) (:func:`lineanalog.io.ranges.thickness_problem`), at 2001 points and the
+        profiles' breakpoints: h/r is smooth between them (a ratio of the kinds' smooth pieces), and a slip of units
+        or a diameter for a radius shows everywhere, not between two points."""
+        s = np.unique(np.concatenate([np.linspace(0.0, length, 2001), thickness.breakpoints(), area.breakpoints()]))
+        s = s[(s >= 0) & (s <= length)]
+        with np.errstate(all="ignore"):
+            h, r = thickness(s), np.sqrt(area(s) / np.pi)
+        bad = np.flatnonzero(~(h < r))
+        if bad.size:
+            k = int(bad[np.argmax(h[bad] / r[bad])])
+            raise self.error(thickness_problem(float(h[k]), float(r[k]), f"at s = {s[k]:.6g} m"), where,
+                             "thickness")
+
     # --- sections ---------------------------------------------------------------------------------------------
     def section(self, name) -> dict:
         table = self.document.get(name, {})
@@ -592,6 +607,7 @@ def _vessel(reader: _Reader, spec: dict, index: int, density, viscosity, network
         law = reader.choice(spec, "wall_law", schema.WALL_LAWS, where)
         modulus = reader.profile(spec["young_modulus"], "young_modulus", length, where, "young_modulus")
         thickness = reader.profile(spec["thickness"], "length", length, where, "thickness")
+        reader.check_thinner_than_radius(thickness, area, length, where)
         # E = rho c^2 / A0 with c^2 = k E_w h / (rho r), r = sqrt(A0/pi): E = k sqrt(pi) E_w h A0^(-3/2)
         stiffness = inputs.wall_stiffness(law, modulus, thickness, area)
         given_as = f"wall:{law}"
@@ -634,6 +650,8 @@ def _terminations(reader: _Reader, raw, outflow_default: float = 0.0, vessels=()
         needed = _TERMINATION_KEYS[kind]
         takes_outflow = kind in OUTFLOW_KINDS
         for key in spec:
+            if key == "active" and kind == "impedance":
+                continue
             if key == "outflow_pressure" and not takes_outflow:
                 raise reader.error(f"kind = '{kind}' takes no outflow pressure (only "
                                    f"{', '.join(OUTFLOW_KINDS)} drain to one)", where, key)
@@ -672,8 +690,14 @@ def _terminations(reader: _Reader, raw, outflow_default: float = 0.0, vessels=()
                 raise reader.error("r1 + r2 must be positive (use kind = 'open' for P = 0)", where, "r1")
             termination = Windkessel(r1, r2, c, outflow_pressure=outflow)
         else:
+            active = spec.get("active", False)
+            if not isinstance(active, bool):
+                raise reader.error(f"expected true or false, got {_shown(active)}", where, "active")
             termination = dataclasses.replace(_impedance_table(reader, spec["table"], where),
-                                              outflow_pressure=outflow)
+                                              outflow_pressure=outflow, active=active)
+            problem = termination.passivity_problem()
+            if problem:
+                raise reader.error(problem, where, "table")
         result[node] = termination
     return result
 
@@ -756,7 +780,7 @@ def _inflow(reader, value, where) -> dict:
     an inline table ``{ t = [...], flow = [...], units = ["s", "ml/s"] }``.  Returns the Source keywords ``inflow``
     (SI tuples) and ``inflow_origin``."""
     from lineanalog.errors import InputFileError
-    from lineanalog.io.waveforms import read_inflow
+    from lineanalog.io.waveforms import MAX_WAVEFORM_ROWS, read_inflow
 
     field = "inflow"
     if isinstance(value, str):
@@ -794,7 +818,7 @@ def _inflow(reader, value, where) -> dict:
         if (not isinstance(unit_names, list) or len(unit_names) != 2
                 or not all(isinstance(u, str) and u.strip() for u in unit_names)):
             raise reader.error(f"expected two unit names, of time and of flow, e.g. [\"s\", \"ml/s\"], got "
-                               f"{unit_names!r}", where, "inflow.units")
+                               f"{_shown(unit_names)}", where, "inflow.units")
         for unit, dimension in zip(unit_names, ("time", "flow")):
             try:
                 units.to_si(f"1 {unit}", dimension)
@@ -807,6 +831,22 @@ def _inflow(reader, value, where) -> dict:
         sub = f"inflow.{key}"
         if not isinstance(values, list):
             raise reader.error(f"expected a list of {dimension} values, got a {type(values).__name__}", where, sub)
+        if len(values) > MAX_WAVEFORM_ROWS:
+            raise reader.error(f"{len(values):,} values, more than the {MAX_WAVEFORM_ROWS:,} rows an inflow over one "
+                               "beat may have (a few hundred resolve it)", where, sub)
+        if values and all(type(item) is float or (type(item) is int and abs(item) < 2**53) for item in values):
+            # bare numbers, the common case (10^5 rows: 7.7 s one by one): one factor, checked as a whole, each
+            # value as reader.quantity would (finite, 0 or in SI_RANGE; a flow may be tinier)
+            factor = (units.to_si(f"1 {unit_names[column]}", dimension) if unit_names is not None
+                      else units.to_si(1.0, dimension, reader.system))
+            with np.errstate(over="ignore", invalid="ignore"):
+                array = np.array(values, dtype=float) * factor
+            low, high = SI_RANGE
+            size = np.abs(array)
+            bad = ~np.isfinite(array) | (size > high) | ((array != 0) & (size < low) & (dimension != "flow"))
+            if not np.any(bad):  # (else one by one below, for the reader's own message)
+                columns.append(array.tolist())
+                continue
         converted = []
         for item in values:
             if unit_names is not None and _is_number(item):
@@ -836,15 +876,15 @@ def _sites(reader, table, vessels) -> dict:
     lengths = {vessel.name: vessel.length for vessel in vessels}
     sites = {}
     for label, spec in table.items():
-        where = f"[sites] site '{label}'"
+        where = f"[sites] site {_shown(label)}"
         if not isinstance(spec, dict):
-            raise reader.error(f"expected an inline table {{ vessel = ..., s = ... }}, got {spec!r}", where)
+            raise reader.error(f"expected an inline table {{ vessel = ..., s = ... }}, got {_shown(spec)}", where)
         reader.check_fields(spec, "sites", where)
         name = reader.string(spec, "vessel", where)
         if name not in lengths:
             hint = difflib.get_close_matches(name, list(lengths), n=1)
-            raise reader.error(f"no vessel named '{name}'" + (f" (did you mean '{hint[0]}'?)" if hint else ""),
-                               where, "vessel")
+            hint = f" (did you mean '{hint[0]}'?)" if hint else ""
+            raise reader.error(f"no vessel named {_shown(name)}{hint}", where, "vessel")
         length, value = lengths[name], spec["s"]
         if value in ("start", "end"):
             s = 0.0 if value == "start" else length
@@ -852,12 +892,13 @@ def _sites(reader, table, vessels) -> dict:
             try:
                 fraction = float(value.strip()[:-1]) / 100.0
             except ValueError:
-                raise reader.error(f"expected a percentage such as '50%', got {value!r}", where, "s") from None
+                raise reader.error(f"expected a percentage such as '50%', got {_shown(value)}", where, "s") from None
             s = fraction * length
         else:
             s = reader.quantity(value, "length", where, "s")
         if not (math.isfinite(s) and 0.0 <= s <= length * (1 + 1e-12)):  # 1e-12: a length typed in cm, rounded
-            raise reader.error(f"{value!r} is outside the vessel, which runs from 0 to {length:g} m", where, "s")
+            raise reader.error(f"{_shown(value)} is outside the vessel '{name}', which runs from 0 to {length:g} m",
+                               where, "s")
         sites[label] = (name, min(s, length))
     return sites
 
