@@ -200,13 +200,78 @@ def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
     branch_position = np.empty(nb, dtype=np.int64)
     branch_position[tree.parent_branch[order[1:]]] = np.arange(1, n)
 
-    kinds = circuit.cell_kinds()
-    inductive = kinds.series_affine | kinds.womersley  # jω L_k in the loop; Womersley's R_k φ is tabulated
+    values = element_layout(circuit)
     R = np.zeros(n)
     L = np.zeros(n)
-    R[1:] = (circuit.series_map[:, kinds.series_affine] @ circuit.cell_resistance[kinds.series_affine])[branch[1:]]
-    L[1:] = (circuit.series_map[:, inductive] @ circuit.cell_inertance[inductive])[branch[1:]]
-    C = (circuit.shunt_map[:, kinds.shunt_affine] @ circuit.cell_compliance[kinds.shunt_affine])[order]
+    R[1:] = values.R[branch[1:]]
+    L[1:] = values.L[branch[1:]]
+    C = values.C[order]
+    zcol = values.zcol[branch]
+    zcol[0] = -1
+    network = circuit.network
+    open_nodes = [circuit.node_index[node] for node, t in network.terminations.items() if isinstance(t, Open)]
+    is_open = np.zeros(n, dtype=np.bool_)
+    is_open[position[open_nodes]] = True
+    # chain[k]: the parent of position k is position k − 1, k is its only child and it is not an open end
+    n_children = np.bincount(ppos[1:], minlength=n)
+    chain = np.zeros(n, dtype=np.bool_)
+    chain[1:] = (ppos[1:] == np.arange(n - 1)) & (n_children[ppos[1:]] == 1) & ~is_open[ppos[1:]]
+    # stash[k]: a child of k sits elsewhere than at k + 1, so the back substitution keeps P_k in k's row
+    stash = np.zeros(n, dtype=np.bool_)
+    far = np.flatnonzero(ppos[1:] != np.arange(n - 1)) + 1
+    stash[ppos[far]] = True
+    srow, n_state = state_rows(ppos, chain)
+
+    return TreePlan(order=order, ppos=ppos, branch=branch, sign=sign, position=position,
+                    branch_position=branch_position, R=R, L=L, C=np.ascontiguousarray(C), zcol=zcol,
+                    ycol=values.ycol[order], is_open=is_open, chain=chain, stash=stash,
+                    srow=srow, n_state=n_state, n_runs=int(np.count_nonzero(chain & ~np.append(chain[1:], False))),
+                    first_run=int(np.argmin(np.append(chain[1:], False))),
+                    **values.tables())
+
+
+@dataclass
+class ElementLayout:
+    """How a circuit's element values are formed in the kernels, per branch and per node whatever the solver's
+    order: the affine parts z = R + jωL of each branch and y = jωC of each node, each branch's and node's column of
+    the tabulated corrections (−1 for none: Womersley's viscous part, exact cells, lossy walls, terminations), and
+    the maps that fill those tables per chunk (:func:`_plan_tables`).  Shared by the tree plan and the loop plan
+    (:mod:`lineanalog.frequency.loops`)."""
+
+    R: np.ndarray  # (branches,)
+    L: np.ndarray
+    C: np.ndarray  # (nodes,)
+    zcol: np.ndarray  # (branches,)
+    ycol: np.ndarray  # (nodes,)
+    tabulated: np.ndarray
+    z_extra: sp.csr_matrix
+    y_extra: sp.csr_matrix
+    ky: int
+    womersley_groups: list
+    z_womersley: sp.csr_matrix
+    n_terminal_columns: int
+    boundary_layout: dict
+    sample_c: np.ndarray
+    sample_col: np.ndarray
+    samples_are_branches: bool
+
+    def tables(self) -> dict:
+        """The fields a plan keeps to fill its tables and flow samples (all but the per-branch and per-node ones)."""
+        return {name: getattr(self, name) for name in
+                ("tabulated", "z_extra", "y_extra", "ky", "womersley_groups", "z_womersley", "n_terminal_columns",
+                 "boundary_layout", "sample_c", "sample_col", "samples_are_branches")}
+
+
+def element_layout(circuit: Circuit) -> ElementLayout:
+    """The :class:`ElementLayout` of a circuit (any graph)."""
+    n, nb = circuit.n_nodes, circuit.n_branches
+    kinds = circuit.cell_kinds()
+    inductive = kinds.series_affine | kinds.womersley  # jω L_k in the loop; Womersley's R_k φ is tabulated
+    R = np.asarray(circuit.series_map[:, kinds.series_affine] @ circuit.cell_resistance[kinds.series_affine],
+                   dtype=float)
+    L = np.asarray(circuit.series_map[:, inductive] @ circuit.cell_inertance[inductive], dtype=float)
+    C = np.ascontiguousarray(circuit.shunt_map[:, kinds.shunt_affine] @ circuit.cell_compliance[kinds.shunt_affine],
+                             dtype=float)
 
     tabulated = np.flatnonzero(kinds.tabulated)
     series_tabulated = ~inductive[tabulated]  # of those, the cells whose series value is tabulated too
@@ -222,11 +287,8 @@ def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
     z_rows = np.flatnonzero(np.diff(series_rest.indptr) + np.diff(series_womersley.indptr))
     zcol_branch = np.full(nb, -1, dtype=np.int64)
     zcol_branch[z_rows] = np.arange(z_rows.size)
-    zcol = zcol_branch[branch]
-    zcol[0] = -1
     network = circuit.network
     terminals = [circuit.node_index[node] for node, t in network.terminations.items() if not isinstance(t, Open)]
-    open_nodes = [circuit.node_index[node] for node, t in network.terminations.items() if isinstance(t, Open)]
     y_cell_rows = np.flatnonzero(np.diff(shunt_rest.indptr))
     # the terminations' columns first, in _Boundary order: their admittances are then the table's first columns
     # as they come (the whole table, without a zeroed table and a scattered sum, when no cell adds to it)
@@ -237,36 +299,19 @@ def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
     # the cells' part of the y corrections, as a (ky, n_tabulated) map
     y_extra = sp.csr_matrix((np.ones(y_cell_rows.size), (ycol_node[y_cell_rows], np.arange(y_cell_rows.size))),
                             shape=(y_rows.size, y_cell_rows.size)) @ shunt_rest[y_cell_rows]
-    is_open = np.zeros(n, dtype=np.bool_)
-    is_open[position[open_nodes]] = True
-    # chain[k]: the parent of position k is position k − 1, k is its only child and it is not an open end
-    n_children = np.bincount(ppos[1:], minlength=n)
-    chain = np.zeros(n, dtype=np.bool_)
-    chain[1:] = (ppos[1:] == np.arange(n - 1)) & (n_children[ppos[1:]] == 1) & ~is_open[ppos[1:]]
-    # stash[k]: a child of k sits elsewhere than at k + 1, so the back substitution keeps P_k in k's row
-    stash = np.zeros(n, dtype=np.bool_)
-    far = np.flatnonzero(ppos[1:] != np.arange(n - 1)) + 1
-    stash[ppos[far]] = True
-    srow, n_state = state_rows(ppos, chain)
-
     sample_cell = circuit.sample_cell
     sample_affine = kinds.shunt_affine[sample_cell] if sample_cell.size else np.zeros(0, dtype=bool)
     tabulated_column = np.full(circuit.n_cells, -1, dtype=np.int64)
     tabulated_column[tabulated] = np.arange(tabulated.size)
     samples_are_branches = bool(np.all(circuit.sample_node < 0)
                                 and np.array_equal(circuit.sample_branch, np.arange(nb)))
-    return TreePlan(order=order, ppos=ppos, branch=branch, sign=sign, position=position,
-                    branch_position=branch_position, R=R, L=L, C=np.ascontiguousarray(C), zcol=zcol,
-                    ycol=ycol_node[order], is_open=is_open, chain=chain, stash=stash,
-                    srow=srow, n_state=n_state, n_runs=int(np.count_nonzero(chain & ~np.append(chain[1:], False))),
-                    first_run=int(np.argmin(np.append(chain[1:], False))),
-                    tabulated=tabulated, z_extra=series_rest[z_rows], y_extra=y_extra.tocsr(), ky=int(y_rows.size),
-                    womersley_groups=womersley_groups, z_womersley=series_womersley[z_rows],
-                    n_terminal_columns=terminal_rows.size,
-                    boundary_layout=_boundary_layout(circuit),
-                    sample_c=np.where(sample_affine, circuit.cell_compliance[sample_cell], 0.0),
-                    sample_col=np.where(sample_affine, -1, tabulated_column[sample_cell]),
-                    samples_are_branches=samples_are_branches)
+    return ElementLayout(R=R, L=L, C=C, zcol=zcol_branch, ycol=ycol_node, tabulated=tabulated,
+                         z_extra=series_rest[z_rows], y_extra=y_extra.tocsr(), ky=int(y_rows.size),
+                         womersley_groups=womersley_groups, z_womersley=series_womersley[z_rows],
+                         n_terminal_columns=terminal_rows.size, boundary_layout=_boundary_layout(circuit),
+                         sample_c=np.where(sample_affine, circuit.cell_compliance[sample_cell], 0.0),
+                         sample_col=np.where(sample_affine, -1, tabulated_column[sample_cell]),
+                         samples_are_branches=samples_are_branches)
 
 
 def state_rows(ppos: np.ndarray, chain: np.ndarray) -> tuple[np.ndarray, int]:

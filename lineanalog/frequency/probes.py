@@ -15,6 +15,7 @@ from lineanalog.circuit.cells import Circuit
 from lineanalog.errors import SolveError
 from lineanalog.frequency.assembly import assemble, check_steady
 from lineanalog.frequency.compiled_tree import _compiled_tree, _input_impedance
+from lineanalog.frequency.loops import loop_chunk
 from lineanalog.frequency.sparse import solve_sparse
 from lineanalog.frequency.tree import solve_tree
 from lineanalog.model.network import Network
@@ -194,12 +195,15 @@ def _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network):
     for start in range(0, nf, chunk_size):
         chunk = slice(start, min(start + chunk_size, nf))
         if kernels is None or method != "tree":
-            excitation = assemble(circuit, f[chunk])
-            for i in np.flatnonzero(excitation.omega == 0):
-                check_steady(circuit, excitation, i)
-            p, q = (solve_tree(circuit, excitation) if method == "tree" else solve_sparse(circuit, excitation))
+            if method == "loops":  # every node of the chunk (its kernel gathers no sites), then the columns
+                p, q, zin[chunk] = loop_chunk(circuit, f[chunk], kernels)
+            else:
+                excitation = assemble(circuit, f[chunk])
+                for i in np.flatnonzero(excitation.omega == 0):
+                    check_steady(circuit, excitation, i)
+                p, q = (solve_tree(circuit, excitation) if method == "tree" else solve_sparse(circuit, excitation))
+                zin[chunk] = _input_impedance(circuit, excitation, p, q)
             out_p[chunk], out_q[chunk] = p[:, need_nodes], q[:, need_branches]
-            zin[chunk] = _input_impedance(circuit, excitation, p, q)
         if need_samples.size:
             omega = 2 * np.pi * f[chunk]
             cells = circuit.sample_cell[need_samples]
@@ -230,4 +234,4 @@ def _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network):
     source = out_p[:, p_cols[circuit.node_index[network.source.node]]].copy()
     return Probes(network=network, circuit=circuit, f=f, solver=method, sites=sites, pressures=pressures,
                   flows=flows, _input_impedance=zin, source_pressure=source,
-                  metadata={"backend": "compiled" if kernels is not None and method == "tree" else "numpy"})
+                  metadata={"backend": "compiled" if kernels is not None and method in ("tree", "loops") else "numpy"})

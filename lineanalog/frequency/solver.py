@@ -37,12 +37,13 @@ from lineanalog.frequency.assembly import assemble, check_steady, flow_samples
 from lineanalog.frequency.budget import check_budget
 from lineanalog.frequency.budget import estimate as job_estimate
 from lineanalog.frequency.compiled_tree import _compiled_tree, chunk_length, tree_plan
+from lineanalog.frequency.loops import fill_loops, loop_kernel, loop_plan, worth_loops
 from lineanalog.frequency.probes import _probes
 from lineanalog.frequency.sparse import solve_sparse
 from lineanalog.frequency.tree import solve_tree, tree_order
 from lineanalog.model.network import Network
 
-SOLVERS = ("auto", "tree", "sparse")
+SOLVERS = ("auto", "tree", "loops", "sparse")
 BACKENDS = ("auto", "compiled", "numpy")
 
 
@@ -191,7 +192,9 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
                      max_memory)
     method = solver
     if method == "auto":  # by the circuit that is solved (a tree of vessels makes a tree of cells)
-        method = "tree" if circuit.is_tree else "sparse"
+        method = "tree" if circuit.is_tree else ("loops" if worth_loops(circuit) else "sparse")
+    if method == "loops" and loop_plan(circuit) is None:
+        raise SolveError("the loop solver needs a connected network; use solver='sparse'")
     kernels = None
     if method == "tree" and (backend == "compiled" or (backend == "auto" and _worth_compiling(circuit, f.size))):
         kernels = _kernels()
@@ -200,6 +203,9 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
     # the compiled path's plan is kept per circuit and makes its own order: none is needed again per solve
     order = tree_order(circuit) if method == "tree" and kernels is None else None
     plan = tree_plan(circuit) if kernels is not None else None
+    if method == "loops":  # the loop kernel in the tree kernels' place (None: numpy)
+        kernels = loop_kernel(backend, _worth_compiling(circuit, f.size))
+        plan = loop_plan(circuit) if kernels is not None else None
     if chunk_size is None:
         chunk_size = chunk_length(circuit, plan, f.size)
     elif not (isinstance(chunk_size, (int, np.integer)) and chunk_size >= 1):
@@ -213,7 +219,9 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
 
     nf = f.size
     pressure, branch_flow, samples = _output_arrays(circuit, nf, out, plan)
-    if kernels is not None:
+    if method == "loops":
+        fill_loops(circuit, loop_plan(circuit), f, chunk_size, kernels, pressure, branch_flow, samples)
+    elif kernels is not None:
         _compiled_tree(kernels, circuit, plan, f, chunk_size, True, pressure, branch_flow,
                        np.empty(nf, dtype=complex), samples=samples)
     else:

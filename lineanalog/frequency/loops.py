@@ -1,0 +1,440 @@
+"""Networks with a few loops at the tree's speed: a spanning tree and the flows of its chords.
+
+A circuit with loops is a spanning tree (here the breadth-first tree from the source, so the chords' ends lie
+near it) plus k *chord* branches, one per independent loop (k = branches − nodes + 1).  With the chord flows
+q_d taken as unknown injections (−q_d at the chord's ``from`` end, +q_d at its ``to`` end), the tree is linear in
+them: P = P⁰ + Σ_d q_d Pᵈ, where P⁰ answers the source alone and Pᵈ a unit flow round chord d's cut.  Each
+chord's own branch law, P_from − P_to = z_d q_d, then gives the k × k system
+
+    (Z + Eᵀ Y_T⁻¹ E) q = Eᵀ P⁰,        Z = diag(z_d),  (Eᵀ Y_T⁻¹ E)_de = −(Pᵉ_from(d) − Pᵉ_to(d)),
+
+the Schur complement of the tree in the modified nodal equations (the loop impedance matrix: z_d plus the
+tree's transfer impedance between the chord's ends, symmetric, its real part positive semi-definite for a
+passive network).  One elimination of the tree serves all k + 1 right-hand sides: the projective state (a, b)
+of :mod:`lineanalog.frequency.tree` (Q_in = (b P − c) / a for a subtree) carries a Norton term c per right-hand
+side, and c is non-zero only at the ancestors of the chords' ends (and, for the source, at the root), so the
+extra work is (k + 1) × those ancestors; their pressures are substituted back for every column, the k × k
+system is solved by Gaussian elimination with partial pivoting, and one back substitution of the whole tree
+with the superposed Norton terms gives every node.  No division but those of the tree's own back substitution
+and of the dense solve, and each step's rescale is an exact power of two as in the tree path.
+
+Frequencies where a step meets an exact zero (a short to an open end at ω = 0, an exactly singular loop matrix)
+are solved again with the sparse LU (:mod:`lineanalog.frequency.sparse`), which solves or names them; the
+steady (ω = 0) cases with no unique solution (a loop without resistance) are refused first by
+:func:`~lineanalog.frequency.assembly.check_steady`, as on every path.
+
+Densely meshed graphs take the sparse LU instead (:func:`worth_loops`): the loop method's extra work grows as
+k × (ancestors of the chords' ends) + k³/3 per frequency, the sparse LU's fill as the mesh's separators.
+
+Two implementations, equal to rounding: the compiled kernel (:mod:`lineanalog.frequency.loop_kernels`; element
+values formed in the loop from the tree path's :class:`~lineanalog.frequency.compiled_tree.ElementLayout`) and
+:func:`solve_loops` in numpy on an :class:`~lineanalog.frequency.assembly.Excitation` (also in
+``np.clongdouble``, an extended-precision reference of the same circuit).
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.csgraph as csgraph
+
+from lineanalog.circuit.cells import Circuit
+from lineanalog.errors import SolveError
+from lineanalog.frequency.assembly import Excitation, assemble, check_steady, flow_samples
+from lineanalog.frequency.compiled_tree import _plan_tables, _termination_layout, element_layout
+from lineanalog.frequency.sparse import solve_sparse
+from lineanalog.model.boundary import Open
+
+MAX_CHORDS = 64
+"""At most this many chords for the loop method (its dense system costs k³/3 per frequency: 87,000 at 64)."""
+
+WORK_RATIO = 16
+"""The loop method is used while its extra work per frequency, (k + 1) × (ancestors of the chords' ends), is at
+most this many times the tree's own (the nodes): beyond it a mesh is dense enough for the sparse LU (whose cost
+per frequency, set-up included, is some 50–100 times the compiled tree's on the bundled networks)."""
+
+
+@dataclass
+class LoopPlan:
+    """A circuit's spanning tree and chords, laid out for :func:`solve_loops` and the compiled kernel.
+
+    Positions are the breadth-first order of the spanning tree from the source (every node after its parent):
+    ``order[k]`` the node at position k, ``ppos[k]`` its parent's position, ``branch[k]`` and ``sign[k]`` the tree
+    branch joining them and its direction (+1: from the parent to k).  ``chords`` are the other branches, their
+    ends at positions ``chord_from``/``chord_to``; ``anc[k]`` numbers the positions that are an end of a chord or
+    an ancestor of one (−1 for the rest), in increasing position, and ``anc_pos`` is its inverse.
+    """
+
+    order: np.ndarray
+    ppos: np.ndarray
+    branch: np.ndarray
+    sign: np.ndarray
+    position: np.ndarray
+    chords: np.ndarray
+    chord_from: np.ndarray
+    chord_to: np.ndarray
+    anc: np.ndarray
+    anc_pos: np.ndarray
+    is_open: np.ndarray
+    # the element values in position order (for the kernel) and the tables' maps (for _plan_tables)
+    R: np.ndarray
+    L: np.ndarray
+    C: np.ndarray
+    zcol: np.ndarray
+    ycol: np.ndarray
+    chord_R: np.ndarray
+    chord_L: np.ndarray
+    chord_zcol: np.ndarray
+    tabulated: np.ndarray
+    z_extra: sp.csr_matrix
+    y_extra: sp.csr_matrix
+    ky: int
+    womersley_groups: list
+    z_womersley: sp.csr_matrix
+    n_terminal_columns: int
+    boundary_layout: dict
+    sample_c: np.ndarray
+    sample_col: np.ndarray
+    samples_are_branches: bool
+    termination_layout: tuple = ()
+
+    @property
+    def n_chords(self) -> int:
+        return int(self.chords.size)
+
+    @property
+    def work(self) -> int:
+        """The loop method's extra work per frequency beyond the tree's: (k + 1) × the ancestors' rows."""
+        return (self.n_chords + 1) * int(self.anc_pos.size)
+
+
+_PLANS: dict = {}
+
+
+def loop_plan(circuit: Circuit) -> LoopPlan | None:
+    """The :class:`LoopPlan` of a connected circuit, kept while the circuit lives (made again when its source or
+    the layout of its terminations changes, as :func:`~lineanalog.frequency.compiled_tree.tree_plan`); None for
+    a circuit in several pieces (the sparse LU then names its trouble)."""
+    key = id(circuit)
+    ends = _termination_layout(circuit)
+    cached = _PLANS.get(key)
+    if cached is not None and cached[0]() is circuit and cached[1] is not None \
+            and cached[1].termination_layout == ends:
+        return cached[1]
+    plan = _make_loop_plan(circuit)
+    if plan is not None:
+        plan.termination_layout = ends
+    if cached is None or cached[0]() is not circuit:
+        weakref.finalize(circuit, _PLANS.pop, key, None)
+    _PLANS[key] = (weakref.ref(circuit), plan)
+    return plan
+
+
+def _make_loop_plan(circuit: Circuit) -> LoopPlan | None:
+    n, nb = circuit.n_nodes, circuit.n_branches
+    bf, bt = circuit.branch_from, circuit.branch_to
+    root = circuit.node_index[circuit.network.source.node]
+    adjacency = sp.coo_matrix((np.ones(2 * nb), (np.concatenate([bf, bt]), np.concatenate([bt, bf]))),
+                              shape=(n, n)).tocsr()
+    order, parent = csgraph.breadth_first_order(adjacency, root, directed=False, return_predecessors=True)
+    if order.size != n:
+        return None
+    order = order.astype(np.int64)
+    # each node's parent branch: the first branch (in branch order) joining it to its breadth-first parent
+    down = parent[bt] == bf  # the branch runs from the parent to the child
+    up = (parent[bf] == bt) & ~down
+    child = np.where(down, bt, np.where(up, bf, -1))
+    candidates = np.flatnonzero(child >= 0)
+    nodes, first = np.unique(child[candidates], return_index=True)
+    tree_branches = candidates[first]
+    parent_branch = np.full(n, -1, dtype=np.int64)
+    parent_branch[nodes] = tree_branches
+    parent_sign = np.zeros(n)
+    parent_sign[nodes] = np.where(down[tree_branches], 1.0, -1.0)
+    in_tree = np.zeros(nb, dtype=bool)
+    in_tree[tree_branches] = True
+    chords = np.flatnonzero(~in_tree).astype(np.int64)
+
+    position = np.empty(n, dtype=np.int64)
+    position[order] = np.arange(n)
+    ppos = np.full(n, -1, dtype=np.int64)
+    ppos[1:] = position[parent[order[1:]]]
+    branch = parent_branch[order].copy()
+    branch[0] = 0  # the source has no parent branch; never read
+    sign = parent_sign[order]
+    chord_from = position[bf[chords]]
+    chord_to = position[bt[chords]]
+    # the chords' ends and all their ancestors, numbered in increasing position (the root is always one)
+    marked = np.zeros(n, dtype=bool)
+    marked[0] = True
+    for end in np.concatenate([chord_from, chord_to]):
+        k = int(end)
+        while not marked[k]:
+            marked[k] = True
+            k = int(ppos[k])
+    anc_pos = np.flatnonzero(marked).astype(np.int64)
+    anc = np.full(n, -1, dtype=np.int64)
+    anc[anc_pos] = np.arange(anc_pos.size)
+
+    network = circuit.network
+    is_open = np.zeros(n, dtype=np.bool_)
+    open_nodes = [circuit.node_index[node] for node, t in network.terminations.items() if isinstance(t, Open)]
+    is_open[position[open_nodes]] = True
+    values = element_layout(circuit)
+    R = np.zeros(n)
+    L = np.zeros(n)
+    R[1:] = values.R[branch[1:]]
+    L[1:] = values.L[branch[1:]]
+    zcol = values.zcol[branch]
+    zcol[0] = -1
+    return LoopPlan(order=order, ppos=ppos, branch=branch, sign=sign, position=position, chords=chords,
+                    chord_from=chord_from, chord_to=chord_to, anc=anc, anc_pos=anc_pos, is_open=is_open,
+                    R=R, L=L, C=np.ascontiguousarray(values.C[order]), zcol=zcol,
+                    ycol=np.ascontiguousarray(values.ycol[order]), chord_R=values.R[chords],
+                    chord_L=values.L[chords], chord_zcol=values.zcol[chords], **values.tables())
+
+
+def worth_loops(circuit: Circuit) -> bool:
+    """Whether ``auto`` solves a circuit with loops by the loop method: connected, at most :data:`MAX_CHORDS`
+    chords, and its extra work at most :data:`WORK_RATIO` times the tree's (else the mesh is dense and the sparse
+    LU serves)."""
+    plan = loop_plan(circuit)
+    return plan is not None and plan.n_chords <= MAX_CHORDS and plan.work <= WORK_RATIO * circuit.n_nodes
+
+
+# --- numpy --------------------------------------------------------------------------------------------------------
+def solve_loops(circuit: Circuit, excitation: Excitation, plan: LoopPlan | None = None, dtype=complex):
+    """The loop method in numpy, vectorised over the frequencies of ``excitation``: returns (P, Q_branch) and the
+    indices of the frequencies it could not solve (an exact zero on the way: the caller solves them otherwise).
+
+    The arithmetic of the compiled kernel (:func:`lineanalog.frequency.loop_kernels.loop_solve`), step for step;
+    ``dtype`` may be ``np.clongdouble`` for an extended-precision reference.
+    """
+    plan = plan or loop_plan(circuit)
+    if plan is None:
+        raise SolveError("the loop solver needs a connected circuit")
+    nf, n, k = excitation.omega.size, circuit.n_nodes, plan.n_chords
+    m = k + 1
+    order, ppos, anc, anc_pos = plan.order, plan.ppos, plan.anc, plan.anc_pos
+    z = np.zeros((n, nf), dtype=dtype)
+    z[1:] = excitation.series.T[plan.branch[1:]]
+    a = np.ones((n, nf), dtype=dtype)
+    b = np.array(excitation.shunt.T[order], dtype=dtype)
+    fixed = np.zeros(n, dtype=bool)
+    fixed_nodes = [node for node in excitation.fixed if node != order[0]]
+    fixed[plan.position[fixed_nodes]] = True  # open ends: P = 0 as the ratio a = 0
+    a[fixed], b[fixed] = 0, 1
+    c = np.zeros((anc_pos.size, m, nf), dtype=dtype)
+    root_fixed = order[0] in excitation.fixed
+    if not root_fixed:
+        c[0, 0] = excitation.injection.T[order[0]]
+    for d in range(k):
+        for end, unit in ((plan.chord_from[d], -1), (plan.chord_to[d], 1)):
+            if not fixed[end]:
+                c[anc[end], d + 1] += unit
+    bad = np.zeros(nf, dtype=bool)
+    through = np.empty((n, nf), dtype=dtype)
+    for pos in range(n - 1, 0, -1):
+        p = ppos[pos]
+        t = a[pos] + z[pos] * b[pos]
+        through[pos] = t
+        ap = a[p].copy()
+        new_a = ap * t
+        new_b = b[p] * t + ap * b[pos]
+        scale = np.maximum(np.maximum(np.abs(new_a.real), np.abs(new_a.imag)),
+                           np.maximum(np.abs(new_b.real), np.abs(new_b.imag)))
+        bad |= ~((scale > 0) & (scale < np.inf))
+        inverse = np.ldexp(np.ones_like(scale), -np.frexp(np.where(scale > 0, scale, 1))[1])
+        a[p], b[p] = new_a * inverse, new_b * inverse
+        rp = anc[p]
+        if rp >= 0:
+            rk = anc[pos]
+            c[rp] = (c[rp] * t + (ap * c[rk] if rk >= 0 else 0)) * inverse
+    p_anc = np.zeros((anc_pos.size, m, nf), dtype=dtype)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if root_fixed:
+            p_anc[0, 0] = excitation.fixed[order[0]]
+        else:
+            bad |= b[0] == 0
+            p_anc[0] = c[0] / b[0]
+        for r in range(1, anc_pos.size):
+            pos = anc_pos[r]
+            t = through[pos]
+            bad |= t == 0
+            ratio = b[pos] / t
+            near = np.abs(-z[pos] * ratio) <= 0.5
+            pp = p_anc[anc[ppos[pos]]]
+            p_anc[r] = np.where(near, pp - z[pos] * (ratio * pp - c[r] / t), (a[pos] * pp + z[pos] * c[r]) / t)
+        rf, rt = anc[plan.chord_from], anc[plan.chord_to]
+        rhs = (p_anc[rf, 0] - p_anc[rt, 0]).T  # (nf, k)
+        system = -(p_anc[rf, 1:] - p_anc[rt, 1:]).transpose(2, 0, 1)  # (nf, k, k)
+        system[:, np.arange(k), np.arange(k)] += excitation.series[:, plan.chords]
+        flows = _solve_dense(system, rhs, bad)  # (nf, k)
+        total = p_anc[:, 0] + np.einsum("rdf,fd->rf", p_anc[:, 1:], flows)
+        norton = c[:, 0] + np.einsum("rdf,fd->rf", c[:, 1:], flows)
+        pressure = np.empty((n, nf), dtype=dtype)
+        flow = np.empty((circuit.n_branches, nf), dtype=dtype)
+        pressure[0] = total[0]
+        for pos in range(1, n):
+            pp = pressure[ppos[pos]]
+            t = through[pos]
+            r = anc[pos]
+            if r >= 0:
+                q = (b[pos] * pp - norton[r]) / t
+                pressure[pos] = total[r]
+            else:
+                ratio = b[pos] / t
+                q = ratio * pp
+                tau = -z[pos] * ratio
+                pressure[pos] = np.where(np.abs(tau) <= 0.5, pp + pp * tau, pp * (a[pos] / t))
+            bad |= t == 0
+            flow[plan.branch[pos]] = plan.sign[pos] * q
+        flow[plan.chords] = flows.T
+    result = np.empty((nf, n), dtype=dtype)
+    result[:, order] = pressure.T
+    return result, flow.T, np.flatnonzero(bad)
+
+
+def _solve_dense(system, rhs, bad):
+    """Each frequency's k × k system by Gaussian elimination with partial pivoting, as the kernel does (numpy's
+    solve has no extended precision); frequencies with a zero pivot are marked in ``bad``."""
+    nf, k, _ = system.shape
+    system, rhs = system.copy(), rhs.copy()
+    rows = np.arange(nf)
+    for col in range(k):
+        best = col + np.argmax(np.abs(system[:, col:, col]), axis=1)
+        swap_rows = system[rows, best].copy()
+        system[rows, best] = system[:, col]
+        system[:, col] = swap_rows
+        swap_rhs = rhs[rows, best].copy()
+        rhs[rows, best] = rhs[:, col]
+        rhs[:, col] = swap_rhs
+        pivot = system[:, col, col]
+        bad |= pivot == 0
+        factor = system[:, col + 1:, col] / pivot[:, None]
+        system[:, col + 1:, col + 1:] -= factor[:, :, None] * system[:, None, col, col + 1:]
+        rhs[:, col + 1:] -= factor * rhs[:, col:col + 1]
+    for col in range(k - 1, -1, -1):
+        total = rhs[:, col] - np.einsum("fj,fj->f", system[:, col, col + 1:], rhs[:, col + 1:])
+        rhs[:, col] = total / system[:, col, col]
+    return rhs
+
+
+def _redo_sparse(circuit, excitation, rows, pressure, branch_flow):
+    """The frequencies ``rows`` of ``excitation`` solved again with the sparse LU, into the outputs."""
+    if rows.size:
+        sub = Excitation(omega=excitation.omega[rows], series=excitation.series[rows], shunt=excitation.shunt[rows],
+                         injection=excitation.injection[rows],
+                         fixed={node: values[rows] for node, values in excitation.fixed.items()},
+                         cell_shunt=excitation.cell_shunt[rows])
+        pressure[rows], branch_flow[rows] = solve_sparse(circuit, sub)
+
+
+def solve_loops_numpy(circuit: Circuit, excitation: Excitation, plan: LoopPlan | None = None):
+    """:func:`solve_loops` with the frequencies it declines solved by the sparse LU: (P, Q_branch)."""
+    pressure, branch_flow, redo = solve_loops(circuit, excitation, plan)
+    _redo_sparse(circuit, excitation, redo, pressure, branch_flow)
+    return pressure, branch_flow
+
+
+# --- compiled -----------------------------------------------------------------------------------------------------
+def compiled_loops(kernel, circuit: Circuit, plan: LoopPlan, f: np.ndarray, chunk_size: int, out_p, out_q,
+                   samples=None, threads: int = 2) -> None:
+    """Fill ``out_p`` (nf, nodes), ``out_q`` (nf, branches) and the flow ``samples`` for all ``f`` with the
+    compiled kernel (``kernel``: the module :mod:`lineanalog.frequency.loop_kernels`), chunk by chunk, the
+    frequencies of each chunk split over ``threads`` threads; frequencies it declines go to the sparse LU."""
+    from lineanalog.compiled import thread_pool
+
+    nf = f.size
+    steady_checked = False
+    for start in range(0, nf, chunk_size):
+        chunk = slice(start, min(start + chunk_size, nf))
+        fc = f[chunk]
+        omega = 2.0 * np.pi * fc
+        if not steady_checked and np.any(omega == 0):  # names what 0 Hz leaves indeterminate, as every path
+            zero = np.flatnonzero(omega == 0)[:1]
+            check_steady(circuit, assemble(circuit, fc[zero]), 0)
+            steady_checked = True
+        xz, xy, cell_shunt, boundary = _plan_tables(circuit, plan, fc, omega)
+        root_a = np.ascontiguousarray(boundary.pressure if boundary.root_mode == 1 else boundary.injection)
+        root_b = np.ascontiguousarray(boundary.source_admittance)
+        p, q = out_p[chunk], out_q[chunk]
+        status = np.zeros(fc.size, dtype=np.int8)
+        args = (omega, plan.R, plan.L, plan.C, plan.ppos, plan.zcol, xz, plan.ycol, xy, plan.is_open, plan.anc,
+                plan.anc_pos, plan.chord_from, plan.chord_to, plan.chord_R, plan.chord_L, plan.chord_zcol,
+                boundary.root_mode, root_a, root_b, plan.order, plan.branch, plan.sign, plan.chords, p, q, status)
+        cut = fc.size // 2 if threads > 1 and fc.size * circuit.n_nodes >= 50_000 else fc.size
+        future = thread_pool().submit(kernel.loop_solve, cut, fc.size, *args) if cut < fc.size else None
+        try:
+            kernel.loop_solve(0, cut, *args)
+        finally:
+            if future is not None:
+                future.result()
+        redo = np.flatnonzero(status)
+        if redo.size:
+            excitation = assemble(circuit, fc[redo])
+            sub_p, sub_q = solve_sparse(circuit, excitation)
+            p[redo], q[redo] = sub_p, sub_q
+        if samples is not None:
+            if plan.samples_are_branches:
+                samples[chunk] = q
+            else:
+                from lineanalog.frequency.kernels import flow_samples as compiled_samples
+
+                compiled_samples(omega, p, q, circuit.sample_branch, circuit.sample_node, circuit.sample_weight,
+                                 plan.sample_c, plan.sample_col, cell_shunt, samples[chunk])
+        del xz, xy, cell_shunt, boundary
+
+
+def numpy_loops(circuit: Circuit, plan: LoopPlan, f: np.ndarray, chunk_size: int, out_p, out_q, samples) -> None:
+    """The numpy path chunk by chunk into the outputs, as :func:`compiled_loops`."""
+    for start in range(0, f.size, chunk_size):
+        chunk = slice(start, min(start + chunk_size, f.size))
+        excitation = assemble(circuit, f[chunk])
+        for i in np.flatnonzero(excitation.omega == 0):
+            check_steady(circuit, excitation, i)
+        p, q = solve_loops_numpy(circuit, excitation, plan)
+        out_p[chunk], out_q[chunk] = p, q
+        if samples is not None:
+            samples[chunk] = flow_samples(circuit, excitation, p, q)
+
+
+def fill_loops(circuit: Circuit, plan: LoopPlan, f: np.ndarray, chunk_size: int, kernel, out_p, out_q,
+               samples=None) -> None:
+    """Every node's pressure, every branch flow and the flow samples at all ``f``: compiled when ``kernel`` (the
+    module :mod:`lineanalog.frequency.loop_kernels`) is given, else numpy."""
+    if kernel is not None:
+        compiled_loops(kernel, circuit, plan, f, chunk_size, out_p, out_q, samples)
+    else:
+        numpy_loops(circuit, plan, f, chunk_size, out_p, out_q, samples)
+
+
+def loop_chunk(circuit: Circuit, f: np.ndarray, kernel):
+    """(P, Q_branch, Z_in) of one chunk of frequencies, for :mod:`lineanalog.frequency.probes`."""
+    from lineanalog.frequency.solution import Solution
+
+    plan = loop_plan(circuit)
+    nf = f.size
+    p = np.empty((nf, circuit.n_nodes), dtype=complex)
+    q = np.empty((nf, circuit.n_branches), dtype=complex)
+    samples = np.empty((nf, circuit.sample_branch.size), dtype=complex)
+    fill_loops(circuit, plan, f, nf, kernel, p, q, samples)
+    zin = Solution(network=circuit.network, circuit=circuit, f=f, pressure_nodes=p, branch_flow=q,
+                   flow_samples=samples, solver="loops").input_impedance()
+    return p, q, zin
+
+
+def loop_kernel(backend: str, worth: bool):
+    """The compiled loop kernel's module for ``backend`` (None for numpy: ``backend="numpy"``, numba missing or
+    disabled, or ``auto`` where it does not pay); ``compiled`` without numba is a :class:`SolveError`."""
+    from lineanalog.compiled import compiled_module
+
+    if backend == "numpy" or (backend == "auto" and not worth):
+        return None
+    kernel = compiled_module("lineanalog.frequency.loop_kernels", float("inf"))
+    if kernel is None and backend == "compiled":
+        raise SolveError("the compiled backend needs numba (pip install numba) and LINEANALOG_NO_NUMBA unset")
+    return kernel
