@@ -1,26 +1,23 @@
 """The compiled (numba) kernel of the loop solver (:mod:`lineanalog.frequency.loops`).
 
-One frequency at a time per thread, in complex arithmetic: the projective tree elimination of
+Blocks of :data:`LANES` frequencies, real and imaginary parts in separate rows so that every step is a loop over
+the lanes that LLVM turns into SIMD code (as in :mod:`lineanalog.frequency.kernels`): the projective tree elimination of
 :mod:`lineanalog.frequency.tree` over the spanning tree, with a Norton term c beside (a, b) at the ancestors of the
 chords' ends only, a back substitution of those ancestors for the source and every chord's unit flow, the small
 dense system of the chord flows, and one back substitution of the whole tree with the flows found.  The arithmetic
 is that of :func:`lineanalog.frequency.loops.solve_loops` (the numpy reference) step for step.
 
-Imports numpy and numba only.
+Imports numpy, numba and the kernels' intrinsics (the exact power-of-two rescale).
 """
 
 from __future__ import annotations
 
-import math
-
 import numba as nb
 import numpy as np
 
+from lineanalog.frequency.kernels.intrinsics import _inverse_power_of_two
 
-@nb.njit(cache=True, nogil=True, inline="always")
-def _rescale(s):
-    """2^−e with s = m 2^e, 1/2 ≤ m < 1: an exact scale that brings s into [1/2, 1)."""
-    return math.ldexp(1.0, -math.frexp(s)[1])
+LANES = 16  # frequencies per block
 
 
 @nb.njit(cache=True, nogil=True)
@@ -55,159 +52,296 @@ def _solve_dense(m, rhs, k):
     return True
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def loop_solve(lo, hi, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, anc, anc_pos, chord_from, chord_to,
                chord_R, chord_L, chord_zcol, root_mode, root_a, root_b, order, branch, sign, chords, out_p, out_q,
                status):
-    """Frequencies lo … hi − 1: pressures into ``out_p[f, node]``, branch flows into ``out_q[f, branch]``;
-    ``status[f] = 1`` where a step meets a zero (the ω = 0 degeneracies, an exact resonance), for the caller to
-    solve again with the sparse LU.  Positions are the spanning tree's breadth-first order from the source;
-    ``anc[k]`` is the row of position k among the ancestors of the chords' ends (−1 for the others), ``anc_pos``
-    the inverse."""
+    """Frequencies lo … hi − 1, in blocks of :data:`LANES`: pressures into ``out_p[f, node]``, branch flows into
+    ``out_q[f, branch]``; ``status[f] = 1`` where a step met a zero or the result is not finite (the ω = 0
+    degeneracies, an exact resonance), for the caller to solve again with the sparse LU.  Positions are the
+    spanning tree's breadth-first order from the source; ``anc[k]`` is the row of position k among the ancestors
+    of the chords' ends (−1 for the others), ``anc_pos`` the inverse."""
+    W = LANES
     n = ppos.size
     k = chord_from.size
     m = k + 1
     n_anc = anc_pos.size
-    a = np.empty(n, dtype=np.complex128)
-    b = np.empty(n, dtype=np.complex128)
-    z = np.empty(n, dtype=np.complex128)
-    through = np.empty(n, dtype=np.complex128)
-    pressure = np.empty(n, dtype=np.complex128)
-    c = np.zeros((n_anc, m), dtype=np.complex128)
-    p_anc = np.empty((n_anc, m), dtype=np.complex128)
+    ar = np.empty((n, W))
+    ai = np.empty((n, W))
+    br = np.empty((n, W))
+    bi = np.empty((n, W))
+    zr = np.empty((n, W))
+    zi = np.empty((n, W))
+    tr = np.empty((n, W))
+    ti = np.empty((n, W))
+    pr = np.empty((n, W))
+    pi = np.empty((n, W))
+    cr = np.empty((n_anc, m, W))
+    ci = np.empty((n_anc, m, W))
+    qr = np.empty((n_anc, m, W))  # the ancestors' pressures per column
+    qi = np.empty((n_anc, m, W))
+    apr = np.empty(W)
+    api = np.empty(W)
+    least = np.empty(W)
+    om = np.empty(W)
+    fi = np.empty(W, dtype=np.int64)
     system = np.empty((k, k), dtype=np.complex128)
-    flows = np.empty(k, dtype=np.complex128)
-    for i in range(lo, hi):
-        w = omega[i]
+    flows = np.empty((W, k), dtype=np.complex128)
+    rhs = np.empty(k, dtype=np.complex128)
+    for start in range(lo, hi, W):
+        for lane in range(W):  # a last block short of lanes repeats its last frequency
+            fi[lane] = min(start + lane, hi - 1)
+            om[lane] = omega[fi[lane]]
+            least[lane] = np.inf
         for pos in range(n):
-            y = complex(0.0, w * C[pos])
-            if ycol[pos] >= 0:
-                y += xy[i, ycol[pos]]
-            if is_open[pos]:
-                a[pos] = 0.0
-                b[pos] = 1.0
-            else:
-                a[pos] = 1.0
-                b[pos] = y
-            if pos > 0:
-                zz = complex(R[pos], w * L[pos])
-                if zcol[pos] >= 0:
-                    zz += xz[i, zcol[pos]]
-                z[pos] = zz
-        c[:, :] = 0.0
+            c_ = C[pos]
+            col = ycol[pos]
+            for lane in range(W):
+                yr = 0.0
+                yi = om[lane] * c_
+                if col >= 0:
+                    y = xy[fi[lane], col]
+                    yr += y.real
+                    yi += y.imag
+                if is_open[pos]:
+                    ar[pos, lane] = 0.0
+                    br[pos, lane] = 1.0
+                    bi[pos, lane] = 0.0
+                else:
+                    ar[pos, lane] = 1.0
+                    br[pos, lane] = yr
+                    bi[pos, lane] = yi
+                ai[pos, lane] = 0.0
+            r_ = R[pos]
+            l_ = L[pos]
+            col = zcol[pos]
+            for lane in range(W):
+                zr[pos, lane] = r_
+                zi[pos, lane] = om[lane] * l_
+                if col >= 0:
+                    z = xz[fi[lane], col]
+                    zr[pos, lane] += z.real
+                    zi[pos, lane] += z.imag
+        cr[:, :, :] = 0.0
+        ci[:, :, :] = 0.0
         if root_mode == 0:
-            b[0] += root_b[i]
-            c[0, 0] = root_a[i]
+            for lane in range(W):
+                y = root_b[fi[lane]]
+                br[0, lane] += y.real
+                bi[0, lane] += y.imag
+                j = root_a[fi[lane]]
+                cr[0, 0, lane] = j.real
+                ci[0, 0, lane] = j.imag
         for d in range(k):  # the chord's flow leaves its 'from' end and arrives at its 'to' end
             if not is_open[chord_from[d]]:
-                c[anc[chord_from[d]], d + 1] -= 1.0
+                for lane in range(W):
+                    cr[anc[chord_from[d]], d + 1, lane] -= 1.0
             if not is_open[chord_to[d]]:
-                c[anc[chord_to[d]], d + 1] += 1.0
-        bad = False
+                for lane in range(W):
+                    cr[anc[chord_to[d]], d + 1, lane] += 1.0
+        # the elimination towards the source: a' = a + z b, (a_p, b_p, c_p) <- (a_p a', b_p a' + a_p b,
+        # c_p a' + a_p c), rescaled by an exact power of two
         for pos in range(n - 1, 0, -1):
             p = ppos[pos]
-            t = a[pos] + z[pos] * b[pos]
-            through[pos] = t
-            ap = a[p]
-            new_a = ap * t
-            new_b = b[p] * t + ap * b[pos]
-            s = max(max(abs(new_a.real), abs(new_a.imag)), max(abs(new_b.real), abs(new_b.imag)))
-            if not (s > 0.0 and s < np.inf):
-                bad = True
-                break
-            inv = _rescale(s)
-            a[p] = new_a * inv
-            b[p] = new_b * inv
+            for lane in range(W):
+                zr_ = zr[pos, lane]
+                zi_ = zi[pos, lane]
+                br_ = br[pos, lane]
+                bi_ = bi[pos, lane]
+                thr = ar[pos, lane] + (zr_ * br_ - zi_ * bi_)
+                thi = ai[pos, lane] + (zr_ * bi_ + zi_ * br_)
+                tr[pos, lane] = thr
+                ti[pos, lane] = thi
+                a_r = ar[p, lane]
+                a_i = ai[p, lane]
+                b_r = br[p, lane]
+                b_i = bi[p, lane]
+                nar = a_r * thr - a_i * thi
+                nai = a_r * thi + a_i * thr
+                nbr = (b_r * thr - b_i * thi) + (a_r * br_ - a_i * bi_)
+                nbi = (b_r * thi + b_i * thr) + (a_r * bi_ + a_i * br_)
+                s = max(max(abs(nar), abs(nai)), max(abs(nbr), abs(nbi)))
+                least[lane] = min(least[lane], s)
+                inv = _inverse_power_of_two(s)
+                apr[lane] = a_r * inv
+                api[lane] = a_i * inv
+                ar[p, lane] = nar * inv
+                ai[p, lane] = nai * inv
+                br[p, lane] = nbr * inv
+                bi[p, lane] = nbi * inv
+                tr[0, lane] = thr * inv  # a' inv, for the Norton terms below
+                ti[0, lane] = thi * inv
             rp = anc[p]
             if rp >= 0:
                 rk = anc[pos]
-                if rk >= 0:
-                    for j in range(m):
-                        c[rp, j] = (c[rp, j] * t + ap * c[rk, j]) * inv
-                else:
-                    for j in range(m):
-                        c[rp, j] = c[rp, j] * t * inv
-        if bad:
-            status[i] = 1
-            continue
-        # the source: an imposed pressure (the chords' columns see it as P = 0), or the flow balance at the root
-        if root_mode == 1:
-            p_anc[0, 0] = root_a[i]
-            for j in range(1, m):
-                p_anc[0, j] = 0.0
-        else:
-            if b[0] == 0:
-                status[i] = 1
-                continue
-            for j in range(m):
-                p_anc[0, j] = c[0, j] / b[0]
-        # the chords' ends and their ancestors, every column: Q = (b P_p − c) / a', P = P_p − z Q
+                for j in range(m):
+                    for lane in range(W):
+                        c_r = cr[rp, j, lane]
+                        c_i = ci[rp, j, lane]
+                        t_r = tr[0, lane]
+                        t_i = ti[0, lane]
+                        new_r = c_r * t_r - c_i * t_i
+                        new_i = c_r * t_i + c_i * t_r
+                        if rk >= 0:
+                            x_r = cr[rk, j, lane]
+                            x_i = ci[rk, j, lane]
+                            new_r += apr[lane] * x_r - api[lane] * x_i
+                            new_i += apr[lane] * x_i + api[lane] * x_r
+                        cr[rp, j, lane] = new_r
+                        ci[rp, j, lane] = new_i
+        # the source: an imposed pressure (the chords' columns see P = 0 there), or the flow balance at the root
+        for lane in range(W):
+            if root_mode == 1:
+                v = root_a[fi[lane]]
+                qr[0, 0, lane] = v.real
+                qi[0, 0, lane] = v.imag
+                for j in range(1, m):
+                    qr[0, j, lane] = 0.0
+                    qi[0, j, lane] = 0.0
+            else:
+                b_r = br[0, lane]
+                b_i = bi[0, lane]
+                mag = b_r * b_r + b_i * b_i
+                least[lane] = min(least[lane], mag)
+                ir = b_r / mag
+                ii = -b_i / mag
+                for j in range(m):
+                    qr[0, j, lane] = cr[0, j, lane] * ir - ci[0, j, lane] * ii
+                    qi[0, j, lane] = cr[0, j, lane] * ii + ci[0, j, lane] * ir
+        # the chords' ends and their ancestors, every column: Q = (b P_p − c) / a', P = P_p − z Q where |τ| ≤ 1/2
+        # (τ = −z b / a'), else P = (a P_p + z c) / a'
         for r in range(1, n_anc):
             pos = anc_pos[r]
             rp = anc[ppos[pos]]
-            t = through[pos]
-            if t == 0:
-                bad = True
-                break
-            ratio = b[pos] / t
-            tau = -z[pos] * ratio
-            near = abs(tau) <= 0.5
-            for j in range(m):
-                pp = p_anc[rp, j]
-                if near:
-                    p_anc[r, j] = pp - z[pos] * (ratio * pp - c[r, j] / t)
-                else:
-                    p_anc[r, j] = (a[pos] * pp + z[pos] * c[r, j]) / t
-        if bad:
-            status[i] = 1
-            continue
-        # the chord flows: z_d q_d = P_from − P_to, with P = P⁰ + Σ q_e Pᵉ
-        for d in range(k):
-            rf = anc[chord_from[d]]
-            rt = anc[chord_to[d]]
-            flows[d] = p_anc[rf, 0] - p_anc[rt, 0]
-            for e in range(k):
-                system[d, e] = -(p_anc[rf, e + 1] - p_anc[rt, e + 1])
-            zz = complex(chord_R[d], w * chord_L[d])
-            if chord_zcol[d] >= 0:
-                zz += xz[i, chord_zcol[d]]
-            system[d, d] += zz
-        if not _solve_dense(system, flows, k):
-            status[i] = 1
-            continue
-        # every node with the flows found: the ancestors' pressures and Norton terms superposed, then the rest
-        for r in range(n_anc):
-            total = p_anc[r, 0]
-            norton = c[r, 0]
+            for lane in range(W):
+                t_r = tr[pos, lane]
+                t_i = ti[pos, lane]
+                mag = t_r * t_r + t_i * t_i
+                least[lane] = min(least[lane], mag)
+                ir = t_r / mag
+                ii = -t_i / mag
+                b_r = br[pos, lane]
+                b_i = bi[pos, lane]
+                wr = b_r * ir - b_i * ii
+                wi = b_r * ii + b_i * ir
+                zr_ = zr[pos, lane]
+                zi_ = zi[pos, lane]
+                taur = -(zr_ * wr - zi_ * wi)
+                taui = -(zr_ * wi + zi_ * wr)
+                near = taur * taur + taui * taui <= 0.25
+                a_r = ar[pos, lane]
+                a_i = ai[pos, lane]
+                for j in range(m):
+                    ppr = qr[rp, j, lane]
+                    ppi = qi[rp, j, lane]
+                    c_r = cr[r, j, lane]
+                    c_i = ci[r, j, lane]
+                    # c / a'
+                    dr = c_r * ir - c_i * ii
+                    di = c_r * ii + c_i * ir
+                    if near:
+                        fr = (wr * ppr - wi * ppi) - dr
+                        fim = (wr * ppi + wi * ppr) - di
+                        qr[r, j, lane] = ppr - (zr_ * fr - zi_ * fim)
+                        qi[r, j, lane] = ppi - (zr_ * fim + zi_ * fr)
+                    else:
+                        xr = (a_r * ppr - a_i * ppi) + (zr_ * c_r - zi_ * c_i)
+                        xi = (a_r * ppi + a_i * ppr) + (zr_ * c_i + zi_ * c_r)
+                        qr[r, j, lane] = xr * ir - xi * ii
+                        qi[r, j, lane] = xr * ii + xi * ir
+        # the chord flows, lane by lane: z_d q_d = P_from − P_to with P = P⁰ + Σ q_e Pᵉ
+        for lane in range(W):
             for d in range(k):
-                total += flows[d] * p_anc[r, d + 1]
-                norton += flows[d] * c[r, d + 1]
-            p_anc[r, 0] = total
-            c[r, 0] = norton
-        pressure[0] = p_anc[0, 0]
-        out_p[i, order[0]] = pressure[0]
+                rf = anc[chord_from[d]]
+                rt = anc[chord_to[d]]
+                rhs[d] = complex(qr[rf, 0, lane] - qr[rt, 0, lane], qi[rf, 0, lane] - qi[rt, 0, lane])
+                for e in range(k):
+                    system[d, e] = -complex(qr[rf, e + 1, lane] - qr[rt, e + 1, lane],
+                                            qi[rf, e + 1, lane] - qi[rt, e + 1, lane])
+                zz = complex(chord_R[d], om[lane] * chord_L[d])
+                if chord_zcol[d] >= 0:
+                    zz += xz[fi[lane], chord_zcol[d]]
+                system[d, d] += zz
+            if not _solve_dense(system, rhs, k):
+                least[lane] = 0.0
+            for d in range(k):
+                flows[lane, d] = rhs[d]
+        # the ancestors' pressures and Norton terms with the flows found (into column 0)
+        for r in range(n_anc):
+            for lane in range(W):
+                sr = qr[r, 0, lane]
+                si = qi[r, 0, lane]
+                nr = cr[r, 0, lane]
+                ni = ci[r, 0, lane]
+                for d in range(k):
+                    fr = flows[lane, d].real
+                    fim = flows[lane, d].imag
+                    sr += fr * qr[r, d + 1, lane] - fim * qi[r, d + 1, lane]
+                    si += fr * qi[r, d + 1, lane] + fim * qr[r, d + 1, lane]
+                    nr += fr * cr[r, d + 1, lane] - fim * ci[r, d + 1, lane]
+                    ni += fr * ci[r, d + 1, lane] + fim * cr[r, d + 1, lane]
+                qr[r, 0, lane] = sr
+                qi[r, 0, lane] = si
+                cr[r, 0, lane] = nr
+                ci[r, 0, lane] = ni
+        # every node from the source outwards
+        for lane in range(W):
+            pr[0, lane] = qr[0, 0, lane]
+            pi[0, lane] = qi[0, 0, lane]
         for pos in range(1, n):
-            pp = pressure[ppos[pos]]
-            t = through[pos]
-            if t == 0:
-                bad = True
-                break
+            p = ppos[pos]
             r = anc[pos]
-            if r >= 0:
-                q = (b[pos] * pp - c[r, 0]) / t
-                pressure[pos] = p_anc[r, 0]
-            else:
-                ratio = b[pos] / t
-                q = ratio * pp
-                tau = -z[pos] * ratio
-                if abs(tau) <= 0.5:
-                    pressure[pos] = pp + pp * tau
+            for lane in range(W):
+                t_r = tr[pos, lane]
+                t_i = ti[pos, lane]
+                mag = t_r * t_r + t_i * t_i
+                least[lane] = min(least[lane], mag)
+                ir = t_r / mag
+                ii = -t_i / mag
+                b_r = br[pos, lane]
+                b_i = bi[pos, lane]
+                wr = b_r * ir - b_i * ii
+                wi = b_r * ii + b_i * ir
+                ppr = pr[p, lane]
+                ppi = pi[p, lane]
+                fr = wr * ppr - wi * ppi
+                fim = wr * ppi + wi * ppr
+                if r >= 0:
+                    c_r = cr[r, 0, lane]
+                    c_i = ci[r, 0, lane]
+                    fr -= c_r * ir - c_i * ii
+                    fim -= c_r * ii + c_i * ir
+                    pr[pos, lane] = qr[r, 0, lane]
+                    pi[pos, lane] = qi[r, 0, lane]
                 else:
-                    pressure[pos] = pp * (a[pos] / t)
-            out_p[i, order[pos]] = pressure[pos]
-            out_q[i, branch[pos]] = sign[pos] * q
-        if bad:
-            status[i] = 1
-            continue
-        for d in range(k):
-            out_q[i, chords[d]] = flows[d]
+                    zr_ = zr[pos, lane]
+                    zi_ = zi[pos, lane]
+                    taur = -(zr_ * wr - zi_ * wi)
+                    taui = -(zr_ * wi + zi_ * wr)
+                    if taur * taur + taui * taui <= 0.25:
+                        pr[pos, lane] = ppr + (ppr * taur - ppi * taui)
+                        pi[pos, lane] = ppi + (ppr * taui + ppi * taur)
+                    else:
+                        a_r = ar[pos, lane]
+                        a_i = ai[pos, lane]
+                        xr = a_r * ir - a_i * ii
+                        xi = a_r * ii + a_i * ir
+                        pr[pos, lane] = ppr * xr - ppi * xi
+                        pi[pos, lane] = ppr * xi + ppi * xr
+                tr[pos, lane] = sign[pos] * fr  # the branch flow, kept in a' 's row (no longer read)
+                ti[pos, lane] = sign[pos] * fim
+        for lane in range(min(W, hi - start)):
+            f = fi[lane]
+            finite = least[lane] > 0.0
+            for pos in range(n):
+                v = complex(pr[pos, lane], pi[pos, lane])
+                finite = finite and np.isfinite(v.real) and np.isfinite(v.imag)
+                out_p[f, order[pos]] = v
+            for pos in range(1, n):
+                v = complex(tr[pos, lane], ti[pos, lane])
+                finite = finite and np.isfinite(v.real) and np.isfinite(v.imag)
+                out_q[f, branch[pos]] = v
+            for d in range(k):
+                out_q[f, chords[d]] = flows[lane, d]
+            if not finite:
+                status[f] = 1

@@ -366,7 +366,10 @@ def compiled_loops(kernel, circuit: Circuit, plan: LoopPlan, f: np.ndarray, chun
         args = (omega, plan.R, plan.L, plan.C, plan.ppos, plan.zcol, xz, plan.ycol, xy, plan.is_open, plan.anc,
                 plan.anc_pos, plan.chord_from, plan.chord_to, plan.chord_R, plan.chord_L, plan.chord_zcol,
                 boundary.root_mode, root_a, root_b, plan.order, plan.branch, plan.sign, plan.chords, p, q, status)
-        cut = fc.size // 2 if threads > 1 and fc.size * circuit.n_nodes >= 50_000 else fc.size
+        # two halves of whole blocks of lanes, one per thread, where the work is worth a thread's wake-up
+        cut = (fc.size // 2) - (fc.size // 2) % kernel.LANES
+        if threads < 2 or fc.size * circuit.n_nodes < 50_000 or cut == 0:
+            cut = fc.size
         future = thread_pool().submit(kernel.loop_solve, cut, fc.size, *args) if cut < fc.size else None
         try:
             kernel.loop_solve(0, cut, *args)

@@ -1,0 +1,268 @@
+"""The loop solver (lineanalog.frequency.loops): a spanning tree eliminated as on trees plus the small dense system
+of the chord flows.  It must equal the sparse LU (modified nodal analysis, lineanalog.frequency.sparse), an
+independent method, on every bundled network with loops and on random graphs with 1–20 chords, lossless and
+lossy, 0 Hz included; its compiled kernel must equal its numpy form; an extended-precision run of the same
+algorithm bounds its rounding; and a densely meshed graph takes the sparse LU.
+
+Tolerances.  Both methods are backward stable: the tree elimination's steps are exact power-of-two rescales and
+one rounding per product (its backward error is a few ε per element), the chord system is solved by Gaussian
+elimination with partial pivoting (backward error ≲ k ρ ε, growth ρ ≈ 1 for these small, diagonally weighted
+loop-impedance matrices), and the sparse LU's backward error is checked at every frequency (≤ 1e3 √m ε,
+lineanalog.frequency.sparse.BACKWARD_ERROR_LIMIT).  A backward error η gives a forward error ≤ κ η relative to
+the largest value, κ the condition number of the problem, which is at most that of the MNA matrix (MNASystem:
+the same equations, flows scaled by Z_ref).  So two such solves differ by at most 2 κ m ε with m the MNA size,
+taken as the bound for the random graphs (with κ computed densely), floored at the project's promise of 1e-12
+of the largest (docs/conventions.md): where κ m ε < 5e-13 the test asks 1e-12.  A lossless random graph near a
+resonance is ill-conditioned for any method (κ up to ~1e9 here), which is where the floor is exceeded.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import lineanalog
+from lineanalog.circuit.cells import CutoffWarning, build_circuit
+from lineanalog.errors import SolveError
+from lineanalog.frequency.assembly import assemble
+from lineanalog.frequency.loops import loop_plan, solve_loops, worth_loops
+from lineanalog.frequency.solver import compiled_available
+from lineanalog.frequency.sparse import MNASystem
+from networks import HEAD, table
+
+EPS = np.finfo(float).eps
+EXTENDED = np.finfo(np.longdouble).eps < 1e-18  # x86 80-bit long double; elsewhere the reference is no better
+PROMISE = 1e-12  # of the largest value: the project's accuracy promise, as on trees
+
+
+def relative_to_largest(value, reference):
+    scale = np.max(np.abs(reference))
+    return float(np.max(np.abs(value - reference)) / scale) if scale > 0 else float(np.max(np.abs(value)))
+
+
+def mna_condition(circuit, f) -> float:
+    """The largest 2-norm condition number of the MNA matrices at frequencies ``f`` (dense: small graphs only)."""
+    excitation = assemble(circuit, f)
+    system = MNASystem(circuit, excitation)
+    return max(float(np.linalg.cond(system.matrix(i).toarray())) for i in range(excitation.omega.size))
+
+
+def solved(network, f, **options):
+    """The Solution, or the message of the SolveError it raises (both methods must name the same trouble)."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", CutoffWarning)  # coarse random cells: methods, not discretisation
+            return lineanalog.solve(network, f=f, **options)
+    except SolveError as error:
+        return str(error)
+
+
+# --- random graphs ---------------------------------------------------------------------------------------------------
+@st.composite
+def looped_graph(draw):
+    """A random tree of 1–10 vessels and 1–20 chord vessels between any two distinct nodes (parallel vessels
+    included, the source node included), with random losses (none, Poiseuille, Womersley; elastic or Voigt walls),
+    cell shapes and counts, terminations at the nodes left with one vessel, and a flow or pressure source:
+    ``(netlist text, lossless)``."""
+    n_tree = draw(st.integers(1, 10))
+    n_chords = draw(st.integers(1, 20))
+    lossless = draw(st.booleans())  # every vessel without losses, or each drawn
+    ends = [(draw(st.integers(0, i - 1)), i) for i in range(1, n_tree + 1)]
+    nodes = n_tree + 1
+    for _ in range(n_chords):
+        a = draw(st.integers(0, nodes - 1))
+        b = draw(st.integers(0, nodes - 2))
+        ends.append((a, b + (b >= a)))
+    lines = []
+    degree = np.zeros(nodes, dtype=int)
+    for i, (a, b) in enumerate(ends):
+        degree[a] += 1
+        degree[b] += 1
+        viscous = "none" if lossless else draw(st.sampled_from(["none", "poiseuille", "womersley"]))
+        wall = '"elastic"' if lossless else draw(st.sampled_from(['"elastic"', '"voigt", relaxation_time = 0.002']))
+        lines.append(f'[[vessel]]\nname = "v{i}"\nproximal = "n{a}"\ndistal = "n{b}"\n'
+                     f'length = {draw(st.floats(2, 30))}\narea = {draw(st.floats(0.05, 3))}\n'
+                     f'wave_speed = {draw(st.floats(300, 1200))}\nlosses = {{ viscous = "{viscous}", wall = {wall} }}\n'
+                     f'discretisation = {{ shape = "{draw(st.sampled_from(["T", "pi", "gamma", "exact"]))}", '
+                     f'cells = {draw(st.integers(1, 4))} }}\n')
+    for node in range(1, nodes):
+        if degree[node] == 1:
+            kind = draw(st.sampled_from(["matched", "open", "closed", "resistance", "windkessel"]))
+            extra = {"resistance": "resistance = 3000\n", "windkessel": "r1 = 500\nr2 = 5000\ncompliance = 1e-5\n"}
+            lines.append(f'[[termination]]\nnode = "n{node}"\nkind = "{kind}"\n{extra.get(kind, "")}')
+    source = draw(st.sampled_from(['kind = "flow"', 'kind = "pressure"', 'kind = "pressure"\nimpedance = 800']))
+    lines.append(f'[source]\nnode = "n0"\n{source}\n')
+    return HEAD + table("analysis", frequencies=[1]) + "\n".join(lines), lossless
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(looped_graph(), st.lists(st.floats(0.1, 25), min_size=1, max_size=6))
+def test_random_graphs_equal_the_sparse_lu(graph, f):
+    text, lossless = graph
+    network = lineanalog.parse_netlist(text, source="<random graph>")
+    f = [0.0] + f  # the steady limit always: exact for lossy loops, refused alike for loops without resistance
+    sparse = solved(network, f, solver="sparse")
+    paths = {"numpy": solved(network, f, solver="loops", backend="numpy")}
+    if compiled_available():
+        paths["compiled"] = solved(network, f, solver="loops", backend="compiled")
+    if isinstance(sparse, str):  # the same error, named the same way
+        for backend, result in paths.items():
+            assert result == sparse, (backend, result, sparse)
+        return
+    circuit = sparse.circuit
+    assert loop_plan(circuit).n_chords == circuit.n_branches - circuit.n_nodes + 1 >= 1
+    m = circuit.n_nodes + circuit.n_branches
+    bound = max(PROMISE, 2 * mna_condition(circuit, f) * m * EPS)  # see the module's docstring
+    for backend, result in paths.items():
+        assert not isinstance(result, str), (backend, result)
+        assert result.solver == "loops"
+        assert relative_to_largest(result.pressure_nodes, sparse.pressure_nodes) <= bound, backend
+        assert relative_to_largest(result.branch_flow, sparse.branch_flow) <= bound, backend
+        assert relative_to_largest(result.flow_samples, sparse.flow_samples) <= bound, backend
+    if "compiled" in paths:
+        # the same algorithm: the kernel divides by multiplying with conj(a')/|a'|² where numpy divides, so
+        # each division may differ by 2ε, amplified as any rounding is (κ); bound as above
+        assert relative_to_largest(paths["compiled"].pressure_nodes, paths["numpy"].pressure_nodes) <= bound
+
+
+def test_a_lossless_loop_at_0_hz_is_refused_by_name_as_by_the_sparse_lu():
+    text = (HEAD + table("analysis", frequencies=[0, 1])
+            + '[[vessel]]\nname = "a"\nproximal = "in"\ndistal = "j"\nlength = 10\narea = 1\nwave_speed = 500\n'
+            + '[[vessel]]\nname = "b"\nproximal = "j"\ndistal = "k"\nlength = 8\narea = 0.5\nwave_speed = 600\n'
+            + '[[vessel]]\nname = "c"\nproximal = "j"\ndistal = "k"\nlength = 9\narea = 0.4\nwave_speed = 600\n'
+            + '[[vessel]]\nname = "d"\nproximal = "k"\ndistal = "out"\nlength = 5\narea = 0.8\nwave_speed = 500\n'
+            + '[[termination]]\nnode = "out"\nkind = "resistance"\nresistance = 3000\n'
+            + '[source]\nnode = "in"\nkind = "flow"\n[losses]\nviscous = "none"\n')
+    network = lineanalog.parse_netlist(text, source="<lossless loop>")
+    for options in ({"solver": "loops", "backend": "numpy"}, {"solver": "loops"}, {}):
+        with pytest.raises(SolveError, match="round a loop through vessel 'c' is indeterminate"):
+            lineanalog.solve(network, **options)
+    # without 0 Hz the lossless loop is solved, and equals the sparse LU (well conditioned at 1 Hz: promise)
+    loops = lineanalog.solve(network, f=[1.0, 7.0])
+    sparse = lineanalog.solve(network, f=[1.0, 7.0], solver="sparse", circuit=loops.circuit)
+    assert loops.solver == "loops"
+    assert relative_to_largest(loops.pressure_nodes, sparse.pressure_nodes) <= PROMISE
+
+
+# --- bundled networks ------------------------------------------------------------------------------------------------
+LOOPED = [name for name in lineanalog.examples.names() if not lineanalog.examples.load(name).is_tree()]
+
+
+@pytest.fixture(scope="module")
+def bundled():
+    kept = {}
+
+    def solutions(name):
+        if name not in kept:
+            network = lineanalog.examples.load(name)
+            f = np.r_[0.0, np.sort(network.frequencies)[1::8]]  # 0 Hz and every eighth of the netlist's own
+            loops = lineanalog.solve(network, f=f)
+            sparse = lineanalog.solve(network, f=f, solver="sparse", circuit=loops.circuit)
+            both = [lineanalog.solve(network, f=f, solver="loops", backend=backend, circuit=loops.circuit)
+                    for backend in (("numpy", "compiled") if compiled_available() else ("numpy",))]
+            kept[name] = network, f, loops, sparse, both
+        return kept[name]
+        return kept[name]
+
+    return solutions
+
+
+def test_the_bundled_looped_networks_are_those_expected():
+    assert set(LOOPED) >= {"circle-of-willis", "pwdb-baseline"}
+
+
+@pytest.mark.parametrize("name", LOOPED)
+def test_bundled_networks_with_loops_take_the_loop_method_and_equal_the_sparse_lu(name, bundled):
+    network, f, loops, sparse, both = bundled(name)
+    assert loops.solver == "loops" and sparse.solver == "sparse"
+    assert [solution.metadata["backend"] for solution in both] == ["numpy", "compiled"][:len(both)]
+    # Each within 1e-12 of the largest value of the extended-precision reference (the test below), so within
+    # 2e-12 of each other by the triangle inequality
+    for solution in both:
+        for what in ("pressure_nodes", "branch_flow", "flow_samples"):
+            assert relative_to_largest(getattr(solution, what), getattr(sparse, what)) <= 2 * PROMISE, what
+    current_law, branch_law = both[-1].residual()
+    # the circuit equations to rounding: each residual is a sum of a few terms of the largest size, each
+    # rounded (≤ 4 ε) times the path length of the rounding accumulated in the elimination (≤ 1e4 cells)
+    assert current_law <= 1e4 * 4 * EPS and branch_law <= 1e4 * 4 * EPS
+
+
+@pytest.mark.skipif(not EXTENDED, reason="np.longdouble is not extended precision on this platform")
+@pytest.mark.parametrize("name", LOOPED)
+def test_bundled_networks_with_loops_against_extended_precision(name, bundled):
+    """The loop method's numpy form in np.clongdouble (64-bit mantissa: its own rounding ~1e-19 κ) on the same
+    element values is the reference of the double-precision solves: the loop method (compiled or numpy) and the
+    sparse LU each within the project's 1e-12 of the largest."""
+    network, f, loops, sparse, both = bundled(name)
+    circuit = loops.circuit
+    chosen = [0, 1, len(f) // 2, len(f) - 1]
+    excitation = assemble(circuit, f[chosen])
+    p_ref, q_ref, declined = solve_loops(circuit, excitation, dtype=np.clongdouble)
+    assert declined.size == 0
+    for solution in (*both, sparse):
+        assert relative_to_largest(solution.pressure_nodes[chosen], p_ref) <= PROMISE, solution.solver
+        assert relative_to_largest(solution.branch_flow[chosen], q_ref) <= PROMISE, solution.solver
+
+
+def test_input_only_equals_the_full_solve_on_the_circle_of_willis(bundled):
+    network, f, _, _, both = bundled("circle-of-willis")
+    for loops in both:
+        backend = loops.metadata["backend"]
+        probes = lineanalog.solve(network, f=f, circuit=loops.circuit, outputs=["n12", ("22-Basilar", 0.01)],
+                                  solver="loops", backend=backend)
+        assert probes.solver == "loops" and probes.metadata["backend"] == backend
+        # the same arithmetic on the same frequencies, then columns picked: bit for bit
+        np.testing.assert_array_equal(probes.input_impedance(), loops.input_impedance())
+        np.testing.assert_array_equal(probes.node_pressure("n12"), loops.node_pressure("n12"))
+        # the site's flow: the probes add the cell's shunt share themselves (a product and a sum, each rounded,
+        # against the flow samples' own: ≤ 4 ε of the flow, the share being a fraction of it)
+        np.testing.assert_allclose(probes.flow("22-Basilar", 0.01), loops.flow("22-Basilar", 0.01), rtol=4 * EPS,
+                                   atol=0)
+
+
+# --- a dense mesh takes the sparse LU ---------------------------------------------------------------------------------
+def grid(side: int) -> lineanalog.Network:
+    """A side × side grid of nodes joined by one-cell vessels (2 side (side − 1) of them, (side − 1)² loops), a
+    flow source at one corner and a resistance at the opposite one."""
+    lines = []
+    for i in range(side):
+        for j in range(side):
+            for di, dj in ((0, 1), (1, 0)):
+                if i + di < side and j + dj < side:
+                    lines.append(f'[[vessel]]\nname = "v{i}-{j}-{di}"\nproximal = "n{i}-{j}"\n'
+                                 f'distal = "n{i + di}-{j + dj}"\nlength = 2\narea = 0.5\nwave_speed = 600\n'
+                                 'discretisation = { cells = 1 }\n')
+    lines.append(f'[[vessel]]\nname = "out"\nproximal = "n{side - 1}-{side - 1}"\ndistal = "end"\nlength = 2\n'
+                 'area = 0.5\nwave_speed = 600\n')
+    lines.append('[[termination]]\nnode = "end"\nkind = "resistance"\nresistance = 3000\n')
+    lines.append('[source]\nnode = "n0-0"\nkind = "flow"\n[losses]\nviscous = "poiseuille"\n')
+    return lineanalog.parse_netlist(HEAD + table("analysis", frequencies=[0, 1, 5]) + "\n".join(lines),
+                                    source="<grid>")
+
+
+def test_a_densely_meshed_graph_takes_the_sparse_lu():
+    mesh = grid(10)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CutoffWarning)
+        solution = lineanalog.solve(mesh)
+        circuit = solution.circuit
+        plan = loop_plan(circuit)
+        assert plan.n_chords == 81 and not worth_loops(circuit)  # more than MAX_CHORDS: the sparse LU's case
+        assert solution.solver == "sparse"
+        # asked for, the loop method still solves it, and equals the sparse LU: lossy, so well conditioned
+        forced = lineanalog.solve(mesh, solver="loops", circuit=circuit)
+    assert forced.solver == "loops"
+    bound = max(PROMISE, 2 * mna_condition(circuit, mesh.frequencies) * (circuit.n_nodes + circuit.n_branches) * EPS)
+    assert relative_to_largest(forced.pressure_nodes, solution.pressure_nodes) <= bound
+
+
+def test_a_grid_with_few_loops_takes_the_loop_method():
+    mesh = grid(3)  # 4 loops among 9 junctions
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CutoffWarning)
+        solution = lineanalog.solve(mesh)
+    assert loop_plan(solution.circuit).n_chords == 4 and solution.solver == "loops"
