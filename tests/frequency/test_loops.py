@@ -4,16 +4,20 @@ independent method, on every bundled network with loops and on random graphs wit
 lossy, 0 Hz included; its compiled kernel must equal its numpy form; an extended-precision run of the same
 algorithm bounds its rounding; and a densely meshed graph takes the sparse LU.
 
-Tolerances.  Both methods are backward stable: the tree elimination's steps are exact power-of-two rescales and
-one rounding per product (its backward error is a few ε per element), the chord system is solved by Gaussian
-elimination with partial pivoting (backward error ≲ k ρ ε, growth ρ ≈ 1 for these small, diagonally weighted
-loop-impedance matrices), and the sparse LU's backward error is checked at every frequency (≤ 1e3 √m ε,
-lineanalog.frequency.sparse.BACKWARD_ERROR_LIMIT).  A backward error η gives a forward error ≤ κ η relative to
-the largest value, κ the condition number of the problem, which is at most that of the MNA matrix (MNASystem:
-the same equations, flows scaled by Z_ref).  So two such solves differ by at most 2 κ m ε with m the MNA size,
-taken as the bound for the random graphs (with κ computed densely), floored at the project's promise of 1e-12
-of the largest (docs/conventions.md): where κ m ε < 5e-13 the test asks 1e-12.  A lossless random graph near a
-resonance is ill-conditioned for any method (κ up to ~1e9 here), which is where the floor is exceeded.
+Tolerances.  On the random graphs each frequency's agreement is bounded by what the equations allow, computed for
+the case: with A x = b the MNA equations (lineanalog.frequency.sparse.MNASystem: the same equations, flows scaled
+by Z_ref) and r = A x̂ − b the residual of a computed x̂ (evaluated in extended precision, so exactly enough),
+x̂ − x = A⁻¹ r, so two solutions differ by at most (‖r_loops‖ + ‖r_sparse‖) / σ_min(A) in the 2-norm — a bound
+that holds whatever the methods are (1 % added for the rounding of σ_min, relative ≲ κ ε ≪ 1 %).  What makes the
+comparison able to fail is the second assertion: the loop method's normwise backward error
+η = ‖r‖ / (‖A‖ ‖x̂‖ + ‖b‖) must be that of a backward-stable solve, at most the limit the sparse LU itself is held
+to (1e3 √m ε, lineanalog.frequency.sparse.BACKWARD_ERROR_LIMIT): the tree elimination's steps are exact
+power-of-two rescales and one rounding per product, and the chord system is solved by Gaussian elimination with
+partial pivoting (backward error ≲ k ρ ε with growth ρ ≈ 1 for these small loop-impedance matrices).  A wrong
+chord flow leaves a residual of the size of the flow.  Where the graph is well conditioned these make the two
+equal to far better than 1e-12; a lossless graph near a resonance is ill-conditioned for any method.  On the
+bundled networks the project's promise is asserted directly: 1e-12 of the largest value against an
+extended-precision run of the same algorithm (its own rounding ~1e-19 κ).
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ from lineanalog.errors import SolveError
 from lineanalog.frequency.assembly import assemble
 from lineanalog.frequency.loops import loop_plan, solve_loops, worth_loops
 from lineanalog.frequency.solver import compiled_available
-from lineanalog.frequency.sparse import MNASystem
+from lineanalog.frequency.sparse import BACKWARD_ERROR_LIMIT, MNASystem
 from networks import HEAD, table
 
 EPS = np.finfo(float).eps
@@ -44,11 +48,27 @@ def relative_to_largest(value, reference):
     return float(np.max(np.abs(value - reference)) / scale) if scale > 0 else float(np.max(np.abs(value)))
 
 
-def mna_condition(circuit, f) -> float:
-    """The largest 2-norm condition number of the MNA matrices at frequencies ``f`` (dense: small graphs only)."""
+BACKWARD_LIMIT = BACKWARD_ERROR_LIMIT  # × √m ε: what the sparse LU is held to, and the loop method here
+
+
+def mna_check(circuit, f, *solutions):
+    """Per frequency of ``f``: (the 2-norm bound on the difference of the solutions' MNA vectors,
+    (‖r_1‖ + ‖r_2‖ + …) / σ_min(A) with 1 % for σ_min's rounding; their normwise backward errors; their MNA vectors)
+    (dense: small graphs only).  The residuals are formed in np.clongdouble."""
     excitation = assemble(circuit, f)
     system = MNASystem(circuit, excitation)
-    return max(float(np.linalg.cond(system.matrix(i).toarray())) for i in range(excitation.omega.size))
+    rows = []
+    for i in range(excitation.omega.size):
+        matrix = system.matrix(i).toarray()
+        rhs = system.rhs(i)
+        vectors = [np.r_[s.pressure_nodes[i, system.free], system.z_ref * s.branch_flow[i]] for s in solutions]
+        wide = matrix.astype(np.clongdouble)
+        residuals = [float(np.linalg.norm((wide @ x.astype(np.clongdouble) - rhs).astype(complex)))
+                     for x in vectors]
+        singular = np.linalg.svd(matrix, compute_uv=False)
+        etas = [r / (singular[0] * np.linalg.norm(x) + np.linalg.norm(rhs)) for r, x in zip(residuals, vectors)]
+        rows.append((1.01 * sum(residuals) / singular[-1], etas, vectors))
+    return rows
 
 
 def solved(network, f, **options):
@@ -67,10 +87,10 @@ def looped_graph(draw):
     """A random tree of 1–10 vessels and 1–20 chord vessels between any two distinct nodes (parallel vessels
     included, the source node included), with random losses (none, Poiseuille, Womersley; elastic or Voigt walls),
     cell shapes and counts, terminations at the nodes left with one vessel, and a flow or pressure source:
-    ``(netlist text, lossless)``."""
+    ``(netlist text, losses)``, losses one of "lossless", "lossy" (every vessel viscous) and "mixed"."""
     n_tree = draw(st.integers(1, 10))
     n_chords = draw(st.integers(1, 20))
-    lossless = draw(st.booleans())  # every vessel without losses, or each drawn
+    losses = draw(st.sampled_from(["lossless", "lossy", "mixed"]))  # no vessel, every vessel, or each drawn
     ends = [(draw(st.integers(0, i - 1)), i) for i in range(1, n_tree + 1)]
     nodes = n_tree + 1
     for _ in range(n_chords):
@@ -82,8 +102,10 @@ def looped_graph(draw):
     for i, (a, b) in enumerate(ends):
         degree[a] += 1
         degree[b] += 1
-        viscous = "none" if lossless else draw(st.sampled_from(["none", "poiseuille", "womersley"]))
-        wall = '"elastic"' if lossless else draw(st.sampled_from(['"elastic"', '"voigt", relaxation_time = 0.002']))
+        viscous = {"lossless": "none", "lossy": draw(st.sampled_from(["poiseuille", "womersley"])),
+                   "mixed": draw(st.sampled_from(["none", "poiseuille", "womersley"]))}[losses]
+        wall = ('"elastic"' if losses == "lossless" else
+                draw(st.sampled_from(['"elastic"', '"voigt", relaxation_time = 0.002'])))
         lines.append(f'[[vessel]]\nname = "v{i}"\nproximal = "n{a}"\ndistal = "n{b}"\n'
                      f'length = {draw(st.floats(2, 30))}\narea = {draw(st.floats(0.05, 3))}\n'
                      f'wave_speed = {draw(st.floats(300, 1200))}\nlosses = {{ viscous = "{viscous}", wall = {wall} }}\n'
@@ -96,15 +118,16 @@ def looped_graph(draw):
             lines.append(f'[[termination]]\nnode = "n{node}"\nkind = "{kind}"\n{extra.get(kind, "")}')
     source = draw(st.sampled_from(['kind = "flow"', 'kind = "pressure"', 'kind = "pressure"\nimpedance = 800']))
     lines.append(f'[source]\nnode = "n0"\n{source}\n')
-    return HEAD + table("analysis", frequencies=[1]) + "\n".join(lines), lossless
+    return HEAD + table("analysis", frequencies=[1]) + "\n".join(lines), losses
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(looped_graph(), st.lists(st.floats(0.1, 25), min_size=1, max_size=6))
-def test_random_graphs_equal_the_sparse_lu(graph, f):
-    text, lossless = graph
+@given(looped_graph(), st.lists(st.floats(0.1, 25), min_size=1, max_size=6), st.booleans())
+def test_random_graphs_equal_the_sparse_lu(graph, f, steady):
+    text, losses = graph
     network = lineanalog.parse_netlist(text, source="<random graph>")
-    f = [0.0] + f  # the steady limit always: exact for lossy loops, refused alike for loops without resistance
+    if losses == "lossy" or steady:  # the steady limit: exact where loops have resistance, else refused alike
+        f = [0.0] + f
     sparse = solved(network, f, solver="sparse")
     paths = {"numpy": solved(network, f, solver="loops", backend="numpy")}
     if compiled_available():
@@ -115,18 +138,14 @@ def test_random_graphs_equal_the_sparse_lu(graph, f):
         return
     circuit = sparse.circuit
     assert loop_plan(circuit).n_chords == circuit.n_branches - circuit.n_nodes + 1 >= 1
-    m = circuit.n_nodes + circuit.n_branches
-    bound = max(PROMISE, 2 * mna_condition(circuit, f) * m * EPS)  # see the module's docstring
+    m = MNASystem(circuit, assemble(circuit, f[:1])).size
     for backend, result in paths.items():
         assert not isinstance(result, str), (backend, result)
         assert result.solver == "loops"
-        assert relative_to_largest(result.pressure_nodes, sparse.pressure_nodes) <= bound, backend
-        assert relative_to_largest(result.branch_flow, sparse.branch_flow) <= bound, backend
-        assert relative_to_largest(result.flow_samples, sparse.flow_samples) <= bound, backend
-    if "compiled" in paths:
-        # the same algorithm: the kernel divides by multiplying with conj(a')/|a'|² where numpy divides, so
-        # each division may differ by 2ε, amplified as any rounding is (κ); bound as above
-        assert relative_to_largest(paths["compiled"].pressure_nodes, paths["numpy"].pressure_nodes) <= bound
+        for i, (bound, (eta, eta_sparse), (x, x_sparse)) in enumerate(mna_check(circuit, f, result, sparse)):
+            # see the module's docstring for both
+            assert eta <= BACKWARD_LIMIT * np.sqrt(m) * EPS, (backend, f[i], eta)
+            assert np.linalg.norm(x - x_sparse) <= bound, (backend, f[i])
 
 
 def test_a_lossless_loop_at_0_hz_is_refused_by_name_as_by_the_sparse_lu():
@@ -256,8 +275,10 @@ def test_a_densely_meshed_graph_takes_the_sparse_lu():
         # asked for, the loop method still solves it, and equals the sparse LU: lossy, so well conditioned
         forced = lineanalog.solve(mesh, solver="loops", circuit=circuit)
     assert forced.solver == "loops"
-    bound = max(PROMISE, 2 * mna_condition(circuit, mesh.frequencies) * (circuit.n_nodes + circuit.n_branches) * EPS)
-    assert relative_to_largest(forced.pressure_nodes, solution.pressure_nodes) <= bound
+    m = circuit.n_nodes + circuit.n_branches
+    for bound, (eta, _), (x, x_sparse) in mna_check(circuit, mesh.frequencies, forced, solution):
+        assert eta <= BACKWARD_LIMIT * np.sqrt(m) * EPS  # as on the random graphs (the module's docstring)
+        assert np.linalg.norm(x - x_sparse) <= bound
 
 
 def test_a_grid_with_few_loops_takes_the_loop_method():
