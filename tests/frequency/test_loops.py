@@ -30,7 +30,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import lineanalog
-from lineanalog.circuit.cells import CutoffWarning, build_circuit
+from lineanalog.circuit.cells import CutoffWarning
 from lineanalog.errors import SolveError
 from lineanalog.frequency.assembly import assemble
 from lineanalog.frequency.loops import loop_plan, solve_loops, worth_loops
@@ -142,7 +142,7 @@ def test_random_graphs_equal_the_sparse_lu(graph, f, steady):
     for backend, result in paths.items():
         assert not isinstance(result, str), (backend, result)
         assert result.solver == "loops"
-        for i, (bound, (eta, eta_sparse), (x, x_sparse)) in enumerate(mna_check(circuit, f, result, sparse)):
+        for i, (bound, (eta, _), (x, x_sparse)) in enumerate(mna_check(circuit, f, result, sparse)):
             # see the module's docstring for both
             assert eta <= BACKWARD_LIMIT * np.sqrt(m) * EPS, (backend, f[i], eta)
             assert np.linalg.norm(x - x_sparse) <= bound, (backend, f[i])
