@@ -160,7 +160,7 @@ def test_a_3_pa_vessel_is_solved_to_rounding_not_to_noise():
     at = text.index("young_modulus = 800000.0", start)
     text = text[:at] + "young_modulus = 3.0" + text[at + len("young_modulus = 800000.0"):]
     network = lineanalog.parse_netlist(text, source="circle-of-willis-3Pa.toml", folder=bundled.parent)  # its inflow
-    solution = lineanalog.solve(network, f=[5.0, 20.0])
+    solution = lineanalog.solve(network, f=[5.0, 20.0], solver="sparse")
     assert solution.solver == "sparse"
     assert np.all(solution.input_impedance().real > 0)  # a passive network absorbs power
     current_law, branch_law = solution.residual()

@@ -83,8 +83,9 @@ def test_tree_solvers_equal_the_general_solver_on_every_bundled_network(name):
     network = lineanalog.examples.load(name)
     f = bundled_f(network)
     sparse = lineanalog.solve(network, f=f, solver="sparse")
-    if not network.is_tree():  # a loop: only the general solver applies, and it must satisfy the circuit laws
+    if not network.is_tree():  # a loop: the general solver and the loop method, which must satisfy the circuit laws
         check_invariants(sparse, rtol=1e-11)
+        check_invariants(lineanalog.solve(network, f=f, solver="loops", circuit=sparse.circuit), rtol=1e-11)
         with pytest.raises(SolveError, match="loops"):
             lineanalog.solve(network, f=f, solver="tree", circuit=sparse.circuit)
         return
@@ -240,15 +241,17 @@ def test_loops_against_extended_precision(end):
     looped = netlist(parallel_loop(end, n, [0.5, 0.5]), frequencies="[0.1, 2]")
     single = netlist(parallel_loop(end, n, [1.0]), frequencies="[0.1, 2]")
     assert not looped.is_tree()
-    solution = lineanalog.solve(looped)
-    assert solution.solver == "sparse"
     reference_circuit = build_circuit(single)
     p_ref, _ = solve_tree(reference_circuit, assemble(reference_circuit, single.frequencies), dtype=np.clongdouble)
-    for vessel in ("a", "b1", "c"):
-        _, p = solution.pressure_profile(vessel)
-        ref = p_ref[:, reference_circuit.layout(vessel).pressure_nodes]
-        error = float(np.max(np.abs(p - ref)) / np.max(np.abs(p_ref)))
-        assert error < 1e-10, (vessel, error)  # measured 1e-13 (the cell values round differently at area 0.5)
+    for solver in ("loops", "sparse"):  # the loop method (auto's choice) and the sparse LU
+        solution = lineanalog.solve(looped, solver=solver)
+        assert solution.solver == solver
+        for vessel in ("a", "b1", "c"):
+            _, p = solution.pressure_profile(vessel)
+            ref = p_ref[:, reference_circuit.layout(vessel).pressure_nodes]
+            error = float(np.max(np.abs(p - ref)) / np.max(np.abs(p_ref)))
+            # measured 1e-13 (the cell values round differently at area 0.5)
+            assert error < 1e-10, (solver, vessel, error)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

@@ -34,7 +34,7 @@ SMALL_TREE = ('[losses]\nviscous = "poiseuille"\n'
               + source_table("root", amplitude="3 ml/s"))
 
 
-@pytest.mark.parametrize("solver", ["tree", "sparse"])
+@pytest.mark.parametrize("solver", ["tree", "loops", "sparse"])
 @pytest.mark.parametrize("shape", ["T", "pi", "gamma", "exact"])
 def test_steady_tree_by_hand(solver, shape):
     network = netlist(SMALL_TREE + f'\n[discretisation]\nshape = "{shape}"\ncells = 5\n', frequencies="[0]")
@@ -86,7 +86,7 @@ def test_closed_tree_has_no_steady_return_path():
 
 def test_two_open_ends_without_resistance_are_indeterminate():
     network = netlist(Y_JUNCTION.format(kind='"open"'), frequencies="[0]")
-    for solver in ("tree", "sparse"):
+    for solver in ("tree", "loops", "sparse"):
         with pytest.raises(SolveError, match="indeterminate"):
             lineanalog.solve(network, solver=solver)
 

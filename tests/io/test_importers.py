@@ -453,7 +453,7 @@ def test_segments_with_node_columns_allow_loops(tmp_path):
     assert network.loops() and network.source.node == "in"
     assert document["termination"] == [{"node": "out", "kind": "resistance", "resistance": pytest.approx(2000e5)}]
     solution = lineanalog.solve(network, f=F)
-    assert solution.solver == "sparse"
+    assert solution.solver == "loops"
 
 
 @pytest.mark.parametrize("edit, message", [

@@ -93,7 +93,7 @@ def test_every_node_voltage_agrees_with_ngspice(name):
     assert stats["max_relative"] <= bound, (stats, bound)
     assert stats["max_node_relative"] <= bound, (stats, bound)
     if name == "loop":
-        assert solution.solver == "sparse"
+        assert solution.solver == "loops"
         # the branch currents too: flows round the loop are where a wrong orientation would show
         for b in range(solution.circuit.n_branches):
             q = solution.branch_flow[:, b]

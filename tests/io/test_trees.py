@@ -116,12 +116,12 @@ def test_a_circuit_in_two_pieces_is_not_a_tree():
 
 
 @pytest.mark.parametrize("name", LOOPED)
-def test_networks_with_loops_need_the_sparse_solver(name, solutions):
+def test_networks_with_loops_take_the_loop_solver(name, solutions):
     network = examples.load(name)
     assert not network.is_tree() and network.loops()
     with pytest.raises(SolveError, match="loops"):
         lineanalog.solve(network, f=[1.0], solver="tree")
-    assert solutions(name).solver == "sparse"
+    assert solutions(name).solver == "loops"  # a spanning tree and its chords (lineanalog.frequency.loops)
 
 
 @pytest.mark.parametrize("name, r1_stated", [("boileau2015-common-carotid", 2.4875e8),
