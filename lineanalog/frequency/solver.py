@@ -10,11 +10,17 @@ Two methods solve the same equations (Kirchhoff's current law at the nodes, the 
     inside the loop, frequencies in SIMD lanes, both cores) on a plan kept per circuit
     (:mod:`lineanalog.frequency.compiled_tree`), used when numba is installed and it pays; and the numpy one
     (:func:`~lineanalog.frequency.tree.solve_tree`), the reference of the compiled one.
+``loops``
+    Any connected graph, made for a few loops (:mod:`lineanalog.frequency.loops`): a spanning tree eliminated as
+    above with the chord flows as unknowns, and their small dense system (the Schur complement of the tree).
+    Compiled (:mod:`lineanalog.frequency.loop_kernels`) or numpy, as the tree path.
 ``sparse``
     Any graph, loops included (:mod:`lineanalog.frequency.sparse`): modified nodal analysis, one sparse LU per
     frequency.
 
-``auto`` picks ``tree`` for trees and ``sparse`` otherwise.  Frequencies are processed in chunks so memory stays
+``auto`` picks ``tree`` for trees, ``loops`` for graphs with few loops
+(:func:`~lineanalog.frequency.loops.worth_loops`) and ``sparse`` for densely meshed ones; the Solution's
+``solver`` names the one used.  Frequencies are processed in chunks so memory stays
 bounded (:func:`chunk_length`).  ω = 0 is solved exactly (the steady-flow limit): inductors are shorts, capacitors
 open; the cases it makes indeterminate or singular are detected and reported by name before any arithmetic
 (:func:`~lineanalog.frequency.assembly.check_steady`).
@@ -93,8 +99,9 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
     network : Network
     f : array_like, optional
         Frequencies in Hz, any order; 0 is allowed and solved exactly.
-    solver : {"auto", "tree", "sparse"}
-        ``auto`` uses the tree elimination when the network has no loop, else the sparse MNA solve.
+    solver : {"auto", "tree", "loops", "sparse"}
+        ``auto`` uses the tree elimination when the network has no loop, the loop method (spanning tree and chord
+        flows) when it has few, else the sparse MNA solve.
     shape : str, optional
         Override the cell shape of every vessel (``"T"``, ``"pi"``, ``"gamma"``, ``"exact"``).
     chunk_size : int, optional
@@ -109,7 +116,7 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
         sites (node names and ``(vessel, s)`` pairs, s in m) adds the pressure (and, along vessels, the flow)
         there.  Neither makes a (frequencies × nodes) array.
     backend : {"auto", "compiled", "numpy"}
-        The tree solver's implementation: ``auto`` uses the compiled kernels when numba is installed (and
+        The tree and loop solvers' implementation: ``auto`` uses the compiled kernels when numba is installed (and
         ``LINEANALOG_NO_NUMBA`` is not set); ``compiled`` insists on them.  The sparse solver is numpy/SciPy.
     estimate_error : bool
         Also estimate the discretisation error (:mod:`lineanalog.frequency.error_estimate`: a second solve with
