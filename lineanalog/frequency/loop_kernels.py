@@ -54,13 +54,15 @@ def _solve_dense(m, rhs, k):
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def loop_solve(lo, hi, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, anc, anc_pos, chord_from, chord_to,
-               chord_R, chord_L, chord_zcol, root_mode, root_a, root_b, order, branch, sign, chords, out_p, out_q,
-               status):
+               chord_R, chord_L, chord_zcol, root_mode, root_a, root_b, order, branch, sign, chords, full, out_p,
+               out_q, status):
     """Frequencies lo … hi − 1, in blocks of :data:`LANES`: pressures into ``out_p[f, node]``, branch flows into
     ``out_q[f, branch]``; ``status[f] = 1`` where a step met a zero or the result is not finite (the ω = 0
     degeneracies, an exact resonance), for the caller to solve again with the sparse LU.  Positions are the
     spanning tree's breadth-first order from the source; ``anc[k]`` is the row of position k among the ancestors
-    of the chords' ends (−1 for the others), ``anc_pos`` the inverse."""
+    of the chords' ends (−1 for the others), ``anc_pos`` the inverse.  Without ``full`` only the source's pressure
+    and the flows of the branches at the source are written (the input impedance's share: the back substitution
+    stops at the source's children), the rest of ``out_p`` and ``out_q`` is left as it was."""
     W = LANES
     n = ppos.size
     k = chord_from.size
@@ -290,6 +292,8 @@ def loop_solve(lo, hi, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, anc, a
             pi[0, lane] = qi[0, 0, lane]
         for pos in range(1, n):
             p = ppos[pos]
+            if not full and p != 0:
+                continue
             r = anc[pos]
             for lane in range(W):
                 t_r = tr[pos, lane]
@@ -334,10 +338,14 @@ def loop_solve(lo, hi, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, anc, a
             f = fi[lane]
             finite = least[lane] > 0.0
             for pos in range(n):
+                if not full and pos > 0 and ppos[pos] != 0:
+                    continue
                 v = complex(pr[pos, lane], pi[pos, lane])
                 finite = finite and np.isfinite(v.real) and np.isfinite(v.imag)
                 out_p[f, order[pos]] = v
             for pos in range(1, n):
+                if not full and ppos[pos] != 0:
+                    continue
                 v = complex(tr[pos, lane], ti[pos, lane])
                 finite = finite and np.isfinite(v.real) and np.isfinite(v.imag)
                 out_q[f, branch[pos]] = v

@@ -342,10 +342,12 @@ def solve_loops_numpy(circuit: Circuit, excitation: Excitation, plan: LoopPlan |
 
 # --- compiled -----------------------------------------------------------------------------------------------------
 def compiled_loops(kernel, circuit: Circuit, plan: LoopPlan, f: np.ndarray, chunk_size: int, out_p, out_q,
-                   samples=None, threads: int = 2) -> None:
+                   samples=None, threads: int = 2, full: bool = True) -> None:
     """Fill ``out_p`` (nf, nodes), ``out_q`` (nf, branches) and the flow ``samples`` for all ``f`` with the
     compiled kernel (``kernel``: the module :mod:`lineanalog.frequency.loop_kernels`), chunk by chunk, the
-    frequencies of each chunk split over ``threads`` threads; frequencies it declines go to the sparse LU."""
+    frequencies of each chunk split over ``threads`` threads; frequencies it declines go to the sparse LU.
+    Without ``full``, only the source's pressure and the flows at the source are filled (the rest stays as it
+    was, and so do the flow samples that need more)."""
     from lineanalog.compiled import thread_pool
 
     nf = f.size
@@ -365,7 +367,8 @@ def compiled_loops(kernel, circuit: Circuit, plan: LoopPlan, f: np.ndarray, chun
         status = np.zeros(fc.size, dtype=np.int8)
         args = (omega, plan.R, plan.L, plan.C, plan.ppos, plan.zcol, xz, plan.ycol, xy, plan.is_open, plan.anc,
                 plan.anc_pos, plan.chord_from, plan.chord_to, plan.chord_R, plan.chord_L, plan.chord_zcol,
-                boundary.root_mode, root_a, root_b, plan.order, plan.branch, plan.sign, plan.chords, p, q, status)
+                boundary.root_mode, root_a, root_b, plan.order, plan.branch, plan.sign, plan.chords, full, p, q,
+                status)
         # two halves of whole blocks of lanes, one per thread, where the work is worth a thread's wake-up
         cut = (fc.size // 2) - (fc.size // 2) % kernel.LANES
         if threads < 2 or fc.size * circuit.n_nodes < 50_000 or cut == 0:
@@ -415,16 +418,21 @@ def fill_loops(circuit: Circuit, plan: LoopPlan, f: np.ndarray, chunk_size: int,
         numpy_loops(circuit, plan, f, chunk_size, out_p, out_q, samples)
 
 
-def loop_chunk(circuit: Circuit, f: np.ndarray, kernel):
-    """(P, Q_branch, Z_in) of one chunk of frequencies, for :mod:`lineanalog.frequency.probes`."""
+def loop_chunk(circuit: Circuit, f: np.ndarray, kernel, full: bool = True):
+    """(P, Q_branch, Z_in) of one chunk of frequencies, for :mod:`lineanalog.frequency.probes`; without ``full``
+    (the input impedance only), the compiled kernel substitutes back only as far as the source's branches and
+    the other pressures and flows are zero."""
     from lineanalog.frequency.solution import Solution
 
     plan = loop_plan(circuit)
     nf = f.size
-    p = np.empty((nf, circuit.n_nodes), dtype=complex)
-    q = np.empty((nf, circuit.n_branches), dtype=complex)
+    p = np.zeros((nf, circuit.n_nodes), dtype=complex)
+    q = np.zeros((nf, circuit.n_branches), dtype=complex)
     samples = np.empty((nf, circuit.sample_branch.size), dtype=complex)
-    fill_loops(circuit, plan, f, nf, kernel, p, q, samples)
+    if kernel is not None:
+        compiled_loops(kernel, circuit, plan, f, nf, p, q, samples, full=full)
+    else:
+        numpy_loops(circuit, plan, f, nf, p, q, samples)
     zin = Solution(network=circuit.network, circuit=circuit, f=f, pressure_nodes=p, branch_flow=q,
                    flow_samples=samples, solver="loops").input_impedance()
     return p, q, zin

@@ -196,7 +196,7 @@ def _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network):
         chunk = slice(start, min(start + chunk_size, nf))
         if kernels is None or method != "tree":
             if method == "loops":  # every node of the chunk (its kernel gathers no sites), then the columns
-                p, q, zin[chunk] = loop_chunk(circuit, f[chunk], kernels)
+                p, q, zin[chunk] = loop_chunk(circuit, f[chunk], kernels, full=bool(sites))
             else:
                 excitation = assemble(circuit, f[chunk])
                 for i in np.flatnonzero(excitation.omega == 0):

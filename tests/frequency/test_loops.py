@@ -146,6 +146,9 @@ def test_random_graphs_equal_the_sparse_lu(graph, f, steady):
             # see the module's docstring for both
             assert eta <= BACKWARD_LIMIT * np.sqrt(m) * EPS, (backend, f[i], eta)
             assert np.linalg.norm(x - x_sparse) <= bound, (backend, f[i])
+        # the input impedance alone: the same arithmetic as far as the source's branches, so the same bits
+        alone = solved(network, f, solver="loops", backend=backend, outputs="input")
+        np.testing.assert_array_equal(alone.input_impedance(), result.input_impedance())
 
 
 def test_a_lossless_loop_at_0_hz_is_refused_by_name_as_by_the_sparse_lu():
@@ -234,6 +237,11 @@ def test_input_only_equals_the_full_solve_on_the_circle_of_willis(bundled):
         probes = lineanalog.solve(network, f=f, circuit=loops.circuit, outputs=["n12", ("22-Basilar", 0.01)],
                                   solver="loops", backend=backend)
         assert probes.solver == "loops" and probes.metadata["backend"] == backend
+        # the input impedance alone: the compiled kernel stops its back substitution at the source's branches,
+        # with the same arithmetic up to there
+        alone = lineanalog.solve(network, f=f, circuit=loops.circuit, outputs="input", solver="loops",
+                                 backend=backend)
+        np.testing.assert_array_equal(alone.input_impedance(), loops.input_impedance())
         # the same arithmetic on the same frequencies, then columns picked: bit for bit
         np.testing.assert_array_equal(probes.input_impedance(), loops.input_impedance())
         np.testing.assert_array_equal(probes.node_pressure("n12"), loops.node_pressure("n12"))
