@@ -34,6 +34,7 @@ from lineanalog.frequency.assembly import (
 )
 from lineanalog.frequency.tree import _TreeOrder, solve_tree, tree_order
 from lineanalog.model.boundary import Open
+from lineanalog.model.network import CELL_SHAPES
 
 
 def _womersley_columns(circuit: Circuit, womersley: np.ndarray):
@@ -254,6 +255,11 @@ class ElementLayout:
     sample_c: np.ndarray
     sample_col: np.ndarray
     samples_are_branches: bool
+    # with voigt=True: each node's Voigt-wall shunt terms y = jω C / (1 + jω τ) (rows voigt_ptr[i] … of voigt_c,
+    # voigt_tau; the cells not tabulated), for kernels that form them in their loop
+    voigt_ptr: np.ndarray | None = None
+    voigt_c: np.ndarray | None = None
+    voigt_tau: np.ndarray | None = None
 
     def tables(self) -> dict:
         """The fields a plan keeps to fill its tables and flow samples (all but the per-branch and per-node ones)."""
@@ -262,18 +268,31 @@ class ElementLayout:
                  "boundary_layout", "sample_c", "sample_col", "samples_are_branches")}
 
 
-def element_layout(circuit: Circuit) -> ElementLayout:
-    """The :class:`ElementLayout` of a circuit (any graph)."""
+def element_layout(circuit: Circuit, voigt: bool = False) -> ElementLayout:
+    """The :class:`ElementLayout` of a circuit (any graph).  With ``voigt``, the cells of Kelvin–Voigt walls
+    (y = jω C / (1 + jω τ)) whose series value is formed in the loop anyway, that are not exact cells and that no
+    flow sample takes a shunt share of, are left out of the tabulated cells and given as per-node terms instead
+    (``voigt_ptr``, ``voigt_c``, ``voigt_tau``): a kernel that forms them needs no table of them."""
     n, nb = circuit.n_nodes, circuit.n_branches
     kinds = circuit.cell_kinds()
     inductive = kinds.series_affine | kinds.womersley  # jω L_k in the loop; Womersley's R_k φ is tabulated
+    tabulated_mask = kinds.tabulated.copy()
+    in_loop = np.zeros(circuit.n_cells, dtype=bool)
+    if voigt:
+        vessels = circuit.network.vessels
+        walls = np.array([v.wall == "voigt" for v in vessels], dtype=bool)[circuit.cell_vessel]
+        shared = np.zeros(circuit.n_cells, dtype=bool)
+        shared[circuit.sample_cell[circuit.sample_node >= 0]] = True
+        in_loop = (tabulated_mask & walls & inductive & ~shared
+                   & (circuit.cell_shape != CELL_SHAPES.index("exact")))
+        tabulated_mask &= ~in_loop
     R = np.asarray(circuit.series_map[:, kinds.series_affine] @ circuit.cell_resistance[kinds.series_affine],
                    dtype=float)
     L = np.asarray(circuit.series_map[:, inductive] @ circuit.cell_inertance[inductive], dtype=float)
     C = np.ascontiguousarray(circuit.shunt_map[:, kinds.shunt_affine] @ circuit.cell_compliance[kinds.shunt_affine],
                              dtype=float)
 
-    tabulated = np.flatnonzero(kinds.tabulated)
+    tabulated = np.flatnonzero(tabulated_mask)
     series_tabulated = ~inductive[tabulated]  # of those, the cells whose series value is tabulated too
     series_rest = (circuit.series_map[:, tabulated] @ sp.diags(series_tabulated.astype(float))).tocsr()
     shunt_rest = (circuit.shunt_map[:, tabulated] @ sp.diags((~kinds.shunt_affine[tabulated]).astype(float))).tocsr()
@@ -305,13 +324,34 @@ def element_layout(circuit: Circuit) -> ElementLayout:
     tabulated_column[tabulated] = np.arange(tabulated.size)
     samples_are_branches = bool(np.all(circuit.sample_node < 0)
                                 and np.array_equal(circuit.sample_branch, np.arange(nb)))
+    voigt_terms = _voigt_terms(circuit, np.flatnonzero(in_loop)) if voigt else (None, None, None)
     return ElementLayout(R=R, L=L, C=C, zcol=zcol_branch, ycol=ycol_node, tabulated=tabulated,
                          z_extra=series_rest[z_rows], y_extra=y_extra.tocsr(), ky=int(y_rows.size),
                          womersley_groups=womersley_groups, z_womersley=series_womersley[z_rows],
                          n_terminal_columns=terminal_rows.size, boundary_layout=_boundary_layout(circuit),
                          sample_c=np.where(sample_affine, circuit.cell_compliance[sample_cell], 0.0),
                          sample_col=np.where(sample_affine, -1, tabulated_column[sample_cell]),
-                         samples_are_branches=samples_are_branches)
+                         samples_are_branches=samples_are_branches, voigt_ptr=voigt_terms[0],
+                         voigt_c=voigt_terms[1], voigt_tau=voigt_terms[2])
+
+
+def _voigt_terms(circuit: Circuit, cells: np.ndarray):
+    """(ptr, c, τ): node i's Voigt shunt is Σ_t jω c_t / (1 + jω τ_t) over t in ptr[i] … ptr[i + 1] − 1, the
+    cells' weighted compliances summed per node and relaxation time."""
+    n = circuit.n_nodes
+    vessels = circuit.network.vessels
+    tau_of_vessel = np.array([float(v.wall_parameters.get("relaxation_time", 0.0)) if v.wall == "voigt" else 0.0
+                              for v in vessels])
+    part = circuit.shunt_map[:, cells].tocoo()  # (nodes, these cells): the weights
+    node = part.row.astype(np.int64)
+    tau = tau_of_vessel[circuit.cell_vessel[cells[part.col]]]
+    weighted = part.data * circuit.cell_compliance[cells[part.col]]
+    keys, inverse = np.unique(np.stack([node.astype(float), tau]), axis=1, return_inverse=True)
+    c = np.bincount(np.ravel(inverse), weights=weighted, minlength=keys.shape[1])
+    term_node = keys[0].astype(np.int64)  # sorted by node, then τ
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum(np.bincount(term_node, minlength=n))
+    return ptr, c, np.ascontiguousarray(keys[1])
 
 
 def state_rows(ppos: np.ndarray, chain: np.ndarray) -> tuple[np.ndarray, int]:

@@ -53,9 +53,9 @@ def _solve_dense(m, rhs, k):
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def loop_solve(lo, hi, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, anc, anc_pos, chord_from, chord_to,
-               chord_R, chord_L, chord_zcol, root_mode, root_a, root_b, order, branch, sign, chords, full, out_p,
-               out_q, status):
+def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol, xz, ycol, xy, is_open, anc,
+               anc_pos, chord_from, chord_to, chord_R, chord_L, chord_zcol, root_mode, root_a, root_b, order, branch,
+               sign, chords, full, out_p, out_q, status):
     """Frequencies lo … hi − 1, in blocks of :data:`LANES`: pressures into ``out_p[f, node]``, branch flows into
     ``out_q[f, branch]``; ``status[f] = 1`` where a step met a zero or the result is not finite (the ω = 0
     degeneracies, an exact resonance), for the caller to solve again with the sparse LU.  Positions are the
@@ -84,6 +84,8 @@ def loop_solve(lo, hi, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, anc, a
     qi = np.empty((n_anc, m, W))
     apr = np.empty(W)
     api = np.empty(W)
+    scr = np.empty(W)  # a' times the rescale, for the Norton terms
+    sci = np.empty(W)
     least = np.empty(W)
     om = np.empty(W)
     fi = np.empty(W, dtype=np.int64)
@@ -98,29 +100,40 @@ def loop_solve(lo, hi, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, anc, a
         for pos in range(n):
             c_ = C[pos]
             col = ycol[pos]
-            for lane in range(W):
-                yr = 0.0
-                yi = om[lane] * c_
-                if col >= 0:
-                    y = xy[fi[lane], col]
-                    yr += y.real
-                    yi += y.imag
-                if is_open[pos]:
+            if is_open[pos]:  # P = 0: the ratio a = 0
+                for lane in range(W):
                     ar[pos, lane] = 0.0
+                    ai[pos, lane] = 0.0
                     br[pos, lane] = 1.0
                     bi[pos, lane] = 0.0
-                else:
+            else:
+                for lane in range(W):
                     ar[pos, lane] = 1.0
-                    br[pos, lane] = yr
-                    bi[pos, lane] = yi
-                ai[pos, lane] = 0.0
+                    ai[pos, lane] = 0.0
+                    br[pos, lane] = 0.0
+                    bi[pos, lane] = om[lane] * c_
+                if col >= 0:
+                    for lane in range(W):
+                        y = xy[fi[lane], col]
+                        br[pos, lane] += y.real
+                        bi[pos, lane] += y.imag
+                for term in range(voigt_ptr[pos], voigt_ptr[pos + 1]):
+                    # a Voigt wall, jω c / (1 + jω τ), in real parts as losses.voigt_shunt_admittance_per_length
+                    cv = voigt_c[term]
+                    tau = voigt_tau[term]
+                    for lane in range(W):
+                        wt = om[lane] * tau
+                        scale = om[lane] * cv / (1.0 + wt * wt)
+                        br[pos, lane] += scale * wt
+                        bi[pos, lane] += scale
             r_ = R[pos]
             l_ = L[pos]
             col = zcol[pos]
             for lane in range(W):
                 zr[pos, lane] = r_
                 zi[pos, lane] = om[lane] * l_
-                if col >= 0:
+            if col >= 0:
+                for lane in range(W):
                     z = xz[fi[lane], col]
                     zr[pos, lane] += z.real
                     zi[pos, lane] += z.imag
@@ -171,8 +184,8 @@ def loop_solve(lo, hi, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, anc, a
                 ai[p, lane] = nai * inv
                 br[p, lane] = nbr * inv
                 bi[p, lane] = nbi * inv
-                tr[0, lane] = thr * inv  # a' inv, for the Norton terms below
-                ti[0, lane] = thi * inv
+                scr[lane] = thr * inv
+                sci[lane] = thi * inv
             rp = anc[p]
             if rp >= 0:
                 rk = anc[pos]
@@ -180,8 +193,8 @@ def loop_solve(lo, hi, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, anc, a
                     for lane in range(W):
                         c_r = cr[rp, j, lane]
                         c_i = ci[rp, j, lane]
-                        t_r = tr[0, lane]
-                        t_i = ti[0, lane]
+                        t_r = scr[lane]
+                        t_i = sci[lane]
                         new_r = c_r * t_r - c_i * t_i
                         new_i = c_r * t_i + c_i * t_r
                         if rk >= 0:
@@ -336,20 +349,24 @@ def loop_solve(lo, hi, omega, R, L, C, ppos, zcol, xz, ycol, xy, is_open, anc, a
                 ti[pos, lane] = sign[pos] * fim
         for lane in range(min(W, hi - start)):
             f = fi[lane]
-            finite = least[lane] > 0.0
+            # x − x is 0 for every finite x and NaN for an infinity or a NaN: one test per lane at the end
+            nan = 0.0
             for pos in range(n):
                 if not full and pos > 0 and ppos[pos] != 0:
                     continue
-                v = complex(pr[pos, lane], pi[pos, lane])
-                finite = finite and np.isfinite(v.real) and np.isfinite(v.imag)
-                out_p[f, order[pos]] = v
+                vr = pr[pos, lane]
+                vi = pi[pos, lane]
+                nan += (vr - vr) + (vi - vi)
+                out_p[f, order[pos]] = complex(vr, vi)
             for pos in range(1, n):
                 if not full and ppos[pos] != 0:
                     continue
-                v = complex(tr[pos, lane], ti[pos, lane])
-                finite = finite and np.isfinite(v.real) and np.isfinite(v.imag)
-                out_q[f, branch[pos]] = v
+                vr = tr[pos, lane]
+                vi = ti[pos, lane]
+                nan += (vr - vr) + (vi - vi)
+                out_q[f, branch[pos]] = complex(vr, vi)
             for d in range(k):
                 out_q[f, chords[d]] = flows[lane, d]
-            if not finite:
+                nan += (flows[lane, d].real - flows[lane, d].real) + (flows[lane, d].imag - flows[lane, d].imag)
+            if not (least[lane] > 0.0 and nan == 0.0):
                 status[f] = 1

@@ -43,7 +43,7 @@ import scipy.sparse.csgraph as csgraph
 
 from lineanalog.circuit.cells import Circuit
 from lineanalog.errors import SolveError
-from lineanalog.frequency.assembly import Excitation, assemble, check_steady, flow_samples
+from lineanalog.frequency.assembly import Excitation, _frozen, assemble, check_steady, flow_samples
 from lineanalog.frequency.compiled_tree import _plan_tables, _termination_layout, element_layout
 from lineanalog.frequency.sparse import solve_sparse
 from lineanalog.model.boundary import Open
@@ -99,6 +99,9 @@ class LoopPlan:
     sample_c: np.ndarray
     sample_col: np.ndarray
     samples_are_branches: bool
+    voigt_ptr: np.ndarray = None  # position k's Voigt-wall shunt terms: voigt_c, voigt_tau[ptr[k] … ptr[k + 1] − 1]
+    voigt_c: np.ndarray = None
+    voigt_tau: np.ndarray = None
     termination_layout: tuple = ()
 
     @property
@@ -183,7 +186,12 @@ def _make_loop_plan(circuit: Circuit) -> LoopPlan | None:
     is_open = np.zeros(n, dtype=np.bool_)
     open_nodes = [circuit.node_index[node] for node, t in network.terminations.items() if isinstance(t, Open)]
     is_open[position[open_nodes]] = True
-    values = element_layout(circuit)
+    values = element_layout(circuit, voigt=True)  # Voigt walls formed in the kernel, without tables
+    counts = np.diff(values.voigt_ptr)[order]
+    voigt_ptr = np.zeros(n + 1, dtype=np.int64)
+    voigt_ptr[1:] = np.cumsum(counts)
+    terms = (np.concatenate([np.arange(values.voigt_ptr[i], values.voigt_ptr[i + 1]) for i in order[counts > 0]])
+             if counts.any() else np.zeros(0, dtype=np.int64))
     R = np.zeros(n)
     L = np.zeros(n)
     R[1:] = values.R[branch[1:]]
@@ -194,7 +202,9 @@ def _make_loop_plan(circuit: Circuit) -> LoopPlan | None:
                     chord_from=chord_from, chord_to=chord_to, anc=anc, anc_pos=anc_pos, is_open=is_open,
                     R=R, L=L, C=np.ascontiguousarray(values.C[order]), zcol=zcol,
                     ycol=np.ascontiguousarray(values.ycol[order]), chord_R=values.R[chords],
-                    chord_L=values.L[chords], chord_zcol=values.zcol[chords], **values.tables())
+                    chord_L=values.L[chords], chord_zcol=values.zcol[chords], voigt_ptr=voigt_ptr,
+                    voigt_c=np.ascontiguousarray(values.voigt_c[terms]),
+                    voigt_tau=np.ascontiguousarray(values.voigt_tau[terms]), **values.tables())
 
 
 def worth_loops(circuit: Circuit) -> bool:
@@ -357,15 +367,15 @@ def compiled_loops(kernel, circuit: Circuit, plan: LoopPlan, f: np.ndarray, chun
         fc = f[chunk]
         omega = 2.0 * np.pi * fc
         if not steady_checked and np.any(omega == 0):  # names what 0 Hz leaves indeterminate, as every path
-            zero = np.flatnonzero(omega == 0)[:1]
-            check_steady(circuit, assemble(circuit, fc[zero]), 0)
+            _check_steady_once(circuit, plan)
             steady_checked = True
         xz, xy, cell_shunt, boundary = _plan_tables(circuit, plan, fc, omega)
         root_a = np.ascontiguousarray(boundary.pressure if boundary.root_mode == 1 else boundary.injection)
         root_b = np.ascontiguousarray(boundary.source_admittance)
         p, q = out_p[chunk], out_q[chunk]
         status = np.zeros(fc.size, dtype=np.int8)
-        args = (omega, plan.R, plan.L, plan.C, plan.ppos, plan.zcol, xz, plan.ycol, xy, plan.is_open, plan.anc,
+        args = (omega, plan.R, plan.L, plan.C, plan.voigt_ptr, plan.voigt_c, plan.voigt_tau, plan.ppos, plan.zcol,
+                xz, plan.ycol, xy, plan.is_open, plan.anc,
                 plan.anc_pos, plan.chord_from, plan.chord_to, plan.chord_R, plan.chord_L, plan.chord_zcol,
                 boundary.root_mode, root_a, root_b, plan.order, plan.branch, plan.sign, plan.chords, full, p, q,
                 status)
@@ -393,6 +403,49 @@ def compiled_loops(kernel, circuit: Circuit, plan: LoopPlan, f: np.ndarray, chun
                 compiled_samples(omega, p, q, circuit.sample_branch, circuit.sample_node, circuit.sample_weight,
                                  plan.sample_c, plan.sample_col, cell_shunt, samples[chunk])
         del xz, xy, cell_shunt, boundary
+
+
+def _steady_excitation(circuit: Circuit, plan: LoopPlan) -> Excitation:
+    """What :func:`check_steady` reads at 0 Hz, from the plan's element values (as
+    :func:`lineanalog.frequency.compiled_tree._steady_excitation` for trees, chords added): the branch impedances
+    R + tabulated part (ωL = 0), the node admittances (ωC and the Voigt walls' jωC / (1 + jωτ) vanish; the
+    terminations, tabulated cells and the source's admittance remain) and the fixed pressures; :func:`assemble`
+    would evaluate every cell."""
+    zero = np.zeros(1)
+    xz, xy, _, boundary = _plan_tables(circuit, plan, zero, zero)
+    series = np.zeros((1, circuit.n_branches), dtype=complex)
+    positions = np.arange(1, plan.ppos.size)
+    for branches, r, column in ((plan.branch[positions], plan.R[positions], plan.zcol[positions]),
+                                (plan.chords, plan.chord_R, plan.chord_zcol)):
+        z = r.astype(complex)
+        tabulated = column >= 0
+        z[tabulated] += xz[0, column[tabulated]]
+        series[0, branches] = z
+    shunt = np.zeros((1, circuit.n_nodes), dtype=complex)
+    with_column = plan.ycol >= 0
+    shunt[0, plan.order[with_column]] = xy[0, plan.ycol[with_column]]
+    fixed = {index: np.zeros(1, dtype=complex) for index in boundary.open_nodes}
+    if boundary.root_mode == 1:
+        fixed[boundary.root] = boundary.pressure
+    else:
+        shunt[0, boundary.root] += boundary.source_admittance[0]
+    return Excitation(omega=zero, series=series, shunt=shunt, injection=np.zeros_like(shunt), fixed=fixed,
+                      cell_shunt=np.zeros((1, 0), dtype=complex))
+
+
+def _check_steady_once(circuit: Circuit, plan: LoopPlan) -> None:
+    """:func:`check_steady` at 0 Hz, again only when the terminations or the source are other (frozen) objects than
+    at the last check that passed, as :func:`lineanalog.frequency.compiled_tree._check_steady_once`."""
+    network = circuit.network
+    key = (tuple(network.terminations), tuple(network.terminations.values()), network.source)
+    known = getattr(plan, "_steady_passed", None)
+    frozen = all(_frozen(part) for part in key[1] + (key[2],))
+    if (frozen and known is not None and known[0] == key[0] and known[2] is key[2]
+            and all(old is new for old, new in zip(known[1], key[1]))):
+        return
+    check_steady(circuit, _steady_excitation(circuit, plan), 0)
+    if frozen:
+        plan._steady_passed = key
 
 
 def numpy_loops(circuit: Circuit, plan: LoopPlan, f: np.ndarray, chunk_size: int, out_p, out_q, samples) -> None:
