@@ -352,7 +352,7 @@ node = "e{i}"
 kind = "resistance"
 resistance = 1.5e4
 ''' for i in (1, 2, 3)) + _SOURCE),
-    ("A loop (two parallel vessels) with Poiseuille losses, solved by the sparse method", _HEAD.replace(
+    ("A loop (two parallel vessels) with Poiseuille losses, solved by the loop method", _HEAD.replace(
         "density = 1.05", "density = 1.05\nviscosity = 0.035") + '''\
 [losses]
 viscous = "poiseuille"
