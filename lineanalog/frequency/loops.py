@@ -173,11 +173,11 @@ def _make_loop_plan(circuit: Circuit) -> LoopPlan | None:
     # the chords' ends and all their ancestors, numbered in increasing position (the root is always one)
     marked = np.zeros(n, dtype=bool)
     marked[0] = True
-    for end in np.concatenate([chord_from, chord_to]):
-        k = int(end)
-        while not marked[k]:
-            marked[k] = True
-            k = int(ppos[k])
+    climbing = np.unique(np.concatenate([chord_from, chord_to]))
+    while climbing.size:  # all ends a step up at a time, until each meets a position already marked
+        climbing = climbing[~marked[climbing]]
+        marked[climbing] = True
+        climbing = np.unique(ppos[climbing])
     anc_pos = np.flatnonzero(marked).astype(np.int64)
     anc = np.full(n, -1, dtype=np.int64)
     anc[anc_pos] = np.arange(anc_pos.size)
@@ -190,8 +190,8 @@ def _make_loop_plan(circuit: Circuit) -> LoopPlan | None:
     counts = np.diff(values.voigt_ptr)[order]
     voigt_ptr = np.zeros(n + 1, dtype=np.int64)
     voigt_ptr[1:] = np.cumsum(counts)
-    terms = (np.concatenate([np.arange(values.voigt_ptr[i], values.voigt_ptr[i + 1]) for i in order[counts > 0]])
-             if counts.any() else np.zeros(0, dtype=np.int64))
+    # each position's terms where its node's were: the node's first term plus 0, 1, … (a CSR reordered)
+    terms = np.repeat(values.voigt_ptr[order] - voigt_ptr[:-1], counts) + np.arange(int(voigt_ptr[-1]))
     R = np.zeros(n)
     L = np.zeros(n)
     R[1:] = values.R[branch[1:]]
