@@ -64,9 +64,10 @@ def load() -> str:
     return " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
-def ngspice_times(deck: str, repeats: int) -> dict:
+def ngspice_times(deck: str, repeats: int, timeout: float) -> dict:
     """The whole process (median of ``repeats``) of the deck as given and with ``noopac`` alone, and ngspice's
-    analysis time of the faster."""
+    analysis times; a deck that takes longer than ``timeout`` seconds is recorded as None (the exported deck's
+    ``pivrel=1`` on the R-L-C form of PWDB: more than 8 minutes at 81 frequencies, against 5 s without it)."""
     plain = re.sub(r"^\.options noopac pivrel=1(\.0)?$", ".options noopac", deck, flags=re.MULTILINE)
     times = {}
     with tempfile.TemporaryDirectory() as folder:
@@ -78,10 +79,15 @@ def ngspice_times(deck: str, repeats: int) -> dict:
             outputs = []
 
             def run(raw=raw, path=path, outputs=outputs):
-                done = subprocess.run(["ngspice", "-b", "-r", raw, path], check=True, capture_output=True, text=True)
+                done = subprocess.run(["ngspice", "-b", "-r", raw, path], check=True, capture_output=True, text=True,
+                                      timeout=timeout)
                 outputs.append(done.stdout + done.stderr)
 
-            times[key] = median_time(run, repeats)
+            try:
+                times[key] = median_time(run, repeats)
+            except subprocess.TimeoutExpired:
+                times[key] = times[key.replace("_s", "_analysis_s")] = None
+                continue
             found = re.findall(r"Total analysis time \(seconds\) = ([0-9.eE+-]+)", outputs[-1])
             times[key.replace("_s", "_analysis_s")] = float(found[0]) if found else None
     return times
@@ -94,6 +100,7 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--ngspice-repeats", type=int, default=3)
+    parser.add_argument("--ngspice-timeout", type=float, default=120.0, help="seconds per ngspice run at most")
     parser.add_argument("--json", help="also write the numbers here")
     args = parser.parse_args(argv)
     print(f"load average before: {load()}  ({os.cpu_count()} cores)")
@@ -126,15 +133,18 @@ def main(argv=None) -> int:
         row["loops_vs_sparse"] = float(np.max(np.abs(solution.pressure_nodes - sparse.pressure_nodes))
                                        / np.max(np.abs(sparse.pressure_nodes)))
         if shutil.which("ngspice") and ":" in case["network"]:
-            row.update(ngspice_times(ngspice_deck(case["_net"], case["_c"], case["_f"], "ac"), args.ngspice_repeats))
+            row.update(ngspice_times(ngspice_deck(case["_net"], case["_c"], case["_f"], "ac"), args.ngspice_repeats,
+                                     args.ngspice_timeout))
         rows.append(row)
         text = (f"{row['network']:30s} N={row['nodes']:5d} k={row['chords']} F={row['frequencies']:4d}  "
                 f"loops {1e3 * row['loops_s']:8.1f} ms (input {1e3 * row['loops_input_s']:7.1f})  "
                 f"sparse {1e3 * row['sparse_s']:8.1f} ms (x{row['sparse_s'] / row['loops_s']:5.1f})  "
                 f"|loops - sparse| {row['loops_vs_sparse']:.1e}")
         if row.get("ngspice_noopac_s"):
-            best = min(row["ngspice_noopac_s"], row["ngspice_exported_s"])
-            text += (f"  ngspice {1e3 * row['ngspice_exported_s']:.0f} / {1e3 * row['ngspice_noopac_s']:.0f} ms "
+            best = min(t for t in (row["ngspice_noopac_s"], row["ngspice_exported_s"]) if t is not None)
+            exported = (f"{1e3 * row['ngspice_exported_s']:.0f}" if row["ngspice_exported_s"] is not None
+                        else f">{args.ngspice_timeout:.0f} s")
+            text += (f"  ngspice {exported} / {1e3 * row['ngspice_noopac_s']:.0f} ms "
                      f"(exported / noopac; analysis {1e3 * (row['ngspice_noopac_analysis_s'] or 0):.0f} ms)  "
                      f"x{best / row['loops_s']:.1f} all nodes, x{best / row['loops_input_s']:.1f} input")
         print(text, flush=True)
