@@ -18,7 +18,7 @@ def register(subparsers) -> None:
     parser.add_argument("-o", "--output", default="out", help="output folder (default: out)")
     parser.add_argument("--units", choices=("CGS", "SI"), default=None,
                         help="unit system of the CSV files and plots (default: the netlist's own)")
-    parser.add_argument("--solver", choices=("auto", "tree", "sparse"), default="auto")
+    parser.add_argument("--solver", choices=("auto", "tree", "loops", "sparse"), default="auto")
     parser.add_argument("--shape", choices=("T", "pi", "gamma", "exact"), default=None,
                         help="override every vessel's cell shape")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")

@@ -36,7 +36,7 @@ class Solution:
     flow_samples : (nf, n_samples) complex
         Flow at the sample positions of every vessel (:attr:`VesselLayout.flow_positions`).
     solver : str
-        ``"tree"`` or ``"sparse"``.
+        ``"tree"``, ``"loops"`` or ``"sparse"``.
 
     Examples
     --------
