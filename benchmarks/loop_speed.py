@@ -40,7 +40,6 @@ from lineanalog.circuit.cells import build_circuit  # noqa: E402
 
 try:  # the compiled kernels loaded up front, so that auto uses them at every size
     import lineanalog.frequency.kernels  # noqa: F401
-    import lineanalog.frequency.loop_kernels  # noqa: F401
 except ImportError:
     pass
 

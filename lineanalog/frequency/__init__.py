@@ -8,7 +8,7 @@ What lives here, in the order the data flows:
   (vectorised over frequency, also in extended precision) and through the compiled kernels
   (:mod:`~lineanalog.frequency.kernels`, numba) on a plan laid out once per circuit;
 - :mod:`~lineanalog.frequency.loops`: networks with a few loops as a spanning tree plus the small dense system of
-  the chord flows, in numpy and through its compiled kernel (:mod:`~lineanalog.frequency.loop_kernels`);
+  the chord flows, in numpy and through its compiled kernel (:mod:`~lineanalog.frequency.kernels.loops`);
 - :mod:`~lineanalog.frequency.sparse`: modified nodal analysis with one sparse LU per frequency, for any graph;
 - :mod:`~lineanalog.frequency.probes`: the input impedance and chosen sites only, without a (frequencies × nodes)
   array;

@@ -26,7 +26,7 @@ steady (ω = 0) cases with no unique solution (a loop without resistance) are re
 Densely meshed graphs take the sparse LU instead (:func:`worth_loops`): the loop method's extra work grows as
 k × (ancestors of the chords' ends) + k³/3 per frequency, the sparse LU's fill as the mesh's separators.
 
-Two implementations, equal to rounding: the compiled kernel (:mod:`lineanalog.frequency.loop_kernels`; element
+Two implementations, equal to rounding: the compiled kernel (:mod:`lineanalog.frequency.kernels`; element
 values formed in the loop from the tree path's :class:`~lineanalog.frequency.compiled_tree.ElementLayout`) and
 :func:`solve_loops` in numpy on an :class:`~lineanalog.frequency.assembly.Excitation` (also in
 ``np.clongdouble``, an extended-precision reference of the same circuit).
@@ -220,7 +220,7 @@ def solve_loops(circuit: Circuit, excitation: Excitation, plan: LoopPlan | None 
     """The loop method in numpy, vectorised over the frequencies of ``excitation``: returns (P, Q_branch) and the
     indices of the frequencies it could not solve (an exact zero on the way: the caller solves them otherwise).
 
-    The arithmetic of the compiled kernel (:func:`lineanalog.frequency.loop_kernels.loop_solve`), step for step;
+    The arithmetic of the compiled kernel (:func:`lineanalog.frequency.kernels.loops.loop_solve`), step for step;
     ``dtype`` may be ``np.clongdouble`` for an extended-precision reference.
     """
     plan = plan or loop_plan(circuit)
@@ -354,7 +354,7 @@ def solve_loops_numpy(circuit: Circuit, excitation: Excitation, plan: LoopPlan |
 def compiled_loops(kernel, circuit: Circuit, plan: LoopPlan, f: np.ndarray, chunk_size: int, out_p, out_q,
                    samples=None, threads: int = 2, full: bool = True) -> None:
     """Fill ``out_p`` (nf, nodes), ``out_q`` (nf, branches) and the flow ``samples`` for all ``f`` with the
-    compiled kernel (``kernel``: the module :mod:`lineanalog.frequency.loop_kernels`), chunk by chunk, the
+    compiled kernel (``kernel``: the module :mod:`lineanalog.frequency.kernels`), chunk by chunk, the
     frequencies of each chunk split over ``threads`` threads; frequencies it declines go to the sparse LU.
     Without ``full``, only the source's pressure and the flows at the source are filled (the rest stays as it
     was, and so do the flow samples that need more)."""
@@ -464,7 +464,7 @@ def numpy_loops(circuit: Circuit, plan: LoopPlan, f: np.ndarray, chunk_size: int
 def fill_loops(circuit: Circuit, plan: LoopPlan, f: np.ndarray, chunk_size: int, kernel, out_p, out_q,
                samples=None) -> None:
     """Every node's pressure, every branch flow and the flow samples at all ``f``: compiled when ``kernel`` (the
-    module :mod:`lineanalog.frequency.loop_kernels`) is given, else numpy."""
+    module :mod:`lineanalog.frequency.kernels`) is given, else numpy."""
     if kernel is not None:
         compiled_loops(kernel, circuit, plan, f, chunk_size, out_p, out_q, samples)
     else:
@@ -498,7 +498,7 @@ def loop_kernel(backend: str, worth: bool):
 
     if backend == "numpy" or (backend == "auto" and not worth):
         return None
-    kernel = compiled_module("lineanalog.frequency.loop_kernels", float("inf"))
+    kernel = compiled_module("lineanalog.frequency.kernels", float("inf"))
     if kernel is None and backend == "compiled":
         raise SolveError("the compiled backend needs numba (pip install numba) and LINEANALOG_NO_NUMBA unset")
     return kernel

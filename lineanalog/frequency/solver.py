@@ -13,7 +13,7 @@ Two methods solve the same equations (Kirchhoff's current law at the nodes, the 
 ``loops``
     Any connected graph, made for a few loops (:mod:`lineanalog.frequency.loops`): a spanning tree eliminated as
     above with the chord flows as unknowns, and their small dense system (the Schur complement of the tree).
-    Compiled (:mod:`lineanalog.frequency.loop_kernels`) or numpy, as the tree path.
+    Compiled (:mod:`lineanalog.frequency.kernels.loops`) or numpy, as the tree path.
 ``sparse``
     Any graph, loops included (:mod:`lineanalog.frequency.sparse`): modified nodal analysis, one sparse LU per
     frequency.

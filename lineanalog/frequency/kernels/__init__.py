@@ -67,6 +67,8 @@ The modules, each importing only those before it:
   their scratch;
 - :mod:`~lineanalog.frequency.kernels.windkessel` and :mod:`~lineanalog.frequency.kernels.samples`: the
   Windkessel admittances of the assembly and the flows at the sample positions;
+- :mod:`~lineanalog.frequency.kernels.loops`: the loop solver's kernel (:mod:`lineanalog.frequency.loops`), a
+  spanning tree's elimination with the chords' Norton terms and their small dense system, per block of lanes;
 - this module: :func:`tree_solve`, the Python side that hands the blocks to threads (:func:`_call`,
   :func:`_on_two_threads`) and splits one block over two (:func:`_split_back`, :func:`_split_forward`), with its
   tunables (:data:`STREAM_BYTES`, :data:`SPLIT_POSITIONS`, :data:`FORWARD_SPLIT_WORK`).  It lives here, not in a
@@ -194,6 +196,7 @@ from lineanalog.frequency.kernels.intrinsics import (  # noqa: F401
     _take_block,
     _target_has_fma,
 )
+from lineanalog.frequency.kernels.loops import loop_solve  # noqa: F401
 from lineanalog.frequency.kernels.samples import (  # noqa: F401
     _samples,
     flow_samples,
@@ -202,7 +205,7 @@ from lineanalog.frequency.kernels.windkessel import (  # noqa: F401
     windkessel_admittance,
 )
 
-__all__ = ["LANES", "tree_solve", "flow_samples", "block_layout"]
+__all__ = ["LANES", "tree_solve", "flow_samples", "block_layout", "loop_solve"]
 
 
 STREAM_BYTES = 64 * 2**20  # outputs (P and Q) above this are written with non-temporal stores

@@ -1,4 +1,4 @@
-"""The compiled (numba) kernel of the loop solver (:mod:`lineanalog.frequency.loops`).
+"""The compiled (numba) kernel of the loop solver (:mod:`lineanalog.frequency.loops`), :func:`loop_solve`.
 
 Blocks of :data:`LANES` frequencies, real and imaginary parts in separate rows so that every step is a loop over
 the lanes that LLVM turns into SIMD code (as in :mod:`lineanalog.frequency.kernels`): the projective tree elimination of
@@ -7,7 +7,9 @@ chords' ends only, a back substitution of those ancestors for the source and eve
 dense system of the chord flows, and one back substitution of the whole tree with the flows found.  The arithmetic
 is that of :func:`lineanalog.frequency.loops.solve_loops` (the numpy reference) step for step.
 
-Imports numpy, numba and the kernels' intrinsics (the exact power-of-two rescale).
+Imports numpy, numba, the package's compilation settings and its intrinsics (the exact power-of-two rescale); in
+the package so that its on-disk cache carries the package's stamp (an edit of an intrinsic it inlines recompiles
+it, :mod:`~lineanalog.frequency.kernels.compilation`).
 """
 
 from __future__ import annotations
@@ -15,9 +17,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from lineanalog.frequency.kernels.compilation import LANES
 from lineanalog.frequency.kernels.intrinsics import _inverse_power_of_two
-
-LANES = 16  # frequencies per block
 
 
 @nb.njit(cache=True, nogil=True)
