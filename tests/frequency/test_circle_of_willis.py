@@ -153,16 +153,19 @@ def test_a_3_pa_vessel_is_solved_to_rounding_not_to_noise():
     """The bundled circle of Willis with one vessel's Young's modulus 3 Pa (so slow that the tolerance rule cuts it
     into ~490,000 cells): SuperLU with its COLAMD order had returned a backward error of order one, Re Z_in < 0 at
     48 of 81 frequencies of a passive network and a branch-law residual of 0.6, with exit status 0.  The sparse
-    solve now checks every solve's backward error and changes the column order where it is lost."""
+    solve now checks every solve's backward error and changes the column order where it is lost.  The loop method
+    (a spanning tree of 493,683 nodes and 4 chords) is held to the same residuals."""
     bundled = lineanalog.examples.path("circle-of-willis")
     text = bundled.read_text()
     start = text.index('name = "11-L-int-carotidI"')
     at = text.index("young_modulus = 800000.0", start)
     text = text[:at] + "young_modulus = 3.0" + text[at + len("young_modulus = 800000.0"):]
     network = lineanalog.parse_netlist(text, source="circle-of-willis-3Pa.toml", folder=bundled.parent)  # its inflow
-    solution = lineanalog.solve(network, f=[5.0, 20.0], solver="sparse")
-    assert solution.solver == "sparse"
-    assert np.all(solution.input_impedance().real > 0)  # a passive network absorbs power
-    current_law, branch_law = solution.residual()
-    # rounding: relative residuals of a backward-stable solve, ~√m ε with m ~ 1e6 unknowns, and far below the 0.6
-    assert current_law < 1e-12 and branch_law < 1e-12
+    sparse = lineanalog.solve(network, f=[5.0, 20.0], solver="sparse")
+    loops = lineanalog.solve(network, f=[5.0, 20.0], circuit=sparse.circuit)  # auto: the loop method
+    assert sparse.solver == "sparse" and loops.solver == "loops"
+    for solution in (sparse, loops):
+        assert np.all(solution.input_impedance().real > 0)  # a passive network absorbs power
+        current_law, branch_law = solution.residual()
+        # rounding: relative residuals of a backward-stable solve, ~√m ε with m ~ 1e6 unknowns, and far below 0.6
+        assert current_law < 1e-12 and branch_law < 1e-12, solution.solver
