@@ -10,11 +10,17 @@ Two methods solve the same equations (Kirchhoff's current law at the nodes, the 
     inside the loop, frequencies in SIMD lanes, both cores) on a plan kept per circuit
     (:mod:`lineanalog.frequency.compiled_tree`), used when numba is installed and it pays; and the numpy one
     (:func:`~lineanalog.frequency.tree.solve_tree`), the reference of the compiled one.
+``loops``
+    Any connected graph, made for a few loops (:mod:`lineanalog.frequency.loops`): a spanning tree eliminated as
+    above with the chord flows as unknowns, and their small dense system (the Schur complement of the tree).
+    Compiled (:mod:`lineanalog.frequency.kernels.loops`) or numpy, as the tree path.
 ``sparse``
     Any graph, loops included (:mod:`lineanalog.frequency.sparse`): modified nodal analysis, one sparse LU per
     frequency.
 
-``auto`` picks ``tree`` for trees and ``sparse`` otherwise.  Frequencies are processed in chunks so memory stays
+``auto`` picks ``tree`` for trees, ``loops`` for graphs with few loops
+(:func:`~lineanalog.frequency.loops.worth_loops`) and ``sparse`` for densely meshed ones; the Solution's
+``solver`` names the one used.  Frequencies are processed in chunks so memory stays
 bounded (:func:`chunk_length`).  ω = 0 is solved exactly (the steady-flow limit): inductors are shorts, capacitors
 open; the cases it makes indeterminate or singular are detected and reported by name before any arithmetic
 (:func:`~lineanalog.frequency.assembly.check_steady`).
@@ -37,12 +43,13 @@ from lineanalog.frequency.assembly import assemble, check_steady, flow_samples
 from lineanalog.frequency.budget import check_budget
 from lineanalog.frequency.budget import estimate as job_estimate
 from lineanalog.frequency.compiled_tree import _compiled_tree, chunk_length, tree_plan
+from lineanalog.frequency.loops import fill_loops, loop_kernel, loop_plan, worth_loops
 from lineanalog.frequency.probes import _probes
 from lineanalog.frequency.sparse import solve_sparse
 from lineanalog.frequency.tree import solve_tree, tree_order
 from lineanalog.model.network import Network
 
-SOLVERS = ("auto", "tree", "sparse")
+SOLVERS = ("auto", "tree", "loops", "sparse")
 BACKENDS = ("auto", "compiled", "numpy")
 
 
@@ -92,8 +99,9 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
     network : Network
     f : array_like, optional
         Frequencies in Hz, any order; 0 is allowed and solved exactly.
-    solver : {"auto", "tree", "sparse"}
-        ``auto`` uses the tree elimination when the network has no loop, else the sparse MNA solve.
+    solver : {"auto", "tree", "loops", "sparse"}
+        ``auto`` uses the tree elimination when the network has no loop, the loop method (spanning tree and chord
+        flows) when it has few, else the sparse MNA solve.
     shape : str, optional
         Override the cell shape of every vessel (``"T"``, ``"pi"``, ``"gamma"``, ``"exact"``).
     chunk_size : int, optional
@@ -108,7 +116,7 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
         sites (node names and ``(vessel, s)`` pairs, s in m) adds the pressure (and, along vessels, the flow)
         there.  Neither makes a (frequencies × nodes) array.
     backend : {"auto", "compiled", "numpy"}
-        The tree solver's implementation: ``auto`` uses the compiled kernels when numba is installed (and
+        The tree and loop solvers' implementation: ``auto`` uses the compiled kernels when numba is installed (and
         ``LINEANALOG_NO_NUMBA`` is not set); ``compiled`` insists on them.  The sparse solver is numpy/SciPy.
     estimate_error : bool
         Also estimate the discretisation error (:mod:`lineanalog.frequency.error_estimate`: a second solve with
@@ -191,7 +199,9 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
                      max_memory)
     method = solver
     if method == "auto":  # by the circuit that is solved (a tree of vessels makes a tree of cells)
-        method = "tree" if circuit.is_tree else "sparse"
+        method = "tree" if circuit.is_tree else ("loops" if worth_loops(circuit) else "sparse")
+    if method == "loops" and loop_plan(circuit) is None:
+        raise SolveError("the loop solver needs a connected network; use solver='sparse'")
     kernels = None
     if method == "tree" and (backend == "compiled" or (backend == "auto" and _worth_compiling(circuit, f.size))):
         kernels = _kernels()
@@ -200,6 +210,9 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
     # the compiled path's plan is kept per circuit and makes its own order: none is needed again per solve
     order = tree_order(circuit) if method == "tree" and kernels is None else None
     plan = tree_plan(circuit) if kernels is not None else None
+    if method == "loops":  # the loop kernel in the tree kernels' place (None: numpy)
+        kernels = loop_kernel(backend, _worth_compiling(circuit, f.size))
+        plan = loop_plan(circuit) if kernels is not None else None
     if chunk_size is None:
         chunk_size = chunk_length(circuit, plan, f.size)
     elif not (isinstance(chunk_size, (int, np.integer)) and chunk_size >= 1):
@@ -214,7 +227,9 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
     nf = f.size
     pressure, branch_flow, samples = _output_arrays(circuit, nf, out, plan)
     eta, worst = np.zeros(nf), np.zeros(nf, dtype=np.int64)  # the tree path's backward errors (residual.py)
-    if kernels is not None:
+    if method == "loops":  # (its backward error is tested, not yet checked per solve: issue 22's note)
+        fill_loops(circuit, loop_plan(circuit), f, chunk_size, kernels, pressure, branch_flow, samples)
+    elif kernels is not None:
         _compiled_tree(kernels, circuit, plan, f, chunk_size, True, pressure, branch_flow,
                        np.empty(nf, dtype=complex), samples=samples, eta=eta, row=worst)
     else:

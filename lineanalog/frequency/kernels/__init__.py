@@ -68,6 +68,8 @@ The modules, each importing only those before it:
 - :mod:`~lineanalog.frequency.kernels.windkessel`, :mod:`~lineanalog.frequency.kernels.samples` and
   :mod:`~lineanalog.frequency.kernels.residual`: the Windkessel admittances of the assembly, the flows at the
   sample positions and the backward error of a solve (:mod:`lineanalog.frequency.residual`);
+- :mod:`~lineanalog.frequency.kernels.loops`: the loop solver's kernel (:mod:`lineanalog.frequency.loops`), a
+  spanning tree's elimination with the chords' Norton terms and their small dense system, per block of lanes;
 - this module: :func:`tree_solve`, the Python side that hands the blocks to threads (:func:`_call`,
   :func:`_on_two_threads`) and splits one block over two (:func:`_split_back`, :func:`_split_forward`), with its
   tunables (:data:`STREAM_BYTES`, :data:`SPLIT_POSITIONS`, :data:`FORWARD_SPLIT_WORK`).  It lives here, not in a
@@ -195,6 +197,7 @@ from lineanalog.frequency.kernels.intrinsics import (  # noqa: F401
     _take_block,
     _target_has_fma,
 )
+from lineanalog.frequency.kernels.loops import loop_solve  # noqa: F401
 from lineanalog.frequency.kernels.residual import (  # noqa: F401
     _backward_error,
     backward_error,
@@ -207,7 +210,7 @@ from lineanalog.frequency.kernels.windkessel import (  # noqa: F401
     windkessel_admittance,
 )
 
-__all__ = ["LANES", "tree_solve", "flow_samples", "block_layout", "backward_error"]
+__all__ = ["LANES", "tree_solve", "flow_samples", "block_layout", "backward_error", "loop_solve"]
 
 
 STREAM_BYTES = 64 * 2**20  # outputs (P and Q) above this are written with non-temporal stores

@@ -1,0 +1,373 @@
+"""The compiled (numba) kernel of the loop solver (:mod:`lineanalog.frequency.loops`), :func:`loop_solve`.
+
+Blocks of :data:`LANES` frequencies, real and imaginary parts in separate rows so that every step is a loop over
+the lanes that LLVM turns into SIMD code (as in :mod:`lineanalog.frequency.kernels`): the projective tree elimination of
+:mod:`lineanalog.frequency.tree` over the spanning tree, with a Norton term c beside (a, b) at the ancestors of the
+chords' ends only, a back substitution of those ancestors for the source and every chord's unit flow, the small
+dense system of the chord flows, and one back substitution of the whole tree with the flows found.  The arithmetic
+is that of :func:`lineanalog.frequency.loops.solve_loops` (the numpy reference) step for step.
+
+Imports numpy, numba, the package's compilation settings and its intrinsics (the exact power-of-two rescale); in
+the package so that its on-disk cache carries the package's stamp (an edit of an intrinsic it inlines recompiles
+it, :mod:`~lineanalog.frequency.kernels.compilation`).
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from lineanalog.frequency.kernels.compilation import LANES
+from lineanalog.frequency.kernels.intrinsics import _inverse_power_of_two
+
+
+@nb.njit(cache=True, nogil=True)
+def _solve_dense(m, rhs, k):
+    """Gaussian elimination with partial pivoting of the k × k system m x = rhs, in place (rhs becomes x).
+    False if a pivot is zero."""
+    for col in range(k):
+        best = col
+        big = abs(m[col, col])
+        for r in range(col + 1, k):
+            if abs(m[r, col]) > big:
+                big = abs(m[r, col])
+                best = r
+        if big == 0.0:
+            return False
+        if best != col:
+            for j in range(k):
+                m[col, j], m[best, j] = m[best, j], m[col, j]
+            rhs[col], rhs[best] = rhs[best], rhs[col]
+        pivot = m[col, col]
+        for r in range(col + 1, k):
+            factor = m[r, col] / pivot
+            if factor != 0:
+                for j in range(col + 1, k):
+                    m[r, j] -= factor * m[col, j]
+                rhs[r] -= factor * rhs[col]
+    for col in range(k - 1, -1, -1):
+        total = rhs[col]
+        for j in range(col + 1, k):
+            total -= m[col, j] * rhs[j]
+        rhs[col] = total / m[col, col]
+    return True
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol, xz, ycol, xy, is_open, anc,
+               anc_pos, chord_from, chord_to, chord_R, chord_L, chord_zcol, root_mode, root_a, root_b, order, branch,
+               sign, chords, full, out_p, out_q, status):
+    """Frequencies lo … hi − 1, in blocks of :data:`LANES`: pressures into ``out_p[f, node]``, branch flows into
+    ``out_q[f, branch]``; ``status[f] = 1`` where a step met a zero or the result is not finite (the ω = 0
+    degeneracies, an exact resonance), for the caller to solve again with the sparse LU.  Positions are the
+    spanning tree's breadth-first order from the source; ``anc[k]`` is the row of position k among the ancestors
+    of the chords' ends (−1 for the others), ``anc_pos`` the inverse.  Without ``full`` only the source's pressure
+    and the flows of the branches at the source are written (the input impedance's share: the back substitution
+    stops at the source's children), the rest of ``out_p`` and ``out_q`` is left as it was."""
+    W = LANES
+    n = ppos.size
+    k = chord_from.size
+    m = k + 1
+    n_anc = anc_pos.size
+    ar = np.empty((n, W))
+    ai = np.empty((n, W))
+    br = np.empty((n, W))
+    bi = np.empty((n, W))
+    zr = np.empty((n, W))
+    zi = np.empty((n, W))
+    tr = np.empty((n, W))
+    ti = np.empty((n, W))
+    pr = np.empty((n, W))
+    pi = np.empty((n, W))
+    cr = np.empty((n_anc, m, W))
+    ci = np.empty((n_anc, m, W))
+    qr = np.empty((n_anc, m, W))  # the ancestors' pressures per column
+    qi = np.empty((n_anc, m, W))
+    apr = np.empty(W)
+    api = np.empty(W)
+    scr = np.empty(W)  # a' times the rescale, for the Norton terms
+    sci = np.empty(W)
+    least = np.empty(W)
+    om = np.empty(W)
+    fi = np.empty(W, dtype=np.int64)
+    system = np.empty((k, k), dtype=np.complex128)
+    flows = np.empty((W, k), dtype=np.complex128)
+    rhs = np.empty(k, dtype=np.complex128)
+    for start in range(lo, hi, W):
+        for lane in range(W):  # a last block short of lanes repeats its last frequency
+            fi[lane] = min(start + lane, hi - 1)
+            om[lane] = omega[fi[lane]]
+            least[lane] = np.inf
+        for pos in range(n):
+            c_ = C[pos]
+            col = ycol[pos]
+            if is_open[pos]:  # P = 0: the ratio a = 0
+                for lane in range(W):
+                    ar[pos, lane] = 0.0
+                    ai[pos, lane] = 0.0
+                    br[pos, lane] = 1.0
+                    bi[pos, lane] = 0.0
+            else:
+                for lane in range(W):
+                    ar[pos, lane] = 1.0
+                    ai[pos, lane] = 0.0
+                    br[pos, lane] = 0.0
+                    bi[pos, lane] = om[lane] * c_
+                if col >= 0:
+                    for lane in range(W):
+                        y = xy[fi[lane], col]
+                        br[pos, lane] += y.real
+                        bi[pos, lane] += y.imag
+                for term in range(voigt_ptr[pos], voigt_ptr[pos + 1]):
+                    # a Voigt wall, jω c / (1 + jω τ), in real parts as losses.voigt_shunt_admittance_per_length
+                    cv = voigt_c[term]
+                    tau = voigt_tau[term]
+                    for lane in range(W):
+                        wt = om[lane] * tau
+                        scale = om[lane] * cv / (1.0 + wt * wt)
+                        br[pos, lane] += scale * wt
+                        bi[pos, lane] += scale
+            r_ = R[pos]
+            l_ = L[pos]
+            col = zcol[pos]
+            for lane in range(W):
+                zr[pos, lane] = r_
+                zi[pos, lane] = om[lane] * l_
+            if col >= 0:
+                for lane in range(W):
+                    z = xz[fi[lane], col]
+                    zr[pos, lane] += z.real
+                    zi[pos, lane] += z.imag
+        cr[:, :, :] = 0.0
+        ci[:, :, :] = 0.0
+        if root_mode == 0:
+            for lane in range(W):
+                y = root_b[fi[lane]]
+                br[0, lane] += y.real
+                bi[0, lane] += y.imag
+                j = root_a[fi[lane]]
+                cr[0, 0, lane] = j.real
+                ci[0, 0, lane] = j.imag
+        for d in range(k):  # the chord's flow leaves its 'from' end and arrives at its 'to' end
+            if not is_open[chord_from[d]]:
+                for lane in range(W):
+                    cr[anc[chord_from[d]], d + 1, lane] -= 1.0
+            if not is_open[chord_to[d]]:
+                for lane in range(W):
+                    cr[anc[chord_to[d]], d + 1, lane] += 1.0
+        # the elimination towards the source: a' = a + z b, (a_p, b_p, c_p) <- (a_p a', b_p a' + a_p b,
+        # c_p a' + a_p c), rescaled by an exact power of two
+        for pos in range(n - 1, 0, -1):
+            p = ppos[pos]
+            for lane in range(W):
+                zr_ = zr[pos, lane]
+                zi_ = zi[pos, lane]
+                br_ = br[pos, lane]
+                bi_ = bi[pos, lane]
+                thr = ar[pos, lane] + (zr_ * br_ - zi_ * bi_)
+                thi = ai[pos, lane] + (zr_ * bi_ + zi_ * br_)
+                tr[pos, lane] = thr
+                ti[pos, lane] = thi
+                a_r = ar[p, lane]
+                a_i = ai[p, lane]
+                b_r = br[p, lane]
+                b_i = bi[p, lane]
+                nar = a_r * thr - a_i * thi
+                nai = a_r * thi + a_i * thr
+                nbr = (b_r * thr - b_i * thi) + (a_r * br_ - a_i * bi_)
+                nbi = (b_r * thi + b_i * thr) + (a_r * bi_ + a_i * br_)
+                s = max(max(abs(nar), abs(nai)), max(abs(nbr), abs(nbi)))
+                least[lane] = min(least[lane], s)
+                inv = _inverse_power_of_two(s)
+                apr[lane] = a_r * inv
+                api[lane] = a_i * inv
+                ar[p, lane] = nar * inv
+                ai[p, lane] = nai * inv
+                br[p, lane] = nbr * inv
+                bi[p, lane] = nbi * inv
+                scr[lane] = thr * inv
+                sci[lane] = thi * inv
+            rp = anc[p]
+            if rp >= 0:
+                rk = anc[pos]
+                for j in range(m):
+                    for lane in range(W):
+                        c_r = cr[rp, j, lane]
+                        c_i = ci[rp, j, lane]
+                        t_r = scr[lane]
+                        t_i = sci[lane]
+                        new_r = c_r * t_r - c_i * t_i
+                        new_i = c_r * t_i + c_i * t_r
+                        if rk >= 0:
+                            x_r = cr[rk, j, lane]
+                            x_i = ci[rk, j, lane]
+                            new_r += apr[lane] * x_r - api[lane] * x_i
+                            new_i += apr[lane] * x_i + api[lane] * x_r
+                        cr[rp, j, lane] = new_r
+                        ci[rp, j, lane] = new_i
+        # the source: an imposed pressure (the chords' columns see P = 0 there), or the flow balance at the root
+        for lane in range(W):
+            if root_mode == 1:
+                v = root_a[fi[lane]]
+                qr[0, 0, lane] = v.real
+                qi[0, 0, lane] = v.imag
+                for j in range(1, m):
+                    qr[0, j, lane] = 0.0
+                    qi[0, j, lane] = 0.0
+            else:
+                b_r = br[0, lane]
+                b_i = bi[0, lane]
+                mag = b_r * b_r + b_i * b_i
+                least[lane] = min(least[lane], mag)
+                ir = b_r / mag
+                ii = -b_i / mag
+                for j in range(m):
+                    qr[0, j, lane] = cr[0, j, lane] * ir - ci[0, j, lane] * ii
+                    qi[0, j, lane] = cr[0, j, lane] * ii + ci[0, j, lane] * ir
+        # the chords' ends and their ancestors, every column: Q = (b P_p − c) / a', P = P_p − z Q where |τ| ≤ 1/2
+        # (τ = −z b / a'), else P = (a P_p + z c) / a'
+        for r in range(1, n_anc):
+            pos = anc_pos[r]
+            rp = anc[ppos[pos]]
+            for lane in range(W):
+                t_r = tr[pos, lane]
+                t_i = ti[pos, lane]
+                mag = t_r * t_r + t_i * t_i
+                least[lane] = min(least[lane], mag)
+                ir = t_r / mag
+                ii = -t_i / mag
+                b_r = br[pos, lane]
+                b_i = bi[pos, lane]
+                wr = b_r * ir - b_i * ii
+                wi = b_r * ii + b_i * ir
+                zr_ = zr[pos, lane]
+                zi_ = zi[pos, lane]
+                taur = -(zr_ * wr - zi_ * wi)
+                taui = -(zr_ * wi + zi_ * wr)
+                near = taur * taur + taui * taui <= 0.25
+                a_r = ar[pos, lane]
+                a_i = ai[pos, lane]
+                for j in range(m):
+                    ppr = qr[rp, j, lane]
+                    ppi = qi[rp, j, lane]
+                    c_r = cr[r, j, lane]
+                    c_i = ci[r, j, lane]
+                    # c / a'
+                    dr = c_r * ir - c_i * ii
+                    di = c_r * ii + c_i * ir
+                    if near:
+                        fr = (wr * ppr - wi * ppi) - dr
+                        fim = (wr * ppi + wi * ppr) - di
+                        qr[r, j, lane] = ppr - (zr_ * fr - zi_ * fim)
+                        qi[r, j, lane] = ppi - (zr_ * fim + zi_ * fr)
+                    else:
+                        xr = (a_r * ppr - a_i * ppi) + (zr_ * c_r - zi_ * c_i)
+                        xi = (a_r * ppi + a_i * ppr) + (zr_ * c_i + zi_ * c_r)
+                        qr[r, j, lane] = xr * ir - xi * ii
+                        qi[r, j, lane] = xr * ii + xi * ir
+        # the chord flows, lane by lane: z_d q_d = P_from − P_to with P = P⁰ + Σ q_e Pᵉ
+        for lane in range(W):
+            for d in range(k):
+                rf = anc[chord_from[d]]
+                rt = anc[chord_to[d]]
+                rhs[d] = complex(qr[rf, 0, lane] - qr[rt, 0, lane], qi[rf, 0, lane] - qi[rt, 0, lane])
+                for e in range(k):
+                    system[d, e] = -complex(qr[rf, e + 1, lane] - qr[rt, e + 1, lane],
+                                            qi[rf, e + 1, lane] - qi[rt, e + 1, lane])
+                zz = complex(chord_R[d], om[lane] * chord_L[d])
+                if chord_zcol[d] >= 0:
+                    zz += xz[fi[lane], chord_zcol[d]]
+                system[d, d] += zz
+            if not _solve_dense(system, rhs, k):
+                least[lane] = 0.0
+            for d in range(k):
+                flows[lane, d] = rhs[d]
+        # the ancestors' pressures and Norton terms with the flows found (into column 0)
+        for r in range(n_anc):
+            for lane in range(W):
+                sr = qr[r, 0, lane]
+                si = qi[r, 0, lane]
+                nr = cr[r, 0, lane]
+                ni = ci[r, 0, lane]
+                for d in range(k):
+                    fr = flows[lane, d].real
+                    fim = flows[lane, d].imag
+                    sr += fr * qr[r, d + 1, lane] - fim * qi[r, d + 1, lane]
+                    si += fr * qi[r, d + 1, lane] + fim * qr[r, d + 1, lane]
+                    nr += fr * cr[r, d + 1, lane] - fim * ci[r, d + 1, lane]
+                    ni += fr * ci[r, d + 1, lane] + fim * cr[r, d + 1, lane]
+                qr[r, 0, lane] = sr
+                qi[r, 0, lane] = si
+                cr[r, 0, lane] = nr
+                ci[r, 0, lane] = ni
+        # every node from the source outwards
+        for lane in range(W):
+            pr[0, lane] = qr[0, 0, lane]
+            pi[0, lane] = qi[0, 0, lane]
+        for pos in range(1, n):
+            p = ppos[pos]
+            if not full and p != 0:
+                continue
+            r = anc[pos]
+            for lane in range(W):
+                t_r = tr[pos, lane]
+                t_i = ti[pos, lane]
+                mag = t_r * t_r + t_i * t_i
+                least[lane] = min(least[lane], mag)
+                ir = t_r / mag
+                ii = -t_i / mag
+                b_r = br[pos, lane]
+                b_i = bi[pos, lane]
+                wr = b_r * ir - b_i * ii
+                wi = b_r * ii + b_i * ir
+                ppr = pr[p, lane]
+                ppi = pi[p, lane]
+                fr = wr * ppr - wi * ppi
+                fim = wr * ppi + wi * ppr
+                if r >= 0:
+                    c_r = cr[r, 0, lane]
+                    c_i = ci[r, 0, lane]
+                    fr -= c_r * ir - c_i * ii
+                    fim -= c_r * ii + c_i * ir
+                    pr[pos, lane] = qr[r, 0, lane]
+                    pi[pos, lane] = qi[r, 0, lane]
+                else:
+                    zr_ = zr[pos, lane]
+                    zi_ = zi[pos, lane]
+                    taur = -(zr_ * wr - zi_ * wi)
+                    taui = -(zr_ * wi + zi_ * wr)
+                    if taur * taur + taui * taui <= 0.25:
+                        pr[pos, lane] = ppr + (ppr * taur - ppi * taui)
+                        pi[pos, lane] = ppi + (ppr * taui + ppi * taur)
+                    else:
+                        a_r = ar[pos, lane]
+                        a_i = ai[pos, lane]
+                        xr = a_r * ir - a_i * ii
+                        xi = a_r * ii + a_i * ir
+                        pr[pos, lane] = ppr * xr - ppi * xi
+                        pi[pos, lane] = ppr * xi + ppi * xr
+                tr[pos, lane] = sign[pos] * fr  # the branch flow, kept in a' 's row (no longer read)
+                ti[pos, lane] = sign[pos] * fim
+        for lane in range(min(W, hi - start)):
+            f = fi[lane]
+            # x − x is 0 for every finite x and NaN for an infinity or a NaN: one test per lane at the end
+            nan = 0.0
+            for pos in range(n):
+                if not full and pos > 0 and ppos[pos] != 0:
+                    continue
+                vr = pr[pos, lane]
+                vi = pi[pos, lane]
+                nan += (vr - vr) + (vi - vi)
+                out_p[f, order[pos]] = complex(vr, vi)
+            for pos in range(1, n):
+                if not full and ppos[pos] != 0:
+                    continue
+                vr = tr[pos, lane]
+                vi = ti[pos, lane]
+                nan += (vr - vr) + (vi - vi)
+                out_q[f, branch[pos]] = complex(vr, vi)
+            for d in range(k):
+                out_q[f, chords[d]] = flows[lane, d]
+                nan += (flows[lane, d].real - flows[lane, d].real) + (flows[lane, d].imag - flows[lane, d].imag)
+            if not (least[lane] > 0.0 and nan == 0.0):
+                status[f] = 1
