@@ -70,7 +70,7 @@ def thickness_problem(thickness: float, radius: float, where: str = "") -> str |
     where a thin-wall formula means anything; a thickness of the radius or more is a unit slip or a diameter taken
     for a radius.  So h < r is required, h = r refused too.
 
-    >>> thickness_problem(0.001, 0.01) is None, thickness_problem(0.02, 0.01)[:56]
+    >>> thickness_problem(0.001, 0.01) is None, thickness_problem(0.02, 0.01)[:58]
     (True, 'the wall thickness 0.02 m is not less than the radius 0.01')
     """
     if thickness < radius:
