@@ -166,16 +166,21 @@ def test_quirk_missing_h0_uses_the_empirical_law(tmp_path):
     daughter = document["vessel"][1]
     assert daughter["thickness"] == pytest.approx(0.004 * (a * math.exp(b * 0.004) + c * math.exp(d * 0.004)),
                                                   rel=1e-15, abs=0)  # abs=0: h of 6.6e-4 m
+    # (the same operations on both sides but math.exp here, numpy's exp there: <= 1 ulp each, 2 ε; 1e-15 = 4.5 ε)
     table = document["vessel"][0]["thickness"]
     assert table["kind"] == "table" and table["interpolation"] == "pchip" and len(table["positions"]) == 7
     radii = 0.01 + (0.008 - 0.01) * np.array(table["positions"]) / 0.1
-    assert np.allclose(table["values"], empirical_thickness(radii), rtol=1e-15, atol=0)
+    # the same law on radii rebuilt here (3 roundings, ×(1 + |bR| ≈ 6) through the exponent: 18 ε) + exp's ulp and 4
+    # ops: 24 ε = 5.3e-15 worst, above the 1e-15 this had (measured 0: the importer builds the radii the same way)
+    assert np.allclose(table["values"], empirical_thickness(radii), rtol=1e-14, atol=0)
     assert table["positions"][0] == 0.0 and table["positions"][-1] == 0.1
     assert document["vessel"][0]["wall_law"] == "thin-wall-incompressible"
     # The benchmark's CGS form of the law (b = -5.053 /cm, d = -0.1114 /cm) is the same law:
     r_cm = 0.5
     h_cm = r_cm * (0.2802 * math.exp(-5.053 * r_cm) + 0.1324 * math.exp(-0.1114 * r_cm))
-    assert float(empirical_thickness(r_cm / 100)) * 100 == pytest.approx(h_cm, rel=1e-12, abs=0)
+    # the constants' decimal roundings (1 ε each) × |bR| = 2.5 in the small term, exp's ulp, ~6 ops, /100 and ×100:
+    # ~10 ε = 2.2e-15; was rel=1e-12, too loose to fail (measured 0); 1e-14 leaves 4.5x
+    assert float(empirical_thickness(r_cm / 100)) * 100 == pytest.approx(h_cm, rel=1e-14, abs=0)
 
 
 def _z0(document, vessel_name):
@@ -192,9 +197,12 @@ def test_quirk_two_element_outlet(tmp_path, mode):
     term = next(t for t in document["termination"] if t["node"] == "n3")
     z0 = _z0(document, "a")  # the importer's Z0 must be the netlist's own rho c / A0 at the end
     expected = {"matched": (z0, 3.0e9 - z0), "parallel": (0.0, 3.0e9), "openbf-code": (3.0e9, 3.0e9 - z0)}[mode]
-    assert term["r1"] == pytest.approx(expected[0], rel=1e-13) and term["r2"] == pytest.approx(expected[1], rel=1e-13)
+    # Z0 = ρc/A0, c = √(2Eh/(3ρR)), on each side (importer, netlist): ~12 roundings each, 25 ε = 5.6e-15; r2 = R1 − Z0
+    # with Z0/R1 = 0.06 adds ~3 ε; was rel=1e-13 (450 ε; measured 0.76 ε); 2e-14 leaves 3.5x
+    assert term["r1"] == pytest.approx(expected[0], rel=2e-14) and term["r2"] == pytest.approx(expected[1], rel=2e-14)
     assert term["compliance"] == 1.0e-10
     if mode != "openbf-code":  # the steady terminal resistance is R_T
+        # Z0 + (R1 − Z0): 2 roundings at the scale of R1, <= 1 ε = 2.2e-16; measured 0; 1e-15 leaves 4.5x
         assert term["r1"] + term["r2"] == pytest.approx(3.0e9, rel=1e-15)
 
 
@@ -211,8 +219,8 @@ def test_quirk_inlet_impedance_matching(tmp_path):
                                                    "Rt: 0.0"))
     document = read_openbf(path)
     term = next(t for t in document["termination"] if t["node"] == "n3")
-    assert term["r1"] == pytest.approx(_z0(document, "a"), rel=1e-13)
-    assert term["r1"] + term["r2"] == pytest.approx(2.1e9, rel=1e-15)
+    assert term["r1"] == pytest.approx(_z0(document, "a"), rel=2e-14)  # 25 ε, as above; was 1e-13; measured 0.5 ε
+    assert term["r1"] + term["r2"] == pytest.approx(2.1e9, rel=1e-15)  # Z0 + (R1 + R2 − Z0): <= 1.5 ε; measured 0
 
 
 @pytest.mark.parametrize("rt", [0.0, 0.5, -0.25, 1.0, -1.0])
@@ -222,7 +230,10 @@ def test_quirk_reflection_coefficient_outlet(tmp_path, rt):
     term = next(t for t in document["termination"] if t["node"] == "n3")
     assert term["kind"] == {0.0: "matched", 1.0: "closed", -1.0: "open"}.get(rt, "resistance")
     solution = lineanalog.solve(parse_document(document), f=[2.0, 9.0], shape="exact")
-    assert np.allclose(solution.in_network_reflection_coefficient("n3"), rt, rtol=0, atol=1e-12)
+    # P/Q at the end equals Z_L to the tree solve's rounding (~10 roundings per vessel, 2 vessels) + Γ's 6 + the
+    # importer's Z_L (~15): ~40 ε on Z; |dΓ/d ln Z| <= 1/2: 20 ε = 4.4e-15; was atol=1e-12 (4500 ε; measured
+    # <= 0.87 ε = 1.9e-16); 1e-14 leaves 2x on the worst case
+    assert np.allclose(solution.in_network_reflection_coefficient("n3"), rt, rtol=0, atol=1e-14)
 
 
 def test_quirk_no_outlet_data_is_openbf_default_matched(tmp_path):
@@ -440,7 +451,10 @@ def test_quirk_total_resistance_with_compliance_is_a_matched_windkessel(tmp_path
     document = read_segments(write(tmp_path, "rt.csv", text), density=1000)
     term, = document["termination"]
     z0 = 1000 * 6.0 / (math.pi * 0.005**2)
-    assert term["kind"] == "windkessel" and term["r1"] == pytest.approx(z0, rel=1e-15)
+    # 4 roundings each side in a different order (π R R vs π R²): 8 ε = 1.8e-15 worst, above the 1e-15 this had
+    # (measured 1 ε); 4e-15 leaves 2x
+    assert term["kind"] == "windkessel" and term["r1"] == pytest.approx(z0, rel=4e-15)
+    # Z0 + (R_T − Z0): 2 roundings at the scale of R_T, <= 1 ε; measured 0; 1e-15 leaves 4.5x
     assert term["r1"] + term["r2"] == pytest.approx(3e9, rel=1e-15) and term["compliance"] == 1e-10
 
 
@@ -451,7 +465,9 @@ def test_segments_with_node_columns_allow_loops(tmp_path):
                              viscous="poiseuille")
     network = parse_document(document)
     assert network.loops() and network.source.node == "in"
-    assert document["termination"] == [{"node": "out", "kind": "resistance", "resistance": pytest.approx(2000e5)}]
+    # dyn s/cm^5 -> Pa s/m^3 is ×1e5, 1-2 roundings (measured exact); was approx's default rel=1e-6; 1e-15 = 4.5 ε
+    assert document["termination"] == [{"node": "out", "kind": "resistance",
+                                        "resistance": pytest.approx(2000e5, rel=1e-15, abs=0)}]
     solution = lineanalog.solve(network, f=F)
     assert solution.solver == "loops"
 

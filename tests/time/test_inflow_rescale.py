@@ -18,8 +18,8 @@ from lineanalog.time.inflow import (
 ML, L_PER_MIN = 1e-6, 1e-3 / 60
 # Tolerances are rounding, each with its count of roundings beside it (ε = 2.2e-16; worst case, the values of order
 # 1 and without cancellation unless said): a trapezoid over n intervals is 3n + (n - 1) ε.  abs=0 throughout: flows
-# of 1e-6 m³/s are below the
-# reach of approx's default abs=1e-12, which had made the stated rel meaningless for them (1.4e-8 relative).
+# of 1e-6 m³/s are below the reach of approx's default abs=1e-12, which had made the stated rel meaningless for
+# them (1.4e-8 relative).
 # A triangle of ejection (0 -> 500 ml/s at 0.1 s -> 0 at 0.3 s), a backflow dip, then a flat diastole to 1 s:
 # SV = 0.5 * 0.3 * 500 - 0.5 * 0.1 * 20 = 74 ml at 60 bpm.
 T = np.array([0.0, 0.1, 0.3, 0.35, 0.4, 0.7, 1.0])
