@@ -19,6 +19,9 @@ MMHG = 133.322387415
 # The bifurcation: inviscid vessels, two Windkessel ends of R1 + R2 = 1671 + 15000 dyn*s/cm^5: the mean pressure is
 # the mean flow times their parallel resistance, everywhere (tests/commands/test_cli_timedomain.py).
 BIFURCATION_R = (1671 + 15000) * 1e5 / 2  # Pa*s/m^3
+# The bounds below are the CSV's printed digits (lineanalog/commands/pulse.py): pressure_summary.csv has 6 significant
+# digits (%.6g: <= 5e-6 relative, so rel=1e-5 leaves 2x), waveforms.csv's time 6 decimals (%.6f: <= 5e-7 s, so
+# abs=1e-6 leaves 2x); the values themselves are exact to rounding (the mean is the DC term of a linear network).
 
 
 def _root(folder):
@@ -50,9 +53,10 @@ def test_adan56_uses_its_own_inflow(tmp_path, capsys):
     # the network is linear: the mean pressure is the mean inflow times the steady input resistance
     mean_own = inflow_summary(*read_inflow(inflow)).mean_flow
     mean_generic = inflow_summary(*read_inflow(bundled_inflow_path())).mean_flow
+    # two %.6g values: <= 1e-5 (measured 4.3e-6, of 105.391 and 96.2281's 5.3e-6); 2e-5 leaves 2x
     assert float(a["mean_mmHg"]) / float(b["mean_mmHg"]) == pytest.approx(mean_own / mean_generic, rel=2e-5)
-    assert _mean_flow(a) == pytest.approx(mean_own, rel=1e-5)
-    assert _period(own) == pytest.approx(1.0, abs=1e-6) and _period(generic) == pytest.approx(0.955, abs=1e-6)
+    assert _mean_flow(a) == pytest.approx(mean_own, rel=1e-5, abs=0)  # %.6g (measured 3.0e-6 of 4.4e-6); 1.1e-4 m³/s
+    assert _period(own) == pytest.approx(1.0, abs=1e-6) and _period(generic) == pytest.approx(0.955, abs=1e-6)  # %.6f
 
 
 def test_without_a_named_inflow_the_generic_one_says_so(tmp_path, capsys):
@@ -73,7 +77,7 @@ def test_an_inline_inflow(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert f"inflow inline table in {netlist} (named by the netlist)" in printed
     assert "stroke volume 60 ml, mean flow 60 ml/s = 3.6 l/min, heart rate 60 bpm" in printed
-    assert float(_root(out)["mean_mmHg"]) == pytest.approx(60e-6 * BIFURCATION_R / MMHG, rel=1e-5)
+    assert float(_root(out)["mean_mmHg"]) == pytest.approx(60e-6 * BIFURCATION_R / MMHG, rel=1e-5)  # %.6g: 2x
 
 
 @pytest.mark.parametrize("options, sv_ml, bpm", [
@@ -91,10 +95,11 @@ def test_rescaling(tmp_path, capsys, options, sv_ml, bpm):
     assert "as given: period 0.955 s, stroke volume 98.45 ml" in printed
     assert f"rescaled: period 0.8 s, stroke volume {sv_ml:.4g} ml" in printed
     assert ("stretch: every time x0.8377" if "stretch" in options else "pwdb rule: ejection 0.3118 -> ") in printed
-    assert _period(out) == pytest.approx(60 / bpm, abs=1e-6)
+    assert _period(out) == pytest.approx(60 / bpm, abs=1e-6)  # %.6f: <= 5e-7 s (measured 0)
     mean_flow = sv_ml * 1e-6 * bpm / 60
     root = _root(out)
-    assert _mean_flow(root) == pytest.approx(mean_flow, rel=1e-5)
+    assert _mean_flow(root) == pytest.approx(mean_flow, rel=1e-5, abs=0)  # %.6g (measured <= 2e-6); ~1e-4 m³/s
+    # %.6g: <= 5e-6 (measured <= 9e-7); 1e-5 leaves 2x
     assert float(root["mean_mmHg"]) == pytest.approx(mean_flow * BIFURCATION_R / MMHG, rel=1e-5)
 
 
@@ -105,7 +110,7 @@ def test_the_pwdb_rule_shortens_ejection_less_than_the_beat(tmp_path, capsys):
                  "-o", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "pwdb rule: ejection 0.3118 -> 0.2858 s (x0.9166, Weissler 1961)" in printed
-    assert _period(out) == pytest.approx(60 / 90, abs=1e-6)
+    assert _period(out) == pytest.approx(60 / 90, abs=1e-6)  # %.6f: <= 5e-7 s
 
 
 @pytest.mark.parametrize("options, pieces", [
@@ -138,4 +143,4 @@ def test_the_pwdb_rule_refuses_a_carotid_inflow_and_stretch_takes_it(tmp_path, c
     assert main(["pulse", "boileau2015-common-carotid", "--no-plots", "--heart-rate", "70", "--rescale-method",
                  "stretch", "-o", str(out)]) == 0
     assert "rescaled: period 0.8571 s, stroke volume 7.15 ml" in capsys.readouterr().out
-    assert _period(out) == pytest.approx(60 / 70, abs=1e-6)
+    assert _period(out) == pytest.approx(60 / 70, abs=1e-6)  # %.6f: <= 5e-7 s
