@@ -35,7 +35,7 @@ def test_scaling_keeps_the_kind_and_scales_the_values(profile):
             np.testing.assert_allclose(scaled(S), k * profile(S), rtol=1e-14)
         divided = profile / k
         assert type(divided) is type(profile)
-        np.testing.assert_allclose(divided(S), profile(S) / k, rtol=1e-14)
+        np.testing.assert_allclose(divided(S), profile(S) / k, rtol=1e-14)  # as above (module notes); measured 2.1 U
 
 
 def test_a_scaled_profile_stores_the_scaled_numbers_exactly():
@@ -57,8 +57,9 @@ def test_adding_a_number(profile):
     assert type(shifted) is (pr.Sum if isinstance(profile, pr.Exponential) else type(profile))
     np.testing.assert_allclose(shifted(S), profile(S) + 0.75, rtol=1e-14)  # rounding (module notes)
     np.testing.assert_allclose((0.75 + profile)(S), profile(S) + 0.75, rtol=1e-14)
+    # values 0.75-3 here, so p - 0.5 and 5 - p have condition <= 4 (the module notes' bound); measured <= 2.5 U
     np.testing.assert_allclose((profile - 0.5)(S), profile(S) - 0.5, rtol=1e-14)
-    np.testing.assert_allclose((5.0 - profile)(S), 5.0 - profile(S), rtol=1e-14)
+    np.testing.assert_allclose((5.0 - profile)(S), 5.0 - profile(S), rtol=1e-14)  # as the line above
 
 
 def test_sums_of_two_profiles_keep_a_kind_where_one_holds_them():
@@ -73,7 +74,7 @@ def test_sums_of_two_profiles_keep_a_kind_where_one_holds_them():
     assert t1 + t2 == pr.Table((0.0, 0.2, 0.4), (1.5, 2.5, 4.0), "linear", L)
     mixed = pr.Exponential(1.0, 2.0, L) + a
     assert isinstance(mixed, pr.Sum)
-    np.testing.assert_allclose(mixed(S), pr.Exponential(1.0, 2.0, L)(S) + a(S), rtol=1e-14)
+    np.testing.assert_allclose(mixed(S), pr.Exponential(1.0, 2.0, L)(S) + a(S), rtol=1e-14)  # module notes; meas. 0
     assert isinstance(pr.Constant(1.0, L) + a, pr.Linear)
 
 
@@ -86,9 +87,12 @@ def test_a_sum_integrates_as_its_closed_form():
     assert isinstance(total, pr.Sum)
     rate = np.log(0.25) / L
     a, b = np.array([0.0, 0.1]), np.array([0.1, 0.4])
+    # quadrature: 10 positive terms of ~5 roundings + 9 adds ≈ 20 U; the closed form: two exps' ulps (2 U) times the
+    # cancellation (1 + e^{-0.35}) / (1 - e^{-0.35}) = 5.8, + 3 more, ≈ 15 U: 35 U = 3.9e-15; measured 2.5 U and
+    # 3.0 U; 1e-14 leaves 2.5x
     np.testing.assert_allclose(total.integrate(total.evaluate, a, b),
                                3.0 * (np.exp(rate * b) - np.exp(rate * a)) / rate, rtol=1e-14)
-    np.testing.assert_allclose(total.integrate_inverse(a, b),
+    np.testing.assert_allclose(total.integrate_inverse(a, b),  # as the line above
                                (np.exp(-rate * a) - np.exp(-rate * b)) / (3.0 * rate), rtol=1e-14)
     table_sum = pr.Table((0.0, 0.1, 0.4), (1.0, 2.0, 2.0), "linear", L) + pr.Exponential(1.0, 1.0, L)
     assert isinstance(table_sum, pr.Sum)
@@ -119,7 +123,9 @@ def test_positivity_checks_keep_their_meaning():
     # prove it: the sum is reported as not positive, on the safe side
     unproven = pr.Exponential(2.0, 4.0, L) - pr.Exponential(1.0, 3.5, L)
     assert np.all(unproven(S) > 0)
-    assert unproven.minimum()[0] == pytest.approx(-1.5)
+    # 2 + (-3.5): the terms' end values, each 1-2 roundings (a power at the end) from exact: 4 U; measured exactly
+    # -1.5; was approx's default rel=1e-6
+    assert unproven.minimum()[0] == pytest.approx(-1.5, rel=4 * U, abs=0)
 
 
 @pytest.mark.parametrize("profile", KINDS + [pr.Power(KINDS[1], 2.0, np.pi), KINDS[2] + KINDS[4]],
