@@ -92,6 +92,7 @@ def test_a_tapered_vessel_is_scaled_by_power(tree):
     targets = resolve(Parameter("k", f"vessel.{name}.area", low=0.5, high=2), tree)
     variant, _ = apply_parameters(tree, None, [("k", 1.3, targets)])
     s = np.linspace(0.0, tree.vessel(name).length, 7)
+    # k × p**1: the power exact, 1 rounding each side, <= 1 ε apart (measured 0.5 ε); 1e-15 = 4.5 ε; atol 0 (default)
     np.testing.assert_allclose(variant.vessel(name).area(s), 1.3 * tree.vessel(name).area(s), rtol=1e-15)
 
 
@@ -100,9 +101,12 @@ def test_length_stretches_the_vessel_its_profiles_and_sites(tree):
     targets = resolve(Parameter("L", f"vessel.{name}.length", low=0.5, high=2, apply="factor"), tree)
     variant, _ = apply_parameters(tree, None, [("L", 1.5, targets)])
     old, new = tree.vessel(name), variant.vessel(name)
-    assert new.length == pytest.approx(1.5 * old.length, rel=1e-15)
-    np.testing.assert_allclose(new.area(np.array([1.5 * 0.03])), old.area(np.array([0.03])), rtol=1e-15)
-    assert variant.sites["carotid"][1] == pytest.approx(1.5 * tree.sites["carotid"][1], rel=1e-15)
+    # one product each side (<= 1 ε; measured 0); abs=0: lengths of 0.2 m, where approx's abs=1e-12 is 5e-12 relative
+    assert new.length == pytest.approx(1.5 * old.length, rel=1e-15, abs=0)
+    # s/L on the stretched vessel vs the old: 2 roundings in the position, × d ln A / d ln s <= 1, + 2 in the
+    # interpolation: 4 ε = 8.9e-16, too close to the 1e-15 this had (measured 0); 4e-15 leaves 4.5x
+    np.testing.assert_allclose(new.area(np.array([1.5 * 0.03])), old.area(np.array([0.03])), rtol=4e-15)
+    assert variant.sites["carotid"][1] == pytest.approx(1.5 * tree.sites["carotid"][1], rel=1e-15, abs=0)  # as length
 
 
 def test_terminations_blood_and_stroke_volume(bifurcation):
@@ -183,11 +187,13 @@ def test_heart_rate_and_stroke_volume_rescale_the_inflow_together(bifurcation):
     t = np.array([0.0, 0.1, 0.3, 0.35, 0.4, 1.0])
     q = np.array([0.0, 400e-6, 0.0, -50e-6, 0.0, 0.0])
     rate = units.to_si("90 bpm", "frequency")
-    assert rate == pytest.approx(1.5, rel=1e-15)
+    assert rate == pytest.approx(1.5, rel=1e-15)  # 90 / 60: 1 rounding (measured exact)
     _, (t2, q2) = apply_parameters(bifurcation, (t, q), [("hr", rate, hr), ("sv", 7e-5, sv)],
                                    rescale_method="stretch")
-    assert t2[-1] - t2[0] == pytest.approx(1 / 1.5, rel=1e-15)
-    assert np.trapezoid(q2, t2) == pytest.approx(7e-5, rel=1e-14)
+    assert t2[-1] - t2[0] == pytest.approx(1 / 1.5, rel=1e-15)  # 1 / 1.5 each side, 1-2 roundings (measured 0)
+    # the volume is scaled by 7e-5 / trapezoid and summed again: 2 trapezoids of 5 intervals (19 ε each) + 2 = 40 ε
+    # = 8.9e-15 worst (measured 0); 2e-14 leaves 2x; abs=0 as 7e-5 m³ is within approx's default abs=1e-12 of 1.4e-8
+    assert np.trapezoid(q2, t2) == pytest.approx(7e-5, rel=2e-14, abs=0)
     _, (t3, q3) = apply_parameters(bifurcation, (t, q), [("hr", rate, hr), ("sv", 7e-5, sv)])
     once = rescale_inflow(t, q, stroke_volume=7e-5, heart_rate=1.5, method="pwdb")
     np.testing.assert_array_equal(t3, once.t)
@@ -217,5 +223,5 @@ def test_a_heart_rate_study_gives_beat_fractions_and_the_mean_pressure_follows_t
     ds = run_study(study)
     assert ds["time"].attrs["units"] == "1" and ds["time"].values[-1] == 1.0
     mean = ds["mean_pressure@root"].values
-    assert mean[1] / mean[0] == pytest.approx(1.5, rel=1e-12)
+    assert mean[1] / mean[0] == pytest.approx(1.5, rel=1e-12)  # 256 samples' sum: ~1e-13 (docstring); 10x
     assert np.all(np.isfinite(ds["pressure@root"].values))

@@ -53,6 +53,8 @@ def test_saltelli_makes_n_times_d_plus_2_variants():
 def test_distributions_map_the_unit_interval_through_their_quantiles():
     u = np.array([0.01, 0.25, 0.5, 0.9])
     normal = Parameter("n", distribution="normal", mean=2.0, sd=0.5)
+    # the same scipy call on both sides: identical bits (measured 0); 1e-15 = 4.5 ε would allow a differently
+    # rounded loc + scale x (condition <= 3.8 at u = 0.01: ~4 ε)
     np.testing.assert_allclose(normal.ppf(u), stats.norm.ppf(u, 2.0, 0.5), rtol=1e-15)
     truncated = Parameter("t", distribution="normal", mean=0.0, sd=1.0, low=0.0)
     x = truncated.ppf(np.linspace(0.001, 0.999, 50))
@@ -60,8 +62,10 @@ def test_distributions_map_the_unit_interval_through_their_quantiles():
     # the median of a half-normal is Φ⁻¹(3/4); scipy's truncnorm to rounding of its own quantile function (1e-12)
     assert truncated.ppf(0.5) == pytest.approx(stats.norm.ppf(0.75), rel=1e-12)
     lognormal = Parameter("l", distribution="lognormal", median=3.0, sigma=0.2)
-    assert lognormal.ppf(0.5) == pytest.approx(3.0, rel=1e-15)
-    assert lognormal.ppf(stats.norm.cdf(1.0)) == pytest.approx(3.0 * math.exp(0.2), rel=1e-12)
+    assert lognormal.ppf(0.5) == pytest.approx(3.0, rel=1e-15)  # exp(log 3 + 0): 0.5 ε + exp's ulp; measured 1 ε
+    # Φ(1)'s rounding through Φ⁻¹ (ε·Φ/φ = 3.5 ε) + Φ⁻¹'s own ~2 ε, × σ = 0.2, + log 3, the sum and exp: ~4 ε =
+    # 9e-16; was rel=1e-12, too loose to fail (measured 0); 4e-15 leaves 4.5x
+    assert lognormal.ppf(stats.norm.cdf(1.0)) == pytest.approx(3.0 * math.exp(0.2), rel=4e-15)
 
 
 def test_rows_come_from_a_csv_with_units(tmp_path):
