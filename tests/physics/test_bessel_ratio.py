@@ -59,6 +59,8 @@ def test_the_ratio_is_smooth_across_the_switch_to_hankel():
     alpha = HANKEL_ALPHA_MIN + h * np.arange(-6, 7) + h / 2
     w = womersley_middle(alpha)
     d2 = w[2:] - 2 * w[1:-1] + w[:-2]
+    # a third difference sums 1 + 3 + 3 + 1 = 8 values' rounding, each a few ulp (measured <= 4.0 ε against jve
+    # here): 32 ε = 7.1e-15 of |w| with no jump; measured 4.9 ε = 1.1e-15; 1e-14 leaves 1.4x on that, 9x measured
     assert np.max(np.abs(np.diff(d2))) < 1e-14 * np.max(np.abs(w))
     below, at = womersley_middle(np.array([np.nextafter(HANKEL_ALPHA_MIN, 0.0), HANKEL_ALPHA_MIN]))
     assert abs(at / below - 1) < AGREEMENT
@@ -142,6 +144,9 @@ def test_the_fused_viscous_corrections_equal_the_table_and_sparse_product():
     expected = 1.0 + (matrix @ phi.T).T
     fused = add_viscous_corrections(omega, groups, matrix, np.ones((omega.size, 2000), dtype=complex))
     scale = np.max(np.abs(expected - 1.0), axis=1, keepdims=True)
+    # the same <= 8 products a row (max of diff(indptr)) summed in the same order and added to 1: what is left is the
+    # last rounding of 1 + Σ, <= 0.5 ulp of Σ (scale >= 5e7 here) plus a libm's ulp in φ: ~2 ε; measured
+    # 0.75 ε = 1.7e-16; 1e-15 = 4.5 ε leaves 2x
     assert np.max(np.abs(fused - expected) / scale) <= 1e-15
 
 
@@ -163,9 +168,14 @@ def test_the_chebyshev_factor_equals_40_digit_values_to_two_ulp():
     alpha = np.concatenate([rng.uniform(1.0, 128.0, 380), [1.0 + 2**-40, 2.0, 7.999999, 8.0, 8.000001, 31.9999,
                                                           32.0, 40.0, 127.99999, 5.5, 17.0, 100.0, 64.0, 96.0,
                                                           3.0, 4.0, 9.0, 10.0, 120.0, 126.0]])
+    area = np.pi * (alpha / np.sqrt(RHO / MU)) ** 2
+    # the α the function sees, back from the area, is 2 ε from α (measured); φ at that α is what the series owes
+    # (comparing with φ at α instead had measured 1.61 ε = 3.6e-16 against the 2 ε bound, the round trip's share)
+    alpha = losses.womersley_number(area, 1.0, RHO, MU)
     exact = np.array([_mpmath_factor(a) for a in alpha])
-    fitted = losses.womersley_viscous_factor(np.pi * (alpha / np.sqrt(RHO / MU)) ** 2, 1.0, RHO, MU)
-    np.testing.assert_allclose(fitted, exact, rtol=4.4e-16, atol=0)
+    fitted = losses.womersley_viscous_factor(area, 1.0, RHO, MU)
+    # 2 ulp (docstring); measured 0.95 ε = 2.1e-16 at the α seen: 2x
+    np.testing.assert_allclose(fitted, exact, rtol=2 * np.finfo(float).eps, atol=0)
     subtracted = losses._womersley_ratio(alpha) - 0.125j * alpha**2
     assert np.max(np.abs(subtracted - exact) / np.abs(exact)) > 4 * 4.4e-16  # the old form is visibly worse
 
