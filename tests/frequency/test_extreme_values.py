@@ -60,8 +60,11 @@ def test_the_flow_balance_of_a_near_ideal_pressure_source_is_measured_against_it
     network = lineanalog.parse_netlist(dict(schema.EXAMPLES)["Pressure source behind a matched source impedance"])
     ideal = lineanalog.solve(dataclasses.replace(network, source=dataclasses.replace(network.source, impedance=None)))
     small = lineanalog.solve(dataclasses.replace(network, source=dataclasses.replace(network.source, impedance=1e-20)))
+    # rounding against the largest term (the injection): a few ε, measured 0.73 ε and 0.50 ε; the failure guarded
+    # against is 1e16.  1e-12 (4500 ε) is a separation, not a rounding bound: it leaves room for the forward error
+    # of Z_in (condition × backward error), not derived here
     assert np.max(small.flow_imbalance()) < 1e-12
-    assert np.max(np.abs(small.input_impedance() / ideal.input_impedance() - 1)) < 1e-12
+    assert np.max(np.abs(small.input_impedance() / ideal.input_impedance() - 1)) < 1e-12  # as the line above
 
 
 NEAR_SHORT = lineanalog.examples.path("uniform-matched").read_text(encoding="utf-8").replace(
@@ -80,4 +83,7 @@ def test_a_subtree_that_draws_far_more_than_its_branch_passes_on_is_solved_to_ro
         solution = lineanalog.solve(lineanalog.parse_netlist(text), f=[0.0, 1.0, 20.0], solver=solver,
                                     backend=backend)
     kcl, law = solution.residual()
+    # residuals against the largest term of their kind: tree solves (d + 4) ε backward + (d + 2) ε to evaluate, d <= 3:
+    # 12 ε = 2.7e-15; measured <= 2.4 ε (tree), <= 4.3 ε (sparse LU, whose pivot growth is not bounded here).  The
+    # failures guarded against are 1e15 and 1e19: 1e-12 (4500 ε) separates them without bounding the LU's growth
     assert kcl < 1e-12 and law < 1e-12 and np.max(solution.flow_imbalance()) < 1e-12
