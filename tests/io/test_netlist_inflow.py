@@ -110,8 +110,10 @@ def test_a_bad_csv_names_the_netlist_the_csv_and_its_line(tmp_path):
 def test_an_inline_table(units, inflow, expected):
     source = lineanalog.parse_netlist(netlist(inflow, units=units), source="inline.toml").source
     t, q = source.inflow_waveform()
-    np.testing.assert_allclose(t, [0, 0.4, 1], rtol=1e-15)
-    np.testing.assert_allclose(q, expected, rtol=1e-14)
+    np.testing.assert_allclose(t, [0, 0.4, 1], rtol=1e-15)  # ms -> s: 1 rounding + the literal's, <= 1 ε = 2.2e-16
+    # <= 6 roundings (the factors 1e-3, 1/60, 1e-6, the product, the literal 5e-4), half an ulp each: 3 ε = 6.7e-16;
+    # was rtol=1e-14 (45 ε); 4e-15 leaves 6x; atol 0: the zero rows stay exactly 0
+    np.testing.assert_allclose(q, expected, rtol=4e-15)
     assert source.inflow_origin == "inline table in inline.toml"
 
 

@@ -64,7 +64,9 @@ def test_a_polynomial_touching_zero_is_refused_and_one_staying_above_is_not():
     assert touching.minimum()[0] == 0.0
     above = pr.Polynomial(2.0, (1.0, 0.5, -0.2), "x", 0.36, 0.2)  # on x/0.36 in [-0.556, 0]: smallest at x = -L
     u = -0.2 / 0.36
-    assert above.minimum() == (pytest.approx(2.0 * (1.0 + 0.5 * u - 0.2 * u * u), rel=1e-15), 0.0)
+    # ~6 roundings each side (Horner there, this form here), condition (1 + 0.28 + 0.06) / 0.66 = 2: 2 × 6 × 2 half-ulps
+    # = 12 ε = 2.7e-15 worst, above the 1e-15 this had; 1e-14 leaves 4x
+    assert above.minimum() == (pytest.approx(2.0 * (1.0 + 0.5 * u - 0.2 * u * u), rel=1e-14, abs=0), 0.0)
 
 
 @pytest.mark.parametrize("interpolation", ["linear", "pchip"])
@@ -100,7 +102,8 @@ def test_a_wall_as_thick_as_the_radius_or_thicker_is_refused(thickness, at):
 
 
 def test_a_wall_thinner_than_the_radius_is_accepted():
-    assert netlist(walled_tube(0.499)).vessels[0].length == pytest.approx(0.1)
+    # the length as written, <= 1 unit conversion: 1 ε; was approx's default rel=1e-6 (and abs=1e-12)
+    assert netlist(walled_tube(0.499)).vessels[0].length == pytest.approx(0.1, rel=1e-15, abs=0)  # 1 ε: 4.5x
 
 
 def table_tube(rows, **fields) -> str:

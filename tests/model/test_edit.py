@@ -52,6 +52,7 @@ def test_a_new_radius_keeps_the_given_wave_speed_as_the_netlist_does(template):
     edited = template.with_vessel("aorta", radius=0.013)  # a number is SI
     assert edited.vessels == _parsed_with(template, "aorta", radius="0.013 m").vessels
     aorta = edited.vessel("aorta")
+    # the wave speed as given, at most a unit conversion away: <= 1 ε = 2.2e-16; 1e-15 = 4.5 ε
     assert aorta.stiffness_given_as == "wave_speed" and float(aorta.wave_speed(0.1)) == pytest.approx(5.0, rel=1e-15)
     linear = pr.Linear(0.013, 0.009, template.vessel("aorta").length)
     assert template.with_vessel("aorta", radius=linear).vessels == _parsed_with(
@@ -94,7 +95,7 @@ def test_the_length_stretches_the_profiles_and_the_sites():
     # the same values at each fraction: positions are one rounding apart, the profiles smooth: 1e-14
     np.testing.assert_allclose(new.area(fractions * new.length), vessel.area(fractions * vessel.length), rtol=1e-14)
     np.testing.assert_allclose(new.wave_speed(fractions * new.length), vessel.wave_speed(fractions * vessel.length),
-                               rtol=1e-14)
+                               rtol=1e-14)  # as the area above
     # constant and linear inputs: the same as the netlist with the length written in
     template = lineanalog.parse_netlist(schema.TEMPLATE)
     assert template.with_vessel("aorta", length="50 cm").vessels == _parsed_with(template, "aorta",

@@ -43,8 +43,10 @@ def test_the_vessel_table_holds_the_vessels_quantities(template):
     assert math.isnan(table.loc["aorta", "young_modulus_proximal"]) and table.loc["aorta", "wall_law"] == ""
     # Poiseuille's ∫ 8 pi mu / A0^2 ds of the uniform right vessel: 8 pi mu l / A0^2 (quadrature of a constant, 1e-15)
     right = template.vessel("right")
+    # ~6 roundings each side (8, π, μ, l, A², the quotient) in another order, half an ulp each: 6 ε = 1.3e-15, above
+    # the 1e-15 this had; 4e-15 leaves 3x
     assert table.loc["right", "poiseuille_resistance"] == pytest.approx(
-        8 * math.pi * template.viscosity * right.length / float(right.area(0.0)) ** 2, rel=1e-15)
+        8 * math.pi * template.viscosity * right.length / float(right.area(0.0)) ** 2, rel=4e-15)
 
 
 def test_units_are_in_the_attributes_and_read_by_the_unit_table(template):

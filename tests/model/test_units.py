@@ -224,7 +224,7 @@ def test_parse(text, dimension, expected):
 def test_string_with_unit_ignores_the_system_but_bare_string_uses_it():
     assert to_si("12 mm", "length", "CGS") == pytest.approx(12e-3, rel=1e-15)  # one rounding
     assert to_si("12", "length", "CGS") == pytest.approx(0.12, rel=1e-15)
-    assert to_si(12, "length", "CGS") == pytest.approx(0.12, rel=1e-15)
+    assert to_si(12, "length", "CGS") == pytest.approx(0.12, rel=1e-15)  # as the line above: 12 × 0.01, 1 rounding
 
 
 def test_numbers_of_other_types():
@@ -338,6 +338,7 @@ def test_round_trip(dimension, unit, x):
     # 1e-15: a multiplication then a division, each rounding by at most half an ulp (1.1e-16 relative).
     assert from_si(to_si(f"{x!r} {unit}", dimension), dimension, unit) == pytest.approx(x, rel=1e-15)
     si = to_si(x, dimension)
+    # 17 digits print a double exactly, so the factor's division and multiplication are all: 2 roundings, 1 ε
     assert to_si(format_quantity(si, dimension, unit, digits=17), dimension) == pytest.approx(si, rel=1e-15)
 
 

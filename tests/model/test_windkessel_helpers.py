@@ -67,7 +67,7 @@ def test_murray_splits_the_steady_flow_as_the_cube_of_the_radius(tree):
     cubes = {node: _end_radius(net, node) ** 3 for node in net.terminations}
     total_flow, total_cube = math.fsum(flows.values()), math.fsum(cubes.values())
     for node in net.terminations:
-        assert flows[node] / total_flow == pytest.approx(cubes[node] / total_cube, rel=2e-14, abs=0)
+        assert flows[node] / total_flow == pytest.approx(cubes[node] / total_cube, rel=2e-14, abs=0)  # 114 U: above
     assert total_flow == pytest.approx(solution.source_flow()[0].real, rel=2e-14, abs=0)  # abs=0: 1e-6 m³/s
 
 

@@ -78,4 +78,6 @@ def test_resample_to_pixels():
     down = resample(values, c, 100, 0)
     assert down.shape == (100, 2)
     assert np.max(np.abs(down[:, 0] - (2.0 * centres + 1.0))) <= 2.0
+    # a mean of equal values: a sum of k threes is exact (below 2^53) and /k rounds once (0.5 ε); 1e-14 = 45 ε also
+    # admits a weighted mean over the 10 samples a bin holds (~20 roundings, 2.2e-15): 4.5x
     assert np.allclose(down[:, 1], 3.0, rtol=1e-14, atol=0)
