@@ -129,6 +129,8 @@ def solved_soundly_or_refused(network, source: str):
         check_invariants(solution)
     else:  # an active impedance table: the circuit's laws still hold, Re Z_in may be negative
         kcl, law = solution.residual()
+        # as in tests/frequency/test_extreme_values.py: ~12 ε for a tree solve, the sparse LU's growth not bounded on
+        # fuzzed networks: 1e-12 separates rounding from a wrong solve (1e15-1e19 relative in the bugs it found)
         assert kcl < 1e-12 and law < 1e-12 and np.max(solution.flow_imbalance()) < 1e-12
 
 

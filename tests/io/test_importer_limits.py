@@ -248,7 +248,9 @@ def deck(tmp_path, text):
 
 def test_the_seed_deck_solves(tmp_path):
     solution = spice.read_spice(deck(tmp_path, DECK)).solve_ac()
-    assert solution.voltage("a")[0] == pytest.approx(1000.0)
+    # at 0 Hz V = I R: 1/R, the LU of a 1-node system and the back-substitution, <= 4 roundings (2 ε = 4.4e-16);
+    # was approx's default rel=1e-6; 4e-15 leaves 9x
+    assert solution.voltage("a")[0] == pytest.approx(1000.0, rel=4e-15, abs=0)
 
 
 @pytest.mark.parametrize("record, message", [

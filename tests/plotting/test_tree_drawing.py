@@ -29,7 +29,7 @@ def test_every_vessel_has_a_row_and_the_chords_are_the_loops(path):
     for vessel in network.vessels:
         if vessel.name not in layout.loops:
             span = layout.end[vessel.name] - layout.start[vessel.name]
-            assert span == pytest.approx(100.0 * vessel.length, rel=1e-12)
+            assert span == pytest.approx(100.0 * vessel.length, rel=1e-12)  # the docstring's ~100 additions
             assert span > 0  # every tree vessel points away from the source
 
 

@@ -72,7 +72,7 @@ def test_two_steps_with_a_drift_are_both_found_and_read():
     assert abs(first.amplitude - 1.0) <= 0.2 * DT and abs(first.arrival - 1.0) <= DT
     assert second.amplitude == pytest.approx(0.5, rel=1e-9)  # 1e-9: rounding in the least-squares fits
     assert abs(second.arrival - 3.0) <= DT
-    assert second.before == pytest.approx(1.0 + 0.2 * (second.arrival - 1.0), rel=1e-9)
+    assert second.before == pytest.approx(1.0 + 0.2 * (second.arrival - 1.0), rel=1e-9)  # the fits, as above
     # a threshold above the second step leaves the first alone
     assert len(find_fronts(t, y, before=0.0, threshold=0.6)) == 1
 
