@@ -131,7 +131,7 @@ def test_22_beds_equal_the_starfish_values():
     for name, k in names.items():
         assert loads[k]["status"].startswith("equals")
         rc, c = float(starfish[name]["wk3_Rc_Pa_s_per_m3"]), float(starfish[name]["wk3_C_m3_per_Pa"])
-        assert float(loads[k]["R_T_Pa_s_per_m3"]) == pytest.approx(rc / 0.8, rel=5e-4)
+        assert float(loads[k]["R_T_Pa_s_per_m3"]) == pytest.approx(rc / 0.8, rel=5e-4)  # 4 figures (docstring)
         # abs=0: a compliance of 3e-11 m³/Pa is below approx's default abs=1e-12 by only 30 times (3 % relative)
         assert float(loads[k]["C_T_m3_per_Pa"]) == pytest.approx(c, rel=5e-4, abs=0)
     assert sorted(k for k, load in loads.items() if load["status"].startswith("differs")) == [26, 31, 32, 36, 38, 40]

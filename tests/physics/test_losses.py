@@ -70,7 +70,7 @@ def test_stokes_reference_is_converged_and_poiseuille_at_rest():
     # bound 1.1e-9 at α = 0.1, the (n+1) ε times the componentwise condition of each; 1e-10 had been stated)
     for alpha in (0.1, 5.0, 30.0):
         bound = stokes_rounding(alpha, 96) + stokes_rounding(alpha, 160)
-        assert bound < 1e-8
+        assert bound < 1e-8  # the computed bound (1.1e-9 at α = 0.1, above) far below the 1e-6 it is used to check
         assert abs(stokes_reference(alpha, 96) / stokes_reference(alpha, 160) - 1) <= bound
     # At α = 0 the collocation solves the Poiseuille problem: w = 1 up to the rounding of the n = 96 solve
     assert abs(stokes_reference(0.0) - 1) <= stokes_rounding(0.0)  # observed 1.4e-13, bound 2.0e-10

@@ -60,7 +60,7 @@ def relative_to_largest(value, reference):
 def rounding(network, run, scheme="trapezoidal") -> float:
     """:func:`stepping_bound` for the steps of ``run``."""
     bound = stepping_bound(network, run.dt, round((run.t[-1] - run.t[0]) / run.dt), scheme)
-    assert bound < 1e-6, bound
+    assert bound < 1e-6, bound  # the computed bound must stay far below the O(1) errors of a wrong step (above)
     return bound
 
 
