@@ -399,6 +399,8 @@ def test_a_mutated_spice_deck_is_sound_or_refused(changes):
         for k, fk in enumerate(solution.f):
             matrix = (g + (2j * np.pi * fk) * c).tocsr()
             scale = abs(matrix).max() * np.max(np.abs(x[k])) + np.max(np.abs(b))
+            # a separation, not a rounding bound (the LU's growth on fuzzed decks is not bounded here): above rounding,
+            # below the 6e-9 backward error of the deck bug in tests/io/test_importer_limits.py
             assert np.max(np.abs(matrix @ x[k] - b)) <= 1e-10 * scale
 
 

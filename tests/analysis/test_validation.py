@@ -58,7 +58,7 @@ def test_junctions(report):
     eps = np.finfo(float).eps
     for j in report.junctions:
         assert j["error_exact"] < 16 * eps * (1 + 1 / max(abs(j["theory"]), 1e-3)), j
-        assert j["error_T"] < 5e-3, j
+        assert j["error_T"] < 5e-3, j  # the T ladder's O((kh)²) ≈ 3e-3 at 40 cells a wavelength (docstring)
     matched = [j for j in report.junctions if "matched" in j["name"]][0]
     assert abs(matched["theory"]) < 8 * eps  # eq. 6 with ΣY = Y1: a cancelling difference of sums, 8ε of Y1
 

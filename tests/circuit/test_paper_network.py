@@ -80,7 +80,7 @@ def test_error_at_40_cells_per_shortest_wavelength(convergence, name):
     assert exact["|P|"] < 1e-3, exact  # the 0.1 % target; exact cells carry no ladder error, only the sampling's
     for shape in ("T", "pi"):
         e = convergence[name, shape][k]
-        assert e["|P|"] < 6e-3 and e["a_p"] < 4e-3, (shape, e)
+        assert e["|P|"] < 6e-3 and e["a_p"] < 4e-3, (shape, e)  # the ladders' (kh)²/8 and (kh)²/24 (docstring)
         assert e["|P|"] > 1e-3, (shape, e)  # the ladder error is real: a test that cannot fail is a defect
 
 

@@ -98,6 +98,7 @@ def test_pulse_tables_and_plots(tmp_path, capsys):
     expected = mean_flow * (1671 + 15000) * 1e5 / 2 / 133.322387415  # mmHg
     for r in rows:
         assert float(r["mean_mmHg"]) == pytest.approx(expected, rel=1e-5)  # 6 significant digits in the CSV
+        # three %.6g values below 1000 mmHg (3 decimals): <= 5e-4 each, 1.5e-3 summed; 2e-3 leaves 1.3x
         assert float(r["pulse_mmHg"]) == pytest.approx(float(r["systolic_mmHg"]) - float(r["diastolic_mmHg"]),
                                                        abs=2e-3)
     ends = {r["site"]: float(r["pulse_mmHg"]) for r in rows}

@@ -329,4 +329,6 @@ R_j j 0 2e9
     for k, f in enumerate(solution.f):
         matrix = g + (2j * np.pi * f) * c
         scale = abs(matrix).max() * np.max(np.abs(x[k])) + np.max(np.abs(b))
+        # refined to rounding: the residual's own evaluation, <= 4 nonzeros a row + b, (4 + 1) half-ulps of scale =
+        # 2.5 ε, + ~1 ε of backward error left: 3.5 ε = 7.8e-16; measured 0.48 ε; 1e-15 = 4.5 ε leaves 1.3x
         assert np.max(np.abs(matrix @ x[k] - b)) < 1e-15 * scale

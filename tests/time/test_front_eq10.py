@@ -208,6 +208,7 @@ impedance = "matched"
         assert incident.arrival == pytest.approx(s / 5.0, rel=5e-4, abs=run.dt)
         at_arrival = np.pi ** -0.5 * ((reflected.arrival - incident.arrival) / width) ** -0.75 * incident.amplitude
         slope = abs(reflected.amplitude) * 0.3550 / (reflected.rise_time / 2.17)
+        # the two terms named above the incident's check: 5e-4, and the ringing at arrival over the slope + one step
         assert reflected.arrival == pytest.approx((0.60 - s) / 5.0, rel=5e-4, abs=at_arrival / slope + run.dt)
         expected_incident = 50.0 * (1 + airy_reading_bias(incident.window / incident.rise_time))
         expected_reflected = gamma * 50.0 * (1 + airy_reading_bias(reflected.window / reflected.rise_time))
