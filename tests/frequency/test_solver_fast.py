@@ -142,8 +142,10 @@ def test_tree_solvers_equal_the_general_solver_on_every_bundled_network(name):
     f = bundled_f(network)
     sparse = lineanalog.solve(network, f=f, solver="sparse")
     if not network.is_tree():  # a loop: the general solver and the loop method, which must satisfy the circuit laws
+        # 10 × check_invariants' default 1e-12 (conftest: a few hundred roundings an unknown) for the sparse LU and
+        # the chords' Schur complement on loops; a margin, not derived further
         check_invariants(sparse, rtol=1e-11)
-        check_invariants(lineanalog.solve(network, f=f, solver="loops", circuit=sparse.circuit), rtol=1e-11)
+        check_invariants(lineanalog.solve(network, f=f, solver="loops", circuit=sparse.circuit), rtol=1e-11)  # same
         with pytest.raises(SolveError, match="loops"):
             lineanalog.solve(network, f=f, solver="tree", circuit=sparse.circuit)
         return
