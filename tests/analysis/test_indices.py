@@ -485,7 +485,7 @@ def test_pwdb_carotid_femoral_pwv_against_the_databases_design_value(pwdb_elasti
     (cv, cs), (fv, fs) = network.sites["carotid"], network.sites["femoral"]
     intrinsic = pwv.path_length / (transit(fv, fs) - transit(cv, cs))
     taper = abs(intrinsic / design - 1)
-    assert taper < 2e-4
+    assert taper < 2e-4  # not a tolerance: the computed taper share of `bound` below, held to 1 % of its 2 % budget
 
     path = [v for v, _ in network.path_segments(network.vessel(fv).distal)] + [network.vessel(cv)]
     friction = max((8 * math.pi * v.viscosity / (v.density * 2 * math.pi * 5.0 * float(np.min(v.area(
