@@ -211,7 +211,10 @@ def test_lossless_network_conserves_energy(shape):
         # 1e-11: rounding accumulated over ~1e4 steps (the first step, backward Euler, excluded)
         assert identity["trapezoidal", fraction] < 1e-11
     print(f"{shape}: energy drift against the output work, trapezoidal {drift}, backward Euler {be_drift:.2e}")
-    assert observed_order(1.0 / np.array([1, 2, 4]), drift) == pytest.approx(2.0, abs=0.1)
+    # error law: the drift runs in h² and h⁴, and the h⁴ term moves the fitted slope by about its relative size at
+    # the largest h (the drifts' ratios 4.0016 and 4.0004: 2.8e-4 to 4.3e-4 measured on the three shapes; rounding,
+    # < 1e-11 of the energy, is 1e-6 of the smallest drift); was abs=0.1 (250x); 5e-3 leaves 12x
+    assert observed_order(1.0 / np.array([1, 2, 4]), drift) == pytest.approx(2.0, abs=5e-3)
     assert drift[-1] < 2e-5  # the O(h²) quadrature of ∫PQ dt at h = τ/8
     assert be_drift > 100 * drift[-1] and be_drift > 1e-2  # backward Euler loses percent of the energy
     assert identity["backward-euler", 4] > 1e-2  # backward Euler does not obey the trapezoidal energy law
