@@ -248,7 +248,9 @@ def deck(tmp_path, text):
 
 def test_the_seed_deck_solves(tmp_path):
     solution = spice.read_spice(deck(tmp_path, DECK)).solve_ac()
-    assert solution.voltage("a")[0] == pytest.approx(1000.0)
+    # at 0 Hz V = I R: 1/R, the LU of a 1-node system and the back-substitution, <= 4 roundings (2 ε = 4.4e-16);
+    # was approx's default rel=1e-6; 4e-15 leaves 9x
+    assert solution.voltage("a")[0] == pytest.approx(1000.0, rel=4e-15, abs=0)
 
 
 @pytest.mark.parametrize("record, message", [
@@ -327,4 +329,6 @@ R_j j 0 2e9
     for k, f in enumerate(solution.f):
         matrix = g + (2j * np.pi * f) * c
         scale = abs(matrix).max() * np.max(np.abs(x[k])) + np.max(np.abs(b))
+        # refined to rounding: the residual's own evaluation, <= 4 nonzeros a row + b, (4 + 1) half-ulps of scale =
+        # 2.5 ε, + ~1 ε of backward error left: 3.5 ε = 7.8e-16; measured 0.48 ε; 1e-15 = 4.5 ε leaves 1.3x
         assert np.max(np.abs(matrix @ x[k] - b)) < 1e-15 * scale
