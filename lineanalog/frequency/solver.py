@@ -76,16 +76,19 @@ def _kernels():
     return _KERNELS or None
 
 
-def _worth_compiling(circuit: Circuit, n_frequencies: int) -> bool:
+def _worth_compiling(circuit: Circuit, n_frequencies: int, work: float = 1.0) -> bool:
     """Whether ``auto`` should use the compiled kernels: always once numba is loaded; otherwise only when the numpy
     path would take longer than importing numba and loading the cached kernels (about 0.3–0.45 s here), so that a
     small ``lineanalog run`` stays well under a second.  The numpy path costs about 50 µs per node plus 200 ns per
     node and frequency (measured on the project's 2-core machine, idle, with the circuit built: a ladder of 1000
     nodes took 50 ms at 1 frequency and 255 ms at 1000; the figures first written here, 8 µs and 5 ns, had it
-    choose numpy for a 10⁴-node ladder at 1000 frequencies, 1.0 s against the kernels' 0.05 s)."""
+    choose numpy for a 10⁴-node ladder at 1000 frequencies, 1.0 s against the kernels' 0.05 s).  ``work``: the
+    job in units of this solve — 4 with the error estimate, whose second solve has three times the cells and
+    would load numba anyway (the 55-artery tree's first solve had gone to numpy for 0.42 s, then the estimate paid
+    for loading the kernels too)."""
     if "numba" in sys.modules:
         return True
-    return circuit.n_nodes * (50e-6 + 200e-9 * n_frequencies) > 0.3
+    return work * circuit.n_nodes * (50e-6 + 200e-9 * n_frequencies) > 0.3
 
 
 # --- the entry point --------------------------------------------------------------------------------------------
@@ -203,7 +206,8 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
     if method == "loops" and loop_plan(circuit) is None:
         raise SolveError("the loop solver needs a connected network; use solver='sparse'")
     kernels = None
-    if method == "tree" and (backend == "compiled" or (backend == "auto" and _worth_compiling(circuit, f.size))):
+    work = 4.0 if estimate_error else 1.0  # the estimate's solve has three times the cells
+    if method == "tree" and (backend == "compiled" or (backend == "auto" and _worth_compiling(circuit, f.size, work))):
         kernels = _kernels()
         if kernels is None and backend == "compiled":
             raise SolveError("the compiled backend needs numba (pip install numba) and LINEANALOG_NO_NUMBA unset")
@@ -211,7 +215,7 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
     order = tree_order(circuit) if method == "tree" and kernels is None else None
     plan = tree_plan(circuit) if kernels is not None else None
     if method == "loops":  # the loop kernel in the tree kernels' place (None: numpy)
-        kernels = loop_kernel(backend, _worth_compiling(circuit, f.size))
+        kernels = loop_kernel(backend, _worth_compiling(circuit, f.size, work))
         plan = loop_plan(circuit) if kernels is not None else None
     if chunk_size is None:
         chunk_size = chunk_length(circuit, plan, f.size)

@@ -1086,3 +1086,18 @@ def test_node_labels_are_formatted_on_demand_but_read_as_the_list_they_stand_for
     assert eager[-1] in circuit.node_index and "nowhere@0" not in circuit.node_index
     with pytest.raises(KeyError):
         circuit.node_index["nowhere@0"]
+
+
+def test_the_compile_decision_prices_the_error_estimate_too(monkeypatch):
+    """A solve just under the numpy path's break-even (0.3 s of loading numba) goes compiled when the error
+    estimate's solve at three times the cells comes with it (its job is four solves' work)."""
+    import sys
+
+    from lineanalog.frequency import solver as solver_module
+
+    class Sized:
+        n_nodes = 4000  # 4000 × (50 µs + 200 ns × 81) = 0.26 s: numpy alone, 1.1 s with the estimate
+
+    monkeypatch.delitem(sys.modules, "numba", raising=False)  # as in a fresh process (restored after the test)
+    assert not solver_module._worth_compiling(Sized(), 81)
+    assert solver_module._worth_compiling(Sized(), 81, 4.0)
