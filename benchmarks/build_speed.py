@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
+import sys
 import time
 import tomllib
 from contextlib import contextmanager
@@ -29,20 +29,16 @@ from pathlib import Path
 
 import numpy as np
 
-from lineanalog.circuit.cells import build_circuit, cell_counts
-from lineanalog.io.netlist import parse_document, parse_netlist
-from lineanalog.model import profiles
+# this checkout's package first (an installed lineanalog elsewhere would be imported otherwise), then solve_speed
+sys.path[:0] = [os.path.dirname(os.path.dirname(os.path.abspath(__file__))), os.path.dirname(os.path.abspath(__file__))]
+
+from solve_speed import median_time  # noqa: E402
+
+from lineanalog.circuit.cells import build_circuit, cell_counts  # noqa: E402
+from lineanalog.io.netlist import parse_document, parse_netlist  # noqa: E402
+from lineanalog.model import profiles  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def median_time(function, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 @contextmanager

@@ -40,7 +40,7 @@ def run(args) -> int:
     if suffix not in FORMATS:
         raise LineanalogError(f"{output}: the drawing's format follows the file name's suffix; expected one of "
                               f"{', '.join('.' + f for f in FORMATS)}")
-    check_output_directory(output.parent if str(output.parent) else Path("."), [output.name])
+    check_output_directory(output.parent, [output.name])  # (a bare name's parent is ".")
     network = load_network(args.netlist)
     values, label = _values(network, args.colour)
     figure = network_figure(network, values=values, value_label=label, to_scale=not args.schematic)
