@@ -4,14 +4,13 @@ expected), without a traceback from the CLI."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
+import functools
 
 import numpy as np
 import pytest
 
 import lineanalog
-from lineanalog.errors import NetlistError
+from bad_netlists import check_message, cli_refusal, distinct_messages, replace_once
 from lineanalog.model import schema, units
 
 GOOD = """
@@ -56,9 +55,7 @@ kind = "flow"
 """
 
 
-def variant(old: str, new: str) -> str:
-    assert old in GOOD, old
-    return GOOD.replace(old, new, 1)
+variant = functools.partial(replace_once, GOOD)
 
 
 def test_units_bare_numbers_and_strings_agree():
@@ -151,29 +148,14 @@ CASES = [
 
 @pytest.mark.parametrize("name, text, phrases", CASES, ids=[c[0] for c in CASES])
 def test_message(name, text, phrases):
-    with pytest.raises(NetlistError) as caught:
-        lineanalog.parse_netlist(text, source="bad.toml")
-    message = str(caught.value)
-    assert message.startswith("bad.toml: "), message
-    for phrase in phrases:
-        assert phrase in message, f"{phrase!r} not in {message!r}"
+    check_message(text, phrases)
 
 
 def test_messages_are_distinct():
-    messages = set()
-    for _, text, _ in CASES:
-        with pytest.raises(NetlistError) as caught:
-            lineanalog.parse_netlist(text, source="bad.toml")
-        messages.add(str(caught.value))
-    assert len(messages) == len(CASES)
+    assert distinct_messages(CASES) == len(CASES)
 
 
 @pytest.mark.parametrize("name, text, phrases", CASES[:5], ids=[c[0] for c in CASES[:5]])
 def test_cli_exit_code_and_no_traceback(tmp_path, name, text, phrases):
-    path = tmp_path / "bad.toml"
-    path.write_text(text)
-    result = subprocess.run([sys.executable, "-m", "lineanalog", "check", str(path)], capture_output=True,
-                            text=True, timeout=120)
-    assert result.returncode == 1, result.stderr
-    assert "Traceback" not in result.stderr
-    assert phrases[0] in result.stderr and phrases[-1] in result.stderr
+    stderr = cli_refusal(tmp_path, text)
+    assert phrases[0] in stderr and phrases[-1] in stderr

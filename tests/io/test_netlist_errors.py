@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import functools
 import subprocess
 import sys
 
 import pytest
 
 import lineanalog
-from lineanalog.errors import NetlistError
+from bad_netlists import check_message, cli_refusal, distinct_messages, replace_once
 
 GOOD = """
 [netlist]
@@ -40,9 +41,7 @@ kind = "flow"
 """
 
 
-def variant(old: str, new: str) -> str:
-    assert old in GOOD, old
-    return GOOD.replace(old, new, 1)
+variant = functools.partial(replace_once, GOOD)
 
 
 # (name, netlist text, phrases that must all appear in the message)
@@ -105,21 +104,11 @@ CASES = [
 
 @pytest.mark.parametrize("name, text, phrases", CASES, ids=[c[0] for c in CASES])
 def test_message(name, text, phrases):
-    with pytest.raises(NetlistError) as caught:
-        lineanalog.parse_netlist(text, source="bad.toml")
-    message = str(caught.value)
-    assert message.startswith("bad.toml: "), message
-    for phrase in phrases:
-        assert phrase in message, f"{phrase!r} not in {message!r}"
+    check_message(text, phrases)
 
 
 def test_messages_are_distinct():
-    messages = set()
-    for _, text, _ in CASES:
-        with pytest.raises(NetlistError) as caught:
-            lineanalog.parse_netlist(text, source="bad.toml")
-        messages.add(str(caught.value))
-    assert len(messages) == len(CASES) >= 20
+    assert distinct_messages(CASES) == len(CASES) >= 20
 
 
 def test_the_good_netlist_is_good():
@@ -129,14 +118,8 @@ def test_the_good_netlist_is_good():
 @pytest.mark.parametrize("command", ["check", "run"])
 @pytest.mark.parametrize("name, text, phrases", CASES[::4], ids=[c[0] for c in CASES[::4]])
 def test_cli_exit_code_and_no_traceback(tmp_path, command, name, text, phrases):
-    path = tmp_path / "bad.toml"
-    path.write_text(text)
     out = tmp_path / "out"
-    args = [sys.executable, "-m", "lineanalog", command, str(path)] + (["-o", str(out)] if command == "run" else [])
-    result = subprocess.run(args, capture_output=True, text=True, timeout=120)
-    assert result.returncode == 1, result.stderr
-    assert "Traceback" not in result.stderr
-    assert phrases[0] in result.stderr
+    assert phrases[0] in cli_refusal(tmp_path, text, command, *(["-o", str(out)] if command == "run" else []))
     assert not out.exists() or not any(out.iterdir()), "no output may be written after an error"
 
 
