@@ -51,9 +51,9 @@ from lineanalog.model import units
 
 __all__ = [
     "REFERENCE_FOLDER", "BENCHMARKS", "TREES", "Site", "Benchmark", "Tree", "Curve", "Settings", "CurveComparison",
-    "BenchmarkResult", "TreeResult", "Report", "default_reference_data", "reference_folder", "read_digitised",
-    "time_weights", "weighted_rms", "periodic_mean", "synthesise", "best_lag", "clock_offset", "digitisation_budget",
-    "compare_benchmark", "aorta_to_femoral", "analyse_tree", "build_report",
+    "BenchmarkResult", "TreeResult", "Report", "default_reference_data", "reference_folder", "curves_folder",
+    "read_digitised", "time_weights", "weighted_rms", "periodic_mean", "synthesise", "best_lag", "clock_offset",
+    "digitisation_budget", "compare_benchmark", "aorta_to_femoral", "analyse_tree", "build_report",
     "benchmark_inflow",
 ]
 
@@ -125,12 +125,25 @@ def default_reference_data() -> Path:
 
 
 def reference_folder(reference_data=None) -> Path:
-    """The digitised curves' folder in ``reference_data``; :class:`InputFileError` if it is not there."""
+    """The digitised curves' folder in ``reference_data`` (the folder holding :data:`REFERENCE_FOLDER`);
+    :class:`InputFileError` if it is not there."""
     root = Path(reference_data) if reference_data is not None else default_reference_data()
     folder = root / REFERENCE_FOLDER
     if not folder.is_dir():
         raise InputFileError(f"{folder}: no such folder; the digitised benchmark curves are expected in "
-                             f"'{REFERENCE_FOLDER}/' of the reference data (give its parent with --reference-data)")
+                             f"'{REFERENCE_FOLDER}/' of the reference data (give the curves' folder itself with "
+                             "--digitised-curves)")
+    return folder
+
+
+def curves_folder(folder) -> Path:
+    """``folder`` as the digitised curves' folder itself (laid out as ``lineanalog/data/reference/``
+    :data:`REFERENCE_FOLDER`); :class:`InputFileError` if it is not a folder."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise InputFileError(f"{folder}: no such folder; --digitised-curves takes the folder of the digitised "
+                             f"benchmark curves, laid out as the copy that ships with lineanalog "
+                             f"({default_reference_data() / REFERENCE_FOLDER})")
     return folder
 
 
@@ -596,11 +609,13 @@ def analyse_tree(tree: Tree, settings: Settings | None = None) -> TreeResult:
                       inflow_t=pss.t, inflow_q=pss.waveform.value(pss.t))
 
 
-def build_report(settings: Settings | None = None, reference_data=None, progress=None) -> Report:
+def build_report(settings: Settings | None = None, reference_data=None, progress=None, *, curves=None) -> Report:
     """Every comparison (a few seconds); ``progress(name)``, if given, is called as each benchmark and tree
-    starts."""
+    starts.  The digitised curves are read from ``curves`` (the curves' folder itself, :func:`curves_folder`) if it
+    is given, else from :data:`REFERENCE_FOLDER` in ``reference_data`` (:func:`reference_folder`; default the
+    copy that ships with lineanalog)."""
     settings = settings or Settings()
-    folder = reference_folder(reference_data)
+    folder = curves_folder(curves) if curves is not None else reference_folder(reference_data)
     report = Report(settings=settings, reference=folder)
     for benchmark in BENCHMARKS:
         if progress is not None:

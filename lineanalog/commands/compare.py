@@ -16,9 +16,13 @@ def register(subparsers) -> None:
                     "stergiopulos1992-55.  Writes README.md, errors.csv and PNG figures to DIR (files appear only "
                     "when all are complete).")
     parser.add_argument("-o", "--output", default="docs/benchmarks", help="output folder (default: docs/benchmarks)")
-    parser.add_argument("--reference-data", default=None, metavar="DIR",
-                        help="the reference data folder holding the digitised curves' folder (default: the copy "
-                             "that ships with lineanalog, lineanalog/data/reference)")
+    curves = parser.add_mutually_exclusive_group()
+    curves.add_argument("--digitised-curves", default=None, metavar="DIR",
+                        help="the folder of digitised benchmark curves to compare with (default: the copy that "
+                             "ships with lineanalog, lineanalog/data/reference/xiao2014-flores2016-digitized)")
+    curves.add_argument("--reference-data", default=None, metavar="DIR",
+                        help="deprecated, goes in 0.3: the folder holding xiao2014-flores2016-digitized/; give "
+                             "--digitised-curves DIR/xiao2014-flores2016-digitized instead")
     parser.add_argument("--harmonics", type=int, default=None,
                         help="harmonics of each inflow kept (default 40)")
     add_format_argument(parser)
@@ -28,6 +32,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     import dataclasses
+    import sys
 
     from lineanalog.analysis.comparison import BENCHMARKS, TREES, Settings, build_report, default_reference_data
     from lineanalog.commands import Stages, check_output
@@ -36,6 +41,9 @@ def run(args) -> int:
     from lineanalog.reports.comparison import write_report
 
     formats = figure_formats(args)
+    if args.reference_data is not None:
+        print("lineanalog compare: --reference-data is deprecated and goes in 0.3; give --digitised-curves "
+              f"{args.reference_data}/xiao2014-flores2016-digitized instead", file=sys.stderr)
     check_output(args.output, ("README.md", "errors.csv"))
     settings = Settings()
     if args.harmonics is not None:
@@ -44,7 +52,8 @@ def run(args) -> int:
         settings = dataclasses.replace(settings, harmonics=args.harmonics, tree_harmonics=args.harmonics)
     names = [b.name for b in BENCHMARKS] + [t.name for t in TREES] + ["figures"]
     with Stages(names, quiet=args.quiet, desc="lineanalog compare") as stages:
-        report = build_report(settings, args.reference_data or default_reference_data(), progress=stages.next)
+        report = build_report(settings, args.reference_data or default_reference_data(), progress=stages.next,
+                              curves=args.digitised_curves)
         stages.next("figures")
         with saving(formats):
             written = write_report(report, args.output)

@@ -293,16 +293,43 @@ def test_the_pulse_is_amplified_along_the_aorta(trees):
 
 
 # --- the command ----------------------------------------------------------------------------------------------------
-def test_compare_without_reference_data_is_a_clear_error(tmp_path, capsys):
-    status = main(["compare", "-o", str(tmp_path / "out"), "--reference-data", str(tmp_path)])
+def test_compare_without_the_digitised_curves_is_a_clear_error(tmp_path, capsys):
+    missing = tmp_path / "curves"
+    status = main(["compare", "-o", str(tmp_path / "out"), "--digitised-curves", str(missing)])
     assert status == 1
     error = capsys.readouterr().err
-    assert comparison.REFERENCE_FOLDER in error and "--reference-data" in error
+    assert f"{missing}: no such folder" in error and "--digitised-curves" in error and "Traceback" not in error
+    assert not (tmp_path / "out").exists()
+    # the deprecated alias names the folder it looked for, and the option to use instead
+    assert main(["compare", "-o", str(tmp_path / "out"), "--reference-data", str(tmp_path)]) == 1
+    error = capsys.readouterr().err
+    assert str(tmp_path / comparison.REFERENCE_FOLDER) in error and "--digitised-curves" in error
     assert not (tmp_path / "out").exists()
 
 
+def test_the_deprecated_reference_data_option_reads_the_same_curves(tmp_path, capsys, monkeypatch):
+    """--reference-data DIR (the folder holding REFERENCE_FOLDER) still works, as --digitised-curves
+    DIR/REFERENCE_FOLDER, and says once that it is deprecated; no option reads the packaged copy."""
+    read = []
+
+    def stop(settings=None, reference_data=None, progress=None, *, curves=None):
+        read.append(comparison.curves_folder(curves) if curves is not None
+                    else comparison.reference_folder(reference_data))
+        raise InputFileError("stopped after choosing the folder")
+
+    monkeypatch.setattr(comparison, "build_report", stop)
+    packaged = comparison.default_reference_data()
+    out = ["compare", "-o", str(tmp_path / "out")]
+    assert main(out + ["--reference-data", str(packaged)]) == 1
+    assert "--reference-data is deprecated" in capsys.readouterr().err
+    assert main(out + ["--digitised-curves", str(packaged / comparison.REFERENCE_FOLDER)]) == 1
+    assert main(out) == 1
+    assert "deprecated" not in capsys.readouterr().err
+    assert read == [packaged / comparison.REFERENCE_FOLDER] * 3
+
+
 def test_compare_writes_the_report(tmp_path, capsys, monkeypatch):
-    """From any folder, with the reference data that ships with the package (no --reference-data)."""
+    """From any folder, with the digitised curves that ship with the package (no --digitised-curves)."""
     monkeypatch.chdir(tmp_path)
     out = tmp_path / "bench"
     assert main(["compare", "-o", str(out), "--harmonics", "20"]) == 0
