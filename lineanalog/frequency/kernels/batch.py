@@ -4,9 +4,11 @@
 Every (variant, block of :data:`LANES` frequencies) pair is one task, block by block (all variants of one block
 of frequencies, then the next: a table of corrections shared by the variants, such as the Womersley factors
 of a tree whose areas do not vary, is then read from the cache by all but the first).  The thread groups take
-tasks from a shared atomic counter and solve each with :func:`~lineanalog.frequency.kernels.blocks._block`, the
-very function a solve of one network runs per block.  So a variant's numbers are those of its own solve, bit for
-bit, whatever the other variants, the number of variants in the call or the thread that took it.
+tasks from a shared atomic counter and solve each with :func:`_block_paths`: the statements a solve of one network
+runs per block for chosen sites (:func:`~lineanalog.frequency.kernels.blocks._group_sites`: the forward sweep, then
+the back substitution), with the back substitution along the paths to the sites only.  So a variant's numbers are
+those of its own solve, bit for bit, whatever the other variants, the number of variants in the call or the thread
+that took it.
 
 Element values may be shared by all variants or given per variant: an array whose first axis has length 1 is
 read for every variant (the affine parts R, L, C of a :class:`~lineanalog.frequency.compiled_tree.TreePlan`, the
@@ -41,7 +43,7 @@ from lineanalog.frequency.kernels.back_substitution import (
     _lambda_at_exit,
     _sweep_segment,
 )
-from lineanalog.frequency.kernels.blocks import _lanes, _scratch, _workspace
+from lineanalog.frequency.kernels.blocks import _flag_short_to_open, _lanes, _scratch, _workspace
 from lineanalog.frequency.kernels.chain_runs import _OMEGA, STATE_ROWS
 from lineanalog.frequency.kernels.compilation import _W
 from lineanalog.frequency.kernels.forward_sweep import _forward
@@ -234,6 +236,10 @@ def subtree_skips(ppos: np.ndarray, p_sel: np.ndarray, q_sel: np.ndarray) -> np.
     return np.where(has, np.arange(n), np.arange(n) + size).astype(np.int64)
 
 
+# _back_paths is _back_sites with the skip of site-less subtrees added (the same statements at every position it
+# visits, hence the same bits; tests/study/test_batch.py checks it).  It is kept apart rather than folded into
+# _back_sites as a skip argument: the one-network solve walks every position, and a skip there would change the
+# signature and plan of that kernel (blocks._group_sites, compiled_tree) for nothing it uses.
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _back_paths(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz, ycol, xy, chain, marks, sbuf,
                 acc, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, f0, fb, skip):
@@ -291,8 +297,8 @@ def _back_paths(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz
 def _block_paths(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
                  root_b, order, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status, ratio, state,
                  rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf, work, skip):
-    """:func:`~lineanalog.frequency.kernels.blocks._block` for chosen sites (``full`` off), its back substitution
-    along the paths to the sites (:func:`_back_paths`) where the block has no ω = 0."""
+    """One block of one variant, as :func:`~lineanalog.frequency.kernels.blocks._group_sites` solves a block (``full``
+    off), its back substitution along the paths to the sites (:func:`_back_paths`) where the block has no ω = 0."""
     fi, om, ew, st, lam0, acc = work
     fb = min(_W, omega.size - f0)
     keep = q_sel.size > 0
@@ -317,9 +323,7 @@ def _block_paths(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, ch
     else:
         _back_paths(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz, ycol, xy, chain, marks, sbuf,
                     acc, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, f0, fb, skip)
-    for i in range(fb):
-        if not acc[i] > 0.0:
-            status[f0 + i] = 1
+    _flag_short_to_open(acc, status, f0, fb)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -327,7 +331,7 @@ def _variants_group(g, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, 
                     root_b, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status,
                     ratio, state, rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf, skip, counter, lanes,
                     factor, cell_vessel, zrow_of, yrow_of, xz_g, xy_g, tmp_g, uu_g):
-    """The (variant, block) tasks thread group ``g`` takes from ``counter``, each solved by :func:`_block`; with
+    """The (variant, block) tasks thread group ``g`` takes from ``counter``, each solved by :func:`_block_paths`; with
     corrected cells (``cz`` has columns) its tables formed first in the group's scratch by :func:`_fill_cells`."""
     n_variants = out_zin.shape[0]
     n_blocks = -(-omega.size // _W)
