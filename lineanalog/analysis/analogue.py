@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lineanalog.analysis.validation import observed_order
 from lineanalog.circuit.analogue import analogue_circuit, with_cells
 from lineanalog.circuit.cells import build_circuit
 from lineanalog.errors import LineanalogError, SolveError
@@ -198,14 +199,6 @@ class AnalogueStudy:
             out["analogue Zin at f_d"] = observed_order(n, at_fd)
             out["frequency-exact Zin (max over band)"] = observed_order(n, exact)
         return out
-
-
-def observed_order(cells, errors) -> float:
-    """−slope of the least-squares line through (log cells, log error)."""
-    errors = np.asarray(errors, dtype=float)
-    if np.any(errors <= 0):
-        return float("nan")
-    return float(-np.polyfit(np.log(np.asarray(cells, dtype=float)), np.log(errors), 1)[0])
 
 
 def analogue_study(network: Network, *, cells=(1, 2, 4, 8, 16), design_frequency: float = 5.0,

@@ -81,8 +81,12 @@ def cells_per_shortest_wavelength(vessel, omega: float, per_wavelength: float) -
 
 
 def observed_order(cells, errors) -> float:
-    """Least-squares slope of −log(error) against log(cells): the observed order of accuracy."""
-    return float(-np.polyfit(np.log(np.asarray(cells, dtype=float)), np.log(np.asarray(errors, dtype=float)), 1)[0])
+    """Least-squares slope of −log(error) against log(cells): the observed order of accuracy; NaN where an error
+    is not positive (an exact result has no order)."""
+    errors = np.asarray(errors, dtype=float)
+    if np.any(errors <= 0):
+        return float("nan")
+    return float(-np.polyfit(np.log(np.asarray(cells, dtype=float)), np.log(errors), 1)[0])
 
 
 def running_mean(values, tau, window, per_window=40):
