@@ -25,33 +25,19 @@ cells each, bare CGS numbers), and ``--sizes`` synthetic binary trees doubling i
 from __future__ import annotations
 
 import argparse
-import os
-import sys
 import time
 import tomllib
 from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
+from _common import load, median_cpu  # first: it puts this checkout's package first on sys.path
 
-# this checkout's package first (an installed lineanalog elsewhere would be imported otherwise)
-sys.path[:0] = [os.path.dirname(os.path.dirname(os.path.abspath(__file__)))]
-
-from lineanalog.circuit.cells import build_circuit, cell_counts  # noqa: E402
-from lineanalog.io.netlist import parse_document, parse_netlist, read_netlist  # noqa: E402
-from lineanalog.model import profiles  # noqa: E402
+from lineanalog.circuit.cells import build_circuit, cell_counts
+from lineanalog.io.netlist import parse_document, parse_netlist, read_netlist
+from lineanalog.model import profiles
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def median_cpu(function, repeats: int) -> float:
-    """The median CPU time of ``repeats`` calls (s)."""
-    times = []
-    for _ in range(repeats):
-        start = time.process_time()
-        function()
-        times.append(time.process_time() - start)
-    return float(np.median(times))
 
 
 def _each_on_its_own(profile_list, owner, s_from, s_to, exponent=-1.0, *, integrand=None):
@@ -139,7 +125,7 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=21)
     parser.add_argument("--sizes", type=int, nargs="*", default=[1000, 2000, 4000, 8000])
     args = parser.parse_args(argv)
-    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}; CPU time, medians of {args.repeats} "
+    print(f"load average {load()}; CPU time, medians of {args.repeats} "
           "runs, ms")
     print(f"{'netlist':52s} {'vessels':>7s} {'cells':>6s} {'file':>7s} {'toml':>7s} {'':6s} {'read':>7s} "
           f"{'counts':>7s} {'build':>7s} {'quadrature':>15s}")
@@ -157,7 +143,7 @@ def main(argv=None) -> int:
             build_circuit(network)
             built = time.perf_counter()
             print(f"{n:7d} {parsed - start:16.3f} {built - parsed:8.3f}")
-    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print(f"load average {load()}")
     return 0
 
 

@@ -18,78 +18,29 @@ programs.  The load average is printed before and after.
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import json
-import os
-import re
 import shutil
-import subprocess
-import sys
-import tempfile
-import time
 
 import numpy as np
+from _common import (  # first: it puts this checkout's package first on sys.path
+    finish,
+    interleaved_rounds,
+    load_kernels,
+    median_time,
+    network_form,
+    ngspice_text,
+    ngspice_times,
+    print_load_before,
+    public,
+    warm,
+)
+from solve_speed import ngspice_deck
 
-# this checkout's package first (an installed lineanalog elsewhere would be imported otherwise), then solve_speed
-sys.path[:0] = [os.path.dirname(os.path.dirname(os.path.abspath(__file__))), os.path.dirname(os.path.abspath(__file__))]
+import lineanalog
+from lineanalog.circuit.cells import build_circuit
 
-from solve_speed import median_time, ngspice_deck  # noqa: E402
-
-import lineanalog  # noqa: E402
-from lineanalog.circuit.cells import build_circuit  # noqa: E402
-
-try:  # the compiled kernels loaded up front, so that auto uses them at every size
-    import lineanalog.frequency.kernels  # noqa: F401
-except ImportError:
-    pass
+load_kernels()
 
 NETWORKS = ("circle-of-willis", "pwdb-baseline", "circle-of-willis:poiseuille", "pwdb-baseline:elastic")
-
-
-def network_named(name: str):
-    """A bundled network, ``name:poiseuille`` with every vessel's viscous loss Poiseuille's, ``name:elastic`` with
-    elastic walls: R-L-C circuits a SPICE deck holds."""
-    base, _, change = name.partition(":")
-    network = lineanalog.examples.load(base)
-    if not change:
-        return network
-    field = {"poiseuille": ("viscous", "poiseuille"), "elastic": ("wall", "elastic")}[change]
-    vessels = [dataclasses.replace(v, **{field[0]: field[1]}, **({"wall_parameters": {}} if change == "elastic"
-                                                                   else {})) for v in network.vessels]
-    return dataclasses.replace(network, vessels=vessels, check_on_init=False)
-
-
-def load() -> str:
-    return " ".join(f"{x:.2f}" for x in os.getloadavg())
-
-
-def ngspice_times(deck: str, repeats: int, timeout: float) -> dict:
-    """The whole process (median of ``repeats``) of the deck as given and with ``noopac`` alone, and ngspice's
-    analysis times; a deck that takes longer than ``timeout`` seconds is recorded as None (the exported deck's
-    ``pivrel=1`` on the R-L-C form of PWDB: more than 8 minutes at 81 frequencies, against 5 s without it)."""
-    plain = re.sub(r"^\.options noopac pivrel=1(\.0)?$", ".options noopac", deck, flags=re.MULTILINE)
-    times = {}
-    with tempfile.TemporaryDirectory() as folder:
-        for key, text in (("ngspice_exported_s", deck), ("ngspice_noopac_s", plain)):
-            path = os.path.join(folder, f"{key}.cir")
-            with open(path, "w") as handle:
-                handle.write(text.replace("\n.end", "\n.option acct\n.end"))
-            raw = os.path.join(folder, "out.raw")
-            outputs = []
-
-            def run(raw=raw, path=path, outputs=outputs):
-                done = subprocess.run(["ngspice", "-b", "-r", raw, path], check=True, capture_output=True, text=True,
-                                      timeout=timeout)
-                outputs.append(done.stdout + done.stderr)
-
-            try:
-                times[key] = median_time(run, repeats)
-            except subprocess.TimeoutExpired:
-                times[key] = times[key.replace("_s", "_analysis_s")] = None
-                continue
-            found = re.findall(r"Total analysis time \(seconds\) = ([0-9.eE+-]+)", outputs[-1])
-            times[key.replace("_s", "_analysis_s")] = float(found[0]) if found else None
-    return times
 
 
 def main(argv=None) -> int:
@@ -102,31 +53,32 @@ def main(argv=None) -> int:
     parser.add_argument("--ngspice-timeout", type=float, default=120.0, help="seconds per ngspice run at most")
     parser.add_argument("--json", help="also write the numbers here")
     args = parser.parse_args(argv)
-    print(f"load average before: {load()}  ({os.cpu_count()} cores)")
+    print_load_before()
     cases = []
     for name in args.networks:
-        network = network_named(name)
+        network = network_form(name)
         for count in args.frequencies:
             f = (network.frequencies if count == network.frequencies.size
                  else np.linspace(0.0, float(np.max(network.frequencies)), count))
             circuit = build_circuit(network, float(np.max(f)))
-            lineanalog.solve(network, f=f[:17], circuit=circuit, solver="loops")  # plans and kernels loaded
+            warm(network, f, circuit, solver="loops")
             cases.append(dict(network=name, nodes=circuit.n_nodes, frequencies=f.size,
                               chords=circuit.n_branches - circuit.n_nodes + 1, _net=network, _f=f, _c=circuit))
     columns = {"loops_s": dict(solver="loops"), "loops_input_s": dict(solver="loops", outputs="input"),
                "sparse_s": dict(solver="sparse"), "sparse_input_s": dict(solver="sparse", outputs="input")}
-    rounds = {id(case): {key: [] for key in columns} for case in cases}
-    for _ in range(args.rounds):
-        for case in cases:
-            for key, options in columns.items():
-                repeats = args.repeats if not key.startswith("sparse") else max(1, args.repeats // 2)
-                rounds[id(case)][key].append(median_time(
-                    lambda o=options, c=case: lineanalog.solve(c["_net"], f=c["_f"], circuit=c["_c"], **o), repeats))
+
+    def timings(case):
+        for key, options in columns.items():
+            repeats = args.repeats if not key.startswith("sparse") else max(1, args.repeats // 2)
+            yield key, lambda o=options, r=repeats: median_time(
+                lambda: lineanalog.solve(case["_net"], f=case["_f"], circuit=case["_c"], **o), r)
+
+    rounds = interleaved_rounds(cases, timings, args.rounds)
     rows = []
-    for case in cases:
-        row = {key: value for key, value in case.items() if not key.startswith("_")}
+    for case, times in zip(cases, rounds):
+        row = public(case)
         for key in columns:
-            row[key] = float(np.median(rounds[id(case)][key]))
+            row[key] = float(np.median(times[key]))
         solution = lineanalog.solve(case["_net"], f=case["_f"], circuit=case["_c"], solver="loops")
         sparse = lineanalog.solve(case["_net"], f=case["_f"], circuit=case["_c"], solver="sparse")
         row["loops_vs_sparse"] = float(np.max(np.abs(solution.pressure_nodes - sparse.pressure_nodes))
@@ -140,18 +92,9 @@ def main(argv=None) -> int:
                 f"sparse {1e3 * row['sparse_s']:8.1f} ms (x{row['sparse_s'] / row['loops_s']:5.1f})  "
                 f"|loops - sparse| {row['loops_vs_sparse']:.1e}")
         if row.get("ngspice_noopac_s"):
-            best = min(t for t in (row["ngspice_noopac_s"], row["ngspice_exported_s"]) if t is not None)
-            exported = (f"{1e3 * row['ngspice_exported_s']:.0f}" if row["ngspice_exported_s"] is not None
-                        else f">{args.ngspice_timeout:.0f} s")
-            text += (f"  ngspice {exported} / {1e3 * row['ngspice_noopac_s']:.0f} ms "
-                     f"(exported / noopac; analysis {1e3 * (row['ngspice_noopac_analysis_s'] or 0):.0f} ms)  "
-                     f"x{best / row['loops_s']:.1f} all nodes, x{best / row['loops_input_s']:.1f} input")
+            text += ngspice_text(row, args.ngspice_timeout, row["loops_s"], row["loops_input_s"])
         print(text, flush=True)
-    print(f"load average after: {load()}")
-    if args.json:
-        with open(args.json, "w") as handle:
-            json.dump({"load_after": load(), "rows": rows, "time": time.strftime("%Y-%m-%d %H:%M")}, handle, indent=1)
-    return 0
+    return finish(rows, args.json)
 
 
 if __name__ == "__main__":

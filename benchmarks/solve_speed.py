@@ -25,7 +25,6 @@ are given against the cold, the pooled, the warm and the first solve.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import functools
 import json
 import os
@@ -39,12 +38,12 @@ import warnings
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from _common import median_time, network_form  # first: it puts this checkout's package first on sys.path
 
 import lineanalog
 from lineanalog.circuit.cells import CutoffWarning, build_circuit
 from lineanalog.frequency import memory
 from lineanalog.frequency.assembly import assemble
-from lineanalog.physics.losses import VISCOUS_MODELS
 
 try:  # load the compiled kernels up front, so that `auto` uses them at every size (solver._worth_compiling)
     import lineanalog.frequency.kernels  # noqa: F401
@@ -88,25 +87,8 @@ def bundled_tree(name: str, cells: int):
 
     ``name:model`` replaces every vessel's series loss by ``model`` (``none``, ``poiseuille``): the 55-artery tree
     is bundled with Womersley losses, which no SPICE deck can hold, and ``stergiopulos1992-55:poiseuille`` is the
-    same tree as an R-L-C circuit that ngspice solves too."""
-    name, _, viscous = name.partition(":")
-    if viscous and viscous not in VISCOUS_MODELS:
-        raise SystemExit(f"--networks {name}:{viscous}: the loss model must be one of {', '.join(VISCOUS_MODELS)}")
-    network = lineanalog.examples.load(name)
-    total = sum(v.length for v in network.vessels)
-    rule = dataclasses.replace(network.discretisation, cells=None, cells_per_wavelength=None,
-                               cell_length=total / cells, min_cells=1)
-    vessels = [dataclasses.replace(v, discretisation={}, viscous=viscous or v.viscous) for v in network.vessels]
-    return dataclasses.replace(network, vessels=vessels, discretisation=rule, check_on_init=False)
-
-
-def median_time(function, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return float(np.median(times))
+    same tree as an R-L-C circuit that ngspice solves too (:func:`_common.network_form`)."""
+    return network_form(name, cells)
 
 
 def spsolve_loop(circuit, f, chunk=64):

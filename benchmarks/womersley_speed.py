@@ -25,51 +25,29 @@ before and after.
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import sys
-import time
-import warnings
 
 import numpy as np
+from _common import (  # first: it puts this checkout's package first on sys.path
+    best_time,
+    circuit_of,
+    finish,
+    interleaved_rounds,
+    load_kernels,
+    median_cpu,
+    median_time,
+    network_form,
+    print_load_before,
+    public,
+    warm,
+)
 
-# this checkout's package first (an installed lineanalog elsewhere would be imported otherwise), then the others
-sys.path[:0] = [os.path.dirname(os.path.dirname(os.path.abspath(__file__))), os.path.dirname(os.path.abspath(__file__))]
+import lineanalog
+from lineanalog.circuit.cells import cell_counts
 
-from bundled_speed import network_form  # noqa: E402
-from loop_speed import load  # noqa: E402
-from solve_speed import median_time  # noqa: E402
-
-import lineanalog  # noqa: E402
-from lineanalog.circuit.cells import CutoffWarning, build_circuit, cell_counts  # noqa: E402
-
-try:  # the compiled kernels loaded up front, so that auto uses them at every size
-    import lineanalog.frequency.kernels  # noqa: F401
-except ImportError:
-    pass
+load_kernels()
 
 NETWORKS = ("stergiopulos1992-55", "circle-of-willis", "matthys2007-37", "boileau2015-upper-thoracic-aorta",
             "boileau2015-aortic-bifurcation")
-
-
-def best_time(function, repeats: int) -> float:
-    """The least CPU time of this thread over ``repeats`` calls (a loaded machine's preemptions left out)."""
-    times = []
-    for _ in range(repeats):
-        start = time.thread_time()
-        function()
-        times.append(time.thread_time() - start)
-    return float(min(times))
-
-
-def cpu_time(function, repeats: int) -> float:
-    """The median CPU time of the process (every thread) over ``repeats`` calls."""
-    times = []
-    for _ in range(repeats):
-        start = time.process_time()
-        function()
-        times.append(time.process_time() - start)
-    return float(np.median(times))
 
 
 def kernel_time(circuit, f, repeats: int) -> tuple[float, object]:
@@ -123,7 +101,7 @@ def main(argv=None) -> int:
     parser.add_argument("--no-parts", action="store_true", help="the ratios only")
     parser.add_argument("--json", help="also write the numbers here")
     args = parser.parse_args(argv)
-    print(f"load average before: {load()}  ({os.cpu_count()} cores)", flush=True)
+    print_load_before()
     cells = args.cells or None
     cases = []
     for name in args.networks:
@@ -136,36 +114,34 @@ def main(argv=None) -> int:
         circuits = {}
         for form in ("womersley", "lossless"):
             network = bundled if form == "womersley" else network_form(name + ":none", cells)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", CutoffWarning)
-                circuits[form] = (network, build_circuit(network, f_max, counts=counts))
+            circuits[form] = (network, circuit_of(network, f_max, counts))
         circuit = circuits["womersley"][1]
         for count in args.frequencies:
             start = 0.0 if circuit.is_tree else f_max / count
             f = np.linspace(start, f_max, count)
             for network, c in circuits.values():
-                lineanalog.solve(network, f=f[:17], circuit=c)  # plans and kernels loaded
+                warm(network, f, c)
             cases.append(dict(network=name, nodes=circuit.n_nodes, cells=circuit.n_cells, frequencies=count,
                               loops=circuit.n_branches - circuit.n_nodes + 1, _f=f, _forms=circuits))
     columns = {"all": {}, "input": dict(outputs="input")}
-    times = {(id(case), form, key, clock): [] for case in cases for form in ("womersley", "lossless")
-             for key in columns for clock in ("wall", "cpu")}
-    for _ in range(args.rounds):
-        for case in cases:
-            for form, (network, c) in case["_forms"].items():
-                for key, options in columns.items():
-                    def one(n=network, c=c, o=options, f=case["_f"]):
-                        return lineanalog.solve(n, f=f, circuit=c, **o)
 
-                    times[id(case), form, key, "wall"].append(median_time(one, args.repeats))
-                    times[id(case), form, key, "cpu"].append(cpu_time(one, args.repeats))
+    def timings(case):
+        for form, (network, c) in case["_forms"].items():
+            for key, options in columns.items():
+                def one(n=network, c=c, o=options, f=case["_f"]):
+                    return lineanalog.solve(n, f=f, circuit=c, **o)
+
+                yield (form, key, "wall"), lambda one=one: median_time(one, args.repeats)
+                yield (form, key, "cpu"), lambda one=one: median_cpu(one, args.repeats)
+
+    rounds = interleaved_rounds(cases, timings, args.rounds)
     rows = []
-    for case in cases:
-        row = {key: value for key, value in case.items() if not key.startswith("_")}
+    for case, times in zip(cases, rounds):
+        row = public(case)
         for form in ("womersley", "lossless"):
             for key in columns:
-                row[f"{form}_{key}_s"] = float(np.median(times[id(case), form, key, "wall"]))
-                row[f"{form}_{key}_cpu_s"] = float(np.median(times[id(case), form, key, "cpu"]))
+                row[f"{form}_{key}_s"] = float(np.median(times[form, key, "wall"]))
+                row[f"{form}_{key}_cpu_s"] = float(np.median(times[form, key, "cpu"]))
         for key in columns:
             row[f"ratio_{key}"] = row[f"womersley_{key}_s"] / row[f"lossless_{key}_s"]
             row[f"ratio_{key}_cpu"] = row[f"womersley_{key}_cpu_s"] / row[f"lossless_{key}_cpu_s"]
@@ -182,11 +158,7 @@ def main(argv=None) -> int:
                   f"terms), kernel {1e3 * row['kernel_womersley_s']:.2f} ms against "
                   f"{1e3 * row['kernel_lossless_s']:.2f} lossless", flush=True)
         rows.append(row)
-    print(f"load average after: {load()}")
-    if args.json:
-        with open(args.json, "w") as handle:
-            json.dump({"load_after": load(), "rows": rows, "time": time.strftime("%Y-%m-%d %H:%M")}, handle, indent=1)
-    return 0
+    return finish(rows, args.json)
 
 
 if __name__ == "__main__":
