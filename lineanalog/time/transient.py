@@ -91,6 +91,7 @@ import scipy.sparse.linalg as spla
 from lineanalog.circuit.cells import Circuit, build_circuit
 from lineanalog.circuit.womersley_pairs import womersley_pairs
 from lineanalog.errors import SolveError
+from lineanalog.frequency.sparse import reference_impedance
 from lineanalog.model.boundary import Closed, ImpedanceTable, Matched, Open, Resistance, Windkessel
 from lineanalog.model.network import CELL_SHAPES, Network
 from lineanalog.physics.womersley_ladder import DEFAULT_TOLERANCE, WomersleyLadder
@@ -484,12 +485,6 @@ def _refusals(network: Network, circuit: Circuit) -> None:
             raise SolveError(f"termination at node '{node}' ({termination.kind}) has no time-domain model")
 
 
-def reference_impedance(network: Network) -> float:
-    """Geometric mean of the vessels' mid-length characteristic impedances: the scale of flows in the matrix."""
-    values = [float(v.characteristic_impedance(0.5 * v.length)) for v in network.vessels]
-    return float(np.exp(np.mean(np.log(values))))
-
-
 def state_equations(network: Network, *, circuit: Circuit | None = None, shape: str | None = None,
                     f_max: float | None = None, womersley_band: float | str | None = None,
                     womersley_tolerance: float = DEFAULT_TOLERANCE) -> StateEquations:
@@ -637,7 +632,7 @@ def state_equations(network: Network, *, circuit: Circuit | None = None, shape: 
     return StateEquations(circuit=circuit, mass=mass, stiffness=stiffness, dissipation=dissipation.tocsr(),
                           source_vector=source_vector, node_unknown=node_unknown, fixed=fixed, windkessel=windkessel,
                           n_pressures=n_pressures, source_kind=source.kind, source_conductance=source_conductance,
-                          reference_impedance=reference_impedance(network), cell_conductance=cell_conductance,
+                          reference_impedance=reference_impedance(circuit), cell_conductance=cell_conductance,
                           hidden=hidden, womersley=ladder, womersley_band=band, n_pairs=n_pairs)
 
 
