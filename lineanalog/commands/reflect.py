@@ -69,6 +69,8 @@ def table_csv(study) -> str:
 def summary(study, top: int = 3) -> str:
     """The printed table: per site, |Γ| from theory over the band, the measurements' departure from it, and the
     verdict."""
+    from lineanalog.reports.html import value_span
+
     network = study.network
     f = study.f
     lines = [f"{network.origin}: {network.title or '(untitled)'}",
@@ -85,7 +87,7 @@ def summary(study, top: int = 3) -> str:
         if kind != "none":
             verdict += f", {kind}"
         lines.append(f"  {site.node[:21]:<22}{site.role:<10}{site.incident[:15]:<16}"
-                     f"{_span(theory):>18}{_span(network_gamma):>18}{departure:>16.1e}  {verdict}")
+                     f"{value_span(theory):>18}{value_span(network_gamma):>18}{departure:>16.1e}  {verdict}")
     for title, roles in (("junctions and joints", ("junction", "joint")), ("terminals", ("terminal",))):
         ranking = [s for s in study.ranking() if s.role in roles and study.worst(s.node) > 0][:top]
         if ranking:
@@ -104,10 +106,3 @@ def summary(study, top: int = 3) -> str:
     for note in study.notes:
         lines.append(f"  note: {note}")
     return "\n".join(lines) + "\n"
-
-
-def _span(values) -> str:
-    low, high = float(np.min(values)), float(np.max(values))
-    if abs(high - low) <= 5e-4:
-        return f"{high:.3f}"
-    return f"{low:.3f}–{high:.3f}"

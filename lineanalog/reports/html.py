@@ -254,7 +254,7 @@ def _tooltip(row: dict) -> str:
             f"pressure at mid-vessel {_number(row['systolic_mmHg'], 4)}/{_number(row['diastolic_mmHg'], 4)} mmHg "
             f"(pulse {_number(row['pulse_mmHg'], 3)} mmHg), mean flow {_number(row['mean_flow_ml_per_s'], 3)} ml/s"
             + (f"\n|Γ| at its end '{row['reflects_at']}' ({row['reflects_at_role']}, theory): "
-               f"{_span([row['gamma_theory_min'], row['gamma_theory_max']])}" if "reflects_at" in row else ""))
+               f"{value_span([row['gamma_theory_min'], row['gamma_theory_max']])}" if "reflects_at" in row else ""))
 
 
 def _tree_svg(report: HtmlReport) -> str:
@@ -448,7 +448,9 @@ def _indices_html(report, system) -> str:
     return "\n".join(parts)
 
 
-def _span(values) -> str:
+def value_span(values) -> str:
+    """``low–high`` to 3 decimals, or one value where they differ by at most 5e-4 (as shown); the report's
+    reflection table and ``lineanalog reflect``'s summary print |Γ| over a band with it."""
     low, high = float(np.min(values)), float(np.max(values))
     return f"{high:.3f}" if abs(high - low) <= 5e-4 else f"{low:.3f}–{high:.3f}"
 
@@ -463,7 +465,7 @@ def _reflection_html(study) -> str:
             verdict += f", {study.kind(site.node)}"
         departure = float(np.max(np.abs(study.matched[site.node] - study.theory[site.node])))
         rows.append([site.node, site.role, site.incident, ", ".join(site.others),
-                     _span(np.abs(study.theory[site.node])), _span(np.abs(study.network_measured[site.node])),
+                     value_span(np.abs(study.theory[site.node])), value_span(np.abs(study.network_measured[site.node])),
                      f"{departure:.1e}", verdict])
     note = (f'<p class="note">{study.f.size} frequencies ({study.f.min():g}–{study.f.max():g} Hz); well matched: '
             f"|Γ| at most {study.threshold:g} at every frequency; the measurement with matched daughters agrees with "
@@ -480,7 +482,7 @@ def _vessels_html(vessels) -> str:
              _number(r["radius_cm"], 3),
              _number(r["wave_speed_m_per_s"], 3), _number(r["z0_mmHg_s_per_ml"], 3), _number(r["systolic_mmHg"]),
              _number(r["diastolic_mmHg"]), _number(r["pulse_mmHg"], 3), _number(r["mean_flow_ml_per_s"], 3),
-             _span([r["gamma_theory_min"], r["gamma_theory_max"]]) if "reflects_at" in r else "—"]
+             value_span([r["gamma_theory_min"], r["gamma_theory_max"]]) if "reflects_at" in r else "—"]
             for r in vessels]
     return ('<p class="note">At each vessel\'s middle over the beat of the periodic steady state; Z0 = ρc/A of the '
             "lossless line; |Γ| over the band at the junction, joint or terminal the vessel carries the wave from the "
