@@ -15,8 +15,8 @@ import numpy as np
 
 from lineanalog.circuit.cells import Circuit
 
-__all__ = ["variant_cell_compliance", "node_compliance", "corrected_cell_values", "corrected_pi",
-           "corrected_vessel_two_port", "CORRECTED_CELL"]
+__all__ = ["variant_cell_compliance", "node_compliance", "corrected_cell_values", "scaled_corrected_cell_values",
+           "corrected_pi", "corrected_vessel_two_port", "CORRECTED_CELL", "SCALINGS"]
 
 
 def variant_cell_compliance(circuit: Circuit, stiffness_factor: np.ndarray) -> np.ndarray:
@@ -87,6 +87,73 @@ def corrected_cell_values(vessel, a, b, L, C, R, omega):
     zb, yb = per_length_immittances(vessel, b, omega)
     alpha = (h / 12.0) * ((zb - za) * Y - Z * (yb - ya))
     alpha[omega == 0] = 0.0  # Y = Δy = 0: the mean line is the line at ω = 0
+    return Z, Y, alpha
+
+
+SCALINGS = """\
+A vessel's area A0 × a (E kept), its length × λ (the profiles stretched with it: the value at λs is the old one
+at s), its blood's density × d and viscosity × m.  With the cell count kept, cell k of the variant is [λa_k, λb_k]
+and its integrals are the base cell's scaled: L_k = ∫ ρ/A0 ds → λ d L_k / a, C_k = ∫ ds/E → λ C_k,
+R_k = ∫ 8πμ/A0² ds → λ m R_k / a² (constant factors come out of the integrals: no quadrature per variant); the
+per-length immittances at the stretched edges and Gauss points are the base's points' with area a A0, density
+d ρ and viscosity m μ (Womersley's factor is a function of α = r √(ωρ/μ), evaluated anew where a, d or m
+change); h → λ h.  The stiffness factor k (y = Y/k, α/k) stays with the compiled kernel.  In exact arithmetic
+this is :func:`corrected_cell_values` of the variant's own vessel and cells; in floating point the two differ by
+the roundings of the two routes' integrals and products."""
+
+
+def scaled_corrected_cell_values(vessel, a, b, L, C, R, omega, *, area=1.0, length=1.0, density=1.0,
+                                 viscosity=1.0):
+    """(Z, Y, α) (variants, nf, cells) of the corrected cells of variants of ``vessel`` (:data:`SCALINGS`), from
+    the base cells' [a_k, b_k] and integrals L_k, C_k, R_k, each variant's factors ``area``, ``length``,
+    ``density``, ``viscosity`` (variants,) on the vessel: :func:`corrected_cell_values`' arithmetic with the
+    variants as a leading axis.  Elastic walls only."""
+    from lineanalog.physics.losses import poiseuille_resistance_per_length, series_impedance_per_length
+
+    if vessel.wall != "elastic":
+        raise ValueError(f"vessel '{vessel.name}': the corrected cell takes elastic walls only, not {vessel.wall}")
+    factors = np.broadcast_arrays(*(np.atleast_1d(np.asarray(x, dtype=float)) for x in (area, length, density,
+                                                                                           viscosity)))
+    af, lam, d, m = (x[:, None, None] for x in factors)
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    w = omega[None, :, None]
+    h = lam * (b - a)[None, None, :]
+    rho, mu = vessel.density * d, vessel.viscosity * m
+    L_v = (lam * d / af) * np.asarray(L)[None, None, :]
+    C_v = lam * np.asarray(C)[None, None, :]
+    R_v = (lam * m / (af * af)) * np.asarray(R)[None, None, :]
+    shape = (lam.shape[0], omega.size, a.size)
+    Y = np.empty(shape, dtype=complex)
+    Y.real[...] = 0.0
+    np.multiply(w, C_v, out=Y.imag)
+    if vessel.viscous == "womersley":
+        h0 = b - a
+        points = (0.5 * (a + b)[:, None] + 0.5 * h0[:, None] * GAUSS_NODES[None, :]).ravel()
+        areas = af * vessel.area(points)[None, None, :]
+        viscous = (series_impedance_per_length("womersley", areas, w, rho, mu) - 1j * w * (rho / areas))
+        viscous = viscous.reshape(shape + (3,))
+        weight = GAUSS_WEIGHTS * poiseuille_resistance_per_length(areas, mu).reshape(areas.shape[:2] + (a.size, 3))
+        factor = (viscous * GAUSS_WEIGHTS).sum(axis=-1) / weight.sum(axis=-1)
+        Z = 1j * w * L_v + R_v * np.where(w == 0, 1.0, factor)
+    else:
+        Z = np.empty(shape, dtype=complex)
+        Z.real[...] = R_v if vessel.viscous != "none" else 0.0
+        np.multiply(w, L_v, out=Z.imag)
+    edges = np.concatenate([a, b[-1:]]) if a.size and np.array_equal(a[1:], b[:-1]) else None
+    if edges is not None:  # a vessel's consecutive cells share their edges: each edge once
+        z = series_impedance_per_length(vessel.viscous, af * vessel.area(edges)[None, None, :], w, rho, mu)
+        z = np.broadcast_to(z, shape[:2] + (edges.size,))
+        za, zb = z[..., :-1], z[..., 1:]
+        y = 1j * w * (1.0 / vessel.stiffness(edges))[None, None, :]
+        ya, yb = y[..., :-1], y[..., 1:]
+    else:
+        za = series_impedance_per_length(vessel.viscous, af * vessel.area(a)[None, None, :], w, rho, mu)
+        zb = series_impedance_per_length(vessel.viscous, af * vessel.area(b)[None, None, :], w, rho, mu)
+        ya = 1j * w * (1.0 / vessel.stiffness(a))[None, None, :]
+        yb = 1j * w * (1.0 / vessel.stiffness(b))[None, None, :]
+    alpha = (h / 12.0) * ((zb - za) * Y - Z * (yb - ya))
+    alpha[:, omega == 0] = 0.0  # Y = Δy = 0: the mean line is the line at ω = 0
     return Z, Y, alpha
 
 

@@ -56,6 +56,9 @@ TABLE_BYTES = 64 * 2**20
 """Per chunk of variants, the stacked element tables stay within this (a chunk holds at least one variant)."""
 
 STIFFNESS_FIELDS = {"stiffness": 1.0, "young_modulus": 1.0, "wave_speed": 2.0}
+SCALING_FIELDS = ("area", "length", "density", "viscosity")
+"""Vessel (and blood) fields the corrected cells' factor route takes as per-variant cell values
+(:data:`lineanalog.circuit.batch.SCALINGS`): areas, lengths, density and viscosity."""
 TERMINATION_FIELDS = {"r1": Windkessel, "r2": Windkessel, "compliance": Windkessel, "resistance": Resistance}
 CORRECTED = "corrected"
 """The batch path's default cell: the taper-corrected exact cell (:data:`lineanalog.circuit.batch.CORRECTED_CELL`)."""
@@ -445,9 +448,12 @@ def _mark_not_finite(zin, pressure, flow, failed, rows):
 
 
 # --- factors on one base network ----------------------------------------------------------------------------------
-def factor_route(network, assignments) -> str | None:
+def factor_route(network, assignments, shape: str | None = None) -> str | None:
     """None when :func:`solve_variants` can take these study assignments ((name, values, targets) per
-    parameter) on ``network``, else why not."""
+    parameter) on ``network`` with cells ``shape``, else why not.
+
+    Every cell shape takes stiffness factors and termination values; the corrected cells (the default) also take
+    vessels' areas and lengths, and their (or the blood's) density and viscosity (:data:`SCALING_FIELDS`)."""
     if network is None:
         return "no network"
     refusal = batch_refusal(network)
@@ -455,14 +461,20 @@ def factor_route(network, assignments) -> str | None:
         return f"the network has {refusal}"
     if not all(type(t) in (Open, Resistance, Windkessel) for t in network.terminations.values()):
         return "a termination other than open, resistance or Windkessel"
+    corrected = shape in (None, CORRECTED)
     for name, _, targets in assignments:
         for target in targets:
-            if target.kind == "vessel":
-                if target.field not in STIFFNESS_FIELDS:
+            if target.kind in ("vessel", "blood"):
+                if target.field not in STIFFNESS_FIELDS and target.field not in SCALING_FIELDS:
                     return f"parameter '{name}' changes the vessels' {target.field}"
-                vessel = network.vessel(target.name)
-                if vessel.wall != "elastic":
-                    return f"parameter '{name}' scales the stiffness of a {vessel.wall} wall"
+                if target.field in SCALING_FIELDS and not corrected:
+                    return (f"parameter '{name}' changes the vessels' {target.field}: with shape '{shape}' the "
+                            "factor route takes stiffness factors only (the default, corrected cells take areas, "
+                            "lengths and blood)")
+                vessels = network.vessels if target.kind == "blood" else [network.vessel(target.name)]
+                wall = next((v.wall for v in vessels if v.wall != "elastic"), None)
+                if wall is not None:
+                    return f"parameter '{name}' changes the {target.field} of a vessel with a {wall} wall"
             elif target.kind == "termination":
                 kind = TERMINATION_FIELDS.get(target.field)
                 if kind is None or type(network.terminations[target.name]) is not kind:
@@ -472,11 +484,14 @@ def factor_route(network, assignments) -> str | None:
     return None
 
 
-def _factors(network, assignments, n_variants):
+def _factors(network, assignments, n_variants, scalings=None):
     """Per-variant stiffness factors (variants, vessels), termination fields {(node, field): (variants,)}, and the
-    variants whose values a network cannot take (left to the per-variant path, which names the reason)."""
+    variants whose values a network cannot take (left to the per-variant path, which names the reason).  With
+    ``scalings`` a dict, it is filled with the vessels' factors on area, length, density and viscosity
+    (:data:`SCALING_FIELDS`, (variants, vessels) each) that vary."""
     names = network.vessel_names
     stiffness = np.ones((n_variants, len(names)))
+    scale = {}
     fields = {}
     bad = np.zeros(n_variants, dtype=bool)
     for _, values, targets in assignments:
@@ -484,7 +499,15 @@ def _factors(network, assignments, n_variants):
         for target in targets:
             if target.apply == "factor":
                 bad |= ~(np.isfinite(values) & (values > 0))
-            if target.kind == "vessel":
+            if target.kind in ("vessel", "blood") and target.field in SCALING_FIELDS:
+                column = scale.setdefault(target.field, np.ones((n_variants, len(names))))
+                chosen = range(len(names)) if target.kind == "blood" else [names.index(target.name)]
+                for i in chosen:
+                    if target.apply == "factor":
+                        column[:, i] = column[:, i] * values
+                    else:  # a value: its ratio to the base's
+                        column[:, i] = values / getattr(network.vessels[i], target.field)
+            elif target.kind == "vessel":
                 i = names.index(target.name)
                 stiffness[:, i] = stiffness[:, i] * values ** STIFFNESS_FIELDS[target.field]
             else:
@@ -501,25 +524,77 @@ def _factors(network, assignments, n_variants):
             r2 = fields.get((node, "r2"), termination.r2)
             bad |= ~(np.asarray(r1 + r2) > 0)
     bad |= ~np.isfinite(stiffness).all(axis=1)
+    for name, column in scale.items():
+        if name == "viscosity":  # 0 is a viscosity an inviscid vessel may take; a viscous one needs it positive
+            viscous = np.array([v.viscous != "none" for v in network.vessels])
+            bad |= ~(np.isfinite(column) & (column >= 0)).all(axis=1) | ((column == 0) & viscous).any(axis=1)
+        else:
+            bad |= ~(np.isfinite(column) & (column > 0)).all(axis=1)
+    if scalings is not None:
+        scalings.update({name: column for name, column in scale.items() if np.any(column != 1.0)})
     return stiffness, fields, bad
 
 
-def _shared_factor_counts(network, stiffness, f_max, shape):
-    """The counts for the base with every vessel at its smallest stiffness factor (module notes), and the largest
-    error their rule gives any vessel of any variant: for the corrected cells (``shape`` None or
+def _scaled_vessel(vessel, k=1.0, area=1.0, length=1.0, density=1.0, viscosity=1.0):
+    """``vessel`` with its stiffness × k, area × a, length × λ (profiles stretched), density and viscosity scaled,
+    as :func:`~lineanalog.study.parameters.apply_parameters` makes it."""
+    from lineanalog.study.parameters import _scaled, _stretched
+
+    change = {}
+    if k != 1.0:
+        change["stiffness"] = _scaled(vessel.stiffness, float(k))
+    if area != 1.0:
+        change["area"] = _scaled(vessel.area, float(area))
+    if length != 1.0:
+        for name in ("area", "stiffness"):
+            change[name] = _stretched(change.get(name, getattr(vessel, name)), float(length))
+        change["length"] = vessel.length * float(length)
+    if density != 1.0:
+        change["density"] = vessel.density * float(density)
+    if viscosity != 1.0:
+        change["viscosity"] = vessel.viscosity * float(viscosity)
+    return dataclasses.replace(vessel, **change) if change else vessel
+
+
+def _demanding_variants(stiffness, scalings) -> list[np.ndarray]:
+    """For each vessel, the variants whose cells the counts are taken for (one array of variant indices
+    (vessels,) per candidate network): the variant with the largest electrical length, λ √(d / (a k)) times the
+    base's (with z' ∝ d/a, y' ∝ 1/k and the length λ, the inviscid vessel's two-port is the base's with its
+    impedance level and its electrical length scaled, so its relative step-doubling error grows with the
+    electrical length alone), and, where area, density or viscosity vary, the one with the smallest a d / m, the
+    square of its Womersley number over the base's (the most viscous: its z' departs furthest from the base's
+    shape)."""
+    one = np.ones_like(stiffness)
+    a, lam = scalings.get("area", one), scalings.get("length", one)
+    d, m = scalings.get("density", one), scalings.get("viscosity", one)
+    candidates = [np.argmax(lam * np.sqrt(d / (a * stiffness)), axis=0)]
+    if any(name in scalings for name in ("area", "density", "viscosity")):
+        with np.errstate(divide="ignore"):
+            candidates.append(np.argmin(a * d / m, axis=0))
+    return candidates
+
+
+def _shared_factor_counts(network, stiffness, f_max, shape, scalings=None):
+    """The counts for the base with every vessel at its most demanding variant's factors (:func:`_demanding_variants`;
+    with stiffness factors only, its smallest factor), the largest over the candidates vessel by vessel, and the
+    largest error their rule gives any vessel of any variant: for the corrected cells (``shape`` None or
     ``"corrected"``) :func:`~lineanalog.io.cell_counts.corrected_cell_counts`, whose step doubling keeps each
     vessel's two-port within tolerance / LAW_SAFETY; else the tolerance rule's law for ``shape``."""
-    from lineanalog.study.parameters import _scaled
-
-    least = np.min(stiffness, axis=0)
-    vessels = [dataclasses.replace(v, stiffness=_scaled(v.stiffness, float(k))) if k != 1.0 else v
-               for v, k in zip(network.vessels, least)]
-    demanding = dataclasses.replace(network, vessels=vessels, check_on_init=False)
+    scalings = scalings or {}
+    one = np.ones_like(stiffness)
+    networks = []
+    for chosen in _demanding_variants(stiffness, scalings):
+        vessels = [_scaled_vessel(v, stiffness[j, i], *(float(scalings.get(name, one)[j, i])
+                                                        for name in SCALING_FIELDS))
+                   for i, (v, j) in enumerate(zip(network.vessels, chosen))]
+        networks.append(dataclasses.replace(network, vessels=vessels, check_on_init=False))
+    demanding = networks[0]
     if shape in (None, CORRECTED):
         from lineanalog.io.cell_counts import corrected_cell_counts
 
         tolerance = _tolerance(network)
-        return np.asarray(corrected_cell_counts(demanding, tolerance, f_max), dtype=np.int64), tolerance / LAW_SAFETY
+        counts = np.max([corrected_cell_counts(net, tolerance, f_max) for net in networks], axis=0)
+        return np.asarray(counts, dtype=np.int64), tolerance / LAW_SAFETY
     counts = np.asarray(cell_counts(demanding, f_max, shape), dtype=np.int64)
     phi = electrical_lengths(demanding.vessels, f_max)
     law = (phi * phi / 8.0 + phi ** 3 / 24.0) / counts.astype(float) ** 2
@@ -570,7 +645,7 @@ def solve_variants(network, assignments, frequencies, *, sites: Sequence | None 
         tolerance / LAW_SAFETY).  Variants whose values the network cannot take (a factor ≤ 0, R1 + R2 ≤ 0 …)
         are in ``failed``.
     """
-    reason = factor_route(network, assignments)
+    reason = factor_route(network, assignments, shape)
     if reason is not None:
         raise StudyError(f"solve_variants cannot take these parameters: {reason}")
 
@@ -580,10 +655,12 @@ def solve_variants(network, assignments, frequencies, *, sites: Sequence | None 
     if len(lengths) > 1:
         raise StudyError("every parameter needs one value per variant")
     n_variants = lengths.pop() if lengths else 1
-    stiffness, fields, bad = _factors(network, assignments, n_variants)
+    scalings = {}
+    stiffness, fields, bad = _factors(network, assignments, n_variants, scalings)
     law = None
     if counts is None:
-        counts, law = _shared_factor_counts(network, np.where(bad[:, None], 1.0, stiffness), f_max, shape)
+        counts, law = _shared_factor_counts(network, np.where(bad[:, None], 1.0, stiffness), f_max, shape,
+                                            {name: np.where(bad[:, None], 1.0, x) for name, x in scalings.items()})
     counts = np.asarray(counts, dtype=np.int64)
     site_list = _site_list(network, sites)
     nf, n_sites = f.size, len(site_list)
@@ -603,7 +680,8 @@ def solve_variants(network, assignments, frequencies, *, sites: Sequence | None 
     notes["cells"] = CORRECTED if corrected else (shape or "the network's rule")
     if corrected:
         notes["counts"] = ("corrected_cell_counts (step doubling, each vessel's two-port within tolerance / "
-                           "LAW_SAFETY) at the smallest stiffness factor of each vessel" if law is not None
+                           "LAW_SAFETY), vessel by vessel the largest of its counts at its most demanding "
+                           "variants' factors (the largest electrical length; the most viscous)" if law is not None
                            else "given")
     base = _factor_base(network, f, counts, None if corrected else shape, site_list, corrected)
     circuit, plan, sites_of, setup = base.circuit, base.plan, base.sites, base.setup
@@ -612,7 +690,12 @@ def solve_variants(network, assignments, frequencies, *, sites: Sequence | None 
     p_sel, q_sel, q_sign, skip = base.p_sel, base.q_sel, base.q_sign, base.skip
     single_cell_nodes, position_vessel = base.single_cell_nodes, base.position_vessel
     good = np.flatnonzero(~bad)
+    varied = _varied_vessels(scalings) if corrected else []
     chunk = _chunk_variants(nf, plan, good.size, per_variant_tables=False)
+    if varied:  # each variant's own lanes of the varied vessels' cells (and their temporaries)
+        per = 8 * base.lanes.size + 16 * 12 * nf * sum(
+            circuit.layouts[i].cells.stop - circuit.layouts[i].cells.start for i in varied)
+        chunk = int(max(1, min(chunk, TABLE_BYTES // per)))
     for start in range(0, good.size, chunk):
         rows = good[start:start + chunk]
         v = rows.size
@@ -633,7 +716,10 @@ def solve_variants(network, assignments, frequencies, *, sites: Sequence | None 
         out_p = np.empty((v, nf, sites_of.nodes.size), dtype=complex)
         out_q = np.empty((v, nf, sites_of.branches.size), dtype=complex)
         out_zin = np.empty((v, nf), dtype=complex)
-        cells = (base.lanes, np.ascontiguousarray(stiffness[rows])) + base.cells[3:] if corrected else None
+        lanes = base.lanes
+        if varied:
+            lanes = _variant_lanes(base, scalings, varied, rows, omega)
+        cells = (lanes, np.ascontiguousarray(stiffness[rows])) + base.cells[3:] if corrected else None
         status = batch_kernel.variants_solve(plan, omega, plan.R[None], plan.L[None], C, xz0, xy, boundary.root_mode,
                                              root_a, root_b, out_p, out_q, out_zin, p_sel=p_sel, q_sel=q_sel,
                                              q_sign=q_sign, skip=skip, cells=cells)
@@ -641,7 +727,8 @@ def solve_variants(network, assignments, frequencies, *, sites: Sequence | None 
         for k in rows[declined]:
             failed[int(k)] = "an ω = 0 degeneracy the batch kernel leaves to the per-variant path"
         if corrected:
-            p_rows, f_rows = sites_of.form(out_p, out_q, stiffness[rows])
+            p_rows, f_rows = sites_of.form(out_p, out_q, stiffness[rows],
+                                           {name: x[rows] for name, x in scalings.items()})
         else:
             sample_cells = circuit.sample_cell[sites_of.samples]
             sample_c = (circuit.cell_compliance[sample_cells][None, :]
@@ -652,6 +739,39 @@ def solve_variants(network, assignments, frequencies, *, sites: Sequence | None 
         _mark_not_finite(zin, pressure, flow, failed, rows)
     return BatchResult(frequencies=f, input_impedance=zin, pressure=pressure, flow=flow, sites=site_list,
                        counts=counts, failed=failed, route="factors", notes=notes)
+
+
+def _varied_vessels(scalings) -> list[int]:
+    """The vessels whose area, length, density or viscosity differ from the base's in some variant."""
+    if not scalings:
+        return []
+    return [int(i) for i in np.flatnonzero(np.any([np.any(x != 1.0, axis=0) for x in scalings.values()], axis=0))]
+
+
+def _vessel_scalings(scalings, i, rows=None) -> dict:
+    """The factors of vessel ``i`` (variants,) as :func:`~lineanalog.circuit.batch.scaled_corrected_cell_values`
+    takes them."""
+    return {name: (x[:, i] if rows is None else x[rows, i]) for name, x in scalings.items()}
+
+
+def _variant_lanes(base, scalings, varied, rows, omega) -> np.ndarray:
+    """The lanes (variants, blocks, 10, cells, LANES) of the variants ``rows``: the base's, with the cells of the
+    ``varied`` vessels formed from each variant's factors (:data:`lineanalog.circuit.batch.SCALINGS`), every
+    variant at once, vessel by vessel."""
+    from lineanalog.circuit.batch import scaled_corrected_cell_values
+    from lineanalog.frequency.kernels.batch import cell_lanes
+
+    circuit = base.circuit
+    lanes = np.repeat(base.lanes[None], rows.size, axis=0)
+    for i in varied:
+        vessel, layout = circuit.network.vessels[i], circuit.layouts[i]
+        cells = layout.cells
+        Z, Y, alpha = scaled_corrected_cell_values(
+            vessel, layout.boundaries[:-1], layout.boundaries[1:], circuit.cell_inertance[cells],
+            circuit.cell_compliance[cells], circuit.cell_resistance[cells], omega,
+            **_vessel_scalings(scalings, i, rows))
+        lanes[:, :, :, cells.start:cells.stop] = cell_lanes(Z, Y, alpha)
+    return lanes
 
 
 _BASES: dict = {}  # the last few bases of solve_variants: (network, its base), by key (see _factor_base)
@@ -703,13 +823,15 @@ def _factor_base(network, f, counts, shape, site_list, corrected=False):
     node_vessel = np.zeros(circuit.n_nodes, dtype=np.int64)
     rows_with = np.flatnonzero(np.diff(part.indptr) == 1)
     node_vessel[rows_with] = circuit.cell_vessel[np.flatnonzero(affine)[part.indices[part.indptr[rows_with]]]]
+    node_name = {index: name for name, index in circuit.node_index.items()}
     base = SimpleNamespace(
         circuit=circuit, plan=plan, sites=sites_of, setup=setup, xz0=xz0.copy()[None], xy0=np.array(xy0), cells=cells,
         lanes=batch_kernel.cell_lanes(*cells[:3]) if corrected else None,
         root_a=(boundary.pressure if boundary.root_mode == 1 else boundary.injection)[None],
         root_b=boundary.source_admittance[None], boundary=boundary,
         wk_nodes=[name for name, t in network.terminations.items() if type(t) is Windkessel],
-        resistance_columns=[(column, setup.names[column]) for column, termination, *_ in setup.columns
+        # (column, node name) of each resistance (setup.names are messages, "termination at node '…'")
+        resistance_columns=[(column, node_name[setup.nodes[column]]) for column, termination, *_ in setup.columns
                             if type(termination) is Resistance],
         affine=affine, p_sel=p_sel, q_sel=q_sel, q_sign=plan.sign[q_sel],
         skip=batch_kernel.subtree_skips(plan.ppos, p_sel, q_sel),
@@ -773,6 +895,8 @@ class _CellSites:
         self.omega = omega
         self.node_sites = node_sites
         self.vessel_sites = []
+        self.partial = {}  # vessel site → its partial cell [a, s] on the base
+        self.circuit = circuit
         nodes, branches = [circuit.node_index[circuit.network.source.node]], []
         for key in vessel_sites:
             name, s = key
@@ -792,14 +916,18 @@ class _CellSites:
             nodes.append(node)
             branches.append(b)
             self.vessel_sites.append((key, vi, node, b, c, tuple(x[:, 0] for x in part)))
+            self.partial[key] = (a, end)
         nodes += [index for _, index in node_sites]
         self.nodes = np.unique(np.asarray(nodes, dtype=np.int64))
         self.branches = np.unique(np.asarray(branches, dtype=np.int64))
         self.cell_values = None  # (cz, cy, ca) of the circuit's cells, set by the base
 
-    def form(self, out_p, out_q, stiffness):
+    def form(self, out_p, out_q, stiffness, scalings=None):
         """(pressure, flow) (variants, nf, sites) from the gathered columns, ``stiffness`` (variants, vessels)
-        (:func:`~lineanalog.frequency.kernels.batch.cell_sites`)."""
+        (:func:`~lineanalog.frequency.kernels.batch.cell_sites`); on a vessel whose area, length or blood vary
+        (``scalings``: :func:`_factors`'), the site's cell and partial cell are each variant's own
+        (:func:`_scaled_site`): a site keeps its place relative to the vessel's length, as a ``[sites]`` label
+        moves with a stretched vessel."""
         p_cols = {int(n): k for k, n in enumerate(self.nodes)}
         q_cols = {int(b): k for k, b in enumerate(self.branches)}
         lead, nf = out_p.shape[:-2], self.omega.size
@@ -811,13 +939,49 @@ class _CellSites:
         from lineanalog.frequency.kernels.batch import cell_sites
 
         cz, cy, ca = self.cell_values
+        varied = set(_varied_vessels(scalings))
         for key, vi, node, b, c, (pz, py, pa) in self.vessel_sites:
+            if vi in varied:
+                pressure[..., column[key]], flow[..., column[key]] = self._scaled_site(
+                    key, vi, c, stiffness[:, vi], _vessel_scalings(scalings, vi), out_p[..., p_cols[node]],
+                    out_q[..., q_cols[b]])
+                continue
             out = np.empty((2,) + lead + (nf,), dtype=complex)
-            cell_sites(*(np.ascontiguousarray(x) for x in (cz[:, c], cy[:, c], ca[:, c], pz, py, pa)),
+            cell_sites(*(np.ascontiguousarray(x[None]) for x in (cz[:, c], cy[:, c], ca[:, c], pz, py, pa)),
                        np.ascontiguousarray(stiffness[:, vi]), np.ascontiguousarray(out_p[..., p_cols[node]]),
                        np.ascontiguousarray(out_q[..., q_cols[b]]), out[0], out[1])
             pressure[..., column[key]], flow[..., column[key]] = out[0], out[1]
         return pressure, flow
+
+
+    def _scaled_site(self, key, vi, c, k, factors, p_a, i_b):
+        """Pressure and flow (variants, nf) at vessel site ``key`` in cell ``c`` of vessel ``vi`` whose factors
+        vary: the cell's and the partial cell's values per variant
+        (:func:`~lineanalog.circuit.batch.scaled_corrected_cell_values`) carried by
+        :func:`~lineanalog.frequency.kernels.batch.cell_sites`, as a site of the base is."""
+        from lineanalog.circuit.batch import scaled_corrected_cell_values
+
+        circuit = self.circuit
+        vessel = circuit.network.vessels[vi]
+        layout = circuit.layouts[vi]
+        i = c - layout.cells.start
+        lo, hi = float(layout.boundaries[i]), float(layout.boundaries[i + 1])
+        a, end = self.partial[key]
+        resistance = (np.atleast_1d(vessel.poiseuille_resistance(a, end)) if vessel.viscous != "none"
+                      else np.zeros(1))
+        whole = scaled_corrected_cell_values(vessel, np.array([lo]), np.array([hi]), circuit.cell_inertance[[c]],
+                                             circuit.cell_compliance[[c]], circuit.cell_resistance[[c]],
+                                             self.omega, **factors)
+        part = scaled_corrected_cell_values(vessel, np.array([a]), np.array([end]),
+                                            np.atleast_1d(vessel.inertance(a, end)),
+                                            np.atleast_1d(vessel.compliance(a, end)), resistance, self.omega,
+                                            **factors)
+        from lineanalog.frequency.kernels.batch import cell_sites
+
+        out = np.empty((2,) + p_a.shape, dtype=complex)
+        cell_sites(*(np.ascontiguousarray(x[..., 0]) for x in whole + part), np.ascontiguousarray(k),
+                   np.ascontiguousarray(p_a), np.ascontiguousarray(i_b), out[0], out[1])
+        return out[0], out[1]
 
 
 def _parse(circuit, sites):
@@ -871,22 +1035,25 @@ def study_route(network, parameters, targets: dict, values: np.ndarray, outputs,
     if f.size == 0:
         return per_variant("no frequencies")
     assignments = [(p.name, values[:, j], targets[p.name]) for j, p in enumerate(parameters) if targets[p.name]]
-    reason = factor_route(network, assignments)
+    reason = factor_route(network, assignments, shape)
     if reason is not None:
         return per_variant(reason)
     if not network.is_tree():
         return per_variant("the network has loops")
     if _kernels(10.0) is None:
         return per_variant("the compiled kernels (numba) are not available")
-    stiffness, _, bad = _factors(network, assignments, values.shape[0])
-    counts, law = _shared_factor_counts(network, np.where(bad[:, None], 1.0, stiffness), float(f.max()), shape)
+    scalings = {}
+    stiffness, _, bad = _factors(network, assignments, values.shape[0], scalings)
+    counts, law = _shared_factor_counts(network, np.where(bad[:, None], 1.0, stiffness), float(f.max()), shape,
+                                        {name: np.where(bad[:, None], 1.0, x) for name, x in scalings.items()})
     corrected = shape in (None, CORRECTED)
     rule = ("corrected_cell_counts (step doubling: each vessel's two-port within tolerance / LAW_SAFETY)" if corrected
             else "the tolerance rule's")
     return {"path": "batch", "route": "factors", "cell": CORRECTED if corrected else shape,
             "cells": [int(c) for c in counts], "total_cells": int(counts.sum()),
-            "counts_rule": f"{rule} for the smallest stiffness factor of each vessel over all the variants (every "
-                           "variant's discretisation error within the tolerance)",
+            "counts_rule": f"{rule}, vessel by vessel the largest at its most demanding variants over all the "
+                           "variants (the largest electrical length λ √(d / (a k)); where area or blood vary, "
+                           "also the smallest a d / m): every variant's discretisation error within the tolerance",
             "law_error": law}
 
 

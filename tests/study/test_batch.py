@@ -295,11 +295,21 @@ def test_a_variant_s_numbers_do_not_depend_on_the_others_in_the_call(tree55):
 
 
 def test_what_the_factor_route_cannot_take_is_refused_by_name(tree55):
-    """An area factor changes inertance, resistance and the Womersley factor, not only the compliance: refused
-    (the study goes variant by variant), with the parameter named; as are bad shared counts."""
+    """An area factor changes inertance, resistance and the Womersley factor, not only the compliance: the T
+    cells' factor route refuses it (the corrected cells take it: tests/study/test_batch_scalings.py), with the
+    parameter named; as are a wall model's parameters and bad shared counts."""
     targets = resolve(Parameter("a", path=("vessel.*.area",), low=0.5, high=2.0), tree55)
-    with pytest.raises(lineanalog.errors.StudyError, match="parameter 'a' changes the vessels' area"):
-        solve_variants(tree55, [("a", np.array([1.0, 1.1]), targets)], F55)
+    with pytest.raises(lineanalog.errors.StudyError, match="parameter 'a' changes the vessels' area: with shape 'T'"):
+        solve_variants(tree55, [("a", np.array([1.0, 1.1]), targets)], F55, shape="T")
+    from lineanalog.study.batch import factor_route
+
+    voigt = tree55.with_vessel(tree55.vessels[0].name, wall="voigt", wall_parameters={"relaxation_time": 1e-3})
+    targets = resolve(Parameter("t", path=(f"vessel.{tree55.vessels[0].name}.relaxation_time",), low=1e-3,
+                                high=2e-3), voigt)
+    assert factor_route(voigt, [("t", np.array([1e-3]), targets)]) == "parameter 't' changes the vessels' " \
+        "relaxation_time"
+    targets = resolve(Parameter("l", path=(f"vessel.{tree55.vessels[0].name}.length",), low=0.01, high=0.1), voigt)
+    assert "a voigt wall" in factor_route(voigt, [("l", np.array([0.05]), targets)])
     with pytest.raises(lineanalog.errors.StudyError, match="shape 'exact' has no factor route"):
         solve_variants(tree55, _stiffness_study_assignments(tree55, [1.0], [1.0]), F55, shape="exact")
     with pytest.raises(lineanalog.errors.StudyError, match="shared_cells"):

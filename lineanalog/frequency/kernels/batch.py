@@ -179,28 +179,33 @@ def cell_sites(cz, cy, ca, pz, py, pa, factor, p_a, i_b, out_p, out_q):
     branch flow and proximal shunt), carried along the partial cell [a, s] (``pz``, ``py``, ``pa``: its Z, Y, α,
     (nf,)) by its two-port forwards: P_s = D P_a − B Q_a, Q_s = A Q_a − C P_a (:func:`cell_pi`'s π:
     A = 1 + B y₂, D = 1 + B y₁, C = y₁ + y₂ + B y₁ y₂); ``factor`` (V,) the variants' stiffness factors of the
-    site's vessel, ``cz``, ``cy``, ``ca`` (nf,) the whole cell's values."""
+    site's vessel, ``cz``, ``cy``, ``ca`` (1 or V, nf) the whole cell's values (shared, or each variant's own),
+    ``pz``, ``py``, ``pa`` likewise."""
     for v in range(factor.size):
         k = factor[v]
-        for f in range(cz.size):
-            _, y1, _ = cell_pi(cz[f], cy[f] / k, ca[f] / k)
+        w = v if cz.shape[0] > 1 else 0
+        for f in range(cz.shape[1]):
+            _, y1, _ = cell_pi(cz[w, f], cy[w, f] / k, ca[w, f] / k)
             q_a = i_b[v, f] + y1 * p_a[v, f]
-            b, s1, s2 = cell_pi(pz[f], py[f] / k, pa[f] / k)
+            b, s1, s2 = cell_pi(pz[w, f], py[w, f] / k, pa[w, f] / k)
             out_p[v, f] = (1.0 + b * s1) * p_a[v, f] - b * q_a
             out_q[v, f] = (1.0 + b * s2) * q_a - (s1 + s2 + b * s1 * s2) * p_a[v, f]
 
 
 def cell_lanes(cz, cy, ca) -> np.ndarray:
-    """The corrected cells' (nf, cells) Z, Y, α as :func:`_fill_cells` reads them: (blocks, 10, cells, LANES)
-    floats, the real and imaginary parts of Z, ZY, Y, α, α² for each block of LANES frequencies (zeros beyond
-    the last frequency)."""
-    nf, n = cz.shape
+    """The corrected cells' (..., nf, cells) Z, Y, α as :func:`_fill_cells` reads them: (..., blocks, 10, cells,
+    LANES) floats, the real and imaginary parts of Z, ZY, Y, α, α² for each block of LANES frequencies (zeros
+    beyond the last frequency); a leading axis (variants) is kept."""
+    *lead, nf, n = cz.shape
+    lead = tuple(lead)
     blocks = -(-nf // _W)
-    out = np.zeros((blocks * _W, 10, n))
+    out = np.zeros(lead + (blocks * _W, 10, n))
     for j, x in enumerate((cz, cz * cy, cy, ca, ca * ca)):
-        out[:nf, 2 * j] = x.real
-        out[:nf, 2 * j + 1] = x.imag
-    return np.ascontiguousarray(out.reshape(blocks, _W, 10, n).transpose(0, 2, 3, 1))
+        out[..., :nf, 2 * j, :] = x.real
+        out[..., :nf, 2 * j + 1, :] = x.imag
+    m = len(lead)
+    axes = tuple(range(m)) + (m, m + 2, m + 3, m + 1)
+    return np.ascontiguousarray(out.reshape(lead + (blocks, _W, 10, n)).transpose(axes))
 
 
 @nb.njit(inline="always")
@@ -332,7 +337,7 @@ def _variants_group(g, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, 
     n_variants = out_zin.shape[0]
     n_blocks = -(-omega.size // _W)
     work = _workspace()
-    cells = lanes.shape[2] > 0
+    cells = lanes.shape[3] > 0
     while True:
         task = _take_block(counter)
         if task >= n_variants * n_blocks:
@@ -341,8 +346,8 @@ def _variants_group(g, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, 
         v = task - blk * n_variants
         f0 = blk * _W
         if cells:
-            _fill_cells(f0, min(_W, omega.size - f0), lanes[blk], factor[v], cell_vessel, zrow_of, yrow_of,
-                        _pick(xy, v), xz_g[g], xy_g[g], tmp_g[g], uu_g[g])
+            _fill_cells(f0, min(_W, omega.size - f0), _pick(lanes, v)[blk], factor[v], cell_vessel, zrow_of,
+                        yrow_of, _pick(xy, v), xz_g[g], xy_g[g], tmp_g[g], uu_g[g])
             xz_v = xz_g[g]
             xy_v = xy_g[g]
         else:
@@ -373,7 +378,8 @@ def variants_solve(plan, omega, R, L, C, xz, xy, root_mode, root_a, root_b, out_
     skip : (positions,) int, optional
         :func:`subtree_skips` of these sites, where the caller keeps it for its next call.
     cells : tuple, optional
-        Corrected cells: (cz, cy, ca (nf, cells) complex: Z, Y, α — or their :func:`cell_lanes` in one array;
+        Corrected cells: (cz, cy, ca (nf, cells) complex: Z, Y, α — or their :func:`cell_lanes` in one array,
+        shared, or (V, ...) one per variant (a variant's own Z, Y, α: its areas, lengths or blood changed);
         factor (V, vessels) float: the variants' stiffness factors; cell_vessel (cells,); zrow_cell (kz,): the
         cell of each branch row; yptr (ky + 1,),
         ycell, yside: the end shunts of each node row).  ``xz`` is then not read and ``xy`` (1 or V, nf, n) holds
@@ -389,19 +395,22 @@ def variants_solve(plan, omega, R, L, C, xz, xy, root_mode, root_a, root_b, out_
     tmp_g = np.zeros((groups, 6, _W))
     if cells is None:
         none_i = np.zeros(0, dtype=np.int64)
-        cells = (np.zeros((1, 10, 0, _W)), np.ones((n_variants, 0)), none_i, none_i, np.zeros((2, 0), dtype=np.int64))
+        cells = (np.zeros((1, 1, 10, 0, _W)), np.ones((n_variants, 0)), none_i, none_i,
+                 np.zeros((2, 0), dtype=np.int64))
         xz_g = np.zeros((groups, 0, 0), dtype=complex)
         xy_g = xz_g
     else:
-        lanes = cells[0] if cells[0].ndim == 4 else cell_lanes(*cells[:3])
-        factor, cell_vessel, zrow_cell, yptr, ycell, yside = cells[(1 if cells[0].ndim == 4 else 3):]
+        given = cells[0].ndim in (4, 5)  # lanes, shared (4-D) or per variant (5-D), or (cz, cy, ca)
+        lanes = cells[0] if given else cell_lanes(*cells[:3])
+        lanes = lanes[None] if lanes.ndim == 4 else lanes
+        factor, cell_vessel, zrow_cell, yptr, ycell, yside = cells[(1 if given else 3):]
         zrow_of = np.empty(zrow_cell.size, dtype=np.int64)  # each cell's branch row, and its two node rows
         zrow_of[zrow_cell] = np.arange(zrow_cell.size)
         yrow_of = np.empty((2, cell_vessel.size), dtype=np.int64)
         rows = np.repeat(np.arange(yptr.size - 1), np.diff(yptr))
         yrow_of[yside, ycell] = rows
-        cells = (lanes, np.ascontiguousarray(factor), np.ascontiguousarray(cell_vessel, dtype=np.int64), zrow_of,
-                 yrow_of)
+        cells = (np.ascontiguousarray(lanes), np.ascontiguousarray(factor),
+                 np.ascontiguousarray(cell_vessel, dtype=np.int64), zrow_of, yrow_of)
         xz_g = np.zeros((groups, nf, plan.z_extra.shape[0]), dtype=complex)
         xy_g = np.zeros((groups, nf, plan.ky), dtype=complex)
     p_sel = np.asarray(p_sel, dtype=np.int64)
