@@ -1,8 +1,11 @@
 """Many variants of the 55-artery tree: the batch path (lineanalog.study.batch) against a solve per variant.
 
-The variants are a Latin hypercube over four factors (aortic stiffness ×0.5–2, leg wave speed ×0.8–1.25, terminal
-R2 ×0.7–1.4, terminal compliance ×0.5–2), at the bundled inflow's mean and first ``--harmonics`` harmonics, with the
-input impedance and the pressure at ten sites (the root and nine points along the tree) asked for.
+The variants are a Latin hypercube over four factors (``--case stiffness``, the default: aortic stiffness ×0.5–2,
+leg wave speed ×0.8–1.25, terminal R2 ×0.7–1.4, terminal compliance ×0.5–2; ``--case geometry``: aortic area
+×0.7–1.4, every vessel's length ×0.8–1.25, blood viscosity ×0.8–1.25, terminal R2 ×0.7–1.4; ``--case length``:
+every vessel's length ×0.8–1.25 with the first case's aortic stiffness, R2 and compliance), at the bundled
+inflow's mean and first ``--harmonics`` harmonics, with the input impedance and the pressure at ten sites (the root
+and nine points along the tree) asked for.
 
 - ``batch``: :func:`lineanalog.study.batch.solve_variants` on ``--sizes`` variants, build and solve: the shared cell
   counts (the tolerance rule's for each vessel's smallest factor), one base circuit, the variants' compliances and
@@ -39,13 +42,25 @@ from lineanalog.io.waveforms import bundled_inflow  # noqa: E402
 from lineanalog.study.batch import solve_networks, solve_variants  # noqa: E402
 from lineanalog.study.parameters import Parameter, apply_parameters, resolve  # noqa: E402
 
-PARAMETERS = [Parameter("aorta", ("vessel.*[Aa]ort*.stiffness",), low=0.5, high=2.0),
+STIFFNESS = [Parameter("aorta", ("vessel.*[Aa]ort*.stiffness",), low=0.5, high=2.0),
               Parameter("legs", ("vessel.*Iliac*.wave_speed", "vessel.*Femoral*.wave_speed",
                                  "vessel.*Tibial*.wave_speed"), low=0.8, high=1.25),
               Parameter("r2", ("termination.*.r2",), low=0.7, high=1.4, apply="factor"),
               Parameter("compliance", ("termination.*.compliance",), low=0.5, high=2.0, apply="factor")]
 # (until 2026-12-24 the two termination parameters had no apply="factor": a termination field's default is a
 # value, so the variants had R2 of 0.7-1.4 Pa s/m3 and compliances of 0.5-2 m3/Pa, not factors)
+GEOMETRY = [Parameter("aorta", ("vessel.*[Aa]ort*.area",), low=0.7, high=1.4),
+            Parameter("height", ("vessel.*.length",), low=0.8, high=1.25, apply="factor"),
+            Parameter("viscosity", ("blood.viscosity",), low=0.8, high=1.25, apply="factor"),
+            Parameter("r2", ("termination.*.r2",), low=0.7, high=1.4, apply="factor")]
+"""``--case geometry``: the aortic segments' area, every vessel's length and the blood's viscosity (every cell of
+every variant its own: the Womersley factor at each variant's areas and viscosity), and terminal R2."""
+LENGTH = [Parameter("height", ("vessel.*.length",), low=0.8, high=1.25, apply="factor"),
+          STIFFNESS[0], STIFFNESS[2], STIFFNESS[3]]
+"""``--case length``: every vessel's length with the stiffness and Windkessel factors (a stretch scales each
+cell's values: no Womersley factor evaluated anew)."""
+CASES = {"stiffness": STIFFNESS, "geometry": GEOMETRY, "length": LENGTH}
+PARAMETERS = STIFFNESS
 
 
 def load() -> str:
@@ -92,17 +107,21 @@ def main(argv=None) -> None:
     parser.add_argument("--networks", type=int, default=100, help="variants through solve_networks")
     parser.add_argument("--harmonics", type=int, default=50)
     parser.add_argument("--sites", type=int, default=10, help="pressure sites (the root first; 0: Z_in only)")
+    parser.add_argument("--case", choices=sorted(CASES), default="stiffness",
+                        help="stiffness and Windkessel factors, or areas, lengths and viscosity (GEOMETRY)")
     parser.add_argument("--json", help="also write the numbers here")
     args = parser.parse_args(argv)
+    global PARAMETERS
+    PARAMETERS = CASES[args.case]
     net, f, sites, targets = setup(args.harmonics)
     sites = sites[:args.sites]
     largest = max(args.sizes + [args.baseline, args.networks])
     values = variants(largest)
     warm = solve_variants(net, assignments(values[:2], targets), f, sites=sites)  # compiles or loads the kernels
     out = warm
-    print(f"55-artery tree, {f.size} frequencies (0 to {f.max():.4g} Hz), {len(sites)} sites; "
+    print(f"55-artery tree, case {args.case}, {f.size} frequencies (0 to {f.max():.4g} Hz), {len(sites)} sites; "
           f"{int(warm.counts.sum())} cells at the factors of the first 2 variants")
-    numbers = {"frequencies": int(f.size), "sites": len(sites), "rows": []}
+    numbers = {"case": args.case, "frequencies": int(f.size), "sites": len(sites), "rows": []}
     for n in args.sizes:
         before = load()
         start, cpu = time.perf_counter(), time.process_time()

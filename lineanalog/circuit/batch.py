@@ -10,13 +10,14 @@ point the two differ by the roundings of the two routes (a few ulps of each C_k)
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from lineanalog.circuit.cells import Circuit
 
-__all__ = ["variant_cell_compliance", "node_compliance", "corrected_cell_values", "scaled_corrected_cell_values",
-           "corrected_pi", "corrected_vessel_two_port", "CORRECTED_CELL", "SCALINGS"]
+__all__ = ["variant_cell_compliance", "node_compliance", "corrected_cell_values", "CellTable", "cell_table",
+           "table_cell_values", "corrected_pi", "corrected_vessel_two_port", "CORRECTED_CELL", "SCALINGS"]
 
 
 def variant_cell_compliance(circuit: Circuit, stiffness_factor: np.ndarray) -> np.ndarray:
@@ -54,40 +55,23 @@ term is 0 where α is: at ω = 0).  α = 0 (a uniform vessel) is the exact cell,
 truncation of the Magnus series after Ω₂ leaves a local error O(h⁵): the cell is of fourth order on tapers
 (the exact cell, Ω₂ dropped, of second: :func:`lineanalog.io.cell_counts.taper_error_coefficients`).  Z is
 jω L_k + R_k times the R'-weighted 3-point Gauss mean of Womersley's viscous factor (Poiseuille: R_k; both exact
-at ω = 0), Y = jω C_k (elastic walls)."""
+at ω = 0), Y = jω C_k (elastic walls); Womersley's z' at the edges is jωρ/A0 + R' φ, φ
+(:func:`lineanalog.physics.losses.womersley_viscous_factor`) as at the Gauss points."""
 
 
 def corrected_cell_values(vessel, a, b, L, C, R, omega):
     """(Z, Y, α) of the taper-corrected exact cells [a_k, b_k] of ``vessel`` (module's :data:`CORRECTED_CELL`),
-    each (nf, cells), from the cells' integrals L_k, C_k, R_k and ω (nf,).  Elastic walls only."""
-    from lineanalog.circuit.cells import per_length_immittances
-    from lineanalog.physics.losses import poiseuille_resistance_per_length
+    each (nf, cells), from the cells' integrals L_k, C_k, R_k and ω (nf,).  Elastic walls only.
 
-    if vessel.wall != "elastic":
-        raise ValueError(f"vessel '{vessel.name}': the corrected cell takes elastic walls only, not {vessel.wall}")
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    omega = np.atleast_1d(np.asarray(omega, dtype=float))
-    h = b - a
-    w = omega[:, None]
-    Z = np.empty((omega.size, a.size), dtype=complex)
-    Z.real[...] = R[None, :] if vessel.viscous != "none" else 0.0
-    np.multiply(w, L[None, :], out=Z.imag)
-    Y = np.empty_like(Z)
-    Y.real[...] = 0.0
-    np.multiply(w, C[None, :], out=Y.imag)
-    if vessel.viscous == "womersley":
-        points = (0.5 * (a + b)[:, None] + 0.5 * h[:, None] * GAUSS_NODES[None, :]).ravel()
-        z, _ = per_length_immittances(vessel, points, omega)
-        viscous = (z - 1j * w * vessel.inertance_per_length(points)[None, :]).reshape(omega.size, a.size, 3)
-        weight = GAUSS_WEIGHTS * poiseuille_resistance_per_length(vessel.area(points), vessel.viscosity).reshape(
-            a.size, 3)
-        factor = (viscous * GAUSS_WEIGHTS).sum(axis=-1) / weight.sum(axis=-1)
-        Z = 1j * w * L[None, :] + R[None, :] * np.where(w == 0, 1.0, factor)
-    za, ya = per_length_immittances(vessel, a, omega)
-    zb, yb = per_length_immittances(vessel, b, omega)
-    alpha = (h / 12.0) * ((zb - za) * Y - Z * (yb - ya))
-    alpha[omega == 0] = 0.0  # Y = Δy = 0: the mean line is the line at ω = 0
-    return Z, Y, alpha
+    :func:`table_cell_values` with every factor 1 (exact: each scaling is then a product by 1.0), so
+    that a variant formed from a base and the variant's own network take the same arithmetic."""
+    a, b = np.atleast_1d(np.asarray(a, dtype=float)), np.atleast_1d(np.asarray(b, dtype=float))
+    if a.size and np.array_equal(a[1:], b[:-1]):  # consecutive cells: each edge once
+        table = cell_table([vessel], [np.concatenate([a, b[-1:]])], L, C, R)
+    else:  # separate cells (a site's partial cell): each its own two edges
+        table = cell_table([vessel] * a.size, [np.array([x, y]) for x, y in zip(a, b)], L, C, R)
+        table.vessel[:] = 0
+    return tuple(x[0] for x in table_cell_values(table, omega))
 
 
 SCALINGS = """\
@@ -102,57 +86,172 @@ this is :func:`corrected_cell_values` of the variant's own vessel and cells; in 
 the roundings of the two routes' integrals and products."""
 
 
-def scaled_corrected_cell_values(vessel, a, b, L, C, R, omega, *, area=1.0, length=1.0, density=1.0,
-                                 viscosity=1.0):
-    """(Z, Y, α) (variants, nf, cells) of the corrected cells of variants of ``vessel`` (:data:`SCALINGS`), from
-    the base cells' [a_k, b_k] and integrals L_k, C_k, R_k, each variant's factors ``area``, ``length``,
-    ``density``, ``viscosity`` (variants,) on the vessel: :func:`corrected_cell_values`' arithmetic with the
-    variants as a leading axis.  Elastic walls only."""
-    from lineanalog.physics.losses import poiseuille_resistance_per_length, series_impedance_per_length
+@dataclass
+class CellTable:
+    """What :func:`table_cell_values` needs of corrected cells, variant-independent, per cell: [a, b], the
+    integrals L, C, R, the vessel, its viscous model (0 none, 1 Poiseuille, 2 Womersley), density and
+    viscosity, the areas at the 3 Gauss points, and the indices of its two edges into the edge arrays (area and
+    1/E there; consecutive cells of a vessel share an edge)."""
 
-    if vessel.wall != "elastic":
-        raise ValueError(f"vessel '{vessel.name}': the corrected cell takes elastic walls only, not {vessel.wall}")
-    factors = np.broadcast_arrays(*(np.atleast_1d(np.asarray(x, dtype=float)) for x in (area, length, density,
-                                                                                           viscosity)))
-    af, lam, d, m = (x[:, None, None] for x in factors)
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    a: np.ndarray
+    b: np.ndarray
+    L: np.ndarray
+    C: np.ndarray
+    R: np.ndarray
+    vessel: np.ndarray
+    viscous: np.ndarray
+    density: np.ndarray
+    viscosity: np.ndarray
+    point_area: np.ndarray
+    edge_a: np.ndarray
+    edge_b: np.ndarray
+    edge_area: np.ndarray
+    edge_compliance: np.ndarray
+
+
+_VISCOUS = {"none": 0, "poiseuille": 1, "womersley": 2}
+
+
+def cell_table(vessels, bounds, L, C, R) -> CellTable:
+    """The :class:`CellTable` of consecutive cells ``bounds[i]`` (the cell edges, (n_i + 1,)) of each of
+    ``vessels``, with their integrals L, C, R (all cells, vessel by vessel).  Elastic walls only."""
+    parts = {key: [] for key in ("a", "b", "vessel", "viscous", "density", "viscosity", "point_area", "edge_a",
+                                 "edge_b", "edge_area", "edge_compliance")}
+    edges = 0
+    for i, (vessel, edge) in enumerate(zip(vessels, bounds)):
+        if vessel.wall != "elastic":
+            raise ValueError(f"vessel '{vessel.name}': the corrected cell takes elastic walls only, not "
+                             f"{vessel.wall}")
+        edge = np.asarray(edge, dtype=float)
+        a, b = edge[:-1], edge[1:]
+        n = a.size
+        points = 0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * GAUSS_NODES[None, :]
+        parts["a"].append(a)
+        parts["b"].append(b)
+        parts["vessel"].append(np.full(n, i, dtype=np.int64))
+        parts["viscous"].append(np.full(n, _VISCOUS[vessel.viscous], dtype=np.int64))
+        parts["density"].append(np.full(n, vessel.density))
+        parts["viscosity"].append(np.full(n, vessel.viscosity))
+        parts["point_area"].append(vessel.area(points.ravel()).reshape(n, 3))
+        parts["edge_a"].append(edges + np.arange(n))
+        parts["edge_b"].append(edges + 1 + np.arange(n))
+        parts["edge_area"].append(vessel.area(edge))
+        parts["edge_compliance"].append(1.0 / vessel.stiffness(edge))
+        edges += n + 1
+    joined = {key: (np.concatenate(value) if value else np.zeros(0)) for key, value in parts.items()}
+    joined["point_area"] = joined["point_area"].reshape(-1, 3)
+    for key in ("vessel", "viscous", "edge_a", "edge_b"):
+        joined[key] = joined[key].astype(np.int64)
+    return CellTable(L=np.asarray(L, dtype=float), C=np.asarray(C, dtype=float), R=np.asarray(R, dtype=float),
+                     **joined)
+
+
+def _base_phi(table: CellTable, omega) -> tuple:
+    """Womersley's factor (nf, edges) at the table's Womersley edges and (nf, points) at its Womersley cells'
+    Gauss points, with no factor applied; kept on the table for its last ω."""
+    from lineanalog.physics.losses import womersley_viscous_factor
+
+    kept = table.__dict__.get("_phi")
+    if kept is not None and np.array_equal(kept[0], omega):
+        return kept[1]
+    womersley = np.flatnonzero(table.viscous == 2)
+    cell_of_edge = np.zeros(table.edge_area.size, dtype=np.int64)
+    cell_of_edge[table.edge_a] = np.arange(table.a.size)
+    cell_of_edge[table.edge_b] = np.arange(table.a.size)
+    edges = np.flatnonzero(table.viscous[cell_of_edge] == 2)
+    w = omega[:, None]
+    c = cell_of_edge[edges]
+    at_edges = womersley_viscous_factor(table.edge_area[edges][None, :], w, table.density[c][None, :],
+                                        table.viscosity[c][None, :])
+    points = table.point_area[womersley].ravel()
+    owner = np.repeat(womersley, 3)
+    at_points = womersley_viscous_factor(points[None, :], w, table.density[owner][None, :],
+                                         table.viscosity[owner][None, :])
+    value = (np.array(np.broadcast_to(at_edges, (omega.size, edges.size))),
+             np.array(np.broadcast_to(at_points, (omega.size, points.size))))
+    table.__dict__["_phi"] = (omega.copy(), value)
+    return value
+
+
+def _phi_where_changed(base, changed, area, density, viscosity, omega):
+    """(variants, nf, n) Womersley factors: the base's (nf, n) where ``changed`` (variants, n) is False, else
+    evaluated at the variant's ``area``, ``density``, ``viscosity`` (variants, n) — one call for all."""
+    from lineanalog.physics.losses import womersley_viscous_factor
+
+    out = np.repeat(base[None], changed.shape[0], axis=0)
+    rows, cols = np.nonzero(changed)
+    if rows.size:
+        out[rows, :, cols] = womersley_viscous_factor(area[rows, cols][:, None], omega[None, :],
+                                                      density[rows, cols][:, None], viscosity[rows, cols][:, None])
+    return out
+
+
+def table_cell_values(table: CellTable, omega, *, area=None, length=None, density=None, viscosity=None):
+    """(Z, Y, α) (variants, nf, cells) of the corrected cells of ``table`` for variants whose vessel i has its
+    area, length, density and viscosity times ``area[:, i]`` … (variants, vessels; None: 1) — :data:`SCALINGS`,
+    every cell of every variant in one pass (one evaluation of Womersley's factor for all of them)."""
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    given = [x for x in (area, length, density, viscosity) if x is not None]
+    v = np.asarray(given[0]).shape[0] if given else 1
+
+    def per_cell(x):  # (variants, 1, cells) of a vessel factor
+        if x is None:
+            return np.ones((v, 1, table.a.size))
+        return np.asarray(x, dtype=float)[:, table.vessel][:, None, :]
+
+    af, lam, d, m = (per_cell(x) for x in (area, length, density, viscosity))
     w = omega[None, :, None]
-    h = lam * (b - a)[None, None, :]
-    rho, mu = vessel.density * d, vessel.viscosity * m
-    L_v = (lam * d / af) * np.asarray(L)[None, None, :]
-    C_v = lam * np.asarray(C)[None, None, :]
-    R_v = (lam * m / (af * af)) * np.asarray(R)[None, None, :]
-    shape = (lam.shape[0], omega.size, a.size)
+    shape = (v, omega.size, table.a.size)
+    h = lam * (table.b - table.a)
+    rho, mu = table.density * d, table.viscosity * m
+    L_v = (lam * d / af) * table.L
+    C_v = lam * table.C
+    R_v = (lam * m / (af * af)) * table.R
     Y = np.empty(shape, dtype=complex)
     Y.real[...] = 0.0
     np.multiply(w, C_v, out=Y.imag)
-    if vessel.viscous == "womersley":
-        h0 = b - a
-        points = (0.5 * (a + b)[:, None] + 0.5 * h0[:, None] * GAUSS_NODES[None, :]).ravel()
-        areas = af * vessel.area(points)[None, None, :]
-        viscous = (series_impedance_per_length("womersley", areas, w, rho, mu) - 1j * w * (rho / areas))
-        viscous = viscous.reshape(shape + (3,))
-        weight = GAUSS_WEIGHTS * poiseuille_resistance_per_length(areas, mu).reshape(areas.shape[:2] + (a.size, 3))
-        factor = (viscous * GAUSS_WEIGHTS).sum(axis=-1) / weight.sum(axis=-1)
-        Z = 1j * w * L_v + R_v * np.where(w == 0, 1.0, factor)
-    else:
-        Z = np.empty(shape, dtype=complex)
-        Z.real[...] = R_v if vessel.viscous != "none" else 0.0
-        np.multiply(w, L_v, out=Z.imag)
-    edges = np.concatenate([a, b[-1:]]) if a.size and np.array_equal(a[1:], b[:-1]) else None
-    if edges is not None:  # a vessel's consecutive cells share their edges: each edge once
-        z = series_impedance_per_length(vessel.viscous, af * vessel.area(edges)[None, None, :], w, rho, mu)
-        z = np.broadcast_to(z, shape[:2] + (edges.size,))
-        za, zb = z[..., :-1], z[..., 1:]
-        y = 1j * w * (1.0 / vessel.stiffness(edges))[None, None, :]
-        ya, yb = y[..., :-1], y[..., 1:]
-    else:
-        za = series_impedance_per_length(vessel.viscous, af * vessel.area(a)[None, None, :], w, rho, mu)
-        zb = series_impedance_per_length(vessel.viscous, af * vessel.area(b)[None, None, :], w, rho, mu)
-        ya = 1j * w * (1.0 / vessel.stiffness(a))[None, None, :]
-        yb = 1j * w * (1.0 / vessel.stiffness(b))[None, None, :]
-    alpha = (h / 12.0) * ((zb - za) * Y - Z * (yb - ya))
+    Z = np.empty(shape, dtype=complex)
+    Z.real[...] = np.where(table.viscous > 0, R_v, 0.0)
+    np.multiply(w, L_v, out=Z.imag)
+    # z' at the edges: jωρ/A0, + R' (Poiseuille), + R' φ (Womersley); each edge's factors are its cell's
+    n_edges = table.edge_area.size
+    cell_of_edge = np.zeros(n_edges, dtype=np.int64)
+    cell_of_edge[table.edge_a] = np.arange(table.a.size)
+    cell_of_edge[table.edge_b] = np.arange(table.a.size)
+    e_area = af[..., cell_of_edge] * table.edge_area
+    e_rho, e_mu = rho[..., cell_of_edge], mu[..., cell_of_edge]
+    e_kind = table.viscous[cell_of_edge]
+    inertia = 1j * w * (e_rho / e_area)
+    resistance = 8.0 * np.pi * e_mu / (e_area * e_area)
+    z = np.array(np.broadcast_to(inertia, shape[:2] + (n_edges,)))
+    z += np.where(e_kind == 1, resistance, 0.0)
+    womersley = np.flatnonzero(table.viscous == 2)
+    if womersley.size:
+        # φ is a function of α² = A0 ω ρ / (π μ): where a d / m is 1 (a length, or nothing, changed) its inputs
+        # are the base's bit for bit, and so is φ, kept from the base's evaluation
+        same = (af * d / m)[:, 0, :] == 1.0
+        if np.any(same):
+            base_phi = _base_phi(table, omega)
+        else:  # every entry evaluated anew
+            base_phi = (np.zeros((omega.size, np.count_nonzero(e_kind == 2)), dtype=complex),
+                        np.zeros((omega.size, 3 * womersley.size), dtype=complex))
+        wom_edges = np.flatnonzero(e_kind == 2)
+        phi = _phi_where_changed(base_phi[0], ~same[:, cell_of_edge[wom_edges]], e_area[:, 0, wom_edges],
+                                 e_rho[:, 0, wom_edges], e_mu[:, 0, wom_edges], omega)
+        z[..., wom_edges] += resistance[..., wom_edges] * phi
+        p_area = af[..., womersley, None] * table.point_area[womersley]
+        p_rho, p_mu = rho[..., womersley, None], mu[..., womersley, None]
+        p_resistance = 8.0 * np.pi * p_mu / (p_area * p_area)
+        changed = np.repeat(~same[:, womersley], 3, axis=1)
+        phi = _phi_where_changed(base_phi[1], changed, p_area[:, 0].reshape(v, -1),
+                                 np.broadcast_to(p_rho[:, 0], p_area[:, 0].shape).reshape(v, -1),
+                                 np.broadcast_to(p_mu[:, 0], p_area[:, 0].shape).reshape(v, -1),
+                                 omega).reshape(v, omega.size, womersley.size, 3)
+        factor = ((p_resistance * phi) * GAUSS_WEIGHTS).sum(axis=-1) / (GAUSS_WEIGHTS * p_resistance).sum(axis=-1)
+        Z[..., womersley] = 1j * w * L_v[..., womersley] + R_v[..., womersley] * np.where(w == 0, 1.0, factor)
+    y = 1j * w * table.edge_compliance
+    za, zb = z[..., table.edge_a], z[..., table.edge_b]
+    alpha = (h / 12.0) * ((zb - za) * Y - Z * (y[..., table.edge_b] - y[..., table.edge_a]))
     alpha[:, omega == 0] = 0.0  # Y = Δy = 0: the mean line is the line at ω = 0
     return Z, Y, alpha
 

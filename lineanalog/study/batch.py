@@ -748,29 +748,25 @@ def _varied_vessels(scalings) -> list[int]:
     return [int(i) for i in np.flatnonzero(np.any([np.any(x != 1.0, axis=0) for x in scalings.values()], axis=0))]
 
 
-def _vessel_scalings(scalings, i, rows=None) -> dict:
-    """The factors of vessel ``i`` (variants,) as :func:`~lineanalog.circuit.batch.scaled_corrected_cell_values`
-    takes them."""
-    return {name: (x[:, i] if rows is None else x[rows, i]) for name, x in scalings.items()}
-
-
 def _variant_lanes(base, scalings, varied, rows, omega) -> np.ndarray:
     """The lanes (variants, blocks, 10, cells, LANES) of the variants ``rows``: the base's, with the cells of the
     ``varied`` vessels formed from each variant's factors (:data:`lineanalog.circuit.batch.SCALINGS`), every
-    variant at once, vessel by vessel."""
-    from lineanalog.circuit.batch import scaled_corrected_cell_values
+    cell of every variant in one pass (:func:`~lineanalog.circuit.batch.table_cell_values`)."""
+    from lineanalog.circuit.batch import cell_table, table_cell_values
     from lineanalog.frequency.kernels.batch import cell_lanes
 
     circuit = base.circuit
+    key = tuple(varied)
+    if base.tables.get(key) is None:  # the varied vessels' cells, kept for the next chunk
+        layouts = [circuit.layouts[i] for i in varied]
+        cells = np.concatenate([np.arange(x.cells.start, x.cells.stop) for x in layouts])
+        base.tables[key] = (cells, cell_table([circuit.network.vessels[i] for i in varied],
+                                              [x.boundaries for x in layouts], circuit.cell_inertance[cells],
+                                              circuit.cell_compliance[cells], circuit.cell_resistance[cells]))
+    cells, table = base.tables[key]
+    Z, Y, alpha = table_cell_values(table, omega, **{name: x[rows][:, varied] for name, x in scalings.items()})
     lanes = np.repeat(base.lanes[None], rows.size, axis=0)
-    for i in varied:
-        vessel, layout = circuit.network.vessels[i], circuit.layouts[i]
-        cells = layout.cells
-        Z, Y, alpha = scaled_corrected_cell_values(
-            vessel, layout.boundaries[:-1], layout.boundaries[1:], circuit.cell_inertance[cells],
-            circuit.cell_compliance[cells], circuit.cell_resistance[cells], omega,
-            **_vessel_scalings(scalings, i, rows))
-        lanes[:, :, :, cells.start:cells.stop] = cell_lanes(Z, Y, alpha)
+    lanes[:, :, :, cells] = cell_lanes(Z, Y, alpha)
     return lanes
 
 
@@ -836,7 +832,8 @@ def _factor_base(network, f, counts, shape, site_list, corrected=False):
         affine=affine, p_sel=p_sel, q_sel=q_sel, q_sign=plan.sign[q_sel],
         skip=batch_kernel.subtree_skips(plan.ppos, p_sel, q_sel),
         single_cell_nodes=bool(np.all(np.diff(part.indptr) <= 1) and np.all(part.data == 1.0)),
-        position_vessel=node_vessel[plan.order])  # nodes without compliance: C = 0 / k = 0 whatever the vessel
+        position_vessel=node_vessel[plan.order],  # nodes without compliance: C = 0 / k = 0 whatever the vessel
+        tables={})  # the varied vessels' cell tables (_variant_lanes)
     while len(_BASES) >= 2:
         _BASES.pop(next(iter(_BASES)))
     _BASES[key] = (network, base)
@@ -895,7 +892,8 @@ class _CellSites:
         self.omega = omega
         self.node_sites = node_sites
         self.vessel_sites = []
-        self.partial = {}  # vessel site → its partial cell [a, s] on the base
+        self.partial = {}  # vessel site → its partial cell [a, s] on the base, and its integrals
+        self.tables = {}  # the varied sites' cell tables (_scaled_values)
         self.circuit = circuit
         nodes, branches = [circuit.node_index[circuit.network.source.node]], []
         for key in vessel_sites:
@@ -907,16 +905,14 @@ class _CellSites:
             c = layout.cells.start + i
             b = int(branch_of[c])
             a, end = float(bounds[i]), min(float(s), float(bounds[i + 1]))
-            part = corrected_cell_values(vessel, np.array([a]), np.array([end]),
-                                         np.atleast_1d(vessel.inertance(a, end)),
-                                         np.atleast_1d(vessel.compliance(a, end)),
-                                         np.atleast_1d(vessel.poiseuille_resistance(a, end)
-                                                       if vessel.viscous != "none" else 0.0), omega)
+            integrals = (np.atleast_1d(vessel.inertance(a, end)), np.atleast_1d(vessel.compliance(a, end)),
+                         np.atleast_1d(vessel.poiseuille_resistance(a, end) if vessel.viscous != "none" else 0.0))
+            part = corrected_cell_values(vessel, np.array([a]), np.array([end]), *integrals, omega)
             node = int(circuit.branch_from[b])
             nodes.append(node)
             branches.append(b)
             self.vessel_sites.append((key, vi, node, b, c, tuple(x[:, 0] for x in part)))
-            self.partial[key] = (a, end)
+            self.partial[key] = (a, end, integrals)
         nodes += [index for _, index in node_sites]
         self.nodes = np.unique(np.asarray(nodes, dtype=np.int64))
         self.branches = np.unique(np.asarray(branches, dtype=np.int64))
@@ -926,7 +922,7 @@ class _CellSites:
         """(pressure, flow) (variants, nf, sites) from the gathered columns, ``stiffness`` (variants, vessels)
         (:func:`~lineanalog.frequency.kernels.batch.cell_sites`); on a vessel whose area, length or blood vary
         (``scalings``: :func:`_factors`'), the site's cell and partial cell are each variant's own
-        (:func:`_scaled_site`): a site keeps its place relative to the vessel's length, as a ``[sites]`` label
+        (:meth:`_scaled_values`): a site keeps its place relative to the vessel's length, as a ``[sites]`` label
         moves with a stretched vessel."""
         p_cols = {int(n): k for k, n in enumerate(self.nodes)}
         q_cols = {int(b): k for k, b in enumerate(self.branches)}
@@ -940,48 +936,49 @@ class _CellSites:
 
         cz, cy, ca = self.cell_values
         varied = set(_varied_vessels(scalings))
+        scaled = [site for site in self.vessel_sites if site[1] in varied]
+        if scaled:
+            whole, part = self._scaled_values(scaled, scalings)
         for key, vi, node, b, c, (pz, py, pa) in self.vessel_sites:
-            if vi in varied:
-                pressure[..., column[key]], flow[..., column[key]] = self._scaled_site(
-                    key, vi, c, stiffness[:, vi], _vessel_scalings(scalings, vi), out_p[..., p_cols[node]],
-                    out_q[..., q_cols[b]])
-                continue
             out = np.empty((2,) + lead + (nf,), dtype=complex)
-            cell_sites(*(np.ascontiguousarray(x[None]) for x in (cz[:, c], cy[:, c], ca[:, c], pz, py, pa)),
-                       np.ascontiguousarray(stiffness[:, vi]), np.ascontiguousarray(out_p[..., p_cols[node]]),
-                       np.ascontiguousarray(out_q[..., q_cols[b]]), out[0], out[1])
+            if vi in varied:  # each variant's own cell and partial cell
+                j = scaled.index(next(site for site in scaled if site[0] == key))
+                values = tuple(x[..., j] for x in whole + part)
+            else:
+                values = tuple(x[None] for x in (cz[:, c], cy[:, c], ca[:, c], pz, py, pa))
+            cell_sites(*(np.ascontiguousarray(x) for x in values), np.ascontiguousarray(stiffness[:, vi]),
+                       np.ascontiguousarray(out_p[..., p_cols[node]]), np.ascontiguousarray(out_q[..., q_cols[b]]),
+                       out[0], out[1])
             pressure[..., column[key]], flow[..., column[key]] = out[0], out[1]
         return pressure, flow
 
+    def _scaled_values(self, scaled, scalings):
+        """((Z, Y, α) of the whole cells, (Z, Y, α) of the partial cells), each (variants, nf, sites), of the
+        vessel sites ``scaled`` on vessels whose factors vary: every site of every variant in one pass
+        (:func:`~lineanalog.circuit.batch.table_cell_values`); the sites' tables kept for the next chunk."""
+        from lineanalog.circuit.batch import cell_table, table_cell_values
 
-    def _scaled_site(self, key, vi, c, k, factors, p_a, i_b):
-        """Pressure and flow (variants, nf) at vessel site ``key`` in cell ``c`` of vessel ``vi`` whose factors
-        vary: the cell's and the partial cell's values per variant
-        (:func:`~lineanalog.circuit.batch.scaled_corrected_cell_values`) carried by
-        :func:`~lineanalog.frequency.kernels.batch.cell_sites`, as a site of the base is."""
-        from lineanalog.circuit.batch import scaled_corrected_cell_values
-
-        circuit = self.circuit
-        vessel = circuit.network.vessels[vi]
-        layout = circuit.layouts[vi]
-        i = c - layout.cells.start
-        lo, hi = float(layout.boundaries[i]), float(layout.boundaries[i + 1])
-        a, end = self.partial[key]
-        resistance = (np.atleast_1d(vessel.poiseuille_resistance(a, end)) if vessel.viscous != "none"
-                      else np.zeros(1))
-        whole = scaled_corrected_cell_values(vessel, np.array([lo]), np.array([hi]), circuit.cell_inertance[[c]],
-                                             circuit.cell_compliance[[c]], circuit.cell_resistance[[c]],
-                                             self.omega, **factors)
-        part = scaled_corrected_cell_values(vessel, np.array([a]), np.array([end]),
-                                            np.atleast_1d(vessel.inertance(a, end)),
-                                            np.atleast_1d(vessel.compliance(a, end)), resistance, self.omega,
-                                            **factors)
-        from lineanalog.frequency.kernels.batch import cell_sites
-
-        out = np.empty((2,) + p_a.shape, dtype=complex)
-        cell_sites(*(np.ascontiguousarray(x[..., 0]) for x in whole + part), np.ascontiguousarray(k),
-                   np.ascontiguousarray(p_a), np.ascontiguousarray(i_b), out[0], out[1])
-        return out[0], out[1]
+        key = tuple(site[0] for site in scaled)
+        if key not in self.tables:
+            circuit = self.circuit
+            vessels, whole, part, cells, integrals = [], [], [], [], []
+            for site, vi, _, _, c, _ in scaled:
+                layout = circuit.layouts[vi]
+                i = c - layout.cells.start
+                a, end, values = self.partial[site]
+                vessels.append(circuit.network.vessels[vi])
+                whole.append(layout.boundaries[i:i + 2])
+                part.append(np.array([a, end]))
+                cells.append(c)
+                integrals.append(values)
+            cells = np.asarray(cells)
+            L, C, R = (np.concatenate(x) for x in zip(*integrals))
+            self.tables[key] = (cell_table(vessels, whole, circuit.cell_inertance[cells],
+                                           circuit.cell_compliance[cells], circuit.cell_resistance[cells]),
+                                cell_table(vessels, part, L, C, R), np.array([site[1] for site in scaled]))
+        whole, part, vessel = self.tables[key]
+        factors = {name: x[:, vessel] for name, x in scalings.items()}
+        return table_cell_values(whole, self.omega, **factors), table_cell_values(part, self.omega, **factors)
 
 
 def _parse(circuit, sites):

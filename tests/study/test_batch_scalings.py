@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import lineanalog
-from lineanalog.circuit.batch import corrected_pi, scaled_corrected_cell_values
+from lineanalog.circuit.batch import cell_table, corrected_pi, table_cell_values
 from lineanalog.compiled import compiled_module
 from lineanalog.model.boundary import Resistance, Windkessel
 from lineanalog.study import Analysis, Parameter, Sampling, Study, run_study
@@ -143,10 +143,9 @@ def test_any_area_length_and_blood_factors_give_the_one_by_one_z_in_within_the_r
                     if target.kind == "blood" or target.name == vessel.name:
                         changed[target.field] *= factors[p.name]
             cells = layout.cells
-            z, y, a = scaled_corrected_cell_values(
-                vessel, layout.boundaries[:-1], layout.boundaries[1:], base_circuit.cell_inertance[cells],
-                base_circuit.cell_compliance[cells], base_circuit.cell_resistance[cells], omega,
-                **{key: np.array([x]) for key, x in changed.items()})
+            table = cell_table([vessel], [layout.boundaries], base_circuit.cell_inertance[cells],
+                               base_circuit.cell_compliance[cells], base_circuit.cell_resistance[cells])
+            z, y, a = table_cell_values(table, omega, **{key: np.array([[x]]) for key, x in changed.items()})
             bz[:, cells], by[:, cells], ba[:, cells] = z[0], y[0], a[0]
         one = np.ones(circuit.n_cells)
         batch_pi = _pi_values(bz, by, ba, one)
