@@ -750,23 +750,42 @@ def _varied_vessels(scalings) -> list[int]:
 
 def _variant_lanes(base, scalings, varied, rows, omega) -> np.ndarray:
     """The lanes (variants, blocks, 10, cells, LANES) of the variants ``rows``: the base's, with the cells of the
-    ``varied`` vessels formed from each variant's factors (:data:`lineanalog.circuit.batch.SCALINGS`), every
-    cell of every variant in one pass (:func:`~lineanalog.circuit.batch.table_cell_values`)."""
+    ``varied`` vessels formed from each variant's factors (:data:`lineanalog.circuit.batch.SCALINGS`).
+
+    Where z' of a vessel is the base's times one constant p = d / a for every variant of the chunk (no viscous
+    loss, or m = a d: the viscous part 8πμm/(a A0)² φ then scales as d / a too, φ's α unchanged), the cell's
+    values are the base's scaled — Z, ZY, α by λ p, λ² p, λ² p, Y by λ, α² by λ⁴ p² — one product of the
+    lanes; the other vessels' cells are formed anew, every cell of every variant in one pass
+    (:func:`~lineanalog.circuit.batch.table_cell_values`)."""
     from lineanalog.circuit.batch import cell_table, table_cell_values
     from lineanalog.frequency.kernels.batch import cell_lanes
 
     circuit = base.circuit
-    key = tuple(varied)
-    if base.tables.get(key) is None:  # the varied vessels' cells, kept for the next chunk
-        layouts = [circuit.layouts[i] for i in varied]
-        cells = np.concatenate([np.arange(x.cells.start, x.cells.stop) for x in layouts])
-        base.tables[key] = (cells, cell_table([circuit.network.vessels[i] for i in varied],
-                                              [x.boundaries for x in layouts], circuit.cell_inertance[cells],
-                                              circuit.cell_compliance[cells], circuit.cell_resistance[cells]))
-    cells, table = base.tables[key]
-    Z, Y, alpha = table_cell_values(table, omega, **{name: x[rows][:, varied] for name, x in scalings.items()})
+    one = np.ones((rows.size, len(varied)))
+    a, lam, d, m = (scalings[name][rows][:, varied] if name in scalings else one
+                    for name in ("area", "length", "density", "viscosity"))
+    inviscid = np.array([circuit.network.vessels[i].viscous == "none" for i in varied])
+    scalable = np.all(inviscid[None, :] | (m == a * d), axis=0)
     lanes = np.repeat(base.lanes[None], rows.size, axis=0)
-    lanes[:, :, :, cells] = cell_lanes(Z, Y, alpha)
+    if np.any(scalable):
+        p = d / a
+        powers = np.stack([lam * p, lam * p, lam * lam * p, lam * lam * p, lam, lam, lam * lam * p, lam * lam * p,
+                           (lam * lam * p) ** 2, (lam * lam * p) ** 2], axis=1)  # (variants, 10, vessels)
+        for j in np.flatnonzero(scalable):
+            cells = circuit.layouts[varied[j]].cells
+            lanes[:, :, :, cells] *= powers[:, None, :, j, None, None]
+    anew = [varied[j] for j in np.flatnonzero(~scalable)]
+    if anew:
+        key = tuple(anew)
+        if base.tables.get(key) is None:  # the vessels' cells, kept for the next chunk
+            layouts = [circuit.layouts[i] for i in anew]
+            cells = np.concatenate([np.arange(x.cells.start, x.cells.stop) for x in layouts])
+            base.tables[key] = (cells, cell_table([circuit.network.vessels[i] for i in anew],
+                                                  [x.boundaries for x in layouts], circuit.cell_inertance[cells],
+                                                  circuit.cell_compliance[cells], circuit.cell_resistance[cells]))
+        cells, table = base.tables[key]
+        Z, Y, alpha = table_cell_values(table, omega, **{name: x[rows][:, anew] for name, x in scalings.items()})
+        lanes[:, :, :, cells] = cell_lanes(Z, Y, alpha)
     return lanes
 
 

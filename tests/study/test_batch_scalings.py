@@ -69,17 +69,22 @@ def _one_by_one(net, assignments, k, f, sites, counts):
     return variant, solve_variants(variant, [], f, sites=moved, counts=counts)
 
 
-@pytest.mark.parametrize("name", ["tree55", "bifurcation"])
-def test_power_of_two_area_length_and_blood_factors_give_the_one_by_one_answer_bit_for_bit(name, request):
+@pytest.mark.parametrize(("name", "scaled"), [("tree55", False), ("tree55", True), ("bifurcation", False)],
+                         ids=["55-artery", "55-artery, z' scaled", "bifurcation"])
+def test_power_of_two_area_length_and_blood_factors_give_the_one_by_one_answer_bit_for_bit(name, scaled, request):
     """With factors 2^m every scaled number of the batch route — λh, λ d L_k / a, λ C_k, λ m R_k / a², the area
     a A0 at the base's points, the density and viscosity — is the one-by-one route's own integral or value
     exactly (a power of two scales without rounding, in the closed forms and at the stretched points alike), so
     the same inputs enter the same arithmetic (the Womersley factor at the same α, the kernel's cells and the
     sites' partial cells): Z_in, pressure and flow equal bit for bit, on the Womersley 55-artery tree and the
-    lossless bifurcation."""
+    lossless bifurcation.  Where z' is the base's times d / a (an inviscid vessel, or viscosity × a d: the
+    bifurcation, and the 55-artery tree with density and viscosity scaled together), the batch route scales the
+    base cells' values instead, which powers of two also leave exact."""
     net = request.getfixturevalue(name)
     parameters = _parameters(net)
     levels = [[0.5, 2.0, 1.0, 4.0], [2.0, 1.0, 0.5, 0.5], [1.0, 0.5, 2.0, 1.0], [2.0, 0.5, 1.0, 0.25]]
+    if scaled:  # lengths, and density and viscosity by the same factor (no area): z' × d, φ's α unchanged
+        parameters, levels = parameters[1:], [levels[1], levels[2], levels[2]]
     assignments = [(p.name, np.asarray(levels[j]), resolve(p, net)) for j, p in enumerate(parameters)]
     sites = _sites(net)
     out = solve_variants(net, assignments, F55, sites=sites)
