@@ -21,8 +21,9 @@ them, so ``import lineanalog.study`` stays as light as the rest.
 :func:`open_results`                           read the results back
 :func:`solve_networks`                         many networks of one topology in one compiled call
                                                (:mod:`~lineanalog.study.batch`)
-:func:`solve_variants`                         stiffness and termination factors on one network, without a network
-                                               per variant (run_study uses it where it can)
+:func:`solve_variants`                         stiffness, area, length, blood and termination factors on one
+                                               network, without a network per variant (run_study uses it where it
+                                               can)
 =============================================  ====================================================================
 
 ``lineanalog.run_study`` is this :func:`run_study` (``lineanalog.study`` is the package, so the function has its

@@ -14,19 +14,23 @@ Two routes:
     bit.
 :func:`solve_variants`
     Factors on vessels' stiffness (``stiffness``, ``young_modulus``, ``wave_speed``) and values or factors of
-    Windkessel and resistance terminations, as a study's parameters give them: one base circuit, and each variant's
-    element values formed from it as arrays, no network or circuit per variant.  By default its cells are the
+    Windkessel and resistance terminations, as a study's parameters give them — and, with the default cells,
+    vessels' areas and lengths and the blood's density and viscosity (:data:`SCALING_FIELDS`;
+    :data:`lineanalog.circuit.batch.SCALINGS`: each variant's cells the base's with the constants taken out of
+    their integrals, every cell of every variant in one pass): one base circuit, and each variant's element
+    values formed from it as arrays, no network or circuit per variant.  By default its cells are the
     taper-corrected exact cells (:data:`lineanalog.circuit.batch.CORRECTED_CELL`: the exact two-port of each
     cell's mean uniform line with the second Magnus term of its taper — exact on a uniform vessel of any length,
     fourth order on a taper), counted by :func:`lineanalog.io.cell_counts.corrected_cell_counts` (step doubling
-    of each vessel's two-port at the network's tolerance / LAW_SAFETY) with every vessel at its smallest stiffness
-    factor over the variants (y' = jω/E and α ∝ 1/k, so the smallest factor is the most demanding); each
+    of each vessel's two-port at the network's tolerance / LAW_SAFETY), vessel by vessel the largest at its most
+    demanding variants (:func:`_demanding_variants`: with stiffness factors only, its smallest factor); each
     variant's cell values (y = Y/k, α/k, the π's series and end shunts) are formed inside the compiled call,
     block of frequencies by block (:func:`lineanalog.frequency.kernels.batch.variants_solve`), and the sites
     inside a cell are the partial cell's two-port from the cell's proximal node.  There is no per-variant
-    ``solve`` with these cells; the tests measure the answers against a fine discretisation (within the
-    tolerance) and prove the cell's orders.  With ``shape="T"`` (or ``"pi"``, ``"gamma"``) the tolerance rule's
-    counts for that shape at the smallest factors, the compliances C_k / k from the base
+    ``solve`` with these cells; a variant's one-by-one answer is this route on the variant's own network with the
+    same counts (equal bit for bit with power-of-two factors), and the tests measure the answers against a fine
+    discretisation (within the tolerance) and prove the cell's orders.  With ``shape="T"`` (or ``"pi"``,
+    ``"gamma"``; stiffness and terminals only) the tolerance rule's counts for that shape at the smallest factors, the compliances C_k / k from the base
     (:mod:`lineanalog.circuit.batch`; the Windkessel admittances by
     :func:`~lineanalog.frequency.assembly._boundary`'s own arithmetic), and the answer equals the per-variant solve
     with the same counts to rounding: the compliances differ by a few ulps between the two routes
@@ -609,8 +613,8 @@ def _tolerance(network) -> float:
 
 def solve_variants(network, assignments, frequencies, *, sites: Sequence | None = None, shape: str | None = None,
                    counts=None) -> BatchResult:
-    """Solve the variants of ``network`` that factors on stiffness and termination values make, without a network
-    or a circuit per variant.
+    """Solve the variants of ``network`` that factors on stiffness, areas, lengths and blood and termination values
+    make, without a network or a circuit per variant.
 
     Parameters
     ----------
@@ -621,7 +625,10 @@ def solve_variants(network, assignments, frequencies, *, sites: Sequence | None 
         :class:`~lineanalog.study.parameters.Target` list, applied in order as
         :func:`~lineanalog.study.parameters.apply_parameters` applies them: factors on ``stiffness``,
         ``young_modulus`` (E ×k) and ``wave_speed`` (E ×k²) of elastic vessels; values or factors of ``r1``,
-        ``r2``, ``compliance`` (Windkessels) and ``resistance``.  :func:`factor_route` says whether they qualify.
+        ``r2``, ``compliance`` (Windkessels) and ``resistance``; with the default cells factors on ``area``,
+        factors or values of ``length``, ``density`` and ``viscosity`` (of vessels, or ``blood.*``).  A site on a
+        vessel whose length varies keeps its place relative to the length.  :func:`factor_route` says whether
+        they qualify.
     frequencies : array_like
         Hz.
     sites : sequence, optional
