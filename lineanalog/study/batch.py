@@ -30,8 +30,8 @@ Two routes:
     ``solve`` with these cells; a variant's one-by-one answer is this route on the variant's own network with the
     same counts (equal bit for bit with power-of-two factors), and the tests measure the answers against a fine
     discretisation (within the tolerance) and prove the cell's orders.  With ``shape="T"`` (or ``"pi"``,
-    ``"gamma"``; stiffness and terminals only) the tolerance rule's counts for that shape at the smallest factors, the compliances C_k / k from the base
-    (:mod:`lineanalog.circuit.batch`; the Windkessel admittances by
+    ``"gamma"``; stiffness and terminals only) the tolerance rule's counts for that shape at the smallest factors,
+    the compliances C_k / k from the base (:mod:`lineanalog.circuit.batch`; the Windkessel admittances by
     :func:`~lineanalog.frequency.assembly._boundary`'s own arithmetic), and the answer equals the per-variant solve
     with the same counts to rounding: the compliances differ by a few ulps between the two routes
     (tests/study/test_batch.py derives the bound on Z_in).
