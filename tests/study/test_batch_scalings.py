@@ -281,3 +281,23 @@ def test_gamma_at_a_junction_over_an_area_sweep_is_eq_6_through_a_study_s_batch_
     bound = 2 * np.abs(2 * z0 / (zin + z0) ** 2) * np.abs(zin) * 10 * (n + 1) * EPS
     assert np.all(np.abs(measured - expected[:, None]) <= bound + 4 * EPS)
     assert expected[0] > 0.4 and expected[-1] < -0.2  # the sweep crosses from closed-type to open-type
+
+
+def test_values_of_length_and_density_are_their_ratios_to_the_base(bifurcation):
+    """A length or a density given as a value (SI) is the factor value / base on the batch route: the values 2 l
+    and ρ/2 give the factors' answer (2 and 1/2, exact ratios) bit for bit; and a variant the network cannot take
+    (a length of 0) fails with the per-variant path's message left to it."""
+    parent = bifurcation.vessel("parent")
+    by_value = [("l", np.array([2 * parent.length, 0.0]),
+                 resolve(Parameter("l", ("vessel.parent.length",), low=0.01, high=1.0), bifurcation)),
+                ("rho", np.array([bifurcation.density / 2, bifurcation.density]),
+                 resolve(Parameter("rho", ("blood.density",), low=100.0, high=2000.0), bifurcation))]
+    by_factor = [("l", np.array([2.0, 1.0]),
+                  resolve(Parameter("l", ("vessel.parent.length",), low=0.5, high=2.0, apply="factor"), bifurcation)),
+                 ("rho", np.array([0.5, 1.0]),
+                  resolve(Parameter("rho", ("blood.density",), low=0.5, high=2.0, apply="factor"), bifurcation))]
+    values = solve_variants(bifurcation, by_value, F55, sites=_sites(bifurcation))
+    factors = solve_variants(bifurcation, by_factor, F55, sites=_sites(bifurcation), counts=values.counts)
+    assert list(values.failed) == [1]
+    assert np.array_equal(values.input_impedance[0], factors.input_impedance[0])
+    assert np.array_equal(values.pressure[0], factors.pressure[0], equal_nan=True)
