@@ -13,7 +13,8 @@ read for every variant (the affine parts R, L, C of a :class:`~lineanalog.freque
 tables of corrections, the source's arrays).  Only the chosen sites are gathered (``full`` is off).
 
 Taper-corrected exact cells (:data:`lineanalog.circuit.batch.CORRECTED_CELL`): given the cells' Z, Y and α per
-frequency (shared) and each variant's stiffness factors, every task first forms its variant's cell values for its
+frequency (shared, or each variant's own where its areas, lengths or blood differ) and each variant's stiffness
+factors, every task first forms its variant's cell values for its
 block of frequencies (:func:`_fill_cells`: y = Y / k, α / k, the π's series and end shunts), then its tables in
 scratch of its thread group, and solves.  A variant's numbers are still those of its values alone.
 
