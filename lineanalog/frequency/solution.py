@@ -456,9 +456,32 @@ class Solution:
         slack = 1e-12 * v.length  # positions computed from the length may miss its ends by rounding only
         if not np.all(np.isfinite(s_arr)) or np.any(s_arr < -slack) or np.any(s_arr > v.length + slack):
             raise ValueError(f"s must lie in [0, {v.length:g}] m along vessel '{v.name}'")
-        out = np.empty((self.f.size, s_arr.size), dtype=complex)
-        for i in range(self.f.size):
-            out[i] = (np.interp(s_arr, positions, values[i].real) + 1j * np.interp(s_arr, positions, values[i].imag))
+        # np.interp's arithmetic on all frequencies at once (the error estimate asks at every node of every vessel):
+        # a position at a sample takes it (the last one at or below), one between two samples j, j+1 gets
+        # slope (s - s_j) + p_j, and one outside the samples (by rounding) the end sample; real and imaginary
+        # parts apart and joined as p.real + 1j p.imag, as the loop over frequencies this replaces did
+        n = len(positions)
+        below = np.searchsorted(positions, s_arr, side="right") - 1
+        j = np.clip(below, 0, max(n - 2, 0))
+        exact = positions[np.clip(below, 0, n - 1)] == s_arr
+        outside = (s_arr < positions[0]) | (s_arr > positions[-1])
+        parts = []
+        for part in (values.real, values.imag):
+            if n > 1:
+                with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+                    slope = (part[:, j + 1] - part[:, j]) / (positions[j + 1] - positions[j])
+                    result = slope * (s_arr - positions[j]) + part[:, j]
+            else:
+                result = np.repeat(part[:, :1], s_arr.size, axis=1)
+            result[:, exact] = part[:, np.clip(below, 0, n - 1)[exact]]
+            result[:, outside] = np.where(s_arr[outside] < positions[0], part[:, :1], part[:, -1:])
+            parts.append(result)
+        out = parts[0] + 1j * parts[1]
+        unusual = ~np.isfinite(out).all(axis=0)  # np.interp's own fallbacks for non-finite slopes: take them there
+        for k in np.flatnonzero(unusual):
+            for i in range(self.f.size):
+                out[i, k] = (np.interp(s_arr[k], positions, values[i].real)
+                             + 1j * np.interp(s_arr[k], positions, values[i].imag))
         return out if np.ndim(s) else out[:, 0]
 
 

@@ -433,14 +433,18 @@ class Network:
         runs against the vessel's proximal → distal orientation.  Lumped elements between nodes carry a path where
         no vessels do (a node only elements reach has one); they are steps of it without a vessel, left out of the
         pairs, and a path along vessels is always preferred to one through an element."""
+        if self._graph is None and not self.elements and self.is_tree():  # one path: no search, no networkx
+            steps = self._tree_steps()
+            if node in steps:
+                segments = []
+                while steps[node] is not None:
+                    vessel, node = steps[node]
+                    segments.append((vessel, vessel.proximal == node))
+                return segments[::-1]
         import networkx as nx
 
-        undirected = _undirected(self.graph)
-        simple = nx.Graph(undirected)
-        if self.elements:  # an element's step counts as more than all the vessels: any vessel path is preferred
-            nx.set_edge_attributes(simple, 1, "steps")
-            simple.add_edges_from((*e.nodes, {"steps": len(self.vessels) + 1}) for e in self.between_elements
-                                  if not simple.has_edge(*e.nodes))
+        undirected, simple = self._path_graphs()
+        if self.elements:
             nodes = nx.shortest_path(simple, self.source.node, node, weight="steps")
         else:
             nodes = nx.shortest_path(simple, self.source.node, node)
@@ -452,6 +456,41 @@ class Network:
             vessel = self.vessel(sorted(data)[0])
             segments.append((vessel, vessel.proximal == a))
         return segments
+
+    def _tree_steps(self) -> dict:
+        """Node -> (the vessel into it from the source's side, the node at its other end), None at the source: the
+        tree's paths from one walk of its vessels (the network must be a tree of vessels alone)."""
+        if getattr(self, "_steps_key", None) != "vessels":
+            steps, front = {self.source.node: None}, [self.source.node]
+            while front:
+                here = front.pop()
+                for vessel, end in self._ends.get(here, ()):
+                    there = vessel.distal if end == "proximal" else vessel.proximal
+                    if there not in steps:
+                        steps[there] = (vessel, here)
+                        front.append(there)
+            self._steps, self._steps_key = steps, "vessels"
+        return self._steps
+
+    def _path_graphs(self):
+        """(the undirected vessel multigraph, its simple graph with the elements' steps) that
+        :meth:`path_segments` searches, built once per graph: a figure asks for the path to every terminal, and
+        building them per path was most of that figure's own time.  Kept by the graph's edges, as :meth:`is_tree`
+        is (the graph handed out may be rewired in place)."""
+        import networkx as nx
+
+        graph = self.graph
+        key = (id(graph), tuple(graph.edges(keys=True)), tuple(tuple(e.nodes) for e in self.between_elements))
+        if getattr(self, "_paths_key", None) != key:
+            undirected = _undirected(graph)
+            simple = nx.Graph(undirected)
+            if self.elements:  # an element's step counts as more than all the vessels: any vessel path is preferred
+                nx.set_edge_attributes(simple, 1, "steps")
+                simple.add_edges_from((*e.nodes, {"steps": len(self.vessels) + 1}) for e in self.between_elements
+                                      if not simple.has_edge(*e.nodes))
+            self._path_graphs_cached = (undirected, simple)
+            self._paths_key = key
+        return self._path_graphs_cached
 
     def total_compliance(self) -> float:
         """Sum of the vessels' ∫ ds/E plus terminal Windkessel compliances, m³/Pa."""

@@ -35,7 +35,6 @@ from fractions import Fraction
 from math import factorial
 
 import numpy as np
-from scipy.special import jve
 
 from lineanalog.errors import LineanalogError
 from lineanalog.model.vessel import (  # the names, declared where the netlist's model sees them
@@ -121,6 +120,8 @@ def _womersley_series_ratio(alpha):
 
 
 def _womersley_bessel_ratio(alpha):
+    from scipy.special import jve  # here: scipy.special takes ~0.1 s to import, and a netlist needs it only for this
+
     lam = alpha * _J_THREE_HALVES
     # jve(n, Λ) = J_n(Λ) e^{-|Im Λ|}: the common scale cancels in the ratio, so it never overflows.
     return -0.125j * alpha**2 * jve(0, lam) / jve(2, lam)
