@@ -350,21 +350,34 @@ class Solution:
         from lineanalog.frequency.assembly import assemble
 
         c = self.circuit
-        excitation = assemble(c, self.f)
-        p, q = self.pressure_nodes, self.branch_flow
-        kcl = excitation.shunt * p - excitation.injection
-        e_f, e_t = excitation.convective or (1.0, 1.0)  # a mean flow's branch factors (MeanFlowCells)
-        np.add.at(kcl.T, c.branch_from, (q / e_f).T)
-        np.subtract.at(kcl.T, c.branch_to, (q * e_t).T)
-        free = np.ones(c.n_nodes, dtype=bool)
-        free[list(excitation.fixed)] = False
-        flow_scale = max(np.max(np.abs(q)), np.max(np.abs(excitation.injection))) or 1.0  # all-zero: absolute
-        drop = e_f * p[:, c.branch_from] - p[:, c.branch_to] / e_t
-        law = drop - excitation.series * q
-        pressure_scale = np.max(np.abs(p)) or 1.0
-        kcl_worst = float(np.max(np.abs(kcl[:, free]))) if np.any(free) else 0.0  # every node may be fixed
-        law_worst = float(np.max(np.abs(law))) if law.size else 0.0
-        return kcl_worst / flow_scale, law_worst / pressure_scale
+        flow_max = injection_max = pressure_max = kcl_worst = law_worst = 0.0
+        # in chunks of frequencies: every term is per frequency, and whole (nf, nodes) temporaries at 1000
+        # frequencies were most of a run's time (adan56: 2.9 s of CPU against 0.6 s for the solve itself)
+        step = max(1, (1 << 18) // max(c.n_nodes, 1))
+        into, out_of = _scatter_plan(c.branch_from), _scatter_plan(c.branch_to)
+        for start in range(0, self.f.size, step):
+            chunk = slice(start, start + step)
+            excitation = assemble(c, self.f[chunk])
+            p, q = self.pressure_nodes[chunk], self.branch_flow[chunk]
+            kcl = excitation.shunt * p - excitation.injection
+            e_f, e_t = excitation.convective or (1.0, 1.0)  # a mean flow's branch factors (MeanFlowCells)
+            _scatter_columns(kcl, c.branch_from, q / e_f, np.add, into)
+            _scatter_columns(kcl, c.branch_to, q * e_t, np.subtract, out_of)
+            free = np.ones(c.n_nodes, dtype=bool)
+            free[list(excitation.fixed)] = False
+            # (np.maximum, not max: a NaN anywhere stays NaN, as in one pass)
+            flow_max = np.maximum(flow_max, np.max(np.abs(q)) if q.size else 0.0)
+            injection_max = np.maximum(injection_max, np.max(np.abs(excitation.injection)))
+            drop = e_f * p[:, c.branch_from] - p[:, c.branch_to] / e_t
+            law = drop - excitation.series * q
+            pressure_max = np.maximum(pressure_max, np.max(np.abs(p)))
+            if np.any(free):  # every node may be fixed
+                kcl_worst = np.maximum(kcl_worst, np.max(np.abs(kcl[:, free])))
+            if law.size:
+                law_worst = np.maximum(law_worst, np.max(np.abs(law)))
+        flow_scale = max(flow_max, injection_max) or 1.0  # all-zero: absolute
+        pressure_scale = pressure_max or 1.0
+        return float(kcl_worst) / flow_scale, float(law_worst) / pressure_scale
 
     # --- labelled results -------------------------------------------------------------------------------------
     def to_xarray(self):
@@ -483,6 +496,26 @@ class Solution:
                 out[i, k] = (np.interp(s_arr[k], positions, values[i].real)
                              + 1j * np.interp(s_arr[k], positions, values[i].imag))
         return out if np.ndim(s) else out[:, 0]
+
+
+def _scatter_plan(index) -> list:
+    """The positions k of ``index`` in passes: the first use of each value of ``index`` (in the order of k), then
+    the second, ...; within a pass no value repeats (see :func:`_scatter_columns`)."""
+    order = np.argsort(index, kind="stable")
+    ranked = index[order]
+    first = np.r_[0, np.flatnonzero(ranked[1:] != ranked[:-1]) + 1] if ranked.size else np.zeros(0, dtype=int)
+    rank = np.arange(ranked.size) - np.repeat(first, np.diff(np.r_[first, ranked.size]))
+    return [order[rank == r] for r in range(int(rank.max()) + 1 if rank.size else 0)]
+
+
+def _scatter_columns(target, index, values, operation, plan=None) -> None:
+    """``operation.at(target.T, index, values.T)`` — each column ``values[:, k]`` applied to column ``index[k]``
+    of ``target`` in the order of k — as a few fancy-indexed updates, one per pass of :func:`_scatter_plan`, so
+    that every element sees the same operations in the same order (the same bits), without ``at``'s
+    element-by-element loop over strided columns."""
+    for chosen in _scatter_plan(index) if plan is None else plan:
+        columns = index[chosen]
+        target[:, columns] = operation(target[:, columns], values[:, chosen])
 
 
 def _broadcast(array, ndim):
