@@ -10,7 +10,8 @@ each as the median of ``--repeats`` fresh processes (wall clock and the process'
   (numba loading the kernels that solve uses from its cache, with their typing), less the same solve run again;
 - ``run``: ``lineanalog run NAME --no-plots --no-error-estimate`` end to end, warm cache, on every bundled
   network at its own frequencies and at ``--frequencies`` (1000: a copy of the netlist with its
-  ``frequency_range`` count, or its list, replaced), and with the error estimate (``run`` as a user types it);
+  ``frequency_range`` count, or its list, replaced), with the error estimate, and with the error estimate and
+  the plots (``run NAME`` as a user types it);
 - ``cold``: with ``--cold``, the first compiled solve with numba's cache empty (a fresh ``NUMBA_CACHE_DIR``):
   ``lineanalog run stergiopulos1992-55 --no-plots`` and a uniform ladder of 1000 cells at 100 frequencies
   (every node), once each (minutes under load).
@@ -115,6 +116,8 @@ def main() -> None:
     parser.add_argument("--frequencies", type=int, default=1000)
     parser.add_argument("--networks", nargs="*", default=None, help="bundled networks (default: all)")
     parser.add_argument("--cold", action="store_true", help="also the first compiled solve with an empty cache")
+    parser.add_argument("--runs-only", action="store_true", help="only the `run` rows (not python, import, numba, "
+                        "cached): to interleave two checkouts network by network")
     parser.add_argument("--json", help="also write the numbers here")
     args = parser.parse_args()
 
@@ -137,27 +140,31 @@ def main() -> None:
         "import": [python, "-c", "import lineanalog.frequency.solver"],
         "numba": [python, "-c", "import lineanalog.frequency.solver, lineanalog.frequency.kernels"],
     }
-    for label, command in rows.items():
+    for label, command in rows.items() if not args.runs_only else ():
         wall, cpu, _ = median_of(args.repeats, command, env)
         results[label] = (wall, cpu)
         print(f"  {label:8s} {wall:6.3f} s wall  {cpu:6.3f} s CPU")
-    firsts = [[float(v) for v in timed([python, "-c", CACHED_SOLVE], env)[2].split()] for _ in range(args.repeats)]
-    cached = (statistics.median(a - b for a, b, _, _ in firsts), statistics.median(c - d for _, _, c, d in firsts))
-    results["cached"] = cached
-    print(f"  cached   {cached[0]:6.3f} s wall  {cached[1]:6.3f} s CPU: numba loading from its cache what a first tree "
-          "solve uses (the first solve in a process less the second)")
+    if not args.runs_only:
+        firsts = [[float(v) for v in timed([python, "-c", CACHED_SOLVE], env)[2].split()]
+                  for _ in range(args.repeats)]
+        cached = (statistics.median(a - b for a, b, _, _ in firsts),
+                  statistics.median(c - d for _, _, c, d in firsts))
+        results["cached"] = cached
+        print(f"  cached   {cached[0]:6.3f} s wall  {cached[1]:6.3f} s CPU: numba loading from its cache what a first "
+              "tree solve uses (the first solve in a process less the second)")
 
     results["run"] = {}
     with tempfile.TemporaryDirectory(prefix="lineanalog-startup-") as folder:
         folder = Path(folder)
         print(f"  lineanalog run NAME --no-plots: own frequencies | {args.frequencies} frequencies | own, with the "
-              "error estimate (s wall / CPU)")
+              "error estimate | own, with the estimate and the plots (s wall / CPU)")
         for name in names:
             many = with_frequencies(name, args.frequencies, folder)
             cells = []
-            for netlist, extra in ((name, ["--no-error-estimate"]), (str(many), ["--no-error-estimate"]),
+            for netlist, extra in ((name, ["--no-plots", "--no-error-estimate"]),
+                                   (str(many), ["--no-plots", "--no-error-estimate"]), (name, ["--no-plots"]),
                                    (name, [])):
-                command = [python, "-m", "lineanalog", "run", netlist, "--no-plots", *extra, "-o",
+                command = [python, "-m", "lineanalog", "run", netlist, *extra, "-o",
                            str(folder / f"out-{len(cells)}-{name}")]
                 cells.append(median_of(args.repeats, command, env)[:2])
                 subprocess.run(["rm", "-rf", str(folder / f"out-{len(cells) - 1}-{name}")])

@@ -81,3 +81,29 @@ def test_vessel_index_is_the_position_in_the_list():
     assert [network.vessel_index(name) for name in network.vessel_names] == list(range(len(network.vessels)))
     with pytest.raises(KeyError, match="no vessel named"):
         network.vessel_index("no such vessel")
+
+
+def _networkx_path(network, node):
+    """The path as networkx finds it (what Network.path_segments returned before its tree walk): the shortest path
+    in the simple graph, each step's vessel the first of its name-sorted parallel vessels."""
+    undirected = nx.MultiGraph()
+    undirected.add_nodes_from(network.nodes)
+    undirected.add_edges_from((v.proximal, v.distal, v.name) for v in network.vessels)
+    nodes = nx.shortest_path(nx.Graph(undirected), network.source.node, node)
+    steps = [sorted(undirected.get_edge_data(a, b))[0] for a, b in zip(nodes, nodes[1:])]
+    return [(name, network.vessel(name).proximal == a) for name, a in zip(steps, nodes)]
+
+
+@pytest.mark.parametrize("path", BUNDLED, ids=lambda p: p.stem)
+def test_tree_paths_walked_without_networkx_are_networkx_paths(path):
+    # a tree has one path between two nodes, so the walk from the source and networkx's search agree exactly
+    # (names and orientations, no arithmetic); networks with loops or elements still take networkx
+    network = read_netlist(path)
+    if not network.is_tree() or network.elements:
+        pytest.skip("loops or lumped elements: path_segments searches with networkx as before")
+    for node in network.nodes:
+        got = [(vessel.name, along) for vessel, along in network.path_segments(node)]
+        assert network._graph is None  # the walk built no graph
+        assert got == _networkx_path(network, node)
+    with pytest.raises(nx.NodeNotFound):  # a node not in the network: networkx's own error, as before
+        network.path_segments("no such node")
