@@ -1382,11 +1382,13 @@ def _shared(plan: CohortPlan) -> SharedCircuit:
     return _SHARED[key]
 
 
-def compute_chunk(plan: CohortPlan, index: int) -> _Chunk:
-    """The outputs of chunk ``index``: the rules evaluated for its rows (:func:`generate`), every subject's cell
-    values formed at once on the shared circuit (:func:`cell_values`), each subject solved at its own harmonics by
-    the compiled loop kernel (:func:`solve_shared`; without numba, :func:`lineanalog.solve` on the subject's network
-    with the same cells), and the waveforms and indices of all of them formed together."""
+def compute_chunk(plan: CohortPlan, index: int, subjects: Subjects | None = None) -> _Chunk:
+    """The outputs of chunk ``index`` of the subjects ``subjects`` (default the plan's rows of it; a Dask task is
+    sent its own rows and a plan without the table, :func:`_chunks`): the rules evaluated for its rows
+    (:func:`generate`), every subject's cell values formed at once on the shared circuit (:func:`cell_values`), each
+    subject solved at its own harmonics by the compiled loop kernel (:func:`solve_shared`; without numba,
+    :func:`lineanalog.solve` on the subject's network with the same cells), and the waveforms and indices of all of
+    them formed together."""
     from lineanalog.frequency.loops import loop_kernel
     from lineanalog.time.transient import Periodic
 
@@ -1397,7 +1399,11 @@ def compute_chunk(plan: CohortPlan, index: int) -> _Chunk:
     status = np.ones(n, dtype=np.int8)
     messages = [""] * n
     t0 = time.perf_counter()
-    cohort = generate(plan.subjects.rows(rows), template=plan.template)   # the rules for this chunk's rows only
+    if subjects is None:
+        subjects = plan.subjects.rows(rows)
+    if subjects.n != n:
+        raise ValueError(f"chunk {index} has {n} subjects, {subjects.n} were given")
+    cohort = generate(subjects, template=plan.template)   # the rules for this chunk's rows only
     t1 = time.perf_counter()
     shared = _shared(plan)
     values = cell_values(shared, cohort, slice(None))
@@ -1460,12 +1466,12 @@ def _solve_subject_network(shared: SharedCircuit, network, frequencies):
     return transfer["zin"][0], transfer["pressure"][0], transfer["flow"][0]
 
 
-def run_chunk(plan: CohortPlan, index: int, store=None) -> _Chunk:
+def run_chunk(plan: CohortPlan, index: int, store=None, subjects: Subjects | None = None) -> _Chunk:
     """:func:`compute_chunk`, and with ``store`` (the ``.partial`` Zarr store, made by the client with every
     array's metadata) its results written into the chunk's own region there by this process
     (:func:`lineanalog.study.store.write_chunk`): what comes back is then the chunk's timings and failures only, so
     no result passes through the client."""
-    result = compute_chunk(plan, index)
+    result = compute_chunk(plan, index, subjects)
     if store is None:
         return result
     from lineanalog.study.store import write_chunk
@@ -1507,7 +1513,9 @@ class CohortRun:
 
 def _chunks(runner, plan, todo, store=None):
     """The chunks ``todo`` computed (and with ``store`` written, :func:`run_chunk`) serially or one Dask task
-    each, the plan a task of its own that every chunk depends on; results as they complete."""
+    each; results as they complete.  On Dask the plan without the subjects' table (:func:`_worker_plan`) is a task
+    of its own that every chunk depends on, fetched once per worker, and each chunk's task carries its own rows of
+    the table only (25 numbers a subject): what a worker is sent does not grow with the cohort."""
     client = getattr(runner, "client", None)
     if client is None:
         for index in todo:
@@ -1518,9 +1526,10 @@ def _chunks(runner, plan, todo, store=None):
     from distributed import as_completed
 
     run = uuid.uuid4().hex[:12]
-    plan_future = client.submit(lambda p: p, plan, key=f"lineanalog-cohort-plan-{run}", pure=False)
+    plan_future = client.submit(_identity, _worker_plan(plan), key=f"lineanalog-cohort-plan-{run}", pure=False)
     futures = [client.submit(run_chunk, plan_future, index, None if store is None else str(store),
-                             key=f"lineanalog-cohort-chunk-{run}-{index}", pure=False) for index in todo]
+                             plan.subjects.rows(plan.chunk(index)), key=f"lineanalog-cohort-chunk-{run}-{index}",
+                             pure=False) for index in todo]
     try:
         for future in as_completed(futures):
             result = future.result()
@@ -1528,6 +1537,16 @@ def _chunks(runner, plan, todo, store=None):
             yield result
     finally:
         client.cancel(futures + [plan_future])
+
+
+def _identity(value):
+    return value
+
+
+def _worker_plan(plan: CohortPlan) -> CohortPlan:
+    """``plan`` as the workers get it: without the subjects' table and their coordinates (the store's, made by the
+    client), ``values`` kept as an (n, 0) array for the chunk arithmetic."""
+    return dataclasses.replace(plan, subjects=None, values=np.zeros((plan.n, 0)))
 
 
 def run_cohort(store=None, *, subjects=None, harmonics: int = 50, samples: int = 100, cells: str = DEFAULT_CELLS,

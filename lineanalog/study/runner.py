@@ -386,9 +386,24 @@ def executor(*, workers: int | None = None, scheduler: str | None = None, client
         return
     if not (isinstance(workers, int) and workers >= 1):
         raise StudyError(f"workers must be a positive integer, got {workers!r}", field="--workers")
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
-                      silence_logs=logging.ERROR) as cluster, Client(cluster) as connection:
+    import dask
+
+    with dask.config.set({NANNY_MALLOC_KEY: None}), \
+            LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
+                         silence_logs=logging.ERROR) as cluster, Client(cluster) as connection:
         yield _Dask(connection)
+
+
+NANNY_MALLOC_KEY = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
+"""The Dask setting the LocalCluster's workers start without (None: glibc's own allocation thresholds).
+
+Dask's nannies start workers with ``MALLOC_TRIM_THRESHOLD_=65536`` so that freed memory goes back to the system at
+once.  Setting it switches off glibc's dynamic mmap threshold: every array of 128 KiB or more is then a fresh
+``mmap`` and its pages are faulted in and zeroed again on every use.  A study's chunks allocate and free the same
+few-MB arrays thousands of times (the compiled kernels' scratch, the chunk's temporaries): with the setting, the
+cohort's CPU per subject went from 17 to 31 ms, 3,200 page faults a subject against 100, most of it system time.
+A study's workers hold no data between tasks, so keeping freed memory costs nothing.  On a cluster of your own, set
+it in the workers' Dask configuration (``distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_: null``)."""
 
 
 # --- running ----------------------------------------------------------------------------------------------------

@@ -64,6 +64,22 @@ def test_the_workers_run_this_lineanalog(client):
     assert files == {lineanalog.__file__}
 
 
+def test_the_local_cluster_keeps_glibcs_own_allocation_thresholds(monkeypatch):
+    """Dask's nannies set MALLOC_TRIM_THRESHOLD_ in their workers' environment (the first assertion: so the test
+    can fail), which switches off glibc's dynamic mmap threshold and made every array of 128 KiB or more a fresh,
+    zeroed mapping (the cohort's system time, runner.NANNY_MALLOC_KEY); the LocalCluster a study starts does not."""
+    import dask
+
+    from lineanalog.study.runner import NANNY_MALLOC_KEY, executor
+
+    assert dask.config.get(NANNY_MALLOC_KEY) is not None
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
+    with executor(workers=1) as runner:
+        seen = runner.client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_"))
+    assert list(seen.values()) == [None]
+    assert dask.config.get(NANNY_MALLOC_KEY) is not None  # the setting is left as it was
+
+
 def test_two_workers_give_the_serial_numbers_bit_for_bit(client, serial):
     assert_same_bits(run_study(study(), client=client), serial, OUTPUTS)
     assert_same_bits(run_study(study(chunk_size=3), client=client), serial, OUTPUTS)  # whatever the chunks
