@@ -298,6 +298,42 @@ def _powers_sum(a, x, x2, x4, x8):
     return a[0] + x * (a[1] + x * tail)
 
 
+@nb.njit(inline="always")
+def _piece_values(alpha, first, stop, piece, real, imaginary, out_real, out_imaginary):
+    """φ of ``alpha[first:stop]``, all in Chebyshev piece ``piece``, into ``out_real``, ``out_imaginary``: the
+    piece's series in powers of x (:func:`_powers_sum`), x = (2α − (2 low + width)) / width with 1/width exact
+    (widths 1, 2 and 8), one loop of straight-line code that the compiler turns into SIMD code."""
+    low, width = _band(piece)
+    cr = real[piece]
+    ci = imaginary[piece]
+    shift = 2.0 * low + width
+    scale = 1.0 / width
+    for i in range(first, stop):
+        x = (2.0 * alpha[i] - shift) * scale
+        x2 = x * x
+        x4 = x2 * x2
+        x8 = x4 * x4
+        out_real[i] = _powers_sum(cr, x, x2, x4, x8)
+        out_imaginary[i] = _powers_sum(ci, x, x2, x4, x8)
+
+
+@nb.njit(inline="always")
+def _one_piece(alpha):
+    """The Chebyshev piece that holds every value of ``alpha`` (each fitted, :func:`_fitted`), or −1: one
+    comparison reduction over the values, with no branch per value (which finding the runs of :func:`_factor_row`
+    takes: 2 of its 5 ns a value on one long run)."""
+    if not _fitted(alpha[0]):
+        return -1
+    piece = _chebyshev_piece(alpha[0])[0]
+    low, width = _band(piece)
+    high = low + width
+    inside = True
+    for i in range(alpha.size):
+        a = alpha[i]
+        inside = inside & (low <= a) & (a < high) & (_SERIES_ALPHA_MAX < a) & (a < CHEBYSHEV_ALPHA_MAX)
+    return piece if inside else -1
+
+
 @nb.njit(cache=True, nogil=True)
 def _factor_row(alpha, coefficients, real, imaginary, out_real, out_imaginary):
     """φ(α) = w − jα²/8 of every value of ``alpha`` (any order, any α ≥ 0 or NaN) into ``out_real``,
@@ -336,17 +372,7 @@ def _factor_row(alpha, coefficients, real, imaginary, out_real, out_imaginary):
         end = d + 1
         while end < n and low <= alpha[end] < high and _fitted(alpha[end]):
             end += 1
-        cr = real[piece]
-        ci = imaginary[piece]
-        shift = 2.0 * low + width
-        scale = 1.0 / width
-        for i in range(d, end):  # straight-line code: vectorised over the run
-            x = (2.0 * alpha[i] - shift) * scale
-            x2 = x * x
-            x4 = x2 * x2
-            x8 = x4 * x4
-            out_real[i] = _powers_sum(cr, x, x2, x4, x8)
-            out_imaginary[i] = _powers_sum(ci, x, x2, x4, x8)
+        _piece_values(alpha, d, end, piece, real, imaginary, out_real, out_imaginary)
         d = end
 
 
@@ -403,6 +429,7 @@ def womersley_factor_middle(alpha) -> np.ndarray:
 
 
 VISCOUS_LANES = 8  # frequencies whose φ rows are summed into the corrections together (_viscous_rows spells out 8)
+VISCOUS_SPAN = 4 * VISCOUS_LANES  # frequencies whose φ are made together, area by area (_viscous_rows)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -417,58 +444,75 @@ def _viscous_rows(first, last, speed, sign, radius, blood, indptr, indices, data
     areas that stays in cache; the sum over a row's terms is in the map's order, as ``matrix @ φ`` adds them."""
     nd = radius.size
     rows = indptr.size - 1
-    alpha = np.empty(nd)
-    phi_r = np.empty(nd)
-    phi_i = np.empty(nd)
-    lanes_r = np.zeros((nd, VISCOUS_LANES))  # zeros: a short last block's unused lanes stay finite
-    lanes_i = np.zeros((nd, VISCOUS_LANES))
-    for f0 in range(first, last, VISCOUS_LANES):
-        width = min(VISCOUS_LANES, last - f0)
-        for lane in range(width):  # a short last block's other lanes are summed too, but not written out
-            f = f0 + lane
-            for d in range(nd):
-                alpha[d] = radius[d] * speed[f, blood[d]]
-            _factor_row(alpha, coefficients, real, imaginary, phi_r, phi_i)
-            flip = -1.0 if sign[f] < 0 else 1.0
-            for d in range(nd):
-                lanes_r[d, lane] = phi_r[d]
-                lanes_i[d, lane] = flip * phi_i[d]
-        for row in range(rows):
-            start = indptr[row]
-            stop = indptr[row + 1]
-            if start == stop and not assign:
-                continue
-            # the eight lanes' sums as sixteen scalars, which the compiler keeps in vector registers (as arrays
-            # they went through memory at every term: 13 against 9 ms for the 55-artery tree's 1000 frequencies)
-            r0 = r1 = r2 = r3 = r4 = r5 = r6 = r7 = 0.0
-            i0 = i1 = i2 = i3 = i4 = i5 = i6 = i7 = 0.0
-            for j in range(start, stop):
-                w = data[j]
-                c = indices[j]
-                r0 += w * lanes_r[c, 0]
-                r1 += w * lanes_r[c, 1]
-                r2 += w * lanes_r[c, 2]
-                r3 += w * lanes_r[c, 3]
-                r4 += w * lanes_r[c, 4]
-                r5 += w * lanes_r[c, 5]
-                r6 += w * lanes_r[c, 6]
-                r7 += w * lanes_r[c, 7]
-                i0 += w * lanes_i[c, 0]
-                i1 += w * lanes_i[c, 1]
-                i2 += w * lanes_i[c, 2]
-                i3 += w * lanes_i[c, 3]
-                i4 += w * lanes_i[c, 4]
-                i5 += w * lanes_i[c, 5]
-                i6 += w * lanes_i[c, 6]
-                i7 += w * lanes_i[c, 7]
-            sums_r = (r0, r1, r2, r3, r4, r5, r6, r7)
-            sums_i = (i0, i1, i2, i3, i4, i5, i6, i7)
-            for lane in range(width):
-                value = complex(sums_r[lane], sums_i[lane])
-                if assign:
-                    xz[f0 + lane, row] = value
-                else:
-                    xz[f0 + lane, row] += value
+    span = VISCOUS_SPAN
+    alpha = np.empty(span)
+    flip = np.empty(span)
+    speeds = np.empty((speed.shape[1], span))
+    lanes_r = np.empty((nd, span))
+    lanes_i = np.empty((nd, span))
+    for g0 in range(first, last, span):
+        g_width = min(span, last - g0)
+        flipped = False
+        for j in range(span):  # past the end the span repeats its last frequency: summed, but not written out
+            f = g0 + min(j, g_width - 1)
+            flip[j] = -1.0 if sign[f] < 0 else 1.0
+            flipped = flipped or sign[f] < 0
+            for b in range(speed.shape[1]):
+                speeds[b, j] = speed[f, b]
+        for d in range(nd):  # one area over the span's frequencies: long runs in one Chebyshev piece
+            r = radius[d]
+            s = speeds[blood[d]]
+            for j in range(span):
+                alpha[j] = r * s[j]
+            out_r = lanes_r[d]
+            out_i = lanes_i[d]
+            piece = _one_piece(alpha)
+            if piece >= 0:  # nearly always: a span's frequencies at one area lie in one piece
+                _piece_values(alpha, 0, span, piece, real, imaginary, out_r, out_i)
+            else:
+                _factor_row(alpha, coefficients, real, imaginary, out_r, out_i)
+            if flipped:  # conjugated for ω < 0 (× 1 elsewhere, which changes no bit)
+                for j in range(span):
+                    out_i[j] = flip[j] * out_i[j]
+        for f0 in range(g0, g0 + g_width, VISCOUS_LANES):
+            width = min(VISCOUS_LANES, last - f0)
+            o = f0 - g0
+            for row in range(rows):
+                start = indptr[row]
+                stop = indptr[row + 1]
+                if start == stop and not assign:
+                    continue
+                # the eight lanes' sums as sixteen scalars, which the compiler keeps in vector registers (as arrays
+                # they went through memory at every term: 13 against 9 ms for the 55-artery tree's 1000 frequencies)
+                r0 = r1 = r2 = r3 = r4 = r5 = r6 = r7 = 0.0
+                i0 = i1 = i2 = i3 = i4 = i5 = i6 = i7 = 0.0
+                for j in range(start, stop):
+                    w = data[j]
+                    c = indices[j]
+                    r0 += w * lanes_r[c, o + 0]
+                    r1 += w * lanes_r[c, o + 1]
+                    r2 += w * lanes_r[c, o + 2]
+                    r3 += w * lanes_r[c, o + 3]
+                    r4 += w * lanes_r[c, o + 4]
+                    r5 += w * lanes_r[c, o + 5]
+                    r6 += w * lanes_r[c, o + 6]
+                    r7 += w * lanes_r[c, o + 7]
+                    i0 += w * lanes_i[c, o + 0]
+                    i1 += w * lanes_i[c, o + 1]
+                    i2 += w * lanes_i[c, o + 2]
+                    i3 += w * lanes_i[c, o + 3]
+                    i4 += w * lanes_i[c, o + 4]
+                    i5 += w * lanes_i[c, o + 5]
+                    i6 += w * lanes_i[c, o + 6]
+                    i7 += w * lanes_i[c, o + 7]
+                sums_r = (r0, r1, r2, r3, r4, r5, r6, r7)
+                sums_i = (i0, i1, i2, i3, i4, i5, i6, i7)
+                for lane in range(width):
+                    value = complex(sums_r[lane], sums_i[lane])
+                    if assign:
+                        xz[f0 + lane, row] = value
+                    else:
+                        xz[f0 + lane, row] += value
 
 
 def add_viscous_corrections(omega, groups, matrix, xz, assign=False):
