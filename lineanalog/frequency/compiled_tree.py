@@ -390,9 +390,11 @@ def state_rows(ppos: np.ndarray, chain: np.ndarray) -> tuple[np.ndarray, int]:
     return srow, int(needed.sum())
 
 
-def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndarray):
+def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndarray, viscous: bool = True):
     """Tabulated corrections of one chunk: (xz (nf, kz), xy (nf, ky), cell shunts of the tabulated cells
-    (nf, n_tabulated), boundary).  Womersley's viscous part enters xz as R_k φ from one φ per distinct area."""
+    (nf, n_tabulated), boundary).  Womersley's viscous part enters xz as R_k φ from one φ per distinct area;
+    with ``viscous`` False, for :func:`fused_kernel`'s plans only, xz is None (their only series parts are
+    Womersley's, which that kernel forms itself)."""
     nf = omega.size
     boundary = _boundary(circuit, f, omega, plan.boundary_layout)
     n_terminal = plan.n_terminal_columns
@@ -404,6 +406,15 @@ def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndar
     else:
         xy = np.zeros((nf, plan.ky), dtype=complex)
         xy[:, :n_terminal] = boundary.admittance
+    if not viscous:
+        if plan.tabulated.size:
+            _, cell_shunt = circuit.cell_impedances(omega, plan.tabulated)
+            cell_shunt = np.ascontiguousarray(cell_shunt)
+            if plan.y_extra.nnz:
+                xy += (plan.y_extra @ cell_shunt.T).T
+        else:
+            cell_shunt = np.zeros((nf, 0), dtype=complex)
+        return None, xy, cell_shunt, boundary
     compiled = plan.womersley_groups and compiled_module("lineanalog.physics.bessel_ratio",
                                                          1e-6 * nf * plan.z_womersley.shape[1])
     if compiled:  # one compiled pass per frequency, which writes every row: no zeros, and a kept buffer
@@ -510,11 +521,20 @@ def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, ou
         omega = 2.0 * np.pi * fc
         if np.any(omega == 0):  # the same element values at every 0 Hz: checked once
             _check_steady_once(circuit, plan)
-        xz, xy, cell_shunt, boundary = _plan_tables(circuit, plan, fc, omega)
+        fused = fused_kernel(circuit, plan, full, p_sel, q_sel, samples)
+        # with the fused kernel Womersley's corrections are formed block by block in the compiled call (xz None)
+        xz, xy, cell_shunt, boundary = _plan_tables(circuit, plan, fc, omega, viscous=fused is None)
         root_a = boundary.pressure if boundary.root_mode == 1 else boundary.injection
-        status = kernels.tree_solve(plan, omega, xz, xy, boundary.root_mode, np.ascontiguousarray(root_a),
-                                    np.ascontiguousarray(boundary.source_admittance), out_p[chunk], out_q[chunk],
-                                    out_zin[chunk], full=full, p_sel=p_sel, q_sel=q_sel, q_sign=q_sign)
+        if fused is not None:
+            status = fused.womersley_input_solve(
+                plan, omega, fused_viscous_arguments(plan, omega), xy, boundary.root_mode,
+                np.ascontiguousarray(root_a), np.ascontiguousarray(boundary.source_admittance), out_p[chunk],
+                out_zin[chunk], p_sel=p_sel)
+        else:
+            status = kernels.tree_solve(plan, omega, xz, xy, boundary.root_mode, np.ascontiguousarray(root_a),
+                                        np.ascontiguousarray(boundary.source_admittance), out_p[chunk],
+                                        out_q[chunk], out_zin[chunk], full=full, p_sel=p_sel, q_sel=q_sel,
+                                        q_sign=q_sign)
         redo = np.flatnonzero(status)
         if full and eta is not None:
             kernels.backward_error(plan, circuit, omega, xz, xy, boundary.root_mode, np.ascontiguousarray(root_a),
@@ -540,6 +560,38 @@ def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, ou
         # else this chunk's tables live on while the next chunk's are made: twice the memory (and 20–27 % of a
         # chunk more for the boundary's arrays on the 56-artery tree, found in review)
         del xz, xy, cell_shunt, boundary, root_a, status
+
+
+FUSED_WOMERSLEY = True
+"""Whether input-only solves of Womersley trees form the corrections inside the compiled call
+(:mod:`lineanalog.frequency.kernels.womersley`); False: the tabulated path (the tests compare the two)."""
+
+
+def fused_kernel(circuit: Circuit, plan: TreePlan, full: bool, p_sel, q_sel, samples):
+    """:mod:`lineanalog.frequency.kernels.womersley` where it applies to this solve, else None: an input-only
+    solve (no node but the source, no flow, no flow sample) of a tree whose only tabulated series parts are
+    Womersley's (no exact cell or lossy-wall cell with a series part, no element between nodes), every row of the
+    Womersley map being a column of the branches' corrections."""
+    if (not FUSED_WOMERSLEY or full or not plan.womersley_groups or samples is not None
+            or (q_sel is not None and len(q_sel)) or (p_sel is not None and np.any(np.asarray(p_sel) != 0))
+            or plan.z_extra.nnz or circuit.element_branch.size
+            or plan.z_womersley.shape[0] != plan.z_extra.shape[0]):
+        return None
+    if compiled_module("lineanalog.physics.bessel_ratio", 0.0) is None:
+        return None
+    return compiled_module("lineanalog.frequency.kernels.womersley", 0.0)
+
+
+def fused_viscous_arguments(plan: TreePlan, omega: np.ndarray) -> tuple:
+    """:func:`lineanalog.physics.bessel_ratio.viscous_arguments` of the plan's Womersley map for ``omega``; the
+    parts that do not depend on ω are made once per plan."""
+    from lineanalog.physics import bessel_ratio
+
+    kept = getattr(plan, "_viscous_arguments", None)
+    if kept is None:
+        kept = plan._viscous_arguments = bessel_ratio.viscous_arguments(np.zeros(1), plan.womersley_groups,
+                                                                        plan.z_womersley)[:8]
+    return kept + bessel_ratio.viscous_speeds(omega, plan.womersley_groups)
 
 
 def _input_impedance(circuit, excitation, p, q):

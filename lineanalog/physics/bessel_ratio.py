@@ -54,7 +54,8 @@ import numpy as np
 from lineanalog.physics.losses import CHEBYSHEV_ALPHA_MAX  # Chebyshev series for φ below it, Hankel's expansion above
 from lineanalog.physics.womersley_table import DEGREE as _DEGREE  # a compile-time constant of the kernels
 
-__all__ = ["womersley_middle", "womersley_factor_middle", "add_viscous_corrections", "HANKEL_ALPHA_MIN"]
+__all__ = ["womersley_middle", "womersley_factor_middle", "add_viscous_corrections", "viscous_arguments",
+           "HANKEL_ALPHA_MIN"]
 
 HANKEL_ALPHA_MIN = 30.0
 _MILLER_EXTRA = 15  # orders above |Λ| where the backward recurrence starts
@@ -444,7 +445,8 @@ def _viscous_rows(first, last, speed, sign, radius, blood, indptr, indices, data
     areas that stays in cache; the sum over a row's terms is in the map's order, as ``matrix @ φ`` adds them."""
     nd = radius.size
     rows = indptr.size - 1
-    span = VISCOUS_SPAN
+    # φ are made for up to VISCOUS_SPAN frequencies at a time, whole blocks of lanes (fewer for a short call)
+    span = min(VISCOUS_SPAN, max(1, -(-(last - first) // VISCOUS_LANES)) * VISCOUS_LANES)
     alpha = np.empty(span)
     flip = np.empty(span)
     speeds = np.empty((speed.shape[1], span))
@@ -505,6 +507,17 @@ def _viscous_rows(first, last, speed, sign, radius, blood, indptr, indices, data
                     i5 += w * lanes_i[c, o + 5]
                     i6 += w * lanes_i[c, o + 6]
                     i7 += w * lanes_i[c, o + 7]
+                if width == VISCOUS_LANES and assign:  # spelled out: a tuple indexed by a variable went
+                    # through memory at every value (the 55-artery tree's sums, 1000 f: 3.6 -> 2.7 ms, load 9)
+                    xz[f0, row] = complex(r0, i0)
+                    xz[f0 + 1, row] = complex(r1, i1)
+                    xz[f0 + 2, row] = complex(r2, i2)
+                    xz[f0 + 3, row] = complex(r3, i3)
+                    xz[f0 + 4, row] = complex(r4, i4)
+                    xz[f0 + 5, row] = complex(r5, i5)
+                    xz[f0 + 6, row] = complex(r6, i6)
+                    xz[f0 + 7, row] = complex(r7, i7)
+                    continue
                 sums_r = (r0, r1, r2, r3, r4, r5, r6, r7)
                 sums_i = (i0, i1, i2, i3, i4, i5, i6, i7)
                 for lane in range(width):
@@ -522,17 +535,10 @@ def add_viscous_corrections(omega, groups, matrix, xz, assign=False):
     frequencies, no (frequencies × areas) table in memory (:func:`_viscous_rows`).  Areas sorted within each
     group make the fewest Chebyshev runs (:func:`_factor_row`), but any order gives the same values.  Large
     tables are split between the cores by frequency, in whole blocks."""
-    from lineanalog.physics.losses import _SERIES_COEFFICIENTS
-
     omega = np.ascontiguousarray(omega, dtype=float)
-    radius = np.concatenate([np.sqrt(np.asarray(areas, dtype=float) / np.pi) for _, _, areas in groups])
-    blood = np.concatenate([np.full(len(areas), g, dtype=np.int64) for g, (_, _, areas) in enumerate(groups)])
-    speed = np.ascontiguousarray(np.stack([np.sqrt(np.abs(omega) * density / viscosity)
-                                           for density, viscosity, _ in groups], axis=1))
-    sign = np.where(omega < 0, -1.0, 1.0)
-    matrix = matrix.tocsr()
-    args = (speed, sign, radius, blood, matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64),
-            np.asarray(matrix.data, dtype=float), _SERIES_COEFFICIENTS, *_chebyshev_parts(), xz, assign)
+    radius, blood, indptr, indices, data, coefficients, real, imaginary, speed, sign = viscous_arguments(
+        omega, groups, matrix)
+    args = (speed, sign, radius, blood, indptr, indices, data, coefficients, real, imaginary, xz, assign)
     nf = omega.size
     blocks = -(-nf // VISCOUS_LANES)
     if nf * radius.size < PARALLEL_MIN or blocks < 2:
@@ -541,3 +547,28 @@ def add_viscous_corrections(omega, groups, matrix, xz, assign=False):
     _split(lambda a, b, *rest: _viscous_rows(min(nf, a * VISCOUS_LANES), min(nf, b * VISCOUS_LANES), *rest), blocks,
            *args)
     return xz
+
+
+def viscous_arguments(omega, groups, matrix) -> tuple:
+    """What :func:`_viscous_rows` reads for the frequencies ``omega`` (rad/s), the ``groups`` = [(density,
+    viscosity, distinct areas)] and the sparse ``matrix`` of :func:`add_viscous_corrections`: (radius, blood,
+    indptr, indices, data, coefficients, real, imaginary, speed, sign), contiguous and of the types it is
+    compiled for; also read by the fused input-only kernel (:mod:`lineanalog.frequency.kernels.womersley`)."""
+    from lineanalog.physics.losses import _SERIES_COEFFICIENTS
+
+    omega = np.ascontiguousarray(omega, dtype=float)
+    radius = np.concatenate([np.sqrt(np.asarray(areas, dtype=float) / np.pi) for _, _, areas in groups])
+    blood = np.concatenate([np.full(len(areas), g, dtype=np.int64) for g, (_, _, areas) in enumerate(groups)])
+    speed, sign = viscous_speeds(omega, groups)
+    matrix = matrix.tocsr()
+    return (radius, blood, matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64),
+            np.asarray(matrix.data, dtype=float), _SERIES_COEFFICIENTS, *_chebyshev_parts(), speed, sign)
+
+
+def viscous_speeds(omega, groups) -> tuple:
+    """(speed, sign) of :func:`viscous_arguments`: s_f = √(|ω|ρ/μ) per frequency and blood (nf, bloods), and the
+    sign of each ω (φ is conjugated for ω < 0)."""
+    omega = np.ascontiguousarray(omega, dtype=float)
+    speed = np.ascontiguousarray(np.stack([np.sqrt(np.abs(omega) * density / viscosity)
+                                           for density, viscosity, _ in groups], axis=1))
+    return speed, np.where(omega < 0, -1.0, 1.0)

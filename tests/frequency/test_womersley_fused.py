@@ -1,0 +1,117 @@
+"""The input-only solve of Womersley trees with the viscous corrections formed block by block inside the compiled
+call (lineanalog.frequency.kernels.womersley) against the tabulated path it replaces.
+
+Both make every value by the same operations in the same order: φ(α) value by value (bessel_ratio._factor_row and
+its one-piece form give each value's bits whatever its neighbours, tests/physics/test_bessel_ratio.py), the sums
+Σ R_k φ in the map's order into the same columns, and the same forward sweep reading them.  So the rounding bound
+of the difference is zero: the input impedance and the source's pressure must be equal bit for bit, at 0 Hz, in a
+short last block of lanes, on one thread group and on two.
+"""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import lineanalog
+import lineanalog.examples
+from lineanalog.circuit.cells import CutoffWarning, build_circuit
+from lineanalog.frequency import compiled_tree
+
+pytest.importorskip("numba")
+kernels = pytest.importorskip("lineanalog.frequency.kernels")
+fused = pytest.importorskip("lineanalog.frequency.kernels.womersley")
+
+
+def _womersley_trees():
+    names = []
+    for name in lineanalog.examples.names():
+        network = lineanalog.examples.load(name)
+        if any(v.viscous == "womersley" for v in network.vessels):
+            names.append(name)
+    return names
+
+
+WOMERSLEY_NETWORKS = _womersley_trees()
+
+
+def _circuit(network):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CutoffWarning)
+        return build_circuit(network, float(np.max(network.frequencies)))
+
+
+def _both(network, circuit, f, monkeypatch, outputs="input"):
+    """(fused, tabulated) solutions, and how many chunks the fused kernel solved."""
+    calls = []
+    solve = fused.womersley_input_solve
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return solve(*args, **kwargs)
+
+    monkeypatch.setattr(fused, "womersley_input_solve", counted)
+    monkeypatch.setattr(compiled_tree, "FUSED_WOMERSLEY", True)
+    a = lineanalog.solve(network, f=f, circuit=circuit, outputs=outputs)
+    monkeypatch.setattr(compiled_tree, "FUSED_WOMERSLEY", False)
+    b = lineanalog.solve(network, f=f, circuit=circuit, outputs=outputs)
+    return a, b, len(calls)
+
+
+def _bits(values):
+    return np.ascontiguousarray(values).view(np.float64)
+
+
+def test_every_bundled_womersley_network_is_checked():
+    """The list below is not empty and holds the 55-artery tree (guards the parametrisation)."""
+    assert "stergiopulos1992-55" in WOMERSLEY_NETWORKS
+
+
+@pytest.mark.parametrize("name", WOMERSLEY_NETWORKS)
+def test_fused_input_impedance_equals_the_tabulated_path_bit_for_bit(name, monkeypatch):
+    """0 Hz first, then 36 frequencies to the netlist's highest: two full blocks of 16 lanes and a short one of 5.
+    Networks with loops go by the loop path, which has no fused form: the fused kernel must not be called."""
+    network = lineanalog.examples.load(name)
+    circuit = _circuit(network)
+    f_max = float(np.max(network.frequencies))
+    f = np.r_[0.0, np.linspace(f_max / 36, f_max, 36)]
+    a, b, calls = _both(network, circuit, f, monkeypatch)
+    assert calls == (1 if circuit.is_tree else 0)
+    assert np.array_equal(_bits(a.input_impedance()), _bits(b.input_impedance()))
+    assert np.array_equal(_bits(a.source_pressure), _bits(b.source_pressure))
+    assert np.all(np.isfinite(a.input_impedance()[1:]))
+
+
+def test_two_thread_groups_and_several_chunks_give_the_same_bits(monkeypatch):
+    """Enough frequencies × nodes for two thread groups (kernels take blocks from a shared counter), in chunks of
+    48 (whole blocks and a short last chunk of 7)."""
+    network = lineanalog.examples.load("stergiopulos1992-55")
+    circuit = _circuit(network)
+    f = np.linspace(0.0, float(np.max(network.frequencies)), 151)
+    assert f.size * circuit.n_nodes >= 50_000  # kernels.tree_solve's threshold for a second group
+    calls = []
+    solve = fused.womersley_input_solve
+    monkeypatch.setattr(fused, "womersley_input_solve", lambda *a, **k: calls.append(1) or solve(*a, **k))
+    zin = {}
+    for on in (True, False):
+        monkeypatch.setattr(compiled_tree, "FUSED_WOMERSLEY", on)
+        for chunk in (None, 48):
+            zin[on, chunk] = lineanalog.solve(network, f=f, circuit=circuit, outputs="input",
+                                              chunk_size=chunk).input_impedance()
+    assert len(calls) == 1 + 4  # one chunk, then 48 + 48 + 48 + 7
+    reference = _bits(zin[False, None])
+    for value in zin.values():
+        assert np.array_equal(_bits(value), reference)
+
+
+def test_the_fused_kernel_is_taken_only_where_it_applies(monkeypatch):
+    """Every node, or a site other than the source, goes by the tabulated path (the fused kernel has no back
+    substitution); the input impedance alone by the fused kernel."""
+    network = lineanalog.examples.load("boileau2015-aortic-bifurcation")
+    circuit = _circuit(network)
+    f = np.linspace(0.0, float(np.max(network.frequencies)), 21)
+    assert _both(network, circuit, f, monkeypatch, outputs="all")[2] == 0
+    site = next(iter(network.terminations))  # a terminated end, not the source
+    assert _both(network, circuit, f, monkeypatch, outputs=[site])[2] == 0
+    assert _both(network, circuit, f, monkeypatch, outputs=[network.source.node])[2] == 1
+    assert _both(network, circuit, f, monkeypatch)[2] == 1
