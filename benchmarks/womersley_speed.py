@@ -8,10 +8,12 @@ to about N cells of one length first, as ``bundled_speed.py --cells`` does, defa
 :func:`lineanalog.solve` of both at F = 81 and 1000 frequencies, every node and ``outputs="input"``: medians of
 ``--repeats`` solves in ``--rounds`` rounds that interleave all the cases, the median of the rounds kept, in wall
 clock and in the process's CPU time (both threads; on a loaded machine the steadier of the two).  It prints
-Womersley ÷ lossless per case, the issue's target being ≤ 2.
+Womersley ÷ lossless per case, the issue's target being ≤ 2; input only both as solved (on trees the corrections
+formed block by block in the compiled call, :mod:`lineanalog.frequency.kernels.womersley`) and by the tabulated path
+(``compiled_tree.FUSED_WOMERSLEY = False``).
 
-For tree circuits it then takes the Womersley input-only solve apart, one thread's CPU time, best of
-``--repeats``: φ and
+For tree circuits it then takes the tabulated path's Womersley input-only solve apart, one thread's CPU time, best
+of ``--repeats``: φ and
 the sum Σ R_k φ into the branch corrections (:func:`lineanalog.physics.bessel_ratio.add_viscous_corrections`),
 φ alone, and the compiled elimination given the finished tables
 (:func:`lineanalog.frequency.kernels.tree_solve`), beside the same elimination of the lossless form, so that the
@@ -42,6 +44,7 @@ from solve_speed import median_time  # noqa: E402
 
 import lineanalog  # noqa: E402
 from lineanalog.circuit.cells import CutoffWarning, build_circuit, cell_counts  # noqa: E402
+from lineanalog.frequency import compiled_tree  # noqa: E402
 
 try:  # the compiled kernels loaded up front, so that auto uses them at every size
     import lineanalog.frequency.kernels  # noqa: F401
@@ -147,14 +150,16 @@ def main(argv=None) -> int:
                 lineanalog.solve(network, f=f[:17], circuit=c)  # plans and kernels loaded
             cases.append(dict(network=name, nodes=circuit.n_nodes, cells=circuit.n_cells, frequencies=count,
                               loops=circuit.n_branches - circuit.n_nodes + 1, _f=f, _forms=circuits))
-    columns = {"all": {}, "input": dict(outputs="input")}
+    # "tabulated": input only by the tabulated path (Womersley's corrections formed before the solve), for comparison
+    columns = {"all": {}, "input": dict(outputs="input"), "tabulated": dict(outputs="input")}
     times = {(id(case), form, key, clock): [] for case in cases for form in ("womersley", "lossless")
              for key in columns for clock in ("wall", "cpu")}
     for _ in range(args.rounds):
         for case in cases:
             for form, (network, c) in case["_forms"].items():
                 for key, options in columns.items():
-                    def one(n=network, c=c, o=options, f=case["_f"]):
+                    def one(n=network, c=c, o=options, f=case["_f"], fused=key != "tabulated"):
+                        compiled_tree.FUSED_WOMERSLEY = fused
                         return lineanalog.solve(n, f=f, circuit=c, **o)
 
                     times[id(case), form, key, "wall"].append(median_time(one, args.repeats))
@@ -172,8 +177,10 @@ def main(argv=None) -> int:
         print(f"{row['network']:34s} N={row['nodes']:5d} loops={row['loops']} F={row['frequencies']:4d}  "
               f"all nodes {1e3 * row['womersley_all_s']:8.2f} / {1e3 * row['lossless_all_s']:7.2f} ms "
               f"x{row['ratio_all']:.2f}   input {1e3 * row['womersley_input_s']:7.2f} / "
-              f"{1e3 * row['lossless_input_s']:6.2f} ms x{row['ratio_input']:.2f}   "
-              f"(CPU time: x{row['ratio_all_cpu']:.2f}, x{row['ratio_input_cpu']:.2f})", flush=True)
+              f"{1e3 * row['lossless_input_s']:6.2f} ms x{row['ratio_input']:.2f} (tabulated "
+              f"x{row['womersley_tabulated_s'] / row['lossless_input_s']:.2f})   "
+              f"(CPU time: x{row['ratio_all_cpu']:.2f}, x{row['ratio_input_cpu']:.2f}, tabulated "
+              f"x{row['womersley_tabulated_cpu_s'] / row['lossless_input_cpu_s']:.2f})", flush=True)
         circuit = case["_forms"]["womersley"][1]
         if not args.no_parts and circuit.is_tree:
             row.update(parts(circuit, case["_forms"]["lossless"][1], case["_f"], args.repeats))
