@@ -375,13 +375,16 @@ def test_default_chunks_keep_a_womersley_solve_within_the_chunk_memory(monkeypat
     evaluation), so the default chunk must bound the memory of a long sweep: measured with tracemalloc, with the
     budget lowered to 2 MiB so that the tables of 4096 frequencies (about 170 MB unchunked) need many chunks.
     Bound: the budget × 1.5 (the estimate of the peak per cell is measured, not exact) plus 200 B per frequency
-    for the outputs and frequency arrays; unchunked, the same solve must exceed ten budgets (the check can fail)."""
+    for the outputs and frequency arrays; unchunked, the same solve must exceed ten budgets (the check can fail).
+    By the tabulated path (input only is solved by the fused kernel otherwise, which makes no such table: it
+    stays below ten budgets even unchunked, checked last)."""
     from lineanalog.frequency import compiled_tree
 
     network = lineanalog.examples.load("stergiopulos1992-55")
     circuit = build_circuit(network)
     f = np.linspace(0.1, 10.0, 4096)
     monkeypatch.setattr(compiled_tree, "CHUNK_BYTES", 2 * 2**20)
+    monkeypatch.setattr(compiled_tree, "FUSED_WOMERSLEY", False)
 
     def peak(**options):
         lineanalog.solve(network, f=f, circuit=circuit, outputs="input", **options)
@@ -394,6 +397,8 @@ def test_default_chunks_keep_a_womersley_solve_within_the_chunk_memory(monkeypat
 
     assert peak() < 1.5 * compiled_tree.CHUNK_BYTES + 200 * f.size
     assert peak(chunk_size=f.size) > 10 * compiled_tree.CHUNK_BYTES
+    monkeypatch.setattr(compiled_tree, "FUSED_WOMERSLEY", True)
+    assert peak(chunk_size=f.size) < 10 * compiled_tree.CHUNK_BYTES
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

@@ -14,11 +14,14 @@ import numpy as np
 import pytest
 
 import lineanalog
+import lineanalog.compiled
 import lineanalog.examples
 from lineanalog.circuit.cells import CutoffWarning, build_circuit
 from lineanalog.frequency import compiled_tree
 
 pytest.importorskip("numba")
+if not lineanalog.compiled.numba_allowed():  # LINEANALOG_NO_NUMBA: no compiled path to compare
+    pytest.skip("the compiled kernels are turned off", allow_module_level=True)
 kernels = pytest.importorskip("lineanalog.frequency.kernels")
 fused = pytest.importorskip("lineanalog.frequency.kernels.womersley")
 
