@@ -521,7 +521,7 @@ def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, ou
         omega = 2.0 * np.pi * fc
         if np.any(omega == 0):  # the same element values at every 0 Hz: checked once
             _check_steady_once(circuit, plan)
-        fused = fused_kernel(circuit, plan, full, p_sel, q_sel, samples)
+        fused = fused_kernel(circuit, plan, full, p_sel, q_sel, samples, omega.size)
         # with the fused kernel Womersley's corrections are formed block by block in the compiled call (xz None)
         xz, xy, cell_shunt, boundary = _plan_tables(circuit, plan, fc, omega, viscous=fused is None)
         root_a = boundary.pressure if boundary.root_mode == 1 else boundary.injection
@@ -567,12 +567,16 @@ FUSED_WOMERSLEY = True
 (:mod:`lineanalog.frequency.kernels.womersley`); False: the tabulated path (the tests compare the two)."""
 
 
-def fused_kernel(circuit: Circuit, plan: TreePlan, full: bool, p_sel, q_sel, samples):
-    """:mod:`lineanalog.frequency.kernels.womersley` where it applies to this solve, else None: an input-only
-    solve (no node but the source, no flow, no flow sample) of a tree whose only tabulated series parts are
-    Womersley's (no exact cell or lossy-wall cell with a series part, no element between nodes), every row of the
-    Womersley map being a column of the branches' corrections."""
-    if (not FUSED_WOMERSLEY or full or not plan.womersley_groups or samples is not None
+def fused_kernel(circuit: Circuit, plan: TreePlan, full: bool, p_sel, q_sel, samples, nf: int):
+    """:mod:`lineanalog.frequency.kernels.womersley` where it applies to this solve of ``nf`` frequencies (a
+    chunk), else None: an input-only solve (no node but the source, no flow, no flow sample) of more than one
+    block of frequencies (one block's table is small, and the tabulated path can split its sweep over two
+    threads: ``kernels._split_forward``) of a tree whose only tabulated series parts are Womersley's (no exact
+    cell or lossy-wall cell with a series part, no element between nodes), every row of the Womersley map being
+    a column of the branches' corrections."""
+    from lineanalog.frequency.kernels import LANES
+
+    if (not FUSED_WOMERSLEY or full or nf <= LANES or not plan.womersley_groups or samples is not None
             or (q_sel is not None and len(q_sel)) or (p_sel is not None and np.any(np.asarray(p_sel) != 0))
             or plan.z_extra.nnz or circuit.element_branch.size
             or plan.z_womersley.shape[0] != plan.z_extra.shape[0]):

@@ -87,7 +87,7 @@ def test_fused_input_impedance_equals_the_tabulated_path_bit_for_bit(name, monke
 
 def test_two_thread_groups_and_several_chunks_give_the_same_bits(monkeypatch):
     """Enough frequencies × nodes for two thread groups (kernels take blocks from a shared counter), in chunks of
-    48 (whole blocks and a short last chunk of 7)."""
+    48 (whole blocks and a short last chunk of 7, one block, which the tabulated path solves)."""
     network = lineanalog.examples.load("stergiopulos1992-55")
     circuit = _circuit(network)
     f = np.linspace(0.0, float(np.max(network.frequencies)), 151)
@@ -101,7 +101,7 @@ def test_two_thread_groups_and_several_chunks_give_the_same_bits(monkeypatch):
         for chunk in (None, 48):
             zin[on, chunk] = lineanalog.solve(network, f=f, circuit=circuit, outputs="input",
                                               chunk_size=chunk).input_impedance()
-    assert len(calls) == 1 + 4  # one chunk, then 48 + 48 + 48 + 7
+    assert len(calls) == 1 + 3  # one chunk, then 48 + 48 + 48 (+ 7: one block, by the tabulated path)
     reference = _bits(zin[False, None])
     for value in zin.values():
         assert np.array_equal(_bits(value), reference)
@@ -109,7 +109,8 @@ def test_two_thread_groups_and_several_chunks_give_the_same_bits(monkeypatch):
 
 def test_the_fused_kernel_is_taken_only_where_it_applies(monkeypatch):
     """Every node, or a site other than the source, goes by the tabulated path (the fused kernel has no back
-    substitution); the input impedance alone by the fused kernel."""
+    substitution); the input impedance alone, or with the source's pressure, by the fused kernel, from two
+    blocks of frequencies on."""
     network = lineanalog.examples.load("boileau2015-aortic-bifurcation")
     circuit = _circuit(network)
     f = np.linspace(0.0, float(np.max(network.frequencies)), 21)
@@ -118,3 +119,5 @@ def test_the_fused_kernel_is_taken_only_where_it_applies(monkeypatch):
     assert _both(network, circuit, f, monkeypatch, outputs=[site])[2] == 0
     assert _both(network, circuit, f, monkeypatch, outputs=[network.source.node])[2] == 1
     assert _both(network, circuit, f, monkeypatch)[2] == 1
+    # one block of lanes: the tabulated path, which can split the sweep over two threads (kernels._split_forward)
+    assert _both(network, circuit, f[:kernels.LANES], monkeypatch)[2] == 0

@@ -13,7 +13,7 @@ pointing into the block's rows instead of the chunk's.
 Every value is made by the same operations in the same order as on the tabulated path (φ value by value, the
 sums Σ R_k φ in the map's order, the sweep unchanged), so the input impedance is bit for bit the same; the
 tests compare the two on every bundled Womersley network.  Used for input-only solves of trees whose only
-tabulated series parts are Womersley's (:func:`fused_applies`).
+tabulated series parts are Womersley's (:func:`lineanalog.frequency.compiled_tree.fused_kernel`).
 """
 
 from __future__ import annotations
@@ -92,7 +92,8 @@ def womersley_input_solve(plan, omega, viscous, xy, root_mode, root_a, root_b, o
 
     ``viscous`` = (radius, blood, indptr, indices, data, coefficients, real, imaginary, speed, sign): as
     :func:`lineanalog.physics.bessel_ratio.add_viscous_corrections` prepares them
-    (:func:`lineanalog.physics.bessel_ratio.viscous_arguments`)."""
+    (:func:`lineanalog.physics.bessel_ratio.viscous_arguments`); each thread group's block tables are made here
+    (a few hundred kB)."""
     from lineanalog.frequency.kernels import _call
 
     nf = omega.size
@@ -104,13 +105,11 @@ def womersley_input_solve(plan, omega, viscous, xy, root_mode, root_a, root_b, o
     if np.any(p_sel != 0):
         raise AssertionError("only the source's pressure comes from the forward sweep")
     p_col = np.argsort(p_sel, kind="stable")
-    radius, blood = viscous[0], viscous[1]
-    kz = viscous[2].size - 1
+    kz = viscous[2].size - 1  # the rows of the Womersley map: the columns of the branches' corrections
     xz_block = np.empty((groups, _W, kz), dtype=complex)
     xy_block = np.empty((groups, _W, xy.shape[1]), dtype=complex)
     speed_block = np.empty((groups, _W, viscous[8].shape[1]))
     sign_block = np.empty((groups, _W))
-    del radius, blood
     args = (omega, plan.R, plan.L, plan.C, plan.ppos, plan.srow, plan.zcol, plan.ycol, np.ascontiguousarray(xy),
             plan.is_open, plan.chain, root_mode, root_a, root_b, plan.order, p_sel[p_col], p_col, out_p, out_zin,
             status, ratio, state, plan.state_position, mark_state, mark_first, mark_end, mark_log2,
