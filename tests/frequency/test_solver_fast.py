@@ -1039,10 +1039,14 @@ def test_blocks_taken_from_a_shared_counter_are_each_solved_once_and_alike(monke
 
     from lineanalog.frequency import kernels
 
+    from lineanalog.frequency import compiled_tree
+
     network = lineanalog.examples.load("stergiopulos1992-55")
     f = np.linspace(0.0, 20.0, 203)  # 13 blocks of 16, the last one partly filled; 0 Hz among them
     counters = []
     call = kernels._call
+    # the tabulated path's groups (input only would go by the fused kernel: tests/frequency/test_womersley_fused.py)
+    monkeypatch.setattr(compiled_tree, "FUSED_WOMERSLEY", False)
 
     def spied(kernel, *args):
         if kernel in kernels.GROUPS.values():  # the thread groups' kernel for these outputs
