@@ -1037,9 +1037,7 @@ def test_blocks_taken_from_a_shared_counter_are_each_solved_once_and_alike(monke
     of one thread solving them all (nothing of a block depends on the thread)."""
     import functools
 
-    from lineanalog.frequency import kernels
-
-    from lineanalog.frequency import compiled_tree
+    from lineanalog.frequency import compiled_tree, kernels
 
     network = lineanalog.examples.load("stergiopulos1992-55")
     f = np.linspace(0.0, 20.0, 203)  # 13 blocks of 16, the last one partly filled; 0 Hz among them
