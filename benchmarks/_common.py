@@ -70,8 +70,10 @@ def load_kernels() -> None:
 
 
 def warm(network, f, circuit, **options) -> None:
-    """One solve at the first 17 frequencies, so that plans and kernels are loaded before anything is timed."""
-    lineanalog.solve(network, f=f[:17], circuit=circuit, **options)
+    """Solves at the first 17 frequencies, every node and input only (their kernels differ), so that plans and
+    kernels are loaded before anything is timed."""
+    for outputs in ("all", "input"):
+        lineanalog.solve(network, f=f[:17], circuit=circuit, **{"outputs": outputs, **options})
 
 
 # --- the clocks -----------------------------------------------------------------------------------------------------
