@@ -68,35 +68,45 @@ def _listen_for_compilation() -> None:
 
     from numba.core import event
 
-    depth = threading.local()
+    frames = threading.local()  # per thread: [name, start, seconds of the kernels compiled inside] of each kernel
 
     class _Announcer(event.Listener):
+        """Times each of lineanalog's kernels on its own: numba compiles the kernels a kernel calls while it types
+        it, inside its own compile event, so a kernel's time less the times of the kernels compiled inside it is
+        its own (numba's own helpers compiled inside are counted in the kernel that needs them)."""
+
         def on_start(self, data):
             dispatcher = data.data.get("dispatcher") if isinstance(data.data, dict) else None
-            module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
-            depth.level = getattr(depth, "level", 0) + 1
-            if depth.level > 1 or not module.startswith("lineanalog"):
+            function = getattr(dispatcher, "py_func", None)
+            stack = frames.__dict__.setdefault("stack", [])
+            if not (getattr(function, "__module__", "") or "").startswith("lineanalog"):
+                stack.append(None)  # balanced by its end; its time stays with the kernel around it
                 return
+            now = time.perf_counter()
+            stack.append([getattr(function, "__name__", "?"), now, 0.0])
             with _ANNOUNCE_LOCK:
                 _ANNOUNCE["kernels"] += 1
-                depth.name = getattr(getattr(dispatcher, "py_func", None), "__name__", "?")
-                depth.start = time.perf_counter()
                 if _ANNOUNCE["started"] is None:
-                    _ANNOUNCE["started"] = depth.start
+                    _ANNOUNCE["started"] = now
                     _say("lineanalog: compiling the numerical kernels for this machine, once after installing or "
                          "upgrading (about half a minute of CPU time, longer on a busy machine; numba caches them "
                          "for later runs) ...")
 
         def on_end(self, data):
-            depth.level = getattr(depth, "level", 1) - 1
-            start = getattr(depth, "start", None)
-            if depth.level == 0 and start is not None:
-                seconds = time.perf_counter() - start
-                with _ANNOUNCE_LOCK:
+            stack = frames.__dict__.setdefault("stack", [])
+            frame = stack.pop() if stack else None
+            if frame is None:
+                return
+            name, start, inside = frame
+            seconds = time.perf_counter() - start
+            outer = next((f for f in reversed(stack) if f is not None), None)
+            with _ANNOUNCE_LOCK:
+                if outer is None:
                     _ANNOUNCE["seconds"] += seconds
-                    each = _ANNOUNCE["each"]
-                    each[depth.name] = each.get(depth.name, 0.0) + seconds
-                depth.start = None
+                else:
+                    outer[2] += seconds
+                each = _ANNOUNCE["each"]
+                each[name] = each.get(name, 0.0) + seconds - inside
 
     event.register("numba:compile", _Announcer())
     atexit.register(_report_compilation)
@@ -116,7 +126,8 @@ def _report_compilation() -> None:
         slowest = sorted(_ANNOUNCE["each"].items(), key=lambda item: -item[1])[:3]
         shares = ", ".join(f"{name} {seconds:.0f} s" for name, seconds in slowest)
         _say(f"lineanalog: {_ANNOUNCE['kernels']} kernels compiled in {_ANNOUNCE['seconds']:.0f} s ({shares}"
-             f"{', …' if len(_ANNOUNCE['each']) > 3 else ''}); later runs load them from the cache")
+             f"{', …' if len(_ANNOUNCE['each']) > 3 else ''}: each kernel's own time, without the kernels it calls); "
+             "later runs load them from the cache")
 
 
 _POOL = None
