@@ -4,9 +4,12 @@
 Every (variant, block of :data:`LANES` frequencies) pair is one task, block by block (all variants of one block
 of frequencies, then the next: a table of corrections shared by the variants, such as the Womersley factors
 of a tree whose areas do not vary, is then read from the cache by all but the first).  The thread groups take
-tasks from a shared atomic counter and solve each with :func:`~lineanalog.frequency.kernels.blocks._block`, the
-very function a solve of one network runs per block.  So a variant's numbers are those of its own solve, bit for
-bit, whatever the other variants, the number of variants in the call or the thread that took it.
+tasks from a shared atomic counter and solve each with :func:`_block_paths`, which calls the very functions a
+solve of one network runs per block (:func:`~lineanalog.frequency.kernels.forward_sweep._forward` and
+:func:`~lineanalog.frequency.kernels.back_substitution._back_sites`, as the thread-group kernels of
+:func:`~lineanalog.frequency.kernels.blocks._make_group` do), or the back substitution along the paths to the sites
+only (:func:`_back_paths`), whose arithmetic is that of ``_back_sites``.  So a variant's numbers are those of its own
+solve, bit for bit, whatever the other variants, the number of variants in the call or the thread that took it.
 
 Element values may be shared by all variants or given per variant: an array whose first axis has length 1 is
 read for every variant (the affine parts R, L, C of a :class:`~lineanalog.frequency.compiled_tree.TreePlan`, the
@@ -291,8 +294,9 @@ def _back_paths(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz
 def _block_paths(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
                  root_b, order, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status, ratio, state,
                  rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf, work, skip):
-    """:func:`~lineanalog.frequency.kernels.blocks._block` for chosen sites (``full`` off), its back substitution
-    along the paths to the sites (:func:`_back_paths`) where the block has no ω = 0."""
+    """One block of frequencies for chosen sites (``full`` off), as a thread group of
+    :func:`~lineanalog.frequency.kernels.blocks._make_group` solves it, but its back substitution along the paths to
+    the sites (:func:`_back_paths`) where the block has no ω = 0."""
     fi, om, ew, st, lam0, acc = work
     fb = min(_W, omega.size - f0)
     keep = q_sel.size > 0
@@ -327,7 +331,7 @@ def _variants_group(g, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, 
                     root_b, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status,
                     ratio, state, rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf, skip, counter, lanes,
                     factor, cell_vessel, zrow_of, yrow_of, xz_g, xy_g, tmp_g, uu_g):
-    """The (variant, block) tasks thread group ``g`` takes from ``counter``, each solved by :func:`_block`; with
+    """The (variant, block) tasks thread group ``g`` takes from ``counter``, each solved by :func:`_block_paths`; with
     corrected cells (``cz`` has columns) its tables formed first in the group's scratch by :func:`_fill_cells`."""
     n_variants = out_zin.shape[0]
     n_blocks = -(-omega.size // _W)
