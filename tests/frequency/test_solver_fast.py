@@ -718,7 +718,7 @@ def test_the_multiply_add_refuses_complex_arguments_at_typing():
 
 @needs_numba
 @pytest.mark.parametrize("tabulated", [False, True])
-@pytest.mark.parametrize("keep", ["KEEP_NOTHING", "KEEP_STATES"])
+@pytest.mark.parametrize("keep", ["KEEP_SCALES", "KEEP_STATES"])
 def test_four_steps_rescaled_once_equal_four_single_steps_bit_for_bit(keep, tabulated):
     """The forward sweep rescales a run's state once every four affine cells, or four cells with a tabulated z
     (Womersley's R φ) and an affine y.  Rescaling is by a power of two and each step is homogeneous in (a, b),
@@ -798,8 +798,10 @@ def test_four_steps_rescaled_once_equal_four_single_steps_bit_for_bit(keep, tabu
                 np.testing.assert_array_equal(mine, theirs, err_msg=f"trial {trial}")
         else:
             np.testing.assert_array_equal(ratio_one, ratio_other, err_msg=f"trial {trial}")
-        if mode != kernels.KEEP_NOTHING:
+        if mode == kernels.KEEP_STATES:
             assert np.array_equal(one[kernels._ACC] > 0, other[kernels._ACC] > 0)
+        else:  # the one rescale of the group is the product of the four single ones: powers of two, exactly
+            np.testing.assert_array_equal(one[kernels._LOG2], other[kernels._LOG2], err_msg=f"trial {trial}")
 
 
 @needs_numba

@@ -2,12 +2,12 @@
 small flat array ``st`` instead of a parent row per node.
 
 - the rows of ``st`` (``_A_RE`` … ``_Z3_IM``, :data:`STATE_ROWS`) and what a sweep keeps per position
-  (:data:`KEEP_NOTHING`, :data:`KEEP_SCALES`, :data:`KEEP_STATES`, rows of :data:`STATES_WIDTH`);
+  (:data:`KEEP_SCALES`, :data:`KEEP_STATES`, rows of :data:`STATES_WIDTH`);
 - one step over the lanes (:func:`_chain_lanes`, :func:`_chain_affine`) and four affine or tabulated steps
   rescaled once (:func:`_chain_affine_group`);
-- the run functions (:func:`_make_chain_run`: ``_chain_run_input``, ``_chain_run_scales``,
-  ``_chain_run_states``) and the sweep that leaves a mark every :data:`SEGMENT` positions
-  (:func:`_chain_run_marked`), from which the back substitution sweeps each segment again.
+- the run functions (:func:`_make_chain_run`: ``_chain_run_scales``, ``_chain_run_states``) and the sweep that
+  leaves a mark every :data:`SEGMENT` positions (:func:`_chain_run_marked`), from which the back substitution
+  sweeps each segment again.
 """
 
 from __future__ import annotations
@@ -27,8 +27,9 @@ STATE_ROWS = 17
 
 
 # what a sweep along a run keeps per position (a constant of each run function)
-# KEEP_SCALES: nothing per position, but the sum of log2 of the rescales in row _LOG2 (for _split_back)
-KEEP_NOTHING, KEEP_SCALES, KEEP_STATES = 0, 1, 2
+# KEEP_SCALES: nothing per position, but the sum of log2 of the rescales in row _LOG2 (for _split_back; the
+# input-only sweep runs through it too and leaves the sum unread: one run function fewer to compile)
+KEEP_SCALES, KEEP_STATES = 1, 2
 STATES_WIDTH = 5 * _W  # a row of KEEP_STATES: a, b (real and imaginary parts) and the rescale, per lane
 
 
@@ -267,10 +268,11 @@ def _make_chain_run(keep, inline=False):
     return run
 
 
-# a kernel of its own, called once per run, as the other two: inlined into _sweep (numba's inline="always"), numba
-# had typed and lowered it there at about twice the cost of compiling it apart (cold compile of a ladder solve,
-# CPU: _sweep 10.6 s, against 3.5 s and 4.1 s for this run function)
-_chain_run_input = _make_chain_run(KEEP_NOTHING)
+# Two run functions, each a kernel of its own called once per run or segment.  The input-only sweep takes
+# _chain_run_scales too, rather than a third run function that keeps nothing: that one had cost every solve about
+# 3.4 s of a cold compile (_sweep calls either, whichever the solve asks for), and the sum of log2 it adds is one
+# addition a lane per rescale, off the chain of the step.  Inlined into _sweep (numba's inline="always"), a run
+# function had been typed and lowered there at about twice the cost of compiling it apart.
 _chain_run_scales = _make_chain_run(KEEP_SCALES)
 _chain_run_states = _make_chain_run(KEEP_STATES)
 
@@ -294,7 +296,7 @@ def _chain_run_marked(k, st, mark_state, mark_first, mark_end, mark_log2, m, fi,
         for i in range(_W):
             st[_LOG2 * _W + i] = 0.0
         mark_first[m] = k
-        k = _chain_run_scales(k, k - SEGMENT, st, st, 0, fi, R, L, zcol, xz, C, ycol, xy, chain)
+        k = _chain_run_scales(k, k - SEGMENT, st, st, np.int64(0), fi, R, L, zcol, xz, C, ycol, xy, chain)
         mark_end[m] = k
         for i in range(_W):
             mark_log2[m, i] = st[_LOG2 * _W + i]

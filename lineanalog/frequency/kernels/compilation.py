@@ -23,10 +23,11 @@ def _noalias_option() -> dict:
     numba's compiler has a flag that marks every pointer argument of a function ``noalias`` (its parfors compile
     their gufuncs so), but its decorators have no option for it: one is mapped here onto that flag.  It tells LLVM
     that no two arrays a kernel is handed overlap where it reads or writes them, which they never do: no call
-    passes one array twice, nor two views of one buffer, but :func:`_chain_run_marked`, whose ``st`` is also the
-    ``ratio`` of a KEEP_SCALES run, which never touches it.  Without the flag LLVM must allow for overlaps, and
-    either checks every lane loop that reads one array and writes another at run time (about 150 instructions
-    in each elimination outside the runs) or leaves it, and the row copies, one scalar at a time.  55-artery
+    passes one array twice, nor two views of one buffer, but the KEEP_SCALES runs (from :func:`_chain_run_marked`
+    and :func:`_sweep`), whose ``st`` is also their ``ratio``, which they never touch.  Without the flag LLVM
+    must allow for overlaps, and either checks every lane loop that reads one array and writes another at run
+    time (about 150 instructions in each elimination outside the runs) or leaves it, and the row copies, one
+    scalar at a time.  55-artery
     tree, 1086 nodes, input impedance on one thread: 14.8 → 10.9 ns per node and block of frequencies (four
     rounds, alternating processes); a ladder, one long run, 7.3 either way.  The arithmetic is unchanged, and so
     are the results, bit for bit.  A numba without the flag compiles the kernels without it."""

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from lineanalog.frequency.kernels.chain_runs import _ACC, _OMEGA, _chain_run_input, _chain_run_marked
+from lineanalog.frequency.kernels.chain_runs import _ACC, _LOG2, _OMEGA, _chain_run_marked, _chain_run_scales
 from lineanalog.frequency.kernels.compilation import _KERNEL, _W
 from lineanalog.frequency.kernels.intrinsics import _inverse_power_of_two
 
@@ -158,6 +158,7 @@ def _sweep(k, stop, skip, keep, R, L, C, ppos, srow, zcol, xz, ycol, xy, chain, 
     compiles one specialisation of this, the largest kernel of the forward sweep, for every caller."""
     for i in range(_W):
         st[_OMEGA * _W + i] = om[i]
+        st[_LOG2 * _W + i] = 0.0  # summed, unread, by the input-only runs
     while k > stop:
         sk = srow[k]  # every position reached here (not inside a run) has a state row
         if chain[k]:  # a run of single children: k, k − 1, ... carried in st, no parent rows
@@ -170,7 +171,9 @@ def _sweep(k, stop, skip, keep, R, L, C, ppos, srow, zcol, xz, ycol, xy, chain, 
                 k, n_marks = _chain_run_marked(k, st, mark_state, mark_first, mark_end, mark_log2, n_marks, fi, R, L,
                                                zcol, xz, C, ycol, xy, chain)
             else:
-                k = _chain_run_input(k, np.int64(0), st, ratio, np.int64(0), fi, R, L, zcol, xz, C, ycol, xy, chain)
+                # the arguments typed as _chain_run_marked passes them (its ``st`` the unused ``ratio``): one
+                # specialisation of the run function for both
+                k = _chain_run_scales(k, np.int64(0), st, st, np.int64(0), fi, R, L, zcol, xz, C, ycol, xy, chain)
             for i in range(_W):
                 acc[i] = st[_ACC * _W + i]
             sk = srow[k]
