@@ -218,10 +218,11 @@ def _chain_affine(st, ratio, k, off, r, lk, c, keep):
             st[_LOG2 * _W + i] += _log2_of(inv)
 
 
-def _make_chain_run(keep, inline=False):
-    """The run function for ``keep`` (a constant to numba, so each has straight loops)."""
+def _make_chain_run(keep, name, inline=False):
+    """The run function ``name`` for ``keep`` (a constant to numba, so each has straight loops).  Named before numba
+    sees it, as the thread-group kernels are: its cache files and the compile notice then name it (both had been
+    ``run``)."""
 
-    @(nb.njit(inline="always") if inline else nb.njit(**_KERNEL))
     def run(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
         # no array views in the loop: each would cost reference counting (calls) at every step
         while k > stop and chain[k]:
@@ -265,7 +266,8 @@ def _make_chain_run(keep, inline=False):
             k -= 1
         return k
 
-    return run
+    run.__name__ = run.__qualname__ = name
+    return nb.njit(inline="always")(run) if inline else nb.njit(**_KERNEL)(run)
 
 
 # Two run functions, each a kernel of its own called once per run or segment.  The input-only sweep takes
@@ -273,8 +275,8 @@ def _make_chain_run(keep, inline=False):
 # 3.4 s of a cold compile (_sweep calls either, whichever the solve asks for), and the sum of log2 it adds is one
 # addition a lane per rescale, off the chain of the step.  Inlined into _sweep (numba's inline="always"), a run
 # function had been typed and lowered there at about twice the cost of compiling it apart.
-_chain_run_scales = _make_chain_run(KEEP_SCALES)
-_chain_run_states = _make_chain_run(KEEP_STATES)
+_chain_run_scales = _make_chain_run(KEEP_SCALES, "_chain_run_scales")
+_chain_run_states = _make_chain_run(KEEP_STATES, "_chain_run_states")
 
 
 SEGMENT = 32  # positions of a run between two marks (_chain_run_marked): their states, 32 × 640 B, fit in L1
