@@ -77,6 +77,11 @@ class Sampling:
                 below = 2 ** int(math.log2(self.samples))
                 raise error(f"method '{self.method}' needs a power of two (its balance properties), got "
                             f"{self.samples}; {below} or {2 * below}", "samples")
+        if self.method in ("grid", "rows") and self.samples is not None:
+            # refused, not ignored: a user who wrote samples = 4 for a grid expects 4 of something
+            makes = ("each parameter's 'levels' (default 3) or 'values' make the grid" if self.method == "grid"
+                     else "the CSV file's rows are the variants")
+            raise error(f"method '{self.method}' takes no samples ({makes}), got {self.samples!r}", "samples")
         if self.method == "rows" and not self.file:
             raise error("method 'rows' needs the CSV file of the variants", "file")
         if self.second_order and self.method != "saltelli":

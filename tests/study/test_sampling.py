@@ -82,6 +82,8 @@ def test_rows_come_from_a_csv_with_units(tmp_path):
     (Sampling("monte-carlo", samples=4), "method"),
     (Sampling("grid", second_order=True), "second_order"),
     (Sampling("rows"), "file"),
+    (Sampling("grid", samples=4), "samples"),
+    (Sampling("rows", samples=4, file="rows.csv"), "samples"),
 ])
 def test_bad_sampling_names_the_field(sampling, field):
     with pytest.raises(StudyError) as caught:
