@@ -95,15 +95,15 @@ def _networkx_path(network, node):
 
 
 @pytest.mark.parametrize("path", BUNDLED, ids=lambda p: p.stem)
-def test_tree_paths_walked_without_networkx_are_networkx_paths(path):
+def test_paths_are_networkx_paths_trees_walked_without_it(path):
     # a tree has one path between two nodes, so the walk from the source and networkx's search agree exactly
     # (names and orientations, no arithmetic); networks with loops or elements still take networkx
     network = read_netlist(path)
-    if not network.is_tree() or network.elements:
-        pytest.skip("loops or lumped elements: path_segments searches with networkx as before")
+    walked = network.is_tree() and not network.elements
     for node in network.nodes:
         got = [(vessel.name, along) for vessel, along in network.path_segments(node)]
-        assert network._graph is None  # the walk built no graph
-        assert got == _networkx_path(network, node)
+        assert (network._graph is None) == walked  # the walk builds no graph; loops and elements search one
+        if not network.elements:  # (elements are steps of a path the helper's graph does not have)
+            assert got == _networkx_path(network, node)
     with pytest.raises(nx.NodeNotFound):  # a node not in the network: networkx's own error, as before
         network.path_segments("no such node")
