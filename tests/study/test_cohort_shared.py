@@ -5,10 +5,6 @@ the store written by two Dask workers directly equals the serial one bit for bit
 
 from __future__ import annotations
 
-import os
-import signal
-
-import distributed
 import numpy as np
 import pytest
 
@@ -123,14 +119,6 @@ def serial(tmp_path_factory):
     return open_results(out)
 
 
-@pytest.fixture(scope="module")
-def client():
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
-                                       silence_logs=40)
-    with cluster, distributed.Client(cluster) as connection:
-        yield connection
-
-
 def same_bits(a, b):
     for name in list(a.data_vars):
         if name == "message":
@@ -147,7 +135,7 @@ def test_workers_write_the_store_themselves(tmp_path, client, serial):
     assert open_results(out).attrs["complete"] == 1
 
 
-def test_a_killed_worker_and_a_resume_lose_nothing(tmp_path, client, serial):
+def test_a_killed_worker_and_a_resume_lose_nothing(tmp_path, client, serial, worker_killer):
     """One worker killed (SIGKILL) while chunks are in flight: the scheduler recomputes its tasks, whose writes
     (a chunk's region, its marker last) are made again whole; then a run stopped after two chunks resumes on the
     workers.  Both end with the serial numbers (last in the file: it leaves the cluster with a new worker)."""
@@ -164,19 +152,8 @@ def test_a_killed_worker_and_a_resume_lose_nothing(tmp_path, client, serial):
     assert resumed.skipped >= 2 and resumed.computed == len(SUBJECTS) - resumed.skipped
     same_bits(open_results(out), serial)
 
-    pids = client.run(os.getpid)
-    killed = []
-
-    def kill_one_busy_worker(info):
-        if killed:
-            return
-        busy = [address for address, tasks in client.processing().items() if tasks]
-        if busy:
-            killed.append(busy[0])
-            os.kill(pids[busy[0]], signal.SIGKILL)
-
     out = tmp_path / "killed.zarr"
     co.run_cohort(out, subjects=SUBJECTS, harmonics=12, chunk_size=1, cells="exact-2", client=client,
-                  on_chunk=kill_one_busy_worker)
-    assert killed
+                  on_chunk=worker_killer.on_chunk)
+    assert worker_killer.killed
     same_bits(open_results(out), serial)

@@ -10,10 +10,8 @@ small, so that the file runs in well under a minute.
 from __future__ import annotations
 
 import os
-import signal
 import time
 
-import distributed
 import numpy as np
 import pytest
 
@@ -48,14 +46,6 @@ def serial():
     ds = run_study(study())
     assert 0 < int(np.sum(ds["status"].values == 2)) < ds.sizes["variant"]
     return ds
-
-
-@pytest.fixture(scope="module")
-def client():
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
-                                       silence_logs=40)
-    with cluster, distributed.Client(cluster) as connection:
-        yield connection
 
 
 def test_the_workers_run_this_lineanalog(client):
@@ -150,24 +140,14 @@ def slow_square(variant):
     return variant.parameters["area"] ** 2
 
 
-def test_a_killed_worker_loses_nothing(client, serial):
+def test_a_killed_worker_loses_nothing(client, serial, worker_killer):
     """One worker's process is killed (SIGKILL) while it computes a chunk; its nanny starts a new one, the scheduler
     recomputes the lost tasks, and the study ends with the serial numbers (the last test of the file: it leaves the
     module's cluster with a new worker)."""
-    pids = client.run(os.getpid)  # worker address → its process
-    killed = []
-
-    def kill_one_busy_worker(info):
-        if killed:
-            return
-        busy = [address for address, tasks in client.processing().items() if tasks]
-        if busy:
-            killed.append(busy[0])
-            os.kill(pids[busy[0]], signal.SIGKILL)
-
     result = run(study(outputs=["pulse_pressure@root", Output("slow", slow_square)]), client=client,
-                 on_chunk=kill_one_busy_worker)
-    assert killed and killed[0] in pids
+                 on_chunk=worker_killer.on_chunk)
+    killed = worker_killer.killed
+    assert killed and killed[0] in worker_killer.pids
     assert killed[0] not in client.scheduler_info()["workers"]  # that process is gone
     assert_same_bits(result.dataset, serial, ["pulse_pressure@root"])
     area = serial["area"].values
