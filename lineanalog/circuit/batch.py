@@ -108,6 +108,14 @@ class CellTable:
     edge_area: np.ndarray
     edge_compliance: np.ndarray
 
+    def cell_of_edge(self) -> np.ndarray:
+        """The cell each edge takes its factors from (an edge two cells share: the later one, as both have the
+        same vessel)."""
+        cells = np.zeros(self.edge_area.size, dtype=np.int64)
+        cells[self.edge_a] = np.arange(self.a.size)
+        cells[self.edge_b] = np.arange(self.a.size)
+        return cells
+
 
 _VISCOUS = {"none": 0, "poiseuille": 1, "womersley": 2}
 
@@ -155,9 +163,7 @@ def _base_phi(table: CellTable, omega) -> tuple:
     if kept is not None and np.array_equal(kept[0], omega):
         return kept[1]
     womersley = np.flatnonzero(table.viscous == 2)
-    cell_of_edge = np.zeros(table.edge_area.size, dtype=np.int64)
-    cell_of_edge[table.edge_a] = np.arange(table.a.size)
-    cell_of_edge[table.edge_b] = np.arange(table.a.size)
+    cell_of_edge = table.cell_of_edge()
     edges = np.flatnonzero(table.viscous[cell_of_edge] == 2)
     w = omega[:, None]
     c = cell_of_edge[edges]
@@ -215,9 +221,7 @@ def table_cell_values(table: CellTable, omega, *, area=None, length=None, densit
     np.multiply(w, L_v, out=Z.imag)
     # z' at the edges: jωρ/A0, + R' (Poiseuille), + R' φ (Womersley); each edge's factors are its cell's
     n_edges = table.edge_area.size
-    cell_of_edge = np.zeros(n_edges, dtype=np.int64)
-    cell_of_edge[table.edge_a] = np.arange(table.a.size)
-    cell_of_edge[table.edge_b] = np.arange(table.a.size)
+    cell_of_edge = table.cell_of_edge()
     e_area = af[..., cell_of_edge] * table.edge_area
     e_rho, e_mu = rho[..., cell_of_edge], mu[..., cell_of_edge]
     e_kind = table.viscous[cell_of_edge]

@@ -460,7 +460,7 @@ class Network:
     def _tree_steps(self) -> dict:
         """Node -> (the vessel into it from the source's side, the node at its other end), None at the source: the
         tree's paths from one walk of its vessels (the network must be a tree of vessels alone)."""
-        if getattr(self, "_steps_key", None) != "vessels":
+        if getattr(self, "_steps", None) is None:  # the vessels do not change: walked once
             steps, front = {self.source.node: None}, [self.source.node]
             while front:
                 here = front.pop()
@@ -469,7 +469,7 @@ class Network:
                     if there not in steps:
                         steps[there] = (vessel, here)
                         front.append(there)
-            self._steps, self._steps_key = steps, "vessels"
+            self._steps = steps
         return self._steps
 
     def _path_graphs(self):
