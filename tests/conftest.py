@@ -1,5 +1,6 @@
-"""Shared test helpers: the physics invariants checked after every solve, the observed order of accuracy, and where
-the repository and the shared reference data are.  The test networks are built in ``networks.py`` beside this file."""
+"""Shared test helpers: the physics invariants checked after every solve, the observed order of accuracy, the Dask
+tests' cluster, and where the repository and the shared reference data are.  The test networks are built in
+``networks.py`` beside this file."""
 
 from __future__ import annotations
 
@@ -278,3 +279,37 @@ def input_impedance_bound(solution, p_bound, q_bound, data=0.0) -> np.ndarray:
     z = np.abs(solution.input_impedance())
     with np.errstate(divide="ignore", invalid="ignore"):
         return z * (dp / p_s + dq / q_s + np.finfo(float).eps)
+
+
+# --- Dask: the study and cohort tests' cluster ---------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def client():
+    """A LocalCluster of two single-threaded worker processes and its client, one per test module that asks."""
+    import distributed
+
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
+                                       silence_logs=40)
+    with cluster, distributed.Client(cluster) as connection:
+        yield connection
+
+
+@pytest.fixture
+def worker_killer(client):
+    """``on_chunk``: a run's chunk callback that SIGKILLs the first worker it finds computing a task, once;
+    ``killed``: that worker's address, once done; ``pids``: worker address → its process, taken before."""
+    import os
+    import signal
+    from types import SimpleNamespace
+
+    pids = client.run(os.getpid)
+    killed = []
+
+    def on_chunk(info):
+        if killed:
+            return
+        busy = [address for address, tasks in client.processing().items() if tasks]
+        if busy:
+            killed.append(busy[0])
+            os.kill(pids[busy[0]], signal.SIGKILL)
+
+    return SimpleNamespace(on_chunk=on_chunk, killed=killed, pids=pids)
