@@ -18,8 +18,8 @@ import re
 import textwrap
 from pathlib import Path
 
-__all__ = ["pyplot", "plain", "FORMATS", "parse_formats", "saving", "save", "outputs", "figure_for", "axes_for",
-           "unit_text", "label", "wrap", "title", "log_ticks", "draw_lines", "colour_scale"]
+__all__ = ["pyplot", "plain", "FORMATS", "parse_formats", "saving", "save", "outputs", "collector_paused",
+           "figure_for", "axes_for", "unit_text", "label", "wrap", "title", "log_ticks", "draw_lines", "colour_scale"]
 
 
 class _Figures:
@@ -115,15 +115,18 @@ def _format_of(path: Path) -> str:
     return name if name in FORMATS else "png"
 
 
-def save(figure, path, dpi: int = 120) -> list:
+def save(figure, path, dpi: int = 120, *, compress_level: int = 6) -> list:
     """Write ``figure`` to ``path`` (PNG, or the format its suffix names) and beside it in the other formats of
-    the enclosing :func:`saving`; returns the paths written.  ``path`` None writes nothing."""
+    the enclosing :func:`saving`; returns the paths written.  ``path`` None writes nothing.  ``compress_level``
+    is zlib's for the PNG (lossless at every level: 1 encodes a figure of many lines in about half the time of
+    the default 6, for a file some 10 % larger)."""
     if path is None:
         return []
     written = outputs(path)
     for target in written:
         fmt = _format_of(target)
-        figure.savefig(target, dpi=dpi, format=fmt, metadata=_metadata(fmt))
+        extra = {"pil_kwargs": {"compress_level": compress_level}} if fmt == "png" else {}
+        figure.savefig(target, dpi=dpi, format=fmt, metadata=_metadata(fmt), **extra)
     return written
 
 
@@ -132,16 +135,34 @@ def _metadata(fmt):
     return {"svg": {"Date": None}, "pdf": {"CreationDate": None}}.get(fmt)
 
 
+@contextlib.contextmanager
+def collector_paused():
+    """Within this block Python's cyclic garbage collector does not run (reference counting frees as usual; the
+    cycles left are collected after the block).  matplotlib makes thousands of small objects in reference cycles
+    (artists and their transforms) for one figure, and every full collection they trigger walks every object of
+    the process (after a solve ~2e5: numba, scipy, the network): 0.1–0.2 s of a ``lineanalog run``'s figures."""
+    import gc
+
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
 # --- figures and axes given or made ----------------------------------------------------------------------------
 
-def figure_for(fig=None, figsize=(7.0, 5.0)):
-    """``fig`` when given (a :class:`~matplotlib.figure.Figure` or a subfigure), else a new constrained-layout
-    figure of ``figsize`` inches."""
+def figure_for(fig=None, figsize=(7.0, 5.0), layout="constrained", dpi=None):
+    """``fig`` when given (a :class:`~matplotlib.figure.Figure` or a subfigure), else a new figure of ``figsize``
+    inches with ``layout`` (constrained; None for a figure placed by :mod:`lineanalog.plotting.layout`) and
+    ``dpi`` (matplotlib's default when None)."""
     if fig is not None:
         return fig
     from matplotlib.figure import Figure
 
-    return Figure(figsize=figsize, layout="constrained")
+    return Figure(figsize=figsize, layout=layout, dpi=dpi)
 
 
 def axes_for(ax=None, figsize=(7.0, 5.0)):
@@ -278,13 +299,19 @@ def mirror_note(labels, first) -> str:
     return "; ".join(parts)
 
 
-def draw_lines(axes, x, ys, labels, *, groups=None, lw=1.1, first=None):
+def draw_lines(axes, x, ys, labels, *, groups=None, lw=1.1, first=None, collect=False):
     """Draw one line per curve on each axes of ``axes`` (``ys[k]`` is a list of curves for ``axes[k]``; ``x`` one
     array for all, or one per curve): curves equal to an earlier one on every axes are drawn once, with both
     names in the label; with more than ten curves, one colour per group (``groups[i]``, e.g. the branch a
-    terminal's path leaves by) and line styles within it.  Returns (handles, labels, note) for a legend."""
+    terminal's path leaves by) and line styles within it.  Returns (handles, labels, note) for a legend.
+
+    ``collect``: each axes' lines as one :class:`~matplotlib.collections.LineCollection` (one segment per
+    curve, in the same colours, styles and order; the handles are proxy lines): one artist to draw instead of
+    one per curve."""
     import numpy as np
     from matplotlib import colormaps
+    from matplotlib.collections import LineCollection
+    from matplotlib.lines import Line2D
 
     n = len(labels)
     if first is None:
@@ -319,10 +346,18 @@ def draw_lines(axes, x, ys, labels, *, groups=None, lw=1.1, first=None):
     handles = []
     for ax, panel in zip(axes, ys):
         handles = []
+        if collect:
+            segments = [np.column_stack([x[i] if isinstance(x, (list, tuple)) else x, panel[i]]) for i in kept]
+            ax.add_collection(LineCollection(segments, colors=[colours[i] for i in kept], linewidths=lw,
+                                             linestyles=[styles[i] for i in kept]))
+            ax.autoscale_view()
+            continue
         for i in kept:
             xi = x[i] if isinstance(x, (list, tuple)) else x
             (line,) = ax.plot(xi, panel[i], styles[i], color=colours[i], lw=lw, label=names[i])
             handles.append(line)
+    if collect:
+        handles = [Line2D([], [], linestyle=styles[i], color=colours[i], lw=lw, label=names[i]) for i in kept]
     if by_group:
         first_of = {}
         for handle, i in zip(handles, kept):

@@ -48,6 +48,16 @@ def _data_lines(ax):
     return [line for line in ax.get_lines() if np.size(line.get_xdata()) > 2 and line.get_visible()]
 
 
+def _curves(ax) -> list:
+    """Every curve drawn with data, as an (n, 2) array: the data lines and each segment (one curve) of the line
+    collections (the run figures draw a panel's curves as one collection)."""
+    from matplotlib.collections import LineCollection
+
+    lines = [np.column_stack([line.get_xdata(), line.get_ydata()]) for line in _data_lines(ax)]
+    return lines + [np.asarray(s) for c in ax.collections if isinstance(c, LineCollection) and c.get_visible()
+                    for s in c.get_segments() if len(s) > 2]
+
+
 def _with_subfigures(fig) -> list:
     return [fig] + [f for sub in fig.subfigs for f in _with_subfigures(sub)]
 
@@ -83,7 +93,7 @@ def check_figure(fig) -> None:
         if _colourbar(ax):
             assert ax.get_ylabel() or ax.get_xlabel(), "a colour bar without a label"
             continue
-        lines = _data_lines(ax)
+        lines = _curves(ax)
         if not lines and not ax.images:
             continue
         if len(lines) > 1:
@@ -133,15 +143,80 @@ def pulse(network):
     return result, p, flow, path_profile(result, terminal), terminal
 
 
-def test_run_figures(solution):
-    from lineanalog.plotting.run import input_impedance_figure, pressure_along_paths_figure
+def _text_boxes(fig, renderer) -> list:
+    """(box, what) of every drawn text of a figure placed without a layout engine: titles, legend, axis labels
+    and the tick labels within each axis' view."""
+    boxes = [(legend.get_window_extent(renderer), "legend") for legend in fig.legends]
+    if fig._suptitle is not None:
+        boxes.append((fig._suptitle.get_window_extent(renderer), "figure title"))
+    for k, ax in enumerate(fig.axes):
+        texts = [(ax.title, "title"), (ax.xaxis.label, "x label"), (ax.yaxis.label, "y label")]
+        for axis, name in ((ax.xaxis, "x tick"), (ax.yaxis, "y tick")):
+            low, high = sorted(axis.get_view_interval())
+            texts += [(tick.label1, f"{name} {tick.label1.get_text()}") for tick in axis.get_major_ticks()
+                      if low <= tick.get_loc() <= high and tick.label1.get_visible()]
+        boxes += [(text.get_window_extent(renderer), f"{what} of axes {k}") for text, what in texts
+                  if text.get_visible() and text.get_text().strip()]
+    return boxes
 
-    check_figure(input_impedance_figure(solution))
+
+def _overlap(a, b) -> bool:
+    # PIXEL: boxes are rounded to the pixel grid when drawn; touching within a pixel is not an overlap
+    return min(a.x1, b.x1) - max(a.x0, b.x0) > PIXEL and min(a.y1, b.y1) - max(a.y0, b.y0) > PIXEL
+
+
+def check_placed(fig) -> None:
+    """A figure placed by lineanalog.plotting.layout (no layout engine): no two texts overlap, and no text lies
+    on an axes (the margins were measured, not found by a layout pass)."""
+    assert fig.get_layout_engine() is None
+    renderer = _drawn(fig)
+    boxes = _text_boxes(fig, renderer)
+    for i, (a, what) in enumerate(boxes):
+        for b, other in boxes[i + 1:]:
+            assert not _overlap(a, b), f"{what} overlaps {other}"
+        for k, ax in enumerate(fig.axes):
+            assert not _overlap(a, ax.get_window_extent(renderer)), f"{what} lies on axes {k}"
+
+
+def test_run_figures(solution):
+    """The two figures of ``lineanalog run``: their texts inside the canvas and apart, and their content — Z_in's
+    modulus (log axis) and phase against frequency, and one curve per path (mirror pairs once) in each panel,
+    equal to the path's pressure profile, with a legend entry each."""
+    from lineanalog.model import units
+    from lineanalog.plotting.run import input_impedance_figure, path_profile, pressure_along_paths_figure
+
+    network = solution.network
+    fig = input_impedance_figure(solution)
+    check_figure(fig)
+    check_placed(fig)
+    top, bottom = fig.axes
+    assert top.get_yscale() == "log" and top.get_ylabel() == "|Zᵢₙ| (dyn·s/cm⁵)"
+    assert bottom.get_xlabel() == "frequency (Hz)" and "Zᵢₙ" in bottom.get_ylabel()
+    z = solution.input_impedance()
+    (modulus,), (phase,) = _data_lines(top), _data_lines(bottom)
+    np.testing.assert_array_equal(modulus.get_xdata(), solution.f)  # (the solution's f are ascending)
+    # the same products as the figure's (the SI value times the unit's factor): equal to the last bit
+    np.testing.assert_array_equal(modulus.get_ydata(), np.abs(z) * units.from_si(1.0, "resistance", "dyn*s/cm^5"))
+    np.testing.assert_array_equal(phase.get_ydata(), np.degrees(np.unwrap(np.angle(z))))
+    assert any(t.get_text() == "10²" for t in top.get_yticklabels())  # powers of ten in Unicode, no mathtext
+
     fig = pressure_along_paths_figure(solution)
     check_figure(fig)
-    network = solution.network
+    check_placed(fig)
+    picks = [i for i in np.argsort(solution.f) if solution.f[i] > 0]  # 3 nonzero frequencies: a panel each
+    assert [ax.get_title() for ax in fig.axes] == [f"{solution.f[i]:g} Hz" for i in picks]
+    assert fig.axes[-1].get_xlabel() == "distance from the source along the path (cm)"
+    assert all(ax.get_ylabel() == "|P| (dyn/cm²)" for ax in fig.axes)
+    profiles = [path_profile(solution, t) for t in network.terminal_nodes]
+    entries = len(fig.legends[0].get_texts()) if fig.legends else 1  # one curve (the bifurcation's mirror pair)
+    for ax, i in zip(fig.axes, picks):
+        curves = _curves(ax)
+        assert len(curves) == entries <= len(network.terminal_nodes)  # a curve and a legend entry a path
+        drawn = [np.column_stack([d * 100.0, np.abs(p[i]) * 10.0]) for d, p in profiles]  # m -> cm, Pa -> dyn/cm²
+        for curve in curves:  # each is some path's profile (the same arithmetic: equal to the last bit)
+            assert any(c.shape == curve.shape and np.array_equal(c, curve) for c in drawn)
     if len(network.vessels) == 55:  # 28 terminals: the four leg pairs (equal to rounding) drawn once
-        lines = len(_data_lines(fig.axes[0]))
+        lines = len(_curves(fig.axes[0]))
         assert lines < len(network.terminal_nodes)
         assert "right = left" in fig._suptitle.get_text()
         labels = [t.get_text() for t in fig.legends[0].get_texts()]
@@ -225,8 +300,8 @@ def test_analogue_figures(network):
 
 
 def test_the_checks_fail_on_the_defects_they_look_for():
-    """The checks above can fail: a title cut at the edge, lines without a key, a unit in ASCII, and the same
-    title through :func:`lineanalog.plotting.title`, wrapped, passes."""
+    """The checks above can fail: a title cut at the edge, lines without a key, a unit in ASCII, a text on an
+    axes, and the same title through :func:`lineanalog.plotting.title`, wrapped, passes."""
     from matplotlib.figure import Figure
 
     from lineanalog.plotting import title
@@ -255,6 +330,16 @@ def test_the_checks_fail_on_the_defects_they_look_for():
         check_figure(figure(ylabel="|Z| (dyn*s/cm^5)")[0])
     with pytest.raises(AssertionError, match="no unit"):
         check_figure(figure(ylabel="pressure")[0])
+    # a placed figure whose lower panel's title was given no room: it lies on the panel above
+    fig = Figure(figsize=(6, 4))
+    upper, lower = fig.subplots(2, 1, sharex=True, gridspec_kw={"hspace": 0.0})
+    lower.set_title("a title with no room")
+    with pytest.raises(AssertionError, match="y tick 0.0 of axes 0 overlaps y tick 1.0 of axes 1"):
+        check_placed(fig)  # (the panels touch: the end labels of their y axes meet)
+    upper.set_yticks([])
+    lower.set_yticks([])
+    with pytest.raises(AssertionError, match="title of axes 1 lies on axes 0"):
+        check_placed(fig)
 
 
 def test_an_unknown_format_is_refused_before_any_work(tmp_path, capsys):
