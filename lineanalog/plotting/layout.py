@@ -108,22 +108,34 @@ class Ruler:
 
     def wrap(self, text, width, fontsize) -> str:
         """``text`` broken at spaces into lines at most ``width`` inches wide at ``fontsize`` points (a word
-        longer than that on a line of its own); existing line breaks kept.  A line's width is taken as the sum
-        of its words' and spaces' (kerning across a space ignored: a fraction of a point)."""
+        longer than that on a line of its own), balanced: a paragraph that needs k lines is broken at the
+        narrowest width that still gives k lines (no last line of one word under a long one).  Existing line
+        breaks are kept.  A line's width is taken as the sum of its words' and spaces' (kerning across a space
+        ignored: a fraction of a point)."""
         space = self._width_height(("a a", fontsize))[0] - self._width_height(("aa", fontsize))[0]
-        lines = []
-        for paragraph in str(text).split("\n"):
-            line, used = [], 0.0
-            for word in paragraph.split(" "):
-                wide = self._width_height((word, fontsize))[0] if word else 0.0
-                if line and used + space + wide > width:
-                    lines.append(" ".join(line))
+
+        def lines(words, widths, limit):
+            out, line, used = [], [], 0.0
+            for word, wide in zip(words, widths):
+                if line and used + space + wide > limit:
+                    out.append(" ".join(line))
                     line, used = [word], wide
                 else:
                     used += (space if line else 0.0) + wide
                     line.append(word)
-            lines.append(" ".join(line))
-        return "\n".join(lines)
+            return out + [" ".join(line)]
+
+        paragraphs = []
+        for paragraph in str(text).split("\n"):
+            words = paragraph.split(" ")
+            widths = [self._width_height((word, fontsize))[0] if word else 0.0 for word in words]
+            count = len(lines(words, widths, width))
+            low, high = min(max(widths), width), width
+            for _ in range(20):  # bisection to 2^-20 of the range: far below a glyph
+                middle = 0.5 * (low + high)
+                low, high = (low, middle) if len(lines(words, widths, middle)) == count else (middle, high)
+            paragraphs.append("\n".join(lines(words, widths, high)))
+        return "\n".join(paragraphs)
 
 
 def _points(name) -> float:

@@ -56,9 +56,13 @@ def input_impedance_figure(solution, path=None, system="CGS", *, fig=None):
     bottom.set_xlabel("frequency (Hz)")
     bottom.grid(True, alpha=0.3)
     network = solution.network
-    title(top, f"Input impedance at '{network.source.node}'" + (f"\n{network.title}" if network.title else ""))
-    if placed:
-        place_column(fig, [top, bottom])
+    text = f"Input impedance at '{network.source.node}'" + (f"\n{network.title}" if network.title else "")
+    if placed:  # the title's width: the axes' less a margin's (~1.2 in); at a fixed place (no search for room)
+        ruler = Ruler(fig)
+        top.set_title(ruler.wrap(plain(text), fig.get_size_inches()[0] - 1.2, 10), fontsize=10, y=1.0)
+        place_column(fig, [top, bottom], ruler=ruler)
+    else:
+        title(top, text)
     save(fig, path, DPI, compress_level=FAST_PNG)
     return fig
 

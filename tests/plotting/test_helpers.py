@@ -44,6 +44,33 @@ def test_wrap_keeps_lines_within_the_width():
     assert len(lines) > 1 and max(len(line) for line in lines) <= 60
 
 
+def test_measured_wrap_fits_and_balances():
+    """The fixed layout's wrap (lineanalog.plotting.layout.Ruler.wrap): every line, measured whole, within the
+    width; as few lines as a greedy fill of whole measured lines; and balanced (no one-word last line here)."""
+    from matplotlib.figure import Figure
+
+    from lineanalog.plotting.layout import Ruler
+
+    ruler = Ruler(Figure(dpi=120))
+    text = "55-artery systemic tree (Stergiopulos, Young & Rogge 1992, after Westerhof et al. 1969)"
+    for width in (2.0, 3.0, 4.5, 5.8, 8.0):
+        lines = ruler.wrap(text, width, 10).split("\n")
+        assert " ".join(lines) == text
+        # summed word widths ignore kerning across a space: well under a point at 10 pt (1/72 in)
+        assert all(ruler.size(line, 10)[0] <= width + 1.0 / 72.0 for line in lines), (width, lines)
+        greedy, line = [], ""
+        for word in text.split(" "):
+            longer = f"{line} {word}".strip()
+            if line and ruler.size(longer, 10)[0] > width:
+                greedy.append(line)
+                line = word
+            else:
+                line = longer
+        assert len(lines) == len(greedy) + 1
+        assert len(lines) == 1 or " " in lines[-1]
+    assert ruler.wrap("one\ntwo words", 8.0, 10) == "one\ntwo words"  # line breaks kept
+
+
 def test_equal_curves_and_their_names():
     x = np.linspace(0.0, 1.0, 50)
     left, right, other = np.sin(x), np.sin(x) * (1 + 1e-13), np.sin(x) * (1 + 1e-6)
