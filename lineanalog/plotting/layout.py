@@ -11,9 +11,11 @@ mathtext's parser is never built (~0.15 s on the first figure of a process).
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
-__all__ = ["Ruler", "unit_glyphs", "glyph_label", "power_text", "decade_ticks", "place_column"]
+__all__ = ["Ruler", "unit_glyphs", "glyph_label", "power_text", "decade_ticks", "ticks_in_view", "place_column"]
 
 _SUPERSCRIPT = str.maketrans("0123456789-+", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁺")
 
@@ -73,6 +75,51 @@ def decade_ticks(axis) -> None:
         axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
     axis.set_major_formatter(FuncFormatter(lambda value, _: power_text(value)))
     axis.set_minor_formatter(NullFormatter())
+
+
+def ticks_in_view(*axes) -> None:
+    """Each axis of ``axes`` (their x and y axes) keeps only the ticks inside its view: matplotlib's locators
+    return a tick or a decade beyond each end, and a tick (two lines, two texts, a grid line) is made for each
+    though only those inside are drawn (a quarter of the ticks of the ``run`` figures, about a ms each)."""
+    for ax in axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            for get, put in ((axis.get_major_locator, axis.set_major_locator),
+                             (axis.get_minor_locator, axis.set_minor_locator)):
+                if not getattr(get(), "in_view", False):  # (shared axes share their locators)
+                    put(_in_view_class()(get()))
+
+
+@functools.cache
+def _in_view_class():
+    from matplotlib.ticker import Locator
+
+    class InView(Locator):
+        """A locator's ticks within the axis' view."""
+
+        in_view = True
+
+        def __init__(self, base):
+            self.base = base
+
+        def set_axis(self, axis):
+            super().set_axis(axis)
+            self.base.set_axis(axis)
+
+        def __call__(self):
+            low, high = sorted(self.axis.get_view_interval())
+            slack = 1e-10 * max(abs(low), abs(high), 1e-300)  # ticks on the limits, rounded
+            return [v for v in self.base() if low - slack <= v <= high + slack]
+
+        def tick_values(self, vmin, vmax):
+            return self.base.tick_values(vmin, vmax)
+
+        def view_limits(self, vmin, vmax):
+            return self.base.view_limits(vmin, vmax)
+
+        def nonsingular(self, v0, v1):
+            return self.base.nonsingular(v0, v1)
+
+    return InView
 
 
 class Ruler:

@@ -23,7 +23,7 @@ from lineanalog.plotting import (
     terminal_vessel,
     title,
 )
-from lineanalog.plotting.layout import PAD, Ruler, decade_ticks, glyph_label, place_column
+from lineanalog.plotting.layout import PAD, Ruler, decade_ticks, glyph_label, place_column, ticks_in_view
 
 __all__ = ["input_impedance_figure", "pressure_along_paths_figure", "path_profile"]
 
@@ -59,6 +59,7 @@ def input_impedance_figure(solution, path=None, system="CGS", *, fig=None):
     text = f"Input impedance at '{network.source.node}'" + (f"\n{network.title}" if network.title else "")
     if placed:  # the title's width: the axes' less a margin's (~1.2 in); at a fixed place (no search for room)
         ruler = Ruler(fig)
+        ticks_in_view(top, bottom)
         top.set_title(ruler.wrap(plain(text), fig.get_size_inches()[0] - 1.2, 10), fontsize=10, y=1.0)
         place_column(fig, [top, bottom], ruler=ruler)
     else:
@@ -119,6 +120,7 @@ def pressure_along_paths_figure(solution, path=None, system="CGS", max_panels=4,
         title(fig, text, 10)
         save(fig, path, DPI, compress_level=FAST_PNG)
         return fig
+    ticks_in_view(*axes)
     width, height = fig.get_size_inches()
     ruler, beside = Ruler(fig), 0.0
     if len(handles) > 1:

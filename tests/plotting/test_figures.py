@@ -183,6 +183,7 @@ def test_run_figures(solution):
     modulus (log axis) and phase against frequency, and one curve per path (mirror pairs once) in each panel,
     equal to the path's pressure profile, with a legend entry each."""
     from lineanalog.model import units
+    from lineanalog.plotting.layout import power_text
     from lineanalog.plotting.run import input_impedance_figure, path_profile, pressure_along_paths_figure
 
     network = solution.network
@@ -198,7 +199,12 @@ def test_run_figures(solution):
     # the same products as the figure's (the SI value times the unit's factor): equal to the last bit
     np.testing.assert_array_equal(modulus.get_ydata(), np.abs(z) * units.from_si(1.0, "resistance", "dyn*s/cm^5"))
     np.testing.assert_array_equal(phase.get_ydata(), np.degrees(np.unwrap(np.angle(z))))
-    assert any(t.get_text() == "10²" for t in top.get_yticklabels())  # powers of ten in Unicode, no mathtext
+    # the log axis labelled in Unicode (10³, 2×10³; no mathtext), its ticks all inside the view
+    low, high = top.get_ylim()
+    ticks = top.yaxis.get_major_ticks()
+    assert ticks and all(low <= tick.get_loc() <= high for tick in ticks)
+    assert all(tick.label1.get_text() == power_text(tick.get_loc()) for tick in ticks)
+    assert any(re.fullmatch("10[⁰¹²³⁴⁵⁶⁷⁸⁹]+", tick.label1.get_text()) for tick in ticks)
 
     fig = pressure_along_paths_figure(solution)
     check_figure(fig)
