@@ -2,7 +2,8 @@
 figures are made and saved without pyplot).
 
 Every figure function draws into a given axes or figure (``ax=``/``fig=``, a Figure or SubFigure) or a new
-constrained-layout figure, saves it only when given a path, and returns the figure.  The helpers here are shared
+constrained-layout figure (the two figures of ``lineanalog run``: one placed by :mod:`lineanalog.plotting.layout`,
+drawn once), saves it only when given a path, and returns the figure.  The helpers here are shared
 by all of them: :func:`save` and :func:`saving` (PNG, plus the vector formats of ``--format``), :func:`label` and
 :func:`unit_text` (units in mathtext), :func:`title` (wrapped to the width available), :func:`draw_lines` (many
 curves: equal ones once, coloured by group, a legend outside), :func:`colour_scale` (a map that fits the data).
