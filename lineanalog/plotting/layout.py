@@ -2,11 +2,11 @@
 drawn once.
 
 Constrained layout finds those sizes by drawing the figure without rendering it before the real draw: on the
-figures of ``lineanalog run`` that first pass made every tick, tick label and legend entry and took about half of
-the figure's time.  Here only the texts that decide the margins are measured, with the Agg renderer's font metrics
+figures of ``lineanalog run`` that first pass made every tick, tick label and legend entry and took nearly half of
+the figures' time.  Here only the texts that decide the margins are measured, with the Agg renderer's font metrics
 (no artist is drawn): the tick labels the locators will place, the axis labels, the titles, the offset texts.
 Texts are plain (no mathtext): units and powers of ten in Unicode (:func:`unit_glyphs`, :func:`power_text`), so
-mathtext's parser is never built (~0.15 s on the first figure of a process).
+mathtext's parser, built on a process's first mathtext, is not built (benchmarks/README.md, figure_speed.py).
 """
 
 from __future__ import annotations
@@ -238,7 +238,7 @@ def place_column(fig, axes, *, top=0.0, right=0.0, ruler=None) -> None:
         if u < 0.5:
             left = max(left, PAD + half - u * span)
             span = width - left - right - PAD
-        elif u > 0.0:
+        else:
             span = min(span, (width - right - PAD - half - left) / u)
     gap = 0.1  # inches between a panel and the title of the next (its x tick labels are hidden: shared x)
     free = height - top - PAD - bottom - sum(above) - gap * (len(axes) - 1)

@@ -124,7 +124,7 @@ def pressure_along_paths_figure(solution, path=None, system="CGS", max_panels=4,
     width, height = fig.get_size_inches()
     ruler, beside = Ruler(fig), 0.0
     if len(handles) > 1:
-        legend = fixed_legend(fig, handles, labels, title=legend_title)
+        legend = _fixed_legend(fig, handles, labels, title=legend_title)
         beside = legend.get_window_extent(ruler.renderer).width / fig.dpi + 0.15  # and a gap to the title
     across = width - beside - 2 * PAD
     heading = ruler.wrap(plain(text), across, 10)
@@ -134,13 +134,12 @@ def pressure_along_paths_figure(solution, path=None, system="CGS", max_panels=4,
     return fig
 
 
-def fixed_legend(fig, handles, labels, *, title=None, fontsize=6.5):
+def _fixed_legend(fig, handles, labels, *, title=None, fontsize=6.5):
     """The legend of :func:`lineanalog.plotting.outside_legend` on a figure without a layout engine: at the
     top right corner, in as many columns as the figure's height needs."""
-    height = fig.get_size_inches()[1] * 72.0
-    rows = max(4, int(0.85 * height / (1.45 * fontsize)) - (2 if title else 0))
-    ncol = max(1, -(-len(labels) // rows))
     width, height = fig.get_size_inches()
+    rows = max(4, int(0.85 * height * 72.0 / (1.45 * fontsize)) - (2 if title else 0))
+    ncol = max(1, -(-len(labels) // rows))
     return fig.legend(handles, labels, loc="upper right", bbox_to_anchor=(1.0 - PAD / width, 1.0 - PAD / height),
                       fontsize=fontsize, ncol=ncol, title=title, title_fontsize=fontsize, frameon=False,
                       borderaxespad=0.0, borderpad=0.0)
