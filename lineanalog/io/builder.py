@@ -14,9 +14,9 @@ from __future__ import annotations
 import copy
 import difflib
 import numbers
-import tomllib
 
 from lineanalog.errors import NetlistError
+from lineanalog.io import toml_reader
 from lineanalog.model import profiles as pr
 from lineanalog.model import schema
 from lineanalog.model.document import dump_netlist, network_document, profile_document
@@ -117,8 +117,8 @@ class NetworkBuilder:
     def from_toml(cls, text: str, source: str = "<string>") -> NetworkBuilder:
         """A builder holding the document of netlist text (TOML)."""
         try:
-            return cls.from_document(tomllib.loads(text))
-        except tomllib.TOMLDecodeError as error:
+            return cls.from_document(toml_reader.loads(text))
+        except toml_reader.DECODE_ERRORS as error:
             raise NetlistError(f"not valid TOML: {error}", source=source) from None
 
     @classmethod

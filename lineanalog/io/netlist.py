@@ -16,12 +16,12 @@ import gc
 import math
 import re
 import reprlib
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from lineanalog.errors import NetlistError, UnitError
+from lineanalog.io import toml_reader
 from lineanalog.io.ranges import thickness_problem
 from lineanalog.model import inputs, schema, units
 from lineanalog.model import profiles as pr
@@ -147,8 +147,8 @@ def parse_netlist(text: str, source: str = "<string>", *, folder=None) -> Networ
         # brackets outside strings and comments, is never more than that (each bracket opens a container inside
         # the one around it), so a shallower document passes it
         try:
-            document = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as error:
+            document = toml_reader.loads(text)
+        except toml_reader.DECODE_ERRORS as error:
             _check_nesting(text, source)
             raise NetlistError(f"not valid TOML: {error}", source=source) from None
         except RecursionError:

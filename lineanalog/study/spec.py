@@ -239,11 +239,11 @@ def read_study(path) -> Study:
 
 def parse_study(text: str, source: str = "<string>", *, folder=None) -> Study:
     """A :class:`Study` from the text of a study file."""
-    import tomllib
+    from lineanalog.io import toml_reader
 
     try:
-        document = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
+        document = toml_reader.loads(text)
+    except toml_reader.DECODE_ERRORS as error:
         raise StudyError(f"not valid TOML: {error}", source=source) from None
     for key in document:
         if key not in _TABLES:
