@@ -5,8 +5,11 @@ inflated far less than wall time) of ``--repeats`` runs of
 
 - ``file``: the whole path from the file to the circuit, ``build_circuit(read_netlist(path))`` (reading the file,
   decoding, reading the values, cell counts, cell integrals) — what a command spends before its first solve;
-- ``toml``: ``tomllib.loads`` of the file's text (the standard library's pure-Python decoder), and ``(%)`` its
-  share of ``file``;
+- ``toml``: the decoding of the file's text by the reader lineanalog uses (:mod:`lineanalog.io.toml_reader`:
+  ``tomli``, compiled, where installed), and ``(%)`` its share of ``file``;
+- ``tomllib``: the same text decoded by the standard library's pure-Python ``tomllib`` (the reader without
+  ``tomli``, and before it), and ``(x)`` its time over ``toml``'s;
+- ``file (tomllib)``: ``file`` with ``tomllib`` as the reader;
 - ``read``: :func:`lineanalog.io.netlist.parse_document` of the decoded document (checks, units, profiles);
 - ``counts``: :func:`lineanalog.circuit.cells.cell_counts` at the netlist's highest frequency (the tolerance rule);
 - ``build``: :func:`lineanalog.circuit.cells.build_circuit` (counts and cell integrals: the discretisation);
@@ -34,6 +37,7 @@ import numpy as np
 from _common import load, median_cpu  # first: it puts this checkout's package first on sys.path
 
 from lineanalog.circuit.cells import build_circuit, cell_counts
+from lineanalog.io import toml_reader
 from lineanalog.io.netlist import parse_document, parse_netlist, read_netlist
 from lineanalog.model import profiles
 
@@ -93,6 +97,17 @@ def synthetic_tree(n: int) -> str:
     return "".join(lines)
 
 
+@contextmanager
+def standard_library_reader():
+    """``tomllib`` as the reader of :mod:`lineanalog.io.toml_reader`, as where ``tomli`` is not installed."""
+    saved = toml_reader.reader, toml_reader.DECODE_ERRORS
+    toml_reader.reader, toml_reader.DECODE_ERRORS = tomllib, (tomllib.TOMLDecodeError,)
+    try:
+        yield
+    finally:
+        toml_reader.reader, toml_reader.DECODE_ERRORS = saved
+
+
 def row(name: str, text: str, read, repeats: int) -> dict:
     """The columns for one netlist: ``read()`` reads it from its file (or text) to a Network."""
     document = tomllib.loads(text)
@@ -100,7 +115,10 @@ def row(name: str, text: str, read, repeats: int) -> dict:
     f_max = float(np.max(network.frequencies))
     result = {"netlist": name, "vessels": len(network.vessels)}
     result["file"] = median_cpu(lambda: build_circuit(read(), warn_cutoff=False), repeats)
-    result["toml"] = median_cpu(lambda: tomllib.loads(text), repeats)
+    result["toml"] = median_cpu(lambda: toml_reader.loads(text), repeats)
+    result["tomllib"] = median_cpu(lambda: tomllib.loads(text), repeats)
+    with standard_library_reader():
+        result["file_tomllib"] = median_cpu(lambda: build_circuit(read(), warn_cutoff=False), repeats)
     result["read"] = median_cpu(lambda: parse_document(document, network.origin), repeats)
     result["counts"] = median_cpu(lambda: cell_counts(network, f_max), repeats)
     result["build"] = median_cpu(lambda: build_circuit(network, warn_cutoff=False), repeats)
@@ -116,7 +134,8 @@ def bundled_row(path: Path, repeats: int) -> dict:
 
 def _print(r: dict) -> None:
     print(f"{r['netlist']:52s} {r['vessels']:7d} {r['cells']:6d} {1e3 * r['file']:7.2f} {1e3 * r['toml']:7.2f} "
-          f"({100 * r['toml'] / r['file']:3.0f}%) {1e3 * r['read']:7.2f} {1e3 * r['counts']:7.2f} "
+          f"({100 * r['toml'] / r['file']:3.0f}%) {1e3 * r['tomllib']:7.2f} (x{r['tomllib'] / r['toml']:.1f}) "
+          f"{1e3 * r['file_tomllib']:7.2f} {1e3 * r['read']:7.2f} {1e3 * r['counts']:7.2f} "
           f"{1e3 * r['build']:7.2f} {1e3 * r['quadrature']:8.2f} (x{r['quadrature'] / r['build']:.1f})")
 
 
@@ -125,10 +144,10 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=21)
     parser.add_argument("--sizes", type=int, nargs="*", default=[1000, 2000, 4000, 8000])
     args = parser.parse_args(argv)
-    print(f"load average {load()}; CPU time, medians of {args.repeats} "
-          "runs, ms")
-    print(f"{'netlist':52s} {'vessels':>7s} {'cells':>6s} {'file':>7s} {'toml':>7s} {'':6s} {'read':>7s} "
-          f"{'counts':>7s} {'build':>7s} {'quadrature':>15s}")
+    print(f"load average {load()}; CPU time, medians of {args.repeats} runs, ms; reader "
+          f"{toml_reader.reader.__name__} {getattr(toml_reader.reader, '__version__', '')}")
+    print(f"{'netlist':52s} {'vessels':>7s} {'cells':>6s} {'file':>7s} {'toml':>7s} {'':6s} {'tomllib':>7s} "
+          f"{'':6s} {'file(tl)':>8s} {'read':>7s} {'counts':>7s} {'build':>7s} {'quadrature':>15s}")
     for path in sorted((ROOT / "netlists").rglob("*.toml")):
         _print(bundled_row(path, args.repeats))
     text = synthetic_tree(100)

@@ -3,7 +3,9 @@
 For each ``--sizes`` synthetic binary tree (``build_speed.synthetic_tree``: uniform vessels of 2 cells, resistive
 ends, every value a bare CGS number), in one process, the median of ``--repeats`` runs of
 
-- ``toml``: ``tomllib.loads`` of the text (the standard library's pure-Python decoder, the floor here);
+- ``toml``: the decoding of the text by lineanalog's reader (:mod:`lineanalog.io.toml_reader`: ``tomli``,
+  compiled, where installed);
+- ``tomllib``: the same by the standard library's pure-Python ``tomllib`` (the reader without ``tomli``);
 - ``read``: :func:`lineanalog.io.netlist.parse_document` of the decoded document (keys, units, profiles, checks,
   the network's topology checks);
 - ``parse``: :func:`lineanalog.io.netlist.parse_netlist`, the two together as a user calls them (with the
@@ -34,6 +36,7 @@ from build_speed import synthetic_tree  # noqa: E402
 from solve_speed import median_time  # noqa: E402
 
 from lineanalog.circuit.cells import build_circuit  # noqa: E402
+from lineanalog.io import toml_reader  # noqa: E402
 from lineanalog.io.netlist import parse_document, parse_netlist  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -44,7 +47,8 @@ def row(n: int, repeats: int) -> dict:
     document = tomllib.loads(text)
     network = parse_netlist(text)
     return {"vessels": n, "megabytes": len(text.encode()) / 1e6,
-            "toml": median_time(lambda: tomllib.loads(text), repeats),
+            "toml": median_time(lambda: toml_reader.loads(text), repeats),
+            "tomllib": median_time(lambda: tomllib.loads(text), repeats),
             "read": median_time(lambda: parse_document(document), repeats),
             "parse": median_time(lambda: parse_netlist(text), repeats),
             "build": median_time(lambda: build_circuit(network), repeats)}
@@ -69,12 +73,13 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}; medians of {args.repeats} runs, s "
           "(x: over the row before)")
-    print(f"{'vessels':>7s} {'MB':>5s} {'toml':>13s} {'read':>13s} {'parse':>13s} {'build':>13s}")
+    print(f"reader {toml_reader.reader.__name__}")
+    print(f"{'vessels':>7s} {'MB':>5s} {'toml':>13s} {'tomllib':>13s} {'read':>13s} {'parse':>13s} {'build':>13s}")
     previous = None
     for n in args.sizes:
         r = row(n, args.repeats)
         cells = [f"{r[k]:6.3f}" + (f" (x{r[k] / previous[k]:.1f})" if previous else " " * 7)
-                 for k in ("toml", "read", "parse", "build")]
+                 for k in ("toml", "tomllib", "read", "parse", "build")]
         print(f"{n:7d} {r['megabytes']:5.1f} " + " ".join(cells))
         previous = r
     if args.check:

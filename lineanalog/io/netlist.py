@@ -38,7 +38,7 @@ from lineanalog.model.boundary import (
 from lineanalog.model.document import dump_netlist, network_document
 from lineanalog.model.elements import ELEMENT_KINDS, ELEMENT_PARAMETERS, GROUND, PARAMETER_DIMENSIONS, Element
 from lineanalog.model.network import MAX_CELLS_PER_VESSEL, MAX_FREQUENCIES, Discretisation, Network
-from lineanalog.model.vessel import Vessel
+from lineanalog.model.vessel import Vessel, vessel_of
 from lineanalog.model.windkessel import end_characteristic_impedance, terminal_vessel_end
 from lineanalog.physics.structured_tree import (
     OLUFSEN_2000_WALL,
@@ -295,12 +295,15 @@ class _Reader:
                 raise self.error("missing required key", where, key)
 
     def check_fields(self, table: dict, section: str, where: str, extra=()):
+        known = _SECTION_KEY_SETS.get(section)
+        if known is not None and not extra and type(table) is dict and known[0] >= table.keys() >= known[1]:
+            return  # (every table of a well-formed netlist: two set comparisons, no loop in Python)
         allowed, required = _section_keys(section)
         if extra:
             allowed = allowed + tuple(extra)
         elif isinstance(table, dict) and table.keys() <= _SECTION_KEY_SETS[section][0] \
                 and table.keys() >= _SECTION_KEY_SETS[section][1]:
-            return  # (every table of a well-formed netlist: two set comparisons, no loop in Python)
+            return
         self.check_keys(table, allowed, where, required)
 
     def quantity(self, value, dimension: str, where: str, field: str, *, positive=False, nonnegative=False,
@@ -319,9 +322,12 @@ class _Reader:
         if nonnegative and not number >= 0:
             raise self.error(f"must not be negative, got {_shown(value)}", where, field)
         low, high = SI_RANGE
+        magnitude = abs(number)
+        if low <= magnitude <= high:
+            return number  # (nearly every quantity: one comparison chain)
         # the lower bound everywhere but in a waveform's rows (tiny=True): a flow of -2e-55 m^3/s there (openBF's
         # ADAN56 inflow) is a zero that underflowed, and harmless, where an amplitude of 1e-308 scales the solve
-        if number != 0 and not (abs(number) <= high and (abs(number) >= low or tiny)):
+        if number != 0 and not (magnitude <= high and (magnitude >= low or tiny)):
             raise self.error(f"{_shown(value)} is {number:g} {units.unit_label(dimension, 'SI')}, outside the range "
                              f"where the solve stays in floating point: 0 or a magnitude from {low:g} to {high:g} "
                              "in SI", where, field)
@@ -354,38 +360,38 @@ class _Reader:
     def profile(self, spec, dimension: str, length: float, where: str, field: str) -> pr.Profile:
         """A profile from a quantity or an inline table; checked positive along the whole vessel."""
         if not isinstance(spec, dict):
-            profile = pr.Constant(self.quantity(spec, dimension, where, field, positive=True), length)
+            # quantity's checks (positive, finite, inside SI_RANGE) are check_positive's for a constant: done
+            return pr.Constant(self.quantity(spec, dimension, where, field, positive=True), length)
+        kind = spec.get("kind")
+        if not isinstance(kind, str) or kind not in schema.PROFILE_FIELDS:
+            raise self.error(f"profile kind {_shown(kind)} is not one of: {', '.join(schema.PROFILE_FIELDS)}",
+                             where, f"{field}.kind")
+        keys = schema.PROFILE_FIELDS[kind]
+        optional = {"coordinate", "scale", "interpolation"}
+        self.check_keys(spec, ("kind",) + keys, where, [k for k in keys if k not in optional])
+        sub = f"{field}"
+
+        def q(key, dim=dimension, **kw):
+            return self.quantity(spec[key], dim, where, f"{sub}.{key}", **kw)
+
+        coordinate = self.choice(spec, "coordinate", pr.COORDINATES, where, default="s")
+        if kind == "constant":
+            profile = pr.Constant(q("value", positive=True), length)
+        elif kind == "linear":
+            profile = pr.Linear(q("proximal"), q("distal"), length)
+        elif kind == "exponential":
+            profile = pr.Exponential(q("proximal", positive=True), q("distal", positive=True), length)
+        elif kind == "polynomial":
+            coefficients = spec["coefficients"]
+            if (not isinstance(coefficients, list) or not coefficients
+                    or not all(_is_number(c) for c in coefficients)):
+                raise self.error("expected a non-empty list of numbers (a_0, a_1, ...)", where,
+                                 f"{sub}.coefficients")
+            scale = q("scale", "length", positive=True) if "scale" in spec else length
+            profile = pr.Polynomial(q("ref", positive=True), tuple(float(c) for c in coefficients), coordinate,
+                                    scale, length)
         else:
-            kind = spec.get("kind")
-            if not isinstance(kind, str) or kind not in schema.PROFILE_FIELDS:
-                raise self.error(f"profile kind {_shown(kind)} is not one of: {', '.join(schema.PROFILE_FIELDS)}",
-                                 where, f"{field}.kind")
-            keys = schema.PROFILE_FIELDS[kind]
-            optional = {"coordinate", "scale", "interpolation"}
-            self.check_keys(spec, ("kind",) + keys, where, [k for k in keys if k not in optional])
-            sub = f"{field}"
-
-            def q(key, dim=dimension, **kw):
-                return self.quantity(spec[key], dim, where, f"{sub}.{key}", **kw)
-
-            coordinate = self.choice(spec, "coordinate", pr.COORDINATES, where, default="s")
-            if kind == "constant":
-                profile = pr.Constant(q("value", positive=True), length)
-            elif kind == "linear":
-                profile = pr.Linear(q("proximal"), q("distal"), length)
-            elif kind == "exponential":
-                profile = pr.Exponential(q("proximal", positive=True), q("distal", positive=True), length)
-            elif kind == "polynomial":
-                coefficients = spec["coefficients"]
-                if (not isinstance(coefficients, list) or not coefficients
-                        or not all(_is_number(c) for c in coefficients)):
-                    raise self.error("expected a non-empty list of numbers (a_0, a_1, ...)", where,
-                                     f"{sub}.coefficients")
-                scale = q("scale", "length", positive=True) if "scale" in spec else length
-                profile = pr.Polynomial(q("ref", positive=True), tuple(float(c) for c in coefficients), coordinate,
-                                        scale, length)
-            else:
-                profile = self.table_profile(spec, dimension, length, coordinate, where, sub)
+            profile = self.table_profile(spec, dimension, length, coordinate, where, sub)
         self.check_positive(profile, length, where, field, dimension)
         return profile
 
@@ -709,16 +715,21 @@ def _vessel(reader: _Reader, spec: dict, index: int, density, viscosity, network
             raise reader.error("expected an inline table", where, "discretisation")
         override = _discretisation(reader, spec["discretisation"], where + " discretisation",
                                    base=Discretisation())
-    return Vessel(name=name, proximal=proximal, distal=distal, length=length, area=area, stiffness=stiffness,
-                  density=density, viscosity=viscosity, viscous=loss["viscous"], wall=loss["wall"],
-                  wall_parameters=dict(loss["params"]), discretisation=override, stiffness_given_as=given_as,
-                  description=reader.text(spec, "description", where))
+    return vessel_of({"name": name, "proximal": proximal, "distal": distal, "length": length, "area": area,
+                      "stiffness": stiffness, "density": density, "viscosity": viscosity, "viscous": loss["viscous"],
+                      "wall": loss["wall"], "wall_parameters": dict(loss["params"]), "discretisation": override,
+                      "stiffness_given_as": given_as, "description": reader.text(spec, "description", where)})
 
 
 _TERMINATION_KEYS = {"matched": (), "open": (), "closed": (), "resistance": ("resistance",),
                      "windkessel": ("r1", "r2", "compliance"), "impedance": ("table",),
                      "structured-tree": ("alpha", "beta", "min_radius")}
 _TREE_OPTIONAL = ("root_radius", "length_ratio", "k1", "k2", "k3", "wall_law", "viscous", "terminal_impedance")
+_TERMINATION_PLAIN = {kind: frozenset(("node", "kind") + needed
+                                     + (("outflow_pressure",) if kind in OUTFLOW_KINDS else ()))
+                      for kind, needed in _TERMINATION_KEYS.items()}
+"""The keys each kind of termination takes that its key loop passes without a word (the kind's own parameters, and
+an outflow pressure where it drains to one)."""
 
 
 def _terminations(reader: _Reader, raw, outflow_default: float = 0.0, vessels=()) -> dict:
@@ -733,7 +744,7 @@ def _terminations(reader: _Reader, raw, outflow_default: float = 0.0, vessels=()
         kind = reader.choice(spec, "kind", schema.TERMINATION_KINDS, where)
         needed = _TERMINATION_KEYS[kind]
         takes_outflow = kind in OUTFLOW_KINDS
-        for key in spec:
+        for key in (() if spec.keys() <= _TERMINATION_PLAIN[kind] else spec):  # (plain keys: none is refused below)
             if (key == "active" and kind == "impedance") or (key in _TREE_OPTIONAL and kind == "structured-tree"):
                 continue
             if key == "outflow_pressure" and not takes_outflow:

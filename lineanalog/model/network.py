@@ -659,7 +659,7 @@ class Network:
         """
         where_src = f"source at node '{self.source.node}'"
         for vessel in self.vessels:
-            for end in ("proximal", "distal"):
+            for end in (("proximal", "distal") if "@" in vessel.proximal or "@" in vessel.distal else ()):
                 if "@" in getattr(vessel, end):  # the circuit names its internal nodes "vessel@position"
                     raise TopologyError(f"node name '{getattr(vessel, end)}' contains '@', which is reserved for the "
                                         "circuit's internal nodes (vessel@position)", source=self.origin,

@@ -19,13 +19,13 @@ model strings and evaluated by :mod:`lineanalog.physics.losses`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from lineanalog.model.profiles import Profile
 
-__all__ = ["Vessel", "WALL_LAWS", "VISCOUS_MODELS", "WALL_MODELS", "stiffness_from_wall"]
+__all__ = ["Vessel", "vessel_of", "WALL_LAWS", "VISCOUS_MODELS", "WALL_MODELS", "stiffness_from_wall"]
 
 WALL_LAWS = ("moens-korteweg", "thin-wall-incompressible")
 
@@ -160,6 +160,30 @@ class Vessel:
     def wavelengths(self, frequency: float) -> float:
         """Number of wavelengths in the vessel at ``frequency`` Hz: ∫ f / c(s) ds."""
         return float(frequency * self.transit_time()[0])
+
+
+_FIELD_NAMES = frozenset(f.name for f in fields(Vessel))
+
+
+def vessel_of(values: dict) -> Vessel:
+    """``Vessel(**values)`` where ``values`` gives every field, made without the frozen dataclass's ``__init__``
+    (fourteen assignments through ``object.__setattr__``: 3–4 µs of the 15–20 µs that reading a vessel takes),
+    for readers of many vessels.  The same object (equal, the same repr and attributes); ``dataclasses.replace``
+    of it goes through ``__init__`` as always.
+
+    >>> from lineanalog.model.profiles import Constant
+    >>> values = dict(name="a", proximal="p", distal="d", length=0.1, area=Constant(1e-4, 0.1),
+    ...               stiffness=Constant(1e8, 0.1), density=1050.0, viscosity=0.0, viscous="none", wall="elastic",
+    ...               wall_parameters={}, discretisation={}, stiffness_given_as="stiffness", description="")
+    >>> vessel_of(values) == Vessel(**values)
+    True
+    """
+    if values.keys() != _FIELD_NAMES:
+        raise TypeError(f"vessel_of needs every field of Vessel, exactly: {sorted(_FIELD_NAMES ^ values.keys())} "
+                        "missing or unknown")
+    vessel = object.__new__(Vessel)
+    vessel.__dict__.update(values)
+    return vessel
 
 
 def _power(profile, exponent: float):
