@@ -525,8 +525,12 @@ def cell_counts(network, f_max: float, shape: str | None = None) -> list[int]:
     """:func:`vessel_cells` of every vessel of ``network``, in order, the electrical lengths the tolerance rule
     needs evaluated together (:func:`electrical_lengths`)."""
     vessels = network.vessels
-    rules = [network.discretisation.for_vessel(vessel) for vessel in vessels]
-    by_tolerance = [i for i, rule in enumerate(rules) if rule.rule == "tolerance"]
+    base = network.discretisation
+    rules = [base.for_vessel(vessel) for vessel in vessels]
+    # the rule of every vessel without overrides, named once (and only where one has none: a base without a rule
+    # is refused by .rule)
+    base_rule = base.rule if any(rule is base for rule in rules) else None
+    by_tolerance = [i for i, rule in enumerate(rules) if (base_rule if rule is base else rule.rule) == "tolerance"]
     lengths = electrical_lengths([vessels[i] for i in by_tolerance], f_max)
     phi = dict(zip(by_tolerance, lengths))
     counts = [None] * len(vessels)

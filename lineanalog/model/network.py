@@ -90,9 +90,9 @@ class Discretisation:
 
     def for_vessel(self, vessel: Vessel) -> Discretisation:
         """The rule with ``vessel.discretisation`` overrides applied (a given rule replaces the others)."""
+        if not vessel.discretisation:
+            return self  # (most vessels: no copy of an empty dict)
         override = dict(vessel.discretisation)
-        if not override:
-            return self
         if any(k in override for k in self.RULES):
             base = replace(self, **{name: None for name in self.RULES})
         else:
