@@ -12,7 +12,8 @@ ends, every value a bare CGS number), in one process, the median of ``--repeats`
   collector paused: see ``netlist._collector_paused``);
 - ``build``: :func:`lineanalog.circuit.cells.build_circuit` of the network;
 
-and the ratio of each to the row before (2.0 is linear for a doubling).  Then ``lineanalog check`` on the
+and the ratio of each to the row before (2.0 is linear for a doubling): CPU time (``time.process_time``), which
+other processes on a shared machine inflate far less than the wall clock.  Then ``lineanalog check`` on the
 ``--check`` size's file, end to end in a fresh process (imports, read, cell counts, build, a 0 Hz solve), once.
 
     python benchmarks/parse_speed.py
@@ -32,8 +33,8 @@ from pathlib import Path
 
 sys.path[:0] = [os.path.dirname(os.path.dirname(os.path.abspath(__file__))), os.path.dirname(os.path.abspath(__file__))]
 
+from _common import median_cpu  # noqa: E402
 from build_speed import synthetic_tree  # noqa: E402
-from solve_speed import median_time  # noqa: E402
 
 from lineanalog.circuit.cells import build_circuit  # noqa: E402
 from lineanalog.io import toml_reader  # noqa: E402
@@ -47,11 +48,11 @@ def row(n: int, repeats: int) -> dict:
     document = tomllib.loads(text)
     network = parse_netlist(text)
     return {"vessels": n, "megabytes": len(text.encode()) / 1e6,
-            "toml": median_time(lambda: toml_reader.loads(text), repeats),
-            "tomllib": median_time(lambda: tomllib.loads(text), repeats),
-            "read": median_time(lambda: parse_document(document), repeats),
-            "parse": median_time(lambda: parse_netlist(text), repeats),
-            "build": median_time(lambda: build_circuit(network), repeats)}
+            "toml": median_cpu(lambda: toml_reader.loads(text), repeats),
+            "tomllib": median_cpu(lambda: tomllib.loads(text), repeats),
+            "read": median_cpu(lambda: parse_document(document), repeats),
+            "parse": median_cpu(lambda: parse_netlist(text), repeats),
+            "build": median_cpu(lambda: build_circuit(network), repeats)}
 
 
 def check_end_to_end(n: int) -> tuple[float, int, str]:
@@ -71,7 +72,7 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--check", type=int, default=10000, help="the size `lineanalog check` runs on (0: none)")
     args = parser.parse_args(argv)
-    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}; medians of {args.repeats} runs, s "
+    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}; CPU time, medians of {args.repeats} runs, s "
           "(x: over the row before)")
     print(f"reader {toml_reader.reader.__name__}")
     print(f"{'vessels':>7s} {'MB':>5s} {'toml':>13s} {'tomllib':>13s} {'read':>13s} {'parse':>13s} {'build':>13s}")
