@@ -715,13 +715,14 @@ def _inverse_integrals(profiles, owner, a, b, scale, fallback):
     polynomials, sums, a kind with an ``integrate_inverse`` of its own) goes to ``fallback(i, a_i, b_i)``, the
     vessel's own method, with its intervals (the quadrature treats every interval on its own)."""
     groups: dict = {}  # kind -> [(vessel, parameters)]
+    constant, exponential, power = _CLOSED_FORMS["constant"], _CLOSED_FORMS["exponential"], _CLOSED_FORMS["power"]
     for i, profile in enumerate(profiles):
         method = type(profile).integrate_inverse
-        if method is _CLOSED_FORMS["constant"]:
+        if method is constant:
             groups.setdefault("constant", []).append((i, (float(profile.value),)))
-        elif method is _CLOSED_FORMS["exponential"]:
+        elif method is exponential:
             groups.setdefault("exponential", []).append((i, (float(profile.rate), float(profile.proximal))))
-        elif method is _CLOSED_FORMS["power"]:
+        elif method is power:
             form = profile.power_form()
             inverse = form.raised(-1.0) if form is not None else None
             _group_power(groups, i, inverse, batched=type(profile).integrate is pr.Profile.integrate)
@@ -992,10 +993,11 @@ def _build_circuit(network: Network, f_max, shape, warn_cutoff, counts) -> Circu
     # (Python ints for the loop: a numpy scalar per look-up and conversion had been half of it)
     for vi, (e0, nc, c0, mc, k0, q0) in enumerate(zip(edge_start.tolist(), n.tolist(), chain_start.tolist(),
                                                          m.tolist(), cell_start.tolist(), sample_start.tolist())):
-        layouts.append(VesselLayout(index=vi, cells=slice(k0, k0 + nc), shape=shapes[vi],
-                                    boundaries=boundaries[e0:e0 + nc + 1], pressure_nodes=chain[c0:c0 + mc + 2],
-                                    pressure_positions=chain_position[c0:c0 + mc + 2],
-                                    flow_samples=slice(q0, q0 + nc + 1), flow_positions=flow_positions[e0:e0 + nc + 1]))
+        # (positional, in the fields' order: index, cells, shape, boundaries, pressure_nodes, pressure_positions,
+        # flow_samples, flow_positions — keywords were half of making a layout)
+        layouts.append(VesselLayout(vi, slice(k0, k0 + nc), shapes[vi], boundaries[e0:e0 + nc + 1],
+                                    chain[c0:c0 + mc + 2], chain_position[c0:c0 + mc + 2], slice(q0, q0 + nc + 1),
+                                    flow_positions[e0:e0 + nc + 1]))
     between = network.between_elements if network.elements else []
     element_branch = n_branches + np.arange(len(between), dtype=np.int64)
     if between:  # lumped elements between two nodes: branches of their own after the vessels' (no cells)
