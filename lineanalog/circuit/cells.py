@@ -26,8 +26,10 @@ boundaries; for T cells they are the branch flows, which sit at the boundaries a
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
+import gc
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -525,8 +527,12 @@ def cell_counts(network, f_max: float, shape: str | None = None) -> list[int]:
     """:func:`vessel_cells` of every vessel of ``network``, in order, the electrical lengths the tolerance rule
     needs evaluated together (:func:`electrical_lengths`)."""
     vessels = network.vessels
-    rules = [network.discretisation.for_vessel(vessel) for vessel in vessels]
-    by_tolerance = [i for i, rule in enumerate(rules) if rule.rule == "tolerance"]
+    base = network.discretisation
+    rules = [base.for_vessel(vessel) for vessel in vessels]
+    # the rule of every vessel without overrides, named once (and only where one has none: a base without a rule
+    # is refused by .rule)
+    base_rule = base.rule if any(rule is base for rule in rules) else None
+    by_tolerance = [i for i, rule in enumerate(rules) if (base_rule if rule is base else rule.rule) == "tolerance"]
     lengths = electrical_lengths([vessels[i] for i in by_tolerance], f_max)
     phi = dict(zip(by_tolerance, lengths))
     counts = [None] * len(vessels)
@@ -709,13 +715,14 @@ def _inverse_integrals(profiles, owner, a, b, scale, fallback):
     polynomials, sums, a kind with an ``integrate_inverse`` of its own) goes to ``fallback(i, a_i, b_i)``, the
     vessel's own method, with its intervals (the quadrature treats every interval on its own)."""
     groups: dict = {}  # kind -> [(vessel, parameters)]
+    constant, exponential, power = _CLOSED_FORMS["constant"], _CLOSED_FORMS["exponential"], _CLOSED_FORMS["power"]
     for i, profile in enumerate(profiles):
         method = type(profile).integrate_inverse
-        if method is _CLOSED_FORMS["constant"]:
+        if method is constant:
             groups.setdefault("constant", []).append((i, (float(profile.value),)))
-        elif method is _CLOSED_FORMS["exponential"]:
+        elif method is exponential:
             groups.setdefault("exponential", []).append((i, (float(profile.rate), float(profile.proximal))))
-        elif method is _CLOSED_FORMS["power"]:
+        elif method is power:
             form = profile.power_form()
             inverse = form.raised(-1.0) if form is not None else None
             _group_power(groups, i, inverse, batched=type(profile).integrate is pr.Profile.integrate)
@@ -850,6 +857,28 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
     evaluation (:func:`_inverse_integrals`): the Python work per vessel is a few look-ups, not some forty numpy
     calls.
     """
+    with _collector_paused():
+        return _build_circuit(network, f_max, shape, warn_cutoff, counts)
+
+
+@contextlib.contextmanager
+def _collector_paused():
+    """Python's cyclic garbage collector off while a circuit is built, as it was after (as
+    :func:`lineanalog.io.netlist.parse_netlist` does while reading).  A build makes a few objects per vessel (its
+    layout, slices) and frees none, so the collector's passes, each over every object alive (the network's
+    vessels and profiles among them), find nothing and grow with the tree: half of building 40,000 vessels
+    (1.0 against 0.53 s of CPU, ``benchmarks/parse_speed.py``), and the growth per doubling above ×2."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
+def _build_circuit(network: Network, f_max, shape, warn_cutoff, counts) -> Circuit:
+    """:func:`build_circuit`'s work."""
     if f_max is None:
         f_max = float(np.max(network.frequencies)) if network.frequencies.size else 0.0
     network_nodes = network.nodes
@@ -964,10 +993,11 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
     # (Python ints for the loop: a numpy scalar per look-up and conversion had been half of it)
     for vi, (e0, nc, c0, mc, k0, q0) in enumerate(zip(edge_start.tolist(), n.tolist(), chain_start.tolist(),
                                                          m.tolist(), cell_start.tolist(), sample_start.tolist())):
-        layouts.append(VesselLayout(index=vi, cells=slice(k0, k0 + nc), shape=shapes[vi],
-                                    boundaries=boundaries[e0:e0 + nc + 1], pressure_nodes=chain[c0:c0 + mc + 2],
-                                    pressure_positions=chain_position[c0:c0 + mc + 2],
-                                    flow_samples=slice(q0, q0 + nc + 1), flow_positions=flow_positions[e0:e0 + nc + 1]))
+        # (positional, in the fields' order: index, cells, shape, boundaries, pressure_nodes, pressure_positions,
+        # flow_samples, flow_positions — keywords were half of making a layout)
+        layouts.append(VesselLayout(vi, slice(k0, k0 + nc), shapes[vi], boundaries[e0:e0 + nc + 1],
+                                    chain[c0:c0 + mc + 2], chain_position[c0:c0 + mc + 2], slice(q0, q0 + nc + 1),
+                                    flow_positions[e0:e0 + nc + 1]))
     between = network.between_elements if network.elements else []
     element_branch = n_branches + np.arange(len(between), dtype=np.int64)
     if between:  # lumped elements between two nodes: branches of their own after the vessels' (no cells)

@@ -90,9 +90,9 @@ class Discretisation:
 
     def for_vessel(self, vessel: Vessel) -> Discretisation:
         """The rule with ``vessel.discretisation`` overrides applied (a given rule replaces the others)."""
+        if not vessel.discretisation:
+            return self  # (most vessels: no copy of an empty dict)
         override = dict(vessel.discretisation)
-        if not override:
-            return self
         if any(k in override for k in self.RULES):
             base = replace(self, **{name: None for name in self.RULES})
         else:
@@ -659,7 +659,7 @@ class Network:
         """
         where_src = f"source at node '{self.source.node}'"
         for vessel in self.vessels:
-            for end in ("proximal", "distal"):
+            for end in (("proximal", "distal") if "@" in vessel.proximal or "@" in vessel.distal else ()):
                 if "@" in getattr(vessel, end):  # the circuit names its internal nodes "vessel@position"
                     raise TopologyError(f"node name '{getattr(vessel, end)}' contains '@', which is reserved for the "
                                         "circuit's internal nodes (vessel@position)", source=self.origin,
