@@ -15,7 +15,7 @@ import numba as nb
 import numpy as np
 
 from lineanalog.frequency.kernels.chain_runs import _ACC, _OMEGA, SEGMENT, STATE_ROWS, STATES_WIDTH, _chain_run_states
-from lineanalog.frequency.kernels.compilation import _KERNEL, _W
+from lineanalog.frequency.kernels.compilation import _HELPER, _KERNEL, _W
 from lineanalog.frequency.kernels.intrinsics import _fma, _store_fence, _stream_store
 
 # Rows of the back substitution's carried state ``bs``: the parent's pressure, ω and the branch's z (one array,
@@ -24,7 +24,7 @@ _P_RE, _P_IM, _BOMEGA, _BZ_RE, _BZ_IM, _Q_RE, _Q_IM, _LAM_RE, _LAM_IM = range(9)
 BACK_ROWS = 9
 
 
-@nb.njit(inline="always")
+@nb.njit(**_HELPER)
 def _back_lanes(bs, ratio, row, tile_p, tile_q, t, sg):
     """One step of the back substitution, from the parent's pressure P_p (rows ``_P_RE``, ``_P_IM``, replaced by
     P_k), the branch's z (rows ``_BZ_RE``, ``_BZ_IM``) and w = b / a' (row ``row`` of ``ratio``):
@@ -78,7 +78,7 @@ def _back_step(bs, ratio, row, k, fi, R, L, zcol, xz, tile_p, tile_q, t, sg):
     _back_lanes(bs, ratio, row, tile_p, tile_q, t, sg)
 
 
-@nb.njit(inline="always")
+@nb.njit(**_HELPER)
 def _back_start(bs, ratio, om):
     """The carried state at the source: P_0 (row 0 of ``ratio`` once the source is solved) and ω."""
     for i in range(_W):
@@ -87,7 +87,7 @@ def _back_start(bs, ratio, om):
         bs[_BOMEGA, i] = om[i]
 
 
-@nb.njit(inline="always")
+@nb.njit(**_HELPER)
 def _carry_from(bs, ratio, p):
     """Start from the pressure kept in row p (a junction's, see ``stash``)."""
     for i in range(_W):
@@ -95,7 +95,7 @@ def _carry_from(bs, ratio, p):
         bs[_P_IM, i] = ratio[p, _W + i]
 
 
-@nb.njit(inline="always")
+@nb.njit(**_HELPER)
 def _keep_pressure(bs, ratio, k):
     for i in range(_W):
         ratio[k, i] = bs[_P_RE, i]
@@ -238,9 +238,11 @@ def _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, f
     tile_q = np.empty((TILE, _W), dtype=np.complex128)
     for i in range(_W):
         st[_OMEGA * _W + i] = om[i]
-    count = 0
-    node0 = 0
-    branch0 = 0
+    # int64 from the start, not literals: typed while ``count`` is still the literal 0, the calls below had
+    # compiled a second, unused specialisation of each helper that takes it (_back_step, _flush_tile …)
+    count = np.int64(0)
+    node0 = np.int64(0)
+    branch0 = np.int64(0)
     _back_start(bs, ratio, om)
     chained = lam_start.size > 0  # the previous positions were a segment of the same run: λ goes on from there
     if chained:
@@ -261,7 +263,7 @@ def _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, f
                 b = branch[j]
                 if count > 0 and (count == TILE or node != node0 + count or b != branch0 + count):
                     _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, stream)
-                    count = 0
+                    count = np.int64(0)
                 if count == 0:
                     node0 = node
                     branch0 = b
@@ -278,7 +280,7 @@ def _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, f
             b = branch[k]
             if count > 0 and (count == TILE or node != node0 + count or b != branch0 + count):
                 _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, stream)
-                count = 0
+                count = np.int64(0)
             if count == 0:
                 node0 = node
                 branch0 = b
@@ -295,7 +297,7 @@ def _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, f
         _store_fence()
 
 
-@nb.njit(inline="always")
+@nb.njit(**_HELPER)
 def _gather_sites(bs, tile_q, k, p_sel, p_col, q_sel, q_col, q_sign, cursor, out_p, out_q, f0, fb):
     """The sites at position k, whose P is in ``bs`` and Q in ``tile_q[0]``: ``p_sel`` and ``q_sel`` are sorted,
     ``cursor`` holds the next of each."""
@@ -328,11 +330,13 @@ def _back_sites(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz
     st = np.empty(STATE_ROWS * _W)
     tile_p = np.empty((1, _W), dtype=np.complex128)  # one step's outputs: Q read from here
     tile_q = np.empty((1, _W), dtype=np.complex128)
+    # the tile's column: int64, not the literal 0, so that the helpers share _back_full's specialisations
+    zero = np.int64(0)
     cursor = np.zeros(2, dtype=np.int64)
     for i in range(_W):
         st[_OMEGA * _W + i] = om[i]
     _back_start(bs, ratio, om)
-    _gather_sites(bs, tile_q, 0, p_sel, p_col, q_sel, q_col, q_sign, cursor, out_p, out_q, f0, fb)
+    _gather_sites(bs, tile_q, zero, p_sel, p_col, q_sel, q_col, q_sign, cursor, out_p, out_q, f0, fb)
     chained = False
     m = n_marks - 1
     k = np.int64(1)  # int64 from the start, not a literal: one specialisation of _sweep_segment for all callers
@@ -345,7 +349,7 @@ def _back_sites(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz
             if not chained:
                 _lambda_at_exit(bs, state, srow[k - 1], lam0, k == 1)
             for j in range(k, last + 1):
-                _back_state_lanes(bs, sbuf, j - k, tile_p, tile_q, 0, 1.0)
+                _back_state_lanes(bs, sbuf, j - k, tile_p, tile_q, zero, 1.0)
                 if stash[j]:
                     _keep_pressure(bs, ratio, j)
                 _gather_sites(bs, tile_q, j, p_sel, p_col, q_sel, q_col, q_sign, cursor, out_p, out_q, f0, fb)
@@ -354,7 +358,7 @@ def _back_sites(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz
             p = ppos[k]
             if p != k - 1:
                 _carry_from(bs, ratio, p)
-            _back_step(bs, ratio, k, k, fi, R, L, zcol, xz, tile_p, tile_q, 0, 1.0)
+            _back_step(bs, ratio, k, k, fi, R, L, zcol, xz, tile_p, tile_q, zero, 1.0)
             if stash[k]:
                 _keep_pressure(bs, ratio, k)
             _gather_sites(bs, tile_q, k, p_sel, p_col, q_sel, q_col, q_sign, cursor, out_p, out_q, f0, fb)

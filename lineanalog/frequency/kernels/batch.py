@@ -259,14 +259,15 @@ def _back_paths(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz
     st = np.empty(STATE_ROWS * _W)
     tile_p = np.empty((1, _W), dtype=np.complex128)
     tile_q = np.empty((1, _W), dtype=np.complex128)
+    zero = np.int64(0)  # not the literal 0: _back_full's specialisations of the helpers (see _back_sites)
     cursor = np.zeros(2, dtype=np.int64)
     for i in range(_W):
         st[_OMEGA * _W + i] = om[i]
     _back_start(bs, ratio, om)
-    _gather_sites(bs, tile_q, 0, p_sel, p_col, q_sel, q_col, q_sign, cursor, out_p, out_q, f0, fb)
+    _gather_sites(bs, tile_q, zero, p_sel, p_col, q_sel, q_col, q_sign, cursor, out_p, out_q, f0, fb)
     chained = False
     m = n_marks - 1
-    k = 1
+    k = np.int64(1)  # not a literal: _back_sites' specialisation of _sweep_segment
     n = ppos.size
     while k < n:
         if skip[k] != k:  # no site below k: on past its subtree, and past the marks of the runs in it
@@ -281,7 +282,7 @@ def _back_paths(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz
             if not chained:
                 _lambda_at_exit(bs, state, srow[k - 1], lam0, k == 1)
             for j in range(k, last + 1):
-                _back_state_lanes(bs, sbuf, j - k, tile_p, tile_q, 0, 1.0)
+                _back_state_lanes(bs, sbuf, j - k, tile_p, tile_q, zero, 1.0)
                 if stash[j]:
                     _keep_pressure(bs, ratio, j)
                 _gather_sites(bs, tile_q, j, p_sel, p_col, q_sel, q_col, q_sign, cursor, out_p, out_q, f0, fb)
@@ -290,7 +291,7 @@ def _back_paths(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz
             p = ppos[k]
             if p != k - 1:
                 _carry_from(bs, ratio, p)
-            _back_step(bs, ratio, k, k, fi, R, L, zcol, xz, tile_p, tile_q, 0, 1.0)
+            _back_step(bs, ratio, k, k, fi, R, L, zcol, xz, tile_p, tile_q, zero, 1.0)
             if stash[k]:
                 _keep_pressure(bs, ratio, k)
             _gather_sites(bs, tile_q, k, p_sel, p_col, q_sel, q_col, q_sign, cursor, out_p, out_q, f0, fb)
@@ -308,11 +309,12 @@ def _block_paths(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, ch
     fi, om, ew, st, lam0, acc = work
     fb = min(_W, omega.size - f0)
     keep = q_sel.size > 0
+    full = q_sel.size < 0  # False, typed as the groups type theirs: not a second compile of _forward for a literal
     for j in range(p_sel.size):
         keep = keep or p_sel[j] != 0
     _lanes(f0, omega, fi, om)
     n_marks = _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode, root_a,
-                       root_b, False, keep, order, out_p, out_zin, status, ratio, state, rows_at, mark_state,
+                       root_b, full, keep, order, out_p, out_zin, status, ratio, state, rows_at, mark_state,
                        mark_first, mark_end, mark_log2, lam0, acc, fi, om, ew, st)
     if not keep:
         for j in range(p_sel.size):

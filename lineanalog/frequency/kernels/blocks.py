@@ -19,12 +19,12 @@ import numpy as np
 from lineanalog.frequency import memory
 from lineanalog.frequency.kernels.back_substitution import _back_full, _back_sites
 from lineanalog.frequency.kernels.chain_runs import SEGMENT, STATE_ROWS, STATES_WIDTH
-from lineanalog.frequency.kernels.compilation import _W
+from lineanalog.frequency.kernels.compilation import _HELPER, _W
 from lineanalog.frequency.kernels.forward_sweep import ELIMINATE_ROWS, _forward
 from lineanalog.frequency.kernels.intrinsics import _take_block
 
 
-@nb.njit(inline="always")
+@nb.njit(**_HELPER)
 def _lanes(f0, omega, fi, om):
     """The frequency index ``fi`` and ω ``om`` of each lane of the block from f0 (past the end, the last frequency
     again)."""
@@ -47,7 +47,7 @@ def _workspace():
 INPUT_ONLY, SITES, EVERY_NODE = 0, 1, 2
 
 
-@nb.njit(inline="always")
+@nb.njit(**_HELPER)
 def _flag_short_to_open(acc, status, f0, fb):
     """status 1 where the back substitution met a short to an open end inside a run (ω = 0, its |a'|² in
     ``acc`` is 0): the numpy path redoes those frequencies."""

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from lineanalog.frequency.kernels.compilation import _KERNEL, _W
+from lineanalog.frequency.kernels.compilation import _HELPER, _KERNEL, _W
 from lineanalog.frequency.kernels.intrinsics import _fma, _inverse_power_of_two, _log2_of
 
 # Rows of the chain state ``st`` (one array, so that the loop vectoriser needs no run-time alias checks between
@@ -33,7 +33,7 @@ KEEP_SCALES, KEEP_STATES = 1, 2
 STATES_WIDTH = 5 * _W  # a row of KEEP_STATES: a, b (real and imaginary parts) and the rescale, per lane
 
 
-@nb.njit(inline="always")
+@nb.njit(**_HELPER)
 def _keep_state(kept, row, i, ar, ai, br, bi, inv):
     """KEEP_STATES: the state (a, b) a step starts from and the factor its result is rescaled by, in row ``row``
     of the flat ``kept`` (rows of :data:`STATES_WIDTH`: a, b and the rescale, each for all lanes)."""
@@ -88,7 +88,7 @@ def _chain_lanes(st, ratio, k, off, r, lk, c, keep):
             st[_LOG2 * _W + i] += _log2_of(inv)
 
 
-@nb.njit(inline="always")
+@nb.njit(**_HELPER)
 def _affine_step(ar, ai, br, bi, zr, zi, yi):
     """(a', b_p) of one unscaled step of a run through z = zr + j zi into a parent of y = j yi, fused
     (:func:`_fma`)."""

@@ -2,7 +2,7 @@
 
 - :data:`LANES` (``_W`` inside the kernels): the frequencies of one block, the width of every lane loop;
 - ``_KERNEL``: the decorator options of the kernels that run without numba's reference counting, with
-  ``noalias`` (:func:`_noalias_option`);
+  ``noalias`` (:func:`_noalias_option`); ``_HELPER`` those of the small helpers they call;
 - one cache stamp for the whole package (:func:`package_stamp`): a kernel's cache entry is fresh only while
   every module of this package is unchanged, not just the one that defines it.
 
@@ -42,6 +42,19 @@ def _noalias_option() -> dict:
 
 # the kernels that run without reference counting (see _forward) and whose array arguments never overlap
 _KERNEL = dict(cache=True, nogil=True, error_model="numpy", _nrt=False, **_noalias_option())
+# The small helpers of the tree kernels (_keep_state, _affine_step, _back_lanes, _back_start, _carry_from,
+# _keep_pressure, _gather_sites, _lanes, _flag_short_to_open): each compiled once per signature and linked into
+# its callers, where LLVM inlines it (checked in the compiled kernels' LLVM: no call to one is left inside a loop
+# over positions; _lanes and _flag_short_to_open stay calls, once a block), without reference counting and without
+# the CPython and C wrappers numba would otherwise build for each: they are never called from Python, where
+# calling one would crash (a kernel's ``py_func`` run in Python calls its helpers so: the loop and residual
+# kernels' tests do, and their helpers keep inline="always").  As inline="always" each had been typed and lowered
+# again at every call site.  The rest stay inline="always": compiled apart, the lane-loop steps (_chain_lanes,
+# _chain_affine_group, _chain_affine, _eliminate, _back_step, _back_state_lanes, _flush_tile) were left as calls
+# in the runs and the back substitution by LLVM (every-node solves 1.25-1.5x slower), and with the run-ahead
+# tests (_affine_run_ahead, _tabulated_run_ahead) apart the 55-artery Womersley tree's sweep took 1.3x as long.
+_HELPER = dict(nogil=True, error_model="numpy", _nrt=False, no_cpython_wrapper=True, no_cfunc_wrapper=True,
+               **_noalias_option())
 
 
 LANES = 16  # frequencies per block: enough independent chains to hide the latency of one elimination step
