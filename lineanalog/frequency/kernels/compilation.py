@@ -52,7 +52,8 @@ _KERNEL = dict(cache=True, nogil=True, error_model="numpy", _nrt=False, **_noali
 # again at every call site.  The rest stay inline="always": compiled apart, the lane-loop steps (_chain_lanes,
 # _chain_affine_group, _chain_affine, _eliminate, _back_step, _back_state_lanes, _flush_tile) were left as calls
 # in the runs and the back substitution by LLVM (every-node solves 1.25-1.5x slower), and with the run-ahead
-# tests (_affine_run_ahead, _tabulated_run_ahead) apart the 55-artery Womersley tree's sweep took 1.3x as long.
+# tests (_affine_run_ahead, _tabulated_run_ahead) and intrinsics' power-of-two helpers apart the 55-artery
+# Womersley tree's sweep took 1.3x as long (benchmarks/README.md, issue 24).
 _HELPER = dict(nogil=True, error_model="numpy", _nrt=False, no_cpython_wrapper=True, no_cfunc_wrapper=True,
                **_noalias_option())
 
