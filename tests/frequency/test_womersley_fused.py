@@ -121,3 +121,58 @@ def test_the_fused_kernel_is_taken_only_where_it_applies(monkeypatch):
     assert _both(network, circuit, f, monkeypatch)[2] == 1
     # one block of lanes: the tabulated path, which can split the sweep over two threads (kernels._split_forward)
     assert _both(network, circuit, f[:kernels.LANES], monkeypatch)[2] == 0
+
+
+def _kernel_pair(circuit, f):
+    """(fused, tabulated) input impedance and status of the compiled kernels called directly (``f`` may be
+    negative and in any order here: :func:`lineanalog.solve` takes f >= 0 only), on one thread group."""
+    omega = 2.0 * np.pi * f
+    plan = compiled_tree.tree_plan(circuit)
+    xz, xy, _, boundary = compiled_tree._plan_tables(circuit, plan, f, omega)
+    xz = xz.copy()  # the kept buffer is reused
+    root = np.ascontiguousarray(boundary.pressure if boundary.root_mode == 1 else boundary.injection)
+    source = np.ascontiguousarray(boundary.source_admittance)
+    none = np.empty((f.size, 0), dtype=complex)
+    zin_t = np.empty(f.size, dtype=complex)
+    status_t = kernels.tree_solve(plan, omega, xz, xy, boundary.root_mode, root, source, none, none, zin_t,
+                                  full=False, threads=1)
+    zin_f = np.empty(f.size, dtype=complex)
+    status_f = fused.womersley_input_solve(plan, omega, compiled_tree.fused_viscous_arguments(plan, omega), xy,
+                                           boundary.root_mode, root, source, none, zin_f, threads=1)
+    return zin_f, status_f, zin_t, status_t, plan
+
+
+def test_every_way_of_forming_the_block_factors_gives_the_tables_bits():
+    """The fused kernel forms φ per area and block of lanes by one Chebyshev run, two runs (the block's α
+    crossing a piece's edge) or, for anything else, value by value (bessel_ratio._factor_row: lanes out of
+    order, α <= 1 by the series, α >= 128 by Hankel's expansion), conjugated for ω < 0; each value must keep the
+    bits the tabulated path gives it (rounding bound zero, as above).  The frequencies below make every one of
+    these happen, which is checked first from the α of the plan's areas (so the comparison cannot pass by
+    missing a path)."""
+    from lineanalog.physics.bessel_ratio import viscous_speeds
+
+    network = lineanalog.examples.load("stergiopulos1992-55")
+    circuit = _circuit(network)
+    lanes = kernels.LANES
+    rng = np.random.default_rng(7)
+    f = np.concatenate([np.linspace(10.0, 11.0, lanes),  # in order: each area in one piece or two
+                        np.r_[0.0, np.linspace(150.0, 200.0, lanes - 1)],  # 0 Hz (the series), Hankel's range
+                        -np.linspace(10.0, 12.0, 2 * lanes),  # ω < 0: conjugated
+                        rng.permutation(np.geomspace(1e-4, 50.0, 2 * lanes)),  # out of order, α <= 1
+                        [7.0, 3.0, 5.0]])  # a short last block
+    plan = compiled_tree.tree_plan(circuit)
+    radius = np.concatenate([np.sqrt(areas / np.pi) for _, _, areas in plan.womersley_groups])
+    speed, _ = viscous_speeds(2.0 * np.pi * f, plan.womersley_groups)
+    alpha = radius[None, :] * speed[:, :1]  # one blood
+    assert alpha[lanes:2 * lanes].max() >= 128 and 0 < alpha[alpha > 0].min() <= 1
+    first = alpha[:lanes]
+    band = np.where(first < 8, np.floor(first), np.where(first < 32, 8 + np.floor((first - 8) / 2),
+                                                         20 + np.floor((first - 32) / 8)))
+    fitted = np.all((first > 1) & (first < 128), axis=0)
+    one = np.all(band == band[0], axis=0)
+    two = ~one & (np.sum(band == band[0], axis=0) + np.sum(band == band[-1], axis=0) == lanes)
+    assert np.any(fitted & one) and np.any(fitted & two)  # areas whose block is one run, and two
+    zin_f, status_f, zin_t, status_t, _ = _kernel_pair(circuit, f)
+    assert np.array_equal(status_f, status_t)
+    assert np.array_equal(_bits(zin_f), _bits(zin_t))
+    assert np.all(np.isfinite(zin_f[status_f == 0])) and np.count_nonzero(status_f == 0) >= f.size - 1

@@ -57,6 +57,9 @@ The modules, each importing only those before it:
   and one cache stamp for the whole package, so that an edit of a helper recompiles the kernels that inline it;
 - :mod:`~lineanalog.frequency.kernels.intrinsics`: bit casts, the fused multiply-add, the exact power-of-two
   rescale, non-temporal stores and the atomic block counter;
+- :mod:`~lineanalog.frequency.kernels.corrections`: where a branch's tabulated correction comes from, a table
+  per frequency or (for :mod:`~lineanalog.frequency.kernels.womersley`) Σ R_k φ summed from the block's φ per
+  area, chosen by numba from the type of ``xz``;
 - :mod:`~lineanalog.frequency.kernels.chain_runs`: the state along a run of single children and the run functions,
   marks every :data:`SEGMENT` positions;
 - :mod:`~lineanalog.frequency.kernels.forward_sweep`: the elimination at junctions, the sweep over the positions

@@ -16,6 +16,7 @@ import numba as nb
 import numpy as np
 
 from lineanalog.frequency.kernels.compilation import _KERNEL, _W
+from lineanalog.frequency.kernels.corrections import _load_z
 from lineanalog.frequency.kernels.intrinsics import _fma, _inverse_power_of_two, _log2_of
 
 # Rows of the chain state ``st`` (one array, so that the loop vectoriser needs no run-time alias checks between
@@ -233,22 +234,14 @@ def _make_chain_run(keep, name, inline=False):
                 k -= 3
             elif _tabulated_run_ahead(k, chain, zcol, ycol):
                 for j in range(4):  # rows _Z_RE, _Z_IM, then _Z1_RE … _Z3_IM
-                    row = _Z_RE if j == 0 else _Z1_RE + 2 * (j - 1)
-                    col = zcol[k - j]
-                    for i in range(_W):
-                        z = xz[fi[i], col]
-                        st[row * _W + i] = z.real
-                        st[(row + 1) * _W + i] = z.imag
+                    _load_z(xz, fi, zcol[k - j], st, _Z_RE if j == 0 else _Z1_RE + 2 * (j - 1))
                 _chain_affine_group(st, ratio, k, off, R, L, C, keep, True)
                 k -= 3
             elif zc < 0 and yc < 0:
                 _chain_affine(st, ratio, k, off, R[k], L[k], C[k - 1], keep)
             else:  # the tabulated corrections (or 0) into rows _Z_RE … _Y_IM, then the step
                 if zc >= 0:
-                    for i in range(_W):
-                        z = xz[fi[i], zc]
-                        st[_Z_RE * _W + i] = z.real
-                        st[_Z_IM * _W + i] = z.imag
+                    _load_z(xz, fi, zc, st, _Z_RE)
                 else:
                     for i in range(_W):
                         st[_Z_RE * _W + i] = 0.0

@@ -15,6 +15,7 @@ import numpy as np
 
 from lineanalog.frequency.kernels.chain_runs import _ACC, _LOG2, _OMEGA, _chain_run_marked, _chain_run_scales
 from lineanalog.frequency.kernels.compilation import _KERNEL, _W
+from lineanalog.frequency.kernels.corrections import _add_z
 from lineanalog.frequency.kernels.intrinsics import _inverse_power_of_two
 
 # Rows of ``ew``, the scratch of one elimination outside the runs (in :func:`_forward`): the branch's z and a',
@@ -36,11 +37,8 @@ def _eliminate(k, keep, R, L, ppos, srow, zcol, xz, ratio, state, acc, fi, om, e
         ew[_EZ * _W + i] = r
         ew[(_EZ + 1) * _W + i] = om[i] * lk
     col = zcol[k]
-    if col >= 0:
-        for i in range(_W):
-            z = xz[fi[i], col]
-            ew[_EZ * _W + i] += z.real
-            ew[(_EZ + 1) * _W + i] += z.imag
+    if col >= 0:  # rows _ET are free until the loop below writes a' there
+        _add_z(xz, fi, col, ew, _EZ, _ET)
     # The subtree of row sk seen through its branch (z in ew), added into its parent's row sp:
     # a' = a + z b, then (a_p, b_p) <- (a_p a', b_p a' + a_p b), rescaled by a power of two (exact); with
     # ``keep`` also w = b / a' (Q_k = P_p w and P_k = P_p + P_p τ, τ = −z w, see _back_lanes) and |a'|²

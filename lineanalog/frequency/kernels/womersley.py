@@ -1,19 +1,30 @@
-"""The input impedance of a Womersley tree with Womersley's viscous corrections formed block by block inside the
-compiled call, so that no (frequencies × branches) table of them is made before the solve.
+"""The input impedance of a Womersley tree with Womersley's viscous corrections formed inside the compiled sweep,
+so that no table of them per frequency and branch is made.
 
 The tree path (:func:`lineanalog.frequency.compiled_tree._plan_tables`) tabulates xz[f, column] = Σ R_k φ(α_k)
 for every frequency of a chunk (:func:`lineanalog.physics.bessel_ratio.add_viscous_corrections`), then the
-elimination reads it back one block of :data:`LANES` frequencies at a time, a row of 1085 complex values per
-frequency on the 55-artery tree at 1000 cells (16 MiB a chunk, written and read again from memory).  Here each
-thread group, for each block it takes, writes that block's rows only, into a table of LANES rows that stays in
-the cache, by the same compiled routine (:func:`lineanalog.physics.bessel_ratio._viscous_rows`), and sweeps the
-block with the same forward sweep (:func:`lineanalog.frequency.kernels.forward_sweep._forward`), its lanes
-pointing into the block's rows instead of the chunk's.
+elimination reads it back one block of :data:`LANES` frequencies at a time, each lane from its own row: 1085
+complex values per frequency on the 55-artery tree at 1000 cells, written to memory and gathered back.  Here
+each thread group, for each block it takes, makes φ of every distinct area at the block's lanes only, (areas,
+2 LANES) values that stay in the cache (:func:`_block_factors`: 50 kB for the 55-artery tree's 390 areas), and
+sweeps the block with the same forward sweep (:func:`lineanalog.frequency.kernels.forward_sweep._forward`),
+handed the tuple (φ, the Womersley map) instead of a table: each position's Σ R_k φ is summed from the block's
+φ where the sweep reads the correction, for all lanes at once
+(:mod:`lineanalog.frequency.kernels.corrections`).  The cells of a vessel of constant area share one φ (one
+column of the map); a tapered vessel has one per cell.
 
 Every value is made by the same operations in the same order as on the tabulated path (φ value by value, the
-sums Σ R_k φ in the map's order, the sweep unchanged), so the input impedance is bit for bit the same; the
-tests compare the two on every bundled Womersley network.  Used for input-only solves of trees whose only
-tabulated series parts are Womersley's (:func:`lineanalog.frequency.compiled_tree.fused_kernel`).
+sums Σ R_k φ in the map's order from 0, the sweep unchanged), so the input impedance is bit for bit the same; the
+tests compare the two on every bundled Womersley network and on frequencies that take every branch of
+:func:`_block_factors`.  Used for input-only solves of trees whose only tabulated series parts are Womersley's
+(:func:`lineanalog.frequency.compiled_tree.fused_kernel`).
+
+What is left is φ itself: about 64 floating-point operations a value (the two series of degree 15 in powers of
+x, :func:`lineanalog.physics.bessel_ratio._powers_sum`, without fused multiply-adds, which would change its
+bits), 3.4–4 ns a value of one thread in a vector loop, at every distinct area and frequency.  On tapered trees
+the areas are 36–60 % of the nodes (55-artery tree 390 of 1086, Matthys's 37 arteries 634 of 1058), so φ alone
+costs about as much as the whole lossless sweep (about 1.1–1.3 ns a node and frequency): see
+``benchmarks/README.md`` (Womersley).
 """
 
 from __future__ import annotations
@@ -22,60 +33,128 @@ import numba as nb
 import numpy as np
 
 from lineanalog.compiled import thread_pool
-from lineanalog.frequency.kernels.blocks import _scratch, _workspace, block_layout
-from lineanalog.frequency.kernels.compilation import _W
+from lineanalog.frequency.kernels.blocks import _lanes, _scratch, _workspace, block_layout
+from lineanalog.frequency.kernels.compilation import _KERNEL, _W
 from lineanalog.frequency.kernels.forward_sweep import _forward
 from lineanalog.frequency.kernels.intrinsics import _take_block
-from lineanalog.physics.bessel_ratio import _viscous_rows
+from lineanalog.physics.bessel_ratio import _band, _chebyshev_piece, _factor_row, _fitted, _piece_values
 
 __all__ = ["womersley_input_solve"]
+
+
+@nb.njit(inline="always")
+def _fitted_piece(a):
+    """The Chebyshev piece of α (:func:`_chebyshev_piece`), or −1 where φ is not fitted there (NaN too)."""
+    return _chebyshev_piece(a)[0] if _fitted(a) else -1
+
+
+@nb.njit(**_KERNEL)
+def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary, phi, alpha, out_r, out_i, speeds,
+                   flip):
+    """φ of every distinct area d at the block's lanes (lane i at frequency ``fi[i]``) into ``phi[d, i]`` (real
+    part) and ``phi[d, LANES + i]`` (imaginary part), each value by the arithmetic :func:`_viscous_rows` gives
+    it: α = r_d s_f (the same product); in the Chebyshev range its piece's sum (:func:`_piece_values`, each value
+    the same bits whatever its neighbours), else :func:`_factor_row`; conjugated for ω < 0 by the same product
+    with −1 (× 1 elsewhere, which changes no bit).  ``alpha``, ``out_r``, ``out_i`` (LANES), ``speeds``
+    (bloods, LANES) and ``flip`` (LANES) are scratch.
+
+    On frequencies in order an area's α is monotone along the lanes, so they lie in one piece or, in about a
+    fifth of the blocks of the 55-artery tree (390 areas, 1000 frequencies), in two: the lanes before the first
+    one outside the first lane's piece and those after; both are summed as runs of their piece (two short
+    vector loops).  Any other pattern (lanes out of order, three pieces, a value outside the fitted range) goes
+    through :func:`_factor_row`.  Compiled without reference counting: the pieces' coefficient rows are views."""
+    flipped = False
+    for i in range(_W):
+        f = fi[i]
+        flip[i] = -1.0 if sign[f] < 0 else 1.0
+        flipped = flipped or sign[f] < 0
+        for b in range(speed.shape[1]):
+            speeds[b, i] = speed[f, b]
+    n = alpha.size  # LANES, as a value LLVM does not fold: the runs are vector loops, not unrolled whole
+    for d in range(radius.size):
+        r = radius[d]
+        b = blood[d]
+        for i in range(_W):
+            alpha[i] = r * speeds[b, i]
+        first = _fitted_piece(alpha[0])
+        last = _fitted_piece(alpha[n - 1])
+        split = -1  # lanes 0 … split − 1 in the first lane's piece, the others in the last lane's
+        if first >= 0 and last >= 0:
+            low, width = _band(first)
+            high = low + width
+            if first == last:  # nearly always: one comparison reduction, no count
+                inside = True
+                for i in range(n):
+                    a = alpha[i]
+                    inside = inside & (low <= a) & (a < high) & _fitted(a)
+                split = n if inside else -1
+            else:
+                split = 0
+                for i in range(n):
+                    split += np.int64((low <= alpha[i]) & (alpha[i] < high))
+                low2, width2 = _band(last)
+                high2 = low2 + width2
+                inside = True
+                for i in range(n):
+                    a = alpha[i]
+                    own = (low <= a) & (a < high) if i < split else (low2 <= a) & (a < high2)
+                    inside = inside & own & _fitted(a)
+                if not inside:
+                    split = -1
+        if split >= 0:
+            _piece_values(alpha, 0, split, first, real, imaginary, out_r, out_i)
+            if split < n:
+                _piece_values(alpha, split, n, last, real, imaginary, out_r, out_i)
+        else:
+            _factor_row(alpha, coefficients, real, imaginary, out_r, out_i)
+        for i in range(_W):
+            phi[d, i] = out_r[i]
+        if flipped:
+            for i in range(_W):
+                phi[d, _W + i] = flip[i] * out_i[i]
+        else:
+            for i in range(_W):
+                phi[d, _W + i] = out_i[i]
 
 
 @nb.njit(cache=True, nogil=True)
 def _group_input_womersley(g, omega, R, L, C, ppos, srow, zcol, ycol, xy, is_open, chain, root_mode, root_a, root_b,
                            order, p_sel, p_col, out_p, out_zin, status, ratio, state, rows_at, mark_state,
-                           mark_first, mark_end, mark_log2, viscous, xz_block, xy_block, speed_block, sign_block,
-                           counter):
+                           mark_first, mark_end, mark_log2, viscous, phi_block, counter):
     """The blocks of frequencies thread group ``g`` takes from ``counter``, as the input-only group of
-    :mod:`lineanalog.frequency.kernels.blocks` solves them, but for the tables: first the block's rows of the
-    Womersley corrections into ``xz_block[g]`` (LANES rows, every row of the map written) and of the node
-    corrections into ``xy_block[g]`` (copied), then the forward sweep with lane i reading row min(i, fb − 1),
-    fb the frequencies of the block (past the end the last one again, as :func:`blocks._lanes` repeats it).
+    :mod:`lineanalog.frequency.kernels.blocks` solves them, but for the series corrections: first φ of every
+    distinct area at the block's lanes into ``phi_block[g]`` (:func:`_block_factors`), then the forward sweep
+    with ``xz`` the tuple (φ, the Womersley map) from which each position's Σ R_k φ is summed where the sweep
+    reads it (:mod:`lineanalog.frequency.kernels.corrections`).
 
-    ``viscous`` = (radius, blood, indptr, indices, data, coefficients, real, imaginary, speed, sign, assign): the
-    arguments of :func:`_viscous_rows` (``speed`` (nf, bloods) and ``sign`` (nf,) of all frequencies, from which
-    the block's rows are copied into ``speed_block[g]``, ``sign_block[g]``)."""
-    radius, blood, indptr, indices, data, coefficients, real, imaginary, speed, sign, assign = viscous
+    ``viscous`` = (radius, blood, indptr, indices, data, coefficients, real, imaginary, speed, sign): as
+    :func:`lineanalog.physics.bessel_ratio.viscous_arguments` makes them (``speed`` (nf, bloods) and ``sign``
+    (nf,) of all frequencies); the map's rows are the columns of the branches' corrections."""
+    radius, blood, indptr, indices, data, coefficients, real, imaginary, speed, sign = viscous
     nf = omega.size
     n_blocks = -(-nf // _W)
     fi, om, ew, st, lam0, acc = _workspace()
     ratio_g = ratio[g]
     state_g = state[g]
-    xz_g = xz_block[g]
-    xy_g = xy_block[g]
-    speed_g = speed_block[g]
-    sign_g = sign_block[g]
+    phi_g = phi_block[g]
+    xz = (phi_g, indptr, indices, data)
+    alpha = np.empty(_W)
+    out_r = np.empty(_W)
+    out_i = np.empty(_W)
+    speeds = np.empty((speed.shape[1], _W))
+    flip = np.empty(_W)
     keep = p_sel.size < 0  # False, typed as the groups of blocks.py type theirs (not a literal)
     full = keep
-    zero = np.int64(0)
     while True:
         blk = _take_block(counter)
         if blk >= n_blocks:
             break
         f0 = blk * _W
         fb = min(_W, nf - f0)
-        for i in range(_W):
-            f = f0 + min(i, fb - 1)
-            fi[i] = min(i, fb - 1)
-            om[i] = omega[f]
-            sign_g[i] = sign[f]
-            for b in range(speed.shape[1]):
-                speed_g[i, b] = speed[f, b]
-            for col in range(xy.shape[1]):
-                xy_g[i, col] = xy[f, col]
-        _viscous_rows(zero, np.int64(fb), speed_g, sign_g, radius, blood, indptr, indices, data, coefficients, real,
-                      imaginary, xz_g, assign)
-        _forward(f0, omega, R, L, C, ppos, srow, zcol, xz_g, ycol, xy_g, is_open, chain, root_mode, root_a, root_b,
+        _lanes(f0, omega, fi, om)
+        _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary, phi_g, alpha, out_r, out_i,
+                       speeds, flip)
+        _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode, root_a, root_b,
                  full, keep, order, out_p, out_zin, status, ratio_g, state_g, rows_at, mark_state[g], mark_first[g],
                  mark_end[g], mark_log2[g], lam0, acc, fi, om, ew, st)
         for j in range(p_sel.size):
@@ -105,15 +184,11 @@ def womersley_input_solve(plan, omega, viscous, xy, root_mode, root_a, root_b, o
     if np.any(p_sel != 0):
         raise AssertionError("only the source's pressure comes from the forward sweep")
     p_col = np.argsort(p_sel, kind="stable")
-    kz = viscous[2].size - 1  # the rows of the Womersley map: the columns of the branches' corrections
-    xz_block = np.empty((groups, _W, kz), dtype=complex)
-    xy_block = np.empty((groups, _W, xy.shape[1]), dtype=complex)
-    speed_block = np.empty((groups, _W, viscous[8].shape[1]))
-    sign_block = np.empty((groups, _W))
+    phi_block = np.empty((groups, viscous[0].size, 2 * _W))  # φ of each area at a block's lanes, per group
     args = (omega, plan.R, plan.L, plan.C, plan.ppos, plan.srow, plan.zcol, plan.ycol, np.ascontiguousarray(xy),
             plan.is_open, plan.chain, root_mode, root_a, root_b, plan.order, p_sel[p_col], p_col, out_p, out_zin,
-            status, ratio, state, plan.state_position, mark_state, mark_first, mark_end, mark_log2,
-            tuple(viscous) + (True,), xz_block, xy_block, speed_block, sign_block)
+            status, ratio, state, plan.state_position, mark_state, mark_first, mark_end, mark_log2, tuple(viscous),
+            phi_block)
     counter = np.zeros(1, dtype=np.int64)
     if groups == 1:
         _call(_group_input_womersley, 0, *args, counter)
