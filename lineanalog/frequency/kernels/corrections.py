@@ -65,6 +65,13 @@ def _load_z_forms(xz, fi, col, out, row):
         # first term itself where that is −0)
         w = data[start]
         d = np.uint64(indices[start])
+        if stop - start == 2:  # most columns (a cell's two halves, or two cells' meeting): one pass, no reload
+            w2 = data[start + 1]
+            d2 = np.uint64(indices[start + 1])
+            for i in range(_W):
+                out[re + np.uint64(i)] = (0.0 + w * phi[d, np.uint64(i)]) + w2 * phi[d2, np.uint64(i)]
+                out[im + np.uint64(i)] = (0.0 + w * phi[d, np.uint64(_W + i)]) + w2 * phi[d2, np.uint64(_W + i)]
+            return
         for i in range(_W):
             out[re + np.uint64(i)] = 0.0 + w * phi[d, np.uint64(i)]
             out[im + np.uint64(i)] = 0.0 + w * phi[d, np.uint64(_W + i)]
