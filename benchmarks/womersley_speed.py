@@ -9,15 +9,16 @@ to about N cells of one length first, as ``bundled_speed.py --cells`` does, defa
 ``--repeats`` solves in ``--rounds`` rounds that interleave all the cases, the median of the rounds kept, in wall
 clock and in the process's CPU time (both threads; on a loaded machine the steadier of the two).  It prints
 Womersley ÷ lossless per case, the issue's target being ≤ 2; input only both as solved (on trees the corrections
-formed block by block in the compiled call, :mod:`lineanalog.frequency.kernels.womersley`) and by the tabulated path
-(``compiled_tree.FUSED_WOMERSLEY = False``).
+formed inside the compiled sweep from φ per area and block, :mod:`lineanalog.frequency.kernels.womersley`) and by
+the tabulated path (``compiled_tree.FUSED_WOMERSLEY = False``).
 
 For tree circuits it then takes the tabulated path's Womersley input-only solve apart, one thread's CPU time, best
 of ``--repeats``: φ and
 the sum Σ R_k φ into the branch corrections (:func:`lineanalog.physics.bessel_ratio.add_viscous_corrections`),
 φ alone, and the compiled elimination given the finished tables
 (:func:`lineanalog.frequency.kernels.tree_solve`), beside the same elimination of the lossless form, so that the
-floor left by the kernel's reading of a table is visible apart from the cost of φ.
+floor left by the kernel's reading of a table is visible apart from the cost of φ; and the fused input-only kernel
+(φ per area and block of lanes, the sums Σ R_k φ inside the sweep) on one thread, everything it reads made first.
 
 The frequencies run from 0 Hz to the netlist's highest on trees; on a network with loops from f_max/F, because
 a lossless loop's steady flow is indeterminate at 0 Hz (the solver names it).  The load average is printed
@@ -70,6 +71,24 @@ def kernel_time(circuit, f, repeats: int) -> tuple[float, object]:
                                                 zin, full=False, threads=1), repeats), plan
 
 
+def fused_time(circuit, f, repeats: int) -> float:
+    """One thread's time of the fused input-only kernel (:mod:`lineanalog.frequency.kernels.womersley`: φ per area
+    and block, the sums in the sweep), everything it reads made beforehand."""
+    from lineanalog.frequency.compiled_tree import _plan_tables, fused_viscous_arguments, tree_plan
+    from lineanalog.frequency.kernels import womersley
+
+    omega = 2.0 * np.pi * f
+    plan = tree_plan(circuit)
+    _, xy, _, boundary = _plan_tables(circuit, plan, f, omega, viscous=False)
+    root = np.ascontiguousarray(boundary.pressure if boundary.root_mode == 1 else boundary.injection)
+    source = np.ascontiguousarray(boundary.source_admittance)
+    viscous = fused_viscous_arguments(plan, omega)
+    zin = np.empty(f.size, dtype=complex)
+    none = np.empty((f.size, 0), dtype=complex)
+    return best_time(lambda: womersley.womersley_input_solve(plan, omega, viscous, xy, boundary.root_mode, root,
+                                                             source, none, zin, threads=1), repeats)
+
+
 def parts(circuit, lossless, f, repeats: int) -> dict:
     """One thread's time of the pieces of an input-only solve of the tree ``circuit`` (see the module docstring)."""
     from lineanalog.physics import bessel_ratio
@@ -78,6 +97,7 @@ def parts(circuit, lossless, f, repeats: int) -> dict:
     out = {}
     out["kernel_womersley_s"], plan = kernel_time(circuit, f, repeats)
     out["kernel_lossless_s"], _ = kernel_time(lossless, f, repeats)
+    out["kernel_fused_s"] = fused_time(circuit, f, repeats)
     matrix = plan.z_womersley
     table = np.empty((f.size, matrix.shape[0]), dtype=complex)
     out.update(columns=int(matrix.shape[0]), terms=int(matrix.nnz), areas=int(matrix.shape[1]))
@@ -163,7 +183,8 @@ def main(argv=None) -> int:
             print(f"    one thread, input only: phi + sum {1e3 * row['phi_and_sum_s']:.2f} ms (phi alone "
                   f"{1e3 * row['phi_s']:.2f}; {row['areas']} areas, {row['columns']} columns, {row['terms']} "
                   f"terms), kernel {1e3 * row['kernel_womersley_s']:.2f} ms against "
-                  f"{1e3 * row['kernel_lossless_s']:.2f} lossless", flush=True)
+                  f"{1e3 * row['kernel_lossless_s']:.2f} lossless; fused kernel {1e3 * row['kernel_fused_s']:.2f} ms "
+                  f"(x{row['kernel_fused_s'] / row['kernel_lossless_s']:.2f})", flush=True)
         rows.append(row)
     return finish(rows, args.json)
 
