@@ -34,8 +34,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse import csgraph
 
+from lineanalog.circuit import graph
 from lineanalog.errors import SolveError
 from lineanalog.model import profiles as pr
 from lineanalog.model.network import CELL_SHAPES, MAX_CELLS_PER_VESSEL, Network
@@ -211,8 +211,7 @@ class Circuit:
         n = self.n_nodes
         if self.n_branches != n - 1:
             return False
-        joined = sp.coo_matrix((np.ones(self.n_branches), (self.branch_from, self.branch_to)), shape=(n, n))
-        return csgraph.connected_components(joined, directed=False, return_labels=False) == 1
+        return graph.is_tree(n, self.branch_from, self.branch_to)
 
     def layout(self, vessel_name: str) -> VesselLayout:
         return self.layouts[self.network.vessel_index(vessel_name)]

@@ -22,9 +22,8 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.csgraph as csgraph
 
+from lineanalog.circuit import graph
 from lineanalog.circuit.cells import Circuit
 from lineanalog.compiled import compiled_module
 from lineanalog.errors import SolveError
@@ -419,9 +418,7 @@ def check_steady(circuit: Circuit, excitation: Excitation, index: int) -> None:
     shorts = np.flatnonzero(excitation.series[index] == 0)
     # the nodes joined by branches without impedance, in C (a lossless ladder of 1e5 cells: 100 ms as a Python
     # union-find over its branches); k branches among n nodes in c pieces close a loop exactly when k > n − c
-    joined = sp.coo_matrix((np.ones(shorts.size), (circuit.branch_from[shorts], circuit.branch_to[shorts])),
-                           shape=(n, n))
-    pieces, group = csgraph.connected_components(joined, directed=False)
+    pieces, group = graph.connected_components(n, circuit.branch_from[shorts], circuit.branch_to[shorts])
     if shorts.size > n - pieces:  # name the first branch, in branch order, that closes one
         found = _UnionFind(n)
         for b in shorts:

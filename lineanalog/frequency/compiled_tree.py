@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.csgraph as csgraph
 
+from lineanalog.circuit import graph
 from lineanalog.circuit.cells import Circuit, womersley_cell_areas, womersley_viscous_factor
 from lineanalog.compiled import compiled_module
 from lineanalog.frequency import memory
@@ -199,11 +199,9 @@ def _make_plan(circuit: Circuit, tree: _TreeOrder) -> TreePlan:
     # depth-first (pre-)order: every node after its parent, as in the breadth-first order, and each chain of
     # single-child nodes (the cells of a vessel) at consecutive positions, which the kernels sweep as one run
     # with its state held in a few registers' worth of scratch instead of a row per node
-    bf, bt = circuit.branch_from, circuit.branch_to
-    adjacency = sp.coo_matrix((np.ones(2 * nb), (np.concatenate([bf, bt]), np.concatenate([bt, bf]))),
-                              shape=(n, n)).tocsr()
-    order = csgraph.depth_first_order(adjacency, int(tree.order[0]), directed=False,
-                                      return_predecessors=False).astype(np.int64)
+    order = tree.depth_first
+    if order is None:  # (an order made by hand)
+        order = graph.depth_first_order(n, circuit.branch_from, circuit.branch_to, int(tree.order[0]))
     position = np.empty(n, dtype=np.int64)
     position[order] = np.arange(n)
     branch = tree.parent_branch[order].copy()

@@ -43,8 +43,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.csgraph as csgraph
 
+from lineanalog.circuit import graph
 from lineanalog.circuit.cells import Circuit
 from lineanalog.errors import SolveError
 from lineanalog.frequency.assembly import Excitation, assemble, check_steady, flow_samples
@@ -135,9 +135,7 @@ def _make_loop_plan(circuit: Circuit) -> LoopPlan | None:
     n, nb = circuit.n_nodes, circuit.n_branches
     bf, bt = circuit.branch_from, circuit.branch_to
     root = circuit.node_index[circuit.network.source.node]
-    adjacency = sp.coo_matrix((np.ones(2 * nb), (np.concatenate([bf, bt]), np.concatenate([bt, bf]))),
-                              shape=(n, n)).tocsr()
-    order, parent = csgraph.breadth_first_order(adjacency, root, directed=False, return_predecessors=True)
+    order, parent = graph.breadth_first_order(n, bf, bt, root)
     if order.size != n:
         return None
     order = order.astype(np.int64)

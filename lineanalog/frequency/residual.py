@@ -63,7 +63,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from lineanalog.errors import SolveError
 
@@ -98,7 +97,12 @@ def check_finite(values: np.ndarray, names, what: str, f: np.ndarray) -> None:
 def normwise_backward_error(matrix, x: np.ndarray, rhs: np.ndarray) -> float:
     """‖A x − b‖∞ / (‖A‖∞ ‖x‖∞ + ‖b‖∞) of one system (a SciPy sparse or dense matrix); 0 for an all-zero one."""
     residual = matrix @ x - rhs
-    norm = spla.norm(matrix, np.inf) if sp.issparse(matrix) else np.linalg.norm(matrix, np.inf)
+    if sp.issparse(matrix):
+        import scipy.sparse.linalg as spla  # (the sparse path's only: it imports scipy.linalg, ~0.1 s)
+
+        norm = spla.norm(matrix, np.inf)
+    else:
+        norm = np.linalg.norm(matrix, np.inf)
     scale = norm * np.max(np.abs(x), initial=0.0) + np.max(np.abs(rhs), initial=0.0)
     return float(np.max(np.abs(residual)) / scale) if scale > 0 else 0.0
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from lineanalog.circuit.cells import Circuit
 from lineanalog.errors import SolveError
@@ -158,6 +157,8 @@ def _checked_solve(matrix, rhs, permutation, f_hz: float):
     accurate becoming the kept order; a singular matrix, running out of memory or no accurate order is a
     :class:`SolveError` naming the frequency.
     """
+    import scipy.sparse.linalg as spla  # here: it imports scipy.linalg (~0.1 s), which the tree paths never need
+
     limit = BACKWARD_ERROR_LIMIT * np.sqrt(matrix.shape[0]) * np.finfo(float).eps
     attempts = [permutation, "MMD_ATA", "NATURAL"] if permutation is not None else ["COLAMD", "MMD_ATA", "NATURAL"]
     worst = 0.0

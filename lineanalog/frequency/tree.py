@@ -14,9 +14,8 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.csgraph as csgraph
 
+from lineanalog.circuit import graph
 from lineanalog.circuit.cells import Circuit
 from lineanalog.errors import SolveError
 from lineanalog.frequency.assembly import Excitation
@@ -29,6 +28,7 @@ class _TreeOrder:
     parent: np.ndarray
     parent_branch: np.ndarray
     parent_sign: np.ndarray  # +1 when the parent branch points parent -> child
+    depth_first: np.ndarray | None = None  # the nodes in depth-first pre-order (the compiled path's positions)
 
     @functools.cached_property
     def children(self) -> list:
@@ -40,19 +40,18 @@ class _TreeOrder:
 
 
 def tree_order(circuit: Circuit) -> _TreeOrder:
-    """Breadth-first order of the circuit from the source node; raises if the circuit has a loop."""
+    """Breadth-first order of the circuit from the source node (and its depth-first order); raises if the circuit
+    has a loop (:func:`lineanalog.circuit.graph.tree_orders`)."""
     n = circuit.n_nodes
     nb = circuit.n_branches
     if nb != n - 1:
         raise SolveError("the tree solver needs a network without loops; use solver='sparse'")
     bf, bt = circuit.branch_from, circuit.branch_to
-    adjacency = sp.coo_matrix((np.ones(2 * nb), (np.concatenate([bf, bt]), np.concatenate([bt, bf]))),
-                              shape=(n, n)).tocsr()
     root = circuit.node_index[circuit.network.source.node]
-    order, predecessors = csgraph.breadth_first_order(adjacency, root, directed=False)
-    if order.size != n:
+    walks = graph.tree_orders(n, bf, bt, root)
+    if walks is None:
         raise SolveError("the tree solver needs a connected network without loops; use solver='sparse'")
-    parent = predecessors.astype(np.int64)
+    order, parent = walks.breadth_first, walks.predecessors.copy()
     parent[root] = -1
     # n - 1 branches joining n nodes: each branch joins a node to its parent, in one direction or the other
     forward = parent[bt] == bf
@@ -63,8 +62,8 @@ def tree_order(circuit: Circuit) -> _TreeOrder:
     parent_sign[bt[forward]] = 1
     parent_branch[bf[~forward]] = branches[~forward]
     parent_sign[bf[~forward]] = -1
-    return _TreeOrder(order=order.astype(np.int64), parent=parent, parent_branch=parent_branch,
-                      parent_sign=parent_sign)
+    return _TreeOrder(order=order, parent=parent, parent_branch=parent_branch, parent_sign=parent_sign,
+                      depth_first=walks.depth_first)
 
 
 def solve_tree(circuit: Circuit, excitation: Excitation, order: _TreeOrder | None = None, dtype=complex):
