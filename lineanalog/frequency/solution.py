@@ -354,25 +354,34 @@ class Solution:
         # in chunks of frequencies: every term is per frequency, and whole (nf, nodes) temporaries at 1000
         # frequencies were most of a run's time (adan56: 2.9 s of CPU against 0.6 s for the solve itself)
         step = max(1, (1 << 18) // max(c.n_nodes, 1))
-        into, out_of = _scatter_plan(c.branch_from), _scatter_plan(c.branch_to)
+        bf, bt = c.branch_from, c.branch_to
+        into, out_of = _scatter_plan(bf), _scatter_plan(bt)
         for start in range(0, self.f.size, step):
             chunk = slice(start, start + step)
             excitation = assemble(c, self.f[chunk])
             p, q = self.pressure_nodes[chunk], self.branch_flow[chunk]
-            kcl = excitation.shunt * p - excitation.injection
-            e_f, e_t = excitation.convective or (1.0, 1.0)  # a mean flow's branch factors (MeanFlowCells)
-            _scatter_columns(kcl, c.branch_from, q / e_f, np.add, into)
-            _scatter_columns(kcl, c.branch_to, q * e_t, np.subtract, out_of)
+            # the branch flows are scattered onto the nodes node-major (whole rows instead of strided columns:
+            # adan56 at 1000 f, 0.79 → 0.65 s); the products stay in the layout they had, since numpy's complex
+            # products need not give the same bits in another (its SIMD and strided loops differ)
+            kcl = np.ascontiguousarray((excitation.shunt * p - excitation.injection).T)
+            if excitation.convective is None:  # (factors of 1 would change no magnitude below)
+                into_node = out_of_node = np.ascontiguousarray(q.T)
+                drop = p[:, bf] - p[:, bt]
+            else:  # a mean flow's branch factors (MeanFlowCells)
+                e_f, e_t = excitation.convective
+                into_node, out_of_node = np.ascontiguousarray((q / e_f).T), np.ascontiguousarray((q * e_t).T)
+                drop = e_f * p[:, bf] - p[:, bt] / e_t
+            _scatter_rows(kcl, bf, into_node, np.add, into)
+            _scatter_rows(kcl, bt, out_of_node, np.subtract, out_of)
             free = np.ones(c.n_nodes, dtype=bool)
             free[list(excitation.fixed)] = False
             # (np.maximum, not max: a NaN anywhere stays NaN, as in one pass)
             flow_max = np.maximum(flow_max, np.max(np.abs(q)) if q.size else 0.0)
             injection_max = np.maximum(injection_max, np.max(np.abs(excitation.injection)))
-            drop = e_f * p[:, c.branch_from] - p[:, c.branch_to] / e_t
             law = drop - excitation.series * q
             pressure_max = np.maximum(pressure_max, np.max(np.abs(p)))
             if np.any(free):  # every node may be fixed
-                kcl_worst = np.maximum(kcl_worst, np.max(np.abs(kcl[:, free])))
+                kcl_worst = np.maximum(kcl_worst, np.max(np.abs(kcl[free])))
             if law.size:
                 law_worst = np.maximum(law_worst, np.max(np.abs(law)))
         flow_scale = max(flow_max, injection_max) or 1.0  # all-zero: absolute
@@ -500,7 +509,7 @@ class Solution:
 
 def _scatter_plan(index) -> list:
     """The positions k of ``index`` in passes: the first use of each value of ``index`` (in the order of k), then
-    the second, ...; within a pass no value repeats (see :func:`_scatter_columns`)."""
+    the second, ...; within a pass no value repeats (see :func:`_scatter_rows`)."""
     order = np.argsort(index, kind="stable")
     ranked = index[order]
     first = np.r_[0, np.flatnonzero(ranked[1:] != ranked[:-1]) + 1] if ranked.size else np.zeros(0, dtype=int)
@@ -508,14 +517,14 @@ def _scatter_plan(index) -> list:
     return [order[rank == r] for r in range(int(rank.max()) + 1 if rank.size else 0)]
 
 
-def _scatter_columns(target, index, values, operation, plan=None) -> None:
-    """``operation.at(target.T, index, values.T)`` — each column ``values[:, k]`` applied to column ``index[k]``
-    of ``target`` in the order of k — as a few fancy-indexed updates, one per pass of :func:`_scatter_plan`, so
-    that every element sees the same operations in the same order (the same bits), without ``at``'s
-    element-by-element loop over strided columns."""
+def _scatter_rows(target, index, values, operation, plan=None) -> None:
+    """``operation.at(target, index, values)`` — each row ``values[k]`` applied to row ``index[k]`` of ``target``
+    in the order of k — as a few fancy-indexed updates, one per pass of :func:`_scatter_plan`, so that every
+    element sees the same operations in the same order (the same bits), without ``at``'s element-by-element
+    loop."""
     for chosen in _scatter_plan(index) if plan is None else plan:
-        columns = index[chosen]
-        target[:, columns] = operation(target[:, columns], values[:, chosen])
+        rows = index[chosen]
+        target[rows] = operation(target[rows], values[chosen])
 
 
 def _broadcast(array, ndim):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import lineanalog
-from lineanalog.frequency.solution import _scatter_columns
+from lineanalog.frequency.solution import _scatter_rows
 
 
 def _loop_interpolation(solution, vessel, s):
@@ -35,15 +35,15 @@ def test_pressure_along_a_vessel_is_np_interp_per_frequency(name):
 
 
 @pytest.mark.parametrize("seed", range(40))
-def test_scatter_columns_is_ufunc_at(seed):
+def test_scatter_rows_is_ufunc_at(seed):
     rng = np.random.default_rng(seed)
     n, m, nf = int(rng.integers(1, 40)), int(rng.integers(0, 90)), int(rng.integers(1, 5))
     index = rng.integers(0, n, m)  # repeated nodes, as at a junction
-    target = rng.standard_normal((nf, n)) + 1j * rng.standard_normal((nf, n))
-    values = (rng.standard_normal((nf, m)) + 1j * rng.standard_normal((nf, m))) * 10.0 ** rng.uniform(-9, 9, m)
+    target = rng.standard_normal((n, nf)) + 1j * rng.standard_normal((n, nf))
+    values = (rng.standard_normal((m, nf)) + 1j * rng.standard_normal((m, nf))) * 10.0 ** rng.uniform(-9, 9, m)[:, None]
     for operation in (np.add, np.subtract):
         expected = target.copy()
-        operation.at(expected.T, index, values.T)
+        operation.at(expected, index, values)
         got = target.copy()
-        _scatter_columns(got, index, values, operation)
+        _scatter_rows(got, index, values, operation)
         assert got.tobytes() == expected.tobytes()
