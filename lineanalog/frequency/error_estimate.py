@@ -140,13 +140,7 @@ def estimate_discretisation_error(solution, solve) -> ErrorEstimate:
     both_infinite = np.isinf(z) & np.isinf(z_fine)
     zin = np.where(both_infinite | (z == z_fine), 0.0, np.where(np.isinf(z) | np.isinf(z_fine), np.nan, zin))
 
-    difference = np.zeros(solution.f.size)
-    largest = np.zeros(solution.f.size)
-    for name in circuit.network.vessel_names:
-        positions, coarse = solution.pressure_profile(name)
-        on_fine = fine.pressure(name, positions)  # the coarse nodes are fine nodes: weights 0 and 1
-        difference = np.maximum(difference, np.max(np.abs(coarse - on_fine), axis=1))
-        largest = np.maximum(largest, np.max(np.abs(on_fine), axis=1))
+    difference, largest = _node_differences(solution, fine)
     with np.errstate(divide="ignore", invalid="ignore"):
         pressure = np.where(largest > 0, factor * difference / largest, 0.0)
     network = circuit.network
@@ -159,6 +153,71 @@ def estimate_discretisation_error(solution, solve) -> ErrorEstimate:
     natural = np.where(both_infinite, 0.0, np.where(np.isfinite(natural), natural, np.nan))
     return ErrorEstimate(f=solution.f.copy(), input_impedance=zin, pressure=pressure, order=order,
                          cells=int(circuit.n_cells), input_scale=scale, input_impedance_natural=natural)
+
+
+def _node_differences(solution, fine) -> tuple[np.ndarray, np.ndarray]:
+    """Per frequency, the largest |P − P_fine| over the nodes of every vessel of ``solution`` and the largest |P_fine|
+    there, P_fine read off ``fine`` at the node's position (the coarse nodes are fine nodes: weights 0 and 1).
+
+    The arithmetic of ``fine.pressure(vessel, positions)`` (np.interp's, :meth:`Solution._interpolate`) vessel by
+    vessel, done for the nodes of all vessels at once in chunks of frequencies: the loop over vessels with its
+    (frequencies × nodes) gathers had been 76 ms of adan56's estimate (77 vessels, 81 f), for the same bits (the
+    same operations per value, and maxima, which do not depend on the order)."""
+    nf = solution.f.size
+    coarse_nodes, low, high, width, offset, take, direct = [], [], [], [], [], [], []
+    for name in solution.network.vessel_names:
+        layout, fine_layout = solution.circuit.layout(name), fine.circuit.layout(name)
+        s, positions, nodes = layout.pressure_positions, fine_layout.pressure_positions, fine_layout.pressure_nodes
+        n = len(positions)
+        if not (np.all(np.isfinite(s)) and s.min(initial=0.0) >= positions[0] and s.max(initial=0.0) <= positions[-1]):
+            return _node_differences_by_vessel(solution, fine)  # (never: node positions lie in the vessel)
+        below = np.searchsorted(positions, s, side="right") - 1
+        j = np.clip(below, 0, max(n - 2, 0))
+        after = np.minimum(j + 1, n - 1)
+        nearest = np.clip(below, 0, n - 1)
+        coarse_nodes.append(layout.pressure_nodes)
+        low.append(nodes[j])
+        high.append(nodes[after])
+        width.append(positions[after] - positions[j])
+        offset.append(s - positions[j])
+        take.append(nodes[nearest])  # a position at a sample takes it
+        direct.append((positions[nearest] == s) | (n == 1))
+    coarse_nodes, low, high, width, offset, take, direct = (
+        np.concatenate(a) for a in (coarse_nodes, low, high, width, offset, take, direct))
+    between = np.flatnonzero(~direct)  # (the position of a node computed for both counts may differ by rounding)
+    difference, largest = np.zeros(nf), np.zeros(nf)
+    step = max(1, (1 << 17) // max(coarse_nodes.size, 1))
+    for start in range(0, nf, step):
+        rows = slice(start, start + step)
+        values = fine.pressure_nodes[rows]
+        # a sample itself where a node is one (the interpolation's p.real + 1j p.imag differs from it in the sign
+        # of a zero part at most, which no magnitude below sees)
+        on_fine = values[:, take]
+        if between.size:
+            parts = []
+            for part in (values.real, values.imag):
+                with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+                    slope = (part[:, high[between]] - part[:, low[between]]) / width[between]
+                    parts.append(slope * offset[between] + part[:, low[between]])
+            on_fine[:, between] = parts[0] + 1j * parts[1]
+        if not np.isfinite(on_fine).all():  # np.interp's own fallbacks for non-finite slopes: vessel by vessel
+            return _node_differences_by_vessel(solution, fine)
+        coarse = solution.pressure_nodes[rows][:, coarse_nodes]
+        difference[rows] = np.maximum(difference[rows], np.max(np.abs(coarse - on_fine), axis=1))
+        largest[rows] = np.maximum(largest[rows], np.max(np.abs(on_fine), axis=1))
+    return difference, largest
+
+
+def _node_differences_by_vessel(solution, fine) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_node_differences` through ``fine.pressure``, one vessel at a time."""
+    difference = np.zeros(solution.f.size)
+    largest = np.zeros(solution.f.size)
+    for name in solution.network.vessel_names:
+        positions, coarse = solution.pressure_profile(name)
+        on_fine = fine.pressure(name, positions)  # the coarse nodes are fine nodes: weights 0 and 1
+        difference = np.maximum(difference, np.max(np.abs(coarse - on_fine), axis=1))
+        largest = np.maximum(largest, np.max(np.abs(on_fine), axis=1))
+    return difference, largest
 
 
 def _tolerance_vessels(network) -> list:
