@@ -171,14 +171,14 @@ def _make_loop_plan(circuit: Circuit) -> LoopPlan | None:
     last_child = np.zeros(n, dtype=np.bool_)
     last_child[1:] = np.append(ppos[2:] != ppos[1:-1], True)[:n - 1]
     # the chords' ends and all their ancestors, numbered in increasing position (the root is always one)
-    marked = np.zeros(n, dtype=bool)
-    marked[0] = True
-    climbing = np.unique(np.concatenate([chord_from, chord_to]))
-    while climbing.size:  # all ends a step up at a time, until each meets a position already marked
-        climbing = climbing[~marked[climbing]]
-        marked[climbing] = True
-        climbing = np.unique(ppos[climbing])
-    anc_pos = np.flatnonzero(marked).astype(np.int64)
+    marked = bytearray(n)
+    marked[0] = 1
+    up = ppos.tolist()
+    for end in np.concatenate([chord_from, chord_to]).tolist():  # each end up until it meets a marked position
+        while not marked[end]:  # (a Python loop: the ancestors are a few thousand positions at most, and a
+            marked[end] = 1  # numpy step per level, up to the depth of a chord end, had been 60 ms a plan)
+            end = up[end]
+    anc_pos = np.flatnonzero(np.frombuffer(marked, dtype=np.uint8)).astype(np.int64)
     anc = np.full(n, -1, dtype=np.int64)
     anc[anc_pos] = np.arange(anc_pos.size)
 
