@@ -17,7 +17,8 @@ each as the median of ``--repeats`` fresh processes (wall clock and the process'
   (every node), once each (minutes under load).
 
 The machine is shared: every table states the load (``os.getloadavg``) before and after, and CPU time is the
-number to compare between loads.
+number to compare between loads.  The timed processes run without ``PYTHONDONTWRITEBYTECODE`` (the warm-up runs
+write the checkout's bytecode, as an installed copy has it).
 """
 
 from __future__ import annotations
@@ -125,7 +126,10 @@ def main() -> None:
     import lineanalog.examples
 
     python = sys.executable
-    env = dict(os.environ)
+    # bytecode written and read as after a pip install: with PYTHONDONTWRITEBYTECODE set (as in some shells and
+    # containers) every fresh process of a checkout whose __pycache__ is empty compiles lineanalog's modules from
+    # source again, ~0.1 s of CPU time that no installed copy pays
+    env = {key: value for key, value in os.environ.items() if key != "PYTHONDONTWRITEBYTECODE"}
     env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
     results = {"load_before": os.getloadavg()}
     print(f"load {os.getloadavg()[0]:.2f}; repeats {args.repeats}; median wall / CPU s per fresh process")
