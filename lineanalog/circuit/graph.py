@@ -14,7 +14,8 @@ time here, a tenth of a small ``lineanalog run``, for walks that take a few mill
   hooking roots and pointer jumping;
 - the walks of any other graph (the loop solver's spanning tree), up to :data:`PYTHON_LIMIT` nodes + branches, in
   Python (about 1 µs per node and branch);
-- larger ones by csgraph, imported then (its C loops repay the import there).
+- larger ones by csgraph, imported then (its C loops repay the import there), and every graph once the process
+  has imported csgraph anyway (then its walks are the cheaper).
 
 The orders are those of csgraph's algorithms on the adjacency matrix in canonical form (each node's neighbours in
 ascending order, a pair joined twice counted once), which is what csgraph makes of the matrix
@@ -26,12 +27,13 @@ Imports numpy only (scipy.sparse.csgraph above the limits).
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["TREE_LIMIT", "PYTHON_LIMIT", "NO_PREDECESSOR", "TreeOrders", "is_tree", "tree_orders",
-           "breadth_first_order", "depth_first_order", "connected_components"]
+__all__ = ["TREE_LIMIT", "PYTHON_LIMIT", "PREFER_LOADED_CSGRAPH", "NO_PREDECESSOR", "TreeOrders", "is_tree",
+           "tree_orders", "breadth_first_order", "depth_first_order", "connected_components"]
 
 TREE_LIMIT = 1 << 15
 """Branches up to which :func:`tree_orders`, :func:`is_tree` and :func:`connected_components` walk a graph in
@@ -64,7 +66,7 @@ def is_tree(n: int, first, second) -> bool:
     second = np.asarray(second, dtype=np.int64)
     if first.size != n - 1:
         return False
-    if first.size > TREE_LIMIT:
+    if _csgraph(first.size > TREE_LIMIT):
         from scipy.sparse import csgraph
 
         return csgraph.connected_components(_csgraph_adjacency(n, first, second), directed=False,
@@ -101,7 +103,7 @@ def tree_orders(n: int, first, second, start: int) -> TreeOrders | None:
     m = first.size
     if m != n - 1:
         return None
-    if m > TREE_LIMIT:
+    if _csgraph(m > TREE_LIMIT):
         return _csgraph_tree_orders(n, first, second, start)
     if n == 1:
         return TreeOrders(np.array([start], dtype=np.int64), np.array([start], dtype=np.int64),
@@ -163,8 +165,19 @@ def _csgraph_tree_orders(n: int, first: np.ndarray, second: np.ndarray, start: i
     return TreeOrders(depth_first.astype(np.int64), breadth_first.astype(np.int64), predecessors.astype(np.int64))
 
 
+PREFER_LOADED_CSGRAPH = True
+"""Walk every graph by csgraph once the process has imported it anyway (its walks are then the cheaper: a study
+that builds thousands of circuits would otherwise pay a few ms of numpy per circuit).  The tests turn it off to
+compare the two ways."""
+
+
+def _csgraph(large: bool) -> bool:
+    """Whether to walk by csgraph: for a ``large`` graph, or when the process has imported it already."""
+    return large or (PREFER_LOADED_CSGRAPH and "scipy.sparse.csgraph" in sys.modules)
+
+
 def _python(n: int, first: np.ndarray) -> bool:
-    return n + first.size <= PYTHON_LIMIT
+    return not _csgraph(n + first.size > PYTHON_LIMIT)
 
 
 def _neighbours(n: int, first: np.ndarray, second: np.ndarray):
@@ -247,7 +260,7 @@ def connected_components(n: int, first, second) -> tuple[int, np.ndarray]:
     hooks onto no one is met by a hooked root in the next), so O(log n) passes."""
     first = np.asarray(first, dtype=np.int64)
     second = np.asarray(second, dtype=np.int64)
-    if first.size > TREE_LIMIT:
+    if _csgraph(first.size > TREE_LIMIT):
         from scipy.sparse import csgraph
 
         return csgraph.connected_components(_csgraph_adjacency(n, first, second), directed=False)

@@ -50,7 +50,9 @@ def graphs(draw, tree=False):
 
 @pytest.fixture(params=["own", "csgraph"])
 def walker(request, monkeypatch):
-    """The module as used (numpy / Python walks), or with its limits at zero (csgraph behind the same calls)."""
+    """The module's own walks (numpy / Python; this test imports csgraph, which the module would otherwise use
+    from then on), or csgraph behind the same calls (the limits at zero)."""
+    monkeypatch.setattr(graph, "PREFER_LOADED_CSGRAPH", False)
     if request.param == "csgraph":
         monkeypatch.setattr(graph, "TREE_LIMIT", -1)
         monkeypatch.setattr(graph, "PYTHON_LIMIT", -1)
@@ -60,9 +62,10 @@ def walker(request, monkeypatch):
 @settings(max_examples=150, deadline=None)
 @given(graphs())
 def test_walks_of_any_graph_are_csgraphs(sample):
-    kept = graph.TREE_LIMIT, graph.PYTHON_LIMIT
-    for limits in (kept, (-1, -1)):  # (set by hand: hypothesis does not rerun function-scoped fixtures)
+    kept = graph.TREE_LIMIT, graph.PYTHON_LIMIT, graph.PREFER_LOADED_CSGRAPH
+    for limits in (kept[:2], (-1, -1)):  # (set by hand: hypothesis does not rerun function-scoped fixtures)
         graph.TREE_LIMIT, graph.PYTHON_LIMIT = limits
+        graph.PREFER_LOADED_CSGRAPH = False  # (this test has imported csgraph)
         try:
             n, first, second, start = sample
             matrix = adjacency(n, first, second)
@@ -79,7 +82,7 @@ def test_walks_of_any_graph_are_csgraphs(sample):
             assert graph.is_tree(n, first, second) == is_tree
             assert (graph.tree_orders(n, first, second, start) is not None) == is_tree
         finally:
-            graph.TREE_LIMIT, graph.PYTHON_LIMIT = kept
+            graph.TREE_LIMIT, graph.PYTHON_LIMIT, graph.PREFER_LOADED_CSGRAPH = kept
 
 
 @settings(max_examples=150, deadline=None)
@@ -87,7 +90,11 @@ def test_walks_of_any_graph_are_csgraphs(sample):
 def test_tree_orders_are_csgraphs(sample):
     n, first, second, start = sample
     matrix = adjacency(n, first, second)
-    walks = graph.tree_orders(n, first, second, start)
+    kept, graph.PREFER_LOADED_CSGRAPH = graph.PREFER_LOADED_CSGRAPH, False  # (this test has imported csgraph)
+    try:
+        walks = graph.tree_orders(n, first, second, start)
+    finally:
+        graph.PREFER_LOADED_CSGRAPH = kept
     order, predecessors = csgraph.breadth_first_order(matrix, start, directed=False)
     assert np.array_equal(walks.breadth_first, order)
     assert np.array_equal(walks.predecessors, predecessors)
@@ -121,3 +128,16 @@ def test_large_trees_both_ways(walker, shape):
     # the last branch (to a leaf) replaced by a second copy of the first: a loop, and a node alone
     assert not walker.is_tree(n, np.r_[first[:-1], first[0]], np.r_[second[:-1], second[0]])
     assert walker.tree_orders(n, np.r_[first[:-1], first[0]], np.r_[second[:-1], second[0]], start) is None
+
+
+def test_once_csgraph_is_imported_it_walks(monkeypatch):
+    """With csgraph imported (as this test has), the module walks by it whatever the size: the same arrays."""
+    calls = []
+    real = csgraph.breadth_first_order
+    monkeypatch.setattr(csgraph, "breadth_first_order", lambda *a, **k: calls.append(1) or real(*a, **k))
+    n, first, second = 4, np.array([0, 1, 2]), np.array([1, 2, 3])
+    walks = graph.tree_orders(n, first, second, 0)
+    assert calls and np.array_equal(walks.breadth_first, [0, 1, 2, 3])
+    monkeypatch.setattr(graph, "PREFER_LOADED_CSGRAPH", False)
+    calls.clear()
+    assert np.array_equal(graph.tree_orders(n, first, second, 0).breadth_first, [0, 1, 2, 3]) and not calls
