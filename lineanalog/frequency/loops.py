@@ -43,8 +43,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.csgraph as csgraph
 
+from lineanalog.circuit import graph
 from lineanalog.circuit.cells import Circuit
 from lineanalog.errors import SolveError
 from lineanalog.frequency.assembly import Excitation, assemble, check_steady, flow_samples
@@ -135,9 +135,7 @@ def _make_loop_plan(circuit: Circuit) -> LoopPlan | None:
     n, nb = circuit.n_nodes, circuit.n_branches
     bf, bt = circuit.branch_from, circuit.branch_to
     root = circuit.node_index[circuit.network.source.node]
-    adjacency = sp.coo_matrix((np.ones(2 * nb), (np.concatenate([bf, bt]), np.concatenate([bt, bf]))),
-                              shape=(n, n)).tocsr()
-    order, parent = csgraph.breadth_first_order(adjacency, root, directed=False, return_predecessors=True)
+    order, parent = graph.breadth_first_order(n, bf, bt, root)
     if order.size != n:
         return None
     order = order.astype(np.int64)
@@ -173,14 +171,14 @@ def _make_loop_plan(circuit: Circuit) -> LoopPlan | None:
     last_child = np.zeros(n, dtype=np.bool_)
     last_child[1:] = np.append(ppos[2:] != ppos[1:-1], True)[:n - 1]
     # the chords' ends and all their ancestors, numbered in increasing position (the root is always one)
-    marked = np.zeros(n, dtype=bool)
-    marked[0] = True
-    climbing = np.unique(np.concatenate([chord_from, chord_to]))
-    while climbing.size:  # all ends a step up at a time, until each meets a position already marked
-        climbing = climbing[~marked[climbing]]
-        marked[climbing] = True
-        climbing = np.unique(ppos[climbing])
-    anc_pos = np.flatnonzero(marked).astype(np.int64)
+    marked = bytearray(n)
+    marked[0] = 1
+    up = ppos.tolist()
+    for end in np.concatenate([chord_from, chord_to]).tolist():  # each end up until it meets a marked position
+        while not marked[end]:  # (a Python loop: the ancestors are a few thousand positions at most, and a
+            marked[end] = 1  # numpy step per level, up to the depth of a chord end, had been 60 ms a plan)
+            end = up[end]
+    anc_pos = np.flatnonzero(np.frombuffer(marked, dtype=np.uint8)).astype(np.int64)
     anc = np.full(n, -1, dtype=np.int64)
     anc[anc_pos] = np.arange(anc_pos.size)
 
