@@ -131,15 +131,44 @@ def write_csv_tables(solution, directory, system: str = "CGS", along: bool = Tru
 
 
 def write_npz(solution, path) -> Path:
-    """Complex arrays (SI) with labels and metadata, frequency-first."""
+    """Complex arrays (SI) with labels and metadata, frequency-first: the file :func:`numpy.savez` writes (see
+    :func:`_write_npz`)."""
     circuit = solution.circuit
+    arrays = dict(
+        f_Hz=solution.f, pressure_Pa=solution.pressure_nodes, branch_flow_m3_per_s=solution.branch_flow,
+        flow_samples_m3_per_s=solution.flow_samples, input_impedance_Pa_s_per_m3=solution.input_impedance(),
+        node_names=np.array(circuit.node_names), node_vessel=circuit.node_vessel,
+        node_position_m=circuit.node_position, branch_from=circuit.branch_from, branch_to=circuit.branch_to,
+        vessel_names=np.array(solution.network.vessel_names),
+        metadata=np.array(json.dumps(metadata(solution))))
     with atomic_path(path) as temporary:
         with open(temporary, "wb") as handle:
-            np.savez(  # uncompressed: complex results compress by a quarter only, at 20x the time
-                handle, f_Hz=solution.f, pressure_Pa=solution.pressure_nodes, branch_flow_m3_per_s=solution.branch_flow,
-                flow_samples_m3_per_s=solution.flow_samples, input_impedance_Pa_s_per_m3=solution.input_impedance(),
-                node_names=np.array(circuit.node_names), node_vessel=circuit.node_vessel,
-                node_position_m=circuit.node_position, branch_from=circuit.branch_from, branch_to=circuit.branch_to,
-                vessel_names=np.array(solution.network.vessel_names),
-                metadata=np.array(json.dumps(metadata(solution))))
+            _write_npz(handle, arrays)
     return Path(path)
+
+
+def _write_npz(handle, arrays: dict) -> None:
+    """What ``np.savez(handle, **arrays)`` writes — a zip archive, stored (uncompressed: complex results compress
+    by a quarter only, at 20x the time), of one ``NAME.npy`` per array, zip64 forced — without its copies: savez
+    hands each array to zipfile in 16 MiB pieces, each first copied into nditer's buffer and then again by
+    ``tobytes``, where a contiguous numeric array's own memory can be handed over as it is (adan56 at 1000
+    frequencies, 100 MB: the writing's CPU time about halves; zipfile's CRC-32 of every byte remains, since the
+    format records it and readers check it).  The same .npy header (:func:`numpy.lib.format.write_array`
+    chooses version 1.0 for any numeric dtype's header) and the same bytes in the same order, so the file is
+    savez's (tests/io/test_outputs.py compares them); other arrays (text, objects) go through
+    :func:`numpy.lib.format.write_array` as in savez."""
+    import zipfile
+
+    from numpy.lib import format as npy
+
+    with zipfile.ZipFile(handle, mode="w", compression=zipfile.ZIP_STORED, allowZip64=True) as archive:
+        for name, value in arrays.items():
+            value = np.asanyarray(value)
+            with archive.open(name + ".npy", "w", force_zip64=True) as member:
+                c_order, f_order = value.flags.c_contiguous, value.flags.f_contiguous
+                if value.dtype.kind in "biufc" and value.dtype.isnative and value.size and (c_order or f_order):
+                    npy.write_array_header_1_0(member, npy.header_data_from_array_1_0(value))
+                    # a Fortran-ordered array's bytes are those of its C-ordered transpose
+                    member.write(memoryview(value if c_order else value.T).cast("B"))
+                else:
+                    npy.write_array(member, value)

@@ -439,3 +439,31 @@ def test_sigterm_while_writing_a_new_folder_leaves_none(tmp_path):
     status, _, err = run_and_terminate(netlist, out)  # out is made for the staging folder, and removed again
     assert status == 128 + signal.SIGTERM, (status, err)
     assert not out.exists()
+
+
+def test_npz_writer_writes_the_bytes_of_savez(tmp_path, monkeypatch):
+    """results.npz is written without savez's copies (lineanalog.io.results._write_npz), yet is savez's file byte
+    for byte: C- and Fortran-ordered complex, real, integer, boolean, empty, strided, text and non-native arrays
+    (zip timestamps frozen, since each member records the time it was written)."""
+    import time as clock
+
+    import numpy as np
+
+    from lineanalog.io.results import _write_npz
+
+    monkeypatch.setattr(clock, "time", lambda: 1.7e9)
+    rng = np.random.default_rng(24)
+    complex_c = rng.standard_normal((7, 5)) + 1j * rng.standard_normal((7, 5))
+    arrays = {"f_Hz": np.linspace(0.0, 25.0, 7), "pressure_Pa": complex_c, "flow": np.asfortranarray(complex_c),
+              "index": np.arange(4), "flags": np.array([True, False]), "empty": np.zeros((0, 3), dtype=complex),
+              "strided": complex_c[:, ::2], "big_endian": np.arange(3, dtype=">f8"),
+              "names": np.array(["aorta", "=a", "β"]), "metadata": np.array('{"units": "SI"}'),
+              "scalar": np.array(2.5)}
+    with open(tmp_path / "ours.npz", "wb") as handle:
+        _write_npz(handle, arrays)
+    with open(tmp_path / "savez.npz", "wb") as handle:
+        np.savez(handle, **arrays)
+    assert (tmp_path / "ours.npz").read_bytes() == (tmp_path / "savez.npz").read_bytes()
+    with np.load(tmp_path / "ours.npz") as back:  # (and it reads back: zipfile checks each member's CRC-32)
+        for name, value in arrays.items():
+            assert back[name].dtype == value.dtype and np.array_equal(back[name], value)
