@@ -359,26 +359,30 @@ class Solution:
         for start in range(0, self.f.size, step):
             chunk = slice(start, start + step)
             excitation = assemble(c, self.f[chunk])
-            p, q = self.pressure_nodes[chunk], self.branch_flow[chunk]
-            # the branch flows are scattered onto the nodes node-major (whole rows instead of strided columns:
-            # adan56 at 1000 f, 0.79 → 0.65 s); the products stay in the layout they had, since numpy's complex
-            # products need not give the same bits in another (its SIMD and strided loops differ)
-            kcl = np.ascontiguousarray((excitation.shunt * p - excitation.injection).T)
+            # Node-major throughout (adan56 at 1000 f: 0.73 → 0.49 s): assemble forms its element values node-major
+            # (series_map @ Z_cellᵀ) and hands out their transposes, so ``.T`` is their own memory, and the
+            # branches' rows of P are whole rows to gather.  Every element sees the operations it did frame
+            # major, in their order, on arrays contiguous both ways (the bits of the numbers returned are those of
+            # the frame-major evaluation, tests/frequency/test_residual_check.py).
+            p, q = np.ascontiguousarray(self.pressure_nodes[chunk].T), np.ascontiguousarray(self.branch_flow[chunk].T)
+            series, shunt = np.ascontiguousarray(excitation.series.T), np.ascontiguousarray(excitation.shunt.T)
+            injection = np.ascontiguousarray(excitation.injection.T)
+            kcl = shunt * p - injection
             if excitation.convective is None:  # (factors of 1 would change no magnitude below)
-                into_node = out_of_node = np.ascontiguousarray(q.T)
-                drop = p[:, bf] - p[:, bt]
+                into_node = out_of_node = q
+                drop = p[bf] - p[bt]
             else:  # a mean flow's branch factors (MeanFlowCells)
-                e_f, e_t = excitation.convective
-                into_node, out_of_node = np.ascontiguousarray((q / e_f).T), np.ascontiguousarray((q * e_t).T)
-                drop = e_f * p[:, bf] - p[:, bt] / e_t
+                e_f, e_t = (np.ascontiguousarray(e.T) for e in excitation.convective)
+                into_node, out_of_node = q / e_f, q * e_t
+                drop = e_f * p[bf] - p[bt] / e_t
             _scatter_rows(kcl, bf, into_node, np.add, into)
             _scatter_rows(kcl, bt, out_of_node, np.subtract, out_of)
             free = np.ones(c.n_nodes, dtype=bool)
             free[list(excitation.fixed)] = False
             # (np.maximum, not max: a NaN anywhere stays NaN, as in one pass)
             flow_max = np.maximum(flow_max, np.max(np.abs(q)) if q.size else 0.0)
-            injection_max = np.maximum(injection_max, np.max(np.abs(excitation.injection)))
-            law = drop - excitation.series * q
+            injection_max = np.maximum(injection_max, np.max(np.abs(injection)))
+            law = drop - series * q
             pressure_max = np.maximum(pressure_max, np.max(np.abs(p)))
             if np.any(free):  # every node may be fixed
                 kcl_worst = np.maximum(kcl_worst, np.max(np.abs(kcl[free])))

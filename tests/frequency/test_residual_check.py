@@ -105,3 +105,28 @@ def test_the_probes_of_the_numpy_path_are_checked(monkeypatch):
     monkeypatch.setattr(tree, "np", _Numpy())
     with pytest.raises(SolveError, match="lost accuracy at 20 Hz"):
         lineanalog.solve(network, f=[20.0], backend="numpy", outputs="input")
+
+
+@pytest.mark.parametrize("name", ["bifurcation", "bifurcation-lumped-load", "circle-of-willis", "fig5-tube-mean-flow"])
+def test_solution_residual_equals_the_plain_evaluation_of_the_circuit_equations(name):
+    """Solution.residual (chunked, node-major, run by ``lineanalog run``) against the circuit equations written out
+    whole and frame-major: Kirchhoff's current law y P − J + Σ_from Q/e_f − Σ_to Q e_t at every free node, and the
+    branch law e_f P_from − P_to/e_t − z Q (e = 1 without a mean flow), each max |·| over the largest term of its
+    kind.  Both evaluate every element with the same operations in the same order, so they agree to the last bit
+    (observed); the bound allows what a reordering could change, every row's terms rounded once more, a few ε of
+    the scale each: 16 ε on ratios of O(ε) (a term dropped or a sign wrong gives O(1))."""
+    solution = lineanalog.solve(lineanalog.examples.load(name), estimate_error=False)
+    c, p, q = solution.circuit, solution.pressure_nodes, solution.branch_flow
+    e = assemble(c, solution.f)
+    e_f, e_t = e.convective if e.convective is not None else (np.ones_like(q), np.ones_like(q))
+    kcl = (e.shunt * p - e.injection).T.copy()
+    np.add.at(kcl, c.branch_from, (q / e_f).T)
+    np.subtract.at(kcl, c.branch_to, (q * e_t).T)
+    kcl[list(e.fixed)] = 0.0  # a fixed node's flow to ground is whatever arrives
+    law = e_f * p[:, c.branch_from] - p[:, c.branch_to] / e_t - e.series * q
+    expected_kcl = np.abs(kcl).max() / max(np.abs(q).max(), np.abs(e.injection).max())
+    expected_law = np.abs(law).max() / np.abs(p).max()
+    kcl_value, law_value = solution.residual()
+    eps = np.finfo(float).eps
+    assert abs(kcl_value - expected_kcl) <= 16 * eps and abs(law_value - expected_law) <= 16 * eps
+    assert 0 < kcl_value < 1e3 * eps and 0 < law_value < 1e3 * eps  # rounding level: sound solves
