@@ -359,11 +359,11 @@ class Solution:
         for start in range(0, self.f.size, step):
             chunk = slice(start, start + step)
             excitation = assemble(c, self.f[chunk])
-            # Node-major throughout (adan56 at 1000 f: 0.73 → 0.49 s): assemble forms its element values node-major
-            # (series_map @ Z_cellᵀ) and hands out their transposes, so ``.T`` is their own memory, and the
-            # branches' rows of P are whole rows to gather.  Every element sees the operations it did frame
-            # major, in their order, on arrays contiguous both ways (the bits of the numbers returned are those of
-            # the frame-major evaluation, tests/frequency/test_residual_check.py).
+            # Node-major throughout (adan56 at 1000 f: 0.68 → 0.56 s, benchmarks/README.md): assemble forms its
+            # element values node-major (series_map @ Z_cellᵀ) and hands out their transposes, so ``.T`` is their
+            # own memory, and the branches' rows of P are whole rows to gather.  Every element sees the operations
+            # it did frame major, in their order, on arrays contiguous both ways (the bits of the numbers returned
+            # are those of the frame-major evaluation, tests/frequency/test_residual_check.py).
             p, q = np.ascontiguousarray(self.pressure_nodes[chunk].T), np.ascontiguousarray(self.branch_flow[chunk].T)
             series, shunt = np.ascontiguousarray(excitation.series.T), np.ascontiguousarray(excitation.shunt.T)
             injection = np.ascontiguousarray(excitation.injection.T)
