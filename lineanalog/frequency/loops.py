@@ -39,6 +39,7 @@ values formed in the loop from the tree path's :class:`~lineanalog.frequency.com
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,6 +48,7 @@ import scipy.sparse as sp
 from lineanalog.circuit import graph
 from lineanalog.circuit.cells import Circuit
 from lineanalog.errors import SolveError
+from lineanalog.frequency import memory
 from lineanalog.frequency.assembly import Excitation, assemble, check_steady, flow_samples
 from lineanalog.frequency.compiled_tree import _check_steady_once, _plan_tables, element_layout, kept_plan
 from lineanalog.frequency.sparse import solve_sparse
@@ -494,19 +496,45 @@ def _run_loop_kernel(kernel, plan, root_mode, tables, tiny, limit, full, check, 
 
     omega, xz, xy, root_a, root_b = tables
     nf = omega.size
+    rows = kernel.loops._scratch_rows(plan.ppos.size, plan.anc_pos.size, plan.n_chords, check and full)
+    cut = (nf // 2) - (nf // 2) % kernel.LANES
+    if threads < 2 or cut == 0:
+        cut = nf
+    first, second = _loop_scratch(rows, kernel.LANES, 2 if cut < nf else 1)
     args = (omega, plan.R, plan.L, plan.C, plan.voigt_ptr, plan.voigt_c, plan.voigt_tau, plan.ppos, plan.zcol, xz,
             plan.ycol, xy, plan.is_open, plan.anc, plan.anc_pos, plan.chord_from, plan.chord_to, plan.chord_R,
             plan.chord_L, plan.chord_zcol, root_mode, root_a, root_b, plan.order, plan.branch, plan.sign,
             plan.chords, plan.last_child, plan.leaf, tiny, limit, full, check, p, q, status, *measured)
-    cut = (nf // 2) - (nf // 2) % kernel.LANES
-    if threads < 2 or cut == 0:
-        cut = nf
-    future = thread_pool().submit(kernel.loop_solve, cut, nf, *args) if cut < nf else None
+    future = thread_pool().submit(kernel.loop_solve, cut, nf, *args, second) if cut < nf else None
     try:
-        kernel.loop_solve(0, cut, *args)
+        kernel.loop_solve(0, cut, *args, first)
     finally:
         if future is not None:
             future.result()
+
+
+_kept = threading.local()  # the loop kernel's scratch, per calling thread (solves in several threads never share)
+
+
+def _loop_scratch(rows: int, lanes: int, count: int):
+    """``count`` scratch arrays (rows, lanes) for :func:`_run_loop_kernel` (the second for its second thread;
+    None if not wanted), kept for the calling thread's next call and grown when one needs more: a fresh large
+    allocation faults every page on first touch, which on PWDB at 81 frequencies (some 20 MB of scratch with the
+    check) had cost more than the kernel's arithmetic.  At most 512 MiB are kept."""
+    kept = getattr(_kept, "scratch", None) or []
+    out = []
+    for i in range(count):
+        if i < len(kept) and kept[i].shape[0] >= rows:
+            out.append(kept[i][:rows])
+        else:
+            buffer = np.empty((rows, lanes))
+            kept = kept[:i] + [buffer] + kept[i + 1:]
+            out.append(buffer)
+    _kept.scratch = kept if sum(a.nbytes for a in kept) <= 512 * 2**20 else None
+    return out[0], (out[1] if count > 1 else None)
+
+
+memory.register_release(lambda: setattr(_kept, "scratch", None))
 
 
 def numpy_loops(circuit: Circuit, plan: LoopPlan, f: np.ndarray, chunk_size: int, out_p, out_q, samples, eta=None,

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from lineanalog.frequency.kernels.compilation import LANES
+from lineanalog.frequency.kernels.compilation import LANES, _noalias_option
 from lineanalog.frequency.kernels.intrinsics import _inverse_power_of_two
 
 
@@ -134,10 +134,221 @@ def _check_chords(k, anc, chord_from, chord_to, chords, chord_R, chord_L, chord_
             js[rt, lane] += size_q
 
 
+@nb.njit(cache=True, nogil=True)
+def _norton_columns(anc, ppos, chord_from, chord_to, n_anc, k):
+    """The columns of the Norton terms c that can be nonzero at each ancestor row, in increasing order:
+    ``cols[r, :ncol[r]]``.  Column 0 (the source's current) is set at the source only and column d + 1 (chord d's
+    unit flow) at chord d's ends; the elimination carries a column only from a child to its parent, so column
+    d + 1 is nonzero only on the paths from chord d's ends to the source, column 0 only at the source.  Every
+    other column stays an exact 0 (0 × finite), which the kernel neither forms nor adds."""
+    m = k + 1
+    mark = np.zeros((n_anc, m), dtype=np.bool_)
+    mark[0, 0] = True
+    for e in range(2 * k):
+        pos = chord_from[e] if e < k else chord_to[e - k]
+        d = e if e < k else e - k
+        while True:
+            mark[anc[pos], d + 1] = True
+            if pos == 0:
+                break
+            pos = ppos[pos]
+    cols = np.empty((n_anc, m), dtype=np.int64)
+    ncol = np.zeros(n_anc, dtype=np.int64)
+    for r in range(n_anc):
+        for j in range(m):
+            if mark[r, j]:
+                cols[r, ncol[r]] = j
+                ncol[r] += 1
+    return cols, ncol
+
+
+@nb.njit(cache=True, nogil=True)
+def _scratch_rows(n, n_anc, k, check):
+    """The rows of :data:`LANES` floats :func:`loop_solve` takes from its ``scratch``: ten per position, two more
+    with the check, four per ancestor and column (k + 1 columns), five more per ancestor with the check."""
+    return 10 * n + 4 * n_anc * (k + 1) + ((2 * n + 5 * n_anc) if check else 0)
+
+
+_TILE = 64  # positions per tile of the output: their rows of the scratch, 64 × 4 rows of 128 bytes, in L1/L2
+
+
+# The lane loops of the kernel's passes over positions, each handed rows of the kernel's arrays (never one row
+# twice): with ``noalias`` LLVM may take each as SIMD code without checking at run time that the rows do not
+# overlap, which inside loop_solve, where a child's row and its parent's are rows of one array, it could not
+# (it left them scalar: ~38 ns per node and frequency for the tree part alone on PWDB, against 2–5 ns for the tree
+# kernels).  Compiled apart (not inline="always", which would drop the noalias) and inlined by LLVM; with their
+# CPython wrappers, for the kernel's ``py_func`` (tests/frequency/test_loop_check.py).  Arithmetic unchanged.
+_LANE = dict(cache=True, nogil=True, error_model="numpy", **_noalias_option())
+
+
+@nb.njit(**_LANE)
+def _eliminate_lanes(a_r, a_i, b_r, b_i, z_r, z_i, t_r, t_i, pa_r, pa_i, pb_r, pb_i, least, apr, api, scr, sci):
+    """One position into its parent: a' = a + z b (into ``t``), (a_p, b_p) <- (a_p a', b_p a' + a_p b) rescaled
+    by an exact power of two, the parent's old a_p and a' times the rescale kept for the Norton terms."""
+    for lane in range(LANES):
+        zr_ = z_r[lane]
+        zi_ = z_i[lane]
+        br_ = b_r[lane]
+        bi_ = b_i[lane]
+        thr = a_r[lane] + (zr_ * br_ - zi_ * bi_)
+        thi = a_i[lane] + (zr_ * bi_ + zi_ * br_)
+        t_r[lane] = thr
+        t_i[lane] = thi
+        ar_ = pa_r[lane]
+        ai_ = pa_i[lane]
+        b_r_ = pb_r[lane]
+        b_i_ = pb_i[lane]
+        nar = ar_ * thr - ai_ * thi
+        nai = ar_ * thi + ai_ * thr
+        nbr = (b_r_ * thr - b_i_ * thi) + (ar_ * br_ - ai_ * bi_)
+        nbi = (b_r_ * thi + b_i_ * thr) + (ar_ * bi_ + ai_ * br_)
+        s = max(max(abs(nar), abs(nai)), max(abs(nbr), abs(nbi)))
+        least[lane] = min(least[lane], s)
+        inv = _inverse_power_of_two(s)
+        apr[lane] = ar_ * inv
+        api[lane] = ai_ * inv
+        pa_r[lane] = nar * inv
+        pa_i[lane] = nai * inv
+        pb_r[lane] = nbr * inv
+        pb_i[lane] = nbi * inv
+        scr[lane] = thr * inv
+        sci[lane] = thi * inv
+
+
+@nb.njit(**_LANE)
+def _norton_lanes(cp_r, cp_i, ck_r, ck_i, scr, sci, apr, api):
+    """A Norton column of the parent, c_p <- c_p a' + a_p c (both rescaled)."""
+    for lane in range(LANES):
+        c_r = cp_r[lane]
+        c_i = cp_i[lane]
+        x_r = ck_r[lane]
+        x_i = ck_i[lane]
+        new_r = c_r * scr[lane] - c_i * sci[lane]
+        new_i = c_r * sci[lane] + c_i * scr[lane]
+        new_r += apr[lane] * x_r - api[lane] * x_i
+        new_i += apr[lane] * x_i + api[lane] * x_r
+        cp_r[lane] = new_r
+        cp_i[lane] = new_i
+
+
+@nb.njit(**_LANE)
+def _norton_scale(cp_r, cp_i, scr, sci):
+    """A Norton column of the parent whose child has none: c_p <- c_p a' (rescaled)."""
+    for lane in range(LANES):
+        c_r = cp_r[lane]
+        c_i = cp_i[lane]
+        cp_r[lane] = c_r * scr[lane] - c_i * sci[lane]
+        cp_i[lane] = c_r * sci[lane] + c_i * scr[lane]
+
+
+@nb.njit(**_LANE)
+def _ancestor_column(q_r, q_i, pp_r, pp_i, c_r, c_i, u_ir, u_ii, u_wr, u_wi, z_r, z_i, a_r, a_i, near):
+    """One column of an ancestor's back substitution: Q = (b P_p − c) / a', P = P_p − z Q where |τ| ≤ 1/2, else
+    P = (a P_p + z c) / a' (both formed, one selected: no branch a lane)."""
+    for lane in range(LANES):
+        ir = u_ir[lane]
+        ii = u_ii[lane]
+        wr = u_wr[lane]
+        wi = u_wi[lane]
+        zr_ = z_r[lane]
+        zi_ = z_i[lane]
+        ar_ = a_r[lane]
+        ai_ = a_i[lane]
+        ppr = pp_r[lane]
+        ppi = pp_i[lane]
+        cr_ = c_r[lane]
+        ci_ = c_i[lane]
+        dr = cr_ * ir - ci_ * ii  # c / a'
+        di = cr_ * ii + ci_ * ir
+        fr = (wr * ppr - wi * ppi) - dr
+        fim = (wr * ppi + wi * ppr) - di
+        xr = (ar_ * ppr - ai_ * ppi) + (zr_ * cr_ - zi_ * ci_)
+        xi = (ar_ * ppi + ai_ * ppr) + (zr_ * ci_ + zi_ * cr_)
+        nr_ = ppr - (zr_ * fr - zi_ * fim)
+        ni_ = ppi - (zr_ * fim + zi_ * fr)
+        fr_ = xr * ir - xi * ii
+        fi_ = xr * ii + xi * ir
+        q_r[lane] = nr_ if near[lane] else fr_
+        q_i[lane] = ni_ if near[lane] else fi_
+
+
+@nb.njit(**_LANE)
+def _back_lanes(t_r, t_i, b_r, b_i, z_r, z_i, a_r, a_i, pp_r, pp_i, p_r, p_i, sg, least, q_r, q_i, w_size,
+                i_size):
+    """A position off the ancestors, substituted back: Q = P_p b / a', P = P_p + P_p τ where |τ| ≤ 1/2 (τ =
+    −z b / a'), else P_p a / a' (both formed, one selected); the signed Q into ``t`` (a' no longer read)."""
+    for lane in range(LANES):
+        thr = t_r[lane]
+        thi = t_i[lane]
+        mag = thr * thr + thi * thi
+        ir = thr / mag
+        ii = -thi / mag
+        br_ = b_r[lane]
+        bi_ = b_i[lane]
+        wr = br_ * ir - bi_ * ii
+        wi = br_ * ii + bi_ * ir
+        least[lane] = min(least[lane], mag)
+        ppr = pp_r[lane]
+        ppi = pp_i[lane]
+        fr = wr * ppr - wi * ppi
+        fim = wr * ppi + wi * ppr
+        zr_ = z_r[lane]
+        zi_ = z_i[lane]
+        taur = -(zr_ * wr - zi_ * wi)
+        taui = -(zr_ * wi + zi_ * wr)
+        ar_ = a_r[lane]
+        ai_ = a_i[lane]
+        xr = ar_ * ir - ai_ * ii
+        xi = ar_ * ii + ai_ * ir
+        close = taur * taur + taui * taui <= 0.25
+        p_r[lane] = (ppr + (ppr * taur - ppi * taui)) if close else (ppr * xr - ppi * xi)
+        p_i[lane] = (ppi + (ppr * taui + ppi * taur)) if close else (ppr * xi + ppi * xr)
+        t_r[lane] = sg * fr
+        t_i[lane] = sg * fim
+        q_r[lane] = fr
+        q_i[lane] = fim
+        w_size[lane] = abs(wr) + abs(wi)
+        i_size[lane] = abs(ir) + abs(ii)
+
+
+@nb.njit(**_LANE)
+def _back_ancestor_lanes(t_r, t_i, b_r, b_i, c_r, c_i, s_r, s_i, pp_r, pp_i, p_r, p_i, sg, least, q_r, q_i,
+                         w_size, i_size):
+    """An ancestor, substituted back: its pressure as superposed (``s``), Q = (P_p b − c) / a' with its Norton
+    term c; the signed Q into ``t``."""
+    for lane in range(LANES):
+        thr = t_r[lane]
+        thi = t_i[lane]
+        mag = thr * thr + thi * thi
+        ir = thr / mag
+        ii = -thi / mag
+        br_ = b_r[lane]
+        bi_ = b_i[lane]
+        wr = br_ * ir - bi_ * ii
+        wi = br_ * ii + bi_ * ir
+        least[lane] = min(least[lane], mag)
+        ppr = pp_r[lane]
+        ppi = pp_i[lane]
+        fr = wr * ppr - wi * ppi
+        fim = wr * ppi + wi * ppr
+        cr_ = c_r[lane]
+        ci_ = c_i[lane]
+        fr -= cr_ * ir - ci_ * ii
+        fim -= cr_ * ii + ci_ * ir
+        p_r[lane] = s_r[lane]
+        p_i[lane] = s_i[lane]
+        t_r[lane] = sg * fr
+        t_i[lane] = sg * fim
+        q_r[lane] = fr
+        q_i[lane] = fim
+        w_size[lane] = abs(wr) + abs(wi)
+        i_size[lane] = abs(ir) + abs(ii)
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol, xz, ycol, xy, is_open, anc,
                anc_pos, chord_from, chord_to, chord_R, chord_L, chord_zcol, root_mode, root_a, root_b, order, branch,
-               sign, chords, last_child, leaf, tiny, limit, full, check, out_p, out_q, status, eta, row):
+               sign, chords, last_child, leaf, tiny, limit, full, check, out_p, out_q, status, eta, row, scratch):
     """Frequencies lo … hi − 1, in blocks of :data:`LANES`: pressures into ``out_p[f, node]``, branch flows into
     ``out_q[f, branch]``; ``status[f] = 1`` where a step met a zero or the result is not finite (the ω = 0
     degeneracies, an exact resonance), for the caller to solve again with the sparse LU.  Positions are the
@@ -146,7 +357,8 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
     position k among the ancestors of the chords' ends (−1 for the others), ``anc_pos`` the inverse.  Without
     ``full`` only the source's pressure and the flows of the branches at the source are written (the input
     impedance's share: the back substitution stops at the source's children), the rest of ``out_p`` and
-    ``out_q`` is left as it was.
+    ``out_q`` is left as it was.  ``scratch`` (rows, :data:`LANES`) holds the large scratch, at least
+    :func:`_scratch_rows` rows, its contents never read before written.
 
     With ``check`` (and ``full``) every row of the nodal equations is measured against the magnitudes its values
     were computed from, as :func:`lineanalog.frequency.loops.solve_loops` derives and measures it (``tiny``, the
@@ -161,29 +373,56 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
     m = k + 1
     n_anc = anc_pos.size
     check = check and full
-    ar = np.empty((n, W))  # after the back substitution has read them, a, b hold the current laws' sums
-    ai = np.empty((n, W))
-    br = np.empty((n, W))
-    bi = np.empty((n, W))
-    zr = np.empty((n, W))
-    zi = np.empty((n, W))
-    tr = np.empty((n, W))
-    ti = np.empty((n, W))
-    pr = np.empty((n, W))
-    pi = np.empty((n, W))
+    if scratch.shape[0] < _scratch_rows(n, n_anc, k, check):  # (never, from the caller): the sparse LU for all
+        status[lo:hi] = 1
+        return
     nc = n if check else 0
-    yr = np.empty((nc, W))  # each node's own admittance, for the check
-    yi = np.empty((nc, W))
-    cr = np.empty((n_anc, m, W))
-    ci = np.empty((n_anc, m, W))
-    qr = np.empty((n_anc, m, W))  # the ancestors' pressures per column
-    qi = np.empty((n_anc, m, W))
     na = n_anc if check else 0
-    sp = np.empty((na, W))  # Σ_j |q_j| |P^j| and Σ_j |q_j| |c^j| of the ancestors' superpositions (q_0 = 1)
-    sn = np.empty((na, W))
-    jr = np.empty((na, W))  # the chords' flows into each ancestor's current law, and their magnitudes
-    ji = np.empty((na, W))
-    js = np.empty((na, W))
+    # the large scratch, rows of the caller's ``scratch`` (kept from call to call: fresh pages fault on first touch,
+    # which had cost more than the arithmetic on PWDB at 81 frequencies)
+    o = 0
+    ar = scratch[o:o + n]  # after the back substitution has read them, a, b hold the current laws' sums
+    o += n
+    ai = scratch[o:o + n]
+    o += n
+    br = scratch[o:o + n]
+    o += n
+    bi = scratch[o:o + n]
+    o += n
+    zr = scratch[o:o + n]
+    o += n
+    zi = scratch[o:o + n]
+    o += n
+    tr = scratch[o:o + n]
+    o += n
+    ti = scratch[o:o + n]
+    o += n
+    pr = scratch[o:o + n]
+    o += n
+    pi = scratch[o:o + n]
+    o += n
+    yr = scratch[o:o + nc]  # each node's own admittance, for the check
+    o += nc
+    yi = scratch[o:o + nc]
+    o += nc
+    cr = scratch[o:o + n_anc * m].reshape((n_anc, m, W))
+    o += n_anc * m
+    ci = scratch[o:o + n_anc * m].reshape((n_anc, m, W))
+    o += n_anc * m
+    qr = scratch[o:o + n_anc * m].reshape((n_anc, m, W))  # the ancestors' pressures per column
+    o += n_anc * m
+    qi = scratch[o:o + n_anc * m].reshape((n_anc, m, W))
+    o += n_anc * m
+    sp = scratch[o:o + na]  # Σ_j |q_j| |P^j| and Σ_j |q_j| |c^j| of the ancestors' superpositions (q_0 = 1)
+    o += na
+    sn = scratch[o:o + na]
+    o += na
+    jr = scratch[o:o + na]  # the chords' flows into each ancestor's current law, and their magnitudes
+    o += na
+    ji = scratch[o:o + na]
+    o += na
+    js = scratch[o:o + na]
+    o += na
     apr = np.empty(W)
     api = np.empty(W)
     scr = np.empty(W)  # a' times the rescale, for the Norton terms
@@ -204,6 +443,27 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
     perm = np.empty(k, dtype=np.int64)
     work = np.empty(k)
     bound = np.empty((W, k))  # (|L||U||q|)_d of the chord system's solution
+    u_ir = np.empty(W)  # an ancestor's 1/a', b/a' and |τ| <= 1/2 per lane, for its columns
+    u_ii = np.empty(W)
+    u_wr = np.empty(W)
+    u_wi = np.empty(W)
+    near = np.empty(W, dtype=np.bool_)
+    fl_r = np.empty((k, W))  # the chord flows by chord and lane, and their magnitudes
+    fl_i = np.empty((k, W))
+    fl_s = np.empty((k, W))
+    s_r = np.empty(W)  # the superpositions' sums (pressure, Norton term) and their magnitudes
+    s_i = np.empty(W)
+    s_s = np.empty(W)
+    n_r = np.empty(W)
+    n_i = np.empty(W)
+    n_s = np.empty(W)
+    cols, ncol = _norton_columns(anc, ppos, chord_from, chord_to, n_anc, k)
+    nan_at = np.empty(W)
+    top = n  # the positions written out: all, or the source and its children (the first, breadth-first)
+    if not full:
+        top = 1
+        while top < n and ppos[top] == 0:
+            top += 1
     for start in range(lo, hi, W):
         for lane in range(W):  # a last block short of lanes repeats its last frequency
             fi[lane] = min(start + lane, hi - 1)
@@ -284,52 +544,17 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
         # c_p a' + a_p c), rescaled by an exact power of two
         for pos in range(n - 1, 0, -1):
             p = ppos[pos]
-            for lane in range(W):
-                zr_ = zr[pos, lane]
-                zi_ = zi[pos, lane]
-                br_ = br[pos, lane]
-                bi_ = bi[pos, lane]
-                thr = ar[pos, lane] + (zr_ * br_ - zi_ * bi_)
-                thi = ai[pos, lane] + (zr_ * bi_ + zi_ * br_)
-                tr[pos, lane] = thr
-                ti[pos, lane] = thi
-                a_r = ar[p, lane]
-                a_i = ai[p, lane]
-                b_r = br[p, lane]
-                b_i = bi[p, lane]
-                nar = a_r * thr - a_i * thi
-                nai = a_r * thi + a_i * thr
-                nbr = (b_r * thr - b_i * thi) + (a_r * br_ - a_i * bi_)
-                nbi = (b_r * thi + b_i * thr) + (a_r * bi_ + a_i * br_)
-                s = max(max(abs(nar), abs(nai)), max(abs(nbr), abs(nbi)))
-                least[lane] = min(least[lane], s)
-                inv = _inverse_power_of_two(s)
-                apr[lane] = a_r * inv
-                api[lane] = a_i * inv
-                ar[p, lane] = nar * inv
-                ai[p, lane] = nai * inv
-                br[p, lane] = nbr * inv
-                bi[p, lane] = nbi * inv
-                scr[lane] = thr * inv
-                sci[lane] = thi * inv
+            _eliminate_lanes(ar[pos], ai[pos], br[pos], bi[pos], zr[pos], zi[pos], tr[pos], ti[pos], ar[p], ai[p],
+                             br[p], bi[p], least, apr, api, scr, sci)
             rp = anc[p]
-            if rp >= 0:
+            if rp >= 0:  # only the parent's columns that can be nonzero (the others stay 0)
                 rk = anc[pos]
-                for j in range(m):
-                    for lane in range(W):
-                        c_r = cr[rp, j, lane]
-                        c_i = ci[rp, j, lane]
-                        t_r = scr[lane]
-                        t_i = sci[lane]
-                        new_r = c_r * t_r - c_i * t_i
-                        new_i = c_r * t_i + c_i * t_r
-                        if rk >= 0:
-                            x_r = cr[rk, j, lane]
-                            x_i = ci[rk, j, lane]
-                            new_r += apr[lane] * x_r - api[lane] * x_i
-                            new_i += apr[lane] * x_i + api[lane] * x_r
-                        cr[rp, j, lane] = new_r
-                        ci[rp, j, lane] = new_i
+                for t in range(ncol[rp]):
+                    j = cols[rp, t]
+                    if rk >= 0:
+                        _norton_lanes(cr[rp, j], ci[rp, j], cr[rk, j], ci[rk, j], scr, sci, apr, api)
+                    else:
+                        _norton_scale(cr[rp, j], ci[rp, j], scr, sci)
         # the source: an imposed pressure (the chords' columns see P = 0 there), or the flow balance at the root
         for lane in range(W):
             if root_mode == 1:
@@ -361,27 +586,14 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                 zi_ = zi[pos, lane]
                 taur = -(zr_ * wr - zi_ * wi)
                 taui = -(zr_ * wi + zi_ * wr)
-                near = taur * taur + taui * taui <= 0.25
-                a_r = ar[pos, lane]
-                a_i = ai[pos, lane]
-                for j in range(m):
-                    ppr = qr[rp, j, lane]
-                    ppi = qi[rp, j, lane]
-                    c_r = cr[r, j, lane]
-                    c_i = ci[r, j, lane]
-                    # c / a'
-                    dr = c_r * ir - c_i * ii
-                    di = c_r * ii + c_i * ir
-                    if near:
-                        fr = (wr * ppr - wi * ppi) - dr
-                        fim = (wr * ppi + wi * ppr) - di
-                        qr[r, j, lane] = ppr - (zr_ * fr - zi_ * fim)
-                        qi[r, j, lane] = ppi - (zr_ * fim + zi_ * fr)
-                    else:
-                        xr = (a_r * ppr - a_i * ppi) + (zr_ * c_r - zi_ * c_i)
-                        xi = (a_r * ppi + a_i * ppr) + (zr_ * c_i + zi_ * c_r)
-                        qr[r, j, lane] = xr * ir - xi * ii
-                        qi[r, j, lane] = xr * ii + xi * ir
+                near[lane] = taur * taur + taui * taui <= 0.25
+                u_ir[lane] = ir
+                u_ii[lane] = ii
+                u_wr[lane] = wr
+                u_wi[lane] = wi
+            for j in range(m):  # column by column
+                _ancestor_column(qr[r, j], qi[r, j], qr[rp, j], qi[rp, j], cr[r, j], ci[r, j], u_ir, u_ii, u_wr, u_wi,
+                                 zr[pos], zi[pos], ar[pos], ai[pos], near)
         # the chord flows, lane by lane: z_d q_d = P_from − P_to with P = P⁰ + Σ q_e Pᵉ
         for lane in range(W):
             for d in range(k):
@@ -399,33 +611,56 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
             if check:
                 _factor_bound(system, rhs, perm, k, work, bound[lane])
         # the ancestors' pressures and Norton terms with the flows found (into column 0); with the check, the
-        # magnitudes they were summed from
+        # magnitudes they were summed from.  Over the lanes column by column (SIMD), each sum in the order d = 0 … k − 1
+        for lane in range(W):
+            for d in range(k):
+                fl_r[d, lane] = flows[lane, d].real
+                fl_i[d, lane] = flows[lane, d].imag
+                fl_s[d, lane] = abs(flows[lane, d].real) + abs(flows[lane, d].imag)
         for r in range(n_anc):
             for lane in range(W):
-                sr = qr[r, 0, lane]
-                si = qi[r, 0, lane]
-                nr = cr[r, 0, lane]
-                ni = ci[r, 0, lane]
-                size_p = abs(sr) + abs(si)
-                size_n = abs(nr) + abs(ni)
-                for d in range(k):
-                    fr = flows[lane, d].real
-                    fim = flows[lane, d].imag
-                    sr += fr * qr[r, d + 1, lane] - fim * qi[r, d + 1, lane]
-                    si += fr * qi[r, d + 1, lane] + fim * qr[r, d + 1, lane]
-                    nr += fr * cr[r, d + 1, lane] - fim * ci[r, d + 1, lane]
-                    ni += fr * ci[r, d + 1, lane] + fim * cr[r, d + 1, lane]
-                    if check:
-                        size_q = abs(fr) + abs(fim)
-                        size_p += size_q * (abs(qr[r, d + 1, lane]) + abs(qi[r, d + 1, lane]))
-                        size_n += size_q * (abs(cr[r, d + 1, lane]) + abs(ci[r, d + 1, lane]))
-                qr[r, 0, lane] = sr
-                qi[r, 0, lane] = si
-                cr[r, 0, lane] = nr
-                ci[r, 0, lane] = ni
+                s_r[lane] = qr[r, 0, lane]
+                s_i[lane] = qi[r, 0, lane]
+                n_r[lane] = cr[r, 0, lane]
+                n_i[lane] = ci[r, 0, lane]
+            if check:
+                for lane in range(W):
+                    s_s[lane] = abs(s_r[lane]) + abs(s_i[lane])
+                    n_s[lane] = abs(n_r[lane]) + abs(n_i[lane])
+            for d in range(k):
+                for lane in range(W):
+                    fr = fl_r[d, lane]
+                    fim = fl_i[d, lane]
+                    x_r = qr[r, d + 1, lane]
+                    x_i = qi[r, d + 1, lane]
+                    s_r[lane] += fr * x_r - fim * x_i
+                    s_i[lane] += fr * x_i + fim * x_r
                 if check:
-                    sp[r, lane] = size_p
-                    sn[r, lane] = size_n
+                    for lane in range(W):
+                        s_s[lane] += fl_s[d, lane] * (abs(qr[r, d + 1, lane]) + abs(qi[r, d + 1, lane]))
+            for t in range(ncol[r]):  # the Norton terms: the columns that can be nonzero here (the rest add 0)
+                j = cols[r, t]
+                if j == 0:
+                    continue
+                for lane in range(W):
+                    fr = fl_r[j - 1, lane]
+                    fim = fl_i[j - 1, lane]
+                    x_r = cr[r, j, lane]
+                    x_i = ci[r, j, lane]
+                    n_r[lane] += fr * x_r - fim * x_i
+                    n_i[lane] += fr * x_i + fim * x_r
+                if check:
+                    for lane in range(W):
+                        n_s[lane] += fl_s[j - 1, lane] * (abs(cr[r, j, lane]) + abs(ci[r, j, lane]))
+            for lane in range(W):
+                qr[r, 0, lane] = s_r[lane]
+                qi[r, 0, lane] = s_i[lane]
+                cr[r, 0, lane] = n_r[lane]
+                ci[r, 0, lane] = n_i[lane]
+            if check:
+                for lane in range(W):
+                    sp[r, lane] = s_s[lane]
+                    sn[r, lane] = n_s[lane]
                     jr[r, lane] = 0.0
                     ji[r, lane] = 0.0
                     js[r, lane] = 0.0
@@ -454,41 +689,12 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                 continue
             r = anc[pos]
             rp = anc[p]
-            for lane in range(W):
-                ir, ii, wr, wi, mag = _through(tr[pos, lane], ti[pos, lane], br[pos, lane], bi[pos, lane])
-                least[lane] = min(least[lane], mag)
-                ppr = pr[p, lane]
-                ppi = pi[p, lane]
-                fr = wr * ppr - wi * ppi
-                fim = wr * ppi + wi * ppr
-                if r >= 0:
-                    c_r = cr[r, 0, lane]
-                    c_i = ci[r, 0, lane]
-                    fr -= c_r * ir - c_i * ii
-                    fim -= c_r * ii + c_i * ir
-                    pr[pos, lane] = qr[r, 0, lane]
-                    pi[pos, lane] = qi[r, 0, lane]
-                else:
-                    zr_ = zr[pos, lane]
-                    zi_ = zi[pos, lane]
-                    taur = -(zr_ * wr - zi_ * wi)
-                    taui = -(zr_ * wi + zi_ * wr)
-                    if taur * taur + taui * taui <= 0.25:
-                        pr[pos, lane] = ppr + (ppr * taur - ppi * taui)
-                        pi[pos, lane] = ppi + (ppr * taui + ppi * taur)
-                    else:
-                        a_r = ar[pos, lane]
-                        a_i = ai[pos, lane]
-                        xr = a_r * ir - a_i * ii
-                        xi = a_r * ii + a_i * ir
-                        pr[pos, lane] = ppr * xr - ppi * xi
-                        pi[pos, lane] = ppr * xi + ppi * xr
-                tr[pos, lane] = sign[pos] * fr  # the branch flow, kept in a' 's row (no longer read)
-                ti[pos, lane] = sign[pos] * fim
-                q_r[lane] = fr
-                q_i[lane] = fim
-                w_size[lane] = abs(wr) + abs(wi)
-                i_size[lane] = abs(ir) + abs(ii)
+            if r >= 0:
+                _back_ancestor_lanes(tr[pos], ti[pos], br[pos], bi[pos], cr[r, 0], ci[r, 0], qr[r, 0], qi[r, 0],
+                                     pr[p], pi[p], pr[pos], pi[pos], sign[pos], least, q_r, q_i, w_size, i_size)
+            else:
+                _back_lanes(tr[pos], ti[pos], br[pos], bi[pos], zr[pos], zi[pos], ar[pos], ai[pos], pr[p], pi[p],
+                            pr[pos], pi[pos], sign[pos], least, q_r, q_i, w_size, i_size)
             if check:
                 # the rows of this position, now substituted back: its parent branch's law P_p − P − z Q, and the
                 # current laws, whose sums wait in the rows of a and b (read for the last time by now): Q leaves
@@ -537,24 +743,35 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                     for lane in range(W):
                         _track(ar[pos, lane], ai[pos, lane], br[pos, lane], limit, worst, scale_at, where, lane,
                                2 * order[pos])
-        for lane in range(min(W, hi - start)):
+        # into the outputs in tiles of positions, every lane of a tile before the next: the tile's rows stay in
+        # the cache (lane by lane over all positions, each of the 16 passes had read every row from memory again)
+        used = min(W, hi - start)
+        for lane in range(W):
+            nan_at[lane] = 0.0
+        for t0 in range(0, top, _TILE):
+            t1 = min(t0 + _TILE, top)
+            for lane in range(used):
+                f = fi[lane]
+                # x − x is 0 for every finite x and NaN for an infinity or a NaN: one test per lane at the end
+                nan = nan_at[lane]
+                for pos in range(t0, t1):
+                    if not full and pos > 0 and ppos[pos] != 0:
+                        continue
+                    vr = pr[pos, lane]
+                    vi = pi[pos, lane]
+                    nan += (vr - vr) + (vi - vi)
+                    out_p[f, order[pos]] = complex(vr, vi)
+                for pos in range(max(t0, 1), t1):
+                    if not full and ppos[pos] != 0:
+                        continue
+                    vr = tr[pos, lane]
+                    vi = ti[pos, lane]
+                    nan += (vr - vr) + (vi - vi)
+                    out_q[f, branch[pos]] = complex(vr, vi)
+                nan_at[lane] = nan
+        for lane in range(used):
             f = fi[lane]
-            # x − x is 0 for every finite x and NaN for an infinity or a NaN: one test per lane at the end
-            nan = 0.0
-            for pos in range(n):
-                if not full and pos > 0 and ppos[pos] != 0:
-                    continue
-                vr = pr[pos, lane]
-                vi = pi[pos, lane]
-                nan += (vr - vr) + (vi - vi)
-                out_p[f, order[pos]] = complex(vr, vi)
-            for pos in range(1, n):
-                if not full and ppos[pos] != 0:
-                    continue
-                vr = tr[pos, lane]
-                vi = ti[pos, lane]
-                nan += (vr - vr) + (vi - vi)
-                out_q[f, branch[pos]] = complex(vr, vi)
+            nan = nan_at[lane]
             for d in range(k):
                 out_q[f, chords[d]] = flows[lane, d]
                 nan += (flows[lane, d].real - flows[lane, d].real) + (flows[lane, d].imag - flows[lane, d].imag)
