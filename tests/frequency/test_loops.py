@@ -32,6 +32,8 @@ from hypothesis import strategies as st
 import lineanalog
 from lineanalog.circuit.cells import CutoffWarning
 from lineanalog.errors import SolveError
+from lineanalog.frequency import loops as loop_module
+from lineanalog.frequency import memory
 from lineanalog.frequency.assembly import assemble
 from lineanalog.frequency.loops import loop_plan, solve_loops, worth_loops
 from lineanalog.frequency.solver import compiled_available
@@ -228,6 +230,26 @@ def test_bundled_networks_with_loops_against_extended_precision(name, bundled):
     for solution in (*both, sparse):
         assert relative_to_largest(solution.pressure_nodes[chosen], p_ref) <= PROMISE, solution.solver
         assert relative_to_largest(solution.branch_flow[chosen], q_ref) <= PROMISE, solution.solver
+
+
+@pytest.mark.skipif(not compiled_available(), reason="the compiled loop kernel needs numba")
+def test_the_kept_scratch_is_never_read_before_it_is_written(bundled):
+    """The compiled loop kernel keeps its scratch for the next solve (a fresh one faults every page in): a solve on
+    kept scratch filled with NaN (what another solve might have left, at its worst) equals the solve before bit for
+    bit — a NaN read anywhere would spread to the results, or send the frequency to the sparse LU, whose bits
+    differ — and :func:`lineanalog.frequency.memory.release` gives the scratch back."""
+    network, f, loops, _, _ = bundled("circle-of-willis")
+    before = lineanalog.solve(network, f=f, solver="loops", backend="compiled", circuit=loops.circuit)
+    kept = loop_module._kept.scratch
+    assert kept, "the compiled solve keeps its scratch"
+    for array in kept:
+        array[:] = np.nan
+    again = lineanalog.solve(network, f=f, solver="loops", backend="compiled", circuit=before.circuit)
+    assert loop_module._kept.scratch[0] is kept[0]  # reused, not allocated anew
+    for what in ("pressure_nodes", "branch_flow", "flow_samples"):
+        assert np.array_equal(getattr(again, what), getattr(before, what)), what
+    memory.release()
+    assert loop_module._kept.scratch is None
 
 
 def test_input_only_equals_the_full_solve_on_the_circle_of_willis(bundled):
