@@ -628,16 +628,23 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                     s_s[lane] = abs(s_r[lane]) + abs(s_i[lane])
                     n_s[lane] = abs(n_r[lane]) + abs(n_i[lane])
             for d in range(k):
-                for lane in range(W):
-                    fr = fl_r[d, lane]
-                    fim = fl_i[d, lane]
-                    x_r = qr[r, d + 1, lane]
-                    x_i = qi[r, d + 1, lane]
-                    s_r[lane] += fr * x_r - fim * x_i
-                    s_i[lane] += fr * x_i + fim * x_r
-                if check:
+                if check:  # (the magnitudes in the same pass: each column read once)
                     for lane in range(W):
-                        s_s[lane] += fl_s[d, lane] * (abs(qr[r, d + 1, lane]) + abs(qi[r, d + 1, lane]))
+                        fr = fl_r[d, lane]
+                        fim = fl_i[d, lane]
+                        x_r = qr[r, d + 1, lane]
+                        x_i = qi[r, d + 1, lane]
+                        s_r[lane] += fr * x_r - fim * x_i
+                        s_i[lane] += fr * x_i + fim * x_r
+                        s_s[lane] += fl_s[d, lane] * (abs(x_r) + abs(x_i))
+                else:
+                    for lane in range(W):
+                        fr = fl_r[d, lane]
+                        fim = fl_i[d, lane]
+                        x_r = qr[r, d + 1, lane]
+                        x_i = qi[r, d + 1, lane]
+                        s_r[lane] += fr * x_r - fim * x_i
+                        s_i[lane] += fr * x_i + fim * x_r
             for t in range(ncol[r]):  # the Norton terms: the columns that can be nonzero here (the rest add 0)
                 j = cols[r, t]
                 if j == 0:
@@ -649,9 +656,7 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                     x_i = ci[r, j, lane]
                     n_r[lane] += fr * x_r - fim * x_i
                     n_i[lane] += fr * x_i + fim * x_r
-                if check:
-                    for lane in range(W):
-                        n_s[lane] += fl_s[j - 1, lane] * (abs(cr[r, j, lane]) + abs(ci[r, j, lane]))
+                    n_s[lane] += fl_s[j - 1, lane] * (abs(x_r) + abs(x_i))  # (read only with the check)
             for lane in range(W):
                 qr[r, 0, lane] = s_r[lane]
                 qi[r, 0, lane] = s_i[lane]
