@@ -496,11 +496,10 @@ def _run_loop_kernel(kernel, plan, root_mode, tables, tiny, limit, full, check, 
 
     omega, xz, xy, root_a, root_b = tables
     nf = omega.size
-    rows = kernel.loops._scratch_rows(plan.ppos.size, plan.anc_pos.size, plan.n_chords, check and full)
     cut = (nf // 2) - (nf // 2) % kernel.LANES
     if threads < 2 or cut == 0:
         cut = nf
-    first, second = _loop_scratch(rows, kernel.LANES, 2 if cut < nf else 1)
+    first, second = loop_scratch(kernel, plan, full, check, 2 if cut < nf else 1)
     args = (omega, plan.R, plan.L, plan.C, plan.voigt_ptr, plan.voigt_c, plan.voigt_tau, plan.ppos, plan.zcol, xz,
             plan.ycol, xy, plan.is_open, plan.anc, plan.anc_pos, plan.chord_from, plan.chord_to, plan.chord_R,
             plan.chord_L, plan.chord_zcol, root_mode, root_a, root_b, plan.order, plan.branch, plan.sign,
@@ -511,6 +510,15 @@ def _run_loop_kernel(kernel, plan, root_mode, tables, tiny, limit, full, check, 
     finally:
         if future is not None:
             future.result()
+
+
+def loop_scratch(kernel, plan: LoopPlan, full: bool, check: bool, count: int = 1):
+    """The scratch :func:`lineanalog.frequency.kernels.loop_solve` takes as its last argument, for ``plan`` and
+    the kernel's ``full`` and ``check`` flags: ``count`` arrays (the second, for a second thread, None when
+    ``count`` is 1), kept for the calling thread (:func:`_loop_scratch`).  Every caller of the kernel takes its
+    scratch here (the cohort's shared solve as well)."""
+    rows = kernel.loops._scratch_rows(plan.ppos.size, plan.anc_pos.size, plan.n_chords, check and full)
+    return _loop_scratch(rows, kernel.LANES, count)
 
 
 _kept = threading.local()  # the loop kernel's scratch, per calling thread (solves in several threads never share)

@@ -1145,7 +1145,7 @@ def solve_shared(shared: SharedCircuit, cohort: Cohort, values: dict, k: int, fr
     zin : (nf,) complex
     pressure, flow : (nf, sites) complex, per unit inflow.
     """
-    from lineanalog.frequency.loops import check_loops
+    from lineanalog.frequency.loops import check_loops, loop_scratch
 
     plan, circuit = shared.plan, shared.circuit
     f = np.asarray(frequencies, dtype=float)
@@ -1209,7 +1209,7 @@ def solve_shared(shared: SharedCircuit, cohort: Cohort, values: dict, k: int, fr
                       xz, plan.ycol, xy, plan.is_open, plan.anc, plan.anc_pos, plan.chord_from, plan.chord_to,
                       r_branch[plan.chords], l_branch[plan.chords], plan.chord_zcol, 0, root_a, root_b, plan.order,
                       plan.branch, plan.sign, plan.chords, plan.last_child, plan.leaf, shared.tiny, shared.limit,
-                      True, True, p, q, status, eta, bad_row)
+                      True, True, p, q, status, eta, bad_row, loop_scratch(kernel, plan, True, True)[0])
     if np.any(status):
         raise SolveError(f"the loop kernel declined {int(np.count_nonzero(status))} of the frequencies (a zero "
                          f"pivot), first {f[np.flatnonzero(status)[0]]:g} Hz")
