@@ -32,7 +32,7 @@ import numpy as np
 from lineanalog.model import units
 
 __all__ = ["CONTENT_SECURITY_POLICY", "HtmlReport", "build_report", "render_html", "write_report", "json_for_script",
-           "svg_of"]
+           "svg_of", "wide_enough", "PLOT_INCHES"]
 
 CONTENT_SECURITY_POLICY = ("default-src 'none'; style-src 'unsafe-inline'; img-src data:; base-uri 'none'; "
                            "form-action 'none'")
@@ -144,6 +144,36 @@ def svg_of(figure, prefix: str, titles: dict | None = None) -> str:
         text = text.replace(f'<g id="{prefix}-{gid}">',
                             f'<g id="{prefix}-{gid}" class="lv-vessel"><title>{_text(tip)}</title>', 1)
     return text
+
+
+PLOT_INCHES = 4.0
+"""The narrowest plot area (axes) a figure of the page keeps beside its texts (:func:`wide_enough`)."""
+
+
+def wide_enough(draw):
+    """The figure ``draw(None)`` makes at its own size, or, when its texts need more width than that figure has,
+    ``draw(fig)`` on a new constrained-layout figure of the same height as wide as they need.
+
+    Netlist names have any length, and a figure names vessels and sites in its legends and beside its rows: a name
+    wider than the figure leaves constrained layout no room for the axes (it then places nothing).  The width
+    needed is measured on the first figure before any layout, in inches: :data:`PLOT_INCHES` for the plot area,
+    plus, for every axes, how far its tight box (tick labels, axis labels, its legends, the names drawn beside
+    its rows that run past it) reaches beyond it, plus the width of each figure legend.  Summed over every axes,
+    not per row, it overstates the need of stacked axes (their tick labels counted once each), which only widens
+    a figure sooner.  A wider figure is scaled to the page's width by the browser (``max-width: 100%``)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figure = draw(None)
+    width, height = figure.get_size_inches()
+    renderer = FigureCanvasAgg(figure).get_renderer()
+    dpi = figure.dpi
+    beyond = sum(ax.get_tightbbox(renderer).width - ax.bbox.width for ax in figure.axes)
+    legends = sum(legend.get_window_extent(renderer).width for legend in figure.legends)
+    needed = PLOT_INCHES + (beyond + legends) / dpi
+    if needed <= width:
+        return figure
+    return draw(Figure(figsize=(math.ceil(needed), height), layout="constrained"))
 
 
 def _figure(svg: str, caption: str, name: str) -> str:
@@ -262,7 +292,8 @@ def _tree_svg(report: HtmlReport) -> str:
 
     network = report.network
     values = {row["name"]: row["pulse_mmHg"] for row in report.vessels}
-    figure = network_figure(network, values=values, value_label="pulse pressure (mmHg)")
+    figure = wide_enough(lambda fig: network_figure(network, values=values, value_label="pulse pressure (mmHg)",
+                                                    ax=None if fig is None else fig.add_subplot()))
     ax = figure.axes[0]
     layout = tree_layout(network)
     rows = {name: i for i, name in enumerate(layout.order)}
@@ -328,9 +359,9 @@ def render_html(report: HtmlReport) -> str:
     labels, sites, groups = _waveform_sites(network)
     p = np.column_stack([periodic.pressure(v, s) for v, s in sites])
     q = np.column_stack([periodic.flow(v, s) for v, s in sites])
-    figure = terminal_waveforms_figure(periodic.t, labels, p, q, pressure_unit="mmHg",  # (it escapes the $)
-                                       flow_unit="ml/s", groups=groups,
-                                       title=f"Pressure and flow over one beat — {title}")
+    figure = wide_enough(lambda fig: terminal_waveforms_figure(
+        periodic.t, labels, p, q, pressure_unit="mmHg", flow_unit="ml/s", groups=groups,  # (it escapes the $)
+        title=f"Pressure and flow over one beat — {title}", fig=fig))
     which = "the netlist's named sites" if network.sites else "the root and every terminal (the netlist names no sites)"
     parts.append('<h2 id="waveforms">Waveforms</h2>')
     parts.append(_figure(svg_of(figure, "waves"), f"Periodic steady state at {_text(which)}: "
@@ -342,7 +373,7 @@ def render_html(report: HtmlReport) -> str:
 
     if report.study is not None:
         parts.append('<h2 id="reflections">Reflections</h2>')
-        parts.append(_figure(svg_of(reflection_figure(report.study), "gamma"),
+        parts.append(_figure(svg_of(wide_enough(lambda fig: reflection_figure(report.study, fig=fig)), "gamma"),
                              "Reflection coefficients from theory (eq. 6 generalised, from the local characteristic "
                              "admittances), measured with matched daughters and measured in the network.",
                              "reflections"))

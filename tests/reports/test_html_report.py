@@ -13,6 +13,7 @@ import json
 import os
 import re
 import shutil
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +36,11 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic"
 
 def _report(netlist, folder: Path, name: str) -> tuple[Path, str]:
     path = folder / f"{name}.html"
-    assert main(["report", str(netlist), "-o", str(path), "--quiet"]) == 0
+    # the command shows warnings rather than raising them (cli._run's filter), so the suite's "error" filter does
+    # not see them: recorded here, none is allowed (a figure whose layout collapsed warned only this way)
+    with warnings.catch_warnings(record=True) as caught:
+        assert main(["report", str(netlist), "-o", str(path), "--quiet"]) == 0
+    assert [str(w.message) for w in caught] == []
     return path, path.read_text(encoding="utf-8")
 
 
@@ -87,6 +92,28 @@ def test_the_tables_hold_the_indices_and_reflections(pages):
     assert len(data["frequencies_Hz"]) == network.frequencies.size
 
 
+def test_names_of_any_length_leave_every_figure_room_to_lay_out(tmp_path):
+    """Names ten times the hostile ones (up to 1,700 characters in a legend entry): each figure is widened to fit
+    its texts (reports.html.wide_enough), so constrained layout places every one (a collapsed layout warns, and the
+    suite's "error" filter fails this in-process build on any warning) and the page still has every figure."""
+    import hostile
+
+    from lineanalog.io.netlist import read_netlist
+    from lineanalog.reports.html import PLOT_INCHES, build_report
+
+    long = {key: payload * 10 for key, payload in PAYLOADS.items()}
+    netlist = tmp_path / "long.toml"
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(hostile, "PAYLOADS", long)
+        netlist.write_text(hostile_netlist(), encoding="utf-8")
+    page = build_report(read_netlist(netlist)).html
+    for figure in FIGURES:
+        assert f'id="figure-{figure}"' in page, figure
+    # the widest figure (the reflections' legend of 1,700-character names) is far wider than its own 10 in
+    widths = [float(w) for w in re.findall(r'<svg[^>]* width="([\d.]+)pt"', page)]
+    assert len(widths) == len(FIGURES) and max(widths) > 10 * 72 + PLOT_INCHES * 72, widths
+
+
 def test_json_for_script_round_trips_and_cannot_close_its_block():
     data = {"name": PAYLOADS["left"], "x": [1.5, float("nan"), np.float64(2.0)], "<k>": "&amp;\u2028"}
     text = json_for_script(data)
@@ -106,10 +133,15 @@ def test_every_netlist_text_is_escaped(hostile):
 
 
 def test_bad_input_is_one_message_and_no_page(tmp_path, capsys):
+    from lineanalog.frequency.error_estimate import DiscretisationWarning
+
     assert main(["report", "bifurcation", "-o", str(tmp_path / "report.txt")]) == 1
     assert "name it NAME.html" in capsys.readouterr().err
-    # a closed tube has no steady return path: its pulse over a beat has no periodic steady state
-    assert main(["report", "uniform-closed", "-o", str(tmp_path / "closed.html"), "--no-reflections"]) == 1
+    # a closed tube has no steady return path: its pulse over a beat has no periodic steady state.  Its netlist's
+    # frequencies (every 0.25 Hz) hold the lossless tube's quarter-wave resonances, 6.25 Hz and its multiples, so
+    # the solve before the failing step warns of them first, as it must (tests/circuit/test_discretisation_rule.py)
+    with pytest.warns(DiscretisationWarning, match=r"resonance .* 6\.25 Hz \(a zero"):
+        assert main(["report", "uniform-closed", "-o", str(tmp_path / "closed.html"), "--no-reflections"]) == 1
     err = capsys.readouterr().err
     assert "the pulse over one beat" in err and "no return path" in err and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
