@@ -8,8 +8,9 @@ The tables are written as TOML text, one function a table (:func:`vessel_table`,
 lines, and a test that edits the text (``.replace(...)``) still can; :func:`netlist` puts a body under the CGS head
 and parses it.  Networks used by more than one test file have a function of their own: the :func:`uniform_tube`
 and its fine :func:`ladder`, the :data:`Y_JUNCTION`, the three-vessel :func:`tree` of the time-domain tests, the
-:func:`rejoining_paths` of the looped networks, and the :func:`random_tree` strategy.  Where a test is *about* the
-netlist text (parse errors, importers' output written by hand, transcribed decks) the text stays inline in it.
+:func:`rejoining_paths` of the looped networks, the :func:`random_tree` strategy, and :func:`tube_netlist`, the
+whole one-tube netlist (its own head, any units) that the io tests edit, extend and break.  Where a test is *about*
+other netlist text (importers' output written by hand, transcribed decks) the text stays inline in it.
 
 Units are those of :data:`HEAD` (CGS: cm, cm², cm/s, dyn·s/cm⁵, ml/s) unless a netlist says otherwise.
 """
@@ -112,6 +113,21 @@ def uniform_tube(end="matched", length=20, name="tube", **fields) -> str:
     ``[discretisation]`` and pass it to :func:`netlist`.  For other terminations or sources use
     ``vessel_table(name, "in", "out", ...)`` and add the tables."""
     return vessel_table(name, "in", "out", length, **fields) + termination_table("out", end) + source_table("in")
+
+
+
+def tube_netlist(units="SI", density="1050", frequencies="[0, 1]", vessel="length = 0.1\narea = 1e-4\nstiffness = 1e8",
+                 end='kind = "matched"', source='kind = "flow"', title=None) -> str:
+    """A whole netlist of one vessel "tube" from "in" to "out": the io tests' netlist, which they edit, extend and
+    break.  ``vessel``, ``end`` and ``source`` are the TOML lines of the vessel's table after its name and ends,
+    of the termination at "out" after its node and of the source at "in" after its node; ``units``, ``density``
+    and ``frequencies`` are written as given (TOML text, so a test's ``.replace`` finds what it wrote) and the
+    ``title``, when given, after the units.  One key a line, no blank lines and no comments, so a test can count
+    the lines it appends to (19 with the defaults)."""
+    head = f'[netlist]\nunits = "{units}"\n' + (f"title = {toml_value(title)}\n" if title is not None else "")
+    return (head + f"[blood]\ndensity = {density}\n[analysis]\nfrequencies = {frequencies}\n"
+            f'[[vessel]]\nname = "tube"\nproximal = "in"\ndistal = "out"\n{vessel}\n'
+            f'[[termination]]\nnode = "out"\n{end}\n[source]\nnode = "in"\n{source}\n')
 
 
 

@@ -11,29 +11,10 @@ import lineanalog
 from lineanalog.errors import LineanalogError, NetlistError
 from lineanalog.io import waveforms
 from lineanalog.io.builder import NetworkBuilder
+from networks import tube_netlist
 
-NETLIST = """
-[netlist]
-units = "SI"
-[blood]
-density = 1060
-[analysis]
-frequencies = [0, 1]
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 0.2
-area = 1e-4
-wave_speed = 5
-[[termination]]
-node = "out"
-kind = "resistance"
-resistance = 1e8
-[source]
-node = "in"
-kind = "flow"
-"""
+NETLIST = tube_netlist(density="1060", vessel="length = 0.2\narea = 1e-4\nwave_speed = 5",
+                       end='kind = "resistance"\nresistance = 1e8')
 
 
 def parsed(extra: str, folder=None):

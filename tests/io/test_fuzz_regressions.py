@@ -13,30 +13,11 @@ import pytest
 from lineanalog.errors import NetlistError
 from lineanalog.io import netlist as reader  # its limits are read inside the tests (absent without the patch)
 from lineanalog.io.netlist import parse_document, parse_netlist
+from networks import tube_netlist
 
 SOURCE = "fuzz.toml"
-BASE = """\
-[netlist]
-units = "CGS"
-title = "tube"
-[blood]
-density = 1.05
-[analysis]
-frequencies = [0, 5]
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 20
-area = 1.0
-wave_speed = 500
-[[termination]]
-node = "out"
-kind = "matched"
-[source]
-node = "in"
-kind = "flow"
-"""
+BASE = tube_netlist(units="CGS", title="tube", density="1.05", frequencies="[0, 5]",
+                    vessel="length = 20\narea = 1.0\nwave_speed = 500")
 
 
 def refused(text_or_document, *fragments) -> str:

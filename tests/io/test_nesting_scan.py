@@ -10,28 +10,9 @@ import pytest
 from lineanalog.errors import NetlistError
 from lineanalog.io import netlist as reader
 from lineanalog.io.netlist import parse_netlist
+from networks import tube_netlist
 
-BASE = """\
-[netlist]
-units = "SI"
-[blood]
-density = 1050
-[analysis]
-frequencies = [1]
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 0.1
-area = 1e-4
-stiffness = 1e8
-[[termination]]
-node = "out"
-kind = "matched"
-[source]
-node = "in"
-kind = "flow"
-"""
+BASE = tube_netlist(frequencies="[1]")
 
 
 @pytest.mark.parametrize("depth", [reader.MAX_NESTING + 1, 60])

@@ -10,30 +10,10 @@ import pytest
 import lineanalog
 from lineanalog.errors import InputFileError, NetlistError
 from lineanalog.io.waveforms import read_inflow
+from networks import tube_netlist
 
-NETLIST = """
-[netlist]
-units = "{units}"
-[blood]
-density = 1060
-[analysis]
-frequencies = [0, 1]
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 0.2
-area = 1e-4
-wave_speed = 5
-[[termination]]
-node = "out"
-kind = "resistance"
-resistance = 1e8
-[source]
-node = "in"
-kind = "{kind}"
-{inflow}
-"""
+NETLIST = tube_netlist(units="{units}", density="1060", vessel="length = 0.2\narea = 1e-4\nwave_speed = 5",
+                       end='kind = "resistance"\nresistance = 1e8', source='kind = "{kind}"\n{inflow}')
 
 CSV = "# a beat\nt [s],Q [ml/s]\n0,0\n0.1,300\n0.3,20\n0.9,0\n"
 

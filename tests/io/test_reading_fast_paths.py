@@ -11,6 +11,7 @@ import pytest
 from lineanalog.errors import NetlistError, UnitError
 from lineanalog.io.netlist import parse_netlist
 from lineanalog.model import units
+from networks import tube_netlist
 
 
 @pytest.mark.parametrize("system", list(units.SYSTEMS))
@@ -30,29 +31,8 @@ def test_bare_numbers_convert_as_to_si(system):
                         and abs(value) < 1e300 and value == value and abs(value) != math.inf), (dimension, value)
 
 
-WALL = """\
-[netlist]
-units = "SI"
-[blood]
-density = 1050
-[analysis]
-frequencies = [1]
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 0.1
-radius = {radius}
-young_modulus = 4e5
-thickness = {thickness}
-wall_law = "moens-korteweg"
-[[termination]]
-node = "out"
-kind = "matched"
-[source]
-node = "in"
-kind = "flow"
-"""
+WALL = tube_netlist(frequencies="[1]", vessel="length = 0.1\nradius = {radius}\nyoung_modulus = 4e5\n"
+                    'thickness = {thickness}\nwall_law = "moens-korteweg"')
 
 
 def _ends(spec):

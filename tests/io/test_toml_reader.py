@@ -20,33 +20,13 @@ from lineanalog.io import toml_reader
 from lineanalog.io.builder import NetworkBuilder
 from lineanalog.model import schema
 from lineanalog.study.spec import parse_study
+from networks import tube_netlist
 
 ROOT = Path(__file__).resolve().parents[2]
 BUNDLED = sorted((ROOT / "netlists").rglob("*.toml"))
 READERS = {"tomli": tomli, "tomllib": tomllib}
 
-BASE = """\
-[netlist]
-units = "SI"
-[blood]
-density = 1050
-[analysis]
-frequencies = [0, 1]
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 0.1
-area = 1e-4
-stiffness = 1e8
-[[termination]]
-node = "out"
-kind = "resistance"
-resistance = 1e8
-[source]
-node = "in"
-kind = "flow"
-"""
+BASE = tube_netlist(end='kind = "resistance"\nresistance = 1e8')
 BASE_LINES = BASE.count("\n")  # 20: a fault appended at the end is on line 21
 
 
