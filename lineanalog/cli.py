@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import importlib
+import importlib.util
 import os
 import pkgutil
 import shlex
@@ -40,7 +41,10 @@ __all__ = ["main", "build_parser", "LOG_PREFIX"]
 LOG_PREFIX = "lineanalog-error-"
 """Log files of unexpected errors are ``{LOG_PREFIX}YYYYmmdd-HHMMSS.log``."""
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv=None) -> argparse.ArgumentParser:
+    """The parser of every subcommand; with ``argv``, of the one it names when a module of that name registers it
+    (``lineanalog run ...`` imports ``commands/run.py`` only: the fourteen modules and their parsers had cost
+    15–30 ms of every start), else of all (a misspelt command is told the choices)."""
     parser = argparse.ArgumentParser(
         prog="lineanalog",
         description="Electrical-analogue transmission-line networks for pulse waves in arterial trees.")
@@ -50,14 +54,31 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     from lineanalog import commands
 
-    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
-        module = importlib.import_module(f"{commands.__name__}.{info.name}")
-        if hasattr(module, "register"):
-            module.register(subparsers)
+    named = _named_command(argv)
+    if named is not None and importlib.util.find_spec(f"{commands.__name__}.{named}") is not None:
+        _register(f"{commands.__name__}.{named}", subparsers)
+    if named not in subparsers.choices:
+        for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+            if info.name != named:
+                _register(f"{commands.__name__}.{info.name}", subparsers)
     for subparser in subparsers.choices.values():  # --debug also after the command's name
         subparser.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                                help="on an unexpected error, print the full traceback to stderr")
     return parser
+
+
+def _named_command(argv):
+    """The module name of the command ``argv`` names (its first word that is not an option), or None."""
+    for word in argv or ():
+        if not word.startswith("-"):
+            return word if word.isidentifier() and not word.startswith("_") else None
+    return None
+
+
+def _register(module_name: str, subparsers) -> None:
+    module = importlib.import_module(module_name)
+    if hasattr(module, "register"):
+        module.register(subparsers)
 
 
 def main(argv=None) -> int:
@@ -69,7 +90,7 @@ def main(argv=None) -> int:
     announce_compilation()  # a first run compiles for a minute: say so on stderr, not sit silent
     try:
         with _terminate_as_interrupt():
-            parser = build_parser()
+            parser = build_parser(argv)
             args = parser.parse_args(argv)
             args.argv = argv
             if not getattr(args, "handler", None):

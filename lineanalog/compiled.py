@@ -13,7 +13,20 @@ import os
 import sys
 import threading
 
-__all__ = ["numba_allowed", "compiled_module", "thread_pool", "announce_compilation"]
+__all__ = ["numba_allowed", "compiled_module", "thread_pool", "announce_compilation", "START_SECONDS"]
+
+START_SECONDS = 0.6
+"""CPU seconds a process pays to start using the compiled kernels, numba's cache warm: importing numba and the
+kernels' modules (~0.2–0.3 s), numba setting up its CPU target on the first kernel it loads (its
+``BaseContext.refresh``: the implementation registries, and ``scipy.linalg`` for its BLAS, ~0.3 s) and loading the
+few kernels of a solve from the cache (~0.01–0.05 s each).  Measured on the project's 2-core machine: 0.50–0.76 s
+at load 5 for the first compiled solve of the bifurcation less its second (``benchmarks/startup_speed.py``'s
+``numba`` and ``cached`` rows together), and ``lineanalog run --no-plots`` end to end with and without
+``LINEANALOG_NO_NUMBA`` on the circle of Willis, fig5-tube and matthys2007-37 put it at 0.7–0.85 s there
+(benchmarks/README.md, "numba's fixed start"); the cost models of the numpy paths are idle-machine figures, so
+the idle figure, ~0.6 s, is what they are weighed against.  The first value written here, 0.3 s, counted the
+import and the cached loads but not the target set-up, and sent jobs of 0.3–0.6 s to the compiled path, which then
+cost them more than the numpy path would have."""
 
 
 def numba_allowed() -> bool:
@@ -25,11 +38,12 @@ def compiled_module(name: str, python_seconds: float):
     """The compiled module ``name`` (dotted, e.g. ``"lineanalog.physics.bessel_ratio"``) when numba may be used
     and it pays.
 
-    It pays always once numba is loaded, otherwise when the Python path would take ``python_seconds`` or more,
-    against the ~0.3 s of importing numba and loading cached kernels (so that a small run never pays for it).
+    It pays always once numba is loaded, otherwise when the Python path would take more than
+    :data:`START_SECONDS` (numba's import, its target set-up and the cached kernels' loads), so that a small run
+    never pays for it.
     None when it does not pay, when numba is missing or when ``LINEANALOG_NO_NUMBA`` is set.
     """
-    if not numba_allowed() or ("numba" not in sys.modules and python_seconds < 0.3):
+    if not numba_allowed() or ("numba" not in sys.modules and python_seconds <= START_SECONDS):
         return None
     try:
         if _ANNOUNCE["stream"] is not None:

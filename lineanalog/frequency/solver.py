@@ -36,7 +36,7 @@ import sys
 import numpy as np
 
 from lineanalog.circuit.cells import Circuit, build_circuit, cell_counts
-from lineanalog.compiled import numba_allowed
+from lineanalog.compiled import START_SECONDS, numba_allowed
 from lineanalog.errors import SolveError
 from lineanalog.frequency import memory, residual
 from lineanalog.frequency.assembly import assemble, check_steady, flow_samples
@@ -76,19 +76,53 @@ def _kernels():
     return _KERNELS or None
 
 
-def _worth_compiling(circuit: Circuit, n_frequencies: int, work: float = 1.0) -> bool:
+def _worth_compiling(circuit: Circuit, n_frequencies: int, work: float = 1.0, loops: bool = False) -> bool:
     """Whether ``auto`` should use the compiled kernels: always once numba is loaded; otherwise only when the numpy
-    path would take longer than importing numba and loading the cached kernels (about 0.3–0.45 s here), so that a
-    small ``lineanalog run`` stays well under a second.  The numpy path costs about 50 µs per node plus 200 ns per
-    node and frequency (measured on the project's 2-core machine, idle, with the circuit built: a ladder of 1000
-    nodes took 50 ms at 1 frequency and 255 ms at 1000; the figures first written here, 8 µs and 5 ns, had it
-    choose numpy for a 10⁴-node ladder at 1000 frequencies, 1.0 s against the kernels' 0.05 s).  ``work``: the
-    job in units of this solve — 4 with the error estimate, whose second solve has three times the cells and
-    would load numba anyway (the 55-artery tree's first solve had gone to numpy for 0.42 s, then the estimate paid
-    for loading the kernels too)."""
+    path would take longer (:func:`_numpy_seconds`) than numba's start in a process
+    (:data:`lineanalog.compiled.START_SECONDS`: its import, its target set-up and the cached kernels' loads), so that
+    a small ``lineanalog run`` never pays for it.  ``work``: the job in units of this solve — 4 with the error
+    estimate, whose second solve has three times the cells (the 55-artery tree's first solve had gone to numpy
+    for 0.42 s, then the estimate paid for loading the kernels too); ``loops``: the loop method's numpy path."""
     if "numba" in sys.modules:
         return True
-    return work * circuit.n_nodes * (50e-6 + 200e-9 * n_frequencies) > 0.3
+    return _numpy_seconds(circuit, n_frequencies, work, loops) > START_SECONDS
+
+
+def _numpy_seconds(circuit: Circuit, n_frequencies: int, work: float = 1.0, loops: bool = False) -> float:
+    """The numpy tree (or loop) path's CPU seconds for ``work`` solves of ``circuit`` at ``n_frequencies`` (with
+    ``work`` > 1: this solve and the error estimate's, of ``work − 1`` times the nodes).
+
+    Measured on the project's 2-core machine, idle, with the circuit built: about 50 µs per node and chunk of
+    frequencies (:func:`~lineanalog.frequency.compiled_tree.chunk_length`: its Python loop over the nodes runs once
+    a chunk; adan56's 7053 nodes at 81 frequencies take two) plus 200 ns per node and frequency (a ladder of 1000
+    nodes took 50 ms at 1 frequency and 255 ms at 1000; the figures first written here, 8 µs and 5 ns, had it
+    choose numpy for a 10⁴-node ladder at 1000 frequencies, 1.0 s against the kernels' 0.05 s); the loop method's
+    numpy path about 1.3 times the tree's per node (the circle of Willis, 1756 nodes at 81 frequencies: 100 µs a
+    node against 61–89 µs on trees at the same load); plus 1 µs per distinct Womersley area and frequency for the
+    Bessel ratios (scipy's ``jve``), which the compiled path forms in its own loops: on a tapered tree that is
+    half the numpy path's time (matthys2007-37, 1461 distinct areas, 4332 in the estimate's circuit), on the
+    circle of Willis (42) nothing.  The estimate's circuit counts ``work − 1`` times the areas too (a taper's
+    areas are per cell; a uniform vessel keeps its one, so that overestimates the few)."""
+    from lineanalog.frequency.compiled_tree import NUMPY_CHUNK_BYTES
+
+    per_node = (65e-6 if loops else 50e-6)
+    sizes = (1.0,) if work <= 1.0 else (1.0, work - 1.0)
+    seconds = 0.0
+    for scale in sizes:  # as chunk_length(circuit, None, nf) for a circuit of scale times the nodes and branches
+        per_frequency = 16 * 16 * (circuit.n_nodes + circuit.n_branches) * scale
+        chunk = min(n_frequencies, 512, max(8, int(NUMPY_CHUNK_BYTES // per_frequency)))
+        chunks = -(-n_frequencies // chunk)
+        seconds += scale * circuit.n_nodes * (per_node * chunks + 200e-9 * n_frequencies)
+    if seconds > START_SECONDS:  # (the areas need not be counted)
+        return seconds
+    return seconds + max(work, 1.0) * 1e-6 * _womersley_areas(circuit) * n_frequencies
+
+
+def _womersley_areas(circuit: Circuit) -> int:
+    """The distinct areas of the circuit's Womersley cells (one φ each per frequency), counted per blood."""
+    from lineanalog.circuit.cells import _womersley_groups
+
+    return sum(group[2].size for group in _womersley_groups(circuit, np.arange(circuit.n_cells)))
 
 
 # --- the entry point --------------------------------------------------------------------------------------------
@@ -222,7 +256,7 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
     order = tree_order(circuit) if method == "tree" and kernels is None else None
     plan = tree_plan(circuit) if kernels is not None else None
     if method == "loops":  # the loop kernel in the tree kernels' place (None: numpy)
-        kernels = loop_kernel(backend, _worth_compiling(circuit, f.size, work))
+        kernels = loop_kernel(backend, _worth_compiling(circuit, f.size, work, loops=True))
         plan = loop_plan(circuit) if kernels is not None else None
     if chunk_size is None:
         chunk_size = chunk_length(circuit, plan, f.size)

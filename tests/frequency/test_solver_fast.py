@@ -1106,15 +1106,41 @@ def test_node_labels_are_formatted_on_demand_but_read_as_the_list_they_stand_for
 
 
 def test_the_compile_decision_prices_the_error_estimate_too(monkeypatch):
-    """A solve just under the numpy path's break-even (0.3 s of loading numba) goes compiled when the error
+    """A solve under the numpy path's break-even (START_SECONDS of starting numba) goes compiled when the error
     estimate's solve at three times the cells comes with it (its job is four solves' work)."""
     import sys
 
+    from lineanalog.compiled import START_SECONDS
     from lineanalog.frequency import solver as solver_module
 
     class Sized:
-        n_nodes = 4000  # 4000 × (50 µs + 200 ns × 81) = 0.26 s: numpy alone, 1.1 s with the estimate
+        n_nodes, n_branches = 4000, 3999  # 4000 × (50 µs + 200 ns × 81) = 0.26 s: numpy alone; the estimate's
+        # 12000 nodes take two chunks of frequencies (chunk_length), 12000 × (2 × 50 µs + 16 µs) = 1.4 s more
 
     monkeypatch.delitem(sys.modules, "numba", raising=False)  # as in a fresh process (restored after the test)
+    monkeypatch.setattr(solver_module, "_womersley_areas", lambda circuit: 0)
+    assert solver_module._numpy_seconds(Sized(), 81) < START_SECONDS < solver_module._numpy_seconds(Sized(), 81, 4.0)
     assert not solver_module._worth_compiling(Sized(), 81)
     assert solver_module._worth_compiling(Sized(), 81, 4.0)
+    # the Bessel ratios of the numpy path: 1 µs per distinct Womersley area and frequency, in both solves
+    monkeypatch.setattr(solver_module, "_womersley_areas", lambda circuit: 5000)
+    assert solver_module._worth_compiling(Sized(), 81)  # 0.26 s + 5000 × 81 × 1 µs = 0.67 s
+
+
+def test_a_small_job_with_the_estimate_stays_on_the_numpy_path(monkeypatch):
+    """The circle of Willis at its 81 frequencies with the error estimate: the numpy loop path's ~0.5 s (1756 nodes,
+    and 5268 in the estimate's circuit, 42 distinct Womersley areas) is less than numba's start, so a fresh
+    process does not import numba for it (it had, at the 0.3 s first assumed for that start)."""
+    import sys
+
+    from lineanalog.circuit.cells import build_circuit
+    from lineanalog.compiled import START_SECONDS
+    from lineanalog.frequency import solver as solver_module
+
+    network = lineanalog.examples.load("circle-of-willis")
+    circuit = build_circuit(network, float(network.frequencies.max()))
+    monkeypatch.delitem(sys.modules, "numba", raising=False)
+    seconds = solver_module._numpy_seconds(circuit, network.frequencies.size, 4.0, loops=True)
+    assert 0.3 < seconds < START_SECONDS
+    assert not solver_module._worth_compiling(circuit, network.frequencies.size, 4.0, loops=True)
+    assert solver_module._worth_compiling(circuit, 1000, 4.0, loops=True)  # at 1000 frequencies it pays
