@@ -12,6 +12,13 @@ each as the median of ``--repeats`` fresh processes (wall clock and the process'
   network at its own frequencies and at ``--frequencies`` (1000: a copy of the netlist with its
   ``frequency_range`` count, or its list, replaced), with the error estimate, and with the error estimate and
   the plots (``run NAME`` as a user types it);
+- ``start``: numba's fixed start in a process that has imported what a numpy-path run imports anyway
+  (``lineanalog.frequency.solver`` and ``scipy.special``): ``import lineanalog.frequency.kernels`` and the first
+  compiled solve of the bifurcation, less its second solve — what :data:`lineanalog.compiled.START_SECONDS`
+  stands for (numba's import, its CPU target set-up on the first cached kernel, the kernels' loads);
+- ``paths``: with ``--paths``, ``lineanalog run NAME --no-plots`` on every network as the automatic choice makes
+  it and with ``LINEANALOG_NO_NUMBA=1`` (the numpy paths throughout), with the error estimate and without: where
+  the choice is right, its column is the smaller (the numpy column is the same run when it already takes numpy);
 - ``cold``: with ``--cold``, the first compiled solve with numba's cache empty (a fresh ``NUMBA_CACHE_DIR``):
   ``lineanalog run stergiopulos1992-55 --no-plots`` and a uniform ladder of 1000 cells at 100 frequencies
   (every node), once each (minutes under load).
@@ -63,6 +70,23 @@ lineanalog.solve(network)
 first, first_cpu = time.perf_counter() - t, time.process_time() - c
 t, c = time.perf_counter(), time.process_time()
 lineanalog.solve(network)
+print(first, time.perf_counter() - t, first_cpu, time.process_time() - c)
+"""
+
+
+START = """
+import time
+import lineanalog
+import lineanalog.frequency.solver
+import scipy.special
+network = lineanalog.examples.load("bifurcation")
+lineanalog.solve(network, backend="numpy")
+t, c = time.perf_counter(), time.process_time()
+import lineanalog.frequency.kernels
+lineanalog.solve(network, backend="compiled")
+first, first_cpu = time.perf_counter() - t, time.process_time() - c
+t, c = time.perf_counter(), time.process_time()
+lineanalog.solve(network, backend="compiled")
 print(first, time.perf_counter() - t, first_cpu, time.process_time() - c)
 """
 
@@ -119,6 +143,8 @@ def main() -> None:
     parser.add_argument("--cold", action="store_true", help="also the first compiled solve with an empty cache")
     parser.add_argument("--runs-only", action="store_true", help="only the `run` rows (not python, import, numba, "
                         "cached): to interleave two checkouts network by network")
+    parser.add_argument("--paths", action="store_true", help="also each run with LINEANALOG_NO_NUMBA=1 beside the "
+                        "automatic choice (numba's fixed start against the numpy paths)")
     parser.add_argument("--json", help="also write the numbers here")
     args = parser.parse_args()
 
@@ -156,6 +182,11 @@ def main() -> None:
         results["cached"] = cached
         print(f"  cached   {cached[0]:6.3f} s wall  {cached[1]:6.3f} s CPU: numba loading from its cache what a first "
               "tree solve uses (the first solve in a process less the second)")
+        starts = [[float(v) for v in timed([python, "-c", START], env)[2].split()] for _ in range(args.repeats)]
+        start = (statistics.median(a - b for a, b, _, _ in starts), statistics.median(c - d for _, _, c, d in starts))
+        results["start"] = start
+        print(f"  start    {start[0]:6.3f} s wall  {start[1]:6.3f} s CPU: numba's fixed start (its import and the "
+              "cached kernels' first solve less the second, after the imports a numpy run has too)")
 
     results["run"] = {}
     with tempfile.TemporaryDirectory(prefix="lineanalog-startup-") as folder:
@@ -174,6 +205,22 @@ def main() -> None:
                 subprocess.run(["rm", "-rf", str(folder / f"out-{len(cells) - 1}-{name}")])
             results["run"][name] = cells
             print(f"    {name:34s} " + " | ".join(f"{w:5.2f} / {c:5.2f}" for w, c in cells))
+
+    if args.paths:
+        results["paths"] = {}
+        print("  lineanalog run NAME --no-plots, automatic | LINEANALOG_NO_NUMBA=1, with the estimate | without "
+              "(s wall / CPU)")
+        numpy_env = dict(env, LINEANALOG_NO_NUMBA="1")
+        with tempfile.TemporaryDirectory(prefix="lineanalog-paths-") as folder:
+            for name in names:
+                cells = []
+                for extra in ([], ["--no-error-estimate"]):
+                    for environment in (env, numpy_env):
+                        command = [python, "-m", "lineanalog", "run", name, "--no-plots", *extra, "-o",
+                                   str(Path(folder) / f"out-{len(cells)}-{name}")]
+                        cells.append(median_of(args.repeats, command, environment)[:2])
+                results["paths"][name] = cells
+                print(f"    {name:34s} " + " | ".join(f"{w:5.2f} / {c:5.2f}" for w, c in cells))
 
     if args.cold:
         results["cold"] = {}
