@@ -97,3 +97,25 @@ def test_import_is_light():
 @pytest.mark.parametrize("name", lineanalog.examples.names())
 def test_every_bundled_netlist_checks(name, capsys):
     assert main(["check", name]) == 0
+
+
+def _commands_of(parser) -> set:
+    import argparse
+
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return set(action.choices)
+
+
+def test_the_parser_of_a_named_command_is_built_alone_and_every_one_otherwise():
+    """``lineanalog run ...`` registers the run command only (its module alone is imported); no command, an option
+    first, a misspelt command or one whose module has another name (``import``) get every command, so that argparse
+    can list the choices."""
+    from lineanalog.cli import build_parser
+
+    everything = _commands_of(build_parser())
+    assert {"run", "check", "import", "pulse"} <= everything
+    assert _commands_of(build_parser(["run", "bifurcation", "--no-plots"])) == {"run"}
+    assert _commands_of(build_parser(["--debug", "check", "bifurcation"])) == {"check"}
+    for argv in ([], ["--version"], ["rnu"], ["import", "deck.cir"], ["run.py"]):
+        assert _commands_of(build_parser(argv)) == everything, argv
+    assert build_parser(["run", "x", "-o", "out"]).parse_args(["run", "x", "-o", "out"]).output == "out"
