@@ -142,13 +142,20 @@ def _kernel_pair(circuit, f):
     return zin_f, status_f, zin_t, status_t, plan
 
 
+def _band_of(alpha):
+    """The Chebyshev piece of each α (bessel_ratio._chebyshev_piece, written out in numpy)."""
+    return np.where(alpha < 8, np.floor(alpha), np.where(alpha < 32, 8 + np.floor((alpha - 8) / 2),
+                                                         20 + np.floor((alpha - 32) / 8)))
+
+
 def test_every_way_of_forming_the_block_factors_gives_the_tables_bits():
     """The fused kernel forms φ per area and block of lanes by one Chebyshev run, two runs (the block's α
-    crossing a piece's edge) or, for anything else, value by value (bessel_ratio._factor_row: lanes out of
-    order, α <= 1 by the series, α >= 128 by Hankel's expansion), conjugated for ω < 0; each value must keep the
-    bits the tabulated path gives it (rounding bound zero, as above).  The frequencies below make every one of
-    these happen, which is checked first from the α of the plan's areas (so the comparison cannot pass by
-    missing a path)."""
+    crossing a piece's edge), one run for lanes out of order in one piece, or, for anything else, value by
+    value (bessel_ratio._factor_row: lanes out of order in several pieces, α <= 1 by the series, α >= 128 by
+    Hankel's expansion), conjugated for ω < 0; the runs of neighbouring areas are summed together.  Each value
+    must keep the bits the tabulated path gives it (rounding bound zero, as above).  The frequencies below make
+    every one of these happen, which is checked first from the α of the plan's areas (so the comparison cannot
+    pass by missing a path)."""
     from lineanalog.physics.bessel_ratio import viscous_speeds
 
     network = lineanalog.examples.load("stergiopulos1992-55")
@@ -159,6 +166,7 @@ def test_every_way_of_forming_the_block_factors_gives_the_tables_bits():
                         np.r_[0.0, np.linspace(150.0, 200.0, lanes - 1)],  # 0 Hz (the series), Hankel's range
                         -np.linspace(10.0, 12.0, 2 * lanes),  # ω < 0: conjugated
                         rng.permutation(np.geomspace(1e-4, 50.0, 2 * lanes)),  # out of order, α <= 1
+                        rng.permutation(np.linspace(10.0, 10.3, lanes)),  # out of order, many areas in one piece
                         [7.0, 3.0, 5.0]])  # a short last block
     plan = compiled_tree.tree_plan(circuit)
     radius = np.concatenate([np.sqrt(areas / np.pi) for _, _, areas in plan.womersley_groups])
@@ -166,12 +174,15 @@ def test_every_way_of_forming_the_block_factors_gives_the_tables_bits():
     alpha = radius[None, :] * speed[:, :1]  # one blood
     assert alpha[lanes:2 * lanes].max() >= 128 and 0 < alpha[alpha > 0].min() <= 1
     first = alpha[:lanes]
-    band = np.where(first < 8, np.floor(first), np.where(first < 32, 8 + np.floor((first - 8) / 2),
-                                                         20 + np.floor((first - 32) / 8)))
+    band = _band_of(first)
     fitted = np.all((first > 1) & (first < 128), axis=0)
     one = np.all(band == band[0], axis=0)
     two = ~one & (np.sum(band == band[0], axis=0) + np.sum(band == band[-1], axis=0) == lanes)
     assert np.any(fitted & one) and np.any(fitted & two)  # areas whose block is one run, and two
+    shuffled = alpha[6 * lanes:7 * lanes]  # lanes out of order: one piece found by the comparison reduction
+    assert np.any(np.diff(f[6 * lanes:7 * lanes]) < 0)
+    assert np.any(np.all((shuffled > 1) & (shuffled < 128), axis=0)
+                  & np.all(_band_of(shuffled) == _band_of(shuffled)[0], axis=0))
     zin_f, status_f, zin_t, status_t, _ = _kernel_pair(circuit, f)
     assert np.array_equal(status_f, status_t)
     assert np.array_equal(_bits(zin_f), _bits(zin_t))

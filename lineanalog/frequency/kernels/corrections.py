@@ -5,8 +5,8 @@ is either
 
 - a (frequencies × columns) complex table (the tabulated path, :func:`lineanalog.frequency.compiled_tree._plan_tables`),
   read at row ``fi[i]`` for lane i; or
-- a tuple ``(phi, indptr, indices, data)``: ``phi`` (areas, 2 LANES) the block's Womersley factors, real parts
-  of lane i at ``phi[d, i]``, imaginary at ``phi[d, LANES + i]``, and the CSR Womersley map whose row ``col``
+- a tuple ``(phi, indptr, indices, data)``: ``phi`` (2, areas × LANES) the block's Womersley factors, real
+  parts of area d at lane i at ``phi[0, d LANES + i]``, imaginary at ``phi[1, d LANES + i]``, and the CSR Womersley map whose row ``col``
   holds the terms R_k of that column (:mod:`lineanalog.frequency.kernels.womersley`, input only).  The column's
   value Σ R_k φ is then summed in the map's order from 0, for all lanes at once, as
   :func:`lineanalog.physics.bessel_ratio._viscous_rows` sums it into the table: the same operations in the same
@@ -64,23 +64,23 @@ def _load_z_forms(xz, fi, col, out, row):
         # the map's order, from 0, as _viscous_rows sums them (0 + the first term written out: it is not the
         # first term itself where that is −0)
         w = data[start]
-        d = np.uint64(indices[start])
+        d = np.uint64(indices[start]) * np.uint64(_W)  # the area's first lane in each plane
         if stop - start == 2:  # most columns (a cell's two halves, or two cells' meeting): one pass, no reload
             w2 = data[start + 1]
-            d2 = np.uint64(indices[start + 1])
+            d2 = np.uint64(indices[start + 1]) * np.uint64(_W)
             for i in range(_W):
-                out[re + np.uint64(i)] = (0.0 + w * phi[d, np.uint64(i)]) + w2 * phi[d2, np.uint64(i)]
-                out[im + np.uint64(i)] = (0.0 + w * phi[d, np.uint64(_W + i)]) + w2 * phi[d2, np.uint64(_W + i)]
+                out[re + np.uint64(i)] = (0.0 + w * phi[0, d + np.uint64(i)]) + w2 * phi[0, d2 + np.uint64(i)]
+                out[im + np.uint64(i)] = (0.0 + w * phi[1, d + np.uint64(i)]) + w2 * phi[1, d2 + np.uint64(i)]
             return
         for i in range(_W):
-            out[re + np.uint64(i)] = 0.0 + w * phi[d, np.uint64(i)]
-            out[im + np.uint64(i)] = 0.0 + w * phi[d, np.uint64(_W + i)]
+            out[re + np.uint64(i)] = 0.0 + w * phi[0, d + np.uint64(i)]
+            out[im + np.uint64(i)] = 0.0 + w * phi[1, d + np.uint64(i)]
         for j in range(start + 1, stop):
             w = data[j]
-            d = np.uint64(indices[j])
+            d = np.uint64(indices[j]) * np.uint64(_W)
             for i in range(_W):
-                out[re + np.uint64(i)] += w * phi[d, np.uint64(i)]
-                out[im + np.uint64(i)] += w * phi[d, np.uint64(_W + i)]
+                out[re + np.uint64(i)] += w * phi[0, d + np.uint64(i)]
+                out[im + np.uint64(i)] += w * phi[1, d + np.uint64(i)]
     return summed
 
 

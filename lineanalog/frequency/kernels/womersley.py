@@ -48,21 +48,44 @@ def _fitted_piece(a):
     return _chebyshev_piece(a)[0] if _fitted(a) else -1
 
 
-@nb.njit(**_KERNEL)
-def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary, phi, alpha, out_r, out_i, speeds,
-                   flip):
-    """φ of every distinct area d at the block's lanes (lane i at frequency ``fi[i]``) into ``phi[d, i]`` (real
-    part) and ``phi[d, LANES + i]`` (imaginary part), each value by the arithmetic :func:`_viscous_rows` gives
-    it: α = r_d s_f (the same product); in the Chebyshev range its piece's sum (:func:`_piece_values`, each value
-    the same bits whatever its neighbours), else :func:`_factor_row`; conjugated for ω < 0 by the same product
-    with −1 (× 1 elsewhere, which changes no bit).  ``alpha``, ``out_r``, ``out_i`` (LANES), ``speeds``
-    (bloods, LANES) and ``flip`` (LANES) are scratch.
+_PASS = 8  # values a pass of _piece_values's vector loop takes (4 lanes of AVX2, unrolled twice, here)
 
-    On frequencies in order an area's α is monotone along the lanes, so they lie in one piece or, in about a
-    fifth of the blocks of the 55-artery tree (390 areas, 1000 frequencies), in two: the lanes before the first
-    one outside the first lane's piece and those after; both are summed as runs of their piece (two short
-    vector loops).  Any other pattern (lanes out of order, three pieces, a value outside the fitted range) goes
-    through :func:`_factor_row`.  Compiled without reference counting: the pieces' coefficient rows are views."""
+
+@nb.njit(inline="always")
+def _close_run(runs, n_runs, start, stop, piece):
+    """Row ``n_runs`` of ``runs`` := (start, stop, piece) where ``piece`` >= 0; returns the count of rows."""
+    if piece < 0:
+        return n_runs
+    runs[n_runs, 0] = start
+    runs[n_runs, 1] = stop
+    runs[n_runs, 2] = piece
+    return n_runs + 1
+
+
+@nb.njit(**_KERNEL)
+def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary, out_r, out_i, alpha, speeds, flip,
+                   ordered, runs):
+    """φ of every distinct area d at the block's lanes (lane i at frequency ``fi[i]``) into ``out_r[d LANES + i]``
+    (real part) and ``out_i[d LANES + i]`` (imaginary part): the planes ``phi[0]``, ``phi[1]`` of the table the
+    sweep reads (:mod:`lineanalog.frequency.kernels.corrections`), passed apart so that the compiler knows they do
+    not overlap (as one array's rows they left the sums' loop scalar: 10 against 6 ns a value).  Each value by the arithmetic :func:`_viscous_rows`
+    gives it: α = r_d s_f (the same product); in the Chebyshev range its piece's sum (:func:`_piece_values`, each
+    value the same bits whatever its neighbours), else :func:`_factor_row`; conjugated for ω < 0 by the same
+    product with −1 (× 1 elsewhere, which changes no bit).  Scratch: ``alpha`` (areas × LANES, laid out as
+    ``out_r``), ``speeds`` (bloods, LANES), ``flip`` (LANES), ``ordered`` (bloods) and ``runs`` (3 areas + 1, 3).
+
+    The values lie area after area in two planes, so that neighbouring areas whose lanes are all in one Chebyshev
+    piece make one run, summed by one vector loop straight into the planes: the areas are sorted within each blood,
+    and on the 55-artery tree's blocks (390 areas, 1000 frequencies) a block is about 100 runs of 60 values,
+    where a loop per area had paid its set-up (the coefficients' loads, the loop's remainder) every 16 values and
+    each value had been copied into ``phi`` after it.  The runs are listed first and summed at one call site, so
+    the inlined sum is compiled once.  On frequencies in order (the lanes' s ascending, checked once per blood and
+    block) an area's α rise along the lanes (a product with r > 0, rounded, keeps their order), so its first and
+    last lanes say whether all lie in one piece, or in two neighbouring ones: the lanes below the first piece's
+    end, then the rest (about a seventh of the areas on that tree); unordered lanes in one piece are found by one
+    comparison reduction over them.  Any other pattern (three pieces, a value outside the fitted range, NaN) goes
+    through :func:`_factor_row`.  Compiled without reference counting: the slices and the pieces' coefficient rows
+    are views."""
     flipped = False
     for i in range(_W):
         f = fi[i]
@@ -70,53 +93,71 @@ def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary
         flipped = flipped or sign[f] < 0
         for b in range(speed.shape[1]):
             speeds[b, i] = speed[f, b]
-    n = alpha.size  # LANES, as a value LLVM does not fold: the runs are vector loops, not unrolled whole
+    for b in range(speed.shape[1]):
+        up = True
+        for i in range(_W - 1):  # NaN compares false: not ordered
+            up = up & (speeds[b, i] <= speeds[b, i + 1])
+        ordered[b] = up
+    n_runs = 0
+    n_single = 0  # areas taken value by value, listed from the end of ``runs``
+    run_piece = -1  # the open run: values run_start … d LANES − 1, all of piece run_piece (none while −1)
+    run_start = 0
     for d in range(radius.size):
         r = radius[d]
         b = blood[d]
+        o = d * _W
         for i in range(_W):
-            alpha[i] = r * speeds[b, i]
-        first = _fitted_piece(alpha[0])
-        last = _fitted_piece(alpha[n - 1])
-        split = -1  # lanes 0 … split − 1 in the first lane's piece, the others in the last lane's
+            alpha[o + i] = r * speeds[b, i]
+        first = _fitted_piece(alpha[o])
+        last = _fitted_piece(alpha[o + _W - 1])
+        split = -1  # lanes 0 … split − 1 in piece ``first``, the others in ``first + 1``
         if first >= 0 and last >= 0:
             low, width = _band(first)
             high = low + width
-            if first == last:  # nearly always: one comparison reduction, no count
+            if ordered[b]:  # α_0 <= α_i <= α_last
+                if first == last:
+                    split = _W
+                elif last == first + 1:  # the bands meet: first's end is last's start
+                    split = 0
+                    for i in range(_W):
+                        split += np.int64(alpha[o + i] < high)
+            elif first == last:
                 inside = True
-                for i in range(n):
-                    a = alpha[i]
+                for i in range(_W):
+                    a = alpha[o + i]
                     inside = inside & (low <= a) & (a < high) & _fitted(a)
-                split = n if inside else -1
-            else:
-                split = 0
-                for i in range(n):
-                    split += np.int64((low <= alpha[i]) & (alpha[i] < high))
-                low2, width2 = _band(last)
-                high2 = low2 + width2
-                inside = True
-                for i in range(n):
-                    a = alpha[i]
-                    own = (low <= a) & (a < high) if i < split else (low2 <= a) & (a < high2)
-                    inside = inside & own & _fitted(a)
-                if not inside:
-                    split = -1
-        if split >= 0:  # one loop over the two runs: the inlined sum compiled once (a second copy cost ~1.5 s)
-            for run in range(2):
-                start = 0 if run == 0 else split
-                stop = split if run == 0 else n
-                if start < stop:
-                    _piece_values(alpha, start, stop, first if run == 0 else last, real, imaginary, out_r, out_i)
-        else:
-            _factor_row(alpha, coefficients, real, imaginary, out_r, out_i)
-        for i in range(_W):
-            phi[d, i] = out_r[i]
-        if flipped:
+                split = _W if inside else -1
+        if split < 0:  # value by value, after the runs; the open run ends here
+            n_runs = _close_run(runs, n_runs, run_start, o, run_piece)
+            run_piece = -1
+            n_single += 1
+            runs[runs.shape[0] - n_single, 0] = o
+            continue
+        if run_piece != first:  # lanes 0 … split − 1 join the open run if it is of their piece, else open one
+            n_runs = _close_run(runs, n_runs, run_start, o, run_piece)
+            run_piece = first
+            run_start = o
+        if split < _W:  # the other lanes open a run of the next piece
+            n_runs = _close_run(runs, n_runs, run_start, o + split, first)
+            run_piece = first + 1
+            run_start = o + split
+    end = radius.size * _W
+    n_runs = _close_run(runs, n_runs, run_start, end, run_piece)
+    for k in range(n_runs):  # one call site: the inlined sum compiled once
+        start = runs[k, 0]
+        # whole passes of the vector loop (8 values): the few past the run's end, summed in this run's piece, are
+        # written again by the runs after it (in order) or by the areas taken value by value below, so no value
+        # goes through the loop's scalar remainder, which cost about as much as the rest of a run of 60
+        stop = min(end, start + ((runs[k, 1] - start + _PASS - 1) // _PASS) * _PASS)
+        _piece_values(alpha, start, stop, runs[k, 2], real, imaginary, out_r, out_i)
+    for k in range(n_single):
+        o = runs[runs.shape[0] - 1 - k, 0]
+        _factor_row(alpha[o:o + _W], coefficients, real, imaginary, out_r[o:o + _W], out_i[o:o + _W])
+    if flipped:
+        for d in range(radius.size):
+            o = d * _W
             for i in range(_W):
-                phi[d, _W + i] = flip[i] * out_i[i]
-        else:
-            for i in range(_W):
-                phi[d, _W + i] = out_i[i]
+                out_i[o + i] = flip[i] * out_i[o + i]
 
 
 @nb.njit(cache=True, nogil=True)
@@ -139,12 +180,14 @@ def _group_input_womersley(g, omega, R, L, C, ppos, srow, zcol, ycol, xy, is_ope
     ratio_g = ratio[g]
     state_g = state[g]
     phi_g = phi_block[g]
+    phi_r = phi_g[0]
+    phi_i = phi_g[1]
     xz = (phi_g, indptr, indices, data)
-    alpha = np.empty(_W)
-    out_r = np.empty(_W)
-    out_i = np.empty(_W)
+    alpha = np.empty(radius.size * _W)
     speeds = np.empty((speed.shape[1], _W))
     flip = np.empty(_W)
+    ordered = np.empty(speed.shape[1], dtype=np.bool_)
+    runs = np.empty((3 * radius.size + 1, 3), dtype=np.int64)  # at most 2 runs an area, and the single ones
     keep = p_sel.size < 0  # False, typed as the groups of blocks.py type theirs (not a literal)
     full = keep
     while True:
@@ -154,8 +197,8 @@ def _group_input_womersley(g, omega, R, L, C, ppos, srow, zcol, ycol, xy, is_ope
         f0 = blk * _W
         fb = min(_W, nf - f0)
         _lanes(f0, omega, fi, om)
-        _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary, phi_g, alpha, out_r, out_i,
-                       speeds, flip)
+        _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary, phi_r, phi_i, alpha, speeds,
+                       flip, ordered, runs)
         _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode, root_a, root_b,
                  full, keep, order, out_p, out_zin, status, ratio_g, state_g, rows_at, mark_state[g], mark_first[g],
                  mark_end[g], mark_log2[g], lam0, acc, fi, om, ew, st)
@@ -186,7 +229,7 @@ def womersley_input_solve(plan, omega, viscous, xy, root_mode, root_a, root_b, o
     if np.any(p_sel != 0):
         raise AssertionError("only the source's pressure comes from the forward sweep")
     p_col = np.argsort(p_sel, kind="stable")
-    phi_block = np.empty((groups, viscous[0].size, 2 * _W))  # φ of each area at a block's lanes, per group
+    phi_block = np.empty((groups, 2, viscous[0].size * _W))  # φ of each area at a block's lanes, per group
     args = (omega, plan.R, plan.L, plan.C, plan.ppos, plan.srow, plan.zcol, plan.ycol, np.ascontiguousarray(xy),
             plan.is_open, plan.chain, root_mode, root_a, root_b, plan.order, p_sel[p_col], p_col, out_p, out_zin,
             status, ratio, state, plan.state_position, mark_state, mark_first, mark_end, mark_log2, tuple(viscous),
