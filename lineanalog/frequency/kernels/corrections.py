@@ -6,11 +6,12 @@ is either
 - a (frequencies × columns) complex table (the tabulated path, :func:`lineanalog.frequency.compiled_tree._plan_tables`),
   read at row ``fi[i]`` for lane i; or
 - a tuple ``(phi, indptr, indices, data)``: ``phi`` (2, areas × LANES) the block's Womersley factors, real
-  parts of area d at lane i at ``phi[0, d LANES + i]``, imaginary at ``phi[1, d LANES + i]``, and the CSR Womersley map whose row ``col``
-  holds the terms R_k of that column (:mod:`lineanalog.frequency.kernels.womersley`, input only).  The column's
-  value Σ R_k φ is then summed in the map's order from 0, for all lanes at once, as
-  :func:`lineanalog.physics.bessel_ratio._viscous_rows` sums it into the table: the same operations in the same
-  order, so the same bits, without a table of frequencies × columns written and read back.
+  parts of area d at lane i at ``phi[0, d LANES + i]``, imaginary at ``phi[1, d LANES + i]``, and the CSR
+  Womersley map whose row ``col`` holds the terms R_k of that column
+  (:mod:`lineanalog.frequency.kernels.womersley`, input only).  The column's value Σ R_k φ is then summed in the
+  map's order from 0, for all lanes at once, as :func:`lineanalog.physics.bessel_ratio._viscous_rows` sums it
+  into the table: the same operations in the same order, so the same bits, without a table of frequencies ×
+  columns written and read back.
 
 numba picks the form by the type of ``xz`` when it compiles a kernel (:func:`_load_z`, :func:`_add_z`): the
 tabulated path's kernels compile the table's form, the same loops as before; the tuple is a specialisation of

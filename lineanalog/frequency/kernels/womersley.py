@@ -48,9 +48,6 @@ def _fitted_piece(a):
     return _chebyshev_piece(a)[0] if _fitted(a) else -1
 
 
-_PASS = 8  # values a pass of _piece_values's vector loop takes (4 lanes of AVX2, unrolled twice, here)
-
-
 @nb.njit(inline="always")
 def _close_run(runs, n_runs, start, stop, piece):
     """Row ``n_runs`` of ``runs`` := (start, stop, piece) where ``piece`` >= 0; returns the count of rows."""
@@ -66,26 +63,26 @@ def _close_run(runs, n_runs, start, stop, piece):
 def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary, out_r, out_i, alpha, speeds, flip,
                    ordered, runs):
     """φ of every distinct area d at the block's lanes (lane i at frequency ``fi[i]``) into ``out_r[d LANES + i]``
-    (real part) and ``out_i[d LANES + i]`` (imaginary part): the planes ``phi[0]``, ``phi[1]`` of the table the
-    sweep reads (:mod:`lineanalog.frequency.kernels.corrections`), passed apart so that the compiler knows they do
-    not overlap (as one array's rows they left the sums' loop scalar: 10 against 6 ns a value).  Each value by the arithmetic :func:`_viscous_rows`
-    gives it: α = r_d s_f (the same product); in the Chebyshev range its piece's sum (:func:`_piece_values`, each
-    value the same bits whatever its neighbours), else :func:`_factor_row`; conjugated for ω < 0 by the same
-    product with −1 (× 1 elsewhere, which changes no bit).  Scratch: ``alpha`` (areas × LANES, laid out as
-    ``out_r``), ``speeds`` (bloods, LANES), ``flip`` (LANES), ``ordered`` (bloods) and ``runs`` (3 areas + 1, 3).
+    (real part) and ``out_i[d LANES + i]`` (imaginary part), the planes ``phi[0]``, ``phi[1]`` the sweep reads
+    (:mod:`lineanalog.frequency.kernels.corrections`), passed apart so that the compiler knows they do not overlap
+    (taken here as one array's rows they made the sums' loop about 10 ns a value, against 5).  Each value by the
+    arithmetic :func:`_viscous_rows` gives it: α = r_d s_f (the same product); in the Chebyshev range its piece's
+    sum (:func:`_piece_values`, each value the same bits whatever its neighbours), else :func:`_factor_row`;
+    conjugated for ω < 0 by the same product with −1 (× 1 elsewhere, which changes no bit).  Scratch: ``alpha``
+    (areas × LANES, laid out as ``out_r``), ``speeds`` (bloods, LANES), ``flip`` (LANES), ``ordered`` (bloods) and
+    ``runs`` (2 areas + 1, 3).
 
     The values lie area after area in two planes, so that neighbouring areas whose lanes are all in one Chebyshev
     piece make one run, summed by one vector loop straight into the planes: the areas are sorted within each blood,
-    and on the 55-artery tree's blocks (390 areas, 1000 frequencies) a block is about 100 runs of 60 values,
-    where a loop per area had paid its set-up (the coefficients' loads, the loop's remainder) every 16 values and
-    each value had been copied into ``phi`` after it.  The runs are listed first and summed at one call site, so
-    the inlined sum is compiled once.  On frequencies in order (the lanes' s ascending, checked once per blood and
-    block) an area's α rise along the lanes (a product with r > 0, rounded, keeps their order), so its first and
-    last lanes say whether all lie in one piece, or in two neighbouring ones: the lanes below the first piece's
-    end, then the rest (about a seventh of the areas on that tree); unordered lanes in one piece are found by one
-    comparison reduction over them.  Any other pattern (three pieces, a value outside the fitted range, NaN) goes
-    through :func:`_factor_row`.  Compiled without reference counting: the slices and the pieces' coefficient rows
-    are views."""
+    and on the 55-artery tree's blocks (390 areas, 1000 frequencies) a block is about 100 runs of 60 values, where a
+    loop per area had paid its set-up (the coefficients' loads, the loop's remainder) every 16 values and each value
+    had been copied into ``phi`` after it. The runs are listed first and summed at one call site, so the inlined sum
+    is compiled once. On frequencies in order (the lanes' s ascending, checked once per blood and block) an area's α
+    rise along the lanes (a product with r > 0, rounded, keeps their order), so its first and last lanes say whether
+    all lie in one piece, or in two neighbouring ones: the lanes below the first piece's end, then the rest (about a
+    seventh of the areas on that tree); unordered lanes in one piece are found by one comparison reduction over
+    them. Any other pattern (three pieces, a value outside the fitted range, NaN) goes through :func:`_factor_row`.
+    Compiled without reference counting: the slices and the pieces' coefficient rows are views."""
     flipped = False
     for i in range(_W):
         f = fi[i]
@@ -99,7 +96,6 @@ def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary
             up = up & (speeds[b, i] <= speeds[b, i + 1])
         ordered[b] = up
     n_runs = 0
-    n_single = 0  # areas taken value by value, listed from the end of ``runs``
     run_piece = -1  # the open run: values run_start … d LANES − 1, all of piece run_piece (none while −1)
     run_start = 0
     for d in range(radius.size):
@@ -127,11 +123,10 @@ def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary
                     a = alpha[o + i]
                     inside = inside & (low <= a) & (a < high) & _fitted(a)
                 split = _W if inside else -1
-        if split < 0:  # value by value, after the runs; the open run ends here
+        if split < 0:  # value by value; the open run ends here
             n_runs = _close_run(runs, n_runs, run_start, o, run_piece)
             run_piece = -1
-            n_single += 1
-            runs[runs.shape[0] - n_single, 0] = o
+            _factor_row(alpha[o:o + _W], coefficients, real, imaginary, out_r[o:o + _W], out_i[o:o + _W])
             continue
         if run_piece != first:  # lanes 0 … split − 1 join the open run if it is of their piece, else open one
             n_runs = _close_run(runs, n_runs, run_start, o, run_piece)
@@ -141,18 +136,9 @@ def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary
             n_runs = _close_run(runs, n_runs, run_start, o + split, first)
             run_piece = first + 1
             run_start = o + split
-    end = radius.size * _W
-    n_runs = _close_run(runs, n_runs, run_start, end, run_piece)
+    n_runs = _close_run(runs, n_runs, run_start, radius.size * _W, run_piece)
     for k in range(n_runs):  # one call site: the inlined sum compiled once
-        start = runs[k, 0]
-        # whole passes of the vector loop (8 values): the few past the run's end, summed in this run's piece, are
-        # written again by the runs after it (in order) or by the areas taken value by value below, so no value
-        # goes through the loop's scalar remainder, which cost about as much as the rest of a run of 60
-        stop = min(end, start + ((runs[k, 1] - start + _PASS - 1) // _PASS) * _PASS)
-        _piece_values(alpha, start, stop, runs[k, 2], real, imaginary, out_r, out_i)
-    for k in range(n_single):
-        o = runs[runs.shape[0] - 1 - k, 0]
-        _factor_row(alpha[o:o + _W], coefficients, real, imaginary, out_r[o:o + _W], out_i[o:o + _W])
+        _piece_values(alpha, runs[k, 0], runs[k, 1], runs[k, 2], real, imaginary, out_r, out_i)
     if flipped:
         for d in range(radius.size):
             o = d * _W
@@ -187,7 +173,7 @@ def _group_input_womersley(g, omega, R, L, C, ppos, srow, zcol, ycol, xy, is_ope
     speeds = np.empty((speed.shape[1], _W))
     flip = np.empty(_W)
     ordered = np.empty(speed.shape[1], dtype=np.bool_)
-    runs = np.empty((3 * radius.size + 1, 3), dtype=np.int64)  # at most 2 runs an area, and the single ones
+    runs = np.empty((2 * radius.size + 1, 3), dtype=np.int64)  # at most 2 runs closed an area, and the last
     keep = p_sel.size < 0  # False, typed as the groups of blocks.py type theirs (not a literal)
     full = keep
     while True:
