@@ -18,7 +18,8 @@ the sum Σ R_k φ into the branch corrections (:func:`lineanalog.physics.bessel_
 φ alone, and the compiled elimination given the finished tables
 (:func:`lineanalog.frequency.kernels.tree_solve`), beside the same elimination of the lossless form, so that the
 floor left by the kernel's reading of a table is visible apart from the cost of φ; and the fused input-only kernel
-(φ per area and block of lanes, the sums Σ R_k φ inside the sweep) on one thread, everything it reads made first.
+(φ per area and block of lanes, the sums Σ R_k φ inside the sweep) on one thread, everything it reads made first,
+and its φ alone (every area at every whole block of lanes, as the kernel makes them; ns a value).
 
 The frequencies run from 0 Hz to the netlist's highest on trees; on a network with loops from f_max/F, because
 a lossless loop's steady flow is indeterminate at 0 Hz (the solver names it).  The load average is printed
@@ -89,6 +90,36 @@ def fused_time(circuit, f, repeats: int) -> float:
                                                              source, none, zin, threads=1), repeats)
 
 
+def block_factors_time(circuit, f, repeats: int) -> float:
+    """One thread's time of φ alone as the fused kernel makes it (``kernels.womersley._block_factors``: every
+    distinct area at each block of lanes, in runs of one Chebyshev piece), for every whole block of ``f``."""
+    import numba as nb
+
+    from lineanalog.frequency.compiled_tree import fused_viscous_arguments, tree_plan
+    from lineanalog.frequency.kernels import LANES, womersley
+
+    @nb.njit(nogil=True)
+    def every_block(nf, speed, sign, radius, blood, coefficients, real, imaginary):
+        fi = np.empty(LANES, np.int64)
+        phi = np.empty((2, radius.size * LANES))
+        alpha = np.empty(radius.size * LANES)
+        speeds = np.empty((speed.shape[1], LANES))
+        flip = np.empty(LANES)
+        ordered = np.empty(speed.shape[1], np.bool_)
+        runs = np.empty((2 * radius.size + 1, 3), np.int64)
+        for f0 in range(0, nf - LANES + 1, LANES):
+            for i in range(LANES):
+                fi[i] = f0 + i
+            womersley._block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary, phi[0], phi[1],
+                                     alpha, speeds, flip, ordered, runs)
+
+    viscous = fused_viscous_arguments(tree_plan(circuit), 2.0 * np.pi * f)
+    radius, blood, _, _, _, coefficients, real, imaginary, speed, sign = viscous
+    args = (f.size, speed, sign, radius, blood, coefficients, real, imaginary)
+    every_block(*args)  # compiled here, not timed
+    return best_time(lambda: every_block(*args), repeats)
+
+
 def parts(circuit, lossless, f, repeats: int) -> dict:
     """One thread's time of the pieces of an input-only solve of the tree ``circuit`` (see the module docstring)."""
     from lineanalog.physics import bessel_ratio
@@ -98,6 +129,7 @@ def parts(circuit, lossless, f, repeats: int) -> dict:
     out["kernel_womersley_s"], plan = kernel_time(circuit, f, repeats)
     out["kernel_lossless_s"], _ = kernel_time(lossless, f, repeats)
     out["kernel_fused_s"] = fused_time(circuit, f, repeats)
+    out["block_factors_s"] = block_factors_time(circuit, f, repeats)
     matrix = plan.z_womersley
     table = np.empty((f.size, matrix.shape[0]), dtype=complex)
     out.update(columns=int(matrix.shape[0]), terms=int(matrix.nnz), areas=int(matrix.shape[1]))
@@ -180,11 +212,14 @@ def main(argv=None) -> int:
         circuit = case["_forms"]["womersley"][1]
         if not args.no_parts and circuit.is_tree:
             row.update(parts(circuit, case["_forms"]["lossless"][1], case["_f"], args.repeats))
+            values = row["areas"] * (row["frequencies"] // 16 * 16)  # φ of every area at every whole block
             print(f"    one thread, input only: phi + sum {1e3 * row['phi_and_sum_s']:.2f} ms (phi alone "
                   f"{1e3 * row['phi_s']:.2f}; {row['areas']} areas, {row['columns']} columns, {row['terms']} "
                   f"terms), kernel {1e3 * row['kernel_womersley_s']:.2f} ms against "
                   f"{1e3 * row['kernel_lossless_s']:.2f} lossless; fused kernel {1e3 * row['kernel_fused_s']:.2f} ms "
-                  f"(x{row['kernel_fused_s'] / row['kernel_lossless_s']:.2f})", flush=True)
+                  f"(x{row['kernel_fused_s'] / row['kernel_lossless_s']:.2f}), of which phi per block "
+                  f"{1e3 * row['block_factors_s']:.2f} ms ({1e9 * row['block_factors_s'] / values:.2f} ns a value)",
+                  flush=True)
         rows.append(row)
     return finish(rows, args.json)
 

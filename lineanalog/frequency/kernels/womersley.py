@@ -29,6 +29,8 @@ lossless sweep (about 1.1–1.3 ns a node and frequency): see ``benchmarks/READM
 
 from __future__ import annotations
 
+import math
+
 import numba as nb
 import numpy as np
 
@@ -98,13 +100,18 @@ def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary
     n_runs = 0
     run_piece = -1  # the open run: values run_start … d LANES − 1, all of piece run_piece (none while −1)
     run_start = 0
+    run_low = math.inf  # the open run's band [run_low, run_high) (empty while there is none)
+    run_high = -math.inf
     for d in range(radius.size):
         r = radius[d]
         b = blood[d]
         o = d * _W
         for i in range(_W):
             alpha[o + i] = r * speeds[b, i]
-        first = _fitted_piece(alpha[o])
+        a0 = alpha[o]
+        if ordered[b] and run_low <= a0 and 1.0 < a0 and alpha[o + _W - 1] < run_high:
+            continue  # lanes ordered and all in the open run's band (inside the fitted range): the run goes on
+        first = _fitted_piece(a0)
         last = _fitted_piece(alpha[o + _W - 1])
         split = -1  # lanes 0 … split − 1 in piece ``first``, the others in ``first + 1``
         if first >= 0 and last >= 0:
@@ -126,16 +133,21 @@ def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary
         if split < 0:  # value by value; the open run ends here
             n_runs = _close_run(runs, n_runs, run_start, o, run_piece)
             run_piece = -1
+            run_low = math.inf
+            run_high = -math.inf
             _factor_row(alpha[o:o + _W], coefficients, real, imaginary, out_r[o:o + _W], out_i[o:o + _W])
             continue
         if run_piece != first:  # lanes 0 … split − 1 join the open run if it is of their piece, else open one
             n_runs = _close_run(runs, n_runs, run_start, o, run_piece)
             run_piece = first
             run_start = o
+            run_low, run_high = low, high
         if split < _W:  # the other lanes open a run of the next piece
             n_runs = _close_run(runs, n_runs, run_start, o + split, first)
             run_piece = first + 1
             run_start = o + split
+            run_low, width = _band(run_piece)
+            run_high = run_low + width
     n_runs = _close_run(runs, n_runs, run_start, radius.size * _W, run_piece)
     for k in range(n_runs):  # one call site: the inlined sum compiled once
         _piece_values(alpha, runs[k, 0], runs[k, 1], runs[k, 2], real, imaginary, out_r, out_i)
