@@ -106,7 +106,7 @@ def block_factors_time(circuit, f, repeats: int) -> float:
         speeds = np.empty((speed.shape[1], LANES))
         flip = np.empty(LANES)
         ordered = np.empty(speed.shape[1], np.bool_)
-        runs = np.empty((2 * radius.size + 1, 3), np.int64)
+        runs = np.empty((radius.size * LANES + 1, 3), np.int64)
         for f0 in range(0, nf - LANES + 1, LANES):
             for i in range(LANES):
                 fi[i] = f0 + i

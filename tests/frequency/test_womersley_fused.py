@@ -149,8 +149,8 @@ def _band_of(alpha):
 
 
 def test_every_way_of_forming_the_block_factors_gives_the_tables_bits():
-    """The fused kernel forms φ per area and block of lanes by one Chebyshev run, two runs (the block's α
-    crossing a piece's edge), one run for lanes out of order in one piece, or, for anything else, value by
+    """The fused kernel forms φ per area and block of lanes by one Chebyshev run, two or more runs (the block's
+    α crossing pieces' edges), one run for lanes out of order in one piece, or, for anything else, value by
     value (bessel_ratio._factor_row: lanes out of order in several pieces, α <= 1 by the series, α >= 128 by
     Hankel's expansion), conjugated for ω < 0; the runs of neighbouring areas are summed together.  Each value
     must keep the bits the tabulated path gives it (rounding bound zero, as above).  The frequencies below make
@@ -167,6 +167,7 @@ def test_every_way_of_forming_the_block_factors_gives_the_tables_bits():
                         -np.linspace(10.0, 12.0, 2 * lanes),  # ω < 0: conjugated
                         rng.permutation(np.geomspace(1e-4, 50.0, 2 * lanes)),  # out of order, α <= 1
                         rng.permutation(np.linspace(10.0, 10.3, lanes)),  # out of order, many areas in one piece
+                        np.linspace(1.0, 8.0, lanes),  # in order, α over three pieces and more
                         [7.0, 3.0, 5.0]])  # a short last block
     plan = compiled_tree.tree_plan(circuit)
     radius = np.concatenate([np.sqrt(areas / np.pi) for _, _, areas in plan.womersley_groups])
@@ -183,6 +184,8 @@ def test_every_way_of_forming_the_block_factors_gives_the_tables_bits():
     assert np.any(np.diff(f[6 * lanes:7 * lanes]) < 0)
     assert np.any(np.all((shuffled > 1) & (shuffled < 128), axis=0)
                   & np.all(_band_of(shuffled) == _band_of(shuffled)[0], axis=0))
+    wide = alpha[7 * lanes:8 * lanes]  # one run for each piece the lanes of an area span
+    assert np.any(np.all((wide > 1) & (wide < 128), axis=0) & (_band_of(wide[-1]) - _band_of(wide[0]) >= 2))
     zin_f, status_f, zin_t, status_t, _ = _kernel_pair(circuit, f)
     assert np.array_equal(status_f, status_t)
     assert np.array_equal(_bits(zin_f), _bits(zin_t))

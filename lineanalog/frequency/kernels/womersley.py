@@ -72,19 +72,21 @@ def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary
     sum (:func:`_piece_values`, each value the same bits whatever its neighbours), else :func:`_factor_row`;
     conjugated for ω < 0 by the same product with −1 (× 1 elsewhere, which changes no bit).  Scratch: ``alpha``
     (areas × LANES, laid out as ``out_r``), ``speeds`` (bloods, LANES), ``flip`` (LANES), ``ordered`` (bloods) and
-    ``runs`` (2 areas + 1, 3).
+    ``runs`` (areas × LANES + 1, 3).
 
-    The values lie area after area in two planes, so that neighbouring areas whose lanes are all in one Chebyshev
-    piece make one run, summed by one vector loop straight into the planes: the areas are sorted within each blood,
-    and on the 55-artery tree's blocks (390 areas, 1000 frequencies) a block is about 100 runs of 60 values, where a
-    loop per area had paid its set-up (the coefficients' loads, the loop's remainder) every 16 values and each value
-    had been copied into ``phi`` after it. The runs are listed first and summed at one call site, so the inlined sum
-    is compiled once. On frequencies in order (the lanes' s ascending, checked once per blood and block) an area's α
-    rise along the lanes (a product with r > 0, rounded, keeps their order), so its first and last lanes say whether
-    all lie in one piece, or in two neighbouring ones: the lanes below the first piece's end, then the rest (about a
-    seventh of the areas on that tree); unordered lanes in one piece are found by one comparison reduction over
-    them. Any other pattern (three pieces, a value outside the fitted range, NaN) goes through :func:`_factor_row`.
-    Compiled without reference counting: the slices and the pieces' coefficient rows are views."""
+    The values lie area after area in two planes, so that neighbouring areas whose lanes are in one Chebyshev piece
+    make one run, summed by one vector loop straight into the planes: the areas are sorted within each blood, and on
+    the 55-artery tree's blocks (390 areas, 1000 frequencies) a block is about 100 runs of 60 values, where a loop
+    per area had paid its set-up (the coefficients' loads, the loop's remainder) every 16 values and each value had
+    been copied into ``phi`` after it.  The runs are listed first and summed at one call site, so the inlined sum is
+    compiled once.  On frequencies in order (the lanes' s ascending, checked once per blood and block) an area's α
+    rise along the lanes (a product with r > 0, rounded, keeps their order), so an area whose first and last lanes
+    lie in the open run's band joins it at once (most areas), and otherwise the lanes of each piece from the first
+    lane's to the last's are those below its end and not below the one before (about a seventh of the areas span two
+    pieces at 1000 frequencies, more at 81, whose blocks span wider bands of α); unordered lanes in one piece are
+    found by one comparison reduction over them.  Any other pattern (a value outside the fitted range, lanes out of
+    order in several pieces, NaN) goes through :func:`_factor_row`.  Compiled without reference counting: the slices
+    and the pieces' coefficient rows are views."""
     flipped = False
     for i in range(_W):
         f = fi[i]
@@ -113,41 +115,43 @@ def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary
             continue  # lanes ordered and all in the open run's band (inside the fitted range): the run goes on
         first = _fitted_piece(a0)
         last = _fitted_piece(alpha[o + _W - 1])
-        split = -1  # lanes 0 … split − 1 in piece ``first``, the others in ``first + 1``
-        if first >= 0 and last >= 0:
+        if first >= 0 and last >= 0 and ordered[b]:  # α_0 <= α_i <= α_last: the lanes of each piece in turn
+            lane = 0
+            for piece in range(first, last + 1):  # the bands meet: each one's end is the next one's start
+                low, width = _band(piece)
+                high = low + width
+                stop = _W
+                if piece < last:
+                    stop = 0
+                    for i in range(_W):
+                        stop += np.int64(alpha[o + i] < high)
+                if stop > lane:  # lanes lane … stop − 1 join the open run if it is of their piece, else open one
+                    if run_piece != piece:
+                        n_runs = _close_run(runs, n_runs, run_start, o + lane, run_piece)
+                        run_piece = piece
+                        run_start = o + lane
+                        run_low, run_high = low, high
+                    lane = stop
+            continue
+        inside = first >= 0 and first == last
+        if inside:  # lanes out of order: all in one piece?
             low, width = _band(first)
             high = low + width
-            if ordered[b]:  # α_0 <= α_i <= α_last
-                if first == last:
-                    split = _W
-                elif last == first + 1:  # the bands meet: first's end is last's start
-                    split = 0
-                    for i in range(_W):
-                        split += np.int64(alpha[o + i] < high)
-            elif first == last:
-                inside = True
-                for i in range(_W):
-                    a = alpha[o + i]
-                    inside = inside & (low <= a) & (a < high) & _fitted(a)
-                split = _W if inside else -1
-        if split < 0:  # value by value; the open run ends here
+            for i in range(_W):
+                a = alpha[o + i]
+                inside = inside & (low <= a) & (a < high) & _fitted(a)
+        if not inside:  # value by value; the open run ends here
             n_runs = _close_run(runs, n_runs, run_start, o, run_piece)
             run_piece = -1
             run_low = math.inf
             run_high = -math.inf
             _factor_row(alpha[o:o + _W], coefficients, real, imaginary, out_r[o:o + _W], out_i[o:o + _W])
             continue
-        if run_piece != first:  # lanes 0 … split − 1 join the open run if it is of their piece, else open one
+        if run_piece != first:
             n_runs = _close_run(runs, n_runs, run_start, o, run_piece)
             run_piece = first
             run_start = o
             run_low, run_high = low, high
-        if split < _W:  # the other lanes open a run of the next piece
-            n_runs = _close_run(runs, n_runs, run_start, o + split, first)
-            run_piece = first + 1
-            run_start = o + split
-            run_low, width = _band(run_piece)
-            run_high = run_low + width
     n_runs = _close_run(runs, n_runs, run_start, radius.size * _W, run_piece)
     for k in range(n_runs):  # one call site: the inlined sum compiled once
         _piece_values(alpha, runs[k, 0], runs[k, 1], runs[k, 2], real, imaginary, out_r, out_i)
@@ -185,7 +189,7 @@ def _group_input_womersley(g, omega, R, L, C, ppos, srow, zcol, ycol, xy, is_ope
     speeds = np.empty((speed.shape[1], _W))
     flip = np.empty(_W)
     ordered = np.empty(speed.shape[1], dtype=np.bool_)
-    runs = np.empty((2 * radius.size + 1, 3), dtype=np.int64)  # at most 2 runs closed an area, and the last
+    runs = np.empty((radius.size * _W + 1, 3), dtype=np.int64)  # a run opens at most once a value
     keep = p_sel.size < 0  # False, typed as the groups of blocks.py type theirs (not a literal)
     full = keep
     while True:
