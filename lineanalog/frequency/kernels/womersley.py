@@ -5,13 +5,13 @@ The tree path (:func:`lineanalog.frequency.compiled_tree._plan_tables`) tabulate
 for every frequency of a chunk (:func:`lineanalog.physics.bessel_ratio.add_viscous_corrections`), then the
 elimination reads it back one block of :data:`LANES` frequencies at a time, each lane from its own row: 1085
 complex values per frequency on the 55-artery tree at 1000 cells, written to memory and gathered back.  Here
-each thread group, for each block it takes, makes φ of every distinct area at the block's lanes only, (areas,
-2 LANES) values that stay in the cache (:func:`_block_factors`: 100 kB for the 55-artery tree's 390 areas), and
+each thread group, for each block it takes, makes φ of every distinct area at the block's lanes only, (2,
+areas × LANES) values that stay in the cache (:func:`_block_factors`: 100 kB for the 55-artery tree's 390 areas), and
 sweeps the block with the same forward sweep (:func:`lineanalog.frequency.kernels.forward_sweep._forward`),
 handed the tuple (φ, the Womersley map) instead of a table: each position's Σ R_k φ is summed from the block's
 φ where the sweep reads the correction, for all lanes at once
 (:mod:`lineanalog.frequency.kernels.corrections`).  The cells of a vessel of constant area share one φ (one
-area, one row of the block's φ); a tapered vessel has one per cell.
+area, 16 values in each plane of the block's φ); a tapered vessel has one per cell.
 
 Every value is made by the same operations in the same order as on the tabulated path (φ value by value, the
 sums Σ R_k φ in the map's order from 0, the sweep unchanged), so the input impedance is bit for bit the same; the
@@ -21,8 +21,9 @@ tests compare the two on every bundled Womersley network and on frequencies that
 
 What is left is φ itself: about 64 floating-point operations a value (the two series of degree 15 in powers of
 x, :func:`lineanalog.physics.bessel_ratio._powers_sum`, without fused multiply-adds, which would change its
-bits), about 2.6 ns a value of one thread in a vector loop of 16 and 4–6 ns in :func:`_block_factors`
-(load 4–9), at every distinct area and frequency.  On tapered trees the areas are 36–60 % of the nodes
+bits and, on this Zen 3 core, gained 5–25 % of the polynomial alone), about 2.35 ns a value of one thread in one
+long vector loop and 4.2–4.3 ns in :func:`_block_factors`, which sums runs of about 60 (load 6–8), at every
+distinct area and frequency.  On tapered trees the areas are 36–60 % of the nodes
 (55-artery tree 390 of 1086, Matthys's 37 arteries 634 of 1058), so φ alone costs about as much as the whole
 lossless sweep (about 1.1–1.3 ns a node and frequency): see ``benchmarks/README.md`` (Womersley).
 """
