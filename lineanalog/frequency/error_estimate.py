@@ -130,17 +130,16 @@ def estimate_discretisation_error(solution, solve) -> ErrorEstimate:
         return ErrorEstimate(f=solution.f, input_impedance=zero, pressure=zero.copy(), order=2, cells=0)
     fine_network = _refined_network(circuit)
     fine_circuit = build_circuit(fine_network, float(np.max(solution.f)), warn_cutoff=False)
-    fine = solve(fine_network, solution.f, circuit=fine_circuit)
+    z_fine, difference, largest = _finer_solve(solution, fine_network, fine_circuit, solve)
     order = min(ORDER[layout.shape] for layout in circuit.layouts)
     factor = REFINEMENT ** order / (REFINEMENT ** order - 1.0)
 
-    z, z_fine = solution.input_impedance(), fine.input_impedance()
+    z = solution.input_impedance()
     with np.errstate(divide="ignore", invalid="ignore"):
         zin = factor * np.abs(z - z_fine) / np.abs(z_fine)
     both_infinite = np.isinf(z) & np.isinf(z_fine)
     zin = np.where(both_infinite | (z == z_fine), 0.0, np.where(np.isinf(z) | np.isinf(z_fine), np.nan, zin))
 
-    difference, largest = _node_differences(solution, fine)
     with np.errstate(divide="ignore", invalid="ignore"):
         pressure = np.where(largest > 0, factor * difference / largest, 0.0)
     network = circuit.network
@@ -155,22 +154,66 @@ def estimate_discretisation_error(solution, solve) -> ErrorEstimate:
                          cells=int(circuit.n_cells), input_scale=scale, input_impedance_natural=natural)
 
 
-def _node_differences(solution, fine) -> tuple[np.ndarray, np.ndarray]:
-    """Per frequency, the largest |P − P_fine| over the nodes of every vessel of ``solution`` and the largest |P_fine|
-    there, P_fine read off ``fine`` at the node's position (the coarse nodes are fine nodes: weights 0 and 1).
+FINE_CHUNK_BYTES = 32 * 2**20
+"""The most memory one piece of the finer solve's results may take (:func:`_finer_solve`)."""
 
-    The arithmetic of ``fine.pressure(vessel, positions)`` (np.interp's, :meth:`Solution._interpolate`) vessel by
-    vessel, done for the nodes of all vessels at once in chunks of frequencies: the loop over vessels with its
-    (frequencies × nodes) gathers had been 76 ms of adan56's estimate (77 vessels, 81 f), for the same bits (the
-    same operations per value, and maxima, which do not depend on the order)."""
-    nf = solution.f.size
+PIECE_BLOCK = 16
+"""Pieces of the finer solve hold whole blocks of this many frequencies: the compiled kernels' blocks
+(:data:`lineanalog.frequency.kernels.LANES`, not imported here: that imports numba; tests/frequency checks that the
+two agree)."""
+
+
+def _finer_solve(solution, fine_network, fine_circuit, solve):
+    """(Z_in, the largest |P − P_fine| and the largest |P_fine| per frequency) of the finer solve, made in pieces of
+    whole blocks of frequencies whose results take at most :data:`FINE_CHUNK_BYTES`, each piece's arrays written
+    over the last one's (``solve(..., out=)``).
+
+    Only these three numbers per frequency are kept of the finer solve, yet as one piece its results were the
+    largest arrays of a run (adan56 at 1000 frequencies: 21,003 nodes and 21,002 branches, 672 MB), every page of
+    them faulting on first touch and read back from memory by the checks and the comparison.  Each piece is a
+    full solve with every check a solve makes (finite values, backward errors); every frequency is solved by the
+    same operations whatever the frequencies beside it (pieces hold whole blocks of
+    :data:`lineanalog.frequency.kernels.LANES`), so the numbers are those of one piece, bit for bit
+    (tests/frequency/test_error_estimate_nodes.py)."""
+    f = solution.f
+    nf = f.size
+    columns = fine_circuit.n_nodes + fine_circuit.n_branches + fine_circuit.sample_branch.size
+    step = _piece_length(nf, FINE_CHUNK_BYTES // (16 * max(columns, 1)))
+    plan = _node_plan(solution, fine_circuit)
+    z_fine = np.empty(nf, dtype=complex)
+    difference, largest = np.zeros(nf), np.zeros(nf)
+    fine = None
+    for start in range(0, nf, step):
+        rows = slice(start, min(start + step, nf))
+        reuse = fine if fine is not None and fine.f.size == rows.stop - start else None
+        fine = solve(fine_network, f[rows], circuit=fine_circuit, out=reuse)
+        z_fine[rows] = fine.input_impedance()
+        coarse = solution if step >= nf else dataclasses.replace(
+            solution, f=f[rows], pressure_nodes=solution.pressure_nodes[rows], branch_flow=solution.branch_flow[rows],
+            flow_samples=solution.flow_samples[rows], error_estimate=None)
+        difference[rows], largest[rows] = _node_differences(coarse, fine, plan)
+    return z_fine, difference, largest
+
+
+def _piece_length(nf: int, rows: int) -> int:
+    """Frequencies per piece of :func:`_finer_solve`: all of them when they fit in ``rows``, else ``rows`` rounded
+    down to whole blocks of lanes (at least one block)."""
+    if rows >= nf:
+        return nf
+    return max(PIECE_BLOCK, rows // PIECE_BLOCK * PIECE_BLOCK)
+
+
+def _node_plan(solution, fine_circuit):
+    """Where :func:`_node_differences` reads each coarse node's pressure in the finer solve's nodes (np.interp's
+    weights, for all vessels at once), or None where a node lies outside its vessel's fine samples (never: node
+    positions lie in the vessel)."""
     coarse_nodes, low, high, width, offset, take, direct = [], [], [], [], [], [], []
     for name in solution.network.vessel_names:
-        layout, fine_layout = solution.circuit.layout(name), fine.circuit.layout(name)
+        layout, fine_layout = solution.circuit.layout(name), fine_circuit.layout(name)
         s, positions, nodes = layout.pressure_positions, fine_layout.pressure_positions, fine_layout.pressure_nodes
         n = len(positions)
         if not (np.all(np.isfinite(s)) and s.min(initial=0.0) >= positions[0] and s.max(initial=0.0) <= positions[-1]):
-            return _node_differences_by_vessel(solution, fine)  # (never: node positions lie in the vessel)
+            return None
         below = np.searchsorted(positions, s, side="right") - 1
         j = np.clip(below, 0, max(n - 2, 0))
         after = np.minimum(j + 1, n - 1)
@@ -185,6 +228,23 @@ def _node_differences(solution, fine) -> tuple[np.ndarray, np.ndarray]:
     coarse_nodes, low, high, width, offset, take, direct = (
         np.concatenate(a) for a in (coarse_nodes, low, high, width, offset, take, direct))
     between = np.flatnonzero(~direct)  # (the position of a node computed for both counts may differ by rounding)
+    return coarse_nodes, low, high, width, offset, take, between
+
+
+def _node_differences(solution, fine, plan=None) -> tuple[np.ndarray, np.ndarray]:
+    """Per frequency, the largest |P − P_fine| over the nodes of every vessel of ``solution`` and the largest |P_fine|
+    there, P_fine read off ``fine`` at the node's position (the coarse nodes are fine nodes: weights 0 and 1);
+    ``plan`` is :func:`_node_plan`'s for the two circuits (made here if not given).
+
+    The arithmetic of ``fine.pressure(vessel, positions)`` (np.interp's, :meth:`Solution._interpolate`) vessel by
+    vessel, done for the nodes of all vessels at once in chunks of frequencies: the loop over vessels with its
+    (frequencies × nodes) gathers had been 76 ms of adan56's estimate (77 vessels, 81 f), for the same bits (the
+    same operations per value, and maxima, which do not depend on the order)."""
+    nf = solution.f.size
+    plan = _node_plan(solution, fine.circuit) if plan is None else plan
+    if plan is None:
+        return _node_differences_by_vessel(solution, fine)  # (never: node positions lie in the vessel)
+    coarse_nodes, low, high, width, offset, take, between = plan
     difference, largest = np.zeros(nf), np.zeros(nf)
     step = max(1, (1 << 17) // max(coarse_nodes.size, 1))
     for start in range(0, nf, step):

@@ -48,3 +48,27 @@ def test_node_differences_are_the_vessel_loops(name, factor):
     # positions of the same node computed for both counts may differ by rounding, and are interpolated too)
     if factor == 3:  # the estimate's own refinement: the coarse nodes are fine nodes, nothing is interpolated
         assert ours[0].max() > 0  # (the two discretisations differ: the comparison is not of zeros)
+
+
+@pytest.mark.parametrize("name, backend", [("adan56", "auto"), ("circle-of-willis", "auto"), ("bifurcation", "numpy"),
+                                           ("fig5-tube-mean-flow", "auto")])
+def test_finer_solve_in_pieces_is_one_piece(name, backend, monkeypatch):
+    """The estimate's finer solve made in pieces of 16 frequencies (each written over the last one's arrays, the last
+    one shorter) gives the estimate of one piece bit for bit: every frequency is solved by the same operations
+    whichever frequencies share its solve (whole blocks of lanes), and the estimate's per-frequency numbers are
+    maxima and ratios of those."""
+    network = lineanalog.examples.load(name)
+    f = np.linspace(0.0, 20.0, 57) if network.frequencies.size < 40 else None  # pieces 16, 16, 16, 9
+    whole = lineanalog.solve(network, f, backend=backend, estimate_error=True).error_estimate
+    monkeypatch.setattr(error_estimate, "FINE_CHUNK_BYTES", 1)  # the smallest piece: one block of lanes
+    pieces = lineanalog.solve(network, f, backend=backend, estimate_error=True).error_estimate
+    assert whole.f.size > 3 * error_estimate.PIECE_BLOCK  # (so that there are several pieces and a shorter last one)
+    for field in ("input_impedance", "pressure", "input_scale", "input_impedance_natural"):
+        assert getattr(whole, field).tobytes() == getattr(pieces, field).tobytes(), field
+
+
+def test_piece_block_is_the_kernels_lanes():
+    kernels = pytest.importorskip("lineanalog.frequency.kernels")
+    assert error_estimate.PIECE_BLOCK == kernels.LANES
+    assert error_estimate._piece_length(1000, 10_000) == 1000  # all fit: one piece
+    assert error_estimate._piece_length(1000, 100) == 96 and error_estimate._piece_length(1000, 3) == 16
