@@ -154,8 +154,10 @@ def estimate_discretisation_error(solution, solve) -> ErrorEstimate:
                          cells=int(circuit.n_cells), input_scale=scale, input_impedance_natural=natural)
 
 
-FINE_CHUNK_BYTES = 32 * 2**20
-"""The most memory one piece of the finer solve's results may take (:func:`_finer_solve`)."""
+FINE_CHUNK_BYTES = 64 * 2**20
+"""The most memory one piece of the finer solve's results may take (:func:`_finer_solve`): each piece is a call of
+the solve, with its set-up (adan56 at 1000 f, 63 MB a piece: 11 calls; pieces of 16 frequencies cost about a third
+more CPU than pieces of 96, measured; benchmarks/README.md)."""
 
 PIECE_BLOCK = 16
 """Pieces of the finer solve hold whole blocks of this many frequencies: the compiled kernels' blocks
