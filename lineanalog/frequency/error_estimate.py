@@ -156,8 +156,9 @@ def estimate_discretisation_error(solution, solve) -> ErrorEstimate:
 
 FINE_CHUNK_BYTES = 64 * 2**20
 """The most memory one piece of the finer solve's results may take (:func:`_finer_solve`): each piece is a call of
-the solve, with its set-up (adan56 at 1000 f, 63 MB a piece: 11 calls; pieces of 16 frequencies cost about a third
-more CPU than pieces of 96, measured; benchmarks/README.md)."""
+the solve, with its set-up (adan56 at 1000 f: 64 frequencies a piece, 16 calls; pieces of 16 frequencies had cost 40 %
+more CPU than pieces of 96, measured; benchmarks/README.md).  The flow samples are counted apart even where they are
+the branch flows (T cells), so a piece may take less."""
 
 PIECE_BLOCK = 16
 """Pieces of the finer solve hold whole blocks of this many frequencies: the compiled kernels' blocks
