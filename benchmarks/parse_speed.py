@@ -9,7 +9,7 @@ ends, every value a bare CGS number), in one process, the median of ``--repeats`
 - ``read``: :func:`lineanalog.io.netlist.parse_document` of the decoded document (keys, units, profiles, checks,
   the network's topology checks);
 - ``parse``: :func:`lineanalog.io.netlist.parse_netlist`, the two together as a user calls them (with the
-  collector paused: see ``netlist._collector_paused``);
+  collector paused: see :mod:`lineanalog._collector`);
 - ``build``: :func:`lineanalog.circuit.cells.build_circuit` of the network;
 
 and the ratio of each to the row before (2.0 is linear for a doubling): CPU time (``time.process_time``), which

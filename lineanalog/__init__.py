@@ -18,6 +18,9 @@ The package is in layers; each imports only the ones above it in this list (a te
 :mod:`~lineanalog.commands`   the command line
 =====================  ========================================================================================
 
+Beside the exceptions, at the bottom: :mod:`lineanalog._collector`, the pause of the garbage collector that
+reading, building and drawing share.
+
 The flat module paths of 0.1 (``lineanalog.theory``, ``lineanalog.timedomain``, ``lineanalog.losses`` …) still
 import, as aliases that warn (:mod:`lineanalog._moved`), until 0.3.
 """

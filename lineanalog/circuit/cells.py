@@ -26,10 +26,8 @@ boundaries; for T cells they are the branch flows, which sit at the boundaries a
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import functools
-import gc
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -37,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from lineanalog._collector import paused
 from lineanalog.circuit import graph
 from lineanalog.errors import SolveError
 from lineanalog.model import profiles as pr
@@ -856,24 +855,8 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
     evaluation (:func:`_inverse_integrals`): the Python work per vessel is a few look-ups, not some forty numpy
     calls.
     """
-    with _collector_paused():
+    with paused():  # (a build makes a few objects per vessel and frees none: lineanalog._collector)
         return _build_circuit(network, f_max, shape, warn_cutoff, counts)
-
-
-@contextlib.contextmanager
-def _collector_paused():
-    """Python's cyclic garbage collector off while a circuit is built, as it was after (as
-    :func:`lineanalog.io.netlist.parse_netlist` does while reading).  A build makes a few objects per vessel (its
-    layout, slices) and frees none, so the collector's passes, each over every object alive (the network's
-    vessels and profiles among them), find nothing and grow with the tree: half of building 40,000 vessels
-    (1.0 against 0.53 s of CPU, ``benchmarks/parse_speed.py``), and the growth per doubling above ×2."""
-    was_enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if was_enabled:
-            gc.enable()
 
 
 def _build_circuit(network: Network, f_max, shape, warn_cutoff, counts) -> Circuit:

@@ -8,11 +8,9 @@ termination, node) and the key, and saying what was expected.  That holds for an
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import difflib
 import functools
-import gc
 import math
 import re
 import reprlib
@@ -20,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lineanalog._collector import paused
 from lineanalog.errors import NetlistError, UnitError
 from lineanalog.io import toml_reader
 from lineanalog.io.ranges import thickness_problem
@@ -140,7 +139,7 @@ def parse_netlist(text: str, source: str = "<string>", *, folder=None) -> Networ
     """
     if not isinstance(text, str):
         raise NetlistError(f"expected netlist text (a str), got {type(text).__name__}", source=source)
-    with _collector_paused():
+    with paused():  # (reading makes a few dozen objects per vessel and frees none: lineanalog._collector)
         # the nesting scan (a Python loop over every string and bracket: 1–2 ms of a 100-vessel netlist, as much as
         # reading its values) runs where it can refuse something: when the reader fails (its message first, as
         # before the reader ran) or the document holds containers more than MAX_NESTING deep — the scan's depth,
@@ -175,21 +174,6 @@ def _deeper_than(document: dict, limit: int) -> bool:
             return True
         level = inner
     return False
-
-
-@contextlib.contextmanager
-def _collector_paused():
-    """Python's cyclic garbage collector off while a netlist is read, as it was after.  Reading allocates a few
-    dozen objects per vessel and frees none, so the collector's passes, each over every object alive, find nothing
-    and grow with the netlist: 20–30 % of reading 10,000–40,000 vessels (``benchmarks/parse_speed.py``).  Cycles
-    made meanwhile are collected at the next pass after."""
-    was_enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if was_enabled:
-            gc.enable()
 
 
 _NESTING_TOKENS = re.compile(r'"""|\'\'\'|["\'#\[\]{}]')

@@ -19,6 +19,8 @@ import re
 import textwrap
 from pathlib import Path
 
+from lineanalog._collector import paused
+
 __all__ = ["pyplot", "plain", "FORMATS", "parse_formats", "saving", "save", "outputs", "collector_paused",
            "figure_for", "axes_for", "unit_text", "label", "wrap", "title", "log_ticks", "draw_lines", "colour_scale"]
 
@@ -136,21 +138,13 @@ def _metadata(fmt):
     return {"svg": {"Date": None}, "pdf": {"CreationDate": None}}.get(fmt)
 
 
-@contextlib.contextmanager
 def collector_paused():
-    """Within this block Python's cyclic garbage collector does not run (reference counting frees as usual; the
-    cycles left are collected after the block).  matplotlib makes thousands of small objects in reference cycles
-    (artists and their transforms) for one figure, and every full collection they trigger walks every object of
-    the process (after a solve ~2e5: numba, scipy, the network): 0.1–0.2 s of a ``lineanalog run``'s figures."""
-    import gc
-
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if enabled:
-            gc.enable()
+    """Within this block Python's cyclic garbage collector does not run (:func:`lineanalog._collector.paused`;
+    reference counting frees as usual, the cycles left are collected after the block).  matplotlib makes thousands
+    of small objects in reference cycles (artists and their transforms) for one figure, and every full collection
+    they trigger walks every object of the process (after a solve ~2e5: numba, scipy, the network): 0.1–0.2 s of a
+    ``lineanalog run``'s figures.  Also a decorator (``@collector_paused()``)."""
+    return paused()
 
 
 # --- figures and axes given or made ----------------------------------------------------------------------------
