@@ -345,7 +345,7 @@ class _Reader:
         """A profile from a quantity or an inline table; checked positive along the whole vessel."""
         if not isinstance(spec, dict):
             # quantity's checks (positive, finite, inside SI_RANGE) are check_positive's for a constant: done
-            return pr.Constant(self.quantity(spec, dimension, where, field, positive=True), length)
+            return pr.constant_of(self.quantity(spec, dimension, where, field, positive=True), length)
         kind = spec.get("kind")
         if not isinstance(kind, str) or kind not in schema.PROFILE_FIELDS:
             raise self.error(f"profile kind {_shown(kind)} is not one of: {', '.join(schema.PROFILE_FIELDS)}",
@@ -524,7 +524,10 @@ def parse_document(document: dict, source: str = "<document>", *, folder=None) -
     if (not isinstance(raw_vessels, list) or not (raw_vessels or lumped)
             or not all(isinstance(v, dict) for v in raw_vessels)):
         raise reader.error("a netlist needs at least one [[vessel]] table (or [[element]] entries)", "[[vessel]]")
-    vessels = [_vessel(reader, spec, i, density, viscosity, network_losses) for i, spec in enumerate(raw_vessels)]
+    plain = _plain_rule(reader.system, viscosity, network_losses)
+    vessels = [_plain_vessel(spec, plain, density, viscosity) or _vessel(reader, spec, i, density, viscosity,
+                                                                          network_losses)
+               for i, spec in enumerate(raw_vessels)]
     seen = {}
     for index, vessel in enumerate(vessels):  # by position: list.index compared dataclasses, O(n²) (8,000: 11 s)
         if vessel.name in seen:
@@ -703,6 +706,99 @@ def _vessel(reader: _Reader, spec: dict, index: int, density, viscosity, network
                       "stiffness": stiffness, "density": density, "viscosity": viscosity, "viscous": loss["viscous"],
                       "wall": loss["wall"], "wall_parameters": dict(loss["params"]), "discretisation": override,
                       "stiffness_given_as": given_as, "description": reader.text(spec, "description", where)})
+
+
+_PLAIN_KEYS = frozenset(("name", "proximal", "distal", "length", "area", "radius", "wave_speed", "stiffness",
+                         "description"))
+_PLAIN_REQUIRED = frozenset(("name", "proximal", "distal", "length"))
+
+
+def _plain_rule(system: str, viscosity: float, losses: dict):
+    """What :func:`_plain_vessel` needs of the network, worked out once: the SI factors of a bare number of length,
+    area, wave speed and stiffness in ``system``, and the losses every vessel without its own takes; None where no
+    vessel can be plain (a viscous model without a viscosity, refused vessel by vessel by :func:`_vessel`)."""
+    factors = tuple(units.bare_factor(dimension, system) for dimension in ("length", "area", "wave_speed",
+                                                                          "stiffness"))
+    if None in factors or (losses["viscous"] != "none" and not viscosity > 0):
+        return None
+    return factors + (losses,)
+
+
+def _plain_si(value, factor: float):
+    """A bare number's SI value where :meth:`_Reader.quantity` takes it at once with ``positive=True`` (an int or
+    float whose product with ``factor`` is positive and inside :data:`SI_RANGE`: the same float), else None."""
+    kind = type(value)
+    if kind is float:
+        number = value * factor
+    elif kind is int and -units.INT_FLOAT < value < units.INT_FLOAT:
+        number = float(value) * factor
+    else:
+        return None
+    return number if SI_RANGE[0] <= number <= SI_RANGE[1] else None  # (NaN fails: None)
+
+
+def _bounds_in_range(profile) -> bool:
+    """:meth:`_Reader.check_positive`'s pass without samples: the profile's bounds inside :data:`SI_RANGE` (False:
+    :func:`_vessel` decides)."""
+    bounds = profile.value_bounds()
+    return bounds is not None and SI_RANGE[0] <= bounds[0] and bounds[1] <= SI_RANGE[1]
+
+
+def _plain_vessel(spec, plain, density: float, viscosity: float) -> Vessel | None:
+    """The vessel of a plain ``[[vessel]]`` table, as :func:`_vessel` reads it, or None for any other.
+
+    Plain: names, a length, an area or radius and a wave speed or stiffness as bare numbers in the netlist's units
+    (every value positive and inside :data:`SI_RANGE` in SI, and so the derived A0 = πr² and E = ρc²/A0), a
+    description perhaps, nothing else (no wall properties, losses or discretisation of its own).  It is the same object
+    :func:`_vessel` makes, with none of its checks left out: what this one cannot take at once (anything it would
+    refuse, and every other form) goes to :func:`_vessel`, which reads it or names the fault.  Per vessel of a
+    100-vessel tree about a third of :func:`_vessel`'s time (no method calls per value, no ``where`` text, the
+    profiles made without their dataclasses' ``__init__``); ``tests/io/test_plain_vessels.py`` checks that both
+    give the same vessels and the same errors."""
+    if plain is None or type(spec) is not dict:
+        return None
+    keys = spec.keys()
+    if (not (keys <= _PLAIN_KEYS and keys >= _PLAIN_REQUIRED) or ("wave_speed" in spec) == ("stiffness" in spec)
+            or ("area" in spec) == ("radius" in spec)):
+        return None
+    name, proximal, distal = spec["name"], spec["proximal"], spec["distal"]
+    description = spec.get("description", "")
+    if not (isinstance(name, str) and isinstance(proximal, str) and isinstance(distal, str)
+            and isinstance(description, str) and name.strip() and proximal.strip() and distal.strip()):
+        return None
+    length_factor, area_factor, speed_factor, stiffness_factor, losses = plain
+    length = _plain_si(spec["length"], length_factor)
+    if length is None:
+        return None
+    if "area" in spec:
+        value = _plain_si(spec["area"], area_factor)
+        if value is None:
+            return None
+        area = pr.constant_of(value, length)
+    else:
+        value = _plain_si(spec["radius"], length_factor)
+        if value is None:
+            return None
+        area = inputs.area_from_radius(pr.constant_of(value, length))
+        if not _bounds_in_range(area):  # _vessel's check of the derived A0 = πr²
+            return None
+    if "wave_speed" in spec:
+        speed = _plain_si(spec["wave_speed"], speed_factor)
+        if speed is None:
+            return None
+        stiffness = inputs.stiffness_from_wave_speed(pr.constant_of(speed, length), area, density)
+        if not _bounds_in_range(stiffness):  # _vessel's check of the derived E = ρc²/A0
+            return None
+        given_as = "wave_speed"
+    else:
+        value = _plain_si(spec["stiffness"], stiffness_factor)
+        if value is None:
+            return None
+        stiffness, given_as = pr.constant_of(value, length), "stiffness"
+    return vessel_of({"name": name, "proximal": proximal, "distal": distal, "length": length, "area": area,
+                      "stiffness": stiffness, "density": density, "viscosity": viscosity,
+                      "viscous": losses["viscous"], "wall": losses["wall"], "wall_parameters": dict(losses["params"]),
+                      "discretisation": {}, "stiffness_given_as": given_as, "description": description})
 
 
 _TERMINATION_KEYS = {"matched": (), "open": (), "closed": (), "resistance": ("resistance",),

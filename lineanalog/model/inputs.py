@@ -44,12 +44,12 @@ class NotWritable(ValueError):
 # --- the netlist's formulas ------------------------------------------------------------------------------------
 def area_from_radius(radius: pr.Profile) -> pr.Profile:
     """A0 = pi r² as a :class:`~lineanalog.model.profiles.Product` (``radius = ...`` in a netlist)."""
-    return pr.Power(radius, 2.0, math.pi)
+    return pr.product_of(((radius, 2.0),), math.pi, radius.length)  # (pr.Power(radius, 2.0, math.pi), made faster)
 
 
 def stiffness_from_wave_speed(speed: pr.Profile, area: pr.Profile, density: float) -> pr.Profile:
     """E = rho c² / A0 (``wave_speed = ...``; the definition of c below eq. 6 of the paper)."""
-    return pr.Product(((speed, 2.0), (area, -1.0)), density, speed.length)
+    return pr.product_of(((speed, 2.0), (area, -1.0)), density, speed.length)  # (Product(...), made faster)
 
 
 def wall_stiffness(law: str, modulus: pr.Profile, thickness: pr.Profile, area: pr.Profile) -> pr.Profile:

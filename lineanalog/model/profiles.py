@@ -734,6 +734,34 @@ def Power(profile: Profile, exponent: float, factor: float = 1.0) -> Product:
     return Product(factors=((profile, exponent),), factor=factor, length=profile.length)
 
 
+def constant_of(value: float, length: float) -> Constant:
+    """``Constant(value, length)`` made without the frozen dataclass's ``__init__`` (two assignments through
+    ``object.__setattr__``, half of making one), for readers of many vessels: the same object (equal, the same repr
+    and attributes), as :func:`lineanalog.model.vessel.vessel_of` makes a vessel.
+
+    >>> constant_of(2.0, 0.1) == Constant(2.0, 0.1), repr(constant_of(2.0, 0.1))
+    (True, 'Constant(value=2.0, length=0.1)')
+    """
+    profile = _new(Constant)
+    profile.__dict__.update(value=value, length=length)
+    return profile
+
+
+def product_of(factors: tuple, factor: float, length: float) -> Product:
+    """``Product(factors, factor, length)`` made as :func:`constant_of` makes a constant: the same object.
+
+    >>> a, c = Constant(1e-4, 0.1), Constant(5.0, 0.1)
+    >>> product_of(((c, 2.0), (a, -1.0)), 1050.0, 0.1) == Product(((c, 2.0), (a, -1.0)), 1050.0, 0.1)
+    True
+    """
+    profile = _new(Product)
+    profile.__dict__.update(factors=factors, factor=factor, length=length)
+    return profile
+
+
+_new = object.__new__
+
+
 @dataclass(frozen=True)
 class Sum(Profile):
     """Pointwise sum of profiles and a number: ``offset + sum_i terms[i](s)``.

@@ -29,7 +29,8 @@ from types import MappingProxyType
 from lineanalog.errors import UnitError
 
 __all__ = ["CMH2O", "DIMENSIONS", "DYN", "MMHG", "POISE", "SYSTEMS", "UNITS",
-           "dimension_of", "format_quantity", "from_si", "number_to_si", "to_si", "unit_label"]
+           "INT_FLOAT", "bare_factor", "dimension_of", "format_quantity", "from_si", "number_to_si", "to_si",
+           "unit_label"]
 
 # Exact rational constants, in SI.  Factors are built from these with Fraction arithmetic and rounded to float
 # once, so every factor is the float nearest its exact decimal value (e.g. dyn*s/cm^5 is exactly 1e5).
@@ -249,6 +250,20 @@ def to_si(value: float | str, dimension: str, system: str = "SI") -> float:
 
 _BARE_FACTORS = {(system, dimension): UNITS[dimension][unit] for system, table in SYSTEMS.items()
                  for dimension, unit in table.items()}
+
+
+def bare_factor(dimension: str, system: str) -> float | None:
+    """The SI value of a bare number 1 of ``dimension`` in unit ``system`` (the factor :func:`number_to_si`
+    multiplies by), or None for an unknown dimension or system.
+
+    >>> bare_factor("length", "CGS"), bare_factor("length", "nowhere")
+    (0.01, None)
+    """
+    return _BARE_FACTORS.get((system, dimension))
+
+
+INT_FLOAT = _INT_FLOAT
+"""Every int of smaller magnitude converts to a finite float (:func:`number_to_si` takes such ints at once)."""
 
 
 def number_to_si(value, dimension: str, system: str = "SI") -> float | None:
