@@ -714,19 +714,35 @@ def _inverse_integrals(profiles, owner, a, b, scale, fallback):
     vessel's own method, with its intervals (the quadrature treats every interval on its own)."""
     groups: dict = {}  # kind -> [(vessel, parameters)]
     constant, exponential, power = _CLOSED_FORMS["constant"], _CLOSED_FORMS["exponential"], _CLOSED_FORMS["power"]
+    # the vessels by their profiles' class (most trees: one or two), each class's parameters in one comprehension
+    # (a method look-up and a group look-up per vessel had been half of a build's cell integrals)
+    classes: dict = {}
     for i, profile in enumerate(profiles):
-        method = type(profile).integrate_inverse
+        classes.setdefault(type(profile), []).append(i)
+    for cls, members in classes.items():
+        method = cls.integrate_inverse
         if method is constant:
-            groups.setdefault("constant", []).append((i, (float(profile.value),)))
+            _extend(groups, "constant", [(i, (float(profiles[i].value),)) for i in members])
         elif method is exponential:
-            groups.setdefault("exponential", []).append((i, (float(profile.rate), float(profile.proximal))))
+            _extend(groups, "exponential", [(i, (float(profiles[i].rate), float(profiles[i].proximal)))
+                                            for i in members])
         elif method is power:
-            form = profile.power_form()
-            inverse = form.raised(-1.0) if form is not None else None
-            _group_power(groups, i, inverse, batched=type(profile).integrate is pr.Profile.integrate)
+            batched = cls.integrate is pr.Profile.integrate
+            for i, form in zip(members, [profiles[i].power_form() for i in members]):
+                _group_power(groups, i, form.raised(-1.0) if form is not None else None, batched=batched)
         else:
-            groups.setdefault("other", []).append((i, ()))
+            _extend(groups, "other", [(i, ()) for i in members])
+    if len(classes) > 1:  # each group's vessels in netlist order, as one pass over the vessels files them
+        groups = {kind: sorted(members, key=_first) for kind, members in groups.items()}
     return _grouped_integrals(groups, len(profiles), owner, a, b, scale, fallback, profiles, -1.0)
+
+
+def _extend(groups: dict, kind, members: list) -> None:
+    groups.setdefault(kind, []).extend(members)
+
+
+def _first(member):
+    return member[0]
 
 
 def _group_power(groups: dict, i: int, form, batched: bool = False) -> None:

@@ -529,7 +529,9 @@ def parse_document(document: dict, source: str = "<document>", *, folder=None) -
                                                                           network_losses)
                for i, spec in enumerate(raw_vessels)]
     seen = {}
-    for index, vessel in enumerate(vessels):  # by position: list.index compared dataclasses, O(n²) (8,000: 11 s)
+    # by position: list.index compared dataclasses, O(n²) (8,000: 11 s); and only where a name repeats (the set of
+    # the names, as the network's own check of them)
+    for index, vessel in enumerate(vessels if len({vessel.name for vessel in vessels}) < len(vessels) else ()):
         if vessel.name in seen:
             raise reader.error(f"duplicate vessel name (vessels #{seen[vessel.name] + 1} and #{index + 1})",
                                f"vessel '{vessel.name}'", "name")

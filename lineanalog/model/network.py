@@ -364,22 +364,27 @@ class Network:
         vessel, path halving): linear in vessels, no networkx."""
         index = {node: i for i, node in enumerate(list(self._ends) + self._element_nodes)}
         parent = list(range(len(index)))
-
-        def root(i):
-            while parent[i] != i:
-                parent[i] = parent[parent[i]]
-                i = parent[i]
-            return i
-
         pairs = [(vessel.proximal, vessel.distal) for vessel in self.vessels]
         pairs += [element.nodes for element in self.between_elements]
+        # (the root walks written out: a call per walk had been half of the network's checks)
         for u, v in pairs:
-            a, b = root(index[u]), root(index[v])
-            if a != b:
-                parent[max(a, b)] = min(a, b)
+            a = index[u]
+            while parent[a] != a:
+                parent[a] = a = parent[parent[a]]
+            b = index[v]
+            while parent[b] != b:
+                parent[b] = b = parent[parent[b]]
+            if a < b:  # every root is the smallest index of its set
+                parent[b] = a
+            elif b < a:
+                parent[a] = b
+        if sum(1 for i, up in enumerate(parent) if up == i) == 1:  # connected (every check of a good network)
+            return [set(index)]
         groups: dict = {}
         for node, i in index.items():
-            groups.setdefault(root(i), set()).add(node)
+            while parent[i] != i:
+                parent[i] = i = parent[parent[i]]
+            groups.setdefault(i, set()).add(node)
         return list(groups.values())
 
     def loop_count(self) -> int:
@@ -689,8 +694,12 @@ class Network:
                                     "instead", source=self.origin, where=f"termination at node '{node}'",
                                     field="node")
         loaded = {element.node for element in self.elements if element.to_ground}
-        for node in nodes:
-            if (self.degree(node) == 1 and node != self.source.node and node not in self.terminations
+        # the end nodes (degree 1): read off the vessel ends where the graph has not been handed out (a call of
+        # degree() per node had been a fifth of the checks), else the graph's degrees (it may have been rewired)
+        ends = ([node for node, at in self._ends.items() if len(at) == 1] if self._graph is None
+                else [node for node in nodes if self.degree(node) == 1])
+        for node in ends:
+            if (node != self.source.node and node not in self.terminations
                     and node not in loaded and not self.elements_at(node)):
                 vessel, end = self.vessels_at(node)[0]
                 raise TopologyError(f"end node '{node}' ({end} end of vessel '{vessel.name}') has no termination; "
