@@ -806,6 +806,7 @@ def _plain_vessel(spec, plain, density: float, viscosity: float) -> Vessel | Non
 _TERMINATION_KEYS = {"matched": (), "open": (), "closed": (), "resistance": ("resistance",),
                      "windkessel": ("r1", "r2", "compliance"), "impedance": ("table",),
                      "structured-tree": ("alpha", "beta", "min_radius")}
+_PLAIN_RESISTANCE = frozenset(("node", "kind", "resistance"))
 _TREE_OPTIONAL = ("root_radius", "length_ratio", "k1", "k2", "k3", "wall_law", "viscous", "terminal_impedance")
 _TERMINATION_PLAIN = {kind: frozenset(("node", "kind") + needed
                                      + (("outflow_pressure",) if kind in OUTFLOW_KINDS else ()))
@@ -818,7 +819,14 @@ def _terminations(reader: _Reader, raw, outflow_default: float = 0.0, vessels=()
     if not isinstance(raw, list) or not all(isinstance(t, dict) for t in raw):
         raise reader.error("expected an array of tables [[termination]]", "[[termination]]")
     result = {}
+    factor = units.bare_factor("resistance", reader.system)
     for i, spec in enumerate(raw):
+        # a plain resistance (a node, a bare positive number in range): what the checks below pass, made at once
+        if factor is not None and spec.keys() == _PLAIN_RESISTANCE and spec["kind"] == "resistance":
+            node, value = spec["node"], _plain_si(spec["resistance"], factor)
+            if value is not None and isinstance(node, str) and node.strip() and node not in result:
+                result[node] = Resistance(value, outflow_default)
+                continue
         node = spec.get("node")
         where = f"termination at node '{node}'" if isinstance(node, str) else f"termination #{i + 1}"
         reader.check_fields(spec, "termination", where)

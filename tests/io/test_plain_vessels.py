@@ -1,9 +1,10 @@
-"""The reader's plain-vessel path (``netlist._plain_vessel``: bare numbers, a wave speed or stiffness, nothing else)
-gives what the full path (``netlist._vessel``) gives: the same vessels, attribute by attribute and type by type, on
-every bundled netlist and the synthetic trees, and for every edge of what it takes (ints, huge ints, booleans,
-the ends of SI_RANGE, NaN, infinities, zero, negatives, units in strings, empty names, stray keys, a derived
-stiffness outside the range, losses) the same vessel or the same error.  The plain path must also be taken (else
-these comparisons would compare the full path with itself)."""
+"""The reader's plain-vessel path (``netlist._plain_vessel``: bare numbers; an area or radius and a wave speed or
+stiffness; nothing else) gives what the full path (``netlist._vessel``) gives: the same vessels, attribute by
+attribute and type by type, on every bundled netlist and the synthetic trees, and for every edge of what it takes
+(ints, huge ints, booleans, the ends of SI_RANGE, NaN, infinities, zero, negatives, units in strings, empty names,
+stray keys, a derived area or stiffness outside the range, losses) the same vessel or the same error.  Likewise the
+plain resistances of ``netlist._terminations``.  The plain path must also be taken (else these comparisons would
+compare the full path with itself)."""
 
 from __future__ import annotations
 
@@ -146,3 +147,50 @@ def test_the_network_losses_give_the_same_vessel_or_error(monkeypatch, viscosity
     text = ONE.format(system="CGS", viscosity=viscosity, losses=losses, vessel=_vessel_text({}))
     fast, full, _ = _both(monkeypatch, lambda: parse_netlist(text))
     assert fast == full
+
+
+def _terminations_both(monkeypatch, text):
+    """The terminations of ``text`` (or its error) with the plain resistance path and without it."""
+    def outcome():
+        try:
+            return ("terminations", repr(parse_netlist(text).terminations))
+        except LineanalogError as error:
+            return ("error", type(error).__name__, str(error))
+
+    fast = outcome()
+    with monkeypatch.context() as m:
+        m.setattr(netlist, "_PLAIN_RESISTANCE", frozenset(["(no table has this key)"]))
+        full = outcome()
+    return fast, full
+
+
+TERMINATION = '[[termination]]\nnode = "{node}"\nkind = "{kind}"\n{extra}\n'
+TWO = ONE.replace('[[termination]]\nnode = "b"\nkind = "matched"\n', "{terminations}").replace(
+    "[[vessel]]\n{vessel}", "[[vessel]]\n{vessel}\n[[vessel]]\n" + _vessel_text({"name": '"w"', "proximal": '"b"',
+                                                                                   "distal": '"c"'}).replace("{", "{{"))
+
+
+@pytest.mark.parametrize("resistance", ["1e5", "100000", "0", "-1", "nan", "inf", "1e-30", "1e40", '"1e5 Pa*s/m^3"',
+                                        "true", "[1]", str(2 ** 1100)])
+@pytest.mark.parametrize("system", ["CGS", "SI"])
+def test_plain_resistances_read_as_the_full_path(monkeypatch, resistance, system):
+    """At the end node and at the junction between the two vessels (a load there is allowed)."""
+    terminations = (TERMINATION.format(node="c", kind="resistance", extra=f"resistance = {resistance}")
+                    + TERMINATION.format(node="b", kind="resistance", extra="resistance = 2e5"))
+    text = TWO.format(system=system, viscosity="0.04", losses="", vessel=_vessel_text({}), terminations=terminations)
+    fast, full = _terminations_both(monkeypatch, text)
+    assert fast == full
+
+
+@pytest.mark.parametrize("extra", ['node = "c"\nkind = "resistance"\nresistance = 1e5',  # terminated twice
+                                   'node = "a"\nkind = "resistance"\nresistance = 1e5',  # the source node
+                                   'node = ""\nkind = "resistance"\nresistance = 1e5',
+                                   'node = 3\nkind = "resistance"\nresistance = 1e5',
+                                   'node = "x"\nkind = 3\nresistance = 1e5',
+                                   'node = "x"\nkind = "resistance"\nresistance = 1e5\nr1 = 3'])
+def test_refused_resistances_are_refused_alike(monkeypatch, extra):
+    terminations = (TERMINATION.format(node="c", kind="resistance", extra="resistance = 1e5")
+                    + "[[termination]]\n" + extra + "\n")
+    text = TWO.format(system="CGS", viscosity="0.04", losses="", vessel=_vessel_text({}), terminations=terminations)
+    fast, full = _terminations_both(monkeypatch, text)
+    assert fast[0] == "error" and fast == full
