@@ -728,8 +728,17 @@ def _inverse_integrals(profiles, owner, a, b, scale, fallback):
                                             for i in members])
         elif method is power:
             batched = cls.integrate is pr.Profile.integrate
-            for i, form in zip(members, [profiles[i].power_form() for i in members]):
-                _group_power(groups, i, form.raised(-1.0) if form is not None else None, batched=batched)
+            forms = [profiles[i].power_form() for i in members]
+            # a constant form's inverse, k^-1 (PowerForm.raised(-1.0)'s number), filed at once: ρc²/A0 of two
+            # constants, every stiffness a netlist gives by wave speed (_group_power's ("power", None) group)
+            flat = [(i, (form.k ** -1.0, 0.0, 0.0)) for i, form in zip(members, forms)
+                    if form is not None and form.k > 0 and (form.line is None or form.p == 0)]
+            if flat:
+                _extend(groups, ("power", None), flat)
+            if len(flat) < len(members):
+                for i, form in zip(members, forms):
+                    if not (form is not None and form.k > 0 and (form.line is None or form.p == 0)):
+                        _group_power(groups, i, form.raised(-1.0) if form is not None else None, batched=batched)
         else:
             _extend(groups, "other", [(i, ()) for i in members])
     if len(classes) > 1:  # each group's vessels in netlist order, as one pass over the vessels files them
@@ -763,9 +772,18 @@ def _grouped_integrals(groups: dict, count: int, owner, a, b, scale, fallback, p
     :func:`~lineanalog.model.profiles.integrate_batch`, which repeats the quadrature of each profile's own
     ``integrate``) on every interval of their vessels at once; ``other`` by ``fallback``, vessel by vessel."""
     result = np.empty(a.size)
-    order = np.argsort(owner, kind="stable")  # each vessel's intervals together, in their own order
-    bounds = np.searchsorted(owner[order], np.arange(count + 1))
+    order = bounds = None
     for kind, members in groups.items():
+        if kind != "batch" and len(members) == count and members[0][0] == 0 and members[-1][0] == count - 1:
+            # every vessel (in order: each group is filed vessel by vessel) and a closed form, which treats each
+            # interval on its own: all the intervals as they lie, not sorted by vessel first
+            if a.size:
+                _closed_form(kind, result, slice(None), owner, np.array([v for _, v in members], dtype=float),
+                             a, b, scale)
+            continue
+        if order is None:
+            order = np.argsort(owner, kind="stable")  # each vessel's intervals together, in their own order
+            bounds = np.searchsorted(owner[order], np.arange(count + 1))
         if kind == "other":
             for i, _ in members:
                 take = order[bounds[i]:bounds[i + 1]]
@@ -786,33 +804,38 @@ def _grouped_integrals(groups: dict, count: int, owner, a, b, scale, fallback, p
             continue
         table = np.zeros((count, len(members[0][1])))
         table[[i for i, _ in members]] = [values for _, values in members]
-        who = owner[take]
-        parameters = table[who].T
-        x0, width = a[take], b[take] - a[take]
-        if kind == "constant":  # (b - a) / v, as Constant.integrate_inverse
-            value = b[take] - x0
-            result[take] = scale[who] * (value / parameters[0])
-        elif kind == "exponential":  # as Exponential.integrate_inverse
-            rate, proximal = parameters
-            x = -rate * width
-            with np.errstate(invalid="ignore", divide="ignore"):
-                growth = np.where(x == 0, 1.0, np.expm1(x) / x)
-            result[take] = scale[who] * (np.exp(-rate * x0) / proximal * width * growth)
-        else:  # k (alpha + beta s)^p, as PowerForm.integral
-            p = kind[1]
-            k, alpha, beta = parameters
-            if p is None:
-                result[take] = scale[who] * (k * width)
-                continue
-            u = alpha + beta * x0
-            t = beta * width / u
-            q = p + 1.0
-            flat = t == 0
-            t_safe = np.where(flat, 1.0, t)
-            growth = np.log1p(t_safe) / t_safe if q == 0 else np.expm1(q * np.log1p(t_safe)) / (q * t_safe)
-            growth = np.where(flat, 1.0, growth)
-            result[take] = scale[who] * (k * u ** p * width * growth)
+        _closed_form(kind, result, take, owner[take], table, a, b, scale)
     return result
+
+
+def _closed_form(kind, result, take, who, table, a, b, scale) -> None:
+    """``result[take]``: the closed form of group ``kind`` on the intervals ``take`` of vessels ``who``, each
+    vessel's parameters a row of ``table``."""
+    parameters = table[who].T
+    x0, width = a[take], b[take] - a[take]
+    if kind == "constant":  # (b - a) / v, as Constant.integrate_inverse
+        value = b[take] - x0
+        result[take] = scale[who] * (value / parameters[0])
+    elif kind == "exponential":  # as Exponential.integrate_inverse
+        rate, proximal = parameters
+        x = -rate * width
+        with np.errstate(invalid="ignore", divide="ignore"):
+            growth = np.where(x == 0, 1.0, np.expm1(x) / x)
+        result[take] = scale[who] * (np.exp(-rate * x0) / proximal * width * growth)
+    else:  # k (alpha + beta s)^p, as PowerForm.integral
+        p = kind[1]
+        k, alpha, beta = parameters
+        if p is None:
+            result[take] = scale[who] * (k * width)
+            return
+        u = alpha + beta * x0
+        t = beta * width / u
+        q = p + 1.0
+        flat = t == 0
+        t_safe = np.where(flat, 1.0, t)
+        growth = np.log1p(t_safe) / t_safe if q == 0 else np.expm1(q * np.log1p(t_safe)) / (q * t_safe)
+        growth = np.where(flat, 1.0, growth)
+        result[take] = scale[who] * (k * u ** p * width * growth)
 
 
 def _poiseuille_integrals(vessels, owner, a, b) -> np.ndarray:
