@@ -527,6 +527,8 @@ def cell_counts(network, f_max: float, shape: str | None = None) -> list[int]:
     vessels = network.vessels
     base = network.discretisation
     rules = [base.for_vessel(vessel) for vessel in vessels]
+    if base.cells is not None and 1 <= base.cells <= MAX_CELLS_PER_VESSEL and all(rule is base for rule in rules):
+        return [int(base.cells)] * len(vessels)  # one fixed count for all (what the loops below give each)
     # the rule of every vessel without overrides, named once (and only where one has none: a base without a rule
     # is refused by .rule)
     base_rule = base.rule if any(rule is base for rule in rules) else None
@@ -908,13 +910,13 @@ def _build_circuit(network: Network, f_max, shape, warn_cutoff, counts) -> Circu
     nv = len(vessels)
     if counts is None:
         counts = cell_counts(network, f_max, shape)
-    shapes = []
-    for vessel in vessels:
-        vessel_shape = shape or network.discretisation.for_vessel(vessel).shape
-        if vessel_shape not in CELL_SHAPES:
+    rule = network.discretisation
+    shapes = [shape] * nv if shape else [rule.for_vessel(vessel).shape for vessel in vessels]
+    code = {name: i for i, name in enumerate(CELL_SHAPES)}
+    for vessel_shape in (shapes[:1] if shape else dict.fromkeys(shapes)):  # (each shape used, once)
+        if vessel_shape not in code:
             raise ValueError(f"unknown cell shape {vessel_shape!r}; expected one of {', '.join(CELL_SHAPES)}")
-        shapes.append(vessel_shape)
-    shape_code = np.array([CELL_SHAPES.index(x) for x in shapes], dtype=np.int64)
+    shape_code = np.array([code[x] for x in shapes], dtype=np.int64)
     is_t = shape_code == CELL_SHAPES.index("T")
     n = np.array([int(c) for c in counts], dtype=np.int64)
     length = np.array([vessel.length for vessel in vessels], dtype=float)

@@ -226,12 +226,14 @@ class Network:
 
     def __post_init__(self):
         self.frequencies = np.asarray(self.frequencies, dtype=float)
-        self._by_name = {}
-        for vessel in self.vessels:
-            if vessel.name in self._by_name:
-                raise TopologyError("vessel name used twice; names must be unique", source=self.origin,
-                                    where=f"vessel '{vessel.name}'", field="name")
-            self._by_name[vessel.name] = vessel
+        self._by_name = {vessel.name: vessel for vessel in self.vessels}
+        if len(self._by_name) < len(self.vessels):  # a name used twice: the first vessel that repeats one
+            seen = set()
+            for vessel in self.vessels:
+                if vessel.name in seen:
+                    raise TopologyError("vessel name used twice; names must be unique", source=self.origin,
+                                        where=f"vessel '{vessel.name}'", field="name")
+                seen.add(vessel.name)
         # the nodes in order of first mention (proximal, then distal, vessel by vessel: networkx's order) and each
         # node's vessel ends; networkx (a fifth of a second to import) only when the graph itself is asked for
         ends: dict = {}

@@ -3,12 +3,14 @@ there: node order, degrees, the ends at each node in networkx's order, tree-ness
 connected parts, on every bundled netlist and on seeded random multigraphs (loops, parallel and antiparallel
 vessels, several parts).  Exact comparisons: both are counts and orders, no arithmetic."""
 
+import dataclasses
 from pathlib import Path
 
 import networkx as nx
 import numpy as np
 import pytest
 
+from lineanalog.errors import TopologyError
 from lineanalog.io.netlist import read_netlist
 from lineanalog.model.boundary import Source
 from lineanalog.model.network import Network
@@ -107,3 +109,12 @@ def test_paths_are_networkx_paths_trees_walked_without_it(path):
             assert got == _networkx_path(network, node)
     with pytest.raises(nx.NodeNotFound):  # a node not in the network: networkx's own error, as before
         network.path_segments("no such node")
+
+
+def test_a_repeated_vessel_name_is_refused_naming_the_first_repeat():
+    network = read_netlist(ROOT / "netlists/basic/trifurcation.toml")
+    a, b, c, d = network.vessels
+    for vessels, repeated in (([a, b, dataclasses.replace(c, name=b.name), d], b.name),
+                              ([a, b, c, dataclasses.replace(d, name=a.name)], a.name)):
+        with pytest.raises(TopologyError, match=f"vessel '{repeated}'.*used twice"):
+            dataclasses.replace(network, vessels=vessels, check_on_init=False)
