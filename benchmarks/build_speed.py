@@ -21,13 +21,23 @@ Then the same for the 100-vessel synthetic tree of the issue's target (``synthet
 cells each, bare CGS numbers), and ``--sizes`` synthetic binary trees doubling in size, read and built once each
 (wall time): the growth per doubling shows that every step is linear in the number of vessels.
 
+``--against DIR`` (another checkout, e.g. ``git worktree add --detach /tmp/base <commit>``) times the 100-vessel
+tree's file → circuit path (``build_circuit(parse_netlist(text))``, the collector as a user has it) in ``--rounds``
+fresh processes of each checkout taking turns, 500 runs each (the first 20 left out), and prints every round's
+median and lower quartile of CPU time and the median of the rounds' medians: before and after in the same minutes,
+which a loaded machine's drift between two separate runs would swamp.
+
     python benchmarks/build_speed.py
     python benchmarks/build_speed.py --repeats 21 --sizes 1000 2000 4000 8000
+    python benchmarks/build_speed.py --against /tmp/base --rounds 5
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
+import subprocess
+import sys
 import time
 import tomllib
 from contextlib import contextmanager
@@ -139,11 +149,52 @@ def _print(r: dict) -> None:
           f"{1e3 * r['build']:7.2f} {1e3 * r['quadrature']:8.2f} (x{r['quadrature'] / r['build']:.1f})")
 
 
+_ONE_CHECKOUT = """
+import sys, time
+sys.path[:0] = [sys.argv[1], sys.argv[1] + "/benchmarks"]
+from build_speed import synthetic_tree
+from lineanalog.circuit.cells import build_circuit
+from lineanalog.io.netlist import parse_netlist
+text = synthetic_tree(100)
+times = []
+for _ in range(520):
+    start = time.process_time()
+    build_circuit(parse_netlist(text), warn_cutoff=False)
+    times.append(time.process_time() - start)
+times = sorted(times[20:])
+print(times[len(times) // 2], times[len(times) // 4])
+"""
+
+
+def against(other: Path, rounds: int) -> None:
+    """The 100-vessel file → circuit path of this checkout and of ``other``, in turns (module docstring)."""
+    checkouts = {"this checkout": ROOT, str(other): other.resolve()}
+    medians: dict = {name: [] for name in checkouts}
+    print(f"load average {load()}; the 100-vessel tree, build_circuit(parse_netlist(text)), CPU ms per round "
+          "(median, lower quartile of 500 runs)")
+    for k in range(rounds):
+        for name, path in checkouts.items():
+            done = subprocess.run([sys.executable, "-c", _ONE_CHECKOUT, str(path)], capture_output=True, text=True,
+                                  check=True, cwd=path)
+            median, quartile = (1e3 * float(x) for x in done.stdout.split())
+            medians[name].append(median)
+            print(f"round {k + 1}  {name:32s} {median:6.3f} {quartile:6.3f}")
+    for name, values in medians.items():
+        print(f"{name:40s} median of the rounds' medians {statistics.median(values):6.3f} ms "
+              f"(least {min(values):.3f})")
+    print(f"load average {load()}")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=21)
     parser.add_argument("--sizes", type=int, nargs="*", default=[1000, 2000, 4000, 8000])
+    parser.add_argument("--against", type=Path, help="another checkout: its 100-vessel path and this one's in turns")
+    parser.add_argument("--rounds", type=int, default=5)
     args = parser.parse_args(argv)
+    if args.against:
+        against(args.against, args.rounds)
+        return 0
     print(f"load average {load()}; CPU time, medians of {args.repeats} runs, ms; reader "
           f"{toml_reader.reader.__name__} {getattr(toml_reader.reader, '__version__', '')}")
     print(f"{'netlist':52s} {'vessels':>7s} {'cells':>6s} {'file':>7s} {'toml':>7s} {'':6s} {'tomllib':>7s} "
