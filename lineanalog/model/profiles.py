@@ -624,6 +624,9 @@ def _pchip_end(h0, h1, m0, m1):
     return d
 
 
+_UNSET = object()  # (no cached value yet: None is a cached "no power form")
+
+
 @dataclass(frozen=True)
 class Product(Profile):
     """Pointwise product of profiles raised to powers: ``factor * prod_i p_i(s) ** e_i``.
@@ -642,11 +645,12 @@ class Product(Profile):
         return result
 
     def power_form(self):
-        try:  # formed once per profile (the build asks for it once per cell integral)
-            return self.__dict__["_power_form"]
-        except KeyError:
+        # formed once per profile (the build asks for it once per cell integral); a look-up, not a KeyError caught:
+        # the first call of every profile misses, and raising had been a quarter of reading a vessel's stiffness
+        form = self.__dict__.get("_power_form", _UNSET)
+        if form is _UNSET:
             form = self.__dict__["_power_form"] = self._form()
-            return form
+        return form
 
     def _form(self):
         k, form = float(self.factor), None
