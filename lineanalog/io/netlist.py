@@ -408,8 +408,7 @@ class _Reader:
 
         A profile whose bounds (:meth:`Profile.value_bounds`, the extremes of most kinds) lie inside the range
         passes without the samples; any other goes through them all, for the messages below."""
-        bounds = profile.value_bounds()
-        if bounds is not None and SI_RANGE[0] <= bounds[0] and bounds[1] <= SI_RANGE[1]:
+        if _bounds_in_range(profile):
             return  # (positive, finite and in range everywhere: NaN fails the comparisons)
         low, at = profile.minimum()
         if math.isnan(low):
@@ -439,8 +438,7 @@ class _Reader:
         (:meth:`~lineanalog.model.profiles.Profile.value_bounds`) show the thickest wall thinner than the narrowest
         lumen, every point passes and none is sampled (most of reading a tree given by wall properties had been
         these 2001 points)."""
-        thickest, narrowest = thickness.value_bounds(), area.value_bounds()
-        if thickest is not None and narrowest is not None and thickest[1] < math.sqrt(narrowest[0] / math.pi):
+        if _thinner_by_bounds(thickness, area):
             return
         s = np.unique(np.concatenate([np.linspace(0.0, length, 2001), thickness.breakpoints(), area.breakpoints()]))
         s = s[(s >= 0) & (s <= length)]
@@ -711,7 +709,7 @@ def _vessel(reader: _Reader, spec: dict, index: int, density, viscosity, network
 
 
 _PLAIN_KEYS = frozenset(("name", "proximal", "distal", "length", "area", "radius", "wave_speed", "stiffness",
-                         "description"))
+                         "young_modulus", "thickness", "wall_law", "description"))
 _PLAIN_REQUIRED = frozenset(("name", "proximal", "distal", "length"))
 
 
@@ -720,7 +718,7 @@ def _plain_rule(system: str, viscosity: float, losses: dict):
     area, wave speed and stiffness in ``system``, and the losses every vessel without its own takes; None where no
     vessel can be plain (a viscous model without a viscosity, refused vessel by vessel by :func:`_vessel`)."""
     factors = tuple(units.bare_factor(dimension, system) for dimension in ("length", "area", "wave_speed",
-                                                                          "stiffness"))
+                                                                          "stiffness", "young_modulus"))
     if None in factors or (losses["viscous"] != "none" and not viscosity > 0):
         return None
     return factors + (losses,)
@@ -739,6 +737,13 @@ def _plain_si(value, factor: float):
     return number if SI_RANGE[0] <= number <= SI_RANGE[1] else None  # (NaN fails: None)
 
 
+def _thinner_by_bounds(thickness, area) -> bool:
+    """:meth:`_Reader.check_thinner_than_radius`'s pass without samples: the thickest wall (its bounds) thinner
+    than the narrowest lumen's radius √(A0/π)."""
+    thickest, narrowest = thickness.value_bounds(), area.value_bounds()
+    return thickest is not None and narrowest is not None and thickest[1] < math.sqrt(narrowest[0] / math.pi)
+
+
 def _bounds_in_range(profile) -> bool:
     """:meth:`_Reader.check_positive`'s pass without samples: the profile's bounds inside :data:`SI_RANGE` (False:
     :func:`_vessel` decides)."""
@@ -749,9 +754,10 @@ def _bounds_in_range(profile) -> bool:
 def _plain_vessel(spec, plain, density: float, viscosity: float) -> Vessel | None:
     """The vessel of a plain ``[[vessel]]`` table, as :func:`_vessel` reads it, or None for any other.
 
-    Plain: names, a length, an area or radius and a wave speed or stiffness as bare numbers in the netlist's units
-    (every value positive and inside :data:`SI_RANGE` in SI, and so the derived A0 = πr² and E = ρc²/A0), a
-    description perhaps, nothing else (no wall properties, losses or discretisation of its own).  It is the same object
+    Plain: names, a length, an area or radius and a wave speed, stiffness or Young's modulus with a thickness and
+    wall law, every number bare in the netlist's units (positive and inside :data:`SI_RANGE` in SI, and so the
+    derived A0 = πr² and E; a wall thinner than the radius by the profiles' bounds), a description perhaps, nothing
+    else (no inline profiles, losses or discretisation of its own).  It is the same object
     :func:`_vessel` makes, with none of its checks left out: what this one cannot take at once (anything it would
     refuse, and every other form) goes to :func:`_vessel`, which reads it or names the fault.  Per vessel of a
     100-vessel tree about a third of :func:`_vessel`'s time (no method calls per value, no ``where`` text, the
@@ -760,15 +766,17 @@ def _plain_vessel(spec, plain, density: float, viscosity: float) -> Vessel | Non
     if plain is None or type(spec) is not dict:
         return None
     keys = spec.keys()
-    if (not (keys <= _PLAIN_KEYS and keys >= _PLAIN_REQUIRED) or ("wave_speed" in spec) == ("stiffness" in spec)
-            or ("area" in spec) == ("radius" in spec)):
+    wall = "young_modulus" in spec
+    if (not (keys <= _PLAIN_KEYS and keys >= _PLAIN_REQUIRED) or ("area" in spec) == ("radius" in spec)
+            or ("wave_speed" in spec) + ("stiffness" in spec) + wall != 1
+            or ("thickness" in spec) + ("wall_law" in spec) != (2 if wall else 0)):
         return None
     name, proximal, distal = spec["name"], spec["proximal"], spec["distal"]
     description = spec.get("description", "")
     if not (isinstance(name, str) and isinstance(proximal, str) and isinstance(distal, str)
             and isinstance(description, str) and name.strip() and proximal.strip() and distal.strip()):
         return None
-    length_factor, area_factor, speed_factor, stiffness_factor, losses = plain
+    length_factor, area_factor, speed_factor, stiffness_factor, modulus_factor, losses = plain
     length = _plain_si(spec["length"], length_factor)
     if length is None:
         return None
@@ -792,6 +800,18 @@ def _plain_vessel(spec, plain, density: float, viscosity: float) -> Vessel | Non
         if not _bounds_in_range(stiffness):  # _vessel's check of the derived E = ρc²/A0
             return None
         given_as = "wave_speed"
+    elif wall:  # E = k √π E_w h A0^-3/2 of a wall law, a Young's modulus and a thickness
+        law, modulus, value = spec["wall_law"], _plain_si(spec["young_modulus"], modulus_factor), \
+            _plain_si(spec["thickness"], length_factor)
+        if not (isinstance(law, str) and law in schema.WALL_LAWS) or modulus is None or value is None:
+            return None
+        thickness = pr.constant_of(value, length)
+        if not _thinner_by_bounds(thickness, area):  # _vessel's check of h < r, by the bounds as it makes it
+            return None
+        stiffness = inputs.wall_stiffness(law, pr.constant_of(modulus, length), thickness, area)
+        if not _bounds_in_range(stiffness):
+            return None
+        given_as = f"wall:{law}"
     else:
         value = _plain_si(spec["stiffness"], stiffness_factor)
         if value is None:

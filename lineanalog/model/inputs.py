@@ -58,7 +58,8 @@ def wall_stiffness(law: str, modulus: pr.Profile, thickness: pr.Profile, area: p
     if law not in WALL_LAW_FACTORS:
         raise ValueError(f"unknown wall law {law!r}; expected one of {', '.join(WALL_LAW_FACTORS)}")
     k = 0.5 if law == "moens-korteweg" else 2.0 / 3.0
-    return pr.Product(((modulus, 1.0), (thickness, 1.0), (area, -1.5)), k * math.sqrt(math.pi), modulus.length)
+    return pr.product_of(((modulus, 1.0), (thickness, 1.0), (area, -1.5)), k * math.sqrt(math.pi),
+                         modulus.length)  # (pr.Product(...), made faster)
 
 
 # --- recovering and applying the inputs ------------------------------------------------------------------------

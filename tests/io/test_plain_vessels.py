@@ -1,8 +1,9 @@
 """The reader's plain-vessel path (``netlist._plain_vessel``: bare numbers; an area or radius and a wave speed or
-stiffness; nothing else) gives what the full path (``netlist._vessel``) gives: the same vessels, attribute by
+stiffness or a wall; nothing else) gives what the full path (``netlist._vessel``) gives: the same vessels, attribute by
 attribute and type by type, on every bundled netlist and the synthetic trees, and for every edge of what it takes
 (ints, huge ints, booleans, the ends of SI_RANGE, NaN, infinities, zero, negatives, units in strings, empty names,
-stray keys, a derived area or stiffness outside the range, losses) the same vessel or the same error.  Likewise the
+stray keys, a derived area or stiffness outside the range, walls as thick as the radius, unknown wall laws,
+losses) the same vessel or the same error.  Likewise the
 plain resistances of ``netlist._terminations``.  The plain path must also be taken (else these comparisons would
 compare the full path with itself)."""
 
@@ -79,10 +80,12 @@ def test_the_synthetic_trees_read_the_same_every_vessel_plain(monkeypatch, syste
     assert len(taken) == 40 and all(taken)  # the plain path read them all
 
 
-def test_some_bundled_trees_take_the_plain_path(monkeypatch):
-    """The bundled comparison above covers the plain path: the bifurcation's vessels (radius, wave speed) are plain."""
-    _, _, taken = _both(monkeypatch, lambda: read_netlist(ROOT / "netlists/basic/bifurcation.toml"))
-    assert any(taken)
+@pytest.mark.parametrize("name", ["basic/bifurcation", "literature/alastruey2007/circle-of-willis"])
+def test_some_bundled_trees_take_the_plain_path(monkeypatch, name):
+    """The bundled comparison above covers the plain path: every vessel of the bifurcation (radius, wave speed) and
+    of the circle of Willis (radius, Young's modulus, thickness, wall law) is plain."""
+    _, _, taken = _both(monkeypatch, lambda: read_netlist(ROOT / "netlists" / f"{name}.toml"))
+    assert taken and all(taken)
 
 
 ONE = """\
@@ -106,6 +109,8 @@ kind = "flow"
 
 PLAIN = {"name": '"v"', "proximal": '"a"', "distal": '"b"', "length": "5", "area": "1", "wave_speed": "500"}
 
+WALL = {"wave_speed": None, "young_modulus": "4e6", "thickness": "0.1", "wall_law": '"thin-wall-incompressible"'}
+
 EDGES = [  # one key of PLAIN changed (None: left out), or added
     {}, {"length": "5.0"}, {"area": "3"}, {"wave_speed": None, "stiffness": "2e6"}, {"stiffness": "2e6"},
     {"wave_speed": None}, {"length": "0"}, {"length": "-5"}, {"length": "nan"}, {"length": "inf"},
@@ -120,6 +125,16 @@ EDGES = [  # one key of PLAIN changed (None: left out), or added
     {"unknown": "1"}, {"losses": '{ viscous = "poiseuille" }'},
     {"discretisation": "{ cells = 3 }"}, {"area": "{ kind = \"constant\", value = 1 }"}, {"name": None},
     {"area": None}, {"length": None}, {"area": "[1]"},
+    # a wall: Young's modulus, thickness and law (CGS: dyn/cm², cm)
+    {**WALL}, {**WALL, "area": None, "radius": "0.5"}, {**WALL, "thickness": "0.56"}, {**WALL, "thickness": "0.57"},
+    {**WALL, "area": None, "radius": "0.5", "thickness": "0.5"}, {**WALL, "area": None, "radius": "0.5",
+                                                                   "thickness": "0.49"},
+    {**WALL, "wall_law": '"moens-korteweg"'}, {**WALL, "wall_law": '"no such law"'}, {**WALL, "wall_law": "3"},
+    {**WALL, "wall_law": None}, {**WALL, "thickness": None}, {**WALL, "young_modulus": "0"},
+    {**WALL, "young_modulus": "-4e6"}, {**WALL, "young_modulus": '"4e5 Pa"'}, {**WALL, "thickness": "-0.1"},
+    {**WALL, "young_modulus": "1e35"}, {**WALL, "young_modulus": "1e-25"}, {**WALL, "thickness": "1e-29"},
+    {**WALL, "wave_speed": "500"}, {"thickness": "0.1"}, {"wall_law": '"moens-korteweg"'},
+    {**WALL, "thickness": "{ kind = \"constant\", value = 0.1 }"},
 ]
 
 
