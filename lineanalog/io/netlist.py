@@ -715,8 +715,9 @@ _PLAIN_REQUIRED = frozenset(("name", "proximal", "distal", "length"))
 
 def _plain_rule(system: str, viscosity: float, losses: dict):
     """What :func:`_plain_vessel` needs of the network, worked out once: the SI factors of a bare number of length,
-    area, wave speed and stiffness in ``system``, and the losses every vessel without its own takes; None where no
-    vessel can be plain (a viscous model without a viscosity, refused vessel by vessel by :func:`_vessel`)."""
+    area, wave speed, stiffness and Young's modulus in ``system``, and the losses every vessel without its own
+    takes; None where no vessel can be plain (a viscous model without a viscosity, refused vessel by vessel by
+    :func:`_vessel`)."""
     factors = tuple(units.bare_factor(dimension, system) for dimension in ("length", "area", "wave_speed",
                                                                           "stiffness", "young_modulus"))
     if None in factors or (losses["viscous"] != "none" and not viscosity > 0):
@@ -759,10 +760,10 @@ def _plain_vessel(spec, plain, density: float, viscosity: float) -> Vessel | Non
     derived A0 = πr² and E; a wall thinner than the radius by the profiles' bounds), a description perhaps, nothing
     else (no inline profiles, losses or discretisation of its own).  It is the same object
     :func:`_vessel` makes, with none of its checks left out: what this one cannot take at once (anything it would
-    refuse, and every other form) goes to :func:`_vessel`, which reads it or names the fault.  Per vessel of a
-    100-vessel tree about a third of :func:`_vessel`'s time (no method calls per value, no ``where`` text, the
-    profiles made without their dataclasses' ``__init__``); ``tests/io/test_plain_vessels.py`` checks that both
-    give the same vessels and the same errors."""
+    refuse, and every other form) goes to :func:`_vessel`, which reads it or names the fault.  Per vessel of the
+    100-vessel tree about half of :func:`_vessel`'s time (6–7 against 12–13 µs of CPU at load 5: no method calls
+    per value, no ``where`` text, the profiles made without their dataclasses' ``__init__``);
+    ``tests/io/test_plain_vessels.py`` checks that both give the same vessels and the same errors."""
     if plain is None or type(spec) is not dict:
         return None
     keys = spec.keys()
