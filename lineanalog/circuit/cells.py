@@ -1000,7 +1000,7 @@ def _build_circuit(network: Network, f_max, shape, warn_cutoff, counts) -> Circu
     # flow samples, n + 1 per vessel at its cell boundaries: T the branch flows; others the branch flow plus the
     # left shunt's current at each cell's proximal boundary, and at the distal end the last cell's flow minus its
     # right shunt's current
-    sample_owner, sample_k, sample_start = _segments(n + 1)
+    sample_owner, sample_k, sample_start = edge_owner, edge_k, edge_start  # (the same n + 1 per vessel)
     last = sample_k == n[sample_owner]
     t_sample = is_t[sample_owner]
     sample_cell_index = cell_start[sample_owner] + np.where(last, n[sample_owner] - 1, sample_k)
