@@ -26,10 +26,8 @@ boundaries; for T cells they are the branch flows, which sit at the boundaries a
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import functools
-import gc
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -37,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from lineanalog._collector import paused
 from lineanalog.circuit import graph
 from lineanalog.errors import SolveError
 from lineanalog.model import profiles as pr
@@ -528,6 +527,8 @@ def cell_counts(network, f_max: float, shape: str | None = None) -> list[int]:
     vessels = network.vessels
     base = network.discretisation
     rules = [base.for_vessel(vessel) for vessel in vessels]
+    if base.cells is not None and 1 <= base.cells <= MAX_CELLS_PER_VESSEL and all(rule is base for rule in rules):
+        return [int(base.cells)] * len(vessels)  # one fixed count for all (what the loops below give each)
     # the rule of every vessel without overrides, named once (and only where one has none: a base without a rule
     # is refused by .rule)
     base_rule = base.rule if any(rule is base for rule in rules) else None
@@ -715,19 +716,44 @@ def _inverse_integrals(profiles, owner, a, b, scale, fallback):
     vessel's own method, with its intervals (the quadrature treats every interval on its own)."""
     groups: dict = {}  # kind -> [(vessel, parameters)]
     constant, exponential, power = _CLOSED_FORMS["constant"], _CLOSED_FORMS["exponential"], _CLOSED_FORMS["power"]
+    # the vessels by their profiles' class (most trees: one or two), each class's parameters in one comprehension
+    # (a method look-up and a group look-up per vessel had been half of a build's cell integrals)
+    classes: dict = {}
     for i, profile in enumerate(profiles):
-        method = type(profile).integrate_inverse
+        classes.setdefault(type(profile), []).append(i)
+    for cls, members in classes.items():
+        method = cls.integrate_inverse
         if method is constant:
-            groups.setdefault("constant", []).append((i, (float(profile.value),)))
+            _extend(groups, "constant", [(i, (float(profiles[i].value),)) for i in members])
         elif method is exponential:
-            groups.setdefault("exponential", []).append((i, (float(profile.rate), float(profile.proximal))))
+            _extend(groups, "exponential", [(i, (float(profiles[i].rate), float(profiles[i].proximal)))
+                                            for i in members])
         elif method is power:
-            form = profile.power_form()
-            inverse = form.raised(-1.0) if form is not None else None
-            _group_power(groups, i, inverse, batched=type(profile).integrate is pr.Profile.integrate)
+            batched = cls.integrate is pr.Profile.integrate
+            forms = [profiles[i].power_form() for i in members]
+            # a constant form's inverse, k^-1 (PowerForm.raised(-1.0)'s number), filed at once: ρc²/A0 of two
+            # constants, every stiffness a netlist gives by wave speed (_group_power's ("power", None) group)
+            flat = [(i, (form.k ** -1.0, 0.0, 0.0)) for i, form in zip(members, forms)
+                    if form is not None and form.k > 0 and (form.line is None or form.p == 0)]
+            if flat:
+                _extend(groups, ("power", None), flat)
+            if len(flat) < len(members):
+                for i, form in zip(members, forms):
+                    if not (form is not None and form.k > 0 and (form.line is None or form.p == 0)):
+                        _group_power(groups, i, form.raised(-1.0) if form is not None else None, batched=batched)
         else:
-            groups.setdefault("other", []).append((i, ()))
+            _extend(groups, "other", [(i, ()) for i in members])
+    if len(classes) > 1:  # each group's vessels in netlist order, as one pass over the vessels files them
+        groups = {kind: sorted(members, key=_first) for kind, members in groups.items()}
     return _grouped_integrals(groups, len(profiles), owner, a, b, scale, fallback, profiles, -1.0)
+
+
+def _extend(groups: dict, kind, members: list) -> None:
+    groups.setdefault(kind, []).extend(members)
+
+
+def _first(member):
+    return member[0]
 
 
 def _group_power(groups: dict, i: int, form, batched: bool = False) -> None:
@@ -748,9 +774,18 @@ def _grouped_integrals(groups: dict, count: int, owner, a, b, scale, fallback, p
     :func:`~lineanalog.model.profiles.integrate_batch`, which repeats the quadrature of each profile's own
     ``integrate``) on every interval of their vessels at once; ``other`` by ``fallback``, vessel by vessel."""
     result = np.empty(a.size)
-    order = np.argsort(owner, kind="stable")  # each vessel's intervals together, in their own order
-    bounds = np.searchsorted(owner[order], np.arange(count + 1))
+    order = bounds = None
     for kind, members in groups.items():
+        if kind != "batch" and len(members) == count and members[0][0] == 0 and members[-1][0] == count - 1:
+            # every vessel (in order: each group is filed vessel by vessel) and a closed form, which treats each
+            # interval on its own: all the intervals as they lie, not sorted by vessel first
+            if a.size:
+                _closed_form(kind, result, slice(None), owner, np.array([v for _, v in members], dtype=float),
+                             a, b, scale)
+            continue
+        if order is None:
+            order = np.argsort(owner, kind="stable")  # each vessel's intervals together, in their own order
+            bounds = np.searchsorted(owner[order], np.arange(count + 1))
         if kind == "other":
             for i, _ in members:
                 take = order[bounds[i]:bounds[i + 1]]
@@ -771,33 +806,38 @@ def _grouped_integrals(groups: dict, count: int, owner, a, b, scale, fallback, p
             continue
         table = np.zeros((count, len(members[0][1])))
         table[[i for i, _ in members]] = [values for _, values in members]
-        who = owner[take]
-        parameters = table[who].T
-        x0, width = a[take], b[take] - a[take]
-        if kind == "constant":  # (b - a) / v, as Constant.integrate_inverse
-            value = b[take] - x0
-            result[take] = scale[who] * (value / parameters[0])
-        elif kind == "exponential":  # as Exponential.integrate_inverse
-            rate, proximal = parameters
-            x = -rate * width
-            with np.errstate(invalid="ignore", divide="ignore"):
-                growth = np.where(x == 0, 1.0, np.expm1(x) / x)
-            result[take] = scale[who] * (np.exp(-rate * x0) / proximal * width * growth)
-        else:  # k (alpha + beta s)^p, as PowerForm.integral
-            p = kind[1]
-            k, alpha, beta = parameters
-            if p is None:
-                result[take] = scale[who] * (k * width)
-                continue
-            u = alpha + beta * x0
-            t = beta * width / u
-            q = p + 1.0
-            flat = t == 0
-            t_safe = np.where(flat, 1.0, t)
-            growth = np.log1p(t_safe) / t_safe if q == 0 else np.expm1(q * np.log1p(t_safe)) / (q * t_safe)
-            growth = np.where(flat, 1.0, growth)
-            result[take] = scale[who] * (k * u ** p * width * growth)
+        _closed_form(kind, result, take, owner[take], table, a, b, scale)
     return result
+
+
+def _closed_form(kind, result, take, who, table, a, b, scale) -> None:
+    """``result[take]``: the closed form of group ``kind`` on the intervals ``take`` of vessels ``who``, each
+    vessel's parameters a row of ``table``."""
+    parameters = table[who].T
+    x0, width = a[take], b[take] - a[take]
+    if kind == "constant":  # (b - a) / v, as Constant.integrate_inverse
+        value = b[take] - x0
+        result[take] = scale[who] * (value / parameters[0])
+    elif kind == "exponential":  # as Exponential.integrate_inverse
+        rate, proximal = parameters
+        x = -rate * width
+        with np.errstate(invalid="ignore", divide="ignore"):
+            growth = np.where(x == 0, 1.0, np.expm1(x) / x)
+        result[take] = scale[who] * (np.exp(-rate * x0) / proximal * width * growth)
+    else:  # k (alpha + beta s)^p, as PowerForm.integral
+        p = kind[1]
+        k, alpha, beta = parameters
+        if p is None:
+            result[take] = scale[who] * (k * width)
+            return
+        u = alpha + beta * x0
+        t = beta * width / u
+        q = p + 1.0
+        flat = t == 0
+        t_safe = np.where(flat, 1.0, t)
+        growth = np.log1p(t_safe) / t_safe if q == 0 else np.expm1(q * np.log1p(t_safe)) / (q * t_safe)
+        growth = np.where(flat, 1.0, growth)
+        result[take] = scale[who] * (k * u ** p * width * growth)
 
 
 def _poiseuille_integrals(vessels, owner, a, b) -> np.ndarray:
@@ -856,24 +896,8 @@ def build_circuit(network: Network, f_max: float | None = None, *, shape: str | 
     evaluation (:func:`_inverse_integrals`): the Python work per vessel is a few look-ups, not some forty numpy
     calls.
     """
-    with _collector_paused():
+    with paused():  # (a build makes a few objects per vessel and frees none: lineanalog._collector)
         return _build_circuit(network, f_max, shape, warn_cutoff, counts)
-
-
-@contextlib.contextmanager
-def _collector_paused():
-    """Python's cyclic garbage collector off while a circuit is built, as it was after (as
-    :func:`lineanalog.io.netlist.parse_netlist` does while reading).  A build makes a few objects per vessel (its
-    layout, slices) and frees none, so the collector's passes, each over every object alive (the network's
-    vessels and profiles among them), find nothing and grow with the tree: half of building 40,000 vessels
-    (1.0 against 0.53 s of CPU, ``benchmarks/parse_speed.py``), and the growth per doubling above ×2."""
-    was_enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if was_enabled:
-            gc.enable()
 
 
 def _build_circuit(network: Network, f_max, shape, warn_cutoff, counts) -> Circuit:
@@ -886,13 +910,13 @@ def _build_circuit(network: Network, f_max, shape, warn_cutoff, counts) -> Circu
     nv = len(vessels)
     if counts is None:
         counts = cell_counts(network, f_max, shape)
-    shapes = []
-    for vessel in vessels:
-        vessel_shape = shape or network.discretisation.for_vessel(vessel).shape
-        if vessel_shape not in CELL_SHAPES:
+    rule = network.discretisation
+    shapes = [shape] * nv if shape else [rule.for_vessel(vessel).shape for vessel in vessels]
+    code = {name: i for i, name in enumerate(CELL_SHAPES)}
+    for vessel_shape in (shapes[:1] if shape else dict.fromkeys(shapes)):  # (each shape used, once)
+        if vessel_shape not in code:
             raise ValueError(f"unknown cell shape {vessel_shape!r}; expected one of {', '.join(CELL_SHAPES)}")
-        shapes.append(vessel_shape)
-    shape_code = np.array([CELL_SHAPES.index(x) for x in shapes], dtype=np.int64)
+    shape_code = np.array([code[x] for x in shapes], dtype=np.int64)
     is_t = shape_code == CELL_SHAPES.index("T")
     n = np.array([int(c) for c in counts], dtype=np.int64)
     length = np.array([vessel.length for vessel in vessels], dtype=float)
@@ -976,7 +1000,7 @@ def _build_circuit(network: Network, f_max, shape, warn_cutoff, counts) -> Circu
     # flow samples, n + 1 per vessel at its cell boundaries: T the branch flows; others the branch flow plus the
     # left shunt's current at each cell's proximal boundary, and at the distal end the last cell's flow minus its
     # right shunt's current
-    sample_owner, sample_k, sample_start = _segments(n + 1)
+    sample_owner, sample_k, sample_start = edge_owner, edge_k, edge_start  # (the same n + 1 per vessel)
     last = sample_k == n[sample_owner]
     t_sample = is_t[sample_owner]
     sample_cell_index = cell_start[sample_owner] + np.where(last, n[sample_owner] - 1, sample_k)

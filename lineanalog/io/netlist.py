@@ -8,11 +8,9 @@ termination, node) and the key, and saying what was expected.  That holds for an
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import difflib
 import functools
-import gc
 import math
 import re
 import reprlib
@@ -20,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lineanalog._collector import paused
 from lineanalog.errors import NetlistError, UnitError
 from lineanalog.io import toml_reader
 from lineanalog.io.ranges import thickness_problem
@@ -140,7 +139,7 @@ def parse_netlist(text: str, source: str = "<string>", *, folder=None) -> Networ
     """
     if not isinstance(text, str):
         raise NetlistError(f"expected netlist text (a str), got {type(text).__name__}", source=source)
-    with _collector_paused():
+    with paused():  # (reading makes a few dozen objects per vessel and frees none: lineanalog._collector)
         # the nesting scan (a Python loop over every string and bracket: 1–2 ms of a 100-vessel netlist, as much as
         # reading its values) runs where it can refuse something: when the reader fails (its message first, as
         # before the reader ran) or the document holds containers more than MAX_NESTING deep — the scan's depth,
@@ -175,21 +174,6 @@ def _deeper_than(document: dict, limit: int) -> bool:
             return True
         level = inner
     return False
-
-
-@contextlib.contextmanager
-def _collector_paused():
-    """Python's cyclic garbage collector off while a netlist is read, as it was after.  Reading allocates a few
-    dozen objects per vessel and frees none, so the collector's passes, each over every object alive, find nothing
-    and grow with the netlist: 20–30 % of reading 10,000–40,000 vessels (``benchmarks/parse_speed.py``).  Cycles
-    made meanwhile are collected at the next pass after."""
-    was_enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if was_enabled:
-            gc.enable()
 
 
 _NESTING_TOKENS = re.compile(r'"""|\'\'\'|["\'#\[\]{}]')
@@ -361,7 +345,7 @@ class _Reader:
         """A profile from a quantity or an inline table; checked positive along the whole vessel."""
         if not isinstance(spec, dict):
             # quantity's checks (positive, finite, inside SI_RANGE) are check_positive's for a constant: done
-            return pr.Constant(self.quantity(spec, dimension, where, field, positive=True), length)
+            return pr.constant_of(self.quantity(spec, dimension, where, field, positive=True), length)
         kind = spec.get("kind")
         if not isinstance(kind, str) or kind not in schema.PROFILE_FIELDS:
             raise self.error(f"profile kind {_shown(kind)} is not one of: {', '.join(schema.PROFILE_FIELDS)}",
@@ -424,8 +408,7 @@ class _Reader:
 
         A profile whose bounds (:meth:`Profile.value_bounds`, the extremes of most kinds) lie inside the range
         passes without the samples; any other goes through them all, for the messages below."""
-        bounds = profile.value_bounds()
-        if bounds is not None and SI_RANGE[0] <= bounds[0] and bounds[1] <= SI_RANGE[1]:
+        if _bounds_in_range(profile):
             return  # (positive, finite and in range everywhere: NaN fails the comparisons)
         low, at = profile.minimum()
         if math.isnan(low):
@@ -455,8 +438,7 @@ class _Reader:
         (:meth:`~lineanalog.model.profiles.Profile.value_bounds`) show the thickest wall thinner than the narrowest
         lumen, every point passes and none is sampled (most of reading a tree given by wall properties had been
         these 2001 points)."""
-        thickest, narrowest = thickness.value_bounds(), area.value_bounds()
-        if thickest is not None and narrowest is not None and thickest[1] < math.sqrt(narrowest[0] / math.pi):
+        if _thinner_by_bounds(thickness, area):
             return
         s = np.unique(np.concatenate([np.linspace(0.0, length, 2001), thickness.breakpoints(), area.breakpoints()]))
         s = s[(s >= 0) & (s <= length)]
@@ -540,9 +522,14 @@ def parse_document(document: dict, source: str = "<document>", *, folder=None) -
     if (not isinstance(raw_vessels, list) or not (raw_vessels or lumped)
             or not all(isinstance(v, dict) for v in raw_vessels)):
         raise reader.error("a netlist needs at least one [[vessel]] table (or [[element]] entries)", "[[vessel]]")
-    vessels = [_vessel(reader, spec, i, density, viscosity, network_losses) for i, spec in enumerate(raw_vessels)]
+    plain = _plain_rule(reader.system, viscosity, network_losses)
+    vessels = [_plain_vessel(spec, plain, density, viscosity) or _vessel(reader, spec, i, density, viscosity,
+                                                                          network_losses)
+               for i, spec in enumerate(raw_vessels)]
     seen = {}
-    for index, vessel in enumerate(vessels):  # by position: list.index compared dataclasses, O(n²) (8,000: 11 s)
+    # by position: list.index compared dataclasses, O(n²) (8,000: 11 s); and only where a name repeats (the set of
+    # the names, as the network's own check of them)
+    for index, vessel in enumerate(vessels if len({vessel.name for vessel in vessels}) < len(vessels) else ()):
         if vessel.name in seen:
             raise reader.error(f"duplicate vessel name (vessels #{seen[vessel.name] + 1} and #{index + 1})",
                                f"vessel '{vessel.name}'", "name")
@@ -721,9 +708,126 @@ def _vessel(reader: _Reader, spec: dict, index: int, density, viscosity, network
                       "stiffness_given_as": given_as, "description": reader.text(spec, "description", where)})
 
 
+_PLAIN_KEYS = frozenset(("name", "proximal", "distal", "length", "area", "radius", "wave_speed", "stiffness",
+                         "young_modulus", "thickness", "wall_law", "description"))
+_PLAIN_REQUIRED = frozenset(("name", "proximal", "distal", "length"))
+
+
+def _plain_rule(system: str, viscosity: float, losses: dict):
+    """What :func:`_plain_vessel` needs of the network, worked out once: the SI factors of a bare number of length,
+    area, wave speed, stiffness and Young's modulus in ``system``, and the losses every vessel without its own
+    takes; None where no vessel can be plain (a viscous model without a viscosity, refused vessel by vessel by
+    :func:`_vessel`)."""
+    factors = tuple(units.bare_factor(dimension, system) for dimension in ("length", "area", "wave_speed",
+                                                                          "stiffness", "young_modulus"))
+    if None in factors or (losses["viscous"] != "none" and not viscosity > 0):
+        return None
+    return factors + (losses,)
+
+
+def _plain_si(value, factor: float):
+    """A bare number's SI value where :meth:`_Reader.quantity` takes it at once with ``positive=True`` (an int or
+    float whose product with ``factor`` is positive and inside :data:`SI_RANGE`: the same float), else None."""
+    kind = type(value)
+    if kind is float:
+        number = value * factor
+    elif kind is int and -units.INT_FLOAT < value < units.INT_FLOAT:
+        number = float(value) * factor
+    else:
+        return None
+    return number if SI_RANGE[0] <= number <= SI_RANGE[1] else None  # (NaN fails: None)
+
+
+def _thinner_by_bounds(thickness, area) -> bool:
+    """:meth:`_Reader.check_thinner_than_radius`'s pass without samples: the thickest wall (its bounds) thinner
+    than the narrowest lumen's radius √(A0/π)."""
+    thickest, narrowest = thickness.value_bounds(), area.value_bounds()
+    return thickest is not None and narrowest is not None and thickest[1] < math.sqrt(narrowest[0] / math.pi)
+
+
+def _bounds_in_range(profile) -> bool:
+    """:meth:`_Reader.check_positive`'s pass without samples: the profile's bounds inside :data:`SI_RANGE` (False:
+    :func:`_vessel` decides)."""
+    bounds = profile.value_bounds()
+    return bounds is not None and SI_RANGE[0] <= bounds[0] and bounds[1] <= SI_RANGE[1]
+
+
+def _plain_vessel(spec, plain, density: float, viscosity: float) -> Vessel | None:
+    """The vessel of a plain ``[[vessel]]`` table, as :func:`_vessel` reads it, or None for any other.
+
+    Plain: names, a length, an area or radius and a wave speed, stiffness or Young's modulus with a thickness and
+    wall law, every number bare in the netlist's units (positive and inside :data:`SI_RANGE` in SI, and so the
+    derived A0 = πr² and E; a wall thinner than the radius by the profiles' bounds), a description perhaps, nothing
+    else (no inline profiles, losses or discretisation of its own).  It is the same object
+    :func:`_vessel` makes, with none of its checks left out: what this one cannot take at once (anything it would
+    refuse, and every other form) goes to :func:`_vessel`, which reads it or names the fault.  Per vessel of the
+    100-vessel tree about half of :func:`_vessel`'s time (6–7 against 12–13 µs of CPU at load 5: no method calls
+    per value, no ``where`` text, the profiles made without their dataclasses' ``__init__``);
+    ``tests/io/test_plain_vessels.py`` checks that both give the same vessels and the same errors."""
+    if plain is None or type(spec) is not dict:
+        return None
+    keys = spec.keys()
+    wall = "young_modulus" in spec
+    if (not (keys <= _PLAIN_KEYS and keys >= _PLAIN_REQUIRED) or ("area" in spec) == ("radius" in spec)
+            or ("wave_speed" in spec) + ("stiffness" in spec) + wall != 1
+            or ("thickness" in spec) + ("wall_law" in spec) != (2 if wall else 0)):
+        return None
+    name, proximal, distal = spec["name"], spec["proximal"], spec["distal"]
+    description = spec.get("description", "")
+    if not (isinstance(name, str) and isinstance(proximal, str) and isinstance(distal, str)
+            and isinstance(description, str) and name.strip() and proximal.strip() and distal.strip()):
+        return None
+    length_factor, area_factor, speed_factor, stiffness_factor, modulus_factor, losses = plain
+    length = _plain_si(spec["length"], length_factor)
+    if length is None:
+        return None
+    if "area" in spec:
+        value = _plain_si(spec["area"], area_factor)
+        if value is None:
+            return None
+        area = pr.constant_of(value, length)
+    else:
+        value = _plain_si(spec["radius"], length_factor)
+        if value is None:
+            return None
+        area = inputs.area_from_radius(pr.constant_of(value, length))
+        if not _bounds_in_range(area):  # _vessel's check of the derived A0 = πr²
+            return None
+    if "wave_speed" in spec:
+        speed = _plain_si(spec["wave_speed"], speed_factor)
+        if speed is None:
+            return None
+        stiffness = inputs.stiffness_from_wave_speed(pr.constant_of(speed, length), area, density)
+        if not _bounds_in_range(stiffness):  # _vessel's check of the derived E = ρc²/A0
+            return None
+        given_as = "wave_speed"
+    elif wall:  # E = k √π E_w h A0^-3/2 of a wall law, a Young's modulus and a thickness
+        law, modulus, value = spec["wall_law"], _plain_si(spec["young_modulus"], modulus_factor), \
+            _plain_si(spec["thickness"], length_factor)
+        if not (isinstance(law, str) and law in schema.WALL_LAWS) or modulus is None or value is None:
+            return None
+        thickness = pr.constant_of(value, length)
+        if not _thinner_by_bounds(thickness, area):  # _vessel's check of h < r, by the bounds as it makes it
+            return None
+        stiffness = inputs.wall_stiffness(law, pr.constant_of(modulus, length), thickness, area)
+        if not _bounds_in_range(stiffness):
+            return None
+        given_as = f"wall:{law}"
+    else:
+        value = _plain_si(spec["stiffness"], stiffness_factor)
+        if value is None:
+            return None
+        stiffness, given_as = pr.constant_of(value, length), "stiffness"
+    return vessel_of({"name": name, "proximal": proximal, "distal": distal, "length": length, "area": area,
+                      "stiffness": stiffness, "density": density, "viscosity": viscosity,
+                      "viscous": losses["viscous"], "wall": losses["wall"], "wall_parameters": dict(losses["params"]),
+                      "discretisation": {}, "stiffness_given_as": given_as, "description": description})
+
+
 _TERMINATION_KEYS = {"matched": (), "open": (), "closed": (), "resistance": ("resistance",),
                      "windkessel": ("r1", "r2", "compliance"), "impedance": ("table",),
                      "structured-tree": ("alpha", "beta", "min_radius")}
+_PLAIN_RESISTANCE = frozenset(("node", "kind", "resistance"))
 _TREE_OPTIONAL = ("root_radius", "length_ratio", "k1", "k2", "k3", "wall_law", "viscous", "terminal_impedance")
 _TERMINATION_PLAIN = {kind: frozenset(("node", "kind") + needed
                                      + (("outflow_pressure",) if kind in OUTFLOW_KINDS else ()))
@@ -736,7 +840,14 @@ def _terminations(reader: _Reader, raw, outflow_default: float = 0.0, vessels=()
     if not isinstance(raw, list) or not all(isinstance(t, dict) for t in raw):
         raise reader.error("expected an array of tables [[termination]]", "[[termination]]")
     result = {}
+    factor = units.bare_factor("resistance", reader.system)
     for i, spec in enumerate(raw):
+        # a plain resistance (a node, a bare positive number in range): what the checks below pass, made at once
+        if factor is not None and spec.keys() == _PLAIN_RESISTANCE and spec["kind"] == "resistance":
+            node, value = spec["node"], _plain_si(spec["resistance"], factor)
+            if value is not None and isinstance(node, str) and node.strip() and node not in result:
+                result[node] = Resistance(value, outflow_default)
+                continue
         node = spec.get("node")
         where = f"termination at node '{node}'" if isinstance(node, str) else f"termination #{i + 1}"
         reader.check_fields(spec, "termination", where)

@@ -44,12 +44,12 @@ class NotWritable(ValueError):
 # --- the netlist's formulas ------------------------------------------------------------------------------------
 def area_from_radius(radius: pr.Profile) -> pr.Profile:
     """A0 = pi r² as a :class:`~lineanalog.model.profiles.Product` (``radius = ...`` in a netlist)."""
-    return pr.Power(radius, 2.0, math.pi)
+    return pr.product_of(((radius, 2.0),), math.pi, radius.length)  # (pr.Power(radius, 2.0, math.pi), made faster)
 
 
 def stiffness_from_wave_speed(speed: pr.Profile, area: pr.Profile, density: float) -> pr.Profile:
     """E = rho c² / A0 (``wave_speed = ...``; the definition of c below eq. 6 of the paper)."""
-    return pr.Product(((speed, 2.0), (area, -1.0)), density, speed.length)
+    return pr.product_of(((speed, 2.0), (area, -1.0)), density, speed.length)  # (Product(...), made faster)
 
 
 def wall_stiffness(law: str, modulus: pr.Profile, thickness: pr.Profile, area: pr.Profile) -> pr.Profile:
@@ -58,7 +58,8 @@ def wall_stiffness(law: str, modulus: pr.Profile, thickness: pr.Profile, area: p
     if law not in WALL_LAW_FACTORS:
         raise ValueError(f"unknown wall law {law!r}; expected one of {', '.join(WALL_LAW_FACTORS)}")
     k = 0.5 if law == "moens-korteweg" else 2.0 / 3.0
-    return pr.Product(((modulus, 1.0), (thickness, 1.0), (area, -1.5)), k * math.sqrt(math.pi), modulus.length)
+    return pr.product_of(((modulus, 1.0), (thickness, 1.0), (area, -1.5)), k * math.sqrt(math.pi),
+                         modulus.length)  # (pr.Product(...), made faster)
 
 
 # --- recovering and applying the inputs ------------------------------------------------------------------------

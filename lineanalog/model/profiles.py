@@ -624,6 +624,9 @@ def _pchip_end(h0, h1, m0, m1):
     return d
 
 
+_UNSET = object()  # (no cached value yet: None is a cached "no power form")
+
+
 @dataclass(frozen=True)
 class Product(Profile):
     """Pointwise product of profiles raised to powers: ``factor * prod_i p_i(s) ** e_i``.
@@ -642,11 +645,12 @@ class Product(Profile):
         return result
 
     def power_form(self):
-        try:  # formed once per profile (the build asks for it once per cell integral)
-            return self.__dict__["_power_form"]
-        except KeyError:
+        # formed once per profile (the build asks for it once per cell integral); a look-up, not a KeyError caught:
+        # the first call of every profile misses, and raising had been a quarter of reading a vessel's stiffness
+        form = self.__dict__.get("_power_form", _UNSET)
+        if form is _UNSET:
             form = self.__dict__["_power_form"] = self._form()
-            return form
+        return form
 
     def _form(self):
         k, form = float(self.factor), None
@@ -732,6 +736,34 @@ class Product(Profile):
 def Power(profile: Profile, exponent: float, factor: float = 1.0) -> Product:
     """``factor * profile(s) ** exponent`` as a :class:`Product`."""
     return Product(factors=((profile, exponent),), factor=factor, length=profile.length)
+
+
+def constant_of(value: float, length: float) -> Constant:
+    """``Constant(value, length)`` made without the frozen dataclass's ``__init__`` (two assignments through
+    ``object.__setattr__``, half of making one), for readers of many vessels: the same object (equal, the same repr
+    and attributes), as :func:`lineanalog.model.vessel.vessel_of` makes a vessel.
+
+    >>> constant_of(2.0, 0.1) == Constant(2.0, 0.1), repr(constant_of(2.0, 0.1))
+    (True, 'Constant(value=2.0, length=0.1)')
+    """
+    profile = _new(Constant)
+    profile.__dict__.update(value=value, length=length)
+    return profile
+
+
+def product_of(factors: tuple, factor: float, length: float) -> Product:
+    """``Product(factors, factor, length)`` made as :func:`constant_of` makes a constant: the same object.
+
+    >>> a, c = Constant(1e-4, 0.1), Constant(5.0, 0.1)
+    >>> product_of(((c, 2.0), (a, -1.0)), 1050.0, 0.1) == Product(((c, 2.0), (a, -1.0)), 1050.0, 0.1)
+    True
+    """
+    profile = _new(Product)
+    profile.__dict__.update(factors=factors, factor=factor, length=length)
+    return profile
+
+
+_new = object.__new__
 
 
 @dataclass(frozen=True)
