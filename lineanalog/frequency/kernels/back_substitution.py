@@ -15,7 +15,7 @@ import numba as nb
 import numpy as np
 
 from lineanalog.frequency.kernels.chain_runs import _ACC, _OMEGA, SEGMENT, STATE_ROWS, STATES_WIDTH, _chain_run_states
-from lineanalog.frequency.kernels.compilation import _HELPER, _KERNEL, _W
+from lineanalog.frequency.kernels.compilation import _HELPER, _INTERNAL, _W
 from lineanalog.frequency.kernels.intrinsics import _fma, _store_fence, _stream_store
 
 # Rows of the back substitution's carried state ``bs``: the parent's pressure, ω and the branch's z (one array,
@@ -128,7 +128,7 @@ def _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, str
                 out_q[row, first_branch + column] = tile_q[column, lane]
 
 
-@nb.njit(**_KERNEL)
+@nb.njit(**_INTERNAL)
 def _lambda_at_exit(bs, state, row, lam0, at_source):
     """λ = P / a of the position a run is left by (its state in ``state[row]``), into rows ``_LAM_RE``,
     ``_LAM_IM``: at the source the value the source's solve left in ``lam0``; elsewhere from the P and Q that
@@ -190,7 +190,7 @@ def _back_state_lanes(bs, states, row, tile_p, tile_q, t, sg):
 # without reference counting they cost a call.  (The back substitutions themselves keep numba's reference
 # counting: their scratch allocated inside lets LLVM vectorise the step loops better; passed in, a long run
 # took 5–15 % longer.)
-@nb.njit(**_KERNEL)
+@nb.njit(**_INTERNAL)
 def _sweep_segment(st, sbuf, mark_state, m, first, top, acc, fi, R, L, zcol, xz, C, ycol, xy, chain):
     """Sweep the segment of mark m again, from its first position ``first`` down to ``top``, with the arithmetic
     of the forward sweep, keeping its states in the rows of ``sbuf`` from ``top`` on; the smallest |a'|² goes

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from lineanalog.frequency.kernels.compilation import _HELPER, _KERNEL, _W
+from lineanalog.frequency.kernels.compilation import _HELPER, _INTERNAL, _W
 from lineanalog.frequency.kernels.corrections import _load_z
 from lineanalog.frequency.kernels.intrinsics import _fma, _inverse_power_of_two, _log2_of
 
@@ -260,7 +260,7 @@ def _make_chain_run(keep, name, inline=False):
         return k
 
     run.__name__ = run.__qualname__ = name
-    return nb.njit(inline="always")(run) if inline else nb.njit(**_KERNEL)(run)
+    return nb.njit(inline="always")(run) if inline else nb.njit(**_INTERNAL)(run)
 
 
 # Two run functions, each a kernel of its own called once per run or segment.  The input-only sweep takes
@@ -275,7 +275,7 @@ _chain_run_states = _make_chain_run(KEEP_STATES, "_chain_run_states")
 SEGMENT = 32  # positions of a run between two marks (_chain_run_marked): their states, 32 × 640 B, fit in L1
 
 
-@nb.njit(**_KERNEL)
+@nb.njit(**_INTERNAL)
 def _chain_run_marked(k, st, mark_state, mark_first, mark_end, mark_log2, m, fi, R, L, zcol, xz, C, ycol, xy,
                       chain):
     """A run of a chain swept with nothing kept per position, in segments of :data:`SEGMENT` positions or a few

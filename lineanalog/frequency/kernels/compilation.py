@@ -56,6 +56,13 @@ _KERNEL = dict(cache=True, nogil=True, error_model="numpy", _nrt=False, **_noali
 # Womersley tree's sweep took 1.3x as long (benchmarks/README.md, issue 24).
 _HELPER = dict(nogil=True, error_model="numpy", _nrt=False, no_cpython_wrapper=True, no_cfunc_wrapper=True,
                **_noalias_option())
+# The kernels that only other kernels call (the run functions, _chain_run_marked, _sweep_segment,
+# _lambda_at_exit): _KERNEL without the CPython and C wrappers numba would build and optimise for each (about
+# 0.2 s of a cold compile apiece, benchmarks/README.md, issue 24); still cached, so that a caller compiled later
+# (another kind of solve) loads them rather than compiling them again.  The machine code of the kernel itself is
+# the same.  Called from Python, one would crash: nothing does (the Python side calls _forward, _sweep,
+# _source, _init_rows, _eliminate_each, the back substitutions and the groups, which keep their wrappers).
+_INTERNAL = dict(_KERNEL, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 
 
 LANES = 16  # frequencies per block: enough independent chains to hide the latency of one elimination step
