@@ -5,10 +5,15 @@ numba compiles a kernel once per distinct list of argument types: a literal ``0`
 int64, or a 2-D array where another passes a 1-D one, compiles the whole kernel again, and with it every kernel it
 calls (a run function costs about 3.7 s of CPU time a compile).  The solves of every kind (input impedance only,
 chosen sites, every node, and every node of one block split over two threads) must together leave at most one
-signature per kernel.  Run in a fresh process with an empty numba cache (``NUMBA_CACHE_DIR``; about half a minute of
-CPU time): a kernel loaded from the cache brings the code of the kernels it calls inside it, and those are then
-never typed in the process, so a warm process cannot tell; and in the test session other tests compile kernels of
-their own around these helpers.  The batch path is not covered here."""
+signature per kernel.  The fused Womersley kernel (input only, :mod:`lineanalog.frequency.kernels.womersley`)
+hands the forward sweep its corrections as a tuple (φ, the Womersley map) where the tabulated path hands a table,
+so the kernels typed by ``xz`` on its way (:data:`TWO_FORMS`) compile a second time, and only those, and only in
+that argument (about 13 s of a cold compile; sharing one sweep, branch ``wcompile``, would add its summed form to
+every tree's first compile instead: benchmarks/README.md, issue 24).  Run in a fresh process with an empty numba
+cache (``NUMBA_CACHE_DIR``; about a minute of CPU time): a kernel loaded from the cache brings the code of the
+kernels it calls inside it, and those are then never typed in the process, so a warm process cannot tell; and in
+the test session other tests compile kernels of their own around these helpers.  The batch path is not covered
+here."""
 
 from __future__ import annotations
 
@@ -24,12 +29,15 @@ from lineanalog.frequency.solver import compiled_available
 ROOT = Path(__file__).resolve().parents[2]
 
 SCRIPT = """
+import inspect
 import numba
 import numpy as np
 import lineanalog
 import lineanalog.frequency.kernels as kernels
+from lineanalog.frequency import compiled_tree
 from lineanalog.frequency.kernels import (back_substitution, blocks, chain_runs, forward_sweep, residual,
-                                          samples)
+                                          samples, womersley)
+from lineanalog.physics import bessel_ratio
 
 network = lineanalog.examples.load("bifurcation")
 f = np.linspace(0.0, 20.0, 40)
@@ -63,12 +71,41 @@ kind = "flow"
 amplitude = 1e-6
 ''' % (kernels.SPLIT_POSITIONS + 1), source="<long tube>")
 lineanalog.solve(long, backend="compiled")
-for module in (back_substitution, blocks, chain_runs, forward_sweep, residual, samples):
+# a Womersley tree: every node (the tabulated path), then input only over more than one block of frequencies (the
+# fused kernel, checked to be called)
+tree = lineanalog.examples.load("stergiopulos1992-55")
+lineanalog.solve(tree, np.linspace(0.0, 20.0, 40), backend="compiled")
+calls = []
+fused = womersley.womersley_input_solve
+womersley.womersley_input_solve = lambda *a, **k: calls.append(1) or fused(*a, **k)
+assert compiled_tree.FUSED_WOMERSLEY
+lineanalog.solve(tree, np.linspace(0.0, 20.0, 40), outputs="input", backend="compiled")
+if not calls:
+    print("the fused Womersley kernel was not called")
+kernels_seen = {}  # each dispatcher once (the modules import each other's)
+for module in (back_substitution, blocks, chain_runs, forward_sweep, residual, samples, womersley, bessel_ratio):
     for name, value in vars(module).items():
-        if isinstance(value, numba.core.dispatcher.Dispatcher) and len(value.signatures) > 1:
-            print(module.__name__, name, value.signatures)
+        if isinstance(value, numba.core.dispatcher.Dispatcher):
+            kernels_seen.setdefault(id(value), (module, name, value))
+for module, name, value in kernels_seen.values():
+    if len(value.signatures) < 2:
+        continue
+    signatures = value.signatures
+    parameters = list(inspect.signature(value.py_func).parameters)
+    xz = parameters.index("xz") if "xz" in parameters else -1
+    differ = {i for i in range(len(signatures[0])) if len({sig[i] for sig in signatures}) > 1}
+    # allowed: the table (tabulated path) and a tuple (the fused kernel's φ and map) as xz, nothing else
+    if (len(signatures) == 2 and differ == {xz}
+            and sorted(isinstance(sig[xz], numba.types.BaseTuple) for sig in signatures) == [False, True]
+            and any(isinstance(sig[xz], numba.types.Array) for sig in signatures)):
+        print("two forms", name)
+    else:
+        print(module.__name__, name, signatures)
 print("checked")
 """
+
+# the kernels on the fused kernel's way that take ``xz``: the forward sweep and the run functions it calls
+TWO_FORMS = ["_chain_run_marked", "_chain_run_scales", "_sweep"]
 
 
 @pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
@@ -78,4 +115,6 @@ def test_every_kind_of_solve_compiles_each_kernel_once(tmp_path):
                           timeout=1800)
     assert done.returncode == 0, done.stderr
     lines = done.stdout.strip().splitlines()
-    assert lines[-1] == "checked" and len(lines) == 1, done.stdout
+    assert lines[-1] == "checked", done.stdout
+    assert sorted(line.split()[-1] for line in lines[:-1] if line.startswith("two forms ")) == TWO_FORMS, done.stdout
+    assert all(line.startswith("two forms ") for line in lines[:-1]), done.stdout

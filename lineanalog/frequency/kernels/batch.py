@@ -47,7 +47,7 @@ from lineanalog.frequency.kernels.back_substitution import (
 from lineanalog.frequency.kernels.blocks import _flag_short_to_open, _lanes, _scratch, _workspace
 from lineanalog.frequency.kernels.chain_runs import _OMEGA, STATE_ROWS
 from lineanalog.frequency.kernels.compilation import _W
-from lineanalog.frequency.kernels.forward_sweep import _forward
+from lineanalog.frequency.kernels.forward_sweep import _init_rows, _source, _sweep
 from lineanalog.frequency.kernels.intrinsics import _take_block
 
 __all__ = ["variants_solve", "cell_pi", "cell_lanes", "cell_sites"]
@@ -309,13 +309,17 @@ def _block_paths(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, ch
     fi, om, ew, st, lam0, acc = work
     fb = min(_W, omega.size - f0)
     keep = q_sel.size > 0
-    full = q_sel.size < 0  # False, typed as the groups type theirs: not a second compile of _forward for a literal
+    full = q_sel.size < 0  # False, typed as the groups type theirs: not a second compile of _source for a literal
     for j in range(p_sel.size):
         keep = keep or p_sel[j] != 0
     _lanes(f0, omega, fi, om)
-    n_marks = _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode, root_a,
-                       root_b, full, keep, order, out_p, out_zin, status, ratio, state, rows_at, mark_state,
-                       mark_first, mark_end, mark_log2, lam0, acc, fi, om, ew, st)
+    # the forward sweep and the source (forward_sweep._forward's three calls)
+    for i in range(_W):
+        acc[i] = np.inf
+    _init_rows(state, rows_at, is_open, C, ycol, xy, fi, om)
+    n_marks = _sweep(ppos.size - 1, np.int64(0), np.int64(-1), keep, R, L, C, ppos, srow, zcol, xz, ycol, xy, chain,
+                     ratio, state, mark_state, mark_first, mark_end, mark_log2, np.int64(0), acc, fi, om, ew, st)
+    _source(f0, omega, srow, root_mode, root_a, root_b, full, order, out_p, out_zin, status, ratio, state, lam0, acc)
     if not keep:
         for j in range(p_sel.size):
             for i in range(fb):

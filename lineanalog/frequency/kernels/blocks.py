@@ -20,7 +20,7 @@ from lineanalog.frequency import memory
 from lineanalog.frequency.kernels.back_substitution import _back_full, _back_sites
 from lineanalog.frequency.kernels.chain_runs import SEGMENT, STATE_ROWS, STATES_WIDTH
 from lineanalog.frequency.kernels.compilation import _HELPER, _W
-from lineanalog.frequency.kernels.forward_sweep import ELIMINATE_ROWS, _forward
+from lineanalog.frequency.kernels.forward_sweep import ELIMINATE_ROWS, _init_rows, _source, _sweep
 from lineanalog.frequency.kernels.intrinsics import _take_block
 
 
@@ -71,8 +71,9 @@ def _make_group(back, name):
               ratio, state, rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf, counter):
         """The blocks of frequencies f0 … f0 + LANES − 1 (the last one repeated past the end) that thread group
         ``g`` takes from ``counter`` (:func:`_take_block`), with one scratch for all: forward sweep and source
-        (:func:`_forward`), then the back substitution (:func:`_back_full` or :func:`_back_sites`) where a site
-        other than the source is asked for (the source's own pressure is in row 0 once the source is solved).
+        (the three calls of :func:`~lineanalog.frequency.kernels.forward_sweep._forward`), then the back
+        substitution (:func:`_back_full` or :func:`_back_sites`) where a site other than the source is asked for
+        (the source's own pressure is in row 0 once the source is solved).
 
         Blocks are taken one at a time rather than as a fixed share: a worker starts 20–50 µs after the calling
         thread (its wake-up), and either vCPU of these machines can lose tens of µs to the host at any time; a
@@ -93,9 +94,15 @@ def _make_group(back, name):
             f0 = blk * _W
             fb = min(_W, omega.size - f0)
             _lanes(f0, omega, fi, om)
-            n_marks = _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode,
-                               root_a, root_b, full, keep, order, out_p, out_zin, status, ratio_g, state_g,
-                               rows_at, marks_g[0], marks_g[1], marks_g[2], marks_g[3], lam0, acc, fi, om, ew, st)
+            # the forward sweep and the source (forward_sweep._forward's three calls, made here: see there)
+            for i in range(_W):
+                acc[i] = np.inf
+            _init_rows(state_g, rows_at, is_open, C, ycol, xy, fi, om)
+            n_marks = _sweep(ppos.size - 1, np.int64(0), np.int64(-1), keep, R, L, C, ppos, srow, zcol, xz, ycol, xy,
+                             chain, ratio_g, state_g, marks_g[0], marks_g[1], marks_g[2], marks_g[3], np.int64(0),
+                             acc, fi, om, ew, st)
+            _source(f0, omega, srow, root_mode, root_a, root_b, full, order, out_p, out_zin, status, ratio_g,
+                    state_g, lam0, acc)
             if back == INPUT_ONLY:
                 for j in range(p_sel.size):
                     for i in range(fb):

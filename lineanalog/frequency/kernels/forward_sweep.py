@@ -251,13 +251,14 @@ def _source(f0, omega, srow, root_mode, root_a, root_b, full, order, out_p, out_
         lam0[_W + i] = 0.0
 
 
-@nb.njit(**_KERNEL)
 def _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode, root_a, root_b, full,
              keep, order, out_p, out_zin, status, ratio, state, rows_at, mark_state, mark_first, mark_end,
              mark_log2, lam0, acc, fi, om, ew, st):
     """The forward sweep and the source of the block of frequencies f0 … f0 + LANES − 1: the input impedance,
     the source's pressure (row 0 of ``ratio``) and λ (``lam0``); with ``keep`` also what the back substitution
-    needs.  Returns the number of marks.
+    needs.  Returns the number of marks.  Run from Python (:func:`~lineanalog.frequency.kernels._split_back`);
+    the kernels that sweep blocks (the thread groups of :mod:`~lineanalog.frequency.kernels.blocks`, the fused
+    Womersley group, the batch's blocks) make the same three calls themselves, in the same order.
 
     ``state[srow[k]]`` holds the (a, b) of the positions that need a row of their own (the source, leaves,
     positions outside a run and their parents: :func:`lineanalog.frequency.compiled_tree.state_rows`); inside a run of a
@@ -266,14 +267,15 @@ def _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain,
     position of state row s (``srow[rows_at[s]] == s``).  ``acc`` receives the smallest |a'|² met outside the
     runs.  ``fi``, ``om`` are the block's lanes (:func:`_lanes`); ``ew`` and ``st`` scratch.
 
-    Compiled without numba's reference counting (``_nrt=False``), as are the run functions it calls; its scratch
-    comes from the thread group's kernel (:func:`~lineanalog.frequency.kernels.blocks._make_group`, or
-    :func:`_split_back`).  With it, an inlined helper that takes arrays and a call
-    counted references to each array argument with atomic operations (found with perf and gdb): 12 for each
-    node's initialisation and 14 for each run, most of the time of a tree of 55 short vessels (184 nodes).
+    Not a kernel of its own: as one (it was, until issue 24), numba compiled it and then linked, optimised and
+    generated the machine code of everything it calls once more in its own library, and again in each caller's
+    (about 1.7 s of a cold compile for three calls).  Its three kernels are compiled without numba's reference
+    counting (``_nrt=False``), as are the run functions they call, their scratch from the caller: an inlined
+    helper that takes arrays and a call had counted references to each array argument with atomic operations
+    (found with perf and gdb), 12 for each node's initialisation and 14 for each run, most of the time of a tree
+    of 55 short vessels (184 nodes).
     """
-    for i in range(_W):
-        acc[i] = np.inf
+    acc[:] = np.inf
     _init_rows(state, rows_at, is_open, C, ycol, xy, fi, om)
     # int64, not literal, positions and counts: see _sweep
     n_marks = _sweep(ppos.size - 1, np.int64(0), np.int64(-1), keep, R, L, C, ppos, srow, zcol, xz, ycol, xy, chain,

@@ -35,7 +35,7 @@ import numpy as np
 from lineanalog.compiled import thread_pool
 from lineanalog.frequency.kernels.blocks import _lanes, _scratch, _workspace, block_layout
 from lineanalog.frequency.kernels.compilation import _KERNEL, _W
-from lineanalog.frequency.kernels.forward_sweep import _forward
+from lineanalog.frequency.kernels.forward_sweep import _init_rows, _source, _sweep
 from lineanalog.frequency.kernels.intrinsics import _take_block
 from lineanalog.physics.bessel_ratio import _band, _chebyshev_piece, _factor_row, _fitted, _piece_values
 
@@ -156,9 +156,14 @@ def _group_input_womersley(g, omega, R, L, C, ppos, srow, zcol, ycol, xy, is_ope
         _lanes(f0, omega, fi, om)
         _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary, phi_g, alpha, out_r, out_i,
                        speeds, flip)
-        _forward(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, root_mode, root_a, root_b,
-                 full, keep, order, out_p, out_zin, status, ratio_g, state_g, rows_at, mark_state[g], mark_first[g],
-                 mark_end[g], mark_log2[g], lam0, acc, fi, om, ew, st)
+        # the forward sweep and the source (forward_sweep._forward's three calls)
+        for i in range(_W):
+            acc[i] = np.inf
+        _init_rows(state_g, rows_at, is_open, C, ycol, xy, fi, om)
+        _sweep(ppos.size - 1, np.int64(0), np.int64(-1), keep, R, L, C, ppos, srow, zcol, xz, ycol, xy, chain, ratio_g,
+               state_g, mark_state[g], mark_first[g], mark_end[g], mark_log2[g], np.int64(0), acc, fi, om, ew, st)
+        _source(f0, omega, srow, root_mode, root_a, root_b, full, order, out_p, out_zin, status, ratio_g, state_g,
+                lam0, acc)
         for j in range(p_sel.size):
             for i in range(fb):
                 out_p[f0 + i, p_col[j]] = complex(ratio_g[0, i], ratio_g[0, _W + i])
