@@ -14,7 +14,9 @@ each as the median of ``--repeats`` fresh processes (wall clock and the process'
   the plots (``run NAME`` as a user types it);
 - ``cold``: with ``--cold``, the first compiled solve with numba's cache empty (a fresh ``NUMBA_CACHE_DIR``):
   ``lineanalog run stergiopulos1992-55 --no-plots`` and a uniform ladder of 1000 cells at 100 frequencies
-  (every node), once each (minutes under load).
+  (every node), once each (minutes under load); and in one process the 55-artery Womersley tree solved every node
+  (the tabulated path), then input only (the fused kernel, which compiles its own forward sweep: the form of its
+  corrections is another type), then input only again, each solve's CPU time.
 
 The machine is shared: every table states the load (``os.getloadavg``) before and after, and CPU time is the
 number to compare between loads.  The timed processes run without ``PYTHONDONTWRITEBYTECODE`` (the warm-up runs
@@ -51,6 +53,21 @@ first = time.perf_counter() - t
 t = time.perf_counter()
 lineanalog.solve(network, f)
 print(first, time.perf_counter() - t)
+"""
+
+WOMERSLEY_SOLVES = """
+import time
+import numpy as np
+import lineanalog
+import lineanalog.frequency.kernels
+network = lineanalog.examples.load("stergiopulos1992-55")
+f = np.linspace(0.0, 20.0, 81)
+cpu = []
+for outputs in ("all", "input", "input"):
+    c = time.process_time()
+    lineanalog.solve(network, f, outputs=outputs)
+    cpu.append(time.process_time() - c)
+print(*cpu)
 """
 
 CACHED_SOLVE = """
@@ -190,6 +207,14 @@ def main() -> None:
             print(f"  cold {label}: {wall:.1f} s wall, {cpu:.1f} s CPU (load {load:.1f} → {os.getloadavg()[0]:.1f})")
             for line in notice:
                 print(f"      {line}")
+        cold_env = dict(env, NUMBA_CACHE_DIR=tempfile.mkdtemp(prefix="lineanalog-numba-"))
+        load = os.getloadavg()[0]
+        wall, cpu, out = timed([python, "-c", WOMERSLEY_SOLVES], cold_env)
+        every, fused, again = (float(v) for v in out.split()[-3:])
+        results["cold"]["stergiopulos1992-55 every node, then input only"] = (wall, cpu, load, os.getloadavg()[0],
+                                                                             [every, fused, again])
+        print(f"  cold stergiopulos1992-55, 81 f, one process: every node {every:.1f} s CPU, then input only (the "
+              f"fused kernel) {fused:.1f} s, again {again:.3f} s (load {load:.1f} → {os.getloadavg()[0]:.1f})")
     results["load_after"] = os.getloadavg()
     print(f"load {os.getloadavg()[0]:.2f}")
     if args.json:
