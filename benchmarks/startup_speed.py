@@ -12,6 +12,13 @@ each as the median of ``--repeats`` fresh processes (wall clock and the process'
   network at its own frequencies and at ``--frequencies`` (1000: a copy of the netlist with its
   ``frequency_range`` count, or its list, replaced), with the error estimate, and with the error estimate and
   the plots (``run NAME`` as a user types it);
+- ``start``: numba's fixed start in a process that has imported what a numpy-path run imports anyway
+  (``lineanalog.frequency.solver`` and ``scipy.special``): ``import lineanalog.frequency.kernels`` and the first
+  compiled solve of the bifurcation, less its second solve — what :data:`lineanalog.compiled.START_SECONDS`
+  stands for (numba's import, its CPU target set-up on the first cached kernel, the kernels' loads);
+- ``paths``: with ``--paths``, ``lineanalog run NAME --no-plots`` on every network as the automatic choice makes
+  it and with ``LINEANALOG_NO_NUMBA=1`` (the numpy paths throughout), with the error estimate and without: where
+  the choice is right, its column is the smaller (the numpy column is the same run when it already takes numpy);
 - ``cold``: with ``--cold``, the first compiled solve with numba's cache empty (a fresh ``NUMBA_CACHE_DIR``):
   ``lineanalog run stergiopulos1992-55 --no-plots`` and a uniform ladder of 1000 cells at 100 frequencies
   (every node), once each (minutes under load); and in one process the 55-artery Womersley tree solved every node
@@ -67,7 +74,7 @@ for outputs in ("all", "input", "input"):
     c = time.process_time()
     lineanalog.solve(network, f, outputs=outputs)
     cpu.append(time.process_time() - c)
-print(*cpu)
+print("cpu", *cpu)
 """
 
 CACHED_SOLVE = """
@@ -80,6 +87,23 @@ lineanalog.solve(network)
 first, first_cpu = time.perf_counter() - t, time.process_time() - c
 t, c = time.perf_counter(), time.process_time()
 lineanalog.solve(network)
+print(first, time.perf_counter() - t, first_cpu, time.process_time() - c)
+"""
+
+
+START = """
+import time
+import lineanalog
+import lineanalog.frequency.solver
+import scipy.special
+network = lineanalog.examples.load("bifurcation")
+lineanalog.solve(network, backend="numpy")
+t, c = time.perf_counter(), time.process_time()
+import lineanalog.frequency.kernels
+lineanalog.solve(network, backend="compiled")
+first, first_cpu = time.perf_counter() - t, time.process_time() - c
+t, c = time.perf_counter(), time.process_time()
+lineanalog.solve(network, backend="compiled")
 print(first, time.perf_counter() - t, first_cpu, time.process_time() - c)
 """
 
@@ -136,6 +160,8 @@ def main() -> None:
     parser.add_argument("--cold", action="store_true", help="also the first compiled solve with an empty cache")
     parser.add_argument("--runs-only", action="store_true", help="only the `run` rows (not python, import, numba, "
                         "cached): to interleave two checkouts network by network")
+    parser.add_argument("--paths", action="store_true", help="also each run with LINEANALOG_NO_NUMBA=1 beside the "
+                        "automatic choice (numba's fixed start against the numpy paths)")
     parser.add_argument("--json", help="also write the numbers here")
     args = parser.parse_args()
 
@@ -173,6 +199,11 @@ def main() -> None:
         results["cached"] = cached
         print(f"  cached   {cached[0]:6.3f} s wall  {cached[1]:6.3f} s CPU: numba loading from its cache what a first "
               "tree solve uses (the first solve in a process less the second)")
+        starts = [[float(v) for v in timed([python, "-c", START], env)[2].split()] for _ in range(args.repeats)]
+        start = (statistics.median(a - b for a, b, _, _ in starts), statistics.median(c - d for _, _, c, d in starts))
+        results["start"] = start
+        print(f"  start    {start[0]:6.3f} s wall  {start[1]:6.3f} s CPU: numba's fixed start (its import and the "
+              "cached kernels' first solve less the second, after the imports a numpy run has too)")
 
     results["run"] = {}
     with tempfile.TemporaryDirectory(prefix="lineanalog-startup-") as folder:
@@ -192,6 +223,22 @@ def main() -> None:
             results["run"][name] = cells
             print(f"    {name:34s} " + " | ".join(f"{w:5.2f} / {c:5.2f}" for w, c in cells))
 
+    if args.paths:
+        results["paths"] = {}
+        print("  lineanalog run NAME --no-plots, automatic | LINEANALOG_NO_NUMBA=1, with the estimate | without "
+              "(s wall / CPU)")
+        numpy_env = dict(env, LINEANALOG_NO_NUMBA="1")
+        with tempfile.TemporaryDirectory(prefix="lineanalog-paths-") as folder:
+            for name in names:
+                cells = []
+                for extra in ([], ["--no-error-estimate"]):
+                    for environment in (env, numpy_env):
+                        command = [python, "-m", "lineanalog", "run", name, "--no-plots", *extra, "-o",
+                                   str(Path(folder) / f"out-{len(cells)}-{name}")]
+                        cells.append(median_of(args.repeats, command, environment)[:2])
+                results["paths"][name] = cells
+                print(f"    {name:34s} " + " | ".join(f"{w:5.2f} / {c:5.2f}" for w, c in cells))
+
     if args.cold:
         results["cold"] = {}
         for label, command in (
@@ -210,7 +257,9 @@ def main() -> None:
         cold_env = dict(env, NUMBA_CACHE_DIR=tempfile.mkdtemp(prefix="lineanalog-numba-"))
         load = os.getloadavg()[0]
         wall, cpu, out = timed([python, "-c", WOMERSLEY_SOLVES], cold_env)
-        every, fused, again = (float(v) for v in out.split()[-3:])
+        # its line "cpu …" (stderr, after stdout in ``out``, may hold numba's warnings)
+        every, fused, again = (float(v) for v in next(line for line in out.splitlines()
+                                                       if line.startswith("cpu ")).split()[1:])
         results["cold"]["stergiopulos1992-55 every node, then input only"] = (wall, cpu, load, os.getloadavg()[0],
                                                                              [every, fused, again])
         print(f"  cold stergiopulos1992-55, 81 f, one process: every node {every:.1f} s CPU, then input only (the "

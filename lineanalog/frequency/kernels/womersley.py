@@ -5,13 +5,13 @@ The tree path (:func:`lineanalog.frequency.compiled_tree._plan_tables`) tabulate
 for every frequency of a chunk (:func:`lineanalog.physics.bessel_ratio.add_viscous_corrections`), then the
 elimination reads it back one block of :data:`LANES` frequencies at a time, each lane from its own row: 1085
 complex values per frequency on the 55-artery tree at 1000 cells, written to memory and gathered back.  Here
-each thread group, for each block it takes, makes φ of every distinct area at the block's lanes only, (areas,
-2 LANES) values that stay in the cache (:func:`_block_factors`: 100 kB for the 55-artery tree's 390 areas), and
+each thread group, for each block it takes, makes φ of every distinct area at the block's lanes only, (2,
+areas × LANES) values that stay in the cache (:func:`_block_factors`: 100 kB for the 55-artery tree's 390 areas), and
 sweeps the block with the same forward sweep (:func:`lineanalog.frequency.kernels.forward_sweep._forward`),
 handed the tuple (φ, the Womersley map) instead of a table: each position's Σ R_k φ is summed from the block's
 φ where the sweep reads the correction, for all lanes at once
 (:mod:`lineanalog.frequency.kernels.corrections`).  The cells of a vessel of constant area share one φ (one
-area, one row of the block's φ); a tapered vessel has one per cell.
+area, 16 values in each plane of the block's φ); a tapered vessel has one per cell.
 
 Every value is made by the same operations in the same order as on the tabulated path (φ value by value, the
 sums Σ R_k φ in the map's order from 0, the sweep unchanged), so the input impedance is bit for bit the same; the
@@ -21,13 +21,16 @@ tests compare the two on every bundled Womersley network and on frequencies that
 
 What is left is φ itself: about 64 floating-point operations a value (the two series of degree 15 in powers of
 x, :func:`lineanalog.physics.bessel_ratio._powers_sum`, without fused multiply-adds, which would change its
-bits), about 2.6 ns a value of one thread in a vector loop of 16 and 4–6 ns in :func:`_block_factors`
-(load 4–9), at every distinct area and frequency.  On tapered trees the areas are 36–60 % of the nodes
+bits and, on this Zen 3 core, gained 5–25 % of the polynomial alone), about 2.35 ns a value of one thread in one
+long vector loop and 4.2–4.3 ns in :func:`_block_factors`, which sums runs of about 60 (load 6–8), at every
+distinct area and frequency.  On tapered trees the areas are 36–60 % of the nodes
 (55-artery tree 390 of 1086, Matthys's 37 arteries 634 of 1058), so φ alone costs about as much as the whole
 lossless sweep (about 1.1–1.3 ns a node and frequency): see ``benchmarks/README.md`` (Womersley).
 """
 
 from __future__ import annotations
+
+import math
 
 import numba as nb
 import numpy as np
@@ -48,21 +51,43 @@ def _fitted_piece(a):
     return _chebyshev_piece(a)[0] if _fitted(a) else -1
 
 
-@nb.njit(**_KERNEL)
-def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary, phi, alpha, out_r, out_i, speeds,
-                   flip):
-    """φ of every distinct area d at the block's lanes (lane i at frequency ``fi[i]``) into ``phi[d, i]`` (real
-    part) and ``phi[d, LANES + i]`` (imaginary part), each value by the arithmetic :func:`_viscous_rows` gives
-    it: α = r_d s_f (the same product); in the Chebyshev range its piece's sum (:func:`_piece_values`, each value
-    the same bits whatever its neighbours), else :func:`_factor_row`; conjugated for ω < 0 by the same product
-    with −1 (× 1 elsewhere, which changes no bit).  ``alpha``, ``out_r``, ``out_i`` (LANES), ``speeds``
-    (bloods, LANES) and ``flip`` (LANES) are scratch.
+@nb.njit(inline="always")
+def _close_run(runs, n_runs, start, stop, piece):
+    """Row ``n_runs`` of ``runs`` := (start, stop, piece) where ``piece`` >= 0; returns the count of rows."""
+    if piece < 0:
+        return n_runs
+    runs[n_runs, 0] = start
+    runs[n_runs, 1] = stop
+    runs[n_runs, 2] = piece
+    return n_runs + 1
 
-    On frequencies in order an area's α is monotone along the lanes, so they lie in one piece or, in about a
-    fifth of the blocks of the 55-artery tree (390 areas, 1000 frequencies), in two: the lanes before the first
-    one outside the first lane's piece and those after; both are summed as runs of their piece (two short
-    vector loops).  Any other pattern (lanes out of order, three pieces, a value outside the fitted range) goes
-    through :func:`_factor_row`.  Compiled without reference counting: the pieces' coefficient rows are views."""
+
+@nb.njit(**_KERNEL)
+def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary, out_r, out_i, alpha, speeds, flip,
+                   ordered, runs):
+    """φ of every distinct area d at the block's lanes (lane i at frequency ``fi[i]``) into ``out_r[d LANES + i]``
+    (real part) and ``out_i[d LANES + i]`` (imaginary part), the planes ``phi[0]``, ``phi[1]`` the sweep reads
+    (:mod:`lineanalog.frequency.kernels.corrections`), passed apart so that the compiler knows they do not overlap
+    (taken here as one array's rows they made the sums' loop about 10 ns a value, against 5).  Each value by the
+    arithmetic :func:`_viscous_rows` gives it: α = r_d s_f (the same product); in the Chebyshev range its piece's
+    sum (:func:`_piece_values`, each value the same bits whatever its neighbours), else :func:`_factor_row`;
+    conjugated for ω < 0 by the same product with −1 (× 1 elsewhere, which changes no bit).  Scratch: ``alpha``
+    (areas × LANES, laid out as ``out_r``), ``speeds`` (bloods, LANES), ``flip`` (LANES), ``ordered`` (bloods) and
+    ``runs`` (areas × LANES + 1, 3).
+
+    The values lie area after area in two planes, so that neighbouring areas whose lanes are in one Chebyshev piece
+    make one run, summed by one vector loop straight into the planes: the areas are sorted within each blood, and on
+    the 55-artery tree's blocks (390 areas, 1000 frequencies) a block is about 100 runs of 60 values, where a loop
+    per area had paid its set-up (the coefficients' loads, the loop's remainder) every 16 values and each value had
+    been copied into ``phi`` after it.  The runs are listed first and summed at one call site, so the inlined sum is
+    compiled once.  On frequencies in order (the lanes' s ascending, checked once per blood and block) an area's α
+    rise along the lanes (a product with r > 0, rounded, keeps their order), so an area whose first and last lanes
+    lie in the open run's band joins it at once (most areas), and otherwise the lanes of each piece from the first
+    lane's to the last's are those below its end and not below the one before (about a seventh of the areas span two
+    pieces at 1000 frequencies, more at 81, whose blocks span wider bands of α); unordered lanes in one piece are
+    found by one comparison reduction over them.  Any other pattern (a value outside the fitted range, lanes out of
+    order in several pieces, NaN) goes through :func:`_factor_row`.  Compiled without reference counting: the slices
+    and the pieces' coefficient rows are views."""
     flipped = False
     for i in range(_W):
         f = fi[i]
@@ -70,53 +95,72 @@ def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary
         flipped = flipped or sign[f] < 0
         for b in range(speed.shape[1]):
             speeds[b, i] = speed[f, b]
-    n = alpha.size  # LANES, as a value LLVM does not fold: the runs are vector loops, not unrolled whole
+    for b in range(speed.shape[1]):
+        up = True
+        for i in range(_W - 1):  # NaN compares false: not ordered
+            up = up & (speeds[b, i] <= speeds[b, i + 1])
+        ordered[b] = up
+    n_runs = 0
+    run_piece = -1  # the open run: values run_start … d LANES − 1, all of piece run_piece (none while −1)
+    run_start = 0
+    run_low = math.inf  # the open run's band [run_low, run_high) (empty while there is none)
+    run_high = -math.inf
     for d in range(radius.size):
         r = radius[d]
         b = blood[d]
+        o = d * _W
         for i in range(_W):
-            alpha[i] = r * speeds[b, i]
-        first = _fitted_piece(alpha[0])
-        last = _fitted_piece(alpha[n - 1])
-        split = -1  # lanes 0 … split − 1 in the first lane's piece, the others in the last lane's
-        if first >= 0 and last >= 0:
+            alpha[o + i] = r * speeds[b, i]
+        a0 = alpha[o]
+        if ordered[b] and run_low <= a0 and 1.0 < a0 and alpha[o + _W - 1] < run_high:
+            continue  # lanes ordered and all in the open run's band (inside the fitted range): the run goes on
+        first = _fitted_piece(a0)
+        last = _fitted_piece(alpha[o + _W - 1])
+        if first >= 0 and last >= 0 and ordered[b]:  # α_0 <= α_i <= α_last: the lanes of each piece in turn
+            lane = 0
+            for piece in range(first, last + 1):  # the bands meet: each one's end is the next one's start
+                low, width = _band(piece)
+                high = low + width
+                stop = _W
+                if piece < last:
+                    stop = 0
+                    for i in range(_W):
+                        stop += np.int64(alpha[o + i] < high)
+                if stop > lane:  # lanes lane … stop − 1 join the open run if it is of their piece, else open one
+                    if run_piece != piece:
+                        n_runs = _close_run(runs, n_runs, run_start, o + lane, run_piece)
+                        run_piece = piece
+                        run_start = o + lane
+                        run_low, run_high = low, high
+                    lane = stop
+            continue
+        inside = first >= 0 and first == last
+        if inside:  # lanes out of order: all in one piece?
             low, width = _band(first)
             high = low + width
-            if first == last:  # nearly always: one comparison reduction, no count
-                inside = True
-                for i in range(n):
-                    a = alpha[i]
-                    inside = inside & (low <= a) & (a < high) & _fitted(a)
-                split = n if inside else -1
-            else:
-                split = 0
-                for i in range(n):
-                    split += np.int64((low <= alpha[i]) & (alpha[i] < high))
-                low2, width2 = _band(last)
-                high2 = low2 + width2
-                inside = True
-                for i in range(n):
-                    a = alpha[i]
-                    own = (low <= a) & (a < high) if i < split else (low2 <= a) & (a < high2)
-                    inside = inside & own & _fitted(a)
-                if not inside:
-                    split = -1
-        if split >= 0:  # one loop over the two runs: the inlined sum compiled once (a second copy cost ~1.5 s)
-            for run in range(2):
-                start = 0 if run == 0 else split
-                stop = split if run == 0 else n
-                if start < stop:
-                    _piece_values(alpha, start, stop, first if run == 0 else last, real, imaginary, out_r, out_i)
-        else:
-            _factor_row(alpha, coefficients, real, imaginary, out_r, out_i)
-        for i in range(_W):
-            phi[d, i] = out_r[i]
-        if flipped:
             for i in range(_W):
-                phi[d, _W + i] = flip[i] * out_i[i]
-        else:
+                a = alpha[o + i]
+                inside = inside & (low <= a) & (a < high) & _fitted(a)
+        if not inside:  # value by value; the open run ends here
+            n_runs = _close_run(runs, n_runs, run_start, o, run_piece)
+            run_piece = -1
+            run_low = math.inf
+            run_high = -math.inf
+            _factor_row(alpha[o:o + _W], coefficients, real, imaginary, out_r[o:o + _W], out_i[o:o + _W])
+            continue
+        if run_piece != first:
+            n_runs = _close_run(runs, n_runs, run_start, o, run_piece)
+            run_piece = first
+            run_start = o
+            run_low, run_high = low, high
+    n_runs = _close_run(runs, n_runs, run_start, radius.size * _W, run_piece)
+    for k in range(n_runs):  # one call site: the inlined sum compiled once
+        _piece_values(alpha, runs[k, 0], runs[k, 1], runs[k, 2], real, imaginary, out_r, out_i)
+    if flipped:
+        for d in range(radius.size):
+            o = d * _W
             for i in range(_W):
-                phi[d, _W + i] = out_i[i]
+                out_i[o + i] = flip[i] * out_i[o + i]
 
 
 @nb.njit(cache=True, nogil=True)
@@ -139,12 +183,14 @@ def _group_input_womersley(g, omega, R, L, C, ppos, srow, zcol, ycol, xy, is_ope
     ratio_g = ratio[g]
     state_g = state[g]
     phi_g = phi_block[g]
+    phi_r = phi_g[0]
+    phi_i = phi_g[1]
     xz = (phi_g, indptr, indices, data)
-    alpha = np.empty(_W)
-    out_r = np.empty(_W)
-    out_i = np.empty(_W)
+    alpha = np.empty(radius.size * _W)
     speeds = np.empty((speed.shape[1], _W))
     flip = np.empty(_W)
+    ordered = np.empty(speed.shape[1], dtype=np.bool_)
+    runs = np.empty((radius.size * _W + 1, 3), dtype=np.int64)  # a run opens at most once a value
     keep = p_sel.size < 0  # False, typed as the groups of blocks.py type theirs (not a literal)
     full = keep
     while True:
@@ -154,8 +200,8 @@ def _group_input_womersley(g, omega, R, L, C, ppos, srow, zcol, ycol, xy, is_ope
         f0 = blk * _W
         fb = min(_W, nf - f0)
         _lanes(f0, omega, fi, om)
-        _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary, phi_g, alpha, out_r, out_i,
-                       speeds, flip)
+        _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary, phi_r, phi_i, alpha, speeds,
+                       flip, ordered, runs)
         # the forward sweep and the source (forward_sweep._forward's three calls)
         for i in range(_W):
             acc[i] = np.inf
@@ -191,7 +237,7 @@ def womersley_input_solve(plan, omega, viscous, xy, root_mode, root_a, root_b, o
     if np.any(p_sel != 0):
         raise AssertionError("only the source's pressure comes from the forward sweep")
     p_col = np.argsort(p_sel, kind="stable")
-    phi_block = np.empty((groups, viscous[0].size, 2 * _W))  # φ of each area at a block's lanes, per group
+    phi_block = np.empty((groups, 2, viscous[0].size * _W))  # φ of each area at a block's lanes, per group
     args = (omega, plan.R, plan.L, plan.C, plan.ppos, plan.srow, plan.zcol, plan.ycol, np.ascontiguousarray(xy),
             plan.is_open, plan.chain, root_mode, root_a, root_b, plan.order, p_sel[p_col], p_col, out_p, out_zin,
             status, ratio, state, plan.state_position, mark_state, mark_first, mark_end, mark_log2, tuple(viscous),
