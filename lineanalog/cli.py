@@ -14,6 +14,12 @@ The command line never prints a traceback:
 - Ctrl-C (SIGINT) and SIGTERM unwind the command (every staging folder is removed, earlier results stay as they
   were) and exit quietly with 130 and 143;
 - a reader that stops reading (``lineanalog run bifurcation | head -1``) ends the command quietly, exit status 0.
+
+A warning (a cell count below its cutoff, a resonance on the grid, ...) is printed once on stderr as one line,
+``warning: ...``, and the command goes on, whatever warning filters the interpreter was given.  With
+``LINEANALOG_STRICT_WARNINGS`` set (to anything but 0, false, no) the command keeps the filters it inherits instead:
+the test suite sets it, so that its ``error`` filter raises a warning a command emits out of :func:`main`, traceback
+and all, and a test that means to provoke one asserts it with ``pytest.warns``.
 """
 
 from __future__ import annotations
@@ -36,7 +42,7 @@ from pathlib import Path
 from lineanalog import __version__
 from lineanalog.errors import LineanalogError, Terminated
 
-__all__ = ["main", "build_parser", "LOG_PREFIX"]
+__all__ = ["main", "build_parser", "strict_warnings", "LOG_PREFIX"]
 
 LOG_PREFIX = "lineanalog-error-"
 """Log files of unexpected errors are ``{LOG_PREFIX}YYYYmmdd-HHMMSS.log``."""
@@ -108,14 +114,26 @@ def main(argv=None) -> int:
         return 130
 
 
+def strict_warnings() -> bool:
+    """True when ``LINEANALOG_STRICT_WARNINGS`` is set (to anything but 0, false, no): a command keeps the warning
+    filters it inherits, and a warning those filters make an error leaves :func:`main` as the exception it is."""
+    return os.environ.get("LINEANALOG_STRICT_WARNINGS", "").strip().lower() not in ("", "0", "false", "no")
+
+
 def _run(args) -> int:
     command = f"lineanalog {args.command}"
     previous_format = warnings.formatwarning
+    strict = strict_warnings()
     try:
         with warnings.catch_warnings():
-            warnings.simplefilter("default")
+            if not strict:  # shown once, whatever -W or PYTHONWARNINGS said: a user's warning never stops a command
+                warnings.simplefilter("default")
             warnings.formatwarning = _format_warning  # one line per warning, without the source line
             return int(args.handler(args) or 0)
+    except Warning as warning:
+        if strict:  # an inherited filter made it an error (the test suite's "error"): the caller asked for it
+            raise
+        return _internal_error(args, command, warning)
     except LineanalogError as error:
         _one_line(f"{command}: error: {error}")
         if getattr(args, "debug", False):

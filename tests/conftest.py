@@ -4,10 +4,17 @@ tests' cluster, and where the repository and the shared reference data are.  The
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+# The command line shows a warning and goes on (lineanalog.cli._run), so a test calling cli.main would pass whatever
+# a command warned: strict, the suite's "error" filter (pyproject) raises it out of main like any library call, and
+# a test that means to provoke a warning asserts it with pytest.warns.  Subprocesses inherit it, and with the
+# interpreter's own filters still print a UserWarning once.
+os.environ["LINEANALOG_STRICT_WARNINGS"] = "1"
 
 
 def check_invariants(solution, rtol=1e-12) -> None:

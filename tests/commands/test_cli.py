@@ -119,3 +119,57 @@ def test_the_parser_of_a_named_command_is_built_alone_and_every_one_otherwise():
     for argv in ([], ["--version"], ["rnu"], ["import", "deck.cir"], ["run.py"]):
         assert _commands_of(build_parser(argv)) == everything, argv
     assert build_parser(["run", "x", "-o", "out"]).parse_args(["run", "x", "-o", "out"]).output == "out"
+
+
+# --- warnings ----------------------------------------------------------------------------------------------------
+# uniform-closed's grid (every 0.25 Hz) holds the lossless tube's quarter-wave resonances (6.25 Hz and its multiples):
+# its solve warns of them (DiscretisationWarning) and succeeds, so `run` on it is a real command that warns
+
+def test_a_warning_a_command_emits_reaches_the_test_suite(tmp_path):
+    # tests/conftest.py sets LINEANALOG_STRICT_WARNINGS: the suite's "error" filter raises the warning out of main
+    # as out of any library call, so no command test passes over a warning it did not assert
+    from lineanalog.frequency.error_estimate import DiscretisationWarning
+
+    with pytest.raises(DiscretisationWarning, match=r"resonance .* 6\.25 Hz"):
+        main(["run", "uniform-closed", "-o", str(tmp_path / "out"), "--no-plots"])
+    assert not (tmp_path / "out").exists()  # raised out of the command: its staging folder was removed
+
+
+def test_a_user_sees_a_warning_once_and_the_command_goes_on(tmp_path):
+    # what a user gets, in a process of its own (pytest records the warnings its tests show, so their printing is
+    # seen only outside it), even with the warning's class made an error by the interpreter's filters
+    import os
+
+    environment = {k: v for k, v in os.environ.items() if k != "LINEANALOG_STRICT_WARNINGS"}
+    root = os.path.dirname(os.path.dirname(lineanalog.__file__))  # this tree's package, not the venv's
+    result = subprocess.run([sys.executable, "-W", "error::UserWarning", "-m", "lineanalog", "run", "uniform-closed",
+                             "-o", str(tmp_path / "out"), "--no-plots"], capture_output=True, text=True,
+                            env=environment, cwd=root, timeout=300)
+    assert result.returncode == 0, result.stderr
+    warned = [line for line in result.stderr.splitlines() if "resonance" in line]
+    assert len(warned) == 1 and warned[0].startswith("warning: Uniform tube, closed distal end: Z_in is at a resonance")
+    assert "Traceback" not in result.stderr and (tmp_path / "out" / "results.npz").is_file()
+
+
+def test_the_same_warning_thrice_is_shown_once_and_strict_raises_it(monkeypatch):
+    import argparse
+    import warnings
+
+    from lineanalog import cli
+
+    def handler(args):
+        for _ in range(3):
+            warnings.warn("the same place, three times", UserWarning, stacklevel=1)
+        return 0
+
+    monkeypatch.delenv("LINEANALOG_STRICT_WARNINGS")
+    with warnings.catch_warnings(record=True) as caught:  # records what would be printed: after _run's filter
+        assert cli._run(argparse.Namespace(command="x", handler=handler)) == 0
+    assert [str(w.message) for w in caught] == ["the same place, three times"]
+    assert cli._format_warning("text", UserWarning, "file.py", 1) == "warning: text\n"
+    monkeypatch.setenv("LINEANALOG_STRICT_WARNINGS", "1")
+    with pytest.raises(UserWarning, match="three times"):
+        cli._run(argparse.Namespace(command="x", handler=handler))
+    for value in ("0", "false", "No", ""):  # not strict
+        monkeypatch.setenv("LINEANALOG_STRICT_WARNINGS", value)
+        assert not cli.strict_warnings()

@@ -13,7 +13,6 @@ import json
 import os
 import re
 import shutil
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -36,11 +35,9 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic"
 
 def _report(netlist, folder: Path, name: str) -> tuple[Path, str]:
     path = folder / f"{name}.html"
-    # the command shows warnings rather than raising them (cli._run's filter), so the suite's "error" filter does
-    # not see them: recorded here, none is allowed (a figure whose layout collapsed warned only this way)
-    with warnings.catch_warnings(record=True) as caught:
-        assert main(["report", str(netlist), "-o", str(path), "--quiet"]) == 0
-    assert [str(w.message) for w in caught] == []
+    # no warning is allowed (a figure whose layout collapsed warned): the suite's "error" filter raises any out of
+    # main (tests/conftest.py's LINEANALOG_STRICT_WARNINGS)
+    assert main(["report", str(netlist), "-o", str(path), "--quiet"]) == 0
     return path, path.read_text(encoding="utf-8")
 
 
