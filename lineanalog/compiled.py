@@ -9,11 +9,14 @@ lineanalog and nothing compiled itself: numba is imported only by the compiled m
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import os
 import sys
 import threading
+import warnings
 
-__all__ = ["numba_allowed", "compiled_module", "thread_pool", "announce_compilation", "START_SECONDS"]
+__all__ = ["numba_allowed", "compiled_module", "thread_pool", "announce_compilation", "START_SECONDS",
+           "CompiledCodeWarning"]
 
 START_SECONDS = 0.6
 """CPU seconds a process pays to start using the compiled kernels, numba's cache warm: importing numba and the
@@ -34,6 +37,15 @@ def numba_allowed() -> bool:
     return os.environ.get("LINEANALOG_NO_NUMBA", "").strip().lower() in ("", "0", "false", "no")
 
 
+class CompiledCodeWarning(UserWarning):
+    """A compiled module of lineanalog that numba is installed for but that could not be imported (numba and
+    llvmlite of mismatched versions, a broken install, a bug in the module): the numpy/SciPy path is used instead."""
+
+
+_BROKEN: set = set()
+"""The compiled modules that failed to import with numba installed, warned about once: not tried again."""
+
+
 def compiled_module(name: str, python_seconds: float):
     """The compiled module ``name`` (dotted, e.g. ``"lineanalog.physics.bessel_ratio"``) when numba may be used
     and it pays.
@@ -41,16 +53,48 @@ def compiled_module(name: str, python_seconds: float):
     It pays always once numba is loaded, otherwise when the Python path would take more than
     :data:`START_SECONDS` (numba's import, its target set-up and the cached kernels' loads), so that a small run
     never pays for it.
-    None when it does not pay, when numba is missing or when ``LINEANALOG_NO_NUMBA`` is set.
+    None when it does not pay, when numba is not installed (nor llvmlite, which it needs) or when
+    ``LINEANALOG_NO_NUMBA`` is set.  Any other failure to import it is not "no numba" (a numba and llvmlite of
+    mismatched versions, a name renamed inside lineanalog): it warns once with a :class:`CompiledCodeWarning`
+    naming the module and the cause, and gives None, so that the numpy/SciPy path, which computes the same, serves.
+    A warning rather than an error: the results do not depend on it, only the speed does, and LINEANALOG_NO_NUMBA=1
+    is the user's way to silence it; the test suite's ``error`` filter makes it an error there.
     """
     if not numba_allowed() or ("numba" not in sys.modules and python_seconds <= START_SECONDS):
+        return None
+    if name in _BROKEN or not _installed("numba"):
         return None
     try:
         if _ANNOUNCE["stream"] is not None:
             _listen_for_compilation()
         return importlib.import_module(name)
-    except ImportError:
+    except ImportError as error:
+        if _numba_missing(error):
+            return None
+        cause = " ".join(f"{type(error).__name__}: {error}".split())
+        warnings.warn(f"the compiled module {name} could not be imported although numba is installed "
+                      f"({cause}); the numpy/SciPy path is used instead, with the same results more slowly.  numba "
+                      "and llvmlite of mismatched versions are the usual cause (pip install --upgrade numba "
+                      "installs a matching pair); LINEANALOG_NO_NUMBA=1 uses the numpy paths without trying numba",
+                      CompiledCodeWarning, stacklevel=2)
+        _BROKEN.add(name)  # after the warning: one the filters make an error is raised again at the next call
         return None
+
+
+def _installed(package: str) -> bool:
+    """Whether the top-level ``package`` can be found, without importing it."""
+    try:
+        return importlib.util.find_spec(package) is not None
+    except (ImportError, ValueError):  # a module in sys.modules without a spec, or a broken finder
+        return False
+
+
+def _numba_missing(error: ImportError) -> bool:
+    """Whether ``error`` says numba or llvmlite is not installed: a module of theirs not found, and their package
+    not found either.  A module missing from an installed numba is a version mismatch, not "no numba"."""
+    missing = getattr(error, "name", None) if isinstance(error, ModuleNotFoundError) else None
+    package = (missing or "").partition(".")[0]
+    return package in ("numba", "llvmlite") and not _installed(package)
 
 
 _ANNOUNCE = {"stream": None, "listening": False, "started": None, "seconds": 0.0, "kernels": 0, "each": {}}

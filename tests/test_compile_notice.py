@@ -1,6 +1,9 @@
-"""The command line says when numba compiles lineanalog's kernels (a cache miss), and nothing when it loads them."""
+"""The command line says when numba compiles lineanalog's kernels (a cache miss), and nothing when it loads them;
+compiled_module gives None when numba is not installed and warns of any other failure to import a kernel module."""
 
 import io
+import re
+import sys
 
 import pytest
 
@@ -72,3 +75,55 @@ def test_other_modules_compiles_are_not_announced(monkeypatch):
         assert stream.getvalue() == "" and compiled._ANNOUNCE["kernels"] == 0
     finally:
         compiled._ANNOUNCE["stream"] = None
+
+
+# --- which import failures mean "no numba" ------------------------------------------------------------------------
+PROBE = "lineanalog_probe_kernels"
+"""A package of stand-in kernel modules written for these tests, each failing to import in its own way."""
+
+
+@pytest.fixture
+def probes(tmp_path, monkeypatch):
+    package = tmp_path / PROBE
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    (package / "good.py").write_text("import numba\n\nVALUE = 1\n")
+    (package / "renamed.py").write_text("from lineanalog.compiled import no_such_name  # a name renamed\n")
+    (package / "needs_llvmlite.py").write_text("import llvmlite\n")
+    (package / "numba_submodule.py").write_text("import numba.no_such_submodule  # an older or newer numba\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(compiled, "_BROKEN", set())
+    monkeypatch.delenv("LINEANALOG_NO_NUMBA", raising=False)
+    yield f"{PROBE}."
+    for name in [name for name in sys.modules if name.split(".")[0] == PROBE]:
+        del sys.modules[name]
+
+
+def test_a_kernel_module_is_given_when_numba_imports(probes):
+    assert compiled.compiled_module(probes + "good", float("inf")).VALUE == 1
+
+
+def test_numba_or_llvmlite_not_installed_gives_none_quietly(probes, monkeypatch):
+    # the suite's "error" filter: a warning here would fail the test
+    monkeypatch.setitem(sys.modules, "llvmlite", None)  # `import llvmlite` fails as if it were not installed
+    assert compiled.compiled_module(probes + "needs_llvmlite", float("inf")) is None
+    assert compiled.compiled_module(probes + "good", float("inf")) is not None
+    monkeypatch.setitem(sys.modules, "numba", None)  # numba not found, even by a module already imported
+    for name in (probes + "good", "lineanalog.frequency.kernels", "lineanalog.physics.bessel_ratio"):
+        assert compiled.compiled_module(name, float("inf")) is None, name
+    assert compiled._BROKEN == set()
+
+
+@pytest.mark.parametrize("module, cause", [
+    ("renamed", r"ImportError: cannot import name 'no_such_name' from 'lineanalog\.compiled'"),
+    ("numba_submodule", r"ModuleNotFoundError: No module named 'numba\.no_such_submodule'")])
+def test_an_import_error_inside_a_kernel_module_is_not_hidden(probes, module, cause):
+    with pytest.warns(compiled.CompiledCodeWarning) as caught:
+        assert compiled.compiled_module(probes + module, float("inf")) is None
+    assert len(caught) == 1
+    text = str(caught[0].message)
+    assert re.search(rf"the compiled module {probes}{module} could not be imported .*\({cause}", text), text
+    assert "numpy/SciPy path is used instead" in text and "LINEANALOG_NO_NUMBA=1" in text
+    assert caught[0].filename == __file__  # stacklevel: the caller that asked for the module
+    # once: not imported again, and no second warning (the suite's "error" filter would raise it)
+    assert compiled.compiled_module(probes + module, float("inf")) is None
