@@ -36,7 +36,7 @@ import sys
 import numpy as np
 
 from lineanalog.circuit.cells import Circuit, build_circuit, cell_counts
-from lineanalog.compiled import START_SECONDS, numba_allowed
+from lineanalog.compiled import START_SECONDS, compiled_module, numba_allowed
 from lineanalog.errors import SolveError
 from lineanalog.frequency import memory, residual
 from lineanalog.frequency.assembly import assemble, check_steady, flow_samples
@@ -67,12 +67,9 @@ def _kernels():
     if not numba_allowed():
         return None
     if _KERNELS is None:
-        try:
-            from lineanalog.frequency import kernels
-        except ImportError:  # numba missing: the numpy path serves
-            _KERNELS = False
-        else:
-            _KERNELS = kernels
+        # None when numba is not installed (the numpy path serves); a kernel module that fails to import for any
+        # other reason warns once (CompiledCodeWarning) rather than passing for a missing numba
+        _KERNELS = compiled_module("lineanalog.frequency.kernels", float("inf")) or False
     return _KERNELS or None
 
 
