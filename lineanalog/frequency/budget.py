@@ -10,7 +10,23 @@ The limit is ``max_memory`` when given (bytes, or a string such as ``"4 GB"``), 
 the memory the operating system reports available now (Linux ``MemAvailable``; where nothing is reported there is
 no default limit).  The figures per cell were measured with tracemalloc on ladders of 10⁴–10⁵ cells and on the
 55-artery tree; they are upper estimates of the arrays lineanalog makes, not of Python's or the libraries' own
-overheads.
+overheads: the interpreter, numpy, SciPy, numba and its loaded kernels, which no estimate here counts (measured once,
+the peak resident memory of a process that solved a tiny network with the compiled kernels and its error estimate:
+173 MB with the tree kernels, 229 MB with the loop method's; 29 MB for the imports of ``lineanalog run`` alone).
+
+The tables of a chunk are counted at the numpy path's bound (``NUMPY_CHUNK_BYTES``,
+:func:`~lineanalog.frequency.compiled_tree.chunk_length`), as the path is chosen only once the circuit is built;
+the compiled path's are smaller.
+
+With the error estimate, what a run holds at its peak is counted as the run makes it: the result arrays of the
+solve; the finer solve's (three times the cells) one piece at a time, the largest piece
+(:func:`~lineanalog.frequency.error_estimate.piece_length`, at most
+:data:`~lineanalog.frequency.error_estimate.FINE_CHUNK_BYTES` or one block of frequencies), whose arrays the result
+pool keeps after it (:mod:`lineanalog.frequency.memory`); the residual's temporaries
+(:meth:`~lineanalog.frequency.solution.Solution.residual`, in chunks of frequencies); and, where vessels follow the
+tolerance rule and the refined network may still fit under
+:data:`~lineanalog.frequency.error_estimate.REFINEMENT_BYTES`, a refined solve and its estimate made while the first
+solution is held.  Writing results.npz makes no copy of the results (:func:`lineanalog.io.results.write_npz`).
 """
 
 from __future__ import annotations
@@ -23,6 +39,14 @@ import numpy as np
 
 from lineanalog.circuit.cells import cell_counts
 from lineanalog.errors import LineanalogError, SolveError
+from lineanalog.frequency.error_estimate import (
+    FINE_CHUNK_BYTES,
+    MAX_REFINEMENT_FACTOR,
+    MAX_REFINEMENTS,
+    REFINEMENT,
+    REFINEMENT_BYTES,
+    piece_length,
+)
 from lineanalog.model.network import Network
 
 __all__ = ["JobEstimate", "estimate", "memory_limit", "check_budget", "parse_bytes", "DEFAULT_FRACTION"]
@@ -34,6 +58,8 @@ CIRCUIT_BYTES_PER_CELL = 450  # the circuit's arrays and the compiled plan, at p
 CIRCUIT_BYTES_PER_VESSEL = 40_000  # per-vessel layouts, profiles, quadrature (the 55-artery tree: ~1 kB a cell)
 WORK_BYTES_PER_UNKNOWN = 400  # sparse LU fill and the solver's per-node state, per node or branch
 CHUNK_TABLE_BYTES = 256 << 20  # the element tables of one chunk of frequencies (see chunk_length)
+RESIDUAL_ROWS_BYTES = 1 << 18  # Solution.residual's chunk: this many complex values a row of nodes, at most
+RESIDUAL_ARRAYS = 16  # its temporaries of one chunk alive at once (tracemalloc, adan56 at 1000 f: 14 of 4.2 MB)
 
 _UNITS = {"": 1, "b": 1, "k": 1e3, "kb": 1e3, "m": 1e6, "mb": 1e6, "g": 1e9, "gb": 1e9, "t": 1e12, "tb": 1e12,
           "kib": 1 << 10, "mib": 1 << 20, "gib": 1 << 30, "tib": 1 << 40}
@@ -49,9 +75,18 @@ class JobEstimate:
     result_bytes : int
         The result arrays asked for (every node and branch at every frequency, or the sites only).
     circuit_bytes, work_bytes : int
-        The circuit and plan; the solver's tables and working arrays.
+        The circuit and plan (with the error estimate: its finer circuit too); the solver's tables and working
+        arrays, and the residual's temporaries.
     error_estimate : bool
-        Whether the second solve of the error estimate (three times the cells) is counted.
+        Whether the error estimate's finer solve (three times the cells) is counted.
+    fine_bytes : int
+        The finer solve's largest piece of results (0 without the error estimate).
+    fine_frequencies : int
+        Frequencies in that piece.
+    refinement_bytes : int
+        A refined solve with its own estimate, made while the first solution is held (0 where no refinement can
+        be made: no vessel follows the tolerance rule, or the refined network would not fit under
+        :data:`~lineanalog.frequency.error_estimate.REFINEMENT_BYTES`).
     """
 
     cells: int
@@ -62,17 +97,25 @@ class JobEstimate:
     circuit_bytes: int
     work_bytes: int
     error_estimate: bool = False
+    fine_bytes: int = 0
+    fine_frequencies: int = 0
+    refinement_bytes: int = 0
 
     @property
     def total_bytes(self) -> int:
-        return self.result_bytes + self.circuit_bytes + self.work_bytes
+        return self.result_bytes + self.circuit_bytes + self.work_bytes + self.fine_bytes + self.refinement_bytes
 
     def describe(self) -> str:
         """One line: counts and the memory they need."""
-        extra = " with the error estimate's solve at 3x the cells" if self.error_estimate else ""
+        extra = ""
+        if self.error_estimate:
+            extra = (f", error estimate {format_bytes(self.fine_bytes)} (its solve at 3x the cells in pieces of "
+                     f"{self.fine_frequencies:,} frequencies)")
+            if self.refinement_bytes:
+                extra += f", a refinement {format_bytes(self.refinement_bytes)}"
         return (f"{self.cells:,} cells, about {self.nodes:,} nodes, {self.frequencies:,} frequencies: about "
                 f"{format_bytes(self.total_bytes)} (results {format_bytes(self.result_bytes)}, circuit "
-                f"{format_bytes(self.circuit_bytes)}, solver {format_bytes(self.work_bytes)}){extra}")
+                f"{format_bytes(self.circuit_bytes)}, solver {format_bytes(self.work_bytes)}{extra})")
 
 
 def format_bytes(n: float) -> str:
@@ -125,28 +168,102 @@ def estimate(network: Network, frequencies: int, f_max: float, *, shape: str | N
     """Counts and bytes of solving ``network`` at ``frequencies`` frequencies up to ``f_max`` Hz.
 
     ``cells`` (a per-vessel count) is used when the circuit is already built; otherwise each vessel's rule is
-    evaluated as :func:`~lineanalog.circuit.cells.build_circuit` will.
+    evaluated as :func:`~lineanalog.circuit.cells.build_circuit` will.  With ``estimate_error`` the bytes are those
+    of the peak of a run with the estimate (the module's docstring lists what is counted).
     """
     if cells is None:
         cells = cell_counts(network, f_max, shape)
     n_cells = int(np.sum(cells, dtype=np.int64))
-    n_vessels = len(network.vessels)
-    nodes = n_cells + len(network.nodes)  # T cells: one node per cell inside each vessel; π: one fewer
-    branches = n_cells + n_vessels
-    factor = 4 if estimate_error else 1  # the estimate's second solve has three times the cells
-    if isinstance(outputs, str) and outputs == "all":
-        result = 16 * frequencies * (nodes + 2 * branches)  # pressures, branch flows, flow samples
+    frequencies = int(frequencies)
+    nodes, branches = _unknowns(network, n_cells)
+    all_nodes = isinstance(outputs, str) and outputs == "all"
+    if all_nodes:
+        result = _result_bytes(nodes, branches, frequencies)
     else:
         sites = 1 if isinstance(outputs, str) else len(outputs)
         result = 16 * frequencies * 4 * (sites + 1)
-    circuit = CIRCUIT_BYTES_PER_CELL * n_cells + CIRCUIT_BYTES_PER_VESSEL * n_vessels
+    circuit = _circuit_bytes(network, n_cells)
+    work = WORK_BYTES_PER_UNKNOWN * (nodes + branches)
+    # the transient arrays of one phase at a time: a chunk's tables while solving (the finer solve's pieces are
+    # solves of their own, one chunk at a time), the residual's temporaries after the solve
+    transient = [_tables(nodes, branches, frequencies), _residual_bytes(nodes, branches, frequencies) if all_nodes
+                 else 0]
+    fine = fine_rows = refinement = 0
+    if estimate_error:
+        fine_nodes, fine_branches = _unknowns(network, REFINEMENT * n_cells)
+        fine_rows, fine = _fine_piece(fine_nodes, fine_branches, frequencies)
+        circuit += _circuit_bytes(network, REFINEMENT * n_cells)
+        work += WORK_BYTES_PER_UNKNOWN * (fine_nodes + fine_branches)
+        transient.append(_tables(fine_nodes, fine_branches, fine_rows))
+        refinement, tables = _refinement_bytes(network, cells, frequencies)
+        transient += tables
+    work += max(transient)
+    return JobEstimate(cells=n_cells, nodes=nodes, branches=branches, frequencies=frequencies,
+                       result_bytes=int(result), circuit_bytes=int(circuit), work_bytes=int(work),
+                       error_estimate=estimate_error, fine_bytes=int(fine), fine_frequencies=int(fine_rows),
+                       refinement_bytes=int(refinement))
+
+
+def _unknowns(network: Network, n_cells: int) -> tuple[int, int]:
+    """(nodes, branches) of a circuit of ``n_cells`` cells: T cells have one node per cell inside each vessel, π
+    one fewer; one branch per cell and one per vessel at most."""
+    return n_cells + len(network.nodes), n_cells + len(network.vessels)
+
+
+def _result_bytes(nodes: int, branches: int, frequencies: int) -> int:
+    return 16 * frequencies * (nodes + 2 * branches)  # pressures, branch flows, flow samples (T cells: the flows)
+
+
+def _circuit_bytes(network: Network, n_cells: int) -> int:
+    return CIRCUIT_BYTES_PER_CELL * n_cells + CIRCUIT_BYTES_PER_VESSEL * len(network.vessels)
+
+
+def _tables(nodes: int, branches: int, frequencies: int) -> int:
     # a chunk's tables: sixteen complex values per unknown and frequency, for up to 512 frequencies, within
     # CHUNK_TABLE_BYTES (frequency.compiled_tree.chunk_length; the compiled path's are smaller still)
-    tables = min(CHUNK_TABLE_BYTES, 16 * 16 * (nodes + branches) * min(int(frequencies), 512))
-    work = factor * WORK_BYTES_PER_UNKNOWN * (nodes + branches) + tables
-    return JobEstimate(cells=n_cells, nodes=nodes, branches=branches, frequencies=int(frequencies),
-                       result_bytes=int(factor * result), circuit_bytes=int(factor * circuit), work_bytes=int(work),
-                       error_estimate=estimate_error)
+    return min(CHUNK_TABLE_BYTES, 16 * 16 * (nodes + branches) * min(frequencies, 512))
+
+
+def _residual_bytes(nodes: int, branches: int, frequencies: int) -> int:
+    """Solution.residual's temporaries: chunks of RESIDUAL_ROWS_BYTES // nodes frequencies."""
+    rows = min(frequencies, max(1, RESIDUAL_ROWS_BYTES // max(nodes, 1)))
+    return RESIDUAL_ARRAYS * 16 * rows * max(nodes, branches)
+
+
+def _fine_piece(nodes: int, branches: int, frequencies: int) -> tuple[int, int]:
+    """(frequencies, bytes) of the finer solve's largest piece (error_estimate._finer_solve's own rule)."""
+    columns = nodes + 2 * branches
+    rows = min(frequencies, piece_length(frequencies, FINE_CHUNK_BYTES // (16 * columns)))
+    return rows, 16 * rows * columns
+
+
+def _refinement_bytes(network: Network, cells, frequencies: int) -> tuple[int, list]:
+    """(bytes, the chunk tables of their solves) of the refinements
+    :func:`~lineanalog.frequency.error_estimate.refine_to_tolerance` may make, each solve and its estimate held
+    beside the solutions before it (the first is still the caller's while it refines); (0, []) where none can be
+    made.  Refinement k has at most the cells of every tolerance-rule vessel times MAX_REFINEMENT_FACTOR**k, and is
+    made only while its estimate fits under REFINEMENT_BYTES; its finer solve's pieces take the place of the last
+    one's (the result pool hands their memory on), so the largest piece is counted once."""
+    cells = np.asarray(cells, dtype=np.int64)
+    tolerance = [vi for vi, vessel in enumerate(network.vessels)
+                 if network.discretisation.for_vessel(vessel).rule == "tolerance"]
+    n_cells = int(cells.sum())
+    # refine_to_tolerance's test: REFINEMENT * cells * 2 * frequencies * 16 * 3 <= REFINEMENT_BYTES
+    fits = REFINEMENT_BYTES / (REFINEMENT * 2 * frequencies * 16 * 3)
+    if not tolerance or fits <= n_cells:  # (a refinement has more cells than the first solve)
+        return 0, []
+    held, piece, tables = 0, 0, []
+    for k in range(1, MAX_REFINEMENTS + 1):
+        most = n_cells + (MAX_REFINEMENT_FACTOR ** k - 1.0) * float(cells[tolerance].sum())
+        refined = int(np.ceil(min(most, fits))) + k * len(tolerance)  # (each vessel's count is rounded up)
+        nodes, branches = _unknowns(network, refined)
+        fine_nodes, fine_branches = _unknowns(network, REFINEMENT * refined)
+        rows, fine = _fine_piece(fine_nodes, fine_branches, frequencies)
+        piece = max(piece, fine)
+        held += (_result_bytes(nodes, branches, frequencies) + _circuit_bytes(network, (1 + REFINEMENT) * refined)
+                 + WORK_BYTES_PER_UNKNOWN * (nodes + branches + fine_nodes + fine_branches))
+        tables += [_tables(nodes, branches, frequencies), _tables(fine_nodes, fine_branches, rows)]
+    return held + piece, tables
 
 
 def check_budget(job: JobEstimate, max_memory=None) -> None:

@@ -35,7 +35,8 @@ import numpy as np
 from lineanalog.circuit.cells import ORDER, build_circuit
 
 __all__ = ["ErrorEstimate", "REFINEMENT", "DiscretisationWarning", "estimate_discretisation_error",
-           "refine_to_tolerance"]
+           "refine_to_tolerance", "FINE_CHUNK_BYTES", "REFINEMENT_BYTES", "MAX_REFINEMENT_FACTOR",
+           "MAX_REFINEMENTS", "piece_length"]
 
 REFINEMENT = 3
 """Cells of the second solve per cell of the first."""
@@ -181,7 +182,7 @@ def _finer_solve(solution, fine_network, fine_circuit, solve):
     f = solution.f
     nf = f.size
     columns = fine_circuit.n_nodes + fine_circuit.n_branches + fine_circuit.sample_branch.size
-    step = _piece_length(nf, FINE_CHUNK_BYTES // (16 * max(columns, 1)))
+    step = piece_length(nf, FINE_CHUNK_BYTES // (16 * max(columns, 1)))
     plan = _node_plan(solution, fine_circuit)
     z_fine = np.empty(nf, dtype=complex)
     difference, largest = np.zeros(nf), np.zeros(nf)
@@ -198,7 +199,7 @@ def _finer_solve(solution, fine_network, fine_circuit, solve):
     return z_fine, difference, largest
 
 
-def _piece_length(nf: int, rows: int) -> int:
+def piece_length(nf: int, rows: int) -> int:
     """Frequencies per piece of :func:`_finer_solve`: all of them when they fit in ``rows``, else ``rows`` rounded
     down to whole blocks of lanes (at least one block)."""
     if rows >= nf:

@@ -101,3 +101,65 @@ def test_a_fixed_cell_count_above_the_limit_is_refused_when_read():
     with pytest.raises(lineanalog.errors.NetlistError, match=r"field 'cells': cells must be an integer from 1 to "
                                                              r"1,000,000, got 1000000000"):
         netlist(uniform_tube("matched", discretisation={"cells": 10**9}))
+
+
+@pytest.mark.parametrize("name, count", [("adan56", 1000), ("pwdb-baseline", 81)])
+def test_a_run_with_the_error_estimate_holds_what_the_estimate_counts(name, count, monkeypatch):
+    """What a ``run`` holds at its peak (the solve with its estimate, then the residual), from the arrays it makes:
+    the result arrays and the finer solve's pieces by their nbytes, everything lineanalog allocates by tracemalloc's
+    count of bytes (the same for the same code on any machine: no resident-memory figure, which is the machine's).
+    The estimate leaves out the interpreter's and the libraries' own memory (lineanalog.frequency.budget's
+    docstring: 170-230 MB measured).  adan56 at 1000 f is the large case (pieces of the finer solve, and no
+    refinement fits); pwdb-baseline at 81 f is refined (its tolerance rule) while the first solution is held."""
+    import importlib.util
+    import tracemalloc
+
+    from lineanalog.compiled import numba_allowed
+    from lineanalog.frequency import error_estimate, memory
+
+    network = lineanalog.examples.load(name)
+    f = np.linspace(0.0, 20.0, count)
+    if numba_allowed() and importlib.util.find_spec("numba") is not None:
+        # numba's import and the kernels' loads before the count: the library's, not the job's
+        lineanalog.solve(network, f=f[:2], backend="compiled", estimate_error=True)
+    job = budget.estimate(network, f.size, float(f.max()), estimate_error=True)
+    pieces, finer = [], error_estimate._finer_solve
+
+    def recording(solution, fine_network, fine_circuit, solve):
+        def piece(*args, **options):
+            fine = solve(*args, **options)
+            pieces.append((fine.f.size, _held(fine)))
+            return fine
+        return finer(solution, fine_network, fine_circuit, piece)
+
+    monkeypatch.setattr(error_estimate, "_finer_solve", recording)
+    memory.release()
+    tracemalloc.start()
+    try:
+        solution = lineanalog.solve(network, f=f, estimate_error=True)
+        solution.residual()
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    refined = solution.circuit.n_cells > job.cells
+    assert refined == (name == "pwdb-baseline")  # (so that both kinds of run are what is tested)
+    first_rows, first_piece = pieces[0]  # the first estimate's finer solve (of the unrefined network)
+    # its pieces are those the estimate counts, by the same rule: frequencies exactly; bytes from above, within the
+    # estimate's three arrays where T cells on the compiled path keep two (3/2 when nodes ≈ branches), its counts
+    # above the circuit's by at most a node per network node and a branch per vessel: within 2x
+    assert first_rows == job.fine_frequencies and first_piece <= job.fine_bytes <= 2 * first_piece
+    if refined:  # a refinement's solve and its pieces, counted apart
+        assert 0 < max(p for _, p in pieces[1:]) + _held(solution) <= job.refinement_bytes
+    else:
+        assert _held(solution) <= job.result_bytes <= 2 * _held(solution)  # (the same counts)
+    assert job.total_bytes >= peak  # every array a run makes, at its peak, within the estimate
+    if not refined:
+        # and not a loose bound on the large case: within 2x (as the results and pieces are), though its chunk
+        # tables are counted at the numpy path's bound (CHUNK_TABLE_BYTES), where the compiled path's are smaller
+        assert job.total_bytes <= 2 * peak
+
+
+def _held(solution) -> int:
+    """Bytes of a Solution's result arrays (T cells' flow samples are the branch flows themselves)."""
+    held = solution.pressure_nodes.nbytes + solution.branch_flow.nbytes
+    return held + (0 if solution.flow_samples is solution.branch_flow else solution.flow_samples.nbytes)

@@ -70,5 +70,5 @@ def test_finer_solve_in_pieces_is_one_piece(name, backend, monkeypatch):
 def test_piece_block_is_the_kernels_lanes():
     kernels = pytest.importorskip("lineanalog.frequency.kernels")
     assert error_estimate.PIECE_BLOCK == kernels.LANES
-    assert error_estimate._piece_length(1000, 10_000) == 1000  # all fit: one piece
-    assert error_estimate._piece_length(1000, 100) == 96 and error_estimate._piece_length(1000, 3) == 16
+    assert error_estimate.piece_length(1000, 10_000) == 1000  # all fit: one piece
+    assert error_estimate.piece_length(1000, 100) == 96 and error_estimate.piece_length(1000, 3) == 16
