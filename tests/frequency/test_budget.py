@@ -122,6 +122,8 @@ def test_a_run_with_the_error_estimate_holds_what_the_estimate_counts(name, coun
     if numba_allowed() and importlib.util.find_spec("numba") is not None:
         # numba's import and the kernels' loads before the count: the library's, not the job's
         lineanalog.solve(network, f=f[:2], backend="compiled", estimate_error=True)
+    elif count >= 1000:
+        pytest.skip("the numpy path's finer solve of adan56 at 1000 f takes minutes")
     job = budget.estimate(network, f.size, float(f.max()), estimate_error=True)
     pieces, finer = [], error_estimate._finer_solve
 
