@@ -275,5 +275,6 @@ def check_budget(job: JobEstimate, max_memory=None) -> None:
              f"{DEFAULT_FRACTION:.0%} of the memory available now, {format_bytes(limit)}")
     raise SolveError(f"the solve needs {job.describe()}; that is more than {where}. Ask for fewer outputs "
                      "(outputs='input' or a list of sites), fewer frequencies, or a "
-                     "coarser discretisation (a larger [discretisation] tolerance, cells = N, or exact cells), or "
-                     "raise the limit (solve(..., max_memory=...), --max-memory)")
+                     "coarser discretisation (a larger [discretisation] tolerance, cells = N, or exact cells), "
+                     + ("leave out the error estimate (--no-error-estimate), " if job.error_estimate else "")
+                     + "or raise the limit (solve(..., max_memory=...), --max-memory)")
