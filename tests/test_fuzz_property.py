@@ -101,7 +101,10 @@ def mutate(document, edits):
             old = parent[path[-1]]
             if isinstance(old, (int, float)) and not isinstance(old, bool):
                 k = value if isinstance(value, int) and not isinstance(value, bool) and abs(value) <= 40 else 30
-                parent[path[-1]] = old * 10.0 ** k
+                try:
+                    parent[path[-1]] = old * 10.0 ** k
+                except OverflowError:  # an int past float's range (a 'set' may put one there): scaled exactly
+                    parent[path[-1]] = old * 10 ** max(k, 0)
         else:
             parent[path[-1]] = value
     return document
