@@ -4,7 +4,8 @@
 - ``_KERNEL``: the decorator options of the kernels that run without numba's reference counting, with
   ``noalias`` (:func:`_noalias_option`); ``_HELPER`` those of the small helpers they call;
 - one cache stamp for the whole package (:func:`package_stamp`): a kernel's cache entry is fresh only while
-  every module of this package is unchanged, not just the one that defines it.
+  every module of this package, and the physics modules compiled into it (:data:`COMPILED_IN`), is unchanged,
+  not just the one that defines it.
 
 The lowest module of the package: imports numba only, and is imported by the package before any kernel is
 defined (every ``cache=True`` decorator must find the stamp in place).
@@ -71,17 +72,30 @@ _W = LANES
 
 _PACKAGE = os.path.dirname(os.path.abspath(__file__))
 
+COMPILED_IN = ("physics/bessel_ratio.py", "physics/losses.py", "physics/womersley_table.py")
+"""Modules outside this package (relative to ``lineanalog/``) whose compiled functions or constants the kernels
+take in (:mod:`~lineanalog.frequency.kernels.womersley` compiles φ's evaluation from
+:mod:`lineanalog.physics.bessel_ratio`, which reads its table's constants from the other two): their contents are
+part of the stamp, so that an edit of φ's table recompiles the kernels rather than leaving them stale.
+``tests/frequency/test_kernel_stamp.py`` checks that every lineanalog module the kernels import is here."""
+
+
+def stamped_files() -> list[str]:
+    """The files :func:`package_stamp` hashes, in its order: this package's modules, then :data:`COMPILED_IN`."""
+    root = os.path.dirname(os.path.dirname(_PACKAGE))
+    return ([os.path.join(_PACKAGE, name) for name in sorted(os.listdir(_PACKAGE)) if name.endswith(".py")]
+            + [os.path.join(root, *relative.split("/")) for relative in COMPILED_IN])
+
 
 @functools.cache
 def package_stamp() -> str | None:
-    """The sha256 of every module of this package (names and contents, in name order), once per process; None
-    where the folder cannot be read as one (a zip import)."""
+    """The sha256 of the files of :func:`stamped_files` (names and contents, in order), once per process; None
+    where they cannot be read as files (a zip import)."""
     digest = hashlib.sha256()
     try:
-        for name in sorted(os.listdir(_PACKAGE)):
-            if name.endswith(".py"):
-                with open(os.path.join(_PACKAGE, name), "rb") as source:
-                    digest.update(name.encode() + b"\0" + source.read() + b"\0")
+        for path in stamped_files():
+            with open(path, "rb") as source:
+                digest.update(os.path.basename(path).encode() + b"\0" + source.read() + b"\0")
     except OSError:
         return None
     return digest.hexdigest()
