@@ -138,10 +138,14 @@ class Solution:
         name = vessel if isinstance(vessel, str) else vessel.name
         return self.network.vessel(name), self.circuit.layout(name)
 
-    def pressure_profile(self, vessel) -> tuple[np.ndarray, np.ndarray]:
-        """(positions s, pressures (nf, n)) at the circuit nodes of ``vessel``, proximal end first."""
+    def pressure_profile(self, vessel, rows=None) -> tuple[np.ndarray, np.ndarray]:
+        """(positions s, pressures (nf, n)) at the circuit nodes of ``vessel``, proximal end first; ``rows``
+        (indices into :attr:`f`) takes those frequencies only, in that order, without gathering the others."""
         _, layout = self._vessel_layout(vessel)
-        return layout.pressure_positions, self.pressure_nodes[:, layout.pressure_nodes]
+        if rows is None:
+            return layout.pressure_positions, self.pressure_nodes[:, layout.pressure_nodes]
+        return layout.pressure_positions, self.pressure_nodes[np.ix_(np.asarray(rows, dtype=np.intp),
+                                                                     layout.pressure_nodes)]
 
     def flow_profile(self, vessel) -> tuple[np.ndarray, np.ndarray]:
         """(positions s, flows (nf, n)) at the flow samples of ``vessel``, proximal end first."""

@@ -68,11 +68,12 @@ def input_impedance_figure(solution, path=None, system="CGS", *, fig=None):
     return fig
 
 
-def path_profile(solution, terminal):
-    """Distance from the source (m) and pressure (nf, n) along the path from the source node to ``terminal``."""
+def path_profile(solution, terminal, rows=None):
+    """Distance from the source (m) and pressure (nf, n) along the path from the source node to ``terminal``;
+    ``rows`` (indices into ``solution.f``): those frequencies only, in that order (nf = len(rows))."""
     distance, values, offset = [], [], 0.0
     for vessel, along in solution.network.path_segments(terminal):
-        s, p = solution.pressure_profile(vessel.name)
+        s, p = solution.pressure_profile(vessel.name, rows)
         if not along:  # the path runs distal -> proximal through this vessel
             s, p = vessel.length - s[::-1], p[:, ::-1]
         distance.append(offset + s)
@@ -100,9 +101,10 @@ def pressure_along_paths_figure(solution, path=None, system="CGS", max_panels=4,
     placed = fig is None
     fig = figure_for(fig, (9.5 if many else 7, 2.4 * len(picks) + 0.9), layout=None, dpi=DPI)
     axes = fig.subplots(len(picks), 1, sharex=True, squeeze=False)[:, 0]
-    profiles = [path_profile(solution, terminal) for terminal in terminals]
+    # the plotted frequencies only: every frequency of every path was 245–290 MB at 1000 frequencies (adan56, pwdb)
+    profiles = [path_profile(solution, terminal, picks) for terminal in terminals]
     xs = [d * to_length for d, _ in profiles]
-    ys = [[np.abs(p[i]) * to_pressure for _, p in profiles] for i in picks]
+    ys = [[np.abs(p[k]) * to_pressure for _, p in profiles] for k in range(len(picks))]
     groups = branch_groups(network, terminals)
     names = [terminal_vessel(network, t) for t in terminals]
     handles, labels, note = draw_lines(axes, xs, ys, names, groups=[groups[t] for t in terminals], collect=True)

@@ -214,6 +214,9 @@ def test_run_figures(solution):
     assert fig.axes[-1].get_xlabel() == "distance from the source along the path (cm)"
     assert all(ax.get_ylabel() == "|P| (dyn/cm²)" for ax in fig.axes)
     profiles = [path_profile(solution, t) for t in network.terminal_nodes]
+    for terminal, (d_all, p_all) in zip(network.terminal_nodes, profiles):  # the figure gathers its rows alone:
+        d_rows, p_rows = path_profile(solution, terminal, picks[::-1])  # the same values, in the order asked
+        assert np.array_equal(d_rows, d_all) and np.array_equal(p_rows, p_all[picks[::-1]])
     entries = len(fig.legends[0].get_texts()) if fig.legends else 1  # one curve (the bifurcation's mirror pair)
     for ax, i in zip(fig.axes, picks):
         curves = _curves(ax)
