@@ -51,8 +51,8 @@ def cli_refusal(tmp_path, text: str, command: str = "check", *extra: str) -> str
     stderr."""
     path = tmp_path / SOURCE
     path.write_text(text)
-    result = subprocess.run([sys.executable, "-m", "lineanalog", command, str(path), *extra], capture_output=True,
-                            text=True, timeout=120)
+    result = subprocess.run([sys.executable, "-W", "error", "-m", "lineanalog", command, str(path), *extra],
+                            capture_output=True, text=True, timeout=120)
     assert result.returncode == 1, result.stderr
     assert "Traceback" not in result.stderr
     return result.stderr

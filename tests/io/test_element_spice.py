@@ -87,7 +87,7 @@ def test_a_drawn_deck_is_imported_as_drawn_and_solves_as_spice_does(tmp_path):
     path = tmp_path / "drawn.cir"
     path.write_text(DRAWN)
     out = tmp_path / "drawn.toml"
-    result = subprocess.run([sys.executable, "-m", "lineanalog", "import", str(path), "-o", str(out)],
+    result = subprocess.run([sys.executable, "-W", "error", "-m", "lineanalog", "import", str(path), "-o", str(out)],
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert "10 elements" in result.stdout
@@ -123,8 +123,8 @@ def test_decks_that_are_no_network_are_refused_by_name(change, message):
 def test_an_element_to_itself_in_a_deck_is_a_named_netlist_error(tmp_path):
     path = tmp_path / "self.cir"
     path.write_text(DRAWN.replace("R1 n3 wk 1e8", "R1 n3 wk 1e8\nRself n2 n2 1e3"))
-    result = subprocess.run([sys.executable, "-m", "lineanalog", "import", str(path), "-o", str(tmp_path / "x.toml")],
-                            capture_output=True, text=True, timeout=120)
+    result = subprocess.run([sys.executable, "-W", "error", "-m", "lineanalog", "import", str(path), "-o",
+                             str(tmp_path / "x.toml")], capture_output=True, text=True, timeout=120)
     assert result.returncode == 1 and "Traceback" not in result.stderr
     assert "element 'Rself'" in result.stderr and "both terminals are node 'n2'" in result.stderr
 

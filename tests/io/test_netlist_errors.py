@@ -124,6 +124,6 @@ def test_cli_exit_code_and_no_traceback(tmp_path, command, name, text, phrases):
 
 
 def test_missing_file(tmp_path):
-    result = subprocess.run([sys.executable, "-m", "lineanalog", "check", str(tmp_path / "nope.toml")],
+    result = subprocess.run([sys.executable, "-W", "error", "-m", "lineanalog", "check", str(tmp_path / "nope.toml")],
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 1 and "file not found" in result.stderr and "Traceback" not in result.stderr

@@ -397,8 +397,8 @@ def big_netlist(folder: Path) -> Path:
 def run_and_terminate(netlist: Path, out: Path):
     """Start ``lineanalog run`` and send SIGTERM as soon as its staging folder appears in ``out``."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT)] + [p for p in [os.environ.get("PYTHONPATH")] if p]))
-    process = subprocess.Popen([sys.executable, "-m", "lineanalog", "run", str(netlist), "-o", str(out), "--csv",
-                                "all", "--no-plots", "--no-error-estimate"], stdout=subprocess.PIPE,
+    process = subprocess.Popen([sys.executable, "-W", "error", "-m", "lineanalog", "run", str(netlist), "-o", str(out),
+                                "--csv", "all", "--no-plots", "--no-error-estimate"], stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True, env=env, cwd=netlist.parent)
     deadline = time.monotonic() + 120
     try:
