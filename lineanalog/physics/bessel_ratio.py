@@ -52,6 +52,7 @@ import numba as nb
 import numpy as np
 
 from lineanalog.physics.losses import CHEBYSHEV_ALPHA_MAX  # Chebyshev series for φ below it, Hankel's expansion above
+from lineanalog.physics.losses import _powers_sum as _python_powers_sum
 from lineanalog.physics.womersley_table import DEGREE as _DEGREE  # a compile-time constant of the kernels
 
 __all__ = ["womersley_middle", "womersley_factor_middle", "add_viscous_corrections", "viscous_arguments",
@@ -284,19 +285,9 @@ def _fitted(a):
     return _SERIES_ALPHA_MAX < a < CHEBYSHEV_ALPHA_MAX
 
 
-@nb.njit(inline="always")
-def _powers_sum(a, x, x2, x4, x8):
-    """Σ_j a_j x^j, the arithmetic of :func:`lineanalog.physics.losses._powers_sum` (a_0 + x (a_1 + x T), the tail T
-    by Estrin's scheme), for one value."""
-    t0 = a[2] + a[3] * x
-    t1 = a[4] + a[5] * x
-    t2 = a[6] + a[7] * x
-    t3 = a[8] + a[9] * x
-    t4 = a[10] + a[11] * x
-    t5 = a[12] + a[13] * x
-    t6 = a[14] + a[15] * x
-    tail = ((t0 + t1 * x2) + (t2 + t3 * x2) * x4) + ((t4 + t5 * x2) + t6 * x4) * x8
-    return a[0] + x * (a[1] + x * tail)
+# Σ_j a_j x^j for one value (a: one piece's row of 16), compiled from the one definition, which the numpy form
+# (lineanalog.physics.losses._womersley_chebyshev_factor) runs too: the same operations in the same order
+_powers_sum = nb.njit(inline="always")(_python_powers_sum)
 
 
 @nb.njit(inline="always")

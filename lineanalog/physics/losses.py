@@ -191,21 +191,25 @@ def power_table() -> np.ndarray:
 
 
 def _powers_sum(a, x, x2, x4, x8):
-    """Σ_j a[..., j] x^j for 16 coefficients: a_0 + x (a_1 + x T) with the tail T = Σ_{j≥2} a_j x^{j−2} by
-    Estrin's scheme (pairs, then pairs of pairs in x², x⁴, x⁸).  The longest chain of dependent operations is
-    twelve, against 45 in Clenshaw's recurrence; the two outer steps are Horner's, so the rounding on a_0 and a_1,
-    which carry φ, is that of a Horner sum.  Rounding bound, to first order in u = ε/2: u (|a_0| + 3|a_1| + 20
+    """Σ_j a[j] x^j for 16 coefficients: a_0 + x (a_1 + x T) with the tail T = Σ_{j≥2} a_j x^{j−2} by Estrin's
+    scheme (pairs, then pairs of pairs in x², x⁴, x⁸).  The longest chain of dependent operations is twelve,
+    against 45 in Clenshaw's recurrence; the two outer steps are Horner's, so the rounding on a_0 and a_1, which
+    carry φ, is that of a Horner sum.  Rounding bound, to first order in u = ε/2: u (|a_0| + 3|a_1| + 20
     Σ_{j≥2} |a_j|) for each part (tests/physics/test_bessel_ratio.py follows each coefficient through).
-    :func:`lineanalog.physics.bessel_ratio._powers_sum` is the same arithmetic."""
-    t0 = a[..., 2] + a[..., 3] * x
-    t1 = a[..., 4] + a[..., 5] * x
-    t2 = a[..., 6] + a[..., 7] * x
-    t3 = a[..., 8] + a[..., 9] * x
-    t4 = a[..., 10] + a[..., 11] * x
-    t5 = a[..., 12] + a[..., 13] * x
-    t6 = a[..., 14] + a[..., 15] * x
+
+    The one definition of this sum: ``a`` is indexed by the power first, so ``a`` (16,) with scalar x is one
+    value and ``a`` (16, n) with x (n,) is n values (:func:`_womersley_chebyshev_factor`), and it is plain
+    arithmetic, which numba compiles as it stands (:func:`lineanalog.physics.bessel_ratio._powers_sum`, inlined
+    into the compiled loops): both forms make each value by the same operations in the same order."""
+    t0 = a[2] + a[3] * x
+    t1 = a[4] + a[5] * x
+    t2 = a[6] + a[7] * x
+    t3 = a[8] + a[9] * x
+    t4 = a[10] + a[11] * x
+    t5 = a[12] + a[13] * x
+    t6 = a[14] + a[15] * x
     tail = ((t0 + t1 * x2) + (t2 + t3 * x2) * x4) + ((t4 + t5 * x2) + t6 * x4) * x8
-    return a[..., 0] + x * (a[..., 1] + x * tail)
+    return a[0] + x * (a[1] + x * tail)
 
 
 def _womersley_chebyshev_factor(alpha):
@@ -216,8 +220,9 @@ def _womersley_chebyshev_factor(alpha):
     x4 = x2 * x2
     x8 = x4 * x4
     out = np.empty(x.shape, dtype=complex)
-    out.real = _powers_sum(table[piece, :, 0], x, x2, x4, x8)
-    out.imag = _powers_sum(table[piece, :, 1], x, x2, x4, x8)
+    powers = np.moveaxis(table[piece], -2, 0)  # (DEGREE + 1, …, 2): indexed by the power first
+    out.real = _powers_sum(powers[..., 0], x, x2, x4, x8)
+    out.imag = _powers_sum(powers[..., 1], x, x2, x4, x8)
     return out
 
 

@@ -267,6 +267,23 @@ def test_the_compiled_chebyshev_factor_is_the_numpy_one_bit_for_bit():
         np.testing.assert_array_equal(womersley_factor_middle(alpha), losses._womersley_chebyshev_factor(alpha))
 
 
+def test_the_sum_in_powers_has_one_definition_for_both_paths():
+    """The compiled sum is numba's compilation of the numpy path's own function (not a copy that could drift), and
+    it gives that function's bits for one value as the numpy form does for a column of them."""
+    from lineanalog.physics import bessel_ratio
+
+    assert bessel_ratio._powers_sum.py_func is losses._powers_sum
+    table = losses.power_table()
+    x = np.array([-1.0, -0.3, 0.0, 0.7, 1.0])
+    x2 = x * x
+    x4 = x2 * x2
+    x8 = x4 * x4
+    for piece in (0, 13, table.shape[0] - 1):
+        column = losses._powers_sum(table[piece, :, 1][:, None], x, x2, x4, x8)  # (16, 1) against x (5,)
+        one = [bessel_ratio._powers_sum(table[piece, :, 1], x[i], x2[i], x4[i], x8[i]) for i in range(x.size)]
+        np.testing.assert_array_equal(column, one)
+
+
 def test_the_piece_formulas_match_the_tables_bands():
     """Both piece functions hard-code the bands for speed; a table regenerated with other bands must fail here,
     not give wrong φ silently."""
