@@ -19,7 +19,8 @@ The package is in layers; each imports only the ones above it in this list (a te
 =====================  ========================================================================================
 
 Beside the exceptions, at the bottom: :mod:`lineanalog._collector`, the pause of the garbage collector that
-reading, building and drawing share.
+reading, building and drawing share, and :mod:`lineanalog.cache_stamp`, the stamp of numba's on-disk cache that
+also covers the modules compiled into a function.
 
 The flat module paths of 0.1 (``lineanalog.theory``, ``lineanalog.timedomain``, ``lineanalog.losses`` …) still
 import, as aliases that warn (:mod:`lineanalog._moved`), until 0.3.

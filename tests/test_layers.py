@@ -16,7 +16,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "lineanalog"
 
 LAYERS = [
-    {"errors", "compiled", "_moved", "_collector"},
+    {"errors", "compiled", "cache_stamp", "_moved", "_collector"},
     {"model"},
     {"physics"},
     {"circuit"},

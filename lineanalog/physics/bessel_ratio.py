@@ -51,12 +51,22 @@ import os
 import numba as nb
 import numpy as np
 
+from lineanalog.cache_stamp import package_file, stamp_caches
 from lineanalog.physics.losses import CHEBYSHEV_ALPHA_MAX  # Chebyshev series for φ below it, Hankel's expansion above
 from lineanalog.physics.losses import _powers_sum as _python_powers_sum
 from lineanalog.physics.womersley_table import DEGREE as _DEGREE  # a compile-time constant of the kernels
 
 __all__ = ["womersley_middle", "womersley_factor_middle", "add_viscous_corrections", "viscous_arguments",
            "HANKEL_ALPHA_MIN"]
+
+COMPILED_IN = ("physics/losses.py", "physics/womersley_table.py")
+"""The modules (relative to ``lineanalog/``) whose functions or constants this module's compiled functions take
+in (:func:`_powers_sum` and :data:`CHEBYSHEV_ALPHA_MAX` from :mod:`~lineanalog.physics.losses`, the table's
+degree from :mod:`~lineanalog.physics.womersley_table`): with this file, the stamp of their on-disk cache
+(:func:`lineanalog.cache_stamp.stamp_caches`), so that an edit of φ's sum or table recompiles them rather than
+leaving them stale.  ``tests/physics/test_bessel_ratio_stamp.py`` checks that every lineanalog module imported
+here is listed, or is used on the Python side only."""
+STAMPED = stamp_caches([__file__], [package_file(relative) for relative in COMPILED_IN])  # before any cache=True
 
 HANKEL_ALPHA_MIN = 30.0
 _MILLER_EXTRA = 15  # orders above |Λ| where the backward recurrence starts
