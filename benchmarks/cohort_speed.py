@@ -130,7 +130,7 @@ def accuracy_and_cost(args, cohort) -> None:
 def store(args, subjects, template) -> None:
     from lineanalog.study import store as stores
 
-    size = args.chunk or co.default_chunk_size(subjects.n)
+    size = args.chunk or co.subjects_per_chunk(subjects.n)
     sub = subjects.rows(slice(0, 2 * size))
     plan = co._plan(sub, template, harmonics=args.harmonics, samples=100, chunk_size=size, population=subjects)
     c0, t0 = time.process_time(), time.perf_counter()

@@ -1,9 +1,11 @@
-"""The module paths of lineanalog 0.1, kept as aliases of the modules that now hold their names.
+"""The module paths of lineanalog 0.1, kept as aliases of the modules that now hold their names, and the names
+renamed within a module since.
 
 Until 0.2 the package was flat (``lineanalog.theory``, ``lineanalog.solver``, ``lineanalog.timedomain`` …).  Each
 old path still imports: it gives a module whose attributes are looked up, in order, in the modules that took over
-its contents, and importing it warns once with a :class:`DeprecationWarning` naming the new place.  The aliases go
-in lineanalog 0.3.
+its contents, and importing it warns once with a :class:`DeprecationWarning` naming the new place.  A renamed
+name (:data:`RENAMED`) still resolves in its module, through the module's ``__getattr__`` (:func:`renamed`), and
+warns at each use with a :class:`DeprecationWarning` naming what replaces it.  The aliases go in lineanalog 0.3.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import importlib.util
 import sys
 import types
 import warnings
+from typing import NamedTuple
 
 MOVED = {
     "units": ("lineanalog.model.units",),
@@ -44,6 +47,34 @@ MOVED = {
     "ngspice": ("lineanalog.io.ngspice",),
 }
 """Old name under ``lineanalog`` → the modules that hold its names now, searched in this order."""
+
+
+class Renamed(NamedTuple):
+    """What an old name of a module gives: its attribute ``serves``, with a warning that names ``replacement``
+    (default: that attribute, where the new name is a plain rename)."""
+
+    serves: str
+    replacement: str = ""
+
+
+RENAMED = {
+    "lineanalog.study.runner": {"default_chunk_size": Renamed("variants_per_chunk")},
+    "lineanalog.study.cohort": {"default_chunk_size": Renamed("subjects_per_chunk")},
+}
+"""Module → {old name: :class:`Renamed`} of the names renamed in 0.2: two rules for a study's and a cohort's
+chunks had one name, ``default_chunk_size``."""
+
+
+def renamed(module: str, name: str):
+    """The object that the old name ``name`` of ``module`` gives now (:data:`RENAMED`), with a
+    :class:`DeprecationWarning`; an AttributeError for any other name.  For the module's ``__getattr__``."""
+    entry = RENAMED.get(module, {}).get(name)
+    if entry is None:
+        raise AttributeError(f"module {module!r} has no attribute {name!r}")
+    replacement = entry.replacement or f"{module}.{entry.serves}"
+    warnings.warn(f"{module}.{name} is renamed: use {replacement}; the old name goes in lineanalog 0.3",
+                  DeprecationWarning, stacklevel=3)
+    return getattr(sys.modules[module], entry.serves)
 
 
 class MovedModule(types.ModuleType):

@@ -71,6 +71,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lineanalog._moved import renamed
 from lineanalog.errors import InputFileError, LineanalogError, SolveError, StudyError
 from lineanalog.study.runner import ChunkedPlan
 
@@ -79,7 +80,7 @@ __all__ = ["DATA", "SITES", "PWV_PATHS", "CONFIG_COLUMNS", "BEDS", "BED_PARAMETE
            "windkessels", "inflows", "prescribed_cf_pwv", "cohort_outputs", "stratified_subjects",
            "parse_subjects", "run_cohort", "CohortRun", "series_indices", "IN_VIVO", "CELL_CHOICES", "DEFAULT_CELLS",
            "parse_cells", "SharedCircuit", "shared_circuit", "rule_counts", "cell_values", "solve_shared",
-           "compute_chunk", "run_chunk", "default_chunk_size"]
+           "compute_chunk", "run_chunk", "subjects_per_chunk"]
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "charlton2019-pwdb"
 """The database's tables bundled with the package (see ``lineanalog/data/README.md``)."""
@@ -1294,11 +1295,19 @@ class CohortPlan(ChunkedPlan):
     sampling: object = None
 
 
-def default_chunk_size(n: int) -> int:
-    """⌈n / 16⌉ subjects per chunk, between 1 and 512 (274 for the whole cohort): a chunk's store write costs about
-    as much whatever its size (one write per output variable, ~100 of them: ``docs/cohort/scaling.md``), so
-    chunks are made large enough for it to be a small part of their work; 16 keep two workers busy to the end."""
+def subjects_per_chunk(n: int) -> int:
+    """The default chunk of a cohort of ``n`` subjects: ⌈n / 16⌉ subjects, between 1 and 512 (274 for the whole
+    cohort).  A chunk's store write costs about as much whatever its size (one write per output variable, ~100 of
+    them: ``docs/cohort/scaling.md``), so chunks are made large enough for it to be a small part of their work;
+    16 keep two workers busy to the end.  (A study's variants, whose chunks are smaller and written with fewer
+    variables, are chunked by :func:`lineanalog.study.runner.variants_per_chunk`.)"""
     return max(1, min(512, math.ceil(n / 16)))
+
+
+def __getattr__(name: str):
+    """``default_chunk_size``, the earlier name of :func:`subjects_per_chunk`: it still works, with a
+    DeprecationWarning, until 0.3 (:data:`lineanalog._moved.RENAMED`)."""
+    return renamed(__name__, name)
 
 
 class _Varying:
@@ -1315,7 +1324,7 @@ def _plan(subjects: Subjects, template, *, harmonics: int, samples: int, chunk_s
         raise StudyError(f"harmonics must be a positive whole number, got {harmonics!r}", field="--harmonics")
     if not (isinstance(samples, int) and samples >= 2):
         raise StudyError(f"samples must be a whole number of at least 2, got {samples!r}", field="--samples")
-    size = int(chunk_size or default_chunk_size(subjects.n))
+    size = int(chunk_size or subjects_per_chunk(subjects.n))
     if size < 1:
         raise StudyError(f"chunk size must be at least 1, got {chunk_size}", field="--chunk-size")
     shape, count, tolerance = parse_cells(cells)

@@ -43,6 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lineanalog._moved import renamed
 from lineanalog.errors import LineanalogError, OutputError, StudyError
 from lineanalog.study.batch import study_chunk, study_route
 from lineanalog.study.outputs import VariantContext, index_requirements, resolve_outputs
@@ -51,13 +52,21 @@ from lineanalog.study.sampling import sample
 from lineanalog.study.spec import Study, resolve_inflow
 
 __all__ = ["Plan", "ChunkedPlan", "ChunkResult", "ChunkDone", "StudyRun", "prepare", "compute_chunk", "run",
-           "run_study", "default_chunk_size"]
+           "run_study", "variants_per_chunk"]
 
 
-def default_chunk_size(n: int) -> int:
-    """⌈n / 64⌉ variants per chunk, between 1 and 256: about 64 chunks, for a progress bar that moves and little
-    lost to an interruption, while each chunk's write stays a small part of its work."""
+def variants_per_chunk(n: int) -> int:
+    """The default chunk of a study of ``n`` variants: ⌈n / 64⌉ variants, between 1 and 256, so about 64 chunks,
+    for a progress bar that moves and little lost to an interruption, while each chunk's write stays a small part
+    of its work.  (A cohort's subjects are chunked by another rule:
+    :func:`lineanalog.study.cohort.subjects_per_chunk`.)"""
     return max(1, min(256, math.ceil(n / 64)))
+
+
+def __getattr__(name: str):
+    """``default_chunk_size``, the earlier name of :func:`variants_per_chunk`: it still works, with a
+    DeprecationWarning, until 0.3 (:data:`lineanalog._moved.RENAMED`)."""
+    return renamed(__name__, name)
 
 
 class ChunkedPlan:
@@ -197,7 +206,7 @@ def prepare(study: Study, *, chunk_size: int | None = None) -> Plan:
     for spec in study.sensitivity.outputs:
         _sobol_output(spec, outputs, study, source)
     n = values.shape[0]
-    size = chunk_size or study.chunk_size or default_chunk_size(n)
+    size = chunk_size or study.chunk_size or variants_per_chunk(n)
     description = _description(study, network, outputs, label, frequencies)
     route = study_route(network, parameters, targets, values, outputs, frequencies, analysis.shape)
     description["solver"] = route  # which path ran, and the batch path's shared cell counts (the results' attrs)
@@ -519,7 +528,7 @@ def run_study(study: Study, store=None, *, workers: int | None = None, scheduler
     client : distributed.Client, optional
         A client of a running cluster.
     chunk_size : int, optional
-        Variants per chunk (default the study's, else :func:`default_chunk_size`).
+        Variants per chunk (default the study's, else :func:`variants_per_chunk`).
     resume : bool
         Continue the stopped study in ``<store>.partial``: chunks complete there are skipped.
     overwrite : bool
