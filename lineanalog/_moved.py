@@ -60,9 +60,15 @@ class Renamed(NamedTuple):
 RENAMED = {
     "lineanalog.study.runner": {"default_chunk_size": Renamed("variants_per_chunk")},
     "lineanalog.study.cohort": {"default_chunk_size": Renamed("subjects_per_chunk")},
+    "lineanalog.analysis.validation": {
+        "with_cells": Renamed("_with_cells_shape_first", "lineanalog.circuit.analogue.with_cells(network, cells, "
+                                                         "shape), whose cells come before the shape"),
+    },
 }
 """Module → {old name: :class:`Renamed`} of the names renamed in 0.2: two rules for a study's and a cohort's
-chunks had one name, ``default_chunk_size``."""
+chunks had one name, ``default_chunk_size``; the validation's ``with_cells(network, shape, cells)`` was the
+circuit layer's ``with_cells`` with its arguments the other way round, and it changed the network's default
+discretisation, which a vessel's own overrides win over."""
 
 
 def renamed(module: str, name: str):

@@ -3,11 +3,14 @@ DeprecationWarning naming the replacement, and the renamed functions keep their 
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 
 import pytest
 
+import lineanalog
 from lineanalog._moved import RENAMED
+from lineanalog.circuit.analogue import with_cells
 from lineanalog.study.cohort import subjects_per_chunk
 from lineanalog.study.runner import variants_per_chunk
 
@@ -39,3 +42,21 @@ def test_a_study_is_cut_into_about_64_chunks_of_at_most_256_variants(n, expected
                                          (16 * 512 + 1, 512), (10**7, 512)])
 def test_a_cohort_is_cut_into_about_16_chunks_of_at_most_512_subjects(n, expected):
     assert subjects_per_chunk(n) == expected  # 4374: the whole cohort, 274 a chunk (docs/cohort/scaling.md)
+
+
+def test_the_validations_with_cells_is_the_circuit_layers_with_its_old_argument_order():
+    """Cells and shape as lineanalog.circuit.analogue.with_cells gives them, for every vessel: also one with its
+    own discretisation, which the old form (a new network default) had left with its own cells."""
+    from lineanalog.analysis import validation
+
+    network = lineanalog.examples.load("bifurcation")
+    first = network.vessels[0]
+    network = dataclasses.replace(network, vessels=[dataclasses.replace(first, discretisation={"cells": 3}),
+                                                    *network.vessels[1:]], check_on_init=False)
+    with pytest.warns(DeprecationWarning, match=r"lineanalog\.circuit\.analogue\.with_cells"):
+        old = validation.with_cells(network, "exact", 5)
+    new = with_cells(network, 5, "exact")
+    for vessel, expected in zip(old.vessels, new.vessels):
+        assert vessel.discretisation == expected.discretisation
+        rule = old.discretisation.for_vessel(vessel)
+        assert (rule.rule, rule.cells, rule.shape) == ("cells", 5, "exact")

@@ -26,12 +26,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lineanalog._moved import renamed
 from lineanalog.analysis.along import AlongVessel
-from lineanalog.model.network import Discretisation
+from lineanalog.circuit.analogue import with_cells as _with_cells  # not this module's deprecated name
 from lineanalog.physics import theory
 
 __all__ = [
-    "Settings", "Report", "build_report", "with_cells",
+    "Settings", "Report", "build_report",
     "cells_per_shortest_wavelength", "observed_order", "running_mean", "ripple_periods", "LinearImpedanceTube",
     "oscillation_deviation", "JUNCTIONS", "FIG5_MEAN_FLOW", "mean_flow_along",
 ]
@@ -69,9 +70,17 @@ class Settings:
 
 
 # --- helpers shared with the tests ------------------------------------------------------------------------------
-def with_cells(network, shape: str, cells: int):
-    """The network with every vessel cut into ``cells`` cells of ``shape``."""
-    return dataclasses.replace(network, discretisation=Discretisation(shape=shape, cells=int(cells)))
+def _with_cells_shape_first(network, shape: str, cells: int):
+    """What ``with_cells(network, shape, cells)`` of this module gives now: every vessel cut into ``cells`` cells
+    of ``shape`` by :func:`lineanalog.circuit.analogue.with_cells` (``network, cells, shape``), which its
+    deprecated name serves until 0.3 (:data:`lineanalog._moved.RENAMED`).  It had replaced the network's default
+    discretisation, which a vessel's own overrides win over: such a vessel kept its own cells."""
+    return _with_cells(network, int(cells), shape)
+
+
+def __getattr__(name: str):
+    """``with_cells(network, shape, cells)``, deprecated: :func:`_with_cells_shape_first`."""
+    return renamed(__name__, name)
 
 
 def cells_per_shortest_wavelength(vessel, omega: float, per_wavelength: float) -> int:
@@ -244,7 +253,7 @@ def _fig5(settings: Settings) -> dict:
     betas = np.asarray(settings.fig5_betas, dtype=float)
     omegas = betas * c_r / vessel.length
     cells = cells_per_shortest_wavelength(vessel, omegas.max(), settings.cells_per_wavelength)
-    solution = solve(with_cells(network, settings.shape, cells), f=omegas / (2 * np.pi))
+    solution = solve(_with_cells(network, cells, settings.shape), f=omegas / (2 * np.pi))
     net = AlongVessel.from_solution(solution, vessel.name)
     termination = network.terminations[vessel.distal]
     ref_at_nodes = _reference_along(vessel, omegas, net.s, termination)
@@ -332,7 +341,7 @@ def _fig5_mean_flow_network(fig5: dict, qm: float) -> dict:
     from lineanalog.frequency.solver import solve
 
     base = examples.load("fig5-tube")
-    network = dataclasses.replace(with_cells(base, "T", fig5["cells"]),
+    network = dataclasses.replace(_with_cells(base, fig5["cells"], "T"),
                                   source=dataclasses.replace(base.source, mean_flow=qm), check_on_init=False)
     vessel, omegas = fig5["vessel"], fig5["omegas"]
     solution = solve(network, f=omegas / (2 * np.pi))
@@ -352,7 +361,7 @@ def _fig6(settings: Settings) -> dict:
     vessel = network.vessels[0]
     omega = settings.fig6_omega
     cells = cells_per_shortest_wavelength(vessel, omega, settings.cells_per_wavelength)
-    solution = solve(with_cells(network, settings.shape, cells), f=[omega / (2 * np.pi)])
+    solution = solve(_with_cells(network, cells, settings.shape), f=[omega / (2 * np.pi)])
     net = AlongVessel.from_solution(solution, vessel.name)
     termination = network.terminations[vessel.distal]
     fine = np.linspace(0.0, vessel.length, 4 * settings.reference_points)
@@ -444,7 +453,7 @@ def _convergence(settings: Settings) -> dict:
         per, complex_error, modulus_error, ap_error = [], [], [], []
         for n in settings.refinements:
             cells = cells_per_shortest_wavelength(vessel, omega, n)
-            solution = solve(with_cells(network, shape, cells), f=[omega / (2 * np.pi)])
+            solution = solve(_with_cells(network, cells, shape), f=[omega / (2 * np.pi)])
             net = AlongVessel.from_solution(solution, vessel.name)
             ref = _reference_along(vessel, omega, net.s, termination, network.source.amplitude)
             p_net, p_ref = net.pressure[0], ref.pressure[0]

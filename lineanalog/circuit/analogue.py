@@ -206,7 +206,10 @@ def with_cells(network: Network, cells=None, shape: str | None = None) -> Networ
     """``network`` with a fixed number of cells per segment and/or one cell shape for every vessel.
 
     ``cells`` is an int (every vessel) or a mapping {vessel name: count}; unknown names raise
-    :class:`~lineanalog.errors.LineanalogError` listing the vessels.
+    :class:`~lineanalog.errors.LineanalogError` listing the vessels.  Set as each vessel's own discretisation
+    override, in place of any rule the vessel had, so it holds whatever the network's default discretisation
+    and the vessel's own overrides said (the validation's ``with_cells(network, shape, cells)``, deprecated,
+    comes here).
     """
     if shape is not None and shape not in CELL_SHAPES:
         raise LineanalogError(f"unknown cell shape {shape!r}; expected one of {', '.join(CELL_SHAPES)}")

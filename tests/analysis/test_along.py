@@ -9,7 +9,7 @@ import pytest
 import lineanalog
 from conftest import fitted_slope, solve_agreement_bound
 from lineanalog.analysis.along import AlongVessel, phase_gradient
-from lineanalog.analysis.validation import with_cells
+from lineanalog.circuit.analogue import with_cells
 from lineanalog.errors import LineanalogError
 from lineanalog.physics import theory
 
@@ -93,7 +93,7 @@ def test_from_solution_matches_from_line_at_second_order(shape):
     errors = {q: [] for q in ("pressure_ratio", "velocity_ratio", "pressure_phase_velocity",
                               "velocity_phase_velocity")}
     for n in counts:
-        solution = lineanalog.solve(with_cells(network, shape, n), f=omega / (2 * np.pi))
+        solution = lineanalog.solve(with_cells(network, n, shape), f=omega / (2 * np.pi))
         net = AlongVessel.from_solution(solution, "tube")
         ref = AlongVessel.from_line(theory.solve_line(vessel, omega, s=net.s))
         for q in errors:

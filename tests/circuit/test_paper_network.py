@@ -11,7 +11,8 @@ import pytest
 
 import lineanalog
 from lineanalog.analysis.along import AlongVessel
-from lineanalog.analysis.validation import cells_per_shortest_wavelength, observed_order, with_cells
+from lineanalog.analysis.validation import cells_per_shortest_wavelength, observed_order
+from lineanalog.circuit.analogue import with_cells
 from lineanalog.io.netlist import parse_document
 from lineanalog.model.boundary import Windkessel
 from lineanalog.physics import theory
@@ -30,7 +31,7 @@ def compare(name, omega, shape, per_wavelength, termination=None):
     if termination is not None:
         network = dataclasses.replace(network, terminations={vessel.distal: termination})
     cells = cells_per_shortest_wavelength(vessel, omega, per_wavelength)
-    solution = lineanalog.solve(with_cells(network, shape, cells), f=[omega / (2 * np.pi)])
+    solution = lineanalog.solve(with_cells(network, cells, shape), f=[omega / (2 * np.pi)])
     net = AlongVessel.from_solution(solution, vessel.name)
     ref = AlongVessel.from_line(theory.solve_line(vessel, omega, s=net.s, termination=network.terminations[
         vessel.distal], amplitude=network.source.amplitude))
