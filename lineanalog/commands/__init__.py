@@ -17,7 +17,8 @@ def add_netlist_argument(parser) -> None:
 def add_memory_argument(parser) -> None:
     parser.add_argument("--max-memory", default=None, metavar="SIZE",
                         help="the most memory the solve may need, e.g. 4GB or 512MiB (default: 80%% of the memory "
-                             "available now); the size is estimated before any work and a larger job refused")
+                             "available now); the size is estimated before any work and a larger job refused, and "
+                             "a refinement of the cells that would pass it is not made (a warning says so)")
 
 
 def add_format_argument(parser) -> None:

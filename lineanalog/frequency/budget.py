@@ -23,10 +23,19 @@ solve; the finer solve's (three times the cells) one piece at a time, the larges
 (:func:`~lineanalog.frequency.error_estimate.piece_length`, at most
 :data:`~lineanalog.frequency.error_estimate.FINE_CHUNK_BYTES` or one block of frequencies), whose arrays the result
 pool keeps after it (:mod:`lineanalog.frequency.memory`); the residual's temporaries
-(:meth:`~lineanalog.frequency.solution.Solution.residual`, in chunks of frequencies); and, where vessels follow the
-tolerance rule and the refined network may still fit under
-:data:`~lineanalog.frequency.error_estimate.REFINEMENT_BYTES`, a refined solve and its estimate made while the first
-solution is held.  Writing results.npz makes no copy of the results (:func:`lineanalog.io.results.write_npz`).
+(:meth:`~lineanalog.frequency.solution.Solution.residual`, in chunks of frequencies); and, on a network with loops,
+the loop kernel's scratch, kept for the next solve (:func:`loop_scratch_bytes`).  Writing results.npz makes no
+copy of the results (:func:`lineanalog.io.results.write_npz`).
+
+A refinement (:func:`~lineanalog.frequency.error_estimate.refine_to_tolerance`) is not counted up front: whether
+one is made, and with how many cells, is known only once the first estimate is.  Before each, :func:`check_refinement`
+counts it with its real cell counts beside everything the solutions before it hold, and where that passes the limit
+the refinement is not made: the solution already solved, with its estimate, is returned, and a
+:class:`~lineanalog.frequency.error_estimate.DiscretisationWarning` gives the numbers and what to change.  A warning,
+not a refusal: the budget is kept either way, and the solution returned is a complete one whose estimate says how
+far it is from the tolerance; refusing would throw away a result the budget allowed (the refinement's other stops,
+:data:`~lineanalog.frequency.error_estimate.MAX_REFINEMENTS` and
+:data:`~lineanalog.frequency.error_estimate.REFINEMENT_BYTES`, warn the same way).
 """
 
 from __future__ import annotations
@@ -39,17 +48,11 @@ import numpy as np
 
 from lineanalog.circuit.cells import cell_counts
 from lineanalog.errors import LineanalogError, SolveError
-from lineanalog.frequency.error_estimate import (
-    FINE_CHUNK_BYTES,
-    MAX_REFINEMENT_FACTOR,
-    MAX_REFINEMENTS,
-    REFINEMENT,
-    REFINEMENT_BYTES,
-    piece_length,
-)
+from lineanalog.frequency.error_estimate import FINE_CHUNK_BYTES, PIECE_BLOCK, REFINEMENT, piece_length
 from lineanalog.model.network import Network
 
-__all__ = ["JobEstimate", "estimate", "memory_limit", "check_budget", "parse_bytes", "DEFAULT_FRACTION"]
+__all__ = ["JobEstimate", "estimate", "memory_limit", "check_budget", "check_refinement", "loop_scratch_bytes",
+           "parse_bytes", "DEFAULT_FRACTION"]
 
 DEFAULT_FRACTION = 0.8
 """Of the memory available when the job starts."""
@@ -60,6 +63,7 @@ WORK_BYTES_PER_UNKNOWN = 400  # sparse LU fill and the solver's per-node state, 
 CHUNK_TABLE_BYTES = 256 << 20  # the element tables of one chunk of frequencies (see chunk_length)
 RESIDUAL_ROWS_BYTES = 1 << 18  # Solution.residual's chunk: this many complex values a row of nodes, at most
 RESIDUAL_ARRAYS = 16  # its temporaries of one chunk alive at once (tracemalloc, adan56 at 1000 f: 14 of 4.2 MB)
+LOOP_THREADS = 2  # the loop kernel's scratch arrays: one per thread of a solve (frequency.loops._run_loop_kernel)
 
 _UNITS = {"": 1, "b": 1, "k": 1e3, "kb": 1e3, "m": 1e6, "mb": 1e6, "g": 1e9, "gb": 1e9, "t": 1e12, "tb": 1e12,
           "kib": 1 << 10, "mib": 1 << 20, "gib": 1 << 30, "tib": 1 << 40}
@@ -83,10 +87,9 @@ class JobEstimate:
         The finer solve's largest piece of results (0 without the error estimate).
     fine_frequencies : int
         Frequencies in that piece.
-    refinement_bytes : int
-        A refined solve with its own estimate, made while the first solution is held (0 where no refinement can
-        be made: no vessel follows the tolerance rule, or the refined network would not fit under
-        :data:`~lineanalog.frequency.error_estimate.REFINEMENT_BYTES`).
+    loop_bytes : int
+        The loop kernel's scratch (of the solve and, with the estimate, of its finer solve; 0 for a tree), part of
+        ``work_bytes``.
     """
 
     cells: int
@@ -99,23 +102,22 @@ class JobEstimate:
     error_estimate: bool = False
     fine_bytes: int = 0
     fine_frequencies: int = 0
-    refinement_bytes: int = 0
+    loop_bytes: int = 0
 
     @property
     def total_bytes(self) -> int:
-        return self.result_bytes + self.circuit_bytes + self.work_bytes + self.fine_bytes + self.refinement_bytes
+        return self.result_bytes + self.circuit_bytes + self.work_bytes + self.fine_bytes
 
     def describe(self) -> str:
         """One line: counts and the memory they need."""
+        loops = f" (of which the loop kernel's scratch {format_bytes(self.loop_bytes)})" if self.loop_bytes else ""
         extra = ""
         if self.error_estimate:
             extra = (f", error estimate {format_bytes(self.fine_bytes)} (its solve at 3x the cells in pieces of "
                      f"{self.fine_frequencies:,} frequencies)")
-            if self.refinement_bytes:
-                extra += f", a refinement {format_bytes(self.refinement_bytes)}"
         return (f"{self.cells:,} cells, about {self.nodes:,} nodes, {self.frequencies:,} frequencies: about "
                 f"{format_bytes(self.total_bytes)} (results {format_bytes(self.result_bytes)}, circuit "
-                f"{format_bytes(self.circuit_bytes)}, solver {format_bytes(self.work_bytes)}{extra})")
+                f"{format_bytes(self.circuit_bytes)}, solver {format_bytes(self.work_bytes)}{loops}{extra})")
 
 
 def format_bytes(n: float) -> str:
@@ -169,10 +171,11 @@ def estimate(network: Network, frequencies: int, f_max: float, *, shape: str | N
 
     ``cells`` (a per-vessel count) is used when the circuit is already built; otherwise each vessel's rule is
     evaluated as :func:`~lineanalog.circuit.cells.build_circuit` will.  With ``estimate_error`` the bytes are those
-    of the peak of a run with the estimate (the module's docstring lists what is counted).
+    of the peak of a run with the estimate, refinements apart (the module's docstring lists what is counted).
     """
     if cells is None:
         cells = cell_counts(network, f_max, shape)
+    cells = np.asarray(cells, dtype=np.int64)
     n_cells = int(np.sum(cells, dtype=np.int64))
     frequencies = int(frequencies)
     nodes, branches = _unknowns(network, n_cells)
@@ -188,20 +191,70 @@ def estimate(network: Network, frequencies: int, f_max: float, *, shape: str | N
     # solves of their own, one chunk at a time), the residual's temporaries after the solve
     transient = [_tables(nodes, branches, frequencies), _residual_bytes(nodes, branches, frequencies) if all_nodes
                  else 0]
-    fine = fine_rows = refinement = 0
+    # the loop kernel's scratch is kept for the next solve: the finer solve's replaces the first's, both alive for
+    # the moment of the replacement (frequency.loops._loop_scratch), so both are counted
+    loops = loop_scratch_bytes(network, cells, nodes)
+    fine = fine_rows = 0
     if estimate_error:
         fine_nodes, fine_branches = _unknowns(network, REFINEMENT * n_cells)
         fine_rows, fine = _fine_piece(fine_nodes, fine_branches, frequencies)
         circuit += _circuit_bytes(network, REFINEMENT * n_cells)
         work += WORK_BYTES_PER_UNKNOWN * (fine_nodes + fine_branches)
         transient.append(_tables(fine_nodes, fine_branches, fine_rows))
-        refinement, tables = _refinement_bytes(network, cells, frequencies)
-        transient += tables
-    work += max(transient)
+        loops += loop_scratch_bytes(network, REFINEMENT * cells, fine_nodes)
+    work += max(transient) + loops
     return JobEstimate(cells=n_cells, nodes=nodes, branches=branches, frequencies=frequencies,
                        result_bytes=int(result), circuit_bytes=int(circuit), work_bytes=int(work),
                        error_estimate=estimate_error, fine_bytes=int(fine), fine_frequencies=int(fine_rows),
-                       refinement_bytes=int(refinement))
+                       loop_bytes=int(loops))
+
+
+def loop_scratch_bytes(network: Network, cells, nodes: int) -> int:
+    """An upper bound on the loop kernel's scratch for a circuit of ``nodes`` nodes with ``cells`` per vessel (0
+    for a network without loops).
+
+    The kernel takes :func:`lineanalog.frequency.kernels.loops._scratch_rows` rows of
+    :data:`~lineanalog.frequency.error_estimate.PIECE_BLOCK` (its lanes) floats per thread, with the check and every
+    node: 12 n + (4 (k + 1) + 5) n_a for n positions (the nodes), k chords (the network's loops) and n_a positions
+    that are chord ends or their ancestors in the spanning tree.  The tree is chosen on the circuit, but every
+    ancestor of a chord end lies on a cycle or on a path from the source to one: not in a part of the network that
+    hangs off it as a tree.  So n_a is at most the nodes of the vessels left once vessels ending in a leaf (a node
+    of one vessel or element, not the source) are taken off again and again: their cells, and one node per network
+    node.  On pwdb-baseline (8 loops, 5,586 cells) that bound is 2,292 positions, of which 2,223 are; its scratch 41.6
+    MB against the kernel's 40.8 MB (three times the cells: 122 against 121 MB)."""
+    k = network.loop_count()
+    if k == 0:
+        return 0
+    kept = _core_vessels(network)
+    ancestors = int(np.sum(np.asarray(cells, dtype=np.int64)[kept])) + len(network.nodes)
+    rows = 12 * nodes + (4 * (k + 1) + 5) * min(ancestors, nodes)
+    return LOOP_THREADS * 8 * PIECE_BLOCK * rows
+
+
+def _core_vessels(network: Network) -> np.ndarray:
+    """Indices of the vessels left when those with a leaf end (not the source's node) are removed until none is."""
+    edges = [(v.proximal, v.distal) for v in network.vessels] + [e.nodes for e in network.between_elements]
+    degree: dict = {}
+    for u, v in edges:
+        degree[u] = degree.get(u, 0) + 1
+        degree[v] = degree.get(v, 0) + 1
+    alive = [True] * len(edges)
+    touching: dict = {}
+    for i, (u, v) in enumerate(edges):
+        touching.setdefault(u, []).append(i)
+        touching.setdefault(v, []).append(i)
+    source = network.source.node
+    leaves = [node for node, d in degree.items() if d == 1 and node != source]
+    while leaves:
+        node = leaves.pop()
+        for i in touching[node]:
+            if alive[i]:
+                alive[i] = False
+                for end in edges[i]:
+                    degree[end] -= 1
+                    if degree[end] == 1 and end != source:
+                        leaves.append(end)
+    return np.flatnonzero(alive[:len(network.vessels)])
 
 
 def _unknowns(network: Network, n_cells: int) -> tuple[int, int]:
@@ -237,35 +290,6 @@ def _fine_piece(nodes: int, branches: int, frequencies: int) -> tuple[int, int]:
     return rows, 16 * rows * columns
 
 
-def _refinement_bytes(network: Network, cells, frequencies: int) -> tuple[int, list]:
-    """(bytes, the chunk tables of their solves) of the refinements
-    :func:`~lineanalog.frequency.error_estimate.refine_to_tolerance` may make, each solve and its estimate held
-    beside the solutions before it (the first is still the caller's while it refines); (0, []) where none can be
-    made.  Refinement k has at most the cells of every tolerance-rule vessel times MAX_REFINEMENT_FACTOR**k, and is
-    made only while its estimate fits under REFINEMENT_BYTES; its finer solve's pieces take the place of the last
-    one's (the result pool hands their memory on), so the largest piece is counted once."""
-    cells = np.asarray(cells, dtype=np.int64)
-    tolerance = [vi for vi, vessel in enumerate(network.vessels)
-                 if network.discretisation.for_vessel(vessel).rule == "tolerance"]
-    n_cells = int(cells.sum())
-    # refine_to_tolerance's test: REFINEMENT * cells * 2 * frequencies * 16 * 3 <= REFINEMENT_BYTES
-    fits = REFINEMENT_BYTES / (REFINEMENT * 2 * frequencies * 16 * 3)
-    if not tolerance or fits <= n_cells:  # (a refinement has more cells than the first solve)
-        return 0, []
-    held, piece, tables = 0, 0, []
-    for k in range(1, MAX_REFINEMENTS + 1):
-        most = n_cells + (MAX_REFINEMENT_FACTOR ** k - 1.0) * float(cells[tolerance].sum())
-        refined = int(np.ceil(min(most, fits))) + k * len(tolerance)  # (each vessel's count is rounded up)
-        nodes, branches = _unknowns(network, refined)
-        fine_nodes, fine_branches = _unknowns(network, REFINEMENT * refined)
-        rows, fine = _fine_piece(fine_nodes, fine_branches, frequencies)
-        piece = max(piece, fine)
-        held += (_result_bytes(nodes, branches, frequencies) + _circuit_bytes(network, (1 + REFINEMENT) * refined)
-                 + WORK_BYTES_PER_UNKNOWN * (nodes + branches + fine_nodes + fine_branches))
-        tables += [_tables(nodes, branches, frequencies), _tables(fine_nodes, fine_branches, rows)]
-    return held + piece, tables
-
-
 def check_budget(job: JobEstimate, max_memory=None) -> None:
     """Refuse ``job`` when it needs more than the limit (:func:`memory_limit`), saying what to change."""
     limit = memory_limit(max_memory)
@@ -278,3 +302,34 @@ def check_budget(job: JobEstimate, max_memory=None) -> None:
                      "coarser discretisation (a larger [discretisation] tolerance, cells = N, or exact cells), "
                      + ("leave out the error estimate (--no-error-estimate), " if job.error_estimate else "")
                      + "or raise the limit (solve(..., max_memory=...), --max-memory)")
+
+
+def check_refinement(held, network: Network, cells, f, max_memory=None) -> str | None:
+    """None when a refinement of ``network`` to ``cells`` (per vessel) at frequencies ``f`` fits the limit
+    (:func:`memory_limit`) beside the solutions ``held``, else the sentence saying why it is not made.
+
+    Called by :func:`~lineanalog.frequency.error_estimate.refine_to_tolerance` before each refinement, with the
+    cell counts it would build.  The refinement's solve and its estimate are counted as :func:`estimate` counts a
+    first run; each solution held (the caller's first, and the last refinement while the next is made) as the run
+    that made it (its results and circuits, and what the pool and the kernels keep of its solves for the next one,
+    which its own count bounds)."""
+    limit = memory_limit(max_memory)
+    if limit is None:
+        return None
+    f = np.asarray(f, dtype=float)
+    f_max = float(np.max(f))
+    before = sum(estimate(s.circuit.network, f.size, f_max, estimate_error=True,
+                          cells=np.bincount(s.circuit.cell_vessel, minlength=len(s.circuit.network.vessels))
+                          ).total_bytes for s in held)
+    job = estimate(network, f.size, f_max, estimate_error=True, cells=cells)
+    need = before + job.total_bytes
+    if need <= limit:
+        return None
+    where = (f"the limit given, {format_bytes(limit)}" if max_memory is not None else
+             f"{DEFAULT_FRACTION:.0%} of the memory available now, {format_bytes(limit)}")
+    solutions = "solution" if len(held) == 1 else f"{len(held)} solutions"
+    return (f"a refinement to {job.cells:,} cells was not made: it needs about {format_bytes(job.total_bytes)} "
+            f"besides the {format_bytes(before)} that the {solutions} before it hold, {format_bytes(need)} in all, "
+            f"more than {where}; raise the limit to {format_bytes(need)} (--max-memory, solve(..., max_memory=...)) "
+            "or ask for fewer frequencies to have it refined, or leave out the error estimate "
+            "(--no-error-estimate) to skip the estimate and its refinements")

@@ -294,7 +294,7 @@ def _tolerance_vessels(network) -> list:
     return chosen
 
 
-def refine_to_tolerance(solution, solve, estimate: ErrorEstimate):
+def refine_to_tolerance(solution, solve, estimate: ErrorEstimate, max_memory=None):
     """A solution whose estimated error meets the tolerance rule, refining where the a-priori law fell short.
 
     The law of :func:`lineanalog.circuit.cells.cells_for_tolerance` bounds the error of the propagation along each
@@ -304,8 +304,11 @@ def refine_to_tolerance(solution, solve, estimate: ErrorEstimate):
     the tolerance rule, those vessels get (estimate / tolerance)^(1/p) × 1.2 times their cells (at most
     :data:`MAX_REFINEMENT_FACTOR`, and only while the refined estimate fits in :data:`REFINEMENT_BYTES`) and the
     network is solved and estimated again, up to :data:`MAX_REFINEMENTS` times; fixed counts (``cells = N``) are never
-    changed.  Returns (solution, estimate); warns with :class:`DiscretisationWarning`, naming the worst
-    frequency, if the tolerance is still not met (a frequency on an exact resonance of a lossless network).
+    changed.  Before each refinement :func:`lineanalog.frequency.budget.check_refinement` counts its memory, with
+    its cell counts, beside the solutions held (``max_memory``, as :func:`~lineanalog.frequency.solver.solve`'s);
+    one that would pass the limit is not made.  Returns (solution, estimate); warns with
+    :class:`DiscretisationWarning`, naming the worst frequency (and the memory, where the budget stopped it), if
+    the tolerance is still not met (a frequency on an exact resonance of a lossless network).
     """
     import warnings
 
@@ -314,6 +317,7 @@ def refine_to_tolerance(solution, solve, estimate: ErrorEstimate):
     if not chosen:
         return solution, estimate
     tolerance = min(tol for _, tol in chosen)
+    first, over_budget = solution, None  # (the caller holds the first solution while it refines)
     for _ in range(MAX_REFINEMENTS):
         zin, p, _f = estimate.worst_away_from_resonances(tolerance)
         worst = max(np.nan_to_num(zin, nan=np.inf), p)
@@ -324,18 +328,28 @@ def refine_to_tolerance(solution, solve, estimate: ErrorEstimate):
         refined_cells = counts.sum() + sum((factor - 1.0) * counts[vi] for vi, _tol in chosen)
         if REFINEMENT * refined_cells * 2 * solution.f.size * 16 * 3 > REFINEMENT_BYTES:
             break  # the estimate of the refined network would not fit: warn below instead
-        vessels = list(network.vessels)
+        vessels, cells = list(network.vessels), counts.copy()
         for vi, _tol in chosen:
             layout = solution.circuit.layouts[vi]
+            cells[vi] = int(np.ceil(counts[vi] * factor))
             vessels[vi] = dataclasses.replace(vessels[vi], discretisation={
-                "shape": layout.shape, "cells": int(np.ceil(counts[vi] * factor))})
+                "shape": layout.shape, "cells": int(cells[vi])})
         refined = dataclasses.replace(network, vessels=vessels, check_on_init=False)
+        from lineanalog.frequency import budget  # (budget imports this module's constants)
+
+        held = [first] if solution is first else [first, solution]
+        over_budget = budget.check_refinement(held, refined, cells, solution.f, max_memory)
+        if over_budget is not None:
+            break
         circuit = build_circuit(refined, float(np.max(solution.f)), warn_cutoff=False)
         solution = solve(network, solution.f, circuit=circuit)
         estimate = estimate_discretisation_error(solution, solve)
     name = network.title or network.origin or "network"
     zin, p, f_worst = estimate.worst_away_from_resonances(tolerance)
-    if not (max(zin, p) <= tolerance):
+    if over_budget is not None:
+        warnings.warn(f"{name}: the estimated discretisation error ({max(zin, p):.2g}, at {f_worst:g} Hz) exceeds "
+                      f"the tolerance {tolerance:g}; {over_budget}", DiscretisationWarning, stacklevel=3)
+    elif not (max(zin, p) <= tolerance):
         warnings.warn(f"{name}: the estimated discretisation error ({max(zin, p):.2g}, at {f_worst:g} Hz) exceeds "
                       f"the tolerance {tolerance:g} after refinement; leave that frequency out, add losses, or use "
                       "exact cells", DiscretisationWarning, stacklevel=3)

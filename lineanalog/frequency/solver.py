@@ -163,7 +163,9 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
     max_memory : int, float or str, optional
         The most memory the job may need (bytes, or ``"4 GB"``); default 80 % of the memory available now.  The
         size is estimated before anything is built (:mod:`lineanalog.frequency.budget`) and a job above the limit
-        is refused with a :class:`~lineanalog.errors.SolveError` giving the numbers.
+        is refused with a :class:`~lineanalog.errors.SolveError` giving the numbers.  With ``estimate_error``, a
+        refinement that would pass the limit is not made: the solution already solved is returned with its
+        estimate, and a :class:`~lineanalog.frequency.error_estimate.DiscretisationWarning` gives the numbers.
     out : Solution, optional
         A previous Solution of the same circuit and number of frequencies whose arrays are overwritten and reused
         (a fresh large allocation is slow: every page faults on first touch).  ``out`` then shares them.  Without
@@ -309,7 +311,7 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
 
         estimate = estimate_discretisation_error(solution, again)
         if given_circuit is None:  # a circuit handed in is used as it is
-            solution, estimate = refine_to_tolerance(solution, again, estimate)
+            solution, estimate = refine_to_tolerance(solution, again, estimate, max_memory=max_memory)
         solution.error_estimate = estimate
     return solution
 

@@ -105,12 +105,14 @@ def test_a_fixed_cell_count_above_the_limit_is_refused_when_read():
 
 @pytest.mark.parametrize("name, count", [("adan56", 1000), ("pwdb-baseline", 81)])
 def test_a_run_with_the_error_estimate_holds_what_the_estimate_counts(name, count, monkeypatch):
-    """What a ``run`` holds at its peak (the solve with its estimate, then the residual), from the arrays it makes:
-    the result arrays and the finer solve's pieces by their nbytes, everything lineanalog allocates by tracemalloc's
-    count of bytes (the same for the same code on any machine: no resident-memory figure, which is the machine's).
-    The estimate leaves out the interpreter's and the libraries' own memory (lineanalog.frequency.budget's
-    docstring: 170-230 MB measured).  adan56 at 1000 f is the large case (pieces of the finer solve, and no
-    refinement fits); pwdb-baseline at 81 f is refined (its tolerance rule) while the first solution is held."""
+    """What a ``run`` holds at its peak (the solve with its estimate, a refinement, then the residual), from the
+    arrays it makes: the result arrays and the finer solve's pieces by their nbytes, everything lineanalog allocates
+    by tracemalloc's count of bytes (the same for the same code on any machine: no resident-memory figure, which is
+    the machine's).  The estimate leaves out the interpreter's and the libraries' own memory
+    (lineanalog.frequency.budget's docstring: 170-230 MB measured).  adan56 at 1000 f is the large case (pieces of
+    the finer solve, and no refinement fits); pwdb-baseline at 81 f is refined once (its tolerance rule) while the
+    first solution is held: the count up front is the first run's, and the refinement's is the check made before
+    it, with the cells it then builds."""
     import importlib.util
     import tracemalloc
 
@@ -125,7 +127,7 @@ def test_a_run_with_the_error_estimate_holds_what_the_estimate_counts(name, coun
     elif count >= 1000:
         pytest.skip("the numpy path's finer solve of adan56 at 1000 f takes minutes")
     job = budget.estimate(network, f.size, float(f.max()), estimate_error=True)
-    pieces, finer = [], error_estimate._finer_solve
+    pieces, finer, checks, check = [], error_estimate._finer_solve, [], budget.check_refinement
 
     def recording(solution, fine_network, fine_circuit, solve):
         def piece(*args, **options):
@@ -134,7 +136,12 @@ def test_a_run_with_the_error_estimate_holds_what_the_estimate_counts(name, coun
             return fine
         return finer(solution, fine_network, fine_circuit, piece)
 
+    def checking(held, refined, cells, frequencies, max_memory=None):
+        checks.append(([s.circuit.n_cells for s in held], np.array(cells)))
+        return check(held, refined, cells, frequencies, max_memory)
+
     monkeypatch.setattr(error_estimate, "_finer_solve", recording)
+    monkeypatch.setattr(budget, "check_refinement", checking)
     memory.release()
     tracemalloc.start()
     try:
@@ -150,12 +157,16 @@ def test_a_run_with_the_error_estimate_holds_what_the_estimate_counts(name, coun
     # estimate's three arrays where T cells on the compiled path keep two (3/2 when nodes ≈ branches), its counts
     # above the circuit's by at most a node per network node and a branch per vessel: within 2x
     assert first_rows == job.fine_frequencies and first_piece <= job.fine_bytes <= 2 * first_piece
-    if refined:  # a refinement's solve and its pieces, counted apart
-        assert 0 < max(p for _, p in pieces[1:]) + _held(solution) <= job.refinement_bytes
+    if refined:  # the refinement was checked once, beside the first solution, with the cells then built
+        (held, cells), = checks
+        assert held == [job.cells]
+        assert np.array_equal(cells, np.bincount(solution.circuit.cell_vessel, minlength=len(network.vessels)))
+        second = budget.estimate(solution.circuit.network, f.size, float(f.max()), estimate_error=True, cells=cells)
+        assert job.total_bytes + second.total_bytes >= peak  # what the check counted, at the run's peak
+        assert _held(solution) <= second.result_bytes <= 2 * _held(solution)
     else:
-        assert _held(solution) <= job.result_bytes <= 2 * _held(solution)  # (the same counts)
-    assert job.total_bytes >= peak  # every array a run makes, at its peak, within the estimate
-    if not refined:
+        assert checks == [] and _held(solution) <= job.result_bytes <= 2 * _held(solution)  # (the same counts)
+        assert job.total_bytes >= peak  # every array a run makes, at its peak, within the estimate
         # and not a loose bound on the large case: within 2x (as the results and pieces are), though its chunk
         # tables are counted at the numpy path's bound (CHUNK_TABLE_BYTES), where the compiled path's are smaller
         assert job.total_bytes <= 2 * peak
@@ -165,3 +176,128 @@ def _held(solution) -> int:
     """Bytes of a Solution's result arrays (T cells' flow samples are the branch flows themselves)."""
     held = solution.pressure_nodes.nbytes + solution.branch_flow.nbytes
     return held + (0 if solution.flow_samples is solution.branch_flow else solution.flow_samples.nbytes)
+
+
+# uniform-open (a lossless tube, open end) at 6 Hz, near its quarter-wave pole at 6.25 Hz: the tolerance rule's 42
+# cells estimate an error above 1e-3 there, and one refinement (to 58 cells) meets it: a refinement in milliseconds
+REFINED_AT = [6.0]
+
+
+def _first_and_refined(monkeypatch):
+    """(the count up front, the cells and held solutions each refinement was checked with) of uniform-open at 6 Hz."""
+    checks, check = [], budget.check_refinement
+
+    def checking(held, refined, cells, f, max_memory=None):
+        checks.append(([s.circuit.n_cells for s in held], np.array(cells), max_memory))
+        return check(held, refined, cells, f, max_memory)
+
+    monkeypatch.setattr(budget, "check_refinement", checking)
+    network = lineanalog.examples.load("uniform-open")
+    return network, budget.estimate(network, 1, REFINED_AT[0], estimate_error=True), checks
+
+
+def test_each_refinement_is_checked_with_the_cells_it_builds(monkeypatch):
+    network, first, checks = _first_and_refined(monkeypatch)
+    solution = lineanalog.solve(network, f=REFINED_AT, estimate_error=True, max_memory="1 GB")
+    assert solution.circuit.n_cells > first.cells  # refined (so that the check is what is tested)
+    (held, cells, limit), = checks  # once: the refined estimate meets the tolerance
+    assert held == [first.cells] and limit == "1 GB"  # beside the first solution, against the limit given
+    assert cells.tolist() == [solution.circuit.n_cells]  # the counts the refinement then built
+    assert solution.discretisation_error().cells == solution.circuit.n_cells
+
+
+def test_a_refinement_past_the_limit_is_not_made_and_the_warning_gives_the_numbers(monkeypatch):
+    """A limit that the first solve and its estimate fit (their count exactly) but the refinement beside them does
+    not: the solution already made is returned with its own estimate, and one DiscretisationWarning says which
+    refinement was not made, what it would need and what the limit was."""
+    from lineanalog.frequency.error_estimate import DiscretisationWarning
+
+    network, first, checks = _first_and_refined(monkeypatch)
+    with pytest.warns(DiscretisationWarning) as caught:
+        solution = lineanalog.solve(network, f=REFINED_AT, estimate_error=True, max_memory=first.total_bytes)
+    assert len(caught) == 1
+    (held, cells, _), = checks
+    second = budget.estimate(network, 1, REFINED_AT[0], estimate_error=True, cells=cells)
+    need = budget.format_bytes(first.total_bytes + second.total_bytes)  # the first run's count and the refinement's
+    message = str(caught[0].message)
+    assert f"a refinement to {int(cells.sum()):,} cells was not made" in message
+    assert f"{need} in all, more than the limit given, {budget.format_bytes(first.total_bytes)}" in message
+    assert "--max-memory" in message and "fewer frequencies" in message and "--no-error-estimate" in message
+    estimate = solution.discretisation_error()
+    assert solution.circuit.n_cells == estimate.cells == first.cells  # unrefined, with the estimate of what it is
+    assert f"({max(estimate.worst()[:2]):.2g}, at 6 Hz) exceeds the tolerance 0.001" in message
+
+
+def test_the_count_up_front_leaves_refinements_to_their_check():
+    """The count before the solve is the first run's: refinements are counted when they are made, so the 1000-cell
+    first estimate of a tolerance-rule network is counted as such and not at the cells a refinement might reach."""
+    network = lineanalog.examples.load("uniform-open")
+    with_rule = budget.estimate(network, 81, 20.0, estimate_error=True)
+    fixed = budget.estimate(network, 81, 20.0, estimate_error=True, cells=[with_rule.cells])
+    assert with_rule == fixed  # the same counts whether or not the vessels may be refined later
+
+
+def test_the_loop_scratch_bound_holds_the_kernels_scratch():
+    """loop_scratch_bytes against the rows the loop kernel takes (kernels.loops._scratch_rows, with the check and
+    every node, on two threads), for the circuits of the bundled networks with loops and their estimates' (three
+    times the cells): a bound, which fails if an ancestor of a chord end were left out of the vessels it counts."""
+    pytest.importorskip("numba")
+    from lineanalog.circuit.cells import build_circuit
+    from lineanalog.frequency import error_estimate
+    from lineanalog.frequency.kernels import LANES
+    from lineanalog.frequency.kernels import loops as kernel_loops
+    from lineanalog.frequency.loops import loop_plan
+
+    for name in ("pwdb-baseline", "circle-of-willis"):
+        network = lineanalog.examples.load(name)
+        circuit = build_circuit(network, 20.0)
+        for c in (circuit, build_circuit(error_estimate._refined_network(circuit), 20.0, warn_cutoff=False)):
+            plan = loop_plan(c)
+            rows = kernel_loops._scratch_rows(plan.ppos.size, plan.anc_pos.size, plan.n_chords, True)
+            counts = np.bincount(c.cell_vessel, minlength=len(network.vessels))
+            bound = budget.loop_scratch_bytes(network, counts, c.n_nodes)
+            assert 2 * 8 * LANES * rows <= bound, name
+    assert budget.loop_scratch_bytes(lineanalog.examples.load("adan56"), [10] * 77, 1000) == 0  # a tree: none
+
+
+def test_a_small_network_runs_under_a_small_limit_and_a_refused_job_writes_nothing(tmp_path):
+    """fig5-tube's first run and estimate need a few tens of MB (tracemalloc: lineanalog's own arrays), so 256 MB
+    lets it run; a limit its count does not fit is refused before anything is written."""
+    command = [sys.executable, "-m", "lineanalog", "run", "fig5-tube", "--no-plots"]
+    done = subprocess.run(command + ["-o", str(tmp_path / "ok"), "--max-memory", "256MB"], capture_output=True,
+                          text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "ok" / "results.npz").exists()
+    network = lineanalog.examples.load("fig5-tube")
+    job = budget.estimate(network, network.frequencies.size, float(network.frequencies.max()), estimate_error=True)
+    refused = subprocess.run(command + ["-o", str(tmp_path / "no"), "--max-memory", str(job.total_bytes - 1)],
+                             capture_output=True, text=True, check=False)
+    assert refused.returncode == 1 and "more than the limit given" in refused.stderr
+    assert len(refused.stderr.strip().splitlines()) == 1 and not (tmp_path / "no").exists()
+
+
+def test_run_with_a_refinement_past_the_limit_warns_and_writes_or_under_strict_warnings_writes_nothing(tmp_path):
+    """``lineanalog run`` of uniform-open at 6 Hz with the limit at its first run's count: by default the run
+    completes, its one warning line naming the refinement not made; where warnings are errors
+    (LINEANALOG_STRICT_WARNINGS and -W error, as this suite runs its commands) it stops with that message and
+    leaves no output folder, not a half-written one."""
+    import os
+    from pathlib import Path
+
+    origin = lineanalog.examples.load("uniform-open").origin
+    if not (origin and os.path.exists(origin)):
+        pytest.skip("the bundled netlist's file is not on disk")
+    path = tmp_path / "open-6Hz.toml"
+    text = Path(origin).read_text(encoding="utf-8")
+    path.write_text(text.replace("frequency_range = { start = 0, stop = 20, count = 81 }", "frequencies = [6.0]"))
+    limit = str(budget.estimate(lineanalog.read_netlist(path), 1, 6.0, estimate_error=True).total_bytes)
+    command = ["-m", "lineanalog", "run", str(path), "--no-plots", "--max-memory", limit, "-o"]
+    quiet = {k: v for k, v in os.environ.items() if k != "LINEANALOG_STRICT_WARNINGS"}
+    done = subprocess.run([sys.executable, *command, str(tmp_path / "ok")], capture_output=True, text=True,
+                          check=False, env=quiet)
+    assert done.returncode == 0, done.stderr
+    assert "cells was not made" in done.stderr and (tmp_path / "ok" / "results.npz").exists()
+    strict = subprocess.run([sys.executable, "-W", "error", *command, str(tmp_path / "no")], capture_output=True,
+                            text=True, check=False)
+    assert strict.returncode == 1 and "cells was not made" in strict.stderr
+    assert not (tmp_path / "no").exists()
