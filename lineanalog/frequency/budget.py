@@ -64,6 +64,7 @@ CHUNK_TABLE_BYTES = 256 << 20  # the element tables of one chunk of frequencies 
 RESIDUAL_ROWS_BYTES = 1 << 18  # Solution.residual's chunk: this many complex values a row of nodes, at most
 RESIDUAL_ARRAYS = 16  # its temporaries of one chunk alive at once (tracemalloc, adan56 at 1000 f: 14 of 4.2 MB)
 LOOP_THREADS = 2  # the loop kernel's scratch arrays: one per thread of a solve (frequency.loops._run_loop_kernel)
+KEPT_TABLE_BYTES = 64 << 20  # the compiled path's chunk table kept for the next solve (compiled_tree._kept_table)
 
 _UNITS = {"": 1, "b": 1, "k": 1e3, "kb": 1e3, "m": 1e6, "mb": 1e6, "g": 1e9, "gb": 1e9, "t": 1e12, "tb": 1e12,
           "kib": 1 << 10, "mib": 1 << 20, "gib": 1 << 30, "tib": 1 << 40}
@@ -90,6 +91,9 @@ class JobEstimate:
     loop_bytes : int
         The loop kernel's scratch (of the solve and, with the estimate, of its finer solve; 0 for a tree), part of
         ``work_bytes``.
+    transient_bytes : int
+        The largest of the phases' transient arrays (a chunk's tables, the residual's temporaries), part of
+        ``work_bytes``.
     """
 
     cells: int
@@ -103,10 +107,18 @@ class JobEstimate:
     fine_bytes: int = 0
     fine_frequencies: int = 0
     loop_bytes: int = 0
+    transient_bytes: int = 0
 
     @property
     def total_bytes(self) -> int:
         return self.result_bytes + self.circuit_bytes + self.work_bytes + self.fine_bytes
+
+    @property
+    def held_bytes(self) -> int:
+        """What the run leaves behind while its solution is held: all it counts but its transient arrays, of which
+        the compiled path keeps one chunk table (at most :data:`KEPT_TABLE_BYTES`) for the next solve; the result
+        pool keeps its finer solve's pieces and the loop kernel its scratch, both counted."""
+        return self.total_bytes - self.transient_bytes + min(self.transient_bytes, KEPT_TABLE_BYTES)
 
     def describe(self) -> str:
         """One line: counts and the memory they need."""
@@ -125,6 +137,15 @@ def format_bytes(n: float) -> str:
         if n >= size:
             return f"{n / size:.3g} {unit}"
     return f"{int(n)} B"
+
+
+def _round_up(n: float) -> float:
+    """``n`` rounded up to the three significant digits :func:`format_bytes` shows, so that a limit read off the
+    message is never below it."""
+    if n <= 0:
+        return n
+    step = 10.0 ** (np.floor(np.log10(n)) - 2)
+    return float(np.ceil(n / step) * step)
 
 
 def parse_bytes(value) -> float:
@@ -206,7 +227,7 @@ def estimate(network: Network, frequencies: int, f_max: float, *, shape: str | N
     return JobEstimate(cells=n_cells, nodes=nodes, branches=branches, frequencies=frequencies,
                        result_bytes=int(result), circuit_bytes=int(circuit), work_bytes=int(work),
                        error_estimate=estimate_error, fine_bytes=int(fine), fine_frequencies=int(fine_rows),
-                       loop_bytes=int(loops))
+                       loop_bytes=int(loops), transient_bytes=int(max(transient)))
 
 
 def loop_scratch_bytes(network: Network, cells, nodes: int) -> int:
@@ -308,11 +329,12 @@ def check_refinement(held, network: Network, cells, f, max_memory=None) -> str |
     """None when a refinement of ``network`` to ``cells`` (per vessel) at frequencies ``f`` fits the limit
     (:func:`memory_limit`) beside the solutions ``held``, else the sentence saying why it is not made.
 
-    Called by :func:`~lineanalog.frequency.error_estimate.refine_to_tolerance` before each refinement, with the
-    cell counts it would build.  The refinement's solve and its estimate are counted as :func:`estimate` counts a
-    first run; each solution held (the caller's first, and the last refinement while the next is made) as the run
-    that made it (its results and circuits, and what the pool and the kernels keep of its solves for the next one,
-    which its own count bounds)."""
+    Asked by :func:`~lineanalog.frequency.error_estimate.refine_to_tolerance` before each refinement (the solver
+    hands it this function with its ``max_memory``), with the cell counts it would build.  The refinement's solve
+    and its estimate are counted as :func:`estimate` counts a first run; each solution held (the caller's first,
+    and the last refinement while the next is made) by what the run that made it leaves behind
+    (:attr:`JobEstimate.held_bytes`: its results and circuits, and what the pool and the kernels keep of its solves
+    for the next one; its residual comes after the refinements)."""
     limit = memory_limit(max_memory)
     if limit is None:
         return None
@@ -320,16 +342,16 @@ def check_refinement(held, network: Network, cells, f, max_memory=None) -> str |
     f_max = float(np.max(f))
     before = sum(estimate(s.circuit.network, f.size, f_max, estimate_error=True,
                           cells=np.bincount(s.circuit.cell_vessel, minlength=len(s.circuit.network.vessels))
-                          ).total_bytes for s in held)
+                          ).held_bytes for s in held)
     job = estimate(network, f.size, f_max, estimate_error=True, cells=cells)
     need = before + job.total_bytes
     if need <= limit:
         return None
     where = (f"the limit given, {format_bytes(limit)}" if max_memory is not None else
              f"{DEFAULT_FRACTION:.0%} of the memory available now, {format_bytes(limit)}")
-    solutions = "solution" if len(held) == 1 else f"{len(held)} solutions"
+    solutions = "solution before it holds" if len(held) == 1 else f"{len(held)} solutions before it hold"
     return (f"a refinement to {job.cells:,} cells was not made: it needs about {format_bytes(job.total_bytes)} "
-            f"besides the {format_bytes(before)} that the {solutions} before it hold, {format_bytes(need)} in all, "
-            f"more than {where}; raise the limit to {format_bytes(need)} (--max-memory, solve(..., max_memory=...)) "
+            f"besides the {format_bytes(before)} that the {solutions}, {format_bytes(need)} in all, more than "
+            f"{where}; raise the limit to {format_bytes(_round_up(need))} (--max-memory, solve(..., max_memory=...)) "
             "or ask for fewer frequencies to have it refined, or leave out the error estimate "
             "(--no-error-estimate) to skip the estimate and its refinements")

@@ -294,7 +294,7 @@ def _tolerance_vessels(network) -> list:
     return chosen
 
 
-def refine_to_tolerance(solution, solve, estimate: ErrorEstimate, max_memory=None):
+def refine_to_tolerance(solution, solve, estimate: ErrorEstimate, check_memory=None):
     """A solution whose estimated error meets the tolerance rule, refining where the a-priori law fell short.
 
     The law of :func:`lineanalog.circuit.cells.cells_for_tolerance` bounds the error of the propagation along each
@@ -304,9 +304,10 @@ def refine_to_tolerance(solution, solve, estimate: ErrorEstimate, max_memory=Non
     the tolerance rule, those vessels get (estimate / tolerance)^(1/p) × 1.2 times their cells (at most
     :data:`MAX_REFINEMENT_FACTOR`, and only while the refined estimate fits in :data:`REFINEMENT_BYTES`) and the
     network is solved and estimated again, up to :data:`MAX_REFINEMENTS` times; fixed counts (``cells = N``) are never
-    changed.  Before each refinement :func:`lineanalog.frequency.budget.check_refinement` counts its memory, with
-    its cell counts, beside the solutions held (``max_memory``, as :func:`~lineanalog.frequency.solver.solve`'s);
-    one that would pass the limit is not made.  Returns (solution, estimate); warns with
+    changed.  Before each refinement ``check_memory(held, refined network, cells per vessel, f)`` is asked
+    whether its memory fits beside the solutions held (the solver passes
+    :func:`lineanalog.frequency.budget.check_refinement` with its ``max_memory``): where it returns a reason the
+    refinement is not made.  Returns (solution, estimate); warns with
     :class:`DiscretisationWarning`, naming the worst frequency (and the memory, where the budget stopped it), if
     the tolerance is still not met (a frequency on an exact resonance of a lossless network).
     """
@@ -335,10 +336,8 @@ def refine_to_tolerance(solution, solve, estimate: ErrorEstimate, max_memory=Non
             vessels[vi] = dataclasses.replace(vessels[vi], discretisation={
                 "shape": layout.shape, "cells": int(cells[vi])})
         refined = dataclasses.replace(network, vessels=vessels, check_on_init=False)
-        from lineanalog.frequency import budget  # (budget imports this module's constants)
-
         held = [first] if solution is first else [first, solution]
-        over_budget = budget.check_refinement(held, refined, cells, solution.f, max_memory)
+        over_budget = None if check_memory is None else check_memory(held, refined, cells, solution.f)
         if over_budget is not None:
             break
         circuit = build_circuit(refined, float(np.max(solution.f)), warn_cutoff=False)

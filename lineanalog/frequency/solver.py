@@ -38,7 +38,7 @@ import numpy as np
 from lineanalog.circuit.cells import Circuit, build_circuit, cell_counts
 from lineanalog.compiled import START_SECONDS, compiled_module, numba_allowed
 from lineanalog.errors import SolveError
-from lineanalog.frequency import memory, residual
+from lineanalog.frequency import budget, memory, residual
 from lineanalog.frequency.assembly import assemble, check_steady, flow_samples
 from lineanalog.frequency.budget import check_budget
 from lineanalog.frequency.budget import estimate as job_estimate
@@ -311,7 +311,10 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
 
         estimate = estimate_discretisation_error(solution, again)
         if given_circuit is None:  # a circuit handed in is used as it is
-            solution, estimate = refine_to_tolerance(solution, again, estimate, max_memory=max_memory)
+            def check_memory(held, refined, cells, frequencies):  # (budget.check_refinement: looked up here)
+                return budget.check_refinement(held, refined, cells, frequencies, max_memory)
+
+            solution, estimate = refine_to_tolerance(solution, again, estimate, check_memory)
         solution.error_estimate = estimate
     return solution
 

@@ -162,7 +162,7 @@ def test_a_run_with_the_error_estimate_holds_what_the_estimate_counts(name, coun
         assert held == [job.cells]
         assert np.array_equal(cells, np.bincount(solution.circuit.cell_vessel, minlength=len(network.vessels)))
         second = budget.estimate(solution.circuit.network, f.size, float(f.max()), estimate_error=True, cells=cells)
-        assert job.total_bytes + second.total_bytes >= peak  # what the check counted, at the run's peak
+        assert job.held_bytes + second.total_bytes >= peak  # what the check counted, at the run's peak
         assert _held(solution) <= second.result_bytes <= 2 * _held(solution)
     else:
         assert checks == [] and _held(solution) <= job.result_bytes <= 2 * _held(solution)  # (the same counts)
@@ -218,11 +218,13 @@ def test_a_refinement_past_the_limit_is_not_made_and_the_warning_gives_the_numbe
     assert len(caught) == 1
     (held, cells, _), = checks
     second = budget.estimate(network, 1, REFINED_AT[0], estimate_error=True, cells=cells)
-    need = budget.format_bytes(first.total_bytes + second.total_bytes)  # the first run's count and the refinement's
+    need = budget.format_bytes(first.held_bytes + second.total_bytes)  # what the first run holds, the refinement
     message = str(caught[0].message)
     assert f"a refinement to {int(cells.sum()):,} cells was not made" in message
     assert f"{need} in all, more than the limit given, {budget.format_bytes(first.total_bytes)}" in message
     assert "--max-memory" in message and "fewer frequencies" in message and "--no-error-estimate" in message
+    raise_to = message.split("raise the limit to ")[1].split(" (")[0]  # a limit read off the message suffices
+    assert budget.parse_bytes(raise_to) >= first.held_bytes + second.total_bytes
     estimate = solution.discretisation_error()
     assert solution.circuit.n_cells == estimate.cells == first.cells  # unrefined, with the estimate of what it is
     assert f"({max(estimate.worst()[:2]):.2g}, at 6 Hz) exceeds the tolerance 0.001" in message
