@@ -303,3 +303,32 @@ def test_run_with_a_refinement_past_the_limit_warns_and_writes_or_under_strict_w
                             text=True, check=False)
     assert strict.returncode == 1 and "cells was not made" in strict.stderr
     assert not (tmp_path / "no").exists()
+
+
+@pytest.mark.parametrize("name", ["bifurcation", "fig5-tube"])
+def test_a_small_network_is_counted_above_what_it_holds_and_within_three_times(name):
+    """The small networks the count had put at 318 and 483 MB (they hold about 10 MB): the first solve and its
+    estimate, then the residual, on the numpy path that a small ``run`` takes (numba is not loaded for it), against
+    tracemalloc's peak of every array they make.  The bound: every term counts its arrays from above.  The factor:
+    the largest term is the finer solve's chunk tables, counted at sixteen complex values per unknown and frequency
+    where the numpy path's tables hold 6.2 (bifurcation) and 8.0 (fig5-tube: tracemalloc, a solve less its result
+    arrays), so 2-2.6x; the results are counted as three arrays where T cells keep two (1.5x), the finer solve's
+    pieces within 2x (above): the sum within 3x."""
+    import tracemalloc
+
+    from lineanalog.frequency import memory
+
+    network = lineanalog.examples.load(name)
+    f = network.frequencies
+    job = budget.estimate(network, f.size, float(f.max()), estimate_error=True)
+    lineanalog.solve(network, f=f, estimate_error=True, backend="numpy")  # (the imports' own allocations first)
+    memory.release()
+    tracemalloc.start()
+    try:
+        solution = lineanalog.solve(network, f=f, estimate_error=True, backend="numpy")
+        solution.residual()
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert solution.circuit.n_cells == job.cells  # (not refined: the first run is all there is)
+    assert peak <= job.total_bytes <= 3 * peak
