@@ -10,9 +10,10 @@ The limit is ``max_memory`` when given (bytes, or a string such as ``"4 GB"``), 
 the memory the operating system reports available now (Linux ``MemAvailable``; where nothing is reported there is
 no default limit).  The figures per cell were measured with tracemalloc on ladders of 10⁴–10⁵ cells and on the
 55-artery tree; they are upper estimates of the arrays lineanalog makes, not of Python's or the libraries' own
-overheads: the interpreter, numpy, SciPy, numba and its loaded kernels, which no estimate here counts (measured once,
-the peak resident memory of a process that solved a tiny network with the compiled kernels and its error estimate:
-173 MB with the tree kernels, 229 MB with the loop method's; 29 MB for the imports of ``lineanalog run`` alone).
+overheads: the interpreter, numpy, SciPy, numba and its loaded kernels, which no estimate here counts (the peak
+resident memory of a process that solved a tiny network at two frequencies with its error estimate, 2026-12-24:
+56 MB on the numpy path, which a small ``lineanalog run`` takes, 172 MB with the tree kernels, 181 MB with the loop
+kernel's; 28 MB for the imports of ``lineanalog run`` alone).
 
 The tables of a chunk are counted at the numpy path's bound (``NUMPY_CHUNK_BYTES``,
 :func:`~lineanalog.frequency.compiled_tree.chunk_length`), as the path is chosen only once the circuit is built;
@@ -28,8 +29,10 @@ the loop kernel's scratch, kept for the next solve (:func:`loop_scratch_bytes`).
 copy of the results (:func:`lineanalog.io.results.write_npz`).
 
 A refinement (:func:`~lineanalog.frequency.error_estimate.refine_to_tolerance`) is not counted up front: whether
-one is made, and with how many cells, is known only once the first estimate is.  Before each, :func:`check_refinement`
-counts it with its real cell counts beside everything the solutions before it hold, and where that passes the limit
+one is made, and with how many cells, is known only once the first estimate is (counting every refinement the rule
+might make at its worst had put the bifurcation, which holds 10 MB, at 318 MB).  Before each,
+:func:`check_refinement` counts it with its real cell counts beside what the solutions before it hold
+(:attr:`JobEstimate.held_bytes`), and where that passes the limit
 the refinement is not made: the solution already solved, with its estimate, is returned, and a
 :class:`~lineanalog.frequency.error_estimate.DiscretisationWarning` gives the numbers and what to change.  A warning,
 not a refusal: the budget is kept either way, and the solution returned is a complete one whose estimate says how
