@@ -307,7 +307,8 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
         from lineanalog.frequency.error_estimate import estimate_discretisation_error, refine_to_tolerance
 
         def again(*args, **options):
-            return solve(*args, solver=solver, backend=backend, **options)
+            # (the finer and refined solves are held to the limit given, not to the default, as the whole run is)
+            return solve(*args, solver=solver, backend=backend, max_memory=max_memory, **options)
 
         estimate = estimate_discretisation_error(solution, again)
         if given_circuit is None:  # a circuit handed in is used as it is
