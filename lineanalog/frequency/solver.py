@@ -38,7 +38,7 @@ import numpy as np
 from lineanalog.circuit.cells import Circuit, build_circuit, cell_counts
 from lineanalog.compiled import START_SECONDS, compiled_module, numba_allowed
 from lineanalog.errors import SolveError
-from lineanalog.frequency import memory, residual
+from lineanalog.frequency import budget, memory, residual
 from lineanalog.frequency.assembly import assemble, check_steady, flow_samples
 from lineanalog.frequency.budget import check_budget
 from lineanalog.frequency.budget import estimate as job_estimate
@@ -163,7 +163,9 @@ def solve(network: Network, f=None, *, solver: str = "auto", shape: str | None =
     max_memory : int, float or str, optional
         The most memory the job may need (bytes, or ``"4 GB"``); default 80 % of the memory available now.  The
         size is estimated before anything is built (:mod:`lineanalog.frequency.budget`) and a job above the limit
-        is refused with a :class:`~lineanalog.errors.SolveError` giving the numbers.
+        is refused with a :class:`~lineanalog.errors.SolveError` giving the numbers.  With ``estimate_error``, a
+        refinement that would pass the limit is not made: the solution already solved is returned with its
+        estimate, and a :class:`~lineanalog.frequency.error_estimate.DiscretisationWarning` gives the numbers.
     out : Solution, optional
         A previous Solution of the same circuit and number of frequencies whose arrays are overwritten and reused
         (a fresh large allocation is slow: every page faults on first touch).  ``out`` then shares them.  Without
@@ -305,11 +307,15 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
         from lineanalog.frequency.error_estimate import estimate_discretisation_error, refine_to_tolerance
 
         def again(*args, **options):
-            return solve(*args, solver=solver, backend=backend, **options)
+            # (the finer and refined solves are held to the limit given, not to the default, as the whole run is)
+            return solve(*args, solver=solver, backend=backend, max_memory=max_memory, **options)
 
         estimate = estimate_discretisation_error(solution, again)
         if given_circuit is None:  # a circuit handed in is used as it is
-            solution, estimate = refine_to_tolerance(solution, again, estimate)
+            def check_memory(held, refined, cells, frequencies):  # (budget.check_refinement: looked up here)
+                return budget.check_refinement(held, refined, cells, frequencies, max_memory)
+
+            solution, estimate = refine_to_tolerance(solution, again, estimate, check_memory)
         solution.error_estimate = estimate
     return solution
 
