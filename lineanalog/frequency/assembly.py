@@ -39,7 +39,8 @@ class Excitation:
     omega : (nf,) angular frequencies
     series : (nf, n_branches) branch impedances z_b
     shunt : (nf, n_nodes) node admittances to ground (cells, terminations, source impedance)
-    injection : (nf, n_nodes) injected flows (only the source node is non-zero)
+    injection : (nf, n_nodes) injected flows (only the source node is non-zero); None from
+        :func:`assemble_injected`, which gives them per node
     fixed : dict node index -> (nf,) imposed pressures (open ends and a pressure source)
     cell_shunt : (nf, n_cells) cell shunt admittances, for the flow samples
     convective : None, or (e_f, e_t) of shape (nf, n_branches) each: the branch factors of a mean flow
@@ -288,12 +289,22 @@ def _boundary(circuit: Circuit, f: np.ndarray, omega: np.ndarray, layout: dict |
 
 def assemble(circuit: Circuit, f) -> Excitation:
     """Element values, terminations and source at frequencies ``f`` (Hz)."""
+    excitation, injected = assemble_injected(circuit, f)
+    injection = np.zeros_like(excitation.shunt)
+    for index, flow in injected.items():
+        injection[:, index] = flow
+    return dataclasses.replace(excitation, injection=injection)
+
+
+def assemble_injected(circuit: Circuit, f) -> tuple[Excitation, dict]:
+    """:func:`assemble` with the injected flows as {node index: (nf,) flow} (the source node's, if any) and
+    ``injection`` None: J is zero at every other node, and a check that reads J (``Solution.residual``) need not
+    make and scan a (frequencies × nodes) array of zeros for it (pwdb-baseline at 1000 f: 22 such arrays)."""
     f = np.atleast_1d(np.asarray(f, dtype=float))
     omega = 2.0 * np.pi * f
     cell_series, cell_shunt = circuit.cell_impedances(omega)
     series = (circuit.series_map @ cell_series.T).T
     shunt = (circuit.shunt_map @ cell_shunt.T).T
-    injection = np.zeros_like(shunt)
     boundary = _boundary(circuit, f, omega)
     convective = None
     if circuit.mean_flow is not None:
@@ -305,13 +316,14 @@ def assemble(circuit: Circuit, f) -> Excitation:
     for k, index in enumerate(boundary.nodes):
         shunt[:, index] += boundary.admittance[:, k]
     root = boundary.root
+    injected = {}
     if boundary.root_mode == 1:
         fixed[root] = boundary.pressure
     else:
         shunt[:, root] += boundary.source_admittance
-        injection[:, root] = boundary.injection
-    return Excitation(omega=omega, series=series, shunt=shunt, injection=injection, fixed=fixed,
-                      cell_shunt=cell_shunt, convective=convective)
+        injected[root] = boundary.injection
+    return Excitation(omega=omega, series=series, shunt=shunt, injection=None, fixed=fixed, cell_shunt=cell_shunt,
+                      convective=convective), injected
 
 
 def _total_head_boundary(circuit: Circuit, boundary: _Boundary, f: np.ndarray, omega: np.ndarray) -> _Boundary:

@@ -250,25 +250,29 @@ def _node_differences(solution, fine, plan=None) -> tuple[np.ndarray, np.ndarray
         return _node_differences_by_vessel(solution, fine)  # (never: node positions lie in the vessel)
     coarse_nodes, low, high, width, offset, take, between = plan
     difference, largest = np.zeros(nf), np.zeros(nf)
+    high_between, low_between, width_between, offset_between = high[between], low[between], width[between], offset[
+        between]
     step = max(1, (1 << 17) // max(coarse_nodes.size, 1))
     for start in range(0, nf, step):
         rows = slice(start, start + step)
         values = fine.pressure_nodes[rows]
         # a sample itself where a node is one (the interpolation's p.real + 1j p.imag differs from it in the sign
         # of a zero part at most, which no magnitude below sees)
-        on_fine = values[:, take]
+        on_fine = np.take(values, take, axis=1)  # (row-major, as the maxima along the rows read it)
         if between.size:
             parts = []
-            for part in (values.real, values.imag):
+            upper, lower = np.take(values, high_between, axis=1), np.take(values, low_between, axis=1)
+            for top, bottom in ((upper.real, lower.real), (upper.imag, lower.imag)):
                 with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-                    slope = (part[:, high[between]] - part[:, low[between]]) / width[between]
-                    parts.append(slope * offset[between] + part[:, low[between]])
+                    slope = (top - bottom) / width_between
+                    parts.append(slope * offset_between + bottom)
             on_fine[:, between] = parts[0] + 1j * parts[1]
-        if not np.isfinite(on_fine).all():  # np.interp's own fallbacks for non-finite slopes: vessel by vessel
-            return _node_differences_by_vessel(solution, fine)
-        coarse = solution.pressure_nodes[rows][:, coarse_nodes]
-        difference[rows] = np.maximum(difference[rows], np.max(np.abs(coarse - on_fine), axis=1))
+        if not np.isfinite(on_fine.view(float)).all():  # np.interp's own fallbacks for non-finite slopes: vessel
+            return _node_differences_by_vessel(solution, fine)  # by vessel (the float view: a third of the time)
         largest[rows] = np.maximum(largest[rows], np.max(np.abs(on_fine), axis=1))
+        away = np.take(solution.pressure_nodes[rows], coarse_nodes, axis=1)
+        away -= on_fine  # (a gathered copy: P − P_fine in its place)
+        difference[rows] = np.maximum(difference[rows], np.max(np.abs(away), axis=1))
     return difference, largest
 
 

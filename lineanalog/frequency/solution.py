@@ -351,7 +351,7 @@ class Solution:
         """Relative residuals of the circuit equations: (Kirchhoff's current law at every free circuit node,
         the branch law P_from − P_to − z Q), each divided by the largest term of its kind.  Both are rounding-level
         for a correct solve."""
-        from lineanalog.frequency.assembly import assemble
+        from lineanalog.frequency.assembly import assemble_injected
 
         c = self.circuit
         flow_max = injection_max = pressure_max = kcl_worst = law_worst = 0.0
@@ -360,36 +360,46 @@ class Solution:
         step = max(1, (1 << 18) // max(c.n_nodes, 1))
         bf, bt = c.branch_from, c.branch_to
         into, out_of = _scatter_plan(bf), _scatter_plan(bt)
+        into_runs, out_of_runs = _scatter_runs(bf, into), _scatter_runs(bt, out_of)
+        every = [np.arange(bf.size)]
+        from_runs, to_runs = _scatter_runs(bf, every)[0], _scatter_runs(bt, every)[0]
         for start in range(0, self.f.size, step):
             chunk = slice(start, start + step)
-            excitation = assemble(c, self.f[chunk])
+            excitation, injected = assemble_injected(c, self.f[chunk])
             # Node-major throughout (adan56 at 1000 f: 0.68 → 0.56 s, benchmarks/README.md): assemble forms its
             # element values node-major (series_map @ Z_cellᵀ) and hands out their transposes, so ``.T`` is their
             # own memory, and the branches' rows of P are whole rows to gather.  Every element sees the operations
             # it did frame major, in their order, on arrays contiguous both ways (the bits of the numbers returned
-            # are those of the frame-major evaluation, tests/frequency/test_residual_check.py).
+            # are those of the frame-major evaluation, tests/frequency/test_residual_check.py), and each operation
+            # writes over a temporary of its own where it can (pwdb-baseline at 1000 f: its passes over
+            # (nodes × frequencies) were most of the residual's time).
             p, q = np.ascontiguousarray(self.pressure_nodes[chunk].T), np.ascontiguousarray(self.branch_flow[chunk].T)
             series, shunt = np.ascontiguousarray(excitation.series.T), np.ascontiguousarray(excitation.shunt.T)
-            injection = np.ascontiguousarray(excitation.injection.T)
-            kcl = shunt * p - injection
+            kcl = np.multiply(shunt, p)
+            # J is zero but at the source node: y P − 0 is y P to the bit, so J is subtracted and measured there
+            # only, not as a whole (nodes × frequencies) array of zeros
+            for index, flow in injected.items():
+                kcl[index] -= flow
+                injection_max = np.maximum(injection_max, np.max(np.abs(flow)))
             if excitation.convective is None:  # (factors of 1 would change no magnitude below)
                 into_node = out_of_node = q
-                drop = p[bf] - p[bt]
+                drop = _take_rows(p, bf, from_runs)
+                _take_rows(p, bt, to_runs, np.subtract, out=drop)
             else:  # a mean flow's branch factors (MeanFlowCells)
                 e_f, e_t = (np.ascontiguousarray(e.T) for e in excitation.convective)
                 into_node, out_of_node = q / e_f, q * e_t
                 drop = e_f * p[bf] - p[bt] / e_t
-            _scatter_rows(kcl, bf, into_node, np.add, into)
-            _scatter_rows(kcl, bt, out_of_node, np.subtract, out_of)
-            free = np.ones(c.n_nodes, dtype=bool)
-            free[list(excitation.fixed)] = False
+            _scatter_rows(kcl, bf, into_node, np.add, into, into_runs)
+            _scatter_rows(kcl, bt, out_of_node, np.subtract, out_of, out_of_runs)
             # (np.maximum, not max: a NaN anywhere stays NaN, as in one pass)
             flow_max = np.maximum(flow_max, np.max(np.abs(q)) if q.size else 0.0)
-            injection_max = np.maximum(injection_max, np.max(np.abs(injection)))
-            law = drop - series * q
+            law = np.multiply(series, q, out=series)  # (the chunk's own z, read nowhere after)
+            np.subtract(drop, law, out=law)
             pressure_max = np.maximum(pressure_max, np.max(np.abs(p)))
-            if np.any(free):  # every node may be fixed
-                kcl_worst = np.maximum(kcl_worst, np.max(np.abs(kcl[free])))
+            fixed = list(excitation.fixed)
+            if len(fixed) < c.n_nodes:  # every node may be fixed
+                kcl[fixed] = 0.0  # (|0| raises no maximum, and a fixed node's NaN is left out as before)
+                kcl_worst = np.maximum(kcl_worst, np.max(np.abs(kcl)))
             if law.size:
                 law_worst = np.maximum(law_worst, np.max(np.abs(law)))
         flow_scale = max(flow_max, injection_max) or 1.0  # all-zero: absolute
@@ -525,14 +535,65 @@ def _scatter_plan(index) -> list:
     return [order[rank == r] for r in range(int(rank.max()) + 1 if rank.size else 0)]
 
 
-def _scatter_rows(target, index, values, operation, plan=None) -> None:
+SCATTER_RUN = 8
+"""The shortest run of a pass of :func:`_scatter_plan` that :func:`_scatter_rows` applies as one slice."""
+
+
+def _scatter_runs(index, plan) -> list:
+    """Each pass of ``plan`` (:func:`_scatter_plan` of ``index``) split into its runs of at least
+    :data:`SCATTER_RUN` positions k, k + 1, ... whose rows ``index[k]`` are consecutive too, as (row, k, length),
+    and the rest as one index array: the cells of a vessel are numbered in order, so a pass over a tree of cells is
+    a few hundred such runs (pwdb-baseline: 5,649 branches in 179 runs), each a slice instead of a gather."""
+    passes = []
+    for chosen in plan:
+        rows = index[chosen]
+        breaks = np.flatnonzero((np.diff(rows) != 1) | (np.diff(chosen) != 1)) + 1
+        starts, stops = np.r_[0, breaks], np.r_[breaks, chosen.size]
+        long = stops - starts >= SCATTER_RUN
+        runs = [(int(rows[a]), int(chosen[a]), int(b - a)) for a, b in zip(starts[long], stops[long])]
+        rest = np.concatenate([chosen[a:b] for a, b in zip(starts[~long], stops[~long])] or [chosen[:0]])
+        passes.append((runs, rest))
+    return passes
+
+
+def _scatter_rows(target, index, values, operation, plan=None, runs=None) -> None:
     """``operation.at(target, index, values)`` — each row ``values[k]`` applied to row ``index[k]`` of ``target``
     in the order of k — as a few fancy-indexed updates, one per pass of :func:`_scatter_plan`, so that every
     element sees the same operations in the same order (the same bits), without ``at``'s element-by-element
-    loop."""
-    for chosen in _scatter_plan(index) if plan is None else plan:
-        rows = index[chosen]
-        target[rows] = operation(target[rows], values[chosen])
+    loop.  With ``runs`` (:func:`_scatter_runs` of that plan) each pass's long runs are applied in place as slices
+    (within a pass no row repeats, so the order of its parts does not matter)."""
+    if runs is None:
+        for chosen in _scatter_plan(index) if plan is None else plan:
+            rows = index[chosen]
+            target[rows] = operation(target[rows], values[chosen])
+        return
+    for slices, rest in runs:
+        for row, k, length in slices:
+            part = target[row:row + length]
+            operation(part, values[k:k + length], out=part)
+        if rest.size:
+            rows = index[rest]
+            target[rows] = operation(target[rows], values[rest])
+
+
+def _take_rows(source, index, runs, operation=None, out=None) -> np.ndarray:
+    """``source[index]``, or ``operation(out, source[index], out=out)``, with the runs of :func:`_scatter_runs`
+    (``[(row, k, length)]``, rest: ``_scatter_runs(index, [np.arange(index.size)])[0]``) copied or applied as
+    slices: the same values, element by element, as the gather."""
+    slices, rest = runs
+    if operation is None:
+        out = np.empty((index.size,) + source.shape[1:], dtype=source.dtype)
+        for row, k, length in slices:
+            out[k:k + length] = source[row:row + length]
+        if rest.size:
+            out[rest] = source[index[rest]]
+        return out
+    for row, k, length in slices:
+        part = out[k:k + length]
+        operation(part, source[row:row + length], out=part)
+    if rest.size:
+        out[rest] = operation(out[rest], source[index[rest]])
+    return out
 
 
 def _broadcast(array, ndim):

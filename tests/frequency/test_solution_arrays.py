@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 import lineanalog
-from lineanalog.frequency.solution import _scatter_rows
+from lineanalog.circuit.cells import build_circuit
+from lineanalog.frequency.assembly import assemble, assemble_injected
+from lineanalog.frequency.solution import SCATTER_RUN, _scatter_plan, _scatter_rows, _scatter_runs, _take_rows
 
 
 def _loop_interpolation(solution, vessel, s):
@@ -47,3 +49,63 @@ def test_scatter_rows_is_ufunc_at(seed):
         got = target.copy()
         _scatter_rows(got, index, values, operation)
         assert got.tobytes() == expected.tobytes()
+
+
+def _cell_like_index(rng, n):
+    """Row indices as a circuit's branch ends are numbered: runs of consecutive nodes (a vessel's cells, some longer
+    than SCATTER_RUN, some shorter), joined at repeated junction nodes, in a shuffled order of the runs."""
+    pieces, start = [], 0
+    while start < n:
+        length = int(rng.integers(1, 3 * SCATTER_RUN))
+        pieces.append(np.arange(start, min(start + length, n)))
+        if rng.random() < 0.5:
+            pieces.append(rng.integers(0, n, int(rng.integers(1, 4))))  # junctions: nodes met again
+        start += length
+    rng.shuffle(pieces)
+    return np.concatenate(pieces)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_scatter_and_gather_by_runs_are_ufunc_at_and_take(seed):
+    """The runs of consecutive rows applied as slices (:func:`_scatter_runs`) do, element by element, the
+    operations of ``ufunc.at`` and of the gather in the same order, so the bits are equal (not within a
+    tolerance)."""
+    rng = np.random.default_rng(seed)
+    n, nf = int(rng.integers(1, 120)), int(rng.integers(1, 5))
+    index = _cell_like_index(rng, n)
+    m = index.size
+    target = rng.standard_normal((n, nf)) + 1j * rng.standard_normal((n, nf))
+    values = (rng.standard_normal((m, nf)) + 1j * rng.standard_normal((m, nf))) * 10.0 ** rng.uniform(-9, 9, m)[:, None]
+    plan = _scatter_plan(index)
+    runs = _scatter_runs(index, plan)
+    assert seed > 0 or any(slices for slices, _ in runs)  # (the slices are exercised)
+    for operation in (np.add, np.subtract):
+        expected = target.copy()
+        operation.at(expected, index, values)
+        got = target.copy()
+        _scatter_rows(got, index, values, operation, plan, runs)
+        assert got.tobytes() == expected.tobytes()
+    every = _scatter_runs(index, [np.arange(m)])[0]
+    assert _take_rows(target, index, every).tobytes() == target[index].tobytes()
+    start = values.copy()
+    assert (_take_rows(target, index, every, np.subtract, out=start).tobytes()
+            == (values - target[index]).tobytes())
+
+
+@pytest.mark.parametrize("name", ["bifurcation", "fig5-tube-mean-flow", "uniform-matched"])
+def test_assemble_injected_is_assemble_with_the_injection_per_node(name):
+    """The injected flows kept per node are the nonzero columns of assemble's injection array, and every other
+    value is the same array."""
+    network = lineanalog.examples.load(name)
+    circuit = build_circuit(network, float(network.frequencies.max()))
+    f = network.frequencies
+    whole = assemble(circuit, f)
+    parts, injected = assemble_injected(circuit, f)
+    rebuilt = np.zeros_like(whole.injection)
+    for index, flow in injected.items():
+        rebuilt[:, index] = flow
+    assert rebuilt.tobytes() == whole.injection.tobytes()
+    assert parts.injection is None
+    for field in ("omega", "series", "shunt", "cell_shunt"):
+        assert getattr(parts, field).tobytes() == getattr(whole, field).tobytes(), field
+    assert whole.fixed.keys() == parts.fixed.keys()
