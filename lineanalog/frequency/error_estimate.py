@@ -190,8 +190,6 @@ def _finer_solve(solution, fine_network, fine_circuit, solve):
     for start in range(0, nf, step):
         rows = slice(start, min(start + step, nf))
         reuse = fine if fine is not None and fine.f.size == rows.stop - start else None
-        fine = None  # (a shorter last piece: the last one's arrays, now referenced nowhere, go to the result pool,
-        # which hands their pages to this piece's, already touched, instead of fresh ones)
         fine = solve(fine_network, f[rows], circuit=fine_circuit, out=reuse)
         z_fine[rows] = fine.input_impedance()
         coarse = solution if step >= nf else dataclasses.replace(
