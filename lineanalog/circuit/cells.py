@@ -695,8 +695,12 @@ def _lossy_walls(circuit: Circuit, cells: np.ndarray, omega, shunt) -> None:
             value[members] = [vessels[i].wall_parameters[name] for i in members]
             parameters[name] = value[owner][None, :]
         h = circuit.cell_length[mine]
-        shunt[:, positions] = h * losses.shunt_admittance_per_length(
+        admittance = losses.shunt_admittance_per_length(
             model, (circuit.cell_compliance[mine] / h)[None, :], omega[:, None], **parameters)
+        if positions.size == shunt.shape[1]:  # every cell on this wall (pwdb-baseline's Voigt walls): in place
+            np.multiply(h, admittance, out=shunt)
+        else:
+            shunt[:, positions] = h * admittance
 
 
 # the integrate_inverse methods whose formulas _grouped_integrals repeats (as defined: a kind whose method is
