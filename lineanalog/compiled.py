@@ -8,6 +8,7 @@ lineanalog and nothing compiled itself: numba is imported only by the compiled m
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import importlib.util
 import os
@@ -16,7 +17,8 @@ import threading
 import warnings
 
 __all__ = ["numba_allowed", "compiled_module", "thread_pool", "announce_compilation", "START_SECONDS",
-           "CompiledCodeWarning"]
+           "COLD_SECONDS", "CompiledCodeWarning", "FAMILIES", "family_of", "numba_cache_dir", "kernels_built",
+           "mark_built", "cold_notice"]
 
 START_SECONDS = 0.6
 """CPU seconds a process pays to start using the compiled kernels, numba's cache warm: importing numba and the
@@ -52,7 +54,9 @@ def compiled_module(name: str, python_seconds: float):
 
     It pays always once numba is loaded, otherwise when the Python path would take more than
     :data:`START_SECONDS` (numba's import, its target set-up and the cached kernels' loads), so that a small run
-    never pays for it.
+    never pays for it; and on a cold cache (:func:`kernels_built` false for the module's family) only when it
+    would take more than :data:`COLD_SECONDS`, so that a small run does not wait for numba to compile the kernels
+    (:func:`cold_notice` says so once).
     None when it does not pay, when numba is not installed (nor llvmlite, which it needs) or when
     ``LINEANALOG_NO_NUMBA`` is set.  Any other failure to import it is not "no numba" (a numba and llvmlite of
     mismatched versions, a name renamed inside lineanalog): it warns once with a :class:`CompiledCodeWarning`
@@ -62,6 +66,11 @@ def compiled_module(name: str, python_seconds: float):
     """
     if not numba_allowed() or ("numba" not in sys.modules and python_seconds <= START_SECONDS):
         return None
+    if "numba" not in sys.modules and python_seconds <= COLD_SECONDS:
+        family = family_of(name)
+        if family is not None and not kernels_built(family):
+            cold_notice(python_seconds)
+            return None
     if name in _BROKEN or not _installed("numba"):
         return None
     try:
@@ -97,7 +106,198 @@ def _numba_missing(error: ImportError) -> bool:
     return package in ("numba", "llvmlite") and not _installed(package)
 
 
-_ANNOUNCE = {"stream": None, "listening": False, "started": None, "seconds": 0.0, "kernels": 0, "each": {}}
+# --- a cold cache: which kernels are compiled, and what a small job does meanwhile ------------------------------
+COLD_SECONDS = 8.0
+"""CPU seconds of the numpy path up to which a job takes it while the kernels it needs are not yet compiled for
+this machine (:func:`kernels_built`), rather than waiting for numba to compile them.  A cold compile of the
+kernels of one solve costs 22–28 s of CPU time (``lineanalog run`` adan56 and stergiopulos1992-55 with an empty
+cache at load ~3: benchmarks/README.md, "The first run on a fresh install"), and the numpy paths' cost models are
+idle-machine figures that a loaded machine doubles or more (adan56's run, 5.4 s by the model, took 8.7 s of CPU
+time there): a job the model puts below 8 s still finishes on the numpy path before the compile alone would, and
+that covers the default run (estimate included) of every bundled network.  Larger jobs compile, announced.  Also
+below the 10 s that the batch path passes where it has no numpy path (``lineanalog.study.batch``)."""
+
+_ROOT = os.path.dirname(os.path.abspath(__file__))
+
+FAMILIES = {
+    "frequency": ("lineanalog.frequency.kernels", "frequency/kernels",
+                  ("frequency/kernels/*.py", "physics/bessel_ratio.py", "physics/losses.py",
+                   "physics/womersley_table.py")),
+    "bessel": ("lineanalog.physics.bessel_ratio", "physics",
+               ("physics/bessel_ratio.py", "physics/losses.py", "physics/womersley_table.py")),
+    "time": ("lineanalog.time.stepping", "time", ("time/stepping.py",)),
+}
+"""The compiled modules, by family: (the module, the folder of ``lineanalog/`` whose files define its kernels and so
+where numba caches them, and the files their compiled code depends on, relative to ``lineanalog/``).
+``frequency``: the tree, loop, Womersley, residual, flow-sample, Windkessel and batch kernels
+(:mod:`lineanalog.frequency.kernels`; the files are those of its cache stamp,
+``lineanalog.frequency.kernels.compilation.stamped_files``, as a test checks); ``bessel``: Womersley's φ
+(:mod:`lineanalog.physics.bessel_ratio`, which reads its constants from the other two); ``time``: the transient's
+step loop (:mod:`lineanalog.time.stepping`)."""
+
+
+def family_of(module: str) -> str | None:
+    """The family of :data:`FAMILIES` the compiled module ``module`` (dotted) belongs to, or None."""
+    for family, (name, _, _) in FAMILIES.items():
+        if module == name or module.startswith(name + "."):
+            return family
+    return None
+
+
+def numba_cache_dir(folder: str) -> str | None:
+    """The folder numba caches the functions of the Python files in ``folder`` in, found as numba 0.5x–0.6x's
+    locators do (``numba.core.caching``), in their order, without importing numba: ``NUMBA_CACHE_DIR``, then the
+    ``__pycache__`` beside the files, then the user-wide cache (``$XDG_CACHE_HOME/numba`` or ``~/.cache/numba``
+    on Linux, ``~/Library/Caches/numba`` on macOS, ``%LOCALAPPDATA%\\numba\\Cache`` on Windows), each taken where
+    it can be made and written.  An installed package in a site-packages its user cannot write is so cached in the
+    user-wide folder.  Under NUMBA_CACHE_DIR and the user-wide folder numba names the subfolder after the folder's
+    name and the SHA-1 of its absolute path.  None where numba is told otherwise (``NUMBA_CACHE_LOCATOR_CLASSES``, or
+    a ``.numba_config.yaml`` in the current folder) or none is writable."""
+    if os.environ.get("NUMBA_CACHE_LOCATOR_CLASSES") or os.path.isfile(".numba_config.yaml"):
+        return None
+    import hashlib
+
+    folder = os.path.abspath(folder)
+    subfolder = os.path.basename(folder) + "_" + hashlib.sha1(folder.encode()).hexdigest()
+    candidates = [os.path.join(os.environ["NUMBA_CACHE_DIR"], subfolder)] if os.environ.get("NUMBA_CACHE_DIR") else []
+    candidates += [os.path.join(folder, "__pycache__"), os.path.join(_user_cache_dir(), subfolder)]
+    return next((path for path in candidates if _writable(path)), None)
+
+
+def _user_cache_dir() -> str:
+    """numba's user-wide cache folder (its copy of ``appdirs.user_cache_dir("numba", appauthor=False)``)."""
+    if sys.platform == "win32":
+        return os.path.join(os.environ.get("LOCALAPPDATA", os.path.expanduser("~")), "numba", "Cache")
+    if sys.platform == "darwin":
+        return os.path.join(os.path.expanduser("~/Library/Caches"), "numba")
+    return os.path.join(os.getenv("XDG_CACHE_HOME", os.path.expanduser("~/.cache")), "numba")
+
+
+def _writable(path: str) -> bool:
+    """Whether ``path`` is a folder that can be written, or can be made: numba tries to make it and write a file in
+    it; here its nearest existing ancestor is asked, and nothing is made."""
+    while not os.path.exists(path):
+        parent = os.path.dirname(path)
+        if parent == path:
+            return False
+        path = parent
+    return os.path.isdir(path) and os.access(path, os.W_OK | os.X_OK)
+
+
+_KEYS: dict = {}
+
+
+def _stamp_key(family: str) -> str:
+    """What a family's compiled kernels in numba's cache depend on, hashed: its files' contents
+    (:data:`FAMILIES`), numba's and llvmlite's versions (their ``_version.py``), the Python version and the
+    processor (its model and feature flags: numba keys each entry by the host CPU)."""
+    if family in _KEYS:
+        return _KEYS[family]
+    import glob
+    import hashlib
+    import platform
+
+    digest = hashlib.sha256(f"{sys.version}|{sys.implementation.cache_tag}|{platform.machine()}".encode())
+    files = [path for pattern in FAMILIES[family][2] for path in sorted(glob.glob(os.path.join(_ROOT, pattern)))]
+    for package in ("numba", "llvmlite"):
+        spec = importlib.util.find_spec(package)
+        if spec is not None and spec.origin:
+            files.append(os.path.join(os.path.dirname(spec.origin), "_version.py"))
+    for path in files:
+        try:
+            with open(path, "rb") as source:
+                digest.update(os.path.basename(path).encode() + b"\0" + source.read() + b"\0")
+        except OSError:
+            digest.update(b"missing\0")
+    digest.update(_processor().encode())
+    _KEYS[family] = digest.hexdigest()
+    return _KEYS[family]
+
+
+def _processor() -> str:
+    """The processor's model and feature flags (Linux: ``/proc/cpuinfo``'s first), else what platform knows."""
+    import platform
+
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as info:
+            lines = [line for line in info.read().split("\n\n")[0].splitlines()
+                     if line.split(":")[0].strip() in ("vendor_id", "model name", "flags", "Features", "CPU part")]
+        return "\n".join(lines)
+    except OSError:
+        return f"{platform.processor()}|{platform.machine()}"
+
+
+def _stamp_path(family: str) -> str | None:
+    """The stamp file of ``family`` in numba's cache folder of its kernels, or None where that is unknown."""
+    folder = numba_cache_dir(os.path.join(_ROOT, *FAMILIES[family][1].split("/")))
+    if folder is None:
+        return None
+    return os.path.join(folder, f"lineanalog-{family}-compiled-{_stamp_key(family)[:32]}.stamp")
+
+
+def kernels_built(*families: str) -> bool:
+    """Whether the compiled kernels of each of ``families`` (:data:`FAMILIES`) are in numba's cache for this
+    machine, so that using them costs a cached start (:data:`START_SECONDS`), not a compile of tens of seconds.
+
+    True for a family whose module this process has imported already (it has paid for that), and for one whose
+    stamp file is in numba's cache folder of its kernels (:func:`numba_cache_dir`): written there by
+    ``lineanalog compile`` (:func:`mark_built`) once every kernel of the family compiled, named after the hash of
+    what the kernels depend on (:func:`_stamp_key`: the family's files, numba's version, Python's, the processor),
+    so that an upgrade of either, an edit of a kernel, another machine sharing the folder or an emptied cache
+    (the stamp goes with it) reads as not built.  Also True where numba's cache folder cannot be told
+    (:func:`numba_cache_dir` None): nothing changes there.  Imports nothing: a few file reads and one stat."""
+    for family in families:
+        if FAMILIES[family][0] in sys.modules:
+            continue
+        path = _stamp_path(family)
+        if path is not None and not os.path.exists(path):
+            return False
+    return True
+
+
+def mark_built(family: str) -> str | None:
+    """Write ``family``'s stamp (:func:`kernels_built`) once all of its kernels are compiled and cached; returns its
+    path (None where numba's cache folder is unknown).  Stamps of other keys of the family are removed."""
+    path = _stamp_path(family)
+    if path is None:
+        return None
+    import glob
+
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    for old in glob.glob(os.path.join(os.path.dirname(path), f"lineanalog-{family}-compiled-*.stamp")):
+        if old != path:
+            with contextlib.suppress(OSError):
+                os.remove(old)
+    with open(path, "w", encoding="utf-8") as stamp:
+        stamp.write(f"{_stamp_key(family)}\n")
+    return path
+
+
+def cold_notice(numpy_seconds: float) -> None:
+    """Say once, on the stream of :func:`announce_compilation` (the command line's stderr; the library is silent),
+    that the kernels are not compiled yet and this job takes the numpy path, and how to compile them."""
+    with _ANNOUNCE_LOCK:
+        if _ANNOUNCE["cold"]:
+            return
+        _ANNOUNCE["cold"] = True
+    _say(f"lineanalog: the compiled kernels are not built for this machine yet, so this run takes the numpy path "
+         f"(its solves about {numpy_seconds:.1f} s of CPU time) rather than wait for numba to compile them.  "
+         f"`lineanalog compile` builds them once ({COMPILE_TIME}); runs like this one are then {COLD_SPEEDUP} "
+         "faster.")
+
+
+COMPILE_TIME = "1-2 minutes of CPU time"
+"""What ``lineanalog compile`` takes on a cold cache, as the notice says: 108 s of CPU time at load 5.6
+(benchmarks/README.md, "The first run on a fresh install")."""
+
+COLD_SPEEDUP = "about 3x"
+"""How much faster a run the notice is shown for is once the kernels are compiled, as the notice says (``lineanalog
+run`` adan56 and stergiopulos1992-55 with an empty cache and after ``lineanalog compile``, wall time:
+benchmarks/README.md, "The first run on a fresh install")."""
+
+
+_ANNOUNCE = {"stream": None, "listening": False, "started": None, "seconds": 0.0, "kernels": 0, "each": {},
+             "cold": False}
 _ANNOUNCE_LOCK = threading.Lock()
 
 

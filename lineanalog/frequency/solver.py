@@ -36,7 +36,15 @@ import sys
 import numpy as np
 
 from lineanalog.circuit.cells import Circuit, build_circuit, cell_counts
-from lineanalog.compiled import START_SECONDS, compiled_module, numba_allowed
+from lineanalog.compiled import (
+    COLD_SECONDS,
+    FAMILIES,
+    START_SECONDS,
+    cold_notice,
+    compiled_module,
+    kernels_built,
+    numba_allowed,
+)
 from lineanalog.errors import SolveError
 from lineanalog.frequency import memory, residual
 from lineanalog.frequency.assembly import assemble, check_steady, flow_samples
@@ -77,12 +85,33 @@ def _worth_compiling(circuit: Circuit, n_frequencies: int, work: float = 1.0, lo
     """Whether ``auto`` should use the compiled kernels: always once numba is loaded; otherwise only when the numpy
     path would take longer (:func:`_numpy_seconds`) than numba's start in a process
     (:data:`lineanalog.compiled.START_SECONDS`: its import, its target set-up and the cached kernels' loads), so that
-    a small ``lineanalog run`` never pays for it.  ``work``: the job in units of this solve — 4 with the error
+    a small ``lineanalog run`` never pays for it; and while the kernels it needs are not compiled yet
+    (:func:`lineanalog.compiled.kernels_built`: not imported in this process, nor compiled by ``lineanalog
+    compile``), numba loaded or not, only when the numpy path would take more than
+    :data:`lineanalog.compiled.COLD_SECONDS`, so that a first run does not wait for numba's compile (it says so
+    once: :func:`lineanalog.compiled.cold_notice`).  ``work``: the job in units of this solve — 4 with the error
     estimate, whose second solve has three times the cells (the 55-artery tree's first solve had gone to numpy
     for 0.42 s, then the estimate paid for loading the kernels too); ``loops``: the loop method's numpy path."""
+    if FAMILIES["frequency"][0] not in sys.modules and not kernels_built(*_families(circuit)):
+        seconds = _numpy_seconds(circuit, n_frequencies, work, loops)
+        if seconds <= START_SECONDS:
+            return False
+        if seconds <= COLD_SECONDS:  # the numpy path is done before numba would have compiled the kernels
+            cold_notice(seconds)
+            return False
+        return True
     if "numba" in sys.modules:
         return True
     return _numpy_seconds(circuit, n_frequencies, work, loops) > START_SECONDS
+
+
+def _families(circuit: Circuit) -> tuple:
+    """The compiled families (:data:`lineanalog.compiled.FAMILIES`) a compiled solve of ``circuit`` uses: the
+    frequency-domain kernels, and Womersley's φ where it has Womersley cells."""
+    from lineanalog.circuit.cells import _womersley_groups
+
+    womersley = bool(_womersley_groups(circuit, np.arange(circuit.n_cells)))
+    return ("frequency", "bessel") if womersley else ("frequency",)
 
 
 def _numpy_seconds(circuit: Circuit, n_frequencies: int, work: float = 1.0, loops: bool = False) -> float:

@@ -1,0 +1,164 @@
+"""``lineanalog compile``: compile the numerical kernels for this machine once, ahead of the runs that use them.
+
+numba compiles lineanalog's kernels on their first use and caches them (:func:`lineanalog.compiled.numba_cache_dir`
+says where); until then a run either waits tens of seconds for the compile or, if small, takes the slower numpy
+path (:data:`lineanalog.compiled.COLD_SECONDS`).  This command runs small solves of every kind through the compiled
+paths — trees (input impedance only, chosen sites, every node, one long block split over two threads), Womersley
+trees (the tabulated and the fused input-only kernels), networks with loops, the batch of networks, Womersley's φ
+and the transient's step loop — so that numba compiles and caches each kernel with the one signature the solves
+use (``tests/frequency/test_kernel_specialisations.py``), then writes the families' stamps
+(:func:`lineanalog.compiled.mark_built`).  Once they are there it says so without importing numba.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import sys
+import time
+import warnings
+
+import numpy as np
+
+_LONG_TUBE = """
+[netlist]
+units = "SI"
+[blood]
+density = 1050
+[analysis]
+frequencies = [0.0, 1.0, 5.0, 10.0]
+[discretisation]
+shape = "T"
+cells = {cells}
+[[vessel]]
+name = "tube"
+proximal = "in"
+distal = "out"
+length = 1.0
+area = 1e-4
+wave_speed = 5.0
+[[termination]]
+node = "out"
+kind = "matched"
+[source]
+node = "in"
+kind = "flow"
+amplitude = 1e-6
+"""
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "compile", help="compile the numerical kernels for this machine (once after installing or upgrading)",
+        description="Compile lineanalog's numerical kernels (numba) for this machine and keep them in numba's cache "
+                    "(NUMBA_CACHE_DIR, else __pycache__ beside the package, else the user's cache folder), so that "
+                    "no later run waits for the compile or takes the slower numpy path for want of it.  Optional: "
+                    "runs compile what they need themselves.  Says so at once when they are up to date.")
+    parser.set_defaults(handler=run)
+
+
+def run(args) -> int:
+    from lineanalog import compiled
+
+    if not compiled.numba_allowed():
+        print("lineanalog compile: LINEANALOG_NO_NUMBA is set: lineanalog uses its numpy paths, nothing to compile")
+        return 0
+    if not compiled._installed("numba"):
+        print("lineanalog compile: numba is not installed (pip install numba): lineanalog uses its numpy paths, "
+              "nothing to compile", file=sys.stderr)
+        return 1
+    todo = [family for family in compiled.FAMILIES if not compiled.kernels_built(family)]
+    if not todo:
+        print("lineanalog: the compiled kernels are up to date (numba's cache: "
+              f"{', '.join(_folders(compiled))})")
+        return 0
+    start, cpu = time.perf_counter(), time.process_time()
+    print("lineanalog: compiling the numerical kernels for this machine into numba's cache "
+          f"({', '.join(_folders(compiled))}); about a minute ...", flush=True)
+    import numba  # noqa: F401  (loaded, so that every compiled path is taken, whatever its size)
+
+    compiled.announce_compilation(io.StringIO())  # the compiles counted here and told below, not by the notices
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the small solves' own warnings (cells below a cutoff ...) are not the user's
+        for what, step in _STEPS:
+            kernels, seconds, wall = compiled._ANNOUNCE["kernels"], time.process_time(), time.perf_counter()
+            step()
+            made = compiled._ANNOUNCE["kernels"] - kernels
+            state = f"{made} kernels compiled" if made else "loaded from the cache"
+            print(f"  {what}: {state} in {time.perf_counter() - wall:.1f} s "
+                  f"({time.process_time() - seconds:.1f} s CPU)", flush=True)
+    for family in compiled.FAMILIES:
+        compiled.mark_built(family)
+    print(f"lineanalog: done in {time.perf_counter() - start:.1f} s ({time.process_time() - cpu:.1f} s CPU); runs load "
+          "them from the cache from now on")
+    return 0
+
+
+def _folders(compiled) -> list:
+    folders = [compiled.numba_cache_dir(os.path.join(compiled._ROOT, *folder.split("/")))
+               for _, folder, _ in compiled.FAMILIES.values()]
+    return list(dict.fromkeys(folder or "where numba is told" for folder in folders))
+
+
+def _bessel() -> None:
+    from lineanalog.physics import bessel_ratio, losses  # noqa: F401  (numba loaded: the compiled φ is taken)
+
+    # α from below 1 to beyond 128: the series, the fitted middle (compiled), the asymptote
+    omega = 2.0 * np.pi * np.geomspace(0.01, 1e4, 64)
+    area = np.full(omega.size, 3e-4)
+    losses.womersley_viscous_factor(area, omega, 1050.0, 3.5e-3)
+    losses.womersley_series_impedance_per_length(area, omega, 1050.0, 3.5e-3)
+
+
+def _trees() -> None:
+    import lineanalog
+    from lineanalog.frequency.kernels import SPLIT_POSITIONS
+
+    network = lineanalog.examples.load("bifurcation")
+    f = np.linspace(0.0, 20.0, 40)
+    lineanalog.solve(network, f, outputs="input", backend="compiled")
+    lineanalog.solve(network, f, outputs=["left-end", ("right", 0.01)], backend="compiled")
+    lineanalog.solve(network, f, backend="compiled")
+    # one block of frequencies over more positions than SPLIT_POSITIONS: the back substitution on two threads
+    tube = lineanalog.parse_netlist(_LONG_TUBE.format(cells=SPLIT_POSITIONS + 1), source="<long tube>")
+    lineanalog.solve(tube, backend="compiled")
+
+
+def _womersley() -> None:
+    import lineanalog
+
+    tree = lineanalog.examples.load("stergiopulos1992-55")
+    f = np.linspace(0.0, 20.0, 40)
+    lineanalog.solve(tree, f, backend="compiled")  # the tabulated corrections
+    lineanalog.solve(tree, f, outputs="input", backend="compiled")  # the fused kernel (more than one block)
+    lineanalog.solve(tree, f, outputs=[tree.source.node], backend="compiled")
+
+
+def _loops() -> None:
+    import lineanalog
+
+    for name in ("circle-of-willis", "pwdb-baseline"):
+        network = lineanalog.examples.load(name)
+        f = np.linspace(0.0, 20.0, 20)
+        lineanalog.solve(network, f, backend="compiled")
+        lineanalog.solve(network, f, outputs="input", backend="compiled")
+
+
+def _batch() -> None:
+    import lineanalog
+    from lineanalog.study.batch import solve_networks
+
+    network = lineanalog.examples.load("bifurcation")
+    solve_networks([network, network], np.linspace(0.0, 20.0, 20), sites=["root"])
+
+
+def _time() -> None:
+    import lineanalog
+    from lineanalog.time import stepping  # noqa: F401  (numba loaded: the compiled step loop is taken)
+    from lineanalog.time.transient import Ramp, simulate
+
+    simulate(lineanalog.examples.load("uniform-matched"), Ramp(1e-6, rise_time=0.01), t_end=0.02)
+
+
+_STEPS = (("Womersley's φ", _bessel), ("trees", _trees), ("Womersley trees", _womersley),
+          ("networks with loops", _loops), ("batches of networks", _batch), ("time-domain stepping", _time))
