@@ -4,6 +4,7 @@ compiled_module gives None when numba is not installed and warns of any other fa
 import io
 import re
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -127,3 +128,118 @@ def test_an_import_error_inside_a_kernel_module_is_not_hidden(probes, module, ca
     assert caught[0].filename == __file__  # stacklevel: the caller that asked for the module
     # once: not imported again, and no second warning (the suite's "error" filter would raise it)
     assert compiled.compiled_module(probes + module, float("inf")) is None
+
+
+# --- a cold cache: where numba keeps the kernels, and what a job does before they are compiled ----------------------
+ROOT = Path(__file__).resolve().parents[1]
+
+LOCATIONS = """
+import importlib, os, sys
+import numba
+from lineanalog import compiled
+for family, (module, folder, _) in compiled.FAMILIES.items():
+    namespace = vars(importlib.import_module(module))
+    paths = {value._cache.cache_path for value in namespace.values()
+             if isinstance(value, numba.core.dispatcher.Dispatcher) and value._cache.cache_path is not None}
+    assert paths, family
+    print(family, *sorted(paths), compiled.numba_cache_dir(os.path.join(compiled._ROOT, *folder.split("/"))),
+          sep="\t")
+"""
+
+
+def _locations(environment, cwd, package_root=ROOT):
+    import subprocess
+
+    environment = dict(environment, PYTHONPATH=str(package_root))
+    done = subprocess.run([sys.executable, "-c", LOCATIONS], cwd=cwd, env=environment, capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    lines = [line.split("\t") for line in done.stdout.splitlines()]
+    assert [line[0] for line in lines] == list(compiled.FAMILIES), done.stdout
+    return {line[0]: line[1:] for line in lines}
+
+
+def test_the_cache_folder_is_found_where_numba_puts_it(tmp_path):
+    """numba's own locator (the folder each cached kernel's dispatcher reads and writes) against
+    :func:`lineanalog.compiled.numba_cache_dir`, which imports no numba: with ``NUMBA_CACHE_DIR``; without it,
+    beside the package's files (``__pycache__``); and for a package its user cannot write (an installed
+    site-packages), with a ``NUMBA_CACHE_DIR`` it cannot write either, in the user-wide folder.  Imports the kernels
+    only: nothing is compiled."""
+    import os
+    import shutil
+
+    environment = {key: value for key, value in os.environ.items() if not key.startswith("NUMBA_")}
+    cache = tmp_path / "numba cache"
+    found = _locations(dict(environment, NUMBA_CACHE_DIR=str(cache)), tmp_path)
+    for family, (numba_path, ours) in found.items():
+        assert numba_path == ours and ours.startswith(str(cache) + os.sep), (family, numba_path, ours)
+    for family, (numba_path, ours) in _locations(environment, tmp_path).items():
+        assert numba_path == ours and ours.endswith(os.sep + "__pycache__"), (family, numba_path, ours)
+    # a package its user cannot write: a copy (without caches) whose folders are read-only, or, for root, who may
+    # write any folder whatever its mode, whose cache folders cannot be made (a file of that name is in the way:
+    # numba's makedirs fails as on a read-only folder); and a NUMBA_CACHE_DIR that cannot be made either
+    root = tmp_path / "installed"
+    shutil.copytree(ROOT / "lineanalog", root / "site" / "lineanalog",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    (root / "home").mkdir()
+    (root / "a file").write_text("")
+    try:
+        for folder, _, _ in os.walk(root / "site"):
+            if os.geteuid() == 0:
+                (Path(folder) / "__pycache__").write_text("")
+            else:
+                os.chmod(folder, 0o555)
+        child = dict(environment, HOME=str(root / "home"), XDG_CACHE_HOME=str(root / "home" / "cache"),
+                     NUMBA_CACHE_DIR=str(root / "a file" / "numba"))
+        found = _locations(child, root / "home", package_root=root / "site")
+        for family, (numba_path, ours) in found.items():
+            assert numba_path == ours, (family, numba_path, ours)
+            assert ours.startswith(str(root / "home" / "cache" / "numba") + os.sep), (family, ours)
+    finally:
+        for folder, _, _ in os.walk(root / "site"):
+            os.chmod(folder, 0o755)
+
+
+COLD = """
+import sys
+from lineanalog import compiled
+compiled.announce_compilation(sys.stderr)
+print(*(compiled.kernels_built(family) for family in compiled.FAMILIES))
+print(compiled.compiled_module("lineanalog.time.stepping", 1.0),
+      compiled.compiled_module("lineanalog.physics.bessel_ratio", 2.0))
+print("numba" in sys.modules)
+print(compiled.compiled_module("lineanalog.time.stepping", 2 * compiled.COLD_SECONDS) is not None)
+print(compiled.kernels_built("time"), compiled.kernels_built("frequency"))
+"""
+
+
+def test_a_cold_cache_leaves_small_jobs_on_the_numpy_path_with_one_notice(tmp_path):
+    """An empty ``NUMBA_CACHE_DIR``: no family built; a compiled module asked for by a job the Python path does
+    within COLD_SECONDS is not given (and numba not imported), with one notice for the two asks; a larger job's is,
+    and the family is then built for this process.  No kernel is compiled here."""
+    import os
+    import subprocess
+
+    environment = {key: value for key, value in os.environ.items() if not key.startswith("NUMBA_")}
+    environment["NUMBA_CACHE_DIR"] = str(tmp_path / "empty")
+    done = subprocess.run([sys.executable, "-c", COLD], cwd=ROOT, env=environment, capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split("\n")[:5] == ["False False False", "None None", "False", "True", "True False"], done.stdout
+    assert done.stderr.count("lineanalog compile") == 1, done.stderr
+
+
+def test_a_stamp_is_named_by_what_the_kernels_depend_on(tmp_path, monkeypatch):
+    """:func:`lineanalog.compiled.mark_built` writes the stamp :func:`~lineanalog.compiled.kernels_built` looks for;
+    another key (an edited kernel, another numba or processor) does not read as built and is removed by the next
+    mark."""
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    monkeypatch.delitem(sys.modules, "lineanalog.time.stepping", raising=False)
+    monkeypatch.setattr(compiled, "_KEYS", {"time": "a" * 64})
+    assert not compiled.kernels_built("time")
+    first = compiled.mark_built("time")
+    assert compiled.kernels_built("time") and Path(first).parent.parent == tmp_path
+    monkeypatch.setattr(compiled, "_KEYS", {"time": "b" * 64})
+    assert not compiled.kernels_built("time")
+    second = compiled.mark_built("time")
+    assert compiled.kernels_built("time") and not Path(first).exists() and Path(second).exists()

@@ -92,7 +92,7 @@ def _worth_compiling(circuit: Circuit, n_frequencies: int, work: float = 1.0, lo
     once: :func:`lineanalog.compiled.cold_notice`).  ``work``: the job in units of this solve — 4 with the error
     estimate, whose second solve has three times the cells (the 55-artery tree's first solve had gone to numpy
     for 0.42 s, then the estimate paid for loading the kernels too); ``loops``: the loop method's numpy path."""
-    if FAMILIES["frequency"][0] not in sys.modules and not kernels_built(*_families(circuit)):
+    if not _frequency_kernels_loaded() and not kernels_built(*_families(circuit)):
         seconds = _numpy_seconds(circuit, n_frequencies, work, loops)
         if seconds <= START_SECONDS:
             return False
@@ -103,6 +103,11 @@ def _worth_compiling(circuit: Circuit, n_frequencies: int, work: float = 1.0, lo
     if "numba" in sys.modules:
         return True
     return _numpy_seconds(circuit, n_frequencies, work, loops) > START_SECONDS
+
+
+def _frequency_kernels_loaded() -> bool:
+    """Whether this process has imported the frequency-domain kernels already (and so paid for them)."""
+    return FAMILIES["frequency"][0] in sys.modules
 
 
 def _families(circuit: Circuit) -> tuple:

@@ -180,6 +180,42 @@ def test_compiled_equals_numpy_for_every_cell_shape_and_loss_model(shape):
         assert_within_forward_bounds(compiled, numpy_path, budget(numpy_path), label=name)
 
 
+@needs_numba
+def test_a_cold_cache_sends_a_small_job_to_the_numpy_path_and_says_so_once(monkeypatch):
+    """With the kernels not compiled for this machine (issue 24, the first run on a fresh install), a job the numpy
+    path does within COLD_SECONDS takes it, the notice is shown once however many solves, and its numbers are the
+    compiled path's within the two eliminations' forward bounds; a job above COLD_SECONDS still compiles, and one
+    below START_SECONDS takes the numpy path without a word, as on a warm cache."""
+    import io
+
+    from lineanalog import compiled
+    from lineanalog.frequency import solver
+
+    network = lineanalog.examples.load("stergiopulos1992-55")  # Womersley: the compiled path's own φ too
+    f = bundled_f(network)
+    warm = lineanalog.solve(network, f=f)
+    assert warm.metadata["backend"] == "compiled"  # the kernels are loaded in this process: as before
+    stream = io.StringIO()
+    for key, value in (("stream", stream), ("cold", False)):
+        monkeypatch.setitem(compiled._ANNOUNCE, key, value)
+    monkeypatch.setattr(solver, "_frequency_kernels_loaded", lambda: False)
+    monkeypatch.setattr(solver, "kernels_built", lambda *families: False)
+    seconds = [0.5 * (compiled.START_SECONDS + compiled.COLD_SECONDS)]
+    monkeypatch.setattr(solver, "_numpy_seconds", lambda *args, **kwargs: seconds[0])
+    cold = lineanalog.solve(network, f=f, circuit=warm.circuit)
+    assert cold.metadata["backend"] == "numpy"
+    assert lineanalog.solve(network, f=f, circuit=warm.circuit).metadata["backend"] == "numpy"
+    assert stream.getvalue().count("lineanalog compile") == 1, stream.getvalue()
+    assert "not built for this machine yet" in stream.getvalue()
+    assert_within_forward_bounds(cold, warm, budget(warm), label="cold route")
+    seconds[0] = 2 * compiled.COLD_SECONDS
+    assert lineanalog.solve(network, f=f, circuit=warm.circuit).metadata["backend"] == "compiled"
+    seconds[0] = 0.5 * compiled.START_SECONDS
+    monkeypatch.setitem(compiled._ANNOUNCE, "cold", False)
+    assert lineanalog.solve(network, f=f, circuit=warm.circuit).metadata["backend"] == "numpy"
+    assert stream.getvalue().count("lineanalog compile") == 1, stream.getvalue()
+
+
 def _circuits_of_every_kind():
     """Circuits of every bundled network, with T and exact cells, and a hardware analogue with a leaky
     (Voigt) wall: each kind of cell the compiled path forms in its own way."""
