@@ -54,6 +54,8 @@ def register(subparsers) -> None:
                     "(NUMBA_CACHE_DIR, else __pycache__ beside the package, else the user's cache folder), so that "
                     "no later run waits for the compile or takes the slower numpy path for want of it.  Optional: "
                     "runs compile what they need themselves.  Says so at once when they are up to date.")
+    parser.add_argument("--jobs", type=int, default=2, choices=(1, 2),
+                        help="processes to compile on (default 2: the tree kernels on one, the others on the second)")
     parser.set_defaults(handler=run)
 
 
@@ -72,26 +74,55 @@ def run(args) -> int:
         print("lineanalog: the compiled kernels are up to date (numba's cache: "
               f"{', '.join(_folders(compiled))})")
         return 0
+    jobs = max(1, min(args.jobs, 2))
     start, cpu = time.perf_counter(), time.process_time()
     print("lineanalog: compiling the numerical kernels for this machine into numba's cache "
-          f"({', '.join(_folders(compiled))}); about a minute ...", flush=True)
+          f"({', '.join(_folders(compiled))}); about a minute{' on two processes' if jobs > 1 else ''} ...",
+          flush=True)
+    if jobs == 1:
+        _compile(_FIRST + _SECOND, echo=True)
+        other_cpu = 0.0
+    else:
+        import concurrent.futures
+        import multiprocessing
+
+        # the two halves share no kernel but the small ones of every solve (flow samples, Windkessel admittances):
+        # each process compiles its own, and numba writes each cache entry whole (a file renamed into place)
+        with concurrent.futures.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+            second = pool.submit(_compile, _SECOND)
+            _compile(_FIRST, echo=True)
+            lines = second.result()
+        for line in lines[:-1]:
+            print(line)
+        other_cpu = float(lines[-1])
+    for family in compiled.FAMILIES:
+        compiled.mark_built(family)
+    print(f"lineanalog: done in {time.perf_counter() - start:.1f} s "
+          f"({time.process_time() - cpu + other_cpu:.1f} s CPU); runs load them from the cache from now on")
+    return 0
+
+
+def _compile(steps, echo=False) -> list:
+    """Run ``steps`` (pairs of a description and a function), counting the kernels numba compiles for each; the
+    lines saying so, printed as they come with ``echo``, and last the CPU seconds of it all."""
     import numba  # noqa: F401  (loaded, so that every compiled path is taken, whatever its size)
 
+    from lineanalog import compiled
+
     compiled.announce_compilation(io.StringIO())  # the compiles counted here and told below, not by the notices
+    lines, cpu = [], time.process_time()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the small solves' own warnings (cells below a cutoff ...) are not the user's
-        for what, step in _STEPS:
+        for what, step in steps:
             kernels, seconds, wall = compiled._ANNOUNCE["kernels"], time.process_time(), time.perf_counter()
             step()
             made = compiled._ANNOUNCE["kernels"] - kernels
             state = f"{made} kernels compiled" if made else "loaded from the cache"
-            print(f"  {what}: {state} in {time.perf_counter() - wall:.1f} s "
-                  f"({time.process_time() - seconds:.1f} s CPU)", flush=True)
-    for family in compiled.FAMILIES:
-        compiled.mark_built(family)
-    print(f"lineanalog: done in {time.perf_counter() - start:.1f} s ({time.process_time() - cpu:.1f} s CPU); runs load "
-          "them from the cache from now on")
-    return 0
+            lines.append(f"  {what}: {state} in {time.perf_counter() - wall:.1f} s "
+                         f"({time.process_time() - seconds:.1f} s CPU)")
+            if echo:
+                print(lines[-1], flush=True)
+    return lines + [f"{time.process_time() - cpu}"]
 
 
 def _folders(compiled) -> list:
@@ -160,5 +191,7 @@ def _time() -> None:
     simulate(lineanalog.examples.load("uniform-matched"), Ramp(1e-6, rise_time=0.01), t_end=0.02)
 
 
-_STEPS = (("Womersley's φ", _bessel), ("trees", _trees), ("Womersley trees", _womersley),
-          ("networks with loops", _loops), ("batches of networks", _batch), ("time-domain stepping", _time))
+# the two halves, on two processes: the tree kernels, which the Womersley trees and the batches call inside theirs
+# (one process, so that each is compiled once), and the rest
+_FIRST = (("trees", _trees), ("Womersley trees", _womersley), ("batches of networks", _batch))
+_SECOND = (("Womersley's φ", _bessel), ("networks with loops", _loops), ("time-domain stepping", _time))
