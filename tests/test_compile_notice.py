@@ -243,3 +243,22 @@ def test_a_stamp_is_named_by_what_the_kernels_depend_on(tmp_path, monkeypatch):
     assert not compiled.kernels_built("time")
     second = compiled.mark_built("time")
     assert compiled.kernels_built("time") and not Path(first).exists() and Path(second).exists()
+
+
+def test_a_family_stamp_hashes_every_file_of_the_kernels_cache_stamp():
+    """The frequency family's stamp reads at least the files the kernels' own cache stamp hashes
+    (``compilation.stamped_files``), so that no edit that recompiles the kernels leaves the family marked built;
+    and each family's folder is the one its module's files are in."""
+    import glob
+    import importlib
+    import os
+
+    from lineanalog.frequency.kernels import compilation
+
+    ours = {os.path.abspath(path) for pattern in compiled.FAMILIES["frequency"][2]
+            for path in glob.glob(os.path.join(compiled._ROOT, pattern))}
+    assert {os.path.abspath(path) for path in compilation.stamped_files()} <= ours
+    for family, (module, folder, _) in compiled.FAMILIES.items():
+        path = importlib.import_module(module).__file__
+        assert os.path.dirname(os.path.abspath(path)) == os.path.join(compiled._ROOT, *folder.split("/")), family
+        assert compiled.family_of(module) == family
