@@ -18,7 +18,7 @@ import warnings
 
 __all__ = ["numba_allowed", "compiled_module", "thread_pool", "announce_compilation", "START_SECONDS",
            "COLD_SECONDS", "CompiledCodeWarning", "FAMILIES", "family_of", "numba_cache_dir", "kernels_built",
-           "mark_built", "cold_notice"]
+           "mark_built", "cold_notice", "cold_seconds"]
 
 START_SECONDS = 0.6
 """CPU seconds a process pays to start using the compiled kernels, numba's cache warm: importing numba and the
@@ -55,8 +55,8 @@ def compiled_module(name: str, python_seconds: float):
     It pays always once numba is loaded, otherwise when the Python path would take more than
     :data:`START_SECONDS` (numba's import, its target set-up and the cached kernels' loads), so that a small run
     never pays for it; and on a cold cache (:func:`kernels_built` false for the module's family) only when it
-    would take more than :data:`COLD_SECONDS`, so that a small run does not wait for numba to compile the kernels
-    (:func:`cold_notice` says so once).
+    would take more than :func:`cold_seconds` (:data:`COLD_SECONDS`, less for a family that compiles faster), so
+    that a small run does not wait for numba to compile the kernels (:func:`cold_notice` says so once).
     None when it does not pay, when numba is not installed (nor llvmlite, which it needs) or when
     ``LINEANALOG_NO_NUMBA`` is set.  Any other failure to import it is not "no numba" (a numba and llvmlite of
     mismatched versions, a name renamed inside lineanalog): it warns once with a :class:`CompiledCodeWarning`
@@ -66,9 +66,9 @@ def compiled_module(name: str, python_seconds: float):
     """
     if not numba_allowed() or ("numba" not in sys.modules and python_seconds <= START_SECONDS):
         return None
-    if "numba" not in sys.modules and python_seconds <= COLD_SECONDS:
-        family = family_of(name)
-        if family is not None and not kernels_built(family):
+    family = family_of(name)
+    if "numba" not in sys.modules and family is not None and python_seconds <= cold_seconds(family):
+        if not kernels_built(family):
             cold_notice(python_seconds)
             return None
     if name in _BROKEN or not _installed("numba"):
@@ -116,6 +116,20 @@ idle-machine figures that a loaded machine doubles or more (adan56's run, 5.4 s 
 time there): a job the model puts below 8 s still finishes on the numpy path before the compile alone would, and
 that covers the default run (estimate included) of every bundled network.  Larger jobs compile, announced.  Also
 below the 10 s that the batch path passes where it has no numpy path (``lineanalog.study.batch``)."""
+
+FAMILY_COMPILE_SECONDS = {"frequency": 25.0, "bessel": 7.0, "time": 1.5}
+"""CPU seconds numba takes to compile what one job needs of each family (:data:`FAMILIES`) on a cold cache, at
+load ~5: the tree kernels of one solve 22–28 s (``lineanalog run`` adan56, stergiopulos1992-55 with an empty
+cache), Womersley's φ 7.1–8.2 s, the transient's step loop 1.5–1.9 s (``lineanalog compile``'s steps:
+benchmarks/README.md, "The first run on a fresh install")."""
+
+
+def cold_seconds(family: str) -> float:
+    """The Python path's CPU seconds up to which a job of ``family`` takes it on a cold cache: :data:`COLD_SECONDS`,
+    or less where the family compiles faster than that (the transient's step loop: compiling it costs less than
+    the Python steps it replaces beyond 1.5 s)."""
+    return min(COLD_SECONDS, FAMILY_COMPILE_SECONDS[family])
+
 
 _ROOT = os.path.dirname(os.path.abspath(__file__))
 
