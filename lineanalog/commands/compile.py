@@ -69,15 +69,14 @@ def run(args) -> int:
         print("lineanalog compile: numba is not installed (pip install numba): lineanalog uses its numpy paths, "
               "nothing to compile", file=sys.stderr)
         return 1
-    todo = [family for family in compiled.FAMILIES if not compiled.kernels_built(family)]
-    if not todo:
+    if compiled.kernels_built(*compiled.FAMILIES):
         print("lineanalog: the compiled kernels are up to date (numba's cache: "
               f"{', '.join(_folders(compiled))})")
         return 0
     jobs = max(1, min(args.jobs, 2))
     start, cpu = time.perf_counter(), time.process_time()
     print("lineanalog: compiling the numerical kernels for this machine into numba's cache "
-          f"({', '.join(_folders(compiled))}); about a minute{' on two processes' if jobs > 1 else ''} ...",
+          f"({', '.join(_folders(compiled))}); {compiled.COMPILE_TIME}{', on two processes' if jobs > 1 else ''} ...",
           flush=True)
     if jobs == 1:
         _compile(_FIRST + _SECOND, echo=True)
