@@ -304,10 +304,11 @@ COMPILE_TIME = "1-2 minutes of CPU time"
 """What ``lineanalog compile`` takes on a cold cache, as the notice says: 108 s of CPU time at load 5.6
 (benchmarks/README.md, "The first run on a fresh install")."""
 
-COLD_SPEEDUP = "about 3x"
-"""How much faster a run the notice is shown for is once the kernels are compiled, as the notice says (``lineanalog
-run`` adan56 and stergiopulos1992-55 with an empty cache and after ``lineanalog compile``, wall time:
-benchmarks/README.md, "The first run on a fresh install")."""
+COLD_SPEEDUP = "2-4x"
+"""How much faster a run the notice is shown for is once the kernels are compiled, as the notice says: ``lineanalog
+run`` as typed, CPU time, the numpy route of an empty cache against the compiled path after ``lineanalog compile``,
+in turns at load 7.5–11: adan56 12.9 → 4.1 s, pwdb-baseline 17.6 → 4.4 s, stergiopulos1992-55 6.3 → 3.3 s
+(benchmarks/README.md, "The first run on a fresh install")."""
 
 
 _ANNOUNCE = {"stream": None, "listening": False, "started": None, "seconds": 0.0, "kernels": 0, "each": {},
