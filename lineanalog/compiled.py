@@ -3,7 +3,9 @@
 The lowest layer of lineanalog beside :mod:`lineanalog.errors`: every layer that has a compiled form of a loop
 (:mod:`lineanalog.physics.bessel_ratio`, :mod:`lineanalog.frequency.kernels`, :mod:`lineanalog.time.stepping`)
 asks this module whether to use it, so none of them imports a higher layer to find out.  Imports nothing of
-lineanalog and nothing compiled itself: numba is imported only by the compiled modules, on first use.
+lineanalog and nothing compiled itself: numba is imported only by the compiled modules, on first use.  It also
+tells, without numba, whether the kernels are compiled for this machine yet (:func:`kernels_built`), and sends
+small jobs to the numpy paths until they are (:data:`COLD_SECONDS`).
 """
 
 from __future__ import annotations
@@ -295,7 +297,7 @@ def cold_notice(numpy_seconds: float) -> None:
             return
         _ANNOUNCE["cold"] = True
     _say(f"lineanalog: the compiled kernels are not built for this machine yet, so this run takes the numpy path "
-         f"(its solves about {numpy_seconds:.1f} s of CPU time) rather than wait for numba to compile them.  "
+         f"(about {numpy_seconds:.1f} s of CPU time by its cost model) rather than wait for numba to compile them.  "
          f"`lineanalog compile` builds them once ({COMPILE_TIME}); runs like this one are then {COLD_SPEEDUP} "
          "faster.")
 
