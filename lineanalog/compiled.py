@@ -365,7 +365,7 @@ def _listen_for_compilation() -> None:
                     _ANNOUNCE["started"] = now
                     _say("lineanalog: compiling the numerical kernels for this machine, once after installing or "
                          "upgrading (about half a minute of CPU time, longer on a busy machine; numba caches them "
-                         "for later runs) ...")
+                         "for later runs, and `lineanalog compile` builds all of them ahead) ...")
 
         def on_end(self, data):
             stack = frames.__dict__.setdefault("stack", [])
