@@ -262,3 +262,14 @@ def test_a_family_stamp_hashes_every_file_of_the_kernels_cache_stamp():
         path = importlib.import_module(module).__file__
         assert os.path.dirname(os.path.abspath(path)) == os.path.join(compiled._ROOT, *folder.split("/")), family
         assert compiled.family_of(module) == family
+
+
+def test_a_womersley_tree_needs_the_bessel_family_too():
+    """The tree path's cold check asks for φ's kernels only where the circuit has Womersley cells."""
+    import lineanalog
+    from lineanalog.circuit.cells import build_circuit
+    from lineanalog.frequency.solver import _families
+
+    for name, expected in (("stergiopulos1992-55", ("frequency", "bessel")), ("bifurcation", ("frequency",))):
+        network = lineanalog.examples.load(name)
+        assert _families(build_circuit(network, float(network.frequencies.max()))) == expected, name
