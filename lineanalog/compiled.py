@@ -206,14 +206,16 @@ _KEYS: dict = {}
 def _stamp_key(family: str) -> str:
     """What a family's compiled kernels in numba's cache depend on, hashed: its files' contents
     (:data:`FAMILIES`), numba's and llvmlite's versions (their ``_version.py``), the Python version and the
-    processor (its model and feature flags: numba keys each entry by the host CPU)."""
+    processor (its model and feature flags, and ``NUMBA_CPU_NAME`` / ``NUMBA_CPU_FEATURES``, which replace them:
+    numba keys each entry by the target CPU)."""
     if family in _KEYS:
         return _KEYS[family]
     import glob
     import hashlib
     import platform
 
-    digest = hashlib.sha256(f"{sys.version}|{sys.implementation.cache_tag}|{platform.machine()}".encode())
+    target = "|".join(os.environ.get(name, "") for name in ("NUMBA_CPU_NAME", "NUMBA_CPU_FEATURES"))
+    digest = hashlib.sha256(f"{sys.version}|{sys.implementation.cache_tag}|{platform.machine()}|{target}".encode())
     files = [path for pattern in FAMILIES[family][2] for path in sorted(glob.glob(os.path.join(_ROOT, pattern)))]
     for package in ("numba", "llvmlite"):
         spec = importlib.util.find_spec(package)
