@@ -273,3 +273,14 @@ def test_a_womersley_tree_needs_the_bessel_family_too():
     for name, expected in (("stergiopulos1992-55", ("frequency", "bessel")), ("bifurcation", ("frequency",))):
         network = lineanalog.examples.load(name)
         assert _families(build_circuit(network, float(network.frequencies.max()))) == expected, name
+
+
+def test_another_target_processor_is_another_key(monkeypatch):
+    """numba keys its cache entries by the target CPU, which ``NUMBA_CPU_NAME`` replaces (CI's generic-CPU round):
+    the kernels compiled for the host do not make those for ``generic`` built."""
+    monkeypatch.setattr(compiled, "_KEYS", {})
+    monkeypatch.delenv("NUMBA_CPU_NAME", raising=False)
+    host = compiled._stamp_key("time")
+    monkeypatch.setattr(compiled, "_KEYS", {})
+    monkeypatch.setenv("NUMBA_CPU_NAME", "generic")
+    assert compiled._stamp_key("time") != host
