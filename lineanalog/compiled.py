@@ -20,7 +20,7 @@ import warnings
 
 __all__ = ["numba_allowed", "compiled_module", "thread_pool", "announce_compilation", "START_SECONDS",
            "COLD_SECONDS", "CompiledCodeWarning", "FAMILIES", "family_of", "numba_cache_dir", "kernels_built",
-           "mark_built", "cold_notice", "cold_seconds"]
+           "mark_built", "cold_route", "cold_notice", "cold_seconds"]
 
 START_SECONDS = 0.6
 """CPU seconds a process pays to start using the compiled kernels, numba's cache warm: importing numba and the
@@ -70,7 +70,7 @@ def compiled_module(name: str, python_seconds: float):
         return None
     family = family_of(name)
     if "numba" not in sys.modules and family is not None and python_seconds <= cold_seconds(family):
-        if not kernels_built(family):
+        if cold_route() and not kernels_built(family):
             cold_notice(python_seconds)
             return None
     if name in _BROKEN or not _installed("numba"):
@@ -289,6 +289,14 @@ def mark_built(family: str) -> str | None:
     with open(path, "w", encoding="utf-8") as stamp:
         stamp.write(f"{_stamp_key(family)}\n")
     return path
+
+
+def cold_route() -> bool:
+    """Whether a small job takes the numpy path while the kernels it needs are not compiled yet: where the
+    compilation is announced (:func:`announce_compilation`: the command line), whose user reads the notice that
+    says so and how to end it (``lineanalog compile``).  A library call compiles on first use as it always did:
+    a notebook's loop of solves would otherwise stay on the slower path, silently, until told."""
+    return _ANNOUNCE["stream"] is not None
 
 
 def cold_notice(numpy_seconds: float) -> None:

@@ -41,6 +41,7 @@ from lineanalog.compiled import (
     FAMILIES,
     START_SECONDS,
     cold_notice,
+    cold_route,
     compiled_module,
     kernels_built,
     numba_allowed,
@@ -85,14 +86,15 @@ def _worth_compiling(circuit: Circuit, n_frequencies: int, work: float = 1.0, lo
     """Whether ``auto`` should use the compiled kernels: always once numba is loaded; otherwise only when the numpy
     path would take longer (:func:`_numpy_seconds`) than numba's start in a process
     (:data:`lineanalog.compiled.START_SECONDS`: its import, its target set-up and the cached kernels' loads), so that
-    a small ``lineanalog run`` never pays for it; and while the kernels it needs are not compiled yet
+    a small ``lineanalog run`` never pays for it; and, on the command line (:func:`lineanalog.compiled.cold_route`),
+    while the kernels it needs are not compiled yet
     (:func:`lineanalog.compiled.kernels_built`: not imported in this process, nor compiled by ``lineanalog
     compile``), numba loaded or not, only when the numpy path would take more than
     :data:`lineanalog.compiled.COLD_SECONDS`, so that a first run does not wait for numba's compile (it says so
     once: :func:`lineanalog.compiled.cold_notice`).  ``work``: the job in units of this solve — 4 with the error
     estimate, whose second solve has three times the cells (the 55-artery tree's first solve had gone to numpy
     for 0.42 s, then the estimate paid for loading the kernels too); ``loops``: the loop method's numpy path."""
-    if not _frequency_kernels_loaded() and not kernels_built(*_families(circuit)):
+    if cold_route() and not _frequency_kernels_loaded() and not kernels_built(*_families(circuit)):
         seconds = _numpy_seconds(circuit, n_frequencies, work, loops)
         if seconds <= START_SECONDS:
             return False

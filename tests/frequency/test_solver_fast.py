@@ -214,6 +214,12 @@ def test_a_cold_cache_sends_a_small_job_to_the_numpy_path_and_says_so_once(monke
     monkeypatch.setitem(compiled._ANNOUNCE, "cold", False)
     assert lineanalog.solve(network, f=f, circuit=warm.circuit).metadata["backend"] == "numpy"
     assert stream.getvalue().count("lineanalog compile") == 1, stream.getvalue()
+    # a library call (nothing announced: not the command line) compiles as it always did, without a word
+    seconds[0] = 0.5 * (compiled.START_SECONDS + compiled.COLD_SECONDS)
+    monkeypatch.setitem(compiled._ANNOUNCE, "stream", None)
+    monkeypatch.setitem(compiled._ANNOUNCE, "cold", False)
+    assert lineanalog.solve(network, f=f, circuit=warm.circuit).metadata["backend"] == "compiled"
+    assert not compiled._ANNOUNCE["cold"]
 
 
 def _circuits_of_every_kind():
