@@ -205,7 +205,7 @@ def _sweep_segment(st, sbuf, mark_state, m, first, top, acc, fi, R, L, zcol, xz,
         acc[i] = st[_ACC * _W + i]
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
 def _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C, zcol, xz, ycol, xy,
                chain, marks, sbuf, acc, out_p, out_q, f0, fb, stream, span):
     """The back substitution when every node goes to the outputs: the pressure of the previous position is
@@ -318,7 +318,7 @@ def _gather_sites(bs, tile_q, k, p_sel, p_col, q_sel, q_col, q_sign, cursor, out
     cursor[1] = j
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
 def _back_sites(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz, ycol, xy, chain, marks, sbuf,
                 acc, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, f0, fb):
     """The back substitution for chosen sites: as :func:`_back_full`, through every position (the smallest

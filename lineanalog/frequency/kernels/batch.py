@@ -57,7 +57,7 @@ _KAPPA = 1.0 / np.array([math.factorial(2 * n + 2) for n in range(13)], dtype=fl
 SERIES_LIMIT = 4.0  # |u| = |μ²| below which the series are summed (lineanalog.circuit.batch.SERIES_LIMIT)
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
 def cell_pi(Z, y, alpha):
     """(series, proximal shunt, distal shunt) of one corrected cell (:func:`lineanalog.circuit.batch.corrected_pi`,
     the same formulas: u = α² + Z y; sinhc and κ as series in u up to |u| = 4, else from cosh and sinh)."""
@@ -83,7 +83,7 @@ def cell_pi(Z, y, alpha):
 _TERMS_LIMIT = np.array([(2.0 ** -56 * math.factorial(2 * m + 3)) ** (1.0 / (m + 1)) for m in range(13)])
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
 def _fill_cells(f0, fb, lanes, factor, cell_vessel, zrow_of, yrow_of, xy_v, xz_t, xy_t, tmp, uu):
     """Rows f0 … f0 + fb − 1 of one variant's tables from its corrected cells: xz_t[f, zrow_of[c]] the series of
     cell c, xy_t[f, r] = xy_v[f, r] (the terminations', the first columns; 0 beyond them) + the end shunts of the
@@ -176,7 +176,7 @@ def _fill_cells(f0, fb, lanes, factor, cell_vessel, zrow_of, yrow_of, xy_v, xz_t
             xy_t[f0 + i, y2_] += complex(tmp[4, i], tmp[5, i])
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
 def cell_sites(cz, cy, ca, pz, py, pa, factor, p_a, i_b, out_p, out_q):
     """Pressure and flow (V, nf) at a site inside a corrected cell: (P_a, Q_a), Q_a = I_b + y₁ P_a (the cell's
     branch flow and proximal shunt), carried along the partial cell [a, s] (``pz``, ``py``, ``pa``: its Z, Y, α,
@@ -217,7 +217,7 @@ def _pick(array, v):
     return array[v] if array.shape[0] > 1 else array[0]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, no_cfunc_wrapper=True)
 def _subtrees(ppos, has):
     """Each position's subtree size, and whether it holds a marked position (children come after their parents:
     one pass from the end gathers every subtree)."""
@@ -246,7 +246,7 @@ def subtree_skips(ppos: np.ndarray, p_sel: np.ndarray, q_sel: np.ndarray) -> np.
 # visits, hence the same bits; tests/study/test_batch.py checks it).  It is kept apart rather than folded into
 # _back_sites as a skip argument: the one-network solve walks every position, and a skip there would change the
 # signature and plan of that kernel (blocks._group_sites, compiled_tree) for nothing it uses.
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
 def _back_paths(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz, ycol, xy, chain, marks, sbuf,
                 acc, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, f0, fb, skip):
     """:func:`~lineanalog.frequency.kernels.back_substitution._back_sites` along the paths from the source to the
@@ -300,7 +300,7 @@ def _back_paths(ratio, state, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz
         k = last + 1
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
 def _block_paths(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
                  root_b, order, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status, ratio, state,
                  rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf, work, skip):
@@ -338,7 +338,7 @@ def _block_paths(f0, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, ch
     _flag_short_to_open(acc, status, f0, fb)
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, no_cfunc_wrapper=True)
 def _variants_group(g, omega, R, L, C, ppos, srow, zcol, xz, ycol, xy, is_open, chain, stash, root_mode, root_a,
                     root_b, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status,
                     ratio, state, rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf, skip, counter, lanes,

@@ -42,7 +42,7 @@ def _noalias_option() -> dict:
 
 
 # the kernels that run without reference counting (see _forward) and whose array arguments never overlap
-_KERNEL = dict(cache=True, nogil=True, error_model="numpy", _nrt=False, **_noalias_option())
+_KERNEL = dict(cache=True, nogil=True, error_model="numpy", _nrt=False, no_cfunc_wrapper=True, **_noalias_option())
 # The small helpers of the tree kernels (_keep_state, _affine_step, _back_lanes, _back_start, _carry_from,
 # _keep_pressure, _gather_sites, _lanes, _flag_short_to_open): each compiled once per signature and linked into
 # its callers, where LLVM inlines it (checked in the compiled kernels' LLVM: no call to one is left inside a loop
@@ -63,7 +63,7 @@ _HELPER = dict(nogil=True, error_model="numpy", _nrt=False, no_cpython_wrapper=T
 # (another kind of solve) loads them rather than compiling them again.  The machine code of the kernel itself is
 # the same.  Called from Python, one would crash: nothing does (the Python side calls _forward, _sweep,
 # _source, _init_rows, _eliminate_each, the back substitutions and the groups, which keep their wrappers).
-_INTERNAL = dict(_KERNEL, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+_INTERNAL = dict(_KERNEL, no_cpython_wrapper=True)
 
 
 LANES = 16  # frequencies per block: enough independent chains to hide the latency of one elimination step

@@ -31,14 +31,17 @@ def _worse(residual, scale, terms, worst):
     return magnitude / denominator
 
 
-@nb.njit(cache=True, nogil=True)
+# Without numba's reference counting, its scratch (kcl, kcl_scale: zeros, one pair per thread) from the caller, and
+# numpy's error model (its one division is by a sum > 0, terms ≥ 2 times the smallest normal number): the
+# allocations numba would compile for np.zeros here, and their second compile under Python's error model, are
+# left out of a cold compile (issue 24).  The arithmetic is unchanged.
+@nb.njit(cache=True, nogil=True, error_model="numpy", _nrt=False, no_cfunc_wrapper=True)
 def _backward_error(f_start, f_stop, omega, bf, bt, R, L, zcol, xz, C, ycol, xy, fixed, terms, root, root_mode,
-                    root_a, root_b, pressure, flow, eta, row):
+                    root_a, root_b, pressure, flow, eta, row, kcl, kcl_scale):
     # In the circuit's own node and branch order, so that the rows of the results are read in sequence: the branch
     # laws first, each branch's flow added to its two nodes' sums on the way, then every node's current law
+    # (kcl and kcl_scale come in as zeros and are left so)
     n, nb = C.size, bf.size
-    kcl = np.zeros(n, dtype=np.complex128)
-    kcl_scale = np.zeros(n)
     for f in range(f_start, f_stop):
         w = omega[f]
         worst = 0.0
@@ -116,6 +119,7 @@ def backward_error(plan, circuit, omega, xz, xy, root_mode, root_a, root_b, pres
             root_mode, root_a, root_b, pressure, flow, eta, row)
     half = nf // 2
     if half == 0 or nf * C.size < 50_000:  # as tree_solve: a small job on one thread
-        _backward_error(0, nf, *args)
+        _backward_error(0, nf, *args, np.zeros(C.size, dtype=complex), np.zeros(C.size))
         return
-    run(lambda: _backward_error(0, half, *args), lambda: _backward_error(half, nf, *args))
+    scratch = [(np.zeros(C.size, dtype=complex), np.zeros(C.size)) for _ in range(2)]  # one pair per thread
+    run(lambda: _backward_error(0, half, *args, *scratch[0]), lambda: _backward_error(half, nf, *args, *scratch[1]))

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numba as nb
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, no_cfunc_wrapper=True)
 def _samples(omega, pressure, branch_flow, sample_branch, sample_node, sample_weight, sample_c, sample_col, xs, out):
     for f in range(omega.size):
         w = omega[f]

@@ -10,7 +10,8 @@ import numba as nb
 import numpy as np
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")  # R1 = R2 = 0 gives inf/NaN for the caller to name
+# R1 = R2 = 0 gives inf/NaN for the caller to name
+@nb.njit(cache=True, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
 def windkessel_admittance(omega, total, tau1, tau2, r2_squared_c, out, columns):
     """``out[f, columns[k]]`` = (R + ω²τ1τ2 + jωR2²C) / (R² + ω²τ1²) of Windkessel k (R = R1 + R2, τ1 = R1R2C,
     τ2 = R2C, R2²C given), the arithmetic of :func:`lineanalog.frequency.assembly._boundary`'s numpy form, bit for bit.

@@ -163,7 +163,7 @@ def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary
                 out_i[o + i] = flip[i] * out_i[o + i]
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, no_cfunc_wrapper=True)
 def _group_input_womersley(g, omega, R, L, C, ppos, srow, zcol, ycol, xy, is_open, chain, root_mode, root_a, root_b,
                            order, p_sel, p_col, out_p, out_zin, status, ratio, state, rows_at, mark_state,
                            mark_first, mark_end, mark_log2, viscous, phi_block, counter):
