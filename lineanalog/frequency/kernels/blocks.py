@@ -34,9 +34,7 @@ def _lanes(f0, omega, fi, om):
         om[i] = omega[fi[i]]
 
 
-# numpy's error model, as the kernels that take these have it (no division here): numba compiles its np.empty once
-# per error model
-@nb.njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
+@nb.njit(cache=True, no_cfunc_wrapper=True)
 def _workspace():
     """The small scratch of the forward sweep of one block (:func:`_make_group`): its lanes (fi, om), the elimination's
     ``ew``, the run state ``st``, λ at the source and the smallest |a'|²."""
@@ -121,9 +119,7 @@ def _make_group(back, name):
                 _flag_short_to_open(acc, status, f0, fb)
 
     group.__name__ = group.__qualname__ = name
-    # numpy's error model, as the kernels it calls have it: numba compiles the builtins a kernel uses (min …) once
-    # per error model; its one division, by LANES, cannot be by zero
-    return nb.njit(cache=True, nogil=True, error_model="numpy", no_cfunc_wrapper=True)(group)
+    return nb.njit(cache=True, nogil=True, no_cfunc_wrapper=True)(group)
 
 
 _group_input = _make_group(INPUT_ONLY, "_group_input")
