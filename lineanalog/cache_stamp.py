@@ -9,8 +9,9 @@ chosen files a stamp of their own, the sha256 of those files and of every module
 numba's decorators have no option for this.  A cache locator put first in numba's list takes the functions of
 the registered files, finds their cache folder as numba's own locators would (``NUMBA_CACHE_DIR``,
 ``__pycache__`` …) and stamps them.  Where numba lacks the classes this relies on, or where
-``NUMBA_CACHE_LOCATOR_CLASSES`` names the locators, numba's per-file stamps hold.  The frequency kernels have
-the same mechanism for their whole package (:mod:`lineanalog.frequency.kernels.compilation`).
+``NUMBA_CACHE_LOCATOR_CLASSES`` names the locators, numba's per-file stamps hold.  Used by
+:mod:`lineanalog.physics.bessel_ratio` and, for every module of its package, by
+:mod:`lineanalog.frequency.kernels.compilation`.
 
 The lowest layer: the standard library, and numba inside :func:`stamp_caches` (called by modules that import
 numba themselves).

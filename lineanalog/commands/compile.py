@@ -20,32 +20,6 @@ import warnings
 
 import numpy as np
 
-_LONG_TUBE = """
-[netlist]
-units = "SI"
-[blood]
-density = 1050
-[analysis]
-frequencies = [0.0, 1.0, 5.0, 10.0]
-[discretisation]
-shape = "T"
-cells = {cells}
-[[vessel]]
-name = "tube"
-proximal = "in"
-distal = "out"
-length = 1.0
-area = 1e-4
-wave_speed = 5.0
-[[termination]]
-node = "out"
-kind = "matched"
-[source]
-node = "in"
-kind = "flow"
-amplitude = 1e-6
-"""
-
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
@@ -142,6 +116,7 @@ def _bessel() -> None:
 
 def _trees() -> None:
     import lineanalog
+    from lineanalog.circuit.analogue import with_cells
     from lineanalog.frequency.kernels import SPLIT_POSITIONS
 
     network = lineanalog.examples.load("bifurcation")
@@ -150,8 +125,8 @@ def _trees() -> None:
     lineanalog.solve(network, f, outputs=["left-end", ("right", 0.01)], backend="compiled")
     lineanalog.solve(network, f, backend="compiled")
     # one block of frequencies over more positions than SPLIT_POSITIONS: the back substitution on two threads
-    tube = lineanalog.parse_netlist(_LONG_TUBE.format(cells=SPLIT_POSITIONS + 1), source="<long tube>")
-    lineanalog.solve(tube, backend="compiled")
+    tube = with_cells(lineanalog.examples.load("uniform-matched"), SPLIT_POSITIONS + 1)
+    lineanalog.solve(tube, [0.0, 1.0, 5.0, 10.0], backend="compiled")
 
 
 def _womersley() -> None:

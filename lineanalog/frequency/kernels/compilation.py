@@ -13,9 +13,9 @@ defined (every ``cache=True`` decorator must find the stamp in place).
 
 from __future__ import annotations
 
-import functools
-import hashlib
 import os
+
+from lineanalog.cache_stamp import files_stamp, stamp_caches
 
 
 def _noalias_option() -> dict:
@@ -87,18 +87,10 @@ def stamped_files() -> list[str]:
             + [os.path.join(root, *relative.split("/")) for relative in COMPILED_IN])
 
 
-@functools.cache
 def package_stamp() -> str | None:
     """The sha256 of the files of :func:`stamped_files` (names and contents, in order), once per process; None
     where they cannot be read as files (a zip import)."""
-    digest = hashlib.sha256()
-    try:
-        for path in stamped_files():
-            with open(path, "rb") as source:
-                digest.update(os.path.basename(path).encode() + b"\0" + source.read() + b"\0")
-    except OSError:
-        return None
-    return digest.hexdigest()
+    return files_stamp(tuple(os.path.normcase(path) for path in stamped_files()))
 
 
 def _stamp_caches_by_package() -> bool:
@@ -108,59 +100,14 @@ def _stamp_caches_by_package() -> bool:
     numba stamps a function's cache entry with the source of the one file that defines it, but the kernels
     inline helpers, intrinsics and constants of the other modules here (:func:`_fma`, the row numbers …): an
     edit of one of those would leave every kernel that uses it loaded stale from the cache, with no error (found
-    in review when ``_fma`` first went into a module of its own: ``benchmarks/README.md``, fifth round).
-    numba's decorators have no option for this; a cache locator first in numba's list takes the functions of
-    this package's files, finds their cache folder as numba's own locators would (``NUMBA_CACHE_DIR``,
-    ``__pycache__`` …) and stamps them with the package's stamp.  An edit anywhere in the package then recompiles
-    every kernel, as an edit of the one file ``kernels.py`` did.  Skipped where numba lacks the classes this
-    relies on, and bypassed where ``NUMBA_CACHE_LOCATOR_CLASSES`` names the locators: numba's per-file stamps
-    then hold."""
-    try:
-        from numba.core import caching
-
-        locators = caching.CacheImpl._locator_classes
-        base = caching._CacheLocator
-    except (ImportError, AttributeError):
-        return False
-    if any(getattr(cls, "package", None) == _PACKAGE for cls in locators):
-        return True  # this module executed again (importlib.reload)
-
-    class PackageLocator(base):
-        package = _PACKAGE
-
-        def __init__(self, inner, py_file, stamp):
-            self._inner = inner
-            self._py_file = py_file  # read by numba's warning that a function cannot be cached
-            self._stamp = stamp
-
-        def ensure_cache_path(self):
-            self._inner.ensure_cache_path()
-
-        def get_cache_path(self):
-            return self._inner.get_cache_path()
-
-        def get_source_stamp(self):
-            return self._stamp
-
-        def get_disambiguator(self):
-            return self._inner.get_disambiguator()
-
-        @classmethod
-        def from_function(cls, py_func, py_file):
-            if os.path.dirname(os.path.abspath(py_file)) != cls.package:
-                return None
-            stamp = package_stamp()
-            if stamp is None:
-                return None
-            for other in locators:
-                if getattr(other, "package", None) is None:  # numba's own, in numba's order
-                    inner = other.from_function(py_func, py_file)
-                    if inner is not None:
-                        return cls(inner, py_file, stamp)
-            return None
-
-    locators.insert(0, PackageLocator)
-    return True
+    in review when ``_fma`` first went into a module of its own: ``benchmarks/README.md``, fifth round).  Every
+    module of the package is registered with :func:`lineanalog.cache_stamp.stamp_caches`, which stamps the
+    functions they define with all of them and :data:`COMPILED_IN`: an edit anywhere in the package recompiles
+    every kernel.  Where numba lacks the classes that relies on, or ``NUMBA_CACHE_LOCATOR_CLASSES`` names the
+    locators, numba's per-file stamps hold."""
+    files = stamped_files()
+    own = [path for path in files if os.path.dirname(path) == _PACKAGE]
+    return stamp_caches(own, [path for path in files if path not in own])
 
 
 PACKAGE_STAMPED = _stamp_caches_by_package()
