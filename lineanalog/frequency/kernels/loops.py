@@ -163,6 +163,36 @@ def _norton_columns(anc, ppos, chord_from, chord_to, n_anc, k):
 
 
 @nb.njit(cache=True, nogil=True)
+def _chains(anc, anc_pos, ppos, chord_from, chord_to, is_open, n_anc):
+    """The ancestors' rows in chains: ``key[r]`` for the root, a chord's end, an open end and a row with other
+    than one child among the ancestors; the others are *links*, one ancestor child and no injection of their own,
+    in unbranched chains of rows between two key rows.  ``top[r]`` is the nearest key row above row r (r ≥ 1),
+    ``bottom[r]`` a link's key row below.  Down a chain every column j of the Norton terms is the bottom's times
+    one factor per link, c^j = G cʲ_bottom, and every column's pressure is Pʲ = α Pʲ_top + β cʲ_bottom with one
+    (α, β) per link (the same two-port for all k + 1 columns): the kernel carries the columns through the key rows
+    only (issue 24)."""
+    children = np.zeros(n_anc, dtype=np.int64)
+    for r in range(1, n_anc):
+        children[anc[ppos[anc_pos[r]]]] += 1
+    key = np.empty(n_anc, dtype=np.bool_)
+    for r in range(n_anc):
+        key[r] = r == 0 or children[r] != 1 or is_open[anc_pos[r]]
+    for d in range(chord_from.size):
+        key[anc[chord_from[d]]] = True
+        key[anc[chord_to[d]]] = True
+    top = np.zeros(n_anc, dtype=np.int64)
+    for r in range(1, n_anc):  # parents first (rows in increasing position)
+        rp = anc[ppos[anc_pos[r]]]
+        top[r] = rp if key[rp] else top[rp]
+    bottom = np.zeros(n_anc, dtype=np.int64)
+    for r in range(n_anc - 1, 0, -1):  # children first; a link has one child row, so one bottom
+        rp = anc[ppos[anc_pos[r]]]
+        if not key[rp]:
+            bottom[rp] = r if key[r] else bottom[r]
+    return key, top, bottom
+
+
+@nb.njit(cache=True, nogil=True)
 def _scratch_rows(n, n_anc, k, check):
     """The rows of :data:`LANES` floats :func:`loop_solve` takes from its ``scratch``: ten per position, two more
     with the check, four per ancestor and column (k + 1 columns), five more per ancestor with the check."""
@@ -242,34 +272,80 @@ def _norton_scale(cp_r, cp_i, scr, sci):
 
 
 @nb.njit(**_LANE)
-def _ancestor_column(q_r, q_i, pp_r, pp_i, c_r, c_i, u_ir, u_ii, u_wr, u_wi, z_r, z_i, a_r, a_i, near):
-    """One column of an ancestor's back substitution: Q = (b P_p − c) / a', P = P_p − z Q where |τ| ≤ 1/2, else
-    P = (a P_p + z c) / a' (both formed, one selected: no branch a lane)."""
+def _chain_step(t_r, t_i, b_r, b_i, z_r, z_i, a_r, a_i, pa_r, pa_i, pb_r, pb_i, g_r, g_i, least, al_r, al_i, be_r,
+                be_i, linked, link):
+    """One ancestor row's step of its chain's two-port: its own P = t P_p + u G c_bottom (t = 1 + τ where |τ| ≤
+    1/2, τ = −z b / a', else a / a'; u = z / a'; G its Norton factor where it is a link, else 1), composed with
+    its parent's (α_p, β_p) where the parent is a link: (α, β) = (t α_p, t β_p + u G), else (t, u G)."""
     for lane in range(LANES):
-        ir = u_ir[lane]
-        ii = u_ii[lane]
-        wr = u_wr[lane]
-        wi = u_wi[lane]
+        ir, ii, wr, wi, mag = _through(t_r[lane], t_i[lane], b_r[lane], b_i[lane])
+        least[lane] = min(least[lane], mag)
         zr_ = z_r[lane]
         zi_ = z_i[lane]
+        taur = -(zr_ * wr - zi_ * wi)
+        taui = -(zr_ * wi + zi_ * wr)
+        near = taur * taur + taui * taui <= 0.25
         ar_ = a_r[lane]
         ai_ = a_i[lane]
-        ppr = pp_r[lane]
-        ppi = pp_i[lane]
+        sr = (1.0 + taur) if near else (ar_ * ir - ai_ * ii)
+        si = taui if near else (ar_ * ii + ai_ * ir)
+        ur = zr_ * ir - zi_ * ii
+        ui = zr_ * ii + zi_ * ir
+        gr = g_r[lane] if link else 1.0
+        gi = g_i[lane] if link else 0.0
+        vr = ur * gr - ui * gi
+        vi = ur * gi + ui * gr
+        if linked:
+            xr = pa_r[lane]
+            xi = pa_i[lane]
+            yr = pb_r[lane]
+            yi = pb_i[lane]
+            al_r[lane] = sr * xr - si * xi
+            al_i[lane] = sr * xi + si * xr
+            be_r[lane] = (sr * yr - si * yi) + vr
+            be_i[lane] = (sr * yi + si * yr) + vi
+        else:
+            al_r[lane] = sr
+            al_i[lane] = si
+            be_r[lane] = vr
+            be_i[lane] = vi
+
+
+@nb.njit(**_LANE)
+def _chain_column(q_r, q_i, pt_r, pt_i, c_r, c_i, al_r, al_i, be_r, be_i):
+    """One column's pressure at a key row from its chain's top and its own Norton term: P = α P_top + β c."""
+    for lane in range(LANES):
+        xr = pt_r[lane]
+        xi = pt_i[lane]
         cr_ = c_r[lane]
         ci_ = c_i[lane]
-        dr = cr_ * ir - ci_ * ii  # c / a'
-        di = cr_ * ii + ci_ * ir
-        fr = (wr * ppr - wi * ppi) - dr
-        fim = (wr * ppi + wi * ppr) - di
-        xr = (ar_ * ppr - ai_ * ppi) + (zr_ * cr_ - zi_ * ci_)
-        xi = (ar_ * ppi + ai_ * ppr) + (zr_ * ci_ + zi_ * cr_)
-        nr_ = ppr - (zr_ * fr - zi_ * fim)
-        ni_ = ppi - (zr_ * fim + zi_ * fr)
-        fr_ = xr * ir - xi * ii
-        fi_ = xr * ii + xi * ir
-        q_r[lane] = nr_ if near[lane] else fr_
-        q_i[lane] = ni_ if near[lane] else fi_
+        q_r[lane] = (al_r[lane] * xr - al_i[lane] * xi) + (be_r[lane] * cr_ - be_i[lane] * ci_)
+        q_i[lane] = (al_r[lane] * xi + al_i[lane] * xr) + (be_r[lane] * ci_ + be_i[lane] * cr_)
+
+
+@nb.njit(**_LANE)
+def _link_lanes(p_r, p_i, b_r, b_i, n_r, n_i, pt_r, pt_i, nb_r, nb_i, sp, sn, sp_top, sn_bottom, check):
+    """A link's pressure and Norton term from its chain's ends, in place of its (α, β) and G: P = α P_top + β
+    N_bottom, N = G N_bottom; with ``check``, the magnitudes they are formed from, S_P = |α| S_P(top) + |β|
+    S_N(bottom) and S_N = |G| S_N(bottom) (|x| = |Re x| + |Im x|, which bounds |x y| by |x| |y|)."""
+    for lane in range(LANES):
+        alr = p_r[lane]
+        ali = p_i[lane]
+        ber = b_r[lane]
+        bei = b_i[lane]
+        gr = n_r[lane]
+        gi = n_i[lane]
+        xr = pt_r[lane]
+        xi = pt_i[lane]
+        yr = nb_r[lane]
+        yi = nb_i[lane]
+        p_r[lane] = (alr * xr - ali * xi) + (ber * yr - bei * yi)
+        p_i[lane] = (alr * xi + ali * xr) + (ber * yi + bei * yr)
+        n_r[lane] = gr * yr - gi * yi
+        n_i[lane] = gr * yi + gi * yr
+        if check:
+            sp[lane] = (abs(alr) + abs(ali)) * sp_top[lane] + (abs(ber) + abs(bei)) * sn_bottom[lane]
+            sn[lane] = (abs(gr) + abs(gi)) * sn_bottom[lane]
 
 
 @nb.njit(**_LANE)
@@ -443,11 +519,12 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
     perm = np.empty(k, dtype=np.int64)
     work = np.empty(k)
     bound = np.empty((W, k))  # (|L||U||q|)_d of the chord system's solution
-    u_ir = np.empty(W)  # an ancestor's 1/a', b/a' and |τ| <= 1/2 per lane, for its columns
+    u_ir = np.empty(W)  # (unused magnitudes of the links without the check)
     u_ii = np.empty(W)
-    u_wr = np.empty(W)
-    u_wi = np.empty(W)
-    near = np.empty(W, dtype=np.bool_)
+    al_r = np.empty(W)  # a row's two-port (α, β) down its chain
+    al_i = np.empty(W)
+    be_r = np.empty(W)
+    be_i = np.empty(W)
     fl_r = np.empty((k, W))  # the chord flows by chord and lane, and their magnitudes
     fl_i = np.empty((k, W))
     fl_s = np.empty((k, W))
@@ -458,6 +535,11 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
     n_i = np.empty(W)
     n_s = np.empty(W)
     cols, ncol = _norton_columns(anc, ppos, chord_from, chord_to, n_anc, k)
+    key, top_row, bottom = _chains(anc, anc_pos, ppos, chord_from, chord_to, is_open, n_anc)
+    one = np.ones(W)  # a chain bottom's factor, G = 1
+    nil = np.zeros(W)
+    h_r = np.empty(W)  # a_p G of a chain's top, for its key row's columns
+    h_i = np.empty(W)
     nan_at = np.empty(W)
     top = n  # the positions written out: all, or the source and its children (the first, breadth-first)
     if not full:
@@ -547,9 +629,28 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
             _eliminate_lanes(ar[pos], ai[pos], br[pos], bi[pos], zr[pos], zi[pos], tr[pos], ti[pos], ar[p], ai[p],
                              br[p], bi[p], least, apr, api, scr, sci)
             rp = anc[p]
-            if rp >= 0:  # only the parent's columns that can be nonzero (the others stay 0)
+            if rp >= 0:
                 rk = anc[pos]
-                for t in range(ncol[rp]):
+                if not key[rp]:  # a link: its factor G (column 0's place) for all columns, c = G c_bottom
+                    if rk < 0:
+                        _norton_scale(cr[rp, 0], ci[rp, 0], scr, sci)
+                    elif key[rk]:  # (its child the chain's bottom: G_child = 1)
+                        _norton_lanes(cr[rp, 0], ci[rp, 0], one, nil, scr, sci, apr, api)
+                    else:
+                        _norton_lanes(cr[rp, 0], ci[rp, 0], cr[rk, 0], ci[rk, 0], scr, sci, apr, api)
+                    continue
+                if rk >= 0 and not key[rk]:  # a chain's top into its key row: a_p G_top on the bottom's columns
+                    for lane in range(W):
+                        g_r = cr[rk, 0, lane]
+                        g_i = ci[rk, 0, lane]
+                        h_r[lane] = apr[lane] * g_r - api[lane] * g_i
+                        h_i[lane] = apr[lane] * g_i + api[lane] * g_r
+                    rb = bottom[rk]
+                    for t in range(ncol[rp]):
+                        j = cols[rp, t]
+                        _norton_lanes(cr[rp, j], ci[rp, j], cr[rb, j], ci[rb, j], scr, sci, h_r, h_i)
+                    continue
+                for t in range(ncol[rp]):  # only the parent's columns that can be nonzero (the others stay 0)
                     j = cols[rp, t]
                     if rk >= 0:
                         _norton_lanes(cr[rp, j], ci[rp, j], cr[rk, j], ci[rk, j], scr, sci, apr, api)
@@ -576,24 +677,27 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                     qi[0, j, lane] = cr[0, j, lane] * ii + ci[0, j, lane] * ir
         # the chords' ends and their ancestors, every column: Q = (b P_p − c) / a', P = P_p − z Q where |τ| ≤ 1/2
         # (τ = −z b / a'), else P = (a P_p + z c) / a'
+        # A chain of links and its key row below are one two-port for every column: Pʲ = α Pʲ_top + β cʲ_bottom,
+        # composed down the chain from each step's P = t P_p + u c (t = 1 + τ where |τ| ≤ 1/2, else a / a';
+        # u = z / a'), kept at the links (columns 0 and 1 of their rows) and applied to the columns at key rows
         for r in range(1, n_anc):
             pos = anc_pos[r]
             rp = anc[ppos[pos]]
-            for lane in range(W):
-                ir, ii, wr, wi, mag = _through(tr[pos, lane], ti[pos, lane], br[pos, lane], bi[pos, lane])
-                least[lane] = min(least[lane], mag)
-                zr_ = zr[pos, lane]
-                zi_ = zi[pos, lane]
-                taur = -(zr_ * wr - zi_ * wi)
-                taui = -(zr_ * wi + zi_ * wr)
-                near[lane] = taur * taur + taui * taui <= 0.25
-                u_ir[lane] = ir
-                u_ii[lane] = ii
-                u_wr[lane] = wr
-                u_wi[lane] = wi
-            for j in range(m):  # column by column
-                _ancestor_column(qr[r, j], qi[r, j], qr[rp, j], qi[rp, j], cr[r, j], ci[r, j], u_ir, u_ii, u_wr, u_wi,
-                                 zr[pos], zi[pos], ar[pos], ai[pos], near)
+            linked = not key[rp]
+            _chain_step(tr[pos], ti[pos], br[pos], bi[pos], zr[pos], zi[pos], ar[pos], ai[pos], qr[rp, 0], qi[rp, 0],
+                        qr[rp, 1], qi[rp, 1], cr[r, 0], ci[r, 0], least, al_r, al_i, be_r, be_i, linked,
+                        not key[r])
+            if key[r]:
+                rt = top_row[r]
+                for j in range(m):  # column by column
+                    _chain_column(qr[r, j], qi[r, j], qr[rt, j], qi[rt, j], cr[r, j], ci[r, j], al_r, al_i, be_r,
+                                  be_i)
+            else:
+                for lane in range(W):
+                    qr[r, 0, lane] = al_r[lane]
+                    qi[r, 0, lane] = al_i[lane]
+                    qr[r, 1, lane] = be_r[lane]
+                    qi[r, 1, lane] = be_i[lane]
         # the chord flows, lane by lane: z_d q_d = P_from − P_to with P = P⁰ + Σ q_e Pᵉ
         for lane in range(W):
             for d in range(k):
@@ -618,6 +722,8 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                 fl_i[d, lane] = flows[lane, d].imag
                 fl_s[d, lane] = abs(flows[lane, d].real) + abs(flows[lane, d].imag)
         for r in range(n_anc):
+            if not key[r]:  # (the links after the key rows, from their chains' ends)
+                continue
             for lane in range(W):
                 s_r[lane] = qr[r, 0, lane]
                 s_i[lane] = qi[r, 0, lane]
@@ -669,6 +775,22 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                     jr[r, lane] = 0.0
                     ji[r, lane] = 0.0
                     js[r, lane] = 0.0
+        # the links: P = α P_top + β N_bottom, N = G N_bottom, with the check the magnitudes they are formed from
+        for r in range(1, n_anc):
+            if key[r]:
+                continue
+            rt = top_row[r]
+            rb = bottom[r]
+            if check:
+                _link_lanes(qr[r, 0], qi[r, 0], qr[r, 1], qi[r, 1], cr[r, 0], ci[r, 0], qr[rt, 0], qi[rt, 0],
+                            cr[rb, 0], ci[rb, 0], sp[r], sn[r], sp[rt], sn[rb], True)
+                for lane in range(W):
+                    jr[r, lane] = 0.0
+                    ji[r, lane] = 0.0
+                    js[r, lane] = 0.0
+            else:
+                _link_lanes(qr[r, 0], qi[r, 0], qr[r, 1], qi[r, 1], cr[r, 0], ci[r, 0], qr[rt, 0], qi[rt, 0],
+                            cr[rb, 0], ci[rb, 0], s_s, n_s, u_ir, u_ii, False)
         if check:
             _check_chords(k, anc, chord_from, chord_to, chords, chord_R, chord_L, chord_zcol, om, xz, fi, qr, qi,
                           flows, sp, bound, jr, ji, js, tiny, limit, worst, scale_at, where)
