@@ -349,20 +349,58 @@ def _link_lanes(p_r, p_i, b_r, b_i, n_r, n_i, pt_r, pt_i, nb_r, nb_i, sp, sn, sp
 
 
 @nb.njit(**_LANE)
+def _check_lanes(v_r, v_i, f_r, f_i, z_r, z_i, pp_r, pp_i, sum_r, sum_i, sum_s, own_r, own_i, own_s, y_r, y_i, sp_own,
+                 sp_parent, sn_own, w_size, i_size, j_r, j_i, j_s, ancestor, tiny, limit, worst, scale_at, where,
+                 index):
+    """A position's rows as it is substituted back (P = ``v``, the flow Q = ``f`` from its parent): its parent
+    branch's law P_p − P − z Q against its scale, Q into the parent's current law's sum (``sum``, its magnitudes
+    ``sum_s``), and the position's own part y P − Q (with its chords' shares ``j`` at an ancestor) into
+    ``own``.  The magnitudes of what P and Q were formed from: the superpositions' (S_P, S_N) at an ancestor,
+    else |P̂| and |b / a'| |P̂_p| (:func:`lineanalog.frequency.loops.solve_loops`)."""
+    for lane in range(LANES):
+        vr = v_r[lane]
+        vi = v_i[lane]
+        fr = f_r[lane]
+        fim = f_i[lane]
+        zr_ = z_r[lane]
+        zi_ = z_i[lane]
+        ppr = pp_r[lane]
+        ppi = pp_i[lane]
+        if ancestor:
+            size_p = sp_own[lane]
+            size_pp = sp_parent[lane]
+            size_q = w_size[lane] * size_pp + sn_own[lane] * i_size[lane]
+        else:
+            size_p = abs(vr) + abs(vi)
+            size_pp = abs(ppr) + abs(ppi)
+            size_q = w_size[lane] * size_pp
+        scale = size_pp + size_p + (abs(zr_) + abs(zi_)) * size_q + tiny
+        _track(ppr - vr - (zr_ * fr - zi_ * fim), ppi - vi - (zr_ * fim + zi_ * fr), scale, limit, worst, scale_at,
+               where, lane, index)
+        sum_r[lane] += fr
+        sum_i[lane] += fim
+        sum_s[lane] += size_q
+        yr_ = y_r[lane]
+        yi_ = y_i[lane]
+        o_r = yr_ * vr - yi_ * vi - fr
+        o_i = yr_ * vi + yi_ * vr - fim
+        o_s = (abs(yr_) + abs(yi_)) * size_p + size_q + tiny
+        if ancestor:
+            o_r += j_r[lane]
+            o_i += j_i[lane]
+            o_s += j_s[lane]
+        own_r[lane] = o_r
+        own_i[lane] = o_i
+        own_s[lane] = o_s
+
+
+@nb.njit(**_LANE)
 def _back_lanes(t_r, t_i, b_r, b_i, z_r, z_i, a_r, a_i, pp_r, pp_i, p_r, p_i, sg, least, q_r, q_i, w_size,
                 i_size):
     """A position off the ancestors, substituted back: Q = P_p b / a', P = P_p + P_p τ where |τ| ≤ 1/2 (τ =
     −z b / a'), else P_p a / a' (both formed, one selected); the signed Q into ``t`` (a' no longer read)."""
     for lane in range(LANES):
-        thr = t_r[lane]
-        thi = t_i[lane]
-        mag = thr * thr + thi * thi
-        ir = thr / mag
-        ii = -thi / mag
-        br_ = b_r[lane]
-        bi_ = b_i[lane]
-        wr = br_ * ir - bi_ * ii
-        wi = br_ * ii + bi_ * ir
+        ir, ii, wr, wi, mag = _through(t_r[lane], t_i[lane], b_r[lane], b_i[lane])
         least[lane] = min(least[lane], mag)
         ppr = pp_r[lane]
         ppi = pp_i[lane]
@@ -393,15 +431,7 @@ def _back_ancestor_lanes(t_r, t_i, b_r, b_i, c_r, c_i, s_r, s_i, pp_r, pp_i, p_r
     """An ancestor, substituted back: its pressure as superposed (``s``), Q = (P_p b − c) / a' with its Norton
     term c; the signed Q into ``t``."""
     for lane in range(LANES):
-        thr = t_r[lane]
-        thi = t_i[lane]
-        mag = thr * thr + thi * thi
-        ir = thr / mag
-        ii = -thi / mag
-        br_ = b_r[lane]
-        bi_ = b_i[lane]
-        wr = br_ * ir - bi_ * ii
-        wi = br_ * ii + bi_ * ir
+        ir, ii, wr, wi, mag = _through(t_r[lane], t_i[lane], b_r[lane], b_i[lane])
         least[lane] = min(least[lane], mag)
         ppr = pp_r[lane]
         ppi = pp_i[lane]
@@ -541,6 +571,13 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
     h_r = np.empty(W)  # a_p G of a chain's top, for its key row's columns
     h_i = np.empty(W)
     nan_at = np.empty(W)
+    node_pos = np.empty(n, dtype=np.int64)  # the position of each node, of each tree branch (0 for a chord)
+    for pos in range(n):
+        node_pos[order[pos]] = pos
+    n_out = out_q.shape[1]
+    branch_pos = np.zeros(n_out, dtype=np.int64)
+    for pos in range(1, n):
+        branch_pos[branch[pos]] = pos
     top = n  # the positions written out: all, or the source and its children (the first, breadth-first)
     if not full:
         top = 1
@@ -828,40 +865,11 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                 # the parent and enters pos, whose own part y P − Q (with its chords' shares) waits for its
                 # children.  A node's law is complete once its last child is substituted (children are
                 # consecutive), a leaf's at once; fixed pressures (open ends, a pressure source) have none
-                for lane in range(W):
-                    vr = pr[pos, lane]
-                    vi = pi[pos, lane]
-                    fr = q_r[lane]
-                    fim = q_i[lane]
-                    zr_ = zr[pos, lane]
-                    zi_ = zi[pos, lane]
-                    # magnitudes of what P and Q were formed from: the superpositions' at the ancestors
-                    if r >= 0:
-                        size_p = sp[r, lane]
-                        size_pp = sp[rp, lane]
-                        size_q = w_size[lane] * size_pp + sn[r, lane] * i_size[lane]
-                    else:
-                        size_p = abs(vr) + abs(vi)
-                        size_pp = abs(pr[p, lane]) + abs(pi[p, lane])
-                        size_q = w_size[lane] * size_pp
-                    scale = size_pp + size_p + (abs(zr_) + abs(zi_)) * size_q + tiny
-                    _track(pr[p, lane] - vr - (zr_ * fr - zi_ * fim), pi[p, lane] - vi - (zr_ * fim + zi_ * fr),
-                           scale, limit, worst, scale_at, where, lane, 2 * branch[pos] + 1)
-                    ar[p, lane] += fr
-                    ai[p, lane] += fim
-                    br[p, lane] += size_q
-                    y_r = yr[pos, lane]
-                    y_i = yi[pos, lane]
-                    own_r = y_r * vr - y_i * vi - fr
-                    own_i = y_r * vi + y_i * vr - fim
-                    own_s = (abs(y_r) + abs(y_i)) * size_p + size_q + tiny
-                    if r >= 0:
-                        own_r += jr[r, lane]
-                        own_i += ji[r, lane]
-                        own_s += js[r, lane]
-                    ar[pos, lane] = own_r
-                    ai[pos, lane] = own_i
-                    br[pos, lane] = own_s
+                ra = r if r >= 0 else 0  # (rows of the ancestors' magnitudes read only at an ancestor)
+                rpa = rp if rp >= 0 else 0
+                _check_lanes(pr[pos], pi[pos], q_r, q_i, zr[pos], zi[pos], pr[p], pi[p], ar[p], ai[p], br[p], ar[pos],
+                             ai[pos], br[pos], yr[pos], yi[pos], sp[ra], sp[rpa], sn[ra], w_size, i_size, jr[ra],
+                             ji[ra], js[ra], r >= 0, tiny, limit, worst, scale_at, where, 2 * branch[pos] + 1)
                 if last_child[pos] and not is_open[p] and not (p == 0 and root_mode == 1):
                     for lane in range(W):
                         _track(ar[p, lane], ai[p, lane], br[p, lane], limit, worst, scale_at, where, lane,
@@ -870,32 +878,51 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                     for lane in range(W):
                         _track(ar[pos, lane], ai[pos, lane], br[pos, lane], limit, worst, scale_at, where, lane,
                                2 * order[pos])
-        # into the outputs in tiles of positions, every lane of a tile before the next: the tile's rows stay in
-        # the cache (lane by lane over all positions, each of the 16 passes had read every row from memory again)
+        # into the outputs: every node, in the outputs' order, all lanes of a node together (each lane's row of
+        # the outputs written in order, each position's rows of the scratch read once); the input impedance's few
+        # in tiles of positions, every lane of a tile before the next
         used = min(W, hi - start)
         for lane in range(W):
             nan_at[lane] = 0.0
-        for t0 in range(0, top, _TILE):
-            t1 = min(t0 + _TILE, top)
-            for lane in range(used):
-                f = fi[lane]
-                # x − x is 0 for every finite x and NaN for an infinity or a NaN: one test per lane at the end
-                nan = nan_at[lane]
-                for pos in range(t0, t1):
-                    if not full and pos > 0 and ppos[pos] != 0:
-                        continue
+        if full:
+            for node in range(n):
+                pos = node_pos[node]
+                for lane in range(used):
                     vr = pr[pos, lane]
                     vi = pi[pos, lane]
-                    nan += (vr - vr) + (vi - vi)
-                    out_p[f, order[pos]] = complex(vr, vi)
-                for pos in range(max(t0, 1), t1):
-                    if not full and ppos[pos] != 0:
-                        continue
+                    nan_at[lane] += (vr - vr) + (vi - vi)  # 0 for every finite x, NaN for an infinity or a NaN
+                    out_p[fi[lane], node] = complex(vr, vi)
+            for br_ in range(n_out):
+                pos = branch_pos[br_]
+                if pos <= 0:  # (a chord: below)
+                    continue
+                for lane in range(used):
                     vr = tr[pos, lane]
                     vi = ti[pos, lane]
-                    nan += (vr - vr) + (vi - vi)
-                    out_q[f, branch[pos]] = complex(vr, vi)
-                nan_at[lane] = nan
+                    nan_at[lane] += (vr - vr) + (vi - vi)
+                    out_q[fi[lane], br_] = complex(vr, vi)
+        else:
+            for t0 in range(0, top, _TILE):
+                t1 = min(t0 + _TILE, top)
+                for lane in range(used):
+                    f = fi[lane]
+                    # x − x is 0 for every finite x and NaN for an infinity or a NaN: one test per lane at the end
+                    nan = nan_at[lane]
+                    for pos in range(t0, t1):
+                        if not full and pos > 0 and ppos[pos] != 0:
+                            continue
+                        vr = pr[pos, lane]
+                        vi = pi[pos, lane]
+                        nan += (vr - vr) + (vi - vi)
+                        out_p[f, order[pos]] = complex(vr, vi)
+                    for pos in range(max(t0, 1), t1):
+                        if not full and ppos[pos] != 0:
+                            continue
+                        vr = tr[pos, lane]
+                        vi = ti[pos, lane]
+                        nan += (vr - vr) + (vi - vi)
+                        out_q[f, branch[pos]] = complex(vr, vi)
+                    nan_at[lane] = nan
         for lane in range(used):
             f = fi[lane]
             nan = nan_at[lane]
