@@ -317,3 +317,116 @@ def test_a_grid_with_few_loops_takes_the_loop_method():
         warnings.simplefilter("ignore", CutoffWarning)
         solution = lineanalog.solve(mesh)
     assert loop_plan(solution.circuit).n_chords == 4 and solution.solver == "loops"
+
+
+# --- chains of links (the compiled kernel's two-ports) ---------------------------------------------------------------
+def chained_network():
+    """A trunk (with a side branch half way: a link with a child off the ancestors) into a ring of two 6-cell
+    paths, rejoining at "j2" where an outflow leaves, then a 6-cell stem to a second ring and an exit.  Its
+    spanning tree has chains of links ending at a branching (the trunk at "j1", the stem at "j4"), at a chord's
+    end (the rings' longer halves) and, because the first ring's halves are equally long, a chord end ("j2")
+    with a chain below it: a chord attached mid-chain."""
+    from networks import source_table, termination_table, vessel_table
+
+    cells = {"shape": "T", "cells": 6}
+    body = (vessel_table("trunk1", "in", "m", 12, radius=0.6, wave_speed=600, discretisation=cells)
+            + vessel_table("side", "m", "s", 6, radius=0.2, wave_speed=800, discretisation={"cells": 3})
+            + vessel_table("trunk2", "m", "j1", 10, radius=0.55, wave_speed=600, discretisation=cells)
+            + vessel_table("left", "j1", "j2", 8, radius=0.35, wave_speed=700, discretisation=cells)
+            + vessel_table("right", "j1", "j2", 9, radius=0.3, wave_speed=750, discretisation=cells)
+            + vessel_table("stem", "j2", "j4", 10, radius=0.4, wave_speed=650, discretisation=cells)
+            + vessel_table("outer", "j2", "o", 5, radius=0.2, wave_speed=800, discretisation={"cells": 2})
+            + vessel_table("upper", "j4", "j5", 6, radius=0.3, wave_speed=700, discretisation={"cells": 4})
+            + vessel_table("lower", "j4", "j5", 11, radius=0.25, wave_speed=760, discretisation={"cells": 9})
+            + vessel_table("exit", "j5", "out", 8, radius=0.3, wave_speed=700, discretisation={"cells": 3})
+            + termination_table("s", "resistance", resistance=9000)
+            + termination_table("o", "windkessel", r1=800, r2=8000, compliance=2e-5)
+            + termination_table("out", "windkessel", r1=500, r2=5000, compliance=3e-5)
+            + source_table("in"))
+    text = HEAD + '[losses]\nviscous = "poiseuille"\n' + table("analysis", frequencies=[0, 0.5, 3, 12, 20]) + body
+    return lineanalog.parse_netlist(text, source="<chains>")
+
+
+def chain_layout(circuit):
+    """The plan and the kernel's chains of its ancestors (kernels.loops._chains, run as Python): (plan, key,
+    top, bottom, each row's number of children among the ancestors)."""
+    from lineanalog.frequency.kernels.loops import _chains
+
+    plan = loop_plan(circuit)
+    key, top, bottom = _chains.py_func(plan.anc, plan.anc_pos, plan.ppos, plan.chord_from, plan.chord_to,
+                                       plan.is_open, plan.anc_pos.size)
+    children = np.bincount(plan.anc[plan.ppos[plan.anc_pos[1:]]], minlength=plan.anc_pos.size)
+    return plan, key, top, bottom, children
+
+
+def chains_hold(circuit):
+    """The chains' definition, row by row, from the plan alone: a row is key exactly where it is the root, a
+    chord's end, an open end or has other than one child among the ancestors; ``top`` is the nearest key row
+    strictly above; a link's ``bottom`` is the key row reached from it going down through links only, and the
+    link lies on the path from its bottom up to its top."""
+    plan, key, top, bottom, children = chain_layout(circuit)
+    ends = set(plan.anc[plan.chord_from].tolist()) | set(plan.anc[plan.chord_to].tolist())
+    parent = plan.anc[plan.ppos[plan.anc_pos]]
+    for r in range(plan.anc_pos.size):
+        assert key[r] == (r == 0 or r in ends or bool(plan.is_open[plan.anc_pos[r]]) or children[r] != 1), r
+        if r == 0:
+            continue
+        up = parent[r]
+        while not key[up]:
+            up = parent[up]
+        assert top[r] == up, r
+        if not key[r]:
+            below = bottom[r]
+            assert key[below]
+            walk = parent[below]
+            while walk != r:  # strictly between the bottom and r: links only
+                assert not key[walk], (r, walk)
+                walk = parent[walk]
+    return plan, key, children
+
+
+@pytest.mark.skipif(not compiled_available(), reason="the kernel's chains are numba code")
+def test_the_chains_of_the_constructed_network_have_every_kind_of_end():
+    circuit = lineanalog.solve(chained_network(), solver="sparse").circuit
+    plan, key, children = chains_hold(circuit)
+    ends = set(plan.anc[plan.chord_from].tolist()) | set(plan.anc[plan.chord_to].tolist())
+    tree_children = np.bincount(plan.ppos[1:], minlength=circuit.n_nodes)[plan.anc_pos]
+    assert plan.n_chords == 2 and np.sum(~key) > 0.6 * key.size  # mostly links
+    assert any(children[r] == 1 for r in ends)  # a chord attached mid-chain
+    assert any(children[r] == 0 for r in ends)  # chains ending at a chord's end
+    assert any(children[r] >= 2 for r in range(key.size))  # and at a branching
+    assert np.any(~key & (tree_children > 1))  # a link with a child off the ancestors
+
+
+@pytest.mark.skipif(not compiled_available(), reason="the kernel's chains are numba code")
+@pytest.mark.parametrize("name", LOOPED)
+def test_the_chains_of_the_bundled_networks_hold(name, bundled):
+    network, f, loops, sparse, both = bundled(name)
+    plan, key, _ = chains_hold(loops.circuit)
+    assert np.sum(~key) > 0.5 * key.size  # the case the chains are for: most ancestors are links
+
+
+@pytest.mark.skipif(not compiled_available(), reason="the compiled loop kernel needs numba")
+def test_chains_recover_every_node_as_the_per_cell_reference():
+    """The compiled kernel (links carried as two-ports, their pressures recovered from their chains' ends) against
+    the numpy form (every column at every ancestor, cell by cell) in np.clongdouble, and the sparse LU, at 0 Hz
+    and up to 20 Hz on the constructed network: every node and branch within the project's 1e-12 of the largest
+    value of the extended-precision reference (its own rounding ~1e-19 κ; the double solves' error is their
+    backward error, below, times κ), and a normwise backward error of the MNA equations no larger than the sparse
+    LU is held to (the module's docstring: the bound that makes the comparison able to fail)."""
+    network = chained_network()
+    f = network.frequencies
+    compiled = lineanalog.solve(network, solver="loops", backend="compiled")
+    sparse = lineanalog.solve(network, solver="sparse", circuit=compiled.circuit)
+    circuit = compiled.circuit
+    p_ref, q_ref, declined = solve_loops(circuit, assemble(circuit, f), dtype=np.clongdouble)
+    assert declined.size == 0
+    if EXTENDED:
+        assert relative_to_largest(compiled.pressure_nodes, p_ref) <= PROMISE
+        assert relative_to_largest(compiled.branch_flow, q_ref) <= PROMISE
+    m = MNASystem(circuit, assemble(circuit, f[:1])).size
+    for bound, (eta, _), (x, x_sparse) in mna_check(circuit, f, compiled, sparse):
+        assert eta <= BACKWARD_LIMIT * np.sqrt(m) * EPS
+        assert np.linalg.norm(x - x_sparse) <= bound
+    alone = lineanalog.solve(network, solver="loops", backend="compiled", outputs="input", circuit=circuit)
+    np.testing.assert_array_equal(alone.input_impedance(), compiled.input_impedance())  # the same arithmetic
