@@ -34,7 +34,13 @@ k × (ancestors of the chords' ends) + k³/3 per frequency, the sparse LU's fill
 Two implementations, equal to rounding: the compiled kernel (:mod:`lineanalog.frequency.kernels`; element
 values formed in the loop from the tree path's :class:`~lineanalog.frequency.compiled_tree.ElementLayout`) and
 :func:`solve_loops` in numpy on an :class:`~lineanalog.frequency.assembly.Excitation` (also in
-``np.clongdouble``, an extended-precision reference of the same circuit).
+``np.clongdouble``, an extended-precision reference of the same circuit).  They differ in one step: the kernel
+carries the k + 1 columns only through the ancestors that branch or hold a chord's end, and each unbranched
+chain of the others (most of them: 2,191 of 2,223 on PWDB) as one two-port for all columns (the columns' Norton
+terms one factor G times the chain bottom's, their pressures α Pʲ_top + β cʲ_bottom), recovering the chain's
+pressures and Norton terms from its ends once the chord flows are known
+(:mod:`lineanalog.frequency.kernels.loops`); the numpy form keeps every column at every ancestor, an independent
+check of that composition (tests/frequency/test_loops.py).
 """
 
 from __future__ import annotations
@@ -223,7 +229,8 @@ def solve_loops(circuit: Circuit, excitation: Excitation, plan: LoopPlan | None 
     """The loop method in numpy, vectorised over the frequencies of ``excitation``: returns (P, Q_branch) and the
     indices of the frequencies it could not solve (an exact zero on the way: the caller solves them otherwise).
 
-    The arithmetic of the compiled kernel (:func:`lineanalog.frequency.kernels.loops.loop_solve`), step for step;
+    The arithmetic of the compiled kernel (:func:`lineanalog.frequency.kernels.loops.loop_solve`), step for step
+    but at the chains of single-child ancestors, which the kernel composes (the module's docstring);
     ``dtype`` may be ``np.clongdouble`` for an extended-precision reference.  With ``errors = (eta, row)`` (arrays
     of the frequencies), these receive the backward error of the solve and the row of its largest residual as
     :func:`lineanalog.frequency.residual.tree_backward_error` numbers them, measured as follows (the kernel

@@ -5,7 +5,16 @@ the lanes that LLVM turns into SIMD code (as in :mod:`lineanalog.frequency.kerne
 :mod:`lineanalog.frequency.tree` over the spanning tree, with a Norton term c beside (a, b) at the ancestors of the
 chords' ends only, a back substitution of those ancestors for the source and every chord's unit flow, the small
 dense system of the chord flows, and one back substitution of the whole tree with the flows found.  The arithmetic
-is that of :func:`lineanalog.frequency.loops.solve_loops` (the numpy reference) step for step.
+is that of :func:`lineanalog.frequency.loops.solve_loops` (the numpy reference) step for step but at the
+*links*: the ancestors with one child among the ancestors and no injection of their own, most of them on real
+networks (2,191 of PWDB's 2,223, in 29 chains of up to 404 cells).  Down a chain of links every column is the same
+two-port, so a link carries one Norton factor G (c = G c_bottom for every column) and one pair (α, β)
+(Pʲ = α Pʲ_top + β cʲ_bottom), formed with the same steps (t = 1 + τ or a / a', u = z / a') as the columns of
+the key rows, and its pressure and Norton term are recovered from its chain's ends once the chord flows are
+known (:func:`_chains`, :func:`_link_lanes`).  The k + 1 columns are carried only through the key rows.  Each
+link's values are one rounding per step from its neighbour's, as each column's were, so the check's measure
+holds as derived in :func:`~lineanalog.frequency.loops.solve_loops`, with S_P = |α| S_P(top) + |β| S_N(bottom)
+and S_N = |G| S_N(bottom) at a link.
 
 Imports numpy, numba, the package's compilation settings and its intrinsics (the exact power-of-two rescale); in
 the package so that its on-disk cache carries the package's stamp (an edit of an intrinsic it inlines recompiles
