@@ -13,6 +13,12 @@ Networks: ``circle-of-willis`` and ``pwdb-baseline`` as bundled (Womersley losse
 deck can hold, and their R-L-C forms ``circle-of-willis:poiseuille`` (Poiseuille's resistance in place of
 Womersley's) and ``pwdb-baseline:elastic`` (elastic walls in place of the Voigt walls), the same circuit for both
 programs.  The load average is printed before and after.
+
+``--against DIR`` times the loop kernel alone instead (``kernels.loop_solve`` on the same inputs, one thread, the
+thread's CPU time, with and without its check), this checkout's against the kernel of the checkout at DIR
+(its ``lineanalog/frequency/kernels/loops.py`` loaded as a module of its own beside this one), called in turns,
+``--repeats`` × ``--rounds`` times each, with the largest difference of their pressures.  numba keys its cache
+files by the source file's name, so the other checkout recompiles its loop kernel at its next run.
 """
 
 from __future__ import annotations
@@ -52,8 +58,11 @@ def main(argv=None) -> int:
     parser.add_argument("--ngspice-repeats", type=int, default=3)
     parser.add_argument("--ngspice-timeout", type=float, default=120.0, help="seconds per ngspice run at most")
     parser.add_argument("--json", help="also write the numbers here")
+    parser.add_argument("--against", help="time the loop kernel alone against this checkout's (a directory)")
     args = parser.parse_args(argv)
     print_load_before()
+    if args.against:
+        return kernel_against(args)
     cases = []
     for name in args.networks:
         network = network_form(name)
@@ -94,6 +103,65 @@ def main(argv=None) -> int:
         if row.get("ngspice_noopac_s"):
             text += ngspice_text(row, args.ngspice_timeout, row["loops_s"], row["loops_input_s"])
         print(text, flush=True)
+    return finish(rows, args.json)
+
+
+def kernel_against(args) -> int:
+    """The loop kernel alone, this checkout's and ``args.against``'s in turns (the module docstring)."""
+    import importlib.util
+    import os
+    import time
+
+    from lineanalog.frequency import kernels, loops
+    from lineanalog.frequency.compiled_tree import _plan_tables
+    from lineanalog.frequency.residual import TINY, loop_limit, loop_terms
+
+    path = os.path.join(args.against, "lineanalog", "frequency", "kernels", "loops.py")
+    spec = importlib.util.spec_from_file_location("against_loop_kernel", path)
+    other = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(other)
+    rows = []
+    for name in args.networks:
+        network = network_form(name)
+        for count in args.frequencies:
+            f = (network.frequencies if count == network.frequencies.size
+                 else np.linspace(0.0, float(np.max(network.frequencies)), count))
+            circuit = build_circuit(network, float(np.max(f)))
+            plan = loops.loop_plan(circuit)
+            omega = 2.0 * np.pi * f
+            xz, xy, _, boundary = _plan_tables(circuit, plan, f, omega)
+            root_a = np.ascontiguousarray(boundary.pressure if boundary.root_mode == 1 else boundary.injection)
+            root_b = np.ascontiguousarray(boundary.source_admittance)
+            row = dict(network=name, nodes=circuit.n_nodes, frequencies=f.size, chords=plan.n_chords)
+            for check in (True, False):
+                outputs = {}
+                times = {"this": [], "against": []}
+                scratch = np.empty((kernels.loops._scratch_rows(plan.ppos.size, plan.anc_pos.size, plan.n_chords,
+                                                                check) + 1, kernels.LANES))
+                for _ in range(args.repeats * args.rounds + 1):  # the first of each: compilation or cache load
+                    for key, module in (("this", kernels.loops), ("against", other)):
+                        p = outputs.setdefault(key, np.zeros((f.size, circuit.n_nodes), dtype=complex))
+                        q = np.zeros((f.size, circuit.n_branches), dtype=complex)
+                        status, eta, where = np.zeros(f.size, np.int8), np.zeros(f.size), np.zeros(f.size, np.int64)
+                        start = time.thread_time()
+                        module.loop_solve(
+                            0, f.size, omega, plan.R, plan.L, plan.C, plan.voigt_ptr, plan.voigt_c, plan.voigt_tau,
+                            plan.ppos, plan.zcol, xz, plan.ycol, xy, plan.is_open, plan.anc, plan.anc_pos,
+                            plan.chord_from, plan.chord_to, plan.chord_R, plan.chord_L, plan.chord_zcol,
+                            boundary.root_mode, root_a, root_b, plan.order, plan.branch, plan.sign, plan.chords,
+                            plan.last_child, plan.leaf, loop_terms(circuit, plan.n_chords) * TINY,
+                            loop_limit(circuit, plan.n_chords), True, check, p, q, status, eta, where, scratch)
+                        times[key].append(time.thread_time() - start)
+                label = "check" if check else "no_check"
+                for key in times:
+                    row[f"{key}_{label}_s"] = float(np.median(times[key][1:]))
+                row[f"difference_{label}"] = float(np.max(np.abs(outputs["this"] - outputs["against"]))
+                                                   / np.max(np.abs(outputs["against"])))
+            rows.append(row)
+            print(f"{name:30s} N={row['nodes']:5d} k={row['chords']} F={row['frequencies']:4d}  kernel, thread CPU: "
+                  f"with the check {1e3 * row['against_check_s']:7.1f} -> {1e3 * row['this_check_s']:7.1f} ms, "
+                  f"without {1e3 * row['against_no_check_s']:7.1f} -> {1e3 * row['this_no_check_s']:7.1f} ms  "
+                  f"|P - P_against| {row['difference_check']:.1e}", flush=True)
     return finish(rows, args.json)
 
 
