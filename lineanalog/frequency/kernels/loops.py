@@ -648,8 +648,11 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                     z = xz[fi[lane], col]
                     zr[pos, lane] += z.real
                     zi[pos, lane] += z.imag
-        cr[:, :, :] = 0.0
-        ci[:, :, :] = 0.0
+        for r in range(n_anc):  # the Norton terms start at 0: every column at a key row, a link's factor G
+            for j in range(m if key[r] else 1):
+                for lane in range(W):
+                    cr[r, j, lane] = 0.0
+                    ci[r, j, lane] = 0.0
         if root_mode == 0:
             for lane in range(W):
                 y = root_b[fi[lane]]
