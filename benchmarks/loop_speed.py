@@ -17,7 +17,8 @@ programs.  The load average is printed before and after.
 ``--against DIR`` times the loop kernel alone instead (``kernels.loop_solve`` on the same inputs, one thread, the
 thread's CPU time, with and without its check), this checkout's against the kernel of the checkout at DIR
 (its ``lineanalog/frequency/kernels/loops.py`` loaded as a module of its own beside this one), called in turns,
-``--repeats`` × ``--rounds`` times each, with the largest difference of their pressures.  numba keys its cache
+``--repeats`` × ``--rounds`` times each (each on a scratch of its own rule's size), with the largest differences
+of their pressures and branch flows and whether both are the same bit for bit.  numba keys its cache
 files by the source file's name, so the other checkout recompiles its loop kernel at its next run.
 """
 
@@ -135,13 +136,14 @@ def kernel_against(args) -> int:
             row = dict(network=name, nodes=circuit.n_nodes, frequencies=f.size, chords=plan.n_chords)
             for check in (True, False):
                 outputs = {}
+                flows = {}
                 times = {"this": [], "against": []}
-                scratch = np.empty((kernels.loops._scratch_rows(plan.ppos.size, plan.anc_pos.size, plan.n_chords,
-                                                                check) + 1, kernels.LANES))
+                scratches = {key: np.empty((_kernel_rows(module, plan, check) + 1, kernels.LANES))
+                             for key, module in (("this", kernels.loops), ("against", other))}
                 for _ in range(args.repeats * args.rounds + 1):  # the first of each: compilation or cache load
                     for key, module in (("this", kernels.loops), ("against", other)):
                         p = outputs.setdefault(key, np.zeros((f.size, circuit.n_nodes), dtype=complex))
-                        q = np.zeros((f.size, circuit.n_branches), dtype=complex)
+                        q = flows.setdefault(key, np.zeros((f.size, circuit.n_branches), dtype=complex))
                         status, eta, where = np.zeros(f.size, np.int8), np.zeros(f.size), np.zeros(f.size, np.int64)
                         start = time.thread_time()
                         module.loop_solve(
@@ -150,19 +152,33 @@ def kernel_against(args) -> int:
                             plan.chord_from, plan.chord_to, plan.chord_R, plan.chord_L, plan.chord_zcol,
                             boundary.root_mode, root_a, root_b, plan.order, plan.branch, plan.sign, plan.chords,
                             plan.last_child, plan.leaf, loop_terms(circuit, plan.n_chords) * TINY,
-                            loop_limit(circuit, plan.n_chords), True, check, p, q, status, eta, where, scratch)
+                            loop_limit(circuit, plan.n_chords), True, check, p, q, status, eta, where, scratches[key])
                         times[key].append(time.thread_time() - start)
                 label = "check" if check else "no_check"
                 for key in times:
                     row[f"{key}_{label}_s"] = float(np.median(times[key][1:]))
                 row[f"difference_{label}"] = float(np.max(np.abs(outputs["this"] - outputs["against"]))
                                                    / np.max(np.abs(outputs["against"])))
+                row[f"flow_difference_{label}"] = float(np.max(np.abs(flows["this"] - flows["against"]))
+                                                        / np.max(np.abs(flows["against"])))
+                row[f"identical_{label}"] = bool(np.array_equal(outputs["this"], outputs["against"])
+                                                 and np.array_equal(flows["this"], flows["against"]))
             rows.append(row)
             print(f"{name:30s} N={row['nodes']:5d} k={row['chords']} F={row['frequencies']:4d}  kernel, thread CPU: "
                   f"with the check {1e3 * row['against_check_s']:7.1f} -> {1e3 * row['this_check_s']:7.1f} ms, "
                   f"without {1e3 * row['against_no_check_s']:7.1f} -> {1e3 * row['this_no_check_s']:7.1f} ms  "
-                  f"|P - P_against| {row['difference_check']:.1e}", flush=True)
+                  f"|P - P_against| {row['difference_check']:.1e}, |Q - Q_against| {row['flow_difference_check']:.1e}"
+                  f"{'  (bit for bit)' if row['identical_check'] and row['identical_no_check'] else ''}", flush=True)
     return finish(rows, args.json)
+
+
+def _kernel_rows(module, plan, check: bool) -> int:
+    """The scratch rows a checkout's loop kernel takes, each sized by its own rule: by key rows where it has
+    ``_key_rows``, else (checkouts before it) by every ancestor."""
+    if hasattr(module, "_key_rows"):
+        n_key = module._key_rows(plan.anc, plan.anc_pos, plan.ppos, plan.chord_from, plan.chord_to, plan.is_open)
+        return int(module._scratch_rows(plan.ppos.size, plan.anc_pos.size, n_key, plan.n_chords, check))
+    return int(module._scratch_rows(plan.ppos.size, plan.anc_pos.size, plan.n_chords, check))
 
 
 if __name__ == "__main__":

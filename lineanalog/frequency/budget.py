@@ -52,6 +52,7 @@ import numpy as np
 from lineanalog.circuit.cells import cell_counts
 from lineanalog.errors import LineanalogError, SolveError
 from lineanalog.frequency.error_estimate import FINE_CHUNK_BYTES, PIECE_BLOCK, REFINEMENT, piece_length
+from lineanalog.model.boundary import Open
 from lineanalog.model.network import Network
 
 __all__ = ["JobEstimate", "estimate", "memory_limit", "check_budget", "check_refinement", "loop_scratch_bytes",
@@ -239,19 +240,25 @@ def loop_scratch_bytes(network: Network, cells, nodes: int) -> int:
 
     The kernel takes :func:`lineanalog.frequency.kernels.loops._scratch_rows` rows of
     :data:`~lineanalog.frequency.error_estimate.PIECE_BLOCK` (its lanes) floats per thread, with the check and every
-    node: 12 n + (4 (k + 1) + 5) n_a for n positions (the nodes), k chords (the network's loops) and n_a positions
-    that are chord ends or their ancestors in the spanning tree.  The tree is chosen on the circuit, but every
-    ancestor of a chord end lies on a cycle or on a path from the source to one: not in a part of the network that
-    hangs off it as a tree.  So n_a is at most the nodes of the vessels left once vessels ending in a leaf (a node
-    of one vessel or element, not the source) are taken off again and again: their cells, and one node per network
-    node.  On pwdb-baseline (8 loops, 5,586 cells) that bound is 2,292 positions, of which 2,223 are; its scratch 41.6
-    MB against the kernel's 40.8 MB (three times the cells: 122 against 121 MB)."""
+    node: 12 n + 11 n_a + (4 k − 2) n_key for n positions (the nodes), k chords (the network's loops), n_a positions
+    that are chord ends or their ancestors in the spanning tree and n_key of them key rows (the root, the chords'
+    ends, open ends, rows with other than one child among the ancestors), whose k + 1 columns the links between
+    them do not carry.  The tree is chosen on the circuit, but every ancestor of a chord end lies on a cycle or on a
+    path from the source to one: not in a part of the network that hangs off it as a tree.  So n_a is at most the
+    nodes of the vessels left once vessels ending in a leaf (a node of one vessel or element, not the source) are
+    taken off again and again: their cells, and one node per network node.  The ancestors' rows with no ancestor
+    child are chord ends (at most 2 k), so at most 2 k − 1 rows have more than one: n_key ≤ 1 + 2 k + (2 k − 1) +
+    the open ends.  On pwdb-baseline (8 loops, 5,586 cells) those bounds are 2,292 ancestors, of which 2,223 are,
+    and 32 key rows, all of which are; its scratch 24.2 MB against the kernel's 24.0 MB on two threads (three times
+    the cells: 70.8 against 70.6 MB)."""
     k = network.loop_count()
     if k == 0:
         return 0
     kept = _core_vessels(network)
-    ancestors = int(np.sum(np.asarray(cells, dtype=np.int64)[kept])) + len(network.nodes)
-    rows = 12 * nodes + (4 * (k + 1) + 5) * min(ancestors, nodes)
+    ancestors = min(int(np.sum(np.asarray(cells, dtype=np.int64)[kept])) + len(network.nodes), nodes)
+    opens = sum(isinstance(t, Open) for t in network.terminations.values())
+    keys = min(4 * k + opens, ancestors)
+    rows = 12 * nodes + 11 * ancestors + (4 * k - 2) * keys
     return LOOP_THREADS * 8 * PIECE_BLOCK * rows
 
 

@@ -524,7 +524,8 @@ def loop_scratch(kernel, plan: LoopPlan, full: bool, check: bool, count: int = 1
     the kernel's ``full`` and ``check`` flags: ``count`` arrays (the second, for a second thread, None when
     ``count`` is 1), kept for the calling thread (:func:`_loop_scratch`).  Every caller of the kernel takes its
     scratch here (the cohort's shared solve as well)."""
-    rows = kernel.loops._scratch_rows(plan.ppos.size, plan.anc_pos.size, plan.n_chords, check and full)
+    n_key = kernel.loops._key_rows(plan.anc, plan.anc_pos, plan.ppos, plan.chord_from, plan.chord_to, plan.is_open)
+    rows = kernel.loops._scratch_rows(plan.ppos.size, plan.anc_pos.size, n_key, plan.n_chords, check and full)
     return _loop_scratch(rows, kernel.LANES, count)
 
 

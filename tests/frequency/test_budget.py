@@ -255,7 +255,9 @@ def test_the_loop_scratch_bound_holds_the_kernels_scratch():
         circuit = build_circuit(network, 20.0)
         for c in (circuit, build_circuit(error_estimate._refined_network(circuit), 20.0, warn_cutoff=False)):
             plan = loop_plan(c)
-            rows = kernel_loops._scratch_rows(plan.ppos.size, plan.anc_pos.size, plan.n_chords, True)
+            n_key = kernel_loops._key_rows(plan.anc, plan.anc_pos, plan.ppos, plan.chord_from, plan.chord_to,
+                                           plan.is_open)
+            rows = kernel_loops._scratch_rows(plan.ppos.size, plan.anc_pos.size, n_key, plan.n_chords, True)
             counts = np.bincount(c.cell_vessel, minlength=len(network.vessels))
             bound = budget.loop_scratch_bytes(network, counts, c.n_nodes)
             assert 2 * 8 * LANES * rows <= bound, name

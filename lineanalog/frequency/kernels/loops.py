@@ -120,10 +120,11 @@ def _chord_impedance(d, chord_R, chord_L, chord_zcol, w, xz, f):
 
 
 @nb.njit(cache=True, nogil=True)
-def _check_chords(k, anc, chord_from, chord_to, chords, chord_R, chord_L, chord_zcol, om, xz, fi, qr, qi, flows, sp,
-                  bound, jr, ji, js, tiny, limit, worst, scale_at, where):
+def _check_chords(k, anc, chord_from, chord_to, chords, chord_R, chord_L, chord_zcol, om, xz, fi, qr, qi, oq, flows,
+                  sp, bound, jr, ji, js, tiny, limit, worst, scale_at, where):
     """The chords' branch laws P_from − P_to − z q against their scale (solve_loops derives it), and each chord's
-    flow into the current laws of its ends' rows among the ancestors (``jr``, ``ji``; magnitudes ``js``)."""
+    flow into the current laws of its ends' rows among the ancestors (``jr``, ``ji``; magnitudes ``js``).  An
+    ancestor row r's pressures are rows ``oq[r]`` … of ``qr``, ``qi`` (:func:`_column_rows`)."""
     for lane in range(om.size):
         for d in range(k):
             rf = anc[chord_from[d]]
@@ -133,7 +134,7 @@ def _check_chords(k, anc, chord_from, chord_to, chords, chord_R, chord_L, chord_
             zq = z * q
             size_q = _mag(q)
             scale = sp[rf, lane] + sp[rt, lane] + _mag(z) * size_q + 3.0 * bound[lane, d] + tiny
-            _track(qr[rf, 0, lane] - qr[rt, 0, lane] - zq.real, qi[rf, 0, lane] - qi[rt, 0, lane] - zq.imag, scale,
+            _track(qr[oq[rf], lane] - qr[oq[rt], lane] - zq.real, qi[oq[rf], lane] - qi[oq[rt], lane] - zq.imag, scale,
                    limit, worst, scale_at, where, lane, 2 * chords[d] + 1)
             jr[rf, lane] += q.real
             ji[rf, lane] += q.imag
@@ -202,10 +203,37 @@ def _chains(anc, anc_pos, ppos, chord_from, chord_to, is_open, n_anc):
 
 
 @nb.njit(cache=True, nogil=True)
-def _scratch_rows(n, n_anc, k, check):
-    """The rows of :data:`LANES` floats :func:`loop_solve` takes from its ``scratch``: ten per position, two more
-    with the check, four per ancestor and column (k + 1 columns), five more per ancestor with the check."""
-    return 10 * n + 4 * n_anc * (k + 1) + ((2 * n + 5 * n_anc) if check else 0)
+def _column_rows(key, k):
+    """The first row of each ancestor's Norton terms (``oc``) and pressures (``oq``) in the kernel's ``cr``, ``ci``
+    and ``qr``, ``qi``, and their rows in all (c, q): a key row takes k + 1 of each (its columns), a link one of c
+    (its factor G) and two of q (its two-port α, β, then its pressure in the first) — it never holds a column."""
+    m = k + 1
+    n_anc = key.size
+    oc = np.empty(n_anc, dtype=np.int64)
+    oq = np.empty(n_anc, dtype=np.int64)
+    c = 0
+    q = 0
+    for r in range(n_anc):
+        oc[r] = c
+        oq[r] = q
+        c += m if key[r] else 1
+        q += m if key[r] else 2
+    return oc, oq, c, q
+
+
+@nb.njit(cache=True, nogil=True)
+def _key_rows(anc, anc_pos, ppos, chord_from, chord_to, is_open):
+    """The number of key rows among the ancestors (:func:`_chains`), for :func:`_scratch_rows`."""
+    return int(np.sum(_chains(anc, anc_pos, ppos, chord_from, chord_to, is_open, anc_pos.size)[0]))
+
+
+@nb.njit(cache=True, nogil=True)
+def _scratch_rows(n, n_anc, n_key, k, check):
+    """The rows of :data:`LANES` floats :func:`loop_solve` takes from its ``scratch`` for n positions, n_anc
+    ancestors of which n_key are key rows (:func:`_key_rows`) and k chords: ten per position, two more with the
+    check; four per key row and column (k + 1 columns), six per link (:func:`_column_rows`); five more per ancestor
+    with the check."""
+    return 10 * n + 4 * n_key * (k + 1) + 6 * (n_anc - n_key) + ((2 * n + 5 * n_anc) if check else 0)
 
 
 _TILE = 64  # positions per tile of the output: their rows of the scratch, 64 × 4 rows of 128 bytes, in L1/L2
@@ -488,7 +516,10 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
     m = k + 1
     n_anc = anc_pos.size
     check = check and full
-    if scratch.shape[0] < _scratch_rows(n, n_anc, k, check):  # (never, from the caller): the sparse LU for all
+    key, top_row, bottom = _chains(anc, anc_pos, ppos, chord_from, chord_to, is_open, n_anc)
+    oc, oq, c_rows, q_rows = _column_rows(key, k)  # each ancestor's first row of c and of q
+    n_key = int(np.sum(key))
+    if scratch.shape[0] < _scratch_rows(n, n_anc, n_key, k, check):  # (never, from the caller): the sparse LU for all
         status[lo:hi] = 1
         return
     nc = n if check else 0
@@ -520,14 +551,14 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
     o += nc
     yi = scratch[o:o + nc]
     o += nc
-    cr = scratch[o:o + n_anc * m].reshape((n_anc, m, W))
-    o += n_anc * m
-    ci = scratch[o:o + n_anc * m].reshape((n_anc, m, W))
-    o += n_anc * m
-    qr = scratch[o:o + n_anc * m].reshape((n_anc, m, W))  # the ancestors' pressures per column
-    o += n_anc * m
-    qi = scratch[o:o + n_anc * m].reshape((n_anc, m, W))
-    o += n_anc * m
+    cr = scratch[o:o + c_rows]  # the ancestors' Norton terms: row oc[r] + j column j of row r (a link's: G)
+    o += c_rows
+    ci = scratch[o:o + c_rows]
+    o += c_rows
+    qr = scratch[o:o + q_rows]  # the ancestors' pressures per column: row oq[r] + j (a link's: α, β)
+    o += q_rows
+    qi = scratch[o:o + q_rows]
+    o += q_rows
     sp = scratch[o:o + na]  # Σ_j |q_j| |P^j| and Σ_j |q_j| |c^j| of the ancestors' superpositions (q_0 = 1)
     o += na
     sn = scratch[o:o + na]
@@ -574,7 +605,6 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
     n_i = np.empty(W)
     n_s = np.empty(W)
     cols, ncol = _norton_columns(anc, ppos, chord_from, chord_to, n_anc, k)
-    key, top_row, bottom = _chains(anc, anc_pos, ppos, chord_from, chord_to, is_open, n_anc)
     one = np.ones(W)  # a chain bottom's factor, G = 1
     nil = np.zeros(W)
     h_r = np.empty(W)  # a_p G of a chain's top, for its key row's columns
@@ -651,8 +681,8 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
         for r in range(n_anc):  # the Norton terms start at 0: every column at a key row, a link's factor G
             for j in range(m if key[r] else 1):
                 for lane in range(W):
-                    cr[r, j, lane] = 0.0
-                    ci[r, j, lane] = 0.0
+                    cr[oc[r] + j, lane] = 0.0
+                    ci[oc[r] + j, lane] = 0.0
         if root_mode == 0:
             for lane in range(W):
                 y = root_b[fi[lane]]
@@ -662,15 +692,15 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                     yr[0, lane] += y.real
                     yi[0, lane] += y.imag
                 j = root_a[fi[lane]]
-                cr[0, 0, lane] = j.real
-                ci[0, 0, lane] = j.imag
+                cr[oc[0], lane] = j.real
+                ci[oc[0], lane] = j.imag
         for d in range(k):  # the chord's flow leaves its 'from' end and arrives at its 'to' end
             if not is_open[chord_from[d]]:
                 for lane in range(W):
-                    cr[anc[chord_from[d]], d + 1, lane] -= 1.0
+                    cr[oc[anc[chord_from[d]]] + d + 1, lane] -= 1.0
             if not is_open[chord_to[d]]:
                 for lane in range(W):
-                    cr[anc[chord_to[d]], d + 1, lane] += 1.0
+                    cr[oc[anc[chord_to[d]]] + d + 1, lane] += 1.0
         # the elimination towards the source: a' = a + z b, (a_p, b_p, c_p) <- (a_p a', b_p a' + a_p b,
         # c_p a' + a_p c), rescaled by an exact power of two
         for pos in range(n - 1, 0, -1):
@@ -682,38 +712,40 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                 rk = anc[pos]
                 if not key[rp]:  # a link: its factor G (column 0's place) for all columns, c = G c_bottom
                     if rk < 0:
-                        _norton_scale(cr[rp, 0], ci[rp, 0], scr, sci)
+                        _norton_scale(cr[oc[rp]], ci[oc[rp]], scr, sci)
                     elif key[rk]:  # (its child the chain's bottom: G_child = 1)
-                        _norton_lanes(cr[rp, 0], ci[rp, 0], one, nil, scr, sci, apr, api)
+                        _norton_lanes(cr[oc[rp]], ci[oc[rp]], one, nil, scr, sci, apr, api)
                     else:
-                        _norton_lanes(cr[rp, 0], ci[rp, 0], cr[rk, 0], ci[rk, 0], scr, sci, apr, api)
+                        _norton_lanes(cr[oc[rp]], ci[oc[rp]], cr[oc[rk]], ci[oc[rk]], scr, sci, apr, api)
                     continue
                 if rk >= 0 and not key[rk]:  # a chain's top into its key row: a_p G_top on the bottom's columns
                     for lane in range(W):
-                        g_r = cr[rk, 0, lane]
-                        g_i = ci[rk, 0, lane]
+                        g_r = cr[oc[rk], lane]
+                        g_i = ci[oc[rk], lane]
                         h_r[lane] = apr[lane] * g_r - api[lane] * g_i
                         h_i[lane] = apr[lane] * g_i + api[lane] * g_r
                     rb = bottom[rk]
                     for t in range(ncol[rp]):
                         j = cols[rp, t]
-                        _norton_lanes(cr[rp, j], ci[rp, j], cr[rb, j], ci[rb, j], scr, sci, h_r, h_i)
+                        _norton_lanes(cr[oc[rp] + j], ci[oc[rp] + j], cr[oc[rb] + j], ci[oc[rb] + j], scr, sci, h_r,
+                                      h_i)
                     continue
                 for t in range(ncol[rp]):  # only the parent's columns that can be nonzero (the others stay 0)
                     j = cols[rp, t]
                     if rk >= 0:
-                        _norton_lanes(cr[rp, j], ci[rp, j], cr[rk, j], ci[rk, j], scr, sci, apr, api)
+                        _norton_lanes(cr[oc[rp] + j], ci[oc[rp] + j], cr[oc[rk] + j], ci[oc[rk] + j], scr, sci, apr,
+                                      api)
                     else:
-                        _norton_scale(cr[rp, j], ci[rp, j], scr, sci)
+                        _norton_scale(cr[oc[rp] + j], ci[oc[rp] + j], scr, sci)
         # the source: an imposed pressure (the chords' columns see P = 0 there), or the flow balance at the root
         for lane in range(W):
             if root_mode == 1:
                 v = root_a[fi[lane]]
-                qr[0, 0, lane] = v.real
-                qi[0, 0, lane] = v.imag
+                qr[oq[0], lane] = v.real
+                qi[oq[0], lane] = v.imag
                 for j in range(1, m):
-                    qr[0, j, lane] = 0.0
-                    qi[0, j, lane] = 0.0
+                    qr[oq[0] + j, lane] = 0.0
+                    qi[oq[0] + j, lane] = 0.0
             else:
                 b_r = br[0, lane]
                 b_i = bi[0, lane]
@@ -722,8 +754,8 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                 ir = b_r / mag
                 ii = -b_i / mag
                 for j in range(m):
-                    qr[0, j, lane] = cr[0, j, lane] * ir - ci[0, j, lane] * ii
-                    qi[0, j, lane] = cr[0, j, lane] * ii + ci[0, j, lane] * ir
+                    qr[oq[0] + j, lane] = cr[oc[0] + j, lane] * ir - ci[oc[0] + j, lane] * ii
+                    qi[oq[0] + j, lane] = cr[oc[0] + j, lane] * ii + ci[oc[0] + j, lane] * ir
         # the chords' ends and their ancestors, every column: Q = (b P_p − c) / a', P = P_p − z Q where |τ| ≤ 1/2
         # (τ = −z b / a'), else P = (a P_p + z c) / a'
         # A chain of links and its key row below are one two-port for every column: Pʲ = α Pʲ_top + β cʲ_bottom,
@@ -733,29 +765,29 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
             pos = anc_pos[r]
             rp = anc[ppos[pos]]
             linked = not key[rp]
-            _chain_step(tr[pos], ti[pos], br[pos], bi[pos], zr[pos], zi[pos], ar[pos], ai[pos], qr[rp, 0], qi[rp, 0],
-                        qr[rp, 1], qi[rp, 1], cr[r, 0], ci[r, 0], least, al_r, al_i, be_r, be_i, linked,
+            _chain_step(tr[pos], ti[pos], br[pos], bi[pos], zr[pos], zi[pos], ar[pos], ai[pos], qr[oq[rp]], qi[oq[rp]],
+                        qr[oq[rp] + 1], qi[oq[rp] + 1], cr[oc[r]], ci[oc[r]], least, al_r, al_i, be_r, be_i, linked,
                         not key[r])
             if key[r]:
                 rt = top_row[r]
                 for j in range(m):  # column by column
-                    _chain_column(qr[r, j], qi[r, j], qr[rt, j], qi[rt, j], cr[r, j], ci[r, j], al_r, al_i, be_r,
-                                  be_i)
+                    _chain_column(qr[oq[r] + j], qi[oq[r] + j], qr[oq[rt] + j], qi[oq[rt] + j], cr[oc[r] + j],
+                                  ci[oc[r] + j], al_r, al_i, be_r, be_i)
             else:
                 for lane in range(W):
-                    qr[r, 0, lane] = al_r[lane]
-                    qi[r, 0, lane] = al_i[lane]
-                    qr[r, 1, lane] = be_r[lane]
-                    qi[r, 1, lane] = be_i[lane]
+                    qr[oq[r], lane] = al_r[lane]
+                    qi[oq[r], lane] = al_i[lane]
+                    qr[oq[r] + 1, lane] = be_r[lane]
+                    qi[oq[r] + 1, lane] = be_i[lane]
         # the chord flows, lane by lane: z_d q_d = P_from − P_to with P = P⁰ + Σ q_e Pᵉ
         for lane in range(W):
             for d in range(k):
                 rf = anc[chord_from[d]]
                 rt = anc[chord_to[d]]
-                rhs[d] = complex(qr[rf, 0, lane] - qr[rt, 0, lane], qi[rf, 0, lane] - qi[rt, 0, lane])
+                rhs[d] = complex(qr[oq[rf], lane] - qr[oq[rt], lane], qi[oq[rf], lane] - qi[oq[rt], lane])
                 for e in range(k):
-                    system[d, e] = -complex(qr[rf, e + 1, lane] - qr[rt, e + 1, lane],
-                                            qi[rf, e + 1, lane] - qi[rt, e + 1, lane])
+                    system[d, e] = -complex(qr[oq[rf] + e + 1, lane] - qr[oq[rt] + e + 1, lane],
+                                            qi[oq[rf] + e + 1, lane] - qi[oq[rt] + e + 1, lane])
                 system[d, d] += _chord_impedance(d, chord_R, chord_L, chord_zcol, om[lane], xz, fi[lane])
             if not _solve_dense(system, rhs, k, perm):
                 least[lane] = 0.0
@@ -774,10 +806,10 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
             if not key[r]:  # (the links after the key rows, from their chains' ends)
                 continue
             for lane in range(W):
-                s_r[lane] = qr[r, 0, lane]
-                s_i[lane] = qi[r, 0, lane]
-                n_r[lane] = cr[r, 0, lane]
-                n_i[lane] = ci[r, 0, lane]
+                s_r[lane] = qr[oq[r], lane]
+                s_i[lane] = qi[oq[r], lane]
+                n_r[lane] = cr[oc[r], lane]
+                n_i[lane] = ci[oc[r], lane]
             if check:
                 for lane in range(W):
                     s_s[lane] = abs(s_r[lane]) + abs(s_i[lane])
@@ -787,8 +819,8 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                     for lane in range(W):
                         fr = fl_r[d, lane]
                         fim = fl_i[d, lane]
-                        x_r = qr[r, d + 1, lane]
-                        x_i = qi[r, d + 1, lane]
+                        x_r = qr[oq[r] + d + 1, lane]
+                        x_i = qi[oq[r] + d + 1, lane]
                         s_r[lane] += fr * x_r - fim * x_i
                         s_i[lane] += fr * x_i + fim * x_r
                         s_s[lane] += fl_s[d, lane] * (abs(x_r) + abs(x_i))
@@ -796,8 +828,8 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                     for lane in range(W):
                         fr = fl_r[d, lane]
                         fim = fl_i[d, lane]
-                        x_r = qr[r, d + 1, lane]
-                        x_i = qi[r, d + 1, lane]
+                        x_r = qr[oq[r] + d + 1, lane]
+                        x_i = qi[oq[r] + d + 1, lane]
                         s_r[lane] += fr * x_r - fim * x_i
                         s_i[lane] += fr * x_i + fim * x_r
             for t in range(ncol[r]):  # the Norton terms: the columns that can be nonzero here (the rest add 0)
@@ -807,16 +839,16 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                 for lane in range(W):
                     fr = fl_r[j - 1, lane]
                     fim = fl_i[j - 1, lane]
-                    x_r = cr[r, j, lane]
-                    x_i = ci[r, j, lane]
+                    x_r = cr[oc[r] + j, lane]
+                    x_i = ci[oc[r] + j, lane]
                     n_r[lane] += fr * x_r - fim * x_i
                     n_i[lane] += fr * x_i + fim * x_r
                     n_s[lane] += fl_s[j - 1, lane] * (abs(x_r) + abs(x_i))  # (read only with the check)
             for lane in range(W):
-                qr[r, 0, lane] = s_r[lane]
-                qi[r, 0, lane] = s_i[lane]
-                cr[r, 0, lane] = n_r[lane]
-                ci[r, 0, lane] = n_i[lane]
+                qr[oq[r], lane] = s_r[lane]
+                qi[oq[r], lane] = s_i[lane]
+                cr[oc[r], lane] = n_r[lane]
+                ci[oc[r], lane] = n_i[lane]
             if check:
                 for lane in range(W):
                     sp[r, lane] = s_s[lane]
@@ -831,22 +863,22 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
             rt = top_row[r]
             rb = bottom[r]
             if check:
-                _link_lanes(qr[r, 0], qi[r, 0], qr[r, 1], qi[r, 1], cr[r, 0], ci[r, 0], qr[rt, 0], qi[rt, 0],
-                            cr[rb, 0], ci[rb, 0], sp[r], sn[r], sp[rt], sn[rb], True)
+                _link_lanes(qr[oq[r]], qi[oq[r]], qr[oq[r] + 1], qi[oq[r] + 1], cr[oc[r]], ci[oc[r]], qr[oq[rt]],
+                            qi[oq[rt]], cr[oc[rb]], ci[oc[rb]], sp[r], sn[r], sp[rt], sn[rb], True)
                 for lane in range(W):
                     jr[r, lane] = 0.0
                     ji[r, lane] = 0.0
                     js[r, lane] = 0.0
             else:
-                _link_lanes(qr[r, 0], qi[r, 0], qr[r, 1], qi[r, 1], cr[r, 0], ci[r, 0], qr[rt, 0], qi[rt, 0],
-                            cr[rb, 0], ci[rb, 0], s_s, n_s, u_ir, u_ii, False)
+                _link_lanes(qr[oq[r]], qi[oq[r]], qr[oq[r] + 1], qi[oq[r] + 1], cr[oc[r]], ci[oc[r]], qr[oq[rt]],
+                            qi[oq[rt]], cr[oc[rb]], ci[oc[rb]], s_s, n_s, u_ir, u_ii, False)
         if check:
-            _check_chords(k, anc, chord_from, chord_to, chords, chord_R, chord_L, chord_zcol, om, xz, fi, qr, qi,
+            _check_chords(k, anc, chord_from, chord_to, chords, chord_R, chord_L, chord_zcol, om, xz, fi, qr, qi, oq,
                           flows, sp, bound, jr, ji, js, tiny, limit, worst, scale_at, where)
             # the source's own current law: y P − J (the chords' shares come with them)
             for lane in range(W):
-                pr_ = qr[0, 0, lane]
-                pi_ = qi[0, 0, lane]
+                pr_ = qr[oq[0], lane]
+                pi_ = qi[oq[0], lane]
                 ar[0, lane] = yr[0, lane] * pr_ - yi[0, lane] * pi_ + jr[0, lane]
                 ai[0, lane] = yr[0, lane] * pi_ + yi[0, lane] * pr_ + ji[0, lane]
                 br[0, lane] = (abs(yr[0, lane]) + abs(yi[0, lane])) * sp[0, lane] + js[0, lane] + tiny
@@ -857,8 +889,8 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                     br[0, lane] += abs(j.real) + abs(j.imag)
         # every node from the source outwards
         for lane in range(W):
-            pr[0, lane] = qr[0, 0, lane]
-            pi[0, lane] = qi[0, 0, lane]
+            pr[0, lane] = qr[oq[0], lane]
+            pi[0, lane] = qi[oq[0], lane]
         for pos in range(1, n):
             p = ppos[pos]
             if not full and p != 0:
@@ -866,7 +898,7 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
             r = anc[pos]
             rp = anc[p]
             if r >= 0:
-                _back_ancestor_lanes(tr[pos], ti[pos], br[pos], bi[pos], cr[r, 0], ci[r, 0], qr[r, 0], qi[r, 0],
+                _back_ancestor_lanes(tr[pos], ti[pos], br[pos], bi[pos], cr[oc[r]], ci[oc[r]], qr[oq[r]], qi[oq[r]],
                                      pr[p], pi[p], pr[pos], pi[pos], sign[pos], least, q_r, q_i, w_size, i_size)
             else:
                 _back_lanes(tr[pos], ti[pos], br[pos], bi[pos], zr[pos], zi[pos], ar[pos], ai[pos], pr[p], pi[p],
