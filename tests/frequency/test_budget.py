@@ -242,7 +242,8 @@ def test_the_count_up_front_leaves_refinements_to_their_check():
 def test_the_loop_scratch_bound_holds_the_kernels_scratch():
     """loop_scratch_bytes against the rows the loop kernel takes (kernels.loops._scratch_rows, with the check and
     every node, on two threads), for the circuits of the bundled networks with loops and their estimates' (three
-    times the cells): a bound, which fails if an ancestor of a chord end were left out of the vessels it counts."""
+    times the cells): a bound, which fails if an ancestor of a chord end were left out of the vessels it counts or
+    a key row (k + 1 columns) were not among the 4 k + open ends it allows; and a tight one."""
     pytest.importorskip("numba")
     from lineanalog.circuit.cells import build_circuit
     from lineanalog.frequency import error_estimate
@@ -261,6 +262,13 @@ def test_the_loop_scratch_bound_holds_the_kernels_scratch():
             counts = np.bincount(c.cell_vessel, minlength=len(network.vessels))
             bound = budget.loop_scratch_bytes(network, counts, c.n_nodes)
             assert 2 * 8 * LANES * rows <= bound, name
+            # the ancestor tree's leaves are chord ends (≤ 2 k), so ≤ 2 k − 1 rows branch: with the root ≤ 4 k key
+            # rows (neither network has open ends), and both reach it (every chord's ends apart, binary branchings)
+            assert n_key == 4 * plan.n_chords, name
+            # tight: the bound's only slack is the ancestors counted by whole vessels (a vessel's every cell and
+            # end node, where the tree's ancestors stop short of some), 11 rows each: 69 of 2,223 on PWDB (3 %), a
+            # fraction of the ancestors' 11 n_a of 12 n + 11 n_a + (4 k − 2) n_key rows: under 1 % of all
+            assert bound <= 1.01 * 2 * 8 * LANES * rows, name
     assert budget.loop_scratch_bytes(lineanalog.examples.load("adan56"), [10] * 77, 1000) == 0  # a tree: none
 
 
