@@ -46,7 +46,8 @@ def run(args) -> int:
     print(f"  cells        {circuit.n_cells} ({', '.join(shapes)}), {circuit.n_nodes} circuit nodes, "
           f"resolving {f_max:g} Hz")
     print(f"  frequencies  {network.frequencies.size}, {network.frequencies.min():g}–{f_max:g} Hz")
-    print(f"  memory       `run` needs {job.describe().split(': ', 1)[1]}")
+    refinements = "; a refinement the estimate asks for is counted when it is made" if job.error_estimate else ""
+    print(f"  memory       `run` needs {job.describe().split(': ', 1)[1]}{refinements}")
     compliance = summary["total_compliance_m3_per_Pa"]
     print(f"  compliance   {units.format_quantity(compliance, 'compliance', 'ml/mmHg', 4)} "
           f"({units.format_quantity(compliance, 'compliance', 'cm^5/dyn', 4)})")

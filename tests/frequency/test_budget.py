@@ -78,6 +78,7 @@ def test_check_reports_the_estimate_and_run_refuses_above_the_limit(tmp_path):
     command = [sys.executable, "-m", "lineanalog"]
     checked = subprocess.run(command + ["check", "bifurcation"], capture_output=True, text=True, check=False)
     assert checked.returncode == 0 and "memory       `run` needs about" in checked.stdout
+    assert "a refinement the estimate asks for is counted when it is made" in checked.stdout
     out = tmp_path / "out"
     refused = subprocess.run(command + ["run", "bifurcation", "-o", str(out), "--max-memory", "1kB"],
                              capture_output=True, text=True, check=False)
