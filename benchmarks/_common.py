@@ -54,6 +54,13 @@ def network_form(name: str, cells: int | None = None):
     return dataclasses.replace(network, vessels=vessels, check_on_init=False)
 
 
+def frequencies_of(network, count: int):
+    """The network's own frequencies when there are ``count`` of them, else ``count`` evenly from 0 to its highest."""
+    if count == network.frequencies.size:
+        return network.frequencies
+    return np.linspace(0.0, float(np.max(network.frequencies)), count)
+
+
 def circuit_of(network, f_max: float, counts=None):
     """``build_circuit`` without the cut-off warning (a benchmark times the circuit it is given)."""
     with warnings.catch_warnings():

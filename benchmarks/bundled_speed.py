@@ -28,6 +28,7 @@ import numpy as np
 from _common import (  # first: it puts this checkout's package first on sys.path
     circuit_of,
     finish,
+    frequencies_of,
     interleaved_rounds,
     load_kernels,
     median_time,
@@ -74,7 +75,7 @@ def main(argv=None) -> int:
             counts[base] = cell_counts(network_form(base, args.cells), f_max)
         circuit = circuit_of(network, f_max, counts[base])
         for count in args.frequencies:
-            f = network.frequencies if count == network.frequencies.size else np.linspace(0.0, f_max, count)
+            f = frequencies_of(network, count)
             warm(network, f, circuit)
             cases.append(dict(network=name, nodes=circuit.n_nodes, cells=circuit.n_cells, frequencies=f.size,
                               chords=circuit.n_branches - circuit.n_nodes + 1, _net=network, _f=f, _c=circuit))

@@ -30,6 +30,7 @@ import shutil
 import numpy as np
 from _common import (  # first: it puts this checkout's package first on sys.path
     finish,
+    frequencies_of,
     interleaved_rounds,
     load_kernels,
     median_time,
@@ -68,8 +69,7 @@ def main(argv=None) -> int:
     for name in args.networks:
         network = network_form(name)
         for count in args.frequencies:
-            f = (network.frequencies if count == network.frequencies.size
-                 else np.linspace(0.0, float(np.max(network.frequencies)), count))
+            f = frequencies_of(network, count)
             circuit = build_circuit(network, float(np.max(f)))
             warm(network, f, circuit, solver="loops")
             cases.append(dict(network=name, nodes=circuit.n_nodes, frequencies=f.size,
@@ -125,8 +125,7 @@ def kernel_against(args) -> int:
     for name in args.networks:
         network = network_form(name)
         for count in args.frequencies:
-            f = (network.frequencies if count == network.frequencies.size
-                 else np.linspace(0.0, float(np.max(network.frequencies)), count))
+            f = frequencies_of(network, count)
             circuit = build_circuit(network, float(np.max(f)))
             plan = loops.loop_plan(circuit)
             omega = 2.0 * np.pi * f
