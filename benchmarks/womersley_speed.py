@@ -107,11 +107,13 @@ def block_factors_time(circuit, f, repeats: int) -> float:
         flip = np.empty(LANES)
         ordered = np.empty(speed.shape[1], np.bool_)
         runs = np.empty((radius.size * LANES + 1, 3), np.int64)
+        lane_r = np.empty(radius.size * LANES)
+        lane_i = np.empty(radius.size * LANES)
         for f0 in range(0, nf - LANES + 1, LANES):
             for i in range(LANES):
                 fi[i] = f0 + i
             womersley._block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary, phi[0], phi[1],
-                                     alpha, speeds, flip, ordered, runs)
+                                     alpha, speeds, flip, ordered, runs, lane_r, lane_i)
 
     viscous = fused_viscous_arguments(tree_plan(circuit), 2.0 * np.pi * f)
     radius, blood, _, _, _, coefficients, real, imaginary, speed, sign = viscous

@@ -152,10 +152,11 @@ def test_every_way_of_forming_the_block_factors_gives_the_tables_bits():
     """The fused kernel forms φ per area and block of lanes by one Chebyshev run, two or more runs (the block's
     α crossing pieces' edges), one run for lanes out of order in one piece, or, for anything else, value by
     value (bessel_ratio._factor_row: lanes out of order in several pieces, α <= 1 by the series, α >= 128 by
-    Hankel's expansion), conjugated for ω < 0; the runs of neighbouring areas are summed together.  Each value
-    must keep the bits the tabulated path gives it (rounding bound zero, as above).  The frequencies below make
-    every one of these happen, which is checked first from the α of the plan's areas (so the comparison cannot
-    pass by missing a path)."""
+    Hankel's expansion), conjugated for ω < 0; the runs of neighbouring areas are summed together; and blocks in
+    order whose s_f spans more than ``WIDE_BLOCK`` lane by lane, each lane's row of areas by _factor_row
+    (``_lane_rows``).  Each value must keep the bits the tabulated path gives it (rounding bound zero, as above).
+    The frequencies below make every one of these happen, which is checked first from the α of the plan's areas
+    (so the comparison cannot pass by missing a path)."""
     from lineanalog.physics.bessel_ratio import viscous_speeds
 
     network = lineanalog.examples.load("stergiopulos1992-55")
@@ -167,7 +168,8 @@ def test_every_way_of_forming_the_block_factors_gives_the_tables_bits():
                         -np.linspace(10.0, 12.0, 2 * lanes),  # ω < 0: conjugated
                         rng.permutation(np.geomspace(1e-4, 50.0, 2 * lanes)),  # out of order, α <= 1
                         rng.permutation(np.linspace(10.0, 10.3, lanes)),  # out of order, many areas in one piece
-                        np.linspace(1.0, 8.0, lanes),  # in order, α over three pieces and more
+                        np.linspace(1.0, 8.0, lanes),  # in order and wide: lane by lane, 0 Hz not among them
+                        np.linspace(20.0, 26.0, lanes),  # in order, narrow: an area's runs over three pieces
                         [7.0, 3.0, 5.0]])  # a short last block
     plan = compiled_tree.tree_plan(circuit)
     radius = np.concatenate([np.sqrt(areas / np.pi) for _, _, areas in plan.womersley_groups])
@@ -184,8 +186,12 @@ def test_every_way_of_forming_the_block_factors_gives_the_tables_bits():
     assert np.any(np.diff(f[6 * lanes:7 * lanes]) < 0)
     assert np.any(np.all((shuffled > 1) & (shuffled < 128), axis=0)
                   & np.all(_band_of(shuffled) == _band_of(shuffled)[0], axis=0))
-    wide = alpha[7 * lanes:8 * lanes]  # one run for each piece the lanes of an area span
-    assert np.any(np.all((wide > 1) & (wide < 128), axis=0) & (_band_of(wide[-1]) - _band_of(wide[0]) >= 2))
+    blocks = speed[:8 * lanes + lanes, 0].reshape(-1, lanes)  # the whole blocks' s_f (one blood)
+    lane_by_lane = np.all(np.diff(blocks, axis=1) >= 0, axis=1) & (blocks[:, -1] > fused.WIDE_BLOCK * blocks[:, 0])
+    np.testing.assert_array_equal(np.flatnonzero(lane_by_lane), [1, 7])  # 0 Hz with Hankel's range; 1–8 Hz
+    narrow = alpha[8 * lanes:9 * lanes]  # area by area: one run for each piece the lanes of an area span
+    assert not lane_by_lane[8]
+    assert np.any(np.all((narrow > 1) & (narrow < 128), axis=0) & (_band_of(narrow[-1]) - _band_of(narrow[0]) >= 2))
     zin_f, status_f, zin_t, status_t, _ = _kernel_pair(circuit, f)
     assert np.array_equal(status_f, status_t)
     assert np.array_equal(_bits(zin_f), _bits(zin_t))

@@ -62,9 +62,73 @@ def _close_run(runs, n_runs, start, stop, piece):
     return n_runs + 1
 
 
+WIDE_BLOCK = 1.15
+"""A block of lanes in order (in every blood) whose last lane's s_f exceeds its first's by more than this factor
+in some blood (0 Hz in the first lane included) is formed lane by lane (:func:`_lane_runs`) rather than area by
+area (:func:`_area_runs`): its areas' α span several Chebyshev pieces each (the pieces are 6–13 % of α wide from
+α = 8 on), so that area after area the runs would be a few values long, where along a lane they are the areas
+of one piece (about 23 values on the 55-artery tree).  Measured per value of φ, one thread, the same process
+(load 7–8): at 81 frequencies (blocks of s_f spanning ×1.1–×2, and 0 Hz) lane by lane 4.3–4.6 ns against 6.6–8.0
+area by area; at 1000 frequencies (most blocks within ×1.05) the threshold 1.05–1.4 gives 3.2–3.3 ns, every block
+lane by lane 4.6–5.0.  Above 1.05, which an area can cross two pieces' edges within only where they are 2 wide
+(α ≈ 30), the tests reach every branch of the area-by-area form."""
+
+
+@nb.njit(inline="always")
+def _lane_runs(speeds, radius, blood, coefficients, real, imaginary, alpha, lane_r, lane_i, runs):
+    """The runs of φ of a block lane by lane: lane i's α = r_d s_f of every area in the areas' order into
+    ``alpha[i A + d]`` (A areas), and the rows cut into runs of one Chebyshev piece, listed in ``runs`` as
+    :func:`_area_runs` lists its own (offsets into ``alpha``, ``lane_r``, ``lane_i``); returns their count.
+
+    The areas are sorted within each blood and s_f >= 0, so a row rises (a product with s >= 0, rounded, keeps the
+    order): its values of each piece are one stretch, whose end is found by bisection (about 17 pieces a row on
+    the 55-artery tree, against a comparison a value in :func:`_factor_row`).  The order is checked first (one
+    comparison reduction, NaN failing it); a row out of order (areas of two bloods, say) goes to
+    :func:`_factor_row` whole, and the values outside the fitted range (α <= 1 at 0 Hz, α >= 128) of a row in
+    order, a stretch at either end, likewise, into ``lane_r``, ``lane_i`` directly.  Each value by the same
+    arithmetic as in :func:`_area_runs`, so the same
+    bits."""
+    n = radius.size
+    n_runs = 0
+    for i in range(_W):
+        o = i * n
+        rising = True
+        for d in range(n):
+            alpha[o + d] = radius[d] * speeds[blood[d], i]
+        for d in range(n - 1):  # NaN compares false
+            rising = rising & (alpha[o + d] <= alpha[o + d + 1])
+        if not rising:
+            _factor_row(alpha[o:o + n], coefficients, real, imaginary, lane_r[o:o + n], lane_i[o:o + n])
+            continue
+        d = 0
+        while d < n:
+            if not _fitted(alpha[o + d]):  # a stretch outside the fitted range: value by value
+                e = d + 1
+                while e < n and not _fitted(alpha[o + e]):
+                    e += 1
+                _factor_row(alpha[o + d:o + e], coefficients, real, imaginary, lane_r[o + d:o + e],
+                            lane_i[o + d:o + e])
+                d = e
+                continue
+            piece = _chebyshev_piece(alpha[o + d])[0]
+            low, width = _band(piece)
+            high = low + width  # <= the fitted range's end, so every value below it from here on is fitted
+            lo = d + 1
+            hi = n
+            while lo < hi:  # the first value not below ``high`` (or n)
+                mid = (lo + hi) // 2
+                if alpha[o + mid] < high:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            n_runs = _close_run(runs, n_runs, o + d, o + lo, piece)
+            d = lo
+    return n_runs
+
+
 @nb.njit(**_KERNEL)
 def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary, out_r, out_i, alpha, speeds, flip,
-                   ordered, runs):
+                   ordered, runs, lane_r, lane_i):
     """φ of every distinct area d at the block's lanes (lane i at frequency ``fi[i]``) into ``out_r[d LANES + i]``
     (real part) and ``out_i[d LANES + i]`` (imaginary part), the planes ``phi[0]``, ``phi[1]`` the sweep reads
     (:mod:`lineanalog.frequency.kernels.corrections`), passed apart so that the compiler knows they do not overlap
@@ -72,8 +136,8 @@ def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary
     arithmetic :func:`_viscous_rows` gives it: α = r_d s_f (the same product); in the Chebyshev range its piece's
     sum (:func:`_piece_values`, each value the same bits whatever its neighbours), else :func:`_factor_row`;
     conjugated for ω < 0 by the same product with −1 (× 1 elsewhere, which changes no bit).  Scratch: ``alpha``
-    (areas × LANES, laid out as ``out_r``), ``speeds`` (bloods, LANES), ``flip`` (LANES), ``ordered`` (bloods) and
-    ``runs`` (areas × LANES + 1, 3).
+    (areas × LANES, laid out as ``out_r`` or lane after lane), ``speeds`` (bloods, LANES), ``flip`` (LANES),
+    ``ordered`` (bloods), ``runs`` (areas × LANES + 1, 3), ``lane_r`` and ``lane_i`` (areas × LANES).
 
     The values lie area after area in two planes, so that neighbouring areas whose lanes are in one Chebyshev piece
     make one run, summed by one vector loop straight into the planes: the areas are sorted within each blood, and on
@@ -86,8 +150,11 @@ def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary
     lane's to the last's are those below its end and not below the one before (about a seventh of the areas span two
     pieces at 1000 frequencies, more at 81, whose blocks span wider bands of α); unordered lanes in one piece are
     found by one comparison reduction over them.  Any other pattern (a value outside the fitted range, lanes out of
-    order in several pieces, NaN) goes through :func:`_factor_row`.  Compiled without reference counting: the slices
-    and the pieces' coefficient rows are views."""
+    order in several pieces, NaN) goes through :func:`_factor_row`.  A block in order whose lanes span a wide band
+    of s_f (:data:`WIDE_BLOCK`: at 81 frequencies most blocks) is formed lane by lane instead
+    (:func:`_lane_runs`), into ``lane_r``, ``lane_i`` (areas × LANES each, lane after lane) and then laid out
+    area after area; both forms list their runs for the one summing loop.  Compiled without reference counting:
+    the slices and the pieces' coefficient rows are views."""
     flipped = False
     for i in range(_W):
         f = fi[i]
@@ -100,6 +167,38 @@ def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary
         for i in range(_W - 1):  # NaN compares false: not ordered
             up = up & (speeds[b, i] <= speeds[b, i + 1])
         ordered[b] = up
+    wide = False
+    every = True
+    for b in range(speed.shape[1]):
+        every = every and ordered[b]
+        wide = wide or speeds[b, _W - 1] > WIDE_BLOCK * speeds[b, 0]
+    lanewise = every and wide
+    if lanewise:
+        n_runs = _lane_runs(speeds, radius, blood, coefficients, real, imaginary, alpha, lane_r, lane_i, runs)
+        to_r, to_i = lane_r, lane_i
+    else:
+        n_runs = _area_runs(speeds, radius, blood, coefficients, real, imaginary, out_r, out_i, alpha, ordered, runs)
+        to_r, to_i = out_r, out_i
+    for k in range(n_runs):  # one call site: the inlined sum compiled once
+        _piece_values(alpha, runs[k, 0], runs[k, 1], runs[k, 2], real, imaginary, to_r, to_i)
+    if lanewise:  # lane i, area d at lane_r[i A + d] to out_r[d LANES + i]
+        n = radius.size
+        for d in range(n):
+            for i in range(_W):
+                out_r[d * _W + i] = lane_r[i * n + d]
+                out_i[d * _W + i] = lane_i[i * n + d]
+    if flipped:
+        for d in range(radius.size):
+            o = d * _W
+            for i in range(_W):
+                out_i[o + i] = flip[i] * out_i[o + i]
+
+
+@nb.njit(inline="always")
+def _area_runs(speeds, radius, blood, coefficients, real, imaginary, out_r, out_i, alpha, ordered, runs):
+    """The runs of φ of a block area after area (see :func:`_block_factors`), listed in ``runs`` (start, stop,
+    piece: offsets into ``alpha``, ``out_r``, ``out_i``); the values outside them made here by
+    :func:`_factor_row`; returns the count of runs."""
     n_runs = 0
     run_piece = -1  # the open run: values run_start … d LANES − 1, all of piece run_piece (none while −1)
     run_start = 0
@@ -153,14 +252,7 @@ def _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary
             run_piece = first
             run_start = o
             run_low, run_high = low, high
-    n_runs = _close_run(runs, n_runs, run_start, radius.size * _W, run_piece)
-    for k in range(n_runs):  # one call site: the inlined sum compiled once
-        _piece_values(alpha, runs[k, 0], runs[k, 1], runs[k, 2], real, imaginary, out_r, out_i)
-    if flipped:
-        for d in range(radius.size):
-            o = d * _W
-            for i in range(_W):
-                out_i[o + i] = flip[i] * out_i[o + i]
+    return _close_run(runs, n_runs, run_start, radius.size * _W, run_piece)
 
 
 @nb.njit(cache=True, nogil=True, no_cfunc_wrapper=True)
@@ -191,6 +283,8 @@ def _group_input_womersley(g, omega, R, L, C, ppos, srow, zcol, ycol, xy, is_ope
     flip = np.empty(_W)
     ordered = np.empty(speed.shape[1], dtype=np.bool_)
     runs = np.empty((radius.size * _W + 1, 3), dtype=np.int64)  # a run opens at most once a value
+    lane_r = np.empty(radius.size * _W)  # φ lane by lane (_lane_rows)
+    lane_i = np.empty(radius.size * _W)
     keep = p_sel.size < 0  # False, typed as the groups of blocks.py type theirs (not a literal)
     full = keep
     while True:
@@ -201,7 +295,7 @@ def _group_input_womersley(g, omega, R, L, C, ppos, srow, zcol, ycol, xy, is_ope
         fb = min(_W, nf - f0)
         _lanes(f0, omega, fi, om)
         _block_factors(fi, speed, sign, radius, blood, coefficients, real, imaginary, phi_r, phi_i, alpha, speeds,
-                       flip, ordered, runs)
+                       flip, ordered, runs, lane_r, lane_i)
         # the forward sweep and the source (forward_sweep._forward's three calls)
         for i in range(_W):
             acc[i] = np.inf
