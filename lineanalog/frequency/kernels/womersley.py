@@ -25,7 +25,9 @@ bits and, on this Zen 3 core, gained 5–25 % of the polynomial alone), about 2.
 long vector loop and 4.2–4.3 ns in :func:`_block_factors`, which sums runs of about 60 (load 6–8), at every
 distinct area and frequency.  On tapered trees the areas are 36–60 % of the nodes
 (55-artery tree 390 of 1086, Matthys's 37 arteries 634 of 1058), so φ alone costs about as much as the whole
-lossless sweep (about 1.1–1.3 ns a node and frequency): see ``benchmarks/README.md`` (Womersley).
+lossless sweep (about 1.1–1.3 ns a node and frequency), and at its arithmetic's own rate still 1.3–2.5 times
+it: see ``benchmarks/README.md`` (Womersley).  A block whose lanes span a wide band of s_f (most blocks at 81
+frequencies, :data:`WIDE_BLOCK`) is formed lane by lane, whose runs are longer there.
 """
 
 from __future__ import annotations
@@ -65,13 +67,14 @@ def _close_run(runs, n_runs, start, stop, piece):
 WIDE_BLOCK = 1.15
 """A block of lanes in order (in every blood) whose last lane's s_f exceeds its first's by more than this factor
 in some blood (0 Hz in the first lane included) is formed lane by lane (:func:`_lane_runs`) rather than area by
-area (:func:`_area_runs`): its areas' α span several Chebyshev pieces each (the pieces are 6–13 % of α wide from
-α = 8 on), so that area after area the runs would be a few values long, where along a lane they are the areas
-of one piece (about 23 values on the 55-artery tree).  Measured per value of φ, one thread, the same process
-(load 7–8): at 81 frequencies (blocks of s_f spanning ×1.1–×2, and 0 Hz) lane by lane 4.3–4.6 ns against 6.6–8.0
-area by area; at 1000 frequencies (most blocks within ×1.05) the threshold 1.05–1.4 gives 3.2–3.3 ns, every block
-lane by lane 4.6–5.0.  Above 1.05, which an area can cross two pieces' edges within only where they are 2 wide
-(α ≈ 30), the tests reach every branch of the area-by-area form."""
+area (:func:`_area_runs`): its areas' α span several Chebyshev pieces each (from α = 8 on the pieces are 6.7–25 %
+of α wide, below it 14–100 %), so that area after area the runs would be a few values long, where along a lane
+they are the areas of one piece (about 23 values on the 55-artery tree).  Measured per value of φ, one thread,
+the same process (load 7–8): at 81 frequencies (blocks of s_f spanning ×1.1–×2, and 0 Hz) lane by lane 4.3–4.6 ns
+against 6.6–8.0 area by area; at 1000 frequencies (most blocks within ×1.05) the thresholds 1.05–1.4 give 3.2–3.3
+ns, every ordered block lane by lane 4.6–5.0.  1.15 rather than 1.05: within ×1.05 no area's lanes span three
+pieces (the narrowest, 2 wide at α ≈ 30, are 6.7 % of α), and the tests reach every branch of the area-by-area
+form."""
 
 
 @nb.njit(inline="always")
