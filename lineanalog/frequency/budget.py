@@ -31,8 +31,9 @@ copy of the results (:func:`lineanalog.io.results.write_npz`).
 A refinement (:func:`~lineanalog.frequency.error_estimate.refine_to_tolerance`) is not counted up front: whether
 one is made, and with how many cells, is known only once the first estimate is (counting every refinement the rule
 might make at its worst had put the bifurcation, which holds 10 MB, at 318 MB).  Before each,
-:func:`check_refinement` counts it with its real cell counts beside what the solutions before it hold
-(:attr:`JobEstimate.held_bytes`), and where that passes the limit
+:func:`check_refinement` counts it with its real cell counts (:func:`refinement_estimate`: on the path the first
+solve took, whose tables on the compiled path are bounded by its own rule) beside what the solutions before it and
+their runs leave alive (:func:`held_bytes`), and where that passes the limit
 the refinement is not made: the solution already solved, with its estimate, is returned, and a
 :class:`~lineanalog.frequency.error_estimate.DiscretisationWarning` gives the numbers and what to change.  A warning,
 not a refusal: the budget is kept either way, and the solution returned is a complete one whose estimate says how
@@ -55,7 +56,8 @@ from lineanalog.frequency.error_estimate import FINE_CHUNK_BYTES, PIECE_BLOCK, R
 from lineanalog.model.boundary import Open
 from lineanalog.model.network import Network
 
-__all__ = ["JobEstimate", "estimate", "memory_limit", "check_budget", "check_refinement", "loop_scratch_bytes",
+__all__ = ["JobEstimate", "estimate", "memory_limit", "check_budget", "check_refinement", "held_bytes",
+           "refinement_estimate", "compiled_tables", "loop_scratch_bytes",
            "parse_bytes", "DEFAULT_FRACTION"]
 
 DEFAULT_FRACTION = 0.8
@@ -116,13 +118,6 @@ class JobEstimate:
     @property
     def total_bytes(self) -> int:
         return self.result_bytes + self.circuit_bytes + self.work_bytes + self.fine_bytes
-
-    @property
-    def held_bytes(self) -> int:
-        """What the run leaves behind while its solution is held: all it counts but its transient arrays, of which
-        the compiled path keeps one chunk table (at most :data:`KEPT_TABLE_BYTES`) for the next solve; the result
-        pool keeps its finer solve's pieces and the loop kernel its scratch, both counted."""
-        return self.total_bytes - self.transient_bytes + min(self.transient_bytes, KEPT_TABLE_BYTES)
 
     def describe(self) -> str:
         """One line: counts and the memory they need."""
@@ -191,13 +186,19 @@ def memory_limit(max_memory=None) -> float | None:
 
 
 def estimate(network: Network, frequencies: int, f_max: float, *, shape: str | None = None, outputs="all",
-             estimate_error: bool = False, cells=None) -> JobEstimate:
+             estimate_error: bool = False, cells=None, tables=None, kept_scratch: int | None = None) -> JobEstimate:
     """Counts and bytes of solving ``network`` at ``frequencies`` frequencies up to ``f_max`` Hz.
 
     ``cells`` (a per-vessel count) is used when the circuit is already built; otherwise each vessel's rule is
     evaluated as :func:`~lineanalog.circuit.cells.build_circuit` will.  With ``estimate_error`` the bytes are those
     of the peak of a run with the estimate, refinements apart (the module's docstring lists what is counted).
+
+    :func:`check_refinement` counts a refinement with two more: ``tables`` (nodes, branches, frequencies, cells)
+    → bytes of one chunk's tables, for the path the refinement is known to take (default: the numpy path's bound,
+    :func:`_tables`); ``kept_scratch``, the loop kernel's scratch the runs before it keep (counted there), which the
+    refinement's own solves use before they allocate more.
     """
+    tables = tables or (lambda nodes, branches, rows, _cells: _tables(nodes, branches, rows))
     if cells is None:
         cells = cell_counts(network, f_max, shape)
     cells = np.asarray(cells, dtype=np.int64)
@@ -214,8 +215,8 @@ def estimate(network: Network, frequencies: int, f_max: float, *, shape: str | N
     work = WORK_BYTES_PER_UNKNOWN * (nodes + branches)
     # the transient arrays of one phase at a time: a chunk's tables while solving (the finer solve's pieces are
     # solves of their own, one chunk at a time), the residual's temporaries after the solve
-    transient = [_tables(nodes, branches, frequencies), _residual_bytes(nodes, branches, frequencies) if all_nodes
-                 else 0]
+    transient = [tables(nodes, branches, frequencies, cells), _residual_bytes(nodes, branches, frequencies)
+                 if all_nodes else 0]
     # the loop kernel's scratch is kept for the next solve: the finer solve's replaces the first's, both alive for
     # the moment of the replacement (frequency.loops._loop_scratch), so both are counted
     loops = loop_scratch_bytes(network, cells, nodes)
@@ -225,8 +226,14 @@ def estimate(network: Network, frequencies: int, f_max: float, *, shape: str | N
         fine_rows, fine = _fine_piece(fine_nodes, fine_branches, frequencies)
         circuit += _circuit_bytes(network, REFINEMENT * n_cells)
         work += WORK_BYTES_PER_UNKNOWN * (fine_nodes + fine_branches)
-        transient.append(_tables(fine_nodes, fine_branches, fine_rows))
-        loops += loop_scratch_bytes(network, REFINEMENT * cells, fine_nodes)
+        transient.append(tables(fine_nodes, fine_branches, fine_rows, REFINEMENT * cells))
+        fine_loops = loop_scratch_bytes(network, REFINEMENT * cells, fine_nodes)
+        if kept_scratch is not None:  # after the scratch kept from before: max(kept, first) + fine at once, at most
+            loops = max(0, loops - kept_scratch) + fine_loops
+        else:
+            loops += fine_loops
+    elif kept_scratch is not None:
+        loops = max(0, loops - kept_scratch)
     work += max(transient) + loops
     return JobEstimate(cells=n_cells, nodes=nodes, branches=branches, frequencies=frequencies,
                        result_bytes=int(result), circuit_bytes=int(circuit), work_bytes=int(work),
@@ -340,20 +347,19 @@ def check_refinement(held, network: Network, cells, f, max_memory=None) -> str |
     (:func:`memory_limit`) beside the solutions ``held``, else the sentence saying why it is not made.
 
     Asked by :func:`~lineanalog.frequency.error_estimate.refine_to_tolerance` before each refinement (the solver
-    hands it this function with its ``max_memory``), with the cell counts it would build.  The refinement's solve
-    and its estimate are counted as :func:`estimate` counts a first run; each solution held (the caller's first,
-    and the last refinement while the next is made) by what the run that made it leaves behind
-    (:attr:`JobEstimate.held_bytes`: its results and circuits, and what the pool and the kernels keep of its solves
-    for the next one; its residual comes after the refinements)."""
+    hands it this function with its ``max_memory``), with the cell counts it would build: the sum of
+    :func:`held_bytes` (what the solutions before it and their runs leave alive) and :func:`refinement_estimate`'s
+    total (its solve, its estimate and its residual).  Each term bounds what it counts from above, so the sum
+    bounds the peak from the check to the next (tests/frequency/test_budget.py: tracemalloc's peak of every array
+    lineanalog makes, on refinements of PWDB and adan56 on the compiled path and of small networks on numpy's).
+    Before 2026-12-24 19:00 every solution held was counted as its whole run (its finer circuit, the loop scratch
+    of both its solves, a kept chunk table each) and the refinement's tables at the numpy path's bound whatever
+    the path: PWDB's one refinement at 880 MB, where 314 MB of arrays are alive at its peak; now 511 MB."""
     limit = memory_limit(max_memory)
     if limit is None:
         return None
-    f = np.asarray(f, dtype=float)
-    f_max = float(np.max(f))
-    before = sum(estimate(s.circuit.network, f.size, f_max, estimate_error=True,
-                          cells=np.bincount(s.circuit.cell_vessel, minlength=len(s.circuit.network.vessels))
-                          ).held_bytes for s in held)
-    job = estimate(network, f.size, f_max, estimate_error=True, cells=cells)
+    before = held_bytes(held, f)
+    job = refinement_estimate(held, network, cells, f)
     need = before + job.total_bytes
     if need <= limit:
         return None
@@ -365,3 +371,107 @@ def check_refinement(held, network: Network, cells, f, max_memory=None) -> str |
             f"{where}; raise the limit to {format_bytes(_round_up(need))} (--max-memory, solve(..., max_memory=...)) "
             "or ask for fewer frequencies to have it refined, or leave out the error estimate "
             "(--no-error-estimate) to skip the estimate and its refinements")
+
+
+def _cells_of(solution) -> np.ndarray:
+    return np.bincount(solution.circuit.cell_vessel, minlength=len(solution.circuit.network.vessels))
+
+
+def held_bytes(held, f) -> int:
+    """What the solutions ``held`` (each made with its estimate at frequencies ``f``) and what their runs left
+    behind take while a refinement is made.
+
+    Of each solution: its result arrays (their own bytes: they exist), its circuit and plan (its estimate's finer
+    circuit is gone with the estimate) and the solver's per-node state, as :func:`estimate` counts them; and the
+    finer solve's last piece, which the result pool keeps (:mod:`lineanalog.frequency.memory`; counted for each run,
+    as a larger piece does not take a smaller one's memory).  Once, not per solution: what the kernels keep for the
+    next solve in the calling thread, one buffer each, replaced by a larger one: the loop kernel's scratch (the
+    largest of the runs', :func:`loop_scratch_bytes`) and the compiled path's chunk table (at most
+    :data:`KEPT_TABLE_BYTES`; the numpy path keeps none)."""
+    f = np.asarray(f, dtype=float)
+    f_max = float(np.max(f))
+    total = scratch = table = 0
+    for solution in held:
+        network, cells = solution.circuit.network, _cells_of(solution)
+        job = estimate(network, f.size, f_max, estimate_error=True, cells=cells)
+        arrays = {id(a): a.nbytes for a in (solution.pressure_nodes, solution.branch_flow, solution.flow_samples)}
+        nodes, branches = _unknowns(network, job.cells)
+        total += (sum(arrays.values()) + _circuit_bytes(network, job.cells)
+                  + WORK_BYTES_PER_UNKNOWN * (nodes + branches) + job.fine_bytes)
+        scratch = max(scratch, loop_scratch_bytes(network, REFINEMENT * cells, _unknowns(network, REFINEMENT
+                                                                                           * job.cells)[0]),
+                      loop_scratch_bytes(network, cells, nodes))
+        if solution.metadata.get("backend") == "compiled" and solution.solver in ("tree", "loops"):
+            bound, fine_nodes = compiled_tables(solution), _unknowns(network, REFINEMENT * job.cells)
+            table = max(table, min(KEPT_TABLE_BYTES, max(bound(nodes, branches, f.size, cells),
+                                                         bound(*fine_nodes, job.fine_frequencies, REFINEMENT * cells))))
+    return int(total + scratch + table)
+
+
+def refinement_estimate(held, network: Network, cells, f) -> JobEstimate:
+    """The refinement of ``network`` to ``cells`` at ``f`` with its estimate, counted as :func:`estimate` counts a
+    first run with two differences known once the solutions ``held`` exist: where they were solved by the compiled
+    kernels, the refinement is too (numba is loaded then: ``solver._worth_compiling``), and its chunk tables are
+    bounded by that path's rule (:func:`compiled_tables`) rather than the numpy path's; and the loop kernel's
+    scratch kept from their runs (counted in :func:`held_bytes`) is used before more is allocated."""
+    f = np.asarray(f, dtype=float)
+    first = held[0]
+    tables = None
+    if all(s.metadata.get("backend") == "compiled" for s in held) and first.solver in ("tree", "loops"):
+        tables = compiled_tables(first)
+    kept = 0
+    for solution in held:
+        solution_cells = _cells_of(solution)
+        n_cells = int(solution_cells.sum())
+        kept = max(kept, loop_scratch_bytes(solution.network, solution_cells, _unknowns(solution.network,
+                                                                                       n_cells)[0]),
+                   loop_scratch_bytes(solution.network, REFINEMENT * solution_cells,
+                                      _unknowns(solution.network, REFINEMENT * n_cells)[0]))
+    return estimate(network, f.size, float(np.max(f)), estimate_error=True, cells=cells, tables=tables,
+                    kept_scratch=kept)
+
+
+def compiled_tables(solution):
+    """A function (nodes, branches, frequencies, cells per vessel) → an upper bound on the bytes of one chunk's
+    tables on the compiled path, for circuits of ``solution``'s network with other cell counts (a refinement, its
+    estimate's finer circuit).
+
+    The compiled path tabulates per frequency only what its loops cannot form
+    (:func:`~lineanalog.frequency.compiled_tree.chunk_length`): columns for the terminations and elements
+    (``plan.n_terminal_columns``, four per termination, eight more), one per branch with a tabulated series part
+    or Womersley's R φ, one per node with a tabulated shunt part, eight per tabulated cell and, where φ is formed
+    in numpy, eight per distinct area; 16 B each per frequency, in chunks of max(32, CHUNK_BYTES / (16 columns))
+    frequencies, so at most max(CHUNK_BYTES, 16 × 32 columns) and 16 B × columns × frequencies.  Which cells are
+    tabulated is decided by their kind, which is their vessel's (its wall, its losses, its shape and whether a flow
+    sample shares its shunt, all kept by a refinement): so every cell of a vessel that has a tabulated cell in
+    ``solution``'s circuit is counted as one (a branch, a node, eight columns, one more of each for the vessel's
+    end), every cell of a vessel with a Womersley cell as one (a branch; eight columns for φ in numpy), and a
+    vessel with neither adds nothing (tests/frequency/test_budget.py checks the bound on every bundled network in
+    T, π and exact cells, and on their circuits of three times the cells).  The loop plan on PWDB tabulates none
+    (its Voigt walls are formed in the kernel): the tables are the terminations' columns alone, 0.3 MB where the
+    numpy path's bound had counted 256 MiB."""
+    from lineanalog.compiled import compiled_module
+    from lineanalog.frequency.compiled_tree import CHUNK_BYTES, MIN_CHUNK, tree_plan
+    from lineanalog.frequency.loops import loop_plan
+
+    circuit = solution.circuit
+    plan = loop_plan(circuit) if solution.solver == "loops" else tree_plan(circuit)
+    vessels = len(circuit.network.vessels)
+    tabulated = np.bincount(circuit.cell_vessel[plan.tabulated], minlength=vessels) > 0
+    womersley = np.bincount(circuit.cell_vessel[circuit.cell_kinds().womersley], minlength=vessels) > 0
+    numpy_phi = bool(plan.womersley_groups) and compiled_module("lineanalog.physics.bessel_ratio", 0.0) is None
+    fixed = plan.n_terminal_columns + circuit.element_branch.size + 4 * len(circuit.network.terminations) + 8
+
+    def tables(nodes, branches, frequencies, cells):
+        cells = np.asarray(cells, dtype=np.int64)
+        # a vessel's tabulated cells: a z and a y row each (its branches and nodes: cells + 1 at most) and eight
+        # columns; its Womersley cells: a z row each, and eight columns for φ per area where numpy forms it
+        tab, wom = int(np.sum(cells[tabulated] + 1)), int(np.sum(cells[womersley] + 1))
+        columns = fixed + 10 * tab + wom + (8 * wom if numpy_phi else 0)
+        # a chunk's rows × 16 columns B: at most all the frequencies, and at most CHUNK_BYTES unless MIN_CHUNK
+        # rows pass it (bounds that grow with the columns, as its rows shrink where they grow)
+        return min(16 * columns * frequencies, max(CHUNK_BYTES, 16 * columns * MIN_CHUNK))
+
+    return tables
+
+

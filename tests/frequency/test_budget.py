@@ -104,16 +104,30 @@ def test_a_fixed_cell_count_above_the_limit_is_refused_when_read():
         netlist(uniform_tube("matched", discretisation={"cells": 10**9}))
 
 
-@pytest.mark.parametrize("name, count", [("adan56", 1000), ("pwdb-baseline", 81)])
-def test_a_run_with_the_error_estimate_holds_what_the_estimate_counts(name, count, monkeypatch):
-    """What a ``run`` holds at its peak (the solve with its estimate, a refinement, then the residual), from the
+def _coarse_a_priori(network):
+    """``network`` with every vessel but the first given the tolerance rule at 1e-2 a priori: the threshold its
+    refinements aim at stays the network's 1e-3 (the smallest of its vessels'), so the first estimate is some ten
+    times over it and the rule refines (PWDB twice, to 5,789 and 8,112 cells; adan56 once), whatever the a-priori
+    rule's counts at 1e-3."""
+    import dataclasses
+
+    vessels = [network.vessels[0]] + [dataclasses.replace(v, discretisation={"tolerance": 1e-2})
+                                      for v in network.vessels[1:]]
+    return dataclasses.replace(network, vessels=vessels)
+
+
+@pytest.mark.parametrize("name, count, coarse", [("adan56", 1000, False), ("pwdb-baseline", 81, True),
+                                                 ("adan56", 81, True)])
+def test_a_run_with_the_error_estimate_holds_what_the_estimate_counts(name, count, coarse, monkeypatch):
+    """What a ``run`` holds at its peak (the solve with its estimate, its refinements, then the residual), from the
     arrays it makes: the result arrays and the finer solve's pieces by their nbytes, everything lineanalog allocates
     by tracemalloc's count of bytes (the same for the same code on any machine: no resident-memory figure, which is
     the machine's).  The estimate leaves out the interpreter's and the libraries' own memory
     (lineanalog.frequency.budget's docstring: 170-230 MB measured).  adan56 at 1000 f is the large case (pieces of
-    the finer solve, and no refinement fits); pwdb-baseline at 81 f is refined once (its tolerance rule) while the
-    first solution is held: the count up front is the first run's, and the refinement's is the check made before
-    it, with the cells it then builds."""
+    the finer solve, and no refinement fits); PWDB and adan56 made to refine (:func:`_coarse_a_priori`) are refined
+    while the solutions before are held: the count up front is the first run's, and each refinement's the check
+    made before it, with the cells it then builds, which must hold the peak from that check to the next (the last:
+    to the end of the residual)."""
     import importlib.util
     import tracemalloc
 
@@ -121,12 +135,13 @@ def test_a_run_with_the_error_estimate_holds_what_the_estimate_counts(name, coun
     from lineanalog.frequency import error_estimate, memory
 
     network = lineanalog.examples.load(name)
+    network = _coarse_a_priori(network) if coarse else network
     f = np.linspace(0.0, 20.0, count)
     if numba_allowed() and importlib.util.find_spec("numba") is not None:
         # numba's import and the kernels' loads before the count: the library's, not the job's
         lineanalog.solve(network, f=f[:2], backend="compiled", estimate_error=True)
-    elif count >= 1000:
-        pytest.skip("the numpy path's finer solve of adan56 at 1000 f takes minutes")
+    elif count >= 1000 or name == "pwdb-baseline":
+        pytest.skip("the numpy path's finer solves of adan56 at 1000 f and of PWDB's refinements take minutes")
     job = budget.estimate(network, f.size, float(f.max()), estimate_error=True)
     pieces, finer, checks, check = [], error_estimate._finer_solve, [], budget.check_refinement
 
@@ -138,7 +153,10 @@ def test_a_run_with_the_error_estimate_holds_what_the_estimate_counts(name, coun
         return finer(solution, fine_network, fine_circuit, piece)
 
     def checking(held, refined, cells, frequencies, max_memory=None):
-        checks.append(([s.circuit.n_cells for s in held], np.array(cells)))
+        count = budget.held_bytes(held, frequencies) + budget.refinement_estimate(held, refined, cells,
+                                                                                  frequencies).total_bytes
+        checks.append(([s.circuit.n_cells for s in held], np.array(cells), count, tracemalloc.get_traced_memory()[1]))
+        tracemalloc.reset_peak()  # (the peak of the phase the check counts starts here)
         return check(held, refined, cells, frequencies, max_memory)
 
     monkeypatch.setattr(error_estimate, "_finer_solve", recording)
@@ -151,26 +169,33 @@ def test_a_run_with_the_error_estimate_holds_what_the_estimate_counts(name, coun
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
-    refined = solution.circuit.n_cells > job.cells
-    assert refined == (name == "pwdb-baseline")  # (so that both kinds of run are what is tested)
+    assert (solution.circuit.n_cells > job.cells) == coarse  # (so that both kinds of run are what is tested)
     first_rows, first_piece = pieces[0]  # the first estimate's finer solve (of the unrefined network)
     # its pieces are those the estimate counts, by the same rule: frequencies exactly; bytes from above, within the
     # estimate's three arrays where T cells on the compiled path keep two (3/2 when nodes ≈ branches), its counts
     # above the circuit's by at most a node per network node and a branch per vessel: within 2x
     assert first_rows == job.fine_frequencies and first_piece <= job.fine_bytes <= 2 * first_piece
-    if refined:  # the refinement was checked once, beside the first solution, with the cells then built
-        (held, cells), = checks
-        assert held == [job.cells]
-        assert np.array_equal(cells, np.bincount(solution.circuit.cell_vessel, minlength=len(network.vessels)))
-        second = budget.estimate(solution.circuit.network, f.size, float(f.max()), estimate_error=True, cells=cells)
-        assert job.held_bytes + second.total_bytes >= peak  # what the check counted, at the run's peak
+    # each phase's count against its peak: the first run's up to the first check, each check's up to the next
+    phases = [job.total_bytes] + [count for _, _, count, _ in checks]
+    peaks = [p for *_, p in checks] + [peak]
+    for i, (counted, reached) in enumerate(zip(phases, peaks)):
+        assert counted >= reached  # every array a run makes, at its peak, within the count
+        # and not a loose bound: within 2x (as the results and pieces are; the loop scratch within 1 %, below; the
+        # compiled path's chunk tables by its own rule, below), on the large first run too, though the count up
+        # front puts its tables at the numpy path's bound (CHUNK_TABLE_BYTES, the path being chosen later): that
+        # bound is most of the small first runs' counts (PWDB's 1,830 cells: 313 MB for a peak of 55 MB)
+        if i > 0 or not coarse:
+            assert counted <= 2 * reached
+    if coarse:  # each refinement was checked beside the solutions before it, with the cells then built
+        assert len(checks) >= 1 and checks[0][0] == [job.cells]
+        assert [len(held) for held, *_ in checks] == [1, 2][:len(checks)]  # the first, then the last refinement too
+        assert np.array_equal(checks[-1][1], np.bincount(solution.circuit.cell_vessel,
+                                                          minlength=len(network.vessels)))
+        second = budget.estimate(solution.circuit.network, f.size, float(f.max()), estimate_error=True,
+                                 cells=checks[-1][1])
         assert _held(solution) <= second.result_bytes <= 2 * _held(solution)
     else:
         assert checks == [] and _held(solution) <= job.result_bytes <= 2 * _held(solution)  # (the same counts)
-        assert job.total_bytes >= peak  # every array a run makes, at its peak, within the estimate
-        # and not a loose bound on the large case: within 2x (as the results and pieces are), though its chunk
-        # tables are counted at the numpy path's bound (CHUNK_TABLE_BYTES), where the compiled path's are smaller
-        assert job.total_bytes <= 2 * peak
 
 
 def _held(solution) -> int:
@@ -189,7 +214,8 @@ def _first_and_refined(monkeypatch):
     checks, check = [], budget.check_refinement
 
     def checking(held, refined, cells, f, max_memory=None):
-        checks.append(([s.circuit.n_cells for s in held], np.array(cells), max_memory))
+        count = budget.held_bytes(held, f) + budget.refinement_estimate(held, refined, cells, f).total_bytes
+        checks.append(([s.circuit.n_cells for s in held], np.array(cells), max_memory, count))
         return check(held, refined, cells, f, max_memory)
 
     monkeypatch.setattr(budget, "check_refinement", checking)
@@ -201,7 +227,7 @@ def test_each_refinement_is_checked_with_the_cells_it_builds(monkeypatch):
     network, first, checks = _first_and_refined(monkeypatch)
     solution = lineanalog.solve(network, f=REFINED_AT, estimate_error=True, max_memory="1 GB")
     assert solution.circuit.n_cells > first.cells  # refined (so that the check is what is tested)
-    (held, cells, limit), = checks  # once: the refined estimate meets the tolerance
+    (held, cells, limit, _), = checks  # once: the refined estimate meets the tolerance
     assert held == [first.cells] and limit == "1 GB"  # beside the first solution, against the limit given
     assert cells.tolist() == [solution.circuit.n_cells]  # the counts the refinement then built
     assert solution.discretisation_error().cells == solution.circuit.n_cells
@@ -217,15 +243,14 @@ def test_a_refinement_past_the_limit_is_not_made_and_the_warning_gives_the_numbe
     with pytest.warns(DiscretisationWarning) as caught:
         solution = lineanalog.solve(network, f=REFINED_AT, estimate_error=True, max_memory=first.total_bytes)
     assert len(caught) == 1
-    (held, cells, _), = checks
-    second = budget.estimate(network, 1, REFINED_AT[0], estimate_error=True, cells=cells)
-    need = budget.format_bytes(first.held_bytes + second.total_bytes)  # what the first run holds, the refinement
+    (held, cells, _, counted), = checks
+    need = budget.format_bytes(counted)  # what the first run leaves alive, and the refinement
     message = str(caught[0].message)
     assert f"a refinement to {int(cells.sum()):,} cells was not made" in message
     assert f"{need} in all, more than the limit given, {budget.format_bytes(first.total_bytes)}" in message
     assert "--max-memory" in message and "fewer frequencies" in message and "--no-error-estimate" in message
     raise_to = message.split("raise the limit to ")[1].split(" (")[0]  # a limit read off the message suffices
-    assert budget.parse_bytes(raise_to) >= first.held_bytes + second.total_bytes
+    assert budget.parse_bytes(raise_to) >= counted
     estimate = solution.discretisation_error()
     assert solution.circuit.n_cells == estimate.cells == first.cells  # unrefined, with the estimate of what it is
     assert f"({max(estimate.worst()[:2]):.2g}, at 6 Hz) exceeds the tolerance 0.001" in message
@@ -343,3 +368,37 @@ def test_a_small_network_is_counted_above_what_it_holds_and_within_three_times(n
         tracemalloc.stop()
     assert solution.circuit.n_cells == job.cells  # (not refined: the first run is all there is)
     assert peak <= job.total_bytes <= 3 * peak
+
+
+@pytest.mark.parametrize("shape", [None, "pi", "exact"])
+def test_the_compiled_tables_bound_holds_every_bundled_networks_tables_and_their_refinements(shape):
+    """budget.compiled_tables, made from a circuit's plan, against the tables its chunks take on the compiled path
+    (compiled_tree.chunk_length's columns × its rows × 16 B) for that circuit and its estimate's (three times the
+    cells; a refinement changes the counts, never a vessel's kind): a bound, which fails if a vessel whose cells are
+    tabulated or Womersley cells were counted as having none, or a kind of column were left out; tight where the
+    tables grow with the cells (exact cells: within 6 %; Womersley and π cells' tables within 14 %)."""
+    pytest.importorskip("numba")
+    from lineanalog.circuit.cells import build_circuit
+    from lineanalog.frequency import error_estimate
+    from lineanalog.frequency.compiled_tree import chunk_length, tree_plan
+    from lineanalog.frequency.loops import loop_plan
+
+    for name in lineanalog.examples.names():
+        network = lineanalog.examples.load(name)
+        if network.source.mean_flow:
+            continue  # (the numpy path's only)
+        f = network.frequencies
+        solution = lineanalog.solve(network, f=f[-1:], backend="compiled", shape=shape)
+        bound = budget.compiled_tables(solution)
+        circuit = solution.circuit
+        fine = build_circuit(error_estimate._refined_network(circuit), float(f.max()), warn_cutoff=False)
+        for c in (circuit, fine):
+            plan = loop_plan(c) if solution.solver == "loops" else tree_plan(c)
+            columns = plan.ky + plan.z_extra.shape[0] + 4 * len(network.terminations) + 8 + 8 * plan.tabulated.size
+            tables = 16 * columns * chunk_length(c, plan, f.size)
+            counted = bound(c.n_nodes, c.n_branches, f.size, np.bincount(c.cell_vessel, minlength=len(network.vessels)))
+            assert tables <= counted, (name, shape, c.n_cells)
+            if plan.tabulated.size or plan.womersley_groups:
+                assert counted <= 1.15 * tables, (name, shape, c.n_cells)
+    pwdb = lineanalog.solve(lineanalog.examples.load("pwdb-baseline"), f=[20.0], backend="compiled")
+    assert budget.compiled_tables(pwdb)(6000, 6000, 81, [50] * 116) < 1e6  # its Voigt walls in the kernel: no table
