@@ -18,8 +18,9 @@ programs.  The load average is printed before and after.
 thread's CPU time, with and without its check), this checkout's against the kernel of the checkout at DIR
 (its ``lineanalog/frequency/kernels/loops.py`` loaded as a module of its own beside this one), called in turns,
 ``--repeats`` × ``--rounds`` times each (each on a scratch of its own rule's size), with the largest differences
-of their pressures and branch flows and whether both are the same bit for bit.  numba keys its cache
-files by the source file's name, so the other checkout recompiles its loop kernel at its next run.
+of their pressures and branch flows and whether both, and the check's status, backward errors and rows, are the
+same bit for bit.  numba keys its cache files by the source file's name, so the other checkout recompiles its loop
+kernel at its next run.
 """
 
 from __future__ import annotations
@@ -136,6 +137,7 @@ def kernel_against(args) -> int:
             for check in (True, False):
                 outputs = {}
                 flows = {}
+                measured = {}  # the check's status, backward errors and rows
                 times = {"this": [], "against": []}
                 scratches = {key: np.empty((_kernel_rows(module, plan, check) + 1, kernels.LANES))
                              for key, module in (("this", kernels.loops), ("against", other))}
@@ -153,6 +155,7 @@ def kernel_against(args) -> int:
                             plan.last_child, plan.leaf, loop_terms(circuit, plan.n_chords) * TINY,
                             loop_limit(circuit, plan.n_chords), True, check, p, q, status, eta, where, scratches[key])
                         times[key].append(time.thread_time() - start)
+                        measured[key] = (status, eta, where)
                 label = "check" if check else "no_check"
                 for key in times:
                     row[f"{key}_{label}_s"] = float(np.median(times[key][1:]))
@@ -161,7 +164,9 @@ def kernel_against(args) -> int:
                 row[f"flow_difference_{label}"] = float(np.max(np.abs(flows["this"] - flows["against"]))
                                                         / np.max(np.abs(flows["against"])))
                 row[f"identical_{label}"] = bool(np.array_equal(outputs["this"], outputs["against"])
-                                                 and np.array_equal(flows["this"], flows["against"]))
+                                                 and np.array_equal(flows["this"], flows["against"])
+                                                 and all(np.array_equal(a, b) for a, b in
+                                                         zip(measured["this"], measured["against"])))
             rows.append(row)
             print(f"{name:30s} N={row['nodes']:5d} k={row['chords']} F={row['frequencies']:4d}  kernel, thread CPU: "
                   f"with the check {1e3 * row['against_check_s']:7.1f} -> {1e3 * row['this_check_s']:7.1f} ms, "

@@ -247,17 +247,18 @@ def loop_scratch_bytes(network: Network, cells, nodes: int) -> int:
 
     The kernel takes :func:`lineanalog.frequency.kernels.loops._scratch_rows` rows of
     :data:`~lineanalog.frequency.error_estimate.PIECE_BLOCK` (its lanes) floats per thread, with the check and every
-    node: 12 n + 11 n_a + (4 k − 2) n_key for n positions (the nodes), k chords (the network's loops), n_a positions
-    that are chord ends or their ancestors in the spanning tree and n_key of them key rows (the root, the chords'
-    ends, open ends, rows with other than one child among the ancestors), whose k + 1 columns the links between
-    them do not carry.  The tree is chosen on the circuit, but every ancestor of a chord end lies on a cycle or on a
+    node: 12 n + 8 n_a + (4 k − 2) n_key + 3 (2 k + 1) for n positions (the nodes), k chords (the network's loops),
+    n_a positions that are chord ends or their ancestors in the spanning tree and n_key of them key rows (the root,
+    the chords' ends, open ends, rows with other than one child among the ancestors), whose k + 1 columns the links
+    between them do not carry; the check's rows of the chords' flows into the current laws are the chords' ends'
+    (2 k) and a row of zeros.  The tree is chosen on the circuit, but every ancestor of a chord end lies on a cycle or on a
     path from the source to one: not in a part of the network that hangs off it as a tree.  So n_a is at most the
     nodes of the vessels left once vessels ending in a leaf (a node of one vessel or element, not the source) are
     taken off again and again: their cells, and one node per network node.  The ancestors' rows with no ancestor
     child are chord ends (at most 2 k), so at most 2 k − 1 rows have more than one: n_key ≤ 1 + 2 k + (2 k − 1) +
     the open ends.  On pwdb-baseline (8 loops, 5,586 cells) those bounds are 2,292 ancestors, of which 2,223 are,
-    and 32 key rows, all of which are; its scratch 24.2 MB against the kernel's 24.0 MB on two threads (three times
-    the cells: 70.8 against 70.6 MB)."""
+    and 32 key rows, all of which are; its scratch 22.4 MB against the kernel's 22.3 MB on two threads (three times
+    the cells: 65.7 against 65.6 MB)."""
     k = network.loop_count()
     if k == 0:
         return 0
@@ -265,7 +266,7 @@ def loop_scratch_bytes(network: Network, cells, nodes: int) -> int:
     ancestors = min(int(np.sum(np.asarray(cells, dtype=np.int64)[kept])) + len(network.nodes), nodes)
     opens = sum(isinstance(t, Open) for t in network.terminations.values())
     keys = min(4 * k + opens, ancestors)
-    rows = 12 * nodes + 11 * ancestors + (4 * k - 2) * keys
+    rows = 12 * nodes + 8 * ancestors + (4 * k - 2) * keys + 3 * (2 * k + 1)
     return LOOP_THREADS * 8 * PIECE_BLOCK * rows
 
 

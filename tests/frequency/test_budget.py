@@ -291,6 +291,12 @@ def test_the_loop_scratch_bound_holds_the_kernels_scratch():
             # the ancestor tree's leaves are chord ends (≤ 2 k), so ≤ 2 k − 1 rows branch: with the root ≤ 4 k key
             # rows (neither network has open ends), and both reach it (every chord's ends apart, binary branchings)
             assert n_key == 4 * plan.n_chords, name
+            # the check's rows of the chords' flows into the current laws: one per chord end's row, row 0 (zeros)
+            # for every other ancestor, within the 2 k + 1 rows _scratch_rows gives them
+            ends = np.unique(plan.anc[np.concatenate([plan.chord_from, plan.chord_to])])
+            oj = kernel_loops._end_rows(plan.anc, plan.chord_from, plan.chord_to, plan.anc_pos.size)
+            assert np.array_equal(np.flatnonzero(oj), ends) and sorted(oj[ends]) == list(range(1, ends.size + 1))
+            assert ends.size <= 2 * plan.n_chords
             # tight: the bound's only slack is the ancestors counted by whole vessels (a vessel's every cell and
             # end node, where the tree's ancestors stop short of some), 11 rows each: 69 of 2,223 on PWDB (3 %), a
             # fraction of the ancestors' 11 n_a of 12 n + 11 n_a + (4 k − 2) n_key rows: under 1 % of all

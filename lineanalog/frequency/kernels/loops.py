@@ -121,10 +121,11 @@ def _chord_impedance(d, chord_R, chord_L, chord_zcol, w, xz, f):
 
 @nb.njit(cache=True, nogil=True)
 def _check_chords(k, anc, chord_from, chord_to, chords, chord_R, chord_L, chord_zcol, om, xz, fi, qr, qi, oq, flows,
-                  sp, bound, jr, ji, js, tiny, limit, worst, scale_at, where):
+                  sp, bound, jr, ji, js, oj, tiny, limit, worst, scale_at, where):
     """The chords' branch laws P_from − P_to − z q against their scale (solve_loops derives it), and each chord's
-    flow into the current laws of its ends' rows among the ancestors (``jr``, ``ji``; magnitudes ``js``).  An
-    ancestor row r's pressures are rows ``oq[r]`` … of ``qr``, ``qi`` (:func:`_column_rows`)."""
+    flow into the current laws of its ends' rows among the ancestors (row ``oj[r]`` of ``jr``, ``ji``; magnitudes
+    ``js``: :func:`_end_rows`).  An ancestor row r's pressures are rows ``oq[r]`` … of ``qr``, ``qi``
+    (:func:`_column_rows`)."""
     for lane in range(om.size):
         for d in range(k):
             rf = anc[chord_from[d]]
@@ -136,12 +137,14 @@ def _check_chords(k, anc, chord_from, chord_to, chords, chord_R, chord_L, chord_
             scale = sp[rf, lane] + sp[rt, lane] + _mag(z) * size_q + 3.0 * bound[lane, d] + tiny
             _track(qr[oq[rf], lane] - qr[oq[rt], lane] - zq.real, qi[oq[rf], lane] - qi[oq[rt], lane] - zq.imag, scale,
                    limit, worst, scale_at, where, lane, 2 * chords[d] + 1)
-            jr[rf, lane] += q.real
-            ji[rf, lane] += q.imag
-            js[rf, lane] += size_q
-            jr[rt, lane] -= q.real
-            ji[rt, lane] -= q.imag
-            js[rt, lane] += size_q
+            jf = oj[rf]
+            jt = oj[rt]
+            jr[jf, lane] += q.real
+            ji[jf, lane] += q.imag
+            js[jf, lane] += size_q
+            jr[jt, lane] -= q.real
+            ji[jt, lane] -= q.imag
+            js[jt, lane] += size_q
 
 
 @nb.njit(cache=True, nogil=True)
@@ -222,6 +225,22 @@ def _column_rows(key, k):
 
 
 @nb.njit(cache=True, nogil=True)
+def _end_rows(anc, chord_from, chord_to, n_anc):
+    """Each ancestor row's row in the chords' flows into the current laws (the kernel's ``jr``, ``ji``, ``js``):
+    rows 1, 2, … for the chords' ends, the only rows the chords write (:func:`_check_chords`), and row 0 for every
+    other ancestor, which stays at the 0 each of their rows held: at most 2 k + 1 rows where every ancestor had
+    had its own."""
+    oj = np.zeros(n_anc, dtype=np.int64)
+    rows = 1
+    for e in range(2 * chord_from.size):
+        r = anc[chord_from[e]] if e < chord_from.size else anc[chord_to[e - chord_from.size]]
+        if oj[r] == 0:
+            oj[r] = rows
+            rows += 1
+    return oj
+
+
+@nb.njit(cache=True, nogil=True)
 def _key_rows(anc, anc_pos, ppos, chord_from, chord_to, is_open):
     """The number of key rows among the ancestors (:func:`_chains`), for :func:`_scratch_rows`."""
     return int(np.sum(_chains(anc, anc_pos, ppos, chord_from, chord_to, is_open, anc_pos.size)[0]))
@@ -231,9 +250,11 @@ def _key_rows(anc, anc_pos, ppos, chord_from, chord_to, is_open):
 def _scratch_rows(n, n_anc, n_key, k, check):
     """The rows of :data:`LANES` floats :func:`loop_solve` takes from its ``scratch`` for n positions, n_anc
     ancestors of which n_key are key rows (:func:`_key_rows`) and k chords: ten per position, two more with the
-    check; four per key row and column (k + 1 columns), six per link (:func:`_column_rows`); five more per ancestor
-    with the check."""
-    return 10 * n + 4 * n_key * (k + 1) + 6 * (n_anc - n_key) + ((2 * n + 5 * n_anc) if check else 0)
+    check; four per key row and column (k + 1 columns), six per link (:func:`_column_rows`); with the check two
+    more per ancestor (the magnitudes of its pressure and Norton term, read at every ancestor) and three per row of
+    the chords' flows into the current laws (2 k + 1 at most: :func:`_end_rows`)."""
+    return 10 * n + 4 * n_key * (k + 1) + 6 * (n_anc - n_key) + ((2 * n + 2 * n_anc + 3 * (2 * k + 1)) if check
+                                                                 else 0)
 
 
 _TILE = 64  # positions per tile of the output: their rows of the scratch, 64 × 4 rows of 128 bytes, in L1/L2
@@ -524,6 +545,8 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
         return
     nc = n if check else 0
     na = n_anc if check else 0
+    nj = 2 * k + 1 if check else 0
+    oj = _end_rows(anc, chord_from, chord_to, n_anc)
     # the large scratch, rows of the caller's ``scratch`` (kept from call to call: fresh pages fault on first touch,
     # which had cost more than the arithmetic on PWDB at 81 frequencies)
     o = 0
@@ -563,12 +586,12 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
     o += na
     sn = scratch[o:o + na]
     o += na
-    jr = scratch[o:o + na]  # the chords' flows into each ancestor's current law, and their magnitudes
-    o += na
-    ji = scratch[o:o + na]
-    o += na
-    js = scratch[o:o + na]
-    o += na
+    jr = scratch[o:o + nj]  # the chords' flows into the current laws of their ends' rows (oj), and their magnitudes
+    o += nj
+    ji = scratch[o:o + nj]
+    o += nj
+    js = scratch[o:o + nj]
+    o += nj
     apr = np.empty(W)
     api = np.empty(W)
     scr = np.empty(W)  # a' times the rescale, for the Norton terms
@@ -853,9 +876,6 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                 for lane in range(W):
                     sp[r, lane] = s_s[lane]
                     sn[r, lane] = n_s[lane]
-                    jr[r, lane] = 0.0
-                    ji[r, lane] = 0.0
-                    js[r, lane] = 0.0
         # the links: P = α P_top + β N_bottom, N = G N_bottom, with the check the magnitudes they are formed from
         for r in range(1, n_anc):
             if key[r]:
@@ -865,23 +885,24 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
             if check:
                 _link_lanes(qr[oq[r]], qi[oq[r]], qr[oq[r] + 1], qi[oq[r] + 1], cr[oc[r]], ci[oc[r]], qr[oq[rt]],
                             qi[oq[rt]], cr[oc[rb]], ci[oc[rb]], sp[r], sn[r], sp[rt], sn[rb], True)
-                for lane in range(W):
-                    jr[r, lane] = 0.0
-                    ji[r, lane] = 0.0
-                    js[r, lane] = 0.0
             else:
                 _link_lanes(qr[oq[r]], qi[oq[r]], qr[oq[r] + 1], qi[oq[r] + 1], cr[oc[r]], ci[oc[r]], qr[oq[rt]],
                             qi[oq[rt]], cr[oc[rb]], ci[oc[rb]], s_s, n_s, u_ir, u_ii, False)
         if check:
+            for j in range(nj):  # (row 0 stays 0: the ancestors that are no chord's end)
+                for lane in range(W):
+                    jr[j, lane] = 0.0
+                    ji[j, lane] = 0.0
+                    js[j, lane] = 0.0
             _check_chords(k, anc, chord_from, chord_to, chords, chord_R, chord_L, chord_zcol, om, xz, fi, qr, qi, oq,
-                          flows, sp, bound, jr, ji, js, tiny, limit, worst, scale_at, where)
+                          flows, sp, bound, jr, ji, js, oj, tiny, limit, worst, scale_at, where)
             # the source's own current law: y P − J (the chords' shares come with them)
             for lane in range(W):
                 pr_ = qr[oq[0], lane]
                 pi_ = qi[oq[0], lane]
-                ar[0, lane] = yr[0, lane] * pr_ - yi[0, lane] * pi_ + jr[0, lane]
-                ai[0, lane] = yr[0, lane] * pi_ + yi[0, lane] * pr_ + ji[0, lane]
-                br[0, lane] = (abs(yr[0, lane]) + abs(yi[0, lane])) * sp[0, lane] + js[0, lane] + tiny
+                ar[0, lane] = yr[0, lane] * pr_ - yi[0, lane] * pi_ + jr[oj[0], lane]
+                ai[0, lane] = yr[0, lane] * pi_ + yi[0, lane] * pr_ + ji[oj[0], lane]
+                br[0, lane] = (abs(yr[0, lane]) + abs(yi[0, lane])) * sp[0, lane] + js[oj[0], lane] + tiny
                 if root_mode == 0:
                     j = root_a[fi[lane]]
                     ar[0, lane] -= j.real
@@ -912,8 +933,8 @@ def loop_solve(lo, hi, omega, R, L, C, voigt_ptr, voigt_c, voigt_tau, ppos, zcol
                 ra = r if r >= 0 else 0  # (rows of the ancestors' magnitudes read only at an ancestor)
                 rpa = rp if rp >= 0 else 0
                 _check_lanes(pr[pos], pi[pos], q_r, q_i, zr[pos], zi[pos], pr[p], pi[p], ar[p], ai[p], br[p], ar[pos],
-                             ai[pos], br[pos], yr[pos], yi[pos], sp[ra], sp[rpa], sn[ra], w_size, i_size, jr[ra],
-                             ji[ra], js[ra], r >= 0, tiny, limit, worst, scale_at, where, 2 * branch[pos] + 1)
+                             ai[pos], br[pos], yr[pos], yi[pos], sp[ra], sp[rpa], sn[ra], w_size, i_size, jr[oj[ra]],
+                             ji[oj[ra]], js[oj[ra]], r >= 0, tiny, limit, worst, scale_at, where, 2 * branch[pos] + 1)
                 if last_child[pos] and not is_open[p] and not (p == 0 and root_mode == 1):
                     for lane in range(W):
                         _track(ar[p, lane], ai[p, lane], br[p, lane], limit, worst, scale_at, where, lane,
