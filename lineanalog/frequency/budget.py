@@ -251,14 +251,14 @@ def loop_scratch_bytes(network: Network, cells, nodes: int) -> int:
     n_a positions that are chord ends or their ancestors in the spanning tree and n_key of them key rows (the root,
     the chords' ends, open ends, rows with other than one child among the ancestors), whose k + 1 columns the links
     between them do not carry; the check's rows of the chords' flows into the current laws are the chords' ends'
-    (2 k) and a row of zeros.  The tree is chosen on the circuit, but every ancestor of a chord end lies on a cycle or on a
-    path from the source to one: not in a part of the network that hangs off it as a tree.  So n_a is at most the
-    nodes of the vessels left once vessels ending in a leaf (a node of one vessel or element, not the source) are
-    taken off again and again: their cells, and one node per network node.  The ancestors' rows with no ancestor
-    child are chord ends (at most 2 k), so at most 2 k − 1 rows have more than one: n_key ≤ 1 + 2 k + (2 k − 1) +
-    the open ends.  On pwdb-baseline (8 loops, 5,586 cells) those bounds are 2,292 ancestors, of which 2,223 are,
-    and 32 key rows, all of which are; its scratch 22.4 MB against the kernel's 22.3 MB on two threads (three times
-    the cells: 65.7 against 65.6 MB)."""
+    (2 k) and a row of zeros.  The tree is chosen on the circuit, but every ancestor of a chord end lies on a cycle
+    or on a path from the source to one: not in a part of the network that hangs off it as a tree.  So n_a is at
+    most the nodes of the vessels left once vessels ending in a leaf (a node of one vessel or element, not the
+    source) are taken off again and again: their cells, and one node per network node.  The ancestors' rows with no
+    ancestor child are chord ends (at most 2 k), so at most 2 k − 1 rows have more than one: n_key ≤ 1 + 2 k +
+    (2 k − 1) + the open ends.  On pwdb-baseline (8 loops, 5,586 cells) those bounds are 2,292 ancestors, of which
+    2,223 are, and 32 key rows, all of which are; its scratch 22.4 MB against the kernel's 22.3 MB on two threads
+    (three times the cells: 65.7 against 65.6 MB)."""
     k = network.loop_count()
     if k == 0:
         return 0
