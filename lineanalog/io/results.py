@@ -18,7 +18,7 @@ from lineanalog import __version__
 from lineanalog.io.files import atomic_path, atomic_write_text
 from lineanalog.model import units
 
-__all__ = ["write_csv_tables", "write_npz", "metadata", "csv_cell", "csv_text"]
+__all__ = ["write_csv_tables", "write_npz", "read_npz", "metadata", "csv_cell", "csv_text"]
 
 
 def metadata(solution) -> dict:
@@ -132,19 +132,77 @@ def write_csv_tables(solution, directory, system: str = "CGS", along: bool = Tru
 
 def write_npz(solution, path) -> Path:
     """Complex arrays (SI) with labels and metadata, frequency-first: the file :func:`numpy.savez` writes (see
-    :func:`_write_npz`)."""
+    :func:`_write_npz`); read it with :func:`read_npz`.
+
+    ``f_Hz`` (nf,); ``pressure_Pa`` (nf, nodes) at the circuit nodes (``node_names``, ``node_vessel``,
+    ``node_position_m``); ``branch_flow_m3_per_s`` (nf, branches), positive ``branch_from`` → ``branch_to``;
+    ``flow_samples_m3_per_s`` (nf, samples), the flow at every vessel's cell boundaries
+    (:attr:`~lineanalog.circuit.cells.VesselLayout.flow_positions`); ``input_impedance_Pa_s_per_m3`` (nf,);
+    ``vessel_names``; ``metadata`` (JSON text, :func:`metadata`).
+
+    Where the flow samples are the branch flows themselves — T cells, whose boundaries are their branches, one
+    sample per branch in branch order (the compiled path then holds one array for both), and every value the same
+    bit for bit — ``flow_samples_m3_per_s`` is not written a second time: the metadata's ``flow_samples_m3_per_s``
+    names the array that holds them (``"branch_flow_m3_per_s"``) and :func:`read_npz` gives them under their own
+    name.  A third of the file and of its writing (adan56 at 1000 frequencies: 340 → 227 MB)."""
     circuit = solution.circuit
+    record = metadata(solution)
+    same = _samples_are_branch_flows(solution)
+    if same:
+        record["flow_samples_m3_per_s"] = "branch_flow_m3_per_s"
     arrays = dict(
         f_Hz=solution.f, pressure_Pa=solution.pressure_nodes, branch_flow_m3_per_s=solution.branch_flow,
-        flow_samples_m3_per_s=solution.flow_samples, input_impedance_Pa_s_per_m3=solution.input_impedance(),
+        **({} if same else {"flow_samples_m3_per_s": solution.flow_samples}),
+        input_impedance_Pa_s_per_m3=solution.input_impedance(),
         node_names=np.array(circuit.node_names), node_vessel=circuit.node_vessel,
         node_position_m=circuit.node_position, branch_from=circuit.branch_from, branch_to=circuit.branch_to,
         vessel_names=np.array(solution.network.vessel_names),
-        metadata=np.array(json.dumps(metadata(solution))))
+        metadata=np.array(json.dumps(record)))
     with atomic_path(path) as temporary:
         with open(temporary, "wb") as handle:
             _write_npz(handle, arrays)
     return Path(path)
+
+
+def _samples_are_branch_flows(solution) -> bool:
+    """Whether the flow samples are the branch flows, sample k being branch k, bit for bit (signed zeros and NaN
+    payloads too: compared as integers)."""
+    samples, flows = solution.flow_samples, solution.branch_flow
+    if samples is flows:
+        return True
+    circuit = solution.circuit
+    if samples.shape != flows.shape or not (np.all(circuit.sample_node < 0)
+                                            and np.array_equal(circuit.sample_branch, np.arange(flows.shape[1]))):
+        return False
+    if not (samples.dtype == flows.dtype == complex and samples.flags.c_contiguous and flows.flags.c_contiguous):
+        return False
+    return bool(np.array_equal(samples.view(np.int64), flows.view(np.int64)))
+
+
+def read_npz(path) -> dict:
+    """The arrays of a ``results.npz`` (:func:`write_npz`) by name, ``metadata`` decoded from its JSON, and
+    ``flow_samples_m3_per_s`` given where the file holds them under another name (the metadata's
+    ``flow_samples_m3_per_s``: T cells' flow samples are their branch flows, written once): the same array
+    object, the numbers written, bit for bit.  Files written before 0.2.0, which hold it under its own name, read
+    the same.
+
+    >>> import tempfile, pathlib, lineanalog
+    >>> solution = lineanalog.solve(lineanalog.examples.load("bifurcation"))
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "results.npz"
+    >>> results = read_npz(write_npz(solution, path))
+    >>> bool(np.array_equal(results["flow_samples_m3_per_s"], solution.flow_samples))
+    True
+    >>> results["metadata"]["units"]
+    'SI'
+    """
+    with np.load(path, allow_pickle=False) as data:
+        arrays = {name: data[name] for name in data.files}
+    record = json.loads(str(arrays["metadata"]))
+    arrays["metadata"] = record
+    held_as = record.get("flow_samples_m3_per_s")
+    if "flow_samples_m3_per_s" not in arrays and held_as in arrays:
+        arrays["flow_samples_m3_per_s"] = arrays[held_as]
+    return arrays
 
 
 def _write_npz(handle, arrays: dict) -> None:

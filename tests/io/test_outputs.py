@@ -467,3 +467,52 @@ def test_npz_writer_writes_the_bytes_of_savez(tmp_path, monkeypatch):
     with np.load(tmp_path / "ours.npz") as back:  # (and it reads back: zipfile checks each member's CRC-32)
         for name, value in arrays.items():
             assert back[name].dtype == value.dtype and np.array_equal(back[name], value)
+
+
+@pytest.mark.parametrize("shape, backend", [(None, "compiled"), (None, "numpy"), ("pi", "auto"), ("exact", "auto")])
+def test_results_npz_reads_back_every_array_bit_for_bit(tmp_path, shape, backend):
+    """read_npz gives every array write_npz was handed, the same bits: T cells' flow samples (their branch flows,
+    one sample per branch in branch order) written once and given back under their own name; π and exact cells'
+    (the branch flow plus a share of the cell's shunt current) written as they are.  The file is the sum of its
+    members: T cells' is smaller by the samples' bytes."""
+    import json
+
+    import numpy as np
+
+    from lineanalog.io.results import read_npz, write_npz
+
+    if backend == "compiled":
+        pytest.importorskip("numba")
+    solution = lineanalog.solve(lineanalog.examples.load("bifurcation"), shape=shape, backend=backend)
+    path = write_npz(solution, tmp_path / "results.npz")
+    with np.load(path, allow_pickle=False) as data:
+        members = set(data.files)
+        record = json.loads(str(data["metadata"]))
+    t_cells = shape is None
+    assert ("flow_samples_m3_per_s" in members) != t_cells  # written once where they are the branch flows
+    assert record.get("flow_samples_m3_per_s") == ("branch_flow_m3_per_s" if t_cells else None)
+    if not t_cells:  # (the samples differ from the branch flows: writing them once would lose them)
+        assert not np.array_equal(solution.flow_samples[:, :solution.branch_flow.shape[1]], solution.branch_flow)
+    back = read_npz(path)
+    expected = {"f_Hz": solution.f, "pressure_Pa": solution.pressure_nodes,
+                "branch_flow_m3_per_s": solution.branch_flow, "flow_samples_m3_per_s": solution.flow_samples,
+                "input_impedance_Pa_s_per_m3": solution.input_impedance(), "node_vessel": solution.circuit.node_vessel}
+    for name, value in expected.items():  # bit for bit: signed zeros and NaN payloads too
+        assert back[name].dtype == value.dtype and back[name].shape == value.shape, name
+        assert np.array_equal(back[name].view(np.uint8), np.ascontiguousarray(value).view(np.uint8)), name
+    assert back["metadata"]["units"] == "SI" and list(back["node_names"]) == solution.circuit.node_names
+
+
+def test_read_npz_reads_a_file_with_the_flow_samples_under_their_own_name(tmp_path):
+    """A results.npz that holds every array under its own name (as written before the T cells' samples were
+    written once) reads the same."""
+    import numpy as np
+
+    from lineanalog.io.results import _write_npz, read_npz
+
+    samples = np.arange(6.0).reshape(2, 3) * (1 + 2j)
+    with open(tmp_path / "old.npz", "wb") as handle:
+        _write_npz(handle, {"branch_flow_m3_per_s": samples + 1, "flow_samples_m3_per_s": samples,
+                            "metadata": np.array('{"units": "SI"}')})
+    back = read_npz(tmp_path / "old.npz")
+    assert np.array_equal(back["flow_samples_m3_per_s"], samples) and back["metadata"] == {"units": "SI"}
