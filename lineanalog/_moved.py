@@ -11,7 +11,6 @@ warns at each use with a :class:`DeprecationWarning` naming what replaces it.  T
 from __future__ import annotations
 
 import importlib
-import importlib.abc
 import importlib.util
 import sys
 import types
@@ -107,7 +106,11 @@ class MovedModule(types.ModuleType):
         return sorted(names)
 
 
-class _Finder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+class _Finder:
+    """The meta path finder and loader of the old paths, by the import protocol's methods alone (PEP 451): the
+    abstract classes of :mod:`importlib.abc` would import :mod:`importlib.resources` with ``tempfile`` and
+    ``pathlib`` on every ``import lineanalog`` (~0.02–0.07 s of a start)."""
+
     def find_spec(self, fullname, path=None, target=None):
         package, _, name = fullname.rpartition(".")
         if package == "lineanalog" and name in MOVED:
