@@ -243,7 +243,15 @@ def _womersley_ratio(alpha):
     middle = ~(small | large)
     ratio[small] = _womersley_series_ratio(alpha[small])
     compiled = _compiled_ratio(int(np.count_nonzero(middle)))
-    ratio[middle] = (compiled.womersley_middle if compiled else _womersley_bessel_ratio)(alpha[middle])
+    if compiled:
+        ratio[middle] = compiled.womersley_middle(alpha[middle])
+    else:  # below α = 128 φ's fitted series plus jα²/8 (within 4.4 ε of |w|: 2.9 ε|φ| ≤ 2.9 ε|w| as Im φ > 0, the
+        # sum's rounding, α²'s): 8× cheaper than jve, and no scipy.special import (~0.04 s) for most networks
+        fitted = middle & (alpha < CHEBYSHEV_ALPHA_MAX)
+        ratio[fitted] = _womersley_chebyshev_factor(alpha[fitted]) + 0.125j * alpha[fitted] ** 2
+        rest = middle & ~fitted
+        if rest.any():
+            ratio[rest] = _womersley_bessel_ratio(alpha[rest])
     ratio[large] = _womersley_asymptotic_ratio(alpha[large])
     return ratio
 
@@ -278,8 +286,9 @@ def womersley_series_impedance_per_length(area, omega, density, viscosity):
     * the series w = 1 + (2/3)t - t²/72 + t³/540 + ..., t = jα²/4, for α <= 1 (16 exact rational terms),
       which is exactly R' at ω = 0;
     * for 1 < α <= 1e6, Miller's backward recurrence (α < 30) and Hankel's expansion (α >= 30), compiled
-      (:mod:`lineanalog.physics.bessel_ratio`), when numba is available; else exponentially scaled Bessel functions
-      (``scipy.special.jve``).  The two agree to 1.5e-15;
+      (:mod:`lineanalog.physics.bessel_ratio`), when numba is available; else φ's fitted series plus jα²/8 below
+      α = 128 (:func:`womersley_viscous_factor`) and exponentially scaled Bessel functions (``scipy.special.jve``)
+      above.  They agree to 1.5e-15 (the series within 4.4 ε of |w|);
     * w = (jα²/8)(1 + (1 - j)√2/α - 3j/α²) for α > 1e6 (see :func:`womersley_high_frequency_limit`).
 
     The branches agree to rounding at both switch-overs.  For ω < 0 the conjugate of z'(|ω|) is returned.

@@ -163,6 +163,36 @@ def test_series_and_bessel_forms_agree_in_their_overlap():
     assert np.max(np.abs(series_ratio / bessel - 1)) <= WOMERSLEY_AGREEMENT + 4 * EPS
 
 
+def test_without_numba_w_below_128_is_the_fitted_factor_plus_its_subtracted_term(monkeypatch):
+    """The numpy path (no compiled ratio) forms w for 1 < α < 128 as φ's fitted series plus jα²/8, and jve only
+    above.  Against 40-digit values within 4.4 ε of |w|: φ within 2.9 ε of |φ| (its rounding bound,
+    tests/physics/test_bessel_ratio.py), and |φ| ≤ |w| because Im φ > 0 (checked); α² and the sum rounded once each
+    (½ ε and ε); plus the reference's own rounding to float64 (½ ε a part, ≤ 0.71 ε of |w|).  And within
+    WOMERSLEY_AGREEMENT of jve, which the compiled ratio is held to as well."""
+    mp = pytest.importorskip("mpmath")
+    from scipy.special import jve
+
+    monkeypatch.setenv("LINEANALOG_NO_NUMBA", "1")
+    rng = np.random.default_rng(5)
+    alpha = np.concatenate([rng.uniform(1.0, 128.0, 200), [np.nextafter(1.0, 2.0), 2.0, 8.0, 32.0, 127.9999]])
+    w = losses._womersley_ratio(alpha)
+    factor = losses._womersley_chebyshev_factor(alpha)
+    np.testing.assert_array_equal(w, factor + 0.125j * alpha**2)
+    assert np.all(factor.imag > 0)
+
+    def exact(a):
+        with mp.workdps(40):
+            z = mp.mpf(a) * mp.expjpi(mp.mpf(3) / 4)
+            return complex((z * z / 8) * mp.besselj(0, z) / mp.besselj(2, z))
+
+    reference = np.array([exact(a) for a in alpha])
+    assert np.max(np.abs(w - reference) / np.abs(reference)) <= (4.4 + 0.71) * EPS
+    lam = alpha * losses._J_THREE_HALVES
+    assert np.max(np.abs(w / (-0.125j * alpha**2 * jve(0, lam) / jve(2, lam)) - 1)) < WOMERSLEY_AGREEMENT
+    above = np.array([128.0, 500.0, 1e5])  # jve's range: the same expression, so the same bits
+    np.testing.assert_array_equal(losses._womersley_ratio(above), losses._womersley_bessel_ratio(above))
+
+
 def test_womersley_is_smooth_across_the_series_switch():
     switch = losses._SERIES_ALPHA_MAX
     # the two forms at the switch: within the bound of the previous test (observed 8e-17)
