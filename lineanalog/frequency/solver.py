@@ -135,7 +135,12 @@ def _numpy_seconds(circuit: Circuit, n_frequencies: int, work: float = 1.0, loop
     Bessel ratios (scipy's ``jve``), which the compiled path forms in its own loops: on a tapered tree that is
     half the numpy path's time (matthys2007-37, 1461 distinct areas, 4332 in the estimate's circuit), on the
     circle of Willis (42) nothing.  The estimate's circuit counts ``work − 1`` times the areas too (a taper's
-    areas are per cell; a uniform vessel keeps its one, so that overestimates the few)."""
+    areas are per cell; a uniform vessel keeps its one, so that overestimates the few).  Since below α = 128 the
+    numpy path forms them from φ's fitted series (~0.1 µs each, :func:`lineanalog.physics.losses._womersley_ratio`)
+    the 1 µs overstates them there; it is kept, so every bundled netlist keeps the route its runs were measured on
+    (matthys2007-37 with its estimate, 0.96 s by this law, stays compiled: its nodes' figure alone says 0.49 s,
+    below START_SECONDS, and its `run --no-plots` measured 1.58 s CPU on the numpy path with the fitted φ against
+    1.34–1.37 s compiled, load 12, 2026-12-24)."""
     from lineanalog.frequency.compiled_tree import NUMPY_CHUNK_BYTES
 
     per_node = (65e-6 if loops else 50e-6)
