@@ -11,7 +11,7 @@ decides where they go:
 =======  ==============================================================================================  =========
 shape    layout                                                                                          order
 =======  ==============================================================================================  =========
-T        Z/2 – Y – Z/2: a node at the cell centre carries Y_k; the halves are the half-cell integrals    2
+T        Z/2 – Y – Z/2: a node at the cell centre carries Y_k; Z_k split as the half-cell inertances    2
 pi       Y/2 – Z – Y/2: nodes at the cell ends; the shunt halves are the half-cell compliance integrals  2
 gamma    Z then Y (the hardware analogues' L section): Y_k at the distal end of the cell                 1
 exact    the exact two-port of the cell's mean uniform line, as its pi equivalent:                       2
@@ -45,7 +45,8 @@ from lineanalog.physics.special import sinhc, tanhc
 
 __all__ = ["Circuit", "VesselLayout", "build_circuit", "CutoffWarning", "characteristic_admittance",
            "low_frequency_admittance_coefficient", "per_length_immittances", "vessel_cells",
-           "cells_for_tolerance", "electrical_length", "electrical_lengths", "cell_counts", "MeanFlowCells",
+           "cells_for_tolerance", "electrical_length", "electrical_lengths", "t_node_coefficients", "cell_counts",
+           "MeanFlowCells",
            "with_mean_flow"]
 
 
@@ -398,9 +399,16 @@ def electrical_length(vessel, f_max: float) -> float:
 def electrical_lengths(vessels, f_max: float) -> np.ndarray:
     """:func:`electrical_length` of every vessel in ``vessels``, the loss models evaluated once per group of
     vessels with the same models and blood (one Womersley evaluation for a whole tree, not one per vessel)."""
+    return _wave_laws(vessels, f_max)[0]
+
+
+def _wave_laws(vessels, f_max: float, t_cells=None) -> tuple[np.ndarray, np.ndarray]:
+    """(:func:`electrical_lengths`, :func:`t_node_coefficients` of the vessels where ``t_cells`` is true (0
+    elsewhere; None: none)): each group's profiles evaluated once for both."""
     phi = np.zeros(len(vessels))
+    node = np.zeros(len(vessels))
     if f_max <= 0:
-        return phi
+        return phi, node
     omega = 2.0 * np.pi * f_max
     phi[:] = omega * transit_times(vessels)
     groups: dict = {}
@@ -432,7 +440,79 @@ def electrical_lengths(vessels, f_max: float) -> np.ndarray:
         speed = np.sqrt(area * stiffness / density)
         ratio = (np.abs(np.sqrt(np.asarray(z, dtype=complex) * np.asarray(y, dtype=complex))) * speed / omega)
         phi[members] *= np.maximum(1.0, np.max(ratio.reshape(len(members), points), axis=1))
-    return phi
+        if t_cells is None or viscous == "none":
+            continue
+        # the T cells' centre-node law (t_node_coefficients) on the tapered vessels with T cells
+        by_vessel = area.reshape(len(members), points)
+        chosen = np.flatnonzero(np.asarray([t_cells[i] for i in members], dtype=bool) & (np.ptp(by_vessel, axis=1)
+                                                                                         > 0))
+        if chosen.size:
+            node[np.asarray(members)[chosen]] = _node_law(
+                viscous, wall, density, viscosity, f_max, length[chosen], by_vessel[chosen],
+                stiffness.reshape(len(members), points)[chosen],
+                {name: v.reshape(len(members), points)[chosen] for name, v in parameters.items()})
+    return phi, node
+
+
+def _node_law(viscous, wall, density, viscosity, f_max, length, area, stiffness, parameters) -> np.ndarray:
+    """:func:`t_node_coefficients` of vessels of one loss group: ``area``, ``stiffness`` and the wall
+    ``parameters`` at the 33 points k l/32 of each (rows)."""
+    from lineanalog.physics import losses
+
+    count, points = area.shape
+    flat = area.ravel()
+    distinct, index = np.unique(flat, return_inverse=True)
+    index = index.ravel()
+    largest = np.zeros(count)
+    for k in range(NODE_OCTAVES):
+        omega = 2.0 * np.pi * f_max * 2.0 ** -k
+        z = _series_at(viscous, distinct.tobytes(), omega, density, viscosity)[index]
+        y = np.asarray(losses.shunt_admittance_per_length(
+            wall, 1.0 / stiffness.ravel(), omega, **{name: v.ravel() for name, v in parameters.items()}),
+            dtype=complex)
+        r = np.abs(z - 1j * omega * density / flat)  # the viscous part's density r'
+        with np.errstate(divide="ignore", invalid="ignore"):
+            slope = np.gradient(np.log(r * flat).reshape(count, points), axis=1, edge_order=2)  # per step l/32
+            value = (r * np.sqrt(np.abs(y) / np.abs(z))).reshape(count, points) * np.abs(slope)
+        largest = np.maximum(largest, np.max(value, axis=1))
+    return length ** 2 / 8.0 * largest / (length / (points - 1))
+
+
+NODE_OCTAVES = 8
+"""The frequencies at which :func:`t_node_coefficients` looks for the largest error: f_max, f_max/2, … f_max/2⁷ (with
+a Voigt wall the error peaks below f_max; the peak is broad on a scale of octaves)."""
+
+
+def t_node_coefficients(vessels, f_max: float) -> np.ndarray:
+    """Per vessel, the coefficient B of the error e(N) = B / N² of the pressure at the centre nodes of N T cells on a
+    taper, which the propagation law (φ²/8 + φ³/24) / N² leaves out (:func:`cells_for_tolerance`).
+
+    A T cell's two halves share its whole series impedance Z_k = jωL_k + R̃_k(ω) (R̃: the viscous part, R_k
+    for Poiseuille, R_k times Womersley's factor) in the proportion of the half-cell inertance integrals,
+    F_L = ∫ₐᶜ L' / ∫ₐᵇ L' (c the cell's centre).  The viscous part's own share is F_R = ∫ₐᶜ r' / ∫ₐᵇ r', with
+    r' = |z' − jωρ/A| its density.  For a density g varying smoothly over a cell of length h,
+    ∫ₐᶜ g / ∫ₐᵇ g = ½ − (h/8) g_s/g + O(h²), so the left half carries R̃_k (F_L − F_R) = (h²/8) r' d ln(r'/L')/ds
+    + O(h³) of viscous impedance too much (L' = ρ/A: d ln(r' A)/ds; Poiseuille, r' A = 8πμ/A: −A_s/A).  The
+    centre node's pressure is off by the flow through that impedance, δP = Q (h²/8) r' |d ln(r' A)/ds|, and the
+    flow is Q = −(dP/ds)/z' with |dP/ds| = |γ| |P| on a travelling wave (γ² = z'y'), so
+
+        |δP| / |P| = (h²/8) (r' / |Z0|) |d ln(r' A)/ds|,   Z0 = √(z'/y'),
+
+    a local error (it does not accumulate along the vessel, and the two-port between the vessel's ends does not
+    see it at ω = 0, where the halves of R_k sum to R_k), second order in h, zero on a uniform vessel and at
+    ω = 0 (r'/|Z0| = √(r' ω C')).  With a Kelvin–Voigt wall |y'| = ωC'/√(1 + ω²τ²) saturates, and r'/|Z0| peaks
+    at ω* = √(R'/(τ L')) (Poiseuille): PWDB's ophthalmic arteries (radius 0.61 → 0.31 mm over 11 mm, τ = 19 ms)
+    at 8–16 Hz along the vessel.  So, over the N cells (h = l/N),
+
+        B = (l² / 8) max over s and ω of (r' / |Z0|) |d ln(r' A)/ds|,
+
+    the maximum over :data:`NODE_OCTAVES` frequencies f_max 2⁻ᵏ and the 33 points of :func:`electrical_lengths`
+    (second-order differences).  Measured on the ophthalmic arteries in PWDB at 3 cells: 2.0e-3 of the largest
+    pressure at 5.5 Hz (2.2–2.4e-3 of the vessel's own), B/N² = 2.2e-3; the propagation law gave 2.0e-4
+    (tests/circuit/test_discretisation_rule.py).  Vessels without viscous losses (``viscous = "none"``) have
+    r' = 0 and B = 0.
+    """
+    return _wave_laws(vessels, f_max, np.ones(len(vessels), dtype=bool))[1]
 
 
 def transit_times(vessels) -> np.ndarray:
@@ -485,18 +565,21 @@ def _is_uniform(vessel) -> bool:
     return bool(np.ptp(vessel.area(s)) == 0 and np.ptp(vessel.stiffness(s)) == 0)
 
 
-def cells_for_tolerance(vessel, f_max: float, rule, shape: str | None = None, phi: float | None = None) -> int:
+def cells_for_tolerance(vessel, f_max: float, rule, shape: str | None = None, phi: float | None = None,
+                        node: float | None = None) -> int:
     """Cells that keep the relative error of ``vessel``'s propagation at ``f_max`` within ``rule.tolerance``.
 
     With φ the electrical length (:func:`electrical_length`) and N cells of a second-order shape (T, π), the phase
     error of a uniform ladder is φ (φ/N)²/24 (cos θ = 1 − (ωτ)²/2 per cell of delay τ, so θ = ωτ (1 + (ωτ)²/24))
-    and its image impedance is off by (φ/N)²/8 (Z_T = Z0 (1 + ZY/4)^½): the law is (φ²/8 + φ³/24) / N².  A Γ cell
+    and its image impedance is off by (φ/N)²/8 (Z_T = Z0 (1 + ZY/4)^½): the law is (φ²/8 + φ³/24) / N².  On a
+    taper with viscous losses a T cell's centre node adds B / N² (:func:`t_node_coefficients`: its halves split
+    the viscous resistance in the inertance's proportion), so the T law is (φ²/8 + φ³/24 + B) / N².  A Γ cell
     adds half a cell's series impedance at the input, jωL_k/2, a first-order error φ/(2N).  Exact cells are exact
     at their nodes on a uniform vessel, and values between the nodes are interpolated linearly (as for every shape),
     with an error (φ/N)²/8: N = φ/√(8 tol); on a taper they are second order (the T law, a bound: the mean line per
     cell is closer than a T cell).  The law is asked for ``tolerance / LAW_SAFETY``;
-    :meth:`Solution.discretisation_error` measures what it gives.  ``phi``: the electrical length, where the
-    caller has it (:func:`electrical_lengths`).
+    :meth:`Solution.discretisation_error` measures what it gives.  ``phi``, ``node``: the electrical length and
+    B, where the caller has them (:func:`_wave_laws`).
     """
     shape = shape or rule.shape
     budget = np.float64(rule.tolerance) / LAW_SAFETY
@@ -509,7 +592,9 @@ def cells_for_tolerance(vessel, f_max: float, rule, shape: str | None = None, ph
         elif shape == "gamma":
             n = phi / (2.0 * budget)
         else:
-            n = np.sqrt((phi * phi / 8.0 + phi ** 3 / 24.0) / budget)
+            if shape == "T" and node is None:
+                node = t_node_coefficients([vessel], f_max)[0]
+            n = np.sqrt((phi * phi / 8.0 + phi ** 3 / 24.0 + (node if shape == "T" else 0.0)) / budget)
     if not np.isfinite(phi):
         raise SolveError(f"vessel '{vessel.name}': its electrical length at {f_max:g} Hz is {phi} (its wave speed, "
                          "losses or length leave floating point); no cell count follows")
@@ -533,18 +618,21 @@ def cell_counts(network, f_max: float, shape: str | None = None) -> list[int]:
     # is refused by .rule)
     base_rule = base.rule if any(rule is base for rule in rules) else None
     by_tolerance = [i for i, rule in enumerate(rules) if (base_rule if rule is base else rule.rule) == "tolerance"]
-    lengths = electrical_lengths([vessels[i] for i in by_tolerance], f_max)
+    lengths, nodes = _wave_laws([vessels[i] for i in by_tolerance], f_max,
+                                [(shape or rules[i].shape) == "T" for i in by_tolerance])
     phi = dict(zip(by_tolerance, lengths))
+    node = dict(zip(by_tolerance, nodes))
     counts = [None] * len(vessels)
-    # the second-order shapes' law, (φ²/8 + φ³/24) / N² = budget, for all of them at once (cells_for_tolerance's
-    # operations on arrays); a count it cannot give (not finite, too many) goes to vessel_cells for the message
+    # the second-order shapes' law, (φ²/8 + φ³/24 + B) / N² = budget (B: the T cells' centre nodes on a taper, 0
+    # for pi), for all of them at once (cells_for_tolerance's operations on arrays); a count it cannot give (not
+    # finite, too many) goes to vessel_cells for the message
     second = [j for j, i in enumerate(by_tolerance) if (shape or rules[i].shape) in ("T", "pi")]
     if second and f_max > 0:
         chosen = [by_tolerance[j] for j in second]
         budget = np.array([rules[i].tolerance for i in chosen], dtype=float) / LAW_SAFETY
         with np.errstate(all="ignore"):
             p = np.asarray(lengths, dtype=float)[second]
-            n = np.sqrt((p * p / 8.0 + p ** 3 / 24.0) / budget)
+            n = np.sqrt((p * p / 8.0 + p ** 3 / 24.0 + nodes[second]) / budget)
         fine = np.isfinite(p) & (n <= MAX_CELLS_PER_VESSEL)
         whole = np.ceil(n - 1e-9)
         for j, i in enumerate(chosen):
@@ -553,14 +641,17 @@ def cell_counts(network, f_max: float, shape: str | None = None) -> list[int]:
     for i, rule in enumerate(rules):  # a fixed count is itself (vessel_cells's checks pass it as it is)
         if counts[i] is None and rule.cells is not None and 1 <= rule.cells <= MAX_CELLS_PER_VESSEL:
             counts[i] = int(rule.cells)
-    return [count if count is not None else vessel_cells(network, vessel, f_max, shape, phi=phi.get(i))
+    return [count if count is not None else vessel_cells(network, vessel, f_max, shape, phi=phi.get(i),
+                                                         node=node.get(i))
             for i, (vessel, count) in enumerate(zip(vessels, counts))]
 
 
-def vessel_cells(network, vessel, f_max: float, shape: str | None = None, phi: float | None = None) -> int:
+def vessel_cells(network, vessel, f_max: float, shape: str | None = None, phi: float | None = None,
+                 node: float | None = None) -> int:
     """The number of cells of ``vessel`` in ``network`` at ``f_max`` by its discretisation rule (fixed count, cell
     length, cells per wavelength or, the default, the tolerance rule's error law); ``shape`` overrides the rule's
-    cell shape; ``phi``, the vessel's electrical length at ``f_max`` where the caller has it."""
+    cell shape; ``phi`` and ``node``, the vessel's electrical length and T-cell node coefficient at ``f_max``
+    where the caller has them."""
     rule = network.discretisation.for_vessel(vessel)
     vessel_shape = shape or rule.shape
     with np.errstate(all="ignore"):  # the counts the cell-length and per-wavelength rules form, checked finite first
@@ -574,7 +665,7 @@ def vessel_cells(network, vessel, f_max: float, shape: str | None = None, phi: f
         raise SolveError(f"vessel '{vessel.name}': the discretisation rule ({rule.rule}) gives {count} cells at "
                          f"{f_max:g} Hz (the vessel's length or wave speed leave floating point)")
     n = network.discretisation.cells_for(
-        vessel, f_max, law=lambda v, fm, r: cells_for_tolerance(v, fm, r, vessel_shape, phi))
+        vessel, f_max, law=lambda v, fm, r: cells_for_tolerance(v, fm, r, vessel_shape, phi, node))
     if n > MAX_CELLS_PER_VESSEL:  # a tiny cell_length, or many cells per wavelength of a slow wave
         raise SolveError(f"vessel '{vessel.name}': the discretisation rule ({rule.rule}) asks for {n:.3g} cells at "
                          f"{f_max:g} Hz, more than {MAX_CELLS_PER_VESSEL:.0e}; use exact cells, fewer cells or a "

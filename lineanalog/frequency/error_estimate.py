@@ -331,8 +331,12 @@ def refine_to_tolerance(solution, solve, estimate: ErrorEstimate, check_memory=N
         factor = min((worst / tolerance) ** (1.0 / estimate.order) * 1.2, MAX_REFINEMENT_FACTOR)
         counts = np.bincount(solution.circuit.cell_vessel, minlength=len(network.vessels))
         refined_cells = counts.sum() + sum((factor - 1.0) * counts[vi] for vi, _tol in chosen)
-        if REFINEMENT * refined_cells * 2 * solution.f.size * 16 * 3 > REFINEMENT_BYTES:
-            break  # the estimate of the refined network would not fit: warn below instead
+        needed = REFINEMENT * refined_cells * 2 * solution.f.size * 16 * 3
+        if needed > REFINEMENT_BYTES:  # the estimate of the refined network would not fit: say so below
+            over_budget = (f"refining it ({factor:.2g} times the cells) was not tried: its estimate would take about "
+                           f"{needed / 2**20:.0f} MiB, more than the {REFINEMENT_BYTES / 2**20:.0f} MiB a refinement "
+                           "may (lineanalog.frequency.error_estimate.REFINEMENT_BYTES)")
+            break
         vessels, cells = list(network.vessels), counts.copy()
         for vi, _tol in chosen:
             layout = solution.circuit.layouts[vi]

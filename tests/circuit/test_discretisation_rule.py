@@ -198,3 +198,20 @@ def test_at_a_zero_or_pole_of_the_input_impedance_there_is_no_refinement_but_a_w
     assert abs(1 / z[0] - (-1j / np.tan(kl[0])) / z0) * z0 <= 1e-3  # the pole, on the admittance scale
     assert abs(z[1] - 1j * z0 * np.tan(kl[1])) / z0 <= 1e-3           # the zero, on the impedance scale
     assert solution.discretisation_error().at_resonance(1e-3).all()
+
+
+def test_a_refinement_too_large_for_its_estimate_is_not_made_and_the_warning_says_so(monkeypatch):
+    """The uniform open tube at 19 Hz, off its resonances, asks for a refinement (uniform-open: 184 cells refined
+    to 329 by `lineanalog run`); with REFINEMENT_BYTES below that refinement's estimate it is not made, and the
+    warning says why, not "after refinement" (which it had said, though no refinement was made)."""
+    from lineanalog.circuit.cells import build_circuit
+    from lineanalog.frequency import error_estimate
+
+    network = lineanalog.examples.load("uniform-open")
+    base = build_circuit(network, 19.0).n_cells
+    assert solved(network, [19.0]).circuit.n_cells > base  # (refined where the bytes allow)
+    monkeypatch.setattr(error_estimate, "REFINEMENT_BYTES", 1024)
+    with pytest.warns(error_estimate.DiscretisationWarning, match="was not tried") as caught:
+        solution = solved(network, [19.0])
+    assert solution.circuit.n_cells == base
+    assert not any("after refinement" in str(w.message) for w in caught)
