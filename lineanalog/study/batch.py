@@ -49,7 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lineanalog.circuit.batch import node_compliance, variant_cell_compliance
-from lineanalog.circuit.cells import LAW_SAFETY, build_circuit, cell_counts, electrical_lengths
+from lineanalog.circuit.cells import LAW_SAFETY, build_circuit, cell_counts, electrical_lengths, t_node_coefficients
 from lineanalog.compiled import compiled_module
 from lineanalog.errors import LineanalogError, StudyError
 from lineanalog.model.boundary import Open, Resistance, Windkessel
@@ -601,7 +601,8 @@ def _shared_factor_counts(network, stiffness, f_max, shape, scalings=None):
         return np.asarray(counts, dtype=np.int64), tolerance / LAW_SAFETY
     counts = np.asarray(cell_counts(demanding, f_max, shape), dtype=np.int64)
     phi = electrical_lengths(demanding.vessels, f_max)
-    law = (phi * phi / 8.0 + phi ** 3 / 24.0) / counts.astype(float) ** 2
+    node = t_node_coefficients(demanding.vessels, f_max) if shape == "T" else 0.0  # (the T cells' centre nodes)
+    law = (phi * phi / 8.0 + phi ** 3 / 24.0 + node) / counts.astype(float) ** 2
     return counts, float(np.max(law)) if law.size else 0.0
 
 

@@ -113,13 +113,18 @@ def test_a_run_with_the_error_estimate_holds_what_the_estimate_counts(name, coun
     (lineanalog.frequency.budget's docstring: 170-230 MB measured).  adan56 at 1000 f is the large case (pieces of
     the finer solve, and no refinement fits); pwdb-baseline at 81 f is refined once (its tolerance rule) while the
     first solution is held: the count up front is the first run's, and the refinement's is the check made before
-    it, with the cells it then builds."""
+    it, with the cells it then builds.  (pwdb-baseline meets its tolerance unrefined since the T law's centre-node
+    term, lineanalog.circuit.cells.t_node_coefficients: with that term off, NODE_OCTAVES = 0, its counts are the
+    propagation law's alone, as before, and the run refines once, as this test needs.)"""
     import importlib.util
     import tracemalloc
 
+    from lineanalog.circuit import cells
     from lineanalog.compiled import numba_allowed
     from lineanalog.frequency import error_estimate, memory
 
+    if name == "pwdb-baseline":
+        monkeypatch.setattr(cells, "NODE_OCTAVES", 0)  # B = 0: the ophthalmic arteries' 3 cells, which refine
     network = lineanalog.examples.load(name)
     f = np.linspace(0.0, 20.0, count)
     if numba_allowed() and importlib.util.find_spec("numba") is not None:
