@@ -464,7 +464,8 @@ def _node_law(viscous, wall, density, viscosity, f_max, length, area, stiffness,
     distinct, index = np.unique(flat, return_inverse=True)
     index = index.ravel()
     largest = np.zeros(count)
-    for k in range(NODE_OCTAVES):
+    # an elastic wall's r'/|Z0| = r' (ωC'/|z'|)^½ grows with ω (r' does, |z'|/ω falls toward ρ/A): f_max suffices
+    for k in range(min(1, NODE_OCTAVES) if wall == "elastic" else NODE_OCTAVES):
         omega = 2.0 * np.pi * f_max * 2.0 ** -k
         z = _series_at(viscous, distinct.tobytes(), omega, density, viscosity)[index]
         y = np.asarray(losses.shunt_admittance_per_length(
@@ -506,7 +507,8 @@ def t_node_coefficients(vessels, f_max: float) -> np.ndarray:
 
         B = (l² / 8) max over s and ω of (r' / |Z0|) |d ln(r' A)/ds|,
 
-    the maximum over :data:`NODE_OCTAVES` frequencies f_max 2⁻ᵏ and the 33 points of :func:`electrical_lengths`
+    the maximum over :data:`NODE_OCTAVES` frequencies f_max 2⁻ᵏ (f_max alone for an elastic wall, where r'/|Z0|
+    grows with ω) and the 33 points of :func:`electrical_lengths`
     (second-order differences).  Measured on the ophthalmic arteries in PWDB at 3 cells: 2.0e-3 of the largest
     pressure at 5.5 Hz (2.2–2.4e-3 of the vessel's own), B/N² = 2.2e-3; the propagation law gave 2.0e-4
     (tests/circuit/test_discretisation_rule.py).  Vessels without viscous losses (``viscous = "none"``) have
