@@ -510,9 +510,12 @@ def t_node_coefficients(vessels, f_max: float) -> np.ndarray:
     the maximum over :data:`NODE_OCTAVES` frequencies f_max 2⁻ᵏ (f_max alone for an elastic wall, where r'/|Z0|
     grows with ω) and the 33 points of :func:`electrical_lengths`
     (second-order differences).  Measured on the ophthalmic arteries in PWDB at 3 cells: 2.0e-3 of the largest
-    pressure at 5.5 Hz (2.2–2.4e-3 of the vessel's own), B/N² = 2.2e-3; the propagation law gave 2.0e-4
-    (tests/circuit/test_discretisation_rule.py).  Vessels without viscous losses (``viscous = "none"``) have
-    r' = 0 and B = 0.
+    pressure at 5.5 Hz (2.2–2.4e-3 of the vessel's own), B/N² = 2.2e-3; the propagation law gave 2.0e-4.  Where a
+    vessel's load Z_L is below |Z0| the flow is P/Z_L, not P/Z0, and the error |Z0|/|Z_L| times B/N²: the isolated
+    ophthalmic artery with its Windkessel (r1 = ρc/A, below the lossy |Z0|) measured against exact cells, order
+    1.98 and B |Z0|/|Z_L| within 6 % of the error, |Z0|/|Z_L| = 2.0–2.6 (tests/circuit/test_t_node_law.py) — which
+    the law's margin LAW_SAFETY covers, as it covers Z_in's sensitivity to the phase.  Vessels without viscous
+    losses (``viscous = "none"``) have r' = 0 and B = 0.
     """
     return _wave_laws(vessels, f_max, np.ones(len(vessels), dtype=bool))[1]
 
