@@ -604,6 +604,16 @@ def loop_chunk(circuit: Circuit, f: np.ndarray, kernel, full: bool = True):
     eta, row = np.zeros(nf), np.zeros(nf, dtype=np.int64)
     if kernel is not None:
         compiled_loops(kernel, circuit, plan, f, nf, p, q, samples, full=full, eta=eta, row=row)
+        steady = np.flatnonzero(f == 0)
+        if not full and steady.size:
+            # At 0 Hz a value away from the source can come out 0/0 (a lossless vessel's zero series impedance
+            # beside an open end) while the source's are finite: the full solve hands that frequency to the sparse
+            # LU, which a back substitution stopping at the source's branches cannot see.  So 0 Hz is solved in
+            # full, and the input impedance alone is the full solve's, bit for bit (tests/frequency/test_loops.py).
+            ps, qs = p[steady], q[steady]
+            ss = np.empty((steady.size, samples.shape[1]), dtype=complex)
+            compiled_loops(kernel, circuit, plan, f[steady], steady.size, ps, qs, ss, full=True)
+            p[steady], q[steady], samples[steady] = ps, qs, ss
     else:
         numpy_loops(circuit, plan, f, nf, p, q, samples, eta=eta, row=row)
     if full or kernel is None:

@@ -153,6 +153,35 @@ def test_random_graphs_equal_the_sparse_lu(graph, f, steady):
         np.testing.assert_array_equal(alone.input_impedance(), result.input_impedance())
 
 
+def test_the_input_impedance_alone_at_0_hz_is_the_full_solves_where_a_value_away_from_the_source_is_0_over_0():
+    """Found by the random graphs above: at 0 Hz the node behind a lossless vessel to an open end (n4 → n7) comes out
+    0/0 in the back substitution while the source's values are finite, so the full solve hands 0 Hz to the sparse LU;
+    the input impedance alone, stopping at the source's branches, kept the kernel's value (−5.7e-14 against
+    −8.7e-10: both rounding of Z_in(0) = 0, but not the same bits).  0 Hz is now solved in full there too."""
+    def vessel(name, proximal, distal, area, viscous="none", cells=1, wave_speed=300.0):
+        return (f'[[vessel]]\nname = "{name}"\nproximal = "{proximal}"\ndistal = "{distal}"\nlength = 2.0\n'
+                f'area = {area}\nwave_speed = {wave_speed}\nlosses = {{ viscous = "{viscous}", wall = "elastic" }}\n'
+                f'discretisation = {{ shape = "T", cells = {cells} }}\n')
+
+    text = (HEAD + "[analysis]\nfrequencies = [1]\n"
+            + vessel("v0", "n0", "n1", 0.9242597952506728) + vessel("v1", "n0", "n2", 2.7187934087127554)
+            + vessel("v2", "n0", "n3", 2.304185337611717) + vessel("v3", "n0", "n4", 1.6667478748179074, "poiseuille")
+            + vessel("v4", "n0", "n5", 1.9814812021996044, "poiseuille")
+            + vessel("v5", "n1", "n6", 2.9036987307482054, wave_speed=351.28741343294416)
+            + vessel("v6", "n4", "n7", 1.6322007474156248) + vessel("v7", "n5", "n8", 2.3676956585396423)
+            + vessel("v8", "n4", "n0", 2.062596987482235) + vessel("v9", "n5", "n2", 0.17602628501423329, cells=2)
+            + "".join(f'[[termination]]\nnode = "{node}"\nkind = "{kind}"\n'
+                      for node, kind in (("n3", "matched"), ("n6", "matched"), ("n7", "open"), ("n8", "matched")))
+            + '[source]\nnode = "n0"\nkind = "flow"\n')
+    network = lineanalog.parse_netlist(text, source="<0/0 away from the source>")
+    f = [0.0, 18.620946170982787]
+    backends = ["numpy"] + (["compiled"] if compiled_available() else [])
+    for backend in backends:
+        full = solved(network, f, solver="loops", backend=backend)
+        alone = solved(network, f, solver="loops", backend=backend, outputs="input")
+        np.testing.assert_array_equal(alone.input_impedance(), full.input_impedance())
+
+
 def test_a_lossless_loop_at_0_hz_is_refused_by_name_as_by_the_sparse_lu():
     text = (HEAD + table("analysis", frequencies=[0, 1])
             + '[[vessel]]\nname = "a"\nproximal = "in"\ndistal = "j"\nlength = 10\narea = 1\nwave_speed = 500\n'
