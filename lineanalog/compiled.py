@@ -20,7 +20,7 @@ import warnings
 
 __all__ = ["numba_allowed", "compiled_module", "thread_pool", "announce_compilation", "START_SECONDS",
            "COLD_SECONDS", "CompiledCodeWarning", "FAMILIES", "family_of", "numba_cache_dir", "kernels_built",
-           "mark_built", "cold_route", "cold_notice", "cold_seconds"]
+           "mark_built", "cold_route", "cold_notice", "cold_seconds", "KINDS", "kinds_of", "kind_done"]
 
 START_SECONDS = 0.6
 """CPU seconds a process pays to start using the compiled kernels, numba's cache warm: importing numba and the
@@ -50,7 +50,7 @@ _BROKEN: set = set()
 """The compiled modules that failed to import with numba installed, warned about once: not tried again."""
 
 
-def compiled_module(name: str, python_seconds: float):
+def compiled_module(name: str, python_seconds: float, kind: str | None = None):
     """The compiled module ``name`` (dotted, e.g. ``"lineanalog.physics.bessel_ratio"``) when numba may be used
     and it pays.
 
@@ -58,7 +58,9 @@ def compiled_module(name: str, python_seconds: float):
     :data:`START_SECONDS` (numba's import, its target set-up and the cached kernels' loads), so that a small run
     never pays for it; and on a cold cache (:func:`kernels_built` false for the module's family) only when it
     would take more than :func:`cold_seconds` (:data:`COLD_SECONDS`, less for a family that compiles faster), so
-    that a small run does not wait for numba to compile the kernels (:func:`cold_notice` says so once).
+    that a small run does not wait for numba to compile the kernels (:func:`cold_notice` says so once).  ``kind``:
+    the kind of compiled solve (:data:`KINDS`) the caller runs with it, whose stamp decides; None: every kind of the
+    module's family (built only once all are).  The caller calls :func:`kind_done` once its compiled work is done.
     None when it does not pay, when numba is not installed (nor llvmlite, which it needs) or when
     ``LINEANALOG_NO_NUMBA`` is set.  Any other failure to import it is not "no numba" (a numba and llvmlite of
     mismatched versions, a name renamed inside lineanalog): it warns once with a :class:`CompiledCodeWarning`
@@ -70,7 +72,7 @@ def compiled_module(name: str, python_seconds: float):
         return None
     family = family_of(name)
     if "numba" not in sys.modules and family is not None and python_seconds <= cold_seconds(family):
-        if cold_route() and not kernels_built(family):
+        if cold_route() and not kernels_built(*((kind,) if kind else kinds_of(family))):
             cold_notice(python_seconds)
             return None
     if name in _BROKEN or not _installed("numba"):
@@ -152,6 +154,41 @@ where numba caches them, and the files their compiled code depends on, relative 
 step loop (:mod:`lineanalog.time.stepping`)."""
 
 
+KINDS = {
+    "tree": ("frequency", "the tree kernels with every node asked for (_group_full: its sweep, back substitution and "
+                          "run functions), the flow samples and the backward error"),
+    "tree-sites": ("frequency", "the tree kernels at chosen sites (_group_sites, _back_sites)"),
+    "tree-input": ("frequency", "the tree kernels for the input impedance only (_group_input)"),
+    "womersley-fused": ("frequency", "the fused input-only kernel of Womersley trees "
+                                     "(lineanalog.frequency.kernels.womersley, with φ's rows compiled in)"),
+    "loops": ("frequency", "the loop solver's kernel (lineanalog.frequency.kernels.loops)"),
+    "batch": ("frequency", "the batch of networks' kernels (lineanalog.frequency.kernels.batch)"),
+    "womersley-cells": ("bessel", "φ summed into the cells' series impedances (bessel_ratio.add_viscous_corrections)"),
+    "womersley-ratio": ("bessel", "Womersley's φ at chosen α (bessel_ratio.womersley_middle)"),
+    "stepping": ("time", "the transient's step loop (lineanalog.time.stepping)"),
+}
+"""The kinds of compiled solve, each with a stamp of its own (:func:`kernels_built`): kind → (its family of
+:data:`FAMILIES`, what numba compiles for it).  numba compiles a kernel per signature on its first call, and what a
+route calls is fixed by what it is asked for — every node, chosen sites or the input impedance (one thread-group
+kernel each, ``kernels.GROUPS``, with the back substitution it needs), the loop kernel, the batch's, the step loop —
+and by the cells: a Womersley tree's corrections are φ summed per cell by ``bessel_ratio`` (the tabulated path:
+the same tree kernels as a lossless tree, plus ``womersley-cells``) or, for an input impedance of more than one
+block of frequencies, formed inside the fused kernel.  So a kind is one of these, and a run that compiled and
+cached it makes it built and no other.  The code that calls a kind's kernels says so (:func:`kind_used`), the
+route that ran them says when it is done (:func:`kind_done`, which writes the stamps) and names the kinds it will
+need before it compiles (``lineanalog.frequency.solver.solve_kinds``; the batch's, φ's and the step loop's
+callers of :func:`compiled_module`); ``lineanalog compile`` runs every kind and marks them all.  A new
+specialisation is one entry here, the :func:`kind_used` where its kernel is called and the line of
+``solve_kinds`` that predicts it.  What a kind does not tell apart (one block of frequencies over more than
+``kernels.SPLIT_POSITIONS`` positions, which splits it over two threads) is compiled, announced, by the first run
+that needs it."""
+
+
+def kinds_of(family: str) -> tuple:
+    """The kinds of :data:`KINDS` in ``family``."""
+    return tuple(kind for kind, (owner, _) in KINDS.items() if owner == family)
+
+
 def family_of(module: str) -> str | None:
     """The family of :data:`FAMILIES` the compiled module ``module`` (dotted) belongs to, or None."""
     for family, (name, _, _) in FAMILIES.items():
@@ -203,33 +240,49 @@ def _writable(path: str) -> bool:
 _KEYS: dict = {}
 
 
-def _stamp_key(family: str) -> str:
-    """What a family's compiled kernels in numba's cache depend on, hashed: its files' contents
-    (:data:`FAMILIES`), numba's and llvmlite's versions (their ``_version.py``), the Python version and the
-    processor (its model and feature flags, and ``NUMBA_CPU_NAME`` / ``NUMBA_CPU_FEATURES``, which replace them:
-    numba keys each entry by the target CPU)."""
-    if family in _KEYS:
-        return _KEYS[family]
+def _stamp_key(kind: str) -> str | None:
+    """What a kind's compiled kernels in numba's cache depend on, hashed: the kind, its family's files' contents
+    (:data:`FAMILIES`) and numba's and llvmlite's versions (their ``_version.py``), hashed as the kernels' own cache
+    stamp hashes files (:func:`lineanalog.cache_stamp.files_stamp`), the Python version and the processor (its model
+    and feature flags, and ``NUMBA_CPU_NAME`` / ``NUMBA_CPU_FEATURES``, which replace them: numba keys each entry by
+    the target CPU, so CI's round with ``NUMBA_CPU_NAME=generic`` has stamps of its own).  None where a file cannot
+    be read (a zip import)."""
+    if kind in _KEYS:
+        return _KEYS[kind]
     import glob
     import hashlib
     import platform
 
-    target = "|".join(os.environ.get(name, "") for name in ("NUMBA_CPU_NAME", "NUMBA_CPU_FEATURES"))
-    digest = hashlib.sha256(f"{sys.version}|{sys.implementation.cache_tag}|{platform.machine()}|{target}".encode())
+    from lineanalog.cache_stamp import files_stamp
+
+    family = KINDS[kind][0]
     files = [path for pattern in FAMILIES[family][2] for path in sorted(glob.glob(os.path.join(_ROOT, pattern)))]
     for package in ("numba", "llvmlite"):
         spec = importlib.util.find_spec(package)
         if spec is not None and spec.origin:
             files.append(os.path.join(os.path.dirname(spec.origin), "_version.py"))
-    for path in files:
-        try:
-            with open(path, "rb") as source:
-                digest.update(os.path.basename(path).encode() + b"\0" + source.read() + b"\0")
-        except OSError:
-            digest.update(b"missing\0")
-    digest.update(_processor().encode())
-    _KEYS[family] = digest.hexdigest()
-    return _KEYS[family]
+    contents = files_stamp(tuple(files))
+    if contents is None:
+        _KEYS[kind] = None
+        return None
+    digest = hashlib.sha256(f"{kind}|{sys.version}|{sys.implementation.cache_tag}|{platform.machine()}|{_target()}|"
+                            f"{contents}|{_processor()}".encode())
+    _KEYS[kind] = digest.hexdigest()
+    return _KEYS[kind]
+
+
+def _target() -> str:
+    """What numba compiles for: ``NUMBA_CPU_NAME`` and ``NUMBA_CPU_FEATURES`` (empty: the host's processor)."""
+    return "|".join(os.environ.get(name, "") for name in ("NUMBA_CPU_NAME", "NUMBA_CPU_FEATURES"))
+
+
+def _target_tag() -> str:
+    """A short name of the target (:func:`_target` and the processor) in the stamp's file name: numba keeps the
+    entries of every target side by side in one cache (CI's round with ``NUMBA_CPU_NAME=generic`` beside the
+    host's), so a stamp replaces only the stamps of its own kind and target."""
+    import hashlib
+
+    return hashlib.sha256(f"{_target()}|{_processor()}".encode()).hexdigest()[:8]
 
 
 def _processor() -> str:
@@ -245,50 +298,142 @@ def _processor() -> str:
         return f"{platform.processor()}|{platform.machine()}"
 
 
-def _stamp_path(family: str) -> str | None:
-    """The stamp file of ``family`` in numba's cache folder of its kernels, or None where that is unknown."""
-    folder = numba_cache_dir(os.path.join(_ROOT, *FAMILIES[family][1].split("/")))
-    if folder is None:
+def _kind_folder(kind: str) -> str | None:
+    """numba's cache folder of the kernels of ``kind``'s family (:func:`numba_cache_dir`)."""
+    return numba_cache_dir(os.path.join(_ROOT, *FAMILIES[KINDS[kind][0]][1].split("/")))
+
+
+def _stamp_path(kind: str) -> str | None:
+    """The stamp file of ``kind`` in numba's cache folder of its family's kernels, or None where that is unknown."""
+    folder = _kind_folder(kind)
+    key = _stamp_key(kind) if folder is not None else None
+    if key is None:
         return None
-    return os.path.join(folder, f"lineanalog-{family}-compiled-{_stamp_key(family)[:32]}.stamp")
+    return os.path.join(folder, f"lineanalog-{kind}-{_target_tag()}-compiled-{key[:32]}.stamp")
 
 
-def kernels_built(*families: str) -> bool:
-    """Whether the compiled kernels of each of ``families`` (:data:`FAMILIES`) are in numba's cache for this
-    machine, so that using them costs a cached start (:data:`START_SECONDS`), not a compile of tens of seconds.
+def kernels_built(*kinds: str) -> bool:
+    """Whether the compiled kernels of each of ``kinds`` (:data:`KINDS`) are in numba's cache for this machine, so
+    that using them costs a cached start (:data:`START_SECONDS`), not a compile of seconds to tens of seconds.
 
-    True for a family whose module this process has imported already (it has paid for that), and for one whose
-    stamp file is in numba's cache folder of its kernels (:func:`numba_cache_dir`): written there by
-    ``lineanalog compile`` (:func:`mark_built`) once every kernel of the family compiled, named after the hash of
-    what the kernels depend on (:func:`_stamp_key`: the family's files, numba's version, Python's, the processor),
-    so that an upgrade of either, an edit of a kernel, another machine sharing the folder or an emptied cache
-    (the stamp goes with it) reads as not built.  Also True where numba's cache folder cannot be told
-    (:func:`numba_cache_dir` None): nothing changes there.  Imports nothing: a few file reads and one stat."""
-    for family in families:
-        if FAMILIES[family][0] in sys.modules:
+    True for a kind whose family's module this process has imported already (it has paid for the start), and for
+    one whose stamp file is in numba's cache folder of its family's kernels (:func:`numba_cache_dir`): written
+    there once every kernel the kind needs was compiled, or loaded, and is in numba's cache — by ``lineanalog
+    compile`` for every kind, and by any run of that kind (:func:`kind_done`) — and named after the hash of what
+    the kernels depend on (:func:`_stamp_key`: the family's files, numba's version, Python's, the processor), so
+    that an upgrade of either, an edit of a kernel, another machine sharing the folder or an emptied cache (the
+    stamp goes with it) reads as not built.  Also True where numba's cache folder cannot be told
+    (:func:`numba_cache_dir` None) or the files cannot be read: nothing changes there.  Imports nothing: a few file
+    reads and one stat."""
+    for kind in kinds:
+        if FAMILIES[KINDS[kind][0]][0] in sys.modules:
             continue
-        path = _stamp_path(family)
+        path = _stamp_path(kind)
         if path is not None and not os.path.exists(path):
             return False
     return True
 
 
-def mark_built(family: str) -> str | None:
-    """Write ``family``'s stamp (:func:`kernels_built`) once all of its kernels are compiled and cached; returns its
-    path (None where numba's cache folder is unknown).  Stamps of other keys of the family are removed."""
-    path = _stamp_path(family)
+def mark_built(kind: str) -> str | None:
+    """Write ``kind``'s stamp (:func:`kernels_built`), once all of its kernels are compiled and cached; returns its
+    path (None where numba's cache folder is unknown).  Stamps of other keys of the kind and target are removed
+    (an edited kernel's, another numba's).  The file is
+    written whole, under another name, and renamed into place: a process that reads it meanwhile, or writes it at
+    the same time, sees it whole or not at all."""
+    path = _stamp_path(kind)
     if path is None:
         return None
     import glob
 
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    for old in glob.glob(os.path.join(os.path.dirname(path), f"lineanalog-{family}-compiled-*.stamp")):
+    folder = os.path.dirname(path)
+    os.makedirs(folder, exist_ok=True)
+    for old in glob.glob(os.path.join(folder, f"lineanalog-{kind}-{_target_tag()}-compiled-*.stamp")):
         if old != path:
             with contextlib.suppress(OSError):
                 os.remove(old)
-    with open(path, "w", encoding="utf-8") as stamp:
-        stamp.write(f"{_stamp_key(family)}\n")
+    part = f"{path}.{os.getpid()}.{threading.get_ident()}.part"
+    try:
+        with open(part, "w", encoding="utf-8") as stamp:
+            stamp.write(f"{_stamp_key(kind)}\n")
+        os.replace(part, path)
+    finally:
+        with contextlib.suppress(OSError):
+            os.remove(part)
     return path
+
+
+_DONE: set = set()
+"""The kinds :func:`kind_done` has stamped, or tried to, in this process: each at most once."""
+
+_USED: set = set()
+"""The kinds whose kernels this process has called (:func:`kind_used`) and :func:`kind_done` has not seen yet."""
+
+
+def kind_used(kind: str) -> None:
+    """Note that the kernels of ``kind`` (:data:`KINDS`) were called and returned: their compiled code exists
+    in this process.  Stamped by the next :func:`kind_done`, once the solve they are part of is done."""
+    if kind not in _DONE:
+        _USED.add(kind)
+
+
+def kind_done(*kinds: str) -> list:
+    """Say that a compiled solve has run to its end in this process: the kinds it used (``kinds`` and those noted
+    by :func:`kind_used` since) had their kernels compiled, or loaded, without an error.  Writes the stamp of each
+    (:func:`mark_built`) that is not there yet, if every kernel this process has compiled is in numba's cache for
+    this machine (:func:`_kernels_cached`): so the next command-line job of that kind takes the compiled path
+    rather than the cold route, as after ``lineanalog compile``.  A compile that failed or was interrupted never
+    gets here; a cache folder numba could not write, or another than the stamp's, leaves the kernels out of it and so
+    no stamp; a stamp that cannot be written (a read-only folder) is left out without an error.  The stamps
+    written, by path.  Once per kind and process: later calls cost a set look-up."""
+    pending = [kind for kind in (*kinds, *list(_USED)) if kind not in _DONE]
+    _USED.clear()
+    if not pending or "numba" not in sys.modules:
+        return []
+    written = []
+    for kind in dict.fromkeys(pending):
+        _DONE.add(kind)
+        path = _stamp_path(kind)
+        if path is None or os.path.exists(path) or not _kernels_cached(KINDS[kind][0], os.path.dirname(path)):
+            continue
+        with contextlib.suppress(OSError):  # a folder this process may read but not write: the stamp is a shortcut
+            written.append(mark_built(kind))
+    return written
+
+
+def _kernels_cached(family: str | None = None, folder: str | None = None) -> bool:
+    """Whether every kernel of lineanalog this process compiled (numba's cache misses: the loaded ones are in the
+    cache) has its entry in numba's on-disk index for this machine — the index numba keys by the signature, the
+    target CPU (``NUMBA_CPU_NAME`` …) and the function's code, and reads only while the source stamp matches —
+    with its data file; and, with ``family``, the kernels of ``family`` are cached in ``folder``, the stamp's.
+    numba writes an entry as soon as it has compiled it; where it cannot (no writable folder, a function it cannot
+    cache) the entry is missing.  Reads numba's private cache objects (0.5x–0.6x); anything unexpected reads as
+    not cached."""
+    try:
+        from numba.core.caching import NullCache
+        from numba.core.dispatcher import Dispatcher
+
+        package, in_folder = (FAMILIES[family][0], False) if family else ("", True)
+        for name, module in list(sys.modules.items()):
+            if module is None or not (name == "lineanalog" or name.startswith("lineanalog.")):
+                continue
+            for value in list(vars(module).values()):
+                if not isinstance(value, Dispatcher) or isinstance(value._cache, NullCache):
+                    continue
+                cache = value._cache
+                if package and (name == package or name.startswith(package + ".")):
+                    in_folder = in_folder or os.path.normcase(cache.cache_path) == os.path.normcase(folder)
+                misses = [sig for sig, count in value._cache_misses.items() if count]
+                if not misses:
+                    continue
+                index = cache._cache_file._load_index()
+                codegen = value.targetctx.codegen()
+                for sig in misses:
+                    entry = index.get(cache._index_key(sig, codegen))
+                    if entry is None or not os.path.isfile(os.path.join(cache.cache_path, entry)):
+                        return False
+        return in_folder
+    except Exception:  # noqa: BLE001  (numba's private objects changed: no stamp, the cold route as before)
+        return False
 
 
 def cold_route() -> bool:

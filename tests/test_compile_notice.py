@@ -204,19 +204,19 @@ COLD = """
 import sys
 from lineanalog import compiled
 compiled.announce_compilation(sys.stderr)
-print(*(compiled.kernels_built(family) for family in compiled.FAMILIES))
+print(*(compiled.kernels_built(*compiled.kinds_of(family)) for family in compiled.FAMILIES))
 print(compiled.compiled_module("lineanalog.time.stepping", 1.0),
-      compiled.compiled_module("lineanalog.physics.bessel_ratio", 2.0))
+      compiled.compiled_module("lineanalog.physics.bessel_ratio", 2.0, kind="womersley-cells"))
 print("numba" in sys.modules)
 print(compiled.compiled_module("lineanalog.time.stepping", 2 * compiled.COLD_SECONDS) is not None)
-print(compiled.kernels_built("time"), compiled.kernels_built("frequency"))
+print(compiled.kernels_built("stepping"), compiled.kernels_built("tree"))
 """
 
 
 def test_a_cold_cache_leaves_small_jobs_on_the_numpy_path_with_one_notice(tmp_path):
-    """An empty ``NUMBA_CACHE_DIR``: no family built; a compiled module asked for by a job the Python path does
+    """An empty ``NUMBA_CACHE_DIR``: no kind built; a compiled module asked for by a job the Python path does
     within COLD_SECONDS is not given (and numba not imported), with one notice for the two asks; a larger job's is,
-    and the family is then built for this process.  No kernel is compiled here."""
+    and its kinds are then built for this process (its family's module is loaded).  No kernel is compiled here."""
     import os
     import subprocess
 
@@ -235,14 +235,14 @@ def test_a_stamp_is_named_by_what_the_kernels_depend_on(tmp_path, monkeypatch):
     mark."""
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
     monkeypatch.delitem(sys.modules, "lineanalog.time.stepping", raising=False)
-    monkeypatch.setattr(compiled, "_KEYS", {"time": "a" * 64})
-    assert not compiled.kernels_built("time")
-    first = compiled.mark_built("time")
-    assert compiled.kernels_built("time") and Path(first).parent.parent == tmp_path
-    monkeypatch.setattr(compiled, "_KEYS", {"time": "b" * 64})
-    assert not compiled.kernels_built("time")
-    second = compiled.mark_built("time")
-    assert compiled.kernels_built("time") and not Path(first).exists() and Path(second).exists()
+    monkeypatch.setattr(compiled, "_KEYS", {"stepping": "a" * 64})
+    assert not compiled.kernels_built("stepping")
+    first = compiled.mark_built("stepping")
+    assert compiled.kernels_built("stepping") and Path(first).parent.parent == tmp_path
+    monkeypatch.setattr(compiled, "_KEYS", {"stepping": "b" * 64})
+    assert not compiled.kernels_built("stepping")
+    second = compiled.mark_built("stepping")
+    assert compiled.kernels_built("stepping") and not Path(first).exists() and Path(second).exists()
 
 
 def test_a_family_stamp_hashes_every_file_of_the_kernels_cache_stamp():
@@ -264,15 +264,16 @@ def test_a_family_stamp_hashes_every_file_of_the_kernels_cache_stamp():
         assert compiled.family_of(module) == family
 
 
-def test_a_womersley_tree_needs_the_bessel_family_too():
+def test_a_womersley_tree_needs_the_womersley_kinds_too():
     """The tree path's cold check asks for φ's kernels only where the circuit has Womersley cells."""
     import lineanalog
     from lineanalog.circuit.cells import build_circuit
-    from lineanalog.frequency.solver import _families
+    from lineanalog.frequency.solver import solve_kinds
 
-    for name, expected in (("stergiopulos1992-55", ("frequency", "bessel")), ("bifurcation", ("frequency",))):
+    for name, expected in (("stergiopulos1992-55", ("tree", "womersley-cells")), ("bifurcation", ("tree",))):
         network = lineanalog.examples.load(name)
-        assert _families(build_circuit(network, float(network.frequencies.max()))) == expected, name
+        circuit = build_circuit(network, float(network.frequencies.max()))
+        assert solve_kinds(circuit, network.frequencies.size) == expected, name
 
 
 def test_another_target_processor_is_another_key(monkeypatch):
@@ -280,7 +281,8 @@ def test_another_target_processor_is_another_key(monkeypatch):
     the kernels compiled for the host do not make those for ``generic`` built."""
     monkeypatch.setattr(compiled, "_KEYS", {})
     monkeypatch.delenv("NUMBA_CPU_NAME", raising=False)
-    host = compiled._stamp_key("time")
+    host, host_tag = compiled._stamp_key("stepping"), compiled._target_tag()
     monkeypatch.setattr(compiled, "_KEYS", {})
     monkeypatch.setenv("NUMBA_CPU_NAME", "generic")
-    assert compiled._stamp_key("time") != host
+    assert compiled._stamp_key("stepping") != host
+    assert compiled._target_tag() != host_tag  # a stamp of one target does not remove the other's

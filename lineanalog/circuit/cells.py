@@ -647,13 +647,13 @@ def _add_womersley(circuit: Circuit, cells: np.ndarray, omega, series) -> None:
     Z_k = jω L_k + R_k φ: the viscous part of z' at the cell's effective area, rescaled so that at ω = 0 it is the
     exact cell integral R_k (on a taper the harmonic-mean area alone underestimates it: 43 % on one cell of a 4:1
     radius taper).  Uniform cells are unchanged."""
-    from lineanalog.compiled import compiled_module
+    from lineanalog.compiled import compiled_module, kind_done
 
     groups = _womersley_groups(circuit, cells)
     if not groups:  # none of these cells is a Womersley cell
         return
     n_areas = sum(group[2].size for group in groups)
-    compiled = compiled_module("lineanalog.physics.bessel_ratio", 1e-6 * omega.size * n_areas)
+    compiled = compiled_module("lineanalog.physics.bessel_ratio", 1e-6 * omega.size * n_areas, kind="womersley-cells")
     if compiled is None:
         for density, viscosity, distinct, positions, index in groups:
             factor = womersley_viscous_factor(omega, distinct, density, viscosity)[:, index]
@@ -668,6 +668,7 @@ def _add_womersley(circuit: Circuit, cells: np.ndarray, omega, series) -> None:
     matrix = sp.csr_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(columns))),
                            shape=(cells.size, start))
     compiled.add_viscous_corrections(omega, [group[:3] for group in groups], matrix, series)
+    kind_done("womersley-cells")  # compiled and run: its stamp for the next job (lineanalog.compiled.KINDS)
 
 
 def _lossy_walls(circuit: Circuit, cells: np.ndarray, omega, shunt) -> None:

@@ -6,8 +6,10 @@ path (:data:`lineanalog.compiled.COLD_SECONDS`).  This command runs small solves
 paths — trees (input impedance only, chosen sites, every node, one long block split over two threads), Womersley
 trees (the tabulated and the fused input-only kernels), networks with loops, the batch of networks, Womersley's φ
 and the transient's step loop — so that numba compiles and caches each kernel with the one signature the solves
-use (``tests/frequency/test_kernel_specialisations.py``), then writes the families' stamps
-(:func:`lineanalog.compiled.mark_built`).  Once they are there it says so without importing numba.
+use (``tests/frequency/test_kernel_specialisations.py``), then writes the stamps of every kind of solve
+(:data:`lineanalog.compiled.KINDS`, :func:`lineanalog.compiled.mark_built`) once numba has them all in its cache.
+Once they are there it says so without importing numba.  Runs write the stamps of the kinds they compiled
+themselves (:func:`lineanalog.compiled.kind_done`).
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ def run(args) -> int:
         print("lineanalog compile: numba is not installed (pip install numba): lineanalog uses its numpy paths, "
               "nothing to compile", file=sys.stderr)
         return 1
-    if compiled.kernels_built(*compiled.FAMILIES):
+    if compiled.kernels_built(*compiled.KINDS):
         print("lineanalog: the compiled kernels are up to date (numba's cache: "
               f"{', '.join(_folders(compiled))})")
         return 0
@@ -53,7 +55,7 @@ def run(args) -> int:
           f"({', '.join(_folders(compiled))}); {compiled.COMPILE_TIME}{', on two processes' if jobs > 1 else ''} ...",
           flush=True)
     if jobs == 1:
-        _compile(_FIRST + _SECOND, echo=True)
+        cached = _compile(_FIRST + _SECOND, echo=True)[-1] == "cached"
         other_cpu = 0.0
     else:
         import concurrent.futures
@@ -63,13 +65,18 @@ def run(args) -> int:
         # each process compiles its own, and numba writes each cache entry whole (a file renamed into place)
         with concurrent.futures.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
             second = pool.submit(_compile, _SECOND)
-            _compile(_FIRST, echo=True)
+            cached = _compile(_FIRST, echo=True)[-1] == "cached"
             lines = second.result()
-        for line in lines[:-1]:
+        for line in lines[:-2]:
             print(line)
-        other_cpu = float(lines[-1])
-    for family in compiled.FAMILIES:
-        compiled.mark_built(family)
+        other_cpu = float(lines[-2])
+        cached = cached and lines[-1] == "cached"
+    if not cached:
+        print("lineanalog compile: numba did not keep every kernel in its cache (a cache folder it cannot write?): "
+              "runs compile them again, and small ones take the numpy path", file=sys.stderr)
+        return 1
+    for kind in compiled.KINDS:
+        compiled.mark_built(kind)
     print(f"lineanalog: done in {time.perf_counter() - start:.1f} s "
           f"({time.process_time() - cpu + other_cpu:.1f} s CPU); runs load them from the cache from now on")
     return 0
@@ -77,7 +84,8 @@ def run(args) -> int:
 
 def _compile(steps, echo=False) -> list:
     """Run ``steps`` (pairs of a description and a function), counting the kernels numba compiles for each; the
-    lines saying so, printed as they come with ``echo``, and last the CPU seconds of it all."""
+    lines saying so, printed as they come with ``echo``, then the CPU seconds of it all, and last "cached" where
+    numba has every kernel it compiled in its cache (:func:`lineanalog.compiled._kernels_cached`), else "missing"."""
     import numba  # noqa: F401  (loaded, so that every compiled path is taken, whatever its size)
 
     from lineanalog import compiled
@@ -95,7 +103,7 @@ def _compile(steps, echo=False) -> list:
                          f"({time.process_time() - seconds:.1f} s CPU)")
             if echo:
                 print(lines[-1], flush=True)
-    return lines + [f"{time.process_time() - cpu}"]
+    return lines + [f"{time.process_time() - cpu}", "cached" if compiled._kernels_cached() else "missing"]
 
 
 def _folders(compiled) -> list:

@@ -21,7 +21,7 @@ import scipy.sparse as sp
 
 from lineanalog.circuit import graph
 from lineanalog.circuit.cells import Circuit, womersley_cell_areas, womersley_viscous_factor
-from lineanalog.compiled import compiled_module
+from lineanalog.compiled import compiled_module, kind_done, kind_used
 from lineanalog.frequency import memory
 from lineanalog.frequency.assembly import (
     Excitation,
@@ -420,6 +420,7 @@ def _plan_tables(circuit: Circuit, plan: TreePlan, f: np.ndarray, omega: np.ndar
             raise AssertionError("the Womersley map and the tabulated map must have the same rows")
         xz = _kept_table(nf, plan.z_extra.shape[0])
         compiled.add_viscous_corrections(omega, plan.womersley_groups, plan.z_womersley, xz, assign=True)
+        kind_done("womersley-cells")  # compiled and run: its stamp (lineanalog.compiled.KINDS)
     else:
         xz = np.zeros((nf, plan.z_extra.shape[0]), dtype=complex)
     if plan.womersley_groups and not compiled:
@@ -555,9 +556,20 @@ def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, ou
         if samples is not None and not plan.samples_are_branches:
             kernels.flow_samples(omega, out_p[chunk], out_q[chunk], circuit.sample_branch, circuit.sample_node,
                                  circuit.sample_weight, plan.sample_c, plan.sample_col, cell_shunt, samples[chunk])
+        # the kernels this chunk called, for their stamps once the solve is done (lineanalog.compiled.KINDS)
+        kind_used("womersley-fused" if fused is not None else _group_kind(full, p_sel, q_sel))
         # else this chunk's tables live on while the next chunk's are made: twice the memory (and 20–27 % of a
         # chunk more for the boundary's arrays on the 56-artery tree, found in review)
         del xz, xy, cell_shunt, boundary, root_a, status
+
+
+def _group_kind(full: bool, p_sel, q_sel) -> str:
+    """The kind (:data:`lineanalog.compiled.KINDS`) of the thread-group kernel ``kernels.tree_solve`` runs: every
+    node, or a back substitution to chosen sites (a site other than the source), or the input impedance only."""
+    if full:
+        return "tree"
+    sites = (q_sel is not None and len(q_sel)) or (p_sel is not None and np.any(np.asarray(p_sel) != 0))
+    return "tree-sites" if sites else "tree-input"
 
 
 FUSED_WOMERSLEY = True

@@ -44,6 +44,7 @@ from lineanalog.compiled import (
     cold_route,
     compiled_module,
     kernels_built,
+    kind_done,
     numba_allowed,
 )
 from lineanalog.errors import SolveError
@@ -82,19 +83,22 @@ def _kernels():
     return _KERNELS or None
 
 
-def _worth_compiling(circuit: Circuit, n_frequencies: int, work: float = 1.0, loops: bool = False) -> bool:
+def _worth_compiling(circuit: Circuit, n_frequencies: int, work: float = 1.0, loops: bool = False,
+                     outputs="all") -> bool:
     """Whether ``auto`` should use the compiled kernels: always once numba is loaded; otherwise only when the numpy
     path would take longer (:func:`_numpy_seconds`) than numba's start in a process
     (:data:`lineanalog.compiled.START_SECONDS`: its import, its target set-up and the cached kernels' loads), so that
     a small ``lineanalog run`` never pays for it; and, on the command line (:func:`lineanalog.compiled.cold_route`),
     while the kernels it needs are not compiled yet
-    (:func:`lineanalog.compiled.kernels_built`: not imported in this process, nor compiled by ``lineanalog
-    compile``), numba loaded or not, only when the numpy path would take more than
-    :data:`lineanalog.compiled.COLD_SECONDS`, so that a first run does not wait for numba's compile (it says so
-    once: :func:`lineanalog.compiled.cold_notice`).  ``work``: the job in units of this solve — 4 with the error
-    estimate, whose second solve has three times the cells (the 55-artery tree's first solve had gone to numpy
-    for 0.42 s, then the estimate paid for loading the kernels too); ``loops``: the loop method's numpy path."""
-    if cold_route() and not _frequency_kernels_loaded() and not kernels_built(*_families(circuit)):
+    (:func:`lineanalog.compiled.kernels_built` of :func:`solve_kinds`: not imported in this process, nor
+    compiled and cached by ``lineanalog compile`` or an earlier run of that kind), numba loaded or not, only when
+    the numpy path would take more than :data:`lineanalog.compiled.COLD_SECONDS`, so that a first run does not
+    wait for numba's compile (it says so once: :func:`lineanalog.compiled.cold_notice`).  ``work``: the job in
+    units of this solve — 4 with the error estimate, whose second solve has three times the cells (the 55-artery
+    tree's first solve had gone to numpy for 0.42 s, then the estimate paid for loading the kernels too);
+    ``loops``: the loop method's numpy path; ``outputs``: the solve's (they decide which kernels it needs)."""
+    if (cold_route() and not _frequency_kernels_loaded()
+            and not kernels_built(*solve_kinds(circuit, n_frequencies, outputs, loops))):
         seconds = _numpy_seconds(circuit, n_frequencies, work, loops)
         if seconds <= START_SECONDS:
             return False
@@ -112,13 +116,33 @@ def _frequency_kernels_loaded() -> bool:
     return FAMILIES["frequency"][0] in sys.modules
 
 
-def _families(circuit: Circuit) -> tuple:
-    """The compiled families (:data:`lineanalog.compiled.FAMILIES`) a compiled solve of ``circuit`` uses: the
-    frequency-domain kernels, and Womersley's φ where it has Womersley cells."""
+BLOCK = 16
+"""Frequencies per block of the compiled kernels (``lineanalog.frequency.kernels.LANES``, which imports numba: a
+test checks the two are equal)."""
+
+
+def solve_kinds(circuit: Circuit, n_frequencies: int, outputs="all", loops: bool = False) -> tuple:
+    """The kinds of compiled solve (:data:`lineanalog.compiled.KINDS`) a compiled solve of ``circuit`` at
+    ``n_frequencies`` with ``outputs`` will call, as :func:`lineanalog.compiled.kind_used` will note them: the loop
+    kernel, or the tree kernels for every node, chosen sites or the input impedance; with Womersley cells, φ summed
+    into the cells' impedances, or in their place, for an input impedance of more than one block, the fused kernel.
+    Sites all at the source, or a Womersley tree the fused kernel does not take, run other kernels than these:
+    their job takes the cold route until those named here are built, never the compiled path on another kind's
+    stamp."""
     from lineanalog.circuit.cells import _womersley_groups
 
     womersley = bool(_womersley_groups(circuit, np.arange(circuit.n_cells)))
-    return ("frequency", "bessel") if womersley else ("frequency",)
+    if loops:
+        return ("loops", "womersley-cells") if womersley else ("loops",)
+    if isinstance(outputs, str):
+        kind = "tree" if outputs == "all" else "tree-input"
+    else:
+        kind = "tree-sites"
+    if not womersley:
+        return (kind,)
+    if kind == "tree-input" and n_frequencies > BLOCK:
+        return ("womersley-fused",)
+    return kind, "womersley-cells"
 
 
 def _numpy_seconds(circuit: Circuit, n_frequencies: int, work: float = 1.0, loops: bool = False) -> float:
@@ -283,7 +307,8 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
         raise SolveError("the loop solver needs a connected network; use solver='sparse'")
     kernels = None
     work = 4.0 if estimate_error else 1.0  # the estimate's solve has three times the cells
-    if method == "tree" and (backend == "compiled" or (backend == "auto" and _worth_compiling(circuit, f.size, work))):
+    if method == "tree" and (backend == "compiled"
+                             or (backend == "auto" and _worth_compiling(circuit, f.size, work, outputs=outputs))):
         kernels = _kernels()
         if kernels is None and backend == "compiled":
             raise SolveError("the compiled backend needs numba (pip install numba) and LINEANALOG_NO_NUMBA unset")
@@ -291,7 +316,7 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
     order = tree_order(circuit) if method == "tree" and kernels is None else None
     plan = tree_plan(circuit) if kernels is not None else None
     if method == "loops":  # the loop kernel in the tree kernels' place (None: numpy)
-        kernels = loop_kernel(backend, _worth_compiling(circuit, f.size, work, loops=True))
+        kernels = loop_kernel(backend, _worth_compiling(circuit, f.size, work, loops=True, outputs=outputs))
         plan = loop_plan(circuit) if kernels is not None else None
     if chunk_size is None:
         chunk_size = chunk_length(circuit, plan, f.size)
@@ -302,7 +327,10 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
             raise ValueError(f"outputs must be 'all', 'input' or a list of sites; got {outputs!r}")
         if estimate_error:
             raise ValueError("estimate_error needs outputs='all' (it compares every node's pressure)")
-        return _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network)
+        probes = _probes(circuit, plan, f, outputs, chunk_size, kernels, method, network)
+        if kernels is not None:  # the kernels it used are compiled: their stamps (the next job's route)
+            kind_done(*(("loops",) if method == "loops" else ()))
+        return probes
 
     nf = f.size
     pressure, branch_flow, samples = _output_arrays(circuit, nf, out, plan)
@@ -331,6 +359,8 @@ def _solve(network, f, solver, shape, chunk_size, circuit, outputs, backend, out
                 p, q = solve_sparse(circuit, excitation)
             pressure[chunk], branch_flow[chunk] = p, q
             samples[chunk] = flow_samples(circuit, excitation, p, q)
+    if kernels is not None:  # the kernels it used are compiled: their stamps (the next job's route)
+        kind_done(*(("loops",) if method == "loops" else ()))
     check_finite(circuit, f, pressure, samples)
     if method == "tree":  # the sparse path checks each frequency's backward error as it solves
         residual.check_backward_error(circuit, f, eta, worst, residual.tree_limit(circuit, kernels is not None))

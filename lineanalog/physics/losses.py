@@ -244,6 +244,10 @@ def _womersley_ratio(alpha):
     ratio[small] = _womersley_series_ratio(alpha[small])
     compiled = _compiled_ratio(int(np.count_nonzero(middle)))
     ratio[middle] = (compiled.womersley_middle if compiled else _womersley_bessel_ratio)(alpha[middle])
+    if compiled:
+        from lineanalog.compiled import kind_done
+
+        kind_done("womersley-ratio")  # compiled and run: its stamp for the next job (lineanalog.compiled.KINDS)
     ratio[large] = _womersley_asymptotic_ratio(alpha[large])
     return ratio
 
@@ -253,7 +257,7 @@ def _compiled_ratio(n_values: int):
     ``jve``, which takes about 1 µs per value) when it pays (:func:`lineanalog.compiled.compiled_module`)."""
     from lineanalog.compiled import compiled_module
 
-    return compiled_module("lineanalog.physics.bessel_ratio", 1e-6 * n_values)
+    return compiled_module("lineanalog.physics.bessel_ratio", 1e-6 * n_values, kind="womersley-ratio")
 
 
 def _womersley_prepare(area, omega, density, viscosity):

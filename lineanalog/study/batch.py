@@ -50,7 +50,7 @@ import numpy as np
 
 from lineanalog.circuit.batch import node_compliance, variant_cell_compliance
 from lineanalog.circuit.cells import LAW_SAFETY, build_circuit, cell_counts, electrical_lengths
-from lineanalog.compiled import compiled_module
+from lineanalog.compiled import compiled_module, kind_done
 from lineanalog.errors import LineanalogError, StudyError
 from lineanalog.model.boundary import Open, Resistance, Windkessel
 
@@ -110,7 +110,7 @@ def _frequencies(frequencies) -> tuple[np.ndarray, float]:
 
 
 def _kernels(cost_seconds: float):
-    return compiled_module("lineanalog.frequency.kernels", cost_seconds)
+    return compiled_module("lineanalog.frequency.kernels", cost_seconds, kind="batch")
 
 
 def _site_list(network, sites) -> list:
@@ -427,6 +427,7 @@ def _solve_chunk(items, f, omega, site_lists, zin, pressure, flow, failed, batch
                                          out_zin, p_sel=plan0.position[sites0.nodes],
                                          q_sel=plan0.branch_position[sites0.branches],
                                          q_sign=plan0.sign[plan0.branch_position[sites0.branches]])
+    kind_done("batch")  # compiled and run: its stamp for the next job (lineanalog.compiled.KINDS)
     for i, (k, circuit, _, sites) in enumerate(same):
         if not ok[i]:
             continue
@@ -730,6 +731,7 @@ def solve_variants(network, assignments, frequencies, *, sites: Sequence | None 
         status = batch_kernel.variants_solve(plan, omega, plan.R[None], plan.L[None], C, xz0, xy, boundary.root_mode,
                                              root_a, root_b, out_p, out_q, out_zin, p_sel=p_sel, q_sel=q_sel,
                                              q_sign=q_sign, skip=skip, cells=cells)
+        kind_done("batch")
         declined = status.any(axis=1)
         for k in rows[declined]:
             failed[int(k)] = "an ω = 0 degeneracy the batch kernel leaves to the per-variant path"

@@ -1134,6 +1134,9 @@ def _run(integrator: _Integrator, waveform, x, t_start, n_steps, *, stride, site
         stepping.run_steps(integrator.factors(stepping), kinds, first, second, keep, x, integrator.g,
                            integrator.m_over_h, integrator.differential, integrator.history,
                            states if everywhere else np.empty((0, eq.n_unknowns)), site_map, site_out)
+        from lineanalog.compiled import kind_done
+
+        kind_done("stepping")  # compiled and run: its stamp for the next job (lineanalog.compiled.KINDS)
         if sites:
             site_p, site_q = site_out[:, :len(sites)], site_out[:, len(sites):]
     else:

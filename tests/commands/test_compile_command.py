@@ -1,5 +1,5 @@
 """``lineanalog compile`` (issue 24, the first run on a fresh install): it compiles every kernel the runs use into
-numba's cache, marks the families built, and says at once, without importing numba, that they are up to date."""
+numba's cache, marks every kind of solve built, and says at once, without importing numba, that they are up to date."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ AFTER = """
 import sys
 import lineanalog
 from lineanalog import compiled
-print(*(compiled.kernels_built(family) for family in compiled.FAMILIES))
+print(*(compiled.kernels_built(*compiled.kinds_of(family)) for family in compiled.FAMILIES))
 compiled.announce_compilation(sys.stderr)
 solution = lineanalog.solve(lineanalog.examples.load("stergiopulos1992-55"), estimate_error=True)
 print(solution.metadata["backend"])
@@ -42,7 +42,7 @@ def _python(arguments, environment):
 @pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
 def test_compile_builds_what_a_run_needs_once_and_then_says_it_is_up_to_date(tmp_path):
     """An empty ``NUMBA_CACHE_DIR`` (a cold compile of every kernel: about two minutes of CPU time, the one such
-    test here).  After it every family reads as built; the 55-artery Womersley tree with its error estimate
+    test here).  After it every kind reads as built; the 55-artery Womersley tree with its error estimate
     (above START_SECONDS on the numpy path, so the compiled path) then compiles nothing, which the notice of
     a compile would say on stderr; a second ``lineanalog compile`` says they are up to date without importing
     numba."""
