@@ -3,9 +3,11 @@
 The lowest layer of lineanalog beside :mod:`lineanalog.errors`: every layer that has a compiled form of a loop
 (:mod:`lineanalog.physics.bessel_ratio`, :mod:`lineanalog.frequency.kernels`, :mod:`lineanalog.time.stepping`)
 asks this module whether to use it, so none of them imports a higher layer to find out.  Imports nothing of
-lineanalog and nothing compiled itself: numba is imported only by the compiled modules, on first use.  It also
-tells, without numba, whether the kernels are compiled for this machine yet (:func:`kernels_built`), and sends
-small jobs to the numpy paths until they are (:data:`COLD_SECONDS`).
+lineanalog but :mod:`lineanalog.cache_stamp` (its file hash, in the stamps' keys) and nothing compiled itself:
+numba is imported only by the compiled modules, on first use.  It also tells, without numba, whether the kernels
+of a kind of solve are compiled for this machine yet (:func:`kernels_built`, :data:`KINDS`), sends small jobs to the
+numpy paths until they are (:data:`COLD_SECONDS`), and stamps a kind built once a run has compiled it into numba's
+cache (:func:`kind_done`).
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ import warnings
 
 __all__ = ["numba_allowed", "compiled_module", "thread_pool", "announce_compilation", "START_SECONDS",
            "COLD_SECONDS", "CompiledCodeWarning", "FAMILIES", "family_of", "numba_cache_dir", "kernels_built",
-           "mark_built", "cold_route", "cold_notice", "cold_seconds", "KINDS", "kinds_of", "kind_done"]
+           "mark_built", "cold_route", "cold_notice", "cold_seconds", "KINDS", "kinds_of", "kind_used",
+           "kind_done"]
 
 START_SECONDS = 0.6
 """CPU seconds a process pays to start using the compiled kernels, numba's cache warm: importing numba and the
@@ -56,7 +59,7 @@ def compiled_module(name: str, python_seconds: float, kind: str | None = None):
 
     It pays always once numba is loaded, otherwise when the Python path would take more than
     :data:`START_SECONDS` (numba's import, its target set-up and the cached kernels' loads), so that a small run
-    never pays for it; and on a cold cache (:func:`kernels_built` false for the module's family) only when it
+    never pays for it; and on a cold cache (:func:`kernels_built` false for the caller's kind) only when it
     would take more than :func:`cold_seconds` (:data:`COLD_SECONDS`, less for a family that compiles faster), so
     that a small run does not wait for numba to compile the kernels (:func:`cold_notice` says so once).  ``kind``:
     the kind of compiled solve (:data:`KINDS`) the caller runs with it, whose stamp decides; None: every kind of the
@@ -453,8 +456,8 @@ def cold_notice(numpy_seconds: float) -> None:
         _ANNOUNCE["cold"] = True
     _say(f"lineanalog: the compiled kernels are not built for this machine yet, so this run takes the numpy path "
          f"(about {numpy_seconds:.1f} s of CPU time by its cost model) rather than wait for numba to compile them.  "
-         f"`lineanalog compile` builds them once ({COMPILE_TIME}); runs like this one are then {COLD_SPEEDUP} "
-         "faster.")
+         f"`lineanalog compile` builds them once ({COMPILE_TIME}), as does a run of this kind too large for the numpy "
+         f"path; runs like this one are then {COLD_SPEEDUP} faster.")
 
 
 COMPILE_TIME = "1-2 minutes of CPU time"
