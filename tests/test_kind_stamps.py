@@ -126,10 +126,11 @@ def test_a_failed_compile_writes_no_stamp(tmp_path):
 
 @pytest.fixture
 def stamps(tmp_path, monkeypatch):
-    """An empty ``NUMBA_CACHE_DIR`` for the stamps, the step loop's module not imported (so its stamp decides), the
-    keys and the kinds seen computed afresh."""
+    """An empty ``NUMBA_CACHE_DIR`` for the stamps, the step loop's and the frequency kernels' modules out of
+    ``sys.modules`` (so their stamps decide), the keys and the kinds seen computed afresh."""
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
-    monkeypatch.delitem(sys.modules, "lineanalog.time.stepping", raising=False)
+    for family in ("time", "frequency"):  # a family's module imported counts as built (this process paid for it)
+        monkeypatch.delitem(sys.modules, compiled.FAMILIES[family][0], raising=False)
     monkeypatch.setattr(compiled, "_KEYS", {})
     monkeypatch.setattr(compiled, "_DONE", set())
     monkeypatch.setattr(compiled, "_USED", set())
