@@ -245,6 +245,9 @@ def _womersley_ratio(alpha):
     compiled = _compiled_ratio(int(np.count_nonzero(middle)))
     if compiled:
         ratio[middle] = compiled.womersley_middle(alpha[middle])
+        from lineanalog.compiled import kind_done
+
+        kind_done("womersley-ratio")  # compiled and run: its stamp for the next job (lineanalog.compiled.KINDS)
     else:  # below α = 128 φ's fitted series plus jα²/8 (within 4.4 ε of |w|: 2.9 ε|φ| ≤ 2.9 ε|w| as Im φ > 0, the
         # sum's rounding, α²'s): 8× cheaper than jve, and no scipy.special import (~0.04 s) for most networks
         fitted = middle & (alpha < CHEBYSHEV_ALPHA_MAX)
@@ -261,7 +264,7 @@ def _compiled_ratio(n_values: int):
     ``jve``, which takes about 1 µs per value) when it pays (:func:`lineanalog.compiled.compiled_module`)."""
     from lineanalog.compiled import compiled_module
 
-    return compiled_module("lineanalog.physics.bessel_ratio", 1e-6 * n_values)
+    return compiled_module("lineanalog.physics.bessel_ratio", 1e-6 * n_values, kind="womersley-ratio")
 
 
 def _womersley_prepare(area, omega, density, viscosity):
