@@ -119,14 +119,16 @@ def _trees() -> None:
     from lineanalog.circuit.analogue import with_cells
     from lineanalog.frequency.kernels import SPLIT_POSITIONS
 
-    network = lineanalog.examples.load("bifurcation")
-    f = np.linspace(0.0, 20.0, 40)
-    lineanalog.solve(network, f, outputs="input", backend="compiled")
-    lineanalog.solve(network, f, outputs=["left-end", ("right", 0.01)], backend="compiled")
-    lineanalog.solve(network, f, backend="compiled")
-    # one block of frequencies over more positions than SPLIT_POSITIONS: the back substitution on two threads
-    tube = with_cells(lineanalog.examples.load("uniform-matched"), SPLIT_POSITIONS + 1)
-    lineanalog.solve(tube, [0.0, 1.0, 5.0, 10.0], backend="compiled")
+    # an affine tree (the kernels' specialisation without tabulated steps, TreePlan.affine) and one with a
+    # tabulated correction (the general one): the bifurcation, and the same with a lumped R between two nodes
+    for name in ("bifurcation", "bifurcation-lumped-load"):
+        network = lineanalog.examples.load(name)
+        f = np.linspace(0.0, 20.0, 40)
+        lineanalog.solve(network, f, outputs="input", backend="compiled")
+        lineanalog.solve(network, f, outputs=["left-end", ("right", 0.01)], backend="compiled")
+        lineanalog.solve(network, f, backend="compiled")
+        # one block of frequencies over more positions than SPLIT_POSITIONS: the back substitution on two threads
+        lineanalog.solve(with_cells(network, SPLIT_POSITIONS // 2 + 1), [0.0, 1.0, 5.0, 10.0], backend="compiled")
 
 
 def _womersley() -> None:

@@ -150,6 +150,16 @@ class TreePlan:
         return c, j, deferred, weight * int(n - 1 - cost[best])
 
     @functools.cached_property
+    def affine(self) -> bool:
+        """Whether no branch has a tabulated series part and no position inside a run a tabulated shunt part (the
+        terminations at the leaves and the junctions may have one): every step of the runs and every elimination
+        is then affine in jω, and the kernels are handed ``xz`` None (:func:`kernel_corrections`), for which numba
+        compiles them without their tabulated steps (:mod:`lineanalog.frequency.kernels.corrections`): the
+        lossless and R-L-C trees' first solve on a fresh install compiles less (issue 24)."""
+        inside = self.chain[1:]  # position k + 1 in a run: its parent k's shunt is a step of the run
+        return bool(np.all(self.zcol < 0) and not np.any(self.ycol[:-1][inside] >= 0))
+
+    @functools.cached_property
     def state_position(self) -> np.ndarray:
         """The position of each row of the kernels' state array (``srow[state_position[s]] == s``)."""
         return np.flatnonzero(self.srow >= 0)
@@ -529,7 +539,8 @@ def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, ou
                 np.ascontiguousarray(root_a), np.ascontiguousarray(boundary.source_admittance), out_p[chunk],
                 out_zin[chunk], p_sel=p_sel)
         else:
-            status = kernels.tree_solve(plan, omega, xz, xy, boundary.root_mode, np.ascontiguousarray(root_a),
+            status = kernels.tree_solve(plan, omega, kernel_corrections(plan, xz), xy, boundary.root_mode,
+                                        np.ascontiguousarray(root_a),
                                         np.ascontiguousarray(boundary.source_admittance), out_p[chunk],
                                         out_q[chunk], out_zin[chunk], full=full, p_sel=p_sel, q_sel=q_sel,
                                         q_sign=q_sign)
@@ -558,6 +569,17 @@ def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, ou
         # else this chunk's tables live on while the next chunk's are made: twice the memory (and 20–27 % of a
         # chunk more for the boundary's arrays on the 56-artery tree, found in review)
         del xz, xy, cell_shunt, boundary, root_a, status
+
+
+AFFINE_KERNELS = True
+"""Whether the kernels of an affine tree (:attr:`TreePlan.affine`) are handed ``xz`` None, their specialisation
+without the tabulated steps; False: the general one (the tests compare the two)."""
+
+
+def kernel_corrections(plan: TreePlan, xz: np.ndarray):
+    """The ``xz`` the tree kernels are handed for this plan's table of series corrections: None for an affine tree
+    (:attr:`TreePlan.affine`, with :data:`AFFINE_KERNELS`), whose kernels never read it, else the table."""
+    return None if AFFINE_KERNELS and plan.affine else xz
 
 
 FUSED_WOMERSLEY = True

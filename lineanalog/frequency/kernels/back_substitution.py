@@ -16,6 +16,7 @@ import numpy as np
 
 from lineanalog.frequency.kernels.chain_runs import _ACC, _OMEGA, SEGMENT, STATE_ROWS, STATES_WIDTH, _chain_run_states
 from lineanalog.frequency.kernels.compilation import _HELPER, _INTERNAL, _W
+from lineanalog.frequency.kernels.corrections import _add_table_z
 from lineanalog.frequency.kernels.intrinsics import _fma, _store_fence, _stream_store
 
 # Rows of the back substitution's carried state ``bs``: the parent's pressure, ω and the branch's z (one array,
@@ -71,10 +72,7 @@ def _back_step(bs, ratio, row, k, fi, R, L, zcol, xz, tile_p, tile_q, t, sg):
         bs[_BZ_RE, i] = r
         bs[_BZ_IM, i] = bs[_BOMEGA, i] * lk
     if col >= 0:
-        for i in range(_W):
-            z = xz[fi[i], col]
-            bs[_BZ_RE, i] += z.real
-            bs[_BZ_IM, i] += z.imag
+        _add_table_z(xz, fi, col, bs, _BZ_RE)
     _back_lanes(bs, ratio, row, tile_p, tile_q, t, sg)
 
 

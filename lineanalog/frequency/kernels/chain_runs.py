@@ -222,10 +222,26 @@ def _chain_affine(st, ratio, k, off, r, lk, c, keep):
 def _make_chain_run(keep, name, inline=False):
     """The run function ``name`` for ``keep`` (a constant to numba, so each has straight loops).  Named before numba
     sees it, as the thread-group kernels are: its cache files and the compile notice then name it (both had been
-    ``run``)."""
+    ``run``).
+
+    With ``xz`` None (an affine tree: no tabulated series part anywhere and no tabulated shunt part inside a run,
+    :attr:`lineanalog.frequency.compiled_tree.TreePlan.affine`) numba compiles a specialisation of its own that
+    holds only the affine steps: its dead-branch pruning drops the rest before type inference, which is most of a
+    cold compile (issue 24, the first run on a fresh install).  The steps taken are those the general form takes
+    at the same positions (with no column, :func:`_tabulated_run_ahead` is false and every single step is
+    :func:`_chain_affine`), so the results are the same, bit for bit."""
 
     def run(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
         # no array views in the loop: each would cost reference counting (calls) at every step
+        if xz is None:  # an affine tree (AFFINE_RUNS): numba drops the rest of this function before typing it
+            while k > stop and chain[k]:
+                if _affine_run_ahead(k, chain, zcol, ycol):
+                    _chain_affine_group(st, ratio, k, off, R, L, C, keep, False)
+                    k -= 3
+                else:
+                    _chain_affine(st, ratio, k, off, R[k], L[k], C[k - 1], keep)
+                k -= 1
+            return k
         while k > stop and chain[k]:
             zc = zcol[k]
             yc = ycol[k - 1]

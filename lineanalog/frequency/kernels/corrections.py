@@ -13,9 +13,13 @@ is either
   into the table: the same operations in the same order, so the same bits, without a table of frequencies ×
   columns written and read back.
 
-numba picks the form by the type of ``xz`` when it compiles a kernel (:func:`_load_z`, :func:`_add_z`): the
-tabulated path's kernels compile the table's form, the same loops as before; the tuple is a specialisation of
-its own.
+or None: an affine tree (no tabulated series part, and no tabulated shunt part inside a run,
+:attr:`lineanalog.frequency.compiled_tree.TreePlan.affine`), whose kernels then never read a correction.
+
+numba picks the form by the type of ``xz`` when it compiles a kernel (:func:`_load_z`, :func:`_add_z`,
+:func:`_add_table_z`): the tabulated path's kernels compile the table's form, the same loops as before; the tuple
+is a specialisation of its own, and None one without the tabulated steps (the run functions drop them with
+numba's dead-branch pruning), the smaller compile of an affine tree's first solve (issue 24).
 """
 
 from __future__ import annotations
@@ -39,8 +43,16 @@ def _add_z(xz, fi, col, out, row, scratch):
     raise NotImplementedError("compiled only")
 
 
+def _add_table_z(xz, fi, col, rows, row):
+    """``rows[row]``, ``rows[row + 1]`` (2-D, a lane per column) += column ``col``'s tabulated correction.  A stub:
+    see :func:`_add_table_z_forms`."""
+    raise NotImplementedError("compiled only")
+
+
 @overload(_load_z, inline="always")
 def _load_z_forms(xz, fi, col, out, row):
+    if isinstance(xz, types.NoneType):  # an affine tree: no column is ever asked for
+        return lambda xz, fi, col, out, row: None
     if isinstance(xz, types.Array):
         def table(xz, fi, col, out, row):
             for i in range(_W):
@@ -87,6 +99,8 @@ def _load_z_forms(xz, fi, col, out, row):
 
 @overload(_add_z, inline="always")
 def _add_z_forms(xz, fi, col, out, row, scratch):
+    if isinstance(xz, types.NoneType):  # an affine tree: no column is ever asked for
+        return lambda xz, fi, col, out, row, scratch: None
     if isinstance(xz, types.Array):
         def table(xz, fi, col, out, row, scratch):
             for i in range(_W):
@@ -103,3 +117,16 @@ def _add_z_forms(xz, fi, col, out, row, scratch):
             out[re + np.uint64(i)] += out[sre + np.uint64(i)]
             out[re + np.uint64(_W + i)] += out[sre + np.uint64(_W + i)]
     return summed
+
+
+@overload(_add_table_z, inline="always")
+def _add_table_z_forms(xz, fi, col, rows, row):
+    if isinstance(xz, types.NoneType):  # an affine tree: no column is ever asked for
+        return lambda xz, fi, col, rows, row: None
+
+    def table(xz, fi, col, rows, row):
+        for i in range(_W):
+            z = xz[fi[i], col]
+            rows[row, i] += z.real
+            rows[row + 1, i] += z.imag
+    return table
