@@ -21,8 +21,8 @@ import pytest
 import lineanalog
 import lineanalog.compiled
 import lineanalog.examples
-from lineanalog.circuit.cells import CutoffWarning, build_circuit
 from lineanalog.circuit.analogue import with_cells
+from lineanalog.circuit.cells import CutoffWarning, build_circuit
 from lineanalog.frequency import compiled_tree
 from networks import tree as three_vessels
 
