@@ -9,11 +9,13 @@ signature per kernel.  The fused Womersley kernel (input only, :mod:`lineanalog.
 hands the forward sweep its corrections as a tuple (φ, the Womersley map) where the tabulated path hands a table,
 so the kernels typed by ``xz`` on its way (:data:`TWO_FORMS`) compile a second time, and only those, and only in
 that argument (about 13 s of a cold compile; sharing one sweep, branch ``wcompile``, would add its summed form to
-every tree's first compile instead: benchmarks/README.md, issue 24).  Run in a fresh process with an empty numba
-cache (``NUMBA_CACHE_DIR``; about a minute of CPU time): a kernel loaded from the cache brings the code of the
-kernels it calls inside it, and those are then never typed in the process, so a warm process cannot tell; and in
-the test session other tests compile kernels of their own around these helpers.  The batch path is not covered
-here."""
+every tree's first compile instead: benchmarks/README.md, issue 24).  An affine tree's kernels are handed ``xz``
+None (:attr:`lineanalog.frequency.compiled_tree.TreePlan.affine`: their specialisation without the tabulated
+steps), a third form of those and a second of the every-node kernels (:data:`AFFINE_AND_TABLE`).
+Run in a fresh process with an empty numba cache (``NUMBA_CACHE_DIR``; about a minute of CPU time): a kernel
+loaded from the cache brings the code of the kernels it calls inside it, and those are then never typed in the
+process, so a warm process cannot tell; and in the test session other tests compile kernels of their own around
+these helpers.  The batch path is not covered here."""
 
 from __future__ import annotations
 
@@ -87,25 +89,33 @@ for module in (back_substitution, blocks, chain_runs, forward_sweep, residual, s
     for name, value in vars(module).items():
         if isinstance(value, numba.core.dispatcher.Dispatcher):
             kernels_seen.setdefault(id(value), (module, name, value))
+def form(t):
+    return ("none" if isinstance(t, numba.types.NoneType) else "table" if isinstance(t, numba.types.Array)
+            else "tuple" if isinstance(t, numba.types.BaseTuple) else str(t))
+
+
 for module, name, value in kernels_seen.values():
-    if len(value.signatures) < 2:
-        continue
     signatures = value.signatures
     parameters = list(inspect.signature(value.py_func).parameters)
     xz = parameters.index("xz") if "xz" in parameters else -1
+    if xz >= 0:
+        print("forms", name, *sorted(form(sig[xz]) for sig in signatures))
+    if len(signatures) < 2:
+        continue
     differ = {i for i in range(len(signatures[0])) if len({sig[i] for sig in signatures}) > 1}
-    # allowed: the table (tabulated path) and a tuple (the fused kernel's φ and map) as xz, nothing else
-    if (len(signatures) == 2 and differ == {xz}
-            and sorted(isinstance(sig[xz], numba.types.BaseTuple) for sig in signatures) == [False, True]
-            and any(isinstance(sig[xz], numba.types.Array) for sig in signatures)):
-        print("two forms", name)
-    else:
+    forms = [form(sig[xz]) for sig in signatures] if xz >= 0 else []
+    # allowed: xz as None (an affine tree), the table (the tabulated path) and a tuple (the fused kernel's φ and
+    # map), each once, nothing else
+    if not (differ == {xz} and len(set(forms)) == len(forms) and set(forms) <= {"none", "table", "tuple"}):
         print(module.__name__, name, signatures)
 print("checked")
 """
 
 # the kernels on the fused kernel's way that take ``xz``: the forward sweep and the run functions it calls
 TWO_FORMS = ["_chain_run_marked", "_chain_run_scales", "_sweep"]
+# the kernels that an affine tree's solves (the bifurcation, the long tube: xz None) and a Womersley tree's every-
+# node solve (the table) both compile, each in both forms (TreePlan.affine)
+AFFINE_AND_TABLE = ["_back_full", "_chain_run_states", "_group_full", "_sweep_segment"]
 
 
 @pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
@@ -116,5 +126,12 @@ def test_every_kind_of_solve_compiles_each_kernel_once(tmp_path):
     assert done.returncode == 0, done.stderr
     lines = done.stdout.strip().splitlines()
     assert lines[-1] == "checked", done.stdout
-    assert sorted(line.split()[-1] for line in lines[:-1] if line.startswith("two forms ")) == TWO_FORMS, done.stdout
-    assert all(line.startswith("two forms ") for line in lines[:-1]), done.stdout
+    assert all(line.startswith("forms ") for line in lines[:-1]), done.stdout
+    forms = {line.split()[1]: line.split()[2:] for line in lines[:-1]}
+    assert sorted(name for name, kinds in forms.items() if "tuple" in kinds) == TWO_FORMS, done.stdout
+    for name in TWO_FORMS:
+        assert forms[name] == ["none", "table", "tuple"], (name, done.stdout)
+    for name in AFFINE_AND_TABLE:
+        assert forms[name] == ["none", "table"], (name, done.stdout)
+    # the input-only and chosen-sites groups are solved here on affine trees only
+    assert forms["_group_input"] == forms["_group_sites"] == forms["_back_sites"] == ["none"], done.stdout
