@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numba as nb
 import numpy as np
+from numba.core import types
+from numba.extending import overload
 
 from lineanalog.frequency.kernels.compilation import _HELPER, _INTERNAL, _W
 from lineanalog.frequency.kernels.corrections import _load_z
@@ -226,22 +228,24 @@ def _make_chain_run(keep, name, inline=False):
 
     With ``xz`` None (an affine tree: no tabulated series part anywhere and no tabulated shunt part inside a run,
     :attr:`lineanalog.frequency.compiled_tree.TreePlan.affine`) numba compiles a specialisation of its own that
-    holds only the affine steps: its dead-branch pruning drops the rest before type inference, which is most of a
-    cold compile (issue 24, the first run on a fresh install).  The steps taken are those the general form takes
+    holds only the affine steps (``affine``; the general form ``general`` otherwise, chosen by an overload on the
+    type of ``xz``): the tabulated steps are never typed, and type inference is most of a cold compile (issue 24,
+    the first run on a fresh install).  The steps taken are those the general form takes
     at the same positions (with no column, :func:`_tabulated_run_ahead` is false and every single step is
     :func:`_chain_affine`), so the results are the same, bit for bit."""
 
-    def run(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
+    def affine(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
         # no array views in the loop: each would cost reference counting (calls) at every step
-        if xz is None:  # an affine tree (AFFINE_RUNS): numba drops the rest of this function before typing it
-            while k > stop and chain[k]:
-                if _affine_run_ahead(k, chain, zcol, ycol):
-                    _chain_affine_group(st, ratio, k, off, R, L, C, keep, False)
-                    k -= 3
-                else:
-                    _chain_affine(st, ratio, k, off, R[k], L[k], C[k - 1], keep)
-                k -= 1
-            return k
+        while k > stop and chain[k]:
+            if _affine_run_ahead(k, chain, zcol, ycol):
+                _chain_affine_group(st, ratio, k, off, R, L, C, keep, False)
+                k -= 3
+            else:
+                _chain_affine(st, ratio, k, off, R[k], L[k], C[k - 1], keep)
+            k -= 1
+        return k
+
+    def general(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
         while k > stop and chain[k]:
             zc = zcol[k]
             yc = ycol[k - 1]
@@ -274,6 +278,19 @@ def _make_chain_run(keep, name, inline=False):
                 _chain_lanes(st, ratio, k, off, R[k], L[k], C[k - 1], keep)
             k -= 1
         return k
+
+
+    def steps(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
+        raise NotImplementedError("compiled only")
+
+    # the form chosen by the type of xz while numba types the run function, so that only that form is typed (a
+    # branch on ``xz is None`` inside one body is pruned before typing only where xz is None: the table's form
+    # had typed the affine loop too, +2 s of a Womersley tree's cold compile)
+    overload(steps, inline="always")(lambda k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain:
+                                     affine if isinstance(xz, types.NoneType) else general)
+
+    def run(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
+        return steps(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain)
 
     run.__name__ = run.__qualname__ = name
     return nb.njit(inline="always")(run) if inline else nb.njit(**_INTERNAL)(run)
