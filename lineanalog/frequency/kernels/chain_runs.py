@@ -21,6 +21,9 @@ from lineanalog.frequency.kernels.compilation import _HELPER, _INTERNAL, _W
 from lineanalog.frequency.kernels.corrections import _load_z
 from lineanalog.frequency.kernels.intrinsics import _fma, _inverse_power_of_two, _log2_of
 
+# the options of a run function's form (_make_chain_run), as _INTERNAL's but cached with the run function itself
+_OPTIONS = {key: value for key, value in _INTERNAL.items() if key != "cache"}
+
 # Rows of the chain state ``st`` (one array, so that the loop vectoriser needs no run-time alias checks between
 # the state and what it reads: with ω and z, y in arrays of their own a step took 1.5× as long)
 _A_RE, _A_IM, _B_RE, _B_IM, _OMEGA, _Z_RE, _Z_IM, _Y_RE, _Y_IM, _ACC, _LOG2 = range(11)
@@ -283,11 +286,13 @@ def _make_chain_run(keep, name, inline=False):
     def steps(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
         raise NotImplementedError("compiled only")
 
-    # the form chosen by the type of xz while numba types the run function, so that only that form is typed (a
-    # branch on ``xz is None`` inside one body is pruned before typing only where xz is None: the table's form
-    # had typed the affine loop too, +2 s of a Womersley tree's cold compile)
-    overload(steps, inline="always")(lambda k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain:
-                                     affine if isinstance(xz, types.NoneType) else general)
+    # The form chosen by the type of xz while numba types the run function, so that only that form is typed: a
+    # branch on ``xz is None`` inside one body is pruned before typing only where xz is None (the table's form
+    # had typed the affine loop too, +2.2 s of a Womersley tree's cold compile), and an inline="always" overload
+    # is typed twice (once to find its type, once inlined: the affine tree's gain was gone).  Compiled apart
+    # with the run function's own options, and called once a run.
+    overload(steps, jit_options=_OPTIONS)(lambda k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain:
+                                          affine if isinstance(xz, types.NoneType) else general)
 
     def run(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
         return steps(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain)
