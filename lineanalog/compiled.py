@@ -162,6 +162,11 @@ KINDS = {
                           "run functions), the flow samples and the backward error"),
     "tree-sites": ("frequency", "the tree kernels at chosen sites (_group_sites, _back_sites)"),
     "tree-input": ("frequency", "the tree kernels for the input impedance only (_group_input)"),
+    "tree-affine": ("frequency", "the tree kernels with every node asked for, in their form for an affine tree "
+                                 "(lineanalog.frequency.compiled_tree.TreePlan.affine: xz None, no tabulated steps)"),
+    "tree-sites-affine": ("frequency", "the tree kernels at chosen sites, in their form for an affine tree"),
+    "tree-input-affine": ("frequency", "the tree kernels for the input impedance only, in their form for an affine "
+                                       "tree"),
     "womersley-fused": ("frequency", "the fused input-only kernel of Womersley trees "
                                      "(lineanalog.frequency.kernels.womersley, with φ's rows compiled in)"),
     "loops": ("frequency", "the loop solver's kernel (lineanalog.frequency.kernels.loops)"),

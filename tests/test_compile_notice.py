@@ -270,7 +270,7 @@ def test_a_womersley_tree_needs_the_womersley_kinds_too():
     from lineanalog.circuit.cells import build_circuit
     from lineanalog.frequency.solver import solve_kinds
 
-    for name, expected in (("stergiopulos1992-55", ("tree", "womersley-cells")), ("bifurcation", ("tree",))):
+    for name, expected in (("stergiopulos1992-55", ("tree", "womersley-cells")), ("bifurcation", ("tree-affine",))):
         network = lineanalog.examples.load(name)
         circuit = build_circuit(network, float(network.frequencies.max()))
         assert solve_kinds(circuit, network.frequencies.size) == expected, name

@@ -215,15 +215,20 @@ def test_every_kind_has_a_family_and_the_routes_name_known_kinds():
     assert solver.BLOCK == LANES
     assert all(family in compiled.FAMILIES for family, _ in compiled.KINDS.values())
     assert {kind for family in compiled.FAMILIES for kind in compiled.kinds_of(family)} == set(compiled.KINDS)
-    assert {_group_kind(True, None, None), _group_kind(False, [0], []), _group_kind(False, [0, 3], [])} == {
-        "tree", "tree-input", "tree-sites"}
-    bifurcation = lineanalog.examples.load("bifurcation")
+    groups = (_group_kind(True, None, None), _group_kind(False, [0], []), _group_kind(False, [0, 3], []))
+    assert set(groups) == {"tree", "tree-input", "tree-sites"}
+    assert {_group_kind(True, None, None, True), _group_kind(False, [0], [], True),
+            _group_kind(False, [0, 3], [], True)} == {kind + "-affine" for kind in groups} <= set(compiled.KINDS)
+    bifurcation = lineanalog.examples.load("bifurcation")  # lossless: an affine tree (TreePlan.affine)
+    tabulated = lineanalog.examples.load("bifurcation-lumped-load")  # a lumped load's table inside a run
     womersley = lineanalog.examples.load("stergiopulos1992-55")
     plain = build_circuit(bifurcation, 20.0)
+    loaded = build_circuit(tabulated, 20.0)
     lossy = build_circuit(womersley, 20.0)
     for circuit, nf, outputs, expected in (
-            (plain, 81, "all", ("tree",)), (plain, 81, "input", ("tree-input",)),
-            (plain, 81, ["root"], ("tree-sites",)), (lossy, 81, "all", ("tree", "womersley-cells")),
+            (plain, 81, "all", ("tree-affine",)), (plain, 81, "input", ("tree-input-affine",)),
+            (plain, 81, ["root"], ("tree-sites-affine",)), (loaded, 81, "all", ("tree",)),
+            (loaded, 81, "input", ("tree-input",)), (lossy, 81, "all", ("tree", "womersley-cells")),
             (lossy, 81, "input", ("womersley-fused",)), (lossy, LANES, "input", ("tree-input", "womersley-cells"))):
         kinds = solver.solve_kinds(circuit, nf, outputs)
         assert kinds == expected and set(kinds) <= set(compiled.KINDS), (outputs, kinds)

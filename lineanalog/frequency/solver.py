@@ -138,8 +138,10 @@ def solve_kinds(circuit: Circuit, n_frequencies: int, outputs="all", loops: bool
         kind = "tree" if outputs == "all" else "tree-input"
     else:
         kind = "tree-sites"
-    if not womersley:
-        return (kind,)
+    if not womersley:  # (a Womersley tree is never affine: its R_k φ is a tabulated series part)
+        from lineanalog.frequency.compiled_tree import AFFINE_KERNELS, tree_plan
+
+        return (kind + "-affine" if AFFINE_KERNELS and tree_plan(circuit).affine else kind,)
     if kind == "tree-input" and n_frequencies > BLOCK:
         return ("womersley-fused",)
     return kind, "womersley-cells"

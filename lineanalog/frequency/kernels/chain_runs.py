@@ -14,10 +14,15 @@ from __future__ import annotations
 
 import numba as nb
 import numpy as np
+from numba.core import types
+from numba.extending import overload
 
 from lineanalog.frequency.kernels.compilation import _HELPER, _INTERNAL, _W
 from lineanalog.frequency.kernels.corrections import _load_z
 from lineanalog.frequency.kernels.intrinsics import _fma, _inverse_power_of_two, _log2_of
+
+# the options of a run function's form (_make_chain_run), as _INTERNAL's but cached with the run function itself
+_OPTIONS = {key: value for key, value in _INTERNAL.items() if key != "cache"}
 
 # Rows of the chain state ``st`` (one array, so that the loop vectoriser needs no run-time alias checks between
 # the state and what it reads: with ω and z, y in arrays of their own a step took 1.5× as long)
@@ -222,10 +227,28 @@ def _chain_affine(st, ratio, k, off, r, lk, c, keep):
 def _make_chain_run(keep, name, inline=False):
     """The run function ``name`` for ``keep`` (a constant to numba, so each has straight loops).  Named before numba
     sees it, as the thread-group kernels are: its cache files and the compile notice then name it (both had been
-    ``run``)."""
+    ``run``).
 
-    def run(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
+    With ``xz`` None (an affine tree: no tabulated series part anywhere and no tabulated shunt part inside a run,
+    :attr:`lineanalog.frequency.compiled_tree.TreePlan.affine`) numba compiles a specialisation of its own that
+    holds only the affine steps (``affine``; the general form ``general`` otherwise, chosen by an overload on the
+    type of ``xz``): the tabulated steps are never typed, and type inference is most of a cold compile (issue 24,
+    the first run on a fresh install).  The steps taken are those the general form takes
+    at the same positions (with no column, :func:`_tabulated_run_ahead` is false and every single step is
+    :func:`_chain_affine`), so the results are the same, bit for bit."""
+
+    def affine(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
         # no array views in the loop: each would cost reference counting (calls) at every step
+        while k > stop and chain[k]:
+            if _affine_run_ahead(k, chain, zcol, ycol):
+                _chain_affine_group(st, ratio, k, off, R, L, C, keep, False)
+                k -= 3
+            else:
+                _chain_affine(st, ratio, k, off, R[k], L[k], C[k - 1], keep)
+            k -= 1
+        return k
+
+    def general(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
         while k > stop and chain[k]:
             zc = zcol[k]
             yc = ycol[k - 1]
@@ -258,6 +281,21 @@ def _make_chain_run(keep, name, inline=False):
                 _chain_lanes(st, ratio, k, off, R[k], L[k], C[k - 1], keep)
             k -= 1
         return k
+
+
+    def steps(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
+        raise NotImplementedError("compiled only")
+
+    # The form chosen by the type of xz while numba types the run function, so that only that form is typed: a
+    # branch on ``xz is None`` inside one body is pruned before typing only where xz is None (the table's form
+    # had typed the affine loop too, +2.2 s of a Womersley tree's cold compile), and an inline="always" overload
+    # is typed twice (once to find its type, once inlined: the affine tree's gain was gone).  Compiled apart
+    # with the run function's own options, and called once a run.
+    overload(steps, jit_options=_OPTIONS)(lambda k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain:
+                                          affine if isinstance(xz, types.NoneType) else general)
+
+    def run(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain):
+        return steps(k, stop, st, ratio, off, fi, R, L, zcol, xz, C, ycol, xy, chain)
 
     run.__name__ = run.__qualname__ = name
     return nb.njit(inline="always")(run) if inline else nb.njit(**_INTERNAL)(run)
