@@ -953,11 +953,19 @@ class SharedCircuit:
 
 def rule_counts(cohort: Cohort, harmonics: int, tolerance: float | None = None) -> np.ndarray:
     """The tolerance rule's T-cell counts (the template's rule, its tolerance and minimum) at each segment's most
-    demanding subject of ``cohort``: φ = ω_max T λ with T the subject's transit time ∫ ds / c (its wave-speed
-    table, :data:`QUADRATURE_POINTS` per piece), ω_max its highest harmonic and λ ≥ 1 the loss factor of the
-    template's segment at the cohort's highest frequency (:func:`lineanalog.circuit.cells.electrical_lengths`: the
-    losses' share of the electrical length, which barely moves between subjects), then the law of
-    :func:`~lineanalog.circuit.cells.cells_for_tolerance` for T cells."""
+    demanding subject of ``cohort``: the largest over the subjects of the T law of
+    :func:`~lineanalog.circuit.cells.cells_for_tolerance`, φ²/8 + φ³/24 + B, so each segment has at least the cells
+    the library's rule (:func:`~lineanalog.circuit.cells.cell_counts`) gives it in every subject's own network
+    (:meth:`Cohort.network`, at the subject's highest harmonic; ``tests/study/test_cohort_rule.py``).
+
+    φ = ω_max T λ with T the subject's transit time ∫ ds / c (its wave-speed table, :data:`QUADRATURE_POINTS` per
+    piece), ω_max its highest harmonic and λ ≥ 1 the loss factor of the template's segment at the cohort's highest
+    frequency (:func:`lineanalog.circuit.cells.electrical_lengths`: the losses' share of the electrical length,
+    which barely moves between subjects).  B is the T cells' centre-node term on a viscous taper
+    (:func:`lineanalog.circuit.cells.t_node_coefficients`), evaluated by the library's own law for each subject
+    from the subject's profiles at its 33 points (:func:`_node_coefficients`): B grows as the wall stiffens and
+    depends on the subject's f_max and relaxation times, so no one subject bounds it.  Subjects with the same
+    inputs (the database's grid repeats them: SV, LVET and MBP change neither φ nor B) are evaluated once."""
     from lineanalog.circuit.cells import LAW_SAFETY, electrical_lengths, transit_times
 
     template = cohort.template
@@ -970,19 +978,88 @@ def rule_counts(cohort: Cohort, harmonics: int, tolerance: float | None = None) 
     x, w = _gauss_legendre(QUADRATURE_POINTS)
     arrays = (cohort.length, cohort.inlet_radius, cohort.outlet_radius, tab["k1"], tab["k2"], tab["k3"],
               tab["density"])
-    phi = np.zeros(cohort.length.shape[1])
-    for start in range(0, cohort.n, 256):
-        rows = slice(start, min(start + 256, cohort.n))
-        steps, coefficients, _ = _speed_tables(arrays, rows)
-        h = np.diff(steps, axis=-1)                                       # (s, 116, 10)
-        t = h[..., None] * x                                              # (s, 116, 10, G)
-        c = coefficients[..., None]
-        speed = c[3] + t * (c[2] + t * (c[1] + t * c[0]))
-        transit = np.sum(h * np.sum(w / speed, axis=-1), axis=-1)         # (s, 116)
-        phi = np.maximum(phi, np.max(2 * np.pi * f_max[rows, None] * transit * lam, axis=0))
+    # every input of a subject's φ and B; sorted by the first three, so each (f_max, ρ, μ) is one run of rows
+    inputs = np.column_stack([f_max, tab["density"], tab["viscosity"], tab["k1"], tab["k2"], tab["k3"], tab["b0"],
+                              tab["b1"], cohort.length, cohort.inlet_radius, cohort.outlet_radius])
+    _, distinct = np.unique(inputs, axis=0, return_index=True)
+    _, runs = np.unique(inputs[distinct, :3], axis=0, return_index=True)
+    law = np.zeros(cohort.length.shape[1])
+    for lo, hi in zip(runs, list(runs[1:]) + [distinct.size]):
+        for start in range(lo, hi, 256):
+            rows = distinct[start:min(start + 256, hi)]
+            steps, coefficients, _ = _speed_tables(arrays, rows)
+            h = np.diff(steps, axis=-1)                                       # (s, 116, 10)
+            t = h[..., None] * x                                              # (s, 116, 10, G)
+            c = coefficients[..., None]
+            speed = c[3] + t * (c[2] + t * (c[1] + t * c[0]))
+            transit = np.sum(h * np.sum(w / speed, axis=-1), axis=-1)         # (s, 116)
+            phi = 2 * np.pi * f_max[rows, None] * transit * lam
+            node = _node_coefficients(cohort, rows, float(f_max[rows[0]]), steps, coefficients)
+            law = np.maximum(law, np.max(phi * phi / 8.0 + phi ** 3 / 24.0 + node, axis=0))
     budget = (rule.tolerance if tolerance is None else tolerance) / LAW_SAFETY
-    n = np.sqrt((phi * phi / 8.0 + phi ** 3 / 24.0) / budget)
-    return np.maximum(rule.min_cells, np.ceil(n - 1e-9)).astype(np.int64)
+    n = np.sqrt(law / budget)
+    # the least whole count ≥ n: the library rounds its own n as ceil(n − 1e-9) (1e-9 absorbs a whole n's
+    # rounding), but this n comes from another quadrature of T (a few ulp apart), so no epsilon here: a count
+    # that leans one way leans up, and every subject's own count stays covered
+    return np.maximum(rule.min_cells, np.ceil(n)).astype(np.int64)
+
+
+def _node_coefficients(cohort: Cohort, rows, f_max: float, steps, coefficients) -> np.ndarray:
+    """:func:`~lineanalog.circuit.cells.t_node_coefficients` of every segment (T cells) of the subjects ``rows``,
+    which share ``f_max``, density and viscosity: (s, 116), by the library's law (``cells._node_law``, what
+    ``t_node_coefficients`` evaluates per group of vessels) on the profiles :meth:`Cohort.network` gives each
+    subject, evaluated at ``cells._wave_laws``'s 33 points k l/32 as the profiles' own ``evaluate`` does (radius
+    linear, A = π r², E = ρ c² / A with c the PCHIP of the wave-speed table ``steps``, ``coefficients`` of
+    :func:`_speed_tables`); the relaxation time of :func:`_relaxation_times`.  Uniform segments and those without
+    viscous losses have B = 0, as there."""
+    from lineanalog.circuit.cells import _node_law
+
+    tab = cohort.subjects.table
+    k0 = int(rows[0])
+    density, viscosity = float(tab["density"][k0]), float(tab["viscosity"][k0])
+    length, rin, rout = cohort.length[rows], cohort.inlet_radius[rows], cohort.outlet_radius[rows]
+    points = 33
+    s = np.arange(points) * (length / (points - 1))[..., None]               # (s, 116, 33)
+    s[..., -1] = length
+    radius = rin[..., None] + (rout - rin)[..., None] * (s / length[..., None])
+    area = np.pi * radius ** 2.0
+    node = np.zeros(length.shape)
+    tapered = np.ptp(area, axis=-1) > 0
+    if not np.any(tapered):
+        return node
+    # Table.evaluate's piece: searchsorted(knots, s, "right") − 1 clipped to the pieces = the inner knots ≤ s
+    piece = np.sum(steps[..., 1:-1, None] <= s[..., None, :], axis=-2)
+    t = s - np.take_along_axis(steps, piece, axis=-1)
+    c = np.take_along_axis(coefficients, piece[None], axis=-1)
+    speed = c[3] + t * (c[2] + t * (c[1] + t * c[0]))
+    stiffness = density * speed ** 2.0 * area ** -1.0
+    tau = _relaxation_times(tab, rows, rin, rout)
+    groups: dict = {}
+    for j, vessel in enumerate(cohort.template.vessels):
+        if vessel.viscous != "none":
+            groups.setdefault((vessel.viscous, vessel.wall, tuple(sorted(vessel.wall_parameters))), []).append(j)
+    for (viscous, wall, names), members in groups.items():
+        chosen = np.nonzero(tapered[:, members])
+        if not chosen[0].size:
+            continue
+        j = np.asarray(members)[chosen[1]]
+        parameters = {name: np.repeat((tau[chosen[0], j] if name == "relaxation_time" else np.array(
+            [float(cohort.template.vessels[i].wall_parameters[name]) for i in j]))[:, None], points, axis=1)
+            for name in names}
+        node[chosen[0], j] = _node_law(viscous, wall, density, viscosity, f_max, length[chosen[0], j],
+                                       area[chosen[0], j], stiffness[chosen[0], j], parameters)
+    return node
+
+
+def _relaxation_times(tab, rows, rin, rout) -> np.ndarray:
+    """Each segment's Voigt relaxation time of the subjects ``rows`` (radii ``rin``, ``rout``: (s, 116)) at its
+    mid-length radius, as :meth:`Cohort.network` forms it."""
+    rho = tab["density"][rows][:, None]
+    k1, k2, k3 = (tab[name][rows][:, None] for name in ("k1", "k2", "k3"))
+    b0, b1 = tab["b0"][rows][:, None] * 1e-3, tab["b1"][rows][:, None] * 1e-5
+    r_mid = 0.5 * (rin + rout)
+    c_mid = wave_speed(r_mid, k1, k2, k3, rho)
+    return (b0 + b1 / (2.0 * r_mid)) / (math.sqrt(math.pi) * r_mid * rho * c_mid ** 2)
 
 
 def shared_circuit(template, cells: str, counts) -> SharedCircuit:
@@ -1115,12 +1192,7 @@ def cell_values(shared: SharedCircuit, cohort: Cohort, rows) -> dict:
     compliance = np.zeros_like(inertance)
     for k in range(part.shape[0]):
         compliance[k] = np.bincount(cell, weights=part[k], minlength=shared.n_cells)
-    # the Voigt relaxation time at each segment's mid-length radius, as Cohort.network
-    k1, k2, k3 = (tab[name][rows][:, None] for name in ("k1", "k2", "k3"))
-    b0, b1 = tab["b0"][rows][:, None] * 1e-3, tab["b1"][rows][:, None] * 1e-5
-    r_mid = 0.5 * (rin + rout)
-    c_mid = wave_speed(r_mid, k1, k2, k3, rho)
-    tau = (b0 + b1 / (2.0 * r_mid)) / (math.sqrt(math.pi) * r_mid * rho * c_mid ** 2)
+    tau = _relaxation_times(tab, rows, rin, rout)  # at each segment's mid-length radius, as Cohort.network
     z0 = rho * cohort.wave_speed_outlet[rows] / (np.pi * rout * rout)
     return {"R": resistance, "L": inertance, "C": compliance, "left": left, "tau": tau, "z0": z0,
             "rt": cohort.resistance[rows], "ct": cohort.compliance[rows]}
