@@ -417,8 +417,6 @@ def _wave_laws(vessels, f_max: float, t_cells=None) -> tuple[np.ndarray, np.ndar
             key = (vessel.viscous, vessel.wall, tuple(sorted(vessel.wall_parameters)), vessel.density,
                    vessel.viscosity)
             groups.setdefault(key, []).append(i)
-    from lineanalog.physics import losses
-
     points = 33
     for (viscous, wall, names, density, viscosity), members in groups.items():
         # the profiles at np.linspace(0, l, 33) of each vessel (its arithmetic: k (l / 32), the last point l), all
@@ -431,15 +429,9 @@ def _wave_laws(vessels, f_max: float, t_cells=None) -> tuple[np.ndarray, np.ndar
         stiffness = pr.evaluate_batch([vessels[i].stiffness for i in members], rows, s).reshape(1, -1)
         parameters = {name: np.repeat([float(vessels[i].wall_parameters[name]) for i in members], points)
                       for name in names}  # each vessel's wall parameters at each of its points
-        # z' depends on the area alone: evaluated once per distinct area (a uniform vessel has one; Womersley's
-        # Bessel ratio is the cost here)
-        distinct, index = np.unique(area, return_inverse=True)
-        z = _series_at(viscous, distinct.tobytes(), omega, density, viscosity)[None, index.ravel()]
-        y = losses.shunt_admittance_per_length(wall, 1.0 / stiffness, np.array([[omega]]),
-                                               **{name: v[None, :] for name, v in parameters.items()})
-        speed = np.sqrt(area * stiffness / density)
-        ratio = (np.abs(np.sqrt(np.asarray(z, dtype=complex) * np.asarray(y, dtype=complex))) * speed / omega)
-        phi[members] *= np.maximum(1.0, np.max(ratio.reshape(len(members), points), axis=1))
+        phi[members] *= _loss_factors(viscous, wall, density, viscosity, omega, area.reshape(len(members), points),
+                                      stiffness.reshape(len(members), points),
+                                      {name: v.reshape(len(members), points) for name, v in parameters.items()})
         if t_cells is None or viscous == "none":
             continue
         # the T cells' centre-node law (t_node_coefficients) on the tapered vessels with T cells
@@ -452,6 +444,24 @@ def _wave_laws(vessels, f_max: float, t_cells=None) -> tuple[np.ndarray, np.ndar
                 stiffness.reshape(len(members), points)[chosen],
                 {name: v.reshape(len(members), points)[chosen] for name, v in parameters.items()})
     return phi, node
+
+
+def _loss_factors(viscous, wall, density, viscosity, omega, area, stiffness, parameters) -> np.ndarray:
+    """:func:`electrical_lengths`' loss factor of vessels of one loss group: max(1, the largest |γ| c / ω over each
+    row's points) of ``area``, ``stiffness`` and the wall ``parameters`` (rows: vessels)."""
+    from lineanalog.physics import losses
+
+    count, points = area.shape
+    area, stiffness = area.reshape(1, -1), stiffness.reshape(1, -1)
+    # z' depends on the area alone: evaluated once per distinct area (a uniform vessel has one; Womersley's
+    # Bessel ratio is the cost here)
+    distinct, index = np.unique(area, return_inverse=True)
+    z = _series_at(viscous, distinct.tobytes(), omega, density, viscosity)[None, index.ravel()]
+    y = losses.shunt_admittance_per_length(wall, 1.0 / stiffness, np.array([[omega]]),
+                                           **{name: v.reshape(1, -1) for name, v in parameters.items()})
+    speed = np.sqrt(area * stiffness / density)
+    ratio = (np.abs(np.sqrt(np.asarray(z, dtype=complex) * np.asarray(y, dtype=complex))) * speed / omega)
+    return np.maximum(1.0, np.max(ratio.reshape(count, points), axis=1))
 
 
 def _node_law(viscous, wall, density, viscosity, f_max, length, area, stiffness, parameters) -> np.ndarray:

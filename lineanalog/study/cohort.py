@@ -959,22 +959,17 @@ def rule_counts(cohort: Cohort, harmonics: int, tolerance: float | None = None) 
     (:meth:`Cohort.network`, at the subject's highest harmonic; ``tests/study/test_cohort_rule.py``).
 
     φ = ω_max T λ with T the subject's transit time ∫ ds / c (its wave-speed table, :data:`QUADRATURE_POINTS` per
-    piece), ω_max its highest harmonic and λ ≥ 1 the loss factor of the template's segment at the cohort's highest
-    frequency (:func:`lineanalog.circuit.cells.electrical_lengths`: the losses' share of the electrical length,
-    which barely moves between subjects).  B is the T cells' centre-node term on a viscous taper
-    (:func:`lineanalog.circuit.cells.t_node_coefficients`), evaluated by the library's own law for each subject
-    from the subject's profiles at its 33 points (:func:`_node_coefficients`): B grows as the wall stiffens and
-    depends on the subject's f_max and relaxation times, so no one subject bounds it.  Subjects with the same
-    inputs (the database's grid repeats them: SV, LVET and MBP change neither φ nor B) are evaluated once."""
-    from lineanalog.circuit.cells import LAW_SAFETY, electrical_lengths, transit_times
+    piece), ω_max its highest harmonic and λ ≥ 1 its loss factor there
+    (:func:`lineanalog.circuit.cells.electrical_lengths`); B the T cells' centre-node term on a viscous taper
+    (:func:`lineanalog.circuit.cells.t_node_coefficients`).  Both by the library's own laws on each subject's
+    profiles (:func:`_wave_factors`): B grows as the wall stiffens and depends on the subject's f_max and relaxation
+    times, λ on its f_max and radii, so no one subject bounds them.  Subjects with the same inputs (the database's
+    grid repeats them: SV, LVET and MBP change neither φ nor B) are evaluated once."""
+    from lineanalog.circuit.cells import LAW_SAFETY
 
-    template = cohort.template
-    rule = template.discretisation
+    rule = cohort.template.discretisation
     tab = cohort.subjects.table
     f_max = harmonics * tab["hr"] / 60.0
-    top = float(np.max(f_max))
-    lam = np.maximum(1.0, electrical_lengths(template.vessels, top) / (2 * np.pi * top * transit_times(
-        template.vessels)))
     x, w = _gauss_legendre(QUADRATURE_POINTS)
     arrays = (cohort.length, cohort.inlet_radius, cohort.outlet_radius, tab["k1"], tab["k2"], tab["k3"],
               tab["density"])
@@ -987,14 +982,14 @@ def rule_counts(cohort: Cohort, harmonics: int, tolerance: float | None = None) 
     for lo, hi in zip(runs, list(runs[1:]) + [distinct.size]):
         for start in range(lo, hi, 256):
             rows = distinct[start:min(start + 256, hi)]
-            steps, coefficients, _ = _speed_tables(arrays, rows)
+            steps, coefficients, uniform_speed = _speed_tables(arrays, rows)
             h = np.diff(steps, axis=-1)                                       # (s, 116, 10)
             t = h[..., None] * x                                              # (s, 116, 10, G)
             c = coefficients[..., None]
             speed = c[3] + t * (c[2] + t * (c[1] + t * c[0]))
             transit = np.sum(h * np.sum(w / speed, axis=-1), axis=-1)         # (s, 116)
+            lam, node = _wave_factors(cohort, rows, float(f_max[rows[0]]), steps, coefficients, uniform_speed)
             phi = 2 * np.pi * f_max[rows, None] * transit * lam
-            node = _node_coefficients(cohort, rows, float(f_max[rows[0]]), steps, coefficients)
             law = np.maximum(law, np.max(phi * phi / 8.0 + phi ** 3 / 24.0 + node, axis=0))
     budget = (rule.tolerance if tolerance is None else tolerance) / LAW_SAFETY
     n = np.sqrt(law / budget)
@@ -1004,15 +999,16 @@ def rule_counts(cohort: Cohort, harmonics: int, tolerance: float | None = None) 
     return np.maximum(rule.min_cells, np.ceil(n)).astype(np.int64)
 
 
-def _node_coefficients(cohort: Cohort, rows, f_max: float, steps, coefficients) -> np.ndarray:
-    """:func:`~lineanalog.circuit.cells.t_node_coefficients` of every segment (T cells) of the subjects ``rows``,
-    which share ``f_max``, density and viscosity: (s, 116), by the library's law (``cells._node_law``, what
-    ``t_node_coefficients`` evaluates per group of vessels) on the profiles :meth:`Cohort.network` gives each
-    subject, evaluated at ``cells._wave_laws``'s 33 points k l/32 as the profiles' own ``evaluate`` does (radius
-    linear, A = π r², E = ρ c² / A with c the PCHIP of the wave-speed table ``steps``, ``coefficients`` of
-    :func:`_speed_tables`); the relaxation time of :func:`_relaxation_times`.  Uniform segments and those without
-    viscous losses have B = 0, as there."""
-    from lineanalog.circuit.cells import _node_law
+def _wave_factors(cohort: Cohort, rows, f_max: float, steps, coefficients, uniform_speed):
+    """(λ, B) of every segment of the subjects ``rows``, which share ``f_max``, density and viscosity: (s, 116)
+    each.  λ ≥ 1 is :func:`~lineanalog.circuit.cells.electrical_lengths`' loss factor (``cells._loss_factors``)
+    and B :func:`~lineanalog.circuit.cells.t_node_coefficients` of T cells (``cells._node_law``), the library's
+    own laws per group of vessels, on the profiles :meth:`Cohort.network` gives each subject at
+    ``cells._wave_laws``'s 33 points k l/32, evaluated as the profiles' own ``evaluate`` does (radius linear,
+    A = π r², E = ρ c² / A with c the PCHIP of the wave-speed table: ``steps``, ``coefficients`` and
+    ``uniform_speed`` of :func:`_speed_tables`), the relaxation time of :func:`_relaxation_times`.  Lossless
+    segments have λ = 1, uniform ones and those without viscous losses B = 0, as there."""
+    from lineanalog.circuit.cells import _loss_factors, _node_law
 
     tab = cohort.subjects.table
     k0 = int(rows[0])
@@ -1023,32 +1019,38 @@ def _node_coefficients(cohort: Cohort, rows, f_max: float, steps, coefficients) 
     s[..., -1] = length
     radius = rin[..., None] + (rout - rin)[..., None] * (s / length[..., None])
     area = np.pi * radius ** 2.0
-    node = np.zeros(length.shape)
-    tapered = np.ptp(area, axis=-1) > 0
-    if not np.any(tapered):
-        return node
+    tapered = rin != rout
     # Table.evaluate's piece: searchsorted(knots, s, "right") − 1 clipped to the pieces = the inner knots ≤ s
     piece = np.sum(steps[..., 1:-1, None] <= s[..., None, :], axis=-2)
     t = s - np.take_along_axis(steps, piece, axis=-1)
     c = np.take_along_axis(coefficients, piece[None], axis=-1)
-    speed = c[3] + t * (c[2] + t * (c[1] + t * c[0]))
+    speed = np.where(tapered[..., None], c[3] + t * (c[2] + t * (c[1] + t * c[0])), uniform_speed[..., None])
     stiffness = density * speed ** 2.0 * area ** -1.0
     tau = _relaxation_times(tab, rows, rin, rout)
+    lam, node = np.ones(length.shape), np.zeros(length.shape)
     groups: dict = {}
     for j, vessel in enumerate(cohort.template.vessels):
-        if vessel.viscous != "none":
+        if not vessel.is_lossless:
             groups.setdefault((vessel.viscous, vessel.wall, tuple(sorted(vessel.wall_parameters))), []).append(j)
+    omega = 2.0 * np.pi * f_max
     for (viscous, wall, names), members in groups.items():
-        chosen = np.nonzero(tapered[:, members])
-        if not chosen[0].size:
+        members = np.asarray(members)
+        parameters = {name: np.repeat((tau[:, members] if name == "relaxation_time" else np.broadcast_to(
+            [float(cohort.template.vessels[i].wall_parameters[name]) for i in members], tau[:, members].shape)
+        )[..., None], points, axis=-1) for name in names}
+        shape = (-1, points)
+        lam[:, members] = _loss_factors(viscous, wall, density, viscosity, omega, area[:, members].reshape(shape),
+                                        stiffness[:, members].reshape(shape),
+                                        {n: v.reshape(shape) for n, v in parameters.items()}).reshape(
+                                            len(rows), members.size)
+        chosen = np.nonzero(tapered[:, members] & (np.ptp(area[:, members], axis=-1) > 0))
+        if viscous == "none" or not chosen[0].size:
             continue
-        j = np.asarray(members)[chosen[1]]
-        parameters = {name: np.repeat((tau[chosen[0], j] if name == "relaxation_time" else np.array(
-            [float(cohort.template.vessels[i].wall_parameters[name]) for i in j]))[:, None], points, axis=1)
-            for name in names}
+        j = members[chosen[1]]
         node[chosen[0], j] = _node_law(viscous, wall, density, viscosity, f_max, length[chosen[0], j],
-                                       area[chosen[0], j], stiffness[chosen[0], j], parameters)
-    return node
+                                       area[chosen[0], j], stiffness[chosen[0], j],
+                                       {n: v[chosen] for n, v in parameters.items()})
+    return lam, node
 
 
 def _relaxation_times(tab, rows, rin, rout) -> np.ndarray:

@@ -1,8 +1,8 @@
 """The cohort's tolerance-rule counts (lineanalog.study.cohort.rule_counts) cover every subject's own: for a handful
 of the database's subjects, each segment's count is at least what the library's rule
 (lineanalog.circuit.cells.cell_counts, the counts ``run`` builds its T cells with) gives it in that subject's own
-network, the T law's centre-node term B included (lineanalog.circuit.cells.t_node_coefficients), so the ophthalmic
-arteries get more cells than the propagation law alone gave them."""
+network, the T law's centre-node term B (lineanalog.circuit.cells.t_node_coefficients) and each subject's own loss
+factor included, so the ophthalmic arteries get more cells than the propagation law alone gave them."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from lineanalog.circuit.cells import LAW_SAFETY, cell_counts, electrical_lengths, t_node_coefficients
+from lineanalog.circuit.cells import LAW_SAFETY, cell_counts, electrical_lengths, t_node_coefficients, transit_times
 from lineanalog.study import cohort as co
 
 EPS = np.finfo(float).eps
@@ -27,11 +27,11 @@ def cohort():
     return co.generate(co.read_subjects().select(NUMBERS))
 
 
-def f_max(cohort):
-    return HARMONICS * cohort.subjects.table["hr"] / 60.0  # each subject's highest harmonic, as rule_counts
+def f_max(cohort, harmonics=HARMONICS):
+    return harmonics * cohort.subjects.table["hr"] / 60.0  # each subject's highest harmonic, as rule_counts
 
 
-def own_counts(cohort, tolerance):
+def own_counts(cohort, tolerance, harmonics=HARMONICS):
     """Each subject's counts by the library's rule on its own network (rows: subjects)."""
     counts = []
     for k in range(cohort.n):
@@ -39,38 +39,47 @@ def own_counts(cohort, tolerance):
         if tolerance is not None:
             network = dataclasses.replace(network, discretisation=dataclasses.replace(
                 network.discretisation, tolerance=tolerance), check_on_init=False)
-        counts.append(cell_counts(network, float(f_max(cohort)[k]), "T"))
+        counts.append(cell_counts(network, float(f_max(cohort, harmonics)[k]), "T"))
     return np.array(counts)
 
 
-@pytest.mark.parametrize("tolerance", [None, 0.3])
-def test_rule_counts_cover_every_subjects_own(cohort, tolerance):
-    counts = co.rule_counts(cohort, HARMONICS, tolerance)
-    own = own_counts(cohort, tolerance)
+# 2 harmonics: f_max 2-3 Hz, where the losses make |γ| up to 3.2 times ω/c and that factor differs between the
+# subjects (the template's at the cohort's highest frequency had left a segment a cell short)
+@pytest.mark.parametrize("harmonics, tolerance", [(HARMONICS, None), (HARMONICS, 0.3), (2, None)])
+def test_rule_counts_cover_every_subjects_own(cohort, harmonics, tolerance):
+    counts = co.rule_counts(cohort, harmonics, tolerance)
+    own = own_counts(cohort, tolerance, harmonics)
     assert np.all(counts >= own)
     # and no more than the most demanding subject's, but for rounding: the cohort's n is the same law on the same
     # profiles with T by another quadrature (a few ulp of n apart), so a ceiling may land one above
     assert np.all(counts <= own.max(axis=0) + 1)
 
 
-def test_node_coefficients_are_the_librarys(cohort):
-    """B of each subject's segments from the cohort's arrays equals t_node_coefficients of its own network.  The
-    profiles agree to an ulp (the same operations: radius, π r², ρ c²/A, PCHIP), and B is (l²/8) max of
-    (r'/|Z0|) |Δ ln(r'A)| / Δs, r'A = 8πμ/A: an ulp of A moves Δ ln(r'A) per step by 2 ε, relatively 2 ε over the
-    step's |Δ ln A| = 2 |ln(r_out/r_in)|/32, plus a dozen roundings (16 ε) elsewhere."""
+@pytest.mark.parametrize("harmonics", [HARMONICS, 2])
+def test_wave_factors_are_the_librarys(cohort, harmonics):
+    """λ and B of each subject's segments from the cohort's arrays equal electrical_lengths' loss factor and
+    t_node_coefficients of its own network.  The profiles agree to an ulp (the same operations: radius, π r²,
+    ρ c²/A, PCHIP).  λ = |√(z'y')| c/ω: a dozen roundings of ε/2 (8 ε), and three more in the library's φ/(ωT)
+    (16 ε).  B is (l²/8) max of (r'/|Z0|) |Δ ln(r'A)| / Δs, r'A = 8πμ/A: an ulp of A moves Δ ln(r'A) per step by
+    2 ε, relatively 2 ε over the step's |Δ ln A| = 2 |ln(r_out/r_in)|/32, plus a dozen roundings (16 ε)."""
     tab = cohort.subjects.table
     arrays = (cohort.length, cohort.inlet_radius, cohort.outlet_radius, tab["k1"], tab["k2"], tab["k3"],
               tab["density"])
     for k in range(cohort.n):
-        rows = np.array([k])
-        steps, coefficients, _ = co._speed_tables(arrays, rows)
-        mine = co._node_coefficients(cohort, rows, float(f_max(cohort)[k]), steps, coefficients)[0]
-        theirs = t_node_coefficients(cohort.network(k).vessels, float(f_max(cohort)[k]))
+        rows, f = np.array([k]), float(f_max(cohort, harmonics)[k])
+        steps, coefficients, uniform_speed = co._speed_tables(arrays, rows)
+        lam, node = (a[0] for a in co._wave_factors(cohort, rows, f, steps, coefficients, uniform_speed))
+        vessels = cohort.network(k).vessels
+        theirs = electrical_lengths(vessels, f) / (2.0 * np.pi * f * transit_times(vessels))
+        assert np.all(np.abs(lam / theirs - 1.0) <= 16 * EPS)
+        theirs = t_node_coefficients(vessels, f)
         tapered = cohort.inlet_radius[k] != cohort.outlet_radius[k]
-        np.testing.assert_array_equal(mine[~tapered], 0.0)
+        np.testing.assert_array_equal(node[~tapered], 0.0)
         assert np.all(theirs[tapered] > 0)
         step = 2.0 * np.abs(np.log(cohort.outlet_radius[k] / cohort.inlet_radius[k]))[tapered] / 32
-        assert np.all(np.abs(mine[tapered] / theirs[tapered] - 1.0) <= 2 * EPS / step + 16 * EPS)
+        assert np.all(np.abs(node[tapered] / theirs[tapered] - 1.0) <= 2 * EPS / step + 16 * EPS)
+    if harmonics == 2:
+        assert np.max(lam) > 2  # the losses' factor is in play
 
 
 def test_ophthalmic_arteries_get_the_centre_node_cells(cohort):
