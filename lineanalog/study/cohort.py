@@ -1029,9 +1029,10 @@ def _wave_factors(cohort: Cohort, rows, f_max: float, steps, coefficients, unifo
     tau = _relaxation_times(tab, rows, rin, rout)
     lam, node = np.ones(length.shape), np.zeros(length.shape)
     groups: dict = {}
-    for j, vessel in enumerate(cohort.template.vessels):
+    for j, vessel in enumerate(cohort.template.vessels):  # (Cohort.network puts a relaxation time in every wall)
         if not vessel.is_lossless:
-            groups.setdefault((vessel.viscous, vessel.wall, tuple(sorted(vessel.wall_parameters))), []).append(j)
+            names = tuple(sorted({*vessel.wall_parameters, "relaxation_time"}))
+            groups.setdefault((vessel.viscous, vessel.wall, names), []).append(j)
     omega = 2.0 * np.pi * f_max
     for (viscous, wall, names), members in groups.items():
         members = np.asarray(members)
