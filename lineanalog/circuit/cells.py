@@ -11,7 +11,7 @@ decides where they go:
 =======  ==============================================================================================  =========
 shape    layout                                                                                          order
 =======  ==============================================================================================  =========
-T        Z/2 – Y – Z/2: a node at the cell centre carries Y_k; Z_k split as the half-cell inertances    2
+T        Z/2 – Y – Z/2: a node at the cell centre carries Y_k; Z_k split as the half-cell inertances     2
 pi       Y/2 – Z – Y/2: nodes at the cell ends; the shunt halves are the half-cell compliance integrals  2
 gamma    Z then Y (the hardware analogues' L section): Y_k at the distal end of the cell                 1
 exact    the exact two-port of the cell's mean uniform line, as its pi equivalent:                       2
