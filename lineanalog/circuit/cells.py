@@ -45,8 +45,8 @@ from lineanalog.physics.special import sinhc, tanhc
 
 __all__ = ["Circuit", "VesselLayout", "build_circuit", "CutoffWarning", "characteristic_admittance",
            "low_frequency_admittance_coefficient", "per_length_immittances", "vessel_cells",
-           "cells_for_tolerance", "electrical_length", "electrical_lengths", "t_node_coefficients", "cell_counts",
-           "MeanFlowCells",
+           "cells_for_tolerance", "second_order_law", "electrical_length", "electrical_lengths", "t_node_coefficients",
+           "cell_counts", "MeanFlowCells",
            "with_mean_flow"]
 
 
@@ -580,6 +580,14 @@ def _is_uniform(vessel) -> bool:
     return bool(np.ptp(vessel.area(s)) == 0 and np.ptp(vessel.stiffness(s)) == 0)
 
 
+def second_order_law(phi, node=0.0):
+    """N² times the relative error of N cells of a second-order shape (T, π) on a vessel of electrical length
+    ``phi``: φ²/8 + φ³/24 (the image impedance and the phase, :func:`cells_for_tolerance`) plus ``node``, B of the T
+    cells' centre nodes on a viscous taper (:func:`t_node_coefficients`; 0 for π).  One law for every caller that
+    counts T or π cells (the tolerance rule here, the batch's shared counts, the cohort's)."""
+    return phi * phi / 8.0 + phi ** 3 / 24.0 + node
+
+
 def cells_for_tolerance(vessel, f_max: float, rule, shape: str | None = None, phi: float | None = None,
                         node: float | None = None) -> int:
     """Cells that keep the relative error of ``vessel``'s propagation at ``f_max`` within ``rule.tolerance``.
@@ -609,7 +617,7 @@ def cells_for_tolerance(vessel, f_max: float, rule, shape: str | None = None, ph
         else:
             if shape == "T" and node is None:
                 node = t_node_coefficients([vessel], f_max)[0]
-            n = np.sqrt((phi * phi / 8.0 + phi ** 3 / 24.0 + (node if shape == "T" else 0.0)) / budget)
+            n = np.sqrt(second_order_law(phi, node if shape == "T" else 0.0) / budget)
     if not np.isfinite(phi):
         raise SolveError(f"vessel '{vessel.name}': its electrical length at {f_max:g} Hz is {phi} (its wave speed, "
                          "losses or length leave floating point); no cell count follows")
@@ -647,7 +655,7 @@ def cell_counts(network, f_max: float, shape: str | None = None) -> list[int]:
         budget = np.array([rules[i].tolerance for i in chosen], dtype=float) / LAW_SAFETY
         with np.errstate(all="ignore"):
             p = np.asarray(lengths, dtype=float)[second]
-            n = np.sqrt((p * p / 8.0 + p ** 3 / 24.0 + nodes[second]) / budget)
+            n = np.sqrt(second_order_law(p, nodes[second]) / budget)
         fine = np.isfinite(p) & (n <= MAX_CELLS_PER_VESSEL)
         whole = np.ceil(n - 1e-9)
         for j, i in enumerate(chosen):

@@ -49,7 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lineanalog.circuit.batch import node_compliance, variant_cell_compliance
-from lineanalog.circuit.cells import LAW_SAFETY, build_circuit, cell_counts, electrical_lengths, t_node_coefficients
+from lineanalog.circuit.cells import LAW_SAFETY, _wave_laws, build_circuit, cell_counts, second_order_law
 from lineanalog.compiled import compiled_module, kind_done
 from lineanalog.errors import LineanalogError, StudyError
 from lineanalog.model.boundary import Open, Resistance, Windkessel
@@ -601,9 +601,9 @@ def _shared_factor_counts(network, stiffness, f_max, shape, scalings=None):
         counts = np.max([corrected_cell_counts(net, tolerance, f_max) for net in networks], axis=0)
         return np.asarray(counts, dtype=np.int64), tolerance / LAW_SAFETY
     counts = np.asarray(cell_counts(demanding, f_max, shape), dtype=np.int64)
-    phi = electrical_lengths(demanding.vessels, f_max)
-    node = t_node_coefficients(demanding.vessels, f_max) if shape == "T" else 0.0  # (the T cells' centre nodes)
-    law = (phi * phi / 8.0 + phi ** 3 / 24.0 + node) / counts.astype(float) ** 2
+    # φ and, for T cells, B (the centre nodes) from one evaluation of the vessels' profiles
+    phi, node = _wave_laws(demanding.vessels, f_max, [shape == "T"] * len(demanding.vessels))
+    law = second_order_law(phi, node) / counts.astype(float) ** 2
     return counts, float(np.max(law)) if law.size else 0.0
 
 

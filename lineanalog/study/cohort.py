@@ -965,7 +965,7 @@ def rule_counts(cohort: Cohort, harmonics: int, tolerance: float | None = None) 
     profiles (:func:`_wave_factors`): B grows as the wall stiffens and depends on the subject's f_max and relaxation
     times, λ on its f_max and radii, so no one subject bounds them.  Subjects with the same inputs (the database's
     grid repeats them: SV, LVET and MBP change neither φ nor B) are evaluated once."""
-    from lineanalog.circuit.cells import LAW_SAFETY
+    from lineanalog.circuit.cells import LAW_SAFETY, second_order_law
 
     rule = cohort.template.discretisation
     tab = cohort.subjects.table
@@ -990,7 +990,7 @@ def rule_counts(cohort: Cohort, harmonics: int, tolerance: float | None = None) 
             transit = np.sum(h * np.sum(w / speed, axis=-1), axis=-1)         # (s, 116)
             lam, node = _wave_factors(cohort, rows, float(f_max[rows[0]]), steps, coefficients, uniform_speed)
             phi = 2 * np.pi * f_max[rows, None] * transit * lam
-            law = np.maximum(law, np.max(phi * phi / 8.0 + phi ** 3 / 24.0 + node, axis=0))
+            law = np.maximum(law, np.max(second_order_law(phi, node), axis=0))
     budget = (rule.tolerance if tolerance is None else tolerance) / LAW_SAFETY
     n = np.sqrt(law / budget)
     # the least whole count ≥ n: the library rounds its own n as ceil(n − 1e-9) (1e-9 absorbs a whole n's
