@@ -169,6 +169,11 @@ KINDS = {
                                        "tree"),
     "womersley-fused": ("frequency", "the fused input-only kernel of Womersley trees "
                                      "(lineanalog.frequency.kernels.womersley, with φ's rows compiled in)"),
+    "womersley-fused-tree": ("frequency", "the fused every-node kernel of Womersley trees (_group_full_womersley: "
+                                          "φ per block, the sweep, back substitution and backward error with the "
+                                          "summed corrections)"),
+    "womersley-fused-sites": ("frequency", "the fused kernel of Womersley trees at chosen sites "
+                                           "(_group_sites_womersley, _back_sites with the summed corrections)"),
     "loops": ("frequency", "the loop solver's kernel (lineanalog.frequency.kernels.loops)"),
     "batch": ("frequency", "the batch of networks' kernels (lineanalog.frequency.kernels.batch)"),
     "womersley-cells": ("bessel", "φ summed into the cells' series impedances (bessel_ratio.add_viscous_corrections)"),
@@ -177,19 +182,18 @@ KINDS = {
 }
 """The kinds of compiled solve, each with a stamp of its own (:func:`kernels_built`): kind → (its family of
 :data:`FAMILIES`, what numba compiles for it).  numba compiles a kernel per signature on its first call, and what a
-route calls is fixed by what it is asked for — every node, chosen sites or the input impedance (one thread-group
-kernel each, ``kernels.GROUPS``, with the back substitution it needs), the loop kernel, the batch's, the step loop —
-and by the cells: a Womersley tree's corrections are φ summed per cell by ``bessel_ratio`` (the tabulated path:
-the same tree kernels as a lossless tree, plus ``womersley-cells``) or, for an input impedance of more than one
-block of frequencies, formed inside the fused kernel.  So a kind is one of these, and a run that compiled and
-cached it makes it built and no other.  The code that calls a kind's kernels says so (:func:`kind_used`), the
-route that ran them says when it is done (:func:`kind_done`, which writes the stamps) and names the kinds it will
-need before it compiles (``lineanalog.frequency.solver.solve_kinds``; the batch's, φ's and the step loop's
-callers of :func:`compiled_module`); ``lineanalog compile`` runs every kind and marks them all.  A new
-specialisation is one entry here, the :func:`kind_used` where its kernel is called and the line of
-``solve_kinds`` that predicts it.  What a kind does not tell apart (one block of frequencies over more than
-``kernels.SPLIT_POSITIONS`` positions, which splits it over two threads) is compiled, announced, by the first run
-that needs it."""
+route calls is fixed by what it is asked for — every node, chosen sites or the input impedance (one thread-group kernel
+each, ``kernels.GROUPS``, with the back substitution it needs), the loop kernel, the batch's, the step loop — and by the
+cells: a Womersley tree's corrections are φ summed per cell by ``bessel_ratio`` (the tabulated path: the same tree
+kernels as a lossless tree, plus ``womersley-cells``) or, for a solve of more than one block of frequencies, formed
+inside the fused kernels (input impedance, every node, chosen sites).  So a kind is one of these, and a run that
+compiled and cached it makes it built and no other.  The code that calls a kind's kernels says so (:func:`kind_used`),
+the route that ran them says when it is done (:func:`kind_done`, which writes the stamps) and names the kinds it will
+need before it compiles (``lineanalog.frequency.solver.solve_kinds``; the batch's, φ's and the step loop's callers of
+:func:`compiled_module`); ``lineanalog compile`` runs every kind and marks them all.  A new specialisation is one entry
+here, the :func:`kind_used` where its kernel is called and the line of ``solve_kinds`` that predicts it.  What a kind
+does not tell apart (one block of frequencies over more than ``kernels.SPLIT_POSITIONS`` positions, which splits it over
+two threads) is compiled, announced, by the first run that needs it."""
 
 
 def kinds_of(family: str) -> tuple:

@@ -228,7 +228,9 @@ def test_every_kind_has_a_family_and_the_routes_name_known_kinds():
     for circuit, nf, outputs, expected in (
             (plain, 81, "all", ("tree-affine",)), (plain, 81, "input", ("tree-input-affine",)),
             (plain, 81, ["root"], ("tree-sites-affine",)), (loaded, 81, "all", ("tree",)),
-            (loaded, 81, "input", ("tree-input",)), (lossy, 81, "all", ("tree", "womersley-cells")),
+            (loaded, 81, "input", ("tree-input",)), (lossy, 81, "all", ("womersley-fused-tree",)),
+            (lossy, 81, ["aortic-root"], ("womersley-fused-sites",)),
+            (lossy, LANES, "all", ("tree", "womersley-cells")),
             (lossy, 81, "input", ("womersley-fused",)), (lossy, LANES, "input", ("tree-input", "womersley-cells"))):
         kinds = solver.solve_kinds(circuit, nf, outputs)
         assert kinds == expected and set(kinds) <= set(compiled.KINDS), (outputs, kinds)

@@ -4,12 +4,12 @@ numba compiles lineanalog's kernels on their first use and caches them (:func:`l
 says where); until then a run either waits tens of seconds for the compile or, if small, takes the slower numpy
 path (:data:`lineanalog.compiled.COLD_SECONDS`).  This command runs small solves of every kind through the compiled
 paths — trees (input impedance only, chosen sites, every node, one long block split over two threads), Womersley
-trees (the tabulated and the fused input-only kernels), networks with loops, the batch of networks, Womersley's φ
-and the transient's step loop — so that numba compiles and caches each kernel with the one signature the solves
-use (``tests/frequency/test_kernel_specialisations.py``), then writes the stamps of every kind of solve
-(:data:`lineanalog.compiled.KINDS`, :func:`lineanalog.compiled.mark_built`) once numba has them all in its cache.
-Once they are there it says so without importing numba.  Runs write the stamps of the kinds they compiled
-themselves (:func:`lineanalog.compiled.kind_done`).
+trees (the tabulated kernels and the fused ones: input only, every node, chosen sites), networks with loops, the
+batch of networks, Womersley's φ and the transient's step loop — so that numba compiles and caches each kernel
+with the one signature the solves use (``tests/frequency/test_kernel_specialisations.py``), then writes the stamps
+of every kind of solve (:data:`lineanalog.compiled.KINDS`, :func:`lineanalog.compiled.mark_built`) once numba has
+them all in its cache.  Once they are there it says so without importing numba.  Runs write the stamps of the
+kinds they compiled themselves (:func:`lineanalog.compiled.kind_done`).
 """
 
 from __future__ import annotations
@@ -144,9 +144,13 @@ def _womersley() -> None:
 
     tree = lineanalog.examples.load("stergiopulos1992-55")
     f = np.linspace(0.0, 20.0, 40)
-    lineanalog.solve(tree, f, backend="compiled")  # the tabulated corrections
-    lineanalog.solve(tree, f, outputs="input", backend="compiled")  # the fused kernel (more than one block)
+    # one block of frequencies: the tabulated corrections (φ summed into the table, the tree kernels' table form)
+    lineanalog.solve(tree, f[:16], backend="compiled")
+    # more than one block: the fused kernels, every node, input only, chosen sites
+    lineanalog.solve(tree, f, backend="compiled")
+    lineanalog.solve(tree, f, outputs="input", backend="compiled")
     lineanalog.solve(tree, f, outputs=[tree.source.node], backend="compiled")
+    lineanalog.solve(tree, f, outputs=[next(iter(tree.terminations))], backend="compiled")
 
 
 def _loops() -> None:

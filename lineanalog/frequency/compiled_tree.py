@@ -530,15 +530,27 @@ def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, ou
         omega = 2.0 * np.pi * fc
         if np.any(omega == 0):  # the same element values at every 0 Hz: checked once
             _check_steady_once(circuit, plan)
-        fused = fused_kernel(circuit, plan, full, p_sel, q_sel, samples, omega.size)
+        fused = fused_kernel(circuit, plan, full, p_sel, q_sel, samples, omega.size, eta is not None)
         # with the fused kernel Womersley's corrections are formed block by block in the compiled call (xz None)
         xz, xy, cell_shunt, boundary = _plan_tables(circuit, plan, fc, omega, viscous=fused is None)
         root_a = boundary.pressure if boundary.root_mode == 1 else boundary.injection
-        if fused is not None:
+        kind = _fused_kind(full, p_sel, q_sel) if fused is not None else None
+        if kind == "womersley-fused":
             status = fused.womersley_input_solve(
                 plan, omega, fused_viscous_arguments(plan, omega), xy, boundary.root_mode,
                 np.ascontiguousarray(root_a), np.ascontiguousarray(boundary.source_admittance), out_p[chunk],
                 out_zin[chunk], p_sel=p_sel)
+        elif fused is not None:  # every node (with the backward error, formed per block too) or chosen sites
+            residual = None
+            if full:
+                residual = (circuit.branch_from, circuit.branch_to) + kernels.residual._node_order(
+                    plan, circuit.n_nodes, circuit.n_branches, boundary.root_mode)
+            status = fused.womersley_tree_solve(
+                plan, omega, fused_viscous_arguments(plan, omega), xy, boundary.root_mode,
+                np.ascontiguousarray(root_a), np.ascontiguousarray(boundary.source_admittance), out_p[chunk],
+                out_q[chunk], out_zin[chunk], full=full, residual=residual,
+                eta=eta[chunk] if full else None, row=row[chunk] if full else None, p_sel=p_sel, q_sel=q_sel,
+                q_sign=q_sign)
         else:
             status = kernels.tree_solve(plan, omega, kernel_corrections(plan, xz), xy, boundary.root_mode,
                                         np.ascontiguousarray(root_a),
@@ -546,7 +558,7 @@ def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, ou
                                         out_q[chunk], out_zin[chunk], full=full, p_sel=p_sel, q_sel=q_sel,
                                         q_sign=q_sign)
         redo = np.flatnonzero(status)
-        if full and eta is not None:
+        if full and eta is not None and fused is None:  # (the fused kernel's blocks have theirs)
             kernels.backward_error(plan, circuit, omega, xz, xy, boundary.root_mode, np.ascontiguousarray(root_a),
                                    np.ascontiguousarray(boundary.source_admittance), out_p[chunk], out_q[chunk],
                                    eta[chunk], row[chunk], kernels._on_two_threads)
@@ -568,8 +580,7 @@ def _compiled_tree(kernels, circuit, plan, f, chunk_size, full, out_p, out_q, ou
             kernels.flow_samples(omega, out_p[chunk], out_q[chunk], circuit.sample_branch, circuit.sample_node,
                                  circuit.sample_weight, plan.sample_c, plan.sample_col, cell_shunt, samples[chunk])
         # the kernels this chunk called, for their stamps once the solve is done (lineanalog.compiled.KINDS)
-        kind_used("womersley-fused" if fused is not None
-                  else _group_kind(full, p_sel, q_sel, AFFINE_KERNELS and plan.affine))
+        kind_used(kind or _group_kind(full, p_sel, q_sel, AFFINE_KERNELS and plan.affine))
         # else this chunk's tables live on while the next chunk's are made: twice the memory (and 20–27 % of a
         # chunk more for the boundary's arrays on the 56-artery tree, found in review)
         del xz, xy, cell_shunt, boundary, root_a, status
@@ -598,21 +609,33 @@ def kernel_corrections(plan: TreePlan, xz: np.ndarray):
 
 
 FUSED_WOMERSLEY = True
-"""Whether input-only solves of Womersley trees form the corrections inside the compiled call
-(:mod:`lineanalog.frequency.kernels.womersley`); False: the tabulated path (the tests compare the two)."""
+"""Whether solves of Womersley trees form the corrections inside the compiled call
+(:mod:`lineanalog.frequency.kernels.womersley`: input only, every node, chosen sites); False: the tabulated path
+(the tests compare the two)."""
 
 
-def fused_kernel(circuit: Circuit, plan: TreePlan, full: bool, p_sel, q_sel, samples, nf: int):
+def _fused_kind(full: bool, p_sel, q_sel) -> str:
+    """The kind (:data:`lineanalog.compiled.KINDS`) of the fused Womersley kernel a solve runs: every node, chosen
+    sites (a site other than the source), or the input impedance (and the source's pressure) only."""
+    if full:
+        return "womersley-fused-tree"
+    sites = (q_sel is not None and len(q_sel)) or (p_sel is not None and np.any(np.asarray(p_sel) != 0))
+    return "womersley-fused-sites" if sites else "womersley-fused"
+
+
+def fused_kernel(circuit: Circuit, plan: TreePlan, full: bool, p_sel, q_sel, samples, nf: int,
+                 residual: bool = True):
     """:mod:`lineanalog.frequency.kernels.womersley` where it applies to this solve of ``nf`` frequencies (a
-    chunk), else None: an input-only solve (no node but the source, no flow, no flow sample) of more than one
-    block of frequencies (one block's table is small, and the tabulated path can split its sweep over two
-    threads: ``kernels._split_forward``) of a tree whose only tabulated series parts are Womersley's (no exact
-    cell or lossy-wall cell with a series part, no element between nodes), every row of the Womersley map being
-    a column of the branches' corrections."""
+    chunk), else None: a solve of more than one block of frequencies (one block's table is small, and the
+    tabulated path can split one block over two threads: ``kernels._split_forward``, ``kernels._split_back``) of a
+    tree whose only tabulated series parts are Womersley's (no exact cell or lossy-wall cell with a series part,
+    no element between nodes), every row of the Womersley map being a column of the branches' corrections: the
+    input impedance, chosen sites, or every node with its backward error (``residual``: the fused kernel forms it
+    per block; without it, the tabulated path); flow samples only with every node."""
     from lineanalog.frequency.kernels import LANES
 
-    if (not FUSED_WOMERSLEY or full or nf <= LANES or not plan.womersley_groups or samples is not None
-            or (q_sel is not None and len(q_sel)) or (p_sel is not None and np.any(np.asarray(p_sel) != 0))
+    if (not FUSED_WOMERSLEY or nf <= LANES or not plan.womersley_groups or (full and not residual)
+            or (samples is not None and not full)
             or plan.z_extra.nnz or circuit.element_branch.size
             or plan.z_womersley.shape[0] != plan.z_extra.shape[0]):
         return None

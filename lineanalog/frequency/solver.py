@@ -125,7 +125,8 @@ def solve_kinds(circuit: Circuit, n_frequencies: int, outputs="all", loops: bool
     """The kinds of compiled solve (:data:`lineanalog.compiled.KINDS`) a compiled solve of ``circuit`` at
     ``n_frequencies`` with ``outputs`` will call, as :func:`lineanalog.compiled.kind_used` will note them: the loop
     kernel, or the tree kernels for every node, chosen sites or the input impedance; with Womersley cells, φ summed
-    into the cells' impedances, or in their place, for an input impedance of more than one block, the fused kernel.
+    into the cells' impedances, or in their place, for more than one block of frequencies, the fused kernel of the
+    same output.
     Sites all at the source, or a Womersley tree the fused kernel does not take, run other kernels than these:
     their job takes the cold route until those named here are built, never the compiled path on another kind's
     stamp."""
@@ -142,8 +143,8 @@ def solve_kinds(circuit: Circuit, n_frequencies: int, outputs="all", loops: bool
         from lineanalog.frequency.compiled_tree import AFFINE_KERNELS, tree_plan
 
         return (kind + "-affine" if AFFINE_KERNELS and tree_plan(circuit).affine else kind,)
-    if kind == "tree-input" and n_frequencies > BLOCK:
-        return ("womersley-fused",)
+    if n_frequencies > BLOCK:  # formed per block inside the fused kernels (compiled_tree.fused_kernel)
+        return ({"tree": "womersley-fused-tree", "tree-sites": "womersley-fused-sites"}.get(kind, "womersley-fused"),)
     return kind, "womersley-cells"
 
 

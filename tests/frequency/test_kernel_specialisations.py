@@ -5,13 +5,14 @@ numba compiles a kernel once per distinct list of argument types: a literal ``0`
 int64, or a 2-D array where another passes a 1-D one, compiles the whole kernel again, and with it every kernel it
 calls (a run function costs about 3.7 s of CPU time a compile).  The solves of every kind (input impedance only,
 chosen sites, every node, and every node of one block split over two threads) must together leave at most one
-signature per kernel.  The fused Womersley kernel (input only, :mod:`lineanalog.frequency.kernels.womersley`)
-hands the forward sweep its corrections as a tuple (φ, the Womersley map) where the tabulated path hands a table,
-so the kernels typed by ``xz`` on its way (:data:`TWO_FORMS`) compile a second time, and only those, and only in
-that argument (about 13 s of a cold compile; sharing one sweep, branch ``wcompile``, would add its summed form to
-every tree's first compile instead: benchmarks/README.md, issue 24).  An affine tree's kernels are handed ``xz``
-None (:attr:`lineanalog.frequency.compiled_tree.TreePlan.affine`: their specialisation without the tabulated
-steps), a third form of those and a second of the every-node kernels (:data:`AFFINE_AND_TABLE`).
+signature per kernel.  The fused Womersley kernels (:mod:`lineanalog.frequency.kernels.womersley`: input only,
+every node, chosen sites) hand the sweep, the back substitution and the backward error their corrections as a
+tuple (φ, the Womersley map) where the tabulated path hands a table, so the kernels typed by ``xz`` on their way
+(:data:`TUPLE_FORMS`) compile a second time, and only those, and only in that argument (about 13 s of a cold
+compile for the input-only kernel; sharing one sweep, branch ``wcompile``, would add its summed form to every
+tree's first compile instead: benchmarks/README.md, issue 24).  An affine tree's kernels are handed ``xz`` None
+(:attr:`lineanalog.frequency.compiled_tree.TreePlan.affine`: their specialisation without the tabulated steps), a
+third form of those and a second of the tabulated every-node group (:data:`AFFINE_AND_TABLE`).
 Run in a fresh process with an empty numba cache (``NUMBA_CACHE_DIR``; about a minute of CPU time): a kernel
 loaded from the cache brings the code of the kernels it calls inside it, and those are then never typed in the
 process, so a warm process cannot tell; and in the test session other tests compile kernels of their own around
@@ -73,17 +74,21 @@ kind = "flow"
 amplitude = 1e-6
 ''' % (kernels.SPLIT_POSITIONS + 1), source="<long tube>")
 lineanalog.solve(long, backend="compiled")
-# a Womersley tree: every node (the tabulated path), then input only over more than one block of frequencies (the
-# fused kernel, checked to be called)
+# a Womersley tree: every node of one block (the tabulated path), then every node, chosen sites and input only over
+# more than one block of frequencies (the fused kernels, checked to be called)
 tree = lineanalog.examples.load("stergiopulos1992-55")
-lineanalog.solve(tree, np.linspace(0.0, 20.0, 40), backend="compiled")
+lineanalog.solve(tree, np.linspace(0.0, 20.0, 16), backend="compiled")
 calls = []
 fused = womersley.womersley_input_solve
 womersley.womersley_input_solve = lambda *a, **k: calls.append(1) or fused(*a, **k)
+fused_tree = womersley.womersley_tree_solve
+womersley.womersley_tree_solve = lambda *a, **k: calls.append(2) or fused_tree(*a, **k)
 assert compiled_tree.FUSED_WOMERSLEY
+lineanalog.solve(tree, np.linspace(0.0, 20.0, 40), backend="compiled")
+lineanalog.solve(tree, np.linspace(0.0, 20.0, 40), outputs=[next(iter(tree.terminations))], backend="compiled")
 lineanalog.solve(tree, np.linspace(0.0, 20.0, 40), outputs="input", backend="compiled")
-if not calls:
-    print("the fused Womersley kernel was not called")
+if calls != [2, 2, 1]:
+    print("the fused Womersley kernels were not called", calls)
 kernels_seen = {}  # each dispatcher once (the modules import each other's)
 for module in (back_substitution, blocks, chain_runs, forward_sweep, residual, samples, womersley, bessel_ratio):
     for name, value in vars(module).items():
@@ -111,11 +116,17 @@ for module, name, value in kernels_seen.values():
 print("checked")
 """
 
-# the kernels on the fused kernel's way that take ``xz``: the forward sweep and the run functions it calls
-TWO_FORMS = ["_chain_run_marked", "_chain_run_scales", "_sweep"]
-# the kernels that an affine tree's solves (the bifurcation, the long tube: xz None) and a Womersley tree's every-
-# node solve (the table) both compile, each in both forms (TreePlan.affine)
-AFFINE_AND_TABLE = ["_back_full", "_chain_run_states", "_group_full", "_sweep_segment"]
+# the kernels on the fused kernels' way that take ``xz``, by the forms the solves above compile: the forward sweep,
+# the run functions and the every-node back substitution in all three (an affine tree's None, a Womersley tree's
+# table for one block of frequencies, its fused tuple), the chosen sites' back substitution as None (the
+# bifurcation) and tuple (the fused sites), the backward error as the table (every node of an affine tree or of
+# one block) and tuple (the fused every-node kernel, per block)
+TUPLE_FORMS = {"_back_full": ["none", "table", "tuple"], "_back_sites": ["none", "tuple"],
+               "_backward_error": ["table", "tuple"], "_chain_run_marked": ["none", "table", "tuple"],
+               "_chain_run_scales": ["none", "table", "tuple"], "_chain_run_states": ["none", "table", "tuple"],
+               "_sweep": ["none", "table", "tuple"], "_sweep_segment": ["none", "table", "tuple"]}
+# the tabulated path's every-node group: an affine tree's form and the table's (TreePlan.affine)
+AFFINE_AND_TABLE = ["_group_full"]
 
 
 @pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
@@ -128,10 +139,8 @@ def test_every_kind_of_solve_compiles_each_kernel_once(tmp_path):
     assert lines[-1] == "checked", done.stdout
     assert all(line.startswith("forms ") for line in lines[:-1]), done.stdout
     forms = {line.split()[1]: line.split()[2:] for line in lines[:-1]}
-    assert sorted(name for name, kinds in forms.items() if "tuple" in kinds) == TWO_FORMS, done.stdout
-    for name in TWO_FORMS:
-        assert forms[name] == ["none", "table", "tuple"], (name, done.stdout)
+    assert {name: kinds for name, kinds in forms.items() if "tuple" in kinds} == TUPLE_FORMS, done.stdout
     for name in AFFINE_AND_TABLE:
         assert forms[name] == ["none", "table"], (name, done.stdout)
-    # the input-only and chosen-sites groups are solved here on affine trees only
-    assert forms["_group_input"] == forms["_group_sites"] == forms["_back_sites"] == ["none"], done.stdout
+    # the tabulated input-only and chosen-sites groups are solved here on affine trees only
+    assert forms["_group_input"] == forms["_group_sites"] == ["none"], done.stdout

@@ -1,11 +1,13 @@
-"""The input-only solve of Womersley trees with the viscous corrections formed block by block inside the compiled
-call (lineanalog.frequency.kernels.womersley) against the tabulated path it replaces.
+"""The solves of Womersley trees with the viscous corrections formed block by block inside the compiled call
+(lineanalog.frequency.kernels.womersley: input only, every node with its backward error, chosen sites) against
+the tabulated path they replace.
 
 Both make every value by the same operations in the same order: φ(α) value by value (bessel_ratio._factor_row and
 its one-piece form give each value's bits whatever its neighbours, tests/physics/test_bessel_ratio.py), the sums
 Σ R_k φ in the map's order into the same columns, and the same forward sweep reading them.  So the rounding bound
-of the difference is zero: the input impedance and the source's pressure must be equal bit for bit, at 0 Hz, in a
-short last block of lanes, on one thread group and on two.
+of the difference is zero: the input impedance, the source's pressure and, with a back substitution, every
+pressure and flow asked for (and the backward error of an every-node solve) must be equal bit for bit, at 0 Hz,
+in a short last block of lanes, on one thread group and on two.
 """
 
 import warnings
@@ -16,6 +18,7 @@ import pytest
 import lineanalog
 import lineanalog.compiled
 import lineanalog.examples
+from conftest import check_invariants
 from lineanalog.circuit.cells import CutoffWarning, build_circuit
 from lineanalog.frequency import compiled_tree
 
@@ -45,15 +48,16 @@ def _circuit(network):
 
 
 def _both(network, circuit, f, monkeypatch, outputs="input"):
-    """(fused, tabulated) solutions, and how many chunks the fused kernel solved."""
+    """(fused, tabulated) solutions, and how many chunks the fused kernels solved."""
     calls = []
-    solve = fused.womersley_input_solve
+    def counted(solve):
+        def call(*args, **kwargs):
+            calls.append(1)
+            return solve(*args, **kwargs)
+        return call
 
-    def counted(*args, **kwargs):
-        calls.append(1)
-        return solve(*args, **kwargs)
-
-    monkeypatch.setattr(fused, "womersley_input_solve", counted)
+    for name in ("womersley_input_solve", "womersley_tree_solve"):
+        monkeypatch.setattr(fused, name, counted(getattr(fused, name)))
     monkeypatch.setattr(compiled_tree, "FUSED_WOMERSLEY", True)
     a = lineanalog.solve(network, f=f, circuit=circuit, outputs=outputs)
     monkeypatch.setattr(compiled_tree, "FUSED_WOMERSLEY", False)
@@ -105,22 +109,73 @@ def test_two_thread_groups_and_several_chunks_give_the_same_bits(monkeypatch):
     reference = _bits(zin[False, None])
     for value in zin.values():
         assert np.array_equal(_bits(value), reference)
+    # every node likewise (the last chunk's one block by the tabulated path, in the same solution)
+    full = {}
+    solve_full = fused.womersley_tree_solve
+    monkeypatch.setattr(fused, "womersley_tree_solve", lambda *a, **k: calls.append(2) or solve_full(*a, **k))
+    for on in (True, False):
+        monkeypatch.setattr(compiled_tree, "FUSED_WOMERSLEY", on)
+        for chunk in (None, 48):
+            full[on, chunk] = lineanalog.solve(network, f=f, circuit=circuit, chunk_size=chunk)
+    assert calls.count(2) == 1 + 3
+    reference = full[False, None]
+    for value in full.values():
+        assert np.array_equal(_bits(value.pressure_nodes), _bits(reference.pressure_nodes))
+        assert np.array_equal(_bits(value.branch_flow), _bits(reference.branch_flow))
+    check_invariants(full[True, 48])
 
 
 def test_the_fused_kernel_is_taken_only_where_it_applies(monkeypatch):
-    """Every node, or a site other than the source, goes by the tabulated path (the fused kernel has no back
-    substitution); the input impedance alone, or with the source's pressure, by the fused kernel, from two
-    blocks of frequencies on."""
+    """Every node, a site other than the source, the input impedance alone or with the source's pressure: the
+    fused kernels from two blocks of frequencies on; one block by the tabulated path (which can split it over two
+    threads: kernels._split_forward, kernels._split_back), and a tree with a series part other than Womersley's
+    (a lumped element between two nodes) too."""
     network = lineanalog.examples.load("boileau2015-aortic-bifurcation")
     circuit = _circuit(network)
     f = np.linspace(0.0, float(np.max(network.frequencies)), 21)
-    assert _both(network, circuit, f, monkeypatch, outputs="all")[2] == 0
+    assert _both(network, circuit, f, monkeypatch, outputs="all")[2] == 1
     site = next(iter(network.terminations))  # a terminated end, not the source
-    assert _both(network, circuit, f, monkeypatch, outputs=[site])[2] == 0
+    assert _both(network, circuit, f, monkeypatch, outputs=[site])[2] == 1
     assert _both(network, circuit, f, monkeypatch, outputs=[network.source.node])[2] == 1
     assert _both(network, circuit, f, monkeypatch)[2] == 1
-    # one block of lanes: the tabulated path, which can split the sweep over two threads (kernels._split_forward)
-    assert _both(network, circuit, f[:kernels.LANES], monkeypatch)[2] == 0
+    for outputs in ("all", "input", [site]):  # one block of lanes: the tabulated path
+        assert _both(network, circuit, f[:kernels.LANES], monkeypatch, outputs=outputs)[2] == 0
+    lumped = lineanalog.examples.load("bifurcation-lumped-load")  # lossless: no Womersley map at all
+    assert _both(lumped, _circuit(lumped), f, monkeypatch, outputs="all")[2] == 0
+
+
+def _same(a, b):
+    return np.array_equal(_bits(a), _bits(b))
+
+
+@pytest.mark.parametrize("name", [name for name in WOMERSLEY_NETWORKS
+                                  if build_circuit(lineanalog.examples.load(name), 1.0).is_tree])
+def test_fused_every_node_solve_equals_the_tabulated_path_bit_for_bit(name, monkeypatch):
+    """Every node of every bundled Womersley tree, 0 Hz first, then 36 frequencies (two full blocks of lanes and a
+    short one of 5): every pressure, flow and flow sample the same bits as the tabulated path's, the solution
+    passing the invariants (Kirchhoff's laws to rounding, conservation at the junctions, passivity).  Then the
+    chosen-sites kernel at a terminated end, a vessel's middle and the source (pressures and flows)."""
+    network = lineanalog.examples.load(name)
+    circuit = _circuit(network)
+    f_max = float(np.max(network.frequencies))
+    f = np.r_[0.0, np.linspace(f_max / 36, f_max, 36)]
+    a, b, calls = _both(network, circuit, f, monkeypatch, outputs="all")
+    assert calls == 1
+    assert _same(a.pressure_nodes, b.pressure_nodes) and _same(a.branch_flow, b.branch_flow)
+    assert _same(a.flow_samples, b.flow_samples)
+    assert _same(a.input_impedance(), b.input_impedance())
+    check_invariants(a)
+    vessel = network.vessels[len(network.vessels) // 2].name
+    sites = [next(iter(network.terminations)), (vessel, 0.5 * network.vessels[len(network.vessels) // 2].length),
+             network.source.node]
+    a, b, calls = _both(network, circuit, f, monkeypatch, outputs=sites)
+    assert calls == 1
+    assert a.pressures.keys() == b.pressures.keys() and len(a.pressures) == 3 and len(a.flows) == 1
+    for key in a.pressures:
+        assert _same(a.pressures[key], b.pressures[key])
+    for key in a.flows:
+        assert _same(a.flows[key], b.flows[key])
+    assert _same(a.source_pressure, b.source_pressure) and _same(a.input_impedance(), b.input_impedance())
 
 
 def _kernel_pair(circuit, f):
@@ -140,6 +195,37 @@ def _kernel_pair(circuit, f):
     status_f = fused.womersley_input_solve(plan, omega, compiled_tree.fused_viscous_arguments(plan, omega), xy,
                                            boundary.root_mode, root, source, none, zin_f, threads=1)
     return zin_f, status_f, zin_t, status_t, plan
+
+
+def _full_pair(circuit, f, threads):
+    """(fused, tabulated) outputs of an every-node solve by the compiled kernels called directly, each as
+    (pressures, flows, input impedance, status, backward error, its row): the tabulated path's
+    ``kernels.tree_solve`` with the table, then ``kernels.backward_error``; the fused kernel with both inside."""
+    omega = 2.0 * np.pi * f
+    plan = compiled_tree.tree_plan(circuit)
+    xz, xy, _, boundary = compiled_tree._plan_tables(circuit, plan, f, omega)
+    xz = xz.copy()  # the kept buffer is reused
+    root = np.ascontiguousarray(boundary.pressure if boundary.root_mode == 1 else boundary.injection)
+    source = np.ascontiguousarray(boundary.source_admittance)
+    out = []
+    for form in ("fused", "table"):
+        p = np.empty((f.size, circuit.n_nodes), dtype=complex)
+        q = np.empty((f.size, circuit.n_branches), dtype=complex)
+        zin = np.empty(f.size, dtype=complex)
+        eta, row = np.full(f.size, np.nan), np.full(f.size, -1, dtype=np.int64)
+        if form == "table":
+            status = kernels.tree_solve(plan, omega, xz, xy, boundary.root_mode, root, source, p, q, zin, full=True,
+                                        threads=threads)
+            kernels.backward_error(plan, circuit, omega, xz, xy, boundary.root_mode, root, source, p, q, eta, row,
+                                   kernels._on_two_threads)
+        else:
+            residual = (circuit.branch_from, circuit.branch_to) + kernels.residual._node_order(
+                plan, circuit.n_nodes, circuit.n_branches, boundary.root_mode)
+            status = fused.womersley_tree_solve(plan, omega, compiled_tree.fused_viscous_arguments(plan, omega), xy,
+                                                boundary.root_mode, root, source, p, q, zin, full=True,
+                                                residual=residual, eta=eta, row=row, threads=threads)
+        out.append((p, q, zin, status, eta, row))
+    return out
 
 
 def _band_of(alpha):
@@ -196,3 +282,15 @@ def test_every_way_of_forming_the_block_factors_gives_the_tables_bits():
     assert np.array_equal(status_f, status_t)
     assert np.array_equal(_bits(zin_f), _bits(zin_t))
     assert np.all(np.isfinite(zin_f[status_f == 0])) and np.count_nonzero(status_f == 0) >= f.size - 1
+    # every node, with the back substitution's second sweep of each segment and the backward error reading the
+    # same φ, on one thread group and on two (f.size × nodes is past kernels.tree_solve's 50,000 for two)
+    assert f.size * circuit.n_nodes >= 50_000
+    for threads in (1, 2):
+        (p_f, q_f, zin_f, status_f, eta_f, row_f), (p_t, q_t, zin_t, status_t, eta_t, row_t) = _full_pair(
+            circuit, f, threads)
+        assert np.array_equal(status_f, status_t) and np.count_nonzero(status_f == 0) >= f.size - 1
+        solved = status_f == 0  # the numpy path redoes the others (their kernel values are not used)
+        for fused_value, table_value in ((p_f, p_t), (q_f, q_t), (zin_f, zin_t), (eta_f, eta_t)):
+            assert np.array_equal(_bits(fused_value[solved]), _bits(table_value[solved]))
+        assert np.array_equal(row_f[solved], row_t[solved])
+        assert np.all(np.isfinite(p_f[solved])) and np.all(eta_f[solved] < 1e-12)  # as check_invariants' bound

@@ -8,18 +8,19 @@ is either
 - a tuple ``(phi, indptr, indices, data)``: ``phi`` (2, areas × LANES) the block's Womersley factors, real
   parts of area d at lane i at ``phi[0, d LANES + i]``, imaginary at ``phi[1, d LANES + i]``, and the CSR
   Womersley map whose row ``col`` holds the terms R_k of that column
-  (:mod:`lineanalog.frequency.kernels.womersley`, input only).  The column's value Σ R_k φ is then summed in the
-  map's order from 0, for all lanes at once, as :func:`lineanalog.physics.bessel_ratio._viscous_rows` sums it
-  into the table: the same operations in the same order, so the same bits, without a table of frequencies ×
-  columns written and read back.
+  (:mod:`lineanalog.frequency.kernels.womersley`: input only, every node, chosen sites).  The column's value
+  Σ R_k φ is then summed in the map's order from 0, for all lanes at once, as
+  :func:`lineanalog.physics.bessel_ratio._viscous_rows` sums it into the table: the same operations in the same
+  order, so the same bits, without a table of frequencies × columns written and read back.
 
 or None: an affine tree (no tabulated series part, and no tabulated shunt part inside a run,
 :attr:`lineanalog.frequency.compiled_tree.TreePlan.affine`), whose kernels then never read a correction.
 
 numba picks the form by the type of ``xz`` when it compiles a kernel (:func:`_load_z`, :func:`_add_z`,
-:func:`_add_table_z`): the tabulated path's kernels compile the table's form, the same loops as before; the tuple
-is a specialisation of its own, and None one without the tabulated steps (the run functions drop them with
-numba's dead-branch pruning), the smaller compile of an affine tree's first solve (issue 24).
+:func:`_add_table_z`, and the backward error's :func:`_z_at`): the tabulated path's kernels compile the table's
+form, the same loops as before; the tuple is a specialisation of its own, and None one without the tabulated
+steps (the run functions drop them with numba's dead-branch pruning), the smaller compile of an affine tree's
+first solve (issue 24).
 """
 
 from __future__ import annotations
@@ -124,9 +125,64 @@ def _add_table_z_forms(xz, fi, col, rows, row):
     if isinstance(xz, types.NoneType):  # an affine tree: no column is ever asked for
         return lambda xz, fi, col, rows, row: None
 
-    def table(xz, fi, col, rows, row):
+    if isinstance(xz, types.Array):
+        def table(xz, fi, col, rows, row):
+            for i in range(_W):
+                z = xz[fi[i], col]
+                rows[row, i] += z.real
+                rows[row + 1, i] += z.imag
+        return table
+
+    def summed(xz, fi, col, rows, row):
+        # the sum Σ R_k φ in the map's order from 0, as _load_z's summed form (and _viscous_rows) forms it, then
+        # added: the table's form adds that same value
+        phi, indptr, indices, data = xz
+        start = indptr[col]
+        stop = indptr[col + 1]
+        if stop - start == 2:  # most columns: one pass
+            w = data[start]
+            w2 = data[start + 1]
+            d = np.uint64(indices[start]) * np.uint64(_W)
+            d2 = np.uint64(indices[start + 1]) * np.uint64(_W)
+            for i in range(_W):
+                lane = np.uint64(i)
+                rows[row, i] += (0.0 + w * phi[0, d + lane]) + w2 * phi[0, d2 + lane]
+                rows[row + 1, i] += (0.0 + w * phi[1, d + lane]) + w2 * phi[1, d2 + lane]
+            return
         for i in range(_W):
-            z = xz[fi[i], col]
-            rows[row, i] += z.real
-            rows[row + 1, i] += z.imag
-    return table
+            lane = np.uint64(i)
+            sr = 0.0
+            si = 0.0
+            for j in range(start, stop):
+                w = data[j]
+                d = np.uint64(indices[j]) * np.uint64(_W)
+                sr += w * phi[0, d + lane]
+                si += w * phi[1, d + lane]
+            rows[row, i] += sr
+            rows[row + 1, i] += si
+    return summed
+
+
+def _z_at(xz, f, f0, col):
+    """Column ``col``'s correction at frequency ``f`` of the block from ``f0`` (the backward error's, one frequency
+    at a time).  A stub: see :func:`_z_at_forms`."""
+    raise NotImplementedError("compiled only")
+
+
+@overload(_z_at, inline="always")
+def _z_at_forms(xz, f, f0, col):
+    if isinstance(xz, types.Array):
+        return lambda xz, f, f0, col: xz[f, col]
+
+    def summed(xz, f, f0, col):  # lane f − f0 of the block's φ, summed as above
+        phi, indptr, indices, data = xz
+        lane = np.uint64(f - f0)
+        sr = 0.0
+        si = 0.0
+        for j in range(indptr[col], indptr[col + 1]):
+            w = data[j]
+            d = np.uint64(indices[j]) * np.uint64(_W) + lane
+            sr += w * phi[0, d]
+            si += w * phi[1, d]
+        return complex(sr, si)
+    return summed

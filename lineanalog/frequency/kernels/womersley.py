@@ -38,13 +38,23 @@ import numba as nb
 import numpy as np
 
 from lineanalog.compiled import thread_pool
-from lineanalog.frequency.kernels.blocks import _lanes, _scratch, _workspace, block_layout
+from lineanalog.frequency.kernels.back_substitution import _back_full, _back_sites
+from lineanalog.frequency.kernels.blocks import (
+    EVERY_NODE,
+    SITES,
+    _flag_short_to_open,
+    _lanes,
+    _scratch,
+    _workspace,
+    block_layout,
+)
 from lineanalog.frequency.kernels.compilation import _KERNEL, _W
 from lineanalog.frequency.kernels.forward_sweep import _init_rows, _source, _sweep
 from lineanalog.frequency.kernels.intrinsics import _take_block
+from lineanalog.frequency.kernels.residual import _backward_error
 from lineanalog.physics.bessel_ratio import _band, _chebyshev_piece, _factor_row, _fitted, _piece_values
 
-__all__ = ["womersley_input_solve"]
+__all__ = ["womersley_input_solve", "womersley_tree_solve"]
 
 
 @nb.njit(inline="always")
@@ -349,4 +359,124 @@ def womersley_input_solve(plan, omega, viscous, xy, root_mode, root_a, root_b, o
         finally:  # the workers still write into the outputs: wait for them whatever happened here
             for future in futures:
                 future.result()
+    return status
+
+
+def _make_womersley_group(back, name):
+    """The kernel ``name`` of a thread group of a Womersley tree's solve with a back substitution (``back``:
+    :data:`~lineanalog.frequency.kernels.blocks.EVERY_NODE` or :data:`~lineanalog.frequency.kernels.blocks.SITES`,
+    a constant to numba): the group of :func:`lineanalog.frequency.kernels.blocks._make_group` with φ of the
+    block's lanes formed first (:func:`_block_factors`) and ``xz`` the tuple (φ, the Womersley map) for the
+    forward sweep, the back substitution (whose segments, swept again from their marks, read the corrections
+    again: from the same φ, still in ``phi_block[g]``) and, every node asked for, the backward error of the block's
+    frequencies (:func:`lineanalog.frequency.kernels.residual._backward_error`, which the tabulated path runs on
+    the whole chunk after the solve, reading the table).  So no table of corrections is made at all.  Each value
+    is made by the same operations in the same order as on the tabulated path: the same bits.
+
+    ``residual`` = (bf, bt, R, L, zcol, C, ycol, fixed, terms, root) in the circuit's node and branch order
+    (:func:`lineanalog.frequency.kernels.residual._node_order`); ``eta``, ``row`` the chunk's backward errors
+    (unused at chosen sites)."""
+
+    def group(g, omega, R, L, C, ppos, srow, zcol, ycol, xy, is_open, chain, stash, root_mode, root_a, root_b,
+              full, stream, order, branch, sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status,
+              ratio, state, rows_at, mark_state, mark_first, mark_end, mark_log2, sbuf, viscous, phi_block,
+              residual, eta, row, counter):
+        """The blocks of frequencies thread group ``g`` takes from ``counter``: φ of the block, then the block as
+        :func:`lineanalog.frequency.kernels.blocks._make_group`'s group solves it, with ``xz`` the tuple."""
+        radius, blood, indptr, indices, data, coefficients, real, imaginary, speed, f_sign = viscous
+        nf = omega.size
+        n_blocks = -(-nf // _W)
+        fi, om, ew, st, lam0, acc = _workspace()
+        ratio_g = ratio[g]
+        state_g = state[g]
+        marks_g = (mark_state[g], mark_first[g], mark_end[g], mark_log2[g])
+        sbuf_g = sbuf[g]
+        phi_g = phi_block[g]
+        phi_r = phi_g[0]
+        phi_i = phi_g[1]
+        xz = (phi_g, indptr, indices, data)
+        alpha = np.empty(radius.size * _W)
+        speeds = np.empty((speed.shape[1], _W))
+        flip = np.empty(_W)
+        ordered = np.empty(speed.shape[1], dtype=np.bool_)
+        runs = np.empty((radius.size * _W + 1, 3), dtype=np.int64)
+        lane_r = np.empty(radius.size * _W)
+        lane_i = np.empty(radius.size * _W)
+        bf, bt, rR, rL, rzcol, rC, rycol, fixed, terms, root = residual
+        kcl = np.zeros(rC.size, dtype=np.complex128)  # the backward error's scratch, left as zeros by each call
+        kcl_scale = np.zeros(rC.size)
+        keep = p_sel.size >= 0  # True, typed as the groups of blocks.py type theirs (not a literal)
+        while True:
+            blk = _take_block(counter)
+            if blk >= n_blocks:
+                break
+            f0 = blk * _W
+            fb = min(_W, nf - f0)
+            _lanes(f0, omega, fi, om)
+            _block_factors(fi, speed, f_sign, radius, blood, coefficients, real, imaginary, phi_r, phi_i, alpha,
+                           speeds, flip, ordered, runs, lane_r, lane_i)
+            for i in range(_W):
+                acc[i] = np.inf
+            _init_rows(state_g, rows_at, is_open, C, ycol, xy, fi, om)
+            n_marks = _sweep(ppos.size - 1, np.int64(0), np.int64(-1), keep, R, L, C, ppos, srow, zcol, xz, ycol, xy,
+                             chain, ratio_g, state_g, marks_g[0], marks_g[1], marks_g[2], marks_g[3], np.int64(0),
+                             acc, fi, om, ew, st)
+            _source(f0, omega, srow, root_mode, root_a, root_b, full, order, out_p, out_zin, status, ratio_g,
+                    state_g, lam0, acc)
+            if back == EVERY_NODE:
+                _back_full(ratio_g, state_g, srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C, zcol,
+                           xz, ycol, xy, chain, (marks_g[0], marks_g[1], marks_g[2], marks_g[3], n_marks), sbuf_g,
+                           acc, out_p, out_q, f0, fb, stream, (np.int64(1), ppos.size, n_marks - 1, lam0[:0]))
+                _flag_short_to_open(acc, status, f0, fb)
+                _backward_error(f0, f0 + fb, omega, bf, bt, rR, rL, rzcol, xz, rC, rycol, xy, fixed, terms, root,
+                                root_mode, root_a, root_b, out_p, out_q, eta, row, kcl, kcl_scale)
+            else:
+                _back_sites(ratio_g, state_g, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz, ycol, xy, chain,
+                            (marks_g[0], marks_g[1], marks_g[2], marks_g[3], n_marks), sbuf_g, acc, p_sel, p_col,
+                            q_sel, q_col, q_sign, out_p, out_q, f0, fb)
+                _flag_short_to_open(acc, status, f0, fb)
+
+    group.__name__ = group.__qualname__ = name
+    return nb.njit(cache=True, nogil=True, no_cfunc_wrapper=True)(group)
+
+
+_group_full_womersley = _make_womersley_group(EVERY_NODE, "_group_full_womersley")
+_group_sites_womersley = _make_womersley_group(SITES, "_group_sites_womersley")
+
+
+def womersley_tree_solve(plan, omega, viscous, xy, root_mode, root_a, root_b, out_p, out_q, out_zin, *, full,
+                         residual=None, eta=None, row=None, p_sel=None, q_sel=None, q_sign=None, threads=2):
+    """Every node (``full``; with the backward error of each frequency into ``eta``, ``row``, from ``residual``)
+    or chosen sites of a tree whose series corrections are Womersley's only, their rows formed per block; as
+    :func:`lineanalog.frequency.kernels.tree_solve` with ``xz`` the table of them, bit for bit, and
+    :func:`lineanalog.frequency.kernels.residual.backward_error` after it.  Returns the status array.
+
+    ``viscous`` as for :func:`womersley_input_solve`; ``residual`` the backward error's element values in the
+    circuit's order (:func:`lineanalog.frequency.kernels.residual._node_order` with the circuit's branch ends:
+    (bf, bt, R, L, zcol, C, ycol, fixed, terms, root)).  Whole blocks only: a solve of one block goes by the
+    tabulated path, which can split it over two threads (``kernels._split_back``)."""
+    from lineanalog.frequency.kernels import STREAM_BYTES, _run_groups
+
+    nf = omega.size
+    n = plan.ppos.size
+    groups = block_layout(nf, threads if nf * n >= 50_000 else 1)
+    stream = bool(full) and out_p.nbytes + out_q.nbytes > STREAM_BYTES
+    ratio, state, mark_state, mark_first, mark_end, mark_log2, sbuf = _scratch(groups, n, plan.n_state, plan.n_runs)
+    status = np.zeros(nf, dtype=np.int8)
+    p_sel = np.zeros(0, dtype=np.int64) if p_sel is None else np.asarray(p_sel, dtype=np.int64)
+    q_sel = np.zeros(0, dtype=np.int64) if q_sel is None else np.asarray(q_sel, dtype=np.int64)
+    q_sign = np.zeros(0) if q_sign is None else np.asarray(q_sign, dtype=float)
+    p_col = np.argsort(p_sel, kind="stable")
+    q_col = np.argsort(q_sel, kind="stable")
+    if not full:  # typed as the every-node group's, unused
+        eta, row = np.zeros(0), np.zeros(0, dtype=np.int64)
+        residual = (np.zeros(0, dtype=np.int64),) * 2 + (np.zeros(0),) * 2 + (np.zeros(0, dtype=np.int64),) + (
+            np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.bool_), np.zeros(0), -1)
+    phi_block = np.empty((groups, 2, viscous[0].size * _W))
+    args = (omega, plan.R, plan.L, plan.C, plan.ppos, plan.srow, plan.zcol, plan.ycol, np.ascontiguousarray(xy),
+            plan.is_open, plan.chain, plan.stash, root_mode, root_a, root_b, full, stream, plan.order, plan.branch,
+            plan.sign, p_sel[p_col], p_col, q_sel[q_col], q_col, q_sign[q_col], out_p, out_q, out_zin, status, ratio,
+            state, plan.state_position, mark_state, mark_first, mark_end, mark_log2, sbuf, tuple(viscous), phi_block,
+            tuple(residual), eta, row)
+    _run_groups(_group_full_womersley if full else _group_sites_womersley, groups, args)
     return status
