@@ -6,10 +6,10 @@ int64, or a 2-D array where another passes a 1-D one, compiles the whole kernel 
 calls (a run function costs about 3.7 s of CPU time a compile).  The solves of every kind (input impedance only,
 chosen sites, every node, and every node of one block split over two threads) must together leave at most one
 signature per kernel.  The fused Womersley kernels (:mod:`lineanalog.frequency.kernels.womersley`: input only,
-every node, chosen sites) hand the sweep, the back substitution and the backward error their corrections as a
-tuple (φ, the Womersley map) where the tabulated path hands a table, so the kernels typed by ``xz`` on their way
-(:data:`TUPLE_FORMS`) compile a second time, and only those, and only in that argument (about 13 s of a cold
-compile for the input-only kernel; sharing one sweep, branch ``wcompile``, would add its summed form to every
+every node, chosen sites) hand the sweep and the back substitution their corrections as a tuple (φ, the Womersley
+map) where the tabulated path hands a table (the backward error a block's table), so the kernels typed by ``xz`` on
+their way (:data:`TUPLE_FORMS`) compile a second time, and only those, and only in that argument (about 13 s of a
+cold compile for the input-only kernel; sharing one sweep, branch ``wcompile``, would add its summed form to every
 tree's first compile instead: benchmarks/README.md, issue 24).  An affine tree's kernels are handed ``xz`` None
 (:attr:`lineanalog.frequency.compiled_tree.TreePlan.affine`: their specialisation without the tabulated steps), a
 third form of those and a second of the tabulated every-node group (:data:`AFFINE_AND_TABLE`).
@@ -119,10 +119,10 @@ print("checked")
 # the kernels on the fused kernels' way that take ``xz``, by the forms the solves above compile: the forward sweep,
 # the run functions and the every-node back substitution in all three (an affine tree's None, a Womersley tree's
 # table for one block of frequencies, its fused tuple), the chosen sites' back substitution as None (the
-# bifurcation) and tuple (the fused sites), the backward error as the table (every node of an affine tree or of
-# one block) and tuple (the fused every-node kernel, per block)
+# bifurcation) and tuple (the fused sites); the backward error keeps its one signature (the fused every-node kernel
+# hands it a block's table, womersley._block_table, and the block's rows of the rest)
 TUPLE_FORMS = {"_back_full": ["none", "table", "tuple"], "_back_sites": ["none", "tuple"],
-               "_backward_error": ["table", "tuple"], "_chain_run_marked": ["none", "table", "tuple"],
+               "_chain_run_marked": ["none", "table", "tuple"],
                "_chain_run_scales": ["none", "table", "tuple"], "_chain_run_states": ["none", "table", "tuple"],
                "_sweep": ["none", "table", "tuple"], "_sweep_segment": ["none", "table", "tuple"]}
 # the tabulated path's every-node group: an affine tree's form and the table's (TreePlan.affine)

@@ -17,10 +17,9 @@ or None: an affine tree (no tabulated series part, and no tabulated shunt part i
 :attr:`lineanalog.frequency.compiled_tree.TreePlan.affine`), whose kernels then never read a correction.
 
 numba picks the form by the type of ``xz`` when it compiles a kernel (:func:`_load_z`, :func:`_add_z`,
-:func:`_add_table_z`, and the backward error's :func:`_z_at`): the tabulated path's kernels compile the table's
-form, the same loops as before; the tuple is a specialisation of its own, and None one without the tabulated
-steps (the run functions drop them with numba's dead-branch pruning), the smaller compile of an affine tree's
-first solve (issue 24).
+:func:`_add_table_z`): the tabulated path's kernels compile the table's form, the same loops as before; the tuple
+is a specialisation of its own, and None one without the tabulated steps (the run functions drop them with
+numba's dead-branch pruning), the smaller compile of an affine tree's first solve (issue 24).
 """
 
 from __future__ import annotations
@@ -160,29 +159,4 @@ def _add_table_z_forms(xz, fi, col, rows, row):
                 si += w * phi[1, d + lane]
             rows[row, i] += sr
             rows[row + 1, i] += si
-    return summed
-
-
-def _z_at(xz, f, f0, col):
-    """Column ``col``'s correction at frequency ``f`` of the block from ``f0`` (the backward error's, one frequency
-    at a time).  A stub: see :func:`_z_at_forms`."""
-    raise NotImplementedError("compiled only")
-
-
-@overload(_z_at, inline="always")
-def _z_at_forms(xz, f, f0, col):
-    if isinstance(xz, types.Array):
-        return lambda xz, f, f0, col: xz[f, col]
-
-    def summed(xz, f, f0, col):  # lane f − f0 of the block's φ, summed as above
-        phi, indptr, indices, data = xz
-        lane = np.uint64(f - f0)
-        sr = 0.0
-        si = 0.0
-        for j in range(indptr[col], indptr[col + 1]):
-            w = data[j]
-            d = np.uint64(indices[j]) * np.uint64(_W) + lane
-            sr += w * phi[0, d]
-            si += w * phi[1, d]
-        return complex(sr, si)
     return summed

@@ -2,15 +2,13 @@
 values as the kernels form them: what :func:`lineanalog.frequency.residual.tree_backward_error` computes from an
 assembled excitation, without one.
 
-Imports numba and :mod:`~lineanalog.frequency.kernels.corrections` only.
+Imports numba only.
 """
 
 from __future__ import annotations
 
 import numba as nb
 import numpy as np
-
-from lineanalog.frequency.kernels.corrections import _z_at
 
 _TINY = float(np.finfo(float).tiny)
 
@@ -55,7 +53,7 @@ def _backward_error(f_start, f_stop, omega, bf, bt, R, L, zcol, xz, C, ycol, xy,
             pc = pressure[f, c]
             z = complex(R[b], w * L[b])
             if zcol[b] >= 0:
-                z += _z_at(xz, f, f_start, zcol[b])  # the table's entry, or (the fused kernel) φ's sum at lane f − f0
+                z += xz[f, zcol[b]]
             aq = _mag(q)
             value = _worse(pa - pc - z * q, _mag(pa) + _mag(pc) + _mag(z) * aq, 3.0, worst)
             if value >= 0.0 or value != value:  # the worst so far, or NaN

@@ -362,16 +362,54 @@ def womersley_input_solve(plan, omega, viscous, xy, root_mode, root_a, root_b, o
     return status
 
 
+@nb.njit(**_KERNEL)
+def _block_table(phi, indptr, indices, data, out):
+    """The block's corrections as a table of its own, lane i's row ``out[i]`` (LANES, columns): each column's
+    Σ R_k φ summed from the block's φ in the map's order from 0, as
+    :func:`lineanalog.physics.bessel_ratio._viscous_rows` sums the chunk's table (the same bits), for the backward
+    error of the block's frequencies (:func:`lineanalog.frequency.kernels.residual._backward_error`, its table form).
+
+    Why a table here, where the sweep and the back substitution sum from φ as they go: the backward error takes
+    one frequency at a time and every branch in the circuit's order, so summed from φ each branch's terms are
+    2–4 cache lines of φ apart for one value, where the table's row is read in sequence.  Summed from φ there, the
+    55-artery tree's backward error took 57 ms of CPU time at 1000 frequencies against 40 from the chunk's table
+    (load 3, 2026-12-24); this table is a quarter of a MB per thread group, in the cache while it is read."""
+    for col in range(indptr.size - 1):
+        start = indptr[col]
+        stop = indptr[col + 1]
+        if stop - start == 2:  # most columns: one pass over the lanes
+            w = data[start]
+            w2 = data[start + 1]
+            d = np.uint64(indices[start]) * np.uint64(_W)
+            d2 = np.uint64(indices[start + 1]) * np.uint64(_W)
+            for i in range(_W):
+                lane = np.uint64(i)
+                out[i, col] = complex((0.0 + w * phi[0, d + lane]) + w2 * phi[0, d2 + lane],
+                                      (0.0 + w * phi[1, d + lane]) + w2 * phi[1, d2 + lane])
+            continue
+        for i in range(_W):
+            lane = np.uint64(i)
+            sr = 0.0
+            si = 0.0
+            for j in range(start, stop):
+                w = data[j]
+                d = np.uint64(indices[j]) * np.uint64(_W) + lane
+                sr += w * phi[0, d]
+                si += w * phi[1, d]
+            out[i, col] = complex(sr, si)
+
+
 def _make_womersley_group(back, name):
     """The kernel ``name`` of a thread group of a Womersley tree's solve with a back substitution (``back``:
     :data:`~lineanalog.frequency.kernels.blocks.EVERY_NODE` or :data:`~lineanalog.frequency.kernels.blocks.SITES`,
     a constant to numba): the group of :func:`lineanalog.frequency.kernels.blocks._make_group` with φ of the
     block's lanes formed first (:func:`_block_factors`) and ``xz`` the tuple (φ, the Womersley map) for the
-    forward sweep, the back substitution (whose segments, swept again from their marks, read the corrections
-    again: from the same φ, still in ``phi_block[g]``) and, every node asked for, the backward error of the block's
-    frequencies (:func:`lineanalog.frequency.kernels.residual._backward_error`, which the tabulated path runs on
-    the whole chunk after the solve, reading the table).  So no table of corrections is made at all.  Each value
-    is made by the same operations in the same order as on the tabulated path: the same bits.
+    forward sweep and the back substitution (whose segments, swept again from their marks, read the corrections
+    again: from the same φ, still in ``phi_block[g]``); every node asked for, then the backward error of the
+    block's frequencies (:func:`lineanalog.frequency.kernels.residual._backward_error`, which the tabulated path
+    runs on the whole chunk after the solve, reading the chunk's table), from the block's own small table of the
+    corrections (:func:`_block_table`).  So no table of corrections per chunk is made.  Each value is made by the
+    same operations in the same order as on the tabulated path: the same bits.
 
     ``residual`` = (bf, bt, R, L, zcol, C, ycol, fixed, terms, root) in the circuit's node and branch order
     (:func:`lineanalog.frequency.kernels.residual._node_order`); ``eta``, ``row`` the chunk's backward errors
@@ -405,6 +443,7 @@ def _make_womersley_group(back, name):
         bf, bt, rR, rL, rzcol, rC, rycol, fixed, terms, root = residual
         kcl = np.zeros(rC.size, dtype=np.complex128)  # the backward error's scratch, left as zeros by each call
         kcl_scale = np.zeros(rC.size)
+        table = np.empty((_W, indptr.size - 1), dtype=np.complex128)  # the block's corrections, for the error
         keep = p_sel.size >= 0  # True, typed as the groups of blocks.py type theirs (not a literal)
         while True:
             blk = _take_block(counter)
@@ -428,8 +467,11 @@ def _make_womersley_group(back, name):
                            xz, ycol, xy, chain, (marks_g[0], marks_g[1], marks_g[2], marks_g[3], n_marks), sbuf_g,
                            acc, out_p, out_q, f0, fb, stream, (np.int64(1), ppos.size, n_marks - 1, lam0[:0]))
                 _flag_short_to_open(acc, status, f0, fb)
-                _backward_error(f0, f0 + fb, omega, bf, bt, rR, rL, rzcol, xz, rC, rycol, xy, fixed, terms, root,
-                                root_mode, root_a, root_b, out_p, out_q, eta, row, kcl, kcl_scale)
+                _block_table(phi_g, indptr, indices, data, table)
+                end = f0 + fb
+                _backward_error(np.int64(0), np.int64(fb), omega[f0:end], bf, bt, rR, rL, rzcol, table, rC, rycol,
+                                xy[f0:end], fixed, terms, root, root_mode, root_a[f0:end], root_b[f0:end],
+                                out_p[f0:end], out_q[f0:end], eta[f0:end], row[f0:end], kcl, kcl_scale)
             else:
                 _back_sites(ratio_g, state_g, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz, ycol, xy, chain,
                             (marks_g[0], marks_g[1], marks_g[2], marks_g[3], n_marks), sbuf_g, acc, p_sel, p_col,
