@@ -8,9 +8,10 @@ to about N cells of one length first, as ``bundled_speed.py --cells`` does, defa
 :func:`lineanalog.solve` of both at F = 81 and 1000 frequencies, every node and ``outputs="input"``: medians of
 ``--repeats`` solves in ``--rounds`` rounds that interleave all the cases, the median of the rounds kept, in wall
 clock and in the process's CPU time (both threads; on a loaded machine the steadier of the two).  It prints
-Womersley ÷ lossless per case, the issue's target being ≤ 2; input only both as solved (on trees the corrections
-formed inside the compiled sweep from φ per area and block, :mod:`lineanalog.frequency.kernels.womersley`) and by
-the tabulated path (``compiled_tree.FUSED_WOMERSLEY = False``).
+Womersley ÷ lossless per case, the issue's target being ≤ 2; every node and input only both as solved (on trees
+the corrections formed inside the compiled kernels from φ per area and block,
+:mod:`lineanalog.frequency.kernels.womersley`) and by the tabulated path (``compiled_tree.FUSED_WOMERSLEY =
+False``).
 
 For tree circuits it then takes the tabulated path's Womersley input-only solve apart, one thread's CPU time, best
 of ``--repeats``: φ and
@@ -180,13 +181,16 @@ def main(argv=None) -> int:
                 warm(network, f, c)
             cases.append(dict(network=name, nodes=circuit.n_nodes, cells=circuit.n_cells, frequencies=count,
                               loops=circuit.n_branches - circuit.n_nodes + 1, _f=f, _forms=circuits))
-    # "tabulated": input only by the tabulated path (Womersley's corrections formed before the solve), for comparison
-    columns = {"all": {}, "input": dict(outputs="input"), "tabulated": dict(outputs="input")}
+    # "tabulated", "all_tabulated": input only and every node by the tabulated path (Womersley's corrections formed
+    # before the solve), for comparison
+    columns = {"all": {}, "input": dict(outputs="input"), "tabulated": dict(outputs="input"), "all_tabulated": {}}
 
     def timings(case):
         for form, (network, c) in case["_forms"].items():
             for key, options in columns.items():
-                def one(n=network, c=c, o=options, f=case["_f"], fused=key != "tabulated"):
+                fused = not key.endswith("tabulated")
+
+                def one(n=network, c=c, o=options, f=case["_f"], fused=fused):
                     compiled_tree.FUSED_WOMERSLEY = fused
                     return lineanalog.solve(n, f=f, circuit=c, **o)
 
@@ -204,12 +208,16 @@ def main(argv=None) -> int:
         for key in columns:
             row[f"ratio_{key}"] = row[f"womersley_{key}_s"] / row[f"lossless_{key}_s"]
             row[f"ratio_{key}_cpu"] = row[f"womersley_{key}_cpu_s"] / row[f"lossless_{key}_cpu_s"]
+        all_tabulated = row["womersley_all_tabulated_s"] / row["lossless_all_s"]
+        all_tabulated_cpu = row["womersley_all_tabulated_cpu_s"] / row["lossless_all_cpu_s"]
         print(f"{row['network']:34s} N={row['nodes']:5d} loops={row['loops']} F={row['frequencies']:4d}  "
               f"all nodes {1e3 * row['womersley_all_s']:8.2f} / {1e3 * row['lossless_all_s']:7.2f} ms "
-              f"x{row['ratio_all']:.2f}   input {1e3 * row['womersley_input_s']:7.2f} / "
+              f"x{row['ratio_all']:.2f} (tabulated x{all_tabulated:.2f})   "
+              f"input {1e3 * row['womersley_input_s']:7.2f} / "
               f"{1e3 * row['lossless_input_s']:6.2f} ms x{row['ratio_input']:.2f} (tabulated "
               f"x{row['womersley_tabulated_s'] / row['lossless_input_s']:.2f})   "
-              f"(CPU time: x{row['ratio_all_cpu']:.2f}, x{row['ratio_input_cpu']:.2f}, tabulated "
+              f"(CPU time: x{row['ratio_all_cpu']:.2f} (tabulated x{all_tabulated_cpu:.2f}), "
+              f"x{row['ratio_input_cpu']:.2f}, tabulated "
               f"x{row['womersley_tabulated_cpu_s'] / row['lossless_input_cpu_s']:.2f})", flush=True)
         circuit = case["_forms"]["womersley"][1]
         if not args.no_parts and circuit.is_tree:
