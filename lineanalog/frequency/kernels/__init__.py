@@ -82,8 +82,8 @@ The modules, each importing only those before it:
 
 May import :mod:`lineanalog.errors`, :mod:`lineanalog.compiled` and :mod:`lineanalog.frequency.memory`, numpy,
 numba and llvmlite; nothing else of lineanalog.  One module beside them is not imported here:
-:mod:`~lineanalog.frequency.kernels.womersley`, the input-only sweep of Womersley trees with the corrections
-formed per block, which calls :mod:`lineanalog.physics.bessel_ratio`'s compiled rows (loaded by
+:mod:`~lineanalog.frequency.kernels.womersley`, the solves of Womersley trees (input only, every node, chosen sites)
+with the corrections formed per block, which calls :mod:`lineanalog.physics.bessel_ratio`'s compiled rows (loaded by
 :func:`lineanalog.frequency.compiled_tree.fused_kernel` when a solve needs it).
 """
 

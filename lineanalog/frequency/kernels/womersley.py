@@ -1,5 +1,5 @@
-"""The input impedance of a Womersley tree with Womersley's viscous corrections formed inside the compiled sweep,
-so that no table of them per frequency and branch is made.
+"""The solves of a Womersley tree (the input impedance, every node, chosen sites) with Womersley's viscous
+corrections formed inside the compiled kernels, so that no table of them per frequency and branch is made.
 
 The tree path (:func:`lineanalog.frequency.compiled_tree._plan_tables`) tabulates xz[f, column] = Σ R_k φ(α_k)
 for every frequency of a chunk (:func:`lineanalog.physics.bessel_ratio.add_viscous_corrections`), then the
@@ -14,10 +14,19 @@ handed the tuple (φ, the Womersley map) instead of a table: each position's Σ 
 area, 16 values in each plane of the block's φ); a tapered vessel has one per cell.
 
 Every value is made by the same operations in the same order as on the tabulated path (φ value by value, the
-sums Σ R_k φ in the map's order from 0, the sweep unchanged), so the input impedance is bit for bit the same; the
-tests compare the two on every bundled Womersley network and on frequencies that take every branch of
-:func:`_block_factors`.  Used for input-only solves of trees whose only tabulated series parts are Womersley's
+sums Σ R_k φ in the map's order from 0, the sweep unchanged), so the input impedance, the pressures and flows
+and the backward error are bit for bit the same; the tests compare the two on every bundled Womersley network and
+on frequencies that take every branch of :func:`_block_factors`.  Used for solves of more than one block of
+frequencies of trees whose only tabulated series parts are Womersley's
 (:func:`lineanalog.frequency.compiled_tree.fused_kernel`).
+
+With a back substitution (every node, chosen sites: :func:`womersley_tree_solve`) the block's φ stays in place
+while the block is substituted back: the segments of the runs are swept again from their marks and each step
+outside them forms its z again, both summing from the same φ (:func:`_make_womersley_group`).  Every node asked
+for, the backward error of the block's frequencies follows in the same kernel, from a small table of the block's
+corrections (:func:`_block_table`), where the tabulated path runs it over the whole chunk after the solve.  The
+55-artery tree at 1000 frequencies (bundled cells, one thread, CPU, load 3): the tabulated path's table 20 ms,
+elimination 24 ms and backward error 35 ms, 79 in all, against 68 for this kernel.
 
 What is left is φ itself: about 64 floating-point operations a value (the two series of degree 15 in powers of
 x, :func:`lineanalog.physics.bessel_ratio._powers_sum`, without fused multiply-adds, which would change its
