@@ -265,15 +265,19 @@ def test_a_family_stamp_hashes_every_file_of_the_kernels_cache_stamp():
 
 
 def test_a_womersley_tree_needs_the_womersley_kinds_too():
-    """The tree path's cold check asks for φ's kernels only where the circuit has Womersley cells."""
+    """The tree path's cold check asks for φ's kernels only where the circuit has Womersley cells: φ summed into
+    the table for one block of frequencies, the fused every-node kernel (φ per block) for more."""
     import lineanalog
     from lineanalog.circuit.cells import build_circuit
-    from lineanalog.frequency.solver import solve_kinds
+    from lineanalog.frequency.solver import BLOCK, solve_kinds
 
-    for name, expected in (("stergiopulos1992-55", ("tree", "womersley-cells")), ("bifurcation", ("tree-affine",))):
+    for name, count, expected in (("stergiopulos1992-55", None, ("womersley-fused-tree",)),
+                                  ("stergiopulos1992-55", BLOCK, ("tree", "womersley-cells")),
+                                  ("bifurcation", None, ("tree-affine",))):
         network = lineanalog.examples.load(name)
         circuit = build_circuit(network, float(network.frequencies.max()))
-        assert solve_kinds(circuit, network.frequencies.size) == expected, name
+        assert network.frequencies.size > BLOCK
+        assert solve_kinds(circuit, count or network.frequencies.size) == expected, name
 
 
 def test_another_target_processor_is_another_key(monkeypatch):

@@ -157,6 +157,8 @@ def test_only_affine_trees_take_the_specialisation(tree, affine, monkeypatch):
     network = three_vessels(**tree)
     assert _plan(network).affine is affine
     f = np.linspace(0.0, 20.0, 21)
+    # the Womersley tree by the tabulated path (the fused kernels are compared with it in test_womersley_fused.py)
+    monkeypatch.setattr(compiled_tree, "FUSED_WOMERSLEY", False)
     (a, b), kinds = _solve_both(network, f, monkeypatch)
     assert kinds == ([None, np.ndarray] if affine else [np.ndarray, np.ndarray])
     _assert_same_bits(a, b)
