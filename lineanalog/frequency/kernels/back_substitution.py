@@ -103,10 +103,15 @@ def _keep_pressure(bs, ratio, k):
 TILE = 32  # nodes per tile of the outputs in _back_full: 2 × 16 lanes × 32 × 16 B = 16 KiB, inside L1
 
 
-@nb.njit(inline="always")
+@nb.njit(**_HELPER)
 def _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, stream):
     """Write ``count`` consecutive nodes (from ``node0``) and branches (from ``branch0``) of the tile to the
-    outputs, one contiguous run per frequency row; with ``stream``, by non-temporal stores."""
+    outputs, one contiguous run per frequency row; with ``stream``, by non-temporal stores.
+
+    A helper compiled once (LLVM inlines it at each of :func:`_back_full`'s three calls: no call is left in its
+    machine code), not an ``inline="always"`` one: so inlined, numba typed and lowered it, both forms of its
+    stores, at every call, about 2 s of the first every-node solve's compile (benchmarks/README.md, issue 24).
+    The stores are the same, and so are the outputs, bit for bit."""
     for i in range(fb):
         if stream:
             for t in range(count):

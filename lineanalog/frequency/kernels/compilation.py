@@ -44,17 +44,18 @@ def _noalias_option() -> dict:
 # the kernels that run without reference counting (see _forward) and whose array arguments never overlap
 _KERNEL = dict(cache=True, nogil=True, error_model="numpy", _nrt=False, no_cfunc_wrapper=True, **_noalias_option())
 # The small helpers of the tree kernels (_keep_state, _affine_step, _back_lanes, _back_start, _carry_from,
-# _keep_pressure, _gather_sites, _lanes, _flag_short_to_open): each compiled once per signature and linked into
-# its callers, where LLVM inlines it (checked in the compiled kernels' LLVM: no call to one is left inside a loop
-# over positions; _lanes and _flag_short_to_open stay calls, once a block), without reference counting and without
-# the CPython and C wrappers numba would otherwise build for each: they are never called from Python, where
-# calling one would crash (a kernel's ``py_func`` run in Python calls its helpers so: the loop and residual
-# kernels' tests do, and their helpers keep inline="always").  As inline="always" each had been typed and lowered
-# again at every call site.  The rest stay inline="always": compiled apart, the lane-loop steps (_chain_lanes,
-# _chain_affine_group, _chain_affine, _eliminate, _back_step, _back_state_lanes, _flush_tile) were left as calls
-# in the runs and the back substitution by LLVM (every-node solves 1.25-1.5x slower), and with the run-ahead
-# tests (_affine_run_ahead, _tabulated_run_ahead) and intrinsics' power-of-two helpers apart the 55-artery
-# Womersley tree's sweep took 1.3x as long (benchmarks/README.md, issue 24).
+# _keep_pressure, _gather_sites, _lanes, _flag_short_to_open, _flush_tile): each compiled once per signature and
+# linked into its callers, where LLVM inlines it (checked in the compiled kernels' LLVM: no call to one is left
+# inside a loop over positions, nor to _flush_tile in _back_full; _lanes and _flag_short_to_open stay calls, once
+# a block), without reference counting and without the CPython and C wrappers numba would otherwise build for
+# each: they are never called from Python, where calling one would crash (a kernel's ``py_func`` run in Python
+# calls its helpers so: the loop and residual kernels' tests do, and their helpers keep inline="always").  As
+# inline="always" each had been typed and lowered again at every call site (_flush_tile, three sites: about 2 s of
+# the first every-node solve).  The rest stay inline="always": compiled apart, the lane-loop steps (_chain_lanes,
+# _chain_affine_group, _chain_affine, _eliminate, _back_step, _back_state_lanes) were left as calls in the runs
+# and the back substitution by LLVM (every-node solves 1.25-1.5x slower), and with the run-ahead tests
+# (_affine_run_ahead, _tabulated_run_ahead) and intrinsics' power-of-two helpers apart the 55-artery Womersley
+# tree's sweep took 1.3x as long (benchmarks/README.md, issue 24).
 _HELPER = dict(nogil=True, error_model="numpy", _nrt=False, no_cpython_wrapper=True, no_cfunc_wrapper=True,
                **_noalias_option())
 # The kernels that only other kernels call (the run functions, _chain_run_marked, _sweep_segment,
