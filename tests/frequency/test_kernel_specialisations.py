@@ -115,7 +115,7 @@ print("checked")
 TWO_FORMS = ["_chain_run_marked", "_chain_run_scales", "_sweep"]
 # the kernels that an affine tree's solves (the bifurcation, the long tube: xz None) and a Womersley tree's every-
 # node solve (the table) both compile, each in both forms (TreePlan.affine)
-AFFINE_AND_TABLE = ["_back_full", "_chain_run_states", "_group_full", "_sweep_segment"]
+AFFINE_AND_TABLE = ["_chain_run_states", "_group_full", "_sweep_segment"]
 
 
 @pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
@@ -135,3 +135,6 @@ def test_every_kind_of_solve_compiles_each_kernel_once(tmp_path):
         assert forms[name] == ["none", "table"], (name, done.stdout)
     # the input-only and chosen-sites groups are solved here on affine trees only
     assert forms["_group_input"] == forms["_group_sites"] == forms["_back_sites"] == ["none"], done.stdout
+    # the every-node group inlines the back substitution (back_substitution._back_full_inlined): the kernel itself
+    # is compiled only for the block split over two threads, here the long tube's (affine)
+    assert forms["_back_full"] == ["none"] and forms["_back_full_inlined"] == [], done.stdout

@@ -300,6 +300,17 @@ def _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, f
         _store_fence()
 
 
+# _back_full as the every-node thread group (blocks._group_full) calls it: inlined there by numba, so that its
+# code is optimised and turned into machine code once, in the group's library.  Called as a kernel of its own,
+# numba had optimised _back_full (and everything it calls) in its own library, built its CPython wrapper, and then
+# linked and optimised it all again, and generated its machine code again, in the group's: about 2 s of the
+# ladder's first every-node solve (1e3 cells, 100 f; benchmarks/README.md, issue 24).  The kernel itself is still
+# the one Python calls for a block split over two threads (_split_back), compiled only there.  It keeps numba's
+# reference counting and has no division, so the group's options do not change a statement of it; the numbers
+# are the same, bit for bit.
+_back_full_inlined = nb.njit(inline="always")(_back_full.py_func)
+
+
 @nb.njit(**_HELPER)
 def _gather_sites(bs, tile_q, k, p_sel, p_col, q_sel, q_col, q_sign, cursor, out_p, out_q, f0, fb):
     """The sites at position k, whose P is in ``bs`` and Q in ``tile_q[0]``: ``p_sel`` and ``q_sel`` are sorted,

@@ -17,7 +17,7 @@ import numba as nb
 import numpy as np
 
 from lineanalog.frequency import memory
-from lineanalog.frequency.kernels.back_substitution import _back_full, _back_sites
+from lineanalog.frequency.kernels.back_substitution import _back_full_inlined, _back_sites
 from lineanalog.frequency.kernels.chain_runs import SEGMENT, STATE_ROWS, STATES_WIDTH
 from lineanalog.frequency.kernels.compilation import _HELPER, _W
 from lineanalog.frequency.kernels.forward_sweep import ELIMINATE_ROWS, _init_rows, _source, _sweep
@@ -72,8 +72,8 @@ def _make_group(back, name):
         """The blocks of frequencies f0 … f0 + LANES − 1 (the last one repeated past the end) that thread group
         ``g`` takes from ``counter`` (:func:`_take_block`), with one scratch for all: forward sweep and source
         (the three calls of :func:`~lineanalog.frequency.kernels.forward_sweep._forward`), then the back
-        substitution (:func:`_back_full` or :func:`_back_sites`) where a site other than the source is asked for
-        (the source's own pressure is in row 0 once the source is solved).
+        substitution (:func:`_back_full`, inlined here: see ``_back_full_inlined``, or :func:`_back_sites`) where a
+        site other than the source is asked for (the source's own pressure is in row 0 once the source is solved).
 
         Blocks are taken one at a time rather than as a fixed share: a worker starts 20–50 µs after the calling
         thread (its wake-up), and either vCPU of these machines can lose tens of µs to the host at any time; a
@@ -108,9 +108,10 @@ def _make_group(back, name):
                     for i in range(fb):
                         out_p[f0 + i, p_col[j]] = complex(ratio_g[0, i], ratio_g[0, _W + i])
             elif back == EVERY_NODE:  # --- back substitution from the source outwards
-                _back_full(ratio_g, state_g, srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C, zcol,
-                           xz, ycol, xy, chain, (marks_g[0], marks_g[1], marks_g[2], marks_g[3], n_marks), sbuf_g,
-                           acc, out_p, out_q, f0, fb, stream, (np.int64(1), ppos.size, n_marks - 1, lam0[:0]))
+                _back_full_inlined(ratio_g, state_g, srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C,
+                                   zcol, xz, ycol, xy, chain, (marks_g[0], marks_g[1], marks_g[2], marks_g[3], n_marks),
+                                   sbuf_g, acc, out_p, out_q, f0, fb, stream,
+                                   (np.int64(1), ppos.size, n_marks - 1, lam0[:0]))
                 _flag_short_to_open(acc, status, f0, fb)
             else:
                 _back_sites(ratio_g, state_g, srow, lam0, ppos, stash, om, fi, R, L, C, zcol, xz, ycol, xy, chain,
