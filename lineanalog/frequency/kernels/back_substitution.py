@@ -110,7 +110,7 @@ def _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, str
 
     A helper compiled once (LLVM inlines it at each of :func:`_back_full`'s three calls: no call is left in its
     machine code), not an ``inline="always"`` one: so inlined, numba typed and lowered it, both forms of its
-    stores, at every call, about 2 s of the first every-node solve's compile (benchmarks/README.md, issue 24).
+    stores, at every call, 1–1.7 s of the first every-node solve's compile (benchmarks/README.md, issue 24).
     The stores are the same, and so are the outputs, bit for bit."""
     for i in range(fb):
         if stream:
@@ -303,7 +303,7 @@ def _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, f
 # _back_full as the every-node thread group (blocks._group_full) calls it: inlined there by numba, so that its
 # code is optimised and turned into machine code once, in the group's library.  Called as a kernel of its own,
 # numba had optimised _back_full (and everything it calls) in its own library, built its CPython wrapper, and then
-# linked and optimised it all again, and generated its machine code again, in the group's: about 2 s of the
+# linked and optimised it all again, and generated its machine code again, in the group's: about 1 s of the
 # ladder's first every-node solve (1e3 cells, 100 f; benchmarks/README.md, issue 24).  The kernel itself is still
 # the one Python calls for a block split over two threads (_split_back), compiled only there.  It keeps numba's
 # reference counting and has no division, so the group's options do not change a statement of it; the numbers

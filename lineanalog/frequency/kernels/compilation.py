@@ -50,7 +50,7 @@ _KERNEL = dict(cache=True, nogil=True, error_model="numpy", _nrt=False, no_cfunc
 # a block), without reference counting and without the CPython and C wrappers numba would otherwise build for
 # each: they are never called from Python, where calling one would crash (a kernel's ``py_func`` run in Python
 # calls its helpers so: the loop and residual kernels' tests do, and their helpers keep inline="always").  As
-# inline="always" each had been typed and lowered again at every call site (_flush_tile, three sites: about 2 s of
+# inline="always" each had been typed and lowered again at every call site (_flush_tile, three sites: 1–1.7 s of
 # the first every-node solve).  The rest stay inline="always": compiled apart, the lane-loop steps (_chain_lanes,
 # _chain_affine_group, _chain_affine, _eliminate, _back_step, _back_state_lanes) were left as calls in the runs
 # and the back substitution by LLVM (every-node solves 1.25-1.5x slower), and with the run-ahead tests
