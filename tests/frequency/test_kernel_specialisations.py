@@ -116,12 +116,13 @@ for module, name, value in kernels_seen.values():
 print("checked")
 """
 
-# the kernels on the fused kernels' way that take ``xz``, by the forms the solves above compile: the forward sweep,
-# the run functions and the every-node back substitution in all three (an affine tree's None, a Womersley tree's
-# table for one block of frequencies, its fused tuple), the chosen sites' back substitution as None (the
-# bifurcation) and tuple (the fused sites); the backward error keeps its one signature (the fused every-node kernel
-# hands it a block's table, womersley._block_table, and the block's rows of the rest)
-TUPLE_FORMS = {"_back_full": ["none", "table", "tuple"], "_back_sites": ["none", "tuple"],
+# the kernels on the fused kernels' way that take ``xz``, by the forms the solves above compile: the forward sweep
+# and the run functions in all three (an affine tree's None, a Womersley tree's table for one block of frequencies,
+# its fused tuple), the chosen sites' back substitution as None (the bifurcation) and tuple (the fused sites); the
+# every-node back substitution is inlined in both every-node groups (back_substitution._back_full_inlined); the
+# backward error keeps its one signature (the fused every-node kernel hands it a block's table,
+# womersley._block_table, and the block's rows of the rest)
+TUPLE_FORMS = {"_back_sites": ["none", "tuple"],
                "_chain_run_marked": ["none", "table", "tuple"],
                "_chain_run_scales": ["none", "table", "tuple"], "_chain_run_states": ["none", "table", "tuple"],
                "_sweep": ["none", "table", "tuple"], "_sweep_segment": ["none", "table", "tuple"]}
@@ -144,3 +145,6 @@ def test_every_kind_of_solve_compiles_each_kernel_once(tmp_path):
         assert forms[name] == ["none", "table"], (name, done.stdout)
     # the tabulated input-only and chosen-sites groups are solved here on affine trees only
     assert forms["_group_input"] == forms["_group_sites"] == ["none"], done.stdout
+    # both every-node groups inline the back substitution (back_substitution._back_full_inlined): the kernel itself
+    # is compiled only for the block split over two threads, here the long tube's (affine)
+    assert forms["_back_full"] == ["none"] and forms["_back_full_inlined"] == [], done.stdout

@@ -103,10 +103,15 @@ def _keep_pressure(bs, ratio, k):
 TILE = 32  # nodes per tile of the outputs in _back_full: 2 × 16 lanes × 32 × 16 B = 16 KiB, inside L1
 
 
-@nb.njit(inline="always")
+@nb.njit(**_HELPER)
 def _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, stream):
     """Write ``count`` consecutive nodes (from ``node0``) and branches (from ``branch0``) of the tile to the
-    outputs, one contiguous run per frequency row; with ``stream``, by non-temporal stores."""
+    outputs, one contiguous run per frequency row; with ``stream``, by non-temporal stores.
+
+    A helper compiled once (LLVM inlines it at each of :func:`_back_full`'s three calls: no call is left in its
+    machine code), not an ``inline="always"`` one: so inlined, numba typed and lowered it, both forms of its
+    stores, at every call, 1–1.7 s of the first every-node solve's compile (benchmarks/README.md, issue 24).
+    The stores are the same, and so are the outputs, bit for bit."""
     for i in range(fb):
         if stream:
             for t in range(count):
@@ -293,6 +298,17 @@ def _back_full(ratio, state, srow, lam0, ppos, stash, order, branch, sign, om, f
         _flush_tile(tile_p, tile_q, count, node0, branch0, out_p, out_q, f0, fb, stream)
     if stream:
         _store_fence()
+
+
+# _back_full as the every-node thread group (blocks._group_full) calls it: inlined there by numba, so that its
+# code is optimised and turned into machine code once, in the group's library.  Called as a kernel of its own,
+# numba had optimised _back_full (and everything it calls) in its own library, built its CPython wrapper, and then
+# linked and optimised it all again, and generated its machine code again, in the group's: about 1 s of the
+# ladder's first every-node solve (1e3 cells, 100 f; benchmarks/README.md, issue 24).  The kernel itself is still
+# the one Python calls for a block split over two threads (_split_back), compiled only there.  It keeps numba's
+# reference counting and has no division, so the group's options do not change a statement of it; the numbers
+# are the same, bit for bit.
+_back_full_inlined = nb.njit(inline="always")(_back_full.py_func)
 
 
 @nb.njit(**_HELPER)

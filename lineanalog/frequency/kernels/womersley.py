@@ -47,7 +47,7 @@ import numba as nb
 import numpy as np
 
 from lineanalog.compiled import thread_pool
-from lineanalog.frequency.kernels.back_substitution import _back_full, _back_sites
+from lineanalog.frequency.kernels.back_substitution import _back_full_inlined, _back_sites
 from lineanalog.frequency.kernels.blocks import (
     EVERY_NODE,
     SITES,
@@ -472,9 +472,10 @@ def _make_womersley_group(back, name):
             _source(f0, omega, srow, root_mode, root_a, root_b, full, order, out_p, out_zin, status, ratio_g,
                     state_g, lam0, acc)
             if back == EVERY_NODE:
-                _back_full(ratio_g, state_g, srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C, zcol,
-                           xz, ycol, xy, chain, (marks_g[0], marks_g[1], marks_g[2], marks_g[3], n_marks), sbuf_g,
-                           acc, out_p, out_q, f0, fb, stream, (np.int64(1), ppos.size, n_marks - 1, lam0[:0]))
+                _back_full_inlined(ratio_g, state_g, srow, lam0, ppos, stash, order, branch, sign, om, fi, R, L, C,
+                                   zcol, xz, ycol, xy, chain,
+                                   (marks_g[0], marks_g[1], marks_g[2], marks_g[3], n_marks), sbuf_g, acc, out_p,
+                                   out_q, f0, fb, stream, (np.int64(1), ppos.size, n_marks - 1, lam0[:0]))
                 _flag_short_to_open(acc, status, f0, fb)
                 _block_table(phi_g, indptr, indices, data, table)
                 end = f0 + fb
