@@ -396,22 +396,12 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
     """
     nf = omega.size
     n = plan.ppos.size
-    groups = block_layout(nf, threads if nf * n >= 50_000 else 1)
-    # outputs far larger than the caches go by non-temporal stores (N = 1e4, F = 1000: 52 → 44 ms; smaller ones
-    # stay cached for what reads them next, e.g. the flow samples)
-    stream = bool(full) and out_p.nbytes + out_q.nbytes > STREAM_BYTES
-    ratio, state, mark_state, mark_first, mark_end, mark_log2, sbuf = _scratch(groups, n, plan.n_state,
-                                                                               plan.n_runs)
-    status = np.zeros(nf, dtype=np.int8)
-    # the sites in the order of their positions, which the back substitution meets in increasing order
-    p_sel = np.zeros(0, dtype=np.int64) if p_sel is None else np.asarray(p_sel, dtype=np.int64)
-    q_sel = np.zeros(0, dtype=np.int64) if q_sel is None else np.asarray(q_sel, dtype=np.int64)
-    q_sign = np.zeros(0) if q_sign is None else np.asarray(q_sign, dtype=float)
-    p_col = np.argsort(p_sel, kind="stable")
-    q_col = np.argsort(q_sel, kind="stable")
+    groups, stream, scratch, status, sites = _group_setup(plan, nf, full, out_p, out_q, threads, p_sel, q_sel, q_sign)
+    ratio, state, mark_state, mark_first, mark_end, mark_log2, sbuf = scratch
+    p_sel, p_col, q_sel, q_col, q_sign = sites
     args = (omega, plan.R, plan.L, plan.C, plan.ppos, plan.srow, plan.zcol, xz, plan.ycol, xy, plan.is_open,
             plan.chain, plan.stash, root_mode, root_a, root_b, full, stream, plan.order, plan.branch, plan.sign,
-            p_sel[p_col], p_col, q_sel[q_col], q_col, q_sign[q_col], out_p, out_q, out_zin, status, ratio, state,
+            p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status, ratio, state,
             plan.state_position, mark_state, mark_first, mark_end, mark_log2, sbuf)
     keep = full or q_sel.size > 0 or bool(np.any(p_sel != 0))  # a back substitution is needed
     if full and nf <= _W and threads > 1 and n >= SPLIT_POSITIONS:
@@ -422,6 +412,28 @@ def tree_solve(plan, omega, xz, xy, root_mode, root_a, root_b, out_p, out_q, out
     else:
         _run_groups(GROUPS[EVERY_NODE if full else SITES if keep else INPUT_ONLY], groups, args)
     return status
+
+
+def _group_setup(plan, nf, full, out_p, out_q, threads, p_sel, q_sel, q_sign):
+    """What every solve by thread groups sets up before its kernel (:func:`tree_solve` and the fused Womersley
+    kernel's :func:`lineanalog.frequency.kernels.womersley.womersley_tree_solve`): the count of thread groups,
+    whether the outputs go by non-temporal stores, the groups' scratch (:func:`_scratch`), a zeroed status, and
+    the sites in the order of their positions with their columns, (p_sel, p_col, q_sel, q_col, q_sign), which
+    the back substitution meets in increasing order.  Small problems run on one thread (starting the other costs
+    more than it saves)."""
+    n = plan.ppos.size
+    groups = block_layout(nf, threads if nf * n >= 50_000 else 1)
+    # outputs far larger than the caches go by non-temporal stores (N = 1e4, F = 1000: 52 → 44 ms; smaller ones
+    # stay cached for what reads them next, e.g. the flow samples)
+    stream = bool(full) and out_p.nbytes + out_q.nbytes > STREAM_BYTES
+    scratch = _scratch(groups, n, plan.n_state, plan.n_runs)
+    status = np.zeros(nf, dtype=np.int8)
+    p_sel = np.zeros(0, dtype=np.int64) if p_sel is None else np.asarray(p_sel, dtype=np.int64)
+    q_sel = np.zeros(0, dtype=np.int64) if q_sel is None else np.asarray(q_sel, dtype=np.int64)
+    q_sign = np.zeros(0) if q_sign is None else np.asarray(q_sign, dtype=float)
+    p_col = np.argsort(p_sel, kind="stable")
+    q_col = np.argsort(q_sel, kind="stable")
+    return groups, stream, scratch, status, (p_sel[p_col], p_col, q_sel[q_col], q_col, q_sign[q_col])
 
 
 def _run_groups(group, groups, args):

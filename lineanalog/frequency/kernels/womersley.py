@@ -507,19 +507,12 @@ def womersley_tree_solve(plan, omega, viscous, xy, root_mode, root_a, root_b, ou
     circuit's order (:func:`lineanalog.frequency.kernels.residual._node_order` with the circuit's branch ends:
     (bf, bt, R, L, zcol, C, ycol, fixed, terms, root)).  Whole blocks only: a solve of one block goes by the
     tabulated path, which can split it over two threads (``kernels._split_back``)."""
-    from lineanalog.frequency.kernels import STREAM_BYTES, _run_groups
+    from lineanalog.frequency.kernels import _group_setup, _run_groups
 
     nf = omega.size
-    n = plan.ppos.size
-    groups = block_layout(nf, threads if nf * n >= 50_000 else 1)
-    stream = bool(full) and out_p.nbytes + out_q.nbytes > STREAM_BYTES
-    ratio, state, mark_state, mark_first, mark_end, mark_log2, sbuf = _scratch(groups, n, plan.n_state, plan.n_runs)
-    status = np.zeros(nf, dtype=np.int8)
-    p_sel = np.zeros(0, dtype=np.int64) if p_sel is None else np.asarray(p_sel, dtype=np.int64)
-    q_sel = np.zeros(0, dtype=np.int64) if q_sel is None else np.asarray(q_sel, dtype=np.int64)
-    q_sign = np.zeros(0) if q_sign is None else np.asarray(q_sign, dtype=float)
-    p_col = np.argsort(p_sel, kind="stable")
-    q_col = np.argsort(q_sel, kind="stable")
+    groups, stream, scratch, status, sites = _group_setup(plan, nf, full, out_p, out_q, threads, p_sel, q_sel, q_sign)
+    ratio, state, mark_state, mark_first, mark_end, mark_log2, sbuf = scratch
+    p_sel, p_col, q_sel, q_col, q_sign = sites
     if not full:  # typed as the every-node group's, unused
         eta, row = np.zeros(0), np.zeros(0, dtype=np.int64)
         residual = (np.zeros(0, dtype=np.int64),) * 2 + (np.zeros(0),) * 2 + (np.zeros(0, dtype=np.int64),) + (
@@ -527,7 +520,7 @@ def womersley_tree_solve(plan, omega, viscous, xy, root_mode, root_a, root_b, ou
     phi_block = np.empty((groups, 2, viscous[0].size * _W))
     args = (omega, plan.R, plan.L, plan.C, plan.ppos, plan.srow, plan.zcol, plan.ycol, np.ascontiguousarray(xy),
             plan.is_open, plan.chain, plan.stash, root_mode, root_a, root_b, full, stream, plan.order, plan.branch,
-            plan.sign, p_sel[p_col], p_col, q_sel[q_col], q_col, q_sign[q_col], out_p, out_q, out_zin, status, ratio,
+            plan.sign, p_sel, p_col, q_sel, q_col, q_sign, out_p, out_q, out_zin, status, ratio,
             state, plan.state_position, mark_state, mark_first, mark_end, mark_log2, sbuf, tuple(viscous), phi_block,
             tuple(residual), eta, row)
     _run_groups(_group_full_womersley if full else _group_sites_womersley, groups, args)
