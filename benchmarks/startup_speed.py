@@ -16,6 +16,12 @@ each as the median of ``--repeats`` fresh processes (wall clock and the process'
   (``lineanalog.frequency.solver`` and ``scipy.special``): ``import lineanalog.frequency.kernels`` and the first
   compiled solve of the bifurcation, less its second solve — what :data:`lineanalog.compiled.START_SECONDS`
   stands for (numba's import, its CPU target set-up on the first cached kernel, the kernels' loads);
+- ``beside``: with ``--beside``, ``lineanalog run NAME --no-plots`` (the error estimate on, as typed) at its own
+  frequencies and at ``--frequencies``, each run right after a process of the start alone (``FLOOR``: the
+  imports of the command and of the kernels, and numba's cached start-up through a compiled solve of the
+  bifurcation, whose work is nil) — the issue's "import and numba's cached start-up … measured separately", in the
+  same minutes as each run it is subtracted from, so that what is lineanalog's (parsing, building, the solves, the
+  estimate, the checks, the files) shows apart from a machine whose speed drifts;
 - ``paths``: with ``--paths``, ``lineanalog run NAME --no-plots`` on every network as the automatic choice makes
   it and with ``LINEANALOG_NO_NUMBA=1`` (the numpy paths throughout), with the error estimate and without: where
   the choice is right, its column is the smaller (the numpy column is the same run when it already takes numpy);
@@ -108,6 +114,13 @@ print(first, time.perf_counter() - t, first_cpu, time.process_time() - c)
 """
 
 
+FLOOR = """
+import lineanalog.cli, lineanalog.commands.run, lineanalog.frequency.solver, lineanalog.frequency.kernels
+import lineanalog
+lineanalog.solve(lineanalog.examples.load("bifurcation"), backend="compiled")
+"""
+
+
 def timed(command, env=None, cwd=ROOT):
     """(wall s, CPU s of the child, stdout) of one fresh process."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -162,6 +175,8 @@ def main() -> None:
                         "cached): to interleave two checkouts network by network")
     parser.add_argument("--paths", action="store_true", help="also each run with LINEANALOG_NO_NUMBA=1 beside the "
                         "automatic choice (numba's fixed start against the numpy paths)")
+    parser.add_argument("--beside", action="store_true", help="only the runs with the error estimate (own and "
+                        "--frequencies), each beside a process of the start alone (FLOOR), and their differences")
     parser.add_argument("--json", help="also write the numbers here")
     args = parser.parse_args()
 
@@ -182,6 +197,9 @@ def main() -> None:
     for name in names:
         warm = tempfile.mkdtemp(prefix="lineanalog-warm-")
         timed([python, "-m", "lineanalog", "run", name, "--no-plots", "-o", warm], env)
+    if args.beside:
+        beside(args, names, python, env, results)
+        return
     rows = {
         "python": [python, "-c", "pass"],
         "import": [python, "-c", "import lineanalog.frequency.solver"],
@@ -264,6 +282,41 @@ def main() -> None:
                                                                              [every, fused, again])
         print(f"  cold stergiopulos1992-55, 81 f, one process: every node {every:.1f} s CPU, then input only (the "
               f"fused kernel) {fused:.1f} s, again {again:.3f} s (load {load:.1f} → {os.getloadavg()[0]:.1f})")
+    results["load_after"] = os.getloadavg()
+    print(f"load {os.getloadavg()[0]:.2f}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=1))
+
+
+def beside(args, names, python, env, results) -> None:
+    """The ``--beside`` rows: per network and frequency count, ``--repeats`` pairs of (the start alone, the run),
+    in turns over the networks, and the medians of each and of their differences."""
+    pairs = {}
+    with tempfile.TemporaryDirectory(prefix="lineanalog-beside-") as folder:
+        folder = Path(folder)
+        cases = []
+        for name in names:
+            cases += [(name, name), (f"{name} at {args.frequencies} f", str(with_frequencies(name, args.frequencies,
+                                                                                           folder)))]
+        for _ in range(args.repeats):
+            for label, netlist in cases:
+                out = folder / "out"
+                floor = timed([python, "-c", FLOOR], env)[:2]
+                run = timed([python, "-m", "lineanalog", "run", netlist, "--no-plots", "-o", str(out)], env)[:2]
+                subprocess.run(["rm", "-rf", str(out)])
+                pairs.setdefault(label, []).append((floor, run, os.getloadavg()[0]))
+    print("  lineanalog run NAME --no-plots (estimate on), each beside the start alone (FLOOR); medians of "
+          f"{args.repeats}, s wall / CPU: run | start | run less start (median of the pairs' differences) | load")
+    results["beside"] = {}
+    for label, rows in pairs.items():
+        median = [statistics.median(v) for v in (
+            [r[1][0] for r in rows], [r[1][1] for r in rows], [r[0][0] for r in rows], [r[0][1] for r in rows],
+            [r[1][0] - r[0][0] for r in rows], [r[1][1] - r[0][1] for r in rows])]
+        spread = f"{min(r[1][0] for r in rows):.2f}–{max(r[1][0] for r in rows):.2f}"
+        loads = f"{min(r[2] for r in rows):.1f}–{max(r[2] for r in rows):.1f}"
+        results["beside"][label] = {"pairs": rows, "medians": median}
+        print(f"    {label:44s} {median[0]:5.2f} / {median[1]:5.2f} ({spread}) | {median[2]:5.2f} / {median[3]:5.2f}"
+              f" | {median[4]:5.2f} / {median[5]:5.2f} | {loads}")
     results["load_after"] = os.getloadavg()
     print(f"load {os.getloadavg()[0]:.2f}")
     if args.json:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
 from lineanalog.commands import (
@@ -52,8 +54,12 @@ def run(args) -> int:
     system = args.units or network.unit_system
     solution = solve(network, solver=args.solver, shape=args.shape, estimate_error=not args.no_error_estimate,
                      max_memory=args.max_memory)
-    kcl, law = solution.residual()
-    with staged_directory(args.output) as staging:
+    with ThreadPoolExecutor(max_workers=1) as worker, staged_directory(args.output) as staging:
+        # the residual check in a second thread while the files are written: both are passes over the results
+        # that release the GIL (numpy's, the CRC and the writes), and each waited on memory the other did not need
+        # (adan56 at 1000 f: 0.47 s of checking, 1.05 s of writing results.npz, benchmarks/README.md); its result,
+        # or its error, is in hand before the files are moved into place
+        residual = worker.submit(solution.residual)
         rows = along_rows(solution)
         along = args.csv == "all" or (args.csv == "auto" and rows <= ALONG_ROWS_BY_DEFAULT)
         written = write_csv_tables(solution, staging, system, along=along)
@@ -68,6 +74,7 @@ def run(args) -> int:
                 if network.vessels:  # (lumped elements only: no paths along vessels to draw)
                     pressure_along_paths_figure(solution, staging / "pressure_along_paths.png", system)
                     written += outputs(staging / "pressure_along_paths.png")
+        kcl, law = residual.result()
     z = solution.input_impedance()
     unit = units.unit_label("resistance", system)
     print(f"{network.origin}: {network.title or '(untitled)'}")

@@ -73,6 +73,21 @@ def test_failure_while_writing_leaves_nothing(tmp_path, monkeypatch):
     assert not out.exists()
 
 
+def test_failure_of_the_residual_check_leaves_nothing(tmp_path, monkeypatch, capsys):
+    """The residual check runs in a second thread while the files are written; its error still reaches the user
+    as one message, exit 1, and the files written meanwhile are not moved into place."""
+    from lineanalog.frequency.solution import Solution
+
+    def broken(self):
+        raise lineanalog.LineanalogError("the residual check failed on purpose")
+
+    monkeypatch.setattr(Solution, "residual", broken)
+    out = tmp_path / "out"
+    assert main(["run", "bifurcation", "-o", str(out), "--no-plots"]) == 1
+    assert "the residual check failed on purpose" in capsys.readouterr().err
+    assert not out.exists()
+
+
 def test_check_prints_the_network(capsys):
     assert main(["check", "bifurcation"]) == 0
     printed = capsys.readouterr().out
