@@ -282,6 +282,11 @@ def main() -> None:
                                                                              [every, fused, again])
         print(f"  cold stergiopulos1992-55, 81 f, one process: every node {every:.1f} s CPU, then input only (the "
               f"fused kernel) {fused:.1f} s, again {again:.3f} s (load {load:.1f} → {os.getloadavg()[0]:.1f})")
+    finish(args, results)
+
+
+def finish(args, results) -> None:
+    """The load after, printed and recorded, and the JSON record if asked for."""
     results["load_after"] = os.getloadavg()
     print(f"load {os.getloadavg()[0]:.2f}")
     if args.json:
@@ -317,10 +322,7 @@ def beside(args, names, python, env, results) -> None:
         results["beside"][label] = {"pairs": rows, "medians": median}
         print(f"    {label:44s} {median[0]:5.2f} / {median[1]:5.2f} ({spread}) | {median[2]:5.2f} / {median[3]:5.2f}"
               f" | {median[4]:5.2f} / {median[5]:5.2f} | {loads}")
-    results["load_after"] = os.getloadavg()
-    print(f"load {os.getloadavg()[0]:.2f}")
-    if args.json:
-        Path(args.json).write_text(json.dumps(results, indent=1))
+    finish(args, results)
 
 
 if __name__ == "__main__":
