@@ -1,7 +1,9 @@
 """The CPU time of the cohort's tolerance-rule counts (:func:`lineanalog.study.cohort.rule_counts`) for the first N
-subjects of the Pulse Wave Database, as they are (the database's grid repeats subjects' inputs) and with every
-subject's inputs made distinct (k3 moved by 1e-12 per row: the cost when no subject can be shared), and their
-counts.  ``--checkout DIR`` times another checkout's package (run it in turns with this one, the same minutes).
+subjects of the Pulse Wave Database, as they are (the database's grid repeats subjects' inputs), with every
+subject's inputs made distinct (k3 moved by 1e-12 per row: the cost when no subject can be shared), and with every
+subject's heart rate made distinct too (moved by 1e-9 per row: each subject at its own highest harmonic, as in a
+design sampled over the heart rate), and their counts.  ``--checkout DIR`` times another checkout's package (run
+it in turns with this one, the same minutes).
 
     python benchmarks/cohort_rule_speed.py --subjects 1000 --repeats 5
     python benchmarks/cohort_rule_speed.py --checkout /tmp/base
@@ -34,7 +36,10 @@ def main(argv=None) -> int:
     table = co.read_subjects().rows(slice(0, args.subjects))
     distinct = co.Subjects({k: v.copy() for k, v in table.table.items()}, table.source)
     distinct.table["k3"] = distinct.table["k3"] * (1 + 1e-12 * np.arange(distinct.n))
-    for name, subjects in (("as in the database", table), ("every subject distinct", distinct)):
+    rates = co.Subjects({k: v.copy() for k, v in distinct.table.items()}, table.source)
+    rates.table["hr"] = rates.table["hr"] * (1 + 1e-9 * np.arange(rates.n))
+    for name, subjects in (("as in the database", table), ("every subject distinct", distinct),
+                           ("every heart rate distinct too", rates)):
         cohort = co.generate(subjects)
         counts = co.rule_counts(cohort, args.harmonics)  # (and the caches warm)
         times = []

@@ -448,10 +448,19 @@ def _wave_laws(vessels, f_max: float, t_cells=None) -> tuple[np.ndarray, np.ndar
 
 def _loss_factors(viscous, wall, density, viscosity, omega, area, stiffness, parameters) -> np.ndarray:
     """:func:`electrical_lengths`' loss factor of vessels of one loss group: max(1, the largest |γ| c / ω over each
-    row's points) of ``area``, ``stiffness`` and the wall ``parameters`` (rows: vessels)."""
+    row's points) of ``area``, ``stiffness`` and the wall ``parameters`` (rows: vessels).  ``density``,
+    ``viscosity`` and ``omega`` are numbers, or arrays of one value per row (the cohort's subjects, each with its
+    own blood and highest harmonic: :func:`lineanalog.study.cohort.rule_counts`)."""
     from lineanalog.physics import losses
 
     count, points = area.shape
+    if _per_row(density, viscosity, omega):  # z' at every point, each row at its own ω, ρ and μ
+        density, viscosity, omega = _row_columns(count, density, viscosity, omega)
+        z = losses.series_impedance_per_length(viscous, area, omega, density, viscosity)
+        y = losses.shunt_admittance_per_length(wall, 1.0 / stiffness, omega, **parameters)
+        speed = np.sqrt(area * stiffness / density)
+        ratio = np.abs(np.sqrt(np.asarray(z, dtype=complex) * np.asarray(y, dtype=complex))) * speed / omega
+        return np.maximum(1.0, np.max(ratio, axis=1))
     area, stiffness = area.reshape(1, -1), stiffness.reshape(1, -1)
     # z' depends on the area alone: evaluated once per distinct area (a uniform vessel has one; Womersley's
     # Bessel ratio is the cost here)
@@ -466,18 +475,28 @@ def _loss_factors(viscous, wall, density, viscosity, omega, area, stiffness, par
 
 def _node_law(viscous, wall, density, viscosity, f_max, length, area, stiffness, parameters) -> np.ndarray:
     """:func:`t_node_coefficients` of vessels of one loss group: ``area``, ``stiffness`` and the wall
-    ``parameters`` at the 33 points k l/32 of each (rows)."""
+    ``parameters`` at the 33 points k l/32 of each (rows).  ``density``, ``viscosity`` and ``f_max`` are numbers,
+    or arrays of one value per row (as for :func:`_loss_factors`)."""
     from lineanalog.physics import losses
 
     count, points = area.shape
+    per_row = _per_row(density, viscosity, f_max)
+    if per_row:  # z' at every point, each row at its own frequencies, ρ and μ
+        density, viscosity, f_max = (v.ravel() for v in _row_columns(count, density, viscosity, f_max))
+        density, viscosity, f_max = (np.repeat(v, points) for v in (density, viscosity, f_max))
     flat = area.ravel()
-    distinct, index = np.unique(flat, return_inverse=True)
-    index = index.ravel()
+    if not per_row:  # z' per distinct area, remembered (_series_at)
+        distinct, index = np.unique(flat, return_inverse=True)
+        index = index.ravel()
     largest = np.zeros(count)
     # an elastic wall's r'/|Z0| = r' (ωC'/|z'|)^½ grows with ω (r' does, |z'|/ω falls toward ρ/A): f_max suffices
     for k in range(min(1, NODE_OCTAVES) if wall == "elastic" else NODE_OCTAVES):
         omega = 2.0 * np.pi * f_max * 2.0 ** -k
-        z = _series_at(viscous, distinct.tobytes(), omega, density, viscosity)[index]
+        if per_row:
+            z = np.asarray(losses.series_impedance_per_length(viscous, flat, omega, density, viscosity),
+                           dtype=complex)
+        else:
+            z = _series_at(viscous, distinct.tobytes(), omega, density, viscosity)[index]
         y = np.asarray(losses.shunt_admittance_per_length(
             wall, 1.0 / stiffness.ravel(), omega, **{name: v.ravel() for name, v in parameters.items()}),
             dtype=complex)
@@ -487,6 +506,16 @@ def _node_law(viscous, wall, density, viscosity, f_max, length, area, stiffness,
             value = (r * np.sqrt(np.abs(y) / np.abs(z))).reshape(count, points) * np.abs(slope)
         largest = np.maximum(largest, np.max(value, axis=1))
     return length ** 2 / 8.0 * largest / (length / (points - 1))
+
+
+def _per_row(*values) -> bool:
+    """Whether any of ``values`` is an array (one value per row) rather than a number."""
+    return any(np.ndim(v) for v in values)
+
+
+def _row_columns(count: int, *values) -> tuple:
+    """Each of ``values`` (a number, or one per row) as a (count, 1) column of floats."""
+    return tuple(np.broadcast_to(np.asarray(v, dtype=float).reshape(-1), (count,))[:, None] for v in values)
 
 
 NODE_OCTAVES = 8

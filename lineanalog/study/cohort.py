@@ -973,24 +973,24 @@ def rule_counts(cohort: Cohort, harmonics: int, tolerance: float | None = None) 
     x, w = _gauss_legendre(QUADRATURE_POINTS)
     arrays = (cohort.length, cohort.inlet_radius, cohort.outlet_radius, tab["k1"], tab["k2"], tab["k3"],
               tab["density"])
-    # every input of a subject's φ and B; sorted by the first three, so each (f_max, ρ, μ) is one run of rows
+    # every input of a subject's φ and B
     inputs = np.column_stack([f_max, tab["density"], tab["viscosity"], tab["k1"], tab["k2"], tab["k3"], tab["b0"],
                               tab["b1"], cohort.length, cohort.inlet_radius, cohort.outlet_radius])
     _, distinct = np.unique(inputs, axis=0, return_index=True)
-    _, runs = np.unique(inputs[distinct, :3], axis=0, return_index=True)
     law = np.zeros(cohort.length.shape[1])
-    for lo, hi in zip(runs, list(runs[1:]) + [distinct.size]):
-        for start in range(lo, hi, 256):
-            rows = distinct[start:min(start + 256, hi)]
-            steps, coefficients, uniform_speed = _speed_tables(arrays, rows)
-            h = np.diff(steps, axis=-1)                                       # (s, 116, 10)
-            t = h[..., None] * x                                              # (s, 116, 10, G)
-            c = coefficients[..., None]
-            speed = c[3] + t * (c[2] + t * (c[1] + t * c[0]))
-            transit = np.sum(h * np.sum(w / speed, axis=-1), axis=-1)         # (s, 116)
-            lam, node = _wave_factors(cohort, rows, float(f_max[rows[0]]), steps, coefficients, uniform_speed)
-            phi = 2 * np.pi * f_max[rows, None] * transit * lam
-            law = np.maximum(law, np.max(second_order_law(phi, node), axis=0))
+    # 256 subjects at a time, each at its own f_max and blood (the laws take one value per row: a design whose
+    # subjects all differ in heart rate had taken one evaluation each, ~2 ms a subject against 1.4–1.7)
+    for start in range(0, distinct.size, 256):
+        rows = distinct[start:start + 256]
+        steps, coefficients, uniform_speed = _speed_tables(arrays, rows)
+        h = np.diff(steps, axis=-1)                                       # (s, 116, 10)
+        t = h[..., None] * x                                              # (s, 116, 10, G)
+        c = coefficients[..., None]
+        speed = c[3] + t * (c[2] + t * (c[1] + t * c[0]))
+        transit = np.sum(h * np.sum(w / speed, axis=-1), axis=-1)         # (s, 116)
+        lam, node = _wave_factors(cohort, rows, f_max[rows], steps, coefficients, uniform_speed)
+        phi = 2 * np.pi * f_max[rows, None] * transit * lam
+        law = np.maximum(law, np.max(second_order_law(phi, node), axis=0))
     budget = (rule.tolerance if tolerance is None else tolerance) / LAW_SAFETY
     n = np.sqrt(law / budget)
     # the least whole count ≥ n: the library rounds its own n as ceil(n − 1e-9) (1e-9 absorbs a whole n's
@@ -999,9 +999,10 @@ def rule_counts(cohort: Cohort, harmonics: int, tolerance: float | None = None) 
     return np.maximum(rule.min_cells, np.ceil(n)).astype(np.int64)
 
 
-def _wave_factors(cohort: Cohort, rows, f_max: float, steps, coefficients, uniform_speed):
-    """(λ, B) of every segment of the subjects ``rows``, which share ``f_max``, density and viscosity: (s, 116)
-    each.  λ ≥ 1 is :func:`~lineanalog.circuit.cells.electrical_lengths`' loss factor (``cells._loss_factors``)
+def _wave_factors(cohort: Cohort, rows, f_max, steps, coefficients, uniform_speed):
+    """(λ, B) of every segment of the subjects ``rows``, at ``f_max`` (s,), each subject's highest harmonic, and
+    each subject's density and viscosity: (s, 116) each.  λ ≥ 1 is
+    :func:`~lineanalog.circuit.cells.electrical_lengths`' loss factor (``cells._loss_factors``)
     and B :func:`~lineanalog.circuit.cells.t_node_coefficients` of T cells (``cells._node_law``), the library's
     own laws per group of vessels, on the profiles :meth:`Cohort.network` gives each subject at
     ``cells._wave_laws``'s 33 points k l/32, evaluated as the profiles' own ``evaluate`` does (radius linear,
@@ -1011,8 +1012,8 @@ def _wave_factors(cohort: Cohort, rows, f_max: float, steps, coefficients, unifo
     from lineanalog.circuit.cells import _loss_factors, _node_law
 
     tab = cohort.subjects.table
-    k0 = int(rows[0])
-    density, viscosity = float(tab["density"][k0]), float(tab["viscosity"][k0])
+    density, viscosity = tab["density"][rows], tab["viscosity"][rows]
+    f_max = np.broadcast_to(np.asarray(f_max, dtype=float), density.shape)
     length, rin, rout = cohort.length[rows], cohort.inlet_radius[rows], cohort.outlet_radius[rows]
     points = 33
     s = np.arange(points) * (length / (points - 1))[..., None]               # (s, 116, 33)
@@ -1025,7 +1026,7 @@ def _wave_factors(cohort: Cohort, rows, f_max: float, steps, coefficients, unifo
     t = s - np.take_along_axis(steps, piece, axis=-1)
     c = np.take_along_axis(coefficients, piece[None], axis=-1)
     speed = np.where(tapered[..., None], c[3] + t * (c[2] + t * (c[1] + t * c[0])), uniform_speed[..., None])
-    stiffness = density * speed ** 2.0 * area ** -1.0
+    stiffness = density[:, None, None] * speed ** 2.0 * area ** -1.0
     tau = _relaxation_times(tab, rows, rin, rout)
     lam, node = np.ones(length.shape), np.zeros(length.shape)
     groups: dict = {}
@@ -1034,13 +1035,18 @@ def _wave_factors(cohort: Cohort, rows, f_max: float, steps, coefficients, unifo
             names = tuple(sorted({*vessel.wall_parameters, "relaxation_time"}))
             groups.setdefault((vessel.viscous, vessel.wall, names), []).append(j)
     omega = 2.0 * np.pi * f_max
+    # one f_max and blood for all the rows (the database's grid repeats them): the laws' forms for one value,
+    # which evaluate z' once per distinct area; else each row at its own
+    shared = all(np.ptp(v) == 0 for v in (density, viscosity, f_max))
     for (viscous, wall, names), members in groups.items():
         members = np.asarray(members)
         parameters = {name: np.repeat((tau[:, members] if name == "relaxation_time" else np.broadcast_to(
             [float(cohort.template.vessels[i].wall_parameters[name]) for i in members], tau[:, members].shape)
         )[..., None], points, axis=-1) for name in names}
         shape = (-1, points)
-        lam[:, members] = _loss_factors(viscous, wall, density, viscosity, omega, area[:, members].reshape(shape),
+        each = ((float(v[0]) if shared else np.repeat(v, members.size))  # per (subject, segment) row
+                for v in (density, viscosity, omega))
+        lam[:, members] = _loss_factors(viscous, wall, *each, area[:, members].reshape(shape),
                                         stiffness[:, members].reshape(shape),
                                         {n: v.reshape(shape) for n, v in parameters.items()}).reshape(
                                             len(rows), members.size)
@@ -1048,9 +1054,10 @@ def _wave_factors(cohort: Cohort, rows, f_max: float, steps, coefficients, unifo
         if viscous == "none" or not chosen[0].size:
             continue
         j = members[chosen[1]]
-        node[chosen[0], j] = _node_law(viscous, wall, density, viscosity, f_max, length[chosen[0], j],
-                                       area[chosen[0], j], stiffness[chosen[0], j],
-                                       {n: v[chosen] for n, v in parameters.items()})
+        subject = chosen[0]
+        each = (float(v[0]) if shared else v[subject] for v in (density, viscosity, f_max))
+        node[subject, j] = _node_law(viscous, wall, *each, length[subject, j], area[subject, j],
+                                     stiffness[subject, j], {n: v[chosen] for n, v in parameters.items()})
     return lam, node
 
 

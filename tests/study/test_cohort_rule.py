@@ -55,6 +55,16 @@ def test_rule_counts_cover_every_subjects_own(cohort, harmonics, tolerance):
     assert np.all(counts <= own.max(axis=0) + 1)
 
 
+def test_subjects_at_their_own_heart_rates_together_as_alone(cohort):
+    """The subjects (four heart rates among them, so four highest harmonics) are evaluated together, each row at
+    its own f_max and blood: the counts are the largest of each subject's evaluated alone.  Integers compared
+    exactly: each subject's φ and B are the same elementwise operations on the same inputs in both, so only a
+    rounding that moved n across a whole number could part them."""
+    assert np.unique(cohort.subjects.table["hr"]).size >= 4
+    alone = [co.rule_counts(co.generate(cohort.subjects.rows([k])), HARMONICS) for k in range(cohort.n)]
+    np.testing.assert_array_equal(co.rule_counts(cohort, HARMONICS), np.max(alone, axis=0))
+
+
 @pytest.mark.parametrize("harmonics", [HARMONICS, 2])
 def test_wave_factors_are_the_librarys(cohort, harmonics):
     """λ and B of each subject's segments from the cohort's arrays equal electrical_lengths' loss factor and
