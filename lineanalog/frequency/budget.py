@@ -450,10 +450,14 @@ def compiled_tables(solution):
     vessel with neither adds nothing (tests/frequency/test_budget.py checks the bound on every bundled network in
     T, π and exact cells, and on their circuits of three times the cells).  The loop plan on PWDB tabulates none
     (its Voigt walls are formed in the kernel): the tables are the terminations' columns alone, 0.3 MB where the
-    numpy path's bound had counted 256 MiB."""
+    numpy path's bound had counted 256 MiB.  A Womersley tree the fused kernels take
+    (:func:`~lineanalog.frequency.compiled_tree.fused_plan`) has no Womersley rows in its chunks' tables but where a
+    chunk is one block of frequencies or less, which the tabulated path solves (its rows counted for at most
+    :data:`~lineanalog.frequency.kernels.LANES` frequencies)."""
     from lineanalog.compiled import compiled_module
-    from lineanalog.frequency.compiled_tree import CHUNK_BYTES, MIN_CHUNK, tree_plan
+    from lineanalog.frequency.compiled_tree import CHUNK_BYTES, MIN_CHUNK, fused_plan, tree_plan
     from lineanalog.frequency.loops import loop_plan
+    from lineanalog.frequency.solver import BLOCK
 
     circuit = solution.circuit
     plan = loop_plan(circuit) if solution.solver == "loops" else tree_plan(circuit)
@@ -462,6 +466,12 @@ def compiled_tables(solution):
     womersley = np.bincount(circuit.cell_vessel[circuit.cell_kinds().womersley], minlength=vessels) > 0
     numpy_phi = bool(plan.womersley_groups) and compiled_module("lineanalog.physics.bessel_ratio", 0.0) is None
     fixed = plan.n_terminal_columns + circuit.element_branch.size + 4 * len(circuit.network.terminations) + 8
+    fused = fused_plan(circuit, plan)
+
+    def chunk(columns, frequencies):
+        # a chunk's rows × 16 columns B: at most all the frequencies, and at most CHUNK_BYTES unless MIN_CHUNK
+        # rows pass it (bounds that grow with the columns, as its rows shrink where they grow)
+        return min(16 * columns * frequencies, max(CHUNK_BYTES, 16 * columns * MIN_CHUNK))
 
     def tables(nodes, branches, frequencies, cells):
         cells = np.asarray(cells, dtype=np.int64)
@@ -469,9 +479,9 @@ def compiled_tables(solution):
         # columns; its Womersley cells: a z row each, and eight columns for φ per area where numpy forms it
         tab, wom = int(np.sum(cells[tabulated] + 1)), int(np.sum(cells[womersley] + 1))
         columns = fixed + 10 * tab + wom + (8 * wom if numpy_phi else 0)
-        # a chunk's rows × 16 columns B: at most all the frequencies, and at most CHUNK_BYTES unless MIN_CHUNK
-        # rows pass it (bounds that grow with the columns, as its rows shrink where they grow)
-        return min(16 * columns * frequencies, max(CHUNK_BYTES, 16 * columns * MIN_CHUNK))
+        if fused:
+            return max(chunk(fixed + 10 * tab, frequencies), 16 * columns * min(frequencies, BLOCK))
+        return chunk(columns, frequencies)
 
     return tables
 

@@ -634,14 +634,18 @@ def fused_kernel(circuit: Circuit, plan: TreePlan, full: bool, p_sel, q_sel, sam
     per block; without it, the tabulated path); flow samples only with every node."""
     from lineanalog.frequency.kernels import LANES
 
-    if (not FUSED_WOMERSLEY or nf <= LANES or not plan.womersley_groups or (full and not residual)
-            or (samples is not None and not full)
-            or plan.z_extra.nnz or circuit.element_branch.size
-            or plan.z_womersley.shape[0] != plan.z_extra.shape[0]):
-        return None
-    if compiled_module("lineanalog.physics.bessel_ratio", 0.0) is None:
+    if nf <= LANES or (full and not residual) or (samples is not None and not full) or not fused_plan(circuit, plan):
         return None
     return compiled_module("lineanalog.frequency.kernels.womersley", 0.0)
+
+
+def fused_plan(circuit: Circuit, plan) -> bool:
+    """Whether :func:`fused_kernel` takes ``plan``'s solves of more than one block (its conditions on the plan: a
+    tree whose only tabulated series parts are Womersley's, φ compiled), so that their chunks make no table of
+    series corrections (:func:`chunk_length`)."""
+    return bool(FUSED_WOMERSLEY and isinstance(plan, TreePlan) and plan.womersley_groups and not plan.z_extra.nnz
+                and not circuit.element_branch.size and plan.z_womersley.shape[0] == plan.z_extra.shape[0]
+                and compiled_module("lineanalog.physics.bessel_ratio", 0.0) is not None)
 
 
 def fused_viscous_arguments(plan: TreePlan, omega: np.ndarray) -> tuple:
@@ -693,11 +697,16 @@ def chunk_length(circuit: Circuit, plan, nf: int) -> int:
     larger chunks are what make it fast: 512 frequencies, or fewer where their tables (about sixteen complex
     values per node and branch and frequency: the element values, the elimination's a, b and the results) would pass
     :data:`NUMPY_CHUNK_BYTES` (a loop network of 10⁵ cells had asked 13 GB for one chunk of 512), but at least 8.
+    A Womersley tree the fused kernels take (:func:`fused_plan`) tabulates no series corrections at all, only its
+    terminations and lossy walls: the 55-artery tree at 1000 frequencies goes in one chunk rather than five of 224
+    (every node 44.3 → 40.6 ms, the input impedance 6.0 → 5.4 ms; Matthys' tree 29.4 → 26.1 and 6.1 → 5.1 ms).
     """
     if plan is None:
         per_frequency = 16 * 16 * (circuit.n_nodes + circuit.n_branches)
         return int(min(nf, 512, max(8, NUMPY_CHUNK_BYTES // per_frequency)))
-    columns = plan.ky + plan.z_extra.shape[0] + 4 * len(circuit.network.terminations) + 8
+    # the fused Womersley kernels form the series corrections block by block: their chunks have no such table
+    series = 0 if fused_plan(circuit, plan) else plan.z_extra.shape[0]
+    columns = plan.ky + series + 4 * len(circuit.network.terminations) + 8
     if plan.womersley_groups and compiled_module("lineanalog.physics.bessel_ratio", 0.0) is None:
         columns += 8 * sum(group[2].size for group in plan.womersley_groups)  # φ per distinct area, in numpy
     columns += 8 * plan.tabulated.size

@@ -386,8 +386,9 @@ def test_the_compiled_tables_bound_holds_every_bundled_networks_tables_and_their
     pytest.importorskip("numba")
     from lineanalog.circuit.cells import build_circuit
     from lineanalog.frequency import error_estimate
-    from lineanalog.frequency.compiled_tree import chunk_length, tree_plan
+    from lineanalog.frequency.compiled_tree import chunk_length, fused_plan, tree_plan
     from lineanalog.frequency.loops import loop_plan
+    from lineanalog.frequency.solver import BLOCK
 
     for name in lineanalog.examples.names():
         network = lineanalog.examples.load(name)
@@ -400,11 +401,13 @@ def test_the_compiled_tables_bound_holds_every_bundled_networks_tables_and_their
         fine = build_circuit(error_estimate._refined_network(circuit), float(f.max()), warn_cutoff=False)
         for c in (circuit, fine):
             plan = loop_plan(c) if solution.solver == "loops" else tree_plan(c)
-            columns = plan.ky + plan.z_extra.shape[0] + 4 * len(network.terminations) + 8 + 8 * plan.tabulated.size
+            fused = fused_plan(c, plan)  # (no series table in its chunks of more than one block)
+            series = 0 if fused and f.size > BLOCK else plan.z_extra.shape[0]
+            columns = plan.ky + series + 4 * len(network.terminations) + 8 + 8 * plan.tabulated.size
             tables = 16 * columns * chunk_length(c, plan, f.size)
             counted = bound(c.n_nodes, c.n_branches, f.size, np.bincount(c.cell_vessel, minlength=len(network.vessels)))
             assert tables <= counted, (name, shape, c.n_cells)
-            if plan.tabulated.size or plan.womersley_groups:
+            if plan.tabulated.size or (plan.womersley_groups and not fused):
                 assert counted <= 1.15 * tables, (name, shape, c.n_cells)
     pwdb = lineanalog.solve(lineanalog.examples.load("pwdb-baseline"), f=[20.0], backend="compiled")
     assert budget.compiled_tables(pwdb)(6000, 6000, 81, [50] * 116) < 1e6  # its Voigt walls in the kernel: no table

@@ -398,12 +398,13 @@ def test_default_chunks_hold_whole_blocks_of_lanes_and_at_least_two(monkeypatch)
     blocks, one per core) whatever the budget: at 1e5 cells the 55-artery tree had gone in chunks of 11 (16 lanes
     for 11 frequencies, one thread), 1.3× slower."""
     from lineanalog.frequency import compiled_tree, kernels
-    from lineanalog.frequency.compiled_tree import tree_plan
+    from lineanalog.frequency.compiled_tree import fused_plan, tree_plan
 
     network = lineanalog.examples.load("stergiopulos1992-55")
     circuit = build_circuit(network)
     plan = tree_plan(circuit)
-    row = 16 * (plan.ky + plan.z_extra.shape[0] + 4 * len(network.terminations) + 8)  # bytes per frequency
+    series = 0 if fused_plan(circuit, plan) else plan.z_extra.shape[0]  # (the fused kernels tabulate none)
+    row = 16 * (plan.ky + series + 4 * len(network.terminations) + 8)  # bytes per frequency
     monkeypatch.setattr(compiled_tree, "CHUNK_BYTES", 50 * row)
     assert compiled_tree.chunk_length(circuit, plan, 1000) == 48 == 3 * kernels.LANES
     monkeypatch.setattr(compiled_tree, "CHUNK_BYTES", row)

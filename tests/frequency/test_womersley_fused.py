@@ -125,6 +125,21 @@ def test_two_thread_groups_and_several_chunks_give_the_same_bits(monkeypatch):
     check_invariants(full[True, 48])
 
 
+def test_a_fused_trees_chunks_count_no_series_table(monkeypatch):
+    """The fused kernels make no (frequencies × branches) table of corrections, so chunk_length gives a Womersley
+    tree they take its whole sweep in one chunk: the 55-artery tree's 1000 frequencies in one, where the tabulated
+    path's table of a column per branch keeps its chunks within CHUNK_BYTES."""
+    network = lineanalog.examples.load("stergiopulos1992-55")
+    circuit = _circuit(network)
+    plan = compiled_tree.tree_plan(circuit)
+    assert compiled_tree.fused_plan(circuit, plan)
+    assert compiled_tree.chunk_length(circuit, plan, 1000) == 1000
+    monkeypatch.setattr(compiled_tree, "FUSED_WOMERSLEY", False)
+    assert not compiled_tree.fused_plan(circuit, plan)
+    tabulated = compiled_tree.chunk_length(circuit, plan, 1000)
+    assert tabulated < 1000 and 16 * tabulated * plan.z_extra.shape[0] <= compiled_tree.CHUNK_BYTES
+
+
 def test_the_fused_kernel_is_taken_only_where_it_applies(monkeypatch):
     """Every node, a site other than the source, the input impedance alone or with the source's pressure: the
     fused kernels from two blocks of frequencies on; one block by the tabulated path (which can split it over two
