@@ -457,7 +457,6 @@ def compiled_tables(solution):
     from lineanalog.compiled import compiled_module
     from lineanalog.frequency.compiled_tree import CHUNK_BYTES, MIN_CHUNK, fused_plan, tree_plan
     from lineanalog.frequency.loops import loop_plan
-    from lineanalog.frequency.solver import BLOCK
 
     circuit = solution.circuit
     plan = loop_plan(circuit) if solution.solver == "loops" else tree_plan(circuit)
@@ -479,8 +478,10 @@ def compiled_tables(solution):
         # columns; its Womersley cells: a z row each, and eight columns for φ per area where numpy forms it
         tab, wom = int(np.sum(cells[tabulated] + 1)), int(np.sum(cells[womersley] + 1))
         columns = fixed + 10 * tab + wom + (8 * wom if numpy_phi else 0)
-        if fused:
-            return max(chunk(fixed + 10 * tab, frequencies), 16 * columns * min(frequencies, BLOCK))
+        if fused:  # (fused_plan holds with the compiled φ loaded: numba is imported already)
+            from lineanalog.frequency.kernels import LANES
+
+            return max(chunk(fixed + 10 * tab, frequencies), 16 * columns * min(frequencies, LANES))
         return chunk(columns, frequencies)
 
     return tables
