@@ -458,19 +458,15 @@ def _loss_factors(viscous, wall, density, viscosity, omega, area, stiffness, par
         density, viscosity, omega = _row_columns(count, density, viscosity, omega)
         z = losses.series_impedance_per_length(viscous, area, omega, density, viscosity)
         y = losses.shunt_admittance_per_length(wall, 1.0 / stiffness, omega, **parameters)
-        speed = np.sqrt(area * stiffness / density)
-        ratio = np.abs(np.sqrt(np.asarray(z, dtype=complex) * np.asarray(y, dtype=complex))) * speed / omega
-        return np.maximum(1.0, np.max(ratio, axis=1))
-    area, stiffness = area.reshape(1, -1), stiffness.reshape(1, -1)
-    # z' depends on the area alone: evaluated once per distinct area (a uniform vessel has one; Womersley's
-    # Bessel ratio is the cost here)
-    distinct, index = np.unique(area, return_inverse=True)
-    z = _series_at(viscous, distinct.tobytes(), omega, density, viscosity)[None, index.ravel()]
-    y = losses.shunt_admittance_per_length(wall, 1.0 / stiffness, np.array([[omega]]),
-                                           **{name: v.reshape(1, -1) for name, v in parameters.items()})
+    else:
+        # z' depends on the area alone: evaluated once per distinct area (a uniform vessel has one; Womersley's
+        # Bessel ratio is the cost here)
+        distinct, index = np.unique(area, return_inverse=True)
+        z = _series_at(viscous, distinct.tobytes(), omega, density, viscosity)[index.reshape(count, points)]
+        y = losses.shunt_admittance_per_length(wall, 1.0 / stiffness, np.array([[omega]]), **parameters)
     speed = np.sqrt(area * stiffness / density)
-    ratio = (np.abs(np.sqrt(np.asarray(z, dtype=complex) * np.asarray(y, dtype=complex))) * speed / omega)
-    return np.maximum(1.0, np.max(ratio.reshape(count, points), axis=1))
+    ratio = np.abs(np.sqrt(np.asarray(z, dtype=complex) * np.asarray(y, dtype=complex))) * speed / omega
+    return np.maximum(1.0, np.max(ratio, axis=1))
 
 
 def _node_law(viscous, wall, density, viscosity, f_max, length, area, stiffness, parameters) -> np.ndarray:

@@ -466,6 +466,8 @@ def compiled_tables(solution):
     numpy_phi = bool(plan.womersley_groups) and compiled_module("lineanalog.physics.bessel_ratio", 0.0) is None
     fixed = plan.n_terminal_columns + circuit.element_branch.size + 4 * len(circuit.network.terminations) + 8
     fused = fused_plan(circuit, plan)
+    if fused:  # (fused_plan holds with the compiled φ loaded: numba is imported already)
+        from lineanalog.frequency.kernels import LANES
 
     def chunk(columns, frequencies):
         # a chunk's rows × 16 columns B: at most all the frequencies, and at most CHUNK_BYTES unless MIN_CHUNK
@@ -478,9 +480,7 @@ def compiled_tables(solution):
         # columns; its Womersley cells: a z row each, and eight columns for φ per area where numpy forms it
         tab, wom = int(np.sum(cells[tabulated] + 1)), int(np.sum(cells[womersley] + 1))
         columns = fixed + 10 * tab + wom + (8 * wom if numpy_phi else 0)
-        if fused:  # (fused_plan holds with the compiled φ loaded: numba is imported already)
-            from lineanalog.frequency.kernels import LANES
-
+        if fused:
             return max(chunk(fixed + 10 * tab, frequencies), 16 * columns * min(frequencies, LANES))
         return chunk(columns, frequencies)
 
